@@ -1,0 +1,30 @@
+"""Controllers mapping measurements to joint voltages (paper section III-B, Tables II and IV).
+
+All controllers share one step: ``u = controller.step(q, qd, q_ref, qd_ref)`` with the measured
+q, qd (n,) at sample k and the reference q_ref, qd_ref (3, n) at k, k+1, k+2; ``reset()`` clears
+the state and ``last`` holds the diagnostics of the last step. The sliding mode controller uses a
+nominal model and an uncertainty estimator only through small protocols (``f``/``g`` and
+``predict_one``/``learn_one``), so this package imports nothing else of ``emran``.
+"""
+
+from emran.control.estimators import (
+    DelayResidualEstimator,
+    Estimator,
+    TimeDelayEstimator,
+    ZeroEstimator,
+)
+from emran.control.pid import PIDController, PIDStep
+from emran.control.smc import PAPER_RHO_S, Model, SlidingModeController, SMCStep
+
+__all__ = [
+    "PAPER_RHO_S",
+    "DelayResidualEstimator",
+    "Estimator",
+    "Model",
+    "PIDController",
+    "PIDStep",
+    "SMCStep",
+    "SlidingModeController",
+    "TimeDelayEstimator",
+    "ZeroEstimator",
+]

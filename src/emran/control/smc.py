@@ -1,0 +1,343 @@
+"""Discrete-time sliding mode control of section III-B, (27)-(32), with an optional estimator.
+
+The arm is seen through its nominal Euler model (25),
+
+    q_s(k+1)    = q_s(k) + T qdot_s(k)
+    qdot_s(k+1) = qdot_s(k) + T f(k) + T g(k) u(k) + n(k),
+
+with f, g from a model object (any object with ``f(q, qd) -> (n,)`` and ``g(q) -> (n, n)``, so that
+qddot = f + g u) and n(k) = T (Delta f + Delta g u) the uncertainty (26). Without an estimator this
+is the paper's standard DT-SMC; with one (an EMRAN network, TDE, ...) it is the NN-SMC.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple, Protocol
+
+import numpy as np
+
+from emran.control._checks import finite_array, per_joint, positive
+from emran.control.estimators import Estimator
+
+#: Table II's sector width rho_s, sized for the ERICC arm of the paper (not for ours; see
+#: PAPER-NOTES 9 and :meth:`SlidingModeController.from_bounds`).
+PAPER_RHO_S = 0.0859
+
+OUTSIDE_RULES = ("paper", "zero")
+
+
+class Model(Protocol):
+    """The nominal model the controller needs: qddot = f(q, qd) + g(q) u."""
+
+    def f(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Drift f (n,) in rad/s^2."""
+        ...
+
+    def g(self, q: np.ndarray) -> np.ndarray:
+        """Input matrix g (n, n) in (rad/s^2)/V."""
+        ...
+
+
+class SMCStep(NamedTuple):
+    """Diagnostics of one :meth:`SlidingModeController.step` at sample k (arrays of shape (n,)).
+
+    Attributes
+    ----------
+    s : s(k) of (28), rad.
+    sigma : sigma(k) of (29), rad.
+    sigma_tilde : sigma~(k) of (32), V.
+    sigma_tilde_norm : ||sigma~(k)||, compared with rho_s.
+    inside : ||sigma~(k)|| <= rho_s (the estimate is used only then).
+    u_eq : equivalent control (30), V.
+    u_n : the switching/cancelling term (31), V.
+    u : applied voltage u_eq + u_n saturated at +-voltage_limit, V.
+    saturated : whether any joint was clipped.
+    n : measured uncertainty n(k-1) of (25), rad/s per sample (zeros at the first step).
+    n_hat : estimate n_hat(k) (zeros without an estimator), rad/s per sample.
+    chi : input pattern chi(k) = [q_s(k), u_n(k-1), n(k-1)] of (33), shape (3 n,).
+    """
+
+    s: np.ndarray
+    sigma: np.ndarray
+    sigma_tilde: np.ndarray
+    sigma_tilde_norm: float
+    inside: bool
+    u_eq: np.ndarray
+    u_n: np.ndarray
+    u: np.ndarray
+    saturated: bool
+    n: np.ndarray
+    n_hat: np.ndarray
+    chi: np.ndarray
+
+
+def sliding_variable(q, qd, q_ref_now, q_ref_next, Lambda, dt):
+    """s(k) of (28), shape (n,)."""
+    # (28) s(k) = (I - Lambda) q_s(k) + T qdot_s(k) - q_d(k+1) + Lambda q_d(k)
+    return q - Lambda @ q + dt * qd - q_ref_next + Lambda @ q_ref_now
+
+
+def sliding_surface(s, s_prev, alpha):
+    """sigma(k) of (29), shape (n,)."""
+    # (29) sigma(k) = s(k) - alpha s(k-1)
+    return s - alpha * s_prev
+
+
+def normalised_surface(sigma, dt, g_norm):
+    """sigma~(k) of (32) with g_norm = g_M + rho_g, shape (n,)."""
+    # (32) sigma~(k) = sigma(k) / (T^2 (g_M + rho_g))
+    return sigma / (dt * dt * g_norm)
+
+
+def equivalent_control(q, qd, q_ref_next, q_ref_after, s, f, g, Lambda, alpha, dt):
+    """u_eq(k) of (30), solved with g (never inverted), shape (n,)."""
+    # (30) T^2 g u_eq = -(I - Lambda) q_s - T (2I - Lambda) qdot_s - T^2 f
+    #                   - Lambda q_d(k+1) + q_d(k+2) + alpha s(k)
+    rhs = (Lambda @ q - q - dt * (2.0 * qd - Lambda @ qd) - dt * dt * f
+           - Lambda @ q_ref_next + q_ref_after + alpha * s)
+    return np.linalg.solve(g, rhs / (dt * dt))
+
+
+def reaching_term(sigma_tilde_norm, rho_s, theta):
+    """u_n(k) of (31) outside the sector, per-joint Theta (PAPER-NOTES 2), shape (n,)."""
+    # (31) u_n = Theta (||sigma~|| - rho_s) [1/sqrt(n), ..., 1/sqrt(n)]^T
+    return theta * ((sigma_tilde_norm - rho_s) / np.sqrt(theta.size))
+
+
+def cancelling_term(n_hat, g, dt):
+    """u_n(k) of (31) inside the sector, corrected by a factor T (PAPER-NOTES 1), shape (n,).
+
+    The paper prints -(T^2 g)^-1 n_hat; from (34), sigma(k+1) = T^2 g u_n + T n, so
+    sigma(k+1) = 0 with n replaced by n_hat needs -(T g)^-1 n_hat.
+    """
+    # (31), corrected: u_n = -(T g)^-1 n_hat
+    return -np.linalg.solve(g, n_hat / dt)
+
+
+def measured_uncertainty(qd, qd_prev, f_prev, g_prev, u_prev, dt):
+    """n(k-1) from the Euler model (25) and measurements, shape (n,) (PAPER-NOTES 6)."""
+    # (25) n(k-1) = qdot_s(k) - qdot_s(k-1) - T f(k-1) - T g(k-1) u(k-1)
+    return qd - qd_prev - dt * (f_prev + g_prev @ u_prev)
+
+
+def _lambda_matrix(lambda_, n: int | None) -> np.ndarray:
+    expected = "lambda_ must be the eigenvalues (n,) of a diagonal Lambda or an (n, n) matrix"
+    try:
+        array = np.array(lambda_, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{expected}, got {lambda_!r}") from exc
+    if array.ndim not in (1, 2):
+        raise ValueError(f"{expected}, got {lambda_!r}")
+    if array.ndim == 1:
+        array = np.diag(per_joint("lambda_", array, n))
+    if array.shape[0] != array.shape[1] or array.shape[0] == 0 or not np.isfinite(array).all():
+        raise ValueError(f"lambda_ must be a finite square matrix, got shape {array.shape}")
+    eigenvalues = np.linalg.eigvals(array)
+    if np.any(np.abs(eigenvalues) >= 1.0):
+        raise ValueError(f"lambda_ must have eigenvalues |lambda_i| < 1 (27), got {eigenvalues}")
+    return array
+
+
+class SlidingModeController:
+    """Discrete-time sliding mode controller (27)-(32); with an estimator, the NN-SMC.
+
+    At each sample k the law is u = sat(u_eq + u_n): u_eq of (30) makes sigma(k+1) = 0 for the
+    nominal model, and u_n of (31) either drives sigma towards the sector ||sigma~|| <= rho_s
+    (outside) or cancels the estimated uncertainty n_hat (inside).
+
+    Parameters
+    ----------
+    model : object with ``f(q, qd) -> (n,)`` and ``g(q) -> (n, n)``
+        Nominal model, qddot = f + g u.
+    dt : float
+        Sampling time T, s.
+    voltage_limit : float or (n,)
+        U_M per joint, V; the output is clipped to +-voltage_limit.
+    rho_s : float
+        Sector width of (32) (compare ||sigma~||), V. For our arm compute it from the model's
+        bounds (:meth:`from_bounds`); Table II's value is :data:`PAPER_RHO_S`.
+    g_norm : float
+        g_M + rho_g of (32), the bound on ||g + Delta g||, (rad/s^2)/V.
+    lambda_ : (n,) or (n, n)
+        Lambda of (27): its eigenvalues (a diagonal Lambda) or the matrix; |eig| < 1.
+        Default Table II.
+    alpha : float
+        alpha of (29), in (0, 1). Default Table II.
+    theta : float or (n,)
+        Per-joint Theta = diag(theta) of (31), each in (0, 1) (PAPER-NOTES 2). Default Table II.
+    estimator : object with ``predict_one`` and ``learn_one``, optional
+        Estimate n_hat(k) = h(chi(k)) of the uncertainty; None gives the standard DT-SMC
+        (n_hat = 0 inside the sector).
+    outside : {"paper", "zero"}
+        u_n outside the sector: "paper" is (31)'s fixed direction
+        Theta (||sigma~|| - rho_s) [1/sqrt(n), ...]^T; "zero" is u_n = 0, which satisfies the
+        same decreasing condition (37) (PAPER-NOTES 2).
+
+    Notes
+    -----
+    Order of a step with an estimator (PAPER-NOTES 6): n(k-1) is computed from the measured
+    velocities, the previous sample's f(k-1), g(k-1) and the voltage u(k-1) actually applied
+    (after saturation); the estimator learns (chi(k-1), n(k-1)); then it predicts
+    n_hat(k) = h(chi(k)) with chi(k) = [q_s(k), u_n(k-1), n(k-1)] (33), u_n(k-1) being the
+    computed term (31), before saturation. The estimate is always computed (it is in the
+    diagnostics), but used only inside the sector.
+
+    Start-up (the first step after construction or :meth:`reset`): there is no history, so
+    s(k-1) := s(k) (sigma(0) = (1 - alpha) s(0)), u_n(k-1) := 0 and n(k-1) := 0 in chi(0),
+    the reported n is 0, and nothing is learned; the first ``learn_one`` happens at the
+    second step, with (chi(0), n(0)).
+
+    Examples
+    --------
+    >>> class Model:
+    ...     def f(self, q, qd):
+    ...         return -qd
+    ...     def g(self, q):
+    ...         return np.array([[10.0, 0.0], [0.0, 12.0]])
+    >>> smc = SlidingModeController(Model(), dt=0.01, voltage_limit=10.0, rho_s=1.0, g_norm=12.5)
+    >>> q_ref = np.array([[0.0, 0.0], [0.001, 0.001], [0.002, 0.002]])
+    >>> u = smc.step(np.zeros(2), np.zeros(2), q_ref, np.zeros((3, 2)))
+    >>> u.round(6)
+    array([0.13    , 0.116667])
+    >>> bool(smc.last.inside)
+    True
+    """
+
+    def __init__(self, model: Model, dt: float, voltage_limit, rho_s: float, g_norm: float,
+                 lambda_=(0.92, 0.91), alpha: float = 0.95, theta=(0.1624, 0.5019),
+                 estimator: Estimator | None = None, outside: str = "paper"):
+        if not (callable(getattr(model, "f", None)) and callable(getattr(model, "g", None))):
+            raise ValueError("model must have methods f(q, qd) -> (n,) and g(q) -> (n, n)")
+        self.model = model
+        self.dt = positive("dt", dt)
+        self.Lambda = _lambda_matrix(lambda_, None)
+        n = self.Lambda.shape[0]
+        self.theta = per_joint("theta", theta, n)
+        if np.any((self.theta <= 0.0) | (self.theta >= 1.0)):
+            raise ValueError(f"theta must lie in (0, 1) for every joint (31), got {self.theta}")
+        self.alpha = positive("alpha", alpha)
+        if self.alpha >= 1.0:
+            raise ValueError(f"alpha must lie in (0, 1) (29), got {self.alpha}")
+        self.voltage_limit = per_joint("voltage_limit", voltage_limit, n)
+        if np.any(self.voltage_limit <= 0.0):
+            raise ValueError(f"voltage_limit must be > 0, got {self.voltage_limit}")
+        self.rho_s = positive("rho_s", rho_s)
+        self.g_norm = positive("g_norm", g_norm)
+        if estimator is not None and not (callable(getattr(estimator, "predict_one", None))
+                                          and callable(getattr(estimator, "learn_one", None))):
+            raise ValueError("estimator must be None or have predict_one(x) and learn_one(x, y)")
+        self.estimator = estimator
+        if outside not in OUTSIDE_RULES:
+            raise ValueError(f"outside must be one of {OUTSIDE_RULES}, got {outside!r}")
+        self.outside = outside
+        self.reset()
+
+    @classmethod
+    def from_bounds(cls, model: Model, bounds, dt: float, **kw) -> SlidingModeController:
+        """Build the controller with the sector and limits of a ModelBounds-like object.
+
+        ``rho_s = bounds.rho_s``, ``g_norm = bounds.g_M + bounds.rho_g`` and
+        ``voltage_limit = bounds.voltage_limit``, unless given in ``kw`` (e.g.
+        ``rho_s=PAPER_RHO_S`` for Table II's sector); other keywords go to the constructor.
+
+        Examples
+        --------
+        >>> from types import SimpleNamespace
+        >>> class Model:
+        ...     def f(self, q, qd):
+        ...         return np.zeros(2)
+        ...     def g(self, q):
+        ...         return 10.0 * np.eye(2)
+        >>> b = SimpleNamespace(rho_s=0.5, g_M=10.0, rho_g=1.0, voltage_limit=10.0)
+        >>> smc = SlidingModeController.from_bounds(Model(), b, 0.01, outside="zero")
+        >>> smc.rho_s, smc.g_norm
+        (0.5, 11.0)
+        """
+        for name in ("rho_s", "g_M", "rho_g", "voltage_limit"):
+            if not hasattr(bounds, name):
+                raise ValueError(f"bounds must have the attribute {name}")
+        kw.setdefault("rho_s", bounds.rho_s)
+        kw.setdefault("g_norm", float(bounds.g_M) + float(bounds.rho_g))
+        kw.setdefault("voltage_limit", bounds.voltage_limit)
+        return cls(model, dt, **kw)
+
+    @property
+    def n_joints(self) -> int:
+        """Number n of controlled joints."""
+        return self.Lambda.shape[0]
+
+    def reset(self) -> None:
+        """Forget the history (s(k-1), the previous sample, u_n(k-1), n(k-1)) and ``last``.
+
+        The estimator is not reset: a trained network is meant to be reused.
+        """
+        n = self.n_joints
+        self._s_prev: np.ndarray | None = None
+        self._prev: tuple[np.ndarray, ...] | None = None  # qd, f, g, u, chi at k-1
+        self._u_n_prev = np.zeros(n)
+        self.last: SMCStep | None = None
+
+    def step(self, q, qd, q_ref, qd_ref) -> np.ndarray:
+        """Compute the voltage u(k) from the measurements and the reference at k, k+1, k+2.
+
+        Parameters
+        ----------
+        q, qd : (n,)
+            Measured positions (rad) and velocities (rad/s) at sample k.
+        q_ref, qd_ref : (3, n)
+            Reference positions and velocities at k, k+1, k+2 (``qd_ref`` is checked but not
+            used: (30) needs only positions).
+
+        Returns
+        -------
+        u : (n,)
+            Applied voltage, saturated at +-voltage_limit. Diagnostics are in ``last``.
+        """
+        n = self.n_joints
+        q = finite_array("q", q, (n,))
+        qd = finite_array("qd", qd, (n,))
+        q_ref = finite_array("q_ref", q_ref, (3, n))
+        finite_array("qd_ref", qd_ref, (3, n))
+        f = finite_array("model.f(q, qd)", self.model.f(q, qd), (n,))
+        g = finite_array("model.g(q)", self.model.g(q), (n, n))
+        dt = self.dt
+
+        s = sliding_variable(q, qd, q_ref[0], q_ref[1], self.Lambda, dt)
+        sigma = sliding_surface(s, s if self._s_prev is None else self._s_prev, self.alpha)
+        sigma_tilde = normalised_surface(sigma, dt, self.g_norm)
+        sigma_tilde_norm = float(np.linalg.norm(sigma_tilde))
+        inside = sigma_tilde_norm <= self.rho_s
+
+        if self._prev is None:
+            n_meas = np.zeros(n)
+        else:
+            qd_prev, f_prev, g_prev, u_prev, chi_prev = self._prev
+            n_meas = measured_uncertainty(qd, qd_prev, f_prev, g_prev, u_prev, dt)
+            if self.estimator is not None:
+                self.estimator.learn_one(chi_prev, n_meas)
+        # (33) chi(k) = [q_s(k), u_n(k-1), n(k-1)]
+        chi = np.concatenate((q, self._u_n_prev, n_meas))
+        if self.estimator is None:
+            n_hat = np.zeros(n)
+        else:
+            n_hat = finite_array("estimator.predict_one(chi)", self.estimator.predict_one(chi),
+                                 (n,))
+
+        u_eq = equivalent_control(q, qd, q_ref[1], q_ref[2], s, f, g, self.Lambda, self.alpha, dt)
+        if inside:
+            u_n = cancelling_term(n_hat, g, dt)
+        elif self.outside == "paper":
+            u_n = reaching_term(sigma_tilde_norm, self.rho_s, self.theta)
+        else:
+            u_n = np.zeros(n)
+        u_raw = u_eq + u_n
+        u = np.clip(u_raw, -self.voltage_limit, self.voltage_limit)
+
+        self._s_prev = s
+        self._prev = (qd, f, g, u, chi)
+        self._u_n_prev = u_n
+        self.last = SMCStep(s=s, sigma=sigma, sigma_tilde=sigma_tilde,
+                            sigma_tilde_norm=sigma_tilde_norm, inside=inside, u_eq=u_eq,
+                            u_n=u_n, u=u, saturated=bool(np.any(u != u_raw)), n=n_meas,
+                            n_hat=n_hat, chi=chi)
+        return u.copy()
