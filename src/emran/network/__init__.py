@@ -1,0 +1,7 @@
+"""The learner of the paper's section II: growing and pruning Gaussian RBF networks (RAN, MRAN,
+EMRAN) trained by an EKF or the adaptive EKF."""
+
+from emran.network.config import EMRANConfig
+from emran.network.emran import EMRAN, LearnStep
+
+__all__ = ["EMRAN", "EMRANConfig", "LearnStep"]

@@ -1,0 +1,78 @@
+"""Layout of the learner's state in two flat buffers shared by the numpy and numba paths.
+
+All floating-point state lives in one float64 buffer and all integer state in one int64
+buffer, so the compiled step takes a handful of arguments; the :class:`EMRAN` object holds
+numpy views into the same memory. ``C`` is the neuron capacity, ``b = n + m + 1`` the
+parameters per neuron.
+
+float buffer, in order: bias (n), weights (C, n), centers (C, m), widths (C),
+P_lambda0 (n, n) and per-neuron blocks (C, b, b) in winner mode, or the full P
+(n + C b, n + C b) in full mode; the ring buffers of (5) (M), of R (l_v, n), of q (l_eta).
+
+int buffer: the header below, then the consecutive-low counters of pruning (C).
+"""
+
+import numpy as np
+
+# header of the int buffer
+N_NEURONS, N_SEEN, N_ERRORS, N_R, N_Q, CAPACITY = 0, 1, 2, 3, 4, 5
+OFF_BIAS, OFF_WEIGHTS, OFF_CENTERS, OFF_WIDTHS, OFF_P0, OFF_PB, OFF_PF = 6, 7, 8, 9, 10, 11, 12
+OFF_ERR, OFF_R, OFF_Q, OFF_COUNTS = 13, 14, 15, 16
+HEADER = 17
+
+# float configuration vector
+(E1, E2, E3, D_MAX, D_MIN, D_DECAY, DELTA, GAMMA, P0, R0, Q0, R_FLOOR, Q_FLOOR, W_FLOOR,
+ LR) = range(15)
+CFG_F = 15  # followed by the m input scales
+
+# int configuration vector
+(C_N, C_M, C_RMS, C_XI, C_LV, C_LETA, C_WINNER, C_ADAPTIVE, C_LMS, C_PRUNING,
+ C_SCHEDULE) = range(11)
+CFG_I = 11
+
+
+def allocate(n, m, capacity, rms_window, lv, leta, winner_only):
+    """Zeroed state buffers for ``capacity`` neurons with their offsets filled in."""
+    b = n + m + 1
+    nu = n + capacity * b
+    sizes = [n, capacity * n, capacity * m, capacity,
+             n * n if winner_only else 0,
+             capacity * b * b if winner_only else 0,
+             0 if winner_only else nu * nu,
+             rms_window, lv * n, leta]
+    offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+    fstate = np.zeros(int(offsets[-1]))
+    istate = np.zeros(HEADER + capacity, dtype=np.int64)
+    istate[CAPACITY] = capacity
+    istate[OFF_BIAS:OFF_COUNTS] = offsets[:-1]
+    istate[OFF_COUNTS] = HEADER
+    return fstate, istate
+
+
+def views(fstate, istate, n, m):
+    """Named numpy views into the buffers (shared memory, no copies)."""
+    C = int(istate[CAPACITY])
+    b = n + m + 1
+
+    def seg(i, shape):
+        start = int(istate[i])
+        return fstate[start : start + int(np.prod(shape))].reshape(shape)
+
+    nu = n + C * b
+    pf = int(istate[OFF_ERR] - istate[OFF_PF])
+    rms = int(istate[OFF_R] - istate[OFF_ERR])
+    lv = int(istate[OFF_Q] - istate[OFF_R]) // n
+    leta = fstate.shape[0] - int(istate[OFF_Q])
+    return {
+        "bias": seg(OFF_BIAS, (n,)),
+        "weights": seg(OFF_WEIGHTS, (C, n)),
+        "centers": seg(OFF_CENTERS, (C, m)),
+        "widths": seg(OFF_WIDTHS, (C,)),
+        "P0": seg(OFF_P0, (n, n) if pf == 0 else (0, 0)),
+        "Pb": seg(OFF_PB, (C, b, b) if pf == 0 else (0, b, b)),
+        "Pf": seg(OFF_PF, (nu, nu) if pf else (0, 0)),
+        "err_ring": seg(OFF_ERR, (rms,)),
+        "r_ring": seg(OFF_R, (lv, n)),
+        "q_ring": seg(OFF_Q, (leta,)),
+        "counts": istate[HEADER:],
+    }

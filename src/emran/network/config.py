@@ -1,0 +1,215 @@
+"""EMRANConfig: every setting of the learner, named for what it does."""
+
+import dataclasses
+import json
+import math
+from dataclasses import dataclass
+
+_RULES = ("ekf", "lms")
+
+
+@dataclass(frozen=True)
+class EMRANConfig:
+    """Settings of an :class:`~emran.network.EMRAN` learner (paper section II, Table I).
+
+    The defaults are the paper's Table I (:meth:`paper`).
+
+    Parameters
+    ----------
+    error_threshold : float
+        E1 of (4), >= 0: grow only if ||e(k)|| > E1.
+    rms_threshold : float
+        E2 of (5), >= 0: grow only if the sliding rms error exceeds E2.
+    distance_threshold : float
+        E3 of (6), > 0, used when ``distance_decay`` is None: grow only if the nearest centre is
+        farther than E3 (in the scaled input units, see ``input_scale``).
+    distance_max, distance_min : float
+        MRAN's decaying E3(k) = max(distance_max * distance_decay^k, distance_min),
+        0 < distance_min <= distance_max; used only when ``distance_decay`` is set.
+    distance_decay : float or None
+        Decay factor in (0, 1] of MRAN's E3 schedule; None keeps E3 constant (the paper).
+    rms_window : int
+        M of (5), >= 1: number of past errors in the rms window (PAPER-NOTES 7 start-up).
+    prune_threshold : float
+        delta of (15), in [0, 1]: a neuron is "low" when all its normalised outputs are < delta.
+    prune_window : int
+        xi, >= 1: a neuron low for xi consecutive observations is removed (PAPER-NOTES 3).
+    overlap : float
+        gamma of (9), > 0: width of a new neuron = gamma * distance to the nearest centre;
+        the first neuron gets gamma * E3 (PAPER-NOTES 7).
+    p0 : float
+        p0 of (14), > 0: prior variance of a new neuron's parameters and of lambda_0.
+    measurement_noise0 : float
+        sigma_v^2(0), > 0: initial (or, without ``adaptive``, constant) diagonal of R.
+    process_noise0 : float
+        sigma_eta^2(0), >= 0: initial (or constant) process noise q of (13), (19).
+    adaptive : bool
+        Estimate R and q online with the AEKF (20)-(21) (PAPER-NOTES 4, 5); False is the EKF.
+    measurement_noise_window : int
+        l_v of (21), >= 1: number of one-stage estimates averaged into R. The paper gives no
+        value; 50 trades reactivity against statistical significance as the paper describes.
+    process_noise_window : int
+        l_eta of (20), >= 1: number of one-stage estimates averaged into q (default 50, as l_v).
+    winner_only : bool
+        EMRAN (16)-(19): update only lambda_0 and the neuron nearest the input, with a
+        block-diagonal P (PAPER-NOTES 13). False is MRAN's update of the full w of (10).
+    max_neurons : int or None
+        Cap on the number of neurons (>= 1); at the cap a novel sample is used for an update.
+    update_rule : {"ekf", "lms"}
+        Parameter update of a non-novel sample: the (A)EKF, or Platt's LMS step (RAN).
+    learning_rate : float
+        LMS step size, > 0 (only with ``update_rule="lms"``).
+    pruning : bool
+        Apply the pruning strategy of (15).
+    measurement_noise_floor : float
+        > 0, lower bound of each one-stage r_hat_i: keeps S = R + H^T P H positive definite.
+    process_noise_floor : float
+        >= 0, lower bound of each one-stage q_hat_i (the paper uses 0).
+    width_floor : float
+        > 0, lower bound of every width beta_z, applied at allocation and after each update.
+    input_scale : tuple of float or None
+        Per-input positive divisors applied to chi before anything else (PAPER-NOTES 14: the
+        input pattern (33) mixes units); None uses raw units. Centres and widths live in the
+        scaled space.
+
+    Examples
+    --------
+    >>> cfg = EMRANConfig.paper()
+    >>> cfg.distance_threshold, cfg.rms_window, cfg.winner_only
+    (0.3, 48, True)
+    >>> cfg.replace(max_neurons=20).max_neurons
+    20
+    >>> EMRANConfig(overlap=-1.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: overlap must be > 0, got -1.0
+    """
+
+    error_threshold: float = 4e-4
+    rms_threshold: float = 3e-4
+    distance_threshold: float = 0.3
+    distance_max: float = 0.3
+    distance_min: float = 0.3
+    distance_decay: float | None = None
+    rms_window: int = 48
+    prune_threshold: float = 3e-3
+    prune_window: int = 100
+    overlap: float = 0.4
+    p0: float = 0.2
+    measurement_noise0: float = 1e-3
+    process_noise0: float = 8e-3
+    adaptive: bool = True
+    measurement_noise_window: int = 50
+    process_noise_window: int = 50
+    winner_only: bool = True
+    max_neurons: int | None = None
+    update_rule: str = "ekf"
+    learning_rate: float = 0.05
+    pruning: bool = True
+    measurement_noise_floor: float = 1e-8
+    process_noise_floor: float = 0.0
+    width_floor: float = 1e-6
+    input_scale: tuple[float, ...] | None = None
+
+    def __post_init__(self):
+        def number(name, low, low_open, high=math.inf):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise ValueError(f"{name} must be a finite number, got {v!r}")
+            if (v <= low if low_open else v < low) or v > high:
+                op = ">" if low_open else ">="
+                upper = f" and <= {high}" if math.isfinite(high) else ""
+                raise ValueError(f"{name} must be {op} {low}{upper}, got {v!r}")
+
+        def integer(name, low):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < low:
+                raise ValueError(f"{name} must be an integer >= {low}, got {v!r}")
+
+        def flag(name):
+            if not isinstance(getattr(self, name), bool):
+                raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
+
+        for name in ("error_threshold", "rms_threshold", "process_noise0", "process_noise_floor"):
+            number(name, 0.0, False)
+        for name in ("distance_threshold", "distance_max", "distance_min", "overlap", "p0",
+                     "measurement_noise0", "learning_rate", "measurement_noise_floor",
+                     "width_floor"):
+            number(name, 0.0, True)
+        number("prune_threshold", 0.0, False, 1.0)
+        if self.distance_decay is not None:
+            number("distance_decay", 0.0, True, 1.0)
+            if self.distance_min > self.distance_max:
+                raise ValueError(
+                    f"distance_min must be <= distance_max, got {self.distance_min!r} > "
+                    f"{self.distance_max!r}")
+        for name in ("rms_window", "prune_window", "measurement_noise_window",
+                     "process_noise_window"):
+            integer(name, 1)
+        if self.max_neurons is not None:
+            integer("max_neurons", 1)
+        for name in ("adaptive", "winner_only", "pruning"):
+            flag(name)
+        if self.update_rule not in _RULES:
+            raise ValueError(f"update_rule must be one of {_RULES}, got {self.update_rule!r}")
+        if self.adaptive and self.update_rule != "ekf":
+            raise ValueError("adaptive must be False when update_rule is 'lms' (no filter)")
+        if self.input_scale is not None:
+            scale = tuple(self.input_scale)
+            if not scale or not all(
+                not isinstance(s, bool) and isinstance(s, int | float) and math.isfinite(s)
+                and s > 0 for s in scale):
+                raise ValueError(
+                    f"input_scale must be None or a non-empty tuple of finite numbers > 0, "
+                    f"got {self.input_scale!r}")
+            object.__setattr__(self, "input_scale", tuple(float(s) for s in scale))
+
+    @classmethod
+    def paper(cls, **changes):
+        """Table I of the paper: AEKF-EMRAN, winner strategy, constant E3 = 0.3."""
+        return cls(**changes)
+
+    @classmethod
+    def mran(cls, **changes):
+        """MRAN: full EKF update of every parameter, decaying E3 from 1.0 to 0.1 (decay 0.999).
+
+        The thresholds other than E3 are Table I's.
+        """
+        base = dict(winner_only=False, adaptive=False, distance_decay=0.999,
+                    distance_max=1.0, distance_min=0.1)
+        return cls(**{**base, **changes})
+
+    @classmethod
+    def ran(cls, **changes):
+        """Platt's RAN (1991): novelty by error (4) and distance (6) only, LMS, no pruning.
+
+        E2 = 0 disables the rms criterion; E1 = 0.02, E3 decays from 0.7 to 0.07
+        (decay 0.999), overlap kappa = 0.87 and the LMS step alpha = 0.02 follow Platt's
+        choices. LMS adapts weights and centres, never widths.
+        """
+        base = dict(error_threshold=0.02, rms_threshold=0.0, distance_decay=0.999,
+                    distance_max=0.7, distance_min=0.07, overlap=0.87, update_rule="lms",
+                    learning_rate=0.02, adaptive=False, winner_only=False, pruning=False)
+        return cls(**{**base, **changes})
+
+    def replace(self, **changes):
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
+
+    def to_json(self):
+        """The configuration as a JSON string (used by ``EMRAN.save``)."""
+        return json.dumps(dataclasses.asdict(self), sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text):
+        """Inverse of :meth:`to_json`; unknown or invalid fields raise ValueError."""
+        data = json.loads(text)
+        if not isinstance(data, dict):
+            raise ValueError("config JSON must be an object")
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = set(data) - names
+        if unknown:
+            raise ValueError(f"config JSON has unknown fields {sorted(unknown)}")
+        if data.get("input_scale") is not None:
+            data["input_scale"] = tuple(data["input_scale"])
+        return cls(**data)

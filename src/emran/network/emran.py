@@ -1,0 +1,471 @@
+"""EMRAN: the online RBF learner of the paper's section II (growth, pruning, (A)EKF update).
+
+The class holds the state in two flat buffers (see ``_state``) and runs one observation
+through either the numba kernels of ``_kernels`` (default) or the pure numpy functions of
+``rbf``, ``growth``, ``pruning`` and ``kalman`` (the reference; ``backend="numpy"``).
+"""
+
+import hashlib
+import json
+from typing import NamedTuple
+
+import numpy as np
+
+from emran.network import _kernels, _state, rbf
+from emran.network import growth as gr
+from emran.network import kalman as kf
+from emran.network import pruning as pr
+from emran.network._state import N_ERRORS, N_NEURONS, N_Q, N_R, N_SEEN
+from emran.network._validation import as_matrix, as_vector, check_finite
+from emran.network.config import EMRANConfig
+
+FORMAT_VERSION = 1
+_BACKENDS = ("numba", "numpy")
+_COUNTERS = (N_NEURONS, N_SEEN, N_ERRORS, N_R, N_Q)
+_INITIAL_CAPACITY = 16
+
+
+class LearnStep(NamedTuple):
+    """What one :meth:`EMRAN.learn_one` call did.
+
+    ``prediction`` and ``error`` (n,) are y_hat(k) = h(chi(k)) before the update and
+    e(k) = y(k) - y_hat(k); ``grew`` says whether a neuron was allocated, ``pruned`` how many
+    were removed, ``n_neurons`` the count L afterwards.
+    """
+
+    prediction: np.ndarray
+    error: np.ndarray
+    grew: bool
+    pruned: int
+    n_neurons: int
+
+
+class EMRAN:
+    """Extended minimal resource allocating network with an (adaptive) EKF.
+
+    Starts with no neurons and lambda_0 = 0 (covariance p0 I); each observation either grows a
+    neuron (4)-(9), (14) or updates the parameters (the winner's with ``winner_only``, all of
+    them otherwise) and then applies the pruning rule (15). See :class:`EMRANConfig`.
+
+    Parameters
+    ----------
+    n_inputs, n_outputs : int
+        m and n of the paper, >= 1.
+    config : EMRANConfig, optional
+        Defaults to ``EMRANConfig.paper()``.
+    seed : int, optional
+        Stored and saved for reproducibility bookkeeping; the algorithm itself makes no random
+        choice, so two learners fed the same data are identical whatever their seeds.
+    backend : {"numba", "numpy"}
+        Compiled hot path (default) or the pure numpy reference; both compute the same maths.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from emran import EMRAN, EMRANConfig
+    >>> net = EMRAN(n_inputs=1, n_outputs=1, config=EMRANConfig.paper(), seed=0)
+    >>> rng = np.random.default_rng(0)
+    >>> for x in rng.uniform(-4, 4, size=(300, 1)):
+    ...     step = net.learn_one(x, np.sin(x))
+    >>> 0 < net.n_neurons <= 40
+    True
+    >>> float(abs(net.predict_one(np.array([1.0]))[0] - np.sin(1.0))) < 0.1
+    True
+    """
+
+    def __init__(self, n_inputs, n_outputs, config=None, seed=None, backend="numba"):
+        for name, v in (("n_inputs", n_inputs), ("n_outputs", n_outputs)):
+            if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
+        config = EMRANConfig.paper() if config is None else config
+        if not isinstance(config, EMRANConfig):
+            raise ValueError(f"config must be an EMRANConfig, got {type(config).__name__}")
+        if config.input_scale is not None and len(config.input_scale) != n_inputs:
+            raise ValueError(
+                f"config.input_scale must have n_inputs={n_inputs} entries, "
+                f"got {len(config.input_scale)}")
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int | np.integer)):
+            raise ValueError(f"seed must be None or an integer, got {seed!r}")
+        if backend not in _BACKENDS:
+            raise ValueError(f"backend must be one of {_BACKENDS}, got {backend!r}")
+        self._m, self._n = int(n_inputs), int(n_outputs)
+        self.config = config
+        self.seed = None if seed is None else int(seed)
+        self.backend = backend
+        self._cfg_f, self._cfg_i = _pack_config(config, self._m, self._n)
+        self._scale = self._cfg_f[_state.CFG_F:].copy()
+        self._out = np.zeros(2 * self._n)
+        capacity = config.max_neurons or _INITIAL_CAPACITY
+        self._fs, self._is = _state.allocate(
+            self._n, self._m, capacity, config.rms_window, config.measurement_noise_window,
+            config.process_noise_window, config.winner_only)
+        self._bind()
+        self._v["r_ring"][:] = config.measurement_noise0  # window seeds, PAPER-NOTES 4
+        self._v["q_ring"][:] = config.process_noise0
+        if config.winner_only:
+            self._v["P0"][:] = config.p0 * np.eye(self._n)
+        else:
+            self._v["Pf"][: self._n, : self._n] = config.p0 * np.eye(self._n)
+
+    # ------------------------------------------------------------------ read-only state
+    @property
+    def n_inputs(self):
+        return self._m
+
+    @property
+    def n_outputs(self):
+        return self._n
+
+    @property
+    def n_neurons(self):
+        """L, the number of hidden neurons."""
+        return int(self._is[N_NEURONS])
+
+    @property
+    def centers(self):
+        """c_z, shape (L, m), in the scaled input space (``config.input_scale``)."""
+        return self._v["centers"][: self.n_neurons].copy()
+
+    @property
+    def widths(self):
+        """beta_z, shape (L,)."""
+        return self._v["widths"][: self.n_neurons].copy()
+
+    @property
+    def weights(self):
+        """lambda_z, shape (L, n)."""
+        return self._v["weights"][: self.n_neurons].copy()
+
+    @property
+    def bias(self):
+        """lambda_0, shape (n,)."""
+        return self._v["bias"].copy()
+
+    @property
+    def process_noise(self):
+        """Current sigma_eta^2: the mean of the process-noise window (20)."""
+        return float(kf.window_mean(self._v["q_ring"]))
+
+    @property
+    def measurement_noise(self):
+        """Current diagonal of R, shape (n,): the means of the measurement-noise windows (21)."""
+        return kf.window_mean(self._v["r_ring"])
+
+    @property
+    def covariance(self):
+        """The posterior P over w of (10), shape (nu, nu); block-diagonal in winner mode."""
+        n, L = self._n, self.n_neurons
+        b = rbf.block_size(self._m, n)
+        if not self.config.winner_only:
+            nu = n + L * b
+            return self._v["Pf"][:nu, :nu].copy()
+        P = np.zeros((n + L * b, n + L * b))
+        P[:n, :n] = self._v["P0"]
+        for z in range(L):
+            P[n + z * b : n + (z + 1) * b, n + z * b : n + (z + 1) * b] = self._v["Pb"][z]
+        return P
+
+    # ------------------------------------------------------------------ data entry points
+    def predict_one(self, x):
+        """y_hat = h(chi) of (1) for one input ``x`` (m,), shape (n,)."""
+        x = as_vector(x, self._m, "x")
+        out = np.empty(self._n)
+        if self.backend == "numba":
+            if not _kernels.predict(x, self._fs, self._is, self._cfg_f, out):
+                raise ValueError("x must contain only finite values (no NaN or inf)")
+            return out
+        check_finite(x, "x")
+        return self._predict_numpy(x / self._scale)
+
+    def learn_one(self, x, y):
+        """Learn one observation (chi(k), y(k)): x (m,), y (n,) -> :class:`LearnStep`."""
+        x = as_vector(x, self._m, "x")
+        y = as_vector(y, self._n, "y")
+        if self._is[N_NEURONS] == self._is[_state.CAPACITY] and self.config.max_neurons is None:
+            check_finite(x, "x")
+            check_finite(y, "y")
+            self._reallocate(2 * int(self._is[_state.CAPACITY]))
+        if self.backend == "numba":
+            code = _kernels.learn(x, y, self._fs, self._is, self._cfg_f, self._cfg_i, self._out)
+            if code < 0:
+                name = "x" if code == -1 else "y"
+                raise ValueError(f"{name} must contain only finite values (no NaN or inf)")
+            grew, pruned = bool(code & 1), code >> 1
+        else:
+            check_finite(x, "x")
+            check_finite(y, "y")
+            grew, pruned = self._learn_numpy(x / self._scale, y)
+        n = self._n
+        return LearnStep(self._out[:n].copy(), self._out[n:].copy(), grew, pruned,
+                         int(self._is[N_NEURONS]))
+
+    def partial_fit(self, X, Y):
+        """Learn the rows of X (N, m) and Y (N, n) in order; returns self."""
+        X = as_matrix(X, self._m, "X")
+        Y = as_matrix(Y, self._n, "Y")
+        if X.shape[0] != Y.shape[0]:
+            raise ValueError(f"X and Y must have the same number of rows, got {X.shape[0]} "
+                             f"and {Y.shape[0]}")
+        for x, y in zip(X, Y, strict=True):
+            self.learn_one(x, y)
+        return self
+
+    def predict(self, X):
+        """Predictions for the rows of X (N, m), shape (N, n)."""
+        X = as_matrix(X, self._m, "X")
+        return np.array([self.predict_one(x) for x in X]).reshape(X.shape[0], self._n)
+
+    # ------------------------------------------------------------------ numpy reference path
+    def _active(self):
+        L = self.n_neurons
+        v = self._v
+        return L, v["bias"], v["weights"][:L], v["centers"][:L], v["widths"][:L]
+
+    def _predict_numpy(self, xs):
+        _, bias, W, C, S = self._active()
+        return rbf.predict(xs, bias, W, C, S)
+
+    def _learn_numpy(self, xs, y):
+        cfg, v, ist = self.config, self._v, self._is
+        L, bias, W, C, S = self._active()
+        y_hat = rbf.predict(xs, bias, W, C, S)  # (1)
+        e = y - y_hat
+        ist[N_ERRORS] = kf.push(v["err_ring"], ist[N_ERRORS], e @ e)
+        e_rms = gr.rms_error(v["err_ring"], int(ist[N_ERRORS]))  # (5)
+        r, d = gr.nearest_center(xs, C)  # (6), also the winner
+        E3 = gr.distance_threshold_at(int(ist[N_SEEN]), cfg.distance_threshold, cfg.distance_max,
+                                      cfg.distance_min, cfg.distance_decay)
+        ist[N_SEEN] += 1
+        room = L < ist[_state.CAPACITY]
+        grew = room and gr.is_novel(np.sqrt(e @ e), e_rms, d, cfg.error_threshold,
+                                    cfg.rms_threshold, E3)
+        if grew:
+            self._grow_numpy(xs, e, d, E3)
+        elif cfg.update_rule == "ekf":
+            self._ekf_numpy(xs, e, r)
+        else:
+            self._lms_numpy(xs, e, r)
+        pruned = self._prune_numpy(xs) if cfg.pruning else 0
+        self._out[: self._n] = y_hat
+        self._out[self._n :] = e
+        return grew, pruned
+
+    def _grow_numpy(self, xs, e, d, E3):
+        cfg, v, n = self.config, self._v, self._n
+        L = self.n_neurons
+        b = rbf.block_size(self._m, n)
+        lam, c, beta = gr.allocate(xs, e, d, cfg.overlap, E3, cfg.width_floor)  # (7)-(9)
+        v["weights"][L], v["centers"][L], v["widths"][L] = lam, c, beta
+        v["counts"][L] = 0
+        if cfg.winner_only:
+            v["Pb"][L] = gr.enlarge_covariance(np.zeros((0, 0)), b, cfg.p0)  # (14), own block
+        else:
+            nu = n + L * b
+            v["Pf"][: nu + b, : nu + b] = gr.enlarge_covariance(v["Pf"][:nu, :nu], b, cfg.p0)
+        self._is[N_NEURONS] = L + 1
+
+    def _subproblem(self, xs, r):
+        """(w, P+, H) of the parameters this step updates: (17) in winner mode, (10) else."""
+        v, n = self._v, self._n
+        L, bias, W, C, S = self._active()
+        if not self.config.winner_only:
+            nu = n + L * rbf.block_size(self._m, n)
+            return (rbf.pack_parameters(bias, W, C, S), v["Pf"][:nu, :nu].copy(),
+                    rbf.parameter_gradient(xs, W, C, S))  # (10), (12)
+        if r < 0:
+            return bias.copy(), v["P0"].copy(), np.eye(n)
+        w = rbf.pack_parameters(bias, W[r : r + 1], C[r : r + 1], S[r : r + 1])  # (17)
+        H = rbf.parameter_gradient(xs, W[r : r + 1], C[r : r + 1], S[r : r + 1])
+        nb = rbf.block_size(self._m, n)
+        P = np.zeros((n + nb, n + nb))
+        P[:n, :n], P[n:, n:] = v["P0"], v["Pb"][r]  # P* = blockdiag(P_lambda0, P_r), PAPER-NOTES 13
+        return w, P, H
+
+    def _store(self, w, r):
+        """Write an updated (sub)vector back, keeping widths above the floor."""
+        v, n, m = self._v, self._n, self._m
+        bias, W, C, S = rbf.unpack_parameters(w, m, n)
+        S = np.maximum(S, self.config.width_floor)
+        v["bias"][:] = bias
+        if self.config.winner_only:
+            if r >= 0:
+                v["weights"][r], v["centers"][r], v["widths"][r] = W[0], C[0], S[0]
+        else:
+            L = self.n_neurons
+            v["weights"][:L], v["centers"][:L], v["widths"][:L] = W, C, S
+
+    def _ekf_numpy(self, xs, e, r):
+        cfg, v, ist, n = self.config, self._v, self._is, self._n
+        w, P_post, H = self._subproblem(xs, r)
+        q = float(kf.window_mean(v["q_ring"]))  # this step's q: last step's window mean
+        P_prior = kf.prior_covariance(P_post, q)
+        if cfg.adaptive:  # PAPER-NOTES 5, steps 1 and 2
+            r_hat = kf.measurement_noise_one_stage(e, H, P_prior, cfg.measurement_noise_floor)
+            ist[N_R] = kf.push(v["r_ring"], ist[N_R], r_hat)  # (21)
+            R = kf.window_mean(v["r_ring"])
+            q_hat = kf.process_noise_one_stage(e, H, P_post, R, cfg.process_noise_floor)
+            ist[N_Q] = kf.push(v["q_ring"], ist[N_Q], q_hat)  # (20), q of the next step
+        else:
+            R = kf.window_mean(v["r_ring"])
+        w, P_post = kf.ekf_update(w, P_prior, H, e, R)  # (11)-(13) or (16)-(19)
+        self._store(w, r)
+        if not cfg.winner_only:
+            v["Pf"][: w.shape[0], : w.shape[0]] = P_post
+        else:
+            v["P0"][:] = P_post[:n, :n]  # cross terms dropped, PAPER-NOTES 13
+            if r >= 0:
+                v["Pb"][r] = P_post[n:, n:]
+
+    def _lms_numpy(self, xs, e, r):
+        w, _, H = self._subproblem(xs, r)
+        b = rbf.block_size(self._m, self._n)
+        H[self._n + b - 1 :: b] = 0.0  # Platt's RAN keeps the widths fixed
+        self._store(w + self.config.learning_rate * (H @ e), r)  # LMS: w += alpha H e
+
+    def _prune_numpy(self, xs):
+        cfg, v, n = self.config, self._v, self._n
+        L, _, W, C, S = self._active()
+        if L == 0:
+            return 0
+        normalized = pr.normalized_outputs(rbf.unit_outputs(xs, W, C, S))  # (15)
+        v["counts"][:L] = pr.update_low_counts(v["counts"][:L], normalized, cfg.prune_threshold)
+        gone = pr.neurons_to_prune(v["counts"][:L], cfg.prune_window)
+        if gone.size == 0:
+            return 0
+        keep = np.setdiff1d(np.arange(L), gone)
+        k = keep.size
+        for name in ("weights", "centers", "widths", "counts"):
+            v[name][:k] = v[name][keep]
+        if cfg.winner_only:
+            v["Pb"][:k] = v["Pb"][keep]
+        else:
+            b = rbf.block_size(self._m, n)
+            nu = n + L * b
+            P = pr.remove_parameters(v["Pf"][:nu, :nu], pr.parameter_indices(gone, self._m, n))
+            v["Pf"][: P.shape[0], : P.shape[0]] = P
+        self._is[N_NEURONS] = k
+        return int(gone.size)
+
+    # ------------------------------------------------------------------ storage
+    def _bind(self):
+        self._v = _state.views(self._fs, self._is, self._n, self._m)
+
+    def _reallocate(self, capacity):
+        cfg, n, m = self.config, self._n, self._m
+        old, L = self._v, self.n_neurons
+        fs, ist = _state.allocate(n, m, capacity, cfg.rms_window, cfg.measurement_noise_window,
+                                  cfg.process_noise_window, cfg.winner_only)
+        ist[list(_COUNTERS)] = self._is[list(_COUNTERS)]
+        self._fs, self._is = fs, ist
+        self._bind()
+        new = self._v
+        for name in ("bias", "err_ring", "r_ring", "q_ring", "P0"):
+            new[name][...] = old[name]
+        for name in ("weights", "centers", "widths", "counts", "Pb"):
+            new[name][:L] = old[name][:L]
+        if not cfg.winner_only:
+            nu = n + L * rbf.block_size(m, n)
+            new["Pf"][:nu, :nu] = old["Pf"][:nu, :nu]
+
+    def _arrays(self):
+        """Every piece of state, trimmed to the active neurons (the saved format)."""
+        L, v, n = self.n_neurons, self._v, self._n
+        nu = n + L * rbf.block_size(self._m, n)
+        return {
+            "counters": self._is[list(_COUNTERS)].copy(),
+            "bias": v["bias"].copy(), "weights": v["weights"][:L].copy(),
+            "centers": v["centers"][:L].copy(), "widths": v["widths"][:L].copy(),
+            "P_lambda0": v["P0"].copy(), "P_blocks": v["Pb"][:L].copy(),
+            "P_full": v["Pf"][:nu, :nu].copy() if not self.config.winner_only
+            else np.zeros((0, 0)),
+            "error_window": v["err_ring"].copy(), "measurement_noise_window": v["r_ring"].copy(),
+            "process_noise_window": v["q_ring"].copy(), "low_counts": v["counts"][:L].copy(),
+        }
+
+    def save(self, path):
+        """Write the learner to ``path`` as an ``.npz`` archive (no pickle).
+
+        Contents: ``format_version``, ``meta`` (JSON: config, n_inputs, n_outputs, seed),
+        every state array of :meth:`_arrays` and ``checksum``, a SHA-256 over all of them;
+        :meth:`load` refuses a file whose version or checksum does not match.
+        """
+        meta = json.dumps({"config": json.loads(self.config.to_json()), "n_inputs": self._m,
+                           "n_outputs": self._n, "seed": self.seed})
+        arrays = {"format_version": np.array(FORMAT_VERSION), "meta": np.array(meta),
+                  **self._arrays()}
+        arrays["checksum"] = np.array(_checksum(arrays))
+        with open(path, "wb") as fh:
+            np.savez(fh, **arrays)
+
+    @classmethod
+    def load(cls, path, backend="numba"):
+        """Read a learner written by :meth:`save`; feeding it data continues bit-identically."""
+        try:
+            with np.load(path, allow_pickle=False) as f:
+                arrays = {k: f[k] for k in f.files}
+        except (OSError, ValueError, EOFError) as err:
+            raise ValueError(f"{path!s} is not a readable emran learner file: {err}") from err
+        except Exception as err:  # zipfile.BadZipFile and friends from a corrupt archive
+            raise ValueError(f"{path!s} is not a readable emran learner file: {err}") from err
+        if "format_version" not in arrays or "checksum" not in arrays:
+            raise ValueError(f"{path!s} is not an emran learner file (no format_version)")
+        version = int(arrays["format_version"])
+        if version != FORMAT_VERSION:
+            raise ValueError(f"{path!s} has format_version {version}; this emran reads "
+                             f"version {FORMAT_VERSION}")
+        stored = str(arrays.pop("checksum"))
+        if _checksum(arrays) != stored:
+            raise ValueError(f"{path!s} is corrupt or was altered (checksum mismatch)")
+        meta = json.loads(str(arrays["meta"]))
+        config = EMRANConfig.from_json(json.dumps(meta["config"]))
+        net = cls(meta["n_inputs"], meta["n_outputs"], config, meta["seed"], backend)
+        counters = arrays["counters"]
+        L = int(counters[0])
+        if net.config.max_neurons is None and L > _INITIAL_CAPACITY:
+            net._reallocate(1 << int(np.ceil(np.log2(L))))
+        net._is[list(_COUNTERS)] = counters
+        v, n = net._v, net._n
+        v["bias"][:] = arrays["bias"]
+        for key, name in (("weights", "weights"), ("centers", "centers"), ("widths", "widths"),
+                          ("low_counts", "counts"), ("P_blocks", "Pb")):
+            v[name][:L] = arrays[key]
+        v["P0"][...] = arrays["P_lambda0"]
+        if not config.winner_only:
+            nu = n + L * rbf.block_size(net._m, n)
+            v["Pf"][:nu, :nu] = arrays["P_full"]
+        v["err_ring"][:] = arrays["error_window"]
+        v["r_ring"][:] = arrays["measurement_noise_window"]
+        v["q_ring"][:] = arrays["process_noise_window"]
+        return net
+
+
+def _checksum(arrays):
+    h = hashlib.sha256()
+    for key in sorted(arrays):
+        a = np.ascontiguousarray(arrays[key])
+        h.update(key.encode())
+        h.update(str(a.dtype).encode() + str(a.shape).encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
+
+
+def _pack_config(cfg, m, n):
+    """The configuration as the float and int vectors the kernels read (see ``_state``)."""
+    f = np.zeros(_state.CFG_F + m)
+    f[_state.E1], f[_state.E2], f[_state.E3] = (cfg.error_threshold, cfg.rms_threshold,
+                                               cfg.distance_threshold)
+    f[_state.D_MAX], f[_state.D_MIN] = cfg.distance_max, cfg.distance_min
+    f[_state.D_DECAY] = 1.0 if cfg.distance_decay is None else cfg.distance_decay
+    f[_state.DELTA], f[_state.GAMMA], f[_state.P0] = cfg.prune_threshold, cfg.overlap, cfg.p0
+    f[_state.R0], f[_state.Q0] = cfg.measurement_noise0, cfg.process_noise0
+    f[_state.R_FLOOR], f[_state.Q_FLOOR] = cfg.measurement_noise_floor, cfg.process_noise_floor
+    f[_state.W_FLOOR], f[_state.LR] = cfg.width_floor, cfg.learning_rate
+    f[_state.CFG_F :] = 1.0 if cfg.input_scale is None else cfg.input_scale
+    i = np.zeros(_state.CFG_I, dtype=np.int64)
+    i[_state.C_N], i[_state.C_M], i[_state.C_RMS], i[_state.C_XI] = n, m, cfg.rms_window, \
+        cfg.prune_window
+    i[_state.C_LV], i[_state.C_LETA] = cfg.measurement_noise_window, cfg.process_noise_window
+    i[_state.C_WINNER], i[_state.C_ADAPTIVE] = cfg.winner_only, cfg.adaptive
+    i[_state.C_LMS], i[_state.C_PRUNING] = cfg.update_rule == "lms", cfg.pruning
+    i[_state.C_SCHEDULE] = cfg.distance_decay is not None
+    return f, i

@@ -1,0 +1,90 @@
+"""EKF update of a parameter (sub)vector (11)-(13), (16)-(19); AEKF noise estimates (20)-(21).
+
+The filter is written in predict/update form (PAPER-NOTES 5): the stored covariance is the
+posterior P+, each update step first forms the prior P- = P+ + q I with this step's process
+noise q, which for a constant q is the same filter as (11)-(13). Shapes: ``w`` (nu,),
+``P`` (nu, nu), ``H`` (nu, n), ``e`` (n,), ``r`` (n,) the diagonal of R.
+
+The posterior is computed as P+ = P- - V^T V with V = L^-1 (P- H)^T and S = L L^T, the
+standard form (I - K H^T) P- expressed through one Cholesky factor, then symmetrised. We
+chose this over the Joseph form because it costs O(nu^2 n) instead of O(nu^3) (the full
+MRAN update has nu in the hundreds), the Cholesky factor of S is needed anyway for the gain,
+and V^T V is the only floating-point asymmetry source, which the symmetrisation removes;
+the measurement-noise floor keeps S positive definite and the tests check that P stays
+positive definite over long runs.
+"""
+
+import numpy as np
+from scipy.linalg import cho_factor, solve_triangular
+
+
+def prior_covariance(P_post, process_noise):
+    """P- = P+ + q I (the sigma_eta^2 I term of (13), (19), PAPER-NOTES 5).
+
+    >>> prior_covariance(np.eye(2), 0.5)
+    array([[1.5, 0. ],
+           [0. , 1.5]])
+    """
+    return P_post + process_noise * np.eye(P_post.shape[0])
+
+
+def ekf_update(w, P_prior, H, e, r):
+    """One EKF measurement update; returns ``(w+, P+)``.
+
+    >>> w, P = ekf_update(np.zeros(1), np.eye(1), np.eye(1), np.array([1.0]), np.array([1.0]))
+    >>> w, P
+    (array([0.5]), array([[0.5]]))
+    """
+    U = P_prior @ H  # P- H, (nu, n)
+    S = np.diag(r) + H.T @ U  # (12) S = R + H^T P- H
+    L, _ = cho_factor(S, lower=True)
+    V = solve_triangular(L, U.T, lower=True, check_finite=False)  # L^-1 (P- H)^T
+    a = solve_triangular(L, e, lower=True, check_finite=False)  # L^-1 e
+    w_post = w + V.T @ a  # (11) w += K e with K = P- H S^-1 = V^T L^-1
+    P_post = P_prior - V.T @ V  # (13) P+ = (I - K H^T) P- = P- - P- H S^-1 H^T P-
+    return w_post, 0.5 * (P_post + P_post.T)
+
+
+def measurement_noise_one_stage(e, H, P_prior, floor):
+    """One-stage estimates r_hat_i = max(e_i^2 - H_i^T P- H_i, floor) of (21), shape (n,).
+
+    PAPER-NOTES 5.1: the prior P- already holds this step's process noise, so it is not
+    added a second time as the paper's formula would.
+
+    >>> measurement_noise_one_stage(np.array([2.0]), np.eye(1), np.eye(1), 1e-8)
+    array([3.])
+    """
+    hph = np.einsum("ji,jk,ki->i", H, P_prior, H)  # H_i^T P- H_i
+    return np.maximum(e**2 - hph, floor)  # (21)
+
+
+def process_noise_one_stage(e, H, P_post, r, floor):
+    """One-stage estimate of (20): mean_i max((e_i^2 - H_i^T P+ H_i - r_i) / H_i^T H_i, floor).
+
+    ``P_post`` is the posterior of the previous step (before this step's prior) and ``r`` the
+    smoothed measurement noise just updated (PAPER-NOTES 5.2).
+
+    >>> process_noise_one_stage(np.array([3.0]), np.eye(1), np.eye(1), np.array([1.0]), 0.0)
+    7.0
+    """
+    hph = np.einsum("ji,jk,ki->i", H, P_post, H)  # H_i^T P+ H_i
+    hh = np.sum(H * H, axis=0)  # H_i^T H_i
+    return float(np.mean(np.maximum((e**2 - hph - r) / hh, floor)))  # (20)
+
+
+def push(ring, count, value):
+    """Store ``value`` at slot ``count mod l`` of a ring buffer (axis 0); returns count + 1."""
+    ring[count % ring.shape[0]] = value
+    return count + 1
+
+
+def window_mean(ring):
+    """Exact mean of the last l one-stage estimates held in a full ring buffer (PAPER-NOTES 4).
+
+    The buffer is seeded with the initial value (sigma_v^2(0) or sigma_eta^2(0)), so it always
+    holds l values.
+
+    >>> window_mean(np.array([[1.0, 2.0], [3.0, 4.0]]))
+    array([2., 3.])
+    """
+    return np.sum(ring, axis=0) / ring.shape[0]

@@ -1,0 +1,93 @@
+"""Gaussian RBF network: forward pass (1)-(3) and the gradient H of (12).
+
+Parameters are laid out as the vector w of (10)::
+
+    w = [lambda_0, lambda_1, c_1, beta_1, ..., lambda_L, c_L, beta_L]
+
+so each neuron owns a block of ``n + m + 1`` entries (n outputs, m inputs).
+Shapes: ``x`` (m,), ``centers`` (L, m), ``widths`` (L,), ``weights`` (L, n), ``bias`` (n,).
+"""
+
+import numpy as np
+
+
+def block_size(n_inputs, n_outputs):
+    """Number of parameters of one neuron, ``n + m + 1`` (lambda_z, c_z, beta_z)."""
+    return n_outputs + n_inputs + 1
+
+
+def hidden_outputs(x, centers, widths):
+    """Gaussian activations phi_z of (3), shape (L,).
+
+    >>> hidden_outputs(np.array([0.0]), np.array([[0.0], [1.0]]), np.array([1.0, 1.0]))
+    array([1.        , 0.36787944])
+    """
+    d2 = np.sum((x - centers) ** 2, axis=1)  # d_z^2 = ||chi - c_z||^2
+    return np.exp(-d2 / widths**2)  # (3) phi_z = exp(-d_z^2 / beta_z^2)
+
+
+def predict(x, bias, weights, centers, widths):
+    """Network output y_hat = h(chi) of (1), shape (n,).
+
+    >>> predict(np.array([0.0]), np.array([1.0]), np.array([[2.0]]), np.array([[0.0]]),
+    ...         np.array([1.0]))
+    array([3.])
+    """
+    return bias + hidden_outputs(x, centers, widths) @ weights  # (1)
+
+
+def unit_outputs(x, weights, centers, widths):
+    """Hidden unit outputs o_z = lambda_z phi_z of (2), shape (L, n)."""
+    return weights * hidden_outputs(x, centers, widths)[:, None]  # (2)
+
+
+def neuron_gradient(x, weight, center, width):
+    """Block of H for one neuron's parameters [lambda_z, c_z, beta_z], shape (n + m + 1, n).
+
+    Row j, column i is d y_i / d w_j (PAPER-NOTES 8; H is the transpose of the Jacobian).
+
+    >>> neuron_gradient(np.array([1.0]), np.array([2.0]), np.array([0.0]), 1.0).round(4)
+    array([[0.3679],
+           [1.4715],
+           [1.4715]])
+    """
+    n, m = weight.shape[0], x.shape[0]
+    diff = x - center
+    d2 = diff @ diff
+    phi = np.exp(-d2 / width**2)  # (3)
+    G = np.zeros((n + m + 1, n))
+    G[:n] = phi * np.eye(n)  # dy/dlambda_z = phi_z I
+    G[n : n + m] = np.outer(2.0 * phi / width**2 * diff, weight)  # dy/dc_z
+    G[n + m] = weight * (2.0 * phi * d2 / width**3)  # dy/dbeta_z
+    return G
+
+
+def parameter_gradient(x, weights, centers, widths):
+    """Gradient H of (12) for the full vector w of (10), shape (n + L (n + m + 1), n).
+
+    >>> parameter_gradient(np.zeros(1), np.zeros((0, 2)), np.zeros((0, 1)), np.zeros(0))
+    array([[1., 0.],
+           [0., 1.]])
+    """
+    n = weights.shape[1]
+    blocks = [np.eye(n)]  # dy/dlambda_0 = I
+    blocks += [neuron_gradient(x, weights[z], centers[z], widths[z]) for z in range(len(widths))]
+    return np.vstack(blocks)
+
+
+def pack_parameters(bias, weights, centers, widths):
+    """The vector w of (10) from the network's arrays, shape (n + L (n + m + 1),)."""
+    blocks = np.hstack([weights, centers, widths[:, None]])
+    return np.concatenate([bias, blocks.ravel()])
+
+
+def unpack_parameters(w, n_inputs, n_outputs):
+    """Inverse of :func:`pack_parameters`: ``(bias, weights, centers, widths)``.
+
+    >>> b, W, C, s = unpack_parameters(np.arange(5.0), 2, 1)
+    >>> b, W, C, s
+    (array([0.]), array([[1.]]), array([[2., 3.]]), array([4.]))
+    """
+    n, m = n_outputs, n_inputs
+    blocks = w[n:].reshape(-1, block_size(m, n))
+    return w[:n].copy(), blocks[:, :n].copy(), blocks[:, n : n + m].copy(), blocks[:, n + m].copy()
