@@ -1,0 +1,92 @@
+"""Metrics on hand-derived cases; the whiteness test (38)-(39) on white and coloured noise."""
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from emran import metrics
+
+DEG = np.pi / 180.0
+
+
+def test_error_integrals_by_hand():
+    e = np.array([[1.0, -2.0], [-3.0, 0.0], [2.0, 2.0]]) * DEG
+    np.testing.assert_allclose(metrics.iae(e, 0.01), [0.06, 0.04])  # (1+3+2) deg * 0.01 s
+    np.testing.assert_allclose(metrics.ise(e, 0.01), [0.14, 0.08])  # (1+9+4) deg^2 * 0.01 s
+    np.testing.assert_allclose(metrics.rms_error(e), [np.sqrt(14 / 3), np.sqrt(8 / 3)])
+    np.testing.assert_allclose(metrics.max_error(e), [3.0, 2.0])
+    np.testing.assert_allclose(metrics.iae(e, 0.01, degrees=False), [0.06 * DEG, 0.04 * DEG])
+    assert metrics.iae(e[:, 0], 0.5) == pytest.approx(3.0)
+
+
+def test_iae_of_a_sine_approaches_the_integral():
+    t = np.arange(0, 2 * np.pi, 1e-4)
+    # integral of |sin| over a period is 4 (rad*s), i.e. 4 * 180 / pi deg*s
+    assert metrics.iae(np.sin(t), 1e-4) == pytest.approx(4 / DEG, rel=1e-6)
+
+
+def test_total_variation_and_residual_mse():
+    u = np.array([[0.0, 1.0], [1.0, 1.0], [-1.0, 1.0], [0.0, 0.5]])
+    np.testing.assert_allclose(metrics.control_total_variation(u), [4.0, 0.5])
+    np.testing.assert_allclose(metrics.residual_mse([[1.0, 2.0], [3.0, 0.0]]), [5.0, 2.0])
+
+
+def test_autocovariance_by_hand():
+    R = metrics.sample_autocovariance(np.array([1.0, 2.0, -1.0, 0.5]), lags=2)
+    # K = 4: R(0) = (1+4+1+0.25)/4, R(1) = (2-2-0.5)/4, R(2) = (-1+1)/4
+    np.testing.assert_allclose(R[:, 0], [6.25 / 4, -0.5 / 4, 0.0])
+
+
+def test_whiteness_statistic_by_hand():
+    e = np.array([1.0, 2.0, -1.0, 0.5])
+    result = metrics.whiteness_test(e, lags=2, level=0.05)
+    R0, R1 = 6.25 / 4, -0.5 / 4
+    assert result.statistic == pytest.approx(4 * R1**2 / R0**2)  # (39)
+    assert result.threshold == pytest.approx(stats.chi2.ppf(0.95, 2))
+    assert result.passed is True and result.lags == 2 and result.level == 0.05
+
+
+def test_white_noise_is_rejected_at_the_nominal_rate():
+    rng = np.random.default_rng(12345)
+    columns, level = 1000, 0.05
+    result = metrics.whiteness_test(rng.standard_normal((3000, columns)), level=level)
+    rejected = int(np.sum(~result.passed))
+    low, high = stats.binom.ppf([0.0005, 0.9995], columns, level)  # 99.9 % band around 50
+    assert low <= rejected <= high
+    strict = metrics.whiteness_test(rng.standard_normal((3000, 200)))  # paper's level 0.005
+    assert np.mean(strict.passed) >= 0.97
+
+
+def test_ar1_residuals_fail():
+    rng = np.random.default_rng(7)
+    w = rng.standard_normal((3000, 3))
+    e = np.zeros_like(w)
+    for k in range(1, len(w)):
+        e[k] = 0.9 * e[k - 1] + w[k]
+    result = metrics.whiteness_test(e)
+    assert not result.passed.any()
+    assert np.all(result.statistic > 10 * result.threshold)
+
+
+def test_fraction_inside():
+    flags = np.array([False] * 10 + [True] * 30 + [False] * 10)
+    assert metrics.fraction_inside(flags) == 0.6
+    assert metrics.fraction_inside(flags, start=10) == 0.75
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda: metrics.iae([0.1, np.nan], 0.01), "error"),
+    (lambda: metrics.iae(np.zeros((2, 2, 2)), 0.01), "error"),
+    (lambda: metrics.iae([0.1], 0.0), "dt"),
+    (lambda: metrics.rms_error([]), "error"),
+    (lambda: metrics.control_total_variation([[np.inf]]), "u"),
+    (lambda: metrics.whiteness_test(np.ones(10), lags=10), "residuals"),
+    (lambda: metrics.whiteness_test(np.ones(10), lags=0), "lags"),
+    (lambda: metrics.whiteness_test(np.ones(10), lags=2, level=1.0), "level"),
+    (lambda: metrics.whiteness_test(np.zeros(10), lags=2), "residuals"),
+    (lambda: metrics.fraction_inside([1, 0]), "inside"),
+    (lambda: metrics.fraction_inside([True, False], start=2), "start"),
+])
+def test_bad_input_raises_naming_the_argument(call, name):
+    with pytest.raises(ValueError, match=name):
+        call()
