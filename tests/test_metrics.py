@@ -31,6 +31,15 @@ def test_total_variation_and_residual_mse():
     np.testing.assert_allclose(metrics.residual_mse([[1.0, 2.0], [3.0, 0.0]]), [5.0, 2.0])
 
 
+def test_estimation_residuals_align_the_one_step_late_measurement():
+    n_hat = np.array([[1.0, 2.0], [3.0, 4.0], [5.0, 6.0]])
+    n_measured = np.array([[0.0, 0.0], [1.5, 2.5], [2.0, 5.0]])  # row k holds n(k-1)
+    np.testing.assert_array_equal(metrics.estimation_residuals(n_measured, n_hat),
+                                  [[0.5, 0.5], [-1.0, 1.0]])
+    with pytest.raises(ValueError, match="shape"):
+        metrics.estimation_residuals(n_measured, n_hat[:, :1])
+
+
 def test_autocovariance_by_hand():
     R = metrics.sample_autocovariance(np.array([1.0, 2.0, -1.0, 0.5]), lags=2)
     # K = 4: R(0) = (1+4+1+0.25)/4, R(1) = (2-2-0.5)/4, R(2) = (-1+1)/4

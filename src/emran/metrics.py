@@ -153,6 +153,33 @@ def residual_mse(residuals):
     return _per_column(np.mean(residuals**2, axis=0))
 
 
+def estimation_residuals(n_measured, n_hat) -> np.ndarray:
+    """Residuals e(k) = n(k) - n_hat(k) from the per-step logs of the controller, (N - 1, n).
+
+    At step k the controller reports the estimate n_hat(k) but the measurement n(k-1) (n(k) is
+    known only at k+1, PAPER-NOTES 6), so the logs are shifted by one sample:
+    e(k) = n_measured[k+1] - n_hat[k]. This is the a-priori error of the estimator (its
+    prediction before it learned the pair), as in section IV-B.
+
+    Parameters
+    ----------
+    n_measured, n_hat : (N, n)
+        ``SMCStep.n`` and ``SMCStep.n_hat`` stacked over the N steps.
+
+    Examples
+    --------
+    >>> estimation_residuals([[0.0], [1.0], [2.0]], [[0.5], [1.5], [9.0]])
+    array([[0.5],
+           [0.5]])
+    """
+    n_measured = _samples("n_measured", n_measured, min_samples=2)
+    n_hat = _samples("n_hat", n_hat, min_samples=2)
+    if n_measured.shape != n_hat.shape:
+        raise ValueError(f"n_measured and n_hat must have the same shape, got {n_measured.shape} "
+                         f"and {n_hat.shape}")
+    return n_measured[1:] - n_hat[:-1]
+
+
 def sample_autocovariance(residuals, lags: int) -> np.ndarray:
     """R_hat(tau) of (38) for tau = 0..S, shape (S + 1, m) (one column per residual).
 
