@@ -7,7 +7,8 @@ parameters per neuron.
 
 float buffer, in order: bias (n), weights (C, n), centers (C, m), widths (C),
 P_lambda0 (n, n) and per-neuron blocks (C, b, b) in winner mode, or the full P
-(n + C b, n + C b) in full mode; the ring buffers of (5) (M), of R (l_v, n), of q (l_eta).
+(n + C b, n + C b) in full mode; the ring buffers of (5) (M), of R (l_v, n), of q (l_eta);
+then a scratch area for the compiled step (no allocation per step; not part of the state).
 
 int buffer: the header below, then the consecutive-low counters of pruning (C).
 """
@@ -17,8 +18,8 @@ import numpy as np
 # header of the int buffer
 N_NEURONS, N_SEEN, N_ERRORS, N_R, N_Q, CAPACITY = 0, 1, 2, 3, 4, 5
 OFF_BIAS, OFF_WEIGHTS, OFF_CENTERS, OFF_WIDTHS, OFF_P0, OFF_PB, OFF_PF = 6, 7, 8, 9, 10, 11, 12
-OFF_ERR, OFF_R, OFF_Q, OFF_COUNTS = 13, 14, 15, 16
-HEADER = 17
+OFF_ERR, OFF_R, OFF_Q, OFF_WORK, OFF_COUNTS = 13, 14, 15, 16, 17
+HEADER = 18
 
 # float configuration vector
 (E1, E2, E3, D_MAX, D_MIN, D_DECAY, DELTA, GAMMA, P0, R0, Q0, R_FLOOR, Q_FLOOR, W_FLOOR,
@@ -31,6 +32,12 @@ CFG_F = 15  # followed by the m input scales
 CFG_I = 11
 
 
+def work_size(n, m, capacity, winner_only):
+    """Scratch floats of one step: xs, phi, d2, w, H, P- H, R, S, its factor, V, a, peak, P*."""
+    nu = n + (n + m + 1) * (1 if winner_only else capacity)
+    return m + 2 * capacity + nu + 3 * nu * n + 5 * n + 2 * n * n + (nu * nu if winner_only else 0)
+
+
 def allocate(n, m, capacity, rms_window, lv, leta, winner_only):
     """Zeroed state buffers for ``capacity`` neurons with their offsets filled in."""
     b = n + m + 1
@@ -39,7 +46,7 @@ def allocate(n, m, capacity, rms_window, lv, leta, winner_only):
              n * n if winner_only else 0,
              capacity * b * b if winner_only else 0,
              0 if winner_only else nu * nu,
-             rms_window, lv * n, leta]
+             rms_window, lv * n, leta, work_size(n, m, capacity, winner_only)]
     offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
     fstate = np.zeros(int(offsets[-1]))
     istate = np.zeros(HEADER + capacity, dtype=np.int64)
@@ -62,7 +69,7 @@ def views(fstate, istate, n, m):
     pf = int(istate[OFF_ERR] - istate[OFF_PF])
     rms = int(istate[OFF_R] - istate[OFF_ERR])
     lv = int(istate[OFF_Q] - istate[OFF_R]) // n
-    leta = fstate.shape[0] - int(istate[OFF_Q])
+    leta = int(istate[OFF_WORK] - istate[OFF_Q])
     return {
         "bias": seg(OFF_BIAS, (n,)),
         "weights": seg(OFF_WEIGHTS, (C, n)),
