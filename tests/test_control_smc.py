@@ -13,6 +13,7 @@ from emran.control import (
     TimeDelayEstimator,
     ZeroEstimator,
 )
+from emran.control.smc import equivalent_control
 
 T = 0.01
 LAMBDA = np.diag([0.92, 0.91])
@@ -125,6 +126,47 @@ def test_oracle_inside_sector_gives_sigma_zero_and_printed_form_does_not():
         assert np.linalg.norm(sigma_printed) > 1e-5
         state["q"], state["qd"] = q_next, qd_next
         s_prev = s_k
+
+
+class InputOracle:
+    """With Delta g != 0, n depends on u: n_hat = (I + Delta g g^-1)^-1 T (Delta f + Delta g u_eq)
+    (PAPER-NOTES 1) makes n_hat(k) = n(k) exactly. u_eq is recomputed here from the plant state."""
+
+    def __init__(self, model, dG, plant_state):
+        self.model, self.dG, self.plant_state = model, dG, plant_state
+
+    def predict_one(self, x):
+        st_ = self.plant_state
+        q, qd, ref = st_["q"], st_["qd"], st_["ref"]
+        s = s_of(q, qd, ref[0], ref[1])
+        g = self.model.g(q)
+        u_eq = equivalent_control(q, qd, ref[1], ref[2], s, self.model.f(q, qd), g, LAMBDA,
+                                  ALPHA, T)
+        lhs = np.eye(2) + self.dG @ np.linalg.inv(g)
+        return np.linalg.solve(lhs, T * (delta_f(q, qd) + self.dG @ u_eq))
+
+    def learn_one(self, x, y):
+        pass
+
+
+def test_oracle_with_input_uncertainty_gives_sigma_zero():
+    model = TwoLinkModel()
+    dG = np.array([[0.8, -0.3], [0.2, 0.5]])
+    state = {"q": sine_reference(0)[0].copy(), "qd": np.zeros(2)}
+    smc = SlidingModeController(model, T, voltage_limit=1e6, rho_s=1e6, g_norm=15.0,
+                                estimator=InputOracle(model, dG, state))
+    for k in range(200):
+        q, qd = state["q"], state["qd"]
+        state["ref"] = ref = sine_reference(k)
+        u = smc.step(q, qd, ref, zeros_ref())
+        n_k = T * (delta_f(q, qd) + dG @ u)  # (26)
+        np.testing.assert_allclose(smc.last.n_hat, n_k, rtol=1e-9, atol=1e-15)
+        q_next, qd_next = euler_step(model, q, qd, u, n_k)
+        ref_next = sine_reference(k + 1)
+        sigma_next = s_of(q_next, qd_next, ref_next[0], ref_next[1]) - ALPHA * s_of(
+            q, qd, ref[0], ref[1])
+        np.testing.assert_allclose(sigma_next, 0.0, atol=1e-12)
+        state["q"], state["qd"] = q_next, qd_next
 
 
 class Kicker:
