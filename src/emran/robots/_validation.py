@@ -1,0 +1,57 @@
+"""Small argument checks shared by the robot module (kept private)."""
+
+import math
+
+import numpy as np
+
+N_JOINTS = 2
+
+
+def per_joint(value, name, *, positive=False, nonnegative=False, lower=None):
+    """Return ``value`` as a tuple of ``N_JOINTS`` floats, broadcasting a scalar.
+
+    Raises ``ValueError`` naming ``name`` when the shape is wrong, a value is not finite,
+    or it violates the requested sign (``positive``: > 0, ``nonnegative``: >= 0,
+    ``lower``: > lower).
+
+    >>> per_joint(2, "x")
+    (2.0, 2.0)
+    """
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full(N_JOINTS, float(arr))
+    if arr.shape != (N_JOINTS,):
+        raise ValueError(
+            f"{name} must be a scalar or have {N_JOINTS} entries, got shape {arr.shape}"
+        )
+    values = tuple(float(v) for v in arr)
+    for v in values:
+        check_scalar(v, name, positive=positive, nonnegative=nonnegative, lower=lower)
+    return values
+
+
+def check_scalar(value, name, *, positive=False, nonnegative=False, lower=None):
+    """Return ``float(value)`` after checking it is finite and inside the requested range."""
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a real number, got {value!r}") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be finite, got {v}")
+    if positive and not v > 0:
+        raise ValueError(f"{name} must be positive, got {v}")
+    if nonnegative and not v >= 0:
+        raise ValueError(f"{name} must be non-negative, got {v}")
+    if lower is not None and not v > lower:
+        raise ValueError(f"{name} must be greater than {lower}, got {v}")
+    return v
+
+
+def joint_vector(value, name):
+    """Return ``value`` as a finite float64 array of shape (N_JOINTS,), else ``ValueError``."""
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != (N_JOINTS,):
+        raise ValueError(f"{name} must have shape ({N_JOINTS},), got {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr}")
+    return arr.copy()

@@ -1,0 +1,231 @@
+"""The true arm integrated from its equations: RK4 under a zero-order hold, compiled with numba.
+
+The kernel re-states the formulas of ``dynamics`` in scalar form (numba cannot broadcast them);
+``tests/test_robots_analytic.py`` checks it against those pure functions on random states.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from emran.robots import lumped as L
+from emran.robots._validation import N_JOINTS, check_scalar
+from emran.robots.dynamics import inertia_matrix
+from emran.robots.lumped import lumped_parameters
+from emran.robots.plant import SampledPlant
+
+#: Coulomb friction tau_c sgn(qd) is smoothed to tau_c tanh(qd / v_s) so that RK4 sees a
+#: Lipschitz right-hand side; v_s = 0.005 rad/s (0.3 deg/s) is below any tracking speed of interest.
+COULOMB_SMOOTHING = 0.005
+
+_B11, _BC, _J2, _ARM2, _CPL, _G1, _G2 = L.B11, L.B_COS, L.J2, L.ARM2, L.COUPLING, L.G1, L.G2
+_GAIN, _VISC, _EMF, _KT, _RES, _KV = 7, 9, 11, 13, 15, 17
+
+
+@njit(cache=True)
+def derivative(theta, x, v_cmd, t, amp, omega, phase, coulomb, smoothing, inductance, locked):
+    """dx/dt (6,) of x = [q (2), qd (2), armature current (2)] under the held command v_cmd (2,).
+
+    The applied voltage is v_cmd + d(t) with d(t) = sum_k amp_k sin(omega_k t + phase_k). A joint
+    with inductance > 0 is driven by its current, tau = k_r k_t i, L di/dt = v - R i - k_r k_v qd;
+    otherwise tau = (k_r k_t / R) v - k_r^2 k_t k_v / R qd (PAPER-NOTES 12). A locked joint (1.0)
+    stays still, held by a brake.
+    """
+    dx = np.zeros(6)
+    tau = np.zeros(2)
+    for j in range(2):
+        v = v_cmd[j]
+        for k in range(omega.shape[0]):
+            v += amp[k, j] * math.sin(omega[k] * t + phase[k, j])
+        qd = x[2 + j]
+        if inductance[j] > 0.0:
+            dx[4 + j] = (v - theta[_RES + j] * x[4 + j] - theta[_KV + j] * qd) / inductance[j]
+            tau[j] = theta[_KT + j] * x[4 + j]
+        else:
+            tau[j] = theta[_GAIN + j] * v - theta[_EMF + j] * qd
+        tau[j] -= theta[_VISC + j] * qd + coulomb[j] * math.tanh(qd / smoothing)
+    c3, s3 = math.cos(x[1]), math.sin(x[1])
+    b11 = theta[_B11] + 2.0 * theta[_BC] * c3
+    b12 = theta[_J2] + theta[_BC] * c3 + theta[_CPL]
+    b22 = theta[_J2] + theta[_ARM2]
+    h = -theta[_BC] * s3
+    g2 = theta[_G2] * math.cos(x[0] + x[1])
+    # (22) B qdd = tau - C qd - G, with C from the Christoffel symbols
+    r1 = tau[0] - h * (2.0 * x[2] * x[3] + x[3] * x[3]) - theta[_G1] * math.cos(x[0]) - g2
+    r2 = tau[1] + h * x[2] * x[2] - g2
+    if locked[0] > 0.0 and locked[1] > 0.0:
+        a1, a2 = 0.0, 0.0
+    elif locked[0] > 0.0:
+        a1, a2 = 0.0, r2 / b22
+    elif locked[1] > 0.0:
+        a1, a2 = r1 / b11, 0.0
+    else:
+        det = b11 * b22 - b12 * b12
+        a1 = (b22 * r1 - b12 * r2) / det
+        a2 = (b11 * r2 - b12 * r1) / det
+    dx[0], dx[1], dx[2], dx[3] = x[2], x[3], a1, a2
+    return dx
+
+
+@njit(cache=True)
+def integrate(
+    theta, x, v_cmd, t0, h, n_sub, amp, omega, phase, coulomb, smoothing, inductance, locked
+):
+    """Classical RK4, ``n_sub`` substeps of length ``h`` from time t0; returns the new x (6,)."""
+    x = x.copy()
+    t = t0
+    for _ in range(n_sub):
+        k1 = derivative(
+            theta, x, v_cmd, t, amp, omega, phase, coulomb, smoothing, inductance, locked
+        )
+        k2 = derivative(
+            theta,
+            x + 0.5 * h * k1,
+            v_cmd,
+            t + 0.5 * h,
+            amp,
+            omega,
+            phase,
+            coulomb,
+            smoothing,
+            inductance,
+            locked,
+        )
+        k3 = derivative(
+            theta,
+            x + 0.5 * h * k2,
+            v_cmd,
+            t + 0.5 * h,
+            amp,
+            omega,
+            phase,
+            coulomb,
+            smoothing,
+            inductance,
+            locked,
+        )
+        k4 = derivative(
+            theta,
+            x + h * k3,
+            v_cmd,
+            t + h,
+            amp,
+            omega,
+            phase,
+            coulomb,
+            smoothing,
+            inductance,
+            locked,
+        )
+        x += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        t += h
+    return x
+
+
+def default_substeps(theta, uncertainty, dt, smoothing):
+    """RK4 substeps per sample: 1 ms or less, resolving L_a / R_a and the Coulomb smoothing.
+
+    h <= L_a / R_a / 2 keeps the electrical mode accurate; h <= v_s b_min / tau_c keeps the smoothed
+    Coulomb friction's slope (tau_c / v_s over the smallest joint inertia b_min) inside RK4's
+    stability region with room.
+    """
+    h = 1e-3
+    inductance = np.asarray(uncertainty.armature_inductance)
+    for j in range(N_JOINTS):
+        if inductance[j] > 0.0:
+            h = min(h, 0.5 * inductance[j] / theta[_RES + j])
+    coulomb = np.asarray(uncertainty.coulomb_friction)
+    if coulomb.max() > 0.0:
+        elbow = np.linspace(-math.pi, math.pi, 73)
+        q = np.stack([np.zeros_like(elbow), elbow], -1)
+        b_min = float(np.linalg.eigvalsh(inertia_matrix(theta, q)).min())
+        h = min(h, smoothing * b_min / coulomb.max())
+    return max(1, math.ceil(dt / h - 1e-9))
+
+
+class AnalyticPlant(SampledPlant):
+    """The true arm from its own equations, integrated in continuous time (issue 3, item 4).
+
+    Each voltage is held over the sample (zero-order hold) and the state integrated by RK4 with
+    ``substeps`` steps per sample; the sensors then read it (noise, quantisation). The truth is the
+    nominal arm changed by ``uncertainty``: payload (from ``payload_time``), parameter errors,
+    Coulomb friction (smoothed, see ``COULOMB_SMOOTHING``), armature inductance (adds the currents
+    to the state), voltage disturbance. See :class:`SampledPlant` for saturation.
+
+    Parameters
+    ----------
+    params : ArmParameters (nominal)
+    uncertainty : Uncertainty, default none
+    dt : float, sample time (s)
+    seed : int or None, for the sensor noise
+    substeps : int or None, RK4 steps per sample (default from :func:`default_substeps`)
+    locked : (2,) bool, joints held by a brake (bench tests)
+
+    Examples
+    --------
+    >>> from emran.robots import ArmParameters
+    >>> plant = AnalyticPlant(ArmParameters.ericc_like(), seed=0)
+    >>> m = plant.reset([0.0, 0.0])
+    >>> m = plant.step([1.0, 0.5])
+    >>> m.q.shape, plant.time
+    ((2,), 0.01)
+    """
+
+    def __init__(
+        self, params, uncertainty=None, dt=0.01, seed=None, substeps=None, locked=(False, False)
+    ):
+        super().__init__(params, uncertainty, dt, seed)
+        unc = self.uncertainty
+        self._theta_free = lumped_parameters(self.truth_params)
+        self._theta_payload = lumped_parameters(self.truth_params, unc.payload_mass)
+        self._amp, self._omega, self._phase = unc.disturbance_arrays()
+        self._coulomb = np.array(unc.coulomb_friction)
+        self._inductance = np.array(unc.armature_inductance)
+        self._locked = np.array(
+            [1.0 if flag else 0.0 for flag in np.broadcast_to(locked, N_JOINTS)]
+        )
+        self.smoothing = COULOMB_SMOOTHING
+        if substeps is None:
+            substeps = max(
+                default_substeps(theta, unc, self.dt, self.smoothing)
+                for theta in (self._theta_free, self._theta_payload)
+            )
+        substeps = check_scalar(substeps, "substeps", positive=True)
+        if int(substeps) != substeps:
+            raise ValueError(f"substeps must be a positive integer, got {substeps}")
+        self.substeps = int(substeps)
+        self._x = np.zeros(6)
+
+    @property
+    def current(self):
+        """The true armature currents (2,) in A (zero where the inductance is zero)."""
+        return self._x[4:].copy()
+
+    def _set_state(self, q, qd):
+        qd = np.where(self._locked > 0.0, 0.0, qd)
+        self._x = np.concatenate([q, qd, np.zeros(N_JOINTS)])
+        theta = self._theta_payload if self.payload_on else self._theta_free
+        # the currents start at their quasi-static values, so no start-up transient
+        self._x[4:] = -theta[_KV : _KV + 2] * qd / theta[_RES : _RES + 2]
+
+    def _true_state(self):
+        return self._x[:2], self._x[2:4]
+
+    def _advance(self, applied):
+        theta = self._theta_payload if self.payload_on else self._theta_free
+        self._x = integrate(
+            theta,
+            self._x,
+            applied,
+            self.time,
+            self.dt / self.substeps,
+            self.substeps,
+            self._amp,
+            self._omega,
+            self._phase,
+            self._coulomb,
+            self.smoothing,
+            self._inductance,
+            self._locked,
+        )

@@ -1,0 +1,215 @@
+"""What the true arm has and the nominal model does not (issue 3, item 3)."""
+
+import math
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+from emran.robots._validation import N_JOINTS, check_scalar, per_joint
+from emran.robots.dynamics import gravity_torque
+from emran.robots.lumped import lumped_parameters
+
+
+def _sine_table(value, name, n_sines):
+    """Normalise an amplitude or phase table to a (n_sines, n_joints) tuple of tuples."""
+    arr = np.asarray(value, dtype=float)
+    if arr.ndim == 0:
+        arr = np.full((n_sines, N_JOINTS), float(arr))
+    elif arr.ndim == 1 and arr.shape[0] == n_sines:
+        arr = np.repeat(arr[:, None], N_JOINTS, axis=1)
+    if arr.shape != (n_sines, N_JOINTS):
+        raise ValueError(
+            f"{name} must be a scalar, ({n_sines},) or ({n_sines}, {N_JOINTS}) for {n_sines} "
+            f"disturbance frequencies, got shape {arr.shape}"
+        )
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite")
+    return tuple(tuple(float(v) for v in row) for row in arr)
+
+
+@dataclass(frozen=True)
+class Uncertainty:
+    """Differences between the true arm and its nominal model; the defaults mean none at all.
+
+    Parameters
+    ----------
+    payload_mass : float, kg
+        Point mass at the tip of link 3 (0 = none).
+    payload_time : float, s
+        When the payload is picked up (0 = carried from the start). The pick-up happens at the first
+        sample at or after this time; the joint speeds are continuous through it.
+    mass_error, inertia_error, friction_error : float or (2,)
+        Relative errors, truth = nominal * (1 + error), each > -1: on the link masses m_l, the link
+        inertias I_l about their centres of mass, and the motors' viscous friction F_m, per joint.
+    coulomb_friction : float or (2,), N m
+        Coulomb friction at each joint (the joint side of the gears), >= 0.
+    armature_inductance : float or (2,), H
+        Armature inductance L_a (0 = the quasi-static motor of PAPER-NOTES 12); nonzero adds the
+        armature currents to the plant's state, L_a di/dt = v - R_a i - k_r k_v qd, tau = k_r k_t i.
+    position_noise, velocity_noise : float or (2,)
+        Standard deviation of the white Gaussian noise on the potentiometer (rad) and tachometer
+        (rad/s) readings.
+    position_resolution, velocity_resolution : float or (2,)
+        ADC quantisation step of each reading (rad, rad/s); 0 = no quantisation. The noise is added
+        before quantisation, as on the analogue signal.
+    disturbance_amplitude : float, (K,) or (K, 2), V
+        Amplitudes of the additive voltage disturbance d_j(t) = sum_k A_kj sin(2 pi f_k t + phi_kj).
+    disturbance_frequency : float or (K,), Hz
+        Its frequencies f_k (K sines; K = 1 when a scalar is given).
+    disturbance_phase : float, (K,) or (K, 2), rad
+        Its phases phi_kj.
+
+    Examples
+    --------
+    >>> u = Uncertainty(payload_mass=2.0, mass_error=(0.05, -0.05))
+    >>> u.mass_error, u.has_disturbance
+    ((0.05, -0.05), False)
+    >>> Uncertainty(coulomb_friction=-1.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: coulomb_friction must be non-negative, got -1.0
+    """
+
+    payload_mass: float = 0.0
+    payload_time: float = 0.0
+    mass_error: tuple = 0.0
+    inertia_error: tuple = 0.0
+    friction_error: tuple = 0.0
+    coulomb_friction: tuple = 0.0
+    armature_inductance: tuple = 0.0
+    position_noise: tuple = 0.0
+    velocity_noise: tuple = 0.0
+    position_resolution: tuple = 0.0
+    velocity_resolution: tuple = 0.0
+    disturbance_amplitude: tuple = 0.0
+    disturbance_frequency: tuple = 0.0
+    disturbance_phase: tuple = 0.0
+
+    def __post_init__(self):
+        for name in ("payload_mass", "payload_time"):
+            object.__setattr__(
+                self, name, check_scalar(getattr(self, name), name, nonnegative=True)
+            )
+        for name in ("mass_error", "inertia_error", "friction_error"):
+            object.__setattr__(self, name, per_joint(getattr(self, name), name, lower=-1.0))
+        for name in (
+            "coulomb_friction",
+            "armature_inductance",
+            "position_noise",
+            "velocity_noise",
+            "position_resolution",
+            "velocity_resolution",
+        ):
+            object.__setattr__(self, name, per_joint(getattr(self, name), name, nonnegative=True))
+        freq = np.atleast_1d(np.asarray(self.disturbance_frequency, dtype=float))
+        if freq.ndim != 1 or not np.all(np.isfinite(freq)) or np.any(freq < 0):
+            raise ValueError("disturbance_frequency must be a non-negative scalar or 1-D sequence")
+        object.__setattr__(self, "disturbance_frequency", tuple(float(f) for f in freq))
+        for name in ("disturbance_amplitude", "disturbance_phase"):
+            table = _sine_table(getattr(self, name), name, freq.size)
+            object.__setattr__(self, name, table)
+
+    def replace(self, **changes):
+        """Return a copy with some fields changed (validated again)."""
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        unknown = set(changes) - set(values)
+        if unknown:
+            raise ValueError(f"unknown Uncertainty fields: {sorted(unknown)}")
+        values.update(changes)
+        return Uncertainty(**values)
+
+    @property
+    def has_disturbance(self):
+        """True when some disturbance amplitude is nonzero."""
+        return any(a != 0.0 for row in self.disturbance_amplitude for a in row)
+
+    @property
+    def has_inductance(self):
+        """True when some armature inductance is nonzero (the plant then carries the currents)."""
+        return any(v > 0.0 for v in self.armature_inductance)
+
+    def disturbance_arrays(self):
+        """(amplitude (K, 2), angular frequency (K,), phase (K, 2)) as float arrays."""
+        return (
+            np.array(self.disturbance_amplitude),
+            2.0 * math.pi * np.array(self.disturbance_frequency),
+            np.array(self.disturbance_phase),
+        )
+
+    def disturbance(self, t):
+        """d(t) (2,) in volts, added to the commanded voltages.
+
+        >>> Uncertainty(disturbance_amplitude=0.5, disturbance_frequency=0.25).disturbance(1.0)
+        array([0.5, 0.5])
+        """
+        amp, omega, phase = self.disturbance_arrays()
+        return disturbance_voltage(amp, omega, phase, float(t))
+
+    def disturbance_bound(self):
+        """Per-joint bound sum_k |A_kj| (2,) on |d_j(t)|."""
+        return np.abs(np.array(self.disturbance_amplitude)).sum(axis=0)
+
+    def truth_parameters(self, params):
+        """The true arm's :class:`ArmParameters` (the payload excluded: the plants add it in time).
+
+        >>> from emran.robots import ArmParameters
+        >>> p = ArmParameters.siciliano()
+        >>> Uncertainty(mass_error=0.1).truth_parameters(p).link_masses
+        (55.0, 55.0)
+        """
+        return params.replace(
+            link_masses=_scaled(params.link_masses, self.mass_error),
+            link_inertias=_scaled(params.link_inertias, self.inertia_error),
+            motor_friction=_scaled(params.motor_friction, self.friction_error),
+        )
+
+    @classmethod
+    def realistic(cls, params):
+        """A physically reasoned default truth for ``params``: what a bench arm would differ in.
+
+        - Potentiometers read through a 12-bit ADC over a 340 deg single-turn span:
+          position_resolution = 340 deg / 4096 = 1.45e-3 rad; wiper noise 0.5 LSB rms.
+        - Tachometers read through a 12-bit ADC over +-2 x the reference speed bound (+-70 deg/s):
+          velocity_resolution = 140 deg/s / 4096 = 6.0e-4 rad/s; tachometer ripple and noise
+          0.2 deg/s rms (the low end of PAPER-NOTES section 3's range).
+        - Parameter errors of a careful identification: link masses +-5 % (cable and bolt masses are
+          hard to weigh on the assembled arm), inertias +-10 % (they come from CAD or swing tests),
+          viscous friction +20 % (gear lubricant is stiffer than the datasheet's).
+        - Light Coulomb friction: 3 % of each joint's holding torque for the stretched horizontal
+          arm (brushes and gear meshing).
+        - Armature inductance giving L_a / R_a = 1 ms, a typical small DC motor's electrical time
+          constant, a tenth of the 10 ms sample: small but not zero.
+        No payload and no disturbance: the scenarios add those.
+
+        >>> from emran.robots import ArmParameters
+        >>> u = Uncertainty.realistic(ArmParameters.ericc_like())
+        >>> round(u.position_resolution[0], 6)
+        0.001449
+        """
+        g_stretched = np.abs(_holding_torque_stretched(params))
+        return cls(
+            mass_error=(0.05, -0.05),
+            inertia_error=(0.10, 0.10),
+            friction_error=(0.20, 0.20),
+            coulomb_friction=tuple(0.03 * g_stretched),
+            armature_inductance=tuple(1e-3 * np.asarray(params.armature_resistances)),
+            position_noise=0.5 * math.radians(340.0) / 4096,
+            velocity_noise=math.radians(0.2),
+            position_resolution=math.radians(340.0) / 4096,
+            velocity_resolution=math.radians(140.0) / 4096,
+        )
+
+
+def _holding_torque_stretched(params):
+    """Gravity torques (2,) of the stretched horizontal arm (q = 0), no payload."""
+    return gravity_torque(lumped_parameters(params), np.zeros(N_JOINTS))
+
+
+def disturbance_voltage(amplitude, omega, phase, t):
+    """d(t) = sum_k A_k sin(omega_k t + phi_k) (2,), with A, phi (K, 2) and omega (K,)."""
+    return (amplitude * np.sin(omega[:, None] * t + phase)).sum(axis=0)
+
+
+def _scaled(nominal, error):
+    """truth = nominal * (1 + error), per joint."""
+    return np.asarray(nominal) * (1.0 + np.asarray(error))
