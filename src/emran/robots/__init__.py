@@ -4,6 +4,7 @@
 """
 
 from emran.robots.analytic import AnalyticPlant
+from emran.robots.calibration import calibration_figures
 from emran.robots.mujoco_plant import MujocoPlant, arm_mjcf
 from emran.robots.nominal import ModelBounds, NominalModel
 from emran.robots.parameters import ERICC_WORKSPACE, ArmParameters, Workspace
@@ -21,4 +22,5 @@ __all__ = [
     "Uncertainty",
     "Workspace",
     "arm_mjcf",
+    "calibration_figures",
 ]

@@ -15,12 +15,14 @@ def _sine_table(value, name, n_sines):
     arr = np.asarray(value, dtype=float)
     if arr.ndim == 0:
         arr = np.full((n_sines, N_JOINTS), float(arr))
+    elif arr.ndim == 1 and n_sines == 1 and arr.shape[0] == N_JOINTS:
+        arr = arr[None, :]
     elif arr.ndim == 1 and arr.shape[0] == n_sines:
         arr = np.repeat(arr[:, None], N_JOINTS, axis=1)
     if arr.shape != (n_sines, N_JOINTS):
         raise ValueError(
             f"{name} must be a scalar, ({n_sines},) or ({n_sines}, {N_JOINTS}) for {n_sines} "
-            f"disturbance frequencies, got shape {arr.shape}"
+            f"disturbance frequencies (or ({N_JOINTS},) for one), got shape {arr.shape}"
         )
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite")
@@ -53,11 +55,13 @@ class Uncertainty:
         ADC quantisation step of each reading (rad, rad/s); 0 = no quantisation. The noise is added
         before quantisation, as on the analogue signal.
     disturbance_amplitude : float, (K,) or (K, 2), V
-        Amplitudes of the additive voltage disturbance d_j(t) = sum_k A_kj sin(2 pi f_k t + phi_kj).
+        Amplitudes of the additive voltage disturbance d_j(t) = sum_k A_kj sin(2 pi f_k t + phi_kj);
+        a 1-D value is per sine (both joints alike), except for a single sine, where (2,) is per
+        joint.
     disturbance_frequency : float or (K,), Hz
         Its frequencies f_k (K sines; K = 1 when a scalar is given).
     disturbance_phase : float, (K,) or (K, 2), rad
-        Its phases phi_kj.
+        Its phases phi_kj, read as the amplitudes are.
 
     Examples
     --------
