@@ -118,8 +118,8 @@ class EMRANConfig:
                 raise ValueError(f"{name} must be a finite number, got {v!r}")
             if (v <= low if low_open else v < low) or v > high:
                 op = ">" if low_open else ">="
-                upper = f" and <= {high}" if math.isfinite(high) else ""
-                raise ValueError(f"{name} must be {op} {low}{upper}, got {v!r}")
+                upper = f" and <= {high:g}" if math.isfinite(high) else ""
+                raise ValueError(f"{name} must be {op} {low:g}{upper}, got {v!r}")
 
         def integer(name, low):
             v = getattr(self, name)

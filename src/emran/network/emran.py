@@ -401,11 +401,11 @@ class EMRAN:
     def load(cls, path, backend="numba"):
         """Read a learner written by :meth:`save`; feeding it data continues bit-identically."""
         try:
-            with np.load(path, allow_pickle=False) as f:
+            with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as f:
                 arrays = {k: f[k] for k in f.files}
-        except (OSError, ValueError, EOFError) as err:
-            raise ValueError(f"{path!s} is not a readable emran learner file: {err}") from err
-        except Exception as err:  # zipfile.BadZipFile and friends from a corrupt archive
+        except OSError:
+            raise
+        except Exception as err:  # BadZipFile, EOFError, ValueError from a corrupt archive
             raise ValueError(f"{path!s} is not a readable emran learner file: {err}") from err
         if "format_version" not in arrays or "checksum" not in arrays:
             raise ValueError(f"{path!s} is not an emran learner file (no format_version)")
