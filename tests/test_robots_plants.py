@@ -165,9 +165,9 @@ def test_bad_input_raises_before_any_change(plant_class):
     plant.reset([0.1, 0.2])
     before = plant.state
     for bad in ([1.0], [np.nan, 0.0], [[1.0, 2.0]], "ab"):
-        with pytest.raises(ValueError, match="u"):
+        with pytest.raises(ValueError, match="^u must"):
             plant.step(bad)
-    with pytest.raises(ValueError, match="q"):
+    with pytest.raises(ValueError, match="^q must"):
         plant.reset([0.0, np.inf])
     np.testing.assert_array_equal(plant.state[0], before[0])
     assert plant.time == 0.0

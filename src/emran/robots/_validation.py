@@ -49,9 +49,13 @@ def check_scalar(value, name, *, positive=False, nonnegative=False, lower=None):
 
 def joint_vector(value, name):
     """Return ``value`` as a finite float64 array of shape (N_JOINTS,), else ``ValueError``."""
-    arr = np.asarray(value, dtype=float)
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a float array of shape ({N_JOINTS},)") from None
     if arr.shape != (N_JOINTS,):
         raise ValueError(f"{name} must have shape ({N_JOINTS},), got {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    # math.isfinite per entry: a numpy reduction costs more than the plant's step for n = 2
+    if not all(math.isfinite(v) for v in arr.tolist()):
         raise ValueError(f"{name} must be finite, got {arr}")
-    return arr.copy()
+    return arr

@@ -24,16 +24,19 @@ _GAIN, _VISC, _EMF, _KT, _RES, _KV = 7, 9, 11, 13, 15, 17
 
 
 @njit(cache=True)
-def derivative(theta, x, v_cmd, t, amp, omega, phase, coulomb, smoothing, inductance, locked):
-    """dx/dt (6,) of x = [q (2), qd (2), armature current (2)] under the held command v_cmd (2,).
+def derivative_into(
+    theta, x, v_cmd, t, amp, omega, phase, coulomb, smoothing, inductance, locked, dx
+):
+    """Write dx/dt (6,) of x = [q (2), qd (2), armature current (2)] into ``dx``.
 
-    The applied voltage is v_cmd + d(t) with d(t) = sum_k amp_k sin(omega_k t + phase_k). A joint
-    with inductance > 0 is driven by its current, tau = k_r k_t i, L di/dt = v - R i - k_r k_v qd;
-    otherwise tau = (k_r k_t / R) v - k_r^2 k_t k_v / R qd (PAPER-NOTES 12). A locked joint (1.0)
-    stays still, held by a brake.
+    The held command is v_cmd (2,); the applied voltage v_cmd + d(t), with
+    d(t) = sum_k amp_k sin(omega_k t + phase_k). A joint with inductance > 0 is driven by its
+    current, tau = k_r k_t i, L di/dt = v - R i - k_r k_v qd; otherwise
+    tau = (k_r k_t / R) v - k_r^2 k_t k_v / R qd (PAPER-NOTES 12). A locked joint (1.0) stays
+    still, held by a brake.
     """
-    dx = np.zeros(6)
-    tau = np.zeros(2)
+    tau0 = 0.0
+    tau1 = 0.0
     for j in range(2):
         v = v_cmd[j]
         for k in range(omega.shape[0]):
@@ -41,10 +44,15 @@ def derivative(theta, x, v_cmd, t, amp, omega, phase, coulomb, smoothing, induct
         qd = x[2 + j]
         if inductance[j] > 0.0:
             dx[4 + j] = (v - theta[_RES + j] * x[4 + j] - theta[_KV + j] * qd) / inductance[j]
-            tau[j] = theta[_KT + j] * x[4 + j]
+            tau = theta[_KT + j] * x[4 + j]
         else:
-            tau[j] = theta[_GAIN + j] * v - theta[_EMF + j] * qd
-        tau[j] -= theta[_VISC + j] * qd + coulomb[j] * math.tanh(qd / smoothing)
+            dx[4 + j] = 0.0
+            tau = theta[_GAIN + j] * v - theta[_EMF + j] * qd
+        tau -= theta[_VISC + j] * qd + coulomb[j] * math.tanh(qd / smoothing)
+        if j == 0:
+            tau0 = tau
+        else:
+            tau1 = tau
     c3, s3 = math.cos(x[1]), math.sin(x[1])
     b11 = theta[_B11] + 2.0 * theta[_BC] * c3
     b12 = theta[_J2] + theta[_BC] * c3 + theta[_CPL]
@@ -52,8 +60,8 @@ def derivative(theta, x, v_cmd, t, amp, omega, phase, coulomb, smoothing, induct
     h = -theta[_BC] * s3
     g2 = theta[_G2] * math.cos(x[0] + x[1])
     # (22) B qdd = tau - C qd - G, with C from the Christoffel symbols
-    r1 = tau[0] - h * (2.0 * x[2] * x[3] + x[3] * x[3]) - theta[_G1] * math.cos(x[0]) - g2
-    r2 = tau[1] + h * x[2] * x[2] - g2
+    r1 = tau0 - h * (2.0 * x[2] * x[3] + x[3] * x[3]) - theta[_G1] * math.cos(x[0]) - g2
+    r2 = tau1 + h * x[2] * x[2] - g2
     if locked[0] > 0.0 and locked[1] > 0.0:
         a1, a2 = 0.0, 0.0
     elif locked[0] > 0.0:
@@ -65,6 +73,15 @@ def derivative(theta, x, v_cmd, t, amp, omega, phase, coulomb, smoothing, induct
         a1 = (b22 * r1 - b12 * r2) / det
         a2 = (b11 * r2 - b12 * r1) / det
     dx[0], dx[1], dx[2], dx[3] = x[2], x[3], a1, a2
+
+
+@njit(cache=True)
+def derivative(theta, x, v_cmd, t, amp, omega, phase, coulomb, smoothing, inductance, locked):
+    """dx/dt (6,) as a new array (see :func:`derivative_into`)."""
+    dx = np.empty(6)
+    derivative_into(
+        theta, x, v_cmd, t, amp, omega, phase, coulomb, smoothing, inductance, locked, dx
+    )
     return dx
 
 
@@ -74,51 +91,30 @@ def integrate(
 ):
     """Classical RK4, ``n_sub`` substeps of length ``h`` from time t0; returns the new x (6,)."""
     x = x.copy()
+    stage = np.empty(6)
+    k = np.empty((4, 6))
+    weights = (0.0, 0.5, 0.5, 1.0)
     t = t0
     for _ in range(n_sub):
-        k1 = derivative(
-            theta, x, v_cmd, t, amp, omega, phase, coulomb, smoothing, inductance, locked
-        )
-        k2 = derivative(
-            theta,
-            x + 0.5 * h * k1,
-            v_cmd,
-            t + 0.5 * h,
-            amp,
-            omega,
-            phase,
-            coulomb,
-            smoothing,
-            inductance,
-            locked,
-        )
-        k3 = derivative(
-            theta,
-            x + 0.5 * h * k2,
-            v_cmd,
-            t + 0.5 * h,
-            amp,
-            omega,
-            phase,
-            coulomb,
-            smoothing,
-            inductance,
-            locked,
-        )
-        k4 = derivative(
-            theta,
-            x + h * k3,
-            v_cmd,
-            t + h,
-            amp,
-            omega,
-            phase,
-            coulomb,
-            smoothing,
-            inductance,
-            locked,
-        )
-        x += (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        for s in range(4):
+            for i in range(6):
+                stage[i] = x[i] + weights[s] * h * k[s - 1, i] if s > 0 else x[i]
+            derivative_into(
+                theta,
+                stage,
+                v_cmd,
+                t + weights[s] * h,
+                amp,
+                omega,
+                phase,
+                coulomb,
+                smoothing,
+                inductance,
+                locked,
+                k[s],
+            )
+        for i in range(6):
+            x[i] += (h / 6.0) * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
         t += h
     return x
 

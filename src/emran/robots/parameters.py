@@ -227,7 +227,10 @@ class ArmParameters:
 
         The 10 V board range and the g_min of Table II leave the arm a wide voltage margin: at
         g_min = 10.3 the holding share is (G/B) / (g_min U_M), and G/B stays below about 30 rad/s^2
-        for any arm of this size.
+        for any arm of this size. Consequences worth knowing: the no-load joint speeds at U_M are
+        127 and 190 deg/s, and the mechanical time constants (eigenvalues of B^-1 F_v) are 11 to
+        23 ms, close to the 10 ms sample, so the Euler model (25) is coarse and n(k) carries a
+        discretisation part (``NominalModel.bounds`` accounts for it).
         """
         return cls(
             lengths=(0.25, 0.30),

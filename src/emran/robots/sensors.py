@@ -22,10 +22,27 @@ def quantize(x, step):
     return np.where(step > 0.0, np.round(x / safe) * safe, x)
 
 
-def read_sensor(x, noise_std, step, rng):
-    """One channel per joint: white Gaussian noise on the analogue signal, then ADC quantisation."""
-    noisy = x + noise_std * rng.standard_normal(x.shape) if np.any(noise_std > 0.0) else x
-    return quantize(noisy, step)
+class Channel:
+    """One kind of sensor on every joint: white Gaussian noise on the analogue signal, then the ADC.
+
+    >>> Channel(np.zeros(2), np.array([0.1, 0.1])).read(np.array([0.26, -0.06]), None)
+    array([ 0.3, -0.1])
+    """
+
+    def __init__(self, noise_std, step):
+        self.noise_std = np.asarray(noise_std, dtype=float)
+        self.step = np.asarray(step, dtype=float)
+        self.noisy = bool(np.any(self.noise_std > 0.0))
+        self.quantised = bool(np.any(self.step > 0.0))
+
+    def read(self, x, rng):
+        """The reading (2,) of the true values ``x`` (2,), a new array."""
+        y = np.array(x, dtype=float)
+        if self.noisy:
+            y += self.noise_std * rng.standard_normal(y.shape)
+        if self.quantised:
+            y = quantize(y, self.step)
+        return y
 
 
 class SensorModel:
@@ -38,19 +55,10 @@ class SensorModel:
     """
 
     def __init__(self, uncertainty, rng):
-        self.position_noise = np.array(uncertainty.position_noise)
-        self.velocity_noise = np.array(uncertainty.velocity_noise)
-        self.position_resolution = np.array(uncertainty.position_resolution)
-        self.velocity_resolution = np.array(uncertainty.velocity_resolution)
+        self.position = Channel(uncertainty.position_noise, uncertainty.position_resolution)
+        self.velocity = Channel(uncertainty.velocity_noise, uncertainty.velocity_resolution)
         self.rng = rng
 
     def read(self, q, qd):
         """The :class:`Measurement` of the true ``q``, ``qd`` (copies, never the plant's arrays)."""
-        return Measurement(
-            read_sensor(
-                np.array(q, dtype=float), self.position_noise, self.position_resolution, self.rng
-            ),
-            read_sensor(
-                np.array(qd, dtype=float), self.velocity_noise, self.velocity_resolution, self.rng
-            ),
-        )
+        return Measurement(self.position.read(q, self.rng), self.velocity.read(qd, self.rng))

@@ -8,6 +8,7 @@ import numpy as np
 from emran.robots._validation import N_JOINTS, check_scalar, per_joint
 from emran.robots.dynamics import gravity_torque
 from emran.robots.lumped import lumped_parameters
+from emran.robots.parameters import ArmParameters
 
 
 def _sine_table(value, name, n_sines):
@@ -168,8 +169,8 @@ class Uncertainty:
         )
 
     @classmethod
-    def realistic(cls, params):
-        """A physically reasoned default truth for ``params``: what a bench arm would differ in.
+    def realistic(cls, params=None):
+        """A physically reasoned truth for ``params`` (default: ERICC-like): what a bench arm has.
 
         - Potentiometers read through a 12-bit ADC over a 340 deg single-turn span:
           position_resolution = 340 deg / 4096 = 1.45e-3 rad; wiper noise 0.5 LSB rms.
@@ -185,11 +186,12 @@ class Uncertainty:
           constant, a tenth of the 10 ms sample: small but not zero.
         No payload and no disturbance: the scenarios add those.
 
-        >>> from emran.robots import ArmParameters
-        >>> u = Uncertainty.realistic(ArmParameters.ericc_like())
+        >>> u = Uncertainty.realistic()
         >>> round(u.position_resolution[0], 6)
         0.001449
         """
+        if params is None:
+            params = ArmParameters.ericc_like()
         g_stretched = np.abs(_holding_torque_stretched(params))
         return cls(
             mass_error=(0.05, -0.05),
