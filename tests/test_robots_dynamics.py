@@ -166,7 +166,8 @@ class TestBounds:
         qd = rng.uniform(-np.array(ERICC_WORKSPACE.qd_max), ERICC_WORKSPACE.qd_max, (2000, 2))
         coulomb = -np.linalg.solve(truth.inertia(q), 0.1 * np.sign(qd)[..., None])[..., 0]
         delta_f = truth.f(q, qd) + coulomb - self.model.f(q, qd)
-        assert np.linalg.norm(delta_f, axis=1).max() <= b.rho_f - b.rho_f_margin + 1e-9 + 0.05
+        # the grid misses the maxima between its points by far less than 2 %
+        assert np.linalg.norm(delta_f, axis=1).max() <= 1.02 * (b.rho_f - b.rho_f_margin)
         delta_g = truth.g(q) - self.model.g(q)
         assert np.linalg.svd(delta_g, compute_uv=False)[:, 0].max() <= b.rho_g * 1.02
 

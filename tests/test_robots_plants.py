@@ -4,6 +4,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from emran.robots import (
     AnalyticPlant,
@@ -133,14 +135,29 @@ def test_cross_check_with_payload_errors_and_unequal_motor_constants():
     assert dq < 1e-6 and dqd < 1e-5
 
 
-def test_cross_check_with_disturbance_and_inductance():
-    """The extras each engine computes its own way: MuJoCo holds the disturbance over its 0.5 ms
-    step and integrates the current exactly over it; agreement within 2e-3 rad, 2e-2 rad/s."""
-    unc = Uncertainty(
-        armature_inductance=0.47e-3, disturbance_amplitude=(1.0, 0.5), disturbance_frequency=0.5
-    )
-    dq, dqd = cross_check(ArmParameters.ericc_like(), unc, timestep=0.0005)
-    assert dq < 2e-3 and dqd < 2e-2
+@pytest.mark.parametrize(
+    "uncertainty, tol_q, tol_qd",
+    [
+        # MuJoCo holds d(t) over each of its 0.5 ms steps, the analytic plant does not
+        (Uncertainty(disturbance_amplitude=(1.0, 0.5), disturbance_frequency=0.5), 2e-4, 1e-3),
+        # MuJoCo integrates the current exactly over its step and uses the end value (actearly)
+        (Uncertainty(armature_inductance=0.47e-3), 1e-3, 3e-2),
+        # MuJoCo's frictionloss is a soft constraint (stiction), the analytic plant uses tanh
+        (Uncertainty(coulomb_friction=(0.2, 0.1)), 1e-3, 3e-2),
+    ],
+)
+def test_cross_check_extras_each_engine_models_its_own_way(uncertainty, tol_q, tol_qd):
+    dq, dqd = cross_check(ArmParameters.ericc_like(), uncertainty, timestep=0.0005)
+    assert dq < tol_q and dqd < tol_qd
+
+
+@settings(deadline=None, max_examples=25)
+@given(u=st.lists(st.floats(-1e3, 1e3), min_size=2, max_size=2))
+def test_applied_voltage_is_the_saturated_command(u):
+    plant = AnalyticPlant(ArmParameters.ericc_like())
+    plant.reset([0.0, 0.0])
+    plant.step(u)
+    np.testing.assert_array_equal(plant.applied_voltage, np.clip(u, -10.0, 10.0))
 
 
 @pytest.mark.parametrize("plant_class", PLANTS)
