@@ -17,6 +17,12 @@ class SampledPlant:
     exactly the saturated command it applied (PAPER-NOTES 6), and d(t) is the paper's "disturbance
     added to the voltage inputs". Subclasses implement ``_set_state``, ``_true_state`` and
     ``_advance``.
+
+    Attributes
+    ----------
+    applied_voltage : (2,) the saturated command of the last step (V), the u(k) of PAPER-NOTES 6.
+    truth_params : ArmParameters of the true arm (errors applied, payload excluded).
+    params, uncertainty, dt, voltage_limit, n_joints : as given / derived.
     """
 
     n_joints = N_JOINTS
