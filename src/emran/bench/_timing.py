@@ -1,0 +1,80 @@
+"""Timing and reporting helpers shared by every benchmark case."""
+
+from __future__ import annotations
+
+import os
+import platform
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = ["Section", "Timing", "machine_facts", "markdown_table", "measure"]
+
+
+@dataclass(frozen=True)
+class Timing:
+    """Seconds per call: the median, min and max over ``repeats`` runs after warm-up, and the
+    cold first call (compilation included when nothing was cached)."""
+
+    median: float
+    min: float
+    max: float
+    cold: float
+    repeats: int
+
+    def per(self, n: int, unit: float = 1e-6) -> tuple[float, float, float]:
+        """(median, min, max) per one of ``n`` items inside a call, in ``unit`` (default us)."""
+        return tuple(v / n / unit for v in (self.median, self.min, self.max))
+
+
+def measure(fn, repeats: int = 7, warmup: int = 1) -> Timing:
+    """Time ``fn()`` once cold, ``warmup`` times more unrecorded, then ``repeats`` times."""
+    start = time.perf_counter()
+    fn()
+    cold = time.perf_counter() - start
+    for _ in range(warmup):
+        fn()
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return Timing(float(np.median(times)), float(min(times)), float(max(times)), cold, repeats)
+
+
+@dataclass
+class Section:
+    """One part of BENCHMARKS.md: a title, markdown text and the figures behind it (for JSON)."""
+
+    title: str
+    text: str
+    data: dict = field(default_factory=dict)
+
+
+def markdown_table(header, rows) -> str:
+    lines = ["| " + " | ".join(str(h) for h in header) + " |",
+             "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def machine_facts() -> dict:
+    """CPU model, cores, Python and the versions of the numerical stack."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    facts = {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
+             "platform": platform.platform()}
+    for module in ("numpy", "scipy", "numba", "mujoco", "emran"):
+        try:
+            facts[module] = __import__(module).__version__
+        except ImportError:
+            facts[module] = "not installed"
+    return facts
