@@ -1,0 +1,187 @@
+"""The closed loop: reference -> sensors -> estimator -> controller -> plant.
+
+One sample k of :func:`simulate` (the paper's sampling period T, 10 ms on the ERICC arm):
+
+1. the sensors give q_s(k), qdot_s(k) (what the plant's ``step`` returned last);
+2. the controller maps them and the reference at k, k+1, k+2 to a voltage u(k) (its estimator, if any,
+   learns (chi(k-1), n(k-1)) and predicts n_hat(k) inside that call, PAPER-NOTES 6);
+3. the plant holds u(k) over the sample and returns the next measurement.
+
+Plants and controllers are plain objects with explicit parameters (python-control's habit); this
+module knows them only through these protocols:
+
+- plant: ``reset(q, qd) -> Measurement``, ``step(u) -> Measurement``, ``state -> (q, qd)`` (the
+  truth, for metrics only), ``dt``;
+- controller: ``reset()``, ``step(q, qd, q_ref, qd_ref) -> u`` with (3, n) reference windows, and
+  optionally ``last`` (per-step diagnostics) and ``estimator``.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from emran.metrics import estimation_residuals
+
+__all__ = ["SimulationResult", "simulate"]
+
+
+@dataclass(frozen=True)
+class SimulationResult:
+    """What one closed-loop run recorded, sample by sample (N samples, n joints).
+
+    Attributes
+    ----------
+    time : (N,) s.
+    q, qd : (N, n) the true joint positions (rad) and velocities (rad/s), for metrics.
+    q_measured, qd_measured : (N, n) what the sensors gave the controller.
+    q_ref, qd_ref : (N, n) the reference q_d(k) and its velocity.
+    u : (N, n) the voltages the controller commanded (saturated at its limit).
+    sigma_tilde : (N,) ||sigma~(k)|| of (32), NaN for controllers without a sliding surface.
+    inside : (N,) bool, ||sigma~(k)|| <= rho_s (the network's sector), False where not defined.
+    n : (N, n) the measured uncertainty n(k-1) of (25) available at k, NaN where not defined.
+    n_hat : (N, n) the estimate n_hat(k), NaN where not defined.
+    n_neurons : (N,) hidden neurons of the estimator after step k, -1 without a network.
+    """
+
+    time: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    q_measured: np.ndarray
+    qd_measured: np.ndarray
+    q_ref: np.ndarray
+    qd_ref: np.ndarray
+    u: np.ndarray
+    sigma_tilde: np.ndarray
+    inside: np.ndarray
+    n: np.ndarray
+    n_hat: np.ndarray
+    n_neurons: np.ndarray
+
+    @property
+    def dt(self) -> float:
+        return float(self.time[1] - self.time[0]) if len(self.time) > 1 else float("nan")
+
+    @property
+    def tracking_error(self) -> np.ndarray:
+        """(N, n) true position minus reference, pi(k) of (27), in rad."""
+        return self.q - self.q_ref
+
+    @property
+    def residuals(self) -> np.ndarray:
+        """(N - 1, n) the estimator's residuals e(k) = n(k) - n_hat(k), aligned as
+        :func:`emran.metrics.estimation_residuals` explains (a sliding mode controller's run only).
+        """
+        return estimation_residuals(self.n, self.n_hat)
+
+    def columns(self) -> dict[str, np.ndarray]:
+        """Every recorded series as named 1-D columns (joints numbered from 2, as in the paper)."""
+        cols: dict[str, np.ndarray] = {"time": self.time}
+        for name in ("q", "qd", "q_measured", "qd_measured", "q_ref", "qd_ref", "u", "n", "n_hat"):
+            values = getattr(self, name)
+            for j in range(values.shape[1]):
+                cols[f"{name}_{j + 2}"] = values[:, j]
+        cols["sigma_tilde"] = self.sigma_tilde
+        cols["inside"] = self.inside.astype(np.int8)
+        cols["n_neurons"] = self.n_neurons
+        return cols
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write every series to ``path`` (one row per sample, a header row of column names)."""
+        path = Path(path)
+        cols = self.columns()
+        with path.open("w", newline="") as fh:
+            writer = csv.writer(fh)
+            writer.writerow(cols)
+            writer.writerows(zip(*(c.tolist() for c in cols.values()), strict=True))
+        return path
+
+    def plot(self, axes=None):
+        """Tracking errors (deg), voltages and ||sigma~|| against time; returns the figure."""
+        import matplotlib.pyplot as plt
+
+        if axes is None:
+            fig, axes = plt.subplots(3, 1, sharex=True, figsize=(8, 7))
+        else:
+            fig = axes[0].figure
+        n_joints = self.q.shape[1]
+        for j in range(n_joints):
+            axes[0].plot(self.time, np.degrees(self.tracking_error[:, j]), label=f"joint {j + 2}")
+            axes[1].plot(self.time, self.u[:, j], label=f"joint {j + 2}")
+        axes[0].set_ylabel("tracking error [deg]")
+        axes[1].set_ylabel("voltage [V]")
+        axes[2].plot(self.time, self.sigma_tilde)
+        axes[2].set_ylabel(r"$\|\tilde\sigma\|$")
+        axes[2].set_xlabel("time [s]")
+        for ax in axes[:2]:
+            ax.legend(loc="upper right")
+        return fig
+
+
+def _network_of(controller):
+    """The innermost estimator that counts neurons (an EMRAN behind adapters), or None."""
+    estimator = getattr(controller, "estimator", None)
+    while estimator is not None and not hasattr(estimator, "n_neurons"):
+        estimator = getattr(estimator, "estimator", None)
+    return estimator
+
+
+def simulate(plant, controller, reference, duration: float | None = None,
+             reset_controller: bool = True) -> SimulationResult:
+    """Run the closed loop over ``reference`` and record it.
+
+    Parameters
+    ----------
+    plant : the arm (``reset``, ``step``, ``state``, ``dt``).
+    controller : ``step(q, qd, q_ref, qd_ref) -> u``.
+    reference : an :class:`emran.trajectory.Reference` (``q``, ``qd``, ``dt``, ``window(k)``).
+    duration : seconds to run; default the whole reference.
+    reset_controller : call ``controller.reset()`` first. Pass False to keep what a controller's
+        estimator has learned *and* its memory of the previous sample; an estimator keeps what it
+        learned through a reset anyway.
+
+    The arm starts at rest on the reference's first sample. Returns a :class:`SimulationResult`.
+    """
+    if not np.isclose(plant.dt, reference.dt):
+        raise ValueError(f"reference: dt {reference.dt} differs from the plant's dt {plant.dt}")
+    n_total = reference.q.shape[0]
+    n_steps = n_total if duration is None else int(round(duration / reference.dt))
+    if not 0 < n_steps <= n_total:
+        raise ValueError(
+            f"duration: expected 0 < duration <= {n_total * reference.dt} s, got {duration}")
+    n_joints = reference.q.shape[1]
+
+    def series(fill=np.nan):
+        return np.full((n_steps, n_joints), fill)
+
+    q, qd, q_meas, qd_meas, u_log = series(), series(), series(), series(), series()
+    n_log, n_hat_log = series(), series()
+    sigma_log = np.full(n_steps, np.nan)
+    inside_log = np.zeros(n_steps, dtype=bool)
+    neurons_log = np.full(n_steps, -1, dtype=np.int64)
+
+    if reset_controller:
+        controller.reset()
+    network = _network_of(controller)
+    meas = plant.reset(reference.q[0], np.zeros(n_joints))
+    for k in range(n_steps):
+        q_ref, qd_ref = reference.window(k)
+        u = controller.step(meas.q, meas.qd, q_ref, qd_ref)
+        q[k], qd[k] = plant.state
+        q_meas[k], qd_meas[k], u_log[k] = meas.q, meas.qd, u
+        last = getattr(controller, "last", None)
+        if last is not None and hasattr(last, "sigma_tilde_norm"):
+            sigma_log[k] = last.sigma_tilde_norm
+            inside_log[k] = last.inside
+            n_log[k], n_hat_log[k] = last.n, last.n_hat
+        if network is not None:
+            neurons_log[k] = network.n_neurons
+        meas = plant.step(u)
+
+    return SimulationResult(
+        time=reference.time[:n_steps].copy(), q=q, qd=qd, q_measured=q_meas, qd_measured=qd_meas,
+        q_ref=reference.q[:n_steps].copy(), qd_ref=reference.qd[:n_steps].copy(), u=u_log,
+        sigma_tilde=sigma_log, inside=inside_log, n=n_log, n_hat=n_hat_log, n_neurons=neurons_log)
