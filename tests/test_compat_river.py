@@ -164,3 +164,19 @@ def test_learns_a_river_dataset_better_than_the_mean():
         baseline.update(y, mean.get())
         mean.update(y)
     assert mae < 0.95 * baseline.get()
+
+
+@pytest.mark.xfail(strict=False, reason="EMRAN loses the views into its state buffer on "
+                   "copy/pickle (numba backend); reported to the learner's owner")
+def test_a_deep_copy_continues_like_the_original():
+    import copy
+
+    model = EMRANRegressor()
+    data = _stream(200)
+    for x, y in data[:5]:
+        model.learn_one(x, y)
+    twin = copy.deepcopy(model)
+    for x, y in data[5:]:
+        model.learn_one(x, y)
+        twin.learn_one(x, y)
+    assert _state(twin) == _state(model)

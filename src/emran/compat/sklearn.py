@@ -115,12 +115,8 @@ measurement_noise_floor, process_noise_floor, width_floor, input_scale : optiona
 
     def _config(self):
         """The EMRANConfig the parameters describe (ValueError naming a bad field)."""
-        if self.config is None:
-            raise ValueError("config must be a preset name or an EMRANConfig, got None")
         changes = {name: getattr(self, name) for name in _CONFIG_FIELDS
                    if getattr(self, name) is not None}
-        if isinstance(changes.get("input_scale"), list | np.ndarray):
-            changes["input_scale"] = tuple(changes["input_scale"])
         return build_config(self.config, changes)
 
     def _validate(self, X, y, reset):
@@ -142,6 +138,9 @@ measurement_noise_floor, process_noise_floor, width_floor, input_scale : optiona
 
     def partial_fit(self, X, y):
         """Continue learning with one pass over X (N, m) and y; fits a new network if unfitted.
+
+        The network keeps the settings it was created with: parameters changed by
+        ``set_params`` take effect at the next :meth:`fit`.
 
         Returns
         -------
