@@ -7,6 +7,8 @@ nominal model and an uncertainty estimator only through small protocols (``f``/`
 ``predict_one``/``learn_one``), so this package imports nothing else of ``emran``.
 """
 
+from emran.control.boundary_layer import BoundaryLayerSMC, BoundaryLayerStep
+from emran.control.computed_torque import ComputedTorqueController, ComputedTorqueStep
 from emran.control.estimators import (
     DelayResidualEstimator,
     Estimator,
@@ -18,6 +20,10 @@ from emran.control.smc import PAPER_RHO_S, Model, SlidingModeController, SMCStep
 
 __all__ = [
     "PAPER_RHO_S",
+    "BoundaryLayerSMC",
+    "BoundaryLayerStep",
+    "ComputedTorqueController",
+    "ComputedTorqueStep",
     "DelayResidualEstimator",
     "Estimator",
     "Model",
