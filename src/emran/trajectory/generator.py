@@ -17,7 +17,8 @@ class ReferenceGenerator:
     Each joint is the discrete-time nonlinear filter of Zanasi, Guarino Lo Bianco and Tonielli
     (Automatica 36, 2000), in the per-sample form of PAPER-NOTES 2: given a target r_k it moves the
     reference q towards it in minimum time with |qdot| <= V and |qddot| <= U, ending at rest on r
-    with no overshoot. Joints are independent (not synchronised).
+    with no overshoot. Joints are independent (not synchronised). The published speed cap stops
+    accelerating when one more step would pass V, so a cruise runs at a speed in (V - T U, V].
 
     Deviation from the published law (PAPER-NOTES 2 asks for it): after ``max_velocity`` is lowered
     below the current speed, the published law coasts at the old speed; here the speed is brought
@@ -26,9 +27,9 @@ class ReferenceGenerator:
 
     The target's derivative is the backward difference (r_k - r_{k-1}) / T of the published law. The
     first target after construction or :meth:`reset` is taken as constant before (no derivative
-    kick), so a constant target is reached without overshoot. A later jump in the target gives a
-    one-sample derivative kick; for a jump smaller than about T^2 U (1.7e-5 rad in the paper's case)
-    this can overshoot by up to T^2 U / 2.
+    kick), so a constant target is reached without overshoot. A later jump of the target, from rest,
+    gives a one-sample derivative kick, harmless for large jumps; a jump shorter than T^2 U (1.7e-5
+    rad in the paper's case) can overshoot, always by less than 0.6 T^2 U (measured).
 
     Parameters
     ----------

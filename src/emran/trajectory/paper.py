@@ -51,7 +51,8 @@ def paper_reference(dt=0.01, duration=60.0):
     Fig. 5 is not in our copy of the paper, so the target schedule is our choice (see
     ``_PAPER_SCHEDULE``): nine rest-to-rest moves of 35 to 140 deg starting at the nominal posture
     (0, 0) and ending there at 58.3 s; q2 and q3 move alone and together, inside :data:`WORKSPACE`;
-    one move of q3 (140 deg) reaches the speed bound, the others have triangular speed profiles
+    one move of q3 (140 deg) reaches the speed bound (cruising 0.5 s at 34.9 deg/s, the law's
+    cap V - T U), the others have triangular speed profiles
     peaking at 19-30 deg/s. A ``duration`` other than 60 s truncates the schedule or holds its
     last target.
 
