@@ -1,0 +1,447 @@
+"""Benchmark section 4: the controllers a user would pick instead of ours, and when the network
+is worth it over the time-delay estimate.
+
+Everything runs on the arm, reference and scenarios of ``emran reproduce``
+(:func:`emran.experiments.scenarios.paper_scenarios`, :func:`~emran.experiments.scenarios.
+sector_bounds`, the builders of :mod:`emran.experiments.controllers`). The protocol was fixed
+before any result was looked at:
+
+- **Tuning** of the two controllers new to the comparison, on one *training* reference
+  (``training_references(10_000, n=1)``, the one ``emran reproduce`` retunes the PID on; no
+  payload, sensor seed 0), never on the test reference; the criterion is the summed IAE of the
+  two joints, a loop that leaves the workspace or goes non-finite is discarded:
+  computed-torque PD, critically damped, over the bandwidths :data:`CT_BANDWIDTHS`;
+  boundary-layer SMC with the gain K of the uncertainty bound of (32) (the sector's
+  rho_f + rho_g sqrt(n) U_M, :meth:`BoundaryLayerSMC.from_bounds`), over the surface slopes
+  :data:`BL_SLOPES` x the in-layer gains K / phi :data:`BL_LAYER_GAINS`. PID: Table IV and the
+  lead's retuned gains (:func:`emran.experiments.controllers.retune_pid`, full mode only).
+- **The networks** (NN-SMC's EMRAN, and the ablation's residual EMRAN) are trained online as in
+  ``emran reproduce`` step 1: the controller that uses them drives the arm along
+  ``training_references(seed)`` with the payload cycling through 0, 1, 2 kg; every test run
+  starts from a copy of the trained network and keeps learning.
+- **Tests** on the paper's test reference, every scenario, same plant and sensor seeds for
+  every controller.
+- **Sweeps** (sensor seed 0, the NN-SMC, TDE-SMC and the ablation TDE+NN-SMC, every point with
+  its own sector from ``sector_bounds`` and networks trained as above on the nominal training
+  set): the tachometer and potentiometer noise and quantisation times
+  :data:`NOISE_LEVELS` (1 = the real hardware of ``Uncertainty.realistic``); the reference's
+  speed and acceleration bounds times s and s^2 for s in :data:`SPEED_SCALES` (the same moves,
+  faster, so the uncertainty, a function of the state, changes faster; the sector's workspace
+  speed and acceleration scale with them); the disturbance scenario's frequencies times
+  :data:`DISTURBANCE_SPEEDUPS` (an uncertainty that changes faster in time).
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from emran.bench._timing import Section, markdown_table
+from emran.control import (
+    BoundaryLayerSMC,
+    ComputedTorqueController,
+    DelayResidualEstimator,
+)
+from emran.experiments import controllers as ctl
+from emran.experiments.scenarios import (
+    ACCELERATION_MARGIN,
+    SPEED_MARGIN,
+    paper_scenarios,
+    scaled_uncertainty,
+    sector_bounds,
+)
+from emran.metrics import control_total_variation, iae
+from emran.network import EMRAN
+from emran.robots import AnalyticPlant, ArmParameters, MujocoPlant, NominalModel
+from emran.sim import simulate
+from emran.trajectory import (
+    PAPER_MAX_ACCELERATION,
+    PAPER_MAX_VELOCITY,
+    WORKSPACE,
+    generate,
+    paper_reference,
+    training_references,
+)
+
+__all__ = ["Arm", "clone_estimator", "pretrained_estimator", "run"]
+
+DT = 0.01
+TUNING_REFERENCE_SEED = 10_000
+"""Seed of the training reference the tuning runs on (``emran reproduce`` retunes PID on it)."""
+TRAINING_PAYLOADS = (0.0, 1.0, 2.0)
+CT_BANDWIDTHS = (2.5, 5.0, 10.0, 20.0, 40.0)
+"""omega (rad/s) tried for the computed-torque PD, Kp = omega^2, Kd = 2 omega."""
+BL_SLOPES = (2.5, 5.0, 10.0, 20.0)
+"""Lambda_c (1/s) tried for the boundary-layer SMC."""
+BL_LAYER_GAINS = (10.0, 20.0, 40.0, 80.0)
+"""K / phi (1/s) tried for the boundary-layer SMC: its linear gain on s inside the layer."""
+NOISE_LEVELS = (0.0, 0.5, 1.0, 2.0, 4.0, 8.0)
+SPEED_SCALES = (0.5, 1.0, 1.5, 2.0)
+DISTURBANCE_SPEEDUPS = (1.0, 4.0, 16.0)
+QUICK_DURATION = 5.0
+"""Seconds of the test reference in quick mode (the structure is tested, not the figures)."""
+SWEPT = ("NN-SMC", "TDE-SMC", "TDE+NN-SMC")
+TABLE = ("NN-SMC", "TDE-SMC", "TDE+NN-SMC", "SMC", "computed torque", "boundary-layer SMC",
+         "PID", "PID (retuned)")
+
+
+@dataclass
+class Arm:
+    """The fixed parts of the benchmark runs: the arm, its nominal model, the scenarios."""
+
+    params: ArmParameters
+    model: NominalModel
+    scenarios: dict
+    reference: object
+    plant_kind: str = "analytic"
+
+    @classmethod
+    def paper(cls, duration: float = 60.0, plant_kind: str = "analytic") -> Arm:
+        params = ArmParameters.ericc_like()
+        return cls(params, NominalModel(params), paper_scenarios(params),
+                   paper_reference(DT, duration=duration), plant_kind)
+
+    def plant(self, uncertainty, seed: int):
+        cls = {"analytic": AnalyticPlant, "mujoco": MujocoPlant}[self.plant_kind]
+        return cls(self.params, uncertainty, dt=DT, seed=seed)
+
+    def bounds(self, uncertainty, speed_scale: float = 1.0):
+        """The sector of (32) for ``uncertainty``; for a faster reference, over a workspace
+        whose speeds and accelerations scale as the reference's bounds do."""
+        if speed_scale == 1.0:
+            return sector_bounds(self.model, uncertainty, DT)
+        qd_max = np.full(2, SPEED_MARGIN * PAPER_MAX_VELOCITY * speed_scale)
+        qdd_max = np.full(2, ACCELERATION_MARGIN * PAPER_MAX_ACCELERATION * speed_scale ** 2)
+        return self.model.bounds(WORKSPACE[:, 0], WORKSPACE[:, 1], qd_max, uncertainty, dt=DT,
+                                 qdd_max=qdd_max)
+
+    def run(self, controller, uncertainty, seed: int, reference=None):
+        return simulate(self.plant(uncertainty, seed), controller,
+                        self.reference if reference is None else reference)
+
+
+def faster_reference(reference, speed_scale: float):
+    """The same target sequence with the speed bound times s and the acceleration bound times
+    s^2 (each move's profile compressed in time by s)."""
+    return generate(reference.targets, DT, PAPER_MAX_VELOCITY * speed_scale,
+                    PAPER_MAX_ACCELERATION * speed_scale ** 2, initial_position=reference.q[0])
+
+
+def clone_estimator(estimator):
+    """An independent copy of a trained estimator, through EMRAN's own save/load (a deep copy
+    of the numba-backed learner is not reliable, see tests/test_compat_river.py)."""
+    if isinstance(estimator, DelayResidualEstimator):
+        return DelayResidualEstimator(clone_estimator(estimator.estimator),
+                                      estimator.n_outputs)
+    if isinstance(estimator, EMRAN):
+        with tempfile.TemporaryDirectory() as folder:
+            path = Path(folder) / "net.npz"
+            estimator.save(path)
+            return EMRAN.load(path)
+    return estimator
+
+
+def pretrained_estimator(arm: Arm, residual: bool = False, seed: int = 0, n_references: int = 4,
+                         duration: float = 60.0, uncertainty=None):
+    """An EMRAN (or TDE + EMRAN residual) trained online while it controls the arm along
+    ``training_references(seed)`` with the payload cycling through 0, 1, 2 kg."""
+    base = arm.scenarios["no_payload"].uncertainty if uncertainty is None else uncertainty
+    net = ctl.new_network(True, seed)
+    estimator = DelayResidualEstimator(net, 2) if residual else net
+    bounds = arm.bounds(base.replace(payload_mass=max(TRAINING_PAYLOADS)))
+    refs = training_references(seed, n=n_references, dt=DT, duration=duration)
+    for i, ref in enumerate(refs):
+        unc = base.replace(payload_mass=TRAINING_PAYLOADS[i % len(TRAINING_PAYLOADS)])
+        arm.run(ctl.sliding_mode(arm.model, bounds, DT, estimator=estimator), unc, seed, ref)
+    return estimator
+
+
+def build(name: str, arm: Arm, bounds, trained: dict, tuned: dict):
+    """A fresh controller ``name`` for a scenario with sector ``bounds``."""
+    if name == "NN-SMC":
+        return ctl.sliding_mode(arm.model, bounds, DT, estimator=clone_estimator(trained["NN"]))
+    if name == "TDE+NN-SMC":
+        return ctl.sliding_mode(arm.model, bounds, DT,
+                                estimator=clone_estimator(trained["residual"]))
+    if name == "TDE-SMC":
+        return ctl.time_delay(arm.model, bounds, DT)
+    if name == "SMC":
+        return ctl.sliding_mode(arm.model, bounds, DT)
+    if name == "computed torque":
+        return ComputedTorqueController.from_bandwidth(arm.model, DT, bounds.voltage_limit,
+                                                       tuned["computed torque"])
+    if name == "boundary-layer SMC":
+        slope, layer_gain = tuned["boundary-layer SMC"]
+        return _boundary_layer(arm, bounds, slope, layer_gain)
+    if name == "PID":
+        return ctl.pid(DT, arm.params.voltage_limit)
+    if name == "PID (retuned)":
+        return ctl.pid(DT, arm.params.voltage_limit, tuned["PID (retuned)"])
+    raise ValueError(f"name: unknown controller {name!r}")
+
+
+def _boundary_layer(arm, bounds, slope, layer_gain):
+    gain = bounds.rho_f + bounds.rho_g * math.sqrt(2) * bounds.voltage_limit
+    return BoundaryLayerSMC.from_bounds(arm.model, bounds, DT, lambda_c=slope,
+                                        boundary_layer=gain / layer_gain)
+
+
+def _summed_iae(result) -> float:
+    if not np.all(np.isfinite(result.q)):
+        return math.inf
+    inside = np.all((result.q >= WORKSPACE[:, 0] - 0.2) & (result.q <= WORKSPACE[:, 1] + 0.2))
+    return float(np.sum(iae(result.tracking_error, DT))) if inside else math.inf
+
+
+def tune(arm: Arm, quick: bool, tick) -> tuple[dict, dict]:
+    """The documented grid searches on the tuning reference; returns (chosen, every score)."""
+    duration = 5.0 if quick else 30.0
+    ref = training_references(TUNING_REFERENCE_SEED, n=1, dt=DT, duration=duration)[0]
+    unc = arm.scenarios["no_payload"].uncertainty
+    bounds = arm.bounds(unc)
+    bandwidths = (5.0, 20.0) if quick else CT_BANDWIDTHS
+    grid = ((5.0, 20.0), (10.0, 40.0)) if quick else [(a, b) for a in BL_SLOPES
+                                                      for b in BL_LAYER_GAINS]
+    scores = {"computed torque": {}, "boundary-layer SMC": {}}
+    for omega in bandwidths:
+        controller = ComputedTorqueController.from_bandwidth(arm.model, DT,
+                                                             bounds.voltage_limit, omega)
+        scores["computed torque"][omega] = _summed_iae(arm.run(controller, unc, 0, ref))
+        tick()
+    for slope, layer_gain in grid:
+        controller = _boundary_layer(arm, bounds, slope, layer_gain)
+        scores["boundary-layer SMC"][(slope, layer_gain)] = _summed_iae(
+            arm.run(controller, unc, 0, ref))
+        tick()
+    chosen = {name: min(tried, key=tried.get) for name, tried in scores.items()}
+    if not quick:
+        def pid_iae(controller):
+            result = arm.run(controller, unc, 0, ref)
+            tick()
+            return iae(result.tracking_error, DT) if math.isfinite(_summed_iae(result)) else None
+        chosen["PID (retuned)"], scores["PID (retuned)"] = ctl.retune_pid(
+            pid_iae, DT, arm.params.voltage_limit)
+    return chosen, scores
+
+
+def _train(arm, quick, uncertainty=None):
+    n, duration = (1, QUICK_DURATION) if quick else (4, 60.0)
+    return {"NN": pretrained_estimator(arm, False, 0, n, duration, uncertainty),
+            "residual": pretrained_estimator(arm, True, 0, n, duration, uncertainty)}
+
+
+def _timed_run(arm, controller, uncertainty, seed, reference=None):
+    start = time.perf_counter()
+    result = arm.run(controller, uncertainty, seed, reference)
+    return result, (time.perf_counter() - start) / result.time.size
+
+
+def main_table(arm, quick, trained, tuned, tick) -> dict:
+    """IAE per joint, control total variation and loop time per step, per scenario."""
+    seeds = (0,) if quick else (0, 1)
+    names = [n for n in TABLE if n != "PID (retuned)" or n in tuned]
+    out = {}
+    for scenario, sc in arm.scenarios.items():
+        bounds = arm.bounds(sc.uncertainty)
+        for name in names:
+            iaes, tvs, times = [], [], []
+            for seed in seeds:
+                res, per_step = _timed_run(arm, build(name, arm, bounds, trained, tuned),
+                                           sc.uncertainty, seed)
+                iaes.append(iae(res.tracking_error, DT))
+                tvs.append(control_total_variation(res.u))
+                times.append(per_step)
+                tick()
+            out[(name, scenario)] = {"iae": np.mean(iaes, axis=0).tolist(),
+                                     "iae_seeds": np.array(iaes).tolist(),
+                                     "tv": np.mean(tvs, axis=0).tolist(),
+                                     "us_per_step": float(np.median(times) * 1e6)}
+    return out
+
+
+def sweeps(arm, quick, trained, tick) -> dict:
+    """IAE of :data:`SWEPT` against sensor noise, reference speed and disturbance speed."""
+    base = arm.scenarios["no_payload"].uncertainty
+    disturbed = arm.scenarios["disturbance"].uncertainty
+    noise = (0.0, 4.0) if quick else NOISE_LEVELS
+    speed = (1.0, 2.0) if quick else SPEED_SCALES
+    disturbance = (1.0, 8.0) if quick else DISTURBANCE_SPEEDUPS
+    points = {
+        "noise": [(v, scaled_uncertainty(base, noise=v), 1.0) for v in noise],
+        "speed": [(v, base, v) for v in speed],
+        "disturbance": [(v, disturbed.replace(disturbance_frequency=tuple(
+            v * np.array(disturbed.disturbance_frequency))), 1.0) for v in disturbance],
+    }
+    out = {}
+    for sweep, cases in points.items():
+        table = {name: [] for name in SWEPT}
+        for _, unc, speed_scale in cases:
+            bounds = arm.bounds(unc, speed_scale)
+            reference = None if speed_scale == 1.0 else faster_reference(arm.reference,
+                                                                         speed_scale)
+            for name in SWEPT:
+                res = arm.run(build(name, arm, bounds, trained, {}), unc, 0, reference)
+                table[name].append(iae(res.tracking_error, DT).tolist())
+                tick()
+        out[sweep] = {"values": [c[0] for c in cases], "iae": table}
+    return out
+
+
+SWEEP_LABELS = {
+    "noise": "sensor noise and quantisation (x the real hardware)",
+    "speed": "reference speed bound (x 35 deg/s; acceleration x its square)",
+    "disturbance": "disturbance frequencies (x 0.1 and 0.5 Hz; disturbance scenario)",
+}
+
+
+def _fmt(x, digits=2):
+    return "inf" if not math.isfinite(x) else f"{x:.{digits}f}"
+
+
+def _winner(values: dict) -> str:
+    """The controller with the smallest summed IAE and its margin over the next best."""
+    sums = {name: float(np.sum(v)) for name, v in values.items()}
+    order = sorted(sums, key=sums.get)
+    return f"{order[0]} ({sums[order[1]] / sums[order[0]]:.2f}x)"
+
+
+def _text(quick, tuned, scores, table, sweep, arm, elapsed, figure) -> str:
+    lines = [
+        "On the arm, test reference and scenarios of `emran reproduce` "
+        f"({arm.reference.time.size * DT:.0f} s reference{', quick mode' if quick else ''}); "
+        "the protocol (tuning on a training reference only, online pre-training of the networks, "
+        "sweeps) is in `emran.bench.controllers`' docstring. IAE in deg*s (q2 / q3), control "
+        "total variation (TV) in V summed over the run, time per step of the whole loop "
+        "(controller + 10 ms plant step + logging), median over the scenario's runs.", "",
+        "**Tuning** (summed IAE on the training reference; chosen: computed torque omega = "
+        f"{tuned['computed torque']} rad/s; boundary layer Lambda_c = "
+        f"{tuned['boundary-layer SMC'][0]} 1/s, K/phi = {tuned['boundary-layer SMC'][1]} 1/s"
+        + (f"; PID retuned x{tuned['PID (retuned)']}" if "PID (retuned)" in tuned else "")
+        + "):", "",
+        markdown_table(["computed torque omega", *scores["computed torque"]],
+                       [["summed IAE", *(_fmt(v) for v in scores["computed torque"].values())]]),
+        "",
+        markdown_table(["boundary layer (Lambda_c, K/phi)", *scores["boundary-layer SMC"]],
+                       [["summed IAE",
+                         *(_fmt(v) for v in scores["boundary-layer SMC"].values())]]), ""]
+    for scenario, sc in arm.scenarios.items():
+        rows = []
+        for name in TABLE:
+            cell = table.get((name, scenario))
+            if cell is None:
+                continue
+            rows.append([name, f"{_fmt(cell['iae'][0])} / {_fmt(cell['iae'][1])}",
+                         f"{_fmt(cell['tv'][0], 1)} / {_fmt(cell['tv'][1], 1)}",
+                         f"{cell['us_per_step']:.0f}"])
+        lines += [f"**{sc.title}**", "",
+                  markdown_table(["controller", "IAE q2 / q3", "TV q2 / q3 (V)", "us/step"],
+                                 rows), ""]
+    lines += ["**When is the network worth it over the time-delay estimate?** IAE q2 / q3 of "
+              "the NN-SMC, the TDE-SMC and the ablation TDE+NN-SMC (the EMRAN learning the "
+              "residual on top of the time-delay estimate, n_hat = n(k-1) + h(chi)); the last "
+              "column names the smallest summed IAE and its margin over the next best.", ""]
+    for name, data in sweep.items():
+        rows = []
+        for i, value in enumerate(data["values"]):
+            cells = {c: data["iae"][c][i] for c in SWEPT}
+            rows.append([value, *(f"{_fmt(v[0])} / {_fmt(v[1])}" for v in cells.values()),
+                         _winner(cells)])
+        lines += [f"*{SWEEP_LABELS[name]}*", "",
+                  markdown_table(["x", *SWEPT, "best"], rows), ""]
+    lines += [_findings(table, sweep, arm), ""]
+    if figure is not None:
+        lines += [f"![IAE against the sweeps]({figure})", ""]
+    lines += [f"Section run time {elapsed:.0f} s."]
+    return "\n".join(lines)
+
+
+def _findings(table, sweep, arm) -> str:
+    """Where each of NN-SMC, TDE-SMC and TDE+NN-SMC wins, counted from the figures."""
+    wins = {name: [] for name in SWEPT}
+    for scenario in arm.scenarios:
+        sums = {n: float(np.sum(table[(n, scenario)]["iae"])) for n in SWEPT}
+        wins[min(sums, key=sums.get)].append(f"the {scenario} scenario")
+    for name, data in sweep.items():
+        for i, value in enumerate(data["values"]):
+            sums = {n: float(np.sum(data["iae"][n][i])) for n in SWEPT}
+            wins[min(sums, key=sums.get)].append(f"{name} x{value}")
+    best_overall = {}
+    for scenario in arm.scenarios:
+        sums = {n: float(np.sum(c["iae"])) for (n, sc), c in table.items() if sc == scenario}
+        best_overall[scenario] = min(sums, key=sums.get)
+    parts = ["**Findings** (counted from the tables above, summed IAE of both joints):"]
+    for name, where in wins.items():
+        parts.append(f"- {name} is best of the three in " + (", ".join(where) if where
+                                                              else "**no case**") + ".")
+    parts.append("- Best of all controllers per scenario: " + ", ".join(
+        f"{sc}: {name}" for sc, name in best_overall.items()) + ".")
+    return "\n".join(parts)
+
+
+def _plot(sweep, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(sweep), figsize=(4.2 * len(sweep), 3.6))
+    for ax, (name, data) in zip(axes, sweep.items(), strict=True):
+        for controller in SWEPT:
+            values = np.array(data["iae"][controller])
+            ax.plot(data["values"], values.sum(axis=1), marker="o", label=controller)
+        ax.set_xlabel(SWEEP_LABELS[name].split(" (")[0] + " (x)")
+        ax.set_ylabel("IAE q2 + q3 [deg s]")
+        ax.set_yscale("log")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend()
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def run(quick: bool = False, peers: bool = True, progress=None,
+        figure_dir: str | Path | None = None) -> Section:
+    """Benchmark section 4 (see the module docstring). ``peers`` is unused (no optional
+    packages here). Without ``quick`` the sweep figure is written to ``figure_dir``
+    (default ``benchmarks/`` under the current directory) as ``controllers_sweeps.png``."""
+    started = time.perf_counter()
+    arm = Arm.paper(QUICK_DURATION if quick else 60.0)
+    done = 0
+
+    def tick():
+        nonlocal done
+        done += 1
+        if progress is not None:
+            progress(done, None, "controllers")
+
+    tuned, scores = tune(arm, quick, tick)
+    trained = _train(arm, quick)
+    table = main_table(arm, quick, trained, tuned, tick)
+    sweep = sweeps(arm, quick, trained, tick)
+    figure = None
+    if not quick:
+        folder = Path("benchmarks") if figure_dir is None else Path(figure_dir)
+        _plot(sweep, folder / "controllers_sweeps.png")
+        figure = "benchmarks/controllers_sweeps.png"
+    elapsed = time.perf_counter() - started
+    data = {
+        "quick": quick, "duration_s": arm.reference.time.size * DT, "units": {
+            "iae": "deg*s", "tv": "V", "us_per_step": "microseconds"},
+        "tuning": {"chosen": {k: list(v) if isinstance(v, tuple) else v
+                              for k, v in tuned.items()},
+                   "scores": {name: {str(k): v for k, v in tried.items()}
+                              for name, tried in scores.items()}},
+        "table": {f"{name}/{scenario}": cell for (name, scenario), cell in table.items()},
+        "sweeps": sweep,
+        "neurons": {"NN": trained["NN"].n_neurons,
+                    "residual": trained["residual"].estimator.n_neurons},
+        "elapsed_s": elapsed,
+    }
+    return Section("Controllers a user would pick instead", _text(
+        quick, tuned, scores, table, sweep, arm, elapsed, figure), data)
