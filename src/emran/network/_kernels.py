@@ -58,7 +58,7 @@ from emran.network._state import (
 )
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _all_finite(a):
     for v in a:
         if not math.isfinite(v):
@@ -66,7 +66,7 @@ def _all_finite(a):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _net(fs, ist, n, m):
     """Views (bias, weights, centers, widths) over the whole capacity."""
     C = ist[CAPACITY]
@@ -75,7 +75,7 @@ def _net(fs, ist, n, m):
             fs[oc : oc + C * m].reshape((C, m)), fs[os : os + C])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _activation(xs, center, width):
     """(phi_z, d_z^2) of (3)."""
     s = 0.0
@@ -85,7 +85,7 @@ def _activation(xs, center, width):
     return math.exp(-s / (width * width)), s  # (3)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _forward(xs, bias, W, Cn, S, L, phi, d2, y_hat):
     """(1): y_hat, and phi_z, d_z^2 of every neuron."""
     for i in range(bias.shape[0]):
@@ -96,7 +96,7 @@ def _forward(xs, bias, W, Cn, S, L, phi, d2, y_hat):
             y_hat[i] += phi[z] * W[z, i]  # (1)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def predict(x, fs, ist, cfg_f, out):
     """y_hat of (1) into ``out``; False (and nothing written) if x is not finite."""
     if not _all_finite(x):
@@ -116,14 +116,14 @@ def predict(x, fs, ist, cfg_f, out):
     return True
 
 
-@njit(cache=True)
-def _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, phi, d2, work):
+@njit(cache=True, error_model="numpy")
+def _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
     """(A)EKF step in predict/update form (PAPER-NOTES 5) on neurons z0 .. z0+nz-1 and
     lambda_0; ``work`` is scratch. LMS instead when the config says so."""
     n, m = cfg_i[C_N], cfg_i[C_M]
     b = n + m + 1
     nu = n + nz * b
-    bias, W, Cn, S = _net(fs, ist, n, m)
+    bias, W, Cn, S = net
     o = 0
     w = work[o : o + nu]
     o += nu
@@ -157,23 +157,22 @@ def _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, phi, d2, work):
                 t += H[j, i] * e[i]
             w[j] += cfg_f[LR] * t  # LMS: w += alpha H e
     else:
+        P = work[o : o + nu * nu].reshape((nu, nu))  # contiguous copy of this step's P+
+        o += nu * nu
         if cfg_i[C_WINNER]:  # P* = blockdiag(P_lambda0, P_r), PAPER-NOTES 13
-            P = work[o : o + nu * nu].reshape((nu, nu))
-            o += nu * nu
             P[:, :] = 0.0
-            P[:n, :n] = fs[ist[OFF_P0] : ist[OFF_P0] + n * n].reshape((n, n))
+            _copy_block(fs, ist[OFF_P0], n, P, 0, True)
             if nz == 1:
-                o1 = ist[OFF_PB] + z0 * b * b
-                P[n:, n:] = fs[o1 : o1 + b * b].reshape((b, b))
+                _copy_block(fs, ist[OFF_PB] + z0 * b * b, b, P, n, True)
         else:
-            NU = n + ist[CAPACITY] * b
-            P = fs[ist[OFF_PF] : ist[OFF_PF] + NU * NU].reshape((NU, NU))[:nu, :nu]
+            _copy_full(fs, ist[OFF_PF], n + ist[CAPACITY] * b, P, True)
         o = _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o)
         if cfg_i[C_WINNER]:
-            fs[ist[OFF_P0] : ist[OFF_P0] + n * n].reshape((n, n))[:, :] = P[:n, :n]
+            _copy_block(fs, ist[OFF_P0], n, P, 0, False)  # cross terms dropped, PAPER-NOTES 13
             if nz == 1:
-                o1 = ist[OFF_PB] + z0 * b * b
-                fs[o1 : o1 + b * b].reshape((b, b))[:, :] = P[n:, n:]
+                _copy_block(fs, ist[OFF_PB] + z0 * b * b, b, P, n, False)
+        else:
+            _copy_full(fs, ist[OFF_PF], n + ist[CAPACITY] * b, P, False)
     for i in range(n):
         bias[i] = w[i]
     for jz in range(nz):
@@ -185,7 +184,30 @@ def _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, phi, d2, work):
         S[z] = max(w[row + n + m], cfg_f[W_FLOOR])
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
+def _copy_block(fs, start, size, P, at, into_P):
+    """Copy a (size, size) block stored at fs[start:] into P[at:, at:] (or back)."""
+    for i in range(size):
+        for k in range(size):
+            if into_P:
+                P[at + i, at + k] = fs[start + i * size + k]
+            else:
+                fs[start + i * size + k] = P[at + i, at + k]
+
+
+@njit(cache=True, error_model="numpy")
+def _copy_full(fs, start, stride, P, into_P):
+    """Copy the leading (nu, nu) part of the full P stored with row stride ``stride``."""
+    nu = P.shape[0]
+    for i in range(nu):
+        for k in range(nu):
+            if into_P:
+                P[i, k] = fs[start + i * stride + k]
+            else:
+                fs[start + i * stride + k] = P[i, k]
+
+
+@njit(cache=True, error_model="numpy")
 def _ring_mean(ring):
     s = 0.0
     for v in ring:
@@ -193,7 +215,7 @@ def _ring_mean(ring):
     return s / ring.shape[0]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
     """In place: w += K e, P <- P+ from the posterior P of the last step (see ``kalman``)."""
     nu, n = H.shape
@@ -291,14 +313,16 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
     return o
 
 
-@njit(cache=True)
-def _grow(xs, e, reach, fs, ist, cfg_f, cfg_i, L):
+@njit(cache=True, error_model="numpy")
+def _grow(xs, e, reach, fs, ist, cfg_f, cfg_i, net, L):
     """Allocate neuron L by (7)-(9) and enlarge P by (14)."""
     n, m = cfg_i[C_N], cfg_i[C_M]
     b = n + m + 1
-    bias, W, Cn, S = _net(fs, ist, n, m)
-    W[L, :] = e  # (7)
-    Cn[L, :] = xs  # (8)
+    bias, W, Cn, S = net
+    for i in range(n):
+        W[L, i] = e[i]  # (7)
+    for j in range(m):
+        Cn[L, j] = xs[j]  # (8)
     S[L] = max(cfg_f[GAMMA] * reach, cfg_f[W_FLOOR])  # (9)
     ist[ist[OFF_COUNTS] + L] = 0
     if cfg_i[C_WINNER]:
@@ -317,13 +341,13 @@ def _grow(xs, e, reach, fs, ist, cfg_f, cfg_i, L):
     ist[N_NEURONS] = L + 1
 
 
-@njit(cache=True)
-def _prune(fs, ist, cfg_f, cfg_i, phi, peak):
+@njit(cache=True, error_model="numpy")
+def _prune(fs, ist, cfg_f, cfg_i, net, phi, peak):
     """(15) and the consecutive-low counters; removes neurons low for xi observations."""
     n, m = cfg_i[C_N], cfg_i[C_M]
     b = n + m + 1
     L = ist[N_NEURONS]
-    bias, W, Cn, S = _net(fs, ist, n, m)
+    bias, W, Cn, S = net
     counts = ist[ist[OFF_COUNTS] : ist[OFF_COUNTS] + L]
     peak[:] = 0.0
     for z in range(L):
@@ -352,10 +376,15 @@ def _prune(fs, ist, cfg_f, cfg_i, phi, peak):
         for i in range(b):
             keep[n + dst * b + i] = n + z * b + i
         if dst != z:
-            W[dst, :], Cn[dst, :], S[dst], counts[dst] = W[z], Cn[z], S[z], counts[z]
+            for i in range(n):
+                W[dst, i] = W[z, i]
+            for j in range(m):
+                Cn[dst, j] = Cn[z, j]
+            S[dst], counts[dst] = S[z], counts[z]
             if winner:
                 src, tgt = ist[OFF_PB] + z * b * b, ist[OFF_PB] + dst * b * b
-                fs[tgt : tgt + b * b] = fs[src : src + b * b]
+                for i in range(b * b):
+                    fs[tgt + i] = fs[src + i]
         dst += 1
     if not winner:  # in place: keep is increasing, so no entry is read after it is written
         NU = n + ist[CAPACITY] * b
@@ -367,10 +396,10 @@ def _prune(fs, ist, cfg_f, cfg_i, phi, peak):
     return gone
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def learn(x, y, fs, ist, cfg_f, cfg_i, out):
-    """One observation; ``out`` receives [y_hat, e]. Returns grew + 2 * pruned, or -1 / -2
-    (nothing changed) when x / y is not finite."""
+    """One observation; ``out`` receives [y_hat, e]. Returns grew + 2 pruned + 2^32 L, or
+    -1 / -2 (nothing changed) when x / y is not finite."""
     if not _all_finite(x):
         return -1
     if not _all_finite(y):
@@ -385,7 +414,8 @@ def learn(x, y, fs, ist, cfg_f, cfg_i, out):
     work = fs[o + m + 2 * C + n :]
     for j in range(m):
         xs[j] = x[j] / cfg_f[CFG_F + j]
-    bias, W, Cn, S = _net(fs, ist, n, m)
+    net = _net(fs, ist, n, m)
+    bias, W, Cn, S = net
     y_hat = out[:n]
     e = out[n:]
     _forward(xs, bias, W, Cn, S, L, phi, d2, y_hat)  # (1)
@@ -411,16 +441,17 @@ def learn(x, y, fs, ist, cfg_f, cfg_i, out):
     ist[N_SEEN] = k + 1
     grew = L < C and math.sqrt(e2) > cfg_f[E1] and e_rms > cfg_f[E2] and d > E3k
     if grew:
-        _grow(xs, e, d if r >= 0 else E3k, fs, ist, cfg_f, cfg_i, L)  # (4)-(9), (14)
+        _grow(xs, e, d if r >= 0 else E3k, fs, ist, cfg_f, cfg_i, net, L)  # (4)-(9), (14)
         z0, nz = L, 1  # the only neuron whose activation changed
     elif cfg_i[C_WINNER]:
         z0, nz = max(r, 0), 1 if r >= 0 else 0
-        _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, phi, d2, work)  # (16)-(19)
+        _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work)  # (16)-(19)
     else:
         z0, nz = 0, L
-        _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, phi, d2, work)  # (11)-(13)
-    if not cfg_i[C_PRUNING] or ist[N_NEURONS] == 0:
-        return 1 if grew else 0
-    for z in range(z0, z0 + nz):  # the others' parameters, hence phi_z, did not change
-        phi[z], d2[z] = _activation(xs, Cn[z], S[z])
-    return (1 if grew else 0) + 2 * _prune(fs, ist, cfg_f, cfg_i, phi, peak)
+        _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work)  # (11)-(13)
+    pruned = 0
+    if cfg_i[C_PRUNING] and ist[N_NEURONS] > 0:
+        for z in range(z0, z0 + nz):  # the others' parameters, hence phi_z, did not change
+            phi[z], d2[z] = _activation(xs, Cn[z], S[z])
+        pruned = _prune(fs, ist, cfg_f, cfg_i, net, phi, peak)
+    return (1 if grew else 0) + 2 * pruned + (ist[N_NEURONS] << 32)

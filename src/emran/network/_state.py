@@ -33,9 +33,9 @@ CFG_I = 11
 
 
 def work_size(n, m, capacity, winner_only):
-    """Scratch floats of one step: xs, phi, d2, w, H, P- H, R, S, its factor, V, a, peak, P*."""
+    """Scratch floats of one step: xs, phi, d2, w, H, P- H, R, S, its factor, V, a, peak, P."""
     nu = n + (n + m + 1) * (1 if winner_only else capacity)
-    return m + 2 * capacity + nu + 3 * nu * n + 5 * n + 2 * n * n + (nu * nu if winner_only else 0)
+    return m + 2 * capacity + nu + 3 * nu * n + 5 * n + 2 * n * n + nu * nu
 
 
 def allocate(n, m, capacity, rms_window, lv, leta, winner_only):

@@ -23,6 +23,7 @@ FORMAT_VERSION = 1
 _BACKENDS = ("numba", "numpy")
 _COUNTERS = (N_NEURONS, N_SEEN, N_ERRORS, N_R, N_Q)
 _INITIAL_CAPACITY = 16
+_F64 = np.dtype(np.float64)
 
 
 class LearnStep(NamedTuple):
@@ -94,11 +95,13 @@ class EMRAN:
         self.backend = backend
         self._cfg_f, self._cfg_i = _pack_config(config, self._m, self._n)
         self._scale = self._cfg_f[_state.CFG_F:].copy()
-        self._out = np.zeros(2 * self._n)
+        self._numba = backend == "numba"
+        self._xshape, self._yshape = (self._m,), (self._n,)
         capacity = config.max_neurons or _INITIAL_CAPACITY
         self._fs, self._is = _state.allocate(
             self._n, self._m, capacity, config.rms_window, config.measurement_noise_window,
             config.process_noise_window, config.winner_only)
+        self._capacity = capacity
         self._bind()
         self._v["r_ring"][:] = config.measurement_noise0  # window seeds, PAPER-NOTES 4
         self._v["q_ring"][:] = config.process_noise0
@@ -168,9 +171,11 @@ class EMRAN:
     # ------------------------------------------------------------------ data entry points
     def predict_one(self, x):
         """y_hat = h(chi) of (1) for one input ``x`` (m,), shape (n,)."""
-        x = as_vector(x, self._m, "x")
+        if (type(x) is not np.ndarray or x.dtype is not _F64 or x.shape != self._xshape
+                or not x.flags.c_contiguous):
+            x = as_vector(x, self._m, "x")
         out = np.empty(self._n)
-        if self.backend == "numba":
+        if self._numba:
             if not _kernels.predict(x, self._fs, self._is, self._cfg_f, out):
                 raise ValueError("x must contain only finite values (no NaN or inf)")
             return out
@@ -178,26 +183,31 @@ class EMRAN:
         return self._predict_numpy(x / self._scale)
 
     def learn_one(self, x, y):
-        """Learn one observation (chi(k), y(k)): x (m,), y (n,) -> :class:`LearnStep`."""
-        x = as_vector(x, self._m, "x")
-        y = as_vector(y, self._n, "y")
-        if self._is[N_NEURONS] == self._is[_state.CAPACITY] and self.config.max_neurons is None:
-            check_finite(x, "x")
-            check_finite(y, "y")
-            self._reallocate(2 * int(self._is[_state.CAPACITY]))
-        if self.backend == "numba":
-            code = _kernels.learn(x, y, self._fs, self._is, self._cfg_f, self._cfg_i, self._out)
+        """Learn one observation (chi(k), y(k)): x (m,), y (n,) -> :class:`LearnStep`.
+
+        ``prediction`` and ``error`` of the result are fresh arrays owned by the caller.
+        """
+        if (type(x) is not np.ndarray or x.dtype is not _F64 or x.shape != self._xshape
+                or not x.flags.c_contiguous):
+            x = as_vector(x, self._m, "x")
+        if (type(y) is not np.ndarray or y.dtype is not _F64 or y.shape != self._yshape
+                or not y.flags.c_contiguous):
+            y = as_vector(y, self._n, "y")
+        out = np.empty(2 * self._n)
+        if self._numba:
+            code = _kernels.learn(x, y, self._fs, self._is, self._cfg_f, self._cfg_i, out)
             if code < 0:
                 name = "x" if code == -1 else "y"
                 raise ValueError(f"{name} must contain only finite values (no NaN or inf)")
-            grew, pruned = bool(code & 1), code >> 1
         else:
             check_finite(x, "x")
             check_finite(y, "y")
-            grew, pruned = self._learn_numpy(x / self._scale, y)
+            code = self._learn_numpy(x / self._scale, y, out)
+        L = code >> 32
+        if L == self._capacity and self.config.max_neurons is None:
+            self._reallocate(2 * L)  # so that the next step has room to grow
         n = self._n
-        return LearnStep(self._out[:n].copy(), self._out[n:].copy(), grew, pruned,
-                         int(self._is[N_NEURONS]))
+        return LearnStep(out[:n], out[n:], bool(code & 1), (code >> 1) & 0x7FFFFFFF, L)
 
     def partial_fit(self, X, Y):
         """Learn the rows of X (N, m) and Y (N, n) in order; returns self."""
@@ -225,7 +235,7 @@ class EMRAN:
         _, bias, W, C, S = self._active()
         return rbf.predict(xs, bias, W, C, S)
 
-    def _learn_numpy(self, xs, y):
+    def _learn_numpy(self, xs, y, out):
         cfg, v, ist = self.config, self._v, self._is
         L, bias, W, C, S = self._active()
         y_hat = rbf.predict(xs, bias, W, C, S)  # (1)
@@ -246,9 +256,9 @@ class EMRAN:
         else:
             self._lms_numpy(xs, e, r)
         pruned = self._prune_numpy(xs) if cfg.pruning else 0
-        self._out[: self._n] = y_hat
-        self._out[self._n :] = e
-        return grew, pruned
+        out[: self._n] = y_hat
+        out[self._n :] = e
+        return int(grew) + 2 * pruned + (self.n_neurons << 32)  # the kernel's result code
 
     def _grow_numpy(self, xs, e, d, E3):
         cfg, v, n = self.config, self._v, self._n
@@ -358,6 +368,7 @@ class EMRAN:
         ist[list(_COUNTERS)] = self._is[list(_COUNTERS)]
         self._fs, self._is = fs, ist
         self._bind()
+        self._capacity = capacity
         new = self._v
         for name in ("bias", "err_ring", "r_ring", "q_ring", "P0"):
             new[name][...] = old[name]
@@ -421,8 +432,8 @@ class EMRAN:
         net = cls(meta["n_inputs"], meta["n_outputs"], config, meta["seed"], backend)
         counters = arrays["counters"]
         L = int(counters[0])
-        if net.config.max_neurons is None and L > _INITIAL_CAPACITY:
-            net._reallocate(1 << int(np.ceil(np.log2(L))))
+        if net.config.max_neurons is None and L >= _INITIAL_CAPACITY:
+            net._reallocate(1 << int(L).bit_length())  # room to grow, as in learn_one
         net._is[list(_COUNTERS)] = counters
         v, n = net._v, net._n
         v["bias"][:] = arrays["bias"]
