@@ -91,7 +91,7 @@ def _joint_axes(title):
     return fig, axes
 
 
-def _series_figure(runs, label_key, quantity, ylabel, title):
+def _series_figure(runs, quantity, ylabel, title):
     fig, axes = _joint_axes(title)
     for label, res in runs:
         values = quantity(res)
@@ -171,7 +171,7 @@ def _figures(results, runs, out: Path) -> list[tuple[str, str]]:
     save(fig, "fig04_whiteness.png", "Fig. 4: normalised sample autocovariance of the residuals, "
          "with the 99 % band of a white sequence")
 
-    fig = _series_figure([("reference", test)], None, lambda r: np.degrees(r.q_ref), "q_d [deg]",
+    fig = _series_figure([("reference", test)], lambda r: np.degrees(r.q_ref), "q_d [deg]",
                          "Fig. 5: reference trajectories (35 deg/s, 10 deg/s^2)")
     save(fig, "fig05_reference.png", "Fig. 5: the reference trajectories")
 
@@ -181,9 +181,9 @@ def _figures(results, runs, out: Path) -> list[tuple[str, str]]:
                  else [nn, smc, "TDE-SMC", "PID"])
         sel = [(c, runs[(c, scenario, seed)]) for c in ctrls if (c, scenario, seed) in runs]
         title = SCENARIO_TITLES[scenario]
-        save(_series_figure(sel, None, tracking, "error [deg]", f"Fig. {fe}: tracking errors, {title}"),
+        save(_series_figure(sel, tracking, "error [deg]", f"Fig. {fe}: tracking errors, {title}"),
              f"fig{fe:02d}_errors_{scenario}.png", f"Fig. {fe}: tracking errors, {title}")
-        save(_series_figure(sel[:2], None, lambda r: r.u, "u [V]", f"Fig. {fu}: voltages, {title}"),
+        save(_series_figure(sel[:2], lambda r: r.u, "u [V]", f"Fig. {fu}: voltages, {title}"),
              f"fig{fu:02d}_voltages_{scenario}.png", f"Fig. {fu}: control voltages, {title}")
 
     rho_s = results["sector"]["rho_s"]
@@ -239,7 +239,8 @@ def _report_html(results, figures) -> str:
         rows3.append([name] + [f"{o:.3f} (paper {p:.3f})" for o, p in zip(r["ours"], r["paper"],
                                                                           strict=True)])
     rows5 = [[c] + [_fmt(cell[j]) for j in JOINTS] for c, cell in results["table5"].items()]
-    rows5 += [[f"{c} (paper)"] + [f"{v[j]:.2f}" for j in JOINTS] for c, v in paper["table5"].items()]
+    rows5 += [[f"{c} (paper)"] + [f"{v[j]:.2f}" for j in JOINTS]
+              for c, v in paper["table5"].items()]
     t5 = results["table5_ratio"]
     rows5.append(["AEKF/EKF"] + [f"{o:.3f} (paper {p:.3f})" for o, p in zip(t5["ours"], t5["paper"],
                                                                            strict=True)])
@@ -262,7 +263,8 @@ def _report_html(results, figures) -> str:
         _html_table(["controller", "q2", "q3"], rows5),
         "<h2>Findings</h2><ul>" + "".join(f"<li>{html.escape(f)}</li>"
                                          for f in results.get("findings", [])) + "</ul>",
-        "<h2>Settings</h2><pre>" + html.escape(json.dumps(results["settings"], indent=1)) + "</pre>",
+        "<h2>Settings</h2><pre>" + html.escape(json.dumps(results["settings"], indent=1))
+        + "</pre>",
     ]
     for name, caption in figures:
         parts.append(f"<figure><img src='{name}' alt='{html.escape(caption)}'>"

@@ -1,4 +1,4 @@
-"""``reproduce``: the paper's experiments (section IV) on the simulated arm, as one reproducible run.
+"""``reproduce``: the paper's experiments (section IV) on the simulated arm, in one run.
 
 The protocol, fixed before the results were looked at:
 
@@ -15,9 +15,10 @@ The protocol, fixed before the results were looked at:
 
 from __future__ import annotations
 
-import copy
 import platform
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -91,7 +92,7 @@ class _Experiment:
     def controller(self, name: str, scenario: str, networks: dict, seed: int, pid_scale: float):
         bounds = self.bounds[scenario]
         if name in ("NN-SMC", "EKF-EMRAN SMC"):
-            net = copy.deepcopy(networks["AEKF" if name == "NN-SMC" else "EKF"])
+            net = _copy_network(networks["AEKF" if name == "NN-SMC" else "EKF"])
             return ctl.sliding_mode(self.model, bounds, DT, estimator=net)
         if name == "NN-SMC (cold start)":
             return ctl.sliding_mode(self.model, bounds, DT, estimator=ctl.new_network(True, seed))
@@ -205,6 +206,15 @@ def reproduce(plant: str = "analytic", n_seeds: int | None = None, quick: bool =
                          pid_scale, pid_tried, quick)
     results["elapsed_s"] = time.perf_counter() - started
     return results, runs
+
+
+def _copy_network(net):
+    """An independent copy of a trained network, through its saved format (load + continue is
+    bit-identical to never saved)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "network.npz"
+        net.save(path)
+        return type(net).load(path)
 
 
 class _NeuronTrace:

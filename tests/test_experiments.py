@@ -1,0 +1,128 @@
+"""`emran reproduce` end to end, and the closed-loop properties every scenario must have."""
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+from emran.cli import main
+from emran.experiments import controllers as ctl
+from emran.experiments.runner import DT, SETTLE_SAMPLES, _Experiment
+from emran.experiments.scenarios import SCENARIOS
+from emran.metrics import fraction_inside
+from emran.trajectory import paper_reference
+
+SLIDING = ("NN-SMC (cold start)", "SMC", "TDE-SMC")
+ALL = (*SLIDING, "PID")
+
+
+@pytest.fixture(scope="module")
+def experiment():
+    exp = _Experiment("analytic", quick=True)
+    exp.reference = paper_reference(DT, duration=20.0)
+    return exp
+
+
+@pytest.fixture(scope="module")
+def loops(experiment):
+    """Every controller on every scenario over 20 s of the test reference (seed 0)."""
+    return {(name, sc): experiment.run(experiment.controller(name, sc, {}, 0, 1.0), sc, 0)
+            for sc in SCENARIOS for name in ALL}
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+@pytest.mark.parametrize("name", ALL)
+def test_closed_loop_stays_bounded_finite_and_saturated(loops, experiment, scenario, name):
+    res = loops[(name, scenario)]
+    assert np.all(np.isfinite(res.q)) and np.all(np.isfinite(res.u))
+    assert np.all(np.abs(res.u) <= experiment.params.voltage_limit + 1e-12)
+    # bounded: the arm never strays far from the reference (a diverging loop leaves by radians)
+    assert np.abs(res.tracking_error).max() < np.radians(30.0)
+
+
+@pytest.mark.parametrize("scenario", SCENARIOS)
+@pytest.mark.parametrize("name", SLIDING)
+def test_computed_sector_contains_the_loop(loops, scenario, name):
+    """PAPER-NOTES 9 and issue 4: the sector sized from our arm's bounds holds the closed loop
+    in at least 90 % of the samples after the first 2 s."""
+    res = loops[(name, scenario)]
+    assert fraction_inside(res.inside, start=SETTLE_SAMPLES) >= 0.9
+
+
+def test_network_learns_inside_the_loop(loops):
+    res = loops[("NN-SMC (cold start)", "no_payload")]
+    assert res.n_neurons[-1] >= 1
+    # the estimate explains a good part of the measured uncertainty
+    e = res.residuals[SETTLE_SAMPLES:]
+    n = res.n[SETTLE_SAMPLES + 1:]
+    assert np.mean(e**2) < 0.5 * np.mean(n**2)
+
+
+def test_retuning_picks_the_best_scale():
+    iaes = {0.5: 9.0, 1.0: 5.0, 2.0: 3.0, 4.0: 4.0, 8.0: None, 16.0: 7.0, 32.0: 8.0}
+
+    def run(controller):
+        scale = controller.kp[0] / 50.0
+        value = iaes[scale]
+        return None if value is None else np.array([value, value])
+
+    scale, tried = ctl.retune_pid(run, DT, 10.0)
+    assert scale == 2.0
+    assert tried[8.0] is None
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce")
+    code = main(["reproduce", "--quick", "--seeds", "1", "--out", str(out)])
+    return code, out
+
+
+def test_reproduce_quick_end_to_end(quick_run):
+    code, out = quick_run
+    assert code == 0
+    results = json.loads((out / "results.json").read_text())
+    assert results["version"] == 1 and results["plant"] == "analytic"
+    assert results["units"]["iae"] == "deg*s"
+    for ctrl in ("NN-SMC", "SMC", "PID"):
+        for sc in ("no_payload", "payload"):
+            for joint in ("q2", "q3"):
+                cell = results["table3"][ctrl][sc][joint]
+                assert cell["mean"] > 0 and cell["std"] >= 0
+    for ctrl in ("AEKF-EMRAN SMC", "EKF-EMRAN SMC"):
+        assert set(results["table5"][ctrl]) == {"q2", "q3"}
+    assert set(results["baselines"]["TDE-SMC"]) == {"no_payload", "payload", "disturbance"}
+    assert results["sector"]["rho_s"] > 0
+    assert all(0 <= v <= 1 for v in results["sector"]["fraction_inside"].values())
+    net = results["network"]
+    assert 1 <= net["final_neurons"] <= net["max_neurons"]
+    assert len(net["residual_mse"]) == 2 and len(net["whiteness"]["passed"]) == 2
+    assert net["whiteness"]["level"] == 0.005
+    assert set(results["paper"]["table3"]) == {"NN-SMC", "SMC", "PID"}
+
+
+def test_report_references_existing_images(quick_run):
+    _, out = quick_run
+    html = (out / "report.html").read_text()
+    images = re.findall(r"<img src='([^']+)'", html)
+    assert len(images) >= 13
+    for name in images:
+        assert (out / name).is_file()
+    assert any((out / "timeseries").glob("*.csv"))
+    assert not list(out.glob(".emran-partial-*"))
+
+
+def test_bad_option_exits_non_zero_with_a_message(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["reproduce", "--plant", "bullet"])
+    assert exc.value.code != 0
+    err = capsys.readouterr().err
+    assert "--plant" in err and len(err.strip().splitlines()) == 1
+
+
+def test_unwritable_out_dir_fails_cleanly(tmp_path, capsys):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    assert main(["reproduce", "--quick", "--out", str(blocker / "out")]) == 1
+    assert "--out" in capsys.readouterr().err
