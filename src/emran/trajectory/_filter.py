@@ -139,7 +139,7 @@ def step_joints(x, xdot, r, r_prev, T, U, V):
 
 @njit(cache=True)
 def run_filter(x0, xdot0, targets, T, U, V):
-    """Run the generator over a whole target sequence, starting at rest-or-moving state x0, xdot0.
+    """Run the generator over a whole target sequence from the state x0, xdot0.
 
     Parameters
     ----------

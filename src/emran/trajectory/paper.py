@@ -29,7 +29,7 @@ TRAINING_ACCELERATION_RANGE = (float(np.radians(5.0)), float(np.radians(20.0)))
 """Range of the acceleration bounds of :func:`training_references` (rad/s^2): 5-20 deg/s^2."""
 
 # Fig. 5 is not in our text copy of the paper: this schedule is our choice of (switch time s,
-# (q2, q3) target deg). Every move is rest-to-rest and ends at least one second before the next
+# (q2, q3) target deg). Every move is rest-to-rest and ends at least 1.2 s before the next
 # switch; the 140 deg move of q3 at 13 s is the one that reaches 35 deg/s.
 _PAPER_SCHEDULE = (
     (0.0, (0.0, 0.0)),
@@ -49,12 +49,12 @@ def paper_reference(dt=0.01, duration=60.0):
     """The test reference: two joints, 60 s, bounds 35 deg/s and 10 deg/s^2, like Fig. 5.
 
     Fig. 5 is not in our copy of the paper, so the target schedule is our choice (see
-    ``_PAPER_SCHEDULE``): nine rest-to-rest moves of 35 to 140 deg starting at the nominal posture
-    (0, 0) and ending there at 58.3 s; q2 and q3 move alone and together, inside :data:`WORKSPACE`;
-    one move of q3 (140 deg) reaches the speed bound (cruising 0.5 s at 34.9 deg/s, the law's
-    cap V - T U), the others have triangular speed profiles
-    peaking at 19-30 deg/s. A ``duration`` other than 60 s truncates the schedule or holds its
-    last target.
+    ``_PAPER_SCHEDULE``): nine target switches, 13 rest-to-rest joint moves of 20 to 140 deg,
+    starting at the nominal posture (0, 0) and back there at rest from 58.3 s; q2 and q3 move alone
+    and together, inside :data:`WORKSPACE`. One move of q3 (140 deg) reaches the speed bound
+    (cruising 0.5 s at 34.9 deg/s, the law's cap V - T U); the others have triangular speed
+    profiles peaking at 14-30 deg/s. A ``duration`` other than 60 s truncates the schedule or holds
+    its last target.
 
     Parameters
     ----------
