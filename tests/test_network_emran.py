@@ -253,3 +253,32 @@ def test_long_winner_run_stays_positive_definite_and_converges():
     assert_healthy(net)
     assert net.n_neurons < 200
     assert np.sqrt(sq[-5000:].mean()) < 0.05
+
+
+# ---------------------------------------------------------------- options
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_input_scale_divides_the_inputs(backend):
+    X, Y = stream(5, 80, 2, 1)
+    scaled = EMRAN(2, 1, EMRANConfig.paper(input_scale=(2.0, 0.5)), backend=backend)
+    plain = EMRAN(2, 1, EMRANConfig.paper(), backend=backend)
+    for x, y in zip(X, Y, strict=True):
+        a, b = scaled.learn_one(x, y), plain.learn_one(x / np.array([2.0, 0.5]), y)
+        np.testing.assert_array_equal(a.prediction, b.prediction)
+    np.testing.assert_array_equal(scaled.centers, plain.centers)
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_lms_keeps_widths_and_moves_weights(backend):
+    net = EMRAN(1, 1, EMRANConfig.ran(), backend=backend)
+    net.learn_one(np.array([0.0]), np.array([1.0]))
+    widths, weights = net.widths, net.weights
+    net.learn_one(np.array([0.01]), np.array([1.01]))  # close: an LMS update, no growth
+    np.testing.assert_array_equal(net.widths, widths)
+    assert not np.array_equal(net.weights, weights)
+
+
+def test_partial_fit_rejects_mismatched_rows():
+    net = EMRAN(2, 1)
+    with pytest.raises(ValueError, match="same number of rows"):
+        net.partial_fit(np.zeros((3, 2)), np.zeros((2, 1)))
+    assert net.n_neurons == 0

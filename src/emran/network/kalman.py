@@ -82,7 +82,9 @@ def window_mean(ring):
     """Exact mean of the last l one-stage estimates held in a full ring buffer (PAPER-NOTES 4).
 
     The buffer is seeded with the initial value (sigma_v^2(0) or sigma_eta^2(0)), so it always
-    holds l values.
+    holds l values. The paper's recursions print off-by-ones: (21) keeps l_v values but divides
+    by l_v + 1, (20) keeps l_eta - 1 values and divides by (l_eta + 1) n; the derivation from
+    "the mean of the last l one-stage estimates" gives this exact mean (PAPER-NOTES 4).
 
     >>> window_mean(np.array([[1.0, 2.0], [3.0, 4.0]]))
     array([2., 3.])
