@@ -214,3 +214,28 @@ def test_step_rejects_bad_input_without_changing_state(make, q, qd, q_ref, qd_re
     with pytest.raises(ValueError, match=name):
         controller.step(q, qd, q_ref, qd_ref)
     assert controller.last is before
+
+
+class FastPathModel(CoupledModel):
+    """The same model with a one-state ``f_and_g``; ``f`` and ``g`` must then not be called."""
+
+    def f_and_g(self, q, qd):
+        return CoupledModel.f(self, q, qd), CoupledModel.g(self, q)
+
+    def f(self, q, qd):
+        raise AssertionError("f called although f_and_g exists")
+
+    def g(self, q):
+        raise AssertionError("g called although f_and_g exists")
+
+
+@pytest.mark.parametrize("cls, kwargs", [
+    (ComputedTorqueController, {"kp": 20.0, "kd": 9.0}),
+    (BoundaryLayerSMC, {"lambda_c": 4.0, "gain": 3.0, "boundary_layer": 0.2}),
+])
+def test_the_fast_path_gives_the_same_voltage(cls, kwargs):
+    q_ref, qd_ref = windows(np.array([0.3, -0.1]), np.array([0.2, 0.1]), np.array([1.0, -1.0]))
+    args = (np.array([0.25, 0.0]), np.array([0.1, 0.3]), q_ref, qd_ref)
+    slow = cls(CoupledModel(), DT, 1e6, **kwargs).step(*args)
+    fast = cls(FastPathModel(), DT, 1e6, **kwargs).step(*args)
+    np.testing.assert_array_equal(fast, slow)

@@ -28,6 +28,7 @@ from emran.control._checks import finite_array, positive
 from emran.control.computed_torque import (
     checked_model,
     joint_count,
+    model_terms,
     positive_per_joint,
     reference_acceleration,
     voltage_for_acceleration,
@@ -189,8 +190,7 @@ class BoundaryLayerSMC:
         qd = finite_array("qd", qd, (n,))
         q_ref = finite_array("q_ref", q_ref, (3, n))
         qd_ref = finite_array("qd_ref", qd_ref, (3, n))
-        f = finite_array("model.f(q, qd)", self.model.f(q, qd), (n,))
-        g = finite_array("model.g(q)", self.model.g(q), (n, n))
+        f, g = model_terms(self.model, q, qd, n)
 
         error = q_ref[0] - q
         error_rate = qd_ref[0] - qd

@@ -71,6 +71,14 @@ def pd_acceleration(qdd_ref, error, error_rate, kp, kd):
     return qdd_ref + kd * error_rate + kp * error
 
 
+def model_terms(model, q, qd, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """f(q, qd) (n,) and g(q) (n, n), checked, through the model's ``f_and_g`` when it has one
+    (the one-state fast path of :class:`emran.control.Model`)."""
+    f_and_g = getattr(model, "f_and_g", None)
+    f, g = f_and_g(q, qd) if f_and_g is not None else (model.f(q, qd), model.g(q))
+    return finite_array("model.f(q, qd)", f, (n,)), finite_array("model.g(q)", g, (n, n))
+
+
 def checked_model(model) -> Model:
     """``model`` itself if it has ``f`` and ``g`` (the :class:`Model` protocol), else ValueError."""
     if not (callable(getattr(model, "f", None)) and callable(getattr(model, "g", None))):
@@ -211,8 +219,7 @@ class ComputedTorqueController:
         qd = finite_array("qd", qd, (n,))
         q_ref = finite_array("q_ref", q_ref, (3, n))
         qd_ref = finite_array("qd_ref", qd_ref, (3, n))
-        f = finite_array("model.f(q, qd)", self.model.f(q, qd), (n,))
-        g = finite_array("model.g(q)", self.model.g(q), (n, n))
+        f, g = model_terms(self.model, q, qd, n)
 
         error = q_ref[0] - q
         error_rate = qd_ref[0] - qd
