@@ -3,8 +3,8 @@
 One sample k of :func:`simulate` (the paper's sampling period T, 10 ms on the ERICC arm):
 
 1. the sensors give q_s(k), qdot_s(k) (what the plant's ``step`` returned last);
-2. the controller maps them and the reference at k, k+1, k+2 to a voltage u(k) (its estimator, if any,
-   learns (chi(k-1), n(k-1)) and predicts n_hat(k) inside that call, PAPER-NOTES 6);
+2. the controller maps them and the reference at k, k+1, k+2 to a voltage u(k) (its estimator, if
+   any, learns (chi(k-1), n(k-1)) and predicts n_hat(k) inside that call, PAPER-NOTES 6);
 3. the plant holds u(k) over the sample and returns the next measurement.
 
 Plants and controllers are plain objects with explicit parameters (python-control's habit); this
@@ -137,7 +137,8 @@ def simulate(plant, controller, reference, duration: float | None = None,
     ----------
     plant : the arm (``reset``, ``step``, ``state``, ``dt``).
     controller : ``step(q, qd, q_ref, qd_ref) -> u``.
-    reference : an :class:`emran.trajectory.Reference` (``q``, ``qd``, ``dt``, ``window(k)``).
+    reference : an :class:`emran.trajectory.Reference` (``q``, ``qd``, ``q_ahead``, ``qd_ahead``,
+        ``time``, ``dt``); the controller sees the rows k, k+1, k+2 of ``Reference.window(k)``.
     duration : seconds to run; default the whole reference.
     reset_controller : call ``controller.reset()`` first. Pass False to keep what a controller's
         estimator has learned *and* its memory of the previous sample; an estimator keeps what it
@@ -166,10 +167,16 @@ def simulate(plant, controller, reference, duration: float | None = None,
     if reset_controller:
         controller.reset()
     network = _network_of(controller)
+    # the windows (3, n) of reference.window(k) as views: rows k .. k+2 of the reference and the
+    # two samples past its end
+    q_rows = np.concatenate((reference.q, reference.q_ahead))
+    qd_rows = np.concatenate((reference.qd, reference.qd_ahead))
+    q_rows.setflags(write=False)
+    qd_rows.setflags(write=False)
+    control, advance = controller.step, plant.step
     meas = plant.reset(reference.q[0], np.zeros(n_joints))
     for k in range(n_steps):
-        q_ref, qd_ref = reference.window(k)
-        u = controller.step(meas.q, meas.qd, q_ref, qd_ref)
+        u = control(meas.q, meas.qd, q_rows[k : k + 3], qd_rows[k : k + 3])
         q[k], qd[k] = plant.state
         q_meas[k], qd_meas[k], u_log[k] = meas.q, meas.qd, u
         last = getattr(controller, "last", None)
@@ -179,7 +186,7 @@ def simulate(plant, controller, reference, duration: float | None = None,
             n_log[k], n_hat_log[k] = last.n, last.n_hat
         if network is not None:
             neurons_log[k] = network.n_neurons
-        meas = plant.step(u)
+        meas = advance(u)
 
     return SimulationResult(
         time=reference.time[:n_steps].copy(), q=q, qd=qd, q_measured=q_meas, qd_measured=qd_meas,

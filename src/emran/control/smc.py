@@ -8,6 +8,9 @@ The arm is seen through its nominal Euler model (25),
 with f, g from a model object (any object with ``f(q, qd) -> (n,)`` and ``g(q) -> (n, n)``, so that
 qddot = f + g u) and n(k) = T (Delta f + Delta g u) the uncertainty (26). Without an estimator this
 is the paper's standard DT-SMC; with one (an EMRAN network, TDE, ...) it is the NN-SMC.
+
+The functions below are the law, one per formula; :class:`SlidingModeController` runs their
+compiled forms (``emran.control._fast``, tested against them) so that a step takes microseconds.
 """
 
 from __future__ import annotations
@@ -16,7 +19,8 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from emran.control._checks import finite_array, per_joint, positive
+from emran.control import _fast as K
+from emran.control._checks import per_joint, positive
 from emran.control.estimators import Estimator
 
 #: Table II's sector width rho_s, sized for the ERICC arm of the paper (not for ours; see
@@ -27,7 +31,12 @@ OUTSIDE_RULES = ("paper", "zero")
 
 
 class Model(Protocol):
-    """The nominal model the controller needs: qddot = f(q, qd) + g(q) u."""
+    """The nominal model the controller needs: qddot = f(q, qd) + g(q) u.
+
+    A model may also offer ``f_and_g(q, qd) -> (f, g)``, both at one state (a compiled fast
+    path such as :meth:`emran.robots.NominalModel.f_and_g`); the controller then calls it
+    instead of ``f`` and ``g``.
+    """
 
     def f(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Drift f (n,) in rad/s^2."""
@@ -118,6 +127,18 @@ def measured_uncertainty(qd, qd_prev, f_prev, g_prev, u_prev, dt):
     """n(k-1) from the Euler model (25) and measurements, shape (n,) (PAPER-NOTES 6)."""
     # (25) n(k-1) = qdot_s(k) - qdot_s(k-1) - T f(k-1) - T g(k-1) u(k-1)
     return qd - qd_prev - dt * (f_prev + g_prev @ u_prev)
+
+
+def _float_array(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
+    """``value`` as a float64 array of ``shape`` (no copy when it is one); finiteness is checked
+    by the kernels."""
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a float array of shape {shape}") from exc
+    if array.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {array.shape}")
+    return array
 
 
 def _lambda_matrix(lambda_, n: int | None) -> np.ndarray:
@@ -272,9 +293,12 @@ class SlidingModeController:
         The estimator is not reset: a trained network is meant to be reused.
         """
         n = self.n_joints
-        self._s_prev: np.ndarray | None = None
-        self._prev: tuple[np.ndarray, ...] | None = None  # qd, f, g, u, chi at k-1
-        self._u_n_prev = np.zeros(n)
+        self._started = False
+        # qd, f, u (applied), s, u_n at k-1 (rows as in emran.control._fast), g(k-1), chi(k-1)
+        self._history = np.zeros((K.N_HIST, n))
+        self._g_prev = np.zeros((n, n))
+        self._chi_prev: np.ndarray | None = None
+        self._no_estimate = np.zeros(n)
         self.last: SMCStep | None = None
 
     def step(self, q, qd, q_ref, qd_ref) -> np.ndarray:
@@ -294,50 +318,57 @@ class SlidingModeController:
             Applied voltage, saturated at +-voltage_limit. Diagnostics are in ``last``.
         """
         n = self.n_joints
-        q = finite_array("q", q, (n,))
-        qd = finite_array("qd", qd, (n,))
-        q_ref = finite_array("q_ref", q_ref, (3, n))
-        finite_array("qd_ref", qd_ref, (3, n))
-        f = finite_array("model.f(q, qd)", self.model.f(q, qd), (n,))
-        g = finite_array("model.g(q)", self.model.g(q), (n, n))
-        dt = self.dt
-
-        s = sliding_variable(q, qd, q_ref[0], q_ref[1], self.Lambda, dt)
-        sigma = sliding_surface(s, s if self._s_prev is None else self._s_prev, self.alpha)
-        sigma_tilde = normalised_surface(sigma, dt, self.g_norm)
-        sigma_tilde_norm = float(np.linalg.norm(sigma_tilde))
+        q = _float_array("q", q, (n,))
+        qd = _float_array("qd", qd, (n,))
+        q_ref = _float_array("q_ref", q_ref, (3, n))
+        qd_ref = _float_array("qd_ref", qd_ref, (3, n))
+        dt, history, g_prev = self.dt, self._history, self._g_prev
+        # every row of this step's diagnostics, rows as in emran.control._fast (views below)
+        out = np.empty((K.N_ROWS, n))
+        # (28), (29), (32), (25), (33)
+        code, sigma_tilde_norm = K.surface_into(q, qd, q_ref, qd_ref, history, g_prev,
+                                                self._started, self.Lambda, self.alpha, dt,
+                                                self.g_norm, out)
+        if code:
+            raise ValueError(f"{('q', 'qd', 'q_ref', 'qd_ref')[code - 1]} must be finite")
+        f, g = self._model_terms(q, qd)
+        # (30)
+        code = K.equivalent_control_into(q, qd, q_ref, f, g, self.Lambda, self.alpha, dt, out)
+        if code == 3:
+            raise np.linalg.LinAlgError("Singular matrix: model.g(q) cannot be solved with")
+        if code:
+            raise ValueError(f"{('model.f(q, qd)', 'model.g(q)')[code - 1]} must be finite")
+        s, sigma, sigma_tilde, n_meas, *_, n_hat, u_eq, u_n, u, u_out = out
+        chi = out[K.ROW_CHI : K.ROW_CHI + 3].reshape(-1)
         inside = sigma_tilde_norm <= self.rho_s
 
-        if self._prev is None:
-            n_meas = np.zeros(n)
-        else:
-            qd_prev, f_prev, g_prev, u_prev, chi_prev = self._prev
-            n_meas = measured_uncertainty(qd, qd_prev, f_prev, g_prev, u_prev, dt)
-            if self.estimator is not None:
-                self.estimator.learn_one(chi_prev, n_meas)
-        # (33) chi(k) = [q_s(k), u_n(k-1), n(k-1)]
-        chi = np.concatenate((q, self._u_n_prev, n_meas))
         if self.estimator is None:
-            n_hat = np.zeros(n)
+            estimate = self._no_estimate
         else:
-            n_hat = finite_array("estimator.predict_one(chi)", self.estimator.predict_one(chi),
-                                 (n,))
+            if self._started:
+                self.estimator.learn_one(self._chi_prev, n_meas)
+            estimate = _float_array("estimator.predict_one(chi)",
+                                    self.estimator.predict_one(chi), (n,))
+        # (31) and the saturation; the history is written only here, after every check
+        code, saturated = K.switching_into(qd, f, g, estimate, inside, sigma_tilde_norm,
+                                           self.rho_s, self.theta, self.outside == "paper", dt,
+                                           self.voltage_limit, out, history, g_prev)
+        if code:
+            raise ValueError(f"estimator.predict_one(chi) must be finite, got {estimate}")
 
-        u_eq = equivalent_control(q, qd, q_ref[1], q_ref[2], s, f, g, self.Lambda, self.alpha, dt)
-        if inside:
-            u_n = cancelling_term(n_hat, g, dt)
-        elif self.outside == "paper":
-            u_n = reaching_term(sigma_tilde_norm, self.rho_s, self.theta)
-        else:
-            u_n = np.zeros(n)
-        u_raw = u_eq + u_n
-        u = np.clip(u_raw, -self.voltage_limit, self.voltage_limit)
-
-        self._s_prev = s
-        self._prev = (qd, f, g, u, chi)
-        self._u_n_prev = u_n
+        self._started = True
+        self._chi_prev = chi
         self.last = SMCStep(s=s, sigma=sigma, sigma_tilde=sigma_tilde,
                             sigma_tilde_norm=sigma_tilde_norm, inside=inside, u_eq=u_eq,
-                            u_n=u_n, u=u, saturated=bool(np.any(u != u_raw)), n=n_meas,
-                            n_hat=n_hat, chi=chi)
-        return u.copy()
+                            u_n=u_n, u=u, saturated=saturated, n=n_meas, n_hat=n_hat, chi=chi)
+        return u_out
+
+    def _model_terms(self, q, qd):
+        """f(q, qd) (n,) and g(q) (n, n) from the model, through ``f_and_g`` when it has one."""
+        n = self.n_joints
+        f_and_g = getattr(self.model, "f_and_g", None)
+        if f_and_g is not None:
+            f, g = f_and_g(q, qd)
+        else:
+            f, g = self.model.f(q, qd), self.model.g(q)
+        return _float_array("model.f(q, qd)", f, (n,)), _float_array("model.g(q)", g, (n, n))

@@ -86,11 +86,10 @@ def derivative(theta, x, v_cmd, t, amp, omega, phase, coulomb, smoothing, induct
 
 
 @njit(cache=True)
-def integrate(
+def integrate_into(
     theta, x, v_cmd, t0, h, n_sub, amp, omega, phase, coulomb, smoothing, inductance, locked
 ):
-    """Classical RK4, ``n_sub`` substeps of length ``h`` from time t0; returns the new x (6,)."""
-    x = x.copy()
+    """Classical RK4, ``n_sub`` substeps of length ``h`` from time t0, updating x (6,) in place."""
     stage = np.empty(6)
     k = np.empty((4, 6))
     weights = (0.0, 0.5, 0.5, 1.0)
@@ -116,6 +115,17 @@ def integrate(
         for i in range(6):
             x[i] += (h / 6.0) * (k[0, i] + 2.0 * k[1, i] + 2.0 * k[2, i] + k[3, i])
         t += h
+
+
+@njit(cache=True)
+def integrate(
+    theta, x, v_cmd, t0, h, n_sub, amp, omega, phase, coulomb, smoothing, inductance, locked
+):
+    """The new x (6,) after :func:`integrate_into` from a copy of ``x``."""
+    x = x.copy()
+    integrate_into(
+        theta, x, v_cmd, t0, h, n_sub, amp, omega, phase, coulomb, smoothing, inductance, locked
+    )
     return x
 
 
@@ -210,7 +220,7 @@ class AnalyticPlant(SampledPlant):
 
     def _advance(self, applied):
         theta = self._theta_payload if self.payload_on else self._theta_free
-        self._x = integrate(
+        integrate_into(
             theta,
             self._x,
             applied,

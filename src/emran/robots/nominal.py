@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from emran.robots import dynamics as D
+from emran.robots._fast import drift_and_input_into
 from emran.robots._validation import N_JOINTS, check_scalar, per_joint
 from emran.robots.lumped import lumped_parameters
 from emran.robots.uncertainty import Uncertainty
@@ -41,7 +42,8 @@ class NominalModel:
     """B(q) qdd + C(q, qd) qd + F_v qd + G(q) = tau with tau = (k_r k_t / R_a) v (22)-(24).
 
     The back-EMF is part of F_v (PAPER-NOTES 12), so the state form is qdd = f(q, qd) + g(q) u with
-    u the armature voltages. Every method broadcasts over leading axes of q, qd (..., 2).
+    u the armature voltages. Every method but :meth:`f_and_g` (one state, compiled) broadcasts
+    over leading axes of q, qd (..., 2).
 
     Parameters
     ----------
@@ -93,6 +95,30 @@ class NominalModel:
     def g(self, q):
         """g(q) (..., 2, 2) of (24), (rad/s^2)/V."""
         return D.input_matrix(self.theta, D.check_joint_array(q, "q"))
+
+    def f_and_g(self, q, qd):
+        """f(q, qd) (2,) and g(q) (2, 2) of (24) at one state, compiled: a controller's hot path.
+
+        The same values as :meth:`f` and :meth:`g` (to rounding), for q, qd of shape (2,) only,
+        in about a microsecond instead of a hundred; new arrays on each call.
+
+        >>> from emran.robots import ArmParameters
+        >>> model = NominalModel(ArmParameters.siciliano())
+        >>> f, g = model.f_and_g(np.zeros(2), np.zeros(2))
+        >>> bool(np.allclose(g, model.g(np.zeros(2)))), f.shape
+        (True, (2,))
+        """
+        q = np.asarray(q, dtype=float)
+        qd = np.asarray(qd, dtype=float)
+        if q.shape != (N_JOINTS,) or qd.shape != (N_JOINTS,):
+            raise ValueError(
+                f"q and qd must have shape ({N_JOINTS},), got {q.shape} and {qd.shape}"
+            )
+        f, g = np.empty(N_JOINTS), np.empty((N_JOINTS, N_JOINTS))
+        if not drift_and_input_into(self.theta, q, qd, f, g):
+            name = "q" if not np.isfinite(q).all() else "qd"
+            raise ValueError(f"{name} must be finite")
+        return f, g
 
     def bounds(
         self,

@@ -1,7 +1,10 @@
 """What both plants share: argument checks, the clock, the payload switch, the sensors."""
 
+import math
+
 import numpy as np
 
+from emran.robots._fast import saturate_into
 from emran.robots._validation import N_JOINTS, check_scalar, joint_vector
 from emran.robots.sensors import SensorModel
 from emran.robots.uncertainty import Uncertainty
@@ -42,6 +45,11 @@ class SampledPlant:
         self._sensors = SensorModel(uncertainty, np.random.default_rng(seed))
         self._steps = 0
         self.applied_voltage = np.zeros(N_JOINTS)
+        # the first sample index with the payload on (see payload_on), so no float test per step
+        if uncertainty.payload_mass > 0.0:
+            self._payload_step = max(0, math.ceil(uncertainty.payload_time / self.dt - 1e-9))
+        else:
+            self._payload_step = math.inf
 
     @property
     def time(self):
@@ -50,9 +58,9 @@ class SampledPlant:
 
     @property
     def payload_on(self):
-        """Whether the tip carries the payload during the coming sample."""
-        unc = self.uncertainty
-        return unc.payload_mass > 0.0 and self.time >= unc.payload_time - 1e-9 * self.dt
+        """Whether the tip carries the payload during the coming sample: from the first sample at
+        or after ``payload_time`` (to 1e-9 of a sample)."""
+        return self._steps >= self._payload_step
 
     @property
     def state(self):
@@ -71,8 +79,15 @@ class SampledPlant:
 
     def step(self, u):
         """Apply the voltages ``u`` (2,) for one sample; returns the next :class:`Measurement`."""
-        u = joint_vector(u, "u")
-        applied = np.clip(u, -self.voltage_limit, self.voltage_limit)
+        try:
+            u = np.asarray(u, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"u must be a float array of shape ({N_JOINTS},)") from None
+        if u.shape != (N_JOINTS,):
+            raise ValueError(f"u must have shape ({N_JOINTS},), got {u.shape}")
+        applied = np.empty(N_JOINTS)
+        if not saturate_into(u, self.voltage_limit, applied):
+            raise ValueError(f"u must be finite, got {u}")
         self._advance(applied)
         self.applied_voltage = applied
         self._steps += 1

@@ -1,0 +1,165 @@
+"""The sliding mode law (25), (28)-(32) compiled for one sample: the controller's hot path.
+
+The pure functions of ``smc`` are the reference; these kernels re-state them with loops over the
+n joints (closed-form 2x2 solves when n == 2, LAPACK otherwise) and write into a per-step block
+of rows (``ROW_*``), so that a step costs microseconds instead of numpy's per-call overhead.
+``tests/test_fast_paths.py`` checks them against the pure functions on random cases.
+
+Each kernel checks its inputs first and returns a nonzero code, having written nothing, when one
+is not finite (or g is singular), so that the controller raises before any state changes.
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+# rows of the per-step block (n columns each); chi is rows ROW_CHI .. ROW_CHI + 2
+ROW_S, ROW_SIGMA, ROW_SIGMA_TILDE, ROW_N, ROW_CHI = 0, 1, 2, 3, 4
+ROW_N_HAT, ROW_U_EQ, ROW_U_N, ROW_U, ROW_U_OUT = 7, 8, 9, 10, 11
+N_ROWS = 12
+# rows of the history (the previous sample): qd, f, u (applied), s, u_n; g(k-1) is separate
+HIST_QD, HIST_F, HIST_U, HIST_S, HIST_U_N = 0, 1, 2, 3, 4
+N_HIST = 5
+
+
+@njit(cache=True)
+def _finite(a):
+    for v in a.flat:
+        if not math.isfinite(v):
+            return False
+    return True
+
+
+@njit(cache=True)
+def _solve(g, b, x):
+    """x = g^-1 b; False if g is singular (2x2 only; LAPACK raises for larger n)."""
+    n = b.shape[0]
+    if n == 2:
+        det = g[0, 0] * g[1, 1] - g[0, 1] * g[1, 0]
+        if det == 0.0:
+            return False
+        x[0] = (g[1, 1] * b[0] - g[0, 1] * b[1]) / det
+        x[1] = (g[0, 0] * b[1] - g[1, 0] * b[0]) / det
+        return True
+    x[:] = np.linalg.solve(g, b)
+    return True
+
+
+@njit(cache=True)
+def surface_into(q, qd, q_ref, qd_ref, history, g_prev, started, Lambda, alpha, dt, g_norm, out):
+    """s, sigma, sigma~, n(k-1) and chi(k) of one sample into ``out``; returns (code, ||sigma~||).
+
+    code 0: done; 1, 2, 3, 4: q, qd, q_ref, qd_ref is not finite (nothing written).
+    """
+    if not _finite(q):
+        return 1, 0.0
+    if not _finite(qd):
+        return 2, 0.0
+    if not _finite(q_ref):
+        return 3, 0.0
+    if not _finite(qd_ref):
+        return 4, 0.0
+    n = q.shape[0]
+    square = 0.0
+    for i in range(n):
+        lq, lr = 0.0, 0.0
+        for j in range(n):
+            lq += Lambda[i, j] * q[j]
+            lr += Lambda[i, j] * q_ref[0, j]
+        # (28) s(k) = (I - Lambda) q_s(k) + T qdot_s(k) - q_d(k+1) + Lambda q_d(k)
+        s = q[i] - lq + dt * qd[i] - q_ref[1, i] + lr
+        out[ROW_S, i] = s
+    for i in range(n):
+        s = out[ROW_S, i]
+        # (29) sigma(k) = s(k) - alpha s(k-1), with s(-1) := s(0)
+        sigma = s - alpha * (history[HIST_S, i] if started else s)
+        out[ROW_SIGMA, i] = sigma
+        # (32) sigma~(k) = sigma(k) / (T^2 (g_M + rho_g))
+        out[ROW_SIGMA_TILDE, i] = sigma / (dt * dt * g_norm)
+        square += out[ROW_SIGMA_TILDE, i] ** 2
+        if started:
+            gu = 0.0
+            for j in range(n):
+                gu += g_prev[i, j] * history[HIST_U, j]
+            # (25) n(k-1) = qdot_s(k) - qdot_s(k-1) - T f(k-1) - T g(k-1) u(k-1)
+            out[ROW_N, i] = qd[i] - history[HIST_QD, i] - dt * (history[HIST_F, i] + gu)
+        else:
+            out[ROW_N, i] = 0.0
+        # (33) chi(k) = [q_s(k), u_n(k-1), n(k-1)]
+        out[ROW_CHI, i] = q[i]
+        out[ROW_CHI + 1, i] = history[HIST_U_N, i] if started else 0.0
+        out[ROW_CHI + 2, i] = out[ROW_N, i]
+    return 0, math.sqrt(square)
+
+
+@njit(cache=True)
+def equivalent_control_into(q, qd, q_ref, f, g, Lambda, alpha, dt, out):
+    """u_eq(k) of (30) into ``out``, from s(k) already there; returns a code.
+
+    code 0: done; 1: f, 2: g is not finite; 3: g is singular (nothing written).
+    """
+    if not _finite(f):
+        return 1
+    if not _finite(g):
+        return 2
+    n = q.shape[0]
+    rhs = np.empty(n)
+    for i in range(n):
+        lq, lqd, lr = 0.0, 0.0, 0.0
+        for j in range(n):
+            lq += Lambda[i, j] * q[j]
+            lqd += Lambda[i, j] * qd[j]
+            lr += Lambda[i, j] * q_ref[1, j]
+        # (30) T^2 g u_eq = -(I - Lambda) q_s - T (2I - Lambda) qdot_s - T^2 f
+        #                   - Lambda q_d(k+1) + q_d(k+2) + alpha s(k)
+        rhs[i] = (lq - q[i] - dt * (2.0 * qd[i] - lqd) - dt * dt * f[i] - lr + q_ref[2, i]
+                  + alpha * out[ROW_S, i]) / (dt * dt)
+    u_eq = np.empty(n)
+    if not _solve(g, rhs, u_eq):
+        return 3
+    out[ROW_U_EQ] = u_eq
+    return 0
+
+
+@njit(cache=True)
+def switching_into(qd, f, g, n_hat, inside, sigma_tilde_norm, rho_s, theta, outside_paper, dt,
+                   limit, out, history, g_prev):
+    """u_n(k) of (31), u(k) = sat(u_eq + u_n) into ``out``, then the history; returns
+    (code, saturated).
+
+    code 0: done; 1: n_hat is not finite (nothing written).
+    """
+    if not _finite(n_hat):
+        return 1, False
+    n = qd.shape[0]
+    u_n = np.zeros(n)
+    if inside:
+        b = np.empty(n)
+        for i in range(n):
+            b[i] = n_hat[i] / dt
+        # (31), corrected (PAPER-NOTES 1): u_n = -(T g)^-1 n_hat
+        _solve(g, b, u_n)  # g was checked by equivalent_control_into
+        for i in range(n):
+            u_n[i] = -u_n[i]
+    elif outside_paper:
+        for i in range(n):
+            # (31) u_n = Theta (||sigma~|| - rho_s) [1/sqrt(n), ..., 1/sqrt(n)]^T
+            u_n[i] = theta[i] * ((sigma_tilde_norm - rho_s) / math.sqrt(n))
+    saturated = False
+    for i in range(n):
+        u_raw = out[ROW_U_EQ, i] + u_n[i]
+        u = min(max(u_raw, -limit[i]), limit[i])
+        saturated = saturated or u != u_raw
+        out[ROW_N_HAT, i] = n_hat[i]
+        out[ROW_U_N, i] = u_n[i]
+        out[ROW_U, i] = u
+        out[ROW_U_OUT, i] = u
+        history[HIST_QD, i] = qd[i]
+        history[HIST_F, i] = f[i]
+        history[HIST_U, i] = u
+        history[HIST_S, i] = out[ROW_S, i]
+        history[HIST_U_N, i] = u_n[i]
+        for j in range(n):
+            g_prev[i, j] = g[i, j]
+    return 0, saturated
