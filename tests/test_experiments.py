@@ -59,17 +59,11 @@ def test_network_learns_inside_the_loop(loops):
     assert np.mean(e**2) < 0.5 * np.mean(n**2)
 
 
-def test_retuning_picks_the_best_scale():
-    iaes = {0.5: 9.0, 1.0: 5.0, 2.0: 3.0, 4.0: 4.0, 8.0: None, 16.0: 7.0, 32.0: 8.0}
-
-    def run(controller):
-        scale = controller.kp[0] / 50.0
-        value = iaes[scale]
-        return None if value is None else np.array([value, value])
-
-    scale, tried = ctl.retune_pid(run, DT, 10.0)
-    assert scale == 2.0
-    assert tried[8.0] is None
+def test_retuning_picks_the_smallest_summed_iae_and_skips_unstable_loops():
+    tried = {0.5: [9.0, 9.0], 1.0: [5.0, 1.0], 2.0: [3.0, 4.0], 8.0: None, 16.0: [np.inf, 1.0]}
+    assert ctl.best_pid_scale(tried) == 1.0
+    with pytest.raises(ValueError, match="tried"):
+        ctl.best_pid_scale({1.0: None})
 
 
 @pytest.fixture(scope="module")

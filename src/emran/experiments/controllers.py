@@ -7,7 +7,7 @@
 - ``TDE-SMC``: the same law with the time-delay estimate n_hat(k) = n(k-1), the strongest simple
   baseline (PAPER-NOTES section 3);
 - ``PID``: Table IV's gains (PAPER-NOTES 10); ``PID (retuned)``: the same structure retuned for
-  our arm by :func:`retune_pid`.
+  our arm by the rule of :func:`best_pid_scale`.
 
 Every sliding mode controller uses the same sector, computed from the nominal model and the
 scenario's uncertainty set (``sector_bounds``), and the same Table II Lambda, alpha and theta.
@@ -20,7 +20,8 @@ import numpy as np
 from emran.control import PIDController, SlidingModeController, TimeDelayEstimator
 from emran.network import EMRAN, EMRANConfig
 
-__all__ = ["network_config", "new_network", "sliding_mode", "pid", "PID_GAIN_SCALES"]
+__all__ = ["PID_GAIN_SCALES", "best_pid_scale", "network_config", "new_network", "pid",
+           "sliding_mode", "time_delay"]
 
 N_INPUTS, N_OUTPUTS = 6, 2
 """The network maps chi(k) of (33) (q2, q3, u_n2, u_n3, n2, n3) to n_hat(k) (n2, n3)."""
@@ -31,9 +32,14 @@ def network_config(adaptive: bool = True) -> EMRANConfig:
     return EMRANConfig.paper(adaptive=adaptive)
 
 
-def new_network(adaptive: bool = True, seed: int = 0) -> EMRAN:
-    """An empty EMRAN for the controller's estimate of n(k)."""
-    return EMRAN(N_INPUTS, N_OUTPUTS, config=network_config(adaptive), seed=seed)
+def new_network(adaptive: bool = True, seed: int = 0, config: EMRANConfig | None = None) -> EMRAN:
+    """An empty EMRAN for the controller's estimate of n(k).
+
+    ``config`` replaces :func:`network_config` (the tuning of
+    :mod:`emran.experiments.tuning` tries candidates this way); ``adaptive`` is then ignored.
+    """
+    config = network_config(adaptive) if config is None else config
+    return EMRAN(N_INPUTS, N_OUTPUTS, config=config, seed=seed)
 
 
 def sliding_mode(model, bounds, dt, estimator=None, **options) -> SlidingModeController:
@@ -57,20 +63,20 @@ def pid(dt, voltage_limit, scale: float = 1.0) -> PIDController:
                          voltage_limit=voltage_limit)
 
 
-def retune_pid(run_iae, dt, voltage_limit) -> tuple[float, dict]:
-    """Retune the PID for our arm by a procedure fixed before any comparison was made.
+def best_pid_scale(tried: dict) -> float:
+    """The retuning rule for the PID, fixed before any comparison was made.
 
     Table IV's gains were tuned for the ERICC arm, whose motors, gears and amplifier are not ours.
-    Keeping their ratios, multiply all three by each factor of :data:`PID_GAIN_SCALES` and keep
-    the factor whose closed loop has the smallest summed IAE on a *training* reference
-    (``run_iae(controller) -> (2,)`` IAE, or None if the loop left the workspace). The test
-    reference is never used for tuning.
+    Keeping their ratios, all three are multiplied by each factor of :data:`PID_GAIN_SCALES` and
+    the closed loop is run on a *training* reference (never the test reference); ``tried`` maps
+    each factor to the (2,) IAE it reached, or None where the loop went unstable. The factor of
+    smallest summed IAE is kept.
 
-    Returns the chosen scale and the IAE of every factor tried.
+    >>> best_pid_scale({1.0: [4.0, 4.0], 2.0: [1.0, 2.0], 4.0: None})
+    2.0
     """
-    tried = {}
-    for scale in PID_GAIN_SCALES:
-        result = run_iae(pid(dt, voltage_limit, scale))
-        tried[scale] = None if result is None else [float(v) for v in result]
-    usable = {s: sum(v) for s, v in tried.items() if v is not None and np.all(np.isfinite(v))}
-    return min(usable, key=usable.get), tried
+    usable = {s: float(np.sum(v)) for s, v in tried.items()
+              if v is not None and np.all(np.isfinite(v))}
+    if not usable:
+        raise ValueError("tried: no gain factor gave a stable loop")
+    return min(usable, key=usable.get)

@@ -15,16 +15,25 @@ The protocol, fixed before the results were looked at:
 
 from __future__ import annotations
 
+import copy
+import os
 import platform
 import tempfile
 import time
+from concurrent.futures import Future, ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
 import emran
 from emran.experiments import controllers as ctl
-from emran.experiments.scenarios import SCENARIOS, paper_scenarios, sector_bounds
+from emran.experiments.scenarios import (
+    SCENARIOS,
+    Scenario,
+    paper_scenarios,
+    scaled_uncertainty,
+    sector_bounds,
+)
 from emran.metrics import (
     control_total_variation,
     fraction_inside,
@@ -32,6 +41,7 @@ from emran.metrics import (
     residual_mse,
     whiteness_test,
 )
+from emran.network import EMRAN
 from emran.robots import AnalyticPlant, ArmParameters, MujocoPlant, NominalModel
 from emran.sim import simulate
 from emran.trajectory import paper_reference, training_references
@@ -59,7 +69,10 @@ PAPER = {
 
 TABLE3 = ("NN-SMC", "SMC", "PID")
 BASELINES = ("TDE-SMC", "PID (retuned)", "NN-SMC (cold start)", "EKF-EMRAN SMC")
-SWEEP_CONTROLLERS = ("NN-SMC", "TDE-SMC", "SMC", "PID")
+SWEEP_CONTROLLERS = ("NN-SMC", "TDE-SMC", "SMC", "PID", "PID (retuned)")
+SWEEP_LABELS = {"uncertainty": "model-error scale", "noise": "sensor-noise level"}
+PID_TUNING_SEED = 10_000
+"""Seed of the training reference the PID is retuned on (distinct from every test seed)."""
 
 
 def make_plant(kind: str, params, uncertainty, seed: int):
@@ -90,9 +103,11 @@ class _Experiment:
         return simulate(plant, controller, self.reference if reference is None else reference)
 
     def controller(self, name: str, scenario: str, networks: dict, seed: int, pid_scale: float):
+        """Controller ``name`` for ``scenario``; ``networks`` maps "AEKF"/"EKF" to the saved
+        trained network, which each run loads afresh (so every test starts from the same state)."""
         bounds = self.bounds[scenario]
         if name in ("NN-SMC", "EKF-EMRAN SMC"):
-            net = _copy_network(networks["AEKF" if name == "NN-SMC" else "EKF"])
+            net = EMRAN.load(networks["AEKF" if name == "NN-SMC" else "EKF"])
             return ctl.sliding_mode(self.model, bounds, DT, estimator=net)
         if name == "NN-SMC (cold start)":
             return ctl.sliding_mode(self.model, bounds, DT, estimator=ctl.new_network(True, seed))
@@ -106,17 +121,39 @@ class _Experiment:
             return ctl.pid(DT, self.params.voltage_limit, pid_scale)
         raise ValueError(f"controller: unknown name {name!r}")
 
-    def train(self, adaptive: bool, seed: int):
-        """Online training of a fresh network on the training references (step 1 above)."""
-        net = ctl.new_network(adaptive, seed)
-        refs = training_references(seed, n=self.n_training, dt=DT, duration=self.training_duration)
+    def train(self, adaptive: bool, seed: int, config=None, references=None,
+              payloads=None):
+        """Online training of a fresh network on the training references (step 1 above).
+
+        ``config`` (default :func:`~emran.experiments.controllers.network_config`), the
+        ``references`` (default ``training_references(seed, ...)``) and the payload protocol
+        (default :data:`TRAINING_PAYLOADS`) can be replaced: :mod:`emran.experiments.tuning`
+        chooses them on training references only. Returns the network and its neuron counts.
+        """
+        net = ctl.new_network(adaptive, seed, config)
+        if references is None:
+            references = training_references(seed, n=self.n_training, dt=DT,
+                                             duration=self.training_duration)
+        payloads = TRAINING_PAYLOADS if payloads is None else payloads
         neurons = []
-        for i, ref in enumerate(refs):
-            payload = TRAINING_PAYLOADS[i % len(TRAINING_PAYLOADS)]
+        for ref, payload in zip(references, training_payloads(len(references), payloads),
+                                strict=True):
             controller = ctl.sliding_mode(self.model, self.bounds["payload"], DT, estimator=net)
             result = self.run(controller, "no_payload", seed, reference=ref, payload=payload)
             neurons.append(result.n_neurons)
         return net, np.concatenate(neurons)
+
+
+def training_payloads(n: int, protocol=TRAINING_PAYLOADS) -> list[float]:
+    """The payload (kg) of each of ``n`` training references: ``protocol`` repeated, aligned
+    so that the last reference gets ``protocol[-1]`` (the payload the test starts from).
+
+    >>> training_payloads(4, (0.0, 1.0, 2.0))
+    [2.0, 0.0, 1.0, 2.0]
+    >>> training_payloads(2, (2.0, 0.0))
+    [2.0, 0.0]
+    """
+    return [float(protocol[(i - n) % len(protocol)]) for i in range(n)]
 
 
 def _stats(values) -> dict:
@@ -130,91 +167,148 @@ def _joint_cells(iaes) -> dict:
     return {"q2": _stats(arr[:, 0]), "q3": _stats(arr[:, 1])}
 
 
-def _total_steps(n_seeds, n_training, n_sweep_points):
-    per_seed = 2 * n_training + len(SCENARIOS) * (len(TABLE3) + len(BASELINES))
-    return n_seeds * per_seed + 2 * n_sweep_points * len(SWEEP_CONTROLLERS)
+# ---------------------------------------------------------------- tasks run in worker processes
+
+_EXP: _Experiment | None = None
+
+
+def _init_worker(exp: _Experiment) -> None:
+    global _EXP
+    _EXP = exp
+
+
+def _train_task(adaptive: bool, seed: int, folder: str):
+    net, neurons = _EXP.train(adaptive, seed)
+    path = Path(folder) / f"seed{seed}-{'AEKF' if adaptive else 'EKF'}.npz"
+    net.save(path)
+    return str(path), neurons
+
+
+def _pid_task(scale: float):
+    """IAE of the PID with Table IV's gains times ``scale`` on the tuning reference."""
+    tuning_ref = training_references(PID_TUNING_SEED, n=1, dt=DT, duration=30.0)[0]
+    res = _EXP.run(ctl.pid(DT, _EXP.params.voltage_limit, scale), "no_payload", 0,
+                   reference=tuning_ref)
+    return iae(res.tracking_error, DT) if np.all(np.isfinite(res.q)) else None
+
+
+def _test_task(name: str, scenario: str, seed: int, networks: dict, pid_scale: float,
+               keep: bool):
+    controller = _EXP.controller(name, scenario, networks, seed, pid_scale)
+    res = _EXP.run(controller, scenario, seed)
+    sliding = not name.startswith("PID")
+    return {"iae": iae(res.tracking_error, DT), "variation": control_total_variation(res.u),
+            "inside": fraction_inside(res.inside, start=SETTLE_SAMPLES) if sliding else None,
+            "result": res if keep else None}
+
+
+def _sweep_task(sweep: str, value: float, seed: int, networks: dict, pid_scale: float):
+    base = _EXP.scenarios["no_payload"].uncertainty
+    unc = scaled_uncertainty(base, scale=value if sweep == "uncertainty" else 1.0,
+                             noise=value if sweep == "noise" else 1.0)
+    exp = copy.copy(_EXP)
+    exp.scenarios = {**_EXP.scenarios, "sweep": Scenario("sweep", sweep, unc)}
+    exp.bounds = {**_EXP.bounds, "sweep": sector_bounds(_EXP.model, unc, DT)}
+    out = {}
+    for name in SWEEP_CONTROLLERS:
+        res = exp.run(exp.controller(name, "sweep", networks, seed, pid_scale), "sweep", seed)
+        out[name] = [float(v) for v in iae(res.tracking_error, DT)]
+    return out
+
+
+class _SerialPool:
+    """The executor interface, run in this process (``workers=1``)."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def submit(self, fn, *args):
+        future = Future()
+        future.set_result(fn(*args))
+        return future
+
+
+def _pool(exp, workers):
+    if workers <= 1:
+        _init_worker(exp)
+        return _SerialPool()
+    return ProcessPoolExecutor(max_workers=workers, initializer=_init_worker, initargs=(exp,))
 
 
 def reproduce(plant: str = "analytic", n_seeds: int | None = None, quick: bool = False,
-              progress=None):
+              progress=None, workers: int | None = None):
     """Run the paper's experiments; returns ``(results, runs)``.
 
     ``results`` is the JSON-ready summary (the schema of ``results.json``); ``runs`` maps
     (controller, scenario, seed) to its :class:`emran.sim.SimulationResult` (the first seed's
-    runs and every NN-SMC run), plus ("training", "neurons", seed) for Fig. 2.
+    runs and every NN-SMC run), plus ("training", "neurons", seed) for Fig. 2. The runs are
+    spread over ``workers`` processes (default: one per core, at most 2); every run is seeded,
+    so the figures do not depend on the number of workers.
     """
     if plant not in ("analytic", "mujoco"):
         raise ValueError(f"plant: expected 'analytic' or 'mujoco', got {plant!r}")
     n_seeds = (2 if quick else 5) if n_seeds is None else n_seeds
-    if n_seeds < 1:
-        raise ValueError(f"n_seeds: expected >= 1, got {n_seeds}")
+    if isinstance(n_seeds, bool) or not isinstance(n_seeds, int) or n_seeds < 1:
+        raise ValueError(f"n_seeds: expected an integer >= 1, got {n_seeds!r}")
+    workers = min(2, os.cpu_count() or 1) if workers is None else workers
     seeds = list(range(n_seeds))
     started = time.perf_counter()
     exp = _Experiment(plant, quick)
-    scales = (0.0, 1.0, 3.0) if quick else (0.0, 0.5, 1.0, 2.0, 4.0)
-    noises = (0.0, 1.0, 4.0) if quick else (0.0, 0.5, 1.0, 2.0, 4.0)
-    total = _total_steps(n_seeds, exp.n_training, len(scales))
+    sweep_values = {"uncertainty": (0.0, 1.0, 3.0) if quick else (0.0, 0.5, 1.0, 2.0, 4.0),
+                    "noise": (0.0, 1.0, 4.0) if quick else (0.0, 0.5, 1.0, 2.0, 4.0)}
+    names = TABLE3 + BASELINES
+    total = (2 * n_seeds + len(ctl.PID_GAIN_SCALES) + n_seeds * len(SCENARIOS) * len(names)
+             + sum(len(v) for v in sweep_values.values()))
     done = 0
 
-    def tick(label):
+    def collect(future, label):
         nonlocal done
+        value = future.result()
         done += 1
         if progress is not None:
             progress(done, total, label)
+        return value
 
-    # PID retuning on a training reference (no payload, seed 0), before any test run.
-    tuning_ref = training_references(10_000, n=1, dt=DT, duration=30.0)[0]
-
-    def pid_iae(controller):
-        res = exp.run(controller, "no_payload", 0, reference=tuning_ref)
-        return iae(res.tracking_error, DT) if np.all(np.isfinite(res.q)) else None
-
-    pid_scale, pid_tried = ctl.retune_pid(pid_iae, DT, exp.params.voltage_limit)
-
-    iaes: dict = {}
-    variation: dict = {}
-    inside: dict = {}
-    runs: dict = {}
-    networks_summary = []
-    for seed in seeds:
-        networks = {}
-        for kind, adaptive in (("AEKF", True), ("EKF", False)):
-            networks[kind], neurons = exp.train(adaptive, seed)
-            for _ in range(exp.n_training):
-                tick(f"seed {seed}: training the {kind}-EMRAN")
+    with tempfile.TemporaryDirectory() as folder, _pool(exp, workers) as pool:
+        # step 1: training, and the PID retuning on a training reference, before any test run
+        trained = {(s, kind): pool.submit(_train_task, kind == "AEKF", s, folder)
+                   for s in seeds for kind in ("AEKF", "EKF")}
+        pid_runs = {scale: pool.submit(_pid_task, scale) for scale in ctl.PID_GAIN_SCALES}
+        pid_tried = {scale: collect(f, f"PID retuning, gains x {scale}")
+                     for scale, f in pid_runs.items()}
+        pid_scale = ctl.best_pid_scale(pid_tried)
+        networks, runs = {}, {}
+        for (s, kind), f in trained.items():
+            path, neurons = collect(f, f"seed {s}: training the {kind}-EMRAN")
+            networks.setdefault(s, {})[kind] = path
             if kind == "AEKF":
-                runs[("training", "neurons", seed)] = _NeuronTrace(neurons)
-        for scenario in SCENARIOS:
-            for name in TABLE3 + BASELINES:
-                controller = exp.controller(name, scenario, networks, seed, pid_scale)
-                res = exp.run(controller, scenario, seed)
-                key = (name, scenario)
-                iaes.setdefault(key, []).append(iae(res.tracking_error, DT))
-                variation.setdefault(key, []).append(control_total_variation(res.u))
-                if name != "PID" and not name.startswith("PID"):
-                    inside.setdefault(key, []).append(
-                        fraction_inside(res.inside, start=SETTLE_SAMPLES))
-                if seed == seeds[0] or name == "NN-SMC":
-                    runs[(name, scenario, seed)] = res
-                if name == "NN-SMC":
-                    networks_summary.append((scenario, seed, res))
-                tick(f"seed {seed}: {name}, {scenario}")
+                runs[("training", "neurons", s)] = _NeuronTrace(neurons)
+        # steps 2 and 3: tests and sweeps
+        tests = {(name, sc, s): pool.submit(_test_task, name, sc, s, networks[s], pid_scale,
+                                            s == seeds[0] or name == "NN-SMC")
+                 for s in seeds for sc in SCENARIOS for name in names}
+        sweep_futures = {(sw, v): pool.submit(_sweep_task, sw, v, seeds[0], networks[seeds[0]],
+                                              pid_scale)
+                         for sw, values in sweep_values.items() for v in values}
+        outcomes = {key: collect(f, f"seed {key[2]}: {key[0]}, {key[1]}")
+                    for key, f in tests.items()}
+        sweep_out = {key: collect(f, f"sweep {key[0]} = {key[1]}")
+                     for key, f in sweep_futures.items()}
 
-    sweeps = _sweeps(exp, scales, noises, seeds[0], pid_scale, tick)
-
-    results = _summarise(exp, seeds, iaes, variation, inside, networks_summary, sweeps,
-                         pid_scale, pid_tried, quick)
+    for key, out in outcomes.items():
+        if out["result"] is not None:
+            runs[key] = out["result"]
+    sweeps = {sw: {"label": SWEEP_LABELS[sw], "scenario": "no_payload", "values": list(values),
+                   "iae": {name: [sweep_out[(sw, v)][name] for v in values]
+                           for name in SWEEP_CONTROLLERS}}
+              for sw, values in sweep_values.items()}
+    results = _summarise(exp, seeds, outcomes, runs, sweeps, pid_scale, pid_tried, quick)
     results["elapsed_s"] = time.perf_counter() - started
+    results["workers"] = workers
     return results, runs
-
-
-def _copy_network(net):
-    """An independent copy of a trained network, through its saved format (load + continue is
-    bit-identical to never saved)."""
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "network.npz"
-        net.save(path)
-        return type(net).load(path)
 
 
 class _NeuronTrace:
@@ -225,41 +319,21 @@ class _NeuronTrace:
         self.time = np.arange(len(neurons)) * DT
 
 
-def _sweeps(exp, scales, noises, seed, pid_scale, tick) -> dict:
-    """IAE of :data:`SWEEP_CONTROLLERS` against the model-error scale and the sensor noise."""
-    from emran.experiments.scenarios import Scenario, scaled_uncertainty
+def _summarise(exp, seeds, outcomes, runs, sweeps, pid_scale, pid_tried, quick) -> dict:
+    def cells(name, scenario):
+        return _joint_cells([outcomes[(name, scenario, s)]["iae"] for s in seeds])
 
-    base = exp.scenarios["no_payload"]
-    trained, _ = exp.train(True, seed)
-    out = {}
-    for sweep, values, label in (("uncertainty", scales, "model-error scale"),
-                                 ("noise", noises, "sensor-noise level")):
-        table = {name: [] for name in SWEEP_CONTROLLERS}
-        for value in values:
-            unc = scaled_uncertainty(base.uncertainty, scale=value if sweep == "uncertainty" else 1,
-                                     noise=value if sweep == "noise" else 1)
-            exp.scenarios["sweep"] = Scenario("sweep", label, unc)
-            exp.bounds["sweep"] = sector_bounds(exp.model, unc, DT)
-            for name in SWEEP_CONTROLLERS:
-                controller = exp.controller(name, "sweep", {"AEKF": trained}, seed, pid_scale)
-                res = exp.run(controller, "sweep", seed)
-                table[name].append([float(v) for v in iae(res.tracking_error, DT)])
-                tick(f"sweep {label} = {value}: {name}")
-        out[sweep] = {"label": label, "scenario": "no_payload", "values": list(values),
-                      "iae": table}
-    exp.scenarios.pop("sweep", None)
-    exp.bounds.pop("sweep", None)
-    return out
-
-
-def _summarise(exp, seeds, iaes, variation, inside, networks_summary, sweeps, pid_scale,
-               pid_tried, quick) -> dict:
-    table3 = {name: {sc: _joint_cells(iaes[(name, sc)]) for sc in ("no_payload", "payload")}
-              for name in TABLE3}
-    baselines = {name: {sc: _joint_cells(iaes[(name, sc)]) for sc in SCENARIOS}
+    table3 = {name: {sc: cells(name, sc) for sc in ("no_payload", "payload")} for name in TABLE3}
+    baselines = {name: {sc: cells(name, sc) for sc in SCENARIOS}
                  for name in BASELINES if name != "EKF-EMRAN SMC"}
-    table5 = {"AEKF-EMRAN SMC": _joint_cells(iaes[("NN-SMC", "disturbance")]),
-              "EKF-EMRAN SMC": _joint_cells(iaes[("EKF-EMRAN SMC", "disturbance")])}
+    table5 = {"AEKF-EMRAN SMC": cells("NN-SMC", "disturbance"),
+              "EKF-EMRAN SMC": cells("EKF-EMRAN SMC", "disturbance")}
+    names = sorted({key[0] for key in outcomes}, key=(TABLE3 + BASELINES).index)
+    variation = {f"{name}/{sc}": _joint_cells([outcomes[(name, sc, s)]["variation"]
+                                               for s in seeds])
+                 for name in names for sc in SCENARIOS}
+    inside = {f"{name}/{sc}": float(np.mean([outcomes[(name, sc, s)]["inside"] for s in seeds]))
+              for name in names for sc in SCENARIOS if not name.startswith("PID")}
 
     def ours(name):
         return [table3[name][sc][j]["mean"] for sc in ("no_payload", "payload")
@@ -285,12 +359,13 @@ def _summarise(exp, seeds, iaes, variation, inside, networks_summary, sweeps, pi
     p5 = [PAPER["table5"]["AEKF-EMRAN SMC"][j] / PAPER["table5"]["EKF-EMRAN SMC"][j]
           for j in ("q2", "q3")]
 
-    first = [res for sc, s, res in networks_summary if sc == "no_payload" and s == seeds[0]][0]
+    nn_runs = [res for (name, _, _), res in runs.items() if name == "NN-SMC"]
+    first = runs[("NN-SMC", "no_payload", seeds[0])]
     residuals = first.residuals[SETTLE_SAMPLES:]
     white = [whiteness_test(residuals[:, j], lags=WHITENESS_LAGS, level=WHITENESS_LEVEL)
              for j in range(2)]
     network = {
-        "max_neurons": int(max(res.n_neurons.max() for _, _, res in networks_summary)),
+        "max_neurons": int(max(res.n_neurons.max() for res in nn_runs)),
         "final_neurons": int(first.n_neurons[-1]),
         "residual_mse": [float(v) for v in residual_mse(residuals)],
         "whiteness": {"level": WHITENESS_LEVEL, "lags": WHITENESS_LAGS,
@@ -303,7 +378,7 @@ def _summarise(exp, seeds, iaes, variation, inside, networks_summary, sweeps, pi
         "rho_s": float(exp.bounds["no_payload"].rho_s),
         "rho_s_per_scenario": {sc: float(b.rho_s) for sc, b in exp.bounds.items()},
         "paper_rho_s": 0.0859,
-        "fraction_inside": {f"{name}/{sc}": float(np.mean(v)) for (name, sc), v in inside.items()},
+        "fraction_inside": inside,
     }
     return {
         "version": 1,
@@ -319,8 +394,7 @@ def _summarise(exp, seeds, iaes, variation, inside, networks_summary, sweeps, pi
         "ratios": ratios,
         "payload_growth": payload_growth,
         "table5_ratio": {"ours": t5, "paper": p5},
-        "control_total_variation": {f"{name}/{sc}": _joint_cells(v)
-                                    for (name, sc), v in variation.items()},
+        "control_total_variation": variation,
         "sector": sector,
         "network": network,
         "sweeps": sweeps,
@@ -333,7 +407,8 @@ def _summarise(exp, seeds, iaes, variation, inside, networks_summary, sweeps, pi
             "training": {"references": exp.n_training, "duration_s": exp.training_duration,
                          "payloads_kg": list(TRAINING_PAYLOADS)},
             "pid_retuned_scale": pid_scale,
-            "pid_retuning_iae": {str(k): v for k, v in pid_tried.items()},
+            "pid_retuning_iae": {str(k): None if v is None else [float(x) for x in v]
+                                 for k, v in pid_tried.items()},
         },
         "versions": {"emran": emran.__version__, "numpy": np.__version__,
                      "numba": _version("numba"), "mujoco": _version("mujoco"),
