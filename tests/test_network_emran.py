@@ -282,3 +282,14 @@ def test_partial_fit_rejects_mismatched_rows():
     with pytest.raises(ValueError, match="same number of rows"):
         net.partial_fit(np.zeros((3, 2)), np.zeros((2, 1)))
     assert net.n_neurons == 0
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_widths_never_go_below_the_floor(backend):
+    cfg = EMRANConfig.paper(width_floor=0.3, overlap=0.1, pruning=False)
+    net = EMRAN(1, 1, cfg, backend=backend)
+    X, Y = stream(6, 200, 1, 1)
+    for x, y in zip(X, Y, strict=True):
+        net.learn_one(x, 5 * y)
+        assert np.all(net.widths >= 0.3)
+    assert np.any(net.widths == 0.3)  # allocation hit the floor (gamma d < 0.3)
