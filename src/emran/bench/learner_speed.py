@@ -1,0 +1,246 @@
+"""Learner speed: time per ``predict_one`` + ``learn_one`` step at a fixed network size.
+
+A network is grown to L neurons on a smooth 6-input, 2-output stream with ``max_neurons = L``
+(at the cap a novel sample updates instead of growing) and ``prune_threshold = 0`` (no
+normalised output is below 0, so nothing is pruned, yet the pruning bookkeeping still runs
+every step). The timed stream is the same distribution, so the size stays L while every step
+does the work of a real one.
+"""
+
+from __future__ import annotations
+
+import cProfile
+import json
+import math
+import pstats
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from emran.bench._timing import Section, markdown_table, measure
+from emran.network import EMRAN, EMRANConfig
+
+__all__ = ["VARIANTS", "cold_start", "fixed_size_network", "run", "smooth_stream", "step_timing"]
+
+N_INPUTS, N_OUTPUTS = 6, 2
+SIZES = (1, 5, 12, 25, 50, 100)
+QUICK_SIZES = (1, 12, 50)
+VARIANTS = (("numba", True, True), ("numba", True, False), ("numba", False, True),
+            ("numba", False, False), ("numpy", True, True), ("numpy", True, False),
+            ("numpy", False, True), ("numpy", False, False))
+"""(backend, winner_only, adaptive) of every timed learner."""
+
+TARGET_US, TARGET_RATIO = 5.0, 10.0
+
+
+def smooth_stream(n_samples, seed=0):
+    """x uniform in [-1, 1]^6, y = (sin(x0 + x1) + x4 x5, cos(x2 x3) - x4 / 2): (N, 6), (N, 2).
+
+    >>> X, Y = smooth_stream(4)
+    >>> X.shape, Y.shape
+    ((4, 6), (4, 2))
+    """
+    X = np.random.default_rng(seed).uniform(-1.0, 1.0, (n_samples, N_INPUTS))
+    Y = np.c_[np.sin(X[:, 0] + X[:, 1]) + X[:, 4] * X[:, 5],
+              np.cos(X[:, 2] * X[:, 3]) - X[:, 4] / 2]
+    return X, Y
+
+
+def fixed_size_network(n_neurons, winner_only=True, adaptive=True, backend="numba", seed=0):
+    """An EMRAN (6 inputs, 2 outputs) grown to ``n_neurons`` that can neither grow nor prune.
+
+    >>> fixed_size_network(5, backend="numpy").n_neurons
+    5
+    """
+    cfg = EMRANConfig.paper(winner_only=winner_only, adaptive=adaptive, max_neurons=n_neurons,
+                            prune_threshold=0.0)
+    net = EMRAN(N_INPUTS, N_OUTPUTS, cfg, seed=seed, backend=backend)
+    X, Y = smooth_stream(200 * n_neurons, seed=seed + 1)
+    for x, y in zip(X, Y, strict=True):
+        if net.n_neurons == n_neurons:
+            return net
+        net.learn_one(x, y)
+    raise RuntimeError(f"the stream grew only {net.n_neurons} of {n_neurons} neurons")
+
+
+def _stepper(net, X, Y):
+    pairs = list(zip(X, Y, strict=True))
+
+    def steps():
+        for x, y in pairs:
+            net.predict_one(x)
+            net.learn_one(x, y)
+    return steps
+
+
+def step_timing(net, X, Y, repeats, block_seconds):
+    """Timing of one predict_one + learn_one step, blocks of steps sized to ``block_seconds``."""
+    start = time.perf_counter()
+    _stepper(net, X[:1], Y[:1])()
+    one = max(time.perf_counter() - start, 1e-7)
+    n = int(min(max(block_seconds / one, 3), X.shape[0]))
+    timing = measure(_stepper(net, X[:n], Y[:n]), repeats=repeats, warmup=1)
+    return timing, n
+
+
+def cold_start():
+    """Seconds for ``import emran`` and for the first and second steps, in a fresh interpreter."""
+    code = (
+        "import time, json\n"
+        "t0 = time.perf_counter()\n"
+        "import numpy as np\n"
+        "from emran import EMRAN\n"
+        "t1 = time.perf_counter()\n"
+        "net = EMRAN(6, 2, seed=0)\n"
+        "x, y = np.full(6, 0.1), np.zeros(2)\n"
+        "t2 = time.perf_counter(); net.predict_one(x); net.learn_one(x, y)\n"
+        "t3 = time.perf_counter(); net.predict_one(x); net.learn_one(x, y)\n"
+        "t4 = time.perf_counter()\n"
+        "print(json.dumps({'import': t1 - t0, 'first_step': t3 - t2, 'second_step': t4 - t3}))\n")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=600)
+    if done.returncode != 0:
+        return {"error": done.stderr.strip().splitlines()[-1:]}
+    return json.loads(done.stdout)
+
+
+def _profile(net, X, Y, top=8):
+    """cProfile of the step loop: the functions where the time goes, by own time."""
+    profiler = cProfile.Profile()
+    steps = _stepper(net, X, Y)
+    profiler.runcall(steps)
+    stats = pstats.Stats(profiler)
+    total = stats.total_tt
+    rows = []
+    for (file, line, name), (_, ncalls, tottime, _, _) in sorted(
+            stats.stats.items(), key=lambda kv: -kv[1][2])[:top]:
+        where = f"{file.rsplit('/', 2)[-1]}:{line}({name})" if line else name
+        rows.append((f"`{where}`", ncalls, f"{tottime / X.shape[0] * 1e6:.2f}",
+                     f"{100 * tottime / total:.0f} %"))
+    return rows, total / X.shape[0] * 1e6
+
+
+def call_floor(repeats=7):
+    """Microseconds of two calls that do nothing: a numba function taking seven arrays (what
+    dispatching a kernel with the learner's arguments costs) and ``numpy.empty(4)`` (a yardstick
+    of this interpreter's speed)."""
+    import numba
+
+    @numba.njit(cache=False)
+    def nothing(a, b, c, d, e, f, g):
+        return 0
+
+    arrays = [np.zeros(4) for _ in range(7)]
+    nothing(*arrays)
+    n = 20000
+
+    def dispatch():
+        for _ in range(n):
+            nothing(*arrays)
+
+    def empty():
+        for _ in range(n):
+            np.empty(4)
+    return {"numba_dispatch_7_arrays_us": measure(dispatch, repeats).per(n)[0],
+            "numpy_empty_us": measure(empty, repeats).per(n)[0]}
+
+
+def _label(backend, winner, adaptive):
+    return f"{backend}, {'winner' if winner else 'full'}, {'AEKF' if adaptive else 'EKF'}"
+
+
+def _fmt(us):
+    return f"{us:.3g}"
+
+
+def run(quick=False, peers=True, progress=None):
+    """Time every variant of :data:`VARIANTS` at every size; ratios against the targets."""
+    sizes = QUICK_SIZES if quick else SIZES
+    repeats, block = (3, 0.002) if quick else (7, 0.05)
+    X, Y = smooth_stream(4000, seed=99)
+    cold = cold_start()
+    data = {"sizes": list(sizes), "repeats": repeats, "cold": cold, "timings": {}}
+    rows = []
+    for k, (backend, winner, adaptive) in enumerate(VARIANTS):
+        label = _label(backend, winner, adaptive)
+        cells, per = [], {}
+        for L in sizes:
+            if progress is not None:
+                progress(k, len(VARIANTS), f"{label} L={L}")
+            net = fixed_size_network(L, winner, adaptive, backend)
+            timing, n = step_timing(net, X, Y, repeats, block)
+            if net.n_neurons != L:
+                raise RuntimeError(f"{label}: the size changed from {L} to {net.n_neurons}")
+            med, lo, hi = timing.per(n)
+            per[L] = {"median_us": med, "min_us": lo, "max_us": hi, "steps_per_run": n}
+            cells.append(f"{_fmt(med)} ({_fmt(lo)}-{_fmt(hi)})")
+        data["timings"][label] = per
+        rows.append([label, *cells])
+
+    t = data["timings"]
+    win, full = t[_label("numba", True, True)], t[_label("numba", False, True)]
+    mid = 12 if 12 in sizes else sizes[len(sizes) // 2]
+    cmp_size = 50 if 50 in sizes else sizes[-1]
+    at12 = win[mid]["median_us"]
+    ratio = full[cmp_size]["median_us"] / win[cmp_size]["median_us"]
+    ratio_ekf = (t[_label("numba", False, False)][cmp_size]["median_us"]
+                 / t[_label("numba", True, False)][cmp_size]["median_us"])
+    big = sizes[-1]
+    slope = (math.log(win[big]["median_us"] / win[mid]["median_us"]) / math.log(big / mid))
+    numpy_ratio = t[_label("numpy", True, True)][mid]["median_us"] / at12
+    data["ratios"] = {f"winner_aekf_numba_us_at_{mid}": at12,
+                      f"full_over_winner_aekf_at_{cmp_size}": ratio,
+                      f"full_over_winner_ekf_at_{cmp_size}": ratio_ekf,
+                      f"winner_loglog_slope_{mid}_to_{big}": slope,
+                      f"numpy_over_numba_winner_aekf_at_{mid}": numpy_ratio}
+
+    verdict = [
+        f"- Winner AEKF (numba) at {mid} neurons: median **{at12:.2f} us** per step "
+        f"(target <= {TARGET_US:g} us): **{'met' if at12 <= TARGET_US else 'missed'}**.",
+        f"- Full over winner update at {cmp_size} neurons (numba): **{ratio:.1f}x** with the AEKF, "
+        f"{ratio_ekf:.1f}x with the EKF (target >= {TARGET_RATIO:g}x): "
+        f"**{'met' if min(ratio, ratio_ekf) >= TARGET_RATIO else 'missed'}**.",
+        f"- Winner cost against size: log-log slope {slope:.2f} from {mid} to {big} neurons "
+        f"(time x{win[big]['median_us'] / at12:.2f} for neurons x{big / mid:.3g}; target: at most "
+        f"linear, slope <= 1): **{'met' if slope <= 1.0 else 'missed'}**.",
+        f"- The numba kernels are {numpy_ratio:.0f}x faster than the numpy reference "
+        f"(winner AEKF, {mid} neurons).",
+    ]
+    if "error" in cold:
+        verdict.append(f"- Cold start in a fresh interpreter failed: {cold['error']}.")
+    else:
+        verdict.append(
+            f"- Cold start in a fresh interpreter (numba, kernels cached on disk after the first "
+            f"ever run): `import emran` {cold['import'] * 1e3:.0f} ms, first step "
+            f"{cold['first_step'] * 1e3:.1f} ms, second step {cold['second_step'] * 1e6:.1f} us.")
+
+    text = [
+        "Median time per `predict_one` + `learn_one` step in microseconds (min-max over "
+        f"{repeats} runs after one warm-up run; each run is a block of steps lasting about "
+        f"{block * 1e3:g} ms), 6 inputs, 2 outputs, network size held fixed (grown with "
+        "`max_neurons` = L, `prune_threshold` = 0: no growth, no pruning, the novelty and "
+        "pruning checks still run). The Python loop and the input checks of the public "
+        "methods are included: this is what a caller sees.", "",
+        markdown_table(["backend, update, filter", *(f"L = {L}" for L in sizes)], rows), "",
+        *verdict,
+    ]
+    if at12 > TARGET_US:
+        prof_rows, prof_total = _profile(fixed_size_network(mid), X[:2000], Y[:2000])
+        floor = call_floor(repeats)
+        data["profile_us_per_step"] = prof_total
+        data["call_floor"] = floor
+        text += ["", f"Where the time of a {mid}-neuron winner AEKF step goes (cProfile over "
+                 f"2000 steps, {prof_total:.1f} us per step under the profiler, which inflates "
+                 "the Python-level calls):", "",
+                 markdown_table(["function", "calls", "own us/step", "share"], prof_rows), "",
+                 "Yardsticks measured in the same process: calling a numba function that does "
+                 "nothing with seven array arguments costs "
+                 f"{floor['numba_dispatch_7_arrays_us']:.2f} us, `numpy.empty(4)` {floor['numpy_empty_us']:.2f} us. A step makes two "
+                 "kernel calls (`predict`, `learn`) and two `numpy.empty` calls, plus the "
+                 "Python-level work of the public methods (argument checks, the `LearnStep` "
+                 "tuple): on this machine that fixed cost alone is a large part of the budget, "
+                 "whatever the kernels compute. A caller that needs the last microseconds would "
+                 "have to run the loop inside compiled code."]
+    return Section("Learner speed", "\n".join(text), data)
