@@ -25,6 +25,7 @@ from emran.network._state import (
     C_XI,
     CAPACITY,
     CFG_F,
+    CFG_I,
     D_DECAY,
     D_MAX,
     D_MIN,
@@ -41,6 +42,8 @@ from emran.network._state import (
     N_SEEN,
     OFF_BIAS,
     OFF_CENTERS,
+    OFF_CFGF,
+    OFF_CFGI,
     OFF_COUNTS,
     OFF_ERR,
     OFF_P0,
@@ -97,10 +100,11 @@ def _forward(xs, bias, W, Cn, S, L, phi, d2, y_hat):
 
 
 @njit(cache=True, error_model="numpy")
-def predict(x, fs, ist, cfg_f, out):
+def predict(x, fs, ist, out):
     """y_hat of (1) into ``out``; False (and nothing written) if x is not finite."""
     if not _all_finite(x):
         return False
+    cfg_f = fs[ist[OFF_CFGF] : ist[OFF_CFGF] + CFG_F + x.shape[0]]
     n, m, L = out.shape[0], x.shape[0], ist[N_NEURONS]
     bias, W, Cn, S = _net(fs, ist, n, m)
     for i in range(n):
@@ -397,13 +401,15 @@ def _prune(fs, ist, cfg_f, cfg_i, net, phi, peak):
 
 
 @njit(cache=True, error_model="numpy")
-def learn(x, y, fs, ist, cfg_f, cfg_i, out):
+def learn(x, y, fs, ist, out):
     """One observation; ``out`` receives [y_hat, e]. Returns grew + 2 pruned + 2^32 L, or
     -1 / -2 (nothing changed) when x / y is not finite."""
     if not _all_finite(x):
         return -1
     if not _all_finite(y):
         return -2
+    cfg_i = ist[ist[OFF_CFGI] : ist[OFF_CFGI] + CFG_I]
+    cfg_f = fs[ist[OFF_CFGF] : ist[OFF_CFGF] + CFG_F + x.shape[0]]
     n, m = cfg_i[C_N], cfg_i[C_M]
     L, C = ist[N_NEURONS], ist[CAPACITY]
     o = ist[OFF_WORK]

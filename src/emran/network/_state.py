@@ -8,9 +8,12 @@ parameters per neuron.
 float buffer, in order: bias (n), weights (C, n), centers (C, m), widths (C),
 P_lambda0 (n, n) and per-neuron blocks (C, b, b) in winner mode, or the full P
 (n + C b, n + C b) in full mode; the ring buffers of (5) (M), of R (l_v, n), of q (l_eta);
-then a scratch area for the compiled step (no allocation per step; not part of the state).
+the float configuration vector; then a scratch area for the compiled step (no allocation
+per step; not part of the state).
 
-int buffer: the header below, then the consecutive-low counters of pruning (C).
+int buffer: the header below, the consecutive-low counters of pruning (C), then the int
+configuration vector. Keeping the configuration inside the buffers keeps the compiled
+step's argument list (and so its call overhead) short.
 """
 
 import numpy as np
@@ -18,8 +21,8 @@ import numpy as np
 # header of the int buffer
 N_NEURONS, N_SEEN, N_ERRORS, N_R, N_Q, CAPACITY = 0, 1, 2, 3, 4, 5
 OFF_BIAS, OFF_WEIGHTS, OFF_CENTERS, OFF_WIDTHS, OFF_P0, OFF_PB, OFF_PF = 6, 7, 8, 9, 10, 11, 12
-OFF_ERR, OFF_R, OFF_Q, OFF_WORK, OFF_COUNTS = 13, 14, 15, 16, 17
-HEADER = 18
+OFF_ERR, OFF_R, OFF_Q, OFF_CFGF, OFF_WORK, OFF_COUNTS, OFF_CFGI = 13, 14, 15, 16, 17, 18, 19
+HEADER = 20
 
 # float configuration vector
 (E1, E2, E3, D_MAX, D_MIN, D_DECAY, DELTA, GAMMA, P0, R0, Q0, R_FLOOR, Q_FLOOR, W_FLOOR,
@@ -38,21 +41,24 @@ def work_size(n, m, capacity, winner_only):
     return m + 2 * capacity + nu + 3 * nu * n + 5 * n + 2 * n * n + nu * nu
 
 
-def allocate(n, m, capacity, rms_window, lv, leta, winner_only):
-    """Zeroed state buffers for ``capacity`` neurons with their offsets filled in."""
+def allocate(n, m, capacity, rms_window, lv, leta, winner_only, cfg_f, cfg_i):
+    """Zeroed state buffers for ``capacity`` neurons with their offsets and config filled in."""
     b = n + m + 1
     nu = n + capacity * b
     sizes = [n, capacity * n, capacity * m, capacity,
              n * n if winner_only else 0,
              capacity * b * b if winner_only else 0,
              0 if winner_only else nu * nu,
-             rms_window, lv * n, leta, work_size(n, m, capacity, winner_only)]
+             rms_window, lv * n, leta, cfg_f.shape[0], work_size(n, m, capacity, winner_only)]
     offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
     fstate = np.zeros(int(offsets[-1]))
-    istate = np.zeros(HEADER + capacity, dtype=np.int64)
+    istate = np.zeros(HEADER + capacity + cfg_i.shape[0], dtype=np.int64)
     istate[CAPACITY] = capacity
     istate[OFF_BIAS:OFF_COUNTS] = offsets[:-1]
     istate[OFF_COUNTS] = HEADER
+    istate[OFF_CFGI] = HEADER + capacity
+    fstate[offsets[-3] : offsets[-2]] = cfg_f
+    istate[HEADER + capacity :] = cfg_i
     return fstate, istate
 
 
@@ -69,7 +75,7 @@ def views(fstate, istate, n, m):
     pf = int(istate[OFF_ERR] - istate[OFF_PF])
     rms = int(istate[OFF_R] - istate[OFF_ERR])
     lv = int(istate[OFF_Q] - istate[OFF_R]) // n
-    leta = int(istate[OFF_WORK] - istate[OFF_Q])
+    leta = int(istate[OFF_CFGF] - istate[OFF_Q])
     return {
         "bias": seg(OFF_BIAS, (n,)),
         "weights": seg(OFF_WEIGHTS, (C, n)),
@@ -81,5 +87,5 @@ def views(fstate, istate, n, m):
         "err_ring": seg(OFF_ERR, (rms,)),
         "r_ring": seg(OFF_R, (lv, n)),
         "q_ring": seg(OFF_Q, (leta,)),
-        "counts": istate[HEADER:],
+        "counts": istate[HEADER : HEADER + C],
     }

@@ -100,7 +100,7 @@ class EMRAN:
         capacity = config.max_neurons or _INITIAL_CAPACITY
         self._fs, self._is = _state.allocate(
             self._n, self._m, capacity, config.rms_window, config.measurement_noise_window,
-            config.process_noise_window, config.winner_only)
+            config.process_noise_window, config.winner_only, self._cfg_f, self._cfg_i)
         self._capacity = capacity
         self._bind()
         self._v["r_ring"][:] = config.measurement_noise0  # window seeds, PAPER-NOTES 4
@@ -176,7 +176,7 @@ class EMRAN:
             x = as_vector(x, self._m, "x")
         out = np.empty(self._n)
         if self._numba:
-            if not _kernels.predict(x, self._fs, self._is, self._cfg_f, out):
+            if not _kernels.predict(x, self._fs, self._is, out):
                 raise ValueError("x must contain only finite values (no NaN or inf)")
             return out
         check_finite(x, "x")
@@ -195,7 +195,7 @@ class EMRAN:
             y = as_vector(y, self._n, "y")
         out = np.empty(2 * self._n)
         if self._numba:
-            code = _kernels.learn(x, y, self._fs, self._is, self._cfg_f, self._cfg_i, out)
+            code = _kernels.learn(x, y, self._fs, self._is, out)
             if code < 0:
                 name = "x" if code == -1 else "y"
                 raise ValueError(f"{name} must contain only finite values (no NaN or inf)")
@@ -364,7 +364,8 @@ class EMRAN:
         cfg, n, m = self.config, self._n, self._m
         old, L = self._v, self.n_neurons
         fs, ist = _state.allocate(n, m, capacity, cfg.rms_window, cfg.measurement_noise_window,
-                                  cfg.process_noise_window, cfg.winner_only)
+                                  cfg.process_noise_window, cfg.winner_only, self._cfg_f,
+                                  self._cfg_i)
         ist[list(_COUNTERS)] = self._is[list(_COUNTERS)]
         self._fs, self._is = fs, ist
         self._bind()
