@@ -36,7 +36,7 @@ from __future__ import annotations
 import math
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -83,7 +83,7 @@ BL_LAYER_GAINS = (10.0, 20.0, 40.0, 80.0)
 NOISE_LEVELS = (0.0, 0.5, 1.0, 2.0, 4.0, 8.0)
 SPEED_SCALES = (0.5, 1.0, 1.5, 2.0)
 DISTURBANCE_SPEEDUPS = (1.0, 4.0, 16.0)
-QUICK_DURATION = 5.0
+QUICK_DURATION = 2.0
 """Seconds of the test reference in quick mode (the structure is tested, not the figures)."""
 SWEPT = ("NN-SMC", "TDE-SMC", "TDE+NN-SMC")
 TABLE = ("NN-SMC", "TDE-SMC", "TDE+NN-SMC", "SMC", "computed torque", "boundary-layer SMC",
@@ -99,12 +99,21 @@ class Arm:
     scenarios: dict
     reference: object
     plant_kind: str = "analytic"
+    coarse_bounds: bool = False
+    """Compute the sectors on a 4 x 4 position and 2 x 2 speed grid instead of
+    ``sector_bounds``' 15 x 15 and 5 x 5 (quick mode: each full computation takes seconds)."""
+    _bounds: dict = field(default_factory=dict, repr=False)
 
     @classmethod
-    def paper(cls, duration: float = 60.0, plant_kind: str = "analytic") -> Arm:
+    def paper(cls, duration: float = 60.0, plant_kind: str = "analytic",
+              coarse_bounds: bool = False) -> Arm:
         params = ArmParameters.ericc_like()
         return cls(params, NominalModel(params), paper_scenarios(params),
-                   paper_reference(DT, duration=duration), plant_kind)
+                   paper_reference(DT, duration=duration), plant_kind, coarse_bounds)
+
+    def with_plant(self, plant_kind: str) -> Arm:
+        """The same arm (and computed sectors) simulated by another plant."""
+        return replace(self, plant_kind=plant_kind, _bounds=self._bounds)
 
     def plant(self, uncertainty, seed: int):
         cls = {"analytic": AnalyticPlant, "mujoco": MujocoPlant}[self.plant_kind]
@@ -112,13 +121,21 @@ class Arm:
 
     def bounds(self, uncertainty, speed_scale: float = 1.0):
         """The sector of (32) for ``uncertainty``; for a faster reference, over a workspace
-        whose speeds and accelerations scale as the reference's bounds do."""
-        if speed_scale == 1.0:
-            return sector_bounds(self.model, uncertainty, DT)
-        qd_max = np.full(2, SPEED_MARGIN * PAPER_MAX_VELOCITY * speed_scale)
-        qdd_max = np.full(2, ACCELERATION_MARGIN * PAPER_MAX_ACCELERATION * speed_scale ** 2)
-        return self.model.bounds(WORKSPACE[:, 0], WORKSPACE[:, 1], qd_max, uncertainty, dt=DT,
-                                 qdd_max=qdd_max)
+        whose speeds and accelerations scale as the reference's bounds do. Computed once per
+        (uncertainty, speed_scale)."""
+        key = (uncertainty, speed_scale)
+        if key not in self._bounds:
+            if speed_scale == 1.0 and not self.coarse_bounds:
+                self._bounds[key] = sector_bounds(self.model, uncertainty, DT)
+            else:
+                grid = {"n_grid": 4, "n_speed_grid": 2} if self.coarse_bounds else {}
+                qd_max = np.full(2, SPEED_MARGIN * PAPER_MAX_VELOCITY * speed_scale)
+                qdd_max = np.full(2, ACCELERATION_MARGIN * PAPER_MAX_ACCELERATION
+                                  * speed_scale ** 2)
+                self._bounds[key] = self.model.bounds(WORKSPACE[:, 0], WORKSPACE[:, 1], qd_max,
+                                                      uncertainty, dt=DT, qdd_max=qdd_max,
+                                                      **grid)
+        return self._bounds[key]
 
     def run(self, controller, uncertainty, seed: int, reference=None):
         return simulate(self.plant(uncertainty, seed), controller,
@@ -200,7 +217,7 @@ def _summed_iae(result) -> float:
 
 def tune(arm: Arm, quick: bool, tick) -> tuple[dict, dict]:
     """The documented grid searches on the tuning reference; returns (chosen, every score)."""
-    duration = 5.0 if quick else 30.0
+    duration = QUICK_DURATION if quick else 30.0
     ref = training_references(TUNING_REFERENCE_SEED, n=1, dt=DT, duration=duration)[0]
     unc = arm.scenarios["no_payload"].uncertainty
     bounds = arm.bounds(unc)
@@ -281,7 +298,8 @@ def sweeps(arm, quick, trained, tick) -> dict:
     for sweep, cases in points.items():
         table = {name: [] for name in SWEPT}
         for _, unc, speed_scale in cases:
-            bounds = arm.bounds(unc, speed_scale)
+            # (32)'s bounds see the disturbance through its amplitudes only
+            bounds = arm.bounds(disturbed if sweep == "disturbance" else unc, speed_scale)
             reference = None if speed_scale == 1.0 else faster_reference(arm.reference,
                                                                          speed_scale)
             for name in SWEPT:
@@ -411,7 +429,7 @@ def run(quick: bool = False, peers: bool = True, progress=None,
     packages here). Without ``quick`` the sweep figure is written to ``figure_dir``
     (default ``benchmarks/`` under the current directory) as ``controllers_sweeps.png``."""
     started = time.perf_counter()
-    arm = Arm.paper(QUICK_DURATION if quick else 60.0)
+    arm = Arm.paper(QUICK_DURATION if quick else 60.0, coarse_bounds=quick)
     done = 0
 
     def tick():
