@@ -14,9 +14,12 @@ on learning, as the tests do. The plant's sensor-noise seeds are those seeds too
 the test seeds 0, 1, .... The test reference (:func:`emran.trajectory.paper_reference`) is never
 used.
 
-**Objective.** J = (sum of the IAE, deg*s, of both joints over the three validation runs)
-x (1 + :data:`NEURON_PENALTY` x max(0, N - :data:`NEURON_TARGET`)), N the largest neuron count
-seen in training or validation; a run that leaves the finite numbers gets J = inf. The control
+**Objective.** J = (sum over the six cells, scenario x joint, of IAE(NN-SMC) / IAE(TDE-SMC)
+on the same validation run) x (1 + :data:`NEURON_PENALTY` x max(0, N - :data:`NEURON_TARGET`)),
+N the largest neuron count seen in training or validation; a run that leaves the finite numbers
+gets J = inf. The ratio to TDE-SMC (run once per scenario on the validation reference) weights
+the cells equally, as the targets of issue 4 do: a first 5-s structural check showed summed
+raw IAEs dominated by the disturbance scenario (about 10x the others). The control
 total variation (chattering) and the final AEKF noise statistics are recorded, not optimised.
 During the search the network is capped at :data:`SAFETY_CAP` neurons, only to bound the run
 time of hopeless candidates (the penalty already rejects them).
@@ -103,8 +106,12 @@ class Candidate:
         return dict(self.values).get(name, dict(COORDINATES)[name][0])
 
     def with_value(self, name, value) -> Candidate:
-        return Candidate(tuple(sorted({**dict(self.values), name: value}.items(),
-                                      key=lambda kv: _ORDER[kv[0]])))
+        """This candidate with coordinate ``name`` at ``value`` (Table I values are not stored,
+        so equal settings are equal candidates)."""
+        values = {**dict(self.values), name: value}
+        if value == dict(COORDINATES)[name][0]:
+            del values[name]
+        return Candidate(tuple(sorted(values.items(), key=lambda kv: _ORDER[kv[0]])))
 
     def config(self, adaptive: bool) -> EMRANConfig:
         """The EMRANConfig of this candidate (Table I for the untouched fields)."""
@@ -140,9 +147,14 @@ class Evaluation:
     """R (per output) and q of the network after training."""
 
 
-def objective(iaes, max_neurons: int) -> float:
-    """J of the module docstring from the validation IAEs (any shape) and the neuron count."""
-    total = float(np.sum(iaes))
+def objective(iaes, reference_iaes, max_neurons: int) -> float:
+    """J of the module docstring from the validation IAEs, those of TDE-SMC on the same runs
+    (same shape) and the neuron count.
+
+    >>> objective([[1.0, 2.0]], [[2.0, 2.0]], 22)
+    1.8
+    """
+    total = float(np.sum(np.asarray(iaes) / np.asarray(reference_iaes)))
     if not math.isfinite(total):
         return math.inf
     return total * (1.0 + NEURON_PENALTY * max(0, max_neurons - NEURON_TARGET))
@@ -156,13 +168,29 @@ def _copy(net: EMRAN) -> EMRAN:
         return EMRAN.load(path)
 
 
-def evaluate(exp: _Experiment, candidate: Candidate, adaptive: bool, n_training: int = 3,
-             duration: float = 30.0) -> Evaluation:
+def validation_reference(duration: float = 30.0):
+    """The held-out reference of the training family the candidates are compared on."""
+    return training_references(VALIDATION_SEED, n=1, dt=DT, duration=duration)[0]
+
+
+def time_delay_iae(exp: _Experiment, duration: float = 30.0) -> dict:
+    """scenario -> [q2, q3] IAE of TDE-SMC on the validation runs (the objective's unit)."""
+    out = {}
+    for scenario in SCENARIOS:
+        res = exp.run(ctl.time_delay(exp.model, exp.bounds[scenario], DT), scenario,
+                      VALIDATION_SEED, reference=validation_reference(duration))
+        out[scenario] = [float(v) for v in iae(res.tracking_error, DT)]
+    return out
+
+
+def evaluate(exp: _Experiment, candidate: Candidate, adaptive: bool, reference: dict,
+             n_training: int = 3, duration: float = 30.0) -> Evaluation:
     """Train a network with ``candidate`` on the training references, then run the three
-    validation scenarios from copies of it; see the module docstring."""
+    validation scenarios from copies of it; ``reference`` is :func:`time_delay_iae`. See the
+    module docstring."""
     config = candidate.config(adaptive).replace(max_neurons=SAFETY_CAP)
     refs = training_references(TRAINING_SEED, n=n_training, dt=DT, duration=duration)
-    validation = training_references(VALIDATION_SEED, n=1, dt=DT, duration=duration)[0]
+    validation = validation_reference(duration)
     net, neurons = exp.train(adaptive, TRAINING_SEED, config=config, references=refs,
                              payloads=candidate.get("payloads"))
     noise = {"R": [float(v) for v in np.atleast_1d(net.measurement_noise)],
@@ -180,7 +208,8 @@ def evaluate(exp: _Experiment, candidate: Candidate, adaptive: bool, n_training:
     counts = np.concatenate(counts)
     out.max_neurons = int(counts.max())
     out.mean_neurons = float(counts.mean())
-    out.objective = objective(list(out.iae.values()), out.max_neurons)
+    out.objective = objective([out.iae[sc] for sc in SCENARIOS],
+                              [reference[sc] for sc in SCENARIOS], out.max_neurons)
     return out
 
 
@@ -193,12 +222,14 @@ def tune(adaptive: bool, coordinates=COORDINATES, exp: _Experiment | None = None
     :data:`COORDINATES` (same names, fewer values), e.g. for a quick check.
     """
     exp = _Experiment("analytic", quick=True) if exp is None else exp
+    reference = time_delay_iae(exp, duration)
     cache: dict = {}
     history = []
 
     def score(candidate):
         if candidate not in cache:
-            cache[candidate] = evaluate(exp, candidate, adaptive, n_training, duration)
+            cache[candidate] = evaluate(exp, candidate, adaptive, reference, n_training,
+                                        duration)
             history.append(cache[candidate])
             if log is not None:
                 log(cache[candidate])
