@@ -90,7 +90,7 @@ class EMRAN:
         if backend not in _BACKENDS:
             raise ValueError(f"backend must be one of {_BACKENDS}, got {backend!r}")
         self._m, self._n = int(n_inputs), int(n_outputs)
-        self.config = config
+        self._config = config
         self.seed = None if seed is None else int(seed)
         self.backend = backend
         self._cfg_f, self._cfg_i = _pack_config(config, self._m, self._n)
@@ -111,6 +111,11 @@ class EMRAN:
             self._v["Pf"][: self._n, : self._n] = config.p0 * np.eye(self._n)
 
     # ------------------------------------------------------------------ read-only state
+    @property
+    def config(self):
+        """The :class:`EMRANConfig` (fixed for the learner's life)."""
+        return self._config
+
     @property
     def n_inputs(self):
         return self._m
