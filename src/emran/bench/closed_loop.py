@@ -27,7 +27,14 @@ import time
 import numpy as np
 
 from emran.bench._timing import Section, Timing, markdown_table, measure
-from emran.bench.controllers import DT, Arm, clone_estimator, pretrained_estimator
+from emran.bench.controllers import (
+    DT,
+    Arm,
+    clone_estimator,
+    measure_fresh,
+    pretrained_estimator,
+    replay_controller,
+)
 from emran.experiments import controllers as ctl
 
 __all__ = ["run"]
@@ -48,24 +55,11 @@ def _controller(name, arm, bounds, network):
     return ctl.sliding_mode(arm.model, bounds, DT, estimator=clone_estimator(network))
 
 
-def measure_fresh(make, work, repeats: int) -> Timing:
-    """:func:`measure` of ``work(item)`` with a new ``make()`` item for every call, all built
-    before timing starts (no warm-up call: it would need an item too, and the cold call is one)."""
-    items = iter([make() for _ in range(repeats + 1)])
-    return measure(lambda: work(next(items)), repeats=repeats, warmup=0)
-
-
 def _replay_plant(item):
     plant, q0, voltages = item
     plant.reset(q0)
     for u in voltages:
         plant.step(u)
-
-
-def _replay_controller(item):
-    controller, q, qd, windows = item
-    for k, (q_ref, qd_ref) in enumerate(windows):
-        controller.step(q[k], qd[k], q_ref, qd_ref)
 
 
 def _replay_estimator(item):
@@ -144,7 +138,7 @@ def run(quick: bool = False, peers: bool = True, progress=None) -> Section:
         parts = {"controller": _us(measure_fresh(
             lambda name=name, q=q, qd=qd: (_controller(name, arm, bounds, network), q, qd,
                                            windows),
-            _replay_controller, repeats), steps)}
+            replay_controller, repeats), steps)}
         if name == "NN-SMC":
             chi, n = _patterns(_controller(name, arm, bounds, network), q, qd, windows)
             parts["estimator"] = _us(measure_fresh(

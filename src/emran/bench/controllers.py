@@ -13,8 +13,9 @@ before any result was looked at:
   computed-torque PD, critically damped, over the bandwidths :data:`CT_BANDWIDTHS`;
   boundary-layer SMC with the gain K of the uncertainty bound of (32) (the sector's
   rho_f + rho_g sqrt(n) U_M, :meth:`BoundaryLayerSMC.from_bounds`), over the surface slopes
-  :data:`BL_SLOPES` x the in-layer gains K / phi :data:`BL_LAYER_GAINS`. PID: Table IV and the
-  lead's retuned gains (:func:`emran.experiments.controllers.retune_pid`, full mode only).
+  :data:`BL_SLOPES` x the in-layer gains K / phi :data:`BL_LAYER_GAINS`. PID: Table IV, and
+  (full mode only) Table IV's gains times the factor of ``PID_GAIN_SCALES`` chosen by
+  :func:`emran.experiments.controllers.best_pid_scale` on the same tuning reference.
 - **The networks** (NN-SMC's EMRAN, and the ablation's residual EMRAN) are trained online as in
   ``emran reproduce`` step 1: the controller that uses them drives the arm along
   ``training_references(seed)`` with the payload cycling through 0, 1, 2 kg; every test run
@@ -41,12 +42,13 @@ from pathlib import Path
 
 import numpy as np
 
-from emran.bench._timing import Section, markdown_table
+from emran.bench._timing import Section, Timing, markdown_table, measure
 from emran.control import (
     BoundaryLayerSMC,
     ComputedTorqueController,
     DelayResidualEstimator,
 )
+from emran.control.boundary_layer import uncertainty_gain
 from emran.experiments import controllers as ctl
 from emran.experiments.scenarios import (
     ACCELERATION_MARGIN,
@@ -85,6 +87,8 @@ SPEED_SCALES = (0.5, 1.0, 1.5, 2.0)
 DISTURBANCE_SPEEDUPS = (1.0, 4.0, 16.0)
 QUICK_DURATION = 2.0
 """Seconds of the test reference in quick mode (the structure is tested, not the figures)."""
+REPLAY_STEPS = 2000
+"""Samples of a recorded run fed to a fresh controller to time it alone (full mode)."""
 SWEPT = ("NN-SMC", "TDE-SMC", "TDE+NN-SMC")
 TABLE = ("NN-SMC", "TDE-SMC", "TDE+NN-SMC", "SMC", "computed torque", "boundary-layer SMC",
          "PID", "PID (retuned)")
@@ -203,7 +207,7 @@ def build(name: str, arm: Arm, bounds, trained: dict, tuned: dict):
 
 
 def _boundary_layer(arm, bounds, slope, layer_gain):
-    gain = bounds.rho_f + bounds.rho_g * math.sqrt(2) * bounds.voltage_limit
+    gain = uncertainty_gain(bounds, arm.model.n_joints)
     return BoundaryLayerSMC.from_bounds(arm.model, bounds, DT, lambda_c=slope,
                                         boundary_layer=gain / layer_gain)
 
@@ -237,12 +241,13 @@ def tune(arm: Arm, quick: bool, tick) -> tuple[dict, dict]:
         tick()
     chosen = {name: min(tried, key=tried.get) for name, tried in scores.items()}
     if not quick:
-        def pid_iae(controller):
-            result = arm.run(controller, unc, 0, ref)
+        tried = {}
+        for scale in ctl.PID_GAIN_SCALES:
+            result = arm.run(ctl.pid(DT, arm.params.voltage_limit, scale), unc, 0, ref)
+            tried[scale] = (iae(result.tracking_error, DT).tolist()
+                            if math.isfinite(_summed_iae(result)) else None)
             tick()
-            return iae(result.tracking_error, DT) if math.isfinite(_summed_iae(result)) else None
-        chosen["PID (retuned)"], scores["PID (retuned)"] = ctl.retune_pid(
-            pid_iae, DT, arm.params.voltage_limit)
+        chosen["PID (retuned)"], scores["PID (retuned)"] = ctl.best_pid_scale(tried), tried
     return chosen, scores
 
 
@@ -250,6 +255,29 @@ def _train(arm, quick, uncertainty=None):
     n, duration = (1, QUICK_DURATION) if quick else (4, 60.0)
     return {"NN": pretrained_estimator(arm, False, 0, n, duration, uncertainty),
             "residual": pretrained_estimator(arm, True, 0, n, duration, uncertainty)}
+
+
+def measure_fresh(make, work, repeats: int) -> Timing:
+    """:func:`measure` of ``work(item)`` with a new ``make()`` item for every call, all built
+    before timing starts (no warm-up call: it would need an item too, and the cold call is one)."""
+    items = iter([make() for _ in range(repeats + 1)])
+    return measure(lambda: work(next(items)), repeats=repeats, warmup=0)
+
+
+def replay_controller(item) -> None:
+    """Feed a controller recorded measurements: item = (controller, q (N, n), qd (N, n),
+    [(q_ref, qd_ref) windows] (N))."""
+    controller, q, qd, windows = item
+    for k, (q_ref, qd_ref) in enumerate(windows):
+        controller.step(q[k], qd[k], q_ref, qd_ref)
+
+
+def _controller_time(make, result, reference, steps, repeats) -> float:
+    """Median us per step of a fresh controller alone, fed the first ``steps`` measurements."""
+    windows = [reference.window(k) for k in range(steps)]
+    timing = measure_fresh(lambda: (make(), result.q_measured, result.qd_measured, windows),
+                           replay_controller, repeats)
+    return timing.per(steps)[0]
 
 
 def _timed_run(arm, controller, uncertainty, seed, reference=None):
@@ -261,6 +289,7 @@ def _timed_run(arm, controller, uncertainty, seed, reference=None):
 def main_table(arm, quick, trained, tuned, tick) -> dict:
     """IAE per joint, control total variation and loop time per step, per scenario."""
     seeds = (0,) if quick else (0, 1)
+    replay_steps, repeats = (arm.reference.time.size, 1) if quick else (REPLAY_STEPS, 3)
     names = [n for n in TABLE if n != "PID (retuned)" or n in tuned]
     out = {}
     for scenario, sc in arm.scenarios.items():
@@ -273,11 +302,16 @@ def main_table(arm, quick, trained, tuned, tick) -> dict:
                 iaes.append(iae(res.tracking_error, DT))
                 tvs.append(control_total_variation(res.u))
                 times.append(per_step)
+                if seed == seeds[0]:
+                    alone = _controller_time(
+                        lambda name=name, bounds=bounds: build(name, arm, bounds, trained, tuned),
+                        res, arm.reference, replay_steps, repeats)
                 tick()
             out[(name, scenario)] = {"iae": np.mean(iaes, axis=0).tolist(),
                                      "iae_seeds": np.array(iaes).tolist(),
                                      "tv": np.mean(tvs, axis=0).tolist(),
-                                     "us_per_step": float(np.median(times) * 1e6)}
+                                     "us_per_step": float(np.median(times) * 1e6),
+                                     "controller_us_per_step": alone}
     return out
 
 
@@ -335,7 +369,9 @@ def _text(quick, tuned, scores, table, sweep, arm, elapsed, figure) -> str:
         "the protocol (tuning on a training reference only, online pre-training of the networks, "
         "sweeps) is in `emran.bench.controllers`' docstring. IAE in deg*s (q2 / q3), control "
         "total variation (TV) in V summed over the run, time per step of the whole loop "
-        "(controller + 10 ms plant step + logging), median over the scenario's runs.", "",
+        "(controller + 10 ms plant step + logging, median over the scenario's runs) and of the "
+        "controller alone (its estimator included; a fresh controller fed the first seed's "
+        "recorded measurements, median of repeats).", "",
         "**Tuning** (summed IAE on the training reference; chosen: computed torque omega = "
         f"{tuned['computed torque']} rad/s; boundary layer Lambda_c = "
         f"{tuned['boundary-layer SMC'][0]} 1/s, K/phi = {tuned['boundary-layer SMC'][1]} 1/s"
@@ -355,10 +391,10 @@ def _text(quick, tuned, scores, table, sweep, arm, elapsed, figure) -> str:
                 continue
             rows.append([name, f"{_fmt(cell['iae'][0])} / {_fmt(cell['iae'][1])}",
                          f"{_fmt(cell['tv'][0], 1)} / {_fmt(cell['tv'][1], 1)}",
-                         f"{cell['us_per_step']:.0f}"])
+                         f"{cell['us_per_step']:.0f}", f"{cell['controller_us_per_step']:.1f}"])
         lines += [f"**{sc.title}**", "",
-                  markdown_table(["controller", "IAE q2 / q3", "TV q2 / q3 (V)", "us/step"],
-                                 rows), ""]
+                  markdown_table(["controller", "IAE q2 / q3", "TV q2 / q3 (V)",
+                                  "loop us/step", "controller alone us/step"], rows), ""]
     lines += ["**When is the network worth it over the time-delay estimate?** IAE q2 / q3 of "
               "the NN-SMC, the TDE-SMC and the ablation TDE+NN-SMC (the EMRAN learning the "
               "residual on top of the time-delay estimate, n_hat = n(k-1) + h(chi)); the last "

@@ -73,6 +73,15 @@ def saturated_switching(s, gain, boundary_layer):
     return gain * np.clip(s / boundary_layer, -1.0, 1.0)
 
 
+def uncertainty_gain(bounds, n: int) -> float:
+    """K = rho_f + rho_g sqrt(n) U_M, the bound on ||Delta f + Delta g u|| behind (32), rad/s^2
+    (PAPER-NOTES 9), from a ModelBounds-like object."""
+    for name in ("rho_f", "rho_g", "voltage_limit"):
+        if not hasattr(bounds, name):
+            raise ValueError(f"bounds must have the attribute {name}")
+    return float(bounds.rho_f) + float(bounds.rho_g) * math.sqrt(n) * float(bounds.voltage_limit)
+
+
 class BoundaryLayerSMC:
     """Sliding mode control with a boundary layer: u = sat(g^-1 (qdd_d + Lambda_c edot - f
     + K sat(s / phi))).
@@ -133,8 +142,8 @@ class BoundaryLayerSMC:
                     **kw) -> BoundaryLayerSMC:
         """The gain K from a ModelBounds-like object: the bound on ||Delta f + Delta g u||.
 
-        ``gain = bounds.rho_f + bounds.rho_g sqrt(n) bounds.voltage_limit`` (rad/s^2, the same
-        uncertainty bound behind the sector of (32), PAPER-NOTES 9) and
+        ``gain =`` :func:`uncertainty_gain` ``(bounds, n)`` (rad/s^2, the same uncertainty bound
+        behind the sector of (32), PAPER-NOTES 9) and
         ``voltage_limit = bounds.voltage_limit``, unless given in ``kw``.
 
         Examples
@@ -151,13 +160,9 @@ class BoundaryLayerSMC:
         >>> smc.gain.round(3)
         array([7.657, 7.657])
         """
-        for name in ("rho_f", "rho_g", "voltage_limit"):
-            if not hasattr(bounds, name):
-                raise ValueError(f"bounds must have the attribute {name}")
         n = joint_count(model, lambda_c=lambda_c, boundary_layer=boundary_layer)
+        kw.setdefault("gain", uncertainty_gain(bounds, n))
         kw.setdefault("voltage_limit", bounds.voltage_limit)
-        kw.setdefault("gain", float(bounds.rho_f)
-                      + float(bounds.rho_g) * math.sqrt(n) * float(bounds.voltage_limit))
         return cls(model, dt, lambda_c=lambda_c, boundary_layer=boundary_layer, **kw)
 
     @property
