@@ -92,7 +92,7 @@ class EMRAN:
         self._m, self._n = int(n_inputs), int(n_outputs)
         self._config = config
         self.seed = None if seed is None else int(seed)
-        self.backend = backend
+        self._backend = backend
         self._cfg_f, self._cfg_i = _pack_config(config, self._m, self._n)
         self._scale = self._cfg_f[_state.CFG_F:].copy()
         self._numba = backend == "numba"
@@ -115,6 +115,11 @@ class EMRAN:
     def config(self):
         """The :class:`EMRANConfig` (fixed for the learner's life)."""
         return self._config
+
+    @property
+    def backend(self):
+        """"numba" (compiled hot path) or "numpy" (the reference)."""
+        return self._backend
 
     @property
     def n_inputs(self):
