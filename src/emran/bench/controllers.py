@@ -148,7 +148,15 @@ class Arm:
 
 def faster_reference(reference, speed_scale: float):
     """The same target sequence with the speed bound times s and the acceleration bound times
-    s^2 (each move's profile compressed in time by s)."""
+    s^2 (each move's profile compressed in time by s).
+
+    >>> ref = paper_reference(DT, duration=20.0)
+    >>> fast = faster_reference(ref, 2.0)
+    >>> bool(np.abs(fast.qd).max() > 1.5 * np.abs(ref.qd).max())
+    True
+    >>> bool(np.array_equal(fast.targets, ref.targets))
+    True
+    """
     return generate(reference.targets, DT, PAPER_MAX_VELOCITY * speed_scale,
                     PAPER_MAX_ACCELERATION * speed_scale ** 2, initial_position=reference.q[0])
 
@@ -259,7 +267,13 @@ def _train(arm, quick, uncertainty=None):
 
 def measure_fresh(make, work, repeats: int) -> Timing:
     """:func:`measure` of ``work(item)`` with a new ``make()`` item for every call, all built
-    before timing starts (no warm-up call: it would need an item too, and the cold call is one)."""
+    before timing starts (no warm-up call: it would need an item too, and the cold call is one).
+
+    >>> made = []
+    >>> timing = measure_fresh(lambda: made.append(0) or [], lambda item: item.append(1), 3)
+    >>> len(made), timing.repeats
+    (4, 3)
+    """
     items = iter([make() for _ in range(repeats + 1)])
     return measure(lambda: work(next(items)), repeats=repeats, warmup=0)
 
