@@ -54,7 +54,9 @@ SETTLE_SAMPLES = 200
 """The sector statistics skip the first 2 s (issue 4)."""
 WHITENESS_LEVEL = 0.005
 WHITENESS_LAGS = 20
-TRAINING_PAYLOADS = (0.0, 1.0, 2.0)
+TRAINING_PAYLOADS = (1.0, 2.0, 0.0)
+"""kg per training reference, repeated so that the last one is without payload (the test
+starts there); chosen by :mod:`emran.experiments.tuning` over (0, 1, 2) and (0,)."""
 
 PAPER = {
     "table3": {
