@@ -154,12 +154,12 @@ def _read_abalone(path):
     return np.c_[onehot, numbers[:, :-1]], numbers[:, -1:]
 
 
-def abalone(path=None, n_train=3000, seed=0):
+def abalone(path=None, n_train=3000, seed=0, n_test=1177):
     """Abalone (4177 rows): sex one-hot (M, F, I) plus 7 measurements -> rings.
 
-    The rows are shuffled by ``seed``; the first ``n_train`` train, the rest test. Inputs and
-    the target are scaled to [0, 1] with the training set's min and max (test values may fall
-    slightly outside).
+    The rows are shuffled by ``seed``; the first ``n_train`` train, the last ``n_test`` test.
+    Inputs and the target are scaled to [0, 1] with the training set's min and max (test values
+    may fall slightly outside).
     """
     X, Y = _read_abalone(abalone_path(path))
     order = np.random.default_rng(seed).permutation(X.shape[0])
@@ -168,5 +168,8 @@ def abalone(path=None, n_train=3000, seed=0):
     lo_y, hi_y = Y[:n_train].min(axis=0), Y[:n_train].max(axis=0)
     X = (X - lo_x) / np.where(hi_x > lo_x, hi_x - lo_x, 1.0)
     Y = (Y - lo_y) / np.where(hi_y > lo_y, hi_y - lo_y, 1.0)
-    return Problem(f"Abalone (shuffle {seed})", X[:n_train], Y[:n_train], X[n_train:],
-                   Y[n_train:])
+    if n_train < 2 or n_test < 1 or n_train + n_test > X.shape[0]:
+        raise ValueError(f"n_train and n_test must be >= 2 and >= 1 with a sum <= {X.shape[0]}, "
+                         f"got {n_train} and {n_test}")
+    return Problem(f"Abalone (shuffle {seed})", X[:n_train], Y[:n_train], X[-n_test:],
+                   Y[-n_test:])

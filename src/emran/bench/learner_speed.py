@@ -237,7 +237,8 @@ def run(quick=False, peers=True, progress=None):
                  markdown_table(["function", "calls", "own us/step", "share"], prof_rows), "",
                  "Yardsticks measured in the same process: calling a numba function that does "
                  "nothing with seven array arguments costs "
-                 f"{floor['numba_dispatch_7_arrays_us']:.2f} us, `numpy.empty(4)` {floor['numpy_empty_us']:.2f} us. A step makes two "
+                 f"{floor['numba_dispatch_7_arrays_us']:.2f} us, `numpy.empty(4)` "
+                 f"{floor['numpy_empty_us']:.2f} us. A step makes two "
                  "kernel calls (`predict`, `learn`) and two `numpy.empty` calls, plus the "
                  "Python-level work of the public methods (argument checks, the `LearnStep` "
                  "tuple): on this machine that fixed cost alone is a large part of the budget, "

@@ -1,0 +1,417 @@
+"""Accuracy, size and speed of one-pass online learners (ours and the peers a user would pick).
+
+Protocol, fixed before any test figure was looked at:
+
+- Each learner sees the training stream once, in order, one sample at a time ("test, then
+  train": it predicts each sample before learning it; for EMRAN ``learn_one`` returns that
+  prediction, the others call their predict method then their learn method).
+- Tuning: every learner gets the same budget, a grid of :data:`GRID_SIZE` candidates (its
+  library default, or our preset, first). The candidate with the lowest *prequential* RMSE on
+  the training stream wins; its model, trained by that same pass, is then scored once on the
+  test set. No test data is used to choose. Abalone is tuned on shuffle 0 and the choice is
+  kept for every shuffle. Quick mode skips tuning (defaults only) and shrinks the problems
+  (Abalone: 1000 training samples, 3 shuffles).
+- Time per sample: the training pass is timed in blocks of :data:`BLOCK` samples; the table
+  gives the median over blocks (min-max beside), the first block (first calls, caches) is
+  left out; for Abalone the per-shuffle means over shuffles.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from emran.bench import datasets
+from emran.bench._timing import Section, markdown_table
+from emran.network import EMRAN, EMRANConfig
+
+__all__ = ["BLOCK", "GRID_SIZE", "Learner", "learners", "one_pass", "run"]
+
+BLOCK = 100
+GRID_SIZE = 3
+ANCHORS = (("MRAN (GAP-RBF paper)", 0.0837, "87.6 neurons"),
+           ("GAP-RBF", 0.0966, "23.6 neurons"), ("OS-ELM (sigmoid)", 0.075, "25 nodes"))
+
+
+@dataclass
+class Learner:
+    """A named online learner: ``make(params, problem)`` builds a model with the protocol
+    ``step(x, y) -> y_hat`` (predict, then learn), ``predict(X) -> (N,)`` and ``size() -> str``;
+    ``grid`` holds the candidate ``params``, the default first."""
+
+    name: str
+    make: object
+    grid: list = field(default_factory=list)
+    peer: bool = False
+
+
+# --------------------------------------------------------------------------- our presets
+class _EMRANModel:
+    def __init__(self, config, m):
+        self.net = EMRAN(m, 1, config, seed=0)
+        self.m = m
+
+    def step(self, x, y):
+        return self.net.learn_one(x, y).prediction[0]
+
+    def predict(self, X):
+        return self.net.predict(X)[:, 0]
+
+    def size(self):
+        L = self.net.n_neurons
+        return f"{L} neurons / {1 + L * (self.m + 2)} params", L
+
+
+def _candidate(config, e3_scale, e1):
+    """The preset with every distance threshold (E3, E3 max, E3 min) times ``e3_scale`` and,
+    if ``e1`` is given, E1 = ``e1`` and E2 = 0.6 E1 (E2 stays 0 where the preset disables it)."""
+    config = config.replace(distance_threshold=config.distance_threshold * e3_scale,
+                            distance_max=config.distance_max * e3_scale,
+                            distance_min=config.distance_min * e3_scale)
+    if e1 is None:
+        return config
+    return config.replace(error_threshold=e1,
+                          rms_threshold=0.6 * e1 if config.rms_threshold > 0 else 0.0)
+
+
+def _emran(name, preset):
+    def make(params, problem):
+        return _EMRANModel(_candidate(preset, params["E3 scale"], params["E1"]),
+                           problem.X.shape[1])
+    return Learner(name, make, [{"E3 scale": s, "E1": e1}
+                                for s, e1 in ((1.0, None), (2.0, None), (2.0, 0.05))])
+
+
+# --------------------------------------------------------------------------- peers
+class _RBFELMModel:
+    def __init__(self, params, problem):
+        from opensmc.estimators.rbf_elm import RBF_ELM
+
+        self.model = RBF_ELM(n_input=problem.X.shape[1], n_hidden=params["n_hidden"],
+                             x_min=problem.X.min(axis=0), x_max=problem.X.max(axis=0), seed=0)
+
+    def step(self, x, y):
+        return self.model.online_update(x, float(y[0]))
+
+    def predict(self, X):
+        return np.array([self.model.forward(x) for x in X])
+
+    def size(self):
+        L = self.model.n_hidden
+        return f"{L} neurons / {L} trained weights", L
+
+
+class _OSELMModel:
+    """pyoselm's OS-ELM: its first fit needs a block of n_hidden samples (the OS-ELM
+    initialisation phase); those are buffered and predicted as 0, the rest go one by one."""
+
+    def __init__(self, params, problem):
+        from pyoselm import OSELMRegressor
+
+        self.model = OSELMRegressor(n_hidden=params["n_hidden"], activation_func="sigmoid",
+                                    random_state=0)
+        self.n_init, self.buffer, self.ready = params["n_hidden"], [], False
+
+    def step(self, x, y):
+        x2 = x[None, :]
+        if not self.ready:
+            self.buffer.append((x, y))
+            if len(self.buffer) == self.n_init:
+                X0 = np.array([b[0] for b in self.buffer])
+                Y0 = np.array([b[1][0] for b in self.buffer])
+                self.model.partial_fit(X0, Y0)
+                self.ready, self.buffer = True, []
+            return 0.0
+        y_hat = float(self.model.predict(x2)[0])
+        self.model.partial_fit(x2, y[:1])
+        return y_hat
+
+    def predict(self, X):
+        return np.asarray(self.model.predict(X)).ravel()
+
+    def size(self):
+        L = self.n_init
+        return f"{L} nodes / {L} trained weights", L
+
+
+class _RiverModel:
+    def __init__(self, model, describe):
+        self.model, self.describe = model, describe
+
+    def step(self, x, y):
+        d = dict(enumerate(x.tolist()))
+        y_hat = self.model.predict_one(d)
+        self.model.learn_one(d, float(y[0]))
+        return y_hat
+
+    def predict(self, X):
+        return np.array([self.model.predict_one(dict(enumerate(x.tolist()))) for x in X])
+
+    def size(self):
+        return self.describe(self.model)
+
+
+class _MLPModel:
+    def __init__(self, params, problem):
+        from sklearn.neural_network import MLPRegressor
+
+        self.model = MLPRegressor(hidden_layer_sizes=(params["hidden"],),
+                                  learning_rate_init=params["learning_rate_init"], random_state=0)
+        self.fitted = False
+
+    def step(self, x, y):
+        x2 = x[None, :]
+        y_hat = float(self.model.predict(x2)[0]) if self.fitted else 0.0
+        self.model.partial_fit(x2, y[:1])
+        self.fitted = True
+        return y_hat
+
+    def predict(self, X):
+        return self.model.predict(X)
+
+    def size(self):
+        n = sum(c.size for c in self.model.coefs_) + sum(b.size for b in self.model.intercepts_)
+        return f"{self.model.hidden_layer_sizes[0]} hidden / {n} params", None
+
+
+def _river_knn(params, problem):
+    from river import neighbors
+
+    model = neighbors.KNNRegressor(
+        n_neighbors=params["n_neighbors"],
+        engine=neighbors.LazySearch(window_size=params["window_size"]))
+    return _RiverModel(model, lambda m: (f"{params['window_size']} stored samples", None))
+
+
+def _river_tree(params, problem):
+    from river import tree
+
+    model = tree.HoeffdingAdaptiveTreeRegressor(grace_period=params["grace_period"], seed=0)
+    return _RiverModel(model, lambda m: (f"{m.n_nodes} nodes / {m.n_leaves} leaves", None))
+
+
+def _river_rbf(params, problem):
+    from river import feature_extraction, linear_model, optim
+
+    model = (feature_extraction.RBFSampler(gamma=params["gamma"], n_components=100, seed=0)
+             | linear_model.LinearRegression(optimizer=optim.SGD(params["lr"]),
+                                             intercept_lr=params["lr"]))
+    return _RiverModel(model, lambda m: ("100 features / 101 weights", None))
+
+
+def _available(module):
+    try:
+        __import__(module)
+    except ImportError:
+        return False
+    return True
+
+
+def learners(peers=True):
+    """Our four presets, then every peer whose library imports (when ``peers``)."""
+    ours = [_emran("EMRAN winner AEKF (paper)", EMRANConfig.paper()),
+            _emran("EMRAN winner EKF", EMRANConfig.paper(adaptive=False)),
+            _emran("MRAN full EKF", EMRANConfig.mran()),
+            _emran("RAN (LMS)", EMRANConfig.ran())]
+    if not peers:
+        return ours
+    out = list(ours)
+    if _available("opensmc.estimators.rbf_elm"):
+        out.append(Learner("opensmc RBF-ELM", _RBFELMModel,
+                           [{"n_hidden": h} for h in (50, 25, 100)], peer=True))
+    if _available("pyoselm"):
+        out.append(Learner("pyoselm OS-ELM", _OSELMModel,
+                           [{"n_hidden": h} for h in (25, 50, 100)], peer=True))
+    if _available("river"):
+        out += [Learner("river KNNRegressor", _river_knn,
+                        [{"n_neighbors": 5, "window_size": 50},
+                         {"n_neighbors": 5, "window_size": 200},
+                         {"n_neighbors": 10, "window_size": 200}], peer=True),
+                Learner("river HoeffdingAdaptiveTree", _river_tree,
+                        [{"grace_period": g} for g in (200, 50, 100)], peer=True),
+                Learner("river RBFSampler + LinearRegression", _river_rbf,
+                        [{"gamma": g, "lr": lr} for g, lr in ((1.0, 0.01), (4.0, 0.01),
+                                                              (1.0, 0.05))], peer=True)]
+    if _available("sklearn"):
+        out.append(Learner("sklearn MLPRegressor.partial_fit", _MLPModel,
+                           [{"hidden": 25, "learning_rate_init": lr}
+                            for lr in (1e-3, 1e-2, 3e-2)], peer=True))
+    return out
+
+
+# --------------------------------------------------------------------------- protocol
+def _rmse(a, b):
+    d = np.asarray(a, dtype=float).ravel() - np.asarray(b, dtype=float).ravel()
+    value = float(np.sqrt(np.mean(d**2)))
+    return value if math.isfinite(value) else math.inf
+
+
+def one_pass(model, problem):
+    """Feed the training stream once; (prequential RMSE, per-block us/sample, test RMSE)."""
+    X, Y = problem.X, problem.Y
+    y_hat = np.empty(X.shape[0])
+    blocks = []
+    with np.errstate(all="ignore"):
+        for s in range(0, X.shape[0], BLOCK):
+            e = min(s + BLOCK, X.shape[0])
+            start = time.perf_counter()
+            for i in range(s, e):
+                y_hat[i] = model.step(X[i], Y[i])
+            blocks.append((time.perf_counter() - start) / (e - s) * 1e6)
+        test = _rmse(model.predict(problem.X_test), problem.Y_test)
+    return _rmse(y_hat, Y), blocks[1:] or blocks, test
+
+
+def _tuned(learner, problem, quick):
+    """(params, model, prequential RMSE, block times, test RMSE) of the grid's best candidate."""
+    best = None
+    for params in learner.grid[:1] if quick else learner.grid:
+        model = learner.make(params, problem)
+        try:
+            preq, blocks, test = one_pass(model, problem)
+        except (ValueError, FloatingPointError, np.linalg.LinAlgError) as err:
+            preq, blocks, test = math.inf, [math.nan], math.inf
+            model = f"failed: {err}"
+        if best is None or preq < best[2]:
+            best = (params, model, preq, blocks, test)
+    return best
+
+
+def _params(params):
+    return ", ".join(f"{k}={v}" for k, v in params.items())
+
+
+def _us(values):
+    v = np.asarray(values, dtype=float)
+    return float(np.median(v)), float(np.min(v)), float(np.max(v))
+
+
+def _synthetic(problem, roster, quick, progress):
+    rows, data = [], {}
+    for learner in roster:
+        if progress is not None:
+            progress(learner.name)
+        params, model, preq, blocks, test = _tuned(learner, problem, quick)
+        size = model.size() if not isinstance(model, str) else (model, None)
+        med, lo, hi = _us(blocks)
+        data[learner.name] = {"params": params, "prequential_rmse": preq, "test_rmse": test,
+                              "size": size[0], "neurons": size[1], "us_per_sample": med,
+                              "us_min": lo, "us_max": hi, "peer": learner.peer}
+        rows.append([learner.name, f"{test:.4f}", f"{preq:.4f}", size[0],
+                     f"{med:.3g} ({lo:.3g}-{hi:.3g})", _params(params)])
+    return rows, data
+
+
+def _target_lines(name, data):
+    peers = {k: v for k, v in data.items() if v["peer"] and math.isfinite(v["test_rmse"])}
+    ours = data["EMRAN winner AEKF (paper)"]
+    if not peers:
+        return []
+    best_name = min(peers, key=lambda k: peers[k]["test_rmse"])
+    best = peers[best_name]
+    ok_rmse = ours["test_rmse"] <= 1.1 * best["test_rmse"]
+    ok_time = ours["us_per_sample"] <= best["us_per_sample"] / 5
+    return [f"- {name}: best peer **{best_name}** (RMSE {best['test_rmse']:.4f}, "
+            f"{best['us_per_sample']:.3g} us/sample); EMRAN winner AEKF RMSE "
+            f"{ours['test_rmse']:.4f} ({ours['test_rmse'] / best['test_rmse']:.2f}x, target "
+            f"<= 1.10x: {'met' if ok_rmse else '**missed**'}) at {ours['us_per_sample']:.3g} "
+            f"us/sample ({best['us_per_sample'] / ours['us_per_sample']:.1f}x faster, target "
+            f">= 5x: {'met' if ok_time else '**missed**'})."]
+
+
+def _abalone(roster, quick, progress, path):
+    n_shuffles, n_train = (3, 1000) if quick else (10, 3000)
+    rows, data = [], {}
+    for learner in roster:
+        if progress is not None:
+            progress(f"Abalone: {learner.name}")
+        params, model, *_ = _tuned(learner, datasets.abalone(path, n_train, seed=0), quick)
+        tests, times, sizes, neurons = [], [], [], []
+        for seed in range(n_shuffles):
+            problem = datasets.abalone(path, n_train, seed=seed)
+            model = learner.make(params, problem)
+            try:
+                _, blocks, test = one_pass(model, problem)
+                size = model.size()
+            except (ValueError, FloatingPointError, np.linalg.LinAlgError):
+                blocks, test, size = [math.nan], math.inf, ("failed", None)
+            tests.append(test)
+            times.append(float(np.mean(blocks)))
+            sizes.append(size[0])
+            neurons.append(size[1])
+        med, lo, hi = _us(times)
+        mean_neurons = (float(np.mean(neurons)) if all(n is not None for n in neurons)
+                        else None)
+        data[learner.name] = {"params": params, "test_rmse_mean": float(np.mean(tests)),
+                              "test_rmse_std": float(np.std(tests)), "test_rmse": tests,
+                              "sizes": sizes, "neurons_mean": mean_neurons,
+                              "us_per_sample": med, "us_min": lo, "us_max": hi,
+                              "peer": learner.peer}
+        size_cell = (f"{mean_neurons:.1f} neurons (mean)" if mean_neurons is not None
+                     else sizes[0])
+        rows.append([learner.name, f"{np.mean(tests):.4f} +- {np.std(tests):.4f}", size_cell,
+                     f"{med:.3g} ({lo:.3g}-{hi:.3g})", _params(params)])
+    return rows, data, n_shuffles, n_train
+
+
+def run(quick=False, peers=True, progress=None, abalone_path=None):
+    """The three synthetic problems and Abalone for our presets and (with ``peers``) the peers."""
+    roster = learners(peers)
+    if quick:
+        problems = [datasets.hermite_problem(500, 300, seed=0),
+                    datasets.mackey_glass_problem(800, 200),
+                    datasets.system_identification_problem(1000, 500, seed=0)]
+    else:
+        problems = [datasets.hermite_problem(2000, 1000, seed=0),
+                    datasets.mackey_glass_problem(3000, 500),
+                    datasets.system_identification_problem(5000, 1000, seed=0)]
+    text = [
+        "One pass over each training stream, one sample at a time, then test RMSE on held-out "
+        "data. " + " ".join(line.strip() for line in __doc__.split("Protocol, fixed before any "
+                                                               "test figure was looked at:")[1]
+                            .split("\n") if line.strip()),
+        "", "Candidates per learner (default first): EMRAN presets as they are, with every "
+        "distance threshold (E3) doubled, and with E3 doubled and the error thresholds raised "
+        "to a noise level (E1 = 0.05, E2 = 0.03; `E1=None` keeps the preset's); RBF-ELM 50, "
+        "25, 100 and OS-ELM 25, 50, 100 hidden units; KNN (neighbours, window) (5, 50), "
+        "(5, 200), (10, 200); Hoeffding tree grace period 200, 50, 100; RBFSampler (100 "
+        "features) + SGD linear model (gamma, step) (1, 0.01), (4, 0.01), (1, 0.05); MLP (25 "
+        "relu units, adam) initial step 1e-3, 1e-2, 3e-2. Peers whose library is not "
+        "installed are left out.", ""]
+    data = {"quick": quick, "learners": [r.name for r in roster], "problems": {}}
+    targets = []
+    header = ["learner", "test RMSE", "prequential RMSE", "size", "us/sample", "chosen"]
+    for problem in problems:
+        rows, pdata = _synthetic(problem, roster, quick, progress)
+        data["problems"][problem.name] = pdata
+        text += [f"### {problem.name} ({problem.X.shape[0]} training, "
+                 f"{problem.X_test.shape[0]} test samples)", "", markdown_table(header, rows), ""]
+        targets += _target_lines(problem.name, pdata)
+    try:
+        datasets.abalone(abalone_path, seed=0)
+    except FileNotFoundError:
+        where = datasets.abalone_path(abalone_path)
+        text += ["### Abalone", "", f"Skipped: no data file at `{where}` (set `EMRAN_ABALONE` "
+                 "to the CSV's path).", ""]
+        data["abalone"] = None
+    else:
+        rows, adata, n_shuffles, n_train = _abalone(roster, quick, progress, abalone_path)
+        data["abalone"] = adata
+        ours = adata["EMRAN winner AEKF (paper)"]
+        ok = ours["test_rmse_mean"] <= 0.08 and (ours["neurons_mean"] or math.inf) <= 30
+        text += [f"### Abalone ({n_train} training, 1177 test samples, {n_shuffles} shuffles; "
+                 "tuned on shuffle 0)", "",
+                 markdown_table(["learner", "test RMSE (mean +- std)", "size", "us/sample",
+                                 "chosen"], rows), "",
+                 "Published anchors (recalled from the GAP-RBF and OS-ELM papers, not "
+                 "verified; other protocols): " + "; ".join(
+                     f"{n} {r} RMSE with {s}" for n, r, s in ANCHORS) + ".", ""]
+        targets.append(f"- Abalone: EMRAN winner AEKF mean test RMSE "
+                       f"{ours['test_rmse_mean']:.4f} with {ours['neurons_mean']:.1f} neurons "
+                       f"(target <= 0.08 with <= 30 neurons): {'met' if ok else '**missed**'}.")
+    text += ["### Targets", "", *(targets or ["- Without peers there is no target to check "
+                                              "on the synthetic problems."])]
+    return Section("Accuracy, size and speed against online learners", "\n".join(text), data)

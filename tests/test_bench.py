@@ -1,0 +1,87 @@
+"""The learner benchmarks run in quick mode and produce sane sections (nothing about time)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from emran.bench import accuracy, datasets, learner_speed, memory, run_benchmarks
+
+
+def test_quick_learner_cases_produce_sections(monkeypatch, tmp_path):
+    monkeypatch.setenv("EMRAN_ABALONE", str(tmp_path / "missing.csv"))
+    text = run_benchmarks(quick=True, peers=False, cases=("learner_speed", "accuracy"))
+    assert "## Learner speed" in text and "## Accuracy, size and speed" in text
+    assert "| numba, winner, AEKF |" in text
+    assert "Skipped: no data file" in text  # Abalone skips cleanly without its file
+    assert "nan" not in text.split("## Raw figures")[0].lower()
+
+
+def test_learner_speed_sizes_are_held_fixed():
+    for winner in (True, False):
+        net = learner_speed.fixed_size_network(5, winner_only=winner, backend="numpy")
+        X, Y = learner_speed.smooth_stream(50, seed=3)
+        for x, y in zip(X, Y, strict=True):
+            net.predict_one(x)
+            step = net.learn_one(x, y)
+            assert not step.grew and step.pruned == 0 and step.n_neurons == 5
+
+
+def test_memory_learner_run_is_measured():
+    section = memory.run(quick=True, peers=False, reproduce=False)
+    learner = section.data["learner"]
+    assert learner["returncode"] == 0 and learner["peak_kib"] > 0
+    marks = learner["checkpoints"]
+    assert [m["step"] for m in marks][-1] == 10**5
+    assert all(m["rss_kib"] <= m["peak_kib"] for m in marks)
+    assert "skipped" in section.text
+
+
+def _fake_abalone(path, n_rows, seed=0):
+    rng = np.random.default_rng(seed)
+    lines = ["Sex,Length,Diameter,Height,Whole_weight,Shucked_weight,Viscera_weight,"
+             "Shell_weight,Class"]
+    for _ in range(n_rows):
+        v = rng.uniform(0.05, 0.8, 7)
+        lines.append(",".join([rng.choice(["M", "F", "I"]), *(f"{x:.4f}" for x in v),
+                               str(int(rng.integers(1, 30)))]))
+    path.write_text("\n".join(lines) + "\n")
+
+
+def test_abalone_loader_scales_with_training_set(tmp_path, monkeypatch):
+    csv = tmp_path / "abalone.csv"
+    _fake_abalone(csv, 60)
+    monkeypatch.setenv("EMRAN_ABALONE", str(csv))
+    p = datasets.abalone(n_train=40, n_test=20, seed=1)
+    assert p.X.shape == (40, 10) and p.X_test.shape == (20, 10) and p.Y.shape == (40, 1)
+    assert np.all(p.X[:, :3].sum(axis=1) == 1.0)  # sex one-hot
+    assert np.allclose(p.X.min(axis=0), 0.0) and np.allclose(p.X.max(axis=0), 1.0)
+    assert p.Y.min() == 0.0 and p.Y.max() == 1.0
+    again = datasets.abalone(csv, n_train=40, n_test=20, seed=1)
+    assert np.array_equal(again.X, p.X)
+    with pytest.raises(ValueError, match="n_train"):
+        datasets.abalone(csv, n_train=50, n_test=20)
+
+
+def test_system_identification_follows_its_equation():
+    X, Y = datasets.system_identification(200, seed=4)
+    u, y1 = X[:, 0], X[:, 1]
+    expected = (29 / 40) * np.sin((16 * u + 8 * y1) / (3 + 4 * u**2 + 4 * y1**2)) + 0.2 * (u + y1)
+    assert np.allclose(Y[:, 0], expected, rtol=0, atol=1e-15)
+    assert np.all(np.abs(u) <= 1.0) and X[0, 1] == 0.0
+
+
+def test_mackey_glass_problem_inputs_are_delays():
+    p = datasets.mackey_glass_problem(100, 20)
+    # x(t-6) of sample t+6 is x(t) of sample t; the target of sample t is x(t) of sample t+6
+    assert np.array_equal(p.X[6:, 1], p.X[:-6, 0])
+    assert np.array_equal(p.Y[:-6, 0], p.X[6:, 0])
+    assert np.array_equal(p.X_test[0, 1], p.X[-6, 0])
+
+
+def test_one_pass_on_a_tiny_problem_is_prequential():
+    problem = datasets.hermite_problem(300, 100, seed=5)
+    learner = accuracy.learners(peers=False)[0]
+    preq, blocks, test = accuracy.one_pass(learner.make(learner.grid[0], problem), problem)
+    assert math.isfinite(preq) and math.isfinite(test) and test < preq  # learnt something
+    assert len(blocks) == 2 and all(b > 0 for b in blocks)
