@@ -67,9 +67,7 @@ def terminal_table(results: dict) -> str:
               f"{white['level']}: statistic {white['statistic'][0]:.1f}, "
               f"{white['statistic'][1]:.1f}"
               f" vs {white['threshold']:.1f} -> passed {white['passed']}"]
-    inside = results["sector"]["fraction_inside"]
-    lines.append(f"sector rho_s {results['sector']['rho_s']:.4g} V; fraction inside after 2 s: "
-                 + ", ".join(f"{k} {v:.2f}" for k, v in inside.items()))
+    lines += ["", "Findings:"] + [f"- {text}" for text in results.get("findings", [])]
     return "\n".join(lines)
 
 

@@ -27,6 +27,7 @@ import numpy as np
 
 import emran
 from emran.experiments import controllers as ctl
+from emran.experiments.findings import findings
 from emran.experiments.scenarios import (
     SCENARIOS,
     Scenario,
@@ -199,9 +200,13 @@ def _test_task(name: str, scenario: str, seed: int, networks: dict, pid_scale: f
     controller = _EXP.controller(name, scenario, networks, seed, pid_scale)
     res = _EXP.run(controller, scenario, seed)
     sliding = not name.startswith("PID")
+    net = getattr(controller, "estimator", None)
+    noise = ({"process": float(net.process_noise),
+              "measurement": [float(v) for v in net.measurement_noise]}
+             if isinstance(net, EMRAN) else None)
     return {"iae": iae(res.tracking_error, DT), "variation": control_total_variation(res.u),
             "inside": fraction_inside(res.inside, start=SETTLE_SAMPLES) if sliding else None,
-            "result": res if keep else None}
+            "noise": noise, "result": res if keep else None}
 
 
 def _sweep_task(sweep: str, value: float, seed: int, networks: dict, pid_scale: float):
@@ -308,6 +313,7 @@ def reproduce(plant: str = "analytic", n_seeds: int | None = None, quick: bool =
                            for name in SWEEP_CONTROLLERS}}
               for sw, values in sweep_values.items()}
     results = _summarise(exp, seeds, outcomes, runs, sweeps, pid_scale, pid_tried, quick)
+    results["findings"] = findings(results)
     results["elapsed_s"] = time.perf_counter() - started
     results["workers"] = workers
     return results, runs
@@ -375,6 +381,8 @@ def _summarise(exp, seeds, outcomes, runs, sweeps, pid_scale, pid_tried, quick) 
                       "threshold": float(white[0].threshold),
                       "passed": [bool(w.passed) for w in white]},
         "config": network_config_json(),
+        "aekf_noise_disturbance": outcomes[("NN-SMC", "disturbance", seeds[0])]["noise"],
+        "ekf_noise_disturbance": outcomes[("EKF-EMRAN SMC", "disturbance", seeds[0])]["noise"],
     }
     sector = {
         "rho_s": float(exp.bounds["no_payload"].rho_s),
