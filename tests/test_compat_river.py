@@ -166,8 +166,6 @@ def test_learns_a_river_dataset_better_than_the_mean():
     assert mae < 0.95 * baseline.get()
 
 
-@pytest.mark.xfail(strict=False, reason="EMRAN loses the views into its state buffer on "
-                   "copy/pickle (numba backend); reported to the learner's owner")
 def test_a_deep_copy_continues_like_the_original():
     import copy
 

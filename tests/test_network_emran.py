@@ -293,3 +293,24 @@ def test_widths_never_go_below_the_floor(backend):
         net.learn_one(x, 5 * y)
         assert np.all(net.widths >= 0.3)
     assert np.any(net.widths == 0.3)  # allocation hit the floor (gamma d < 0.3)
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_copies_continue_bit_identically(backend):
+    """copy.deepcopy and in-memory pickling (multiprocessing, river's clone) give learners that
+    continue exactly like the original, past a reallocation of the state buffers."""
+    import copy
+    import pickle
+
+    rng = np.random.default_rng(3)
+    X = rng.uniform(-4, 4, (300, 1))
+    Y = np.sin(X)
+    a = EMRAN(1, 1, seed=0, backend=backend)
+    a.partial_fit(X[:5], Y[:5])
+    twins = [copy.deepcopy(a), pickle.loads(pickle.dumps(a))]
+    for net in (a, *twins):
+        net.partial_fit(X[5:], Y[5:])
+    assert a.n_neurons > 16  # grew past the initial capacity, so the buffers were reallocated
+    for twin in twins:
+        assert np.array_equal(twin.predict(X), a.predict(X))
+        assert np.array_equal(twin.covariance, a.covariance)

@@ -370,6 +370,18 @@ class EMRAN:
     def _bind(self):
         self._v = _state.views(self._fs, self._is, self._n, self._m)
 
+    def __getstate__(self):
+        # The named views point into the two flat buffers; a copy (copy.deepcopy, or the
+        # in-memory pickling that multiprocessing and river's clone use) must rebuild them
+        # over its own buffers instead of keeping views into the original's.
+        state = self.__dict__.copy()
+        del state["_v"]
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self._bind()
+
     def _reallocate(self, capacity):
         cfg, n, m = self.config, self._n, self._m
         old, L = self._v, self.n_neurons
