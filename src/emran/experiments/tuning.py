@@ -31,8 +31,10 @@ The AEKF (EMRANAEKF) and the plain EKF (Table V) get the same coordinates and th
 of candidates; only the meaning of the noise coordinates differs: for the AEKF they are the
 floor of the one-stage process-noise estimate and the initial R, for the EKF the constant q and R.
 
-Run it with ``python -m emran.experiments.tuning`` (both variants in parallel, about 20
-candidates each).
+Budget: 20 candidates per variant, each 3 training + 3 validation runs of 30 s, plus 3 TDE-SMC
+runs: 123 runs of 30 s per variant (about 5 minutes for both on two busy cores). Run it with
+``python -m emran.experiments.tuning`` (both variants in parallel); the outcome is recorded in
+:func:`emran.experiments.controllers.network_config`.
 """
 
 from __future__ import annotations
