@@ -109,7 +109,7 @@ def time_delay(model, bounds, dt) -> SlidingModeController:
 
 
 PID_GAIN_SCALES = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
-"""Common factors on Table IV's gains tried by :func:`retune_pid`."""
+"""Common factors on Table IV's gains tried by the retuning rule (:func:`best_pid_scale`)."""
 
 
 def pid(dt, voltage_limit, scale: float = 1.0) -> PIDController:

@@ -4,8 +4,10 @@ The protocol, fixed before the results were looked at:
 
 1. **Training (section IV-B).** For each seed, an empty network learns online while the NN-SMC
    itself controls the arm along the training references (other shapes and bounds,
-   :func:`emran.trajectory.training_references`), the payload cycling through 0, 1 and 2 kg. One
-   network learns with the AEKF, one with the plain EKF.
+   :func:`emran.trajectory.training_references`), with payloads of 1, 2 and 0 kg, the last
+   reference without payload (:data:`TRAINING_PAYLOADS`). One network learns with the AEKF, one
+   with the plain EKF, each with the settings of :func:`emran.experiments.controllers.
+   network_config`, chosen on training references by :mod:`emran.experiments.tuning`.
 2. **Tests (section IV-C).** Every controller follows the test reference (like Fig. 5) in every
    scenario, with the same plant, reference and sensor-noise seed; the networks start from a copy
    of the trained one and keep learning. ``NN-SMC (cold start)`` starts from an empty network.
