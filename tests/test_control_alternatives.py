@@ -239,3 +239,14 @@ def test_the_fast_path_gives_the_same_voltage(cls, kwargs):
     slow = cls(CoupledModel(), DT, 1e6, **kwargs).step(*args)
     fast = cls(FastPathModel(), DT, 1e6, **kwargs).step(*args)
     np.testing.assert_array_equal(fast, slow)
+
+
+def test_a_singular_g_raises_before_any_state_changes():
+    class Singular(CoupledModel):
+        def g(self, q):
+            return np.ones((2, 2))
+
+    ct = ComputedTorqueController(Singular(), DT, 10.0, kp=1.0, kd=1.0)
+    with pytest.raises(np.linalg.LinAlgError):
+        ct.step(np.zeros(2), np.zeros(2), np.ones((3, 2)), np.zeros((3, 2)))
+    assert ct.last is None

@@ -13,7 +13,11 @@ before any result was looked at:
   computed-torque PD, critically damped, over the bandwidths :data:`CT_BANDWIDTHS`;
   boundary-layer SMC with the gain K of the uncertainty bound of (32) (the sector's
   rho_f + rho_g sqrt(n) U_M, :meth:`BoundaryLayerSMC.from_bounds`), over the surface slopes
-  :data:`BL_SLOPES` x the in-layer gains K / phi :data:`BL_LAYER_GAINS`. PID: Table IV, and
+  :data:`BL_SLOPES` x the in-layer gains K / phi :data:`BL_LAYER_GAINS`. (The first run of
+  these grids, without omega = 80, Lambda_c = 40 and K / phi = 160, put both optima on the
+  grids' upper edge, so each grid was extended by one point; the criterion was not changed.)
+  The criterion ignores chattering: the tables report the control total variation beside the
+  IAE so that a low IAE bought with a noisy voltage shows. PID: Table IV, and
   (full mode only) Table IV's gains times the factor of ``PID_GAIN_SCALES`` chosen by
   :func:`emran.experiments.controllers.best_pid_scale` on the same tuning reference.
 - **The networks** (NN-SMC's EMRAN, and the ablation's residual EMRAN) are trained online as in
@@ -76,11 +80,11 @@ DT = 0.01
 TUNING_REFERENCE_SEED = 10_000
 """Seed of the training reference the tuning runs on (``emran reproduce`` retunes PID on it)."""
 TRAINING_PAYLOADS = (0.0, 1.0, 2.0)
-CT_BANDWIDTHS = (2.5, 5.0, 10.0, 20.0, 40.0)
+CT_BANDWIDTHS = (2.5, 5.0, 10.0, 20.0, 40.0, 80.0)
 """omega (rad/s) tried for the computed-torque PD, Kp = omega^2, Kd = 2 omega."""
-BL_SLOPES = (2.5, 5.0, 10.0, 20.0)
+BL_SLOPES = (2.5, 5.0, 10.0, 20.0, 40.0)
 """Lambda_c (1/s) tried for the boundary-layer SMC."""
-BL_LAYER_GAINS = (10.0, 20.0, 40.0, 80.0)
+BL_LAYER_GAINS = (10.0, 20.0, 40.0, 80.0, 160.0)
 """K / phi (1/s) tried for the boundary-layer SMC: its linear gain on s inside the layer."""
 NOISE_LEVELS = (0.0, 0.5, 1.0, 2.0, 4.0, 8.0)
 SPEED_SCALES = (0.5, 1.0, 1.5, 2.0)

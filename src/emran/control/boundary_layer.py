@@ -24,13 +24,15 @@ from typing import NamedTuple
 
 import numpy as np
 
-from emran.control._checks import finite_array, positive
+from emran.control._checks import positive
 from emran.control.computed_torque import (
     checked_model,
+    clipped,
     joint_count,
     model_terms,
     positive_per_joint,
     reference_acceleration,
+    step_inputs,
     voltage_for_acceleration,
 )
 from emran.control.smc import Model
@@ -191,10 +193,7 @@ class BoundaryLayerSMC:
             Applied voltage, saturated at +-voltage_limit. Diagnostics are in ``last``.
         """
         n = self.n_joints
-        q = finite_array("q", q, (n,))
-        qd = finite_array("qd", qd, (n,))
-        q_ref = finite_array("q_ref", q_ref, (3, n))
-        qd_ref = finite_array("qd_ref", qd_ref, (3, n))
+        q, qd, q_ref, qd_ref = step_inputs(n, q, qd, q_ref, qd_ref)
         f, g = model_terms(self.model, q, qd, n)
 
         error = q_ref[0] - q
@@ -204,7 +203,7 @@ class BoundaryLayerSMC:
         qdd_desired = (reference_acceleration(qd_ref, self.dt) + self.lambda_c * error_rate
                        + switching)
         u_raw = voltage_for_acceleration(qdd_desired, f, g)
-        u = np.clip(u_raw, -self.voltage_limit, self.voltage_limit)
+        u = clipped(u_raw, self.voltage_limit)
         self.last = BoundaryLayerStep(error=error, error_rate=error_rate, s=s,
                                       inside_layer=np.abs(s) <= self.boundary_layer,
                                       switching=switching, qdd_desired=qdd_desired,

@@ -22,7 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from emran.control._checks import finite_array, per_joint, positive
+from emran.control._checks import per_joint, positive
 from emran.control.smc import Model
 
 
@@ -61,9 +61,43 @@ def reference_acceleration(qd_ref, dt):
 def voltage_for_acceleration(qdd_desired, f, g):
     """u = g^-1 (qdd_desired - f): the voltage the nominal model qdd = f + g u needs, shape (n,).
 
-    Solved with g, never inverted.
+    Solved with g, never inverted: by Cramer's rule for n = 2 (LAPACK's call overhead would
+    dominate the control step), by LAPACK otherwise. A singular g raises LinAlgError.
     """
-    return np.linalg.solve(g, qdd_desired - f)
+    b = qdd_desired - f
+    if b.shape != (2,):
+        return np.linalg.solve(g, b)
+    (g11, g12), (g21, g22) = g.tolist()
+    det = g11 * g22 - g12 * g21
+    if det == 0.0:
+        raise np.linalg.LinAlgError("Singular matrix: model.g(q) cannot be solved with")
+    b1, b2 = b.tolist()
+    return np.array([(g22 * b1 - g12 * b2) / det, (g11 * b2 - g21 * b1) / det])
+
+
+def checked_array(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
+    """``value`` as a finite float64 array of ``shape``, not copied when it already is one (the
+    controllers never write to their inputs), or ValueError naming ``name``."""
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a float array of shape {shape}") from exc
+    if array.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {array.shape}")
+    if not np.isfinite(array).all():
+        raise ValueError(f"{name} must be finite, got {array}")
+    return array
+
+
+def step_inputs(n: int, q, qd, q_ref, qd_ref) -> tuple[np.ndarray, ...]:
+    """The measurements (n,) and reference windows (3, n) of a step, checked."""
+    return (checked_array("q", q, (n,)), checked_array("qd", qd, (n,)),
+            checked_array("q_ref", q_ref, (3, n)), checked_array("qd_ref", qd_ref, (3, n)))
+
+
+def clipped(u, limit):
+    """u clipped to [-limit, limit] per joint (cheaper than np.clip on tiny arrays)."""
+    return np.minimum(np.maximum(u, -limit), limit)
 
 
 def pd_acceleration(qdd_ref, error, error_rate, kp, kd):
@@ -76,7 +110,7 @@ def model_terms(model, q, qd, n: int) -> tuple[np.ndarray, np.ndarray]:
     (the one-state fast path of :class:`emran.control.Model`)."""
     f_and_g = getattr(model, "f_and_g", None)
     f, g = f_and_g(q, qd) if f_and_g is not None else (model.f(q, qd), model.g(q))
-    return finite_array("model.f(q, qd)", f, (n,)), finite_array("model.g(q)", g, (n, n))
+    return checked_array("model.f(q, qd)", f, (n,)), checked_array("model.g(q)", g, (n, n))
 
 
 def checked_model(model) -> Model:
@@ -215,10 +249,7 @@ class ComputedTorqueController:
             Applied voltage, saturated at +-voltage_limit. Diagnostics are in ``last``.
         """
         n = self.n_joints
-        q = finite_array("q", q, (n,))
-        qd = finite_array("qd", qd, (n,))
-        q_ref = finite_array("q_ref", q_ref, (3, n))
-        qd_ref = finite_array("qd_ref", qd_ref, (3, n))
+        q, qd, q_ref, qd_ref = step_inputs(n, q, qd, q_ref, qd_ref)
         f, g = model_terms(self.model, q, qd, n)
 
         error = q_ref[0] - q
@@ -226,7 +257,7 @@ class ComputedTorqueController:
         qdd_ref = reference_acceleration(qd_ref, self.dt)
         qdd_desired = pd_acceleration(qdd_ref, error, error_rate, self.kp, self.kd)
         u_raw = voltage_for_acceleration(qdd_desired, f, g)
-        u = np.clip(u_raw, -self.voltage_limit, self.voltage_limit)
+        u = clipped(u_raw, self.voltage_limit)
         self.last = ComputedTorqueStep(error=error, error_rate=error_rate, qdd_ref=qdd_ref,
                                        qdd_desired=qdd_desired, u_unsaturated=u_raw, u=u,
                                        saturated=bool(np.any(u != u_raw)))
