@@ -14,9 +14,9 @@ import math
 import numpy as np
 from numba import njit
 
-# rows of the per-step block (n columns each); chi is rows ROW_CHI .. ROW_CHI + 2
-ROW_S, ROW_SIGMA, ROW_SIGMA_TILDE, ROW_N, ROW_CHI = 0, 1, 2, 3, 4
-ROW_N_HAT, ROW_U_EQ, ROW_U_N, ROW_U, ROW_U_OUT = 7, 8, 9, 10, 11
+# rows of the per-step block (n columns each); chi(k) is the last three rows, ROW_CHI onwards
+ROW_S, ROW_SIGMA, ROW_SIGMA_TILDE, ROW_N, ROW_N_HAT = 0, 1, 2, 3, 4
+ROW_U_EQ, ROW_U_N, ROW_U, ROW_U_OUT, ROW_CHI = 5, 6, 7, 8, 9
 N_ROWS = 12
 # rows of the history (the previous sample): qd, f, u (applied), s, u_n; g(k-1) is separate
 HIST_QD, HIST_F, HIST_U, HIST_S, HIST_U_N = 0, 1, 2, 3, 4
@@ -47,10 +47,13 @@ def _solve(g, b, x):
 
 
 @njit(cache=True)
-def surface_into(q, qd, q_ref, qd_ref, history, g_prev, started, Lambda, alpha, dt, g_norm, out):
-    """s, sigma, sigma~, n(k-1) and chi(k) of one sample into ``out``; returns (code, ||sigma~||).
+def surface_into(q, qd, q_ref, qd_ref, f, g, history, g_prev, started, Lambda, alpha, dt, g_norm,
+                 out):
+    """s, sigma, sigma~, n(k-1), chi(k) and u_eq(k) of one sample into ``out``; returns
+    (code, ||sigma~||).
 
-    code 0: done; 1, 2, 3, 4: q, qd, q_ref, qd_ref is not finite (nothing written).
+    code 0: done; 1, 2, 3, 4, 5, 6: q, qd, q_ref, qd_ref, f, g is not finite; 7: g is singular
+    (nothing written).
     """
     if not _finite(q):
         return 1, 0.0
@@ -60,18 +63,33 @@ def surface_into(q, qd, q_ref, qd_ref, history, g_prev, started, Lambda, alpha, 
         return 3, 0.0
     if not _finite(qd_ref):
         return 4, 0.0
+    if not _finite(f):
+        return 5, 0.0
+    if not _finite(g):
+        return 6, 0.0
     n = q.shape[0]
-    square = 0.0
+    rhs = np.empty(n)
     for i in range(n):
-        lq, lr = 0.0, 0.0
+        lq, lqd, lr0, lr1 = 0.0, 0.0, 0.0, 0.0
         for j in range(n):
             lq += Lambda[i, j] * q[j]
-            lr += Lambda[i, j] * q_ref[0, j]
+            lqd += Lambda[i, j] * qd[j]
+            lr0 += Lambda[i, j] * q_ref[0, j]
+            lr1 += Lambda[i, j] * q_ref[1, j]
         # (28) s(k) = (I - Lambda) q_s(k) + T qdot_s(k) - q_d(k+1) + Lambda q_d(k)
-        s = q[i] - lq + dt * qd[i] - q_ref[1, i] + lr
+        s = q[i] - lq + dt * qd[i] - q_ref[1, i] + lr0
         out[ROW_S, i] = s
+        # (30) T^2 g u_eq = -(I - Lambda) q_s - T (2I - Lambda) qdot_s - T^2 f
+        #                   - Lambda q_d(k+1) + q_d(k+2) + alpha s(k)
+        rhs[i] = (lq - q[i] - dt * (2.0 * qd[i] - lqd) - dt * dt * f[i] - lr1 + q_ref[2, i]
+                  + alpha * s) / (dt * dt)
+    u_eq = np.empty(n)
+    if not _solve(g, rhs, u_eq):
+        return 7, 0.0
+    square = 0.0
     for i in range(n):
         s = out[ROW_S, i]
+        out[ROW_U_EQ, i] = u_eq[i]
         # (29) sigma(k) = s(k) - alpha s(k-1), with s(-1) := s(0)
         sigma = s - alpha * (history[HIST_S, i] if started else s)
         out[ROW_SIGMA, i] = sigma
@@ -94,35 +112,6 @@ def surface_into(q, qd, q_ref, qd_ref, history, g_prev, started, Lambda, alpha, 
 
 
 @njit(cache=True)
-def equivalent_control_into(q, qd, q_ref, f, g, Lambda, alpha, dt, out):
-    """u_eq(k) of (30) into ``out``, from s(k) already there; returns a code.
-
-    code 0: done; 1: f, 2: g is not finite; 3: g is singular (nothing written).
-    """
-    if not _finite(f):
-        return 1
-    if not _finite(g):
-        return 2
-    n = q.shape[0]
-    rhs = np.empty(n)
-    for i in range(n):
-        lq, lqd, lr = 0.0, 0.0, 0.0
-        for j in range(n):
-            lq += Lambda[i, j] * q[j]
-            lqd += Lambda[i, j] * qd[j]
-            lr += Lambda[i, j] * q_ref[1, j]
-        # (30) T^2 g u_eq = -(I - Lambda) q_s - T (2I - Lambda) qdot_s - T^2 f
-        #                   - Lambda q_d(k+1) + q_d(k+2) + alpha s(k)
-        rhs[i] = (lq - q[i] - dt * (2.0 * qd[i] - lqd) - dt * dt * f[i] - lr + q_ref[2, i]
-                  + alpha * out[ROW_S, i]) / (dt * dt)
-    u_eq = np.empty(n)
-    if not _solve(g, rhs, u_eq):
-        return 3
-    out[ROW_U_EQ] = u_eq
-    return 0
-
-
-@njit(cache=True)
 def switching_into(qd, f, g, n_hat, inside, sigma_tilde_norm, rho_s, theta, outside_paper, dt,
                    limit, out, history, g_prev):
     """u_n(k) of (31), u(k) = sat(u_eq + u_n) into ``out``, then the history; returns
@@ -139,7 +128,7 @@ def switching_into(qd, f, g, n_hat, inside, sigma_tilde_norm, rho_s, theta, outs
         for i in range(n):
             b[i] = n_hat[i] / dt
         # (31), corrected (PAPER-NOTES 1): u_n = -(T g)^-1 n_hat
-        _solve(g, b, u_n)  # g was checked by equivalent_control_into
+        _solve(g, b, u_n)  # g was checked by surface_into
         for i in range(n):
             u_n[i] = -u_n[i]
     elif outside_paper:

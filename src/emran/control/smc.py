@@ -323,23 +323,20 @@ class SlidingModeController:
         q_ref = _float_array("q_ref", q_ref, (3, n))
         qd_ref = _float_array("qd_ref", qd_ref, (3, n))
         dt, history, g_prev = self.dt, self._history, self._g_prev
+        f, g = self._model_terms(q, qd)
         # every row of this step's diagnostics, rows as in emran.control._fast (views below)
         out = np.empty((K.N_ROWS, n))
-        # (28), (29), (32), (25), (33)
-        code, sigma_tilde_norm = K.surface_into(q, qd, q_ref, qd_ref, history, g_prev,
+        # (28), (29), (32), (25), (33), (30)
+        code, sigma_tilde_norm = K.surface_into(q, qd, q_ref, qd_ref, f, g, history, g_prev,
                                                 self._started, self.Lambda, self.alpha, dt,
                                                 self.g_norm, out)
-        if code:
-            raise ValueError(f"{('q', 'qd', 'q_ref', 'qd_ref')[code - 1]} must be finite")
-        f, g = self._model_terms(q, qd)
-        # (30)
-        code = K.equivalent_control_into(q, qd, q_ref, f, g, self.Lambda, self.alpha, dt, out)
-        if code == 3:
+        if code == 7:
             raise np.linalg.LinAlgError("Singular matrix: model.g(q) cannot be solved with")
         if code:
-            raise ValueError(f"{('model.f(q, qd)', 'model.g(q)')[code - 1]} must be finite")
-        s, sigma, sigma_tilde, n_meas, *_, n_hat, u_eq, u_n, u, u_out = out
-        chi = out[K.ROW_CHI : K.ROW_CHI + 3].reshape(-1)
+            names = ("q", "qd", "q_ref", "qd_ref", "model.f(q, qd)", "model.g(q)")
+            raise ValueError(f"{names[code - 1]} must be finite")
+        s, sigma, sigma_tilde, n_meas, n_hat, u_eq, u_n, u, u_out = out[: K.ROW_CHI]
+        chi = out[K.ROW_CHI :].reshape(-1)
         inside = sigma_tilde_norm <= self.rho_s
 
         if self.estimator is None:
@@ -364,11 +361,18 @@ class SlidingModeController:
         return u_out
 
     def _model_terms(self, q, qd):
-        """f(q, qd) (n,) and g(q) (n, n) from the model, through ``f_and_g`` when it has one."""
+        """f(q, qd) (n,) and g(q) (n, n) from the model, through ``f_and_g`` when it has one.
+
+        ``f_and_g`` is a fast path that must itself reject (or pass through) non-finite q, qd;
+        ``f`` and ``g`` are only called with finite ones.
+        """
         n = self.n_joints
         f_and_g = getattr(self.model, "f_and_g", None)
         if f_and_g is not None:
             f, g = f_and_g(q, qd)
         else:
+            for name, value in (("q", q), ("qd", qd)):
+                if not np.isfinite(value).all():
+                    raise ValueError(f"{name} must be finite, got {value}")
             f, g = self.model.f(q, qd), self.model.g(q)
         return _float_array("model.f(q, qd)", f, (n,)), _float_array("model.g(q)", g, (n, n))

@@ -23,7 +23,9 @@ _B11, _BC, _J2, _ARM2, _CPL, _G1, _G2 = L.B11, L.B_COS, L.J2, L.ARM2, L.COUPLING
 _GAIN, _VISC, _EMF, _KT, _RES, _KV = 7, 9, 11, 13, 15, 17
 
 
-@njit(cache=True)
+# error_model="numpy": no zero-division checks in the hot loop (det B > 0, R_a > 0, checked
+# inductances); inline: the RK4 stages call it 4 n_sub times per sample
+@njit(cache=True, error_model="numpy", inline="always")
 def derivative_into(
     theta, x, v_cmd, t, amp, omega, phase, coulomb, smoothing, inductance, locked, dx
 ):
@@ -85,7 +87,7 @@ def derivative(theta, x, v_cmd, t, amp, omega, phase, coulomb, smoothing, induct
     return dx
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def integrate_into(
     theta, x, v_cmd, t0, h, n_sub, amp, omega, phase, coulomb, smoothing, inductance, locked
 ):

@@ -40,7 +40,18 @@ def reading_into(x, noise_std, step, z, offset, out):
         out[j] = y
 
 
+@njit(cache=True)
+def readings_into(q, qd, noise_std, step, draws, row, offsets, out):
+    """Both channels' readings into ``out`` (2, n): positions, speeds, with the noise of
+    ``draws[row]``; rows 0 (positions) and 1 (speeds) of ``noise_std``, ``step``, ``offsets``."""
+    reading_into(q, noise_std[0], step[0], draws[row], offsets[0], out[0])
+    reading_into(qd, noise_std[1], step[1], draws[row], offsets[1], out[1])
+
+
 _NO_DRAWS = np.zeros(0)
+
+#: Readings whose noise is drawn in one call; the stream is the same as one draw per reading.
+NOISE_BLOCK = 256
 
 
 class Channel:
@@ -68,8 +79,9 @@ class Channel:
 class SensorModel:
     """The arm's sensors for a given :class:`Uncertainty` (noise, resolution) and random generator.
 
-    Both channels' noise is drawn in one call, positions first, the same stream as one draw per
-    channel.
+    The noise of ``NOISE_BLOCK`` readings is drawn in one call (positions first in each reading):
+    the readings are those of one draw per channel and reading, but ``rng`` runs ahead of them,
+    so give the model a generator of its own.
 
     >>> from emran.robots import Uncertainty
     >>> sensors = SensorModel(Uncertainty(position_resolution=0.01), np.random.default_rng(0))
@@ -82,15 +94,21 @@ class SensorModel:
         self.velocity = Channel(uncertainty.velocity_noise, uncertainty.velocity_resolution)
         self.rng = rng
         n = self.position.noise_std.shape[0]
-        self._offsets = (0 if self.position.noisy else -1,
-                         n * self.position.noisy if self.velocity.noisy else -1)
+        self._noise_std = np.array([self.position.noise_std, self.velocity.noise_std])
+        self._step = np.array([self.position.step, self.velocity.step])
+        self._offsets = np.array([0 if self.position.noisy else -1,
+                                  n * self.position.noisy if self.velocity.noisy else -1])
         self._n_draws = n * (self.position.noisy + self.velocity.noisy)
+        self._draws = np.zeros((0, self._n_draws))
+        self._row = 0
 
     def read(self, q, qd):
         """The :class:`Measurement` of the true ``q``, ``qd`` (copies, never the plant's arrays)."""
-        z = self.rng.standard_normal(self._n_draws) if self._n_draws else _NO_DRAWS
-        q_read, qd_read = np.empty(q.shape), np.empty(qd.shape)
-        pos, vel = self.position, self.velocity
-        reading_into(q, pos.noise_std, pos.step, z, self._offsets[0], q_read)
-        reading_into(qd, vel.noise_std, vel.step, z, self._offsets[1], qd_read)
-        return Measurement(q_read, qd_read)
+        if self._row == self._draws.shape[0]:
+            self._draws = self.rng.standard_normal((NOISE_BLOCK, self._n_draws))
+            self._row = 0
+        out = np.empty((2, q.shape[0]))
+        readings_into(q, qd, self._noise_std, self._step, self._draws, self._row, self._offsets,
+                      out)
+        self._row += 1
+        return Measurement(out[0], out[1])
