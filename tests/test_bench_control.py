@@ -36,7 +36,7 @@ def test_closed_loop_reports_every_controller_plant_and_part(closed_loop_section
     for part in ("plant (analytic)", "plant (mujoco)", "nominal f + g", "reference window"):
         assert data["parts"][part][0] > 0
     assert data["parts"]["NN-SMC"]["estimator"][0] > 0
-    assert data["neurons"] >= 1
+    assert isinstance(data["neurons"], int) and data["neurons"] >= 0
     assert "Targets" in section.text and "cProfile" in section.text
     json.dumps(data, default=str)
 

@@ -34,6 +34,7 @@ from emran.bench.controllers import (
     measure_fresh,
     pretrained_estimator,
     replay_controller,
+    rows,
 )
 from emran.experiments import controllers as ctl
 
@@ -134,7 +135,7 @@ def run(quick: bool = False, peers: bool = True, progress=None) -> Section:
         figures["loop"][name] = loop
 
         recorded = arm.run(_controller(name, arm, bounds, network), unc, 0)
-        q, qd = recorded.q_measured, recorded.qd_measured
+        q, qd = rows(recorded.q_measured), rows(recorded.qd_measured)
         parts = {"controller": _us(measure_fresh(
             lambda name=name, q=q, qd=qd: (_controller(name, arm, bounds, network), q, qd,
                                            windows),
@@ -146,12 +147,12 @@ def run(quick: bool = False, peers: bool = True, progress=None) -> Section:
                 repeats), steps - 1)
         figures["parts"][name] = parts
 
-    voltages = recorded.u
+    voltages = rows(recorded.u)
     for kind, setup in (("analytic", arm), ("mujoco", mujoco)):
         figures["parts"][f"plant ({kind})"] = _us(measure_fresh(
             lambda setup=setup: (setup.plant(unc, 0), q0, voltages), _replay_plant, repeats),
             steps)
-    sample_q, sample_qd = recorded.q_measured[steps // 2], recorded.qd_measured[steps // 2]
+    sample_q, sample_qd = q[steps // 2], qd[steps // 2]
 
     f_and_g = getattr(arm.model, "f_and_g", None)
 
@@ -245,5 +246,7 @@ def _where_the_time_goes(fig) -> str:
         controller + parts["plant (analytic)"][0] + parts["reference window"][0])
     rows = [[k, f"{v:.1f}", f"{100 * v / total:.0f} %"] for k, v in shares.items()]
     return ("**Where the NN-SMC's time goes** (analytic, "
-            f"{total:.1f} us per step in the loop):\n\n"
+            f"{total:.1f} us per step in the loop; the parts are timed apart, so their sum "
+            "can differ from the loop's by the timing noise, and a negative rest is that "
+            "noise):\n\n"
             + markdown_table(["part", "us/step", "share"], rows))

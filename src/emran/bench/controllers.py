@@ -282,9 +282,15 @@ def measure_fresh(make, work, repeats: int) -> Timing:
     return measure(lambda: work(next(items)), repeats=repeats, warmup=0)
 
 
+def rows(values) -> list[np.ndarray]:
+    """The rows of a recorded (N, n) series as N separate arrays, as a plant hands them out
+    (feeding views of one big array instead costs microseconds per call more)."""
+    return [np.array(row) for row in values]
+
+
 def replay_controller(item) -> None:
-    """Feed a controller recorded measurements: item = (controller, q (N, n), qd (N, n),
-    [(q_ref, qd_ref) windows] (N))."""
+    """Feed a controller recorded measurements: item = (controller, q, qd, windows), q and qd
+    N arrays (n,) (see :func:`rows`), windows N (q_ref, qd_ref) pairs (3, n)."""
     controller, q, qd, windows = item
     for k, (q_ref, qd_ref) in enumerate(windows):
         controller.step(q[k], qd[k], q_ref, qd_ref)
@@ -293,8 +299,8 @@ def replay_controller(item) -> None:
 def _controller_time(make, result, reference, steps, repeats) -> float:
     """Median us per step of a fresh controller alone, fed the first ``steps`` measurements."""
     windows = [reference.window(k) for k in range(steps)]
-    timing = measure_fresh(lambda: (make(), result.q_measured, result.qd_measured, windows),
-                           replay_controller, repeats)
+    q, qd = rows(result.q_measured[:steps]), rows(result.qd_measured[:steps])
+    timing = measure_fresh(lambda: (make(), q, qd, windows), replay_controller, repeats)
     return timing.per(steps)[0]
 
 
