@@ -7,7 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from emran.control import SlidingModeController, TimeDelayEstimator
+from emran.control import PIDController, SlidingModeController, TimeDelayEstimator
+from emran.control import pid as P
 from emran.control import smc as S
 from emran.robots import AnalyticPlant, ArmParameters, NominalModel, Uncertainty
 from emran.robots import dynamics as D
@@ -236,6 +237,38 @@ def test_diagnostics_of_each_step_are_independent_arrays():
     smc.step(np.full(2, 0.2), np.full(2, 0.1), ref + 0.1, ref)
     for name, value in kept.items():
         np.testing.assert_array_equal(getattr(first, name), value, err_msg=name)
+
+
+@settings(deadline=None, max_examples=30)
+@given(seed=st.integers(0, 2**32 - 1), n=st.sampled_from([1, 2, 3]),
+       anti_windup=st.sampled_from(["conditional", "none"]), scalar_gains=st.booleans())
+def test_compiled_pid_equals_the_pure_functions(seed, n, anti_windup, scalar_gains):
+    rng = np.random.default_rng(seed)
+    size = 1 if scalar_gains else n
+    kp, ki, kd = rng.uniform(0.0, 40.0, size), rng.uniform(0.0, 20.0, size), rng.uniform(0, 2, size)
+    limit = rng.uniform(0.5, 10.0, size)
+    tau = float(rng.choice([0.0, 0.02]))
+    pid = PIDController(kp, ki, kd, T, limit, derivative_filter=tau, anti_windup=anti_windup)
+    integral, rate_f = np.zeros(n), None
+    for _ in range(15):
+        q, qd = rng.uniform(-1, 1, n), rng.uniform(-2, 2, n)
+        q_ref, qd_ref = rng.uniform(-1, 1, (3, n)), rng.uniform(-2, 2, (3, n))
+        u = pid.step(q, qd, q_ref, qd_ref)
+        error, rate = q_ref[0] - q, qd_ref[0] - qd
+        if rate_f is not None:
+            rate = P.filtered_rate(rate, rate_f, tau / (tau + T))
+        new_integral = integral + T * error
+        u_raw = P.pid_output(error, new_integral, rate, kp, ki, kd)
+        if anti_windup == "conditional":
+            hold = (np.abs(u_raw) > limit) & (error * u_raw > 0.0)
+            new_integral = np.where(hold, integral, new_integral)
+            u_raw = P.pid_output(error, new_integral, rate, kp, ki, kd)
+        integral, rate_f = new_integral, rate
+        np.testing.assert_allclose(pid.last.error_rate, rate, rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(pid.last.integral, integral, rtol=1e-12, atol=1e-14)
+        np.testing.assert_allclose(pid.last.u_unsaturated, u_raw, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(u, np.clip(u_raw, -limit, limit), rtol=1e-12, atol=1e-12)
+        assert pid.last.saturated == bool(np.any(np.abs(u_raw) > limit))
 
 
 # --- the plant: in-place RK4, saturation, payload switch, sensors --------------------------

@@ -23,6 +23,18 @@ HIST_QD, HIST_F, HIST_U, HIST_S, HIST_U_N = 0, 1, 2, 3, 4
 N_HIST = 5
 
 
+def float_array(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
+    """``value`` as a float64 array of ``shape`` (no copy when it is one); finiteness is checked
+    by the kernels."""
+    try:
+        array = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name} must be a float array of shape {shape}") from exc
+    if array.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {array.shape}")
+    return array
+
+
 @njit(cache=True)
 def _finite(a):
     for v in a.flat:
@@ -151,4 +163,52 @@ def switching_into(qd, f, g, n_hat, inside, sigma_tilde_norm, rho_s, theta, outs
         history[HIST_U_N, i] = u_n[i]
         for j in range(n):
             g_prev[i, j] = g[i, j]
+    return 0, saturated
+
+
+# rows of a PID step's block (n columns each)
+PID_ERROR, PID_RATE, PID_INTEGRAL, PID_U_RAW, PID_U, PID_U_OUT = 0, 1, 2, 3, 4, 5
+PID_ROWS = 6
+
+
+@njit(cache=True)
+def pid_into(q, qd, q_ref, qd_ref, integral_prev, rate_prev, started, kp, ki, kd, smoothing, dt,
+             limit, conditional, out):
+    """One step of :class:`~emran.control.PIDController` into ``out``; returns (code, saturated).
+
+    Gains and ``limit`` have one entry per joint or one for all. code 0: done; 1, 2, 3, 4: q, qd,
+    q_ref, qd_ref is not finite (nothing written).
+    """
+    if not _finite(q):
+        return 1, False
+    if not _finite(qd):
+        return 2, False
+    if not _finite(q_ref):
+        return 3, False
+    if not _finite(qd_ref):
+        return 4, False
+    saturated = False
+    for i in range(q.shape[0]):
+        p, n_i, d = kp[i % kp.shape[0]], ki[i % ki.shape[0]], kd[i % kd.shape[0]]
+        u_max = limit[i % limit.shape[0]]
+        error = q_ref[0, i] - q[i]
+        rate = qd_ref[0, i] - qd[i]
+        prev = integral_prev[i] if started else 0.0
+        if started:
+            # backward Euler of 1 / (tau s + 1), as filtered_rate
+            rate = smoothing * rate_prev[i] + (1.0 - smoothing) * rate
+        integral = prev + dt * error
+        # u = Kp e + Ki integral + Kd edot, as pid_output
+        u_raw = p * error + n_i * integral + d * rate
+        if conditional and abs(u_raw) > u_max and error * u_raw > 0.0:
+            integral = prev
+            u_raw = p * error + n_i * integral + d * rate
+        u = min(max(u_raw, -u_max), u_max)
+        saturated = saturated or u != u_raw
+        out[PID_ERROR, i] = error
+        out[PID_RATE, i] = rate
+        out[PID_INTEGRAL, i] = integral
+        out[PID_U_RAW, i] = u_raw
+        out[PID_U, i] = u
+        out[PID_U_OUT, i] = u
     return 0, saturated

@@ -6,7 +6,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from emran.control._checks import finite_array, per_joint, positive, scalar
+from emran.control import _fast as K
+from emran.control._checks import per_joint, positive, scalar
 
 ANTI_WINDUP_RULES = ("conditional", "none")
 
@@ -150,32 +151,26 @@ class PIDController:
         n = q_arr.size
         if self._n is not None and n != self._n:
             raise ValueError(f"q must have shape ({self._n},), got {q_arr.shape}")
-        q = finite_array("q", q, (n,))
-        qd = finite_array("qd", qd, (n,))
-        q_ref = finite_array("q_ref", q_ref, (3, n))
-        qd_ref = finite_array("qd_ref", qd_ref, (3, n))
-        if self._integral is not None and self._integral.size != n:
+        q = K.float_array("q", q, (n,))
+        qd = K.float_array("qd", qd, (n,))
+        q_ref = K.float_array("q_ref", q_ref, (3, n))
+        qd_ref = K.float_array("qd_ref", qd_ref, (3, n))
+        started = self._rate is not None
+        if started and self._integral.size != n:
             raise ValueError(f"q must have shape {self._integral.shape} as at the previous step")
 
-        error = q_ref[0] - q
-        rate = qd_ref[0] - qd
-        if self._rate is None:
-            self._integral = np.zeros(n)
-        else:
-            smoothing = self.derivative_filter / (self.derivative_filter + self.dt)
-            rate = filtered_rate(rate, self._rate, smoothing)
-        integral = self._integral + self.dt * error
-        u_raw = pid_output(error, integral, rate, self.kp, self.ki, self.kd)
-        if self.anti_windup == "conditional":
-            # stop integrating where the output is at its limit and the error pushes further
-            hold = (np.abs(u_raw) > self.voltage_limit) & (error * u_raw > 0.0)
-            if hold.any():
-                integral = np.where(hold, self._integral, integral)
-                u_raw = pid_output(error, integral, rate, self.kp, self.ki, self.kd)
-        u = np.clip(u_raw, -self.voltage_limit, self.voltage_limit)
-
+        # the compiled form of filtered_rate, pid_output and the anti-windup rule
+        out = np.empty((K.PID_ROWS, n))
+        smoothing = self.derivative_filter / (self.derivative_filter + self.dt)
+        code, saturated = K.pid_into(
+            q, qd, q_ref, qd_ref, self._integral if started else q, self._rate if started else q,
+            started, self.kp, self.ki, self.kd, smoothing, self.dt, self.voltage_limit,
+            self.anti_windup == "conditional", out)
+        if code:
+            raise ValueError(f"{('q', 'qd', 'q_ref', 'qd_ref')[code - 1]} must be finite")
+        error, rate, integral, u_raw, u, u_out = out
         self._integral = integral
         self._rate = rate
         self.last = PIDStep(error=error, error_rate=rate, integral=integral, u_unsaturated=u_raw,
-                            u=u, saturated=bool(np.any(u != u_raw)))
-        return u.copy()
+                            u=u, saturated=saturated)
+        return u_out

@@ -129,18 +129,6 @@ def measured_uncertainty(qd, qd_prev, f_prev, g_prev, u_prev, dt):
     return qd - qd_prev - dt * (f_prev + g_prev @ u_prev)
 
 
-def _float_array(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
-    """``value`` as a float64 array of ``shape`` (no copy when it is one); finiteness is checked
-    by the kernels."""
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a float array of shape {shape}") from exc
-    if array.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {array.shape}")
-    return array
-
-
 def _lambda_matrix(lambda_, n: int | None) -> np.ndarray:
     expected = "lambda_ must be the eigenvalues (n,) of a diagonal Lambda or an (n, n) matrix"
     try:
@@ -318,10 +306,10 @@ class SlidingModeController:
             Applied voltage, saturated at +-voltage_limit. Diagnostics are in ``last``.
         """
         n = self.n_joints
-        q = _float_array("q", q, (n,))
-        qd = _float_array("qd", qd, (n,))
-        q_ref = _float_array("q_ref", q_ref, (3, n))
-        qd_ref = _float_array("qd_ref", qd_ref, (3, n))
+        q = K.float_array("q", q, (n,))
+        qd = K.float_array("qd", qd, (n,))
+        q_ref = K.float_array("q_ref", q_ref, (3, n))
+        qd_ref = K.float_array("qd_ref", qd_ref, (3, n))
         dt, history, g_prev = self.dt, self._history, self._g_prev
         f, g = self._model_terms(q, qd)
         # every row of this step's diagnostics, rows as in emran.control._fast (views below)
@@ -344,7 +332,7 @@ class SlidingModeController:
         else:
             if self._started:
                 self.estimator.learn_one(self._chi_prev, n_meas)
-            estimate = _float_array("estimator.predict_one(chi)",
+            estimate = K.float_array("estimator.predict_one(chi)",
                                     self.estimator.predict_one(chi), (n,))
         # (31) and the saturation; the history is written only here, after every check
         code, saturated = K.switching_into(qd, f, g, estimate, inside, sigma_tilde_norm,
@@ -375,4 +363,4 @@ class SlidingModeController:
                 if not np.isfinite(value).all():
                     raise ValueError(f"{name} must be finite, got {value}")
             f, g = self.model.f(q, qd), self.model.g(q)
-        return _float_array("model.f(q, qd)", f, (n,)), _float_array("model.g(q)", g, (n, n))
+        return K.float_array("model.f(q, qd)", f, (n,)), K.float_array("model.g(q)", g, (n, n))
