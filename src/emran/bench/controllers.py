@@ -458,6 +458,21 @@ def _findings(table, sweep, arm) -> str:
                                                               else "**no case**") + ".")
     parts.append("- Best of all controllers per scenario: " + ", ".join(
         f"{sc}: {name}" for sc, name in best_overall.items()) + ".")
+    for name in ("computed torque", "boundary-layer SMC", "PID (retuned)"):
+        ratios = []
+        for scenario in arm.scenarios:
+            if (name, scenario) not in table:
+                continue
+            cell, tde = table[(name, scenario)], table[("TDE-SMC", scenario)]
+            ratios.append(f"{scenario}: IAE x{np.sum(cell['iae']) / np.sum(tde['iae']):.2f}, "
+                          f"TV x{np.sum(cell['tv']) / np.sum(tde['tv']):.1f}")
+        if ratios:
+            parts.append(f"- {name} against TDE-SMC (summed over the joints): "
+                         + "; ".join(ratios) + ".")
+    parts.append("- Times: the sliding mode controllers and the PID run compiled kernels; the "
+                 "computed-torque and boundary-layer laws are plain numpy (a handful of array "
+                 "operations per step), so their time per step is Python overhead, not "
+                 "arithmetic, and would shrink the same way if compiled.")
     return "\n".join(parts)
 
 
@@ -475,6 +490,8 @@ def _plot(sweep, path: Path) -> None:
         ax.set_xlabel(SWEEP_LABELS[name].split(" (")[0] + " (x)")
         ax.set_ylabel("IAE q2 + q3 [deg s]")
         ax.set_yscale("log")
+        if name == "disturbance":
+            ax.set_xscale("log", base=2)
         ax.grid(True, alpha=0.3)
     axes[0].legend()
     fig.tight_layout()
