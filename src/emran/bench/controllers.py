@@ -22,8 +22,9 @@ before any result was looked at:
   :func:`emran.experiments.controllers.best_pid_scale` on the same tuning reference.
 - **The networks** (NN-SMC's EMRAN, and the ablation's residual EMRAN) are trained online as in
   ``emran reproduce`` step 1: the controller that uses them drives the arm along
-  ``training_references(seed)`` with the payload cycling through 0, 1, 2 kg; every test run
-  starts from a copy of the trained network and keeps learning.
+  ``training_references(seed)`` with that protocol's payloads (``training_payloads``), the
+  network settings of ``network_config``; every test run starts from a copy of the trained
+  network and keeps learning.
 - **Tests** on the paper's test reference, every scenario, same plant and sensor seeds for
   every controller.
 - **Sweeps** (sensor seed 0, the NN-SMC, TDE-SMC and the ablation TDE+NN-SMC, every point with
@@ -54,6 +55,7 @@ from emran.control import (
 )
 from emran.control.boundary_layer import uncertainty_gain
 from emran.experiments import controllers as ctl
+from emran.experiments.runner import TRAINING_PAYLOADS, training_payloads
 from emran.experiments.scenarios import (
     ACCELERATION_MARGIN,
     SPEED_MARGIN,
@@ -79,7 +81,6 @@ __all__ = ["Arm", "clone_estimator", "pretrained_estimator", "run"]
 DT = 0.01
 TUNING_REFERENCE_SEED = 10_000
 """Seed of the training reference the tuning runs on (``emran reproduce`` retunes PID on it)."""
-TRAINING_PAYLOADS = (0.0, 1.0, 2.0)
 CT_BANDWIDTHS = (2.5, 5.0, 10.0, 20.0, 40.0, 80.0)
 """omega (rad/s) tried for the computed-torque PD, Kp = omega^2, Kd = 2 omega."""
 BL_SLOPES = (2.5, 5.0, 10.0, 20.0, 40.0)
@@ -166,8 +167,8 @@ def faster_reference(reference, speed_scale: float):
 
 
 def clone_estimator(estimator):
-    """An independent copy of a trained estimator, through EMRAN's own save/load (a deep copy
-    of the numba-backed learner is not reliable, see tests/test_compat_river.py)."""
+    """An independent copy of a trained estimator, through EMRAN's documented save/load
+    (load + continue == never saved), as ``emran reproduce`` copies its trained networks."""
     if isinstance(estimator, DelayResidualEstimator):
         return DelayResidualEstimator(clone_estimator(estimator.estimator),
                                       estimator.n_outputs)
@@ -182,15 +183,16 @@ def clone_estimator(estimator):
 def pretrained_estimator(arm: Arm, residual: bool = False, seed: int = 0, n_references: int = 4,
                          duration: float = 60.0, uncertainty=None):
     """An EMRAN (or TDE + EMRAN residual) trained online while it controls the arm along
-    ``training_references(seed)`` with the payload cycling through 0, 1, 2 kg."""
+    ``training_references(seed)`` with the payloads of ``emran reproduce``'s protocol
+    (:func:`emran.experiments.runner.training_payloads`), in the sector of the heaviest."""
     base = arm.scenarios["no_payload"].uncertainty if uncertainty is None else uncertainty
     net = ctl.new_network(True, seed)
     estimator = DelayResidualEstimator(net, 2) if residual else net
     bounds = arm.bounds(base.replace(payload_mass=max(TRAINING_PAYLOADS)))
     refs = training_references(seed, n=n_references, dt=DT, duration=duration)
-    for i, ref in enumerate(refs):
-        unc = base.replace(payload_mass=TRAINING_PAYLOADS[i % len(TRAINING_PAYLOADS)])
-        arm.run(ctl.sliding_mode(arm.model, bounds, DT, estimator=estimator), unc, seed, ref)
+    for ref, payload in zip(refs, training_payloads(n_references), strict=True):
+        arm.run(ctl.sliding_mode(arm.model, bounds, DT, estimator=estimator),
+                base.replace(payload_mass=payload), seed, ref)
     return estimator
 
 
