@@ -223,7 +223,13 @@ def _text(fig, quick, repeats) -> str:
             lines.append(f"- {name}, MuJoCo: 60 s run {run_s:.3f} s "
                          f"({'met' if run_s <= TARGET_RUN_S[kind] else 'missed'}, target "
                          f"<= {TARGET_RUN_S[kind]} s).")
-    lines += ["", _where_the_time_goes(fig), "",
+    mujoco_plant = parts["plant (mujoco)"][0]
+    mujoco_run = mujoco_plant * PAPER_STEPS * 1e-6
+    verdict = "more than" if mujoco_run > TARGET_RUN_S["mujoco"] else "within"
+    lines += ["", f"MuJoCo's plant alone takes {mujoco_plant:.0f} us per step "
+              f"({mujoco_run:.2f} s per 60 s run: {verdict} the {TARGET_RUN_S['mujoco']} s "
+              "target by itself), for its 10 RK4 substeps of 1 ms per 10 ms sample.",
+              "", _where_the_time_goes(fig), "",
               "**cProfile of one NN-SMC run** (analytic plant; own time and cumulative time per "
               "step, us; profiling inflates every figure):", "",
               markdown_table(["function", "calls", "own us/step", "cumulative us/step"],
