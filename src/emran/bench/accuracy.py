@@ -87,6 +87,9 @@ def _emran(name, preset):
 
 # --------------------------------------------------------------------------- peers
 class _RBFELMModel:
+    """opensmc's RBF-ELM: fixed centres placed by Latin hypercube in a declared domain, here the
+    training inputs' bounding box (what a user would declare); only the output weights learn."""
+
     def __init__(self, params, problem):
         from opensmc.estimators.rbf_elm import RBF_ELM
 
@@ -233,8 +236,8 @@ def learners(peers=True):
                 Learner("river HoeffdingAdaptiveTree", _river_tree,
                         [{"grace_period": g} for g in (200, 50, 100)], peer=True),
                 Learner("river RBFSampler + LinearRegression", _river_rbf,
-                        [{"gamma": g, "lr": lr} for g, lr in ((1.0, 0.01), (4.0, 0.01),
-                                                              (1.0, 0.05))], peer=True)]
+                        [{"gamma": g, "lr": lr} for g, lr in ((1.0, 0.01), (1.0, 0.003),
+                                                              (4.0, 0.001))], peer=True)]
     if _available("sklearn"):
         out.append(Learner("sklearn MLPRegressor.partial_fit", _MLPModel,
                            [{"hidden": 25, "learning_rate_init": lr}
@@ -378,9 +381,14 @@ def run(quick=False, peers=True, progress=None, abalone_path=None):
         "to a noise level (E1 = 0.05, E2 = 0.03; `E1=None` keeps the preset's); RBF-ELM 50, "
         "25, 100 and OS-ELM 25, 50, 100 hidden units; KNN (neighbours, window) (5, 50), "
         "(5, 200), (10, 200); Hoeffding tree grace period 200, 50, 100; RBFSampler (100 "
-        "features) + SGD linear model (gamma, step) (1, 0.01), (4, 0.01), (1, 0.05); MLP (25 "
+        "features) + SGD linear model (gamma, step) (1, 0.01), (1, 0.003), (4, 0.001) (a "
+        "first grid with steps 0.01 and 0.05 diverged on the training streams of every problem "
+        "but Hermite and was replaced, on training error alone); MLP (25 "
         "relu units, adam) initial step 1e-3, 1e-2, 3e-2. Peers whose library is not "
-        "installed are left out.", ""]
+        "installed are left out. RBF-ELM places its fixed centres in the training inputs' "
+        "bounding box; pyoselm's OS-ELM needs an initial block of as many samples as hidden "
+        "units (predicted as 0 in its prequential error), then learns one sample at a time.",
+        ""]
     data = {"quick": quick, "learners": [r.name for r in roster], "problems": {}}
     targets = []
     header = ["learner", "test RMSE", "prequential RMSE", "size", "us/sample", "chosen"]
