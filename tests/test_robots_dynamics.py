@@ -183,3 +183,15 @@ class TestBounds:
             self.model.bounds((0.0, 0.0), (-1.0, 1.0), (1.0, 1.0))
         with pytest.raises(ValueError, match="n_grid"):
             self.model.bounds(*ERICC_WORKSPACE, n_grid=1)
+
+
+def test_closed_form_singular_values_match_the_svd():
+    from emran.robots.nominal import _singular_values
+
+    rng = np.random.default_rng(7)
+    m = rng.normal(size=(500, 2, 2)) * rng.uniform(1e-3, 1e3, (500, 1, 1))
+    m[0] = [[1.0, 2.0], [2.0, 4.0]]  # singular
+    expected = np.linalg.svd(m, compute_uv=False)
+    largest, smallest = _singular_values(m)
+    np.testing.assert_allclose(largest, expected[:, 0], rtol=1e-12)
+    np.testing.assert_allclose(smallest, expected[:, 1], rtol=1e-10, atol=1e-12 * largest.max())

@@ -70,6 +70,16 @@ def findings(results: dict) -> list[str]:
         "the next, so the one-sample-old measurement is an excellent estimate; its cost is that "
         "it passes the differenced tachometer noise straight into the voltage, which shows in "
         "its larger control total variation rather than in the IAE.")
+    if "TDE+NN-SMC" in results["baselines"]:
+        both = _means(results["baselines"]["TDE+NN-SMC"], ("no_payload", "payload", "disturbance"))
+        wins = [c for c, a, b in zip(labels, both, tde, strict=True) if a < b]
+        out.append(
+            "TDE+NN-SMC (the EMRAN learning the residual n(k) - n(k-1) on top of the time-delay "
+            f"estimate): IAE {_list(both)}; better than TDE-SMC in "
+            + (", ".join(wins) if wins else "no cell")
+            + ". Where the uncertainty moves between samples (the payload's u-dependent part, "
+            "the disturbance), the time-delay estimate lags by one sample, and that lag is a "
+            "smooth function of the state the network can learn.")
     tv = results["control_total_variation"]
     out.append(
         "Control total variation (chattering, V over the test run, q2/q3, no payload): "
@@ -91,20 +101,23 @@ def findings(results: dict) -> list[str]:
         "u_n(k-1).")
     t5 = results["table5_ratio"]
     noise = results["network"]["aekf_noise_disturbance"]
-    if all(o <= p for o, p in zip(t5["ours"], t5["paper"], strict=True)):
+    as_paper = all(o <= p for o, p in zip(t5["ours"], t5["paper"], strict=True))
+    if as_paper:
         verdict = "helps at least as much as in the paper"
     elif all(o < 1 for o in t5["ours"]):
         verdict = "helps, but less than in the paper"
     else:
         verdict = "does not beat the plain EKF here"
-    out.append(
-        f"Table V: IAE(AEKF-EMRAN)/IAE(EKF-EMRAN) = {_list(t5['ours'])} (paper "
-        f"{_list(t5['paper'])}): the AEKF {verdict}."
-        f" At the end of the disturbance run the AEKF's estimates are q = {noise['process']:.2g}"
-        f" (Table I starts it at 8e-3, which the EKF keeps) and R = "
-        f"{_list(noise['measurement'], '{:.2g}')}: with residuals dominated by the differenced "
-        "tachometer noise, the adaptive filter lowers its process noise by orders of magnitude "
-        "and follows a time-varying disturbance more slowly than the EKF.")
+    text = (f"Table V: IAE(AEKF-EMRAN)/IAE(EKF-EMRAN) = {_list(t5['ours'])} (paper "
+            f"{_list(t5['paper'])}): the AEKF {verdict}. At the end of the disturbance run its "
+            f"estimates are q = {noise['process']:.2g} and R = "
+            f"{_list(noise['measurement'], '{:.2g}')} (Table I starts them at 8e-3 and 1e-3, "
+            "which the EKF keeps).")
+    if not as_paper:
+        text += (" With residuals dominated by the differenced tachometer noise, the one-stage "
+                 "estimates drive q down to its floor, so the adaptive filter follows a "
+                 "time-varying disturbance more slowly than the fixed-q EKF.")
+    out.append(text)
     net = results["network"]
     out.append(
         f"Network size: at most {net['max_neurons']} neurons over the test runs (paper about 12, "

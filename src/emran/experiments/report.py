@@ -176,7 +176,7 @@ def _figures(results, runs, out: Path) -> list[tuple[str, str]]:
     for scenario, (fe, fu) in {"no_payload": (6, 7), "payload": (8, 9),
                                "disturbance": (12, 13)}.items():
         ctrls = ([nn, "EKF-EMRAN SMC"] if scenario == "disturbance"
-                 else [nn, smc, "TDE-SMC", "PID"])
+                 else [nn, smc, "TDE-SMC", "TDE+NN-SMC", "PID"])
         sel = [(c, runs[(c, scenario, seed)]) for c in ctrls if (c, scenario, seed) in runs]
         title = SCENARIO_TITLES[scenario]
         save(_series_figure(sel, tracking, "error [deg]", f"Fig. {fe}: tracking errors, {title}"),

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 import emran
+from emran.control import DelayResidualEstimator
 from emran.experiments import controllers as ctl
 from emran.experiments.findings import findings
 from emran.experiments.scenarios import (
@@ -73,7 +74,10 @@ PAPER = {
 }
 
 TABLE3 = ("NN-SMC", "SMC", "PID")
-BASELINES = ("TDE-SMC", "PID (retuned)", "NN-SMC (cold start)", "EKF-EMRAN SMC")
+BASELINES = ("TDE-SMC", "TDE+NN-SMC", "PID (retuned)", "NN-SMC (cold start)", "EKF-EMRAN SMC")
+NETWORKS = ("AEKF", "EKF", "TDE+AEKF")
+"""The networks trained per seed: the NN-SMC's, the EKF-EMRAN's, and the TDE+NN-SMC's (the
+AEKF-EMRAN learning the residual n(k) - n(k-1) on top of the time-delay estimate, issue 5)."""
 SWEEP_CONTROLLERS = ("NN-SMC", "TDE-SMC", "SMC", "PID", "PID (retuned)")
 SWEEP_LABELS = {"uncertainty": "model-error scale", "noise": "sensor-noise level"}
 PID_TUNING_SEED = 10_000
@@ -116,6 +120,9 @@ class _Experiment:
             return ctl.sliding_mode(self.model, bounds, DT, estimator=net)
         if name == "NN-SMC (cold start)":
             return ctl.sliding_mode(self.model, bounds, DT, estimator=ctl.new_network(True, seed))
+        if name == "TDE+NN-SMC":
+            residual = DelayResidualEstimator(EMRAN.load(networks["TDE+AEKF"]), ctl.N_OUTPUTS)
+            return ctl.sliding_mode(self.model, bounds, DT, estimator=residual)
         if name == "SMC":
             return ctl.sliding_mode(self.model, bounds, DT)
         if name == "TDE-SMC":
@@ -127,15 +134,18 @@ class _Experiment:
         raise ValueError(f"controller: unknown name {name!r}")
 
     def train(self, adaptive: bool, seed: int, config=None, references=None,
-              payloads=None):
+              payloads=None, residual: bool = False):
         """Online training of a fresh network on the training references (step 1 above).
 
         ``config`` (default :func:`~emran.experiments.controllers.network_config`), the
         ``references`` (default ``training_references(seed, ...)``) and the payload protocol
         (default :data:`TRAINING_PAYLOADS`) can be replaced: :mod:`emran.experiments.tuning`
-        chooses them on training references only. Returns the network and its neuron counts.
+        chooses them on training references only. With ``residual`` the network learns what
+        the time-delay estimate leaves (``TDE+NN-SMC``). Returns the network and its neuron
+        counts.
         """
         net = ctl.new_network(adaptive, seed, config)
+        estimator = DelayResidualEstimator(net, ctl.N_OUTPUTS) if residual else net
         if references is None:
             references = training_references(seed, n=self.n_training, dt=DT,
                                              duration=self.training_duration)
@@ -143,7 +153,8 @@ class _Experiment:
         neurons = []
         for ref, payload in zip(references, training_payloads(len(references), payloads),
                                 strict=True):
-            controller = ctl.sliding_mode(self.model, self.bounds["payload"], DT, estimator=net)
+            controller = ctl.sliding_mode(self.model, self.bounds["payload"], DT,
+                                          estimator=estimator)
             result = self.run(controller, "no_payload", seed, reference=ref, payload=payload)
             neurons.append(result.n_neurons)
         return net, np.concatenate(neurons)
@@ -182,9 +193,9 @@ def _init_worker(exp: _Experiment) -> None:
     _EXP = exp
 
 
-def _train_task(adaptive: bool, seed: int, folder: str):
-    net, neurons = _EXP.train(adaptive, seed)
-    path = Path(folder) / f"seed{seed}-{'AEKF' if adaptive else 'EKF'}.npz"
+def _train_task(kind: str, seed: int, folder: str):
+    net, neurons = _EXP.train(kind != "EKF", seed, residual=kind == "TDE+AEKF")
+    path = Path(folder) / f"seed{seed}-{kind.replace('+', '-')}.npz"
     net.save(path)
     return str(path), neurons
 
@@ -269,8 +280,8 @@ def reproduce(plant: str = "analytic", n_seeds: int | None = None, quick: bool =
     sweep_values = {"uncertainty": (0.0, 1.0, 3.0) if quick else (0.0, 0.5, 1.0, 2.0, 4.0),
                     "noise": (0.0, 1.0, 4.0) if quick else (0.0, 0.5, 1.0, 2.0, 4.0)}
     names = TABLE3 + BASELINES
-    total = (2 * n_seeds + len(ctl.PID_GAIN_SCALES) + n_seeds * len(SCENARIOS) * len(names)
-             + sum(len(v) for v in sweep_values.values()))
+    total = (n_seeds * (len(NETWORKS) + len(SCENARIOS) * len(names)) + len(ctl.PID_GAIN_SCALES)
+             + sum(len(v) - (1.0 in v) for v in sweep_values.values()))
     done = 0
 
     def collect(future, label):
@@ -283,8 +294,8 @@ def reproduce(plant: str = "analytic", n_seeds: int | None = None, quick: bool =
 
     with tempfile.TemporaryDirectory() as folder, _pool(exp, workers) as pool:
         # step 1: training, and the PID retuning on a training reference, before any test run
-        trained = {(s, kind): pool.submit(_train_task, kind == "AEKF", s, folder)
-                   for s in seeds for kind in ("AEKF", "EKF")}
+        trained = {(s, kind): pool.submit(_train_task, kind, s, folder)
+                   for s in seeds for kind in NETWORKS}
         pid_runs = {scale: pool.submit(_pid_task, scale) for scale in ctl.PID_GAIN_SCALES}
         pid_tried = {scale: collect(f, f"PID retuning, gains x {scale}")
                      for scale, f in pid_runs.items()}
@@ -299,13 +310,18 @@ def reproduce(plant: str = "analytic", n_seeds: int | None = None, quick: bool =
         tests = {(name, sc, s): pool.submit(_test_task, name, sc, s, networks[s], pid_scale,
                                             s == seeds[0] or name == "NN-SMC")
                  for s in seeds for sc in SCENARIOS for name in names}
+        # the sweeps' unscaled point is the first seed's no-payload test run itself
         sweep_futures = {(sw, v): pool.submit(_sweep_task, sw, v, seeds[0], networks[seeds[0]],
                                               pid_scale)
-                         for sw, values in sweep_values.items() for v in values}
+                         for sw, values in sweep_values.items() for v in values if v != 1.0}
         outcomes = {key: collect(f, f"seed {key[2]}: {key[0]}, {key[1]}")
                     for key, f in tests.items()}
         sweep_out = {key: collect(f, f"sweep {key[0]} = {key[1]}")
                      for key, f in sweep_futures.items()}
+    for sw in sweep_values:
+        sweep_out[(sw, 1.0)] = {name: [float(v) for v in
+                                       outcomes[(name, "no_payload", seeds[0])]["iae"]]
+                                for name in SWEEP_CONTROLLERS}
 
     for key, out in outcomes.items():
         if out["result"] is not None:

@@ -200,7 +200,7 @@ class NominalModel:
             g_true = D.input_matrix(theta, q)
             b_true = D.inertia_matrix(theta, q)
             rho_g = max(rho_g, float(_spectral_norm(g_true - g_nom).max()))
-            g_min = min(g_min, float(np.linalg.svd(g_true, compute_uv=False)[..., -1].min()))
+            g_min = min(g_min, float(_singular_values(g_true)[1].min()))
             delta_f = D.drift(theta, q, qd) - f_nom
             coulomb = -D.solve_inertia(
                 b_true[:, None], np.broadcast_to(tau_c, (len(q), *tau_c.shape))
@@ -246,9 +246,24 @@ def _truth_set(params, uncertainty):
             yield lumped_parameters(truth_params, payload)
 
 
+def _singular_values(m):
+    """(largest, smallest) singular values of a stack of 2 x 2 matrices (..., 2, 2).
+
+    Closed form (a batched SVD costs ~100x more here, and bounds() runs it over every truth
+    corner): with s = ||m||_F^2 and d = |det m|, sigma^2 = (s +- sqrt(s^2 - 4 d^2)) / 2.
+    """
+    s = np.einsum("...ij,...ij->...", m, m)
+    d = np.abs(m[..., 0, 0] * m[..., 1, 1] - m[..., 0, 1] * m[..., 1, 0])
+    root = np.sqrt(np.maximum(s * s - 4.0 * d * d, 0.0))
+    largest = np.sqrt(0.5 * (s + root))
+    # the smallest from d / largest avoids the cancellation of s - root
+    smallest = np.divide(d, largest, out=np.zeros_like(d), where=largest > 0.0)
+    return largest, smallest
+
+
 def _spectral_norm(m):
     """||m||_2 of a stack of matrices (..., 2, 2)."""
-    return np.linalg.svd(m, compute_uv=False)[..., 0]
+    return _singular_values(m)[0]
 
 
 def _discretisation_margin(theta, q, qd, u_max, qdd_max, dt):
