@@ -19,6 +19,7 @@ repeat uses fresh plants, controllers and copies of the trained network.
 
 from __future__ import annotations
 
+import copy
 import cProfile
 import os
 import pstats
@@ -30,7 +31,6 @@ from emran.bench._timing import Section, Timing, markdown_table, measure
 from emran.bench.controllers import (
     DT,
     Arm,
-    clone_estimator,
     measure_fresh,
     pretrained_estimator,
     replay_controller,
@@ -53,7 +53,7 @@ def _controller(name, arm, bounds, network):
         return ctl.sliding_mode(arm.model, bounds, DT)
     if name == "TDE-SMC":
         return ctl.time_delay(arm.model, bounds, DT)
-    return ctl.sliding_mode(arm.model, bounds, DT, estimator=clone_estimator(network))
+    return ctl.sliding_mode(arm.model, bounds, DT, estimator=copy.deepcopy(network))
 
 
 def _replay_plant(item):
@@ -143,7 +143,7 @@ def run(quick: bool = False, peers: bool = True, progress=None) -> Section:
         if name == "NN-SMC":
             chi, n = _patterns(_controller(name, arm, bounds, network), q, qd, windows)
             parts["estimator"] = _us(measure_fresh(
-                lambda chi=chi, n=n: (clone_estimator(network), chi, n), _replay_estimator,
+                lambda chi=chi, n=n: (copy.deepcopy(network), chi, n), _replay_estimator,
                 repeats), steps - 1)
         figures["parts"][name] = parts
 

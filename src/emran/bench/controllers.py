@@ -39,8 +39,8 @@ before any result was looked at:
 
 from __future__ import annotations
 
+import copy
 import math
-import tempfile
 import time
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -64,7 +64,6 @@ from emran.experiments.scenarios import (
     sector_bounds,
 )
 from emran.metrics import control_total_variation, iae
-from emran.network import EMRAN
 from emran.robots import AnalyticPlant, ArmParameters, MujocoPlant, NominalModel
 from emran.sim import simulate
 from emran.trajectory import (
@@ -76,7 +75,7 @@ from emran.trajectory import (
     training_references,
 )
 
-__all__ = ["Arm", "clone_estimator", "pretrained_estimator", "run"]
+__all__ = ["Arm", "pretrained_estimator", "run"]
 
 DT = 0.01
 TUNING_REFERENCE_SEED = 10_000
@@ -166,20 +165,6 @@ def faster_reference(reference, speed_scale: float):
                     PAPER_MAX_ACCELERATION * speed_scale ** 2, initial_position=reference.q[0])
 
 
-def clone_estimator(estimator):
-    """An independent copy of a trained estimator, through EMRAN's documented save/load
-    (load + continue == never saved), as ``emran reproduce`` copies its trained networks."""
-    if isinstance(estimator, DelayResidualEstimator):
-        return DelayResidualEstimator(clone_estimator(estimator.estimator),
-                                      estimator.n_outputs)
-    if isinstance(estimator, EMRAN):
-        with tempfile.TemporaryDirectory() as folder:
-            path = Path(folder) / "net.npz"
-            estimator.save(path)
-            return EMRAN.load(path)
-    return estimator
-
-
 def pretrained_estimator(arm: Arm, residual: bool = False, seed: int = 0, n_references: int = 4,
                          duration: float = 60.0, uncertainty=None):
     """An EMRAN (or TDE + EMRAN residual) trained online while it controls the arm along
@@ -199,10 +184,10 @@ def pretrained_estimator(arm: Arm, residual: bool = False, seed: int = 0, n_refe
 def build(name: str, arm: Arm, bounds, trained: dict, tuned: dict):
     """A fresh controller ``name`` for a scenario with sector ``bounds``."""
     if name == "NN-SMC":
-        return ctl.sliding_mode(arm.model, bounds, DT, estimator=clone_estimator(trained["NN"]))
+        return ctl.sliding_mode(arm.model, bounds, DT, estimator=copy.deepcopy(trained["NN"]))
     if name == "TDE+NN-SMC":
         return ctl.sliding_mode(arm.model, bounds, DT,
-                                estimator=clone_estimator(trained["residual"]))
+                                estimator=copy.deepcopy(trained["residual"]))
     if name == "TDE-SMC":
         return ctl.time_delay(arm.model, bounds, DT)
     if name == "SMC":
