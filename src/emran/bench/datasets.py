@@ -17,8 +17,10 @@ __all__ = ["ABALONE_DEFAULT", "Problem", "abalone", "abalone_path", "hermite", "
            "mackey_glass", "mackey_glass_problem", "system_identification",
            "system_identification_problem"]
 
-ABALONE_DEFAULT = "/work/shared/data/abalone.csv"
-"""Where ``abalone_path`` looks when neither an argument nor ``EMRAN_ABALONE`` names a file."""
+ABALONE_DEFAULT = "../shared/data/abalone.csv"
+"""Where ``abalone_path`` looks when neither an argument nor ``EMRAN_ABALONE`` names a file:
+relative to the working folder, as the project's checkouts keep the shared data beside them
+(run ``emran bench`` from the repository's root)."""
 
 
 @dataclass(frozen=True)
