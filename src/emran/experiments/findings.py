@@ -132,6 +132,20 @@ def findings(results: dict) -> list[str]:
         "tachometer readings, so its noise is a moving average with lag-1 correlation -1/2, which "
         "an estimator of n(k) from chi(k) removes only in part; where that noise dominates n(k), "
         "the test says more about the sensor than about the network.")
+    table2 = "NN-SMC, Table II rho_s"
+    if table2 in results["baselines"]:
+        fixed = _means(results["baselines"][table2], ("no_payload", "payload", "disturbance"))
+        zero = _means(results["baselines"][f"{table2}, u_n = 0 outside"],
+                      ("no_payload", "payload", "disturbance"))
+        share = [results["sector"]["fraction_inside"][f"{table2}/{sc}"] for sc in
+                 ("no_payload", "payload", "disturbance")]
+        out.append(
+            "With Table II's sector (rho_s = 0.0859 V, sized for the ERICC arm) instead of ours, "
+            f"the NN-SMC is inside it in {_list([100 * v for v in share], '{:.0f}')} % of the "
+            f"samples (no payload, payload, disturbance) and reaches IAE {_list(fixed)} with the "
+            f"paper's fixed-direction reaching term, {_list(zero)} with u_n = 0 outside "
+            f"(PAPER-NOTES 2), against {_list(nn_all)} with the sector computed from our arm: "
+            "outside the sector the network's estimate is not used.")
     inside = results["sector"]["fraction_inside"]
     worst = min(inside, key=inside.get)
     out.append(

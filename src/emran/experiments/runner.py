@@ -28,7 +28,7 @@ from pathlib import Path
 import numpy as np
 
 import emran
-from emran.control import DelayResidualEstimator
+from emran.control import PAPER_RHO_S, DelayResidualEstimator
 from emran.experiments import controllers as ctl
 from emran.experiments.findings import findings
 from emran.experiments.scenarios import (
@@ -74,7 +74,11 @@ PAPER = {
 }
 
 TABLE3 = ("NN-SMC", "SMC", "PID")
-BASELINES = ("TDE-SMC", "TDE+NN-SMC", "PID (retuned)", "NN-SMC (cold start)", "EKF-EMRAN SMC")
+BASELINES = ("TDE-SMC", "TDE+NN-SMC", "PID (retuned)", "NN-SMC (cold start)", "EKF-EMRAN SMC",
+             "NN-SMC, Table II rho_s", "NN-SMC, Table II rho_s, u_n = 0 outside")
+"""Beyond the paper's tables: the strongest simple baseline (TDE), the network on its residual,
+the PID retuned, a cold start, and the NN-SMC with Table II's sector instead of ours (with the
+paper's reaching term, or u_n = 0 outside the sector, PAPER-NOTES 2)."""
 NETWORKS = ("AEKF", "EKF", "TDE+AEKF")
 """The networks trained per seed: the NN-SMC's, the EKF-EMRAN's, and the TDE+NN-SMC's (the
 AEKF-EMRAN learning the residual n(k) - n(k-1) on top of the time-delay estimate, issue 5)."""
@@ -118,6 +122,10 @@ class _Experiment:
         if name in ("NN-SMC", "EKF-EMRAN SMC"):
             net = EMRAN.load(networks["AEKF" if name == "NN-SMC" else "EKF"])
             return ctl.sliding_mode(self.model, bounds, DT, estimator=net)
+        if name.startswith("NN-SMC, Table II rho_s"):
+            outside = "zero" if name.endswith("u_n = 0 outside") else "paper"
+            return ctl.sliding_mode(self.model, bounds, DT, rho_s=PAPER_RHO_S, outside=outside,
+                                    estimator=EMRAN.load(networks["AEKF"]))
         if name == "NN-SMC (cold start)":
             return ctl.sliding_mode(self.model, bounds, DT, estimator=ctl.new_network(True, seed))
         if name == "TDE+NN-SMC":
