@@ -400,3 +400,37 @@ def test_bad_estimator_output_raises():
     smc = SlidingModeController(TwoLinkModel(), estimator=Broken(), **GOOD)
     with pytest.raises(ValueError, match="estimator"):
         smc.step(np.zeros(2), np.zeros(2), zeros_ref(), zeros_ref())
+
+
+def test_a_step_retried_after_a_bad_estimate_does_not_learn_twice():
+    """The estimator's output is checked after it has learned (chi(k-1), n(k-1)); a retry of
+    that sample must not feed it the pair again, so the loop continues like one that never
+    failed."""
+
+    class Counting:
+        def __init__(self):
+            self.learned, self.fail = [], False
+
+        def predict_one(self, x):
+            return np.array([np.nan, 0.0]) if self.fail else np.zeros(2)
+
+        def learn_one(self, x, y):
+            self.learned.append((x.copy(), y.copy()))
+
+    flaky, steady = Counting(), Counting()
+    smc = SlidingModeController(TwoLinkModel(), estimator=flaky, **GOOD)
+    twin = SlidingModeController(TwoLinkModel(), estimator=steady, **GOOD)
+    states = [(np.full(2, 0.01 * k), np.full(2, 0.1 * k)) for k in range(3)]
+    for k, (q, qd) in enumerate(states):
+        if k == 1:
+            flaky.fail = True
+            with pytest.raises(ValueError, match="estimator"):
+                smc.step(q, qd, sine_reference(k), zeros_ref())
+            assert len(flaky.learned) == 1
+            flaky.fail = False
+        np.testing.assert_array_equal(smc.step(q, qd, sine_reference(k), zeros_ref()),
+                                      twin.step(q, qd, sine_reference(k), zeros_ref()))
+    assert len(flaky.learned) == len(steady.learned) == 2
+    for (x1, y1), (x2, y2) in zip(flaky.learned, steady.learned, strict=True):
+        np.testing.assert_array_equal(x1, x2)
+        np.testing.assert_array_equal(y1, y2)

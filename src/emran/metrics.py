@@ -185,9 +185,15 @@ def sample_autocovariance(residuals, lags: int) -> np.ndarray:
 
     R_hat(tau) = (1/K) sum_{k=1}^{K-tau} e(k) e(k+tau): the paper's normalisation 1/K for every
     lag, the sum over the products available in K samples, no mean removed (a biased
-    estimator is not white).
+    estimator is not white). ``lags`` is S, 0 <= S < K.
+
+    >>> sample_autocovariance([1.0, -1.0, 1.0, -1.0], 1)[:, 0]
+    array([ 1.  , -0.75])
     """
-    e = np.asarray(residuals, dtype=np.float64).reshape(len(residuals), -1)
+    if isinstance(lags, bool) or not isinstance(lags, int | np.integer) or lags < 0:
+        raise ValueError(f"lags must be a non-negative integer, got {lags!r}")
+    residuals = _samples("residuals", residuals, min_samples=int(lags) + 1)
+    e = residuals.reshape(len(residuals), -1)
     K = e.shape[0]
     # (38) R(tau) = 1/K sum_k e(k) e(k + tau)
     return np.stack([np.einsum("ij,ij->j", e[: K - tau], e[tau:]) / K

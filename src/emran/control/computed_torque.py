@@ -127,7 +127,11 @@ def joint_count(model, **per_joint_values) -> int:
         if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
             raise ValueError(f"model.n_joints must be a positive integer, got {n!r}")
         return int(n)
-    return max(per_joint(name, value).size for name, value in per_joint_values.items())
+    sizes = [per_joint(name, value).size for name, value in per_joint_values.items()]
+    if max(sizes) == 1:
+        # scalar gains alone cannot say how many joints the model has
+        raise ValueError("model must have n_joints when every per-joint argument is a scalar")
+    return max(sizes)
 
 
 def positive_per_joint(name: str, value, n: int, allow_zero: bool = False) -> np.ndarray:

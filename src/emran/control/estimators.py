@@ -34,9 +34,15 @@ def _positive_count(n_outputs) -> int:
 
 
 def _last_entries(x, n_outputs: int) -> np.ndarray:
-    x = np.asarray(x, dtype=np.float64)
+    """n(k-1), the last ``n_outputs`` entries of chi(k) of (33), checked finite."""
+    try:
+        x = np.asarray(x, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"x must be a 1-D float array, got {x!r}") from exc
     if x.ndim != 1 or x.size < n_outputs:
         raise ValueError(f"x must be 1-D with at least {n_outputs} entries, got shape {x.shape}")
+    if not np.isfinite(x).all():
+        raise ValueError("x must be finite")
     return x[-n_outputs:].copy()
 
 

@@ -6,7 +6,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from emran.control import _fast as K
+from emran.control import _fast
 from emran.control._checks import per_joint, positive, scalar
 
 ANTI_WINDUP_RULES = ("conditional", "none")
@@ -151,18 +151,18 @@ class PIDController:
         n = q_arr.size
         if self._n is not None and n != self._n:
             raise ValueError(f"q must have shape ({self._n},), got {q_arr.shape}")
-        q = K.float_array("q", q, (n,))
-        qd = K.float_array("qd", qd, (n,))
-        q_ref = K.float_array("q_ref", q_ref, (3, n))
-        qd_ref = K.float_array("qd_ref", qd_ref, (3, n))
+        q = _fast.float_array("q", q, (n,))
+        qd = _fast.float_array("qd", qd, (n,))
+        q_ref = _fast.float_array("q_ref", q_ref, (3, n))
+        qd_ref = _fast.float_array("qd_ref", qd_ref, (3, n))
         started = self._rate is not None
         if started and self._integral.size != n:
             raise ValueError(f"q must have shape {self._integral.shape} as at the previous step")
 
         # the compiled form of filtered_rate, pid_output and the anti-windup rule
-        out = np.empty((K.PID_ROWS, n))
+        out = np.empty((_fast.PID_ROWS, n))
         smoothing = self.derivative_filter / (self.derivative_filter + self.dt)
-        code, saturated = K.pid_into(
+        code, saturated = _fast.pid_into(
             q, qd, q_ref, qd_ref, self._integral if started else q, self._rate if started else q,
             started, self.kp, self.ki, self.kd, smoothing, self.dt, self.voltage_limit,
             self.anti_windup == "conditional", out)

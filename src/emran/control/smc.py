@@ -19,7 +19,7 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from emran.control import _fast as K
+from emran.control import _fast
 from emran.control._checks import per_joint, positive
 from emran.control.estimators import Estimator
 
@@ -283,7 +283,7 @@ class SlidingModeController:
         n = self.n_joints
         self._started = False
         # qd, f, u (applied), s, u_n at k-1 (rows as in emran.control._fast), g(k-1), chi(k-1)
-        self._history = np.zeros((K.N_HIST, n))
+        self._history = np.zeros((_fast.N_HIST, n))
         self._g_prev = np.zeros((n, n))
         self._chi_prev: np.ndarray | None = None
         self._no_estimate = np.zeros(n)
@@ -306,16 +306,16 @@ class SlidingModeController:
             Applied voltage, saturated at +-voltage_limit. Diagnostics are in ``last``.
         """
         n = self.n_joints
-        q = K.float_array("q", q, (n,))
-        qd = K.float_array("qd", qd, (n,))
-        q_ref = K.float_array("q_ref", q_ref, (3, n))
-        qd_ref = K.float_array("qd_ref", qd_ref, (3, n))
+        q = _fast.float_array("q", q, (n,))
+        qd = _fast.float_array("qd", qd, (n,))
+        q_ref = _fast.float_array("q_ref", q_ref, (3, n))
+        qd_ref = _fast.float_array("qd_ref", qd_ref, (3, n))
         dt, history, g_prev = self.dt, self._history, self._g_prev
         f, g = self._model_terms(q, qd)
         # every row of this step's diagnostics, rows as in emran.control._fast (views below)
-        out = np.empty((K.N_ROWS, n))
+        out = np.empty((_fast.N_ROWS, n))
         # (28), (29), (32), (25), (33), (30)
-        code, sigma_tilde_norm = K.surface_into(q, qd, q_ref, qd_ref, f, g, history, g_prev,
+        code, sigma_tilde_norm = _fast.surface_into(q, qd, q_ref, qd_ref, f, g, history, g_prev,
                                                 self._started, self.Lambda, self.alpha, dt,
                                                 self.g_norm, out)
         if code == 7:
@@ -323,19 +323,21 @@ class SlidingModeController:
         if code:
             names = ("q", "qd", "q_ref", "qd_ref", "model.f(q, qd)", "model.g(q)")
             raise ValueError(f"{names[code - 1]} must be finite")
-        s, sigma, sigma_tilde, n_meas, n_hat, u_eq, u_n, u, u_out = out[: K.ROW_CHI]
-        chi = out[K.ROW_CHI :].reshape(-1)
+        s, sigma, sigma_tilde, n_meas, n_hat, u_eq, u_n, u, u_out = out[: _fast.ROW_CHI]
+        chi = out[_fast.ROW_CHI :].reshape(-1)
         inside = sigma_tilde_norm <= self.rho_s
 
         if self.estimator is None:
             estimate = self._no_estimate
         else:
-            if self._started:
+            if self._chi_prev is not None:
                 self.estimator.learn_one(self._chi_prev, n_meas)
-            estimate = K.float_array("estimator.predict_one(chi)",
+                # the pair is learned once: a step retried after a bad prediction skips it
+                self._chi_prev = None
+            estimate = _fast.float_array("estimator.predict_one(chi)",
                                     self.estimator.predict_one(chi), (n,))
         # (31) and the saturation; the history is written only here, after every check
-        code, saturated = K.switching_into(qd, f, g, estimate, inside, sigma_tilde_norm,
+        code, saturated = _fast.switching_into(qd, f, g, estimate, inside, sigma_tilde_norm,
                                            self.rho_s, self.theta, self.outside == "paper", dt,
                                            self.voltage_limit, out, history, g_prev)
         if code:
@@ -363,4 +365,5 @@ class SlidingModeController:
                 if not np.isfinite(value).all():
                     raise ValueError(f"{name} must be finite, got {value}")
             f, g = self.model.f(q, qd), self.model.g(q)
-        return K.float_array("model.f(q, qd)", f, (n,)), K.float_array("model.g(q)", g, (n, n))
+        return (_fast.float_array("model.f(q, qd)", f, (n,)),
+                _fast.float_array("model.g(q)", g, (n, n)))

@@ -6,7 +6,7 @@
 - ``SMC``: the same law with no estimator (the paper's standard DT-SMC);
 - ``TDE-SMC``: the same law with the time-delay estimate n_hat(k) = n(k-1), the strongest simple
   baseline (PAPER-NOTES section 3);
-- ``TDE+NN-SMC``: the ablation of issue 5, n_hat(k) = n(k-1) + h(chi(k)), the AEKF-EMRAN
+- ``TDE+NN-SMC``: an ablation, n_hat(k) = n(k-1) + h(chi(k)), the AEKF-EMRAN
   learning what the time-delay estimate leaves;
 - ``PID``: Table IV's gains (PAPER-NOTES 10); ``PID (retuned)``: the same structure retuned for
   our arm by the rule of :func:`best_pid_scale`.

@@ -1,4 +1,4 @@
-"""The report's findings: each target of issue 4 checked against the measured figures, in words.
+"""The report's findings: each target of the reproduction against the measured figures.
 
 Every sentence is computed from ``results`` (nothing here is hard-coded to an outcome): where a
 target is missed, or a simpler method wins, the sentence says so and gives the mechanism we

@@ -55,7 +55,7 @@ __all__ = ["reproduce", "PAPER", "make_plant"]
 DT = 0.01
 """The paper's sampling time (section IV-A), s."""
 SETTLE_SAMPLES = 200
-"""The sector statistics skip the first 2 s (issue 4)."""
+"""The sector statistics skip the first 2 s (the start-up transient)."""
 WHITENESS_LEVEL = 0.005
 WHITENESS_LAGS = 20
 TRAINING_PAYLOADS = (1.0, 2.0, 0.0)
@@ -81,7 +81,7 @@ the PID retuned, a cold start, and the NN-SMC with Table II's sector instead of 
 paper's reaching term, or u_n = 0 outside the sector, PAPER-NOTES 2)."""
 NETWORKS = ("AEKF", "EKF", "TDE+AEKF")
 """The networks trained per seed: the NN-SMC's, the EKF-EMRAN's, and the TDE+NN-SMC's (the
-AEKF-EMRAN learning the residual n(k) - n(k-1) on top of the time-delay estimate, issue 5)."""
+AEKF-EMRAN learning the residual n(k) - n(k-1) on top of the time-delay estimate)."""
 SWEEP_CONTROLLERS = ("NN-SMC", "TDE-SMC", "SMC", "PID", "PID (retuned)")
 SWEEP_LABELS = {"uncertainty": "model-error scale", "noise": "sensor-noise level"}
 PID_TUNING_SEED = 10_000

@@ -1,7 +1,7 @@
 """The paper's three test scenarios on the ERICC-like arm, and the uncertainty set behind them.
 
-The uncertainty set was fixed from physical reasoning before any closed-loop result was looked at
-(issue 4), never fitted to the paper's numbers:
+The uncertainty set was fixed from physical reasoning before any closed-loop result was looked at,
+never fitted to the paper's numbers:
 
 - the base truth is :meth:`emran.robots.Uncertainty.realistic`: 12-bit potentiometer ADC over a
   340 deg span with 0.5 LSB of wiper noise, 12-bit tachometer ADC over +-70 deg/s with 0.2 deg/s of

@@ -1,4 +1,4 @@
-"""Tuning the closed-loop EMRAN settings on training references only (issue 4).
+"""Tuning the closed-loop EMRAN settings on training references only.
 
 Table I was tuned "by trial and error" (section IV-B) for the ERICC arm, its sensors and its
 uncertainty; on our arm its thresholds sit below the sensor noise of n(k) (PAPER-NOTES 14 and
@@ -18,7 +18,7 @@ used.
 on the same validation run) x (1 + :data:`NEURON_PENALTY` x max(0, N - :data:`NEURON_TARGET`)),
 N the largest neuron count seen in training or validation; a run that leaves the finite numbers
 gets J = inf. The ratio to TDE-SMC (run once per scenario on the validation reference) weights
-the cells equally, as the targets of issue 4 do: a first 5-s structural check showed summed
+the cells equally, as the reproduction's targets do: a first 5-s structural check showed summed
 raw IAEs dominated by the disturbance scenario (about 10x the others). The control
 total variation (chattering) and the final AEKF noise statistics are recorded, not optimised.
 During the search the network is capped at :data:`SAFETY_CAP` neurons, only to bound the run
@@ -60,7 +60,7 @@ TRAINING_SEED = 100
 VALIDATION_SEED = 200
 NEURON_TARGET = 20
 NEURON_PENALTY = 0.1
-"""Relative penalty per neuron above the target (issue 4: at most 20 neurons)."""
+"""Relative penalty per neuron above the target (the reproduction's target: at most 20 neurons)."""
 SAFETY_CAP = 60
 
 # Commensurate scales of chi(k) = [q2, q3, u_n2, u_n3, n2, n3] (PAPER-NOTES 14), from physical

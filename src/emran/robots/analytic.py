@@ -153,7 +153,7 @@ def default_substeps(theta, uncertainty, dt, smoothing):
 
 
 class AnalyticPlant(SampledPlant):
-    """The true arm from its own equations, integrated in continuous time (issue 3, item 4).
+    """The true arm from its own equations, integrated in continuous time.
 
     Each voltage is held over the sample (zero-order hold) and the state integrated by RK4 with
     ``substeps`` steps per sample; the sensors then read it (noise, quantisation). The truth is the

@@ -102,7 +102,7 @@ def arm_mjcf(params, uncertainty, timestep=0.001, integrator="RK4", payload_on=N
 
 
 class MujocoPlant(SampledPlant):
-    """The true arm simulated by MuJoCo from :func:`arm_mjcf` (issue 3, item 5).
+    """The true arm simulated by MuJoCo from :func:`arm_mjcf`.
 
     Same interface and sensors as :class:`AnalyticPlant`; the voltage (saturated command plus
     disturbance, see :class:`SampledPlant`) is written to the dcmotor controls at every MuJoCo

@@ -1,4 +1,4 @@
-"""What the true arm has and the nominal model does not (issue 3, item 3)."""
+"""What the true arm has and the nominal model does not."""
 
 import math
 from dataclasses import dataclass, fields
