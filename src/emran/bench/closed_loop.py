@@ -29,7 +29,6 @@ import numpy as np
 
 from emran.bench._timing import Section, Timing, markdown_table, measure
 from emran.bench.controllers import (
-    DT,
     Arm,
     measure_fresh,
     pretrained_estimator,
@@ -37,6 +36,7 @@ from emran.bench.controllers import (
     rows,
 )
 from emran.experiments import controllers as ctl
+from emran.experiments.runner import DT
 
 __all__ = ["run"]
 

@@ -55,7 +55,13 @@ from emran.control import (
 )
 from emran.control.boundary_layer import uncertainty_gain
 from emran.experiments import controllers as ctl
-from emran.experiments.runner import TRAINING_PAYLOADS, training_payloads
+from emran.experiments.runner import (
+    DT,
+    PID_TUNING_SEED,
+    TRAINING_PAYLOADS,
+    make_plant,
+    training_payloads,
+)
 from emran.experiments.scenarios import (
     ACCELERATION_MARGIN,
     SPEED_MARGIN,
@@ -64,7 +70,7 @@ from emran.experiments.scenarios import (
     sector_bounds,
 )
 from emran.metrics import control_total_variation, iae
-from emran.robots import AnalyticPlant, ArmParameters, MujocoPlant, NominalModel
+from emran.robots import ArmParameters, NominalModel
 from emran.sim import simulate
 from emran.trajectory import (
     PAPER_MAX_ACCELERATION,
@@ -77,9 +83,6 @@ from emran.trajectory import (
 
 __all__ = ["Arm", "pretrained_estimator", "run"]
 
-DT = 0.01
-TUNING_REFERENCE_SEED = 10_000
-"""Seed of the training reference the tuning runs on (``emran reproduce`` retunes PID on it)."""
 CT_BANDWIDTHS = (2.5, 5.0, 10.0, 20.0, 40.0, 80.0)
 """omega (rad/s) tried for the computed-torque PD, Kp = omega^2, Kd = 2 omega."""
 BL_SLOPES = (2.5, 5.0, 10.0, 20.0, 40.0)
@@ -124,8 +127,7 @@ class Arm:
         return replace(self, plant_kind=plant_kind, _bounds=self._bounds)
 
     def plant(self, uncertainty, seed: int):
-        cls = {"analytic": AnalyticPlant, "mujoco": MujocoPlant}[self.plant_kind]
-        return cls(self.params, uncertainty, dt=DT, seed=seed)
+        return make_plant(self.plant_kind, self.params, uncertainty, seed)
 
     def bounds(self, uncertainty, speed_scale: float = 1.0):
         """The sector of (32) for ``uncertainty``; for a faster reference, over a workspace
@@ -172,7 +174,7 @@ def pretrained_estimator(arm: Arm, residual: bool = False, seed: int = 0, n_refe
     (:func:`emran.experiments.runner.training_payloads`), in the sector of the heaviest."""
     base = arm.scenarios["no_payload"].uncertainty if uncertainty is None else uncertainty
     net = ctl.new_network(True, seed)
-    estimator = DelayResidualEstimator(net, 2) if residual else net
+    estimator = DelayResidualEstimator(net, ctl.N_OUTPUTS) if residual else net
     bounds = arm.bounds(base.replace(payload_mass=max(TRAINING_PAYLOADS)))
     refs = training_references(seed, n=n_references, dt=DT, duration=duration)
     for ref, payload in zip(refs, training_payloads(n_references), strict=True):
@@ -221,7 +223,8 @@ def _summed_iae(result) -> float:
 def tune(arm: Arm, quick: bool, tick) -> tuple[dict, dict]:
     """The documented grid searches on the tuning reference; returns (chosen, every score)."""
     duration = QUICK_DURATION if quick else 30.0
-    ref = training_references(TUNING_REFERENCE_SEED, n=1, dt=DT, duration=duration)[0]
+    # the training reference ``emran reproduce`` retunes its PID on
+    ref = training_references(PID_TUNING_SEED, n=1, dt=DT, duration=duration)[0]
     unc = arm.scenarios["no_payload"].uncertainty
     bounds = arm.bounds(unc)
     bandwidths = (5.0, 20.0) if quick else CT_BANDWIDTHS
