@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from emran import EMRAN, EMRANConfig
+from emran.network._state import N_Q, N_R
 
 BACKENDS = ["numba", "numpy"]
 
@@ -121,11 +122,17 @@ def test_aekf_two_steps_by_hand(backend):
     assert r_win[0] == Fraction(11, 4) and q_win[0] == Fraction(7, 4)
 
 
-def test_growth_pushes_nothing_into_the_noise_windows():
-    net = EMRAN(1, 1, EMRANConfig.paper())
-    net.learn_one(np.array([0.0]), np.array([1.0]))
-    assert net._is[3] == 0 and net._is[4] == 0  # window counters
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_growth_pushes_nothing_into_the_noise_windows(backend):
+    """PAPER-NOTES 5: only a non-growth step feeds the AEKF windows."""
+    net = EMRAN(1, 1, EMRANConfig.paper(), backend=backend)
+    step = net.learn_one(np.array([0.0]), np.array([1.0]))
+    assert step.grew
+    assert net._is[N_R] == 0 and net._is[N_Q] == 0  # window counters
     assert net.process_noise == 8e-3
+    step = net.learn_one(np.array([0.0]), np.array([1.0]))  # no novelty: an update
+    assert not step.grew
+    assert net._is[N_R] == 1 and net._is[N_Q] == 1
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
