@@ -354,7 +354,7 @@ GOOD = dict(dt=T, voltage_limit=10.0, rho_s=1.0, g_norm=12.0)
     ("voltage_limit", 0.0), ("voltage_limit", (1.0, 2.0, 3.0)),
     ("rho_s", -1.0), ("g_norm", np.inf),
     ("lambda_", (0.92, 1.0)), ("lambda_", [[0.5, 2.0], [-2.0, 0.5]]), ("lambda_", "a"),
-    ("alpha", 0.0), ("alpha", 1.0), ("alpha", 1.5),
+    ("alpha", 0.0), ("alpha", 1.0), ("alpha", 1.5), ("alpha", -1.0),
     ("theta", (0.0, 0.5)), ("theta", (0.5, 1.0)), ("theta", (0.1, 0.2, 0.3)),
     ("outside", "sign"), ("estimator", object()),
 ])

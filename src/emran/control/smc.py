@@ -20,7 +20,7 @@ from typing import NamedTuple, Protocol
 import numpy as np
 
 from emran.control import _fast
-from emran.control._checks import per_joint, positive
+from emran.control._checks import per_joint, positive, scalar
 from emran.control.estimators import Estimator
 
 #: Table II's sector width rho_s, sized for the ERICC arm of the paper (not for ours; see
@@ -171,7 +171,7 @@ class SlidingModeController:
         Lambda of (27): its eigenvalues (a diagonal Lambda) or the matrix; |eig| < 1.
         Default Table II.
     alpha : float
-        alpha of (29), in (0, 1). Default Table II.
+        alpha of (29), 0 < |alpha| < 1. Default Table II.
     theta : float or (n,)
         Per-joint Theta = diag(theta) of (31), each in (0, 1) (PAPER-NOTES 2). Default Table II.
     estimator : object with ``predict_one`` and ``learn_one``, optional
@@ -224,9 +224,9 @@ class SlidingModeController:
         self.theta = per_joint("theta", theta, n)
         if np.any((self.theta <= 0.0) | (self.theta >= 1.0)):
             raise ValueError(f"theta must lie in (0, 1) for every joint (31), got {self.theta}")
-        self.alpha = positive("alpha", alpha)
-        if self.alpha >= 1.0:
-            raise ValueError(f"alpha must lie in (0, 1) (29), got {self.alpha}")
+        self.alpha = scalar("alpha", alpha)
+        if not 0.0 < abs(self.alpha) < 1.0:
+            raise ValueError(f"alpha must satisfy 0 < |alpha| < 1 (29), got {self.alpha}")
         self.voltage_limit = per_joint("voltage_limit", voltage_limit, n)
         if np.any(self.voltage_limit <= 0.0):
             raise ValueError(f"voltage_limit must be > 0, got {self.voltage_limit}")
