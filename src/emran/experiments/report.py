@@ -26,37 +26,39 @@ def _cell(results, table, controller, scenario=None):
 def terminal_table(results: dict) -> str:
     """Tables III and V: our IAE (mean over seeds, deg*s) beside the paper's, and the ratios."""
     paper = results["paper"]
+    width = 2 + max(len(name) for name in (*results["table3"], *results["baselines"],
+                                       "NN-SMC payload growth"))
     lines = [f"emran reproduce: plant {results['plant']}, seeds {results['seeds']}, "
              f"IAE (40) in deg*s, mean +- std over seeds", ""]
-    header = f"{'Table III':<22}{'no payload q2':>16}{'q3':>16}{'payload q2':>16}{'q3':>16}"
+    header = f"{'Table III':<{width}}{'no payload q2':>16}{'q3':>16}{'payload q2':>16}{'q3':>16}"
     lines += [header, "-" * len(header)]
     for ctrl in results["table3"]:
         ours = [_cell(results, "table3", ctrl, sc)[j] for sc in ("no_payload", "payload")
                 for j in JOINTS]
-        lines.append(f"{ctrl:<22}" + "".join(f"{c['mean']:>9.3f}+-{c['std']:<5.3f}" for c in ours))
+        lines.append(f"{ctrl:<{width}}" + "".join(f"{c['mean']:>9.3f}+-{c['std']:<5.3f}" for c in ours))
         if ctrl in paper["table3"]:
             ref = [paper["table3"][ctrl][sc][j] for sc in ("no_payload", "payload") for j in JOINTS]
-            lines.append(f"{'  paper':<22}" + "".join(f"{v:>16.2f}" for v in ref))
+            lines.append(f"{'  paper':<{width}}" + "".join(f"{v:>16.2f}" for v in ref))
     for name, rows in results["ratios"].items():
-        lines.append(f"{name:<22}" + "".join(
+        lines.append(f"{name:<{width}}" + "".join(
             f"{rows['ours'][i]:>9.3f} ({rows['paper'][i]:.3f})" for i in range(4)))
-    lines += ["", f"{'Table V (disturbance)':<22}{'q2':>16}{'q3':>16}", "-" * 54]
+    lines += ["", f"{'Table V (disturbance)':<{width}}{'q2':>16}{'q3':>16}", "-" * (width + 32)]
     for ctrl, cell in results["table5"].items():
-        lines.append(f"{ctrl:<22}" + "".join(f"{cell[j]['mean']:>9.3f}+-{cell[j]['std']:<5.3f}"
+        lines.append(f"{ctrl:<{width}}" + "".join(f"{cell[j]['mean']:>9.3f}+-{cell[j]['std']:<5.3f}"
                                             for j in JOINTS))
         if ctrl in paper["table5"]:
-            lines.append(f"{'  paper':<22}" + "".join(f"{paper['table5'][ctrl][j]:>16.2f}"
+            lines.append(f"{'  paper':<{width}}" + "".join(f"{paper['table5'][ctrl][j]:>16.2f}"
                                                       for j in JOINTS))
     growth = results["payload_growth"]
-    lines.append(f"{'NN-SMC payload growth':<22}" + "".join(
+    lines.append(f"{'NN-SMC payload growth':<{width}}" + "".join(
         f"{100 * growth['ours'][i]:>8.1f} % ({100 * growth['paper'][i]:.1f} %)" for i in range(2)))
     t5 = results["table5_ratio"]
-    lines.append(f"{'AEKF/EKF':<22}" + "".join(f"{t5['ours'][i]:>9.3f} ({t5['paper'][i]:.3f})"
+    lines.append(f"{'AEKF/EKF':<{width}}" + "".join(f"{t5['ours'][i]:>9.3f} ({t5['paper'][i]:.3f})"
                                                for i in range(2)))
-    lines += ["", f"{'baselines':<22}{'no payload q2':>16}{'q3':>16}{'payload q2':>16}{'q3':>16}"
+    lines += ["", f"{'baselines':<{width}}{'no payload q2':>16}{'q3':>16}{'payload q2':>16}{'q3':>16}"
               f"{'disturb. q2':>16}{'q3':>16}"]
     for ctrl, cells in results["baselines"].items():
-        lines.append(f"{ctrl:<22}" + "".join(
+        lines.append(f"{ctrl:<{width}}" + "".join(
             f"{cells[sc][j]['mean']:>16.3f}" for sc in ("no_payload", "payload", "disturbance")
             for j in JOINTS))
     net = results["network"]
