@@ -23,6 +23,10 @@ def _cell(results, table, controller, scenario=None):
     return block[scenario] if scenario is not None else block
 
 
+def _mean_std(cell) -> str:
+    return f"{cell['mean']:>9.3f}+-{cell['std']:<5.3f}"
+
+
 def terminal_table(results: dict) -> str:
     """Tables III and V: our IAE (mean over seeds, deg*s) beside the paper's, and the ratios."""
     paper = results["paper"]
@@ -35,7 +39,7 @@ def terminal_table(results: dict) -> str:
     for ctrl in results["table3"]:
         ours = [_cell(results, "table3", ctrl, sc)[j] for sc in ("no_payload", "payload")
                 for j in JOINTS]
-        lines.append(f"{ctrl:<{width}}" + "".join(f"{c['mean']:>9.3f}+-{c['std']:<5.3f}" for c in ours))
+        lines.append(f"{ctrl:<{width}}" + "".join(_mean_std(c) for c in ours))
         if ctrl in paper["table3"]:
             ref = [paper["table3"][ctrl][sc][j] for sc in ("no_payload", "payload") for j in JOINTS]
             lines.append(f"{'  paper':<{width}}" + "".join(f"{v:>16.2f}" for v in ref))
@@ -44,8 +48,7 @@ def terminal_table(results: dict) -> str:
             f"{rows['ours'][i]:>9.3f} ({rows['paper'][i]:.3f})" for i in range(4)))
     lines += ["", f"{'Table V (disturbance)':<{width}}{'q2':>16}{'q3':>16}", "-" * (width + 32)]
     for ctrl, cell in results["table5"].items():
-        lines.append(f"{ctrl:<{width}}" + "".join(f"{cell[j]['mean']:>9.3f}+-{cell[j]['std']:<5.3f}"
-                                            for j in JOINTS))
+        lines.append(f"{ctrl:<{width}}" + "".join(_mean_std(cell[j]) for j in JOINTS))
         if ctrl in paper["table5"]:
             lines.append(f"{'  paper':<{width}}" + "".join(f"{paper['table5'][ctrl][j]:>16.2f}"
                                                       for j in JOINTS))
@@ -55,8 +58,8 @@ def terminal_table(results: dict) -> str:
     t5 = results["table5_ratio"]
     lines.append(f"{'AEKF/EKF':<{width}}" + "".join(f"{t5['ours'][i]:>9.3f} ({t5['paper'][i]:.3f})"
                                                for i in range(2)))
-    lines += ["", f"{'baselines':<{width}}{'no payload q2':>16}{'q3':>16}{'payload q2':>16}{'q3':>16}"
-              f"{'disturb. q2':>16}{'q3':>16}"]
+    lines += ["", f"{'baselines':<{width}}{'no payload q2':>16}{'q3':>16}{'payload q2':>16}"
+              f"{'q3':>16}{'disturb. q2':>16}{'q3':>16}"]
     for ctrl, cells in results["baselines"].items():
         lines.append(f"{ctrl:<{width}}" + "".join(
             f"{cells[sc][j]['mean']:>16.3f}" for sc in ("no_payload", "payload", "disturbance")
