@@ -5,10 +5,14 @@ from __future__ import annotations
 import numpy as np
 
 
-def finite_array(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
-    """Return ``value`` as a new float64 array of ``shape``, or raise naming ``name``."""
+def finite_array(name: str, value, shape: tuple[int, ...], copy: bool = True) -> np.ndarray:
+    """Return ``value`` as a finite float64 array of ``shape``, or raise naming ``name``.
+
+    With ``copy=False`` an input that already is such an array is returned as it is (for
+    callers that never write to it).
+    """
     try:
-        array = np.array(value, dtype=np.float64)
+        array = np.array(value, dtype=np.float64) if copy else np.asarray(value, np.float64)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name} must be a float array of shape {shape}") from exc
     if array.shape != shape:

@@ -22,7 +22,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from emran.control._checks import per_joint, positive
+from emran.control._checks import finite_array, per_joint, positive
 from emran.control.smc import Model
 
 
@@ -75,24 +75,11 @@ def voltage_for_acceleration(qdd_desired, f, g):
     return np.array([(g22 * b1 - g12 * b2) / det, (g11 * b2 - g21 * b1) / det])
 
 
-def checked_array(name: str, value, shape: tuple[int, ...]) -> np.ndarray:
-    """``value`` as a finite float64 array of ``shape``, not copied when it already is one (the
-    controllers never write to their inputs), or ValueError naming ``name``."""
-    try:
-        array = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a float array of shape {shape}") from exc
-    if array.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {array.shape}")
-    if not np.isfinite(array).all():
-        raise ValueError(f"{name} must be finite, got {array}")
-    return array
-
-
 def step_inputs(n: int, q, qd, q_ref, qd_ref) -> tuple[np.ndarray, ...]:
     """The measurements (n,) and reference windows (3, n) of a step, checked."""
-    return (checked_array("q", q, (n,)), checked_array("qd", qd, (n,)),
-            checked_array("q_ref", q_ref, (3, n)), checked_array("qd_ref", qd_ref, (3, n)))
+    return (finite_array("q", q, (n,), copy=False), finite_array("qd", qd, (n,), copy=False),
+            finite_array("q_ref", q_ref, (3, n), copy=False),
+            finite_array("qd_ref", qd_ref, (3, n), copy=False))
 
 
 def clipped(u, limit):
@@ -110,7 +97,8 @@ def model_terms(model, q, qd, n: int) -> tuple[np.ndarray, np.ndarray]:
     (the one-state fast path of :class:`emran.control.Model`)."""
     f_and_g = getattr(model, "f_and_g", None)
     f, g = f_and_g(q, qd) if f_and_g is not None else (model.f(q, qd), model.g(q))
-    return checked_array("model.f(q, qd)", f, (n,)), checked_array("model.g(q)", g, (n, n))
+    return (finite_array("model.f(q, qd)", f, (n,), copy=False),
+            finite_array("model.g(q)", g, (n, n), copy=False))
 
 
 def checked_model(model) -> Model:
