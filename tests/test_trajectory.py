@@ -114,7 +114,9 @@ def test_no_overshoot_of_a_constant_target_and_monotone_motion(bounds, start, r)
     ref = generate(np.full((N, 1), r), T, V, U, initial_position=[start])
     direction = np.sign(r - start)
     assert np.all(direction * (ref.q[:, 0] - r) <= 1e-12 * (1.0 + abs(r)))
-    assert np.all(direction * ref.qd[:, 0] >= -1e-9 * V)  # round-off once on the target
+    # on the target the law corrects the position's round-off (the bound above) within one
+    # sample, which can reverse the speed by up to that round-off over T
+    assert np.all(direction * ref.qd[:, 0] >= -max(1e-9 * V, 1e-12 * (1.0 + abs(r)) / T))
 
 
 @FEW
