@@ -106,6 +106,7 @@ def test_report_references_existing_images(quick_run):
         assert (out / name).is_file()
     assert any((out / "timeseries").glob("*.csv"))
     assert not list(out.glob(".emran-partial-*"))
+    assert "&amp;" not in html  # entities are not escaped twice
 
 
 def test_bad_option_exits_non_zero_with_a_message(capsys):

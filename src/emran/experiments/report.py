@@ -225,7 +225,7 @@ def _html_table(header, rows):
 
 
 def _fmt(cell):
-    return f"{cell['mean']:.3f} &plusmn; {cell['std']:.3f}"
+    return f"{cell['mean']:.3f} ± {cell['std']:.3f}"  # escaped with the rest of the cell
 
 
 def _report_html(results, figures) -> str:
