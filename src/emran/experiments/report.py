@@ -189,10 +189,10 @@ def _figures(results, runs, out: Path) -> list[tuple[str, str]]:
         save(_series_figure(sel[:2], lambda r: r.u, "u [V]", f"Fig. {fu}: voltages, {title}"),
              f"fig{fu:02d}_voltages_{scenario}.png", f"Fig. {fu}: control voltages, {title}")
 
-    rho_s = results["sector"]["rho_s"]
     for scenario, number, pair in (("no_payload", 10, (nn, smc)), ("payload", 11, (nn, smc)),
                                    ("disturbance", 14, (nn, "EKF-EMRAN SMC"))):
         sel = [(c, runs[(c, scenario, seed)]) for c in pair if (c, scenario, seed) in runs]
+        rho_s = results["sector"]["rho_s_per_scenario"][scenario]
         save(_sigma_figure(sel, rho_s, f"Fig. {number}: ||sigma~|| (32), "
                            f"{SCENARIO_TITLES[scenario]}"),
              f"fig{number:02d}_sigma_{scenario}.png",
