@@ -11,10 +11,7 @@ import time
 import numpy as np
 
 from emran import EMRAN, EMRANConfig
-
-
-def hermite(x):
-    return 1.1 * (1.0 - x + 2.0 * x**2) * np.exp(-(x**2) / 2.0)
+from emran.bench.datasets import hermite
 
 
 def main(seed=0):
