@@ -30,12 +30,12 @@ import numpy as np
 from emran.bench._timing import Section, Timing, markdown_table, measure
 from emran.bench.controllers import (
     Arm,
+    build,
     measure_fresh,
     pretrained_estimator,
     replay_controller,
     rows,
 )
-from emran.experiments import controllers as ctl
 from emran.experiments.runner import DT
 
 __all__ = ["run"]
@@ -49,11 +49,8 @@ QUICK_DURATION = 2.0
 
 
 def _controller(name, arm, bounds, network):
-    if name == "SMC":
-        return ctl.sliding_mode(arm.model, bounds, DT)
-    if name == "TDE-SMC":
-        return ctl.time_delay(arm.model, bounds, DT)
-    return ctl.sliding_mode(arm.model, bounds, DT, estimator=copy.deepcopy(network))
+    """A fresh ``name`` of :data:`CONTROLLERS`, the NN-SMC with a copy of ``network``."""
+    return build(name, arm, bounds, {"NN": network}, {})
 
 
 def _replay_plant(item):

@@ -48,11 +48,7 @@ from pathlib import Path
 import numpy as np
 
 from emran.bench._timing import Section, Timing, markdown_table, measure
-from emran.control import (
-    BoundaryLayerSMC,
-    ComputedTorqueController,
-    DelayResidualEstimator,
-)
+from emran.control import BoundaryLayerSMC, ComputedTorqueController
 from emran.control.boundary_layer import uncertainty_gain
 from emran.experiments import controllers as ctl
 from emran.experiments.runner import (
@@ -60,7 +56,10 @@ from emran.experiments.runner import (
     PID_TUNING_SEED,
     TRAINING_PAYLOADS,
     make_plant,
-    training_payloads,
+    new_estimator,
+    run_closed_loop,
+    shared_controller,
+    train_online,
 )
 from emran.experiments.scenarios import (
     ACCELERATION_MARGIN,
@@ -71,7 +70,6 @@ from emran.experiments.scenarios import (
 )
 from emran.metrics import control_total_variation, iae
 from emran.robots import ArmParameters, NominalModel
-from emran.sim import simulate
 from emran.trajectory import (
     PAPER_MAX_ACCELERATION,
     PAPER_MAX_VELOCITY,
@@ -148,8 +146,8 @@ class Arm:
         return self._bounds[key]
 
     def run(self, controller, uncertainty, seed: int, reference=None):
-        return simulate(self.plant(uncertainty, seed), controller,
-                        self.reference if reference is None else reference)
+        return run_closed_loop(controller, self.plant_kind, self.params, uncertainty, seed,
+                               self.reference if reference is None else reference)
 
 
 def faster_reference(reference, speed_scale: float):
@@ -169,42 +167,34 @@ def faster_reference(reference, speed_scale: float):
 
 def pretrained_estimator(arm: Arm, residual: bool = False, seed: int = 0, n_references: int = 4,
                          duration: float = 60.0, uncertainty=None):
-    """An EMRAN (or TDE + EMRAN residual) trained online while it controls the arm along
-    ``training_references(seed)`` with the payloads of ``emran reproduce``'s protocol
-    (:func:`emran.experiments.runner.training_payloads`), in the sector of the heaviest."""
+    """An EMRAN (or TDE + EMRAN residual) trained online as in ``emran reproduce``
+    (:func:`emran.experiments.runner.train_online`) while it controls the arm along
+    ``training_references(seed)``, the truth ``uncertainty`` (default: no payload) with the
+    protocol's payloads, in the sector of the heaviest (from :meth:`Arm.bounds`)."""
     base = arm.scenarios["no_payload"].uncertainty if uncertainty is None else uncertainty
-    net = ctl.new_network(True, seed)
-    estimator = DelayResidualEstimator(net, ctl.N_OUTPUTS) if residual else net
+    estimator = new_estimator(True, seed, residual=residual)
     bounds = arm.bounds(base.replace(payload_mass=max(TRAINING_PAYLOADS)))
     refs = training_references(seed, n=n_references, dt=DT, duration=duration)
-    for ref, payload in zip(refs, training_payloads(n_references), strict=True):
-        arm.run(ctl.sliding_mode(arm.model, bounds, DT, estimator=estimator),
-                base.replace(payload_mass=payload), seed, ref)
+    train_online(estimator, arm.model, bounds,
+                 lambda controller, ref, payload: arm.run(
+                     controller, base.replace(payload_mass=payload), seed, ref), refs)
     return estimator
 
 
 def build(name: str, arm: Arm, bounds, trained: dict, tuned: dict):
-    """A fresh controller ``name`` for a scenario with sector ``bounds``."""
-    if name == "NN-SMC":
-        return ctl.sliding_mode(arm.model, bounds, DT, estimator=copy.deepcopy(trained["NN"]))
-    if name == "TDE+NN-SMC":
-        return ctl.sliding_mode(arm.model, bounds, DT,
-                                estimator=copy.deepcopy(trained["residual"]))
-    if name == "TDE-SMC":
-        return ctl.time_delay(arm.model, bounds, DT)
-    if name == "SMC":
-        return ctl.sliding_mode(arm.model, bounds, DT)
+    """A fresh controller ``name`` for a scenario with sector ``bounds``: the benchmark's own
+    (computed torque, boundary-layer SMC) or :func:`emran.experiments.runner.shared_controller`
+    with a copy of the ``trained`` network (``"NN"``, ``"residual"``)."""
     if name == "computed torque":
         return ComputedTorqueController.from_bandwidth(arm.model, DT, bounds.voltage_limit,
                                                        tuned["computed torque"])
     if name == "boundary-layer SMC":
         slope, layer_gain = tuned["boundary-layer SMC"]
         return _boundary_layer(arm, bounds, slope, layer_gain)
-    if name == "PID":
-        return ctl.pid(DT, arm.params.voltage_limit)
-    if name == "PID (retuned)":
-        return ctl.pid(DT, arm.params.voltage_limit, tuned["PID (retuned)"])
-    raise ValueError(f"name: unknown controller {name!r}")
+    network = {"NN-SMC": "NN", "TDE+NN-SMC": "residual"}.get(name)
+    estimator = None if network is None else copy.deepcopy(trained[network])
+    return shared_controller(name, arm.model, bounds, arm.params.voltage_limit, estimator,
+                             tuned.get("PID (retuned)"))
 
 
 def _boundary_layer(arm, bounds, slope, layer_gain):

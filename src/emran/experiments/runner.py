@@ -50,7 +50,8 @@ from emran.robots import AnalyticPlant, ArmParameters, MujocoPlant, NominalModel
 from emran.sim import simulate
 from emran.trajectory import paper_reference, training_references
 
-__all__ = ["reproduce", "PAPER", "make_plant"]
+__all__ = ["reproduce", "PAPER", "make_plant", "run_closed_loop", "new_estimator", "train_online",
+           "shared_controller"]
 
 DT = 0.01
 """The paper's sampling time (section IV-A), s."""
@@ -94,6 +95,69 @@ def make_plant(kind: str, params, uncertainty, seed: int):
     return cls(params, uncertainty, dt=DT, seed=seed)
 
 
+def run_closed_loop(controller, plant_kind: str, params, uncertainty, seed: int, reference):
+    """One seeded run of ``controller`` along ``reference`` on the plant ``make_plant(
+    plant_kind, params, uncertainty, seed)`` (``uncertainty`` is the truth it simulates);
+    the one place both ``reproduce`` and the benchmarks build and run a plant."""
+    return simulate(make_plant(plant_kind, params, uncertainty, seed), controller, reference)
+
+
+def new_estimator(adaptive: bool = True, seed: int = 0, config=None, residual: bool = False):
+    """An empty network (:func:`~emran.experiments.controllers.new_network`); with ``residual``
+    wrapped to learn what the time-delay estimate leaves (``TDE+NN-SMC``)."""
+    net = ctl.new_network(adaptive, seed, config)
+    return DelayResidualEstimator(net, ctl.N_OUTPUTS) if residual else net
+
+
+def train_online(estimator, model, bounds, run, references,
+                 payloads=TRAINING_PAYLOADS) -> np.ndarray:
+    """Step 1 above: ``estimator`` learns online while the NN-SMC (sector ``bounds``) that uses
+    it drives the arm along each of ``references`` in turn, with the payload protocol
+    ``payloads`` (:func:`training_payloads`).
+
+    ``run(controller, reference, payload)`` simulates one training run with ``payload`` kg and
+    returns its :class:`emran.sim.SimulationResult`. Returns the neuron counts over all runs,
+    (sum of the references' samples,).
+    """
+    neurons = []
+    for ref, payload in zip(references, training_payloads(len(references), payloads),
+                            strict=True):
+        controller = ctl.sliding_mode(model, bounds, DT, estimator=estimator)
+        neurons.append(run(controller, ref, payload).n_neurons)
+    return np.concatenate(neurons)
+
+
+SLIDING_MODE_NAMES = ("SMC", "NN-SMC", "EKF-EMRAN SMC", "NN-SMC (cold start)", "TDE+NN-SMC")
+"""The controllers that are the sliding mode law of (33) with a given estimator (none: SMC)."""
+
+
+def shared_controller(name: str, model, bounds, voltage_limit: float, estimator=None,
+                      pid_scale: float | None = None):
+    """A fresh controller ``name`` of those ``reproduce`` and the benchmarks both run.
+
+    One of :data:`SLIDING_MODE_NAMES` (the sliding mode law in sector ``bounds`` with
+    ``estimator``), ``"TDE-SMC"``, ``"PID"`` (Table IV) or ``"PID (retuned)"`` (Table IV's
+    gains times ``pid_scale``).
+
+    >>> params = ArmParameters.ericc_like()
+    >>> shared_controller("PID", NominalModel(params), None, params.voltage_limit).kp.shape
+    (2,)
+    """
+    if name in SLIDING_MODE_NAMES:
+        if (estimator is None) != (name == "SMC"):
+            raise ValueError(f"estimator: {name!r} needs " + ("none" if name == "SMC" else "one"))
+        return ctl.sliding_mode(model, bounds, DT, estimator=estimator)
+    if name == "TDE-SMC":
+        return ctl.time_delay(model, bounds, DT)
+    if name == "PID":
+        return ctl.pid(DT, voltage_limit)
+    if name == "PID (retuned)":
+        if pid_scale is None:
+            raise ValueError("pid_scale: required for 'PID (retuned)'")
+        return ctl.pid(DT, voltage_limit, pid_scale)
+    raise ValueError(f"name: unknown controller {name!r}")
+
+
 class _Experiment:
     """The fixed parts of one reproduction: arm, nominal model, references, scenarios, sectors."""
 
@@ -112,38 +176,33 @@ class _Experiment:
         uncertainty = self.scenarios[scenario].uncertainty
         if payload is not None:
             uncertainty = uncertainty.replace(payload_mass=payload)
-        plant = make_plant(self.plant_kind, self.params, uncertainty, seed)
-        return simulate(plant, controller, self.reference if reference is None else reference)
+        return run_closed_loop(controller, self.plant_kind, self.params, uncertainty, seed,
+                               self.reference if reference is None else reference)
 
     def controller(self, name: str, scenario: str, networks: dict, seed: int, pid_scale: float):
-        """Controller ``name`` for ``scenario``; ``networks`` maps "AEKF"/"EKF" to the saved
-        trained network, which each run loads afresh (so every test starts from the same state)."""
+        """Controller ``name`` for ``scenario``; ``networks`` maps "AEKF"/"EKF"/"TDE+AEKF" to the
+        saved trained network, which each run loads afresh (so every test starts from the same
+        state)."""
         bounds = self.bounds[scenario]
-        if name in ("NN-SMC", "EKF-EMRAN SMC"):
-            net = EMRAN.load(networks["AEKF" if name == "NN-SMC" else "EKF"])
-            return ctl.sliding_mode(self.model, bounds, DT, estimator=net)
         if name.startswith("NN-SMC, Table II rho_s"):
             outside = "zero" if name.endswith("u_n = 0 outside") else "paper"
             return ctl.sliding_mode(self.model, bounds, DT, rho_s=PAPER_RHO_S, outside=outside,
                                     estimator=EMRAN.load(networks["AEKF"]))
-        if name == "NN-SMC (cold start)":
-            return ctl.sliding_mode(self.model, bounds, DT, estimator=ctl.new_network(True, seed))
-        if name == "TDE+NN-SMC":
-            residual = DelayResidualEstimator(EMRAN.load(networks["TDE+AEKF"]), ctl.N_OUTPUTS)
-            return ctl.sliding_mode(self.model, bounds, DT, estimator=residual)
-        if name == "SMC":
-            return ctl.sliding_mode(self.model, bounds, DT)
-        if name == "TDE-SMC":
-            return ctl.time_delay(self.model, bounds, DT)
-        if name == "PID":
-            return ctl.pid(DT, self.params.voltage_limit)
-        if name == "PID (retuned)":
-            return ctl.pid(DT, self.params.voltage_limit, pid_scale)
-        raise ValueError(f"controller: unknown name {name!r}")
+        estimators = {
+            "NN-SMC": lambda: EMRAN.load(networks["AEKF"]),
+            "EKF-EMRAN SMC": lambda: EMRAN.load(networks["EKF"]),
+            "NN-SMC (cold start)": lambda: ctl.new_network(True, seed),
+            "TDE+NN-SMC": lambda: DelayResidualEstimator(EMRAN.load(networks["TDE+AEKF"]),
+                                                         ctl.N_OUTPUTS),
+        }
+        estimator = estimators[name]() if name in estimators else None
+        return shared_controller(name, self.model, bounds, self.params.voltage_limit,
+                                 estimator, pid_scale)
 
     def train(self, adaptive: bool, seed: int, config=None, references=None,
               payloads=None, residual: bool = False):
-        """Online training of a fresh network on the training references (step 1 above).
+        """Online training of a fresh network on the training references (step 1 above,
+        :func:`train_online` in the sector of the payload scenario).
 
         ``config`` (default :func:`~emran.experiments.controllers.network_config`), the
         ``references`` (default ``training_references(seed, ...)``) and the payload protocol
@@ -152,20 +211,16 @@ class _Experiment:
         the time-delay estimate leaves (``TDE+NN-SMC``). Returns the network and its neuron
         counts.
         """
-        net = ctl.new_network(adaptive, seed, config)
-        estimator = DelayResidualEstimator(net, ctl.N_OUTPUTS) if residual else net
+        estimator = new_estimator(adaptive, seed, config, residual)
         if references is None:
             references = training_references(seed, n=self.n_training, dt=DT,
                                              duration=self.training_duration)
-        payloads = TRAINING_PAYLOADS if payloads is None else payloads
-        neurons = []
-        for ref, payload in zip(references, training_payloads(len(references), payloads),
-                                strict=True):
-            controller = ctl.sliding_mode(self.model, self.bounds["payload"], DT,
-                                          estimator=estimator)
-            result = self.run(controller, "no_payload", seed, reference=ref, payload=payload)
-            neurons.append(result.n_neurons)
-        return net, np.concatenate(neurons)
+        neurons = train_online(
+            estimator, self.model, self.bounds["payload"],
+            lambda controller, ref, payload: self.run(controller, "no_payload", seed, ref,
+                                                      payload),
+            references, TRAINING_PAYLOADS if payloads is None else payloads)
+        return (estimator.estimator if residual else estimator), neurons
 
 
 def training_payloads(n: int, protocol=TRAINING_PAYLOADS) -> list[float]:
