@@ -104,19 +104,21 @@ def predict(x, fs, ist, out):
     """y_hat of (1) into ``out``; False (and nothing written) if x is not finite."""
     if not _all_finite(x):
         return False
-    cfg_f = fs[ist[OFF_CFGF] : ist[OFF_CFGF] + CFG_F + x.shape[0]]
+    # flat offsets, not the 2-D views of _net: a reshape costs about as much as this loop
     n, m, L = out.shape[0], x.shape[0], ist[N_NEURONS]
-    bias, W, Cn, S = _net(fs, ist, n, m)
+    ob, ow, oc, os, sc = (ist[OFF_BIAS], ist[OFF_WEIGHTS], ist[OFF_CENTERS], ist[OFF_WIDTHS],
+                          ist[OFF_CFGF] + CFG_F)
     for i in range(n):
-        out[i] = bias[i]
+        out[i] = fs[ob + i]
     for z in range(L):
         s = 0.0
         for j in range(m):
-            t = x[j] / cfg_f[CFG_F + j] - Cn[z, j]
+            t = x[j] / fs[sc + j] - fs[oc + z * m + j]
             s += t * t
-        p = math.exp(-s / (S[z] * S[z]))  # (3)
+        beta = fs[os + z]
+        p = math.exp(-s / (beta * beta))  # (3)
         for i in range(n):
-            out[i] += p * W[z, i]  # (1)
+            out[i] += p * fs[ow + z * n + i]  # (1)
     return True
 
 
