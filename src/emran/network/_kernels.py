@@ -91,12 +91,13 @@ def _activation(xs, center, width):
 @njit(cache=True, error_model="numpy")
 def _forward(xs, bias, W, Cn, S, L, phi, d2, y_hat):
     """(1): y_hat, and phi_z, d_z^2 of every neuron."""
-    for i in range(bias.shape[0]):
-        y_hat[i] = bias[i]
     for z in range(L):
         phi[z], d2[z] = _activation(xs, Cn[z], S[z])
-        for i in range(bias.shape[0]):
-            y_hat[i] += phi[z] * W[z, i]  # (1)
+    for i in range(bias.shape[0]):
+        t = bias[i]  # a local sum: numba cannot rule out that y_hat aliases W
+        for z in range(L):
+            t += phi[z] * W[z, i]  # (1)
+        y_hat[i] = t
 
 
 @njit(cache=True, error_model="numpy")
@@ -231,12 +232,14 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
     q = _ring_mean(q_ring)  # this step's q: last step's window mean
     U = work[o : o + nu * n].reshape((nu, n))  # P+ H, then P- H = P+ H + q H
     o += nu * n
-    U[:, :] = 0.0
     for j in range(nu):
-        for k in range(nu):
-            pjk = P[j, k]
-            for i in range(n):
-                U[j, i] += pjk * H[k, i]
+        for i in range(n):
+            # a local sum: U shares ``work`` with H, so accumulating in U[j, i] would make
+            # every term wait for the previous store
+            t = 0.0
+            for k in range(nu):
+                t += P[j, k] * H[k, i]
+            U[j, i] = t
     R = work[o : o + n]
     o += n
     if cfg_i[C_ADAPTIVE]:
@@ -355,10 +358,11 @@ def _prune(fs, ist, cfg_f, cfg_i, net, phi, peak):
     L = ist[N_NEURONS]
     bias, W, Cn, S = net
     counts = ist[ist[OFF_COUNTS] : ist[OFF_COUNTS] + L]
-    peak[:] = 0.0
-    for z in range(L):
-        for i in range(n):
-            peak[i] = max(peak[i], abs(W[z, i] * phi[z]))  # |o_zi| of (2)
+    for i in range(n):
+        t = 0.0
+        for z in range(L):
+            t = max(t, abs(W[z, i] * phi[z]))  # |o_zi| of (2)
+        peak[i] = t
     gone = 0
     for z in range(L):
         low = True
@@ -404,8 +408,8 @@ def _prune(fs, ist, cfg_f, cfg_i, net, phi, peak):
 
 @njit(cache=True, error_model="numpy")
 def learn(x, y, fs, ist, out):
-    """One observation; ``out`` receives [y_hat, e]. Returns grew + 2 pruned + 2^32 L, or
-    -1 / -2 (nothing changed) when x / y is not finite."""
+    """One observation; ``out`` (2, n) receives the rows y_hat, e. Returns
+    grew + 2 pruned + 2^32 L, or -1 / -2 (nothing changed) when x / y is not finite."""
     if not _all_finite(x):
         return -1
     if not _all_finite(y):
@@ -424,8 +428,8 @@ def learn(x, y, fs, ist, out):
         xs[j] = x[j] / cfg_f[CFG_F + j]
     net = _net(fs, ist, n, m)
     bias, W, Cn, S = net
-    y_hat = out[:n]
-    e = out[n:]
+    y_hat = out[0]
+    e = out[1]
     _forward(xs, bias, W, Cn, S, L, phi, d2, y_hat)  # (1)
     e2 = 0.0
     for i in range(n):

@@ -203,7 +203,7 @@ class EMRAN:
         if (type(y) is not np.ndarray or y.dtype is not _F64 or y.shape != self._yshape
                 or not y.flags.c_contiguous):
             y = as_vector(y, self._n, "y")
-        out = np.empty(2 * self._n)
+        out = np.empty((2, self._n))  # rows y_hat, e: a row costs less than a slice
         if self._numba:
             code = _kernels.learn(x, y, self._fs, self._is, out)
             if code < 0:
@@ -216,8 +216,7 @@ class EMRAN:
         L = code >> 32
         if L == self._capacity and self.config.max_neurons is None:
             self._reallocate(2 * L)  # so that the next step has room to grow
-        n = self._n
-        return LearnStep(out[:n], out[n:], bool(code & 1), (code >> 1) & 0x7FFFFFFF, L)
+        return LearnStep(out[0], out[1], bool(code & 1), (code >> 1) & 0x7FFFFFFF, L)
 
     def partial_fit(self, X, Y):
         """Learn the rows of X (N, m) and Y (N, n) in order; returns self."""
@@ -266,8 +265,8 @@ class EMRAN:
         else:
             self._lms_numpy(xs, e, r)
         pruned = self._prune_numpy(xs) if cfg.pruning else 0
-        out[: self._n] = y_hat
-        out[self._n :] = e
+        out[0] = y_hat
+        out[1] = e
         return int(grew) + 2 * pruned + (self.n_neurons << 32)  # the kernel's result code
 
     def _grow_numpy(self, xs, e, d, E3):
