@@ -3,7 +3,9 @@
 The same maths as the pure functions of ``rbf``, ``growth``, ``pruning`` and ``kalman``
 (tested against them on random streams), written as loops over views of the flat state
 buffers of ``_state``; temporaries live in the buffer's scratch area, so a step allocates
-nothing. Equation numbers as in those modules.
+nothing. The helpers of the step are inlined into the two entry points (numba IR inlining,
+same arithmetic; measured ~0.5 us a step faster than separate calls, at a longer first
+compile). Equation numbers as in those modules.
 """
 
 import math
@@ -61,7 +63,7 @@ from emran.network._state import (
 )
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _all_finite(a):
     for v in a:
         if not math.isfinite(v):
@@ -69,7 +71,7 @@ def _all_finite(a):
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _net(fs, ist, n, m):
     """Views (bias, weights, centers, widths) over the whole capacity."""
     C = ist[CAPACITY]
@@ -78,7 +80,7 @@ def _net(fs, ist, n, m):
             fs[oc : oc + C * m].reshape((C, m)), fs[os : os + C])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _activation(xs, center, width):
     """(phi_z, d_z^2) of (3)."""
     s = 0.0
@@ -88,7 +90,7 @@ def _activation(xs, center, width):
     return math.exp(-s / (width * width)), s  # (3)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _forward(xs, bias, W, Cn, S, L, phi, d2, y_hat):
     """(1): y_hat, and phi_z, d_z^2 of every neuron."""
     for z in range(L):
@@ -123,7 +125,7 @@ def predict(x, fs, ist, out):
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
     """(A)EKF step in predict/update form (PAPER-NOTES 5) on neurons z0 .. z0+nz-1 and
     lambda_0; ``work`` is scratch. LMS instead when the config says so."""
@@ -191,7 +193,7 @@ def _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
         S[z] = max(w[row + n + m], cfg_f[W_FLOOR])
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _copy_block(fs, start, size, P, at, into_P):
     """Copy a (size, size) block stored at fs[start:] into P[at:, at:] (or back)."""
     for i in range(size):
@@ -202,7 +204,7 @@ def _copy_block(fs, start, size, P, at, into_P):
                 fs[start + i * size + k] = P[at + i, at + k]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _copy_full(fs, start, stride, P, into_P):
     """Copy the leading (nu, nu) part of the full P stored with row stride ``stride``."""
     nu = P.shape[0]
@@ -214,7 +216,7 @@ def _copy_full(fs, start, stride, P, into_P):
                 fs[start + i * stride + k] = P[i, k]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _ring_mean(ring):
     s = 0.0
     for v in ring:
@@ -222,7 +224,7 @@ def _ring_mean(ring):
     return s / ring.shape[0]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
     """In place: w += K e, P <- P+ from the posterior P of the last step (see ``kalman``)."""
     nu, n = H.shape
@@ -350,7 +352,7 @@ def _grow(xs, e, reach, fs, ist, cfg_f, cfg_i, net, L):
     ist[N_NEURONS] = L + 1
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _prune(fs, ist, cfg_f, cfg_i, net, phi, peak):
     """(15) and the consecutive-low counters; removes neurons low for xi observations."""
     n, m = cfg_i[C_N], cfg_i[C_M]
