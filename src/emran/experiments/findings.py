@@ -11,6 +11,7 @@ import numpy as np
 
 __all__ = ["findings"]
 
+SCENARIOS = ("no_payload", "payload", "disturbance")
 CELLS = ("no payload q2", "no payload q3", "payload q2", "payload q3")
 PAYLOAD_GROWTH_TARGET = 0.05
 NEURON_TARGET = 20
@@ -23,6 +24,12 @@ def _list(values, fmt="{:.3f}"):
 
 def _means(cells_by_scenario, scenarios=("no_payload", "payload")):
     return [cells_by_scenario[sc][j]["mean"] for sc in scenarios for j in ("q2", "q3")]
+
+
+def _cells_where_better(labels, values, others) -> str:
+    """The labels of the cells where ``values`` < ``others``, as words ("no cell" if none)."""
+    better = [c for c, a, b in zip(labels, values, others, strict=True) if a < b]
+    return ", ".join(better) if better else "no cell"
 
 
 def findings(results: dict) -> list[str]:
@@ -43,10 +50,9 @@ def findings(results: dict) -> list[str]:
         f"IAE(PID)/IAE(NN-SMC) = {_list(r_pid['ours'], '{:.2f}')} (paper "
         f"{_list(r_pid['paper'], '{:.2f}')}); every ratio "
         f"{'is' if as_good else 'is not'} at least as good as the paper's.")
-    smc_wins = [c for c, a, b in zip(CELLS, smc, pid, strict=True) if a < b]
     out.append(
         "SMC against PID (Table IV gains): the SMC is better in "
-        + (", ".join(smc_wins) if smc_wins else "no cell")
+        + _cells_where_better(CELLS, smc, pid)
         + ". The standard SMC is a soft regulator (its steady error is about 250 T^2 rad per "
         "rad/s^2 of unmodelled acceleration, PAPER-NOTES section 3), so the paper's order holds "
         "only while the nominal model is good; see the model-error sweep for the crossover.")
@@ -58,28 +64,25 @@ def findings(results: dict) -> list[str]:
         "a noisy tachometer chatter.")
     out.append(_sweep_crossover(results))
 
-    tde = _means(results["baselines"]["TDE-SMC"], ("no_payload", "payload", "disturbance"))
+    tde = _means(results["baselines"]["TDE-SMC"], SCENARIOS)
     nn_all = nn + [results["table5"]["AEKF-EMRAN SMC"][j]["mean"] for j in ("q2", "q3")]
     labels = CELLS + ("disturbance q2", "disturbance q3")
-    tde_wins = [c for c, a, b in zip(labels, nn_all, tde, strict=True) if b < a]
     out.append(
         "NN-SMC against TDE-SMC (n_hat(k) = n(k-1), the last measured uncertainty, already in "
         f"chi of (33)): IAE NN-SMC {_list(nn_all)} vs TDE-SMC {_list(tde)}; TDE-SMC is better in "
-        + (", ".join(tde_wins) if tde_wins else "no cell")
+        + _cells_where_better(labels, tde, nn_all)
         + ". On this smooth simulated arm the uncertainty changes little from one 10 ms sample to "
         "the next, so the one-sample-old measurement is an excellent estimate; its cost is that "
         "it passes the differenced tachometer noise straight into the voltage, which shows in "
         "its larger control total variation rather than in the IAE.")
-    if "TDE+NN-SMC" in results["baselines"]:
-        both = _means(results["baselines"]["TDE+NN-SMC"], ("no_payload", "payload", "disturbance"))
-        wins = [c for c, a, b in zip(labels, both, tde, strict=True) if a < b]
-        out.append(
-            "TDE+NN-SMC (the EMRAN learning the residual n(k) - n(k-1) on top of the time-delay "
-            f"estimate): IAE {_list(both)}; better than TDE-SMC in "
-            + (", ".join(wins) if wins else "no cell")
-            + ". Where the uncertainty moves between samples (the payload's u-dependent part, "
-            "the disturbance), the time-delay estimate lags by one sample, and that lag is a "
-            "smooth function of the state the network can learn.")
+    both = _means(results["baselines"]["TDE+NN-SMC"], SCENARIOS)
+    out.append(
+        "TDE+NN-SMC (the EMRAN learning the residual n(k) - n(k-1) on top of the time-delay "
+        f"estimate): IAE {_list(both)}; better than TDE-SMC in "
+        + _cells_where_better(labels, both, tde)
+        + ". Where the uncertainty moves between samples (the payload's u-dependent part, "
+        "the disturbance), the time-delay estimate lags by one sample, and that lag is a "
+        "smooth function of the state the network can learn.")
     tv = results["control_total_variation"]
     out.append(
         "Control total variation (chattering, V over the test run, q2/q3, no payload): "
@@ -133,19 +136,16 @@ def findings(results: dict) -> list[str]:
         "an estimator of n(k) from chi(k) removes only in part; where that noise dominates n(k), "
         "the test says more about the sensor than about the network.")
     table2 = "NN-SMC, Table II rho_s"
-    if table2 in results["baselines"]:
-        fixed = _means(results["baselines"][table2], ("no_payload", "payload", "disturbance"))
-        zero = _means(results["baselines"][f"{table2}, u_n = 0 outside"],
-                      ("no_payload", "payload", "disturbance"))
-        share = [results["sector"]["fraction_inside"][f"{table2}/{sc}"] for sc in
-                 ("no_payload", "payload", "disturbance")]
-        out.append(
-            "With Table II's sector (rho_s = 0.0859 V, sized for the ERICC arm) instead of ours, "
-            f"the NN-SMC is inside it in {_list([100 * v for v in share], '{:.0f}')} % of the "
-            f"samples (no payload, payload, disturbance) and reaches IAE {_list(fixed)} with the "
-            f"paper's fixed-direction reaching term, {_list(zero)} with u_n = 0 outside "
-            f"(PAPER-NOTES 2), against {_list(nn_all)} with the sector computed from our arm: "
-            "outside the sector the network's estimate is not used.")
+    fixed = _means(results["baselines"][table2], SCENARIOS)
+    zero = _means(results["baselines"][f"{table2}, u_n = 0 outside"], SCENARIOS)
+    share = [results["sector"]["fraction_inside"][f"{table2}/{sc}"] for sc in SCENARIOS]
+    out.append(
+        "With Table II's sector (rho_s = 0.0859 V, sized for the ERICC arm) instead of ours, "
+        f"the NN-SMC is inside it in {_list([100 * v for v in share], '{:.0f}')} % of the "
+        f"samples (no payload, payload, disturbance) and reaches IAE {_list(fixed)} with the "
+        f"paper's fixed-direction reaching term, {_list(zero)} with u_n = 0 outside "
+        f"(PAPER-NOTES 2), against {_list(nn_all)} with the sector computed from our arm: "
+        "outside the sector the network's estimate is not used.")
     inside = results["sector"]["fraction_inside"]
     worst = min(inside, key=inside.get)
     out.append(
