@@ -1,0 +1,300 @@
+"""ctypes bindings of the C library: the learner and the controller driven from Python.
+
+Used by the equivalence tests (the C state and voltages against the Python's) and by the bench.
+The structs mirror ``emran.h`` field by field (the library is built with
+``EMRAN_MAX_JOINTS = build.MAX_JOINTS``); every array the C side uses lives in numpy buffers
+this module keeps alive.
+
+Examples
+--------
+>>> import tempfile
+>>> import numpy as np
+>>> from emran.network import EMRANConfig
+>>> from emran.export import build
+>>> lib = CLibrary(build.compile_shared(tempfile.mkdtemp()))
+>>> net = CNetwork(lib, 1, 1, EMRANConfig.paper(max_neurons=8))
+>>> net.learn_one(np.array([0.5]), np.array([1.0]))
+1
+>>> net.n_neurons, net.predict_one(np.array([0.5]))
+(1, array([1.]))
+"""
+
+from __future__ import annotations
+
+import ctypes as ct
+
+import numpy as np
+
+from emran.export.build import MAX_JOINTS
+from emran.network import EMRANConfig
+
+__all__ = ["CController", "CLibrary", "CNetwork", "ESTIMATORS", "net_config_struct"]
+
+_D, _I = ct.c_double, ct.c_int64
+_PD, _PI = ct.POINTER(ct.c_double), ct.POINTER(ct.c_int64)
+ESTIMATORS = ("none", "tde", "nn", "tde+nn")
+"""Estimator kinds of the C controller, in the order of its EMRAN_EST_* codes."""
+OUTSIDE = ("paper", "zero")
+
+INT_FIELDS = ("n_inputs", "n_outputs", "max_neurons", "rms_window", "prune_window",
+              "measurement_noise_window", "process_noise_window", "winner_only", "adaptive",
+              "lms", "pruning", "schedule")
+FLOAT_FIELDS = ("error_threshold", "rms_threshold", "distance_threshold", "distance_max",
+                "distance_min", "distance_decay", "prune_threshold", "overlap", "p0",
+                "measurement_noise0", "process_noise0", "measurement_noise_floor",
+                "process_noise_floor", "width_floor", "learning_rate")
+
+
+class NetConfig(ct.Structure):
+    _fields_ = [*((f, _I) for f in INT_FIELDS), *((f, _D) for f in FLOAT_FIELDS),
+                ("input_scale", _PD)]
+
+
+class Net(ct.Structure):
+    _fields_ = [("cfg", NetConfig), *((f, _I) for f in ("n_neurons", "n_seen", "n_errors",
+                                                          "n_r", "n_q")),
+                *((f, _PD) for f in ("bias", "weights", "centers", "widths", "P0", "Pb", "Pf",
+                                     "err_ring", "r_ring", "q_ring", "scale")),
+                ("counts", _PI), ("work", _PD), ("keep", _PI)]
+
+
+_J = MAX_JOINTS
+
+
+class SMCSettings(ct.Structure):
+    _fields_ = [("n_joints", _I), ("dt", _D), ("lambda_", _D * (_J * _J)), ("alpha", _D),
+                ("theta", _D * _J), ("rho_s", _D), ("g_norm", _D), ("voltage_limit", _D * _J),
+                ("outside", _I), ("estimator", _I)]
+
+
+class SMC(ct.Structure):
+    _fields_ = [("set", SMCSettings), ("net", ct.POINTER(Net)), ("started", _I),
+                ("have_chi_prev", _I),
+                *((f, _D * _J) for f in ("hist_qd", "hist_f", "hist_u", "hist_s", "hist_u_n")),
+                ("g_prev", _D * (_J * _J)), ("chi_prev", _D * (3 * _J)),
+                *((f, _D * _J) for f in ("s", "sigma", "sigma_tilde", "n_meas", "n_hat", "u_eq",
+                                        "u_n", "u")),
+                ("chi", _D * (3 * _J)), ("sigma_tilde_norm", _D), ("inside", _I),
+                ("saturated", _I), ("scratch", _D * (_J * (_J + 3)))]
+
+
+class CLibrary:
+    """The shared object built by :func:`emran.export.build.compile_shared`, typed."""
+
+    def __init__(self, path):
+        self.path = str(path)
+        lib = self.lib = ct.CDLL(self.path)
+        err = ct.POINTER(ct.c_char_p)
+        sig = {
+            "emran_strerror": (ct.c_char_p, [ct.c_int]),
+            "emran_net_memory": (ct.c_size_t, [ct.POINTER(NetConfig)]),
+            "emran_net_init": (ct.c_int, [ct.POINTER(Net), ct.POINTER(NetConfig), ct.c_void_p,
+                                          ct.c_size_t, err]),
+            "emran_net_predict": (ct.c_int, [ct.POINTER(Net), _PD, _PD]),
+            "emran_net_learn": (ct.c_int, [ct.POINTER(Net), _PD, _PD, _PD, _PD]),
+            "emran_net_load": (ct.c_int, [ct.POINTER(Net), _PI, _PD, _PD, _PD, _PD, _PD, _PD,
+                                          _PD, _PD, _PD, _PD, _PI]),
+            "emran_smc_init": (ct.c_int, [ct.POINTER(SMC), ct.POINTER(SMCSettings),
+                                          ct.POINTER(Net), err]),
+            "emran_smc_step": (ct.c_int, [ct.POINTER(SMC), _PD, _PD, _PD, _PD, _PD, _PD]),
+            "emran_smc_reset": (None, [ct.POINTER(SMC)]),
+        }
+        for name, (res, args) in sig.items():
+            fn = getattr(lib, name)
+            fn.restype, fn.argtypes = res, args
+
+    def error(self, code: int) -> str:
+        return self.lib.emran_strerror(code).decode()
+
+
+def _ptr(a: np.ndarray, kind=_PD):
+    return a.ctypes.data_as(kind)
+
+
+def net_config_struct(config: EMRANConfig, n_inputs: int, n_outputs: int,
+                      max_neurons: int | None = None) -> tuple[NetConfig, np.ndarray]:
+    """The C settings of ``config`` and the input-scale buffer they point at.
+
+    ``max_neurons`` (the C learner's fixed capacity) defaults to ``config.max_neurons``; one of
+    the two must be set.
+    """
+    capacity = config.max_neurons if max_neurons is None else max_neurons
+    if capacity is None:
+        raise ValueError("max_neurons must be given when config.max_neurons is None (the C "
+                         "learner has a fixed capacity)")
+    scale = np.ascontiguousarray(config.input_scale or np.ones(n_inputs), dtype=np.float64)
+    c = NetConfig(
+        n_inputs=n_inputs, n_outputs=n_outputs, max_neurons=capacity,
+        rms_window=config.rms_window, prune_window=config.prune_window,
+        measurement_noise_window=config.measurement_noise_window,
+        process_noise_window=config.process_noise_window, winner_only=config.winner_only,
+        adaptive=config.adaptive, lms=config.update_rule == "lms", pruning=config.pruning,
+        schedule=config.distance_decay is not None,
+        error_threshold=config.error_threshold, rms_threshold=config.rms_threshold,
+        distance_threshold=config.distance_threshold, distance_max=config.distance_max,
+        distance_min=config.distance_min,
+        distance_decay=1.0 if config.distance_decay is None else config.distance_decay,
+        prune_threshold=config.prune_threshold, overlap=config.overlap, p0=config.p0,
+        measurement_noise0=config.measurement_noise0, process_noise0=config.process_noise0,
+        measurement_noise_floor=config.measurement_noise_floor,
+        process_noise_floor=config.process_noise_floor, width_floor=config.width_floor,
+        learning_rate=config.learning_rate, input_scale=_ptr(scale))
+    return c, scale
+
+
+class CNetwork:
+    """A C learner (``emran_net``) with the settings of an :class:`EMRANConfig`.
+
+    ``max_neurons`` is the fixed capacity (default ``config.max_neurons``).
+    """
+
+    def __init__(self, lib: CLibrary, n_inputs: int, n_outputs: int, config: EMRANConfig,
+                 max_neurons: int | None = None):
+        self.lib, self.config = lib, config
+        self.n_inputs, self.n_outputs = int(n_inputs), int(n_outputs)
+        cfg, self._scale = net_config_struct(config, self.n_inputs, self.n_outputs, max_neurons)
+        self.capacity = int(cfg.max_neurons)
+        self.memory_bytes = int(lib.lib.emran_net_memory(ct.byref(cfg)))
+        if self.memory_bytes == 0:
+            raise ValueError("the C library rejected the configuration")
+        self._mem = np.zeros(self.memory_bytes // 8 + 1)
+        self.struct = Net()
+        field = ct.c_char_p()
+        code = lib.lib.emran_net_init(ct.byref(self.struct), ct.byref(cfg),
+                                      self._mem.ctypes.data, self._mem.nbytes, ct.byref(field))
+        if code:
+            raise ValueError(f"emran_net_init: {lib.error(code)} ({field.value})")
+        self._yhat, self._e, self._out = np.empty(n_outputs), np.empty(n_outputs), \
+            np.empty(n_outputs)
+
+    @property
+    def n_neurons(self) -> int:
+        return int(self.struct.n_neurons)
+
+    def predict_one(self, x) -> np.ndarray:
+        x = np.ascontiguousarray(x, dtype=np.float64)
+        out = np.empty(self.n_outputs)
+        code = self.lib.lib.emran_net_predict(ct.byref(self.struct), _ptr(x), _ptr(out))
+        if code:
+            raise ValueError(self.lib.error(code))
+        return out
+
+    def learn_one(self, x, y) -> int:
+        """One step; returns grew + 2 pruned (the C return code), raises on an error code."""
+        x = np.ascontiguousarray(x, dtype=np.float64)
+        y = np.ascontiguousarray(y, dtype=np.float64)
+        code = self.lib.lib.emran_net_learn(ct.byref(self.struct), _ptr(x), _ptr(y),
+                                            _ptr(self._yhat), _ptr(self._e))
+        if code < 0:
+            raise ValueError(self.lib.error(code))
+        return code
+
+    def _array(self, name, shape, kind=np.float64):
+        size = int(np.prod(shape))
+        p = getattr(self.struct, name)
+        if size == 0 or not p:
+            return np.zeros(shape, dtype=kind)
+        return np.ctypeslib.as_array(p, shape=(size,)).reshape(shape).copy()
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The state as the arrays of a learner file (``learner_file.STATE_KEYS``)."""
+        s, n, m, L = self.struct, self.n_outputs, self.n_inputs, self.n_neurons
+        b, C = n + m + 1, self.capacity
+        winner = bool(s.cfg.winner_only)
+        NU, nu = n + C * b, n + L * b
+        if winner:
+            Pf = np.zeros((0, 0))
+        else:
+            Pf = self._array("Pf", (NU, NU))[:nu, :nu].copy()
+        return {
+            "counters": np.array([s.n_neurons, s.n_seen, s.n_errors, s.n_r, s.n_q],
+                                 dtype=np.int64),
+            "bias": self._array("bias", (n,)),
+            "weights": self._array("weights", (C, n))[:L].copy(),
+            "centers": self._array("centers", (C, m))[:L].copy(),
+            "widths": self._array("widths", (C,))[:L].copy(),
+            "P_lambda0": self._array("P0", (n, n)) if winner else np.zeros((0, 0)),
+            "P_blocks": self._array("Pb", (C, b, b))[:L].copy() if winner
+            else np.zeros((0, b, b)),
+            "P_full": Pf,
+            "error_window": self._array("err_ring", (int(s.cfg.rms_window),)),
+            "measurement_noise_window": self._array(
+                "r_ring", (int(s.cfg.measurement_noise_window), n)),
+            "process_noise_window": self._array("q_ring", (int(s.cfg.process_noise_window),)),
+            "low_counts": self._array("counts", (C,), np.int64)[:L].copy(),
+        }
+
+    def load_arrays(self, arrays) -> None:
+        """Replace the state by saved arrays (``emran_net_load``); ValueError if rejected."""
+        a = {k: np.ascontiguousarray(v) for k, v in arrays.items()}
+        floats = {k: np.ascontiguousarray(a[k], dtype=np.float64) for k in
+                  ("bias", "weights", "centers", "widths", "P_lambda0", "P_blocks", "P_full",
+                   "error_window", "measurement_noise_window", "process_noise_window")}
+        ints = {k: np.ascontiguousarray(a[k], dtype=np.int64) for k in ("counters",
+                                                                        "low_counts")}
+        f = self.lib.lib.emran_net_load
+        code = f(ct.byref(self.struct), _ptr(ints["counters"], _PI),
+                 *(_ptr(floats[k]) for k in ("bias", "weights", "centers", "widths",
+                                             "P_lambda0", "P_blocks", "P_full", "error_window",
+                                             "measurement_noise_window",
+                                             "process_noise_window")),
+                 _ptr(ints["low_counts"], _PI))
+        if code:
+            raise ValueError(f"emran_net_load: {self.lib.error(code)}")
+
+
+def smc_settings_struct(n_joints, dt, lambda_, alpha, theta, rho_s, g_norm, voltage_limit,
+                        outside="paper", estimator="none") -> SMCSettings:
+    """The C controller's settings; ``lambda_`` (n,) eigenvalues of a diagonal Lambda or (n, n)."""
+    n = int(n_joints)
+    if not 1 <= n <= MAX_JOINTS:
+        raise ValueError(f"n_joints must be in 1..{MAX_JOINTS}, got {n_joints!r}")
+    lam = np.asarray(lambda_, dtype=np.float64)
+    lam = np.diag(lam) if lam.ndim == 1 else lam
+    if lam.shape != (n, n):
+        raise ValueError(f"lambda_ must be (n,) or (n, n) with n = {n}, got {lam.shape}")
+    if outside not in OUTSIDE:
+        raise ValueError(f"outside must be one of {OUTSIDE}, got {outside!r}")
+    if estimator not in ESTIMATORS:
+        raise ValueError(f"estimator must be one of {ESTIMATORS}, got {estimator!r}")
+    s = SMCSettings(n_joints=n, dt=dt, alpha=alpha, rho_s=rho_s, g_norm=g_norm,
+                    outside=OUTSIDE.index(outside), estimator=ESTIMATORS.index(estimator))
+    flat = lam.ravel()
+    for i in range(n * n):
+        s.lambda_[i] = flat[i]
+    for name, value in (("theta", theta), ("voltage_limit", voltage_limit)):
+        v = np.broadcast_to(np.asarray(value, dtype=np.float64), (n,))
+        arr = getattr(s, name)
+        for i in range(n):
+            arr[i] = v[i]
+    return s
+
+
+class CController:
+    """A C controller (``emran_smc``); ``network`` (a :class:`CNetwork`) for "nn", "tde+nn"."""
+
+    def __init__(self, lib: CLibrary, settings: SMCSettings, network: CNetwork | None = None):
+        self.lib, self.network = lib, network
+        self.n = int(settings.n_joints)
+        self.struct = SMC()
+        field = ct.c_char_p()
+        net = ct.byref(network.struct) if network is not None else None
+        code = lib.lib.emran_smc_init(ct.byref(self.struct), ct.byref(settings), net,
+                                      ct.byref(field))
+        if code:
+            raise ValueError(f"emran_smc_init: {lib.error(code)} ({field.value})")
+
+    def step(self, q, qd, q_ref, f, g) -> np.ndarray:
+        """u(k) from the measurements, q_ref (3, n) and the model's f (n,), g (n, n)."""
+        args = [np.ascontiguousarray(a, dtype=np.float64) for a in (q, qd, q_ref, f, g)]
+        u = np.empty(self.n)
+        code = self.lib.lib.emran_smc_step(ct.byref(self.struct), *(_ptr(a) for a in args),
+                                           _ptr(u))
+        if code:
+            raise ValueError(self.lib.error(code))
+        return u
+
+    def diagnostic(self, name: str) -> np.ndarray:
+        """One row of the last step's diagnostics ("s", "sigma", "n_meas", "n_hat", "u_n", ...)."""
+        size = 3 * self.n if name == "chi" else self.n
+        return np.array(getattr(self.struct, name)[:size])

@@ -1,0 +1,234 @@
+/*
+ * emran.h - the EMRAN learner and the NN-SMC law of the emran project as portable C99.
+ *
+ * Paper: Corradini et al., "Minimal Resource Allocating Networks for Discrete Time Sliding Mode
+ * Control of Robotic Manipulators" (IEEE TII). Equation numbers are the paper's; "PAPER-NOTES n"
+ * refers to docs/PAPER-NOTES.md of the project, where the code departs from the printed paper.
+ *
+ * The C code is a port of the Python package (emran.network, emran.control): same maths, same
+ * operation order, so that a C learner fed the same stream holds the same state as the Python one
+ * to rounding (the project's tests compare them over 10^5 steps).
+ *
+ * Rules of the library:
+ *  - dependency-free C99: <stddef.h>, <stdint.h> and, from libm, only exp() and sqrt();
+ *  - no allocation: the caller gives the memory (emran_net_memory() says how much); nothing is
+ *    allocated after emran_net_init(), a step touches only that memory;
+ *  - a bad input returns a negative EMRAN_E* code and changes nothing (the Python raises
+ *    ValueError at the same points); emran_strerror() names the problem;
+ *  - compile without -ffast-math and with -ffp-contract=off, or the results drift from the
+ *    Python's by rounding (the arithmetic is IEEE double, in the order written).
+ */
+#ifndef EMRAN_H
+#define EMRAN_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define EMRAN_VERSION 1
+
+/* Largest number of joints the controller handles (its buffers live in the struct). */
+#ifndef EMRAN_MAX_JOINTS
+#define EMRAN_MAX_JOINTS 8
+#endif
+
+/* ------------------------------------------------------------------------------ error codes */
+enum {
+    EMRAN_OK = 0,
+    EMRAN_E_X = -1,        /* x (the input pattern) is not finite */
+    EMRAN_E_Y = -2,        /* y (the target) is not finite */
+    EMRAN_E_CONFIG = -3,   /* a setting is out of range: see the field name returned */
+    EMRAN_E_MEMORY = -4,   /* the memory given is too small or NULL */
+    EMRAN_E_NUMERIC = -5,  /* S = R + H^T P H is not positive definite (the Python raises
+                              ArithmeticError); as in the Python the noise windows of this
+                              step were already updated */
+    EMRAN_E_STATE = -6,    /* a state handed to emran_net_load is inconsistent */
+    EMRAN_E_Q = -11,       /* controller: q is not finite */
+    EMRAN_E_QD = -12,      /* qd is not finite */
+    EMRAN_E_QREF = -13,    /* q_ref is not finite */
+    EMRAN_E_F = -15,       /* f(q, qd) is not finite */
+    EMRAN_E_G = -16,       /* g(q) is not finite */
+    EMRAN_E_SINGULAR = -17,/* g(q) is singular */
+    EMRAN_E_NHAT = -18     /* the estimate n_hat(k) is not finite */
+};
+
+/* A short English description of an error code. */
+const char *emran_strerror(int code);
+
+/* ------------------------------------------------------------------------------ the network */
+
+/* Settings of the learner: emran.network.EMRANConfig field by field (same names, same rules).
+ * Defaults are Table I of the paper: see emran_net_config_paper(). */
+typedef struct {
+    int64_t n_inputs;          /* m, >= 1 */
+    int64_t n_outputs;         /* n, >= 1 */
+    int64_t max_neurons;       /* capacity C, >= 1: the fixed maximum size */
+    int64_t rms_window;        /* M of (5), >= 1 */
+    int64_t prune_window;      /* xi, >= 1 (PAPER-NOTES 3) */
+    int64_t measurement_noise_window; /* l_v of (21), >= 1 (PAPER-NOTES 4) */
+    int64_t process_noise_window;     /* l_eta of (20), >= 1 */
+    int64_t winner_only;       /* 1: EMRAN (16)-(19) winner update with block-diagonal P
+                                  (PAPER-NOTES 13); 0: MRAN's full update (11)-(13) */
+    int64_t adaptive;          /* 1: AEKF (20)-(21); 0: EKF with constant R, q */
+    int64_t lms;               /* 1: Platt's LMS step instead of the filter (adaptive = 0) */
+    int64_t pruning;           /* 1: apply (15) */
+    int64_t schedule;          /* 1: MRAN's E3(k) = max(distance_max decay^k, distance_min) */
+    double error_threshold;    /* E1 of (4), >= 0 */
+    double rms_threshold;      /* E2 of (5), >= 0 */
+    double distance_threshold; /* E3 of (6), > 0 */
+    double distance_max, distance_min, distance_decay; /* the schedule, 0 < min <= max, decay in (0, 1] */
+    double prune_threshold;    /* delta of (15), in [0, 1] */
+    double overlap;            /* gamma of (9), > 0 */
+    double p0;                 /* p0 of (14), > 0 */
+    double measurement_noise0; /* sigma_v^2(0), > 0 */
+    double process_noise0;     /* sigma_eta^2(0), >= 0 */
+    double measurement_noise_floor; /* > 0: keeps S positive definite (PAPER-NOTES 5) */
+    double process_noise_floor;     /* >= 0 */
+    double width_floor;        /* > 0, lower bound of every beta_z */
+    double learning_rate;      /* LMS step, > 0 */
+    const double *input_scale; /* m positive divisors of chi (PAPER-NOTES 14) or NULL (ones);
+                                  copied into the network's memory at init */
+} emran_net_config;
+
+/* The learner. Every pointer points into the memory given to emran_net_init(); the layout
+ * follows the Python's saved state (EMRAN.save): rows are neurons, matrices row-major. */
+typedef struct {
+    emran_net_config cfg;      /* cfg.input_scale points at `scale` below after init */
+    int64_t n_neurons;         /* L */
+    int64_t n_seen;            /* samples seen (k of the E3 schedule) */
+    int64_t n_errors;          /* pushes into the (5) window */
+    int64_t n_r, n_q;          /* pushes into the (21) and (20) windows */
+    double *bias;              /* lambda_0 (n) */
+    double *weights;           /* lambda_z (C, n) */
+    double *centers;           /* c_z (C, m), scaled input space */
+    double *widths;            /* beta_z (C) */
+    double *P0;                /* winner mode: P of lambda_0 (n, n) */
+    double *Pb;                /* winner mode: per-neuron blocks (C, b, b), b = n + m + 1 */
+    double *Pf;                /* full mode: P over w of (10), (n + C b)^2, row stride n + C b */
+    double *err_ring;          /* ||e||^2 window of (5) (M) */
+    double *r_ring;            /* r_hat window of (21) (l_v, n) */
+    double *q_ring;            /* q_hat window of (20) (l_eta) */
+    double *scale;             /* input scale (m) */
+    int64_t *counts;           /* consecutive-low counters of pruning (C) */
+    double *work;              /* scratch of one step (not state) */
+    int64_t *keep;             /* scratch of pruning (not state) */
+} emran_net;
+
+/* Table I of the paper (EMRANConfig.paper()) for m inputs, n outputs and capacity C. */
+emran_net_config emran_net_config_paper(int64_t n_inputs, int64_t n_outputs, int64_t max_neurons);
+
+/* Check every setting against EMRANConfig's rules; EMRAN_OK or EMRAN_E_CONFIG with *field (if
+ * not NULL) set to the setting's name. */
+int emran_net_config_check(const emran_net_config *cfg, const char **field);
+
+/* Bytes of memory the learner needs for cfg (state + scratch), 0 if cfg is invalid.
+ * The footprint of a learner is sizeof(emran_net) + emran_net_memory(cfg). */
+size_t emran_net_memory(const emran_net_config *cfg);
+
+/* Lay the learner out in mem (8-byte aligned, `bytes` long) and set it to the start of
+ * EMRAN: no neuron, lambda_0 = 0 with P = p0 I, the noise windows seeded with sigma_v^2(0),
+ * sigma_eta^2(0) (PAPER-NOTES 4, 7). Returns EMRAN_OK, EMRAN_E_CONFIG or EMRAN_E_MEMORY. */
+int emran_net_init(emran_net *net, const emran_net_config *cfg, void *mem, size_t bytes,
+                   const char **field);
+
+/* y_hat = h(chi) of (1)-(3) into y_hat (n). EMRAN_E_X (nothing written) if x is not finite. */
+int emran_net_predict(const emran_net *net, const double *x, double *y_hat);
+
+/* Learn one observation (chi(k), y(k)) (section II, the summary's steps):
+ *   (1) y_hat, e = y - y_hat; (5) e_rms over the last M errors; (6) nearest centre (also the
+ *   winner); if (4), (5), (6) hold and L < C: grow by (7)-(9) and enlarge P by (14);
+ *   else update: the winner's parameters and lambda_0 (16)-(19) or all of w (11)-(13), with the
+ *   AEKF noise estimates (20)-(21) in predict/update form (PAPER-NOTES 4, 5, 13);
+ *   then pruning (15) with absolute values (PAPER-NOTES 3).
+ * y_hat and e (n each, may be NULL) receive the prediction before the update and the error.
+ * Returns grew + 2 * pruned (>= 0), or EMRAN_E_X / EMRAN_E_Y (nothing changed), or
+ * EMRAN_E_NUMERIC. */
+int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_hat, double *e);
+
+/* Replace the state by a saved one (the arrays of EMRAN.save, trimmed to L neurons):
+ * counters = {L, n_seen, n_errors, n_r, n_q}; P0 (n, n) and Pb (L, b, b) in winner mode, Pf
+ * (nu, nu) with nu = n + L b in full mode (the other may be NULL). Checks first (L <= C, every
+ * value finite, widths > 0, counts >= 0): EMRAN_E_STATE and nothing changed on failure. */
+int emran_net_load(emran_net *net, const int64_t counters[5], const double *bias,
+                   const double *weights, const double *centers, const double *widths,
+                   const double *P0, const double *Pb, const double *Pf,
+                   const double *err_ring, const double *r_ring, const double *q_ring,
+                   const int64_t *counts);
+
+/* ------------------------------------------------------------------------------ the controller */
+
+enum { EMRAN_EST_NONE = 0, EMRAN_EST_TDE = 1, EMRAN_EST_NN = 2, EMRAN_EST_TDE_NN = 3 };
+enum { EMRAN_OUTSIDE_PAPER = 0, EMRAN_OUTSIDE_ZERO = 1 };
+
+/* Settings of the sliding mode law (emran.control.SlidingModeController). */
+typedef struct {
+    int64_t n_joints;                 /* n, 1 .. EMRAN_MAX_JOINTS */
+    double dt;                        /* T, s, > 0 */
+    double lambda[EMRAN_MAX_JOINTS * EMRAN_MAX_JOINTS]; /* Lambda of (27), n x n row-major,
+                                         spectral radius < 1 */
+    double alpha;                     /* alpha of (29), 0 < |alpha| < 1 */
+    double theta[EMRAN_MAX_JOINTS];   /* Theta = diag(theta) of (31), each in (0, 1) (PAPER-NOTES 2) */
+    double rho_s;                     /* sector width of (32), > 0 */
+    double g_norm;                    /* g_M + rho_g of (32), > 0 */
+    double voltage_limit[EMRAN_MAX_JOINTS]; /* U_M per joint, > 0 */
+    int64_t outside;                  /* EMRAN_OUTSIDE_PAPER: (31)'s fixed direction; _ZERO: u_n = 0 */
+    int64_t estimator;                /* EMRAN_EST_*: none (standard DT-SMC), TDE n_hat = n(k-1),
+                                         NN n_hat = h(chi), TDE+NN n_hat = n(k-1) + h(chi) */
+} emran_smc_settings;
+
+/* The controller: settings, the previous sample, the diagnostics of the last step. */
+typedef struct {
+    emran_smc_settings set;
+    emran_net *net;                    /* the estimator h for NN and TDE+NN, else NULL */
+    int64_t started;                   /* a previous sample exists */
+    int64_t have_chi_prev;             /* (chi(k-1), n(k-1)) is still to be learned */
+    double hist_qd[EMRAN_MAX_JOINTS], hist_f[EMRAN_MAX_JOINTS], hist_u[EMRAN_MAX_JOINTS];
+    double hist_s[EMRAN_MAX_JOINTS], hist_u_n[EMRAN_MAX_JOINTS];
+    double g_prev[EMRAN_MAX_JOINTS * EMRAN_MAX_JOINTS];
+    double chi_prev[3 * EMRAN_MAX_JOINTS];
+    /* diagnostics of the last step (emran.control.SMCStep) */
+    double s[EMRAN_MAX_JOINTS], sigma[EMRAN_MAX_JOINTS], sigma_tilde[EMRAN_MAX_JOINTS];
+    double n_meas[EMRAN_MAX_JOINTS], n_hat[EMRAN_MAX_JOINTS], u_eq[EMRAN_MAX_JOINTS];
+    double u_n[EMRAN_MAX_JOINTS], u[EMRAN_MAX_JOINTS], chi[3 * EMRAN_MAX_JOINTS];
+    double sigma_tilde_norm;
+    int64_t inside, saturated;
+    double scratch[EMRAN_MAX_JOINTS * (EMRAN_MAX_JOINTS + 3)];
+} emran_smc;
+
+/* Check the settings (SlidingModeController's rules); EMRAN_E_CONFIG with *field naming the
+ * setting. */
+int emran_smc_settings_check(const emran_smc_settings *set, const char **field);
+
+/* Set up the controller; `net` is required for NN and TDE+NN (m = 3 n inputs, n outputs (33))
+ * and ignored otherwise. The network is not reset: a trained one is meant to be reused. */
+int emran_smc_init(emran_smc *ctrl, const emran_smc_settings *set, emran_net *net,
+                   const char **field);
+
+/* Forget the history (s(k-1), the previous sample, u_n(k-1), n(k-1)); keeps the network. */
+void emran_smc_reset(emran_smc *ctrl);
+
+/* One sample k of the law u = sat(u_eq + u_n) (section III-B):
+ *   (28) s(k) = (I - Lambda) q_s(k) + T qdot_s(k) - q_d(k+1) + Lambda q_d(k)
+ *   (29) sigma(k) = s(k) - alpha s(k-1)           (s(-1) := s(0) at start-up)
+ *   (32) sigma~(k) = sigma(k) / (T^2 (g_M + rho_g)), inside iff ||sigma~|| <= rho_s
+ *   (25) n(k-1) = qdot_s(k) - qdot_s(k-1) - T f(k-1) - T g(k-1) u(k-1)  (PAPER-NOTES 6)
+ *   (33) chi(k) = [q_s(k), u_n(k-1), n(k-1)]; the estimator learns (chi(k-1), n(k-1)) and then
+ *        predicts n_hat(k)
+ *   (30) T^2 g u_eq = -(I - Lambda) q_s - T (2I - Lambda) qdot_s - T^2 f - Lambda q_d(k+1)
+ *                     + q_d(k+2) + alpha s(k)
+ *   (31) inside: u_n = -(T g)^-1 n_hat (corrected by a factor T, PAPER-NOTES 1);
+ *        outside: u_n = Theta (||sigma~|| - rho_s) [1/sqrt(n), ...]^T (PAPER-NOTES 2) or 0.
+ * q, qd (n): measured positions (rad) and velocities (rad/s); q_ref (3, n) row-major: q_d(k),
+ * q_d(k+1), q_d(k+2); f (n), g (n, n) row-major: the nominal model at (q, qd), qddot = f + g u.
+ * u (n) receives the voltage, clipped at +-U_M. Errors EMRAN_E_Q .. EMRAN_E_SINGULAR change
+ * nothing; EMRAN_E_NHAT (or a learner error) comes after the estimator learned, as in the Python. */
+int emran_smc_step(emran_smc *ctrl, const double *q, const double *qd, const double *q_ref,
+                   const double *f, const double *g, double *u);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* EMRAN_H */

@@ -1,0 +1,695 @@
+/*
+ * emran_net.c - EMRAN: growth (4)-(9), (14), pruning (15), the (A)EKF update (11)-(21).
+ *
+ * A port of emran/network/_kernels.py: the loops, their order and their sums are those of the
+ * Python kernels, so that the C state equals the Python's to rounding. See emran.h.
+ */
+#include "emran.h"
+
+#include <math.h> /* exp, sqrt only */
+
+#define EMRAN_INF (1.0 / 0.0)
+
+static int finite(double v) { return v - v == 0.0; } /* false for NaN and +-inf */
+
+static int all_finite(const double *a, int64_t size)
+{
+    for (int64_t i = 0; i < size; i++)
+        if (!finite(a[i]))
+            return 0;
+    return 1;
+}
+
+/* Python's max(a, b) / min(a, b) on floats: a unless b is strictly larger (smaller). */
+static double max2(double a, double b) { return b > a ? b : a; }
+static double absv(double a) { return a < 0.0 ? -a : a; }
+
+const char *emran_strerror(int code)
+{
+    switch (code) {
+    case EMRAN_OK: return "ok";
+    case EMRAN_E_X: return "x must contain only finite values (no NaN or inf)";
+    case EMRAN_E_Y: return "y must contain only finite values (no NaN or inf)";
+    case EMRAN_E_CONFIG: return "a setting is out of range";
+    case EMRAN_E_MEMORY: return "the memory given is NULL or too small";
+    case EMRAN_E_NUMERIC: return "innovation covariance S is not positive definite";
+    case EMRAN_E_STATE: return "the state to load is inconsistent";
+    case EMRAN_E_Q: return "q must be finite";
+    case EMRAN_E_QD: return "qd must be finite";
+    case EMRAN_E_QREF: return "q_ref must be finite";
+    case EMRAN_E_F: return "model.f(q, qd) must be finite";
+    case EMRAN_E_G: return "model.g(q) must be finite";
+    case EMRAN_E_SINGULAR: return "model.g(q) is singular";
+    case EMRAN_E_NHAT: return "estimator prediction n_hat must be finite";
+    default: return "unknown error";
+    }
+}
+
+emran_net_config emran_net_config_paper(int64_t n_inputs, int64_t n_outputs, int64_t max_neurons)
+{
+    emran_net_config c;
+    c.n_inputs = n_inputs;
+    c.n_outputs = n_outputs;
+    c.max_neurons = max_neurons;
+    c.rms_window = 48;
+    c.prune_window = 100;
+    c.measurement_noise_window = 50;
+    c.process_noise_window = 50;
+    c.winner_only = 1;
+    c.adaptive = 1;
+    c.lms = 0;
+    c.pruning = 1;
+    c.schedule = 0;
+    c.error_threshold = 4e-4;
+    c.rms_threshold = 3e-4;
+    c.distance_threshold = 0.3;
+    c.distance_max = 0.3;
+    c.distance_min = 0.3;
+    c.distance_decay = 1.0;
+    c.prune_threshold = 3e-3;
+    c.overlap = 0.4;
+    c.p0 = 0.2;
+    c.measurement_noise0 = 1e-3;
+    c.process_noise0 = 8e-3;
+    c.measurement_noise_floor = 1e-8;
+    c.process_noise_floor = 0.0;
+    c.width_floor = 1e-6;
+    c.learning_rate = 0.05;
+    c.input_scale = 0;
+    return c;
+}
+
+int emran_net_config_check(const emran_net_config *c, const char **field)
+{
+    const char *bad = 0;
+#define NEED(cond, name) do { if (!bad && !(cond)) bad = name; } while (0)
+    NEED(c != 0, "cfg");
+    if (bad) goto done;
+    NEED(c->n_inputs >= 1, "n_inputs");
+    NEED(c->n_outputs >= 1, "n_outputs");
+    NEED(c->max_neurons >= 1, "max_neurons");
+    NEED(c->rms_window >= 1, "rms_window");
+    NEED(c->prune_window >= 1, "prune_window");
+    NEED(c->measurement_noise_window >= 1, "measurement_noise_window");
+    NEED(c->process_noise_window >= 1, "process_noise_window");
+    NEED(c->winner_only == 0 || c->winner_only == 1, "winner_only");
+    NEED(c->adaptive == 0 || c->adaptive == 1, "adaptive");
+    NEED(c->lms == 0 || c->lms == 1, "update_rule");
+    NEED(c->pruning == 0 || c->pruning == 1, "pruning");
+    NEED(c->schedule == 0 || c->schedule == 1, "distance_decay");
+    NEED(finite(c->error_threshold) && c->error_threshold >= 0.0, "error_threshold");
+    NEED(finite(c->rms_threshold) && c->rms_threshold >= 0.0, "rms_threshold");
+    NEED(finite(c->process_noise0) && c->process_noise0 >= 0.0, "process_noise0");
+    NEED(finite(c->process_noise_floor) && c->process_noise_floor >= 0.0, "process_noise_floor");
+    NEED(finite(c->distance_threshold) && c->distance_threshold > 0.0, "distance_threshold");
+    NEED(finite(c->distance_max) && c->distance_max > 0.0, "distance_max");
+    NEED(finite(c->distance_min) && c->distance_min > 0.0, "distance_min");
+    NEED(finite(c->overlap) && c->overlap > 0.0, "overlap");
+    NEED(finite(c->p0) && c->p0 > 0.0, "p0");
+    NEED(finite(c->measurement_noise0) && c->measurement_noise0 > 0.0, "measurement_noise0");
+    NEED(finite(c->learning_rate) && c->learning_rate > 0.0, "learning_rate");
+    NEED(finite(c->measurement_noise_floor) && c->measurement_noise_floor > 0.0,
+         "measurement_noise_floor");
+    NEED(finite(c->width_floor) && c->width_floor > 0.0, "width_floor");
+    NEED(finite(c->prune_threshold) && c->prune_threshold >= 0.0 && c->prune_threshold <= 1.0,
+         "prune_threshold");
+    NEED(finite(c->distance_decay) && c->distance_decay > 0.0 && c->distance_decay <= 1.0,
+         "distance_decay");
+    NEED(!c->schedule || c->distance_min <= c->distance_max, "distance_min");
+    NEED(!(c->adaptive && c->lms), "adaptive");
+    if (!bad && c->input_scale) {
+        for (int64_t j = 0; j < c->n_inputs; j++)
+            NEED(finite(c->input_scale[j]) && c->input_scale[j] > 0.0, "input_scale");
+    }
+#undef NEED
+done:
+    if (field)
+        *field = bad;
+    return bad ? EMRAN_E_CONFIG : EMRAN_OK;
+}
+
+/* Parameters per neuron b = n + m + 1, the full size NU = n + C b and the scratch doubles of one
+ * step (xs, phi, d2, peak, w, H, P, P- H, R, S, its factor, V, a): as _state.work_size. */
+static int64_t block(const emran_net_config *c) { return c->n_outputs + c->n_inputs + 1; }
+
+static void sizes(const emran_net_config *c, int64_t *n_doubles, int64_t *n_ints)
+{
+    int64_t n = c->n_outputs, m = c->n_inputs, C = c->max_neurons, b = block(c);
+    int64_t NU = n + C * b;
+    int64_t nu = n + b * (c->winner_only ? 1 : C);
+    int64_t state = n + C * n + C * m + C + (c->winner_only ? n * n + C * b * b : NU * NU)
+                    + c->rms_window + c->measurement_noise_window * n + c->process_noise_window + m;
+    int64_t work = m + 2 * C + n + nu + 3 * nu * n + 4 * n + 2 * n * n + nu * nu;
+    *n_doubles = state + work;
+    *n_ints = C + NU;
+}
+
+size_t emran_net_memory(const emran_net_config *cfg)
+{
+    int64_t nd, ni;
+    if (emran_net_config_check(cfg, 0) != EMRAN_OK)
+        return 0;
+    sizes(cfg, &nd, &ni);
+    return (size_t)(nd * (int64_t)sizeof(double) + ni * (int64_t)sizeof(int64_t));
+}
+
+int emran_net_init(emran_net *net, const emran_net_config *cfg, void *mem, size_t bytes,
+                   const char **field)
+{
+    int64_t nd, ni;
+    if (field)
+        *field = 0;
+    if (emran_net_config_check(cfg, field) != EMRAN_OK)
+        return EMRAN_E_CONFIG;
+    if (!net || !mem || ((uintptr_t)mem % 8) != 0 || bytes < emran_net_memory(cfg))
+        return EMRAN_E_MEMORY;
+    sizes(cfg, &nd, &ni);
+    int64_t n = cfg->n_outputs, m = cfg->n_inputs, C = cfg->max_neurons, b = block(cfg);
+    int64_t NU = n + C * b;
+    double *p = (double *)mem;
+    for (int64_t i = 0; i < nd; i++)
+        p[i] = 0.0;
+    net->cfg = *cfg;
+    net->bias = p; p += n;
+    net->weights = p; p += C * n;
+    net->centers = p; p += C * m;
+    net->widths = p; p += C;
+    if (cfg->winner_only) {
+        net->P0 = p; p += n * n;
+        net->Pb = p; p += C * b * b;
+        net->Pf = 0;
+    } else {
+        net->P0 = 0;
+        net->Pb = 0;
+        net->Pf = p; p += NU * NU;
+    }
+    net->err_ring = p; p += cfg->rms_window;
+    net->r_ring = p; p += cfg->measurement_noise_window * n;
+    net->q_ring = p; p += cfg->process_noise_window;
+    net->scale = p; p += m;
+    net->work = p;
+    net->counts = (int64_t *)((double *)mem + nd);
+    net->keep = net->counts + C;
+    for (int64_t i = 0; i < ni; i++)
+        net->counts[i] = 0;
+    for (int64_t j = 0; j < m; j++)
+        net->scale[j] = cfg->input_scale ? cfg->input_scale[j] : 1.0;
+    net->cfg.input_scale = net->scale;
+    net->n_neurons = net->n_seen = net->n_errors = net->n_r = net->n_q = 0;
+    for (int64_t i = 0; i < cfg->measurement_noise_window * n; i++)
+        net->r_ring[i] = cfg->measurement_noise0; /* window seeds, PAPER-NOTES 4 */
+    for (int64_t i = 0; i < cfg->process_noise_window; i++)
+        net->q_ring[i] = cfg->process_noise0;
+    for (int64_t i = 0; i < n; i++) {
+        if (cfg->winner_only)
+            net->P0[i * n + i] = cfg->p0;
+        else
+            net->Pf[i * NU + i] = cfg->p0; /* lambda_0 starts with covariance p0 I (PAPER-NOTES 7) */
+    }
+    return EMRAN_OK;
+}
+
+int emran_net_predict(const emran_net *net, const double *x, double *out)
+{
+    const emran_net_config *c = &net->cfg;
+    int64_t n = c->n_outputs, m = c->n_inputs, L = net->n_neurons;
+    if (!all_finite(x, m))
+        return EMRAN_E_X;
+    for (int64_t i = 0; i < n; i++)
+        out[i] = net->bias[i];
+    for (int64_t z = 0; z < L; z++) {
+        double s = 0.0;
+        for (int64_t j = 0; j < m; j++) {
+            double t = x[j] / net->scale[j] - net->centers[z * m + j];
+            s += t * t;
+        }
+        double beta = net->widths[z];
+        double p = exp(-s / (beta * beta)); /* (3) */
+        for (int64_t i = 0; i < n; i++)
+            out[i] += p * net->weights[z * n + i]; /* (1) */
+    }
+    return EMRAN_OK;
+}
+
+/* (phi_z, d_z^2) of (3). */
+static double activation(const double *xs, const double *center, double width, int64_t m,
+                         double *d2)
+{
+    double s = 0.0;
+    for (int64_t j = 0; j < m; j++) {
+        double t = xs[j] - center[j];
+        s += t * t;
+    }
+    *d2 = s;
+    return exp(-s / (width * width)); /* (3) */
+}
+
+static double ring_mean(const double *ring, int64_t size)
+{
+    double s = 0.0;
+    for (int64_t i = 0; i < size; i++)
+        s += ring[i];
+    return s / (double)size;
+}
+
+/* The filter in place: w += K e, P <- P+ from the posterior P of the last step, the AEKF noise
+ * windows updated (PAPER-NOTES 5). w (nu), P (nu, nu), H (nu, n); scratch from `work`.
+ * Returns EMRAN_OK or EMRAN_E_NUMERIC. */
+static int filter(emran_net *net, double *w, double *P, const double *H, const double *e,
+                  int64_t nu, double *work)
+{
+    const emran_net_config *c = &net->cfg;
+    int64_t n = c->n_outputs, lv = c->measurement_noise_window, leta = c->process_noise_window;
+    double *r_ring = net->r_ring, *q_ring = net->q_ring;
+    double q = ring_mean(q_ring, leta); /* this step's q: last step's window mean */
+    double *U = work; work += nu * n;   /* P+ H, then P- H = P+ H + q H */
+    for (int64_t j = 0; j < nu; j++)
+        for (int64_t i = 0; i < n; i++) {
+            double t = 0.0;
+            for (int64_t k = 0; k < nu; k++)
+                t += P[j * nu + k] * H[k * n + i];
+            U[j * n + i] = t;
+        }
+    double *R = work; work += n;
+    if (c->adaptive) {
+        int64_t slot = net->n_r % lv;
+        for (int64_t i = 0; i < n; i++) {
+            double hph = 0.0, hh = 0.0;
+            for (int64_t j = 0; j < nu; j++) {
+                hph += H[j * n + i] * U[j * n + i];
+                hh += H[j * n + i] * H[j * n + i];
+            }
+            R[i] = hph; /* H_i^T P+ H_i, kept for (20) */
+            /* (21) one-stage r_hat_i = max(e_i^2 - H_i^T P- H_i, floor) */
+            r_ring[slot * n + i] = max2(e[i] * e[i] - (hph + q * hh), c->measurement_noise_floor);
+        }
+        net->n_r += 1;
+    }
+    double qsum = 0.0;
+    for (int64_t i = 0; i < n; i++) {
+        double hph = R[i], s = 0.0, hh = 0.0;
+        for (int64_t j = 0; j < lv; j++)
+            s += r_ring[j * n + i];
+        R[i] = s / (double)lv; /* (21) window mean */
+        if (c->adaptive) {
+            for (int64_t j = 0; j < nu; j++)
+                hh += H[j * n + i] * H[j * n + i];
+            /* (20) one-stage q_hat_i = max((e_i^2 - H_i^T P+ H_i - r_i) / H_i^T H_i, floor) */
+            qsum += max2((e[i] * e[i] - hph - R[i]) / hh, c->process_noise_floor);
+        }
+    }
+    if (c->adaptive) {
+        q_ring[net->n_q % leta] = qsum / (double)n; /* the q of the next step */
+        net->n_q += 1;
+    }
+    for (int64_t j = 0; j < nu; j++)
+        for (int64_t i = 0; i < n; i++)
+            U[j * n + i] += q * H[j * n + i]; /* P- H with P- = P+ + q I */
+    double *S = work; work += n * n; /* (12) S = R + H^T P- H */
+    for (int64_t i = 0; i < n; i++)
+        for (int64_t k = 0; k < n; k++) {
+            double s = i == k ? R[i] : 0.0;
+            for (int64_t j = 0; j < nu; j++)
+                s += H[j * n + i] * U[j * n + k];
+            S[i * n + k] = s;
+        }
+    double *Lc = work; work += n * n; /* S = Lc Lc^T */
+    for (int64_t j = 0; j < n; j++) {
+        double s = S[j * n + j];
+        for (int64_t k = 0; k < j; k++)
+            s -= Lc[j * n + k] * Lc[j * n + k];
+        if (!(s > 0.0))
+            return EMRAN_E_NUMERIC;
+        Lc[j * n + j] = sqrt(s);
+        for (int64_t i = j + 1; i < n; i++) {
+            double t = S[i * n + j];
+            for (int64_t k = 0; k < j; k++)
+                t -= Lc[i * n + k] * Lc[j * n + k];
+            Lc[i * n + j] = t / Lc[j * n + j];
+        }
+    }
+    double *V = work; work += n * nu; /* Lc^-1 (P- H)^T */
+    double *a = work;                 /* Lc^-1 e */
+    for (int64_t i = 0; i < n; i++) {
+        double t = e[i];
+        for (int64_t k = 0; k < i; k++)
+            t -= Lc[i * n + k] * a[k];
+        a[i] = t / Lc[i * n + i];
+        for (int64_t j = 0; j < nu; j++) {
+            double u = U[j * n + i];
+            for (int64_t k = 0; k < i; k++)
+                u -= Lc[i * n + k] * V[k * nu + j];
+            V[i * nu + j] = u / Lc[i * n + i];
+        }
+    }
+    for (int64_t j = 0; j < nu; j++) {
+        double t = 0.0;
+        for (int64_t i = 0; i < n; i++)
+            t += V[i * nu + j] * a[i];
+        w[j] += t; /* (11) w += K e with K = P- H S^-1 = V^T Lc^-1 */
+    }
+    for (int64_t j = 0; j < nu; j++)
+        for (int64_t k = j; k < nu; k++) {
+            double t = 0.0;
+            for (int64_t i = 0; i < n; i++)
+                t += V[i * nu + j] * V[i * nu + k];
+            /* (13) P+ = P- - P- H S^-1 H^T P-, symmetric by construction */
+            double pjk = P[j * nu + k] + (j == k ? q : 0.0) - t;
+            P[j * nu + k] = pjk;
+            P[k * nu + j] = pjk;
+        }
+    return EMRAN_OK;
+}
+
+/* Copy a (size, size) block between the state (row stride `stride`) and P (row stride nu, at
+ * offset `at`), in either direction. */
+static void copy_block(double *state, int64_t stride, int64_t size, double *P, int64_t nu,
+                       int64_t at, int into_P)
+{
+    for (int64_t i = 0; i < size; i++)
+        for (int64_t k = 0; k < size; k++) {
+            if (into_P)
+                P[(at + i) * nu + at + k] = state[i * stride + k];
+            else
+                state[i * stride + k] = P[(at + i) * nu + at + k];
+        }
+}
+
+/* (A)EKF (or LMS) step on neurons z0 .. z0+nz-1 and lambda_0: (11)-(13) or (16)-(19). */
+static int update(emran_net *net, const double *xs, const double *e, int64_t z0, int64_t nz,
+                  const double *phi, const double *d2, double *work)
+{
+    const emran_net_config *c = &net->cfg;
+    int64_t n = c->n_outputs, m = c->n_inputs, b = block(c);
+    int64_t nu = n + nz * b, NU = n + c->max_neurons * b;
+    double *W = net->weights, *Cn = net->centers, *S = net->widths;
+    double *w = work; work += nu;
+    double *H = work; work += nu * n;
+    for (int64_t i = 0; i < nu * n; i++)
+        H[i] = 0.0;
+    for (int64_t i = 0; i < n; i++) {
+        w[i] = net->bias[i];
+        H[i * n + i] = 1.0; /* dy/dlambda_0 = I */
+    }
+    for (int64_t jz = 0; jz < nz; jz++) {
+        int64_t z = z0 + jz, row = n + jz * b;
+        double beta = S[z], p = phi[z];
+        for (int64_t i = 0; i < n; i++) {
+            w[row + i] = W[z * n + i];
+            H[(row + i) * n + i] = p; /* dy/dlambda_z = phi_z I */
+        }
+        for (int64_t j = 0; j < m; j++) {
+            w[row + n + j] = Cn[z * m + j];
+            double coef = 2.0 * p / (beta * beta) * (xs[j] - Cn[z * m + j]);
+            for (int64_t i = 0; i < n; i++)
+                H[(row + n + j) * n + i] = coef * W[z * n + i]; /* dy/dc_z */
+        }
+        w[row + n + m] = beta;
+        double beta3 = beta * (beta * beta);
+        for (int64_t i = 0; i < n; i++)
+            H[(row + n + m) * n + i] = W[z * n + i] * (2.0 * p * d2[z] / beta3); /* dy/dbeta_z */
+    }
+    if (c->lms) {
+        for (int64_t jz = 0; jz < nz; jz++)
+            for (int64_t i = 0; i < n; i++)
+                H[(n + jz * b + n + m) * n + i] = 0.0; /* Platt's RAN keeps the widths fixed */
+        for (int64_t j = 0; j < nu; j++) {
+            double t = 0.0;
+            for (int64_t i = 0; i < n; i++)
+                t += H[j * n + i] * e[i];
+            w[j] += c->learning_rate * t; /* LMS: w += alpha H e */
+        }
+    } else {
+        double *P = work; work += nu * nu; /* contiguous copy of this step's P+ */
+        int code;
+        if (c->winner_only) { /* P* = blockdiag(P_lambda0, P_r), PAPER-NOTES 13 */
+            for (int64_t i = 0; i < nu * nu; i++)
+                P[i] = 0.0;
+            copy_block(net->P0, n, n, P, nu, 0, 1);
+            if (nz == 1)
+                copy_block(net->Pb + z0 * b * b, b, b, P, nu, n, 1);
+        } else {
+            copy_block(net->Pf, NU, nu, P, nu, 0, 1);
+        }
+        code = filter(net, w, P, H, e, nu, work);
+        if (code != EMRAN_OK)
+            return code;
+        if (c->winner_only) {
+            copy_block(net->P0, n, n, P, nu, 0, 0); /* cross terms dropped, PAPER-NOTES 13 */
+            if (nz == 1)
+                copy_block(net->Pb + z0 * b * b, b, b, P, nu, n, 0);
+        } else {
+            copy_block(net->Pf, NU, nu, P, nu, 0, 0);
+        }
+    }
+    for (int64_t i = 0; i < n; i++)
+        net->bias[i] = w[i];
+    for (int64_t jz = 0; jz < nz; jz++) {
+        int64_t z = z0 + jz, row = n + jz * b;
+        for (int64_t i = 0; i < n; i++)
+            W[z * n + i] = w[row + i];
+        for (int64_t j = 0; j < m; j++)
+            Cn[z * m + j] = w[row + n + j];
+        S[z] = max2(w[row + n + m], c->width_floor);
+    }
+    return EMRAN_OK;
+}
+
+/* Allocate neuron L by (7)-(9) and enlarge P by (14). */
+static void grow(emran_net *net, const double *xs, const double *e, double reach)
+{
+    const emran_net_config *c = &net->cfg;
+    int64_t n = c->n_outputs, m = c->n_inputs, b = block(c), L = net->n_neurons;
+    for (int64_t i = 0; i < n; i++)
+        net->weights[L * n + i] = e[i]; /* (7) lambda = e */
+    for (int64_t j = 0; j < m; j++)
+        net->centers[L * m + j] = xs[j]; /* (8) c = chi */
+    net->widths[L] = max2(c->overlap * reach, c->width_floor); /* (9) beta = gamma d */
+    net->counts[L] = 0;
+    if (c->winner_only) {
+        double *Pz = net->Pb + L * b * b;
+        for (int64_t i = 0; i < b * b; i++)
+            Pz[i] = 0.0;
+        for (int64_t i = 0; i < b; i++)
+            Pz[i * b + i] = c->p0; /* (14), the neuron's own block */
+    } else {
+        int64_t NU = n + c->max_neurons * b, nu = n + L * b;
+        double *P = net->Pf;
+        for (int64_t i = 0; i < nu + b; i++)
+            for (int64_t k = nu; k < nu + b; k++)
+                P[i * NU + k] = 0.0;
+        for (int64_t i = nu; i < nu + b; i++)
+            for (int64_t k = 0; k < nu + b; k++)
+                P[i * NU + k] = 0.0;
+        for (int64_t i = nu; i < nu + b; i++)
+            P[i * NU + i] = c->p0; /* (14) */
+    }
+    net->n_neurons = L + 1;
+}
+
+/* (15) with |o_zi| (PAPER-NOTES 3) and the consecutive-low counters; removes the neurons low
+ * for xi observations. Returns how many. */
+static int64_t prune(emran_net *net, const double *phi, double *peak)
+{
+    const emran_net_config *c = &net->cfg;
+    int64_t n = c->n_outputs, m = c->n_inputs, b = block(c), L = net->n_neurons;
+    double *W = net->weights, *Cn = net->centers, *S = net->widths;
+    int64_t *counts = net->counts, *keep = net->keep;
+    for (int64_t i = 0; i < n; i++) {
+        double t = 0.0;
+        for (int64_t z = 0; z < L; z++)
+            t = max2(t, absv(W[z * n + i] * phi[z])); /* |o_zi| of (2) */
+        peak[i] = t;
+    }
+    int64_t gone = 0;
+    for (int64_t z = 0; z < L; z++) {
+        int low = 1;
+        for (int64_t i = 0; i < n; i++) {
+            double val = peak[i] > 0.0 ? absv(W[z * n + i] * phi[z]) / peak[i] : 0.0; /* (15) */
+            if (!(val < c->prune_threshold))
+                low = 0;
+        }
+        counts[z] = low ? counts[z] + 1 : 0;
+        if (counts[z] >= c->prune_window)
+            gone += 1;
+    }
+    if (gone == 0)
+        return 0;
+    for (int64_t i = 0; i < n; i++)
+        keep[i] = i;
+    int64_t dst = 0;
+    for (int64_t z = 0; z < L; z++) {
+        if (counts[z] >= c->prune_window)
+            continue;
+        for (int64_t i = 0; i < b; i++)
+            keep[n + dst * b + i] = n + z * b + i;
+        if (dst != z) {
+            for (int64_t i = 0; i < n; i++)
+                W[dst * n + i] = W[z * n + i];
+            for (int64_t j = 0; j < m; j++)
+                Cn[dst * m + j] = Cn[z * m + j];
+            S[dst] = S[z];
+            counts[dst] = counts[z];
+            if (c->winner_only)
+                for (int64_t i = 0; i < b * b; i++)
+                    net->Pb[dst * b * b + i] = net->Pb[z * b * b + i];
+        }
+        dst += 1;
+    }
+    if (!c->winner_only) { /* in place: keep is increasing, no entry is read after it is written */
+        int64_t NU = n + c->max_neurons * b, nk = n + (L - gone) * b;
+        for (int64_t i = 0; i < nk; i++)
+            for (int64_t k = 0; k < nk; k++)
+                net->Pf[i * NU + k] = net->Pf[keep[i] * NU + keep[k]];
+    }
+    net->n_neurons = L - gone;
+    return gone;
+}
+
+/* decay^k by squaring (libm's pow is not used; within a few ulps of it). */
+static double power(double base, int64_t k)
+{
+    double r = 1.0;
+    while (k > 0) {
+        if (k & 1)
+            r *= base;
+        base *= base;
+        k >>= 1;
+    }
+    return r;
+}
+
+int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_hat_out,
+                    double *e_out)
+{
+    const emran_net_config *c = &net->cfg;
+    int64_t n = c->n_outputs, m = c->n_inputs, L = net->n_neurons, C = c->max_neurons;
+    if (!all_finite(x, m))
+        return EMRAN_E_X;
+    if (!all_finite(y, n))
+        return EMRAN_E_Y;
+    double *xs = net->work, *phi = xs + m, *d2 = phi + C, *peak = d2 + C, *y_hat = peak + n;
+    double *e = y_hat + n, *work = e + n;
+    for (int64_t j = 0; j < m; j++)
+        xs[j] = x[j] / net->scale[j];
+    for (int64_t z = 0; z < L; z++)
+        phi[z] = activation(xs, net->centers + z * m, net->widths[z], m, d2 + z);
+    for (int64_t i = 0; i < n; i++) {
+        double t = net->bias[i];
+        for (int64_t z = 0; z < L; z++)
+            t += phi[z] * net->weights[z * n + i]; /* (1) */
+        y_hat[i] = t;
+    }
+    double e2 = 0.0;
+    for (int64_t i = 0; i < n; i++) {
+        e[i] = y[i] - y_hat[i];
+        e2 += e[i] * e[i];
+    }
+    int64_t M = c->rms_window;
+    net->err_ring[net->n_errors % M] = e2;
+    net->n_errors += 1;
+    int64_t cnt = net->n_errors < M ? net->n_errors : M;
+    double e_rms = sqrt(ring_mean(net->err_ring, cnt)); /* (5) */
+    int64_t r = -1;
+    double best = EMRAN_INF;
+    for (int64_t z = 0; z < L; z++)
+        if (d2[z] < best) {
+            r = z;
+            best = d2[z];
+        }
+    double d = r >= 0 ? sqrt(best) : EMRAN_INF; /* (6), r is also the winner */
+    double E3k = c->schedule ? max2(c->distance_max * power(c->distance_decay, net->n_seen),
+                                    c->distance_min)
+                             : c->distance_threshold;
+    net->n_seen += 1;
+    int grew = L < C && sqrt(e2) > c->error_threshold && e_rms > c->rms_threshold && d > E3k;
+    int64_t z0, nz;
+    int code = EMRAN_OK;
+    if (grew) { /* (4)-(9), (14) */
+        grow(net, xs, e, r >= 0 ? d : E3k);
+        z0 = L;
+        nz = 1; /* the only neuron whose activation changed */
+    } else if (c->winner_only) { /* (16)-(19) */
+        z0 = r > 0 ? r : 0;
+        nz = r >= 0 ? 1 : 0;
+        code = update(net, xs, e, z0, nz, phi, d2, work);
+    } else { /* (11)-(13) */
+        z0 = 0;
+        nz = L;
+        code = update(net, xs, e, z0, nz, phi, d2, work);
+    }
+    if (y_hat_out)
+        for (int64_t i = 0; i < n; i++)
+            y_hat_out[i] = y_hat[i];
+    if (e_out)
+        for (int64_t i = 0; i < n; i++)
+            e_out[i] = e[i];
+    if (code != EMRAN_OK)
+        return code;
+    int64_t pruned = 0;
+    if (c->pruning && net->n_neurons > 0) {
+        for (int64_t z = z0; z < z0 + nz; z++) /* the others' parameters did not change */
+            phi[z] = activation(xs, net->centers + z * m, net->widths[z], m, d2 + z);
+        pruned = prune(net, phi, peak);
+    }
+    return (grew ? 1 : 0) + 2 * (int)pruned;
+}
+
+int emran_net_load(emran_net *net, const int64_t counters[5], const double *bias,
+                   const double *weights, const double *centers, const double *widths,
+                   const double *P0, const double *Pb, const double *Pf,
+                   const double *err_ring, const double *r_ring, const double *q_ring,
+                   const int64_t *counts)
+{
+    const emran_net_config *c = &net->cfg;
+    int64_t n = c->n_outputs, m = c->n_inputs, b = block(c), L = counters[0];
+    int64_t NU = n + c->max_neurons * b, nu = n + L * b;
+    int64_t lv = c->measurement_noise_window, leta = c->process_noise_window;
+    if (L < 0 || L > c->max_neurons)
+        return EMRAN_E_STATE;
+    for (int i = 1; i < 5; i++)
+        if (counters[i] < 0)
+            return EMRAN_E_STATE;
+    if (!all_finite(bias, n) || !all_finite(weights, L * n) || !all_finite(centers, L * m)
+        || !all_finite(widths, L) || !all_finite(err_ring, c->rms_window)
+        || !all_finite(r_ring, lv * n) || !all_finite(q_ring, leta))
+        return EMRAN_E_STATE;
+    if (c->winner_only ? (!P0 || !Pb || !all_finite(P0, n * n) || !all_finite(Pb, L * b * b))
+                       : (!Pf || !all_finite(Pf, nu * nu)))
+        return EMRAN_E_STATE;
+    for (int64_t z = 0; z < L; z++)
+        if (!(widths[z] > 0.0) || counts[z] < 0)
+            return EMRAN_E_STATE;
+    net->n_neurons = L;
+    net->n_seen = counters[1];
+    net->n_errors = counters[2];
+    net->n_r = counters[3];
+    net->n_q = counters[4];
+    for (int64_t i = 0; i < n; i++)
+        net->bias[i] = bias[i];
+    for (int64_t i = 0; i < L * n; i++)
+        net->weights[i] = weights[i];
+    for (int64_t i = 0; i < L * m; i++)
+        net->centers[i] = centers[i];
+    for (int64_t z = 0; z < L; z++) {
+        net->widths[z] = widths[z];
+        net->counts[z] = counts[z];
+    }
+    if (c->winner_only) {
+        for (int64_t i = 0; i < n * n; i++)
+            net->P0[i] = P0[i];
+        for (int64_t i = 0; i < L * b * b; i++)
+            net->Pb[i] = Pb[i];
+    } else {
+        for (int64_t i = 0; i < nu; i++)
+            for (int64_t k = 0; k < nu; k++)
+                net->Pf[i * NU + k] = Pf[i * nu + k];
+    }
+    for (int64_t i = 0; i < c->rms_window; i++)
+        net->err_ring[i] = err_ring[i];
+    for (int64_t i = 0; i < lv * n; i++)
+        net->r_ring[i] = r_ring[i];
+    for (int64_t i = 0; i < leta; i++)
+        net->q_ring[i] = q_ring[i];
+    return EMRAN_OK;
+}
