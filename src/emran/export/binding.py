@@ -88,6 +88,7 @@ class CLibrary:
         sig = {
             "emran_strerror": (ct.c_char_p, [ct.c_int]),
             "emran_net_memory": (ct.c_size_t, [ct.POINTER(NetConfig)]),
+            "emran_net_config_check": (ct.c_int, [ct.POINTER(NetConfig), err]),
             "emran_net_init": (ct.c_int, [ct.POINTER(Net), ct.POINTER(NetConfig), ct.c_void_p,
                                           ct.c_size_t, err]),
             "emran_net_predict": (ct.c_int, [ct.POINTER(Net), _PD, _PD]),
@@ -154,6 +155,9 @@ class CNetwork:
         self.n_inputs, self.n_outputs = int(n_inputs), int(n_outputs)
         cfg, self._scale = net_config_struct(config, self.n_inputs, self.n_outputs, max_neurons)
         self.capacity = int(cfg.max_neurons)
+        field = ct.c_char_p()
+        if lib.lib.emran_net_config_check(ct.byref(cfg), ct.byref(field)):
+            raise ValueError(f"emran_net_config_check: {field.value.decode()} is out of range")
         self.memory_bytes = int(lib.lib.emran_net_memory(ct.byref(cfg)))
         if self.memory_bytes == 0:
             raise ValueError("the C library rejected the configuration")
