@@ -1,4 +1,5 @@
-"""The ``emran`` command: ``emran reproduce`` (the paper's experiments) and ``emran bench``."""
+"""The ``emran`` command: ``emran reproduce`` (the paper's experiments), ``emran bench`` and
+``emran export`` (the controller as C)."""
 
 from __future__ import annotations
 
@@ -106,6 +107,19 @@ def _bench(args) -> int:
     return 0
 
 
+def _export(args) -> int:
+    from emran.export.header import export
+
+    try:
+        out = export(args.settings, args.out, args.network, args.max_neurons)
+    except (OSError, ValueError) as exc:
+        print(f"emran export: error: {exc}", file=sys.stderr)
+        return 1
+    print(f"written: {out} (emran_model.h, the library, Makefile, main.c); build with "
+          f"`make -C {out}`")
+    return 0
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -136,6 +150,18 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--no-peers", action="store_true",
                        help="emran's own cases only (no optional peer libraries)")
     bench.set_defaults(run=_bench)
+
+    exp = sub.add_parser("export", help="write the controller as C: a header with a trained "
+                         "learner and the settings, the library, a Makefile and main.c")
+    exp.add_argument("--settings", required=True,
+                     help="controller settings JSON (format: emran.export.settings)")
+    exp.add_argument("--network", default=None,
+                     help="learner file written by EMRAN.save (for the nn and tde+nn estimators)")
+    exp.add_argument("--out", required=True, help="output folder")
+    exp.add_argument("--max-neurons", type=_positive_int, default=None,
+                     help="the C learner's fixed capacity (default: the config's max_neurons, "
+                     "else 32 or the network's size if larger)")
+    exp.set_defaults(run=_export)
     return parser
 
 

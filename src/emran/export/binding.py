@@ -168,8 +168,18 @@ class CNetwork:
                                       self._mem.ctypes.data, self._mem.nbytes, ct.byref(field))
         if code:
             raise ValueError(f"emran_net_init: {lib.error(code)} ({field.value})")
-        self._yhat, self._e, self._out = np.empty(n_outputs), np.empty(n_outputs), \
-            np.empty(n_outputs)
+        self._yhat, self._e = np.empty(n_outputs), np.empty(n_outputs)
+
+    @classmethod
+    def attach(cls, lib: CLibrary, struct: Net, config: EMRANConfig) -> CNetwork:
+        """Wrap a learner that C code set up itself (e.g. ``emran_model_init`` of an exported
+        header, whose memory is the header's static buffer)."""
+        net = cls.__new__(cls)
+        net.lib, net.config, net.struct = lib, config, struct
+        net.n_inputs, net.n_outputs = int(struct.cfg.n_inputs), int(struct.cfg.n_outputs)
+        net.capacity = int(struct.cfg.max_neurons)
+        net._yhat, net._e = np.empty(net.n_outputs), np.empty(net.n_outputs)
+        return net
 
     @property
     def n_neurons(self) -> int:
@@ -287,6 +297,14 @@ class CController:
                                       ct.byref(field))
         if code:
             raise ValueError(f"emran_smc_init: {lib.error(code)} ({field.value})")
+
+    @classmethod
+    def attach(cls, lib: CLibrary, struct: SMC, network: CNetwork | None = None) -> CController:
+        """Wrap a controller that C code set up itself (``emran_model_init``)."""
+        ctrl = cls.__new__(cls)
+        ctrl.lib, ctrl.network, ctrl.struct = lib, network, struct
+        ctrl.n = int(struct.set.n_joints)
+        return ctrl
 
     def step(self, q, qd, q_ref, f, g) -> np.ndarray:
         """u(k) from the measurements, q_ref (3, n) and the model's f (n,), g (n, n)."""
