@@ -26,3 +26,12 @@ def test_closed_loop_example_orders_the_controllers(tmp_path, capsys):
     smc, nn = (iae(results[name].tracking_error, 0.01) for name in ("SMC", "NN-SMC"))
     assert np.all(nn < 0.5 * smc)
     assert "NN-SMC" in capsys.readouterr().out
+
+
+def test_realtime_example_runs_the_c_loop_against_mujoco(capsys):
+    module = runpy.run_path(str(EXAMPLES / "realtime" / "run.py"))
+    (result,) = module["main"](rates=(100.0,), duration=1.0)
+    assert result["cycles"] == result["samples"] == 100  # one C step per plant sample
+    assert result["misses"] >= 0 and result["wake_max_ns"] >= result["wake_median_ns"] >= 0
+    assert max(result["iae_deg_s"]) < 1.0  # the C controller tracks the MuJoCo arm
+    assert "deadline misses" in capsys.readouterr().out

@@ -10,12 +10,12 @@
 
 #define EMRAN_INF (1.0 / 0.0)
 
-static int finite(double v) { return v - v == 0.0; } /* false for NaN and +-inf */
+static int finite_value(double v) { return v - v == 0.0; } /* false for NaN and +-inf */
 
 static int all_finite(const double *a, int64_t size)
 {
     for (int64_t i = 0; i < size; i++)
-        if (!finite(a[i]))
+        if (!finite_value(a[i]))
             return 0;
     return 1;
 }
@@ -97,29 +97,29 @@ int emran_net_config_check(const emran_net_config *c, const char **field)
     NEED(c->lms == 0 || c->lms == 1, "update_rule");
     NEED(c->pruning == 0 || c->pruning == 1, "pruning");
     NEED(c->schedule == 0 || c->schedule == 1, "distance_decay");
-    NEED(finite(c->error_threshold) && c->error_threshold >= 0.0, "error_threshold");
-    NEED(finite(c->rms_threshold) && c->rms_threshold >= 0.0, "rms_threshold");
-    NEED(finite(c->process_noise0) && c->process_noise0 >= 0.0, "process_noise0");
-    NEED(finite(c->process_noise_floor) && c->process_noise_floor >= 0.0, "process_noise_floor");
-    NEED(finite(c->distance_threshold) && c->distance_threshold > 0.0, "distance_threshold");
-    NEED(finite(c->distance_max) && c->distance_max > 0.0, "distance_max");
-    NEED(finite(c->distance_min) && c->distance_min > 0.0, "distance_min");
-    NEED(finite(c->overlap) && c->overlap > 0.0, "overlap");
-    NEED(finite(c->p0) && c->p0 > 0.0, "p0");
-    NEED(finite(c->measurement_noise0) && c->measurement_noise0 > 0.0, "measurement_noise0");
-    NEED(finite(c->learning_rate) && c->learning_rate > 0.0, "learning_rate");
-    NEED(finite(c->measurement_noise_floor) && c->measurement_noise_floor > 0.0,
+    NEED(finite_value(c->error_threshold) && c->error_threshold >= 0.0, "error_threshold");
+    NEED(finite_value(c->rms_threshold) && c->rms_threshold >= 0.0, "rms_threshold");
+    NEED(finite_value(c->process_noise0) && c->process_noise0 >= 0.0, "process_noise0");
+    NEED(finite_value(c->process_noise_floor) && c->process_noise_floor >= 0.0, "process_noise_floor");
+    NEED(finite_value(c->distance_threshold) && c->distance_threshold > 0.0, "distance_threshold");
+    NEED(finite_value(c->distance_max) && c->distance_max > 0.0, "distance_max");
+    NEED(finite_value(c->distance_min) && c->distance_min > 0.0, "distance_min");
+    NEED(finite_value(c->overlap) && c->overlap > 0.0, "overlap");
+    NEED(finite_value(c->p0) && c->p0 > 0.0, "p0");
+    NEED(finite_value(c->measurement_noise0) && c->measurement_noise0 > 0.0, "measurement_noise0");
+    NEED(finite_value(c->learning_rate) && c->learning_rate > 0.0, "learning_rate");
+    NEED(finite_value(c->measurement_noise_floor) && c->measurement_noise_floor > 0.0,
          "measurement_noise_floor");
-    NEED(finite(c->width_floor) && c->width_floor > 0.0, "width_floor");
-    NEED(finite(c->prune_threshold) && c->prune_threshold >= 0.0 && c->prune_threshold <= 1.0,
+    NEED(finite_value(c->width_floor) && c->width_floor > 0.0, "width_floor");
+    NEED(finite_value(c->prune_threshold) && c->prune_threshold >= 0.0 && c->prune_threshold <= 1.0,
          "prune_threshold");
-    NEED(finite(c->distance_decay) && c->distance_decay > 0.0 && c->distance_decay <= 1.0,
+    NEED(finite_value(c->distance_decay) && c->distance_decay > 0.0 && c->distance_decay <= 1.0,
          "distance_decay");
     NEED(!c->schedule || c->distance_min <= c->distance_max, "distance_min");
     NEED(!(c->adaptive && c->lms), "adaptive");
     if (!bad && c->input_scale) {
         for (int64_t j = 0; j < c->n_inputs; j++)
-            NEED(finite(c->input_scale[j]) && c->input_scale[j] > 0.0, "input_scale");
+            NEED(finite_value(c->input_scale[j]) && c->input_scale[j] > 0.0, "input_scale");
     }
 #undef NEED
 done:

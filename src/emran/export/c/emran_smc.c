@@ -8,12 +8,12 @@
 
 #include <math.h> /* sqrt only */
 
-static int finite(double v) { return v - v == 0.0; }
+static int finite_value(double v) { return v - v == 0.0; }
 
 static int all_finite(const double *a, int64_t size)
 {
     for (int64_t i = 0; i < size; i++)
-        if (!finite(a[i]))
+        if (!finite_value(a[i]))
             return 0;
     return 1;
 }
@@ -87,7 +87,7 @@ static int stable(const double *lambda, int64_t n, double *scratch)
         double fro = 0.0;
         for (int64_t i = 0; i < n * n; i++)
             fro += A[i] * A[i];
-        if (!finite(fro))
+        if (!finite_value(fro))
             return 0;
         if (fro < 1.0)
             return 1;
@@ -114,16 +114,16 @@ int emran_smc_settings_check(const emran_smc_settings *s, const char **field)
     int64_t n = s->n_joints;
     NEED(n >= 1 && n <= EMRAN_MAX_JOINTS, "n_joints");
     if (bad) goto done;
-    NEED(finite(s->dt) && s->dt > 0.0, "dt");
+    NEED(finite_value(s->dt) && s->dt > 0.0, "dt");
     NEED(all_finite(s->lambda, n * n), "lambda_");
     NEED(stable(s->lambda, n, scratch), "lambda_"); /* |eigenvalues| < 1 (27) */
-    NEED(finite(s->alpha) && absv(s->alpha) > 0.0 && absv(s->alpha) < 1.0, "alpha");
+    NEED(finite_value(s->alpha) && absv(s->alpha) > 0.0 && absv(s->alpha) < 1.0, "alpha");
     for (int64_t i = 0; i < n; i++) {
-        NEED(finite(s->theta[i]) && s->theta[i] > 0.0 && s->theta[i] < 1.0, "theta");
-        NEED(finite(s->voltage_limit[i]) && s->voltage_limit[i] > 0.0, "voltage_limit");
+        NEED(finite_value(s->theta[i]) && s->theta[i] > 0.0 && s->theta[i] < 1.0, "theta");
+        NEED(finite_value(s->voltage_limit[i]) && s->voltage_limit[i] > 0.0, "voltage_limit");
     }
-    NEED(finite(s->rho_s) && s->rho_s > 0.0, "rho_s");
-    NEED(finite(s->g_norm) && s->g_norm > 0.0, "g_norm");
+    NEED(finite_value(s->rho_s) && s->rho_s > 0.0, "rho_s");
+    NEED(finite_value(s->g_norm) && s->g_norm > 0.0, "g_norm");
     NEED(s->outside == EMRAN_OUTSIDE_PAPER || s->outside == EMRAN_OUTSIDE_ZERO, "outside");
     NEED(s->estimator >= EMRAN_EST_NONE && s->estimator <= EMRAN_EST_TDE_NN, "estimator");
 #undef NEED
