@@ -65,22 +65,22 @@ def build(rate, folder: Path) -> Path:
 def run_rate(rate, duration, folder: Path) -> dict:
     exe = build(rate, folder)
     sock = folder / "plant.sock"
-    plant = subprocess.Popen([sys.executable, str(HERE / "plant_server.py"), str(sock),
-                              str(rate), str(duration)], stdout=subprocess.PIPE, text=True)
-    try:
-        ready = json.loads(plant.stdout.readline())
-        assert ready["listening"] == str(sock)
-        load_before = os.getloadavg()
-        loop = subprocess.run([str(exe), str(sock), str(rate)], capture_output=True, text=True,
-                              timeout=10 * duration + 60)
-        if loop.returncode != 0:
-            raise RuntimeError(f"rt_loop failed: {loop.stderr}")
-        plant_result = json.loads(plant.stdout.readline())
-        plant.wait(timeout=30)
-    finally:
-        if plant.poll() is None:
-            plant.kill()
-            plant.wait()
+    with subprocess.Popen([sys.executable, str(HERE / "plant_server.py"), str(sock), str(rate),
+                           str(duration)], stdout=subprocess.PIPE, text=True) as plant:
+        try:
+            ready = json.loads(plant.stdout.readline())
+            if ready.get("listening") != str(sock):
+                raise RuntimeError(f"plant_server did not start: {ready}")
+            load_before = os.getloadavg()
+            loop = subprocess.run([str(exe), str(sock), str(rate)], capture_output=True,
+                                  text=True, timeout=10 * duration + 60)
+            if loop.returncode != 0:
+                raise RuntimeError(f"rt_loop failed: {loop.stderr}")
+            plant_result = json.loads(plant.stdout.readline())
+            plant.wait(timeout=30)
+        finally:
+            if plant.poll() is None:
+                plant.kill()
     return {**json.loads(loop.stdout), **plant_result, "duration_s": duration,
             "load_average_1min": [load_before[0], os.getloadavg()[0]], "cpus": os.cpu_count()}
 
