@@ -11,11 +11,11 @@ n(k) online from an empty network). Prints IAE (40) per joint and the final neur
 import argparse
 
 from emran.control import SlidingModeController, TimeDelayEstimator
-from emran.experiments.controllers import new_network
-from emran.experiments.scenarios import sector_bounds
 from emran.metrics import iae
 from emran.robots import AnalyticPlant, ArmParameters, NominalModel, Uncertainty
 from emran.sim import simulate
+from emran.study.controllers import new_network
+from emran.study.scenarios import sector_bounds
 from emran.trajectory import paper_reference
 
 DT = 0.01

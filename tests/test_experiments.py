@@ -7,10 +7,12 @@ import numpy as np
 import pytest
 
 from emran.cli import main
-from emran.experiments import controllers as ctl
-from emran.experiments.runner import DT, SETTLE_SAMPLES, _Experiment
-from emran.experiments.scenarios import SCENARIOS
+from emran.experiments.runner import SETTLE_SAMPLES
 from emran.metrics import fraction_inside, iae
+from emran.study import controllers as ctl
+from emran.study.closed_loop import DT
+from emran.study.paper_setup import PaperSetup
+from emran.study.scenarios import SCENARIOS
 from emran.trajectory import paper_reference
 
 SLIDING = ("NN-SMC (cold start)", "SMC", "TDE-SMC")
@@ -19,15 +21,21 @@ ALL = (*SLIDING, "PID")
 
 @pytest.fixture(scope="module")
 def experiment():
-    exp = _Experiment("analytic", quick=True)
+    exp = PaperSetup("analytic", quick=True)
     exp.reference = paper_reference(DT, duration=15.0)
     return exp
+
+
+def _controller(exp, name, scenario):
+    estimator = ctl.new_network(True, 0) if name == "NN-SMC (cold start)" else None
+    return ctl.shared_controller(name, exp.model, exp.bounds[scenario], exp.params.voltage_limit,
+                                 estimator)
 
 
 @pytest.fixture(scope="module")
 def loops(experiment):
     """Every controller on every scenario over 15 s of the test reference (seed 0)."""
-    return {(name, sc): experiment.run(experiment.controller(name, sc, {}, 0, 1.0), sc, 0)
+    return {(name, sc): experiment.run(_controller(experiment, name, sc), sc, 0)
             for sc in SCENARIOS for name in ALL}
 
 

@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from emran.experiments import runner
 from emran.experiments import tuning as tu
-from emran.experiments.scenarios import ACCELERATION_MARGIN, SCENARIOS, SPEED_MARGIN
 from emran.network import EMRANConfig
+from emran.study import paper_setup, training
+from emran.study.scenarios import ACCELERATION_MARGIN, SCENARIOS, SPEED_MARGIN
 from emran.trajectory import PAPER_MAX_ACCELERATION, PAPER_MAX_VELOCITY, WORKSPACE
 
 DURATION = 5.0
@@ -25,8 +25,8 @@ def experiment():
                             n_grid=3, n_speed_grid=2)
 
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(runner, "sector_bounds", coarse_bounds)
-        return runner._Experiment("analytic", quick=True)
+        mp.setattr(paper_setup, "sector_bounds", coarse_bounds)
+        return paper_setup.PaperSetup("analytic", quick=True)
 
 
 @pytest.fixture(scope="module")
@@ -75,7 +75,7 @@ def test_search_never_uses_the_test_reference(experiment, monkeypatch):
     def forbidden(*args, **kwargs):
         raise AssertionError("the tuning used paper_reference")
 
-    monkeypatch.setattr(runner, "paper_reference", forbidden)
+    monkeypatch.setattr(paper_setup, "paper_reference", forbidden)
     monkeypatch.setattr(tu, "training_references", _only_tuning_seeds(tu.training_references))
     tu.tune(False, (("p0", [0.2]),), exp=experiment, n_training=1, duration=2.0)
 
@@ -88,6 +88,6 @@ def _only_tuning_seeds(original):
 
 
 def test_training_payloads_end_with_the_protocols_last():
-    assert runner.training_payloads(3, (0.0, 1.0, 2.0)) == [0.0, 1.0, 2.0]
-    assert runner.training_payloads(4, (1.0, 2.0, 0.0)) == [0.0, 1.0, 2.0, 0.0]
-    assert runner.training_payloads(2, (0.0,)) == [0.0, 0.0]
+    assert training.training_payloads(3, (0.0, 1.0, 2.0)) == [0.0, 1.0, 2.0]
+    assert training.training_payloads(4, (1.0, 2.0, 0.0)) == [0.0, 1.0, 2.0, 0.0]
+    assert training.training_payloads(2, (0.0,)) == [0.0, 0.0]

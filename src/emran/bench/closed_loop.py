@@ -36,7 +36,7 @@ from emran.bench.controllers import (
     replay_controller,
     rows,
 )
-from emran.experiments.runner import DT
+from emran.study.closed_loop import DT
 
 __all__ = ["run"]
 

@@ -2,8 +2,8 @@
 is worth it over the time-delay estimate.
 
 Everything runs on the arm, reference and scenarios of ``emran reproduce``
-(:func:`emran.experiments.scenarios.paper_scenarios`, :func:`~emran.experiments.scenarios.
-sector_bounds`, the builders of :mod:`emran.experiments.controllers`). The protocol was fixed
+(:func:`emran.study.scenarios.paper_scenarios`, :func:`~emran.study.scenarios.
+sector_bounds`, the builders of :mod:`emran.study.controllers`). The protocol was fixed
 before any result was looked at:
 
 - **Tuning** of the two controllers new to the comparison, on one *training* reference
@@ -19,7 +19,7 @@ before any result was looked at:
   The criterion ignores chattering: the tables report the control total variation beside the
   IAE so that a low IAE bought with a noisy voltage shows. PID: Table IV, and
   (full mode only) Table IV's gains times the factor of ``PID_GAIN_SCALES`` chosen by
-  :func:`emran.experiments.controllers.best_pid_scale` on the same tuning reference.
+  :func:`emran.study.controllers.best_pid_scale` on the same tuning reference.
 - **The networks** (NN-SMC's EMRAN, and the ablation's residual EMRAN) are trained online as in
   ``emran reproduce`` step 1: the controller that uses them drives the arm along
   ``training_references(seed)`` with that protocol's payloads (``training_payloads``), the
@@ -50,26 +50,19 @@ import numpy as np
 from emran.bench._timing import Section, Timing, markdown_table, measure
 from emran.control import BoundaryLayerSMC, ComputedTorqueController
 from emran.control.boundary_layer import uncertainty_gain
-from emran.experiments import controllers as ctl
-from emran.experiments.runner import (
-    DT,
-    PID_TUNING_SEED,
-    TRAINING_PAYLOADS,
-    make_plant,
-    new_estimator,
-    run_closed_loop,
-    shared_controller,
-    train_online,
-)
-from emran.experiments.scenarios import (
+from emran.metrics import control_total_variation, iae
+from emran.robots import ArmParameters, NominalModel
+from emran.study import controllers as ctl
+from emran.study.closed_loop import DT, make_plant, run_closed_loop
+from emran.study.controllers import PID_TUNING_SEED, shared_controller
+from emran.study.scenarios import (
     ACCELERATION_MARGIN,
     SPEED_MARGIN,
     paper_scenarios,
     scaled_uncertainty,
     sector_bounds,
 )
-from emran.metrics import control_total_variation, iae
-from emran.robots import ArmParameters, NominalModel
+from emran.study.training import TRAINING_PAYLOADS, new_estimator, train_online
 from emran.trajectory import (
     PAPER_MAX_ACCELERATION,
     PAPER_MAX_VELOCITY,
@@ -168,7 +161,7 @@ def faster_reference(reference, speed_scale: float):
 def pretrained_estimator(arm: Arm, residual: bool = False, seed: int = 0, n_references: int = 4,
                          duration: float = 60.0, uncertainty=None):
     """An EMRAN (or TDE + EMRAN residual) trained online as in ``emran reproduce``
-    (:func:`emran.experiments.runner.train_online`) while it controls the arm along
+    (:func:`emran.study.training.train_online`) while it controls the arm along
     ``training_references(seed)``, the truth ``uncertainty`` (default: no payload) with the
     protocol's payloads, in the sector of the heaviest (from :meth:`Arm.bounds`)."""
     base = arm.scenarios["no_payload"].uncertainty if uncertainty is None else uncertainty
@@ -183,7 +176,7 @@ def pretrained_estimator(arm: Arm, residual: bool = False, seed: int = 0, n_refe
 
 def build(name: str, arm: Arm, bounds, trained: dict, tuned: dict):
     """A fresh controller ``name`` for a scenario with sector ``bounds``: the benchmark's own
-    (computed torque, boundary-layer SMC) or :func:`emran.experiments.runner.shared_controller`
+    (computed torque, boundary-layer SMC) or :func:`emran.study.controllers.shared_controller`
     with a copy of the ``trained`` network (``"NN"``, ``"residual"``)."""
     if name == "computed torque":
         return ComputedTorqueController.from_bandwidth(arm.model, DT, bounds.voltage_limit,

@@ -29,15 +29,7 @@ import numpy as np
 
 import emran
 from emran.control import PAPER_RHO_S, DelayResidualEstimator
-from emran.experiments import controllers as ctl
 from emran.experiments.findings import findings
-from emran.experiments.scenarios import (
-    SCENARIOS,
-    Scenario,
-    paper_scenarios,
-    scaled_uncertainty,
-    sector_bounds,
-)
 from emran.metrics import (
     control_total_variation,
     fraction_inside,
@@ -46,22 +38,20 @@ from emran.metrics import (
     whiteness_test,
 )
 from emran.network import EMRAN
-from emran.robots import AnalyticPlant, ArmParameters, MujocoPlant, NominalModel
-from emran.sim import simulate
-from emran.trajectory import paper_reference, training_references
+from emran.study import controllers as ctl
+from emran.study.closed_loop import DT
+from emran.study.controllers import PID_TUNING_SEED, shared_controller
+from emran.study.paper_setup import PaperSetup
+from emran.study.scenarios import SCENARIOS, Scenario, scaled_uncertainty, sector_bounds
+from emran.study.training import TRAINING_PAYLOADS
+from emran.trajectory import training_references
 
-__all__ = ["reproduce", "PAPER", "make_plant", "run_closed_loop", "new_estimator", "train_online",
-           "shared_controller"]
+__all__ = ["reproduce", "PAPER"]
 
-DT = 0.01
-"""The paper's sampling time (section IV-A), s."""
 SETTLE_SAMPLES = 200
 """The sector statistics skip the first 2 s (the start-up transient)."""
 WHITENESS_LEVEL = 0.005
 WHITENESS_LAGS = 20
-TRAINING_PAYLOADS = (1.0, 2.0, 0.0)
-"""kg per training reference, repeated so that the last one is without payload (the test
-starts there); chosen by :mod:`emran.experiments.tuning` over (0, 1, 2) and (0,)."""
 
 PAPER = {
     "table3": {
@@ -85,99 +75,10 @@ NETWORKS = ("AEKF", "EKF", "TDE+AEKF")
 AEKF-EMRAN learning the residual n(k) - n(k-1) on top of the time-delay estimate)."""
 SWEEP_CONTROLLERS = ("NN-SMC", "TDE-SMC", "SMC", "PID", "PID (retuned)")
 SWEEP_LABELS = {"uncertainty": "model-error scale", "noise": "sensor-noise level"}
-PID_TUNING_SEED = 10_000
-"""Seed of the training reference the PID is retuned on (distinct from every test seed)."""
 
 
-def make_plant(kind: str, params, uncertainty, seed: int):
-    """The simulated arm: ``"analytic"`` (numba RK4) or ``"mujoco"`` (the independent twin)."""
-    cls = {"analytic": AnalyticPlant, "mujoco": MujocoPlant}[kind]
-    return cls(params, uncertainty, dt=DT, seed=seed)
-
-
-def run_closed_loop(controller, plant_kind: str, params, uncertainty, seed: int, reference):
-    """One seeded run of ``controller`` along ``reference`` on the plant ``make_plant(
-    plant_kind, params, uncertainty, seed)`` (``uncertainty`` is the truth it simulates);
-    the one place both ``reproduce`` and the benchmarks build and run a plant."""
-    return simulate(make_plant(plant_kind, params, uncertainty, seed), controller, reference)
-
-
-def new_estimator(adaptive: bool = True, seed: int = 0, config=None, residual: bool = False):
-    """An empty network (:func:`~emran.experiments.controllers.new_network`); with ``residual``
-    wrapped to learn what the time-delay estimate leaves (``TDE+NN-SMC``)."""
-    net = ctl.new_network(adaptive, seed, config)
-    return DelayResidualEstimator(net, ctl.N_OUTPUTS) if residual else net
-
-
-def train_online(estimator, model, bounds, run, references,
-                 payloads=TRAINING_PAYLOADS) -> np.ndarray:
-    """Step 1 above: ``estimator`` learns online while the NN-SMC (sector ``bounds``) that uses
-    it drives the arm along each of ``references`` in turn, with the payload protocol
-    ``payloads`` (:func:`training_payloads`).
-
-    ``run(controller, reference, payload)`` simulates one training run with ``payload`` kg and
-    returns its :class:`emran.sim.SimulationResult`. Returns the neuron counts over all runs,
-    (sum of the references' samples,).
-    """
-    neurons = []
-    for ref, payload in zip(references, training_payloads(len(references), payloads),
-                            strict=True):
-        controller = ctl.sliding_mode(model, bounds, DT, estimator=estimator)
-        neurons.append(run(controller, ref, payload).n_neurons)
-    return np.concatenate(neurons)
-
-
-SLIDING_MODE_NAMES = ("SMC", "NN-SMC", "EKF-EMRAN SMC", "NN-SMC (cold start)", "TDE+NN-SMC")
-"""The controllers that are the sliding mode law of (33) with a given estimator (none: SMC)."""
-
-
-def shared_controller(name: str, model, bounds, voltage_limit: float, estimator=None,
-                      pid_scale: float | None = None):
-    """A fresh controller ``name`` of those ``reproduce`` and the benchmarks both run.
-
-    One of :data:`SLIDING_MODE_NAMES` (the sliding mode law in sector ``bounds`` with
-    ``estimator``), ``"TDE-SMC"``, ``"PID"`` (Table IV) or ``"PID (retuned)"`` (Table IV's
-    gains times ``pid_scale``).
-
-    >>> params = ArmParameters.ericc_like()
-    >>> shared_controller("PID", NominalModel(params), None, params.voltage_limit).kp.shape
-    (2,)
-    """
-    if name in SLIDING_MODE_NAMES:
-        if (estimator is None) != (name == "SMC"):
-            raise ValueError(f"estimator: {name!r} needs " + ("none" if name == "SMC" else "one"))
-        return ctl.sliding_mode(model, bounds, DT, estimator=estimator)
-    if name == "TDE-SMC":
-        return ctl.time_delay(model, bounds, DT)
-    if name == "PID":
-        return ctl.pid(DT, voltage_limit)
-    if name == "PID (retuned)":
-        if pid_scale is None:
-            raise ValueError("pid_scale: required for 'PID (retuned)'")
-        return ctl.pid(DT, voltage_limit, pid_scale)
-    raise ValueError(f"name: unknown controller {name!r}")
-
-
-class _Experiment:
-    """The fixed parts of one reproduction: arm, nominal model, references, scenarios, sectors."""
-
-    def __init__(self, plant_kind: str, quick: bool):
-        self.plant_kind = plant_kind
-        self.params = ArmParameters.ericc_like()
-        self.model = NominalModel(self.params)
-        self.reference = paper_reference(DT)
-        self.scenarios = paper_scenarios(self.params)
-        self.bounds = {name: sector_bounds(self.model, sc.uncertainty, DT)
-                       for name, sc in self.scenarios.items()}
-        self.n_training = 2 if quick else 4
-        self.training_duration = 30.0 if quick else 60.0
-
-    def run(self, controller, scenario: str, seed: int, reference=None, payload=None):
-        uncertainty = self.scenarios[scenario].uncertainty
-        if payload is not None:
-            uncertainty = uncertainty.replace(payload_mass=payload)
-        return run_closed_loop(controller, self.plant_kind, self.params, uncertainty, seed,
-                               self.reference if reference is None else reference)
+class _Reproduction(PaperSetup):
+    """The paper setup with the reproduction's own controllers (the trained networks)."""
 
     def controller(self, name: str, scenario: str, networks: dict, seed: int, pid_scale: float):
         """Controller ``name`` for ``scenario``; ``networks`` maps "AEKF"/"EKF"/"TDE+AEKF" to the
@@ -199,41 +100,6 @@ class _Experiment:
         return shared_controller(name, self.model, bounds, self.params.voltage_limit,
                                  estimator, pid_scale)
 
-    def train(self, adaptive: bool, seed: int, config=None, references=None,
-              payloads=None, residual: bool = False):
-        """Online training of a fresh network on the training references (step 1 above,
-        :func:`train_online` in the sector of the payload scenario).
-
-        ``config`` (default :func:`~emran.experiments.controllers.network_config`), the
-        ``references`` (default ``training_references(seed, ...)``) and the payload protocol
-        (default :data:`TRAINING_PAYLOADS`) can be replaced: :mod:`emran.experiments.tuning`
-        chooses them on training references only. With ``residual`` the network learns what
-        the time-delay estimate leaves (``TDE+NN-SMC``). Returns the network and its neuron
-        counts.
-        """
-        estimator = new_estimator(adaptive, seed, config, residual)
-        if references is None:
-            references = training_references(seed, n=self.n_training, dt=DT,
-                                             duration=self.training_duration)
-        neurons = train_online(
-            estimator, self.model, self.bounds["payload"],
-            lambda controller, ref, payload: self.run(controller, "no_payload", seed, ref,
-                                                      payload),
-            references, TRAINING_PAYLOADS if payloads is None else payloads)
-        return (estimator.estimator if residual else estimator), neurons
-
-
-def training_payloads(n: int, protocol=TRAINING_PAYLOADS) -> list[float]:
-    """The payload (kg) of each of ``n`` training references: ``protocol`` repeated, aligned
-    so that the last reference gets ``protocol[-1]`` (the payload the test starts from).
-
-    >>> training_payloads(4, (0.0, 1.0, 2.0))
-    [2.0, 0.0, 1.0, 2.0]
-    >>> training_payloads(2, (2.0, 0.0))
-    [2.0, 0.0]
-    """
-    return [float(protocol[(i - n) % len(protocol)]) for i in range(n)]
-
 
 def _stats(values) -> dict:
     arr = np.asarray(values, dtype=float)
@@ -248,10 +114,10 @@ def _joint_cells(iaes) -> dict:
 
 # ---------------------------------------------------------------- tasks run in worker processes
 
-_EXP: _Experiment | None = None
+_EXP: _Reproduction | None = None
 
 
-def _init_worker(exp: _Experiment) -> None:
+def _init_worker(exp: _Reproduction) -> None:
     global _EXP
     _EXP = exp
 
@@ -339,7 +205,7 @@ def reproduce(plant: str = "analytic", n_seeds: int | None = None, quick: bool =
     workers = min(2, os.cpu_count() or 1) if workers is None else workers
     seeds = list(range(n_seeds))
     started = time.perf_counter()
-    exp = _Experiment(plant, quick)
+    exp = _Reproduction(plant, quick)
     sweep_values = {"uncertainty": (0.0, 1.0, 3.0) if quick else (0.0, 0.5, 1.0, 2.0, 4.0),
                     "noise": (0.0, 1.0, 4.0) if quick else (0.0, 0.5, 1.0, 2.0, 4.0)}
     names = TABLE3 + BASELINES

@@ -7,7 +7,7 @@ chooses the settings again, by a procedure fixed before it was run:
 
 **Data.** Only the training family of references (:func:`emran.trajectory.training_references`):
 the network is trained on ``n_training`` references of seed :data:`TRAINING_SEED` with the
-payload protocol of the candidate (as :meth:`~emran.experiments.runner._Experiment.train` does
+payload protocol of the candidate (as :meth:`~emran.study.paper_setup.PaperSetup.train` does
 in ``reproduce``), then a copy of it controls the arm along one held-out reference of seed
 :data:`VALIDATION_SEED` in each of the three scenarios (no payload, 2 kg, disturbance), keeping
 on learning, as the tests do. The plant's sensor-noise seeds are those seeds too, distinct from
@@ -34,7 +34,7 @@ floor of the one-stage process-noise estimate and the initial R, for the EKF the
 Budget: 20 candidates per variant, each 3 training + 3 validation runs of 30 s, plus 3 TDE-SMC
 runs: 123 runs of 30 s per variant (about 5 minutes for both on two busy cores). Run it with
 ``python -m emran.experiments.tuning`` (both variants in parallel); the outcome is recorded in
-:func:`emran.experiments.controllers.network_config`.
+:func:`emran.study.controllers.network_config`.
 """
 
 from __future__ import annotations
@@ -47,11 +47,12 @@ from pathlib import Path
 
 import numpy as np
 
-from emran.experiments import controllers as ctl
-from emran.experiments.runner import DT, _Experiment
-from emran.experiments.scenarios import SCENARIOS
 from emran.metrics import control_total_variation, iae
 from emran.network import EMRAN, EMRANConfig
+from emran.study import controllers as ctl
+from emran.study.closed_loop import DT
+from emran.study.paper_setup import PaperSetup
+from emran.study.scenarios import SCENARIOS
 from emran.trajectory import training_references
 
 __all__ = ["COORDINATES", "Candidate", "Evaluation", "evaluate", "tune", "tune_both"]
@@ -175,7 +176,7 @@ def validation_reference(duration: float = 30.0):
     return training_references(VALIDATION_SEED, n=1, dt=DT, duration=duration)[0]
 
 
-def time_delay_iae(exp: _Experiment, duration: float = 30.0) -> dict:
+def time_delay_iae(exp: PaperSetup, duration: float = 30.0) -> dict:
     """scenario -> [q2, q3] IAE of TDE-SMC on the validation runs (the objective's unit)."""
     out = {}
     for scenario in SCENARIOS:
@@ -185,7 +186,7 @@ def time_delay_iae(exp: _Experiment, duration: float = 30.0) -> dict:
     return out
 
 
-def evaluate(exp: _Experiment, candidate: Candidate, adaptive: bool, reference: dict,
+def evaluate(exp: PaperSetup, candidate: Candidate, adaptive: bool, reference: dict,
              n_training: int = 3, duration: float = 30.0) -> Evaluation:
     """Train a network with ``candidate`` on the training references, then run the three
     validation scenarios from copies of it; ``reference`` is :func:`time_delay_iae`. See the
@@ -215,7 +216,7 @@ def evaluate(exp: _Experiment, candidate: Candidate, adaptive: bool, reference: 
     return out
 
 
-def tune(adaptive: bool, coordinates=COORDINATES, exp: _Experiment | None = None,
+def tune(adaptive: bool, coordinates=COORDINATES, exp: PaperSetup | None = None,
          n_training: int = 3, duration: float = 30.0, log=None):
     """One pass of coordinate search (module docstring); returns ``(best, history)``.
 
@@ -223,7 +224,7 @@ def tune(adaptive: bool, coordinates=COORDINATES, exp: _Experiment | None = None
     (each distinct candidate is evaluated once). ``coordinates`` may be a sub-grid of
     :data:`COORDINATES` (same names, fewer values), e.g. for a quick check.
     """
-    exp = _Experiment("analytic", quick=True) if exp is None else exp
+    exp = PaperSetup("analytic", quick=True) if exp is None else exp
     reference = time_delay_iae(exp, duration)
     cache: dict = {}
     history = []

@@ -21,9 +21,11 @@ import numpy as np
 
 from emran.control import PIDController, SlidingModeController, TimeDelayEstimator
 from emran.network import EMRAN, EMRANConfig
+from emran.study.closed_loop import DT
 
-__all__ = ["PID_GAIN_SCALES", "best_pid_scale", "network_config", "new_network", "pid",
-           "sliding_mode", "time_delay"]
+__all__ = ["PID_GAIN_SCALES", "PID_TUNING_SEED", "SLIDING_MODE_NAMES", "best_pid_scale",
+           "network_config", "new_network", "pid", "shared_controller", "sliding_mode",
+           "time_delay"]
 
 N_INPUTS, N_OUTPUTS = 6, 2
 """The network maps chi(k) of (33) (q2, q3, u_n2, u_n3, n2, n3) to n_hat(k) (n2, n3)."""
@@ -75,7 +77,7 @@ def network_config(adaptive: bool = True) -> EMRANConfig:
       E2 = 3e-3 (Table I x 10), delta = 1e-2; its constant q = 8e-3 and R = 1e-3 of Table I
       were kept (every smaller q was worse: a high-gain filter that follows n).
     - Training protocol, chosen the same way by both: payloads 1, 2, 0 kg, so that the last
-      training reference is without payload (:data:`emran.experiments.runner.TRAINING_PAYLOADS`).
+      training reference is without payload (:data:`emran.study.training.TRAINING_PAYLOADS`).
 
     Differences of a few per cent in J are within the noise of a single validation seed.
     Neither variant reached TDE-SMC's level on the validation runs (J = 6).
@@ -110,6 +112,8 @@ def time_delay(model, bounds, dt) -> SlidingModeController:
     return sliding_mode(model, bounds, dt, estimator=TimeDelayEstimator(N_OUTPUTS))
 
 
+PID_TUNING_SEED = 10_000
+"""Seed of the training reference the PID is retuned on (distinct from every test seed)."""
 PID_GAIN_SCALES = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
 """Common factors on Table IV's gains tried by the retuning rule (:func:`best_pid_scale`)."""
 
@@ -138,3 +142,35 @@ def best_pid_scale(tried: dict) -> float:
     if not usable:
         raise ValueError("tried: no gain factor gave a stable loop")
     return min(usable, key=usable.get)
+
+
+SLIDING_MODE_NAMES = ("SMC", "NN-SMC", "EKF-EMRAN SMC", "NN-SMC (cold start)", "TDE+NN-SMC")
+"""The controllers that are the sliding mode law of (33) with a given estimator (none: SMC)."""
+
+
+def shared_controller(name: str, model, bounds, voltage_limit: float, estimator=None,
+                      pid_scale: float | None = None):
+    """A fresh controller ``name`` of those ``reproduce``, the benchmarks and the sweeps run.
+
+    One of :data:`SLIDING_MODE_NAMES` (the sliding mode law in sector ``bounds`` with
+    ``estimator``), ``"TDE-SMC"``, ``"PID"`` (Table IV) or ``"PID (retuned)"`` (Table IV's
+    gains times ``pid_scale``).
+
+    >>> from emran.robots import ArmParameters, NominalModel
+    >>> params = ArmParameters.ericc_like()
+    >>> shared_controller("PID", NominalModel(params), None, params.voltage_limit).kp.shape
+    (2,)
+    """
+    if name in SLIDING_MODE_NAMES:
+        if (estimator is None) != (name == "SMC"):
+            raise ValueError(f"estimator: {name!r} needs " + ("none" if name == "SMC" else "one"))
+        return sliding_mode(model, bounds, DT, estimator=estimator)
+    if name == "TDE-SMC":
+        return time_delay(model, bounds, DT)
+    if name == "PID":
+        return pid(DT, voltage_limit)
+    if name == "PID (retuned)":
+        if pid_scale is None:
+            raise ValueError("pid_scale: required for 'PID (retuned)'")
+        return pid(DT, voltage_limit, pid_scale)
+    raise ValueError(f"name: unknown controller {name!r}")

@@ -1,0 +1,59 @@
+"""The fixed parts of the paper's runs on the ERICC-like arm: arm, nominal model, test
+reference, the three scenarios and their sectors; ``reproduce`` and the tuning share it."""
+
+from __future__ import annotations
+
+from emran.robots import ArmParameters, NominalModel
+from emran.study.closed_loop import DT, run_closed_loop
+from emran.study.scenarios import paper_scenarios, sector_bounds
+from emran.study.training import TRAINING_PAYLOADS, new_estimator, train_online
+from emran.trajectory import paper_reference, training_references
+
+__all__ = ["PaperSetup"]
+
+
+class PaperSetup:
+    """The paper's arm, reference, scenarios and sectors (``quick``: shorter training)."""
+
+    def __init__(self, plant_kind: str, quick: bool):
+        self.plant_kind = plant_kind
+        self.params = ArmParameters.ericc_like()
+        self.model = NominalModel(self.params)
+        self.reference = paper_reference(DT)
+        self.scenarios = paper_scenarios(self.params)
+        self.bounds = {name: sector_bounds(self.model, sc.uncertainty, DT)
+                       for name, sc in self.scenarios.items()}
+        self.n_training = 2 if quick else 4
+        self.training_duration = 30.0 if quick else 60.0
+
+    def run(self, controller, scenario: str, seed: int, reference=None, payload=None):
+        """One seeded run of ``controller`` in ``scenario`` (``payload`` kg replaces its
+        payload) along ``reference`` (default the test reference)."""
+        uncertainty = self.scenarios[scenario].uncertainty
+        if payload is not None:
+            uncertainty = uncertainty.replace(payload_mass=payload)
+        return run_closed_loop(controller, self.plant_kind, self.params, uncertainty, seed,
+                               self.reference if reference is None else reference)
+
+    def train(self, adaptive: bool, seed: int, config=None, references=None,
+              payloads=None, residual: bool = False):
+        """Online training of a fresh network on the training references
+        (:func:`~emran.study.training.train_online` in the sector of the payload scenario).
+
+        ``config`` (default :func:`~emran.study.controllers.network_config`), the
+        ``references`` (default ``training_references(seed, ...)``) and the payload protocol
+        (default :data:`~emran.study.training.TRAINING_PAYLOADS`) can be replaced:
+        :mod:`emran.experiments.tuning` chooses them on training references only. With
+        ``residual`` the network learns what the time-delay estimate leaves (``TDE+NN-SMC``).
+        Returns the network and its neuron counts.
+        """
+        estimator = new_estimator(adaptive, seed, config, residual)
+        if references is None:
+            references = training_references(seed, n=self.n_training, dt=DT,
+                                             duration=self.training_duration)
+        neurons = train_online(
+            estimator, self.model, self.bounds["payload"],
+            lambda controller, ref, payload: self.run(controller, "no_payload", seed, ref,
+                                                      payload),
+            references, TRAINING_PAYLOADS if payloads is None else payloads)
+        return (estimator.estimator if residual else estimator), neurons
