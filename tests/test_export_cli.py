@@ -10,14 +10,14 @@ import pytest
 
 from emran.cli import main
 from emran.control import SlidingModeController
-from emran.experiments.controllers import network_config
-from emran.experiments.scenarios import sector_bounds
 from emran.export import binding, build
 from emran.export.learner_file import read_learner, write_learner
 from emran.export.settings import ControllerSettings
 from emran.network import EMRAN
 from emran.robots import AnalyticPlant, ArmParameters, NominalModel, Uncertainty
 from emran.sim import simulate
+from emran.study.controllers import network_config
+from emran.study.scenarios import sector_bounds
 from emran.trajectory import paper_reference
 
 DT = 0.01

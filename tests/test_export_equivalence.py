@@ -7,13 +7,13 @@ import pytest
 
 from emran.control import SlidingModeController, TimeDelayEstimator
 from emran.control.estimators import DelayResidualEstimator
-from emran.experiments.controllers import network_config
-from emran.experiments.scenarios import sector_bounds
 from emran.export import binding, build
 from emran.export.learner_file import read_learner
 from emran.network import EMRAN, EMRANConfig
 from emran.robots import AnalyticPlant, ArmParameters, NominalModel, Uncertainty
 from emran.sim import simulate
+from emran.study.controllers import network_config
+from emran.study.scenarios import sector_bounds
 from emran.trajectory import paper_reference
 
 RTOL = 1e-12

@@ -20,14 +20,14 @@ import tempfile
 from pathlib import Path
 
 from emran.control import SlidingModeController
-from emran.experiments.controllers import network_config
-from emran.experiments.scenarios import sector_bounds
 from emran.export.build import C_FLAGS, SOURCES, find_compiler
 from emran.export.header import export
 from emran.export.settings import ControllerSettings
 from emran.network import EMRAN
 from emran.robots import ArmParameters, NominalModel, Uncertainty
 from emran.robots import lumped as L
+from emran.study.controllers import network_config
+from emran.study.scenarios import sector_bounds
 
 HERE = Path(__file__).resolve().parent
 
