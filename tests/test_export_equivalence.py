@@ -142,3 +142,86 @@ def test_controller_voltages_match_python(lib, kind):
     assert result.inside.any()  # the law's inside-sector branch ran
     if net is not None:
         assert result.n_neurons.max() > 0 and c_net.n_neurons == net.n_neurons
+
+
+def test_lambda_check_decides_the_spectral_radius(lib):
+    """The C check (powers of Lambda, no eigenvalues) accepts Lambda iff its spectral radius is
+    below 1, as the Python's eigenvalue test."""
+    rng = np.random.default_rng(7)
+    checked = 0
+    for _ in range(300):
+        n = int(rng.integers(1, 5))
+        lam = rng.normal(0.0, 0.7, (n, n))
+        radius = float(np.max(np.abs(np.linalg.eigvals(lam))))
+        if abs(radius - 1.0) < 1e-3:
+            continue
+        settings = binding.smc_settings_struct(n, DT, lam, 0.95, 0.5, 1.0, 10.0, 10.0)
+        if radius < 1.0:
+            binding.CController(lib, settings)
+        else:
+            with pytest.raises(ValueError, match="lambda_"):
+                binding.CController(lib, settings)
+        checked += 1
+    assert checked > 250
+
+
+def test_controller_bad_input_changes_nothing(lib):
+    settings = binding.smc_settings_struct(2, DT, (0.92, 0.91), 0.95, (0.16, 0.5), 1.0, 12.0,
+                                           10.0, "paper", "tde")
+    c = binding.CController(lib, settings)
+    q_ref, f, g = np.zeros((3, 2)), np.zeros(2), np.array([[10.0, 1.0], [1.0, 12.0]])
+    c.step(np.array([0.1, 0.0]), np.zeros(2), q_ref, f, g)
+    before = bytes(c.struct)
+    for args, message in (
+            ((np.array([np.nan, 0.0]), np.zeros(2), q_ref, f, g), "q must be finite"),
+            ((np.zeros(2), np.zeros(2), q_ref + np.inf, f, g), "q_ref must be finite"),
+            ((np.zeros(2), np.zeros(2), q_ref, f, np.ones((2, 2))), "singular")):
+        with pytest.raises(ValueError, match=message):
+            c.step(*args)
+        assert bytes(c.struct) == before
+
+
+class SixJointModel:
+    """qddot = f + g u with a state-dependent, coupled g (the LU path of the C solve)."""
+
+    def f(self, q, qd):
+        return -0.5 * qd + 0.3 * np.sin(q)
+
+    def g(self, q):
+        return 10.0 * np.eye(6) + 0.8 * np.cos(np.add.outer(q, q))
+
+
+@pytest.mark.parametrize("kind", ["tde", "nn"])
+def test_six_joint_controller_matches_python(lib, kind):
+    """n > 2: the C Gaussian elimination against the Python's LAPACK solve, on a lockstep run.
+
+    The two solves round differently (1e-16). With Table I's AEKF (process-noise floor 0) this
+    synthetic loop amplifies such a difference to 1e-2 V within 600 steps - a Python controller
+    against itself with q perturbed by 1e-16 at the first step does the same - so the network
+    uses the process-noise floor of the project's tuned AEKF (1e-4, PAPER-NOTES 5), under which
+    the loop does not amplify rounding.
+    """
+    model = SixJointModel()
+    cfg = EMRANConfig.paper(max_neurons=12, process_noise_floor=1e-4)
+    net = EMRAN(18, 6, cfg, seed=0) if kind == "nn" else None
+    python = SlidingModeController(model, DT, 10.0, rho_s=2.0, g_norm=15.0,
+                                   lambda_=[0.92] * 6, theta=[0.3] * 6,
+                                   estimator=TimeDelayEstimator(6) if kind == "tde" else net)
+    settings = binding.smc_settings_struct(6, DT, python.Lambda, python.alpha, python.theta,
+                                           python.rho_s, python.g_norm, python.voltage_limit,
+                                           "paper", kind)
+    c = binding.CController(lib, settings, _c_network(lib, net) if net is not None else None)
+    q, qd, worst, inside = np.zeros(6), np.zeros(6), 0.0, 0
+    t = DT * np.arange(600)
+    ref = 0.3 * np.sin(0.5 * t[:, None] + np.arange(6))
+    for k in range(len(t) - 2):
+        u = python.step(q, qd, ref[k : k + 3], np.zeros((3, 6)))
+        u_c = c.step(q, qd, ref[k : k + 3], model.f(q, qd), model.g(q))
+        worst = max(worst, float(np.max(np.abs(u_c - u))))
+        inside += python.last.inside
+        qdd = model.f(q, qd) + model.g(q) @ u + 0.2 * np.sin(0.3 * t[k] + np.arange(6))
+        q, qd = q + DT * qd, qd + DT * qdd
+    assert inside > 100
+    assert worst <= RTOL * 10.0
+    if net is not None:
+        assert net.n_neurons > 0 and c.network.n_neurons == net.n_neurons
