@@ -10,7 +10,9 @@
  * to rounding (the project's tests compare them over 10^5 steps).
  *
  * Rules of the library:
- *  - dependency-free C99: <stddef.h>, <stdint.h> and, from libm, only exp() and sqrt();
+ *  - dependency-free C99: <stddef.h>, <stdint.h> and, from libm, only exp() and sqrt() (the
+ *    compiler may turn struct copies and zeroing loops into memcpy/memset, which every C
+ *    environment, freestanding ones included, provides);
  *  - no allocation: the caller gives the memory (emran_net_memory() says how much); nothing is
  *    allocated after emran_net_init(), a step touches only that memory;
  *  - a bad input returns a negative EMRAN_E* code and changes nothing (the Python raises
