@@ -144,7 +144,10 @@ def simulate(plant, controller, reference, duration: float | None = None,
         estimator has learned *and* its memory of the previous sample; an estimator keeps what it
         learned through a reset anyway.
 
-    The arm starts at rest on the reference's first sample. Returns a :class:`SimulationResult`.
+    Returns
+    -------
+    SimulationResult
+        The recorded run; the arm starts at rest on the reference's first sample.
     """
     if not np.isclose(plant.dt, reference.dt):
         raise ValueError(f"reference: dt {reference.dt} differs from the plant's dt {plant.dt}")

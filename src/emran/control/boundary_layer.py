@@ -104,6 +104,8 @@ class BoundaryLayerSMC:
     boundary_layer : float or (n,)
         phi > 0, the boundary layer's half width on s, rad/s.
 
+    Notes
+    -----
     The number of joints n is ``model.n_joints`` when the model has that attribute, otherwise
     the length of the longest per-joint argument.
 

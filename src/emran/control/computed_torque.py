@@ -152,6 +152,8 @@ class ComputedTorqueController:
     kd : float or (n,)
         Kd >= 0, 1/s (acceleration per rad/s of error).
 
+    Notes
+    -----
     The number of joints n is ``model.n_joints`` when the model has that attribute (as
     :class:`emran.robots.NominalModel` does), otherwise the length of the longest per-joint
     argument.
