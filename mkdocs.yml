@@ -66,7 +66,9 @@ markdown_extensions:
 
 plugins:
   - search
-  - markdown-exec
+  - markdown-exec:
+      # python only: the pyodide formatter would add a stylesheet importing from a CDN
+      languages: [python]
   - mkdocstrings:
       default_handler: python
       handlers:
