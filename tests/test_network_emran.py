@@ -18,6 +18,14 @@ CONFIGS = {
     "mran-aekf": EMRANConfig.mran(adaptive=True, prune_window=5, prune_threshold=0.05),
     "ran": EMRANConfig.ran(),
     "lms-winner": EMRANConfig.ran(winner_only=True, pruning=True, prune_window=5),
+    "vb": EMRANConfig.paper(noise_estimator="vb", prune_window=5, prune_threshold=0.05),
+    "vb-gated": EMRANConfig.paper(noise_estimator="vb", gate_probability=0.95,
+                                  prune_window=5, prune_threshold=0.05),
+    "mran-vb-gated": EMRANConfig.mran(adaptive=True, noise_estimator="vb",
+                                      gate_probability=0.95, prune_window=5,
+                                      prune_threshold=0.05),
+    "paper-gated": EMRANConfig.paper(gate_probability=0.9, prune_window=5,
+                                     prune_threshold=0.05),
 }
 
 
@@ -144,8 +152,8 @@ def test_altered_corrupt_and_other_version_files_are_refused(tmp_path):
     rewrite(good, tmp_path / "altered.npz", widths=widths)
     with pytest.raises(ValueError, match="checksum"):
         EMRAN.load(tmp_path / "altered.npz")
-    rewrite(good, tmp_path / "v2.npz", format_version=np.array(2))
-    with pytest.raises(ValueError, match="format_version 2"):
+    rewrite(good, tmp_path / "v2.npz", format_version=np.array(99))
+    with pytest.raises(ValueError, match="format_version 99"):
         EMRAN.load(tmp_path / "v2.npz")
     data = good.read_bytes()
     (tmp_path / "cut.npz").write_bytes(data[: len(data) // 2])

@@ -15,14 +15,17 @@ from numba import njit
 
 from emran.network._state import (
     C_ADAPTIVE,
+    C_GATED,
     C_LETA,
     C_LMS,
     C_LV,
     C_M,
     C_N,
+    C_PATIENCE,
     C_PRUNING,
     C_RMS,
     C_SCHEDULE,
+    C_VB,
     C_WINNER,
     C_XI,
     CAPACITY,
@@ -32,12 +35,17 @@ from emran.network._state import (
     D_MAX,
     D_MIN,
     DELTA,
+    DRIFT_GAIN,
+    DRIFT_SMOOTH,
     E1,
     E2,
     E3,
     GAMMA,
+    GATE,
     LR,
     N_ERRORS,
+    N_GATE_RUN,
+    N_GATED,
     N_NEURONS,
     N_Q,
     N_R,
@@ -53,12 +61,17 @@ from emran.network._state import (
     OFF_PF,
     OFF_Q,
     OFF_R,
+    OFF_VB,
     OFF_WEIGHTS,
     OFF_WIDTHS,
     OFF_WORK,
     P0,
     Q_FLOOR,
+    Q_MAX,
+    Q_MIN,
     R_FLOOR,
+    RHO_V,
+    VB_ITERATIONS,
     W_FLOOR,
 )
 
@@ -126,18 +139,14 @@ def predict(x, fs, ist, out):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
-    """(A)EKF step in predict/update form (PAPER-NOTES 5) on neurons z0 .. z0+nz-1 and
-    lambda_0; ``work`` is scratch. LMS instead when the config says so."""
+def _build(xs, z0, nz, cfg_i, net, phi, d2, work):
+    """w and H of (12) for lambda_0 and neurons z0 .. z0+nz-1, into work[:nu], work[nu:]."""
     n, m = cfg_i[C_N], cfg_i[C_M]
     b = n + m + 1
     nu = n + nz * b
     bias, W, Cn, S = net
-    o = 0
-    w = work[o : o + nu]
-    o += nu
-    H = work[o : o + nu * n].reshape((nu, n))
-    o += nu * n
+    w = work[0:nu]
+    H = work[nu : nu + nu * n].reshape((nu, n))
     H[:, :] = 0.0
     for i in range(n):
         w[i] = bias[i]
@@ -156,6 +165,37 @@ def _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
         w[row + n + m] = beta
         for i in range(n):
             H[row + n + m, i] = W[z, i] * (2.0 * p * d2[z] / beta**3)  # dy/dbeta_z
+    return w, H
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _load_covariance(z0, nz, fs, ist, cfg_i, P, into_P):
+    """P+ of the subproblem: blockdiag(P_lambda0, P_r) in winner mode (PAPER-NOTES 13), the
+    leading block of the full P otherwise; ``into_P=False`` writes P back (cross terms of the
+    winner mode dropped)."""
+    n, m = cfg_i[C_N], cfg_i[C_M]
+    b = n + m + 1
+    if cfg_i[C_WINNER]:
+        if into_P:
+            P[:, :] = 0.0
+        _copy_block(fs, ist[OFF_P0], n, P, 0, into_P)
+        if nz == 1:
+            _copy_block(fs, ist[OFF_PB] + z0 * b * b, b, P, n, into_P)
+    else:
+        _copy_full(fs, ist[OFF_PF], n + ist[CAPACITY] * b, P, into_P)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
+    """(A)EKF step in predict/update form (PAPER-NOTES 5) on neurons z0 .. z0+nz-1 and
+    lambda_0; ``work`` is scratch. LMS instead when the config says so. Returns False, with
+    the state unchanged, when S is not positive definite or the update is not finite."""
+    n, m = cfg_i[C_N], cfg_i[C_M]
+    b = n + m + 1
+    nu = n + nz * b
+    bias, W, Cn, S = net
+    w, H = _build(xs, z0, nz, cfg_i, net, phi, d2, work)
+    o = nu + nu * n
     if cfg_i[C_LMS]:
         for jz in range(nz):
             for i in range(n):
@@ -168,20 +208,10 @@ def _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
     else:
         P = work[o : o + nu * nu].reshape((nu, nu))  # contiguous copy of this step's P+
         o += nu * nu
-        if cfg_i[C_WINNER]:  # P* = blockdiag(P_lambda0, P_r), PAPER-NOTES 13
-            P[:, :] = 0.0
-            _copy_block(fs, ist[OFF_P0], n, P, 0, True)
-            if nz == 1:
-                _copy_block(fs, ist[OFF_PB] + z0 * b * b, b, P, n, True)
-        else:
-            _copy_full(fs, ist[OFF_PF], n + ist[CAPACITY] * b, P, True)
-        o = _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o)
-        if cfg_i[C_WINNER]:
-            _copy_block(fs, ist[OFF_P0], n, P, 0, False)  # cross terms dropped, PAPER-NOTES 13
-            if nz == 1:
-                _copy_block(fs, ist[OFF_PB] + z0 * b * b, b, P, n, False)
-        else:
-            _copy_full(fs, ist[OFF_PF], n + ist[CAPACITY] * b, P, False)
+        _load_covariance(z0, nz, fs, ist, cfg_i, P, True)
+        if not _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
+            return False
+        _load_covariance(z0, nz, fs, ist, cfg_i, P, False)
     for i in range(n):
         bias[i] = w[i]
     for jz in range(nz):
@@ -191,6 +221,7 @@ def _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
         for j in range(m):
             Cn[z, j] = w[row + n + j]
         S[z] = max(w[row + n + m], cfg_f[W_FLOOR])
+    return True
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -225,13 +256,96 @@ def _ring_mean(ring):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _cholesky(Sm, Lc):
+    """Sm = Lc Lc^T with Lc lower triangular; False if Sm is not positive definite."""
+    n = Sm.shape[0]
+    for j in range(n):
+        s = Sm[j, j]
+        for k in range(j):
+            s -= Lc[j, k] * Lc[j, k]
+        if not s > 0.0:
+            return False
+        Lc[j, j] = math.sqrt(s)
+        for i in range(j + 1, n):
+            t = Sm[i, j]
+            for k in range(j):
+                t -= Lc[i, k] * Lc[j, k]
+            Lc[i, j] = t / Lc[j, j]
+    return True
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _forward_solve(Lc, v, out):
+    """out = Lc^-1 v."""
+    for i in range(v.shape[0]):
+        t = v[i]
+        for k in range(i):
+            t -= Lc[i, k] * out[k]
+        out[i] = t / Lc[i, i]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _cho_solve(Lc, v, out):
+    """out = (Lc Lc^T)^-1 v."""
+    n = v.shape[0]
+    _forward_solve(Lc, v, out)
+    for i in range(n - 1, -1, -1):
+        t = out[i]
+        for k in range(i + 1, n):
+            t -= Lc[k, i] * out[k]
+        out[i] = t / Lc[i, i]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _vb_noise(e, A, vb, rho, floor, R, beta, Sm, Lc, x, y):
+    """The "vb" estimate of R (see ``kalman.vb_measurement_noise``) into R, the new beta into
+    ``beta``; returns the new alpha, or -1 if S is not positive definite. A = H^T P- H."""
+    n = e.shape[0]
+    alpha_prior = rho * (vb[0] - 1.0) + 1.0  # alpha- = rho (alpha - 1) + 1
+    alpha = alpha_prior + 0.5  # alpha = alpha- + 1/2
+    for i in range(n):
+        R[i] = max(rho * vb[1 + i] / alpha_prior, floor)  # R = beta- / alpha-
+    for _ in range(VB_ITERATIONS):
+        for i in range(n):
+            for k in range(n):
+                Sm[i, k] = A[i, k] + (R[i] if i == k else 0.0)  # S = R + H^T P- H
+        if not _cholesky(Sm, Lc):
+            return -1.0
+        _cho_solve(Lc, e, x)  # S^-1 e
+        for i in range(n):
+            _cho_solve(Lc, A[i], y)  # S^-1 A_i (A is symmetric)
+            a_post = A[i, i]
+            for k in range(n):
+                a_post -= A[i, k] * y[k]  # (H^T P+ H)_ii = (A - A S^-1 A)_ii
+            e_post = R[i] * x[i]  # posterior residual y - h(w+) = R S^-1 e
+            beta[i] = rho * vb[1 + i] + 0.5 * (e_post * e_post + a_post)  # beta = beta- + ...
+        for i in range(n):
+            R[i] = max(beta[i] / alpha, floor)  # R = beta / alpha
+    return alpha
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _step_noise(fs, ist, cfg_i, n):
+    """q of this step: the "vb" state's, else the mean of the process-noise window (20)."""
+    if cfg_i[C_VB]:
+        return fs[ist[OFF_VB] + 2 * n + 3]
+    return _ring_mean(fs[ist[OFF_Q] : ist[OFF_Q] + cfg_i[C_LETA]])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
-    """In place: w += K e, P <- P+ from the posterior P of the last step (see ``kalman``)."""
+    """In place: w += K e, P <- P+ from the posterior P of the last step (see ``kalman``).
+
+    Returns False, with every piece of state as before the call, when S is not positive
+    definite or a result is not finite (``w`` and ``P`` are scratch copies)."""
     nu, n = H.shape
     lv, leta = cfg_i[C_LV], cfg_i[C_LETA]
+    vbmode = cfg_i[C_VB]
+    windowed = cfg_i[C_ADAPTIVE] and not vbmode
     r_ring = fs[ist[OFF_R] : ist[OFF_R] + lv * n].reshape((lv, n))
     q_ring = fs[ist[OFF_Q] : ist[OFF_Q] + leta]
-    q = _ring_mean(q_ring)  # this step's q: last step's window mean
+    vb = fs[ist[OFF_VB] : ist[OFF_VB] + 2 * n + 4]
+    q = _step_noise(fs, ist, cfg_i, n)  # this step's q: last step's estimate
     U = work[o : o + nu * n].reshape((nu, n))  # P+ H, then P- H = P+ H + q H
     o += nu * n
     for j in range(nu):
@@ -244,7 +358,10 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
             U[j, i] = t
     R = work[o : o + n]
     o += n
-    if cfg_i[C_ADAPTIVE]:
+    undo = work[o : o + n + 1]  # window slots the pushes overwrite, restored on failure
+    o += n + 1
+    finite = True
+    if windowed:
         slot = ist[N_R] % lv
         for i in range(n):
             hph, hh = 0.0, 0.0
@@ -252,29 +369,52 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
                 hph += H[j, i] * U[j, i]
                 hh += H[j, i] * H[j, i]
             R[i] = hph  # H_i^T P+ H_i, kept for (20)
+            undo[i] = r_ring[slot, i]
             # (21) one-stage r_hat_i = max(e_i^2 - H_i^T P- H_i, floor)
             r_ring[slot, i] = max(e[i] * e[i] - (hph + q * hh), cfg_f[R_FLOOR])
         ist[N_R] += 1
     qsum = 0.0
-    for i in range(n):
-        hph = R[i]
-        s, hh = 0.0, 0.0
-        for j in range(lv):
-            s += r_ring[j, i]
-        R[i] = s / lv  # (21) window mean
-        if cfg_i[C_ADAPTIVE]:
-            for j in range(nu):
-                hh += H[j, i] * H[j, i]
-            qsum += max((e[i] * e[i] - hph - R[i]) / hh, cfg_f[Q_FLOOR])  # (20) one-stage
-    if cfg_i[C_ADAPTIVE]:
+    if not vbmode:
+        for i in range(n):
+            hph = R[i]
+            s, hh = 0.0, 0.0
+            for j in range(lv):
+                s += r_ring[j, i]
+            R[i] = s / lv  # (21) window mean
+            if windowed:
+                for j in range(nu):
+                    hh += H[j, i] * H[j, i]
+                qsum += max((e[i] * e[i] - hph - R[i]) / hh, cfg_f[Q_FLOOR])  # (20) one-stage
+    if windowed:
+        undo[n] = q_ring[ist[N_Q] % leta]
         q_ring[ist[N_Q] % leta] = qsum / n  # the q of the next step
         ist[N_Q] += 1
+        finite = math.isfinite(qsum)
     for j in range(nu):
         for i in range(n):
             U[j, i] += q * H[j, i]  # P- H with P- = P+ + q I
+    alpha = 0.0
+    beta = work[o : o + n]
+    o += n
+    if vbmode:
+        A = work[o : o + n * n].reshape((n, n))  # H^T P- H
+        o += n * n
+        for i in range(n):
+            for k in range(n):
+                t = 0.0
+                for j in range(nu):
+                    t += H[j, i] * U[j, k]
+                A[i, k] = t
+        Sv = work[o : o + n * n].reshape((n, n))
+        Lv = work[o + n * n : o + 2 * n * n].reshape((n, n))
+        alpha = _vb_noise(e, A, vb, cfg_f[RHO_V], cfg_f[R_FLOOR], R, beta, Sv, Lv,
+                          work[o + 2 * n * n : o + 2 * n * n + n],
+                          work[o + 2 * n * n + n : o + 2 * n * n + 2 * n])
+        o += 2 * n * n + 2 * n
     Sm = work[o : o + n * n].reshape((n, n))  # (12) S = R + H^T P- H
     o += n * n
     for i in range(n):
+        finite = finite and math.isfinite(R[i])
         for k in range(n):
             s = R[i] if i == k else 0.0
             for j in range(nu):
@@ -282,21 +422,12 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
             Sm[i, k] = s
     Lc = work[o : o + n * n].reshape((n, n))  # S = Lc Lc^T
     o += n * n
-    for j in range(n):
-        s = Sm[j, j]
-        for k in range(j):
-            s -= Lc[j, k] * Lc[j, k]
-        if not s > 0.0:
-            raise ArithmeticError("innovation covariance S is not positive definite")
-        Lc[j, j] = math.sqrt(s)
-        for i in range(j + 1, n):
-            t = Sm[i, j]
-            for k in range(j):
-                t -= Lc[i, k] * Lc[j, k]
-            Lc[i, j] = t / Lc[j, j]
+    if not (finite and alpha >= 0.0 and _cholesky(Sm, Lc)):
+        _undo_windows(r_ring, q_ring, undo, ist, windowed)
+        return False
     V = work[o : o + n * nu].reshape((n, nu))  # Lc^-1 (P- H)^T
     o += n * nu
-    a = work[o : o + n]  # Lc^-1 e
+    a = work[o : o + n]  # Lc^-1 e, the whitened innovation
     o += n
     for i in range(n):
         t = e[i]
@@ -313,6 +444,7 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
         for i in range(n):
             t += V[i, j] * a[i]
         w[j] += t  # (11) w += K e with K = P- H S^-1 = V^T Lc^-1
+        finite = finite and math.isfinite(w[j])
     for j in range(nu):
         for k in range(j, nu):
             t = 0.0
@@ -321,7 +453,95 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
             pjk = P[j, k] + (q if j == k else 0.0) - t  # (13) P+ = P- - P- H S^-1 H^T P-
             P[j, k] = pjk
             P[k, j] = pjk  # symmetric by construction
-    return o
+            finite = finite and math.isfinite(pjk)
+    if not finite:
+        _undo_windows(r_ring, q_ring, undo, ist, windowed)
+        return False
+    if vbmode:
+        _drift_test(a, vb, q, cfg_f, n, alpha, beta)
+    return True
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _undo_windows(r_ring, q_ring, undo, ist, windowed):
+    """Restore the window slots and counters the windowed pushes of this step changed."""
+    if not windowed:
+        return
+    n = r_ring.shape[1]
+    ist[N_R] -= 1
+    ist[N_Q] -= 1
+    for i in range(n):
+        r_ring[ist[N_R] % r_ring.shape[0], i] = undo[i]
+    q_ring[ist[N_Q] % q_ring.shape[0]] = undo[n]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _drift_test(u, vb, q, cfg_f, n, alpha, beta):
+    """Commit the "vb" state: alpha, beta, and q moved by the innovations' whiteness test
+    (see ``kalman.drift_test``); ``u`` is this step's whitened innovation."""
+    uu, cross = 0.0, 0.0
+    for i in range(n):
+        uu += u[i] * u[i]
+        cross += u[i] * vb[1 + n + i]
+    lam = cfg_f[DRIFT_SMOOTH]
+    c0 = (1.0 - lam) * vb[1 + 2 * n] + lam * uu / n  # c0 = EW mean of u_k^T u_k / n
+    c1 = (1.0 - lam) * vb[2 + 2 * n] + lam * cross / n  # c1 = EW mean of u_k^T u_k-1 / n
+    corr = c1 / c0 if c0 > 0.0 else 0.0
+    vb[0] = alpha
+    for i in range(n):
+        vb[1 + i] = beta[i]
+        vb[1 + n + i] = u[i]
+    vb[1 + 2 * n], vb[2 + 2 * n] = c0, c1
+    vb[3 + 2 * n] = min(max(q * math.exp(cfg_f[DRIFT_GAIN] * corr), cfg_f[Q_MIN]),
+                        cfg_f[Q_MAX])  # log q += eta rho_1
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _gate_statistic(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
+    """Normalised innovation e^T S^-1 e, S = R + H^T P- H of this step's subproblem with the
+    R and q held before this sample; inf if S is not positive definite."""
+    n, m = cfg_i[C_N], cfg_i[C_M]
+    nu = n + nz * (n + m + 1)
+    w, H = _build(xs, z0, nz, cfg_i, net, phi, d2, work)
+    o = nu + nu * n
+    P = work[o : o + nu * nu].reshape((nu, nu))
+    o += nu * nu
+    _load_covariance(z0, nz, fs, ist, cfg_i, P, True)
+    q = _step_noise(fs, ist, cfg_i, n)
+    U = work[o : o + nu * n].reshape((nu, n))  # P- H
+    o += nu * n
+    for j in range(nu):
+        for i in range(n):
+            t = q * H[j, i]
+            for k in range(nu):
+                t += P[j, k] * H[k, i]
+            U[j, i] = t
+    Sm = work[o : o + n * n].reshape((n, n))
+    Lc = work[o + n * n : o + 2 * n * n].reshape((n, n))
+    a = work[o + 2 * n * n : o + 2 * n * n + n]
+    lv = cfg_i[C_LV]
+    r_ring = fs[ist[OFF_R] : ist[OFF_R] + lv * n].reshape((lv, n))
+    vb = fs[ist[OFF_VB] : ist[OFF_VB] + 2 * n + 4]
+    for i in range(n):
+        if cfg_i[C_VB]:
+            r = max(vb[1 + i] / vb[0], cfg_f[R_FLOOR])
+        else:
+            r = 0.0
+            for j in range(lv):
+                r += r_ring[j, i]
+            r /= lv
+        for k in range(n):
+            t = r if i == k else 0.0
+            for j in range(nu):
+                t += H[j, i] * U[j, k]
+            Sm[i, k] = t
+    if not _cholesky(Sm, Lc):
+        return np.inf
+    _forward_solve(Lc, e, a)
+    nis = 0.0
+    for i in range(n):
+        nis += a[i] * a[i]  # e^T S^-1 e = ||Lc^-1 e||^2
+    return nis
 
 
 @njit(cache=True, error_model="numpy")
@@ -411,7 +631,9 @@ def _prune(fs, ist, cfg_f, cfg_i, net, phi, peak):
 @njit(cache=True, error_model="numpy")
 def learn(x, y, fs, ist, out):
     """One observation; ``out`` (2, n) receives the rows y_hat, e. Returns
-    grew + 2 pruned + 2^32 L, or -1 / -2 (nothing changed) when x / y is not finite."""
+    grew + 2 gated + 4 pruned + 2^32 L, or (nothing of the state changed) -1 / -2 when x / y
+    is not finite, -3 when the step's S is not positive definite or its update not finite,
+    -4 when ||e||^2 overflows."""
     if not _all_finite(x):
         return -1
     if not _all_finite(y):
@@ -437,8 +659,12 @@ def learn(x, y, fs, ist, out):
     for i in range(n):
         e[i] = y[i] - y_hat[i]
         e2 += e[i] * e[i]
+    if not math.isfinite(e2):
+        return -4
     M, oe = cfg_i[C_RMS], ist[OFF_ERR]
-    fs[oe + ist[N_ERRORS] % M] = e2
+    slot = oe + ist[N_ERRORS] % M
+    undo_err = fs[slot]
+    fs[slot] = e2
     ist[N_ERRORS] += 1
     cnt = min(ist[N_ERRORS], M)
     e_rms = math.sqrt(_ring_mean(fs[oe : oe + cnt]))  # (5)
@@ -447,25 +673,71 @@ def learn(x, y, fs, ist, out):
         if d2[z] < best:
             r, best = z, d2[z]
     d = math.sqrt(best) if r >= 0 else np.inf  # (6), r is also the winner
-    k = ist[N_SEEN]
+    k, gate_run = ist[N_SEEN], ist[N_GATE_RUN]
+    if cfg_i[C_GATED]:
+        if cfg_i[C_WINNER]:
+            zg, nzg = max(r, 0), 1 if r >= 0 else 0
+        else:
+            zg, nzg = 0, L
+        nis = _gate_statistic(xs, e, zg, nzg, fs, ist, cfg_f, cfg_i, net, phi, d2, work)
+        if nis > cfg_f[GATE] and ist[N_GATE_RUN] < cfg_i[C_PATIENCE]:
+            fs[slot] = undo_err  # a gated sample leaves only the counters behind
+            ist[N_ERRORS] -= 1
+            ist[N_SEEN] = k + 1
+            ist[N_GATE_RUN] += 1
+            ist[N_GATED] += 1
+            return 2 + (L << 32)
+        ist[N_GATE_RUN] = 0
     if cfg_i[C_SCHEDULE]:
         E3k = max(cfg_f[D_MAX] * cfg_f[D_DECAY] ** float(k), cfg_f[D_MIN])
     else:
         E3k = cfg_f[E3]
     ist[N_SEEN] = k + 1
     grew = L < C and math.sqrt(e2) > cfg_f[E1] and e_rms > cfg_f[E2] and d > E3k
+    ok = True
     if grew:
         _grow(xs, e, d if r >= 0 else E3k, fs, ist, cfg_f, cfg_i, net, L)  # (4)-(9), (14)
         z0, nz = L, 1  # the only neuron whose activation changed
     elif cfg_i[C_WINNER]:
         z0, nz = max(r, 0), 1 if r >= 0 else 0
-        _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work)  # (16)-(19)
+        ok = _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work)  # (16)-(19)
     else:
         z0, nz = 0, L
-        _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work)  # (11)-(13)
+        ok = _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work)  # (11)-(13)
+    if not ok:
+        fs[slot] = undo_err
+        ist[N_ERRORS] -= 1
+        ist[N_SEEN] = k
+        ist[N_GATE_RUN] = gate_run
+        return -3
     pruned = 0
     if cfg_i[C_PRUNING] and ist[N_NEURONS] > 0:
         for z in range(z0, z0 + nz):  # the others' parameters, hence phi_z, did not change
             phi[z], d2[z] = _activation(xs, Cn[z], S[z])
         pruned = _prune(fs, ist, cfg_f, cfg_i, net, phi, peak)
-    return (1 if grew else 0) + 2 * pruned + (ist[N_NEURONS] << 32)
+    return (1 if grew else 0) + 4 * pruned + (ist[N_NEURONS] << 32)
+
+
+@njit(cache=True, error_model="numpy")
+def learn_many(X, Y, fs, ist, start, out, codes, unbounded):
+    """Rows ``start``.. of X, Y through :func:`learn` (the same arithmetic as one call a row);
+    ``out[k]`` gets row k's (y_hat, e), ``codes[k]`` its result code. Stops after a row that
+    fills the capacity when ``unbounded`` (the caller enlarges the buffers) or at a row whose
+    code is negative; returns the index of the next row to learn (or of the failed row)."""
+    for k in range(start, X.shape[0]):
+        code = learn(X[k], Y[k], fs, ist, out[k])
+        codes[k] = code
+        if code < 0:
+            return k
+        if unbounded and (code >> 32) == ist[CAPACITY]:
+            return k + 1
+    return X.shape[0]
+
+
+@njit(cache=True, error_model="numpy")
+def predict_many(X, fs, ist, out):
+    """:func:`predict` of every row of X into the rows of ``out``; False if a row is not finite."""
+    for k in range(X.shape[0]):
+        if not predict(X[k], fs, ist, out[k]):
+            return False
+    return True

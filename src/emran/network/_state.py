@@ -8,7 +8,9 @@ parameters per neuron.
 float buffer, in order: bias (n), weights (C, n), centers (C, m), widths (C),
 P_lambda0 (n, n) and per-neuron blocks (C, b, b) in winner mode, or the full P
 (n + C b, n + C b) in full mode; the ring buffers of (5) (M), of R (l_v, n), of q (l_eta);
-the float configuration vector; then a scratch area for the compiled step (no allocation
+the state of the "vb" noise estimator (VB_SIZE(n): alpha, beta (n), the last whitened
+innovation u (n), the running moments c0, c1 and q; see ``kalman``); the float configuration
+vector; then a scratch area for the compiled step (no allocation
 per step; not part of the state).
 
 int buffer: the header below, the consecutive-low counters of pruning (C), then the int
@@ -22,42 +24,63 @@ import numpy as np
 N_NEURONS, N_SEEN, N_ERRORS, N_R, N_Q, CAPACITY = 0, 1, 2, 3, 4, 5
 OFF_BIAS, OFF_WEIGHTS, OFF_CENTERS, OFF_WIDTHS, OFF_P0, OFF_PB, OFF_PF = 6, 7, 8, 9, 10, 11, 12
 OFF_ERR, OFF_R, OFF_Q, OFF_CFGF, OFF_WORK, OFF_COUNTS, OFF_CFGI = 13, 14, 15, 16, 17, 18, 19
-HEADER = 20
+OFF_VB, N_GATED, N_GATE_RUN = 20, 21, 22  # the "vb" state; gated samples, consecutive ones
+HEADER = 23
+
+# the "vb" estimator's segment: alpha, then beta (n), u (n), then c0, c1, q
+VB_ITERATIONS = 2  # fixed-point iterations of the "vb" estimate of R per step
+
+
+def vb_size(n):
+    """Floats of the "vb" estimator's state: alpha, beta (n), u (n), c0, c1, q."""
+    return 2 * n + 4
 
 # float configuration vector
 (E1, E2, E3, D_MAX, D_MIN, D_DECAY, DELTA, GAMMA, P0, R0, Q0, R_FLOOR, Q_FLOOR, W_FLOOR,
- LR) = range(15)
-CFG_F = 15  # followed by the m input scales
+ LR, RHO_V, DRIFT_GAIN, DRIFT_SMOOTH, GATE, Q_MIN, Q_MAX) = range(21)
+CFG_F = 21  # followed by the m input scales
 
 # int configuration vector
 (C_N, C_M, C_RMS, C_XI, C_LV, C_LETA, C_WINNER, C_ADAPTIVE, C_LMS, C_PRUNING,
- C_SCHEDULE) = range(11)
-CFG_I = 11
+ C_SCHEDULE, C_VB, C_GATED, C_PATIENCE) = range(14)
+CFG_I = 14
 
 
 def work_size(n, m, capacity, winner_only):
-    """Scratch floats of one step: xs, phi, d2, w, H, P- H, R, S, its factor, V, a, peak, P."""
+    """Scratch floats of one step: xs, phi, d2, w, H, P- H, R, S, its factor, V, a, peak, P,
+    and the "vb" estimator's and the gate's n x n temporaries."""
     nu = n + (n + m + 1) * (1 if winner_only else capacity)
-    return m + 2 * capacity + nu + 3 * nu * n + 5 * n + 2 * n * n + nu * nu
+    return m + 2 * capacity + nu + 3 * nu * n + 9 * n + 6 * n * n + nu * nu
+
+
+def _sizes(n, m, capacity, rms_window, lv, leta, winner_only, n_cfg_f):
+    b = n + m + 1
+    nu = n + capacity * b
+    return [n, capacity * n, capacity * m, capacity,
+             n * n if winner_only else 0,
+             capacity * b * b if winner_only else 0,
+             0 if winner_only else nu * nu,
+             rms_window, lv * n, leta, vb_size(n), n_cfg_f,
+             work_size(n, m, capacity, winner_only)]
+
+
+def state_floats(n, m, capacity, rms_window, lv, leta, winner_only):
+    """Length of the float buffer :func:`allocate` would make (to refuse absurd sizes first)."""
+    return sum(_sizes(n, m, capacity, rms_window, lv, leta, winner_only, CFG_F + m))
 
 
 def allocate(n, m, capacity, rms_window, lv, leta, winner_only, cfg_f, cfg_i):
     """Zeroed state buffers for ``capacity`` neurons with their offsets and config filled in."""
-    b = n + m + 1
-    nu = n + capacity * b
-    sizes = [n, capacity * n, capacity * m, capacity,
-             n * n if winner_only else 0,
-             capacity * b * b if winner_only else 0,
-             0 if winner_only else nu * nu,
-             rms_window, lv * n, leta, cfg_f.shape[0], work_size(n, m, capacity, winner_only)]
+    sizes = _sizes(n, m, capacity, rms_window, lv, leta, winner_only, cfg_f.shape[0])
     offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
     fstate = np.zeros(int(offsets[-1]))
     istate = np.zeros(HEADER + capacity + cfg_i.shape[0], dtype=np.int64)
     istate[CAPACITY] = capacity
-    istate[OFF_BIAS:OFF_COUNTS] = offsets[:-1]
+    istate[OFF_BIAS:OFF_CFGF] = offsets[:10]
+    istate[OFF_VB], istate[OFF_CFGF], istate[OFF_WORK] = offsets[10:13]
     istate[OFF_COUNTS] = HEADER
     istate[OFF_CFGI] = HEADER + capacity
-    fstate[offsets[-3] : offsets[-2]] = cfg_f
+    fstate[offsets[11] : offsets[12]] = cfg_f
     istate[HEADER + capacity :] = cfg_i
     return fstate, istate
 
@@ -75,7 +98,7 @@ def views(fstate, istate, n, m):
     pf = int(istate[OFF_ERR] - istate[OFF_PF])
     rms = int(istate[OFF_R] - istate[OFF_ERR])
     lv = int(istate[OFF_Q] - istate[OFF_R]) // n
-    leta = int(istate[OFF_CFGF] - istate[OFF_Q])
+    leta = int(istate[OFF_VB] - istate[OFF_Q])
     return {
         "bias": seg(OFF_BIAS, (n,)),
         "weights": seg(OFF_WEIGHTS, (C, n)),
@@ -87,5 +110,6 @@ def views(fstate, istate, n, m):
         "err_ring": seg(OFF_ERR, (rms,)),
         "r_ring": seg(OFF_R, (lv, n)),
         "q_ring": seg(OFF_Q, (leta,)),
+        "vb": seg(OFF_VB, (vb_size(n),)),
         "counts": istate[HEADER : HEADER + C],
     }

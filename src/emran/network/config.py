@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 
 _RULES = ("ekf", "lms")
+_ESTIMATORS = ("windowed", "vb")
 
 
 @dataclass(frozen=True)
@@ -71,6 +72,25 @@ class EMRANConfig:
         Per-input positive divisors applied to chi before anything else (PAPER-NOTES 14: the
         input pattern (33) mixes units); None uses raw units. Centres and widths live in the
         scaled space.
+    noise_estimator : {"windowed", "vb"}
+        With ``adaptive``: "windowed" is the paper's AEKF (20)-(21); "vb" estimates R by the
+        variational-Bayes adaptive filter (Sarkka and Nummenmaa 2009) and the process noise q
+        from a whiteness test on the innovations (docs/adaptive-filter.md, PAPER-NOTES 15).
+    noise_forgetting : float
+        rho in (0, 1] of the "vb" estimator: the inverse-gamma statistics of R decay by rho per
+        step, an effective window of about 1 / (1 - rho) samples.
+    drift_gain : float
+        eta >= 0 of the "vb" estimator: log q moves by eta times the innovations' lag-one
+        correlation each step (0 keeps q at ``process_noise0``).
+    drift_smoothing : float
+        lambda in (0, 1]: smoothing factor of the running innovation moments of the test.
+    gate_probability : float or None
+        Innovation gate: a sample whose normalised innovation e^T S^-1 e exceeds the chi-square
+        quantile of this probability (n degrees of freedom) is neither learned nor used to grow
+        (it is counted in ``LearnStep.gated``); None (the paper) gates nothing.
+    gate_patience : int
+        >= 1: after this many consecutive gated samples the next one is learned anyway, so a
+        genuine jump in the target is followed instead of being rejected for ever.
 
     Examples
     --------
@@ -110,6 +130,12 @@ class EMRANConfig:
     process_noise_floor: float = 0.0
     width_floor: float = 1e-6
     input_scale: tuple[float, ...] | None = None
+    noise_estimator: str = "windowed"
+    noise_forgetting: float = 0.99
+    drift_gain: float = 0.05
+    drift_smoothing: float = 0.02
+    gate_probability: float | None = None
+    gate_patience: int = 5
 
     def __post_init__(self):
         def number(name, low, low_open, high=math.inf):
@@ -137,6 +163,13 @@ class EMRANConfig:
                      "width_floor"):
             number(name, 0.0, True)
         number("prune_threshold", 0.0, False, 1.0)
+        number("noise_forgetting", 0.0, True, 1.0)
+        number("drift_gain", 0.0, False)
+        number("drift_smoothing", 0.0, True, 1.0)
+        if self.gate_probability is not None:
+            number("gate_probability", 0.0, True, 1.0)
+            if self.gate_probability == 1.0:
+                raise ValueError("gate_probability must be < 1 (or None for no gate), got 1.0")
         if self.distance_decay is not None:
             number("distance_decay", 0.0, True, 1.0)
             if self.distance_min > self.distance_max:
@@ -144,7 +177,7 @@ class EMRANConfig:
                     f"distance_min must be <= distance_max, got {self.distance_min!r} > "
                     f"{self.distance_max!r}")
         for name in ("rms_window", "prune_window", "measurement_noise_window",
-                     "process_noise_window"):
+                     "process_noise_window", "gate_patience"):
             integer(name, 1)
         if self.max_neurons is not None:
             integer("max_neurons", 1)
@@ -152,6 +185,9 @@ class EMRANConfig:
             flag(name)
         if self.update_rule not in _RULES:
             raise ValueError(f"update_rule must be one of {_RULES}, got {self.update_rule!r}")
+        if self.noise_estimator not in _ESTIMATORS:
+            raise ValueError(f"noise_estimator must be one of {_ESTIMATORS}, "
+                             f"got {self.noise_estimator!r}")
         if self.adaptive and self.update_rule != "ekf":
             raise ValueError("adaptive must be False when update_rule is 'lms' (no filter)")
         if self.input_scale is not None:

@@ -7,23 +7,33 @@ through either the numba kernels of ``_kernels`` (default) or the pure numpy fun
 
 import hashlib
 import json
+import os
 from typing import NamedTuple
 
 import numpy as np
+from scipy.linalg import cho_factor, cho_solve
+from scipy.stats import chi2
 
 from emran.network import _kernels, _state, rbf
 from emran.network import growth as gr
 from emran.network import kalman as kf
 from emran.network import pruning as pr
-from emran.network._state import N_ERRORS, N_NEURONS, N_Q, N_R, N_SEEN
+from emran.network._state import N_ERRORS, N_GATE_RUN, N_GATED, N_NEURONS, N_Q, N_R, N_SEEN
 from emran.network._validation import as_matrix, as_vector, check_finite
 from emran.network.config import EMRANConfig
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 _BACKENDS = ("numba", "numpy")
-_COUNTERS = (N_NEURONS, N_SEEN, N_ERRORS, N_R, N_Q)
+_COUNTERS = (N_NEURONS, N_SEEN, N_ERRORS, N_R, N_Q, N_GATED, N_GATE_RUN)
+_COUNTERS_V1 = 5  # format 1 saved the first five (no gate, no "vb" state)
 _INITIAL_CAPACITY = 16
 _F64 = np.dtype(np.float64)
+MAX_STATE_BYTES = 2**31  # a configuration needing more state than this is refused
+Q_MIN_RELATIVE = 1e-12  # the "vb" estimator keeps q in [max(q_floor, 1e-12 p0), p0]
+_FAILED = ("the update failed (innovation covariance S not positive definite, or a non-finite "
+           "result); the learner's state is unchanged")
+_OVERFLOW = ("y is too far from the prediction (||y - y_hat||^2 overflows); the learner's state "
+             "is unchanged")
 
 
 class LearnStep(NamedTuple):
@@ -31,7 +41,8 @@ class LearnStep(NamedTuple):
 
     ``prediction`` and ``error`` (n,) are y_hat(k) = h(chi(k)) before the update and
     e(k) = y(k) - y_hat(k); ``grew`` says whether a neuron was allocated, ``pruned`` how many
-    were removed, ``n_neurons`` the count L afterwards.
+    were removed, ``n_neurons`` the count L afterwards, ``gated`` whether the innovation gate
+    (``EMRANConfig.gate_probability``) rejected the sample (then nothing was learned).
     """
 
     prediction: np.ndarray
@@ -39,6 +50,25 @@ class LearnStep(NamedTuple):
     grew: bool
     pruned: int
     n_neurons: int
+    gated: bool = False
+
+
+class LearnBatch(NamedTuple):
+    """What one :meth:`EMRAN.learn_many` call did, a row per sample (as :class:`LearnStep`):
+    ``predictions``, ``errors`` (N, n); ``grew``, ``gated`` (N,) bool; ``pruned``,
+    ``n_neurons`` (N,) int."""
+
+    predictions: np.ndarray
+    errors: np.ndarray
+    grew: np.ndarray
+    pruned: np.ndarray
+    n_neurons: np.ndarray
+    gated: np.ndarray
+
+
+def _decode(code):
+    """(grew, gated, pruned, L) of a kernel result code."""
+    return bool(code & 1), bool(code & 2), (code >> 2) & 0x3FFFFFFF, code >> 32
 
 
 class EMRAN:
@@ -98,6 +128,16 @@ class EMRAN:
         self._numba = backend == "numba"
         self._xshape, self._yshape = (self._m,), (self._n,)
         capacity = config.max_neurons or _INITIAL_CAPACITY
+        need = 8 * _state.state_floats(self._n, self._m, capacity, config.rms_window,
+                                       config.measurement_noise_window,
+                                       config.process_noise_window, config.winner_only)
+        if need > MAX_STATE_BYTES:
+            raise ValueError(
+                f"config.max_neurons={config.max_neurons} would need {need / 2**30:.3g} GiB of "
+                f"state for n_inputs={self._m}, n_outputs={self._n}"
+                f"{'' if config.winner_only else ' with the full covariance'} (limit "
+                f"{MAX_STATE_BYTES / 2**30:.3g} GiB): lower max_neurons"
+                f"{'' if config.winner_only else ' or set winner_only=True'}")
         self._fs, self._is = _state.allocate(
             self._n, self._m, capacity, config.rms_window, config.measurement_noise_window,
             config.process_noise_window, config.winner_only, self._cfg_f, self._cfg_i)
@@ -105,6 +145,10 @@ class EMRAN:
         self._bind()
         self._v["r_ring"][:] = config.measurement_noise0  # window seeds, PAPER-NOTES 4
         self._v["q_ring"][:] = config.process_noise0
+        vb = self._v["vb"]  # alpha = 1, beta = sigma_v^2(0): the prior R is sigma_v^2(0)
+        vb[0], vb[1 : 1 + self._n], vb[1 + 2 * self._n] = 1.0, config.measurement_noise0, 1.0
+        vb[3 + 2 * self._n] = min(max(config.process_noise0, self._cfg_f[_state.Q_MIN]),
+                                  self._cfg_f[_state.Q_MAX])
         if config.winner_only:
             self._v["P0"][:] = config.p0 * np.eye(self._n)
         else:
@@ -156,13 +200,22 @@ class EMRAN:
 
     @property
     def process_noise(self):
-        """Current sigma_eta^2: the mean of the process-noise window (20)."""
+        """Current sigma_eta^2: the mean of the process-noise window (20), or the "vb"
+        estimator's q."""
+        if self._cfg_i[_state.C_VB]:
+            return float(self._v["vb"][3 + 2 * self._n])
         return float(kf.window_mean(self._v["q_ring"]))
 
     @property
     def measurement_noise(self):
-        """Current diagonal of R, shape (n,): the means of the measurement-noise windows (21)."""
-        return kf.window_mean(self._v["r_ring"])
+        """Current diagonal of R, shape (n,): the means of the measurement-noise windows (21),
+        or beta / alpha of the "vb" estimator."""
+        return self._current_noise()
+
+    @property
+    def n_gated(self):
+        """How many samples the innovation gate rejected so far."""
+        return int(self._is[N_GATED])
 
     @property
     def covariance(self):
@@ -206,33 +259,79 @@ class EMRAN:
         out = np.empty((2, self._n))  # rows y_hat, e: a row costs less than a slice
         if self._numba:
             code = _kernels.learn(x, y, self._fs, self._is, out)
-            if code < 0:
-                name = "x" if code == -1 else "y"
-                raise ValueError(f"{name} must contain only finite values (no NaN or inf)")
         else:
             check_finite(x, "x")
             check_finite(y, "y")
             code = self._learn_numpy(x / self._scale, y, out)
-        L = code >> 32
+        if code < 0:
+            _raise_for(code)
+        grew, gated, pruned, L = _decode(code)
         if L == self._capacity and self.config.max_neurons is None:
             self._reallocate(2 * L)  # so that the next step has room to grow
-        return LearnStep(out[0], out[1], bool(code & 1), (code >> 1) & 0x7FFFFFFF, L)
+        return LearnStep(out[0], out[1], grew, pruned, L, gated)
+
+    def learn_many(self, X, Y):
+        """Learn the rows of X (N, m) and Y (N, n) in order in one compiled call; the state
+        afterwards is bit-identical to a :meth:`learn_one` loop. Returns a :class:`LearnBatch`.
+
+        X and Y are validated whole before anything is learned. If a row's update fails
+        (ArithmeticError) or its error overflows (ValueError), the rows before it stay learned,
+        the state is as after the last of them, and the message names the row.
+
+        >>> import numpy as np
+        >>> net = EMRAN(1, 1)
+        >>> X = np.linspace(-1, 1, 50)[:, None]
+        >>> batch = net.learn_many(X, np.sin(X))
+        >>> batch.predictions.shape, int(batch.n_neurons[-1]) == net.n_neurons
+        ((50, 1), True)
+        """
+        X, Y = self._rows(X, Y)
+        N = X.shape[0]
+        out = np.empty((N, 2, self._n))
+        codes = np.zeros(N, dtype=np.int64)
+        unbounded = self.config.max_neurons is None
+        k = 0
+        while k < N:
+            if self._numba:
+                k = _kernels.learn_many(X, Y, self._fs, self._is, k, out, codes, unbounded)
+            else:
+                codes[k] = self._learn_numpy(X[k] / self._scale, Y[k], out[k])
+                k += 1 if codes[k] >= 0 else 0
+            if k < N and codes[k] < 0:
+                _raise_for(codes[k], f"row {k}: ")
+            L = int(codes[k - 1] >> 32)
+            if unbounded and L == self._capacity:
+                self._reallocate(2 * L)
+        return LearnBatch(out[:, 0], out[:, 1], (codes & 1).astype(bool),
+                          (codes >> 2) & 0x3FFFFFFF, codes >> 32, (codes & 2).astype(bool))
+
+    def predict_many(self, X):
+        """Predictions for the rows of X (N, m) in one compiled call, shape (N, n)."""
+        X = as_matrix(X, self._m, "X")
+        out = np.empty((X.shape[0], self._n))
+        if self._numba:
+            _kernels.predict_many(X, self._fs, self._is, out)
+        else:
+            for k, x in enumerate(X):
+                out[k] = self._predict_numpy(x / self._scale)
+        return out
 
     def partial_fit(self, X, Y):
-        """Learn the rows of X (N, m) and Y (N, n) in order; returns self."""
+        """Learn the rows of X (N, m) and Y (N, n) in order (:meth:`learn_many`); returns self."""
+        self.learn_many(X, Y)
+        return self
+
+    def predict(self, X):
+        """Predictions for the rows of X (N, m), shape (N, n) (:meth:`predict_many`)."""
+        return self.predict_many(X)
+
+    def _rows(self, X, Y):
         X = as_matrix(X, self._m, "X")
         Y = as_matrix(Y, self._n, "Y")
         if X.shape[0] != Y.shape[0]:
             raise ValueError(f"X and Y must have the same number of rows, got {X.shape[0]} "
                              f"and {Y.shape[0]}")
-        for x, y in zip(X, Y, strict=True):
-            self.learn_one(x, y)
-        return self
-
-    def predict(self, X):
-        """Predictions for the rows of X (N, m), shape (N, n)."""
-        X = as_matrix(X, self._m, "X")
-        return np.array([self.predict_one(x) for x in X]).reshape(X.shape[0], self._n)
+        return X, Y
 
     # ------------------------------------------------------------------ numpy reference path
     def _active(self):
@@ -245,29 +344,66 @@ class EMRAN:
         return rbf.predict(xs, bias, W, C, S)
 
     def _learn_numpy(self, xs, y, out):
+        """The reference step; returns the kernel's result code (negative: state unchanged)."""
         cfg, v, ist = self.config, self._v, self._is
         L, bias, W, C, S = self._active()
         y_hat = rbf.predict(xs, bias, W, C, S)  # (1)
         e = y - y_hat
-        ist[N_ERRORS] = kf.push(v["err_ring"], ist[N_ERRORS], e @ e)
+        out[0] = y_hat
+        out[1] = e
+        with np.errstate(over="ignore"):
+            e2 = e @ e
+        if not np.isfinite(e2):
+            return -4
+        saved = self._fs.copy(), self._is.copy()  # the reference path restores by copy
+        ist[N_ERRORS] = kf.push(v["err_ring"], ist[N_ERRORS], e2)
         e_rms = gr.rms_error(v["err_ring"], int(ist[N_ERRORS]))  # (5)
         r, d = gr.nearest_center(xs, C)  # (6), also the winner
+        if cfg.gate_probability is not None:
+            if (self._innovation_statistic(xs, e, r) > self._cfg_f[_state.GATE]
+                    and ist[N_GATE_RUN] < cfg.gate_patience):
+                self._fs[:], self._is[:] = saved
+                ist[N_SEEN] += 1
+                ist[N_GATE_RUN] += 1
+                ist[N_GATED] += 1
+                return 2 + (L << 32)
+            ist[N_GATE_RUN] = 0
         E3 = gr.distance_threshold_at(int(ist[N_SEEN]), cfg.distance_threshold, cfg.distance_max,
                                       cfg.distance_min, cfg.distance_decay)
         ist[N_SEEN] += 1
         room = L < ist[_state.CAPACITY]
-        grew = room and gr.is_novel(np.sqrt(e @ e), e_rms, d, cfg.error_threshold,
+        grew = room and gr.is_novel(np.sqrt(e2), e_rms, d, cfg.error_threshold,
                                     cfg.rms_threshold, E3)
         if grew:
             self._grow_numpy(xs, e, d, E3)
         elif cfg.update_rule == "ekf":
-            self._ekf_numpy(xs, e, r)
+            try:
+                with np.errstate(over="ignore", invalid="ignore"):
+                    self._ekf_numpy(xs, e, r)
+            except (np.linalg.LinAlgError, FloatingPointError):
+                self._fs[:], self._is[:] = saved
+                return -3
         else:
             self._lms_numpy(xs, e, r)
         pruned = self._prune_numpy(xs) if cfg.pruning else 0
-        out[0] = y_hat
-        out[1] = e
-        return int(grew) + 2 * pruned + (self.n_neurons << 32)  # the kernel's result code
+        return int(grew) + 4 * pruned + (self.n_neurons << 32)  # the kernel's result code
+
+    def _innovation_statistic(self, xs, e, r):
+        """e^T S^-1 e of the gate, S = R + H^T P- H with R and q before this sample."""
+        w, P_post, H = self._subproblem(xs, r)
+        P_prior = kf.prior_covariance(P_post, self.process_noise)
+        S = np.diag(self._current_noise()) + H.T @ P_prior @ H
+        try:
+            return float(e @ cho_solve(cho_factor(S, lower=True), e))
+        except np.linalg.LinAlgError:
+            return np.inf
+
+    def _current_noise(self):
+        """Diagonal of R held now: beta / alpha of the "vb" state, else the window means."""
+        if self._cfg_i[_state.C_VB]:
+            vb = self._v["vb"]
+            return np.maximum(vb[1 : 1 + self._n] / vb[0], self.config.measurement_noise_floor)
+        return kf.window_mean(self._v["r_ring"])
 
     def _grow_numpy(self, xs, e, d, E3):
         cfg, v, n = self.config, self._v, self._n
@@ -314,11 +450,18 @@ class EMRAN:
             v["weights"][:L], v["centers"][:L], v["widths"][:L] = W, C, S
 
     def _ekf_numpy(self, xs, e, r):
+        """(A)EKF step; raises LinAlgError or FloatingPointError (the caller restores)."""
         cfg, v, ist, n = self.config, self._v, self._is, self._n
         w, P_post, H = self._subproblem(xs, r)
-        q = float(kf.window_mean(v["q_ring"]))  # this step's q: last step's window mean
+        q = self.process_noise  # this step's q: last step's estimate
         P_prior = kf.prior_covariance(P_post, q)
-        if cfg.adaptive:  # PAPER-NOTES 5, steps 1 and 2
+        vb = v["vb"]
+        if self._cfg_i[_state.C_VB]:  # docs/adaptive-filter.md, PAPER-NOTES 15
+            A = H.T @ P_prior @ H
+            alpha, beta, R = kf.vb_measurement_noise(e, A, vb[0], vb[1 : 1 + n],
+                                                     cfg.noise_forgetting,
+                                                     cfg.measurement_noise_floor)
+        elif cfg.adaptive:  # PAPER-NOTES 5, steps 1 and 2
             r_hat = kf.measurement_noise_one_stage(e, H, P_prior, cfg.measurement_noise_floor)
             ist[N_R] = kf.push(v["r_ring"], ist[N_R], r_hat)  # (21)
             R = kf.window_mean(v["r_ring"])
@@ -327,6 +470,17 @@ class EMRAN:
         else:
             R = kf.window_mean(v["r_ring"])
         w, P_post = kf.ekf_update(w, P_prior, H, e, R)  # (11)-(13) or (16)-(19)
+        if not (np.isfinite(w).all() and np.isfinite(P_post).all() and np.isfinite(R).all()
+                and np.isfinite(v["q_ring"]).all()):
+            raise FloatingPointError("non-finite update")
+        if self._cfg_i[_state.C_VB]:
+            u = kf.whitened_innovation(e, np.diag(R) + A)
+            c0, c1, q_next = kf.drift_test(u, vb[1 + n : 1 + 2 * n], vb[1 + 2 * n],
+                                           vb[2 + 2 * n], q, cfg.drift_gain,
+                                           cfg.drift_smoothing, self._cfg_f[_state.Q_MIN],
+                                           self._cfg_f[_state.Q_MAX])
+            vb[0], vb[1 : 1 + n], vb[1 + n : 1 + 2 * n] = alpha, beta, u
+            vb[1 + 2 * n], vb[2 + 2 * n], vb[3 + 2 * n] = c0, c1, q_next
         self._store(w, r)
         if not cfg.winner_only:
             v["Pf"][: w.shape[0], : w.shape[0]] = P_post
@@ -413,6 +567,7 @@ class EMRAN:
             else np.zeros((0, 0)),
             "error_window": v["err_ring"].copy(), "measurement_noise_window": v["r_ring"].copy(),
             "process_noise_window": v["q_ring"].copy(), "low_counts": v["counts"][:L].copy(),
+            "vb_state": v["vb"].copy(),
         }
 
     def save(self, path):
@@ -427,8 +582,15 @@ class EMRAN:
         arrays = {"format_version": np.array(FORMAT_VERSION), "meta": np.array(meta),
                   **self._arrays()}
         arrays["checksum"] = np.array(_checksum(arrays))
-        with open(path, "wb") as fh:
-            np.savez(fh, **arrays)
+        path = os.fspath(path)
+        tmp = f"{path}.{os.getpid()}.tmp"  # written whole, then renamed over the target
+        try:
+            with open(tmp, "wb") as fh:
+                np.savez(fh, **arrays)
+            os.replace(tmp, path)
+        finally:
+            if os.path.exists(tmp):
+                os.remove(tmp)
 
     @classmethod
     def load(cls, path, backend="numba"):
@@ -442,34 +604,90 @@ class EMRAN:
             raise ValueError(f"{path!s} is not a readable emran learner file: {err}") from err
         if "format_version" not in arrays or "checksum" not in arrays:
             raise ValueError(f"{path!s} is not an emran learner file (no format_version)")
-        version = int(arrays["format_version"])
-        if version != FORMAT_VERSION:
+        try:
+            version = int(arrays["format_version"])
+        except (TypeError, ValueError) as err:
+            raise ValueError(f"{path!s}: format_version must be an integer") from err
+        if version not in (1, FORMAT_VERSION):
             raise ValueError(f"{path!s} has format_version {version}; this emran reads "
-                             f"version {FORMAT_VERSION}")
+                             f"versions 1 and {FORMAT_VERSION}")
         stored = str(arrays.pop("checksum"))
         if _checksum(arrays) != stored:
             raise ValueError(f"{path!s} is corrupt or was altered (checksum mismatch)")
-        meta = json.loads(str(arrays["meta"]))
-        config = EMRANConfig.from_json(json.dumps(meta["config"]))
-        net = cls(meta["n_inputs"], meta["n_outputs"], config, meta["seed"], backend)
-        counters = arrays["counters"]
+        try:
+            meta = json.loads(str(arrays["meta"]))
+            config = EMRANConfig.from_json(json.dumps(meta["config"]))
+            net = cls(meta["n_inputs"], meta["n_outputs"], config, meta["seed"], backend)
+        except (KeyError, TypeError, ValueError) as err:
+            raise ValueError(f"{path!s} has an invalid header: {err}") from err
+        if version == 1:  # no gate counters, no "vb" state: those start as new
+            arrays["counters"] = np.concatenate(
+                [arrays["counters"], np.zeros(len(_COUNTERS) - _COUNTERS_V1, dtype=np.int64)])
+            arrays["vb_state"] = net._v["vb"].copy()
+        net._restore(arrays, path)
+        return net
+
+    def _restore(self, arrays, path):
+        """Check every saved array against the header, then copy it in (load's second half)."""
+        cfg, n, m = self.config, self._n, self._m
+        counters = arrays.get("counters")
+        if (counters is None or counters.shape != (len(_COUNTERS),)
+                or counters.dtype.kind not in "iu" or (counters < 0).any()):
+            raise ValueError(f"{path!s}: counters must be {len(_COUNTERS)} non-negative integers")
         L = int(counters[0])
-        if net.config.max_neurons is None and L >= _INITIAL_CAPACITY:
-            net._reallocate(1 << int(L).bit_length())  # room to grow, as in learn_one
-        net._is[list(_COUNTERS)] = counters
-        v, n = net._v, net._n
+        if cfg.max_neurons is not None and L > cfg.max_neurons:
+            raise ValueError(f"{path!s}: {L} neurons exceed the config's max_neurons "
+                             f"{cfg.max_neurons}")
+        b = rbf.block_size(m, n)
+        nu = n + L * b
+        winner = cfg.winner_only
+        shapes = {
+            "bias": (n,), "weights": (L, n), "centers": (L, m), "widths": (L,),
+            "P_lambda0": (n, n) if winner else (0, 0),
+            "P_blocks": (L if winner else 0, b, b),
+            "P_full": (0, 0) if winner else (nu, nu),
+            "error_window": (cfg.rms_window,),
+            "measurement_noise_window": (cfg.measurement_noise_window, n),
+            "process_noise_window": (cfg.process_noise_window,),
+            "low_counts": (L,), "vb_state": (_state.vb_size(n),),
+        }
+        for key, shape in shapes.items():
+            a = arrays.get(key)
+            if a is None:
+                raise ValueError(f"{path!s} has no array {key!r}")
+            if a.shape != shape or a.dtype.kind not in "iuf":
+                raise ValueError(f"{path!s}: {key} must be a numeric array of shape {shape} "
+                                 f"for the header's sizes, got {a.dtype} {a.shape}")
+            if not np.isfinite(a).all():
+                raise ValueError(f"{path!s}: {key} must contain only finite values")
+        if (arrays["widths"] <= 0).any() or (arrays["low_counts"] < 0).any():
+            raise ValueError(f"{path!s}: widths must be > 0 and low_counts >= 0")
+        if cfg.max_neurons is None and L >= _INITIAL_CAPACITY:
+            self._reallocate(1 << int(L).bit_length())  # room to grow, as in learn_one
+        self._is[list(_COUNTERS)] = counters
+        v = self._v
         v["bias"][:] = arrays["bias"]
         for key, name in (("weights", "weights"), ("centers", "centers"), ("widths", "widths"),
                           ("low_counts", "counts"), ("P_blocks", "Pb")):
             v[name][:L] = arrays[key]
         v["P0"][...] = arrays["P_lambda0"]
-        if not config.winner_only:
-            nu = n + L * rbf.block_size(net._m, n)
+        if not winner:
             v["Pf"][:nu, :nu] = arrays["P_full"]
         v["err_ring"][:] = arrays["error_window"]
         v["r_ring"][:] = arrays["measurement_noise_window"]
         v["q_ring"][:] = arrays["process_noise_window"]
-        return net
+        v["vb"][:] = arrays["vb_state"]
+
+
+def _raise_for(code, where=""):
+    """The documented exception of a negative kernel result code (both backends)."""
+    if code == -1:
+        raise ValueError(f"{where}x must contain only finite values (no NaN or inf)")
+    if code == -2:
+        raise ValueError(f"{where}y must contain only finite values (no NaN or inf)")
+    if code == -4:
+        raise ValueError(where + _OVERFLOW)
+    raise ArithmeticError(where + _FAILED)
 
 
 def _checksum(arrays):
@@ -493,6 +711,12 @@ def _pack_config(cfg, m, n):
     f[_state.R0], f[_state.Q0] = cfg.measurement_noise0, cfg.process_noise0
     f[_state.R_FLOOR], f[_state.Q_FLOOR] = cfg.measurement_noise_floor, cfg.process_noise_floor
     f[_state.W_FLOOR], f[_state.LR] = cfg.width_floor, cfg.learning_rate
+    f[_state.RHO_V], f[_state.DRIFT_GAIN] = cfg.noise_forgetting, cfg.drift_gain
+    f[_state.DRIFT_SMOOTH] = cfg.drift_smoothing
+    f[_state.GATE] = (np.inf if cfg.gate_probability is None
+                      else chi2.ppf(cfg.gate_probability, n))  # the gate's chi-square bound
+    f[_state.Q_MIN] = max(cfg.process_noise_floor, Q_MIN_RELATIVE * cfg.p0)
+    f[_state.Q_MAX] = cfg.p0
     f[_state.CFG_F :] = 1.0 if cfg.input_scale is None else cfg.input_scale
     i = np.zeros(_state.CFG_I, dtype=np.int64)
     i[_state.C_N], i[_state.C_M], i[_state.C_RMS], i[_state.C_XI] = n, m, cfg.rms_window, \
@@ -501,4 +725,7 @@ def _pack_config(cfg, m, n):
     i[_state.C_WINNER], i[_state.C_ADAPTIVE] = cfg.winner_only, cfg.adaptive
     i[_state.C_LMS], i[_state.C_PRUNING] = cfg.update_rule == "lms", cfg.pruning
     i[_state.C_SCHEDULE] = cfg.distance_decay is not None
+    i[_state.C_VB] = cfg.adaptive and cfg.noise_estimator == "vb"
+    i[_state.C_GATED] = cfg.gate_probability is not None
+    i[_state.C_PATIENCE] = cfg.gate_patience
     return f, i

@@ -15,7 +15,9 @@ positive definite over long runs.
 """
 
 import numpy as np
-from scipy.linalg import cho_factor, solve_triangular
+from scipy.linalg import cho_factor, cho_solve, solve_triangular
+
+from emran.network._state import VB_ITERATIONS
 
 
 def prior_covariance(P_post, process_noise):
@@ -90,3 +92,68 @@ def window_mean(ring):
     array([2., 3.])
     """
     return np.sum(ring, axis=0) / ring.shape[0]
+
+
+# --------------------------------------------------------------------------- "vb" estimator
+# A departure from (20)-(21) (PAPER-NOTES 15, docs/adaptive-filter.md): R by the variational-
+# Bayes adaptive Kalman filter of Sarkka and Nummenmaa (IEEE TAC 2009), q by a whiteness test
+# on the innovations. R_i ~ InvGamma(alpha, beta_i) (one alpha for all outputs: each output
+# sees one sample a step).
+
+
+def vb_measurement_noise(e, A, alpha, beta, rho, floor, iterations=VB_ITERATIONS):
+    """One VB step for the diagonal R; returns ``(alpha+, beta+, R)``.
+
+    ``A`` = H^T P- H (n, n) is the prior's predicted output covariance of this step. Predict
+    (Sarkka and Nummenmaa's heuristic dynamics, forgetting ``rho``): alpha- = rho (alpha - 1)
+    + 1, beta- = rho beta. Update, ``iterations`` fixed-point passes starting at
+    R = beta- / alpha-:
+
+        S = R + A,  e+ = R S^-1 e (the residual after the update),
+        (H^T P+ H)_ii = (A - A S^-1 A)_ii,
+        beta_i = beta-_i + (e+_i^2 + (H^T P+ H)_ii) / 2,  alpha = alpha- + 1/2,  R = beta / alpha.
+
+    Every R_i is kept >= ``floor`` (S stays positive definite).
+
+    >>> a, b, R = vb_measurement_noise(np.array([1.0]), np.array([[1.0]]), 1.0,
+    ...                                np.array([1.0]), 1.0, 1e-8, iterations=1)
+    >>> a, b, R  # S = 2, e+ = 0.5, A+ = 0.5: beta = 1 + (0.25 + 0.5) / 2
+    (1.5, array([1.375]), array([0.91666667]))
+    """
+    alpha_prior = rho * (alpha - 1.0) + 1.0
+    beta_prior = rho * beta
+    alpha_post = alpha_prior + 0.5
+    R = np.maximum(beta_prior / alpha_prior, floor)
+    for _ in range(iterations):
+        L, _ = cho_factor(np.diag(R) + A, lower=True)
+        e_post = R * cho_solve((L, True), e)
+        a_post = np.diag(A) - np.einsum("ik,ki->i", A, cho_solve((L, True), A))
+        beta = beta_prior + 0.5 * (e_post**2 + a_post)
+        R = np.maximum(beta / alpha_post, floor)
+    return alpha_post, beta, R
+
+
+def whitened_innovation(e, S):
+    """u = L^-1 e with S = L L^T: N(0, I) and white in time when the filter is consistent."""
+    return solve_triangular(np.linalg.cholesky(S), e, lower=True)
+
+
+def drift_test(u, u_prev, c0, c1, q, gain, smoothing, q_min, q_max):
+    """Move q by the innovations' lag-one correlation; returns ``(c0, c1, q_next)``.
+
+    c0 and c1 are exponentially weighted means (factor ``smoothing``) of u_k^T u_k / n and
+    u_k^T u_{k-1} / n, rho_1 = c1 / c0 their correlation. A filter whose q is too small lags a
+    drifting target and its innovations are positively correlated; one whose q is too large
+    chases the noise and they are negatively correlated; at the right q they are white
+    (Mehra 1970). So log q += gain * rho_1, clipped to [q_min, q_max].
+
+    >>> c0, c1, q = drift_test(np.array([1.0]), np.array([1.0]), 1.0, 0.0, 1e-4, 1.0, 0.5,
+    ...                        1e-12, 1.0)
+    >>> c0, c1, round(q / 1e-4, 6)  # rho_1 = 0.5: q grows by e^0.5
+    (1.0, 0.5, 1.648721)
+    """
+    n = u.shape[0]
+    c0 = (1.0 - smoothing) * c0 + smoothing * float(u @ u) / n
+    c1 = (1.0 - smoothing) * c1 + smoothing * float(u @ u_prev) / n
+    corr = c1 / c0 if c0 > 0.0 else 0.0
+    return c0, c1, min(max(q * np.exp(gain * corr), q_min), q_max)
