@@ -203,7 +203,8 @@ def test_bandwidth_and_model_are_checked():
 ])
 @pytest.mark.parametrize("q, qd, q_ref, qd_ref, name", [
     (np.zeros(3), np.zeros(2), np.zeros((3, 2)), np.zeros((3, 2)), "q"),
-    (np.zeros(2), [np.nan, 0.0], np.zeros((3, 2)), np.zeros((3, 2)), "qd"),
+    (np.zeros(2), "fast", np.zeros((3, 2)), np.zeros((3, 2)), "qd"),
+    ([np.nan, 0.0], np.zeros(2), np.full((3, 2), np.nan), np.zeros((3, 2)), "q_ref"),
     (np.zeros(2), np.zeros(2), np.zeros((2, 2)), np.zeros((3, 2)), "q_ref"),
     (np.zeros(2), np.zeros(2), np.zeros((3, 2)), np.full((3, 2), np.inf), "qd_ref"),
 ])
@@ -241,12 +242,12 @@ def test_the_fast_path_gives_the_same_voltage(cls, kwargs):
     np.testing.assert_array_equal(fast, slow)
 
 
-def test_a_singular_g_raises_before_any_state_changes():
+def test_a_singular_g_holds_zero_voltage_and_flags_the_model():
     class Singular(CoupledModel):
         def g(self, q):
             return np.ones((2, 2))
 
     ct = ComputedTorqueController(Singular(), DT, 10.0, kp=1.0, kd=1.0)
-    with pytest.raises(np.linalg.LinAlgError):
-        ct.step(np.zeros(2), np.zeros(2), np.ones((3, 2)), np.zeros((3, 2)))
-    assert ct.last is None
+    u = ct.step(np.zeros(2), np.zeros(2), np.ones((3, 2)), np.zeros((3, 2)))
+    np.testing.assert_array_equal(u, [0.0, 0.0])
+    assert ct.last.fault == "model"

@@ -80,7 +80,7 @@ def test_bad_arguments_raise_naming_them(name, value):
 
 
 @pytest.mark.parametrize("name, args", [
-    ("q", ([np.nan, 0.0], np.zeros(2), np.zeros((3, 2)), np.zeros((3, 2)))),
+    ("q_ref", ([np.nan, 0.0], np.zeros(2), np.full((3, 2), np.nan), np.zeros((3, 2)))),
     ("q", (np.zeros(3), np.zeros(3), np.zeros((3, 3)), np.zeros((3, 3)))),
     ("qd", (np.zeros(2), np.zeros(3), np.zeros((3, 2)), np.zeros((3, 2)))),
     ("q_ref", (np.zeros(2), np.zeros(2), np.zeros(2), np.zeros((3, 2)))),

@@ -369,9 +369,9 @@ def test_bad_model_raises():
 
 
 @pytest.mark.parametrize("name, args", [
-    ("q", (np.array([np.nan, 0.0]), np.zeros(2), np.zeros((3, 2)), np.zeros((3, 2)))),
+    ("q_ref", (np.array([np.nan, 0.0]), np.zeros(2), np.full((3, 2), np.inf), np.zeros((3, 2)))),
     ("q", (np.zeros(3), np.zeros(2), np.zeros((3, 2)), np.zeros((3, 2)))),
-    ("qd", (np.zeros(2), np.array([0.0, np.inf]), np.zeros((3, 2)), np.zeros((3, 2)))),
+    ("qd", (np.zeros(2), "fast", np.zeros((3, 2)), np.zeros((3, 2)))),
     ("q_ref", (np.zeros(2), np.zeros(2), np.zeros((2, 2)), np.zeros((3, 2)))),
     ("qd_ref", (np.zeros(2), np.zeros(2), np.zeros((3, 2)), np.full((3, 2), np.nan))),
 ])
@@ -389,7 +389,7 @@ def test_bad_step_input_raises_and_leaves_state_unchanged(name, args):
                                   fresh.step(q, qd, sine_reference(1), zeros_ref()))
 
 
-def test_bad_estimator_output_raises():
+def test_a_non_finite_estimate_gives_the_law_without_estimate_and_a_flag():
     class Broken:
         def predict_one(self, x):
             return np.array([np.nan, 0.0])
@@ -398,14 +398,16 @@ def test_bad_estimator_output_raises():
             pass
 
     smc = SlidingModeController(TwoLinkModel(), estimator=Broken(), **GOOD)
-    with pytest.raises(ValueError, match="estimator"):
-        smc.step(np.zeros(2), np.zeros(2), zeros_ref(), zeros_ref())
+    plain = SlidingModeController(TwoLinkModel(), **GOOD)
+    args = (np.array([0.01, -0.02]), np.zeros(2), sine_reference(0), zeros_ref())
+    np.testing.assert_array_equal(smc.step(*args), plain.step(*args))
+    assert smc.last.fault == "estimate" and plain.last.fault == ""
+    np.testing.assert_array_equal(smc.last.n_hat, [0.0, 0.0])
 
 
-def test_a_step_retried_after_a_bad_estimate_does_not_learn_twice():
-    """The estimator's output is checked after it has learned (chi(k-1), n(k-1)); a retry of
-    that sample must not feed it the pair again, so the loop continues like one that never
-    failed."""
+def test_a_step_with_a_bad_estimate_learns_its_pair_once_and_goes_on():
+    """The estimator's output is checked after it has learned (chi(k-1), n(k-1)); the step
+    falls back to n_hat = 0, and the loop continues like one whose estimator said 0."""
 
     class Counting:
         def __init__(self):
@@ -422,15 +424,44 @@ def test_a_step_retried_after_a_bad_estimate_does_not_learn_twice():
     twin = SlidingModeController(TwoLinkModel(), estimator=steady, **GOOD)
     states = [(np.full(2, 0.01 * k), np.full(2, 0.1 * k)) for k in range(3)]
     for k, (q, qd) in enumerate(states):
-        if k == 1:
-            flaky.fail = True
-            with pytest.raises(ValueError, match="estimator"):
-                smc.step(q, qd, sine_reference(k), zeros_ref())
-            assert len(flaky.learned) == 1
-            flaky.fail = False
+        flaky.fail = k == 1
         np.testing.assert_array_equal(smc.step(q, qd, sine_reference(k), zeros_ref()),
                                       twin.step(q, qd, sine_reference(k), zeros_ref()))
+        assert smc.last.fault == ("estimate" if k == 1 else "")
     assert len(flaky.learned) == len(steady.learned) == 2
     for (x1, y1), (x2, y2) in zip(flaky.learned, steady.learned, strict=True):
         np.testing.assert_array_equal(x1, x2)
         np.testing.assert_array_equal(y1, y2)
+
+
+class FixedEstimate:
+    def __init__(self, n_hat):
+        self.n_hat = np.array(n_hat, dtype=float)
+
+    def predict_one(self, x):
+        return self.n_hat.copy()
+
+    def learn_one(self, x, y):
+        pass
+
+
+@pytest.mark.parametrize("ratio", [0.3, 0.75, 0.99, 1.01, 1.25, 3.0])
+def test_the_sector_test_and_both_branches_of_31_by_hand(ratio):
+    """||sigma~|| = ratio rho_s at a first step: inside (ratio <= 1) u_n = -(T g)^-1 n_hat,
+    outside u_n = Theta (||sigma~|| - rho_s) / sqrt(n), worked out by hand from (28)-(32)."""
+    g, rho_s, g_norm, theta = 10.0, 0.5, 12.0, np.array([0.1624, 0.5019])
+    n_hat = np.array([0.003, -0.002])
+    smc = SlidingModeController(ConstantModel(g * np.eye(2)), T, voltage_limit=1e9, rho_s=rho_s,
+                                g_norm=g_norm, theta=theta, estimator=FixedEstimate(n_hat))
+    # at rest, reference at 0: s = (I - Lambda) q, sigma = (1 - alpha) s (first step)
+    per_unit = (1 - ALPHA) * (1 - np.diag(LAMBDA)) / (T * T * g_norm)
+    c = ratio * rho_s / np.linalg.norm(per_unit)
+    smc.step(np.full(2, c), np.zeros(2), np.zeros((3, 2)), np.zeros((3, 2)))
+    np.testing.assert_allclose(smc.last.sigma_tilde_norm, ratio * rho_s, rtol=1e-12)
+    assert smc.last.inside == (ratio <= 1.0)
+    if ratio <= 1.0:
+        expected = -n_hat / (T * g)
+    else:
+        expected = theta * (ratio * rho_s - rho_s) / np.sqrt(2.0)
+    np.testing.assert_allclose(smc.last.u_n, expected, rtol=1e-10)
+    np.testing.assert_allclose(smc.last.u, smc.last.u_eq + expected, rtol=1e-10)

@@ -191,7 +191,7 @@ def test_nominal_model_through_f_and_g_equals_f_and_g_separately():
         np.testing.assert_allclose(fast.step(*args), slow.step(*args), rtol=1e-10, atol=1e-12)
 
 
-def test_singular_g_raises_and_leaves_the_state_unchanged():
+def test_singular_g_holds_the_last_voltage_and_recovers():
     class Model:
         singular = False
 
@@ -205,14 +205,19 @@ def test_singular_g_raises_and_leaves_the_state_unchanged():
     smc = SlidingModeController(model, T, voltage_limit=10.0, rho_s=1.0, g_norm=12.0)
     ref = np.zeros((3, 2))
     smc.step(np.zeros(2), np.zeros(2), ref, ref)
-    before = smc.last
+    held = smc.step(np.full(2, 0.05), np.zeros(2), ref, ref)
     model.singular = True
-    with pytest.raises(np.linalg.LinAlgError):
-        smc.step(np.full(2, 0.1), np.zeros(2), ref, ref)
-    assert smc.last is before
+    np.testing.assert_array_equal(smc.step(np.full(2, 0.1), np.zeros(2), ref, ref), held)
+    assert smc.last.fault == "model"
+    model.singular = False
+    fresh = SlidingModeController(model, T, voltage_limit=10.0, rho_s=1.0, g_norm=12.0)
+    # the history was interrupted: the next good sample starts as a first step
+    np.testing.assert_array_equal(smc.step(np.full(2, 0.1), np.zeros(2), ref, ref),
+                                  fresh.step(np.full(2, 0.1), np.zeros(2), ref, ref))
+    assert smc.last.fault == ""
 
 
-def test_non_finite_model_output_raises_naming_it():
+def test_non_finite_model_output_is_a_model_fault_with_zero_voltage_at_start():
     class Model:
         def f(self, q, qd):
             return np.array([np.nan, 0.0])
@@ -221,9 +226,9 @@ def test_non_finite_model_output_raises_naming_it():
             return np.eye(2)
 
     smc = SlidingModeController(Model(), T, voltage_limit=10.0, rho_s=1.0, g_norm=12.0)
-    with pytest.raises(ValueError, match=r"model\.f"):
-        smc.step(np.zeros(2), np.zeros(2), np.zeros((3, 2)), np.zeros((3, 2)))
-    assert smc.last is None
+    u = smc.step(np.zeros(2), np.zeros(2), np.zeros((3, 2)), np.zeros((3, 2)))
+    np.testing.assert_array_equal(u, [0.0, 0.0])
+    assert smc.last.fault == "model"
 
 
 def test_diagnostics_of_each_step_are_independent_arrays():

@@ -5,8 +5,9 @@ n joints (closed-form 2x2 solves when n == 2, LAPACK otherwise) and write into a
 of rows (``ROW_*``), so that a step costs microseconds instead of numpy's per-call overhead.
 ``tests/test_fast_paths.py`` checks them against the pure functions on random cases.
 
-Each kernel checks its inputs first and returns a nonzero code, having written nothing, when one
-is not finite (or g is singular), so that the controller raises before any state changes.
+Each kernel checks its inputs first and returns a nonzero code, having written no state, when
+one is not finite, g is singular or a result overflows, so that the controller can raise or fall
+back before any state changes.
 """
 
 import math
@@ -44,6 +45,26 @@ def _finite(a):
 
 
 @njit(cache=True)
+def all_finite(a, b):
+    """Whether every entry of both arrays is finite (one compiled call for a measurement pair)."""
+    return _finite(a) and _finite(b)
+
+
+@njit(cache=True)
+def scaled_norm(x):
+    """||x|| by scaling with max |x_i| first, so that squaring cannot overflow (x finite)."""
+    largest = 0.0
+    for v in x:
+        largest = max(largest, abs(v))
+    if largest == 0.0:
+        return 0.0
+    square = 0.0
+    for v in x:
+        square += (v / largest) ** 2
+    return largest * math.sqrt(square)
+
+
+@njit(cache=True)
 def _solve(g, b, x):
     """x = g^-1 b; False if g is singular (2x2 only; LAPACK raises for larger n)."""
     n = b.shape[0]
@@ -64,8 +85,8 @@ def surface_into(q, qd, q_ref, qd_ref, f, g, history, g_prev, started, Lambda, a
     """s, sigma, sigma~, n(k-1), chi(k) and u_eq(k) of one sample into ``out``; returns
     (code, ||sigma~||).
 
-    code 0: done; 1, 2, 3, 4, 5, 6: q, qd, q_ref, qd_ref, f, g is not finite; 7: g is singular
-    (nothing written).
+    code 0: done; 1, 2, 3, 4, 5, 6: q, qd, q_ref, qd_ref, f, g is not finite; 7: g is singular;
+    8: a result overflowed (finite inputs too large for the law). ``history`` is only read.
     """
     if not _finite(q):
         return 1, 0.0
@@ -98,7 +119,6 @@ def surface_into(q, qd, q_ref, qd_ref, f, g, history, g_prev, started, Lambda, a
     u_eq = np.empty(n)
     if not _solve(g, rhs, u_eq):
         return 7, 0.0
-    square = 0.0
     for i in range(n):
         s = out[ROW_S, i]
         out[ROW_U_EQ, i] = u_eq[i]
@@ -107,7 +127,6 @@ def surface_into(q, qd, q_ref, qd_ref, f, g, history, g_prev, started, Lambda, a
         out[ROW_SIGMA, i] = sigma
         # (32) sigma~(k) = sigma(k) / (T^2 (g_M + rho_g))
         out[ROW_SIGMA_TILDE, i] = sigma / (dt * dt * g_norm)
-        square += out[ROW_SIGMA_TILDE, i] ** 2
         if started:
             gu = 0.0
             for j in range(n):
@@ -120,7 +139,10 @@ def surface_into(q, qd, q_ref, qd_ref, f, g, history, g_prev, started, Lambda, a
         out[ROW_CHI, i] = q[i]
         out[ROW_CHI + 1, i] = history[HIST_U_N, i] if started else 0.0
         out[ROW_CHI + 2, i] = out[ROW_N, i]
-    return 0, math.sqrt(square)
+    for row in (ROW_S, ROW_SIGMA, ROW_SIGMA_TILDE, ROW_N, ROW_U_EQ):
+        if not _finite(out[row]):
+            return 8, 0.0
+    return 0, scaled_norm(out[ROW_SIGMA_TILDE])
 
 
 @njit(cache=True)
@@ -129,7 +151,7 @@ def switching_into(qd, f, g, n_hat, inside, sigma_tilde_norm, rho_s, theta, outs
     """u_n(k) of (31), u(k) = sat(u_eq + u_n) into ``out``, then the history; returns
     (code, saturated).
 
-    code 0: done; 1: n_hat is not finite (nothing written).
+    code 0: done; 1: n_hat is not finite; 2: u_n(k) overflowed (nothing written in either case).
     """
     if not _finite(n_hat):
         return 1, False
@@ -147,6 +169,8 @@ def switching_into(qd, f, g, n_hat, inside, sigma_tilde_norm, rho_s, theta, outs
         for i in range(n):
             # (31) u_n = Theta (||sigma~|| - rho_s) [1/sqrt(n), ..., 1/sqrt(n)]^T
             u_n[i] = theta[i] * ((sigma_tilde_norm - rho_s) / math.sqrt(n))
+    if not _finite(u_n):
+        return 2, False
     saturated = False
     for i in range(n):
         u_raw = out[ROW_U_EQ, i] + u_n[i]
@@ -177,16 +201,17 @@ def pid_into(q, qd, q_ref, qd_ref, integral_prev, rate_prev, started, kp, ki, kd
     """One step of :class:`~emran.control.PIDController` into ``out``; returns (code, saturated).
 
     Gains and ``limit`` have one entry per joint or one for all. code 0: done; 1, 2, 3, 4: q, qd,
-    q_ref, qd_ref is not finite (nothing written).
+    q_ref, qd_ref is not finite (nothing written); 5: the error, its rate, the integral or the
+    output overflowed (``out`` written, not to be used).
     """
-    if not _finite(q):
-        return 1, False
-    if not _finite(qd):
-        return 2, False
     if not _finite(q_ref):
         return 3, False
     if not _finite(qd_ref):
         return 4, False
+    if not _finite(q):
+        return 1, False
+    if not _finite(qd):
+        return 2, False
     saturated = False
     for i in range(q.shape[0]):
         p, n_i, d = kp[i % kp.shape[0]], ki[i % ki.shape[0]], kd[i % kd.shape[0]]
@@ -211,4 +236,6 @@ def pid_into(q, qd, q_ref, qd_ref, integral_prev, rate_prev, started, kp, ki, kd
         out[PID_U_RAW, i] = u_raw
         out[PID_U, i] = u
         out[PID_U_OUT, i] = u
+    if not (_finite(out[PID_RATE]) and _finite(out[PID_INTEGRAL]) and _finite(out[PID_U_RAW])):
+        return 5, False
     return 0, saturated

@@ -25,15 +25,16 @@ from typing import NamedTuple
 import numpy as np
 
 from emran.control._checks import positive
+from emran.control._fallback import fallback_step, held_voltage
 from emran.control.computed_torque import (
     checked_model,
     clipped,
     joint_count,
-    model_terms,
+    model_at,
     positive_per_joint,
     reference_acceleration,
+    solved_voltage,
     step_inputs,
-    voltage_for_acceleration,
 )
 from emran.control.smc import Model
 
@@ -52,6 +53,8 @@ class BoundaryLayerStep(NamedTuple):
     u_unsaturated : g^-1 (qdd_desired - f), V.
     u : applied voltage, clipped at +-voltage_limit, V.
     saturated : whether any joint was clipped.
+    fault : "" for a normal step, else one of :data:`~emran.control.computed_torque.FAULTS`
+        (the voltage was held).
     """
 
     error: np.ndarray
@@ -63,6 +66,7 @@ class BoundaryLayerStep(NamedTuple):
     u_unsaturated: np.ndarray
     u: np.ndarray
     saturated: bool
+    fault: str = ""
 
 
 def tracking_surface(error, error_rate, lambda_c):
@@ -194,15 +198,18 @@ class BoundaryLayerSMC:
         """
         n = self.n_joints
         q, qd, q_ref, qd_ref = step_inputs(n, q, qd, q_ref, qd_ref)
-        f, g = model_terms(self.model, q, qd, n)
-
-        error = q_ref[0] - q
-        error_rate = qd_ref[0] - qd
-        s = tracking_surface(error, error_rate, self.lambda_c)
-        switching = saturated_switching(s, self.gain, self.boundary_layer)
-        qdd_desired = (reference_acceleration(qd_ref, self.dt) + self.lambda_c * error_rate
-                       + switching)
-        u_raw = voltage_for_acceleration(qdd_desired, f, g)
+        f, g, fault = model_at(self.model, q, qd, n)
+        if not fault:
+            error = q_ref[0] - q
+            error_rate = qd_ref[0] - qd
+            s = tracking_surface(error, error_rate, self.lambda_c)
+            switching = saturated_switching(s, self.gain, self.boundary_layer)
+            qdd_desired = (reference_acceleration(qd_ref, self.dt) + self.lambda_c * error_rate
+                           + switching)
+            u_raw, fault = solved_voltage(qdd_desired, f, g)
+        if fault:
+            self.last = fallback_step(BoundaryLayerStep, held_voltage(self.last, n), fault)
+            return self.last.u.copy()
         u = clipped(u_raw, self.voltage_limit)
         self.last = BoundaryLayerStep(error=error, error_rate=error_rate, s=s,
                                       inside_layer=np.abs(s) <= self.boundary_layer,

@@ -23,6 +23,8 @@ from typing import NamedTuple
 import numpy as np
 
 from emran.control._checks import finite_array, per_joint, positive
+from emran.control._fallback import fallback_step, held_voltage
+from emran.control._fast import all_finite, float_array
 from emran.control.smc import Model
 
 
@@ -38,6 +40,7 @@ class ComputedTorqueStep(NamedTuple):
     u_unsaturated : g^-1 (qdd_desired - f), V.
     u : applied voltage, clipped at +-voltage_limit, V.
     saturated : whether any joint was clipped.
+    fault : "" for a normal step, else one of :data:`FAULTS` (the voltage was held).
     """
 
     error: np.ndarray
@@ -47,6 +50,13 @@ class ComputedTorqueStep(NamedTuple):
     u_unsaturated: np.ndarray
     u: np.ndarray
     saturated: bool
+    fault: str = ""
+
+
+FAULTS = ("measurement", "model")
+"""Why a step held the last good voltage (:func:`model_at`, :func:`solved_voltage`): a
+non-finite q or qd, or one so large that the law overflows; f or g not finite or g singular at
+the measured state."""
 
 
 def reference_acceleration(qd_ref, dt):
@@ -76,10 +86,31 @@ def voltage_for_acceleration(qdd_desired, f, g):
 
 
 def step_inputs(n: int, q, qd, q_ref, qd_ref) -> tuple[np.ndarray, ...]:
-    """The measurements (n,) and reference windows (3, n) of a step, checked."""
-    return (finite_array("q", q, (n,), copy=False), finite_array("qd", qd, (n,), copy=False),
+    """The measurements (n,) and reference windows (3, n) of a step: shapes checked, the
+    reference checked finite (ValueError naming the argument); the measurements' finiteness is
+    :func:`model_at`'s business."""
+    return (float_array("q", q, (n,)), float_array("qd", qd, (n,)),
             finite_array("q_ref", q_ref, (3, n), copy=False),
             finite_array("qd_ref", qd_ref, (3, n), copy=False))
+
+
+def model_at(model, q, qd, n: int) -> tuple[np.ndarray | None, np.ndarray | None, str]:
+    """(f, g, fault) at the measured state; fault "measurement" (q or qd not finite, the model
+    is not called) or "model" (f or g not finite), else ""."""
+    if not all_finite(q, qd):
+        return None, None, "measurement"
+    f, g = model_terms(model, q, qd, n)
+    return f, g, "" if all_finite(f, g) else "model"
+
+
+def solved_voltage(qdd_desired, f, g) -> tuple[np.ndarray | None, str]:
+    """(:func:`voltage_for_acceleration`, "") or (None, fault): "model" for a singular g,
+    "measurement" when the law overflowed (a finite but absurd measurement)."""
+    try:
+        u_raw = voltage_for_acceleration(qdd_desired, f, g)
+    except np.linalg.LinAlgError:
+        return None, "model"
+    return (u_raw, "") if all_finite(u_raw, qdd_desired) else (None, "measurement")
 
 
 def clipped(u, limit):
@@ -93,12 +124,11 @@ def pd_acceleration(qdd_ref, error, error_rate, kp, kd):
 
 
 def model_terms(model, q, qd, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """f(q, qd) (n,) and g(q) (n, n), checked, through the model's ``f_and_g`` when it has one
-    (the one-state fast path of :class:`emran.control.Model`)."""
+    """f(q, qd) (n,) and g(q) (n, n), shapes checked, through the model's ``f_and_g`` when it
+    has one (the one-state fast path of :class:`emran.control.Model`)."""
     f_and_g = getattr(model, "f_and_g", None)
     f, g = f_and_g(q, qd) if f_and_g is not None else (model.f(q, qd), model.g(q))
-    return (finite_array("model.f(q, qd)", f, (n,), copy=False),
-            finite_array("model.g(q)", g, (n, n), copy=False))
+    return float_array("model.f(q, qd)", f, (n,)), float_array("model.g(q)", g, (n, n))
 
 
 def checked_model(model) -> Model:
@@ -242,13 +272,16 @@ class ComputedTorqueController:
         """
         n = self.n_joints
         q, qd, q_ref, qd_ref = step_inputs(n, q, qd, q_ref, qd_ref)
-        f, g = model_terms(self.model, q, qd, n)
-
-        error = q_ref[0] - q
-        error_rate = qd_ref[0] - qd
-        qdd_ref = reference_acceleration(qd_ref, self.dt)
-        qdd_desired = pd_acceleration(qdd_ref, error, error_rate, self.kp, self.kd)
-        u_raw = voltage_for_acceleration(qdd_desired, f, g)
+        f, g, fault = model_at(self.model, q, qd, n)
+        if not fault:
+            error = q_ref[0] - q
+            error_rate = qd_ref[0] - qd
+            qdd_ref = reference_acceleration(qd_ref, self.dt)
+            qdd_desired = pd_acceleration(qdd_ref, error, error_rate, self.kp, self.kd)
+            u_raw, fault = solved_voltage(qdd_desired, f, g)
+        if fault:
+            self.last = fallback_step(ComputedTorqueStep, held_voltage(self.last, n), fault)
+            return self.last.u.copy()
         u = clipped(u_raw, self.voltage_limit)
         self.last = ComputedTorqueStep(error=error, error_rate=error_rate, qdd_ref=qdd_ref,
                                        qdd_desired=qdd_desired, u_unsaturated=u_raw, u=u,

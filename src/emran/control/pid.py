@@ -8,6 +8,7 @@ import numpy as np
 
 from emran.control import _fast
 from emran.control._checks import per_joint, positive, scalar
+from emran.control._fallback import fallback_step, held_voltage
 
 ANTI_WINDUP_RULES = ("conditional", "none")
 
@@ -23,6 +24,8 @@ class PIDStep(NamedTuple):
     u_unsaturated : kp e + ki integral + kd error_rate, V.
     u : applied voltage, clipped at +-voltage_limit, V.
     saturated : whether any joint was clipped.
+    fault : "" for a normal step, else "measurement": q or qd was not finite or overflowed the
+        law, the last voltage was held and the integral and filter kept.
     """
 
     error: np.ndarray
@@ -31,6 +34,7 @@ class PIDStep(NamedTuple):
     u_unsaturated: np.ndarray
     u: np.ndarray
     saturated: bool
+    fault: str = ""
 
 
 def filtered_rate(rate, rate_prev_filtered, smoothing):
@@ -64,6 +68,10 @@ class PIDController:
     joint's error, so the integral stops growing while the actuator is at its limit and
     resumes as soon as the error reverses or the output leaves the limit. ``"none"`` always
     integrates.
+
+    A non-finite reference or a wrong shape raises ValueError before any state changes; a
+    non-finite measurement (or one that overflows the law) holds the last voltage, keeps the
+    integral and the filter, and sets ``last.fault``.
 
     Parameters
     ----------
@@ -166,8 +174,12 @@ class PIDController:
             q, qd, q_ref, qd_ref, self._integral if started else q, self._rate if started else q,
             started, self.kp, self.ki, self.kd, smoothing, self.dt, self.voltage_limit,
             self.anti_windup == "conditional", out)
+        if code in (3, 4):
+            raise ValueError(f"{('q_ref', 'qd_ref')[code - 3]} must be finite")
         if code:
-            raise ValueError(f"{('q', 'qd', 'q_ref', 'qd_ref')[code - 1]} must be finite")
+            # a bad measurement: hold, and keep the integral and the filter as they were
+            self.last = fallback_step(PIDStep, held_voltage(self.last, n), "measurement")
+            return self.last.u.copy()
         error, rate, integral, u_raw, u, u_out = out
         self._integral = integral
         self._rate = rate

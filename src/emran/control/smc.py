@@ -15,12 +15,14 @@ compiled forms (``emran.control._fast``, tested against them) so that a step tak
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple, Protocol
 
 import numpy as np
 
 from emran.control import _fast
 from emran.control._checks import per_joint, positive, scalar
+from emran.control._fallback import fallback_step
 from emran.control.estimators import Estimator
 
 #: Table II's sector width rho_s, sized for the ERICC arm of the paper (not for ours; see
@@ -28,6 +30,16 @@ from emran.control.estimators import Estimator
 PAPER_RHO_S = 0.0859
 
 OUTSIDE_RULES = ("paper", "zero")
+
+FAULTS = ("measurement", "model", "estimate", "learning")
+"""What a step can fall back from (``SMCStep.fault``): a non-finite q or qd, or one so large that
+the law overflows (hold); f or g not finite or g singular at the measured state (hold); an
+estimate that is not finite, overflows (31) or whose estimator raised (the law with n_hat = 0);
+a ``learn_one`` that raised (the pair is dropped, the step goes on)."""
+
+ESTIMATOR_FAILURES = (ArithmeticError, np.linalg.LinAlgError)
+"""What an estimator may raise on a sample it cannot take (overflow, a filter that fails to
+factor); the step falls back instead of stopping the controller. Other errors propagate."""
 
 
 class Model(Protocol):
@@ -64,6 +76,7 @@ class SMCStep(NamedTuple):
     n : measured uncertainty n(k-1) of (25), rad/s per sample (zeros at the first step).
     n_hat : estimate n_hat(k) (zeros without an estimator), rad/s per sample.
     chi : input pattern chi(k) = [q_s(k), u_n(k-1), n(k-1)] of (33), shape (3 n,).
+    fault : "" for a normal step, else one of :data:`FAULTS` (what the step fell back from).
     """
 
     s: np.ndarray
@@ -78,6 +91,13 @@ class SMCStep(NamedTuple):
     n: np.ndarray
     n_hat: np.ndarray
     chi: np.ndarray
+    fault: str = ""
+
+
+def in_sector(sigma_tilde_norm, rho_s):
+    """Whether sigma~(k) lies in the sector of (32), the only place the estimate is used."""
+    # (32) ||sigma~(k)|| <= rho_s
+    return sigma_tilde_norm <= rho_s
 
 
 def sliding_variable(q, qd, q_ref_now, q_ref_next, Lambda, dt):
@@ -196,6 +216,14 @@ class SlidingModeController:
     the reported n is 0, and nothing is learned; the first ``learn_one`` happens at the
     second step, with (chi(0), n(0)).
 
+    Bad data never reaches the output or the history: a wrong shape, a non-number or a
+    non-finite reference raises ValueError before any state changes (a caller's error), but a
+    bad *sample* makes the step fall back (``last.fault``, :data:`FAULTS`): a non-finite
+    measurement, one that overflows the law, or a model that fails at it holds the last good
+    voltage and restarts the history (the next good sample is treated as a first step); a bad
+    estimate gives the law with n_hat = 0. The output is always finite and within
+    +-voltage_limit.
+
     Examples
     --------
     >>> class Model:
@@ -310,6 +338,11 @@ class SlidingModeController:
         qd = _fast.float_array("qd", qd, (n,))
         q_ref = _fast.float_array("q_ref", q_ref, (3, n))
         qd_ref = _fast.float_array("qd_ref", qd_ref, (3, n))
+        if not _fast.all_finite(q_ref, qd_ref):
+            raise ValueError(f"{'q_ref' if not np.isfinite(q_ref).all() else 'qd_ref'} "
+                             "must be finite")
+        if not _fast.all_finite(q, qd):
+            return self._hold("measurement")
         dt, history, g_prev = self.dt, self._history, self._g_prev
         f, g = self._model_terms(q, qd)
         # every row of this step's diagnostics, rows as in emran.control._fast (views below)
@@ -318,52 +351,83 @@ class SlidingModeController:
         code, sigma_tilde_norm = _fast.surface_into(q, qd, q_ref, qd_ref, f, g, history, g_prev,
                                                 self._started, self.Lambda, self.alpha, dt,
                                                 self.g_norm, out)
-        if code == 7:
-            raise np.linalg.LinAlgError("Singular matrix: model.g(q) cannot be solved with")
         if code:
-            names = ("q", "qd", "q_ref", "qd_ref", "model.f(q, qd)", "model.g(q)")
-            raise ValueError(f"{names[code - 1]} must be finite")
+            # 5, 6, 7: f or g not finite or g singular at this state; 8: the law overflowed
+            return self._hold("model" if code in (5, 6, 7) else "measurement")
         s, sigma, sigma_tilde, n_meas, n_hat, u_eq, u_n, u, u_out = out[: _fast.ROW_CHI]
         chi = out[_fast.ROW_CHI :].reshape(-1)
-        inside = sigma_tilde_norm <= self.rho_s
+        inside = in_sector(sigma_tilde_norm, self.rho_s)
 
+        fault = ""
         if self.estimator is None:
             estimate = self._no_estimate
         else:
-            if self._chi_prev is not None:
-                self.estimator.learn_one(self._chi_prev, n_meas)
-                # the pair is learned once: a step retried after a bad prediction skips it
-                self._chi_prev = None
-            estimate = _fast.float_array("estimator.predict_one(chi)",
-                                    self.estimator.predict_one(chi), (n,))
+            estimate, fault = self._estimate(chi, n_meas)
         # (31) and the saturation; the history is written only here, after every check
         code, saturated = _fast.switching_into(qd, f, g, estimate, inside, sigma_tilde_norm,
                                            self.rho_s, self.theta, self.outside == "paper", dt,
                                            self.voltage_limit, out, history, g_prev)
         if code:
-            raise ValueError(f"estimator.predict_one(chi) must be finite, got {estimate}")
+            # a non-finite estimate, or one so large that (31) overflows: the law with n_hat = 0
+            estimate, fault = self._no_estimate, "estimate"
+            code, saturated = _fast.switching_into(qd, f, g, estimate, inside, sigma_tilde_norm,
+                                               self.rho_s, self.theta, self.outside == "paper",
+                                               dt, self.voltage_limit, out, history, g_prev)
 
         self._started = True
         self._chi_prev = chi
         self.last = SMCStep(s=s, sigma=sigma, sigma_tilde=sigma_tilde,
                             sigma_tilde_norm=sigma_tilde_norm, inside=inside, u_eq=u_eq,
-                            u_n=u_n, u=u, saturated=saturated, n=n_meas, n_hat=n_hat, chi=chi)
+                            u_n=u_n, u=u, saturated=saturated, n=n_meas, n_hat=n_hat, chi=chi,
+                            fault=fault)
         return u_out
+
+    def _estimate(self, chi, n_meas) -> tuple[np.ndarray, str]:
+        """Learn (chi(k-1), n(k-1)), then predict n_hat(k); returns (estimate, fault).
+
+        An estimator that raises one of :data:`ESTIMATOR_FAILURES` is skipped for this step
+        (fault "learning" or "estimate"); the finiteness of the estimate is checked by the law.
+        """
+        fault = ""
+        if self._chi_prev is not None:
+            try:
+                self.estimator.learn_one(self._chi_prev, n_meas)
+            except ESTIMATOR_FAILURES:
+                fault = "learning"
+            # the pair is offered once, whatever the estimator did with it
+            self._chi_prev = None
+        try:
+            raw = self.estimator.predict_one(chi)
+        except ESTIMATOR_FAILURES:
+            return self._no_estimate, "estimate"
+        return _fast.float_array("estimator.predict_one(chi)", raw, (self.n_joints,)), fault
+
+    def _hold(self, fault: str) -> np.ndarray:
+        """The step's fallback when the law cannot be computed from this sample's data.
+
+        The output is the last voltage computed from good data (0 V after a reset); nothing is
+        learned and the history is not written, but it is marked as interrupted, so the next
+        good sample starts as after :meth:`reset` (s(k-1) := s(k), no pair learned) and the
+        controller recovers by itself. ``last`` holds NaN diagnostics and the ``fault``.
+        """
+        n = self.n_joints
+        u = self._history[_fast.HIST_U].copy()
+        self._started = False
+        self._chi_prev = None
+        self.last = fallback_step(SMCStep, u, fault, sigma_tilde_norm=math.nan, inside=False,
+                                  chi=np.full(3 * n, np.nan))
+        return u
 
     def _model_terms(self, q, qd):
         """f(q, qd) (n,) and g(q) (n, n) from the model, through ``f_and_g`` when it has one.
 
-        ``f_and_g`` is a fast path that must itself reject (or pass through) non-finite q, qd;
-        ``f`` and ``g`` are only called with finite ones.
+        Called with finite q, qd only; a non-finite result is a "model" fault of the step.
         """
         n = self.n_joints
         f_and_g = getattr(self.model, "f_and_g", None)
         if f_and_g is not None:
             f, g = f_and_g(q, qd)
         else:
-            for name, value in (("q", q), ("qd", qd)):
-                if not np.isfinite(value).all():
-                    raise ValueError(f"{name} must be finite, got {value}")
             f, g = self.model.f(q, qd), self.model.g(q)
         return (_fast.float_array("model.f(q, qd)", f, (n,)),
                 _fast.float_array("model.g(q)", g, (n, n)))
