@@ -10,6 +10,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from emran.files import write_text
+
 __all__ = ["main"]
 
 
@@ -99,9 +101,7 @@ def _bench(args) -> int:
         return 1
     text = run_benchmarks(quick=args.quick, peers=not args.no_peers, progress=Progress(),
                           command=" ".join(["emran", *sys.argv[1:]]))
-    tmp = out.with_name(f".{out.name}.partial")
-    tmp.write_text(text)
-    os.replace(tmp, out)
+    write_text(out, text)
     print(f"\nwritten: {out}")
     return 0
 

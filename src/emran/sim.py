@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from emran.files import written_whole
 from emran.metrics import estimation_residuals
 
 __all__ = ["SimulationResult", "simulate"]
@@ -90,10 +91,11 @@ class SimulationResult:
         return cols
 
     def to_csv(self, path: str | Path) -> Path:
-        """Write every series to ``path`` (one row per sample, a header row of column names)."""
+        """Write every series to ``path`` whole (one row per sample, a header row of column
+        names)."""
         path = Path(path)
         cols = self.columns()
-        with path.open("w", newline="") as fh:
+        with written_whole(path, newline="") as fh:
             writer = csv.writer(fh)
             writer.writerow(cols)
             writer.writerows(zip(*(c.tolist() for c in cols.values()), strict=True))
@@ -129,6 +131,55 @@ def _network_of(controller):
     return estimator
 
 
+REFERENCE_FIELDS = ("q", "qd", "q_ahead", "qd_ahead", "time", "dt")
+
+
+def _checked_run(plant, controller, reference, duration, reset_controller) -> int:
+    """The number of samples to run, after checking every argument of :func:`simulate`:
+    TypeError for an object of the wrong kind, ValueError for a wrong value, each naming the
+    argument, so that a bad reference is found before the first sample, not when it is reached.
+    """
+    for name in ("reset", "step", "state", "dt"):
+        if not hasattr(plant, name):
+            raise TypeError(f"plant must have reset(), step(u), state and dt; "
+                            f"{type(plant).__name__} has no {name}")
+    if not callable(getattr(controller, "step", None)):
+        raise TypeError(f"controller must have step(q, qd, q_ref, qd_ref); "
+                        f"got {type(controller).__name__}")
+    if reset_controller and not callable(getattr(controller, "reset", None)):
+        raise TypeError("controller must have reset() when reset_controller is True")
+    if not isinstance(reset_controller, bool | np.bool_):
+        raise TypeError(f"reset_controller must be True or False, got {reset_controller!r}")
+    missing = [name for name in REFERENCE_FIELDS if not hasattr(reference, name)]
+    if missing:
+        raise TypeError(f"reference must be an emran.trajectory.Reference (q, qd, q_ahead, "
+                        f"qd_ahead, time, dt); {type(reference).__name__} has no {missing[0]}")
+    q, qd = np.asarray(reference.q), np.asarray(reference.qd)
+    if q.ndim != 2 or q.shape[0] < 1 or qd.shape != q.shape:
+        raise ValueError(f"reference: q and qd must have one common shape (N, n), got "
+                         f"{q.shape} and {qd.shape}")
+    n_plant = getattr(plant, "n_joints", q.shape[1])
+    if q.shape[1] != n_plant:
+        raise ValueError(f"reference: it has {q.shape[1]} joints, the plant has {n_plant}")
+    for name in REFERENCE_FIELDS[:4]:
+        values = np.asarray(getattr(reference, name), dtype=float)
+        if not np.isfinite(values).all():
+            first = np.argwhere(~np.isfinite(values))[0]
+            raise ValueError(f"reference: {name} is not finite at sample {int(first[0])}")
+    if not np.isclose(plant.dt, reference.dt):
+        raise ValueError(f"reference: dt {reference.dt} differs from the plant's dt {plant.dt}")
+    n_total = q.shape[0]
+    if duration is None:
+        return n_total
+    if isinstance(duration, bool) or not isinstance(duration, int | float | np.integer
+                                                    | np.floating):
+        raise TypeError(f"duration must be a number of seconds or None, got {duration!r}")
+    if not (np.isfinite(duration) and 0 < round(duration / reference.dt) <= n_total):
+        raise ValueError(
+            f"duration: expected 0 < duration <= {n_total * reference.dt} s, got {duration}")
+    return int(round(duration / reference.dt))
+
+
 def simulate(plant, controller, reference, duration: float | None = None,
              reset_controller: bool = True) -> SimulationResult:
     """Run the closed loop over ``reference`` and record it.
@@ -145,14 +196,9 @@ def simulate(plant, controller, reference, duration: float | None = None,
         learned through a reset anyway.
 
     The arm starts at rest on the reference's first sample. Returns a :class:`SimulationResult`.
+    Every argument is checked before anything runs (:func:`_checked_run`).
     """
-    if not np.isclose(plant.dt, reference.dt):
-        raise ValueError(f"reference: dt {reference.dt} differs from the plant's dt {plant.dt}")
-    n_total = reference.q.shape[0]
-    n_steps = n_total if duration is None else int(round(duration / reference.dt))
-    if not 0 < n_steps <= n_total:
-        raise ValueError(
-            f"duration: expected 0 < duration <= {n_total * reference.dt} s, got {duration}")
+    n_steps = _checked_run(plant, controller, reference, duration, reset_controller)
     n_joints = reference.q.shape[1]
 
     def series(fill=np.nan):

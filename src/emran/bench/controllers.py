@@ -68,6 +68,7 @@ from emran.experiments.scenarios import (
     scaled_uncertainty,
     sector_bounds,
 )
+from emran.files import save_figure
 from emran.metrics import control_total_variation, iae
 from emran.robots import ArmParameters, NominalModel
 from emran.trajectory import (
@@ -476,7 +477,7 @@ def _plot(sweep, path: Path) -> None:
     axes[0].legend()
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from emran.files import save_figure, write_json, write_text
 from emran.metrics import sample_autocovariance
 
 __all__ = ["terminal_table", "write_outputs"]
@@ -79,7 +80,7 @@ def terminal_table(results: dict) -> str:
 # --------------------------------------------------------------------------- figures
 
 def _figure_png(fig, path: Path) -> Path:
-    fig.savefig(path, dpi=90, bbox_inches="tight")
+    save_figure(fig, path, dpi=90, bbox_inches="tight")
     import matplotlib.pyplot as plt
 
     plt.close(fig)
@@ -281,11 +282,11 @@ def write_outputs(results: dict, runs: dict, out: Path) -> None:
     out = Path(out)
     figures = _figures(results, runs, out)
     results = {**results, "figures": [name for name, _ in figures]}
-    (out / "results.json").write_text(json.dumps(results, indent=1, allow_nan=False))
+    write_json(out / "results.json", results, indent=1, allow_nan=False)
     series = out / "timeseries"
     series.mkdir()
     seed = results["seeds"][0]
     for (ctrl, scenario, s), res in runs.items():
         if s == seed and ctrl != "training":
             res.to_csv(series / f"{ctrl.replace(' ', '_')}_{scenario}_seed{s}.csv")
-    (out / "report.html").write_text(_report_html(results, figures))
+    write_text(out / "report.html", _report_html(results, figures))

@@ -3,9 +3,21 @@
 import numpy as np
 
 
+def float_array(value, name):
+    """``value`` as a float array; strings and non-numbers are refused naming ``name``."""
+    if isinstance(value, str | bytes):
+        raise TypeError(f"{name} must be numbers, got the string {value!r:.60}")
+    try:
+        return np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be numbers (a float array), got {value!r:.60}") from None
+
+
 def positive_scalar(value, name):
     """A finite float > 0."""
-    value = float(value)
+    if isinstance(value, bool) or np.ndim(value) != 0:
+        raise ValueError(f"{name} must be a number, got {value!r:.60}")
+    value = float(float_array(value, name))
     if not np.isfinite(value) or value <= 0.0:
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
     return value
@@ -13,7 +25,7 @@ def positive_scalar(value, name):
 
 def finite_array(value, name, shape=None):
     """A finite float64 array, broadcast to ``shape`` when given."""
-    array = np.asarray(value, dtype=float)
+    array = float_array(value, name)
     if shape is not None:
         try:
             array = np.broadcast_to(array, shape)

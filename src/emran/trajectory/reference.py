@@ -5,7 +5,13 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from ._filter import run_filter
-from ._validation import bound_array, check_filter_bounds, finite_array, positive_scalar
+from ._validation import (
+    bound_array,
+    check_filter_bounds,
+    finite_array,
+    float_array,
+    positive_scalar,
+)
 
 LOOKAHEAD = 2
 """Samples computed past the end, so that the controller's q_d(k+1), q_d(k+2) exist at every k."""
@@ -46,6 +52,8 @@ class Reference:
     qd_ahead: np.ndarray
 
     def __post_init__(self):
+        if np.ndim(self.q) != 2:
+            raise ValueError(f"q must have shape (N, n), got {np.shape(self.q)}")
         N, n = np.shape(self.q)
         for name in ("q", "qd", "qdd", "targets", "max_velocity", "max_acceleration"):
             if np.shape(getattr(self, name)) != (N, n):
@@ -55,8 +63,12 @@ class Reference:
                 raise ValueError(f"{name} must have shape {(LOOKAHEAD, n)}")
         if np.shape(self.time) != (N,):
             raise ValueError(f"time must have shape {(N,)}")
+        object.__setattr__(self, "dt", positive_scalar(self.dt, "dt"))
         for name in (f.name for f in fields(self) if f.name != "dt"):
             array = np.array(getattr(self, name), dtype=float)
+            if not np.isfinite(array).all():
+                sample = int(np.argwhere(~np.isfinite(array))[0][0])
+                raise ValueError(f"{name} must be finite, not at sample {sample}")
             array.setflags(write=False)
             object.__setattr__(self, name, array)
 
@@ -93,7 +105,7 @@ class Reference:
 
 def _per_sample(value, name, shape):
     """A bound given as a scalar, per joint (n,) or per sample (N, n), as an (N, n) array."""
-    value = np.asarray(value, dtype=float)
+    value = float_array(value, name)
     if value.ndim == 2 and value.shape != shape:
         raise ValueError(f"{name} given per sample must have shape {shape}, got {value.shape}")
     return bound_array(value, name, shape)
