@@ -106,6 +106,28 @@ def _bench(args) -> int:
     return 0
 
 
+def _faults(args) -> int:
+    from emran.faults import markdown_tables, run_faults, write_faults
+
+    out = Path(args.out)
+    try:
+        _writable_dir(out)
+    except OSError as exc:
+        print(f"emran faults: error: --out {out}: cannot write there ({exc.strerror or exc})",
+              file=sys.stderr)
+        return 1
+    try:
+        measured = run_faults(args.robot, args.quick, progress=Progress())
+    except ValueError as exc:
+        print(f"emran faults: error: --{exc}", file=sys.stderr)
+        return 2
+    results = write_faults(measured, out)
+    print(markdown_tables(results))
+    print("\n".join(results["findings"]))
+    print(f"\nreport: {out / 'faults.html'}\nresults: {out / 'faults.json'}")
+    return 0
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -136,6 +158,14 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--no-peers", action="store_true",
                        help="emran's own cases only (no optional peer libraries)")
     bench.set_defaults(run=_bench)
+
+    faults = sub.add_parser("faults", help="every controller through sensor, actuator, load and "
+                                           "learner faults; writes faults.json and faults.html")
+    faults.add_argument("--out", required=True, help="output folder")
+    faults.add_argument("--robot", default="ericc",
+                        help="the simulated arm: ericc (default) or siciliano")
+    faults.add_argument("--quick", action="store_true", help="a 6-s run, small tuning")
+    faults.set_defaults(run=_faults)
     return parser
 
 

@@ -46,8 +46,11 @@ class SampledPlant:
         self._steps = 0
         self.applied_voltage = np.zeros(N_JOINTS)
         # the first sample index with the payload on (see payload_on), so no float test per step
+        self._drop_step = math.inf
         if uncertainty.payload_mass > 0.0:
             self._payload_step = max(0, math.ceil(uncertainty.payload_time / self.dt - 1e-9))
+            if uncertainty.payload_drop_time is not None:
+                self._drop_step = math.ceil(uncertainty.payload_drop_time / self.dt - 1e-9)
         else:
             self._payload_step = math.inf
 
@@ -59,8 +62,9 @@ class SampledPlant:
     @property
     def payload_on(self):
         """Whether the tip carries the payload during the coming sample: from the first sample at
-        or after ``payload_time`` (to 1e-9 of a sample)."""
-        return self._steps >= self._payload_step
+        or after ``payload_time`` to the last before ``payload_drop_time`` (to 1e-9 of a
+        sample)."""
+        return self._payload_step <= self._steps < self._drop_step
 
     @property
     def state(self):

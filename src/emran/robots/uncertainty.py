@@ -41,6 +41,9 @@ class Uncertainty:
     payload_time : float, s
         When the payload is picked up (0 = carried from the start). The pick-up happens at the first
         sample at or after this time; the joint speeds are continuous through it.
+    payload_drop_time : float or None, s
+        When the payload is dropped again (None = carried to the end), > ``payload_time``; at the
+        first sample at or after it, as the pick-up.
     mass_error, inertia_error, friction_error : float or (2,)
         Relative errors, truth = nominal * (1 + error), each > -1: on the link masses m_l, the link
         inertias I_l about their centres of mass, and the motors' viscous friction F_m, per joint.
@@ -77,6 +80,7 @@ class Uncertainty:
 
     payload_mass: float = 0.0
     payload_time: float = 0.0
+    payload_drop_time: float | None = None
     mass_error: tuple = 0.0
     inertia_error: tuple = 0.0
     friction_error: tuple = 0.0
@@ -95,6 +99,12 @@ class Uncertainty:
             object.__setattr__(
                 self, name, check_scalar(getattr(self, name), name, nonnegative=True)
             )
+        if self.payload_drop_time is not None:
+            drop = check_scalar(self.payload_drop_time, "payload_drop_time", nonnegative=True)
+            if drop <= self.payload_time:
+                raise ValueError(f"payload_drop_time must be after payload_time "
+                                 f"({self.payload_time} s), got {drop}")
+            object.__setattr__(self, "payload_drop_time", drop)
         for name in ("mass_error", "inertia_error", "friction_error"):
             object.__setattr__(self, name, per_joint(getattr(self, name), name, lower=-1.0))
         for name in (

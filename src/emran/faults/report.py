@@ -1,0 +1,138 @@
+"""What ``emran faults`` writes: ``faults.json`` and ``faults.html``, both whole, and the text
+tables; the findings are computed from the measured table, unfavourable results first."""
+
+from __future__ import annotations
+
+import html
+from pathlib import Path
+
+from emran.files import write_json, write_text
+
+__all__ = ["findings", "markdown_tables", "write_faults"]
+
+COLUMNS = ("controller", "IAE during", "clean", "IAE after", "clean", "return [s]",
+           "non-finite u", "max |u| [V]", "neurons", "survived")
+
+
+def _failure(cell: dict) -> str:
+    """Why a cell did not survive, in words."""
+    if cell["non_finite_u"]:
+        return f"{cell['non_finite_u']} non-finite voltages"
+    if cell["max_abs_u"] is None or cell["max_abs_u"] > cell["voltage_limit"]:
+        return "voltages beyond U_M"
+    if not cell["in_workspace"]:
+        return "the arm left its workspace"
+    return "the error did not return to its pre-fault band"
+
+
+def findings(results: dict) -> list[str]:
+    """Sentences computed from ``results["table"]``: first the controllers ranked by how many
+    faults they survive (fewest first), then per fault who did not survive and why, then the
+    slowest return among the survivors."""
+    table, names = results["table"], results["controllers"]
+    kinds = list(table)
+    survived = {name: [kind for kind in kinds if table[kind][name]["survived"]]
+                for name in names}
+    lines = []
+    for name in sorted(names, key=lambda n: (len(survived[n]), n)):
+        lost = [kind for kind in kinds if kind not in survived[name]]
+        tail = f"; not: {', '.join(lost)}" if lost else ""
+        lines.append(f"{name} survives {len(survived[name])} of {len(kinds)} faults{tail}.")
+    total_bad = sum(cell["non_finite_u"] for row in table.values() for cell in row.values())
+    worst_u = max((cell["max_abs_u"] or 0.0) for row in table.values() for cell in row.values())
+    limit = results["settings"]["voltage_limit"]
+    lines.append(f"Non-finite voltages over every run: {total_bad}; the largest |u| was "
+                 f"{worst_u:.2f} V against U_M = {limit:.2f} V.")
+    for kind in kinds:
+        row = table[kind]
+        lost = [f"{name} ({_failure(row[name])})" for name in names if not row[name]["survived"]]
+        if lost:
+            lines.append(f"{kind}: not survived by {', '.join(lost)}.")
+        times = {name: row[name]["recovery_s"] for name in names if row[name]["survived"]}
+        if times and len(set(times.values())) == 1:
+            lines.append(f"{kind}: every survivor returned to its band in "
+                         f"{next(iter(times.values())):.2f} s.")
+        elif times:
+            slowest = max(times, key=times.get)
+            fastest = min(times, key=times.get)
+            lines.append(f"{kind}: of the survivors {slowest} took longest to return to its band "
+                         f"({times[slowest]:.2f} s), {fastest} the shortest "
+                         f"({times[fastest]:.2f} s).")
+    return lines
+
+
+def _fmt(value, digits=2) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, bool):
+        return "yes" if value else "NO"
+    if isinstance(value, int):
+        return str(value)
+    return f"{value:.{digits}f}"
+
+
+def _row(name: str, cell: dict) -> list[str]:
+    return [name, _fmt(cell["iae_during"], 3), _fmt(cell["iae_during_clean"], 3),
+            _fmt(cell["iae_after"], 3), _fmt(cell["iae_after_clean"], 3),
+            "never" if cell["recovery_s"] is None else _fmt(cell["recovery_s"]),
+            _fmt(cell["non_finite_u"]), _fmt(cell["max_abs_u"]), _fmt(cell["neurons"]),
+            _fmt(cell["survived"])]
+
+
+def markdown_tables(results: dict) -> str:
+    """One Markdown table per fault (IAE in deg s, summed over the joints; "clean": the same
+    controller's fault-free run over the same samples)."""
+    parts = []
+    for kind, row in results["table"].items():
+        spec = results["faults"][kind]
+        parts.append(f"### {kind}: {spec['what']} ({spec['start_s']:.2f}-{spec['stop_s']:.2f} s)")
+        parts.append("")
+        parts.append("| " + " | ".join(COLUMNS) + " |")
+        parts.append("|" + "---|" * len(COLUMNS))
+        for name in results["controllers"]:
+            parts.append("| " + " | ".join(_row(name, row[name])) + " |")
+        parts.append("")
+    return "\n".join(parts)
+
+
+def _html(results: dict) -> str:
+    esc = html.escape
+    s = results["settings"]
+    parts = ["<!doctype html><html><head><meta charset='utf-8'><title>emran faults</title>",
+             "<style>body{font-family:sans-serif;max-width:70em;margin:auto}"
+             "table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:2px 6px;"
+             "text-align:right}td:first-child{text-align:left}.no{background:#fdd}</style>",
+             "</head><body>", f"<h1>Faults survived: {esc(results['robot'])} arm"
+             f"{' (quick)' if results['quick'] else ''}</h1>", "<h2>Summary</h2><ul>"]
+    parts += [f"<li>{esc(line)}</li>" for line in results["findings"]]
+    parts.append("</ul>")
+    parts.append(f"<p>Each fault starts at {s['fault_start_s']} s of a {s['duration_s']} s run; "
+                 f"IAE in deg s summed over the joints, during the fault and over "
+                 f"{s['horizon_after_s']} s after it, beside the same controller's fault-free "
+                 f"run (clean). Return: s until the error stays for {s['stay_in_band_s']} s in "
+                 f"its pre-fault band. Plant seed {s['plant_seed']}, training seed "
+                 f"{s['training_seed']}.</p>")
+    for kind, row in results["table"].items():
+        spec = results["faults"][kind]
+        parts.append(f"<h2>{esc(kind)}</h2><p>{esc(spec['what'])} "
+                     f"({spec['start_s']:.2f}-{spec['stop_s']:.2f} s)</p><table><tr>"
+                     + "".join(f"<th>{esc(c)}</th>" for c in COLUMNS) + "</tr>")
+        for name in results["controllers"]:
+            cls = "" if row[name]["survived"] else " class='no'"
+            parts.append(f"<tr{cls}>" + "".join(f"<td>{esc(v)}</td>" for v in
+                                                _row(name, row[name])) + "</tr>")
+        parts.append("</table>")
+    parts.append(f"<p>versions: {esc(str(results['versions']))}; "
+                 f"{results['elapsed_s']:.0f} s.</p></body></html>")
+    return "\n".join(parts)
+
+
+def write_faults(results: dict, out: str | Path) -> dict:
+    """Add the findings, then write ``faults.json`` and ``faults.html`` into ``out`` (created if
+    needed), each whole; returns the results with their findings."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    results = {**results, "findings": findings(results)}
+    write_json(out / "faults.json", results, indent=1, allow_nan=False)
+    write_text(out / "faults.html", _html(results))
+    return results
