@@ -25,10 +25,27 @@ def _failure(cell: dict) -> str:
     return "the error did not return to its pre-fault band"
 
 
+def _ratio(cell: dict) -> float:
+    """IAE during and after the fault over the fault-free run's on the same samples."""
+    faulted = cell["iae_during"] + (cell["iae_after"] or 0.0)
+    clean = cell["iae_during_clean"] + (cell["iae_after_clean"] or 0.0)
+    return faulted / clean if clean > 0.0 else (1.0 if faulted == 0.0 else float("inf"))
+
+
+def _degradation(kind: str, row: dict, names) -> str:
+    ratios = {name: _ratio(row[name]) for name in names}
+    if all(abs(r - 1.0) < 1e-6 for r in ratios.values()):
+        return f"{kind}: no effect on any controller (IAE equal to the fault-free runs')."
+    worst, best = max(ratios, key=ratios.get), min(ratios, key=ratios.get)
+    return (f"{kind}: IAE during and after the fault is {ratios[worst]:.2f} x the fault-free "
+            f"run's for {worst} (the most affected), {ratios[best]:.2f} x for {best} (the "
+            f"least).")
+
+
 def findings(results: dict) -> list[str]:
     """Sentences computed from ``results["table"]``: first the controllers ranked by how many
-    faults they survive (fewest first), then per fault who did not survive and why, then the
-    slowest return among the survivors."""
+    faults they survive (fewest first), then per fault the most and least affected, who did not
+    survive and why, and the slowest return among the survivors."""
     table, names = results["table"], results["controllers"]
     kinds = list(table)
     survived = {name: [kind for kind in kinds if table[kind][name]["survived"]]
@@ -45,6 +62,7 @@ def findings(results: dict) -> list[str]:
                  f"{worst_u:.2f} V against U_M = {limit:.2f} V.")
     for kind in kinds:
         row = table[kind]
+        lines.append(_degradation(kind, row, names))
         lost = [f"{name} ({_failure(row[name])})" for name in names if not row[name]["survived"]]
         if lost:
             lines.append(f"{kind}: not survived by {', '.join(lost)}.")

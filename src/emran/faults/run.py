@@ -100,8 +100,9 @@ def recovery_time(error, clean_error, fault: Fault, dt: float = DT) -> float | N
     return None
 
 
-def _interval_iae(error, start, stop, dt=DT) -> float:
-    return float(np.degrees(iae(error[start:stop], dt)).sum()) if stop > start else 0.0
+def _interval_iae(error, start, stop, dt=DT) -> float | None:
+    """IAE over samples [start, stop) in deg s summed over the joints; None for no samples."""
+    return float(np.degrees(iae(error[start:stop], dt)).sum()) if stop > start else None
 
 
 def _learner_size(result) -> int | None:
