@@ -19,7 +19,7 @@ import numpy as np
 from emran.bench._timing import Section, markdown_table
 from emran.bench.controllers import Arm
 from emran.bench.memory import rss_kib
-from emran.experiments.controllers import new_network
+from emran.experiments.controllers import network_config, new_network
 from emran.experiments.runner import shared_controller
 from emran.sim import simulate
 
@@ -28,6 +28,10 @@ __all__ = ["run", "soak"]
 DT = 0.01
 SOAK_SAMPLES = 10**6
 QUICK_SAMPLES = 2 * 10**4
+ARMS = (("NN-SMC", None), ("NN-SMC", 20), ("TDE-SMC", None))
+"""(controller, max_neurons) of each soak: the experiments' network as it is (no cap), the same
+with a cap of 20 neurons (the size above which the tuning's objective penalises a network), and
+the time-delay estimate (no network) to tell the network's share from the law's."""
 PAYLOADS = (0.0, 1.0, 2.0)
 """kg, drawn per lap."""
 TENTHS = 10
@@ -42,9 +46,13 @@ def _lap_uncertainty(base, rng, lap_s: float):
                         payload_drop_time=float(max(off, on + DT)))
 
 
-def soak(n_samples: int = SOAK_SAMPLES, seed: int = 0, coarse_bounds: bool = False) -> dict:
+def soak(n_samples: int = SOAK_SAMPLES, seed: int = 0, coarse_bounds: bool = False,
+         controller: str = "NN-SMC", max_neurons: int | None = None) -> dict:
     """Run the soak for ``n_samples``; returns per-tenth and whole-run figures (JSON-ready).
 
+    ``controller`` is "NN-SMC" (its network :func:`~emran.experiments.controllers.
+    network_config` with ``max_neurons``) or "TDE-SMC"; the laps (payloads, times, noise
+    seeds) depend on ``seed`` only, so every arm of :data:`ARMS` sees the same ones.
     ``coarse_bounds`` computes the sector on the benchmark's coarse grid (seconds faster).
 
     >>> out = soak(300, coarse_bounds=True)
@@ -56,9 +64,14 @@ def soak(n_samples: int = SOAK_SAMPLES, seed: int = 0, coarse_bounds: bool = Fal
     arm = Arm.paper(coarse_bounds=coarse_bounds)
     base = arm.scenarios["no_payload"].uncertainty
     bounds = arm.bounds(base.replace(payload_mass=max(PAYLOADS)))
-    network = new_network(seed=seed)
-    controller = shared_controller("NN-SMC", arm.model, bounds, arm.params.voltage_limit,
-                                   network)
+    if controller not in ("NN-SMC", "TDE-SMC"):
+        raise ValueError(f"controller must be 'NN-SMC' or 'TDE-SMC', got {controller!r}")
+    network = None
+    if controller == "NN-SMC":
+        network = new_network(seed=seed, config=network_config().replace(
+            max_neurons=max_neurons))
+    name = controller
+    controller = shared_controller(name, arm.model, bounds, arm.params.voltage_limit, network)
     controller.reset()
     rng = np.random.default_rng(seed)
     lap = arm.reference.n_samples
@@ -90,31 +103,52 @@ def soak(n_samples: int = SOAK_SAMPLES, seed: int = 0, coarse_bounds: bool = Fal
     elapsed = time.perf_counter() - started
     rss = [r for r in tenth_rss if r is not None]
     return {
+        "controller": name, "max_neurons_cap": max_neurons,
         "samples": done, "laps": laps, "payload_changes": payload_changes, "seed": seed,
         "arm_time_h": done * DT / 3600.0, "non_finite": non_finite,
         "max_error_deg": tenth_error.tolist(), "max_neurons": tenth_neurons.tolist(),
         "rss_kib": tenth_rss,
         "rss_growth_after_first_tenth_kib": (rss[-1] - rss[0]) if len(rss) > 1 else None,
-        "final_neurons": int(network.n_neurons),
+        "final_neurons": None if network is None else int(network.n_neurons),
         "elapsed_s": elapsed, "us_per_sample": 1e6 * elapsed / done,
     }
 
 
+def _label(out: dict) -> str:
+    cap = out["max_neurons_cap"]
+    return out["controller"] + ("" if out["final_neurons"] is None else
+                                f", max_neurons {cap if cap is not None else 'none'}")
+
+
 def run(quick: bool = False, peers: bool = True, progress=None) -> Section:
-    """Benchmark section: the soak (:data:`QUICK_SAMPLES` with ``quick``). ``peers`` unused."""
-    out = soak(QUICK_SAMPLES if quick else SOAK_SAMPLES, coarse_bounds=quick)
-    rows = [(f"{10 * i}-{10 * (i + 1)} %", f"{out['max_error_deg'][i]:.3f}",
-             out["max_neurons"][i], "-" if out["rss_kib"][i] is None else out["rss_kib"][i])
+    """Benchmark section: every arm of :data:`ARMS` (:data:`QUICK_SAMPLES` with ``quick``).
+    ``peers`` unused."""
+    outs = [soak(QUICK_SAMPLES if quick else SOAK_SAMPLES, coarse_bounds=quick,
+                 controller=name, max_neurons=cap) for name, cap in ARMS]
+    first = outs[0]
+    parts = [f"{first['samples']} samples per arm ({first['arm_time_h']:.2f} h of arm time, "
+             f"{first['laps']} laps of the test reference, {first['payload_changes']} payload "
+             f"pick-ups and drops at random times, the same for every arm, seed "
+             f"{first['seed']}), one controller and one network learning throughout, never "
+             "reset. Arms with the largest final error first.", ""]
+    for out in sorted(outs, key=lambda o: -o["max_error_deg"][-1]):
+        growth = out["rss_growth_after_first_tenth_kib"]
+        neurons = ("no network" if out["final_neurons"] is None
+                   else f"the network ended with {out['final_neurons']} neurons")
+        parts += [f"**{_label(out)}**: non-finite values anywhere: {out['non_finite']}; "
+                  f"max |e| {out['max_error_deg'][0]:.2f} deg in the first tenth, "
+                  f"{max(out['max_error_deg']):.2f} at most, {out['max_error_deg'][-1]:.2f} in "
+                  f"the last; {neurons}; resident memory grew by "
+                  f"{'-' if growth is None else growth} KiB after the first tenth; "
+                  f"{out['us_per_sample']:.1f} us per closed-loop sample.", ""]
+    rows = [(f"{10 * i}-{10 * (i + 1)} %",
+             *(f"{o['max_error_deg'][i]:.3f}" for o in outs),
+             *(o["max_neurons"][i] for o in outs if o["final_neurons"] is not None),
+             *("-" if o["rss_kib"][i] is None else o["rss_kib"][i] for o in outs))
             for i in range(TENTHS)]
-    growth = out["rss_growth_after_first_tenth_kib"]
-    text = "\n".join([
-        f"The NN-SMC for {out['samples']} samples ({out['arm_time_h']:.2f} h of arm time, "
-        f"{out['laps']} laps of the test reference, {out['payload_changes']} payload pick-ups "
-        f"and drops at random times, seed {out['seed']}), one network learning throughout. "
-        f"Non-finite values anywhere: {out['non_finite']}. Resident memory grew by "
-        f"{'-' if growth is None else growth} KiB after the first tenth; the network ended with "
-        f"{out['final_neurons']} neurons; {out['us_per_sample']:.1f} us per closed-loop sample "
-        f"(controller, learner and plant).", "",
-        markdown_table(["part of the run", "max |e| [deg]", "max neurons", "VmRSS [KiB]"], rows),
-    ])
-    return Section("Soak: 10^6 samples of the NN-SMC", text, out)
+    header = ["part of the run", *(f"max |e| [deg] {_label(o)}" for o in outs),
+              *(f"max neurons {_label(o)}" for o in outs if o["final_neurons"] is not None),
+              *(f"VmRSS [KiB] {_label(o)}" for o in outs)]
+    parts.append(markdown_table(header, rows))
+    return Section("Soak: 10^6 samples of the NN-SMC", "\n".join(parts),
+                   {_label(o): o for o in outs})

@@ -102,7 +102,7 @@ def recovery_time(error, clean_error, fault: Fault, dt: float = DT) -> float | N
 
 def _interval_iae(error, start, stop, dt=DT) -> float | None:
     """IAE over samples [start, stop) in deg s summed over the joints; None for no samples."""
-    return float(np.degrees(iae(error[start:stop], dt)).sum()) if stop > start else None
+    return float(iae(error[start:stop], dt).sum()) if stop > start else None
 
 
 def _learner_size(result) -> int | None:
