@@ -61,11 +61,11 @@ def soak(n_samples: int = SOAK_SAMPLES, seed: int = 0, coarse_bounds: bool = Fal
     """
     if isinstance(n_samples, bool) or not isinstance(n_samples, int) or n_samples < TENTHS:
         raise ValueError(f"n_samples must be an integer >= {TENTHS}, got {n_samples!r}")
+    if controller not in ("NN-SMC", "TDE-SMC"):
+        raise ValueError(f"controller must be 'NN-SMC' or 'TDE-SMC', got {controller!r}")
     arm = Arm.paper(coarse_bounds=coarse_bounds)
     base = arm.scenarios["no_payload"].uncertainty
     bounds = arm.bounds(base.replace(payload_mass=max(PAYLOADS)))
-    if controller not in ("NN-SMC", "TDE-SMC"):
-        raise ValueError(f"controller must be 'NN-SMC' or 'TDE-SMC', got {controller!r}")
     network = None
     if controller == "NN-SMC":
         network = new_network(seed=seed, config=network_config().replace(
