@@ -1,4 +1,5 @@
-"""The ``emran`` command: ``emran reproduce`` (the paper's experiments) and ``emran bench``."""
+"""The ``emran`` command: ``emran reproduce`` (the paper's experiments), ``emran bench`` and
+``emran faults``."""
 
 from __future__ import annotations
 

@@ -17,7 +17,13 @@ def per_joint(value, name, *, positive=False, nonnegative=False, lower=None):
     >>> per_joint(2, "x")
     (2.0, 2.0)
     """
-    arr = np.asarray(value, dtype=float)
+    if isinstance(value, str | bytes):
+        raise ValueError(f"{name} must be a number or {N_JOINTS} numbers, got {value!r:.40}")
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number or {N_JOINTS} numbers, "
+                         f"got {value!r:.40}") from None
     if arr.ndim == 0:
         arr = np.full(N_JOINTS, float(arr))
     if arr.shape != (N_JOINTS,):
@@ -33,6 +39,8 @@ def per_joint(value, name, *, positive=False, nonnegative=False, lower=None):
 def check_scalar(value, name, *, positive=False, nonnegative=False, lower=None):
     """Return ``float(value)`` after checking it is finite and inside the requested range."""
     try:
+        if isinstance(value, str | bytes):
+            raise TypeError
         v = float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a real number, got {value!r}") from None
@@ -50,6 +58,8 @@ def check_scalar(value, name, *, positive=False, nonnegative=False, lower=None):
 def joint_vector(value, name):
     """Return ``value`` as a finite float64 array of shape (N_JOINTS,), else ``ValueError``."""
     try:
+        if isinstance(value, str | bytes):
+            raise TypeError
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a float array of shape ({N_JOINTS},)") from None
