@@ -1,5 +1,5 @@
-"""The ``emran`` command: ``emran reproduce`` (the paper's experiments), ``emran bench`` and
-``emran export`` (the controller as C)."""
+"""The ``emran`` command: ``emran reproduce`` (the paper's experiments), ``emran bench``,
+``emran faults`` and ``emran export`` (the controller as C)."""
 
 from __future__ import annotations
 
@@ -10,6 +10,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from emran.files import write_text
 
 __all__ = ["main"]
 
@@ -100,9 +102,7 @@ def _bench(args) -> int:
         return 1
     text = run_benchmarks(quick=args.quick, peers=not args.no_peers, progress=Progress(),
                           command=" ".join(["emran", *sys.argv[1:]]))
-    tmp = out.with_name(f".{out.name}.partial")
-    tmp.write_text(text)
-    os.replace(tmp, out)
+    write_text(out, text)
     print(f"\nwritten: {out}")
     return 0
 
@@ -117,6 +117,25 @@ def _export(args) -> int:
         return 1
     print(f"written: {out} (emran_model.h, the library, Makefile, main.c); build with "
           f"`make -C {out}`")
+def _faults(args) -> int:
+    from emran.faults import markdown_tables, run_faults, write_faults
+
+    out = Path(args.out)
+    try:
+        _writable_dir(out)
+    except OSError as exc:
+        print(f"emran faults: error: --out {out}: cannot write there ({exc.strerror or exc})",
+              file=sys.stderr)
+        return 1
+    try:
+        measured = run_faults(args.robot, args.quick, progress=Progress())
+    except ValueError as exc:
+        print(f"emran faults: error: --{exc}", file=sys.stderr)
+        return 2
+    results = write_faults(measured, out)
+    print(markdown_tables(results))
+    print("\n".join(results["findings"]))
+    print(f"\nreport: {out / 'faults.html'}\nresults: {out / 'faults.json'}")
     return 0
 
 
@@ -162,6 +181,13 @@ def build_parser() -> argparse.ArgumentParser:
                      help="the C learner's fixed capacity (default: the config's max_neurons, "
                      "else 32 or the network's size if larger)")
     exp.set_defaults(run=_export)
+    faults = sub.add_parser("faults", help="every controller through sensor, actuator, load and "
+                                           "learner faults; writes faults.json and faults.html")
+    faults.add_argument("--out", required=True, help="output folder")
+    faults.add_argument("--robot", default="ericc",
+                        help="the simulated arm: ericc (default) or siciliano")
+    faults.add_argument("--quick", action="store_true", help="a 6-s run, small tuning")
+    faults.set_defaults(run=_faults)
     return parser
 
 

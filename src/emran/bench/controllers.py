@@ -50,6 +50,7 @@ import numpy as np
 from emran.bench._timing import Section, Timing, markdown_table, measure
 from emran.control import BoundaryLayerSMC, ComputedTorqueController
 from emran.control.boundary_layer import uncertainty_gain
+from emran.files import save_figure
 from emran.metrics import control_total_variation, iae
 from emran.robots import ArmParameters, NominalModel
 from emran.study import controllers as ctl
@@ -469,7 +470,7 @@ def _plot(sweep, path: Path) -> None:
     axes[0].legend()
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
