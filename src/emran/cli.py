@@ -1,4 +1,5 @@
-"""The ``emran`` command: ``emran reproduce`` (the paper's experiments) and ``emran bench``."""
+"""The ``emran`` command: ``emran reproduce`` (the paper's experiments), ``emran bench``,
+``emran sweep`` and ``emran sweep-report`` (Monte Carlo on Dask)."""
 
 from __future__ import annotations
 
@@ -106,6 +107,53 @@ def _bench(args) -> int:
     return 0
 
 
+def _sweep(args) -> int:
+    from emran.sweep import load_spec
+    from emran.sweep.engine import cluster_client, run_sweep
+    from emran.sweep.report import write_report
+
+    try:
+        spec = load_spec(args.spec)
+        if args.scheduler is not None and args.workers is not None:
+            raise ValueError("--workers: the cluster at --scheduler has its own workers")
+    except ValueError as exc:
+        print(f"emran sweep: error: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    try:
+        _writable_dir(out)
+    except OSError as exc:
+        print(f"emran sweep: error: --out {out}: cannot write there ({exc.strerror or exc})",
+              file=sys.stderr)
+        return 1
+    try:
+        with cluster_client(args.scheduler, args.workers) as client:
+            counts = run_sweep(spec, out, client, draws=args.draws, chunk=args.chunk)
+    except KeyboardInterrupt:
+        print(f"\nemran sweep: interrupted; the finished chunks are in {out / 'rows'}; rerun "
+              "the same command to resume", file=sys.stderr)
+        return 130
+    except ValueError as exc:
+        print(f"emran sweep: error: {exc}", file=sys.stderr)
+        return 2
+    report = write_report(out)
+    print(f"{counts['ran']} runs done, {counts['skipped']} already there, "
+          f"{counts['total']} in all\nresults: {out / 'rows'}\nreport: {report}")
+    return 0
+
+
+def _sweep_report(args) -> int:
+    from emran.sweep.report import write_report
+
+    try:
+        report = write_report(Path(args.dir))
+    except (OSError, ValueError) as exc:
+        print(f"emran sweep-report: error: {exc}", file=sys.stderr)
+        return 1
+    print(f"report: {report}")
+    return 0
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -136,6 +184,25 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--no-peers", action="store_true",
                        help="emran's own cases only (no optional peer libraries)")
     bench.set_defaults(run=_bench)
+
+    sweep = sub.add_parser("sweep", help="Monte Carlo sweep of a spec on Dask (resumable)")
+    sweep.add_argument("spec", help="the sweep spec (TOML, e.g. examples/sweep_2link.toml)")
+    sweep.add_argument("--out", required=True,
+                       help="results folder (rows/*.parquet, sweep.json, report.html)")
+    sweep.add_argument("--scheduler", default=None,
+                       help="address of a running Dask scheduler, tcp://HOST:PORT (default: "
+                            "an embedded LocalCluster)")
+    sweep.add_argument("--workers", type=_positive_int, default=None,
+                       help="worker processes of the embedded cluster (default: one per core)")
+    sweep.add_argument("--draws", type=_positive_int, default=None,
+                       help="draws per scenario (default: the spec's)")
+    sweep.add_argument("--chunk", type=_positive_int, default=100,
+                       help="rows per Parquet file (default 100)")
+    sweep.set_defaults(run=_sweep)
+
+    sweep_report = sub.add_parser("sweep-report", help="rebuild a sweep's HTML report")
+    sweep_report.add_argument("dir", help="the sweep's --out folder")
+    sweep_report.set_defaults(run=_sweep_report)
     return parser
 
 

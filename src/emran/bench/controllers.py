@@ -48,8 +48,7 @@ from pathlib import Path
 import numpy as np
 
 from emran.bench._timing import Section, Timing, markdown_table, measure
-from emran.control import BoundaryLayerSMC, ComputedTorqueController
-from emran.control.boundary_layer import uncertainty_gain
+from emran.control import ComputedTorqueController
 from emran.metrics import control_total_variation, iae
 from emran.robots import ArmParameters, NominalModel
 from emran.study import controllers as ctl
@@ -183,17 +182,11 @@ def build(name: str, arm: Arm, bounds, trained: dict, tuned: dict):
                                                        tuned["computed torque"])
     if name == "boundary-layer SMC":
         slope, layer_gain = tuned["boundary-layer SMC"]
-        return _boundary_layer(arm, bounds, slope, layer_gain)
+        return ctl.boundary_layer(arm.model, bounds, DT, slope, layer_gain)
     network = {"NN-SMC": "NN", "TDE+NN-SMC": "residual"}.get(name)
     estimator = None if network is None else copy.deepcopy(trained[network])
     return shared_controller(name, arm.model, bounds, arm.params.voltage_limit, estimator,
                              tuned.get("PID (retuned)"))
-
-
-def _boundary_layer(arm, bounds, slope, layer_gain):
-    gain = uncertainty_gain(bounds, arm.model.n_joints)
-    return BoundaryLayerSMC.from_bounds(arm.model, bounds, DT, lambda_c=slope,
-                                        boundary_layer=gain / layer_gain)
 
 
 def _summed_iae(result) -> float:
@@ -220,7 +213,7 @@ def tune(arm: Arm, quick: bool, tick) -> tuple[dict, dict]:
         scores["computed torque"][omega] = _summed_iae(arm.run(controller, unc, 0, ref))
         tick()
     for slope, layer_gain in grid:
-        controller = _boundary_layer(arm, bounds, slope, layer_gain)
+        controller = ctl.boundary_layer(arm.model, bounds, DT, slope, layer_gain)
         scores["boundary-layer SMC"][(slope, layer_gain)] = _summed_iae(
             arm.run(controller, unc, 0, ref))
         tick()

@@ -42,14 +42,13 @@ from emran.study import controllers as ctl
 from emran.study.closed_loop import DT
 from emran.study.controllers import PID_TUNING_SEED, shared_controller
 from emran.study.paper_setup import PaperSetup
+from emran.study.run import SETTLE_SAMPLES
 from emran.study.scenarios import SCENARIOS, Scenario, scaled_uncertainty, sector_bounds
 from emran.study.training import TRAINING_PAYLOADS
 from emran.trajectory import training_references
 
 __all__ = ["reproduce", "PAPER"]
 
-SETTLE_SAMPLES = 200
-"""The sector statistics skip the first 2 s (the start-up transient)."""
 WHITENESS_LEVEL = 0.005
 WHITENESS_LAGS = 20
 

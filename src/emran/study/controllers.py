@@ -19,13 +19,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from emran.control import PIDController, SlidingModeController, TimeDelayEstimator
+from emran.control import BoundaryLayerSMC, PIDController, SlidingModeController, TimeDelayEstimator
+from emran.control.boundary_layer import uncertainty_gain
 from emran.network import EMRAN, EMRANConfig
 from emran.study.closed_loop import DT
 
 __all__ = ["PID_GAIN_SCALES", "PID_TUNING_SEED", "SLIDING_MODE_NAMES", "best_pid_scale",
-           "network_config", "new_network", "pid", "shared_controller", "sliding_mode",
-           "time_delay"]
+           "boundary_layer", "network_config", "new_network", "pid", "shared_controller",
+           "sliding_mode", "time_delay"]
 
 N_INPUTS, N_OUTPUTS = 6, 2
 """The network maps chi(k) of (33) (q2, q3, u_n2, u_n3, n2, n3) to n_hat(k) (n2, n3)."""
@@ -110,6 +111,15 @@ def sliding_mode(model, bounds, dt, estimator=None, **options) -> SlidingModeCon
 def time_delay(model, bounds, dt) -> SlidingModeController:
     """TDE-SMC: the sliding mode law with n_hat(k) = n(k-1)."""
     return sliding_mode(model, bounds, dt, estimator=TimeDelayEstimator(N_OUTPUTS))
+
+
+def boundary_layer(model, bounds, dt, slope: float, layer_gain: float) -> BoundaryLayerSMC:
+    """The boundary-layer SMC with surface slope Lambda_c = ``slope`` (1/s) and the gain K of
+    the uncertainty bound of (32), its layer phi = K / ``layer_gain`` (the linear gain on s
+    inside the layer, 1/s)."""
+    gain = uncertainty_gain(bounds, model.n_joints)
+    return BoundaryLayerSMC.from_bounds(model, bounds, dt, lambda_c=slope,
+                                        boundary_layer=gain / layer_gain)
 
 
 PID_TUNING_SEED = 10_000

@@ -1,0 +1,199 @@
+"""The sweep's report, ``DIR/report.html`` and ``DIR/summary.json``, computed from ``DIR/rows``.
+
+Per cell (robot x scenario) and controller: the distribution of the summed IAE over the
+joints (deg*s, true positions) as a box plot and an empirical CDF, its median, 90th percentile
+and worst case (with the draw that gave it), and the probability of being the best controller
+(the fraction of the cell's draws on which its IAE is the lowest of the controllers run on that
+draw; ties share). A run that left the finite numbers counts as an infinite IAE. Every sentence
+of the findings is computed here from the rows; the cells where the paper's controller
+(NN-SMC) is not the most often best come first.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+import io
+import json
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+
+from emran.sweep.store import ResultStore
+
+__all__ = ["summarise", "write_report"]
+
+METRIC = "iae"
+PAPER_CONTROLLER = "NN-SMC"
+
+
+def _label(row) -> str:
+    settings = json.loads(row["settings"])
+    return row["controller"] + (f" {settings}" if row["controller"] in ("PID",) and
+                                settings else "")
+
+
+def _scores(frame):
+    values = frame[METRIC].to_numpy(dtype=float)
+    return np.where(frame["finite"].to_numpy() & np.isfinite(values), values, np.inf)
+
+
+def summarise(frame) -> dict:
+    """The report's figures from the rows (a DataFrame of :meth:`ResultStore.read`)."""
+    frame = frame.assign(label=[_label(r) for _, r in frame.iterrows()])
+    frame = frame.assign(score=_scores(frame))
+    cells = {}
+    for (robot, scenario), cell in frame.groupby(["robot", "scenario"], sort=True):
+        wide = cell.pivot_table(index="draw", columns="label", values="score", aggfunc="first")
+        complete = wide.dropna()
+        best = {label: 0.0 for label in wide.columns}
+        if len(complete):
+            values = complete.to_numpy()
+            lowest = values == values.min(axis=1, keepdims=True)
+            share = lowest / lowest.sum(axis=1, keepdims=True)
+            best = {label: float(share[:, i].mean()) for i, label in enumerate(complete.columns)}
+        controllers = {}
+        for label in wide.columns:
+            scores = cell.loc[cell["label"] == label]
+            values = scores["score"].to_numpy()
+            worst = int(np.argmax(values))
+            controllers[label] = {
+                "runs": int(values.size),
+                "diverged": int(np.sum(~np.isfinite(values))),
+                "median": float(np.median(values)),
+                "p90": float(np.quantile(values, 0.9)),
+                "worst": float(values[worst]),
+                "worst_draw": int(scores["draw"].to_numpy()[worst]),
+                "p_best": best[label],
+                "wall_s_mean": float(scores["wall_s"].mean()),
+            }
+        cells[f"{robot}/{scenario}"] = {"robot": robot, "scenario": scenario,
+                                        "draws": int(wide.shape[0]),
+                                        "paired_draws": int(len(complete)),
+                                        "controllers": controllers}
+    return {"metric": "summed IAE over the joints, deg*s (true positions)",
+            "runs": int(len(frame)), "cells": cells, "findings": findings(cells)}
+
+
+def _fmt(value: float) -> str:
+    return "diverged" if not math.isfinite(value) else f"{value:.3g}"
+
+
+def findings(cells: dict) -> list[str]:
+    """One sentence per cell: the most often best controller, how often, its median and worst
+    case, and where the paper's NN-SMC stands; cells where the NN-SMC is not the most often
+    best first."""
+    out = []
+    for name, cell in cells.items():
+        ctrl = cell["controllers"]
+        top = max(ctrl, key=lambda c: (ctrl[c]["p_best"], -ctrl[c]["median"]))
+        stats = ctrl[top]
+        text = (f"{name}: {top} is the best controller on {100 * stats['p_best']:.1f} % of "
+                f"{cell['paired_draws']} draws (median {_fmt(stats['median'])}, worst "
+                f"{_fmt(stats['worst'])} deg*s on draw {stats['worst_draw']})")
+        paper_wins = top == PAPER_CONTROLLER
+        if PAPER_CONTROLLER in ctrl and not paper_wins:
+            nn = ctrl[PAPER_CONTROLLER]
+            text += (f"; the NN-SMC is best on {100 * nn['p_best']:.1f} % (median "
+                     f"{_fmt(nn['median'])}, worst {_fmt(nn['worst'])})")
+        worst_ctrl = max(ctrl, key=lambda c: ctrl[c]["median"])
+        text += f"; the weakest by median is {worst_ctrl} ({_fmt(ctrl[worst_ctrl]['median'])})."
+        out.append((paper_wins, text))
+    return [text for _, text in sorted(out, key=lambda item: item[0])]
+
+
+def _figure(cell, frame):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = list(cell["controllers"])
+    fig, (box, cdf) = plt.subplots(1, 2, figsize=(11, 4))
+    data = []
+    for label in labels:
+        values = frame.loc[frame["label"] == label, "score"].to_numpy()
+        data.append(values[np.isfinite(values)])
+    box.boxplot(data, showfliers=True, whis=(0, 100))
+    box.set_xticks(range(1, len(labels) + 1), labels, rotation=25, ha="right")
+    box.set_yscale("log")
+    box.set_ylabel("IAE, summed over joints [deg s]")
+    box.set_title("distribution over the draws (whiskers: min and max)")
+    for label, values in zip(labels, data, strict=True):
+        xs = np.sort(values)
+        cdf.step(xs, np.arange(1, xs.size + 1) / max(xs.size, 1), where="post", label=label)
+    cdf.set_xscale("log")
+    cdf.set_xlabel("IAE, summed over joints [deg s]")
+    cdf.set_ylabel("fraction of draws <= IAE")
+    cdf.set_title("empirical CDF")
+    cdf.legend(fontsize=8)
+    fig.tight_layout()
+    buffer = io.BytesIO()
+    fig.savefig(buffer, format="png", dpi=90)
+    plt.close(fig)
+    return base64.b64encode(buffer.getvalue()).decode()
+
+
+def _html(summary: dict, frame, manifest: dict) -> str:
+    esc = html.escape
+    parts = ["<!doctype html><html><head><meta charset='utf-8'><title>emran sweep</title>",
+             "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
+             "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;"
+             "text-align:right}th:first-child,td:first-child{text-align:left}</style></head>"
+             "<body><h1>Monte Carlo sweep</h1>",
+             f"<p>{summary['runs']} runs; metric: {esc(summary['metric'])}. Spec: "
+             f"{manifest.get('draws')} draws per cell, seed "
+             f"{manifest.get('spec', {}).get('seed')}, versions: "
+             f"{esc(', '.join(sorted(set(_versions(frame)))))}.</p>",
+             "<h2>Findings</h2><ul>"]
+    parts += [f"<li>{esc(text)}</li>" for text in summary["findings"]]
+    parts.append("</ul>")
+    for name, cell in summary["cells"].items():
+        parts.append(f"<h2>{esc(name)}</h2><p>{cell['draws']} draws, {cell['paired_draws']} "
+                     "with every controller.</p><table><tr><th>controller</th><th>runs</th>"
+                     "<th>diverged</th><th>P(best)</th><th>median</th><th>90 %</th>"
+                     "<th>worst</th><th>worst draw</th><th>s per run</th></tr>")
+        order = sorted(cell["controllers"], key=lambda c: -cell["controllers"][c]["median"])
+        for label in order:
+            c = cell["controllers"][label]
+            parts.append(f"<tr><td>{esc(label)}</td><td>{c['runs']}</td><td>{c['diverged']}"
+                         f"</td><td>{c['p_best']:.3f}</td><td>{_fmt(c['median'])}</td>"
+                         f"<td>{_fmt(c['p90'])}</td><td>{_fmt(c['worst'])}</td>"
+                         f"<td>{c['worst_draw']}</td><td>{c['wall_s_mean']:.3f}</td></tr>")
+        parts.append("</table>")
+        cell_rows = frame[(frame["robot"] == cell["robot"])
+                          & (frame["scenario"] == cell["scenario"])]
+        parts.append(f"<img alt='IAE of {esc(name)}' src='data:image/png;base64,"
+                     f"{_figure(cell, cell_rows)}'>")
+    parts.append("</body></html>")
+    return "\n".join(parts)
+
+
+def _versions(frame):
+    for column in ("emran_version", "numpy_version", "numba_version", "python_version"):
+        for value in frame[column].unique():
+            yield f"{column.removesuffix('_version')} {value}"
+
+
+def write_report(folder) -> Path:
+    """Write ``report.html`` and ``summary.json`` into the sweep folder from its rows;
+    returns the report's path."""
+    store = ResultStore(folder)
+    if not (store.folder / "sweep.json").exists():
+        raise ValueError(f"dir: {store.folder} is not a sweep's folder (no sweep.json)")
+    frame = store.read()
+    if frame.empty:
+        raise ValueError(f"dir: {store.folder} holds no rows yet")
+    summary = summarise(frame)
+    labelled = frame.assign(label=[_label(r) for _, r in frame.iterrows()],
+                            score=_scores(frame))
+    text = _html(summary, labelled, store.manifest())
+    report = store.folder / "report.html"
+    for path, content in ((report, text),
+                          (store.folder / "summary.json", json.dumps(summary, indent=1))):
+        tmp = path.with_name(f".{path.name}.tmp")
+        tmp.write_text(content)
+        os.replace(tmp, path)
+    return report
