@@ -1,7 +1,7 @@
 """Running many :class:`~emran.study.run.RunSpec` on Dask: the embedded ``LocalCluster`` (one
 single-threaded worker process per core) by default, or any running cluster by its address.
 
-Every run is one Dask task keyed by its spec hash; the client writes the rows back to the
+Every run is one Dask task named by its spec hash; the client writes the rows back to the
 :class:`~emran.sweep.store.ResultStore` a chunk at a time, so an interrupted sweep keeps every
 chunk it finished, and the next call runs only what is missing. A worker that dies costs only
 the runs it held: the scheduler runs them again elsewhere, and since a row depends on its spec
@@ -13,6 +13,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import uuid
 
 from emran.study.run import RunSpec, execute
 from emran.sweep.spec import SweepSpec
@@ -47,14 +48,18 @@ def cluster_client(scheduler: str | None = None, workers: int | None = None):
 
 
 def _submit(client, specs: list[RunSpec]):
-    return client.map(execute, specs, key=[f"emran-run-{s.hash}" for s in specs], retries=2)
+    # the keys name the runs; the call's own token keeps them apart from the keys of an
+    # interrupted call that the scheduler may still be cancelling
+    token = uuid.uuid4().hex[:8]
+    return client.map(execute, specs, key=[f"emran-run-{s.hash}-{token}" for s in specs],
+                      retries=2)
 
 
 def evaluate(client, specs: list[RunSpec]) -> list[dict]:
     """The rows of ``specs`` run on ``client``'s cluster, in the order of ``specs`` (the
     primitive a tuner evaluates its trials with).
 
-    Equal specs are run once (the task key is the spec hash).
+    Equal specs are run once.
     """
     futures = _submit(client, list(dict.fromkeys(specs)))
     by_hash = dict(zip((s.hash for s in dict.fromkeys(specs)), client.gather(futures),

@@ -63,7 +63,8 @@ def summarise(frame) -> dict:
                 "runs": int(values.size),
                 "diverged": int(np.sum(~np.isfinite(values))),
                 "median": float(np.median(values)),
-                "p90": float(np.quantile(values, 0.9)),
+                # the inverted CDF (a sample, no interpolation: diverged runs are inf)
+                "p90": float(np.sort(values)[math.ceil(0.9 * values.size) - 1]),
                 "worst": float(values[worst]),
                 "worst_draw": int(scores["draw"].to_numpy()[worst]),
                 "p_best": best[label],

@@ -1,0 +1,200 @@
+"""emran sweep on a real LocalCluster (2 worker processes, a small sweep of 1-s runs): the
+dataset equals a serial run's, survives an interrupt and a killed worker, and keeps its schema."""
+
+import os
+import signal
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+
+from emran.cli import main
+from emran.study.run import TIMING_COLUMNS, RunSpec, execute, row_columns
+from emran.sweep import load_spec
+from emran.sweep.engine import cluster_client, evaluate, run_serial, run_sweep
+from emran.sweep.report import summarise, write_report
+from emran.sweep.store import ResultStore, row_schema
+
+SMALL = {
+    "draws": 3, "seed": 7, "duration": 1.0,
+    "controllers": [{"name": "SMC"}, {"name": "TDE-SMC"},
+                    {"name": "PID", "settings": {"scale": 4.0}},
+                    {"name": "NN-SMC", "settings": {"training_runs": 0}}],
+    "uncertainty": {"mass_error": {"uniform": [-0.1, 0.1]}, "sensor_noise": {"fixed": 1.5}},
+    "scenarios": {"no_payload": {},
+                  "disturbance": {"uncertainty": {
+                      "disturbance_amplitude": {"uniform": [0.0, 0.1]},
+                      "disturbance_frequency": {"loguniform": [0.1, 1.0]}}}},
+}
+
+
+def _comparable(frame):
+    return (frame.drop(columns=list(TIMING_COLUMNS)).sort_values("spec_hash")
+            .reset_index(drop=True))
+
+
+@pytest.fixture(scope="module")
+def spec():
+    return load_spec(SMALL)
+
+
+@pytest.fixture(scope="module")
+def serial(spec):
+    return _comparable(pd.DataFrame(run_serial(spec.expand())))
+
+
+@pytest.fixture(scope="module")
+def client():
+    with cluster_client(workers=2) as c:
+        yield c
+
+
+def test_sweep_equals_serial_and_skips_finished_runs(spec, serial, client, tmp_path):
+    counts = run_sweep(spec, tmp_path, client, chunk=5, progress=False)
+    assert counts == {"total": 24, "skipped": 0, "ran": 24}
+    pd.testing.assert_frame_equal(_comparable(ResultStore(tmp_path).read()), serial)
+    assert len(ResultStore(tmp_path).parts()) == 5  # 24 rows in chunks of 5
+    again = run_sweep(spec, tmp_path, client, chunk=5, progress=False)
+    assert again == {"total": 24, "skipped": 24, "ran": 0}
+
+
+def test_interrupted_sweep_resumes_to_the_same_rows(spec, serial, client, tmp_path):
+    seen = []
+
+    def interrupt(row):
+        seen.append(row)
+        if len(seen) == 7:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(spec, tmp_path, client, chunk=3, progress=False, on_row=interrupt)
+    kept = ResultStore(tmp_path).finished()
+    assert kept == {row["spec_hash"] for row in seen}  # the chunk in progress was written
+    assert not list((tmp_path / "rows").glob(".*"))  # no temporary file left behind
+    counts = run_sweep(spec, tmp_path, client, chunk=3, progress=False)
+    assert counts["skipped"] == 7 and counts["ran"] == 24 - 7
+    pd.testing.assert_frame_equal(_comparable(ResultStore(tmp_path).read()), serial)
+
+
+def test_worker_killed_mid_sweep_costs_only_its_runs(spec, serial, client, tmp_path):
+    pids = client.run(os.getpid)
+    victim = sorted(pids.values())[0]
+    killed = []
+
+    def kill_once(row):
+        if not killed:
+            os.kill(victim, signal.SIGKILL)
+            killed.append(victim)
+
+    counts = run_sweep(spec, tmp_path, client, chunk=4, progress=False, on_row=kill_once)
+    assert killed and counts["ran"] == 24
+    assert victim not in client.run(os.getpid).values()
+    pd.testing.assert_frame_equal(_comparable(ResultStore(tmp_path).read()), serial)
+
+
+def test_evaluate_keeps_the_order_and_equals_serial(spec, serial, client):
+    specs = spec.expand()[:5][::-1]
+    rows = pd.DataFrame(evaluate(client, specs + specs[:1]))
+    assert list(rows["spec_hash"]) == [s.hash for s in specs + specs[:1]]
+    expected = serial.set_index("spec_hash").loc[[s.hash for s in specs]]
+    got = rows.iloc[:5].drop(columns=list(TIMING_COLUMNS)).set_index("spec_hash")
+    pd.testing.assert_frame_equal(got, expected)
+
+
+@pytest.mark.parametrize("change, message", [
+    ({"draws": 0}, "draws: expected an integer >= 1"),
+    ({"plant": "gazebo"}, "plant: expected one of"),
+    ({"robots": ["r2d2"]}, "robots[0]:"),
+    ({"controllers": [{"name": "SMC", "settings": {"gain": 2.0}}]}, "controllers[0]: settings"),
+    ({"controllers": [{"name": "PID", "settings": {"scale": "big"}}]}, "'scale' of 'PID'"),
+    ({"uncertainty": {"mass_eror": {"uniform": [0, 1]}}}, "uncertainty.mass_eror: unknown"),
+    ({"uncertainty": {"mass_error": {"uniform": [1, 0]}}}, "low <= high"),
+    ({"uncertainty": {"mass_error": {"beta": [1, 2]}}}, "unknown distribution 'beta'"),
+    ({"scenarios": {"windy": {}}}, "scenarios.windy: expected one of"),
+    ({"scenarios": {"no_payload": {"uncertainty": {
+        "disturbance_amplitude": {"fixed": 0.1}}}}}, "drawn together"),
+])
+def test_bad_spec_is_rejected_naming_the_field(change, message):
+    with pytest.raises(ValueError) as info:
+        load_spec({**SMALL, **change})
+    assert message in str(info.value)
+
+
+def test_cli_rejects_a_bad_spec_before_anything_runs(tmp_path, capsys):
+    path = tmp_path / "bad.toml"
+    path.write_text('draws = 2\n[[controllers]]\nname = "SMC"\n[uncertainty]\n'
+                    'payload_mass = { uniform = [0, "2"] }\n')
+    out = tmp_path / "out"
+    assert main(["sweep", str(path), "--out", str(out)]) == 2
+    assert "uncertainty.payload_mass: uniform takes [a, b]" in capsys.readouterr().err
+    assert not out.exists()
+
+
+ROW_COLUMNS_2 = [
+    "spec_hash", "controller", "settings", "robot", "plant", "scenario", "truth", "reference",
+    "reference_seed", "duration", "seed", "draw", "draw_seed", "n_joints", "finite",
+    "iae_1", "iae_2", "iae", "iae_measured_1", "iae_measured_2", "iae_measured",
+    "ise_1", "ise_2", "ise", "max_error_1", "max_error_2", "max_error",
+    "control_tv_1", "control_tv_2", "control_tv", "saturation_1", "saturation_2", "saturation",
+    "sector_fraction", "neurons_final", "neurons_max", "wall_s", "setup_s",
+    "emran_version", "numpy_version", "numba_version", "python_version"]
+
+
+def test_row_schema_is_stable(tmp_path):
+    row = execute(RunSpec("NN-SMC", {"training_runs": 0}, duration=2.5))
+    assert list(row) == row_columns(2) == ROW_COLUMNS_2
+    store = ResultStore(tmp_path)
+    store.create({"spec": {}})
+    assert pq.read_schema(store.write([row])) == row_schema(2)
+    assert row["neurons_max"] >= row["neurons_final"] >= 0  # a network (-1: none)
+    assert execute(RunSpec("SMC", duration=0.5))["neurons_max"] == -1
+    assert 0.0 <= row["sector_fraction"] <= 1.0
+
+
+def test_measured_iae_reads_the_sensors():
+    """With ideal sensors the measured IAE is the true one; with noisy ones it is larger."""
+    ideal = {name: 0.0 for name in ("position_noise", "velocity_noise", "position_resolution",
+                                    "velocity_resolution")}
+    clean = execute(RunSpec("TDE-SMC", duration=3.0, truth=ideal))
+    assert clean["iae_measured_1"] == pytest.approx(clean["iae_1"], rel=1e-12)
+    noisy = execute(RunSpec("TDE-SMC", duration=3.0,
+                            truth={**ideal, "position_noise": 2e-3}))
+    assert noisy["iae_measured_1"] > 1.5 * noisy["iae_1"]
+
+
+def test_spec_hash_is_content_and_draws_do_not_depend_on_their_count(spec):
+    a = RunSpec("PID", {"scale": 2.0}, duration=1.0)
+    assert RunSpec("PID", (("scale", 2),), duration=1).hash == a.hash
+    assert RunSpec("PID", {"scale": 2.0}, duration=1.0, seed=1).hash != a.hash
+    assert RunSpec.from_json(a.to_json()) == a
+    two, three = spec.expand(2), spec.expand(3)
+    assert set(two) < set(three)
+    # a draw is shared by every controller of its cell
+    first = [s for s in three if s.scenario == "disturbance" and s.draw == 1]
+    assert len(first) == 4 and len({(s.truth, s.seed) for s in first}) == 1
+
+
+def test_summary_probability_of_best_splits_ties():
+    rows = []
+    for draw, scores in enumerate([(1.0, 2.0), (3.0, 3.0), (5.0, np.nan)]):
+        for name, score in zip(("SMC", "TDE-SMC"), scores, strict=True):
+            rows.append({"controller": name, "settings": "{}", "robot": "r",
+                         "scenario": "s", "draw": draw, "iae": score,
+                         "finite": bool(np.isfinite(score)), "wall_s": 0.1})
+    cell = summarise(pd.DataFrame(rows))["cells"]["r/s"]
+    assert cell["controllers"]["SMC"]["p_best"] == pytest.approx((1 + 0.5 + 1) / 3)
+    assert cell["controllers"]["TDE-SMC"]["p_best"] == pytest.approx(0.5 / 3)
+    assert cell["controllers"]["TDE-SMC"]["worst"] == np.inf
+    assert cell["controllers"]["TDE-SMC"]["worst_draw"] == 2
+    assert cell["controllers"]["SMC"]["median"] == 3.0
+
+
+def test_report_is_rebuilt_from_the_data(spec, client, tmp_path, capsys):
+    run_sweep(spec, tmp_path, client, progress=False)
+    assert main(["sweep-report", str(tmp_path)]) == 0
+    text = (tmp_path / "report.html").read_text()
+    for name in ("SMC", "TDE-SMC", "NN-SMC", "ericc_like/no_payload", "ericc_like/disturbance"):
+        assert name in text
+    assert text.count("data:image/png;base64,") == 2
+    assert write_report(tmp_path) == tmp_path / "report.html"
