@@ -7,8 +7,8 @@ import numpy as np
 N_JOINTS = 2
 
 
-def per_joint(value, name, *, positive=False, nonnegative=False, lower=None):
-    """Return ``value`` as a tuple of ``N_JOINTS`` floats, broadcasting a scalar.
+def per_joint(value, name, *, positive=False, nonnegative=False, lower=None, n=N_JOINTS):
+    """Return ``value`` as a tuple of ``n`` floats (default ``N_JOINTS``), broadcasting a scalar.
 
     Raises ``ValueError`` naming ``name`` when the shape is wrong, a value is not finite,
     or it violates the requested sign (``positive``: > 0, ``nonnegative``: >= 0,
@@ -19,11 +19,9 @@ def per_joint(value, name, *, positive=False, nonnegative=False, lower=None):
     """
     arr = np.asarray(value, dtype=float)
     if arr.ndim == 0:
-        arr = np.full(N_JOINTS, float(arr))
-    if arr.shape != (N_JOINTS,):
-        raise ValueError(
-            f"{name} must be a scalar or have {N_JOINTS} entries, got shape {arr.shape}"
-        )
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must be a scalar or have {n} entries, got shape {arr.shape}")
     values = tuple(float(v) for v in arr)
     for v in values:
         check_scalar(v, name, positive=positive, nonnegative=nonnegative, lower=lower)

@@ -209,7 +209,7 @@ class NominalModel:
             worst = delta_f[:, None, None] + coulomb[:, :, None] + disturbance[:, None, :]
             rho_f = max(rho_f, float(np.linalg.norm(worst, axis=-1).max()))
         margin = _discretisation_margin(self.theta, q, qd, u_max, qdd_max, dt)
-        margin += _noise_margin(uncertainty, dt)
+        margin += noise_margin(uncertainty, dt)
         rho_f += margin
         g_m = float(_spectral_norm(g_nom).max())
         rho_s = (rho_f + rho_g * math.sqrt(N_JOINTS) * u_max) / g_min  # (32), PAPER-NOTES 9
@@ -291,7 +291,7 @@ def _discretisation_margin(theta, q, qd, u_max, qdd_max, dt):
     return 0.5 * dt * worst
 
 
-def _noise_margin(uncertainty, dt):
+def noise_margin(uncertainty, dt):
     """||(3 sqrt(2) sigma_v + resolution_v) / T||: what tachometer noise puts into n(k) / T."""
     per_joint_bound = 3.0 * math.sqrt(2.0) * np.array(uncertainty.velocity_noise) + np.array(
         uncertainty.velocity_resolution

@@ -11,19 +11,19 @@ from emran.robots.lumped import lumped_parameters
 from emran.robots.parameters import ArmParameters
 
 
-def _sine_table(value, name, n_sines):
+def _sine_table(value, name, n_sines, n_joints=N_JOINTS):
     """Normalise an amplitude or phase table to a (n_sines, n_joints) tuple of tuples."""
     arr = np.asarray(value, dtype=float)
     if arr.ndim == 0:
-        arr = np.full((n_sines, N_JOINTS), float(arr))
-    elif arr.ndim == 1 and n_sines == 1 and arr.shape[0] == N_JOINTS:
+        arr = np.full((n_sines, n_joints), float(arr))
+    elif arr.ndim == 1 and n_sines == 1 and arr.shape[0] == n_joints:
         arr = arr[None, :]
     elif arr.ndim == 1 and arr.shape[0] == n_sines:
-        arr = np.repeat(arr[:, None], N_JOINTS, axis=1)
-    if arr.shape != (n_sines, N_JOINTS):
+        arr = np.repeat(arr[:, None], n_joints, axis=1)
+    if arr.shape != (n_sines, n_joints):
         raise ValueError(
-            f"{name} must be a scalar, ({n_sines},) or ({n_sines}, {N_JOINTS}) for {n_sines} "
-            f"disturbance frequencies (or ({N_JOINTS},) for one), got shape {arr.shape}"
+            f"{name} must be a scalar, ({n_sines},) or ({n_sines}, {n_joints}) for {n_sines} "
+            f"disturbance frequencies (or ({n_joints},) for one), got shape {arr.shape}"
         )
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite")
@@ -63,6 +63,11 @@ class Uncertainty:
         Its frequencies f_k (K sines; K = 1 when a scalar is given).
     disturbance_phase : float, (K,) or (K, 2), rad
         Its phases phi_kj, read as the amplitudes are.
+    n_joints : int
+        Joints of the arm (default 2, the paper's); every per-joint field then takes a scalar or
+        ``n_joints`` values (the ``(2,)`` above reads ``(n_joints,)``). For an n-joint
+        :class:`emran.robots.Robot` the payload sits at its flange and the mass and inertia errors
+        apply to the body each joint moves.
 
     Examples
     --------
@@ -89,14 +94,21 @@ class Uncertainty:
     disturbance_amplitude: tuple = 0.0
     disturbance_frequency: tuple = 0.0
     disturbance_phase: tuple = 0.0
+    n_joints: int = N_JOINTS
 
     def __post_init__(self):
+        if isinstance(self.n_joints, bool) or not isinstance(self.n_joints, int | np.integer) or (
+            self.n_joints < 1
+        ):
+            raise ValueError(f"n_joints must be a positive integer, got {self.n_joints!r}")
+        n = int(self.n_joints)
+        object.__setattr__(self, "n_joints", n)
         for name in ("payload_mass", "payload_time"):
             object.__setattr__(
                 self, name, check_scalar(getattr(self, name), name, nonnegative=True)
             )
         for name in ("mass_error", "inertia_error", "friction_error"):
-            object.__setattr__(self, name, per_joint(getattr(self, name), name, lower=-1.0))
+            object.__setattr__(self, name, per_joint(getattr(self, name), name, lower=-1.0, n=n))
         for name in (
             "coulomb_friction",
             "armature_inductance",
@@ -105,13 +117,14 @@ class Uncertainty:
             "position_resolution",
             "velocity_resolution",
         ):
-            object.__setattr__(self, name, per_joint(getattr(self, name), name, nonnegative=True))
+            value = per_joint(getattr(self, name), name, nonnegative=True, n=n)
+            object.__setattr__(self, name, value)
         freq = np.atleast_1d(np.asarray(self.disturbance_frequency, dtype=float))
         if freq.ndim != 1 or not np.all(np.isfinite(freq)) or np.any(freq < 0):
             raise ValueError("disturbance_frequency must be a non-negative scalar or 1-D sequence")
         object.__setattr__(self, "disturbance_frequency", tuple(float(f) for f in freq))
         for name in ("disturbance_amplitude", "disturbance_phase"):
-            table = _sine_table(getattr(self, name), name, freq.size)
+            table = _sine_table(getattr(self, name), name, freq.size, n)
             object.__setattr__(self, name, table)
 
     def replace(self, **changes):
