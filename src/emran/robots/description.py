@@ -28,6 +28,7 @@ _MOVING = ("revolute", "continuous")
 _URDF_DROPPED_IN_LINKS = ("visual", "collision")
 _URDF_DROPPED_IN_JOINTS = ("dynamics", "mimic", "safety_controller", "calibration")
 _URDF_DROPPED_TOP = ("transmission", "gazebo")
+_UNREACHED = 1e6  # rad, the limits given to a continuous joint
 
 
 def _read_text(source):
@@ -61,7 +62,8 @@ def urdf_joint_damping(text, joints):
 
 
 def clean_urdf(text, joints):
-    """The URDF ``text`` with geometry dropped and every moving joint not in ``joints`` fixed."""
+    """The URDF ``text`` with geometry dropped, every moving joint not in ``joints`` fixed and the
+    continuous ones of ``joints`` made revolute."""
     root = _parse(text, "urdf")
     for link in root.findall("link"):
         for tag in _URDF_DROPPED_IN_LINKS:
@@ -75,6 +77,14 @@ def clean_urdf(text, joints):
             joint.set("type", "fixed")
             for element in joint.findall("limit") + joint.findall("axis"):
                 joint.remove(element)
+        elif joint.get("type") == "continuous":
+            # Pinocchio gives a continuous joint two coordinates (cos, sin): make it a revolute
+            # joint whose limits are never reached, one angle in both engines
+            joint.set("type", "revolute")
+            for element in joint.findall("limit"):
+                joint.remove(element)
+            ET.SubElement(joint, "limit", lower=repr(-_UNREACHED), upper=repr(_UNREACHED),
+                          effort="0", velocity="0")
     for tag in _URDF_DROPPED_TOP:
         for element in root.findall(tag):
             root.remove(element)

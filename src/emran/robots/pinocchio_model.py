@@ -35,7 +35,7 @@ def build_pinocchio_model(robot):
                 fh.write(robot.text)
             model = pin.buildModelFromMJCF(path)
     names = tuple(model.names[i] for i in range(1, model.njoints))
-    if names != robot.joints or model.nv != robot.n_joints:
+    if names != robot.joints or model.nv != robot.n_joints or model.nq != robot.n_joints:
         raise ValueError(f"robot: Pinocchio finds the joints {names} (nv = {model.nv}), the robot "
                          f"names {robot.joints}; the controlled joints must be the description's "
                          "only moving joints, in kinematic order")
