@@ -89,12 +89,14 @@ def training_references(
     duration=60.0,
     velocity_range=TRAINING_VELOCITY_RANGE,
     acceleration_range=TRAINING_ACCELERATION_RANGE,
+    workspace=WORKSPACE,
 ):
     """Random references for training the network: "planned trajectories chosen with different
     shapes and bounds on trajectory derivatives" (section IV-B).
 
-    Each reference starts at rest at a random posture in :data:`WORKSPACE` and is a sequence of
-    moves: each move sets a new uniform random target for q2, for q3 or for both (equal odds).
+    Each reference starts at rest at a random posture in ``workspace`` and is a sequence of
+    moves: each move sets a new uniform random target for one joint or for all of them (equal
+    odds; for two joints: q2, q3 or both).
     Each move that starts from rest draws new bounds per joint, uniform in the ranges. Four moves
     in five run to rest and then dwell 0.5-2 s; one in five is interrupted at 30-80 % of its
     minimum time by the next move, which keeps the bounds and is given time to come to rest (so
@@ -110,6 +112,8 @@ def training_references(
         Sampling time and length (s) of each reference.
     velocity_range, acceleration_range : (float, float)
         Ranges of the bounds V (rad/s) and U (rad/s^2); default 15-45 deg/s and 5-20 deg/s^2.
+    workspace : (n, 2) rad
+        Joint ranges (low, high) per joint; default :data:`WORKSPACE` (two joints).
 
     Returns
     -------
@@ -133,28 +137,37 @@ def training_references(
     ):
         if not (np.isfinite(low) and np.isfinite(high) and 0.0 < low <= high):
             raise ValueError(f"{name} must be (low, high) with 0 < low <= high, got {(low, high)}")
+    workspace = np.asarray(workspace, dtype=float)
+    if workspace.ndim != 2 or workspace.shape[1] != 2 or not np.all(
+        workspace[:, 0] < workspace[:, 1]
+    ):
+        raise ValueError(f"workspace must be (n, 2) rows (low, high), low < high, got {workspace}")
     children = np.random.SeedSequence(seed).spawn(n)
     return [
         _training_reference(
-            np.random.default_rng(child), dt, duration, velocity_range, acceleration_range
+            np.random.default_rng(child), dt, duration, velocity_range, acceleration_range,
+            workspace,
         )
         for child in children
     ]
 
 
-def _training_reference(rng, dt, duration, velocity_range, acceleration_range):
+def _training_reference(rng, dt, duration, velocity_range, acceleration_range, workspace):
     """One random reference (see :func:`training_references`)."""
-    low, high = WORKSPACE[:, 0], WORKSPACE[:, 1]
+    low, high = workspace[:, 0], workspace[:, 1]
+    n_joints = low.size
+    # one joint alone or all together; for two joints [[0], [1], [0, 1]]
+    choices = [[j] for j in range(n_joints)] + [list(range(n_joints))]
     start = rng.uniform(low, high)
     times, targets, velocities, accelerations = [], [], [], []
     t, target, interrupted = 0.0, start, False
     V = U = None
     while t < duration:
         if not interrupted:
-            V = rng.uniform(*velocity_range, size=2)
-            U = rng.uniform(*acceleration_range, size=2)
+            V = rng.uniform(*velocity_range, size=n_joints)
+            U = rng.uniform(*acceleration_range, size=n_joints)
         previous = target
-        moving = [[0], [1], [0, 1]][rng.integers(3)]
+        moving = choices[rng.integers(len(choices))]
         target = previous.copy()
         target[moving] = rng.uniform(low[moving], high[moving])
         if interrupted:
