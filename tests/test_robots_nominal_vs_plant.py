@@ -2,8 +2,9 @@
 
 Tolerance and its reason: with no uncertainty both integrate the same rigid-body equations, MuJoCo
 by RK4 at 1 ms under a zero-order hold, the nominal model here by scipy's adaptive RK45 at
-rtol 1e-10. RK4's local error at 1 ms is O(h^5 |x^(5)|), about 1e-12 rad per step on these arms,
-so over the short horizons below the two agree to about 1e-9 rad (measured 1e-11 to 1e-9); the
+rtol 1e-10. RK4's local error is O(h^5 |x^(5)|): over the short horizons below the two agree to
+1e-11..1e-9 rad at 1 ms (at the plant's default 2 ms, 3e-8 on the ERICC-like arm, whose
+mechanical time constants of 11-23 ms are the closest to the step, so the test uses 1 ms); the
 tolerance 1e-7 rad leaves a factor of 100 for the integrators and is still far below what any
 modelling difference gives (a 1 % mass error moves the end points by more than 1e-5 rad, which
 the second test checks). The horizons are short enough that no joint reaches a MuJoCo joint limit
@@ -20,6 +21,7 @@ from emran.robots.pinocchio_model import perturbed_model
 TOLERANCE = 1e-7
 HORIZON = 0.3
 DT = 0.01
+TIMESTEP = 0.001
 
 
 def _command(robot, model):
@@ -56,7 +58,7 @@ def test_open_loop_trajectories_agree_without_uncertainty(name):
     robot = load(name)
     model = PinocchioModel(robot)
     q0, u = np.array(robot.home), _command(robot, model)
-    truth = _plant_path(RobotPlant(robot, dt=DT), q0, u, HORIZON)
+    truth = _plant_path(RobotPlant(robot, dt=DT, timestep=TIMESTEP), q0, u, HORIZON)
     nominal = _nominal_path(model, q0, u, HORIZON)
     assert np.abs(truth - q0).max() > 1e-3  # the arm moved
     assert np.abs(truth - nominal).max() < TOLERANCE
@@ -73,7 +75,7 @@ def test_payload_and_mass_errors_reach_the_plant_as_the_nominal_side_models_them
     nominal = _nominal_path(model, q0, u, HORIZON)
     truth = Uncertainty(n_joints=n, payload_mass=1.5, mass_error=0.05 * np.sin(np.arange(n)),
                         inertia_error=0.1 * np.cos(np.arange(n)))
-    plant = _plant_path(RobotPlant(robot, truth, dt=DT), q0, u, HORIZON)
+    plant = _plant_path(RobotPlant(robot, truth, dt=DT, timestep=TIMESTEP), q0, u, HORIZON)
     assert np.abs(plant - nominal).max() > 100 * TOLERANCE
 
     class Perturbed(PinocchioModel):

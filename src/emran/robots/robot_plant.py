@@ -82,7 +82,9 @@ class RobotPlant:
     uncertainty : Uncertainty with ``n_joints = robot.n_joints``, default none.
     dt : float, sample time (s), a whole number of ``timestep``.
     seed : int or None, for the sensor noise.
-    timestep : float, MuJoCo's timestep (s).
+    timestep : float, MuJoCo's timestep (s); 2 ms by default: RK4's error there is far below the
+        sensors' resolution (``tests/test_robots_nominal_vs_plant.py``), the mechanical time
+        constants are tens of ms, and MuJoCo integrates a dcmotor's current exactly over a step.
     integrator : {"RK4", "Euler", "implicit", "implicitfast"}
 
     Examples
@@ -95,7 +97,7 @@ class RobotPlant:
     ((6,), 0.01)
     """
 
-    def __init__(self, robot, uncertainty=None, dt=0.01, seed=None, timestep=0.001,
+    def __init__(self, robot, uncertainty=None, dt=0.01, seed=None, timestep=0.002,
                  integrator="RK4"):
         n = robot.n_joints
         uncertainty = Uncertainty(n_joints=n) if uncertainty is None else uncertainty
