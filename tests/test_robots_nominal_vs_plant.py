@@ -101,7 +101,7 @@ def test_voltage_plant_with_inductance_tends_to_the_quasi_static_motor():
     q0, u = np.array(robot.home), _command(robot, model)
     inductance = 1e-4 * np.array(robot.actuation.armature_resistances)
     truth = Uncertainty(n_joints=6, armature_inductance=inductance)
-    plant = RobotPlant(robot, truth, dt=DT, timestep=1e-5 * 10)
+    plant = RobotPlant(robot, truth, dt=DT, timestep=1e-4)
     path = _plant_path(plant, q0, u, HORIZON)
     nominal = _nominal_path(model, q0, u, HORIZON)
     assert plant.model.na == 6

@@ -1,4 +1,4 @@
-"""The paper's experiments on any n-joint :class:`~emran.robots.Robot` (``emran reproduce --robot``).
+"""The paper's experiments on any n-joint Robot (``emran reproduce --robot NAME``).
 
 The fixed parts are built from the robot by rules stated once, here, before any result was seen:
 
