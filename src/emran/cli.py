@@ -1,8 +1,10 @@
-"""The ``emran`` command: ``emran reproduce`` (the paper's experiments) and ``emran bench``."""
+"""The ``emran`` command: ``emran reproduce`` (the paper's experiments, on the paper's arm or on a
+built-in robot), ``emran robots`` (the built-in robots) and ``emran bench``."""
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import shutil
 import sys
@@ -74,6 +76,8 @@ def _reproduce(args) -> int:
         print(f"emran reproduce: error: --out {out}: cannot write there ({exc.strerror or exc})",
               file=sys.stderr)
         return 1
+    if args.robot is not None:
+        return _reproduce_robot(args, out)
     staging = Path(tempfile.mkdtemp(prefix=".emran-partial-", dir=out))
     try:
         results, runs = reproduce(plant=args.plant, n_seeds=args.seeds, quick=args.quick,
@@ -84,6 +88,55 @@ def _reproduce(args) -> int:
         shutil.rmtree(staging, ignore_errors=True)
     print(terminal_table(results))
     print(f"\nreport: {out / 'report.html'}\nresults: {out / 'results.json'}")
+    return 0
+
+
+def _reproduce_robot(args, out: Path) -> int:
+    import json
+
+    from emran.experiments.robot_arm import reproduce_robot, robot_report
+    from emran.robots import load
+
+    try:
+        load(args.robot)
+    except ValueError as exc:
+        print(f"emran reproduce: error: --robot: {exc}", file=sys.stderr)
+        return 2
+    results = reproduce_robot(args.robot, quick=args.quick, n_seeds=args.seeds,
+                              progress=Progress())
+    report = robot_report(results)
+    staging = Path(tempfile.mkdtemp(prefix=".emran-partial-", dir=out))
+    try:
+        (staging / "results.json").write_text(json.dumps(_finite_or_none(results), indent=1,
+                                                         allow_nan=False))
+        (staging / "report.md").write_text(report)
+        _publish(staging, out)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    print(report)
+    print(f"report: {out / 'report.md'}\nresults: {out / 'results.json'}")
+    return 0
+
+
+def _finite_or_none(value):
+    """``value`` with every non-finite float replaced by None (JSON has no NaN)."""
+    if isinstance(value, dict):
+        return {k: _finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite_or_none(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _robots(args) -> int:
+    from emran.robots import catalogue
+
+    rows = catalogue()
+    width = max(len(r["name"]) for r in rows)
+    print(f"{'name':<{width}}  joints  actuation  source")
+    for r in rows:
+        print(f"{r['name']:<{width}}  {r['joints']:>6}  {r['actuation']:<9}  {r['source']}")
     return 0
 
 
@@ -127,7 +180,14 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--quick", action="store_true", help="fewer seeds and a shorter sweep")
     rep.add_argument("--plant", choices=("analytic", "mujoco"), default="analytic",
                      help="the simulated arm: the analytic model or its MuJoCo twin")
+    rep.add_argument("--robot", default=None, metavar="NAME",
+                     help="run the scenarios and controllers on this built-in robot (MuJoCo "
+                          "truth, Pinocchio nominal model; see `emran robots`) instead of the "
+                          "paper's 2-link arm")
     rep.set_defaults(run=_reproduce)
+
+    robots = sub.add_parser("robots", help="list the built-in robots")
+    robots.set_defaults(run=_robots)
 
     bench = sub.add_parser("bench", help="benchmarks against peers; writes BENCHMARKS.md")
     bench.add_argument("--quick", action="store_true", help="few repeats, small problems")

@@ -1,250 +1,45 @@
-"""The paper's experiments on any n-joint Robot (``emran reproduce --robot NAME``).
-
-The fixed parts are built from the robot by rules stated once, here, before any result was seen:
-
-- **nominal model**: :class:`~emran.robots.PinocchioModel`; **truth**: :class:`~emran.robots.
-  RobotPlant` (MuJoCo) changed by each scenario's :class:`~emran.robots.Uncertainty`;
-- **reference**: :func:`~emran.trajectory.joint_space_reference` (the paper's bounds, 35 deg/s and
-  10 deg/s^2, inside the joint limits around home); training references are random moves in the
-  same box (:func:`~emran.trajectory.training_references`);
-- **scenarios** (:func:`robot_scenarios`): the base truth takes the sensors and the relative
-  parameter errors of :meth:`Uncertainty.realistic` joint by joint, the published Coulomb
-  friction where the robot has one (else 3 % of the holding torque at home), and for DC motors an
-  armature time constant of 1 ms; ``payload`` adds the arm's rated payload at the flange
-  (:data:`RATED_PAYLOADS`); ``disturbance`` adds two sines of 10 % and 5 % of each joint's input
-  limit (0.1 and 0.5 Hz), as the paper's voltage disturbance;
-- **sector**: :meth:`PinocchioModel.bounds` of each scenario over the reference box, speeds up to
-  1.5 x and accelerations up to 5 x the reference's bounds (the margins of the 2-link runs);
-- **controllers** (:data:`CONTROLLERS`): the sliding mode law with Table II's alpha, Lambda = 0.92
-  and Theta = 0.33 on every joint (Table II's mean), and estimators none (SMC), TDE, the AEKF-EMRAN
-  of 3n inputs and n outputs trained online (NN-SMC) or cold, and TDE + EMRAN; the PID, computed
-  torque and boundary-layer SMC get the same closed-loop acceleration gains per rad of error as
-  Table IV's PID has on the ERICC arm (gain x g_min of Table II), divided by this arm's g_jj at
-  home (:func:`acceleration_gains`). The networks use :func:`~emran.experiments.controllers.
-  network_config` (tuned on the 2-link arm; not retuned per arm).
+"""The paper's experiments on any n-joint Robot (``emran reproduce --robot NAME``): every
+controller of :data:`emran.study.robot_setup.CONTROLLERS` in the three scenarios over seeds, on
+the fixed parts of :class:`emran.study.robot_setup.RobotSetup`, and the report and findings
+computed from the results.
 """
 
 from __future__ import annotations
 
-import copy
-import math
 import platform
 import time
 
 import numpy as np
 
 import emran
-from emran.control import (
-    BoundaryLayerSMC,
-    ComputedTorqueController,
-    DelayResidualEstimator,
-    PIDController,
-    SlidingModeController,
-    TimeDelayEstimator,
-)
-from emran.experiments.controllers import network_config
 from emran.metrics import iae
-from emran.network import EMRAN
-from emran.robots import PinocchioModel, RobotPlant, Uncertainty, load
-from emran.sim import simulate
-from emran.trajectory import (
-    PAPER_MAX_ACCELERATION,
-    PAPER_MAX_VELOCITY,
-    joint_space_reference,
-    reference_workspace,
-    training_references,
-)
+from emran.study.closed_loop import DT
+from emran.study.robot_setup import CONTROLLERS, SCENARIOS, RobotSetup
 
-__all__ = ["CONTROLLERS", "RATED_PAYLOADS", "RobotExperiment", "acceleration_gains",
-           "reproduce_robot", "robot_findings", "robot_scenarios", "robot_table"]
-
-DT = 0.01
-SCENARIOS = ("no_payload", "payload", "disturbance")
-CONTROLLERS = ("NN-SMC", "SMC", "PID", "TDE-SMC", "TDE+NN-SMC", "NN-SMC (cold start)",
-               "computed torque", "boundary-layer SMC")
-NETWORK_CONTROLLERS = ("NN-SMC", "TDE+NN-SMC", "NN-SMC (cold start)")
-
-RATED_PAYLOADS = {"ericc_like": 2.0, "siciliano": 2.0, "puma560": 2.5, "panda": 3.0, "ur5": 5.0}
-"""kg at the flange: the paper's 2 kg for the 2-link arms; the makers' rated payloads of the
-Puma 560 (Unimation, 2.5 kg), Panda (Franka Emika, 3 kg) and UR5 (Universal Robots, 5 kg). Another
-robot gets 10 % of its moving mass (:func:`payload_for`)."""
-
-SMC_LAMBDA, SMC_ALPHA, SMC_THETA = 0.92, 0.95, 0.33
-"""Table II's Lambda (0.92, 0.91) and alpha; Theta the mean of Table II's (0.1624, 0.5019)."""
-PAPER_G_MIN = 10.3
-"""Table II's g_min, (rad/s^2)/V: Table IV's gains times it are accelerations per rad of error."""
-TABLE4 = {"kp": 40.0, "ki": 12.5, "kd": 1.4015}
-"""The means of Table IV's gains over joints 2 and 3 (V/rad, V/(rad s), V s/rad)."""
-SPEED_MARGIN, ACCELERATION_MARGIN = 1.5, 5.0
-BOUNDARY_LAYER = 0.05
-"""rad/s, the boundary-layer SMC's phi (about 3 deg/s of speed error)."""
-
-
-def payload_for(robot, model):
-    """The payload of the ``payload`` scenario (kg): :data:`RATED_PAYLOADS`, else 10 % of the
-    moving mass."""
-    if robot.name in RATED_PAYLOADS:
-        return RATED_PAYLOADS[robot.name]
-    return 0.1 * float(sum(model.model.inertias[j].mass for j in range(1, model.model.njoints)))
-
-
-def robot_scenarios(robot, model):
-    """The three scenarios' :class:`Uncertainty` (see the module docstring)."""
-    n = robot.n_joints
-    ref = Uncertainty.realistic()
-
-    def tiled(values):
-        return tuple(np.resize(np.asarray(values), n))
-
-    act = robot.actuation
-    coulomb = np.array(act.joint_coulomb_friction)
-    if not coulomb.any():
-        coulomb = 0.03 * np.abs(model.gravity(np.array(robot.home)))
-    inductance = (1e-3 * np.array(act.armature_resistances) if robot.kind == "voltage"
-                  else np.zeros(n))
-    base = Uncertainty(
-        n_joints=n, mass_error=tiled(ref.mass_error), inertia_error=tiled(ref.inertia_error),
-        friction_error=tiled(ref.friction_error), coulomb_friction=tuple(coulomb),
-        armature_inductance=tuple(inductance), position_noise=ref.position_noise[0],
-        velocity_noise=ref.velocity_noise[0], position_resolution=ref.position_resolution[0],
-        velocity_resolution=ref.velocity_resolution[0])
-    limit = np.array(act.input_limit)
-    joints = np.arange(n)
-    disturbance = base.replace(
-        disturbance_amplitude=np.stack((0.10 * limit, 0.05 * limit)),
-        disturbance_frequency=(0.1, 0.5),
-        disturbance_phase=np.stack((joints * math.pi / 3, np.where(joints % 2, 0.0,
-                                                                   math.pi / 2))))
-    return {"no_payload": base,
-            "payload": base.replace(payload_mass=payload_for(robot, model)),
-            "disturbance": disturbance}
-
-
-def acceleration_gains(model, home):
-    """Per-joint (kp, ki, kd) in command units: Table IV's mean gains times Table II's g_min,
-    divided by this arm's g_jj(home), so that each joint sees the same acceleration per rad of
-    error as the paper's PID gives the ERICC arm."""
-    g_diag = np.diag(model.g(np.asarray(home, dtype=float)))
-    return {name: value * PAPER_G_MIN / g_diag for name, value in TABLE4.items()}
-
-
-class RobotExperiment:
-    """The fixed parts of one reproduction on ``robot``: model, reference, scenarios, sectors.
-
-    Parameters
-    ----------
-    robot : Robot or str (a built-in name)
-    quick : bool, a 20 s reference and one short training reference instead of 60 s and four.
-    """
-
-    def __init__(self, robot, quick=False):
-        self.robot = load(robot) if isinstance(robot, str) else robot
-        self.quick = quick
-        self.model = PinocchioModel(self.robot)
-        self.n = self.robot.n_joints
-        duration = 20.0 if quick else 60.0
-        self.reference = joint_space_reference(self.robot.home, self.robot.q_limits, DT,
-                                               duration)
-        self.workspace = reference_workspace(self.robot.home, self.robot.q_limits)
-        self.scenarios = robot_scenarios(self.robot, self.model)
-        qd_max = np.full(self.n, SPEED_MARGIN * PAPER_MAX_VELOCITY)
-        qdd_max = np.full(self.n, ACCELERATION_MARGIN * PAPER_MAX_ACCELERATION)
-        self.bounds = {name: self.model.bounds(self.workspace[:, 0], self.workspace[:, 1],
-                                               qd_max, unc, dt=DT, qdd_max=qdd_max)
-                       for name, unc in self.scenarios.items()}
-        self.limit = np.array(self.robot.actuation.input_limit)
-        self.gains = acceleration_gains(self.model, self.robot.home)
-        self.n_training = 1 if quick else 4
-        self.training_duration = 20.0 if quick else 60.0
-
-    def run(self, controller, scenario, seed, reference=None, payload=None):
-        """One closed-loop run on the MuJoCo truth of ``scenario``; a SimulationResult."""
-        uncertainty = self.scenarios[scenario]
-        if payload is not None:
-            uncertainty = uncertainty.replace(payload_mass=payload)
-        plant = RobotPlant(self.robot, uncertainty, dt=DT, seed=seed)
-        return simulate(plant, controller, self.reference if reference is None else reference)
-
-    def sliding_mode(self, scenario, estimator=None):
-        return SlidingModeController.from_bounds(
-            self.model, self.bounds[scenario], DT, voltage_limit=self.limit,
-            lambda_=np.full(self.n, SMC_LAMBDA), alpha=SMC_ALPHA,
-            theta=np.full(self.n, SMC_THETA), estimator=estimator)
-
-    def new_network(self, seed):
-        return EMRAN(3 * self.n, self.n, config=network_config(True), seed=seed)
-
-    def controller(self, name, scenario, networks=None, seed=0):
-        """A fresh controller ``name`` of :data:`CONTROLLERS`; ``networks`` maps "AEKF" and
-        "TDE+AEKF" to trained networks (copied, so every run starts from the same state)."""
-        networks = networks or {}
-        if name == "SMC":
-            return self.sliding_mode(scenario)
-        if name == "TDE-SMC":
-            return self.sliding_mode(scenario, TimeDelayEstimator(self.n))
-        if name == "NN-SMC":
-            return self.sliding_mode(scenario, copy.deepcopy(networks["AEKF"]))
-        if name == "NN-SMC (cold start)":
-            return self.sliding_mode(scenario, self.new_network(seed))
-        if name == "TDE+NN-SMC":
-            return self.sliding_mode(scenario, DelayResidualEstimator(
-                copy.deepcopy(networks["TDE+AEKF"]), self.n))
-        kp, ki, kd = self.gains["kp"], self.gains["ki"], self.gains["kd"]
-        if name == "PID":
-            return PIDController(kp=kp, ki=ki, kd=kd, dt=DT, voltage_limit=self.limit)
-        g_home = np.diag(self.model.g(np.array(self.robot.home)))
-        if name == "computed torque":
-            return ComputedTorqueController(self.model, DT, self.limit, kp=kp * g_home,
-                                            kd=kd * g_home)
-        if name == "boundary-layer SMC":
-            # s = edot + Lambda_c e with Lambda_c = Kp / Kd of the same gains
-            return BoundaryLayerSMC.from_bounds(self.model, self.bounds[scenario], DT,
-                                                lambda_c=kp / kd, boundary_layer=BOUNDARY_LAYER,
-                                                voltage_limit=self.limit)
-        raise ValueError(f"name must be one of {CONTROLLERS}, got {name!r}")
-
-    def train(self, seed, residual=False):
-        """A fresh AEKF-EMRAN learning online under the NN-SMC (payload scenario's sector) along
-        the training references, with payloads of half, all and none of the rated payload (the
-        last without, as the test starts); returns the network."""
-        net = self.new_network(seed)
-        estimator = DelayResidualEstimator(net, self.n) if residual else net
-        payload = self.scenarios["payload"].payload_mass
-        protocol = (0.5 * payload, payload, 0.0)
-        references = training_references(seed, n=self.n_training, dt=DT,
-                                         duration=self.training_duration,
-                                         workspace=self.workspace)
-        for i, ref in enumerate(references):
-            load_kg = protocol[(i - len(references)) % len(protocol)]
-            self.run(self.sliding_mode("payload", estimator), "no_payload", seed, ref, load_kg)
-        return net
-
-
-def robot_table(results):
-    """Per scenario, per controller: IAE (40) per joint (deg*s, mean over seeds) and its mean."""
-    return {sc: {name: results["iae"][sc][name] for name in results["controllers"]}
-            for sc in SCENARIOS}
+__all__ = ["reproduce_robot", "robot_findings", "robot_report"]
 
 
 def robot_findings(results):
-    """Sentences computed from the results: the best controller in each scenario, and where the
-    network pays off (NN-SMC against SMC and against TDE-SMC), unfavourable cells first."""
-    lines = []
+    """Sentences computed from the results, unfavourable cells first: where the network pays off
+    against the time-delay estimate (TDE-SMC) and where cancelling an estimate pays off against
+    none (SMC), then the best and worst controller of each scenario (mean IAE over joints)."""
     mean = {sc: {name: float(np.mean(cell["mean"])) for name, cell in results["iae"][sc].items()}
             for sc in SCENARIOS}
     unfavourable, favourable = [], []
-    for sc in SCENARIOS:
-        for rival in ("TDE-SMC", "SMC"):
+    for rival, what in (("TDE-SMC", "the network against the one-sample delay estimate"),
+                        ("SMC", "an estimate in the sector against none")):
+        for sc in SCENARIOS:
             ratio = mean[sc]["NN-SMC"] / mean[sc][rival]
-            text = (f"{sc}: NN-SMC's mean IAE is {ratio:.3f} x {rival}'s "
-                    f"({mean[sc]['NN-SMC']:.3g} against {mean[sc][rival]:.3g} deg*s)")
+            text = (f"{sc}: NN-SMC / {rival} = {ratio:.3f} ({mean[sc]['NN-SMC']:.3g} against "
+                    f"{mean[sc][rival]:.3g} deg*s): {what} "
+                    + ("pays off" if ratio < 1.0 else "does not pay off"))
             (favourable if ratio < 1.0 else unfavourable).append(text)
-    lines += [f"- {t} (network does not pay off)" for t in unfavourable]
-    lines += [f"- {t} (network pays off)" for t in favourable]
+    lines = [f"- {t}" for t in unfavourable + favourable]
     for sc in SCENARIOS:
         ranked = sorted(mean[sc], key=mean[sc].get)
-        lines.append(f"- {sc}: best {ranked[0]} ({mean[sc][ranked[0]]:.3g} deg*s), worst "
-                     f"{ranked[-1]} ({mean[sc][ranked[-1]]:.3g} deg*s)")
+        lines.append(f"- {sc}: best {ranked[0]} ({mean[sc][ranked[0]]:.3g} deg*s), then "
+                     f"{ranked[1]} ({mean[sc][ranked[1]]:.3g}); worst {ranked[-1]} "
+                     f"({mean[sc][ranked[-1]]:.3g} deg*s)")
     return lines
 
 
@@ -261,7 +56,7 @@ def reproduce_robot(robot, quick=False, n_seeds=None, controllers=CONTROLLERS, p
     follows the test reference in every scenario with the sensor noise of that seed.
     """
     started = time.perf_counter()
-    exp = RobotExperiment(robot, quick)
+    exp = RobotSetup(robot, quick)
     n_seeds = (1 if quick else 3) if n_seeds is None else n_seeds
     if isinstance(n_seeds, bool) or not isinstance(n_seeds, int) or n_seeds < 1:
         raise ValueError(f"n_seeds must be an integer >= 1, got {n_seeds!r}")
