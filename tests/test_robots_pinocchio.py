@@ -62,6 +62,9 @@ def test_structure_of_the_rigid_body_model(name):
     # (24): qdd = f + g u  <=>  B qdd + C qd + F qd + G = diag(gain) u
     u = RNG.uniform(-1, 1, n) * model.input_limit
     f, g = model.f_and_g(q, qd)
+    # the compiled one-state path against the broadcasting one
+    assert np.allclose(f, model.f(q, qd), rtol=1e-12, atol=1e-12 * np.abs(f).max())
+    assert np.allclose(g, model.g(q), rtol=1e-12, atol=1e-12 * np.abs(g).max())
     qdd = f + g @ u
     lhs = b @ qdd + model.coriolis(q, qd) @ qd + model.friction(qd) + model.gravity(q)
     assert np.allclose(lhs, model.input_gain * u, rtol=1e-9, atol=1e-9 * np.abs(lhs).max())

@@ -18,6 +18,7 @@ import tempfile
 
 import numpy as np
 import pinocchio as pin
+from numba import njit
 
 from emran.robots.nominal import ModelBounds, noise_margin
 from emran.robots.uncertainty import Uncertainty
@@ -64,6 +65,25 @@ def perturbed_model(model, robot, uncertainty, payload_on):
                             np.zeros((3, 3)))
         truth.inertias[frame.parentJoint] = truth.inertias[frame.parentJoint] + point
     return truth
+
+
+@njit(cache=True)
+def drift_and_input_into(b_inv, bias, damping, gain, q, qd, f, g):
+    """(24) from Pinocchio's B^-1 (n, n) and C qd + G (n,) into ``f`` (n,), ``g`` (n, n);
+    False, nothing written, if q or qd is not finite (numpy's per-call overhead would be most of
+    a 6-joint step; ``tests/test_robots_pinocchio.py`` checks it against :meth:`f`, :meth:`g`)."""
+    n = q.shape[0]
+    for i in range(n):
+        if not (math.isfinite(q[i]) and math.isfinite(qd[i])):
+            return False
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            # (24) f = -B^-1 (C qd + F_v qd + G), g = B^-1 diag(input_gain)
+            acc += b_inv[i, j] * (bias[j] + damping[j] * qd[j])
+            g[i, j] = b_inv[i, j] * gain[j]
+        f[i] = -acc
+    return True
 
 
 def _stack(value, name, n):
@@ -169,9 +189,13 @@ class PinocchioModel:
         n = self.n_joints
         if q.shape != (n,) or qd.shape != (n,):
             raise ValueError(f"q and qd must have shape ({n},), got {q.shape} and {qd.shape}")
-        if not (math.isfinite(q.sum()) and math.isfinite(qd.sum())):
+        # (24) B^-1 (the full symmetric matrix in pin >= 3) and (22) C qd + G by RNEA
+        b_inv = pin.computeMinverse(self.model, self.data, q)
+        bias = pin.nonLinearEffects(self.model, self.data, q, qd)
+        f, g = np.empty(n), np.empty((n, n))
+        if not drift_and_input_into(b_inv, bias, self.damping, self.input_gain, q, qd, f, g):
             raise ValueError(f"{'q' if not np.isfinite(q).all() else 'qd'} must be finite")
-        return self._f_and_g(q, qd)
+        return f, g
 
     def bounds(self, q_min, q_max, qd_max, uncertainty=None, n_samples=300, n_truths=8, dt=0.01,
                qdd_max=None, seed=0):
