@@ -95,6 +95,16 @@ def test_reproduce_quick_end_to_end(quick_run):
     assert len(net["residual_mse"]) == 2 and len(net["whiteness"]["passed"]) == 2
     assert net["whiteness"]["level"] == 0.005
     assert set(results["paper"]["table3"]) == {"NN-SMC", "SMC", "PID"}
+    # the IAE on the sensor readings, same shape as the true-position tables
+    measured = results["iae_measured"]
+    for name in ("table3", "table5", "baselines"):
+        assert json.dumps(_shape(measured[name])) == json.dumps(_shape(results[name]))
+    assert all(set(f) >= {"id", "claim", "holds", "values"} for f in results["findings"])
+    assert (out / "results.md").read_text().startswith("# emran reproduce")
+
+
+def _shape(tree):
+    return {k: _shape(v) for k, v in tree.items()} if isinstance(tree, dict) else None
 
 
 def test_report_references_existing_images(quick_run):

@@ -1,4 +1,5 @@
-"""The ``emran`` command: ``emran reproduce`` (the paper's experiments) and ``emran bench``."""
+"""The ``emran`` command: ``emran reproduce`` (the paper's experiments), ``emran report`` (its
+report from a saved results.json), ``emran tune`` (the equal-budget tuner) and ``emran bench``."""
 
 from __future__ import annotations
 
@@ -87,6 +88,25 @@ def _reproduce(args) -> int:
     return 0
 
 
+def _report(args) -> int:
+    from emran.experiments.report import rebuild
+
+    source, out = Path(args.results_json), Path(args.out)
+    try:
+        _writable_dir(out)
+        rebuild(source, out)
+    except OSError as exc:
+        print(f"emran report: error: {exc.filename or out}: {exc.strerror or exc}",
+              file=sys.stderr)
+        return 1
+    except (ValueError, KeyError) as exc:
+        print(f"emran report: error: results_json: {source} is not a complete emran "
+              f"results.json ({exc})", file=sys.stderr)
+        return 1
+    print(f"report: {out / 'report.html'}\nresults: {out / 'results.md'}")
+    return 0
+
+
 def _bench(args) -> int:
     from emran.bench import run_benchmarks
 
@@ -128,6 +148,12 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--plant", choices=("analytic", "mujoco"), default="analytic",
                      help="the simulated arm: the analytic model or its MuJoCo twin")
     rep.set_defaults(run=_reproduce)
+
+    rpt = sub.add_parser("report", help="rebuild report.html, results.md and the findings "
+                         "from a results.json, without rerunning")
+    rpt.add_argument("results_json", help="a results.json written by emran reproduce")
+    rpt.add_argument("--out", required=True, help="output folder")
+    rpt.set_defaults(run=_report)
 
     bench = sub.add_parser("bench", help="benchmarks against peers; writes BENCHMARKS.md")
     bench.add_argument("--quick", action="store_true", help="few repeats, small problems")

@@ -1,8 +1,16 @@
-"""The report's findings: each target of the reproduction against the measured figures.
+"""The reproduction's findings, as data computed from ``results``.
 
-Every sentence is computed from ``results`` (nothing here is hard-coded to an outcome): where a
-target is missed, or a simpler method wins, the sentence says so and gives the mechanism we
-measured behind it.
+Each finding is ``{"id", "claim", "holds", "values", "expectation"}``: ``claim`` is a sentence
+phrased from the numbers (a comparison names the side that won and by how much), ``expectation``
+what it tests (a claim of the paper, or a target of the reproduction), ``holds`` whether that
+held (None where the finding only reports), and ``values`` the figures it rests on. Nothing here
+holds a measured figure: the paper's printed figures come from ``results["paper"]``, the targets
+are the module constants, everything else from the runs. :func:`findings` lists the ones that do
+not hold first.
+
+Comparisons with the paper use the IAE on the measured positions (``results["iae_measured"]``,
+what the ERICC arm's potentiometers gave, PAPER-NOTES 4); comparisons the paper does not make
+use the true positions (``results["table3"]`` ...), stated in each claim.
 """
 
 from __future__ import annotations
@@ -13,166 +21,400 @@ __all__ = ["findings"]
 
 SCENARIOS = ("no_payload", "payload", "disturbance")
 CELLS = ("no payload q2", "no payload q3", "payload q2", "payload q3")
+ALL_CELLS = (*CELLS, "disturbance q2", "disturbance q3")
 PAYLOAD_GROWTH_TARGET = 0.05
+"""Stretch target: the NN-SMC's IAE grows by at most 5 % with the payload."""
 NEURON_TARGET = 20
 NN_OVER_SMC_TARGET = 0.5
+"""Beyond the paper: IAE(NN-SMC) at most half the standard SMC's in every cell."""
+SECTOR_TARGET = 0.9
+"""With the computed sector the loop is inside it in at least 90 % of the samples after 2 s."""
+MECHANISM_TOLERANCE = 0.1
+"""The predicted steady error is within 10 % of the simulated one."""
+TABLE2_NAMES = ("NN-SMC, Table II rho_s", "NN-SMC, Table II rho_s, u_n = 0 outside")
 
 
-def _list(values, fmt="{:.3f}"):
-    return ", ".join(fmt.format(v) for v in values)
+def _finding(id_, claim, holds, values, expectation=None) -> dict:
+    return {"id": id_, "claim": claim, "holds": None if holds is None else bool(holds),
+            "values": values, "expectation": expectation}
 
 
-def _means(cells_by_scenario, scenarios=("no_payload", "payload")):
-    return [cells_by_scenario[sc][j]["mean"] for sc in scenarios for j in ("q2", "q3")]
+def _num(v) -> str:
+    """A figure in three significant digits (no exponent for everyday magnitudes)."""
+    v = float(v)
+    if v != 0 and (abs(v) < 1e-3 or abs(v) >= 1e5):
+        return f"{v:.3g}"
+    return f"{v:.3g}" if abs(v) < 1000 else f"{v:.0f}"
 
 
-def _cells_where_better(labels, values, others) -> str:
-    """The labels of the cells where ``values`` < ``others``, as words ("no cell" if none)."""
-    better = [c for c, a, b in zip(labels, values, others, strict=True) if a < b]
-    return ", ".join(better) if better else "no cell"
+def _list(values, fmt=_num) -> str:
+    return ", ".join(fmt(v) for v in values)
 
 
-def findings(results: dict) -> list[str]:
-    """Sentences for the report, one per target or comparison (see the module docstring)."""
-    out = []
-    t3 = results["table3"]
-    nn, smc, pid = (_means(t3[c]) for c in ("NN-SMC", "SMC", "PID"))
-    r_smc = results["ratios"]["NN-SMC / SMC"]
-    r_pid = results["ratios"]["PID / NN-SMC"]
-    beats = all(a < b and a < c for a, b, c in zip(nn, smc, pid, strict=True))
-    as_good = all(o <= p for o, p in zip(r_smc["ours"], r_smc["paper"], strict=True)) and all(
-        o >= p for o, p in zip(r_pid["ours"], r_pid["paper"], strict=True))
-    out.append(
-        f"Table III: the NN-SMC {'beats' if beats else 'does not beat'} both the standard SMC and "
-        f"the PID in every cell; IAE(NN-SMC)/IAE(SMC) = {_list(r_smc['ours'])} (paper "
-        f"{_list(r_smc['paper'])}; beyond-the-paper target <= {NN_OVER_SMC_TARGET}: "
-        f"{'met' if max(r_smc['ours']) <= NN_OVER_SMC_TARGET else 'missed'}), "
-        f"IAE(PID)/IAE(NN-SMC) = {_list(r_pid['ours'], '{:.2f}')} (paper "
-        f"{_list(r_pid['paper'], '{:.2f}')}); every ratio "
-        f"{'is' if as_good else 'is not'} at least as good as the paper's.")
-    out.append(
-        "SMC against PID (Table IV gains): the SMC is better in "
-        + _cells_where_better(CELLS, smc, pid)
-        + ". The standard SMC is a soft regulator (its steady error is about 250 T^2 rad per "
-        "rad/s^2 of unmodelled acceleration, PAPER-NOTES section 3), so the paper's order holds "
-        "only while the nominal model is good; see the model-error sweep for the crossover.")
-    retuned = _means(results["baselines"]["PID (retuned)"])
-    out.append(
-        f"PID retuned for our arm (Table IV gains x {results['settings']['pid_retuned_scale']:g}, "
-        f"chosen on a training reference): IAE {_list(retuned)}, against the standard SMC's "
-        f"{_list(smc)}; its control total variation is reported beside it, because high gains on "
-        "a noisy tachometer chatter.")
-    out.append(_sweep_crossover(results))
+def _span(values, fmt=_num, sep="-") -> str:
+    """"a-b" over ``values`` (one figure when they agree at the printed precision)."""
+    lo, hi = fmt(min(values)), fmt(max(values))
+    return lo if lo == hi else f"{lo}{sep}{hi}"
 
-    tde = _means(results["baselines"]["TDE-SMC"], SCENARIOS)
-    nn_all = nn + [results["table5"]["AEKF-EMRAN SMC"][j]["mean"] for j in ("q2", "q3")]
-    labels = CELLS + ("disturbance q2", "disturbance q3")
-    out.append(
-        "NN-SMC against TDE-SMC (n_hat(k) = n(k-1), the last measured uncertainty, already in "
-        f"chi of (33)): IAE NN-SMC {_list(nn_all)} vs TDE-SMC {_list(tde)}; TDE-SMC is better in "
-        + _cells_where_better(labels, tde, nn_all)
-        + ". On this smooth simulated arm the uncertainty changes little from one 10 ms sample to "
-        "the next, so the one-sample-old measurement is an excellent estimate; its cost is that "
-        "it passes the differenced tachometer noise straight into the voltage, which shows in "
-        "its larger control total variation rather than in the IAE.")
-    both = _means(results["baselines"]["TDE+NN-SMC"], SCENARIOS)
-    out.append(
-        "TDE+NN-SMC (the EMRAN learning the residual n(k) - n(k-1) on top of the time-delay "
-        f"estimate): IAE {_list(both)}; better than TDE-SMC in "
-        + _cells_where_better(labels, both, tde)
-        + ". Where the uncertainty moves between samples (the payload's u-dependent part, "
-        "the disturbance), the time-delay estimate lags by one sample, and that lag is a "
-        "smooth function of the state the network can learn.")
-    tv = results["control_total_variation"]
-    out.append(
-        "Control total variation (chattering, V over the test run, q2/q3, no payload): "
-        + "; ".join(f"{name} {tv[f'{name}/no_payload']['q2']['mean']:.0f}/"
-                    f"{tv[f'{name}/no_payload']['q3']['mean']:.0f}"
-                    for name in ("NN-SMC", "TDE-SMC", "SMC", "PID", "PID (retuned)")
-                    if f"{name}/no_payload" in tv) + ".")
 
-    growth = [100 * g for g in results["payload_growth"]["ours"]]
-    paper_growth = [100 * g for g in results["payload_growth"]["paper"]]
-    met = all(g <= p for g, p in zip(growth, paper_growth, strict=True))
-    stretch = all(g <= 100 * PAYLOAD_GROWTH_TARGET for g in growth)
-    out.append(
-        f"Payload robustness: the NN-SMC's IAE grows by {_list(growth, '{:.1f}')} % with the "
-        f"2 kg payload (paper {_list(paper_growth, '{:.1f}')} %): target "
-        f"{'met' if met else 'missed'}, stretch target {100 * PAYLOAD_GROWTH_TARGET:.0f} % "
-        f"{'met' if stretch else 'missed'}. The payload almost halves g (g_min 10.3 -> 5.3 "
-        "(rad/s^2)/V) and makes n(k) depend on u(k), which chi of (33) sees only through "
-        "u_n(k-1).")
-    t5 = results["table5_ratio"]
-    noise = results["network"]["aekf_noise_disturbance"]
-    as_paper = all(o <= p for o, p in zip(t5["ours"], t5["paper"], strict=True))
-    if as_paper:
-        verdict = "helps at least as much as in the paper"
-    elif all(o < 1 for o in t5["ours"]):
-        verdict = "helps, but less than in the paper"
+def _pct(v) -> str:
+    return f"{100 * v:.0f}"
+
+
+def _means(block, scenarios=("no_payload", "payload")) -> list[float]:
+    return [block[sc][j]["mean"] for sc in scenarios for j in ("q2", "q3")]
+
+
+def _margin(winner, loser) -> str:
+    """How much lower the winner's figures are than the loser's: a factor when it is at least
+    2 everywhere, a percentage otherwise."""
+    factors = [b / a if a > 0 else np.inf for a, b in zip(winner, loser, strict=True)]
+    if min(factors) >= 2:
+        return f"{_span(factors)} times lower IAE"
+    return f"{_span([1 - a / b for a, b in zip(winner, loser, strict=True)], _pct)} % lower IAE"
+
+
+def _versus(name_a, a, name_b, b, labels) -> tuple[str, list[str]]:
+    """The sentence of a cell-by-cell IAE comparison, and the cells ``name_a`` won."""
+    a_wins = [i for i, (x, y) in enumerate(zip(a, b, strict=True)) if x < y]
+    b_wins = [i for i, (x, y) in enumerate(zip(a, b, strict=True)) if y < x]
+
+    def pick(values, idx):
+        return [values[i] for i in idx]
+
+    def cells(idx):
+        return ", ".join(labels[i] for i in idx)
+
+    n = len(labels)
+    if len(a_wins) == n:
+        text = f"{name_a} beats {name_b} in every cell, with {_margin(a, b)}"
+    elif len(b_wins) == n:
+        text = f"{name_b} beats {name_a} in every cell, with {_margin(b, a)}"
     else:
-        verdict = "does not beat the plain EKF here"
-    text = (f"Table V: IAE(AEKF-EMRAN)/IAE(EKF-EMRAN) = {_list(t5['ours'])} (paper "
-            f"{_list(t5['paper'])}): the AEKF {verdict}. At the end of the disturbance run its "
-            f"estimates are q = {noise['process']:.2g} and R = "
-            f"{_list(noise['measurement'], '{:.2g}')} (Table I starts them at 8e-3 and 1e-3, "
-            "which the EKF keeps).")
-    if not as_paper:
-        text += (" With residuals dominated by the differenced tachometer noise, the one-stage "
-                 "estimates drive q down to its floor, so the adaptive filter follows a "
-                 "time-varying disturbance more slowly than the fixed-q EKF.")
-    out.append(text)
-    net = results["network"]
-    out.append(
-        f"Network size: at most {net['max_neurons']} neurons over the test runs (paper about 12, "
-        f"target <= {NEURON_TARGET}: {'met' if net['max_neurons'] <= NEURON_TARGET else 'missed'}),"
-        f" {net['final_neurons']} at the end of the no-payload run; residual MSE "
-        f"{_list(net['residual_mse'], '{:.3g}')} (paper 1.27e-4, 1.52e-4).")
-    white = net["whiteness"]
-    out.append(
-        f"Whiteness test (38)-(39), S = {white['lags']}, level {white['level']}: statistic "
-        f"{_list(white['statistic'], '{:.1f}')} against {white['threshold']:.1f}: "
-        f"{'passed' if all(white['passed']) else 'failed'}. n(k) of (25) differences two "
-        "tachometer readings, so its noise is a moving average with lag-1 correlation -1/2, which "
-        "an estimator of n(k) from chi(k) removes only in part; where that noise dominates n(k), "
-        "the test says more about the sensor than about the network.")
-    table2 = "NN-SMC, Table II rho_s"
-    fixed = _means(results["baselines"][table2], SCENARIOS)
-    zero = _means(results["baselines"][f"{table2}, u_n = 0 outside"], SCENARIOS)
-    share = [results["sector"]["fraction_inside"][f"{table2}/{sc}"] for sc in SCENARIOS]
-    out.append(
-        "With Table II's sector (rho_s = 0.0859 V, sized for the ERICC arm) instead of ours, "
-        f"the NN-SMC is inside it in {_list([100 * v for v in share], '{:.0f}')} % of the "
-        f"samples (no payload, payload, disturbance) and reaches IAE {_list(fixed)} with the "
-        f"paper's fixed-direction reaching term, {_list(zero)} with u_n = 0 outside "
-        f"(PAPER-NOTES 2), against {_list(nn_all)} with the sector computed from our arm: "
-        "outside the sector the network's estimate is not used.")
-    inside = results["sector"]["fraction_inside"]
-    worst = min(inside, key=inside.get)
-    out.append(
-        f"Sector: rho_s = {results['sector']['rho_s']:.3g} V computed from our arm (Table II's "
-        f"0.0859 V belongs to the ERICC arm); the loop is inside it in at least "
-        f"{100 * inside[worst]:.0f} % of the samples after 2 s in every run (lowest: {worst}).")
-    return out
+        parts = []
+        for winner, loser, idx, w, l_ in ((name_a, name_b, a_wins, a, b),
+                                          (name_b, name_a, b_wins, b, a)):
+            if idx:
+                parts.append(f"{winner} beats {loser} in {len(idx)} of {n} cells ({cells(idx)}; "
+                             f"{_margin(pick(w, idx), pick(l_, idx))})")
+        ties = n - len(a_wins) - len(b_wins)
+        if ties:
+            parts.append(f"{ties} cells tie")
+        text = "; ".join(parts) if parts else f"{name_a} and {name_b} tie in every cell"
+    return text, [labels[i] for i in a_wins]
 
 
-def _sweep_crossover(results) -> str:
-    sweep = results["sweeps"].get("uncertainty")
-    if sweep is None:
-        return "No model-error sweep was run."
+def _comparison(id_, results, name_a, a, name_b, b, labels, expectation, measure,
+                a_must_win=True):
+    text, won = _versus(name_a, a, name_b, b, labels)
+    holds = len(won) == len(labels) if a_must_win else None
+    return _finding(id_, f"{text} ({measure}): IAE {name_a} {_list(a)} against {name_b} "
+                    f"{_list(b)} deg*s.", holds,
+                    {name_a: a, name_b: b, "cells": list(labels), f"{name_a} wins": won},
+                    expectation)
+
+
+def findings(results: dict) -> list[dict]:
+    """Every finding of the reproduction (module docstring), the ones that do not hold first."""
+    out = [f(results) for f in (
+        _table3_order, _ratios_against_paper, _nn_over_smc_target, _smc_against_pid,
+        _pid_retuned, _sweep_crossover, _tde_against_nn, _tde_nn_against_tde, _cold_start,
+        _chattering, _payload_growth, _payload_gain, _table5, _network_size, _residual_mse,
+        _whiteness, _table2_sector, _sector_inside, _smc_mechanism, _uncertainty_fraction,
+        _measured_against_true)]
+    order = {False: 0, True: 1, None: 2}
+    return sorted(out, key=lambda f: order[f["holds"]])
+
+
+MEASURED = "IAE on the measured positions, as the paper measured it"
+TRUE = "IAE on the true positions"
+
+
+def _table3_order(results):
+    t3 = results["iae_measured"]["table3"]
+    nn, smc, pid = (_means(t3[c]) for c in ("NN-SMC", "SMC", "PID"))
+    smc_text, smc_won = _versus("NN-SMC", nn, "SMC", smc, CELLS)
+    pid_text, pid_won = _versus("NN-SMC", nn, "PID", pid, CELLS)
+    holds = len(smc_won) == len(pid_won) == len(CELLS)
+    return _finding("table3_order", f"Table III ({MEASURED}): {smc_text}; {pid_text}.", holds,
+                    {"NN-SMC": nn, "SMC": smc, "PID": pid, "cells": list(CELLS)},
+                    "paper: the NN-SMC beats the standard SMC and the PID in every cell")
+
+
+def _ratios_against_paper(results):
+    r_smc, r_pid = results["ratios"]["NN-SMC / SMC"], results["ratios"]["PID / NN-SMC"]
+    good = ([o <= p for o, p in zip(r_smc["ours"], r_smc["paper"], strict=True)]
+            + [o >= p for o, p in zip(r_pid["ours"], r_pid["paper"], strict=True)])
+    claim = (f"IAE(NN-SMC)/IAE(SMC) = {_list(r_smc['ours'])} (paper {_list(r_smc['paper'])}) "
+             f"and IAE(PID)/IAE(NN-SMC) = {_list(r_pid['ours'])} (paper "
+             f"{_list(r_pid['paper'])}), {MEASURED}: {sum(good)} of {len(good)} ratios are at "
+             "least as good for the NN-SMC as the paper's.")
+    return _finding("table3_ratios", claim, all(good),
+                    {"NN-SMC / SMC": r_smc, "PID / NN-SMC": r_pid},
+                    "the NN-SMC's advantage is at least the paper's in every cell")
+
+
+def _nn_over_smc_target(results):
+    ratios = results["ratios"]["NN-SMC / SMC"]["ours"]
+    worst = max(ratios)
+    met = worst <= NN_OVER_SMC_TARGET
+    return _finding("nn_over_smc_target",
+                    f"The largest IAE(NN-SMC)/IAE(SMC) over the Table III cells is {_num(worst)}: "
+                    f"the target <= {NN_OVER_SMC_TARGET:g} is {'met' if met else 'missed'}.", met,
+                    {"largest_ratio": worst, "target": NN_OVER_SMC_TARGET},
+                    f"IAE(NN-SMC)/IAE(SMC) <= {NN_OVER_SMC_TARGET:g} in every cell")
+
+
+def _smc_against_pid(results):
+    t3 = results["iae_measured"]["table3"]
+    finding = _comparison("smc_vs_pid", results, "SMC", _means(t3["SMC"]), "PID (Table IV)",
+                          _means(t3["PID"]), CELLS,
+                          "paper: the standard SMC beats Table IV's PID in every cell", MEASURED)
+    return finding
+
+
+def _pid_retuned(results):
+    scale = results["settings"]["pid_retuned_scale"]
+    t3, base = results["table3"], results["baselines"]
+    finding = _comparison("pid_retuned_vs_smc", results, f"PID retuned (gains x {scale:g})",
+                          _means(base["PID (retuned)"]), "SMC", _means(t3["SMC"]), CELLS,
+                          None, TRUE, a_must_win=False)
+    finding["values"]["scale"] = scale
+    return finding
+
+
+def _sweep_crossover(results):
+    sweep = results["sweeps"]["uncertainty"]
     values = np.asarray(sweep["values"])
     smc = np.asarray(sweep["iae"]["SMC"]).sum(axis=1)
-    parts = []
+    parts, data = [], {"scales": values.tolist(), "SMC": smc.tolist()}
     for name in ("PID", "PID (retuned)"):
-        if name not in sweep["iae"]:
-            continue
         pid = np.asarray(sweep["iae"][name]).sum(axis=1)
+        data[name] = pid.tolist()
         better = values[smc < pid]
         if better.size == values.size:
             parts.append(f"the SMC beats the {name} at every model-error scale tried "
-                         f"({_list(values, '{:g}')})")
+                         f"({_list(values, '{:g}'.format)})")
         elif better.size == 0:
-            parts.append(f"the {name} beats the SMC at every model-error scale tried")
+            parts.append(f"the {name} beats the SMC at every model-error scale tried "
+                         f"({_list(values, '{:g}'.format)})")
         else:
-            parts.append(f"the SMC beats the {name} up to a model-error scale of "
-                         f"{better.max():g} and loses beyond")
-    return "Model-error sweep (no payload): " + "; ".join(parts) + "."
+            parts.append(f"the SMC beats the {name} at the scales {_list(better, '{:g}'.format)} "
+                         "and loses at the others")
+    return _finding("model_error_sweep",
+                    "Model-error sweep (no payload, summed IAE of both joints, first seed): "
+                    + "; ".join(parts) + ".", None, data)
+
+
+def _tde_against_nn(results):
+    nn = _means(results["table3"]["NN-SMC"]) + [
+        results["table5"]["AEKF-EMRAN SMC"][j]["mean"] for j in ("q2", "q3")]
+    tde = _means(results["baselines"]["TDE-SMC"], SCENARIOS)
+    return _comparison("nn_vs_tde", results, "NN-SMC", nn, "TDE-SMC (n_hat = n(k-1))", tde,
+                       ALL_CELLS, "the paper's controller is at least as good as the simplest "
+                       "estimate of n(k), the last measured one", TRUE)
+
+
+def _tde_nn_against_tde(results):
+    both = _means(results["baselines"]["TDE+NN-SMC"], SCENARIOS)
+    tde = _means(results["baselines"]["TDE-SMC"], SCENARIOS)
+    return _comparison("tde_nn_vs_tde", results, "TDE+NN-SMC", both, "TDE-SMC", tde, ALL_CELLS,
+                       "the network learning the time-delay estimate's residual improves on it",
+                       TRUE)
+
+
+def _cold_start(results):
+    trained = _means(results["table3"]["NN-SMC"])
+    cold = _means(results["baselines"]["NN-SMC (cold start)"])
+    text, won = _versus("NN-SMC (trained)", trained, "NN-SMC (cold start)", cold, CELLS)
+    no_worse = all(a <= b for a, b in zip(trained, cold, strict=True))
+    return _finding("warm_start", f"{text} ({TRUE}): IAE trained {_list(trained)} against cold "
+                    f"start {_list(cold)} deg*s.", no_worse,
+                    {"trained": trained, "cold_start": cold, "cells": list(CELLS)},
+                    "the trained NN-SMC is no worse than the cold-started one in any Table III "
+                    "cell")
+
+
+def _chattering(results):
+    tv = results["control_total_variation"]
+    names = ("NN-SMC", "TDE-SMC", "TDE+NN-SMC", "SMC", "PID", "PID (retuned)")
+    values = {name: [tv[f"{name}/no_payload"][j]["mean"] for j in ("q2", "q3")]
+              for name in names}
+    order = sorted(names, key=lambda n: sum(values[n]))
+    return _finding("chattering",
+                    "Control total variation (V over the no-payload test run, q2/q3), smoothest "
+                    "first: " + "; ".join(f"{n} {_list(values[n])}" for n in order) + ".",
+                    None, values)
+
+
+def _payload_growth(results):
+    growth = results["payload_growth"]["ours"]
+    paper = results["payload_growth"]["paper"]
+    met = all(g <= p for g, p in zip(growth, paper, strict=True))
+    stretch = all(g <= PAYLOAD_GROWTH_TARGET for g in growth)
+    return _finding("payload_growth",
+                    f"With the 2 kg payload the NN-SMC's IAE ({MEASURED}) grows by "
+                    f"{_list(growth, _pct)} % (paper {_list(paper, _pct)} %): "
+                    f"{'no more' if met else 'more'} than the paper's; the stretch target of "
+                    f"{_pct(PAYLOAD_GROWTH_TARGET)} % is {'met' if stretch else 'missed'}.",
+                    met, {"ours": growth, "paper": paper, "stretch": PAYLOAD_GROWTH_TARGET,
+                          "stretch_met": stretch},
+                    "the NN-SMC's IAE grows with the payload no more than in the paper")
+
+
+def _payload_gain(results):
+    g = results["sector"]["g_min_per_scenario"]
+    less = _pct(1 - g["payload"] / g["no_payload"])
+    return _finding("payload_gain",
+                    f"The payload lowers the smallest input gain g_min from "
+                    f"{_num(g['no_payload'])} to {_num(g['payload'])} (rad/s^2)/V ({less} % less) "
+                    "and makes n(k) depend on u(k), which chi of (33) sees only through "
+                    "u_n(k-1).", None, {"g_min": g})
+
+
+def _table5(results):
+    t5 = results["table5_ratio"]
+    net = results["network"]
+    aekf, ekf = net["aekf_noise_disturbance"], net["ekf_noise_disturbance"]
+    cfg, ekf_cfg = net["config"], net["ekf_config"]
+    held = all(o <= p for o, p in zip(t5["ours"], t5["paper"], strict=True))
+    a5, e5 = results["table5"]["AEKF-EMRAN SMC"], results["table5"]["EKF-EMRAN SMC"]
+    a, e = ([blk[j]["mean"] for j in ("q2", "q3")] for blk in (a5, e5))
+    text, _ = _versus("AEKF-EMRAN SMC", a, "EKF-EMRAN SMC", e, ("q2", "q3"))
+    claim = (f"Table V: {text} ({TRUE}); IAE(AEKF)/IAE(EKF) = {_list(t5['ours'])} ({MEASURED}; "
+             f"paper {_list(t5['paper'])}), so the AEKF's advantage is "
+             f"{'at least' if held else 'less than'} the paper's. At the end of the disturbance "
+             f"run the AEKF's estimates are q = {_num(aekf['process'])} and R = "
+             f"{_list(aekf['measurement'])} (it starts at q = {_num(cfg['process_noise0'])} with a "
+             f"floor of {_num(cfg['process_noise_floor'])}, and R = "
+             f"{_num(cfg['measurement_noise0'])}); the EKF keeps q = "
+             f"{_num(ekf_cfg['process_noise0'])} and R = {_num(ekf_cfg['measurement_noise0'])}.")
+    return _finding("table5", claim, held,
+                    {"ratio": t5, "aekf_end": aekf, "ekf_end": ekf,
+                     "aekf_start": {k: cfg[k] for k in ("process_noise0", "process_noise_floor",
+                                                        "measurement_noise0")},
+                     "ekf_start": {k: ekf_cfg[k] for k in ("process_noise0",
+                                                           "measurement_noise0")}},
+                    "paper: the AEKF-EMRAN beats the EKF-EMRAN under the disturbance by at least "
+                    "the paper's margin")
+
+
+def _network_size(results):
+    net = results["network"]
+    paper = results["paper"]["network"]["max_neurons"]
+    met = net["max_neurons"] <= NEURON_TARGET
+    return _finding("network_size",
+                    f"The network holds at most {net['max_neurons']} neurons over the test runs "
+                    f"(paper about {paper}; target <= {NEURON_TARGET}: "
+                    f"{'met' if met else 'missed'}), {net['final_neurons']} at the end of the "
+                    "first no-payload run.", met,
+                    {"max_neurons": net["max_neurons"], "final_neurons": net["final_neurons"],
+                     "target": NEURON_TARGET, "paper": paper},
+                    f"at most {NEURON_TARGET} neurons")
+
+
+def _residual_mse(results):
+    ours = results["network"]["residual_mse"]
+    paper = results["paper"]["network"]["residual_mse"]
+    ratio = [o / p for o, p in zip(ours, paper, strict=True)]
+    return _finding("residual_mse",
+                    f"Residual MSE of the network's estimate of n(k), no payload: {_list(ours)} "
+                    f"(rad/s)^2, {_list(ratio)} times the paper's {_list(paper)}.", None,
+                    {"ours": ours, "paper": paper})
+
+
+def _whiteness(results):
+    white = results["network"]["whiteness"]
+    passed = all(white["passed"])
+    return _finding("whiteness",
+                    f"Whiteness test (38)-(39), S = {white['lags']}, level {white['level']}: "
+                    f"statistic {_list(white['statistic'])} against {_num(white['threshold'])}: "
+                    f"{'passed' if passed else 'failed'}. n(k) of (25) differences two tachometer "
+                    "readings, so its noise is a moving average with lag-1 correlation -1/2 that "
+                    "no estimator of n(k) from chi(k) removes.", passed, white,
+                    "the residuals pass the whiteness test, as in the paper")
+
+
+def _table2_sector(results):
+    ours = _means(results["table3"]["NN-SMC"])
+    ours += [results["table5"]["AEKF-EMRAN SMC"][j]["mean"] for j in ("q2", "q3")]
+    fixed = _means(results["baselines"][TABLE2_NAMES[0]], SCENARIOS)
+    zero = _means(results["baselines"][TABLE2_NAMES[1]], SCENARIOS)
+    share = [results["sector"]["fraction_inside"][f"{TABLE2_NAMES[0]}/{sc}"] for sc in SCENARIOS]
+    text, won = _versus("the computed sector", ours, "Table II's", fixed, ALL_CELLS)
+    rho = results["sector"]["paper_rho_s"]
+    return _finding("table2_sector",
+                    f"The NN-SMC with Table II's sector (rho_s = {_num(rho)} V) is inside it in "
+                    f"{_list(share, _pct)} % of the samples after 2 s (no payload, payload, "
+                    f"disturbance) and reaches IAE {_list(fixed)} deg*s with the paper's reaching "
+                    f"term, {_list(zero)} with u_n = 0 outside (PAPER-NOTES 2); {text} "
+                    f"({TRUE}).", len(won) == len(ALL_CELLS),
+                    {"computed": ours, "table2": fixed, "table2_zero_outside": zero,
+                     "inside_table2": share},
+                    "the sector computed from our arm serves the NN-SMC better than Table II's")
+
+
+def _sector_inside(results):
+    inside = results["sector"]["fraction_inside"]
+    computed = {k: v for k, v in inside.items() if not k.startswith(TABLE2_NAMES[0])}
+    worst = min(computed, key=computed.get)
+    rho = results["sector"]["rho_s_per_scenario"]
+    met = computed[worst] >= SECTOR_TARGET
+    return _finding("sector_inside",
+                    f"With the sector computed from our arm (rho_s = "
+                    f"{_list([rho[sc] for sc in SCENARIOS])} V for no payload, payload, "
+                    f"disturbance) every sliding-mode run is inside it in at least "
+                    f"{_pct(computed[worst])} % of the samples after 2 s (lowest: {worst}); "
+                    f"target {_pct(SECTOR_TARGET)} %: {'met' if met else 'missed'}.", met,
+                    {"lowest": computed[worst], "lowest_run": worst, "target": SECTOR_TARGET},
+                    f"inside the computed sector in at least {_pct(SECTOR_TARGET)} % of the "
+                    "samples after 2 s, in every run")
+
+
+def _smc_mechanism(results):
+    m = results["smc_mechanism"]
+    pred, sim = m["predicted_deg"], m["simulated_deg"]
+    close = all(abs(p - s) <= MECHANISM_TOLERANCE * abs(s) for p, s in zip(pred, sim, strict=True))
+    t0, t1 = m["window_s"]
+    return _finding("smc_mechanism",
+                    "The standard SMC's error with the payload is the law's own: with n_hat = 0, "
+                    "s(k+1) = alpha s(k) + T n(k), so a constant n leaves the steady error "
+                    "T n / ((1 - alpha)(1 - lambda)) = "
+                    f"{_list(m['gain_s'])} s x n. From the measured mean n(k) = "
+                    f"{_list(m['n_mean'])} rad/s on the rest at {t0:g}-{t1:g} s it predicts "
+                    f"{_list(pred)} deg; the simulation gives {_list(sim)} deg. Driven by the "
+                    "measured n(k) over the whole run, the recursion gives IAE "
+                    f"{_list(m['recursion_iae'])} against the "
+                    f"simulated {_list(m['simulated_iae'])} deg*s.", close, m,
+                    f"the prediction is within {_pct(MECHANISM_TOLERANCE)} % of the simulated "
+                    "steady error")
+
+
+def _uncertainty_fraction(results):
+    frac = results["sector"]["uncertainty_fraction"]
+    paper = results["sector"]["paper_uncertainty_fraction"]
+    return _finding("uncertainty_fraction",
+                    "The bounded uncertainty (32), rho_f + rho_g sqrt(n) U_M = rho_s g_min, is "
+                    f"{_list([frac[sc] for sc in SCENARIOS], '{:.1%}'.format)} of the authority "
+                    "g_min U_M on our arm (no payload, payload, disturbance); Table II's rho_s "
+                    f"implies {paper:.1%} for the ERICC arm, "
+                    f"{_span([frac[sc] / paper for sc in SCENARIOS])} times less.", None,
+                    {"ours": frac, "table2": paper})
+
+
+def _measured_against_true(results):
+    names = ("NN-SMC", "SMC", "PID")
+    true = {n: _means(results["table3"][n]) for n in names}
+    meas = {n: _means(results["iae_measured"]["table3"][n]) for n in names}
+    change = {n: [m / t - 1 for m, t in zip(meas[n], true[n], strict=True)] for n in names}
+    return _finding("measured_iae",
+                    "IAE on the measured positions against the true ones (Table III cells): "
+                    + "; ".join(f"{n} {_span(change[n], _signed_pct, ' to ')} %" for n in names)
+                    + ". The sensors' noise and quantisation add an error floor no controller "
+                    "removes, which weighs most on the smallest errors.", None,
+                    {"measured": meas, "true": true, "relative_change": change})
+
+
+def _signed_pct(v) -> str:
+    text = f"{100 * v:+.0f}"
+    return "0" if text in ("+0", "-0") else text

@@ -1,17 +1,25 @@
-"""What ``emran reproduce`` writes: ``results.json``, the time series as CSV, the figures and
-``report.html``, plus the terminal table of our figures beside the paper's."""
+"""What ``emran reproduce`` writes: ``results.json``, the time series as CSV, the figures,
+``report.html`` and ``results.md``, plus the terminal table of our figures beside the paper's.
+
+Everything but the figures and time series is built from ``results`` alone, so ``emran report``
+(:func:`rebuild`) remakes the findings, ``report.html`` and ``results.md`` from a saved
+``results.json`` without rerunning anything."""
 
 from __future__ import annotations
 
 import html
 import json
+import os
+import shutil
 from pathlib import Path
 
 import numpy as np
 
+from emran.experiments.findings import findings
 from emran.metrics import sample_autocovariance
 
-__all__ = ["terminal_table", "write_outputs"]
+__all__ = ["document", "markdown_report", "rebuild", "terminal_table", "write_outputs",
+           "write_report"]
 
 JOINTS = ("q2", "q3")
 SCENARIO_TITLES = {"no_payload": "no payload", "payload": "2 kg payload",
@@ -23,7 +31,7 @@ def _cell(results, table, controller, scenario=None):
     return block[scenario] if scenario is not None else block
 
 
-def _mean_std(cell) -> str:
+def _mean_std(cell) -> str:  # the terminal's fixed-width cell
     return f"{cell['mean']:>9.3f}+-{cell['std']:<5.3f}"
 
 
@@ -72,7 +80,8 @@ def terminal_table(results: dict) -> str:
               f"{white['level']}: statistic {white['statistic'][0]:.1f}, "
               f"{white['statistic'][1]:.1f}"
               f" vs {white['threshold']:.1f} -> passed {white['passed']}"]
-    lines += ["", "Findings:"] + [f"- {text}" for text in results.get("findings", [])]
+    lines += ["", "Findings (the ones that do not hold first):"] + [
+        f"- [{_verdict(f)}] {f['claim']}" for f in results["findings"]]
     return "\n".join(lines)
 
 
@@ -215,7 +224,170 @@ def _figures(results, runs, out: Path) -> list[tuple[str, str]]:
     return made
 
 
-# --------------------------------------------------------------------------- html
+# --------------------------------------------------------------------------- the document
+
+TABLE3_SCENARIOS = ("no_payload", "payload")
+CELL_HEADER = ["no payload q2", "q3", "payload q2", "q3"]
+ALL_HEADER = [*CELL_HEADER, "disturbance q2", "q3"]
+
+
+def _verdict(finding) -> str:
+    return {True: "holds", False: "does not hold", None: "reported"}[finding["holds"]]
+
+
+def _fmt(cell) -> str:
+    return f"{cell['mean']:.3f} ± {cell['std']:.3f}"
+
+
+def _controllers(tables) -> dict:
+    """Every controller's cells, {name: {scenario: {joint: stats}}} (Table V's AEKF-EMRAN SMC
+    is the NN-SMC's disturbance run, the EKF-EMRAN SMC's only scenario is the disturbance)."""
+    out = {name: dict(cells) for name, cells in tables["table3"].items()}
+    out["NN-SMC"]["disturbance"] = tables["table5"]["AEKF-EMRAN SMC"]
+    out.update({name: dict(cells) for name, cells in tables["baselines"].items()})
+    out["EKF-EMRAN SMC"] = {"disturbance": tables["table5"]["EKF-EMRAN SMC"]}
+    return out
+
+
+def _best_per_cell(tables) -> list[list[str]]:
+    """Per scenario x joint: the controller of lowest mean IAE, and its IAE."""
+    ctrls = _controllers(tables)
+    rows = []
+    for sc in ("no_payload", "payload", "disturbance"):
+        for j in JOINTS:
+            have = {n: c[sc][j]["mean"] for n, c in ctrls.items() if sc in c}
+            best = min(have, key=have.get)
+            rows.append([f"{SCENARIO_TITLES[sc]} {j}", best, f"{have[best]:.3f}"])
+    return rows
+
+
+def _table3_rows(results, tables):
+    paper = results["paper"]["table3"]
+    rows = []
+    for ctrl, cells in {**tables["table3"], **tables["baselines"]}.items():
+        rows.append([ctrl] + [_fmt(cells[sc][j]) for sc in TABLE3_SCENARIOS for j in JOINTS])
+        if ctrl in paper:
+            rows.append([f"{ctrl} (paper)"] + [f"{paper[ctrl][sc][j]:.2f}"
+                                               for sc in TABLE3_SCENARIOS for j in JOINTS])
+    return rows
+
+
+def _ratio_rows(ratios):
+    return [[name] + [f"{o:.3f} (paper {p:.3f})" for o, p in zip(r["ours"], r["paper"],
+                                                                   strict=True)]
+            for name, r in ratios.items()]
+
+
+def _table5_rows(results, tables):
+    rows = [[c] + [_fmt(cell[j]) for j in JOINTS] for c, cell in tables["table5"].items()]
+    rows += [[f"{c} (paper)"] + [f"{v[j]:.2f}" for j in JOINTS]
+             for c, v in results["paper"]["table5"].items()]
+    rows += [[c] + [_fmt(cells["disturbance"][j]) for j in JOINTS]
+             for c, cells in tables["baselines"].items()]
+    return rows
+
+
+def _flatten(value, prefix="") -> list[list[str]]:
+    """Nested settings as (key path, value) rows, long texts kept whole (the page wraps them)."""
+    if isinstance(value, dict):
+        rows = []
+        for key, item in value.items():
+            rows += _flatten(item, f"{prefix}.{key}" if prefix else str(key))
+        return rows
+    if isinstance(value, list) and any(isinstance(v, dict | list) for v in value):
+        rows = []
+        for i, item in enumerate(value):
+            rows += _flatten(item, f"{prefix}[{i}]")
+        return rows
+    return [[prefix, json.dumps(value) if not isinstance(value, str) else value]]
+
+
+def document(results: dict) -> list[tuple]:
+    """The report as a list of blocks, rendered to HTML and Markdown alike:
+    ("h2", text), ("p", text), ("ul", items), ("table", header, rows)."""
+    found = results["findings"]
+    paper_claims = [f for f in found if (f["expectation"] or "").startswith("paper:")]
+    targets = [f for f in found if f["expectation"] and f not in paper_claims]
+    measured, true = results["iae_measured"], results
+    tr = results["true_position_ratios"]
+    mech = results["smc_mechanism"]
+    sector = results["sector"]
+    scen = ("no_payload", "payload", "disturbance")
+    blocks = [
+        ("h2", "Summary"),
+        ("p", f"Plant {results['plant']}, seeds {results['seeds']}, IAE (40) in deg*s over the "
+              f"{results['duration']:.0f} s test reference, mean ± std over seeds. The paper's "
+              "figures come from the real ERICC arm, ours from a simulated ERICC-like arm: compare "
+              "ratios, not absolutes (PAPER-NOTES 11). Comparisons with the paper use the IAE on "
+              "the measured positions, as the paper measured it (PAPER-NOTES 4)."),
+        ("h3", "The paper's claims"),
+        ("ul", [f"{_verdict(f).upper()}: {f['expectation'][len('paper: '):]}. {f['claim']}"
+                for f in paper_claims]),
+        ("h3", "Best controller per cell"),
+        ("table", ["cell", "best (measured positions)", "IAE", "best (true positions)", "IAE"],
+         [m + t[1:] for m, t in zip(_best_per_cell(measured), _best_per_cell(true),
+                                    strict=True)]),
+        ("h3", "Targets"),
+        ("ul", [f"{'MET' if f['holds'] else 'MISSED'}: {f['expectation']}. {f['claim']}"
+                for f in targets]),
+        ("h2", "Table III, IAE on the measured positions (as the paper measured it)"),
+        ("table", ["controller", *CELL_HEADER],
+         _table3_rows(results, measured) + _ratio_rows(results["ratios"])),
+        ("h2", "Table III, IAE on the true positions"),
+        ("table", ["controller", *CELL_HEADER],
+         _table3_rows(results, true) + _ratio_rows(tr["ratios"])),
+        ("h2", "Table V: time-varying voltage disturbance"),
+        ("table", ["controller (measured positions)", "q2", "q3"],
+         _table5_rows(results, measured)
+         + [["AEKF/EKF"] + [f"{o:.3f} (paper {p:.3f})" for o, p in
+                            zip(results["table5_ratio"]["ours"], results["table5_ratio"]["paper"],
+                                strict=True)]]),
+        ("table", ["controller (true positions)", "q2", "q3"], _table5_rows(results, true)),
+        ("h2", "Why the standard SMC's payload error is what it is"),
+        ("p", "With n_hat = 0 the law leaves s(k+1) = alpha s(k) + T n(k) and "
+              "pi(k+1) = Lambda pi(k) + s(k): a constant n gives the steady error "
+              "T n / ((1 - alpha)(1 - lambda)) (PAPER-NOTES 4). Predicted from the mean n(k) the "
+              f"payload runs measured on the rest at {mech['window_s'][0]:g}-"
+              f"{mech['window_s'][1]:g} s, mean over seeds:"),
+        ("table", ["joint", "T/((1-alpha)(1-lambda)) [s]", "mean n(k) [rad/s]",
+                   "predicted error [deg]", "simulated error [deg]",
+                   "recursion IAE [deg*s]", "simulated IAE [deg*s]"],
+         [[j] + [f"{mech[k][i]:.4g}" for k in ("gain_s", "n_mean", "predicted_deg",
+                                               "simulated_deg", "recursion_iae",
+                                               "simulated_iae")]
+          for i, j in enumerate(JOINTS)]),
+        ("p", "The bounded uncertainty of (32), rho_f + rho_g sqrt(n) U_M = rho_s g_min, as a "
+              "share of the authority g_min U_M:"),
+        ("table", ["arm", "rho_s [V]", "g_min [(rad/s^2)/V]", "share of g_min U_M"],
+         [[f"ours, {SCENARIO_TITLES[sc]}", f"{sector['rho_s_per_scenario'][sc]:.4g}",
+           f"{sector['g_min_per_scenario'][sc]:.4g}",
+           f"{sector['uncertainty_fraction'][sc]:.2%}"] for sc in scen]
+         + [["Table II (ERICC arm)", f"{results['paper']['table2']['rho_s']:.4g}",
+             f"{results['paper']['table2']['g_min']:.4g}",
+             f"{sector['paper_uncertainty_fraction']:.2%}"]]),
+    ]
+    if "tuning" in results:
+        blocks += [("h2", "Tuning (equal budget)"),
+                   ("table", ["controller", "trials", "best objective"],
+                    [[name, str(t["trials"]), f"{t['best_objective']:.4g}"]
+                     for name, t in results["tuning"]["controllers"].items()])]
+    blocks += [
+        ("h2", "Findings (the ones that do not hold first)"),
+        ("ul", [f"[{_verdict(f)}] {f['claim']}" for f in found]),
+        ("h2", "Settings"),
+        ("table", ["setting", "value"], _flatten(results["settings"])),
+        ("table", ["version", "value"], _flatten(results["versions"])),
+    ]
+    return blocks
+
+
+# --------------------------------------------------------------------------- rendering
+
+STYLE = ("body{font-family:sans-serif;max-width:1100px;margin:auto;padding:0 1em}"
+         "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #999;"
+         "padding:3px 8px;text-align:right;vertical-align:top}td:first-child,th:first-child"
+         "{text-align:left}td{overflow-wrap:anywhere;max-width:700px}img{max-width:100%}")
+
 
 def _html_table(header, rows):
     head = "".join(f"<th>{html.escape(str(h))}</th>" for h in header)
@@ -224,51 +396,20 @@ def _html_table(header, rows):
     return f"<table><tr>{head}</tr>{body}</table>"
 
 
-def _fmt(cell):
-    return f"{cell['mean']:.3f} ± {cell['std']:.3f}"  # escaped with the rest of the cell
-
-
 def _report_html(results, figures) -> str:
-    paper = results["paper"]
-    rows3 = []
-    for ctrl, cells in {**results["table3"], **results["baselines"]}.items():
-        row = [ctrl] + [_fmt(cells[sc][j]) for sc in ("no_payload", "payload") for j in JOINTS]
-        rows3.append(row)
-        if ctrl in paper["table3"]:
-            rows3.append([f"{ctrl} (paper)"] + [f"{paper['table3'][ctrl][sc][j]:.2f}"
-                                                for sc in ("no_payload", "payload")
-                                                for j in JOINTS])
-    for name, r in results["ratios"].items():
-        rows3.append([name] + [f"{o:.3f} (paper {p:.3f})" for o, p in zip(r["ours"], r["paper"],
-                                                                          strict=True)])
-    rows5 = [[c] + [_fmt(cell[j]) for j in JOINTS] for c, cell in results["table5"].items()]
-    rows5 += [[f"{c} (paper)"] + [f"{v[j]:.2f}" for j in JOINTS]
-              for c, v in paper["table5"].items()]
-    t5 = results["table5_ratio"]
-    rows5.append(["AEKF/EKF"] + [f"{o:.3f} (paper {p:.3f})" for o, p in zip(t5["ours"], t5["paper"],
-                                                                           strict=True)])
-    rows5 += [[c] + [_fmt(cells["disturbance"][j]) for j in JOINTS]
-              for c, cells in results["baselines"].items()]
-    parts = [
-        "<!doctype html><html><head><meta charset='utf-8'><title>emran reproduce</title>",
-        "<style>body{font-family:sans-serif;max-width:1000px;margin:auto}"
-        "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #999;padding:3px 8px;"
-        "text-align:right}td:first-child{text-align:left}img{max-width:100%}</style></head><body>",
-        "<h1>emran reproduce</h1>",
-        f"<p>Plant: {html.escape(results['plant'])}; seeds {results['seeds']}; emran "
-        f"{html.escape(results['versions']['emran'])}, numpy {results['versions']['numpy']}, "
-        f"numba {results['versions']['numba']}. IAE (40) in deg&middot;s over the "
-        f"{results['duration']:.0f} s test run, mean &plusmn; std over seeds; the paper's values "
-        "come from the real ERICC arm, so compare ratios, not absolutes (PAPER-NOTES 11).</p>",
-        "<h2>Table III: tracking, no payload and 2 kg payload</h2>",
-        _html_table(["controller", "no payload q2", "q3", "payload q2", "q3"], rows3),
-        "<h2>Table V: time-varying voltage disturbance</h2>",
-        _html_table(["controller", "q2", "q3"], rows5),
-        "<h2>Findings</h2><ul>" + "".join(f"<li>{html.escape(f)}</li>"
-                                         for f in results.get("findings", [])) + "</ul>",
-        "<h2>Settings</h2><pre>" + html.escape(json.dumps(results["settings"], indent=1))
-        + "</pre>",
-    ]
+    parts = ["<!doctype html><html><head><meta charset='utf-8'><title>emran reproduce</title>",
+             f"<style>{STYLE}</style></head><body>", "<h1>emran reproduce</h1>"]
+    for block in document(results):
+        kind = block[0]
+        if kind in ("h2", "h3", "p"):
+            parts.append(f"<{kind}>{html.escape(block[1])}</{kind}>")
+        elif kind == "ul":
+            parts.append("<ul>" + "".join(f"<li>{html.escape(i)}</li>" for i in block[1])
+                         + "</ul>")
+        else:
+            parts.append(_html_table(block[1], block[2]))
+    if figures:
+        parts.append("<h2>Figures</h2>")
     for name, caption in figures:
         parts.append(f"<figure><img src='{name}' alt='{html.escape(caption)}'>"
                      f"<figcaption>{html.escape(caption)}</figcaption></figure>")
@@ -276,16 +417,79 @@ def _report_html(results, figures) -> str:
     return "\n".join(parts)
 
 
+def _md_cell(text) -> str:
+    return str(text).replace("|", "\\|").replace("\n", " ")
+
+
+def markdown_report(results: dict) -> str:
+    """``results.md``: the report's summary, tables and findings in Markdown."""
+    lines = ["# emran reproduce", ""]
+    for block in document(results):
+        kind = block[0]
+        if kind == "h2":
+            lines += [f"## {block[1]}", ""]
+        elif kind == "h3":
+            lines += [f"### {block[1]}", ""]
+        elif kind == "p":
+            lines += [block[1], ""]
+        elif kind == "ul":
+            lines += [f"- {item}" for item in block[1]] + [""]
+        else:
+            lines.append("| " + " | ".join(_md_cell(h) for h in block[1]) + " |")
+            lines.append("|" + "---|" * len(block[1]))
+            lines += ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in block[2]]
+            lines.append("")
+    return "\n".join(lines)
+
+
+def _write_text(path: Path, text: str) -> None:
+    """Write ``text`` whole: a temporary name in the same folder, then os.replace."""
+    tmp = path.with_name(f".{path.name}.partial")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def write_report(results: dict, out: Path, figures=()) -> None:
+    """Write ``report.html`` and ``results.md`` of ``results`` into ``out``; ``figures`` are
+    (file name, caption) pairs of images already in ``out``."""
+    out = Path(out)
+    _write_text(out / "report.html", _report_html(results, list(figures)))
+    _write_text(out / "results.md", markdown_report(results))
+
+
 def write_outputs(results: dict, runs: dict, out: Path) -> None:
-    """Write results.json, the CSV time series, the figures and report.html into ``out``."""
+    """Write results.json, the CSV time series, the figures, report.html and results.md."""
     out = Path(out)
     figures = _figures(results, runs, out)
-    results = {**results, "figures": [name for name, _ in figures]}
-    (out / "results.json").write_text(json.dumps(results, indent=1, allow_nan=False))
+    results = {**results, "figures": [list(f) for f in figures]}
+    _write_text(out / "results.json", json.dumps(results, indent=1, allow_nan=False))
     series = out / "timeseries"
     series.mkdir()
     seed = results["seeds"][0]
     for (ctrl, scenario, s), res in runs.items():
         if s == seed and ctrl != "training":
             res.to_csv(series / f"{ctrl.replace(' ', '_')}_{scenario}_seed{s}.csv")
-    (out / "report.html").write_text(_report_html(results, figures))
+    write_report(results, out, figures)
+
+
+def rebuild(results_json: Path, out: Path) -> dict:
+    """``emran report``: the findings, ``report.html`` and ``results.md`` (and ``results.json``
+    with the recomputed findings) from a saved ``results.json``, without rerunning anything.
+    The figures the file lists are copied along when they sit beside it."""
+    results_json, out = Path(results_json), Path(out)
+    results = json.loads(results_json.read_text())
+    if not isinstance(results, dict) or "table3" not in results:
+        raise ValueError(f"results_json: {results_json} is not an emran results.json")
+    results["findings"] = findings(results)
+    out.mkdir(parents=True, exist_ok=True)
+    figures = []
+    for entry in results.get("figures", []):
+        name, caption = (entry, entry) if isinstance(entry, str) else entry
+        source = results_json.parent / name
+        if source.is_file():
+            if source.resolve() != (out / name).resolve():
+                shutil.copyfile(source, out / name)
+            figures.append((name, caption))
+    _write_text(out / "results.json", json.dumps(results, indent=1, allow_nan=False))
+    write_report(results, out, figures)
+    return results

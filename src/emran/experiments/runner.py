@@ -18,6 +18,7 @@ The protocol, fixed before the results were looked at:
 from __future__ import annotations
 
 import copy
+import json
 import os
 import platform
 import tempfile
@@ -31,6 +32,7 @@ import emran
 from emran.control import PAPER_RHO_S, DelayResidualEstimator
 from emran.experiments import controllers as ctl
 from emran.experiments.findings import findings
+from emran.experiments.mechanism import steady_error
 from emran.experiments.scenarios import (
     SCENARIOS,
     Scenario,
@@ -72,7 +74,10 @@ PAPER = {
     "table5": {"AEKF-EMRAN SMC": {"q2": 8.22, "q3": 8.95},
                "EKF-EMRAN SMC": {"q2": 9.51, "q3": 10.27}},
     "network": {"max_neurons": 12, "residual_mse": [1.27e-4, 1.52e-4], "whiteness_level": 0.005},
+    "table2": {"rho_s": PAPER_RHO_S, "g_min": 10.3385, "lambda": [0.92, 0.91], "alpha": 0.95,
+               "theta": [0.1624, 0.5019]},
 }
+TABLE2 = PAPER["table2"]
 
 TABLE3 = ("NN-SMC", "SMC", "PID")
 BASELINES = ("TDE-SMC", "TDE+NN-SMC", "PID (retuned)", "NN-SMC (cold start)", "EKF-EMRAN SMC",
@@ -280,9 +285,13 @@ def _test_task(name: str, scenario: str, seed: int, networks: dict, pid_scale: f
     noise = ({"process": float(net.process_noise),
               "measurement": [float(v) for v in net.measurement_noise]}
              if isinstance(net, EMRAN) else None)
-    return {"iae": iae(res.tracking_error, DT), "variation": control_total_variation(res.u),
+    mechanism = (steady_error(res, np.diag(controller.Lambda), controller.alpha, DT,
+                              SETTLE_SAMPLES) if name == "SMC" else None)
+    return {"iae": iae(res.tracking_error, DT),
+            "iae_measured": iae(res.q_measured - res.q_ref, DT),
+            "variation": control_total_variation(res.u),
             "inside": fraction_inside(res.inside, start=SETTLE_SAMPLES) if sliding else None,
-            "noise": noise, "result": res if keep else None}
+            "noise": noise, "mechanism": mechanism, "result": res if keep else None}
 
 
 def _sweep_task(sweep: str, value: float, seed: int, networks: dict, pid_scale: float):
@@ -409,44 +418,34 @@ class _NeuronTrace:
 
 
 def _summarise(exp, seeds, outcomes, runs, sweeps, pid_scale, pid_tried, quick) -> dict:
-    def cells(name, scenario):
-        return _joint_cells([outcomes[(name, scenario, s)]["iae"] for s in seeds])
+    def tables(measure):
+        def cells(name, scenario):
+            return _joint_cells([outcomes[(name, scenario, s)][measure] for s in seeds])
 
-    table3 = {name: {sc: cells(name, sc) for sc in ("no_payload", "payload")} for name in TABLE3}
-    baselines = {name: {sc: cells(name, sc) for sc in SCENARIOS}
-                 for name in BASELINES if name != "EKF-EMRAN SMC"}
-    table5 = {"AEKF-EMRAN SMC": cells("NN-SMC", "disturbance"),
-              "EKF-EMRAN SMC": cells("EKF-EMRAN SMC", "disturbance")}
+        return {
+            "table3": {name: {sc: cells(name, sc) for sc in ("no_payload", "payload")}
+                       for name in TABLE3},
+            "table5": {"AEKF-EMRAN SMC": cells("NN-SMC", "disturbance"),
+                       "EKF-EMRAN SMC": cells("EKF-EMRAN SMC", "disturbance")},
+            "baselines": {name: {sc: cells(name, sc) for sc in SCENARIOS}
+                          for name in BASELINES if name != "EKF-EMRAN SMC"},
+        }
+
+    true_tables, measured = tables("iae"), tables("iae_measured")
     names = sorted({key[0] for key in outcomes}, key=(TABLE3 + BASELINES).index)
     variation = {f"{name}/{sc}": _joint_cells([outcomes[(name, sc, s)]["variation"]
                                                for s in seeds])
                  for name in names for sc in SCENARIOS}
     inside = {f"{name}/{sc}": float(np.mean([outcomes[(name, sc, s)]["inside"] for s in seeds]))
               for name in names for sc in SCENARIOS if not name.startswith("PID")}
-
-    def ours(name):
-        return [table3[name][sc][j]["mean"] for sc in ("no_payload", "payload")
-                for j in ("q2", "q3")]
-
-    def paper(name):
-        return [PAPER["table3"][name][sc][j] for sc in ("no_payload", "payload")
-                for j in ("q2", "q3")]
-
-    def per_cell(a, b):
-        return [x / y for x, y in zip(a, b, strict=True)]
-
-    ratios = {"NN-SMC / SMC": {"ours": per_cell(ours("NN-SMC"), ours("SMC")),
-                               "paper": per_cell(paper("NN-SMC"), paper("SMC"))},
-              "PID / NN-SMC": {"ours": per_cell(ours("PID"), ours("NN-SMC")),
-                               "paper": per_cell(paper("PID"), paper("NN-SMC"))}}
-    # growth of the NN-SMC's IAE from no payload to payload, per joint
-    payload_growth = {"ours": [x - 1 for x in per_cell(ours("NN-SMC")[2:], ours("NN-SMC")[:2])],
-                      "paper": [x - 1 for x in per_cell(paper("NN-SMC")[2:],
-                                                        paper("NN-SMC")[:2])]}
-    t5 = [table5["AEKF-EMRAN SMC"][j]["mean"] / table5["EKF-EMRAN SMC"][j]["mean"]
-          for j in ("q2", "q3")]
-    p5 = [PAPER["table5"]["AEKF-EMRAN SMC"][j] / PAPER["table5"]["EKF-EMRAN SMC"][j]
-          for j in ("q2", "q3")]
+    ratios, payload_growth, table5_ratio = _paper_ratios(measured)
+    true_ratios, true_growth, true_t5 = _paper_ratios(true_tables)
+    mechanism = [outcomes[("SMC", "payload", s)]["mechanism"] for s in seeds]
+    smc_mechanism = {key: (mechanism[0][key] if key == "window_s" else
+                           [float(v) for v in np.mean([m[key] for m in mechanism], axis=0)])
+                     for key in mechanism[0]}
+    smc_mechanism.update(scenario="payload", lambdas=list(TABLE2["lambda"]),
+                         alpha=TABLE2["alpha"], dt=DT)
 
     nn_runs = [res for (name, _, _), res in runs.items() if name == "NN-SMC"]
     first = runs[("NN-SMC", "no_payload", seeds[0])]
@@ -462,13 +461,21 @@ def _summarise(exp, seeds, outcomes, runs, sweeps, pid_scale, pid_tried, quick) 
                       "threshold": float(white[0].threshold),
                       "passed": [bool(w.passed) for w in white]},
         "config": network_config_json(),
+        "ekf_config": network_config_json(adaptive=False),
         "aekf_noise_disturbance": outcomes[("NN-SMC", "disturbance", seeds[0])]["noise"],
         "ekf_noise_disturbance": outcomes[("EKF-EMRAN SMC", "disturbance", seeds[0])]["noise"],
     }
     sector = {
         "rho_s": float(exp.bounds["no_payload"].rho_s),
         "rho_s_per_scenario": {sc: float(b.rho_s) for sc, b in exp.bounds.items()},
-        "paper_rho_s": 0.0859,
+        "paper_rho_s": PAPER_RHO_S,
+        "g_min_per_scenario": {sc: float(b.g_min) for sc, b in exp.bounds.items()},
+        "voltage_limit": float(exp.params.voltage_limit),
+        # (32) rho_f + rho_g sqrt(n) U_M = rho_s g_min: the bounded uncertainty as a share of
+        # the authority g_min U_M is rho_s / U_M, for our arm and for Table II's (same U_M)
+        "uncertainty_fraction": {sc: float(b.rho_s / exp.params.voltage_limit)
+                                 for sc, b in exp.bounds.items()},
+        "paper_uncertainty_fraction": PAPER_RHO_S / exp.params.voltage_limit,
         "fraction_inside": inside,
     }
     return {
@@ -479,18 +486,20 @@ def _summarise(exp, seeds, outcomes, runs, sweeps, pid_scale, pid_tried, quick) 
         "duration": exp.reference.n_samples * DT,
         "units": {"iae": "deg*s", "control_total_variation": "V", "residual_mse": "(rad/s)^2",
                   "rho_s": "V"},
-        "table3": table3,
-        "table5": table5,
-        "baselines": baselines,
+        **true_tables,
+        "iae_measured": measured,
         "ratios": ratios,
         "payload_growth": payload_growth,
-        "table5_ratio": {"ours": t5, "paper": p5},
+        "table5_ratio": table5_ratio,
+        "true_position_ratios": {"ratios": true_ratios, "payload_growth": true_growth,
+                                 "table5_ratio": true_t5},
+        "smc_mechanism": smc_mechanism,
         "control_total_variation": variation,
         "sector": sector,
         "network": network,
         "sweeps": sweeps,
         "paper": {"table3": PAPER["table3"], "table5": PAPER["table5"],
-                  "network": PAPER["network"]},
+                  "network": PAPER["network"], "table2": PAPER["table2"]},
         "settings": {
             "dt": DT, "arm": "ArmParameters.ericc_like()",
             "scenarios": {name: repr(sc.uncertainty) for name, sc in exp.scenarios.items()},
@@ -507,10 +516,38 @@ def _summarise(exp, seeds, outcomes, runs, sweeps, pid_scale, pid_tried, quick) 
     }
 
 
-def network_config_json():
-    import json
+def _paper_ratios(tables: dict):
+    """The ratios the paper's claims rest on, from ``tables`` (table3, table5 of one IAE
+    measure): NN-SMC/SMC and PID/NN-SMC per Table III cell, the NN-SMC's payload growth per
+    joint and AEKF/EKF per joint, each {"ours", "paper"}."""
+    t3, t5 = tables["table3"], tables["table5"]
 
-    return json.loads(ctl.network_config(True).to_json())
+    def ours(name):
+        return [t3[name][sc][j]["mean"] for sc in ("no_payload", "payload") for j in ("q2", "q3")]
+
+    def paper(name):
+        return [PAPER["table3"][name][sc][j] for sc in ("no_payload", "payload")
+                for j in ("q2", "q3")]
+
+    def per_cell(a, b):
+        return [x / y for x, y in zip(a, b, strict=True)]
+
+    ratios = {"NN-SMC / SMC": {"ours": per_cell(ours("NN-SMC"), ours("SMC")),
+                               "paper": per_cell(paper("NN-SMC"), paper("SMC"))},
+              "PID / NN-SMC": {"ours": per_cell(ours("PID"), ours("NN-SMC")),
+                               "paper": per_cell(paper("PID"), paper("NN-SMC"))}}
+    # growth of the NN-SMC's IAE from no payload to payload, per joint
+    growth = {side: [x - 1 for x in per_cell(values[2:], values[:2])]
+              for side, values in (("ours", ours("NN-SMC")), ("paper", paper("NN-SMC")))}
+    table5 = {"ours": [t5["AEKF-EMRAN SMC"][j]["mean"] / t5["EKF-EMRAN SMC"][j]["mean"]
+                       for j in ("q2", "q3")],
+              "paper": [PAPER["table5"]["AEKF-EMRAN SMC"][j] / PAPER["table5"]["EKF-EMRAN SMC"][j]
+                        for j in ("q2", "q3")]}
+    return ratios, growth, table5
+
+
+def network_config_json(adaptive: bool = True):
+    return json.loads(ctl.network_config(adaptive).to_json())
 
 
 def _version(module):

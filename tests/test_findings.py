@@ -1,0 +1,165 @@
+"""Findings and report are computed from the results: alter the results and they follow."""
+
+import copy
+import json
+import re
+from pathlib import Path
+
+import pytest
+
+from emran.cli import main
+from emran.experiments.findings import NEURON_TARGET, findings
+from emran.experiments.report import markdown_report, rebuild
+
+COMMITTED = Path(__file__).resolve().parents[1] / "docs" / "results" / "results.json"
+
+
+@pytest.fixture(scope="module")
+def results():
+    return json.loads(COMMITTED.read_text())
+
+
+def by_id(results):
+    return {f["id"]: f for f in findings(results)}
+
+
+def set_means(block, values, scenarios=("no_payload", "payload")):
+    cells = [(sc, j) for sc in scenarios for j in ("q2", "q3")]
+    for (sc, j), v in zip(cells, values, strict=True):
+        block[sc][j]["mean"] = v
+
+
+def test_every_finding_is_data_with_its_figures(results):
+    found = findings(results)
+    assert len({f["id"] for f in found}) == len(found)
+    for f in found:
+        assert set(f) == {"id", "claim", "holds", "values", "expectation"}
+        assert f["holds"] in (True, False, None) and f["claim"].endswith(".")
+        assert (f["holds"] is None) == (f["expectation"] is None)
+        json.dumps(f["values"])
+    holds = [f["holds"] for f in found]
+    assert holds == sorted(holds, key={False: 0, True: 1, None: 2}.get)  # unfavourable first
+
+
+def test_swapping_two_controllers_flips_the_comparison(results):
+    altered = copy.deepcopy(results)
+    base = altered["baselines"]
+    base["TDE-SMC"], base["TDE+NN-SMC"] = base["TDE+NN-SMC"], base["TDE-SMC"]
+    before, after = by_id(results)["tde_nn_vs_tde"], by_id(altered)["tde_nn_vs_tde"]
+    won_before = set(before["values"]["TDE+NN-SMC wins"])
+    won_after = set(after["values"]["TDE+NN-SMC wins"])
+    cells = set(before["values"]["cells"])
+    assert won_after == cells - won_before  # no ties in a real run
+    assert after["holds"] == (won_after == cells)
+
+
+def test_the_winner_is_named_with_its_margin():
+    results = json.loads(COMMITTED.read_text())
+    set_means(results["table3"]["NN-SMC"], [1.0, 1.0, 1.0, 1.0])
+    set_means(results["baselines"]["NN-SMC (cold start)"], [2.0, 2.0, 1.5, 1.5])
+    warm = by_id(results)["warm_start"]
+    assert warm["holds"] is True
+    assert warm["claim"].startswith("NN-SMC (trained) beats NN-SMC (cold start) in every cell, "
+                                    "with 33-50 % lower IAE")
+    set_means(results["baselines"]["NN-SMC (cold start)"], [0.5, 0.25, 2.0, 2.0])
+    warm = by_id(results)["warm_start"]
+    assert warm["holds"] is False
+    assert "NN-SMC (cold start) beats NN-SMC (trained) in 2 of 4 cells (no payload q2, " \
+           "no payload q3; 2-4 times lower IAE)" in warm["claim"]
+
+
+def test_paper_order_flips_when_the_smc_beats_the_nn_smc(results):
+    altered = copy.deepcopy(results)
+    t3 = altered["iae_measured"]["table3"]
+    t3["NN-SMC"], t3["SMC"] = t3["SMC"], t3["NN-SMC"]
+    assert by_id(results)["table3_order"]["holds"] is True
+    order = by_id(altered)["table3_order"]
+    assert order["holds"] is False
+    assert order["claim"].startswith("Table III (IAE on the measured positions, as the paper "
+                                     "measured it): SMC beats NN-SMC in every cell")
+
+
+def test_a_missed_target_is_said_missed(results):
+    altered = copy.deepcopy(results)
+    altered["network"]["max_neurons"] = NEURON_TARGET + 1
+    size = by_id(altered)["network_size"]
+    assert size["holds"] is False and "missed" in size["claim"]
+    assert f"at most {NEURON_TARGET + 1} neurons" in size["claim"]
+    altered["network"]["max_neurons"] = NEURON_TARGET
+    assert by_id(altered)["network_size"]["holds"] is True
+
+
+def test_sector_minimum_leaves_out_table_two_runs(results):
+    """The issue's wrong minimum: Table II's rho_s runs are not the computed sector's."""
+    altered = copy.deepcopy(results)
+    inside = altered["sector"]["fraction_inside"]
+    for key in inside:
+        inside[key] = 0.0 if key.startswith("NN-SMC, Table II rho_s") else 1.0
+    inside["TDE-SMC/payload"] = 0.95
+    sector = by_id(altered)["sector_inside"]
+    assert sector["holds"] is True and "at least 95 %" in sector["claim"]
+    assert sector["values"]["lowest_run"] == "TDE-SMC/payload"
+    inside["TDE-SMC/payload"] = 0.5
+    assert by_id(altered)["sector_inside"]["holds"] is False
+
+
+def test_payload_growth_and_table5_follow_the_ratios(results):
+    altered = copy.deepcopy(results)
+    altered["payload_growth"]["ours"] = [p + 0.01 for p in altered["payload_growth"]["paper"]]
+    assert by_id(altered)["payload_growth"]["holds"] is False
+    altered["payload_growth"]["ours"] = [0.0, 0.0]
+    assert by_id(altered)["payload_growth"]["holds"] is True
+    altered["table5_ratio"]["ours"] = [0.5, 0.5]
+    t5 = by_id(altered)["table5"]
+    assert t5["holds"] is True and "at least the paper's" in t5["claim"]
+
+
+def test_the_aekf_sentence_quotes_the_configured_start(results):
+    altered = copy.deepcopy(results)
+    altered["network"]["config"]["measurement_noise0"] = 7.5e-4
+    assert "R = 0.00075)" in by_id(altered)["table5"]["claim"]
+
+
+def test_no_measured_figure_is_a_literal_in_the_source():
+    """The figures the findings quote come from the results: none of the committed run's
+    leading figures appears in findings.py or report.py."""
+    results = json.loads(COMMITTED.read_text())
+    source = "".join((Path(__file__).resolve().parents[1] / "src" / "emran" / "experiments" / f)
+                     .read_text() for f in ("findings.py", "report.py"))
+    figures = [results["table3"][c][sc][j]["mean"] for c in results["table3"]
+               for sc in ("no_payload", "payload") for j in ("q2", "q3")]
+    figures += [results["sector"]["g_min_per_scenario"]["payload"],
+                results["smc_mechanism"]["predicted_deg"][0]]
+    for v in figures:
+        assert f"{v:.2f}" not in source and f"{v:.3g}" not in source
+
+
+def test_report_rebuilds_from_a_results_file(tmp_path, results):
+    assert main(["report", str(COMMITTED), "--out", str(tmp_path)]) == 0
+    page = (tmp_path / "report.html").read_text()
+    md = (tmp_path / "results.md").read_text()
+    assert page.index("Summary") < page.index("Table III") < page.index("Settings")
+    assert "<pre>" not in page  # the settings are a table, not a JSON dump
+    for f in findings(results):
+        assert f["claim"] in md
+    rebuilt = json.loads((tmp_path / "results.json").read_text())
+    assert rebuilt["findings"] == findings(results)
+    assert md == markdown_report(rebuilt)
+
+
+def test_report_of_a_foreign_file_fails_cleanly(tmp_path, capsys):
+    bad = tmp_path / "x.json"
+    bad.write_text(json.dumps({"version": 1}))
+    assert main(["report", str(bad), "--out", str(tmp_path / "o")]) == 1
+    assert "results_json" in capsys.readouterr().err
+    with pytest.raises(ValueError, match="results_json"):
+        rebuild(bad, tmp_path / "o")
+
+
+def test_markdown_tables_have_their_header_width(results):
+    md = markdown_report({**results, "findings": findings(results)})
+    for block in re.split(r"\n\n", md):
+        rows = [r for r in block.splitlines() if r.startswith("|")]
+        if rows:
+            widths = {len(re.split(r"(?<!\\)\|", r)) for r in rows}
+            assert len(widths) == 1
