@@ -78,7 +78,7 @@ def test_reproduce_quick_end_to_end(quick_run):
     code, out = quick_run
     assert code == 0
     results = json.loads((out / "results.json").read_text())
-    assert results["version"] == 1 and results["plant"] == "analytic"
+    assert results["version"] == 2 and results["plant"] == "analytic"
     assert results["units"]["iae"] == "deg*s"
     for ctrl in ("NN-SMC", "SMC", "PID"):
         for sc in ("no_payload", "payload"):

@@ -77,7 +77,8 @@ def test_potential_energy_is_mass_times_height():
 
 
 def test_state_form_solves_the_equations_of_motion():
-    """B (f + g u) + C qd + F_v qd + G = (k_r k_t / R_a) u, the voltage form of PAPER-NOTES 12."""
+    """B (f + g u) + C qd + F_v qd + G = A (k_r k_t / R_a) u, the voltage form of PAPER-NOTES 12
+    behind an amplifier of gain A."""
     p = ArmParameters.ericc_like()
     model = NominalModel(p)
     rng = np.random.default_rng(2)
@@ -89,7 +90,9 @@ def test_state_form_solves_the_equations_of_motion():
         + model.friction(qd)
         + model.gravity(q)
     )
-    np.testing.assert_allclose(lhs, np.array(p.motor_gains) * u, rtol=1e-10, atol=1e-10)
+    # the motor sees A u (A the amplifier gain)
+    np.testing.assert_allclose(lhs, p.amplifier_gain * np.array(p.motor_gains) * u,
+                               rtol=1e-10, atol=1e-10)
     kr, kt, kv, ra, fm = (
         np.array(x)
         for x in (
@@ -137,7 +140,9 @@ class TestBounds:
         b = self.model.bounds(*ERICC_WORKSPACE, qdd_max=(1.0, 1.0))
         assert b.rho_g == 0.0
         assert b.rho_f == b.rho_f_margin > 0.0
-        assert b.g_min == pytest.approx(10.3157, abs=1e-3)
+        # 10.3157 per volt at the motor (the calibration), times the amplifier's gain
+        assert b.g_min == pytest.approx(10.3157 * ArmParameters.ericc_like().amplifier_gain,
+                                        abs=1e-3)
         assert b.rho_s == pytest.approx((b.rho_f + b.rho_g * math.sqrt(2) * 10.0) / b.g_min)
 
     def test_g_bounds_agree_with_a_direct_sampling(self):

@@ -71,8 +71,9 @@ def test_back_emf_and_friction_dissipate_energy(plant_class):
 
 @pytest.mark.parametrize("joint", [0, 1])
 def test_motor_steady_state_speed(joint):
-    """Gravity off, the other joint locked, constant voltage v:
-    qd = (k_r k_t / R_a) v / (k_r^2 (F_m + k_t k_v / R_a)), about v / (k_r k_v) for small F_m."""
+    """Gravity off, the other joint locked, constant commanded voltage v (A v at the motor, A the
+    amplifier gain): qd = (k_r k_t / R_a) A v / (k_r^2 (F_m + k_t k_v / R_a)), about
+    A v / (k_r k_v) for small F_m."""
     params = ArmParameters.ericc_like().replace(gravity=0.0)
     locked = [True, True]
     locked[joint] = False
@@ -88,7 +89,7 @@ def test_motor_steady_state_speed(joint):
         params.back_emf_constants[joint],
     )
     ra, fm = params.armature_resistances[joint], params.motor_friction[joint]
-    expected = (kr * kt / ra) * 3.0 / (kr**2 * (fm + kt * kv / ra))
+    expected = (kr * kt / ra) * params.amplifier_gain * 3.0 / (kr**2 * (fm + kt * kv / ra))
     assert m.qd[joint] == pytest.approx(expected, rel=1e-9)
     assert m.qd[1 - joint] == 0.0
 

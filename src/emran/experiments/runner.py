@@ -79,6 +79,9 @@ PAPER = {
 }
 TABLE2 = PAPER["table2"]
 
+RESULTS_VERSION = 2
+"""results.json's format: 2 made the findings objects and added iae_measured, smc_mechanism."""
+
 TABLE3 = ("NN-SMC", "SMC", "PID")
 BASELINES = ("TDE-SMC", "TDE+NN-SMC", "PID (retuned)", "NN-SMC (cold start)", "EKF-EMRAN SMC",
              "NN-SMC, Table II rho_s", "NN-SMC, Table II rho_s, u_n = 0 outside")
@@ -479,7 +482,7 @@ def _summarise(exp, seeds, outcomes, runs, sweeps, pid_scale, pid_tried, quick) 
         "fraction_inside": inside,
     }
     return {
-        "version": 1,
+        "version": RESULTS_VERSION,
         "plant": exp.plant_kind,
         "seeds": seeds,
         "quick": quick,

@@ -11,7 +11,8 @@ never fitted to the paper's numbers:
   moves a payload of 2 Kg"); the nominal model does not know it;
 - ``disturbance``: a time-varying voltage added to both inputs (Figs. 12-14), two sines per joint:
   a slow one (0.1 Hz, 10 % of U_M: amplifier offset and supply drift) and a faster one (0.5 Hz,
-  5 % of U_M: load-dependent supply ripple), with different phases on the two joints.
+  5 % of U_M: load-dependent supply ripple), with different phases on the two joints; a voltage
+  at the amplifier's input, so the motor sees it times ``amplifier_gain`` (PAPER-NOTES 15).
 
 Seeds vary only the sensor noise. The sector of each scenario is computed from the nominal model
 and that scenario's uncertainty set over the references' workspace (PAPER-NOTES 9).

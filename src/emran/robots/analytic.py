@@ -185,9 +185,14 @@ class AnalyticPlant(SampledPlant):
     ):
         super().__init__(params, uncertainty, dt, seed)
         unc = self.uncertainty
-        self._theta_free = lumped_parameters(self.truth_params)
-        self._theta_payload = lumped_parameters(self.truth_params, unc.payload_mass)
-        self._amp, self._omega, self._phase = unc.disturbance_arrays()
+        # the amplifier scales the held command and the disturbance at its input; the equations
+        # below it see the armature voltage (motor alone, so also with inductance)
+        self._gain = self.truth_params.amplifier_gain
+        motor = self.truth_params.replace(amplifier_gain=1.0)
+        self._theta_free = lumped_parameters(motor)
+        self._theta_payload = lumped_parameters(motor, unc.payload_mass)
+        amp, self._omega, self._phase = unc.disturbance_arrays()
+        self._amp = self._gain * amp
         self._coulomb = np.array(unc.coulomb_friction)
         self._inductance = np.array(unc.armature_inductance)
         self._locked = np.array(
@@ -225,7 +230,7 @@ class AnalyticPlant(SampledPlant):
         integrate_into(
             theta,
             self._x,
-            applied,
+            self._gain * applied,
             self.time,
             self.dt / self.substeps,
             self.substeps,

@@ -24,6 +24,9 @@ def calibration_figures(
 ):
     """How an arm measures against the calibration rules, over a grid of the workspace's positions.
 
+    The figures are per volt at the motor: the joint amplifier (``amplifier_gain``) is left out,
+    since the rules size the arm and its motors.
+
     Returns a dict of floats / (2,) arrays:
 
     - ``g_min``: min over q of the smallest singular value of the nominal g(q) ((rad/s^2)/V);
@@ -44,6 +47,7 @@ def calibration_figures(
     q2 = np.linspace(workspace.q_min[0], workspace.q_max[0], n_grid)
     q3 = np.union1d(np.linspace(workspace.q_min[1], workspace.q_max[1], n_grid), [0.0])
     q = np.stack(np.meshgrid(q2, q3, indexing="ij"), -1).reshape(-1, 2)
+    params = params.replace(amplifier_gain=1.0)  # the arm and its motors, per volt at the motor
     bare = lumped_parameters(params)
     loaded = lumped_parameters(params, payload_mass)
     volts_per_torque = 1.0 / (bare[GAIN] * params.voltage_limit)

@@ -14,7 +14,7 @@ J2          link 3 (and payload) about its joint: I_l2 + m_l2 l2^2 + m_p a2^2
 ARM2        k_r2^2 I_m2, the elbow armature: b22 = J2 + ARM2
 COUPLING    k_r2 I_m2 in b12 when ``rotor_coupling`` is on, else 0
 G1, G2      gravity: g_1 = G1 cos q2 + G2 cos(q2 + q3), g_2 = G2 cos(q2 + q3)
-GAIN        k_r k_t / R_a per joint (N m/V)
+GAIN        A k_r k_t / R_a per joint (N m per commanded V; A the amplifier gain)
 VISCOUS     k_r^2 F_m per joint (N m s/rad)
 EMF         k_r^2 k_t k_v / R_a per joint (N m s/rad)
 KT          k_r k_t per joint (N m/A), torque per armature ampere
@@ -71,7 +71,7 @@ def lumped_parameters(params, payload_mass=0.0):
     theta[COUPLING] = kr[1] * im[1] if params.rotor_coupling else 0.0
     theta[G1] = (m1 * l1 + mm * a1 + mass2 * a1) * params.gravity
     theta[G2] = moment2 * params.gravity
-    theta[GAIN] = kr * kt / ra
+    theta[GAIN] = params.amplifier_gain * kr * kt / ra
     theta[VISCOUS] = kr**2 * fm
     theta[EMF] = kr**2 * kt * kv / ra
     theta[KT] = kr * kt

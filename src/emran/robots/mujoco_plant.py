@@ -147,7 +147,8 @@ class MujocoPlant(SampledPlant):
         self.data = mujoco.MjData(self.model)
         self._payload_body = self.model.body("payload").id
         truth = self.truth_params
-        self._voltage_scale = np.sqrt(
+        # the amplifier's gain, then the dcmotor's voltage scaling (module docs)
+        self._voltage_scale = truth.amplifier_gain * np.sqrt(
             np.array(truth.torque_constants) / np.array(truth.back_emf_constants)
         )
         self._disturbed = self.uncertainty.has_disturbance

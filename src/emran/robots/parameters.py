@@ -40,6 +40,11 @@ ERICC_WORKSPACE = Workspace(
 )
 
 
+#: The ERICC-like arm's joint amplifier gain (V at the motor per V commanded), identified from
+#: Table IV by :func:`emran.experiments.amplifier.identify_amplifier_gain` (PAPER-NOTES 15).
+ERICC_AMPLIFIER_GAIN = 2.1
+
+
 @dataclass(frozen=True)
 class ArmParameters:
     """Two rigid links in a vertical plane, each joint driven by a geared permanent-magnet DC motor.
@@ -68,6 +73,8 @@ class ArmParameters:
     back_emf_constants : k_v (V s/rad).
     voltage_limit : U_M (V), the amplifier rating: every joint's voltage is clipped to +-U_M.
     gravity : g (m/s^2, >= 0; 0 switches gravity off for bench tests).
+    amplifier_gain : A (V at the motor per V commanded, > 0), the joint amplifier between the
+        controller's output and each armature: the motor sees A u. 1 = no amplifier.
     rotor_coupling : bool
         Add the elbow rotor's gyroscopic coupling k_r I_m to b12 (Siciliano (7.xx)). MuJoCo's
         joint armature cannot express this off-diagonal term, so it is off by default and
@@ -105,6 +112,7 @@ class ArmParameters:
     voltage_limit: float
     gravity: float = 9.81
     rotor_coupling: bool = False
+    amplifier_gain: float = 1.0
 
     def __post_init__(self):
         for name in _POSITIVE_PAIRS:
@@ -114,7 +122,7 @@ class ArmParameters:
             "motor_friction",
             per_joint(self.motor_friction, "motor_friction", nonnegative=True),
         )
-        for name in ("elbow_motor_mass", "voltage_limit"):
+        for name in ("elbow_motor_mass", "voltage_limit", "amplifier_gain"):
             object.__setattr__(self, name, check_scalar(getattr(self, name), name, positive=True))
         object.__setattr__(self, "gravity", check_scalar(self.gravity, "gravity", nonnegative=True))
         if not isinstance(self.rotor_coupling, bool):
@@ -206,8 +214,16 @@ class ArmParameters:
         - gears k_r = 150 (shoulder), 100 (elbow): the shoulder carries the whole arm.
         - R_a = 0.47 ohm: the calibrated value, chosen so that min ||g|| is near Table II's 10.3
           (rad/s^2)/V; plausible for the motor class (stall current 21 A at 10 V).
-        - U_M = 10 V: the DS1102 board's analogue outputs span +-10 V; the joint amplifier is taken
-          with unit gain, so the voltages are those of the board (the paper's Figs. 7, 9, 13).
+        - U_M = 10 V: the DS1102 board's analogue outputs span +-10 V, so the commanded voltages
+          are those of the board (the paper's Figs. 7, 9, 13).
+        - amplifier gain A = 2.1 (:data:`ERICC_AMPLIFIER_GAIN`): the joint interface module
+          "contains the hardware to drive the motors" (section IV-A), an amplifier of unknown gain.
+          One unknown fitted to one datum (PAPER-NOTES 4 and 15): the gain at which Table IV's PID,
+          with the paper's gains, on training references without payload, gives the paper's summed
+          IAE (14.92 + 15.99 deg*s); the rule is
+          :func:`emran.experiments.amplifier.identify_amplifier_gain`, re-run by
+          ``tests/test_amplifier.py``. The calibration figures below are per volt at the motor
+          (``calibration_figures`` leaves the amplifier out).
         - g = 9.81 m/s^2, the rotor coupling k_r I_m of b12 left out (see ``rotor_coupling``).
 
         Calibration figures (``calibration_figures`` over ``ERICC_WORKSPACE``, a 41 x 42 grid;
@@ -245,4 +261,5 @@ class ArmParameters:
             torque_constants=(0.03, 0.03),
             back_emf_constants=(0.03, 0.03),
             voltage_limit=10.0,
+            amplifier_gain=ERICC_AMPLIFIER_GAIN,
         )
