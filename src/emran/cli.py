@@ -1,5 +1,6 @@
 """The ``emran`` command: ``emran reproduce`` (the paper's experiments, on the paper's arm or on a
-built-in robot), ``emran robots`` (the built-in robots), ``emran bench``, ``emran faults``,
+built-in robot), ``emran report`` (its report from a saved results.json), ``emran tune`` (the
+equal-budget tuner), ``emran robots`` (the built-in robots), ``emran bench``, ``emran faults``,
 ``emran sweep`` and ``emran sweep-report`` (Monte Carlo on Dask) and ``emran export`` (the
 controller as C)."""
 
@@ -144,6 +145,25 @@ def _robots(args) -> int:
     return 0
 
 
+def _report(args) -> int:
+    from emran.experiments.report import rebuild
+
+    source, out = Path(args.results_json), Path(args.out)
+    try:
+        _writable_dir(out)
+        rebuild(source, out)
+    except OSError as exc:
+        print(f"emran report: error: {exc.filename or out}: {exc.strerror or exc}",
+              file=sys.stderr)
+        return 1
+    except (ValueError, KeyError) as exc:
+        print(f"emran report: error: results_json: {source} is not a complete emran "
+              f"results.json ({exc})", file=sys.stderr)
+        return 1
+    print(f"report: {out / 'report.html'}\nresults: {out / 'results.md'}")
+    return 0
+
+
 def _bench(args) -> int:
     from emran.bench import run_benchmarks
 
@@ -272,6 +292,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     robots = sub.add_parser("robots", help="list the built-in robots")
     robots.set_defaults(run=_robots)
+    rpt = sub.add_parser("report", help="rebuild report.html, results.md and the findings "
+                         "from a results.json, without rerunning")
+    rpt.add_argument("results_json", help="a results.json written by emran reproduce")
+    rpt.add_argument("--out", required=True, help="output folder")
+    rpt.set_defaults(run=_report)
 
     bench = sub.add_parser("bench", help="benchmarks against peers; writes BENCHMARKS.md")
     bench.add_argument("--quick", action="store_true", help="few repeats, small problems")

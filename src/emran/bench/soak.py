@@ -19,9 +19,8 @@ import numpy as np
 from emran.bench._timing import Section, markdown_table
 from emran.bench.controllers import Arm
 from emran.bench.memory import rss_kib
-from emran.experiments.controllers import network_config, new_network
-from emran.experiments.runner import shared_controller
 from emran.sim import simulate
+from emran.study.controllers import network_config, new_network, shared_controller
 
 __all__ = ["run", "soak"]
 
@@ -50,7 +49,7 @@ def soak(n_samples: int = SOAK_SAMPLES, seed: int = 0, coarse_bounds: bool = Fal
          controller: str = "NN-SMC", max_neurons: int | None = None) -> dict:
     """Run the soak for ``n_samples``; returns per-tenth and whole-run figures (JSON-ready).
 
-    ``controller`` is "NN-SMC" (its network :func:`~emran.experiments.controllers.
+    ``controller`` is "NN-SMC" (its network :func:`~emran.study.controllers.
     network_config` with ``max_neurons``) or "TDE-SMC"; the laps (payloads, times, noise
     seeds) depend on ``seed`` only, so every arm of :data:`ARMS` sees the same ones.
     ``coarse_bounds`` computes the sector on the benchmark's coarse grid (seconds faster).

@@ -29,12 +29,12 @@ import numpy as np
 
 import emran
 from emran.bench.controllers import TABLE, Arm, build, pretrained_estimator, tune
-from emran.experiments.scenarios import paper_scenarios
 from emran.faults.injection import KINDS, Fault, FaultyPlant, LearnerReset
 from emran.metrics import iae
 from emran.network import EMRAN
 from emran.robots import ArmParameters, NominalModel
 from emran.sim import simulate
+from emran.study.scenarios import paper_scenarios
 from emran.trajectory import WORKSPACE, paper_reference
 
 __all__ = ["ROBOTS", "fault_windows", "recovery_time", "run_faults"]
