@@ -66,7 +66,7 @@ def test_learner_state_matches_python(lib, tmp_path, winner, adaptive, steps):
     for x, y in zip(X, Y, strict=True):
         step = py.learn_one(x, y)
         code = c.learn_one(x, y)
-        assert code == int(step.grew) + 2 * step.pruned
+        assert code == int(step.grew) + 4 * step.pruned
         grown, pruned = grown + step.grew, pruned + step.pruned
     assert grown > 12 and pruned > 0  # the stream exercised growth, the cap and pruning
     py.save(tmp_path / "py.npz")
@@ -81,7 +81,8 @@ def test_bad_input_changes_nothing(lib):
     c = binding.CNetwork(lib, 2, 1, cfg)
     c.learn_one(np.array([0.1, 0.2]), np.array([1.0]))
     before = c.arrays()
-    for x, y, message in (([np.nan, 0.0], [1.0], "x must"), ([0.0, 0.0], [np.inf], "y must")):
+    for x, y, message in (([np.nan, 0.0], [1.0], "x must"), ([0.0, 0.0], [np.inf], "y must"),
+                          ([0.0, 0.0], [1e200], "overflows")):
         with pytest.raises(ValueError, match=message):
             c.learn_one(np.array(x), np.array(y))
     after = c.arrays()

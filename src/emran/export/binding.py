@@ -13,7 +13,7 @@ Examples
 >>> from emran.export import build
 >>> lib = CLibrary(build.compile_shared(tempfile.mkdtemp()))
 >>> net = CNetwork(lib, 1, 1, EMRANConfig.paper(max_neurons=8))
->>> net.learn_one(np.array([0.5]), np.array([1.0]))
+>>> net.learn_one(np.array([0.5]), np.array([1.0]))  # grew
 1
 >>> net.n_neurons, net.predict_one(np.array([0.5]))
 (1, array([1.]))
@@ -28,7 +28,8 @@ import numpy as np
 from emran.export.build import MAX_JOINTS
 from emran.network import EMRANConfig
 
-__all__ = ["CController", "CLibrary", "CNetwork", "ESTIMATORS", "net_config_struct"]
+__all__ = ["CController", "CLibrary", "CNetwork", "ESTIMATORS", "check_portable",
+           "net_config_struct"]
 
 _D, _I = ct.c_double, ct.c_int64
 _PD, _PI = ct.POINTER(ct.c_double), ct.POINTER(ct.c_int64)
@@ -52,9 +53,9 @@ class NetConfig(ct.Structure):
 
 class Net(ct.Structure):
     _fields_ = [("cfg", NetConfig), *((f, _I) for f in ("n_neurons", "n_seen", "n_errors",
-                                                          "n_r", "n_q")),
+                                                          "n_r", "n_q", "n_gated", "n_gate_run")),
                 *((f, _PD) for f in ("bias", "weights", "centers", "widths", "P0", "Pb", "Pf",
-                                     "err_ring", "r_ring", "q_ring", "scale")),
+                                     "err_ring", "r_ring", "q_ring", "vb", "scale")),
                 ("counts", _PI), ("work", _PD), ("keep", _PI)]
 
 
@@ -94,7 +95,7 @@ class CLibrary:
             "emran_net_predict": (ct.c_int, [ct.POINTER(Net), _PD, _PD]),
             "emran_net_learn": (ct.c_int, [ct.POINTER(Net), _PD, _PD, _PD, _PD]),
             "emran_net_load": (ct.c_int, [ct.POINTER(Net), _PI, _PD, _PD, _PD, _PD, _PD, _PD,
-                                          _PD, _PD, _PD, _PD, _PI]),
+                                          _PD, _PD, _PD, _PD, _PD, _PI]),
             "emran_smc_init": (ct.c_int, [ct.POINTER(SMC), ct.POINTER(SMCSettings),
                                           ct.POINTER(Net), err]),
             "emran_smc_step": (ct.c_int, [ct.POINTER(SMC), _PD, _PD, _PD, _PD, _PD, _PD]),
@@ -112,6 +113,17 @@ def _ptr(a: np.ndarray, kind=_PD):
     return a.ctypes.data_as(kind)
 
 
+def check_portable(config: EMRANConfig) -> None:
+    """ValueError unless the C library implements every setting of ``config``: the paper's
+    AEKF/EKF ("windowed" noise estimates) and no innovation gate."""
+    unported = [f"{name}={value!r}" for name, value, default in (
+        ("noise_estimator", config.noise_estimator, "windowed"),
+        ("gate_probability", config.gate_probability, None)) if value != default]
+    if unported:
+        raise ValueError(f"the C library ports the paper's AEKF/EKF without the innovation "
+                         f"gate; {', '.join(unported)} is not ported")
+
+
 def net_config_struct(config: EMRANConfig, n_inputs: int, n_outputs: int,
                       max_neurons: int | None = None) -> tuple[NetConfig, np.ndarray]:
     """The C settings of ``config`` and the input-scale buffer they point at.
@@ -119,6 +131,7 @@ def net_config_struct(config: EMRANConfig, n_inputs: int, n_outputs: int,
     ``max_neurons`` (the C learner's fixed capacity) defaults to ``config.max_neurons``; one of
     the two must be set.
     """
+    check_portable(config)
     capacity = config.max_neurons if max_neurons is None else max_neurons
     if capacity is None:
         raise ValueError("max_neurons must be given when config.max_neurons is None (the C "
@@ -194,7 +207,7 @@ class CNetwork:
         return out
 
     def learn_one(self, x, y) -> int:
-        """One step; returns grew + 2 pruned (the C return code), raises on an error code."""
+        """One step; returns grew + 4 pruned (the C return code), raises on an error code."""
         x = np.ascontiguousarray(x, dtype=np.float64)
         y = np.ascontiguousarray(y, dtype=np.float64)
         code = self.lib.lib.emran_net_learn(ct.byref(self.struct), _ptr(x), _ptr(y),
@@ -221,8 +234,8 @@ class CNetwork:
         else:
             Pf = self._array("Pf", (NU, NU))[:nu, :nu].copy()
         return {
-            "counters": np.array([s.n_neurons, s.n_seen, s.n_errors, s.n_r, s.n_q],
-                                 dtype=np.int64),
+            "counters": np.array([s.n_neurons, s.n_seen, s.n_errors, s.n_r, s.n_q, s.n_gated,
+                                  s.n_gate_run], dtype=np.int64),
             "bias": self._array("bias", (n,)),
             "weights": self._array("weights", (C, n))[:L].copy(),
             "centers": self._array("centers", (C, m))[:L].copy(),
@@ -235,6 +248,7 @@ class CNetwork:
             "measurement_noise_window": self._array(
                 "r_ring", (int(s.cfg.measurement_noise_window), n)),
             "process_noise_window": self._array("q_ring", (int(s.cfg.process_noise_window),)),
+            "vb_state": self._array("vb", (2 * n + 4,)),
             "low_counts": self._array("counts", (C,), np.int64)[:L].copy(),
         }
 
@@ -243,7 +257,8 @@ class CNetwork:
         a = {k: np.ascontiguousarray(v) for k, v in arrays.items()}
         floats = {k: np.ascontiguousarray(a[k], dtype=np.float64) for k in
                   ("bias", "weights", "centers", "widths", "P_lambda0", "P_blocks", "P_full",
-                   "error_window", "measurement_noise_window", "process_noise_window")}
+                   "error_window", "measurement_noise_window", "process_noise_window",
+                   "vb_state")}
         ints = {k: np.ascontiguousarray(a[k], dtype=np.int64) for k in ("counters",
                                                                         "low_counts")}
         f = self.lib.lib.emran_net_load
@@ -251,7 +266,7 @@ class CNetwork:
                  *(_ptr(floats[k]) for k in ("bias", "weights", "centers", "widths",
                                              "P_lambda0", "P_blocks", "P_full", "error_window",
                                              "measurement_noise_window",
-                                             "process_noise_window")),
+                                             "process_noise_window", "vb_state")),
                  _ptr(ints["low_counts"], _PI))
         if code:
             raise ValueError(f"emran_net_load: {self.lib.error(code)}")

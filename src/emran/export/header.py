@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from emran import __version__
+from emran.export.binding import check_portable
 from emran.export.build import C_FLAGS, HEADER, SOURCES, source_dir
 from emran.export.learner_file import read_learner
 from emran.export.settings import ControllerSettings
@@ -40,15 +41,15 @@ def memory_bytes(n_inputs, n_outputs, capacity, rms_window, lv, leta, winner_onl
     """What ``emran_net_memory`` returns: the learner's state and one step's scratch, in bytes.
 
     >>> memory_bytes(6, 2, 12, 48, 50, 50, True)
-    13264
+    13352
     """
     n, m, C = n_outputs, n_inputs, capacity
     b = n + m + 1
     NU = n + C * b
     nu = n + b * (1 if winner_only else C)
     state = (n + C * n + C * m + C + (n * n + C * b * b if winner_only else NU * NU)
-             + rms_window + lv * n + leta + m)
-    work = m + 2 * C + n + nu + 3 * nu * n + 4 * n + 2 * n * n + nu * nu
+             + rms_window + lv * n + leta + 2 * n + 4 + m)
+    work = m + 2 * C + n + nu + 3 * nu * n + 5 * n + 1 + 2 * n * n + nu * nu
     return 8 * (state + work) + 8 * (C + NU)
 
 
@@ -82,6 +83,7 @@ def render_header(settings: ControllerSettings, network=None, max_neurons=None,
     body = []
     if network is not None:
         meta, cfg, arrays = network
+        check_portable(cfg)
         m, n_out = int(meta["n_inputs"]), int(meta["n_outputs"])
         if (m, n_out) != (3 * n, n):
             raise ValueError(f"the network must map chi (3 n = {3 * n} inputs, (33)) to n = "
@@ -101,7 +103,8 @@ def render_header(settings: ControllerSettings, network=None, max_neurons=None,
                            ("centers", "double"), ("widths", "double"), ("P_lambda0", "double"),
                            ("P_blocks", "double"), ("P_full", "double"),
                            ("error_window", "double"), ("measurement_noise_window", "double"),
-                           ("process_noise_window", "double"), ("low_counts", "int64_t")):
+                           ("process_noise_window", "double"), ("vb_state", "double"),
+                           ("low_counts", "int64_t")):
             lines.append(_c_array(ctype, f"emran_model_{key}", arrays[key]).rstrip())
         decay = 1.0 if cfg.distance_decay is None else cfg.distance_decay
         fields = [f"    cfg.n_inputs = {m};", f"    cfg.n_outputs = {n_out};",
@@ -126,7 +129,7 @@ def render_header(settings: ControllerSettings, network=None, max_neurons=None,
                  "                          emran_model_error_window,",
                  "                          emran_model_measurement_noise_window,",
                  "                          emran_model_process_noise_window,",
-                 "                          emran_model_low_counts);",
+                 "                          emran_model_vb_state, emran_model_low_counts);",
                  "    if (code != EMRAN_OK)", "        return code;"]
     lam = [v for row in settings.Lambda for v in row]
     kinds = {"none": "EMRAN_EST_NONE", "tde": "EMRAN_EST_TDE", "nn": "EMRAN_EST_NN",

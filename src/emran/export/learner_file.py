@@ -1,4 +1,4 @@
-"""Read and write learner files in the format of ``EMRAN.save`` (format_version 1), from arrays.
+"""Read and write learner files in the format of ``EMRAN.save`` (format_version 2), as arrays.
 
 The exporter reads a saved learner's state as arrays (to write them into a C header) and writes
 a C learner's state back as a file that ``EMRAN.load`` accepts (the round trip). The format, as
@@ -17,14 +17,14 @@ from pathlib import Path
 
 import numpy as np
 
-from emran.network import EMRANConfig
+from emran.network import EMRAN
 
 __all__ = ["FORMAT_VERSION", "STATE_KEYS", "read_learner", "write_learner"]
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 STATE_KEYS = ("counters", "bias", "weights", "centers", "widths", "P_lambda0", "P_blocks",
               "P_full", "error_window", "measurement_noise_window", "process_noise_window",
-              "low_counts")
+              "low_counts", "vb_state")
 
 
 def _checksum(arrays) -> str:
@@ -40,30 +40,25 @@ def _checksum(arrays) -> str:
 def read_learner(path):
     """``(meta, config, arrays)`` of a learner file; ValueError if it is not a valid one.
 
-    ``meta`` is the decoded JSON (n_inputs, n_outputs, seed, config), ``config`` the
-    :class:`~emran.network.EMRANConfig`, ``arrays`` the state arrays of :data:`STATE_KEYS`.
+    The file is read by ``EMRAN.load`` (which checks its version, checksum and every array, and
+    reads older versions) and written again in the current format, so ``arrays`` always has the
+    :data:`STATE_KEYS` of :data:`FORMAT_VERSION`. ``meta`` is the decoded JSON (n_inputs,
+    n_outputs, seed, config), ``config`` the :class:`~emran.network.EMRANConfig`.
     """
-    try:
-        with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as f:
+    net = EMRAN.load(path, backend="numpy")
+    with tempfile.TemporaryDirectory() as tmp:
+        current = Path(tmp) / "learner.npz"
+        net.save(current)
+        with open(current, "rb") as fh, np.load(fh, allow_pickle=False) as f:
             arrays = {k: f[k] for k in f.files}
-    except OSError:
-        raise
-    except Exception as err:  # BadZipFile, EOFError, ValueError from a corrupt archive
-        raise ValueError(f"{path!s} is not a readable emran learner file: {err}") from err
-    if "format_version" not in arrays or "checksum" not in arrays:
-        raise ValueError(f"{path!s} is not an emran learner file (no format_version)")
     if int(arrays["format_version"]) != FORMAT_VERSION:
-        raise ValueError(f"{path!s} has format_version {int(arrays['format_version'])}; the "
-                         f"exporter reads version {FORMAT_VERSION}")
+        raise ValueError(f"this emran saves format_version {int(arrays['format_version'])}; "
+                         f"the exporter reads version {FORMAT_VERSION}")
     stored = str(arrays.pop("checksum"))
-    if _checksum(arrays) != stored:
-        raise ValueError(f"{path!s} is corrupt or was altered (checksum mismatch)")
-    missing = [k for k in (*STATE_KEYS, "meta") if k not in arrays]
-    if missing:
-        raise ValueError(f"{path!s} lacks the entries {missing}")
+    if _checksum(arrays) != stored:  # the writer below must agree with EMRAN.save
+        raise ValueError("the exporter's checksum disagrees with EMRAN.save's")
     meta = json.loads(str(arrays["meta"]))
-    config = EMRANConfig.from_json(json.dumps(meta["config"]))
-    return meta, config, {k: arrays[k] for k in STATE_KEYS}
+    return meta, net.config, {k: arrays[k] for k in STATE_KEYS}
 
 
 def write_learner(path, meta, arrays) -> Path:

@@ -44,10 +44,10 @@ enum {
     EMRAN_E_Y = -2,        /* y (the target) is not finite */
     EMRAN_E_CONFIG = -3,   /* a setting is out of range: see the field name returned */
     EMRAN_E_MEMORY = -4,   /* the memory given is too small or NULL */
-    EMRAN_E_NUMERIC = -5,  /* S = R + H^T P H is not positive definite (the Python raises
-                              ArithmeticError); as in the Python the noise windows of this
-                              step were already updated */
+    EMRAN_E_NUMERIC = -5,  /* S = R + H^T P H is not positive definite or the update is not
+                              finite: the step is undone, nothing changed */
     EMRAN_E_STATE = -6,    /* a state handed to emran_net_load is inconsistent */
+    EMRAN_E_OVERFLOW = -7, /* ||e||^2 overflows (nothing changed) */
     EMRAN_E_Q = -11,       /* controller: q is not finite */
     EMRAN_E_QD = -12,      /* qd is not finite */
     EMRAN_E_QREF = -13,    /* q_ref is not finite */
@@ -103,6 +103,7 @@ typedef struct {
     int64_t n_seen;            /* samples seen (k of the E3 schedule) */
     int64_t n_errors;          /* pushes into the (5) window */
     int64_t n_r, n_q;          /* pushes into the (21) and (20) windows */
+    int64_t n_gated, n_gate_run; /* the Python's innovation-gate counters (carried, 0 here) */
     double *bias;              /* lambda_0 (n) */
     double *weights;           /* lambda_z (C, n) */
     double *centers;           /* c_z (C, m), scaled input space */
@@ -113,6 +114,7 @@ typedef struct {
     double *err_ring;          /* ||e||^2 window of (5) (M) */
     double *r_ring;            /* r_hat window of (21) (l_v, n) */
     double *q_ring;            /* q_hat window of (20) (l_eta) */
+    double *vb;                /* the Python's "vb" estimator state (2 n + 4), carried as is */
     double *scale;             /* input scale (m) */
     int64_t *counts;           /* consecutive-low counters of pruning (C) */
     double *work;              /* scratch of one step (not state) */
@@ -146,19 +148,21 @@ int emran_net_predict(const emran_net *net, const double *x, double *y_hat);
  *   AEKF noise estimates (20)-(21) in predict/update form (PAPER-NOTES 4, 5, 13);
  *   then pruning (15) with absolute values (PAPER-NOTES 3).
  * y_hat and e (n each, may be NULL) receive the prediction before the update and the error.
- * Returns grew + 2 * pruned (>= 0), or EMRAN_E_X / EMRAN_E_Y (nothing changed), or
- * EMRAN_E_NUMERIC. */
+ * Returns grew + 4 * pruned (>= 0; the Python's layout, whose bit 1 counts gated samples),
+ * or, with nothing of the state changed: EMRAN_E_X / EMRAN_E_Y (not finite), EMRAN_E_OVERFLOW,
+ * EMRAN_E_NUMERIC (the update failed and was undone, as the Python's transactional step). */
 int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_hat, double *e);
 
-/* Replace the state by a saved one (the arrays of EMRAN.save, trimmed to L neurons):
- * counters = {L, n_seen, n_errors, n_r, n_q}; P0 (n, n) and Pb (L, b, b) in winner mode, Pf
- * (nu, nu) with nu = n + L b in full mode (the other may be NULL). Checks first (L <= C, every
- * value finite, widths > 0, counts >= 0): EMRAN_E_STATE and nothing changed on failure. */
-int emran_net_load(emran_net *net, const int64_t counters[5], const double *bias,
+/* Replace the state by a saved one (the arrays of EMRAN.save format 2, trimmed to L neurons):
+ * counters = {L, n_seen, n_errors, n_r, n_q, n_gated, n_gate_run}; P0 (n, n) and Pb (L, b, b)
+ * in winner mode, Pf (nu, nu) with nu = n + L b in full mode (the other may be NULL); vb
+ * (2 n + 4). Checks first (L <= C, every value finite, widths > 0, counts >= 0):
+ * EMRAN_E_STATE and nothing changed on failure. */
+int emran_net_load(emran_net *net, const int64_t counters[7], const double *bias,
                    const double *weights, const double *centers, const double *widths,
                    const double *P0, const double *Pb, const double *Pf,
                    const double *err_ring, const double *r_ring, const double *q_ring,
-                   const int64_t *counts);
+                   const double *vb, const int64_t *counts);
 
 /* ------------------------------------------------------------------------------ the controller */
 

@@ -34,6 +34,7 @@ const char *emran_strerror(int code)
     case EMRAN_E_MEMORY: return "the memory given is NULL or too small";
     case EMRAN_E_NUMERIC: return "innovation covariance S is not positive definite";
     case EMRAN_E_STATE: return "the state to load is inconsistent";
+    case EMRAN_E_OVERFLOW: return "the squared error norm overflows";
     case EMRAN_E_Q: return "q must be finite";
     case EMRAN_E_QD: return "qd must be finite";
     case EMRAN_E_QREF: return "q_ref must be finite";
@@ -138,8 +139,9 @@ static void sizes(const emran_net_config *c, int64_t *n_doubles, int64_t *n_ints
     int64_t NU = n + C * b;
     int64_t nu = n + b * (c->winner_only ? 1 : C);
     int64_t state = n + C * n + C * m + C + (c->winner_only ? n * n + C * b * b : NU * NU)
-                    + c->rms_window + c->measurement_noise_window * n + c->process_noise_window + m;
-    int64_t work = m + 2 * C + n + nu + 3 * nu * n + 4 * n + 2 * n * n + nu * nu;
+                    + c->rms_window + c->measurement_noise_window * n + c->process_noise_window
+                    + 2 * n + 4 + m;
+    int64_t work = m + 2 * C + n + nu + 3 * nu * n + 5 * n + 1 + 2 * n * n + nu * nu;
     *n_doubles = state + work;
     *n_ints = C + NU;
 }
@@ -186,6 +188,7 @@ int emran_net_init(emran_net *net, const emran_net_config *cfg, void *mem, size_
     net->err_ring = p; p += cfg->rms_window;
     net->r_ring = p; p += cfg->measurement_noise_window * n;
     net->q_ring = p; p += cfg->process_noise_window;
+    net->vb = p; p += 2 * n + 4;
     net->scale = p; p += m;
     net->work = p;
     net->counts = (int64_t *)((double *)mem + nd);
@@ -196,6 +199,16 @@ int emran_net_init(emran_net *net, const emran_net_config *cfg, void *mem, size_
         net->scale[j] = cfg->input_scale ? cfg->input_scale[j] : 1.0;
     net->cfg.input_scale = net->scale;
     net->n_neurons = net->n_seen = net->n_errors = net->n_r = net->n_q = 0;
+    net->n_gated = net->n_gate_run = 0;
+    net->vb[0] = 1.0; /* the Python's initial "vb" state: alpha = 1, beta = sigma_v^2(0), */
+    for (int64_t i = 0; i < n; i++) /* c0 = 1, q = sigma_eta^2(0) within its bounds */
+        net->vb[1 + i] = cfg->measurement_noise0;
+    net->vb[1 + 2 * n] = 1.0;
+    {
+        double q_min = max2(cfg->process_noise_floor, 1e-12 * cfg->p0);
+        double q = max2(cfg->process_noise0, q_min);
+        net->vb[3 + 2 * n] = q > cfg->p0 ? cfg->p0 : q;
+    }
     for (int64_t i = 0; i < cfg->measurement_noise_window * n; i++)
         net->r_ring[i] = cfg->measurement_noise0; /* window seeds, PAPER-NOTES 4 */
     for (int64_t i = 0; i < cfg->process_noise_window; i++)
@@ -252,9 +265,21 @@ static double ring_mean(const double *ring, int64_t size)
     return s / (double)size;
 }
 
+/* Restore the window slots and counters this step's pushes changed (the Python's undo). */
+static void undo_windows(emran_net *net, const double *undo)
+{
+    int64_t n = net->cfg.n_outputs, lv = net->cfg.measurement_noise_window;
+    net->n_r -= 1;
+    net->n_q -= 1;
+    for (int64_t i = 0; i < n; i++)
+        net->r_ring[(net->n_r % lv) * n + i] = undo[i];
+    net->q_ring[net->n_q % net->cfg.process_noise_window] = undo[n];
+}
+
 /* The filter in place: w += K e, P <- P+ from the posterior P of the last step, the AEKF noise
  * windows updated (PAPER-NOTES 5). w (nu), P (nu, nu), H (nu, n); scratch from `work`.
- * Returns EMRAN_OK or EMRAN_E_NUMERIC. */
+ * Returns EMRAN_OK, or EMRAN_E_NUMERIC with the windows restored when S is not positive
+ * definite or a result is not finite (w and P are scratch copies). */
 static int filter(emran_net *net, double *w, double *P, const double *H, const double *e,
                   int64_t nu, double *work)
 {
@@ -271,6 +296,8 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
             U[j * n + i] = t;
         }
     double *R = work; work += n;
+    double *undo = work; work += n + 1; /* window slots the pushes overwrite */
+    int finite = 1;
     if (c->adaptive) {
         int64_t slot = net->n_r % lv;
         for (int64_t i = 0; i < n; i++) {
@@ -280,6 +307,7 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
                 hh += H[j * n + i] * H[j * n + i];
             }
             R[i] = hph; /* H_i^T P+ H_i, kept for (20) */
+            undo[i] = r_ring[slot * n + i];
             /* (21) one-stage r_hat_i = max(e_i^2 - H_i^T P- H_i, floor) */
             r_ring[slot * n + i] = max2(e[i] * e[i] - (hph + q * hh), c->measurement_noise_floor);
         }
@@ -299,27 +327,33 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
         }
     }
     if (c->adaptive) {
+        undo[n] = q_ring[net->n_q % leta];
         q_ring[net->n_q % leta] = qsum / (double)n; /* the q of the next step */
         net->n_q += 1;
+        finite = finite_value(qsum);
     }
     for (int64_t j = 0; j < nu; j++)
         for (int64_t i = 0; i < n; i++)
             U[j * n + i] += q * H[j * n + i]; /* P- H with P- = P+ + q I */
     double *S = work; work += n * n; /* (12) S = R + H^T P- H */
-    for (int64_t i = 0; i < n; i++)
+    for (int64_t i = 0; i < n; i++) {
+        finite = finite && finite_value(R[i]);
         for (int64_t k = 0; k < n; k++) {
             double s = i == k ? R[i] : 0.0;
             for (int64_t j = 0; j < nu; j++)
                 s += H[j * n + i] * U[j * n + k];
             S[i * n + k] = s;
         }
+    }
     double *Lc = work; work += n * n; /* S = Lc Lc^T */
-    for (int64_t j = 0; j < n; j++) {
+    for (int64_t j = 0; finite && j < n; j++) {
         double s = S[j * n + j];
         for (int64_t k = 0; k < j; k++)
             s -= Lc[j * n + k] * Lc[j * n + k];
-        if (!(s > 0.0))
-            return EMRAN_E_NUMERIC;
+        if (!(s > 0.0)) {
+            finite = 0; /* S is not positive definite */
+            break;
+        }
         Lc[j * n + j] = sqrt(s);
         for (int64_t i = j + 1; i < n; i++) {
             double t = S[i * n + j];
@@ -327,6 +361,11 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
                 t -= Lc[i * n + k] * Lc[j * n + k];
             Lc[i * n + j] = t / Lc[j * n + j];
         }
+    }
+    if (!finite) {
+        if (c->adaptive)
+            undo_windows(net, undo);
+        return EMRAN_E_NUMERIC;
     }
     double *V = work; work += n * nu; /* Lc^-1 (P- H)^T */
     double *a = work;                 /* Lc^-1 e */
@@ -347,6 +386,7 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
         for (int64_t i = 0; i < n; i++)
             t += V[i * nu + j] * a[i];
         w[j] += t; /* (11) w += K e with K = P- H S^-1 = V^T Lc^-1 */
+        finite = finite && finite_value(w[j]);
     }
     for (int64_t j = 0; j < nu; j++)
         for (int64_t k = j; k < nu; k++) {
@@ -357,7 +397,13 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
             double pjk = P[j * nu + k] + (j == k ? q : 0.0) - t;
             P[j * nu + k] = pjk;
             P[k * nu + j] = pjk;
+            finite = finite && finite_value(pjk);
         }
+    if (!finite) {
+        if (c->adaptive)
+            undo_windows(net, undo);
+        return EMRAN_E_NUMERIC;
+    }
     return EMRAN_OK;
 }
 
@@ -585,8 +631,11 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
         e[i] = y[i] - y_hat[i];
         e2 += e[i] * e[i];
     }
-    int64_t M = c->rms_window;
-    net->err_ring[net->n_errors % M] = e2;
+    if (!finite_value(e2))
+        return EMRAN_E_OVERFLOW;
+    int64_t M = c->rms_window, slot = net->n_errors % M, k = net->n_seen;
+    double undo_err = net->err_ring[slot];
+    net->err_ring[slot] = e2;
     net->n_errors += 1;
     int64_t cnt = net->n_errors < M ? net->n_errors : M;
     double e_rms = sqrt(ring_mean(net->err_ring, cnt)); /* (5) */
@@ -624,22 +673,26 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
     if (e_out)
         for (int64_t i = 0; i < n; i++)
             e_out[i] = e[i];
-    if (code != EMRAN_OK)
+    if (code != EMRAN_OK) { /* undo the step, as the Python does */
+        net->err_ring[slot] = undo_err;
+        net->n_errors -= 1;
+        net->n_seen = k;
         return code;
+    }
     int64_t pruned = 0;
     if (c->pruning && net->n_neurons > 0) {
         for (int64_t z = z0; z < z0 + nz; z++) /* the others' parameters did not change */
             phi[z] = activation(xs, net->centers + z * m, net->widths[z], m, d2 + z);
         pruned = prune(net, phi, peak);
     }
-    return (grew ? 1 : 0) + 2 * (int)pruned;
+    return (grew ? 1 : 0) + 4 * (int)pruned;
 }
 
-int emran_net_load(emran_net *net, const int64_t counters[5], const double *bias,
+int emran_net_load(emran_net *net, const int64_t counters[7], const double *bias,
                    const double *weights, const double *centers, const double *widths,
                    const double *P0, const double *Pb, const double *Pf,
                    const double *err_ring, const double *r_ring, const double *q_ring,
-                   const int64_t *counts)
+                   const double *vb, const int64_t *counts)
 {
     const emran_net_config *c = &net->cfg;
     int64_t n = c->n_outputs, m = c->n_inputs, b = block(c), L = counters[0];
@@ -647,12 +700,13 @@ int emran_net_load(emran_net *net, const int64_t counters[5], const double *bias
     int64_t lv = c->measurement_noise_window, leta = c->process_noise_window;
     if (L < 0 || L > c->max_neurons)
         return EMRAN_E_STATE;
-    for (int i = 1; i < 5; i++)
+    for (int i = 1; i < 7; i++)
         if (counters[i] < 0)
             return EMRAN_E_STATE;
     if (!all_finite(bias, n) || !all_finite(weights, L * n) || !all_finite(centers, L * m)
         || !all_finite(widths, L) || !all_finite(err_ring, c->rms_window)
-        || !all_finite(r_ring, lv * n) || !all_finite(q_ring, leta))
+        || !all_finite(r_ring, lv * n) || !all_finite(q_ring, leta) || !vb
+        || !all_finite(vb, 2 * n + 4))
         return EMRAN_E_STATE;
     if (c->winner_only ? (!P0 || !Pb || !all_finite(P0, n * n) || !all_finite(Pb, L * b * b))
                        : (!Pf || !all_finite(Pf, nu * nu)))
@@ -665,6 +719,10 @@ int emran_net_load(emran_net *net, const int64_t counters[5], const double *bias
     net->n_errors = counters[2];
     net->n_r = counters[3];
     net->n_q = counters[4];
+    net->n_gated = counters[5];
+    net->n_gate_run = counters[6];
+    for (int64_t i = 0; i < 2 * n + 4; i++)
+        net->vb[i] = vb[i];
     for (int64_t i = 0; i < n; i++)
         net->bias[i] = bias[i];
     for (int64_t i = 0; i < L * n; i++)
