@@ -226,3 +226,29 @@ def test_six_joint_controller_matches_python(lib, kind):
     assert worst <= RTOL * 10.0
     if net is not None:
         assert net.n_neurons > 0 and c.network.n_neurons == net.n_neurons
+
+
+# The learner's newer options (PAPER-NOTES 15): the "vb" noise estimator and the innovation gate,
+# on a stream with 1 % gross outliers so that the gate acts.
+@pytest.mark.parametrize(("changes", "steps"), [
+    (dict(noise_estimator="vb"), 30_000),
+    (dict(gate_probability=0.999), 30_000),
+    (dict(noise_estimator="vb", gate_probability=0.99, gate_patience=3), 30_000),
+    (dict(winner_only=False, noise_estimator="vb", gate_probability=0.999), 5_000)])
+def test_vb_and_gate_match_python(lib, tmp_path, changes, steps):
+    cfg = EMRANConfig.paper(max_neurons=12, distance_threshold=0.5, prune_threshold=2e-2,
+                            prune_window=50, **changes)
+    X, Y = drifting_stream(steps, seed=13)
+    outliers = np.random.default_rng(2).random(steps) < 0.01
+    Y[outliers] += 50.0
+    py, c = EMRAN(4, 2, cfg, seed=0), binding.CNetwork(lib, 4, 2, cfg)
+    gated = 0
+    for x, y in zip(X, Y, strict=True):
+        step = py.learn_one(x, y)
+        code = c.learn_one(x, y)
+        assert code == int(step.grew) + 2 * int(step.gated) + 4 * step.pruned
+        gated += int(step.gated)
+    assert (gated > 0) == ("gate_probability" in changes)
+    py.save(tmp_path / "py.npz")
+    _, _, py_arrays = read_learner(tmp_path / "py.npz")
+    assert relative_difference(py_arrays, c.arrays()) <= RTOL

@@ -24,11 +24,12 @@ from __future__ import annotations
 import ctypes as ct
 
 import numpy as np
+from scipy.stats import chi2
 
 from emran.export.build import MAX_JOINTS
 from emran.network import EMRANConfig
 
-__all__ = ["CController", "CLibrary", "CNetwork", "ESTIMATORS", "check_portable",
+__all__ = ["CController", "CLibrary", "CNetwork", "ESTIMATORS", "gate_threshold",
            "net_config_struct"]
 
 _D, _I = ct.c_double, ct.c_int64
@@ -39,11 +40,12 @@ OUTSIDE = ("paper", "zero")
 
 INT_FIELDS = ("n_inputs", "n_outputs", "max_neurons", "rms_window", "prune_window",
               "measurement_noise_window", "process_noise_window", "winner_only", "adaptive",
-              "lms", "pruning", "schedule")
+              "lms", "pruning", "schedule", "vb", "gated", "gate_patience")
 FLOAT_FIELDS = ("error_threshold", "rms_threshold", "distance_threshold", "distance_max",
                 "distance_min", "distance_decay", "prune_threshold", "overlap", "p0",
                 "measurement_noise0", "process_noise0", "measurement_noise_floor",
-                "process_noise_floor", "width_floor", "learning_rate")
+                "process_noise_floor", "width_floor", "learning_rate", "noise_forgetting",
+                "drift_gain", "drift_smoothing", "gate_threshold")
 
 
 class NetConfig(ct.Structure):
@@ -113,15 +115,12 @@ def _ptr(a: np.ndarray, kind=_PD):
     return a.ctypes.data_as(kind)
 
 
-def check_portable(config: EMRANConfig) -> None:
-    """ValueError unless the C library implements every setting of ``config``: the paper's
-    AEKF/EKF ("windowed" noise estimates) and no innovation gate."""
-    unported = [f"{name}={value!r}" for name, value, default in (
-        ("noise_estimator", config.noise_estimator, "windowed"),
-        ("gate_probability", config.gate_probability, None)) if value != default]
-    if unported:
-        raise ValueError(f"the C library ports the paper's AEKF/EKF without the innovation "
-                         f"gate; {', '.join(unported)} is not ported")
+def gate_threshold(config: EMRANConfig, n_outputs: int) -> float:
+    """The gate's bound on e^T S^-1 e: the chi-square quantile of ``gate_probability`` with n
+    degrees of freedom, as the Python learner computes it (1.0, unused, without a gate)."""
+    if config.gate_probability is None:
+        return 1.0
+    return float(chi2.ppf(config.gate_probability, n_outputs))
 
 
 def net_config_struct(config: EMRANConfig, n_inputs: int, n_outputs: int,
@@ -131,7 +130,6 @@ def net_config_struct(config: EMRANConfig, n_inputs: int, n_outputs: int,
     ``max_neurons`` (the C learner's fixed capacity) defaults to ``config.max_neurons``; one of
     the two must be set.
     """
-    check_portable(config)
     capacity = config.max_neurons if max_neurons is None else max_neurons
     if capacity is None:
         raise ValueError("max_neurons must be given when config.max_neurons is None (the C "
@@ -152,7 +150,11 @@ def net_config_struct(config: EMRANConfig, n_inputs: int, n_outputs: int,
         measurement_noise0=config.measurement_noise0, process_noise0=config.process_noise0,
         measurement_noise_floor=config.measurement_noise_floor,
         process_noise_floor=config.process_noise_floor, width_floor=config.width_floor,
-        learning_rate=config.learning_rate, input_scale=_ptr(scale))
+        learning_rate=config.learning_rate, vb=config.noise_estimator == "vb",
+        gated=config.gate_probability is not None, gate_patience=config.gate_patience,
+        noise_forgetting=config.noise_forgetting, drift_gain=config.drift_gain,
+        drift_smoothing=config.drift_smoothing,
+        gate_threshold=gate_threshold(config, n_outputs), input_scale=_ptr(scale))
     return c, scale
 
 

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from emran import __version__
-from emran.export.binding import check_portable
+from emran.export.binding import gate_threshold
 from emran.export.build import C_FLAGS, HEADER, SOURCES, source_dir
 from emran.export.learner_file import read_learner
 from emran.export.settings import ControllerSettings
@@ -30,18 +30,19 @@ DEFAULT_MAX_NEURONS = 32
 """The C learner's capacity when the saved config has ``max_neurons = None`` (the Python one
 grows without bound; the C one has a fixed size) and no ``max_neurons`` is given."""
 
-_INT_KEYS = ("rms_window", "prune_window", "measurement_noise_window", "process_noise_window")
+_INT_KEYS = ("rms_window", "prune_window", "measurement_noise_window", "process_noise_window",
+             "gate_patience")
 _FLOAT_KEYS = ("error_threshold", "rms_threshold", "distance_threshold", "distance_max",
                "distance_min", "prune_threshold", "overlap", "p0", "measurement_noise0",
                "process_noise0", "measurement_noise_floor", "process_noise_floor", "width_floor",
-               "learning_rate")
+               "learning_rate", "noise_forgetting", "drift_gain", "drift_smoothing")
 
 
 def memory_bytes(n_inputs, n_outputs, capacity, rms_window, lv, leta, winner_only) -> int:
     """What ``emran_net_memory`` returns: the learner's state and one step's scratch, in bytes.
 
     >>> memory_bytes(6, 2, 12, 48, 50, 50, True)
-    13352
+    13496
     """
     n, m, C = n_outputs, n_inputs, capacity
     b = n + m + 1
@@ -49,7 +50,7 @@ def memory_bytes(n_inputs, n_outputs, capacity, rms_window, lv, leta, winner_onl
     nu = n + b * (1 if winner_only else C)
     state = (n + C * n + C * m + C + (n * n + C * b * b if winner_only else NU * NU)
              + rms_window + lv * n + leta + 2 * n + 4 + m)
-    work = m + 2 * C + n + nu + 3 * nu * n + 5 * n + 1 + 2 * n * n + nu * nu
+    work = m + 2 * C + n + nu + 3 * nu * n + 8 * n + 1 + 5 * n * n + nu * nu
     return 8 * (state + work) + 8 * (C + NU)
 
 
@@ -83,7 +84,6 @@ def render_header(settings: ControllerSettings, network=None, max_neurons=None,
     body = []
     if network is not None:
         meta, cfg, arrays = network
-        check_portable(cfg)
         m, n_out = int(meta["n_inputs"]), int(meta["n_outputs"])
         if (m, n_out) != (3 * n, n):
             raise ValueError(f"the network must map chi (3 n = {3 * n} inputs, (33)) to n = "
@@ -115,6 +115,9 @@ def render_header(settings: ControllerSettings, network=None, max_neurons=None,
                   f"    cfg.lms = {int(cfg.update_rule == 'lms')};",
                   f"    cfg.pruning = {int(cfg.pruning)};",
                   f"    cfg.schedule = {int(cfg.distance_decay is not None)};",
+                  f"    cfg.vb = {int(cfg.noise_estimator == 'vb')};",
+                  f"    cfg.gated = {int(cfg.gate_probability is not None)};",
+                  f"    cfg.gate_threshold = {gate_threshold(cfg, n_out)!r};",
                   *(f"    cfg.{k} = {float(getattr(cfg, k))!r};" for k in _FLOAT_KEYS),
                   f"    cfg.distance_decay = {float(decay)!r};",
                   "    cfg.input_scale = emran_model_input_scale;"]

@@ -78,6 +78,11 @@ typedef struct {
     int64_t lms;               /* 1: Platt's LMS step instead of the filter (adaptive = 0) */
     int64_t pruning;           /* 1: apply (15) */
     int64_t schedule;          /* 1: MRAN's E3(k) = max(distance_max decay^k, distance_min) */
+    int64_t vb;                /* with adaptive: 1 = the "vb" noise estimator (variational-Bayes
+                                  R, q moved by a whiteness test; PAPER-NOTES 15), 0 = (20)-(21) */
+    int64_t gated;             /* 1: the innovation gate (skip a sample whose e^T S^-1 e exceeds
+                                  gate_threshold, at most gate_patience in a row) */
+    int64_t gate_patience;     /* >= 1 */
     double error_threshold;    /* E1 of (4), >= 0 */
     double rms_threshold;      /* E2 of (5), >= 0 */
     double distance_threshold; /* E3 of (6), > 0 */
@@ -91,6 +96,10 @@ typedef struct {
     double process_noise_floor;     /* >= 0 */
     double width_floor;        /* > 0, lower bound of every beta_z */
     double learning_rate;      /* LMS step, > 0 */
+    double noise_forgetting;   /* rho of "vb", in (0, 1] */
+    double drift_gain;         /* eta of "vb", >= 0 */
+    double drift_smoothing;    /* lambda of "vb", in (0, 1] */
+    double gate_threshold;     /* chi-square quantile of the gate (n degrees of freedom), > 0 */
     const double *input_scale; /* m positive divisors of chi (PAPER-NOTES 14) or NULL (ones);
                                   copied into the network's memory at init */
 } emran_net_config;
@@ -103,7 +112,7 @@ typedef struct {
     int64_t n_seen;            /* samples seen (k of the E3 schedule) */
     int64_t n_errors;          /* pushes into the (5) window */
     int64_t n_r, n_q;          /* pushes into the (21) and (20) windows */
-    int64_t n_gated, n_gate_run; /* the Python's innovation-gate counters (carried, 0 here) */
+    int64_t n_gated, n_gate_run; /* samples gated, and gated in a row */
     double *bias;              /* lambda_0 (n) */
     double *weights;           /* lambda_z (C, n) */
     double *centers;           /* c_z (C, m), scaled input space */
@@ -114,7 +123,8 @@ typedef struct {
     double *err_ring;          /* ||e||^2 window of (5) (M) */
     double *r_ring;            /* r_hat window of (21) (l_v, n) */
     double *q_ring;            /* q_hat window of (20) (l_eta) */
-    double *vb;                /* the Python's "vb" estimator state (2 n + 4), carried as is */
+    double *vb;                /* "vb" state (2 n + 4): alpha, beta (n), last whitened
+                                  innovation u (n), c0, c1, q */
     double *scale;             /* input scale (m) */
     int64_t *counts;           /* consecutive-low counters of pruning (C) */
     double *work;              /* scratch of one step (not state) */
@@ -148,7 +158,8 @@ int emran_net_predict(const emran_net *net, const double *x, double *y_hat);
  *   AEKF noise estimates (20)-(21) in predict/update form (PAPER-NOTES 4, 5, 13);
  *   then pruning (15) with absolute values (PAPER-NOTES 3).
  * y_hat and e (n each, may be NULL) receive the prediction before the update and the error.
- * Returns grew + 4 * pruned (>= 0; the Python's layout, whose bit 1 counts gated samples),
+ * With the gate, a sample whose e^T S^-1 e exceeds the threshold is skipped (returns 2).
+ * Returns grew + 2 * gated + 4 * pruned (>= 0, the Python's layout),
  * or, with nothing of the state changed: EMRAN_E_X / EMRAN_E_Y (not finite), EMRAN_E_OVERFLOW,
  * EMRAN_E_NUMERIC (the update failed and was undone, as the Python's transactional step). */
 int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_hat, double *e);

@@ -76,6 +76,13 @@ emran_net_config emran_net_config_paper(int64_t n_inputs, int64_t n_outputs, int
     c.process_noise_floor = 0.0;
     c.width_floor = 1e-6;
     c.learning_rate = 0.05;
+    c.vb = 0;
+    c.gated = 0;
+    c.gate_patience = 5;
+    c.noise_forgetting = 0.99;
+    c.drift_gain = 0.05;
+    c.drift_smoothing = 0.02;
+    c.gate_threshold = 1.0;
     c.input_scale = 0;
     return c;
 }
@@ -118,6 +125,16 @@ int emran_net_config_check(const emran_net_config *c, const char **field)
          "distance_decay");
     NEED(!c->schedule || c->distance_min <= c->distance_max, "distance_min");
     NEED(!(c->adaptive && c->lms), "adaptive");
+    NEED(c->vb == 0 || c->vb == 1, "noise_estimator");
+    NEED(c->gated == 0 || c->gated == 1, "gate_probability");
+    NEED(c->gate_patience >= 1, "gate_patience");
+    NEED(finite_value(c->noise_forgetting) && c->noise_forgetting > 0.0
+         && c->noise_forgetting <= 1.0, "noise_forgetting");
+    NEED(finite_value(c->drift_gain) && c->drift_gain >= 0.0, "drift_gain");
+    NEED(finite_value(c->drift_smoothing) && c->drift_smoothing > 0.0
+         && c->drift_smoothing <= 1.0, "drift_smoothing");
+    NEED(!c->gated || (finite_value(c->gate_threshold) && c->gate_threshold > 0.0),
+         "gate_probability");
     if (!bad && c->input_scale) {
         for (int64_t j = 0; j < c->n_inputs; j++)
             NEED(finite_value(c->input_scale[j]) && c->input_scale[j] > 0.0, "input_scale");
@@ -141,7 +158,7 @@ static void sizes(const emran_net_config *c, int64_t *n_doubles, int64_t *n_ints
     int64_t state = n + C * n + C * m + C + (c->winner_only ? n * n + C * b * b : NU * NU)
                     + c->rms_window + c->measurement_noise_window * n + c->process_noise_window
                     + 2 * n + 4 + m;
-    int64_t work = m + 2 * C + n + nu + 3 * nu * n + 5 * n + 1 + 2 * n * n + nu * nu;
+    int64_t work = m + 2 * C + n + nu + 3 * nu * n + 8 * n + 1 + 5 * n * n + nu * nu;
     *n_doubles = state + work;
     *n_ints = C + NU;
 }
@@ -265,6 +282,121 @@ static double ring_mean(const double *ring, int64_t size)
     return s / (double)size;
 }
 
+/* S = Lc Lc^T with Lc lower triangular (n x n); 0 if S is not positive definite. */
+static int cholesky(const double *S, double *Lc, int64_t n)
+{
+    for (int64_t j = 0; j < n; j++) {
+        double s = S[j * n + j];
+        for (int64_t k = 0; k < j; k++)
+            s -= Lc[j * n + k] * Lc[j * n + k];
+        if (!(s > 0.0))
+            return 0;
+        Lc[j * n + j] = sqrt(s);
+        for (int64_t i = j + 1; i < n; i++) {
+            double t = S[i * n + j];
+            for (int64_t k = 0; k < j; k++)
+                t -= Lc[i * n + k] * Lc[j * n + k];
+            Lc[i * n + j] = t / Lc[j * n + j];
+        }
+    }
+    return 1;
+}
+
+/* out = Lc^-1 v. */
+static void forward_solve(const double *Lc, const double *v, double *out, int64_t n)
+{
+    for (int64_t i = 0; i < n; i++) {
+        double t = v[i];
+        for (int64_t k = 0; k < i; k++)
+            t -= Lc[i * n + k] * out[k];
+        out[i] = t / Lc[i * n + i];
+    }
+}
+
+/* out = (Lc Lc^T)^-1 v. */
+static void cho_solve(const double *Lc, const double *v, double *out, int64_t n)
+{
+    forward_solve(Lc, v, out, n);
+    for (int64_t i = n - 1; i >= 0; i--) {
+        double t = out[i];
+        for (int64_t k = i + 1; k < n; k++)
+            t -= Lc[k * n + i] * out[k];
+        out[i] = t / Lc[i * n + i];
+    }
+}
+
+/* The "vb" estimate of R (variational Bayes, Sarkka and Nummenmaa; PAPER-NOTES 15) into R and
+ * the new beta into beta, from A = H^T P- H; returns the new alpha, or -1 if S is not positive
+ * definite. scratch: 2 n^2 + 2 n. */
+static double vb_noise(const emran_net *net, const double *e, const double *A, double *R,
+                       double *beta, double *scratch)
+{
+    const emran_net_config *c = &net->cfg;
+    int64_t n = c->n_outputs;
+    const double *vb = net->vb;
+    double rho = c->noise_forgetting, floor = c->measurement_noise_floor;
+    double *S = scratch, *Lc = S + n * n, *x = Lc + n * n, *y = x + n;
+    double alpha_prior = rho * (vb[0] - 1.0) + 1.0; /* alpha- = rho (alpha - 1) + 1 */
+    double alpha = alpha_prior + 0.5;               /* alpha = alpha- + 1/2 */
+    for (int64_t i = 0; i < n; i++)
+        R[i] = max2(rho * vb[1 + i] / alpha_prior, floor); /* R = beta- / alpha- */
+    for (int it = 0; it < 2; it++) { /* VB_ITERATIONS fixed-point passes */
+        for (int64_t i = 0; i < n; i++)
+            for (int64_t k = 0; k < n; k++)
+                S[i * n + k] = A[i * n + k] + (i == k ? R[i] : 0.0); /* S = R + H^T P- H */
+        if (!cholesky(S, Lc, n))
+            return -1.0;
+        cho_solve(Lc, e, x, n); /* S^-1 e */
+        for (int64_t i = 0; i < n; i++) {
+            cho_solve(Lc, A + i * n, y, n); /* S^-1 A_i (A is symmetric) */
+            double a_post = A[i * n + i];
+            for (int64_t k = 0; k < n; k++)
+                a_post -= A[i * n + k] * y[k]; /* (H^T P+ H)_ii */
+            double e_post = R[i] * x[i];         /* y - h(w+) = R S^-1 e */
+            beta[i] = rho * vb[1 + i] + 0.5 * (e_post * e_post + a_post);
+        }
+        for (int64_t i = 0; i < n; i++)
+            R[i] = max2(beta[i] / alpha, floor); /* R = beta / alpha */
+    }
+    return alpha;
+}
+
+/* Commit the "vb" state: alpha, beta, and q moved by the whiteness test of the whitened
+ * innovations u (log q += eta rho_1, q kept in [max(q_floor, 1e-12 p0), p0]). */
+static void drift_test(emran_net *net, const double *u, double q, double alpha,
+                       const double *beta)
+{
+    const emran_net_config *c = &net->cfg;
+    int64_t n = c->n_outputs;
+    double *vb = net->vb, uu = 0.0, cross = 0.0;
+    for (int64_t i = 0; i < n; i++) {
+        uu += u[i] * u[i];
+        cross += u[i] * vb[1 + n + i];
+    }
+    double lam = c->drift_smoothing;
+    double c0 = (1.0 - lam) * vb[1 + 2 * n] + lam * uu / (double)n;    /* EW mean u_k^T u_k / n */
+    double c1 = (1.0 - lam) * vb[2 + 2 * n] + lam * cross / (double)n; /* u_k^T u_k-1 / n */
+    double corr = c0 > 0.0 ? c1 / c0 : 0.0;
+    vb[0] = alpha;
+    for (int64_t i = 0; i < n; i++) {
+        vb[1 + i] = beta[i];
+        vb[1 + n + i] = u[i];
+    }
+    vb[1 + 2 * n] = c0;
+    vb[2 + 2 * n] = c1;
+    double q_min = max2(c->process_noise_floor, 1e-12 * c->p0), q_max = c->p0;
+    double qn = max2(q * exp(c->drift_gain * corr), q_min);
+    vb[3 + 2 * n] = q_max < qn ? q_max : qn;
+}
+
+/* This step's q: the "vb" state's, else the mean of the process-noise window (20). */
+static double step_noise(const emran_net *net)
+{
+    if (net->cfg.adaptive && net->cfg.vb)
+        return net->vb[3 + 2 * net->cfg.n_outputs];
+    return ring_mean(net->q_ring, net->cfg.process_noise_window);
+}
+
 /* Restore the window slots and counters this step's pushes changed (the Python's undo). */
 static void undo_windows(emran_net *net, const double *undo)
 {
@@ -286,7 +418,8 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
     const emran_net_config *c = &net->cfg;
     int64_t n = c->n_outputs, lv = c->measurement_noise_window, leta = c->process_noise_window;
     double *r_ring = net->r_ring, *q_ring = net->q_ring;
-    double q = ring_mean(q_ring, leta); /* this step's q: last step's window mean */
+    int vbmode = c->adaptive && c->vb, windowed = c->adaptive && !vbmode;
+    double q = step_noise(net); /* this step's q: last step's estimate */
     double *U = work; work += nu * n;   /* P+ H, then P- H = P+ H + q H */
     for (int64_t j = 0; j < nu; j++)
         for (int64_t i = 0; i < n; i++) {
@@ -298,7 +431,7 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
     double *R = work; work += n;
     double *undo = work; work += n + 1; /* window slots the pushes overwrite */
     int finite = 1;
-    if (c->adaptive) {
+    if (windowed) {
         int64_t slot = net->n_r % lv;
         for (int64_t i = 0; i < n; i++) {
             double hph = 0.0, hh = 0.0;
@@ -314,19 +447,19 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
         net->n_r += 1;
     }
     double qsum = 0.0;
-    for (int64_t i = 0; i < n; i++) {
+    for (int64_t i = 0; !vbmode && i < n; i++) {
         double hph = R[i], s = 0.0, hh = 0.0;
         for (int64_t j = 0; j < lv; j++)
             s += r_ring[j * n + i];
         R[i] = s / (double)lv; /* (21) window mean */
-        if (c->adaptive) {
+        if (windowed) {
             for (int64_t j = 0; j < nu; j++)
                 hh += H[j * n + i] * H[j * n + i];
             /* (20) one-stage q_hat_i = max((e_i^2 - H_i^T P+ H_i - r_i) / H_i^T H_i, floor) */
             qsum += max2((e[i] * e[i] - hph - R[i]) / hh, c->process_noise_floor);
         }
     }
-    if (c->adaptive) {
+    if (windowed) {
         undo[n] = q_ring[net->n_q % leta];
         q_ring[net->n_q % leta] = qsum / (double)n; /* the q of the next step */
         net->n_q += 1;
@@ -335,6 +468,21 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
     for (int64_t j = 0; j < nu; j++)
         for (int64_t i = 0; i < n; i++)
             U[j * n + i] += q * H[j * n + i]; /* P- H with P- = P+ + q I */
+    double alpha = 0.0, *beta = work;
+    work += n;
+    if (vbmode) {
+        double *A = work; /* H^T P- H */
+        work += n * n;
+        for (int64_t i = 0; i < n; i++)
+            for (int64_t k = 0; k < n; k++) {
+                double t = 0.0;
+                for (int64_t j = 0; j < nu; j++)
+                    t += H[j * n + i] * U[j * n + k];
+                A[i * n + k] = t;
+            }
+        alpha = vb_noise(net, e, A, R, beta, work);
+        work += 2 * n * n + 2 * n;
+    }
     double *S = work; work += n * n; /* (12) S = R + H^T P- H */
     for (int64_t i = 0; i < n; i++) {
         finite = finite && finite_value(R[i]);
@@ -346,24 +494,8 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
         }
     }
     double *Lc = work; work += n * n; /* S = Lc Lc^T */
-    for (int64_t j = 0; finite && j < n; j++) {
-        double s = S[j * n + j];
-        for (int64_t k = 0; k < j; k++)
-            s -= Lc[j * n + k] * Lc[j * n + k];
-        if (!(s > 0.0)) {
-            finite = 0; /* S is not positive definite */
-            break;
-        }
-        Lc[j * n + j] = sqrt(s);
-        for (int64_t i = j + 1; i < n; i++) {
-            double t = S[i * n + j];
-            for (int64_t k = 0; k < j; k++)
-                t -= Lc[i * n + k] * Lc[j * n + k];
-            Lc[i * n + j] = t / Lc[j * n + j];
-        }
-    }
-    if (!finite) {
-        if (c->adaptive)
+    if (!(finite && alpha >= 0.0 && cholesky(S, Lc, n))) {
+        if (windowed)
             undo_windows(net, undo);
         return EMRAN_E_NUMERIC;
     }
@@ -400,10 +532,12 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
             finite = finite && finite_value(pjk);
         }
     if (!finite) {
-        if (c->adaptive)
+        if (windowed)
             undo_windows(net, undo);
         return EMRAN_E_NUMERIC;
     }
+    if (vbmode)
+        drift_test(net, a, q, alpha, beta);
     return EMRAN_OK;
 }
 
@@ -421,16 +555,14 @@ static void copy_block(double *state, int64_t stride, int64_t size, double *P, i
         }
 }
 
-/* (A)EKF (or LMS) step on neurons z0 .. z0+nz-1 and lambda_0: (11)-(13) or (16)-(19). */
-static int update(emran_net *net, const double *xs, const double *e, int64_t z0, int64_t nz,
-                  const double *phi, const double *d2, double *work)
+/* w and H of (12) for lambda_0 and neurons z0 .. z0+nz-1 into w (nu) and H (nu, n). */
+static void build(const emran_net *net, const double *xs, int64_t z0, int64_t nz,
+                  const double *phi, const double *d2, double *w, double *H)
 {
     const emran_net_config *c = &net->cfg;
     int64_t n = c->n_outputs, m = c->n_inputs, b = block(c);
-    int64_t nu = n + nz * b, NU = n + c->max_neurons * b;
-    double *W = net->weights, *Cn = net->centers, *S = net->widths;
-    double *w = work; work += nu;
-    double *H = work; work += nu * n;
+    int64_t nu = n + nz * b;
+    const double *W = net->weights, *Cn = net->centers, *S = net->widths;
     for (int64_t i = 0; i < nu * n; i++)
         H[i] = 0.0;
     for (int64_t i = 0; i < n; i++) {
@@ -455,6 +587,82 @@ static int update(emran_net *net, const double *xs, const double *e, int64_t z0,
         for (int64_t i = 0; i < n; i++)
             H[(row + n + m) * n + i] = W[z * n + i] * (2.0 * p * d2[z] / beta3); /* dy/dbeta_z */
     }
+}
+
+/* P+ of the subproblem into P (nu, nu): blockdiag(P_lambda0, P_r) in winner mode
+ * (PAPER-NOTES 13), the leading block of the full P otherwise; into_P = 0 writes it back. */
+static void load_covariance(emran_net *net, int64_t z0, int64_t nz, double *P, int into_P)
+{
+    const emran_net_config *c = &net->cfg;
+    int64_t n = c->n_outputs, b = block(c), nu = n + nz * b, NU = n + c->max_neurons * b;
+    if (c->winner_only) {
+        if (into_P)
+            for (int64_t i = 0; i < nu * nu; i++)
+                P[i] = 0.0;
+        copy_block(net->P0, n, n, P, nu, 0, into_P);
+        if (nz == 1)
+            copy_block(net->Pb + z0 * b * b, b, b, P, nu, n, into_P);
+    } else {
+        copy_block(net->Pf, NU, nu, P, nu, 0, into_P);
+    }
+}
+
+/* The gate's normalised innovation e^T S^-1 e, S = R + H^T P- H of this step's subproblem with
+ * the R and q held before the sample; +inf if S is not positive definite. */
+static double gate_statistic(emran_net *net, const double *xs, const double *e, int64_t z0,
+                             int64_t nz, const double *phi, const double *d2, double *work)
+{
+    const emran_net_config *c = &net->cfg;
+    int64_t n = c->n_outputs, nu = n + nz * block(c), lv = c->measurement_noise_window;
+    double *w = work, *H = w + nu, *P = H + nu * n, *U = P + nu * nu;
+    double *S = U + nu * n, *Lc = S + n * n, *a = Lc + n * n;
+    build(net, xs, z0, nz, phi, d2, w, H);
+    load_covariance(net, z0, nz, P, 1);
+    double q = step_noise(net);
+    for (int64_t j = 0; j < nu; j++)
+        for (int64_t i = 0; i < n; i++) {
+            double t = q * H[j * n + i];
+            for (int64_t k = 0; k < nu; k++)
+                t += P[j * nu + k] * H[k * n + i];
+            U[j * n + i] = t; /* P- H */
+        }
+    for (int64_t i = 0; i < n; i++) {
+        double r;
+        if (c->adaptive && c->vb) {
+            r = max2(net->vb[1 + i] / net->vb[0], c->measurement_noise_floor);
+        } else {
+            r = 0.0;
+            for (int64_t j = 0; j < lv; j++)
+                r += net->r_ring[j * n + i];
+            r /= (double)lv;
+        }
+        for (int64_t k = 0; k < n; k++) {
+            double t = i == k ? r : 0.0;
+            for (int64_t j = 0; j < nu; j++)
+                t += H[j * n + i] * U[j * n + k];
+            S[i * n + k] = t;
+        }
+    }
+    if (!cholesky(S, Lc, n))
+        return EMRAN_INF;
+    forward_solve(Lc, e, a, n);
+    double nis = 0.0;
+    for (int64_t i = 0; i < n; i++)
+        nis += a[i] * a[i]; /* e^T S^-1 e = ||Lc^-1 e||^2 */
+    return nis;
+}
+
+/* (A)EKF (or LMS) step on neurons z0 .. z0+nz-1 and lambda_0: (11)-(13) or (16)-(19). */
+static int update(emran_net *net, const double *xs, const double *e, int64_t z0, int64_t nz,
+                  const double *phi, const double *d2, double *work)
+{
+    const emran_net_config *c = &net->cfg;
+    int64_t n = c->n_outputs, m = c->n_inputs, b = block(c);
+    int64_t nu = n + nz * b;
+    double *W = net->weights, *Cn = net->centers, *S = net->widths;
+    double *w = work; work += nu;
+    double *H = work; work += nu * n;
+    build(net, xs, z0, nz, phi, d2, w, H);
     if (c->lms) {
         for (int64_t jz = 0; jz < nz; jz++)
             for (int64_t i = 0; i < n; i++)
@@ -467,26 +675,11 @@ static int update(emran_net *net, const double *xs, const double *e, int64_t z0,
         }
     } else {
         double *P = work; work += nu * nu; /* contiguous copy of this step's P+ */
-        int code;
-        if (c->winner_only) { /* P* = blockdiag(P_lambda0, P_r), PAPER-NOTES 13 */
-            for (int64_t i = 0; i < nu * nu; i++)
-                P[i] = 0.0;
-            copy_block(net->P0, n, n, P, nu, 0, 1);
-            if (nz == 1)
-                copy_block(net->Pb + z0 * b * b, b, b, P, nu, n, 1);
-        } else {
-            copy_block(net->Pf, NU, nu, P, nu, 0, 1);
-        }
-        code = filter(net, w, P, H, e, nu, work);
+        load_covariance(net, z0, nz, P, 1);
+        int code = filter(net, w, P, H, e, nu, work);
         if (code != EMRAN_OK)
             return code;
-        if (c->winner_only) {
-            copy_block(net->P0, n, n, P, nu, 0, 0); /* cross terms dropped, PAPER-NOTES 13 */
-            if (nz == 1)
-                copy_block(net->Pb + z0 * b * b, b, b, P, nu, n, 0);
-        } else {
-            copy_block(net->Pf, NU, nu, P, nu, 0, 0);
-        }
+        load_covariance(net, z0, nz, P, 0); /* cross terms dropped, PAPER-NOTES 13 */
     }
     for (int64_t i = 0; i < n; i++)
         net->bias[i] = w[i];
@@ -647,6 +840,27 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
             best = d2[z];
         }
     double d = r >= 0 ? sqrt(best) : EMRAN_INF; /* (6), r is also the winner */
+    int64_t gate_run = net->n_gate_run;
+    if (c->gated) {
+        int64_t zg = c->winner_only ? (r > 0 ? r : 0) : 0;
+        int64_t nzg = c->winner_only ? (r >= 0 ? 1 : 0) : L;
+        double nis = gate_statistic(net, xs, e, zg, nzg, phi, d2, work);
+        if (nis > c->gate_threshold && net->n_gate_run < c->gate_patience) {
+            net->err_ring[slot] = undo_err; /* a gated sample leaves only the counters */
+            net->n_errors -= 1;
+            net->n_seen = k + 1;
+            net->n_gate_run += 1;
+            net->n_gated += 1;
+            if (y_hat_out)
+                for (int64_t i = 0; i < n; i++)
+                    y_hat_out[i] = y_hat[i];
+            if (e_out)
+                for (int64_t i = 0; i < n; i++)
+                    e_out[i] = e[i];
+            return 2;
+        }
+        net->n_gate_run = 0;
+    }
     double E3k = c->schedule ? max2(c->distance_max * power(c->distance_decay, net->n_seen),
                                     c->distance_min)
                              : c->distance_threshold;
@@ -677,6 +891,7 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
         net->err_ring[slot] = undo_err;
         net->n_errors -= 1;
         net->n_seen = k;
+        net->n_gate_run = gate_run;
         return code;
     }
     int64_t pruned = 0;
