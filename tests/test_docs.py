@@ -116,11 +116,13 @@ def test_every_page_of_the_nav_is_built(site):
 
 
 def test_internal_links_and_anchors_resolve(site):
+    """Links, images, scripts and styles of the built HTML, including what generated HTML
+    (mkdocstrings, the tutorials' output) writes, which MkDocs' own check does not see."""
     broken = []
     for page in pages(site):
-        for tag, _, url in parsed(page).refs:
+        for *_, url in parsed(page).refs:
             parts = urlsplit(url)
-            if parts.scheme or url.startswith(("//", "#", "mailto:")) or tag not in ("a", "link"):
+            if parts.scheme or url.startswith(("//", "#", "mailto:")):
                 continue
             target = target_file(site, page, url)
             if not target.exists():
