@@ -34,6 +34,7 @@ extra:
 
 hooks:
   - docs/hooks/source_pages.py
+  - docs/hooks/api_pages.py
   - docs/hooks/result_files.py
   - docs/hooks/equations.py
   - docs/hooks/notes.py
@@ -99,14 +100,8 @@ nav:
       - The NN-SMC on the 2-link arm: tutorials/nn-smc.md
   - Results: results.md
   - API reference:
+      # filled from the package at build time (docs/hooks/api_pages.py)
       - api/index.md
-      - emran.network: api/network.md
-      - emran.control: api/control.md
-      - emran.robots: api/robots.md
-      - emran.trajectory: api/trajectory.md
-      - emran.sim and emran.metrics: api/sim-metrics.md
-      - emran.experiments: api/experiments.md
-      - emran.compat: api/compat.md
   - Design:
       - The house (DESIGN.md): DESIGN.md
       - Extending emran: extending.md

@@ -20,10 +20,10 @@ from dataclasses import dataclass
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+from api_pages import api_modules  # noqa: E402
 from source_pages import PACKAGE, line_anchor, modules, page_uri  # noqa: E402
 
 N_EQUATIONS = 40
-API_PAGES = Path(__file__).resolve().parents[1] / "api"
 # "(12)" or "(4)-(9)", not a call such as sqrt(2) or a value such as sigma_v^2(0)
 _REF = re.compile(r"(?<![\w.^)\]])\((\d{1,2})\)(?:\s*-\s*\((\d{1,2})\))?")
 _MARKER = re.compile(r"<!-- code: (\d{1,2})( none)? -->")
@@ -95,12 +95,6 @@ def equation_tests():
             for eq in sorted(set(cited_equations(text))):
                 found[eq].append(f"tests/{path.name}::{node.name}")
     return found
-
-
-def api_modules():
-    """The modules the API reference renders (its ``::: emran.x.y`` directives)."""
-    return {line[4:].strip() for page in API_PAGES.glob("*.md")
-            for line in page.read_text(encoding="utf-8").splitlines() if line.startswith("::: ")}
 
 
 def equation_sites():
