@@ -38,6 +38,7 @@ hooks:
   - docs/hooks/result_files.py
   - docs/hooks/equations.py
   - docs/hooks/notes.py
+  - docs/hooks/sphinx_roles.py
   - docs/hooks/mathml.py
   - docs/hooks/timing.py
 

@@ -23,6 +23,7 @@ HOOKS = ROOT / "docs" / "hooks"
 sys.path.insert(0, str(HOOKS))
 import equations  # noqa: E402  (the docs' own hooks, tested as code)
 import notes  # noqa: E402
+import sphinx_roles  # noqa: E402
 
 pytest.importorskip("mkdocs", reason="the docs extra: pip install -e '.[docs]'")
 
@@ -191,6 +192,18 @@ def test_results_page_is_read_from_benchmarks_md(site):
 ])
 def test_equation_citations_are_read_from_comments(comment, expected):
     assert equations.cited_equations(comment) == expected
+
+
+def test_sphinx_roles_become_links_to_the_canonical_objects():
+    html = sphinx_roles.on_page_content(
+        "a :class:<code>~emran.network.EMRAN</code>, :meth:<code>paper</code>, "
+        ":func:<code>emran.metrics.iae</code> and :class:<code>numpy.ndarray</code>",
+        None, None, None)
+    # EMRAN is re-exported by emran.network; its entry is under its defining module
+    assert '<autoref identifier="emran.network.emran.EMRAN" optional><code>EMRAN</code>' in html
+    assert '<autoref identifier="emran.metrics.iae" optional><code>emran.metrics.iae</code>' in html
+    assert ", <code>paper</code>, " in html and "<code>numpy.ndarray</code>" in html
+    assert ":class:" not in html and ":meth:" not in html
 
 
 class _Page:
