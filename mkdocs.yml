@@ -35,6 +35,7 @@ extra:
 hooks:
   - docs/hooks/source_pages.py
   - docs/hooks/api_pages.py
+  - docs/hooks/extra_pages.py
   - docs/hooks/result_files.py
   - docs/hooks/equations.py
   - docs/hooks/notes.py

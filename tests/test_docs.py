@@ -206,6 +206,26 @@ def test_sphinx_roles_become_links_to_the_canonical_objects():
     assert ":class:" not in html and ":meth:" not in html
 
 
+def test_a_page_the_nav_does_not_list_joins_it(tmp_path, monkeypatch):
+    (tmp_path / "tutorials").mkdir()
+    for name, text in (("index.md", "# Home\n"), ("method.md", "# M\n"),
+                       ("adaptive-filter.md", "Intro\n# The vb filter\n"),
+                       ("tutorials/a.md", "# A\n"), ("tutorials/urdf.md", "# Your arm\n")):
+        (tmp_path / name).write_text(text)
+    monkeypatch.setattr(extra_pages, "DOCS", tmp_path)
+
+    class Config:
+        nav = [{"Home": "index.md"}, {"The method": "method.md"},
+               {"Tutorials": [{"A": "tutorials/a.md"}]}]
+
+    extra_pages.on_config(Config)
+    assert Config.nav == [{"Home": "index.md"}, {"The method": "method.md"},
+                          {"Topics": [{"The vb filter": "adaptive-filter.md"}]},
+                          {"Tutorials": [{"A": "tutorials/a.md"},
+                                         {"Your arm": "tutorials/urdf.md"}]}]
+    assert extra_pages.unlisted_pages(Config.nav) == []
+
+
 class _Page:
     class file:  # noqa: N801  (the shape of mkdocs' Page.file)
         src_uri = "method.md"
