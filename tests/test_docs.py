@@ -22,6 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 HOOKS = ROOT / "docs" / "hooks"
 sys.path.insert(0, str(HOOKS))
 import equations  # noqa: E402  (the docs' own hooks, tested as code)
+import extra_pages  # noqa: E402
 import notes  # noqa: E402
 import sphinx_roles  # noqa: E402
 
