@@ -7,8 +7,8 @@ import numpy as np
 N_JOINTS = 2
 
 
-def per_joint(value, name, *, positive=False, nonnegative=False, lower=None):
-    """Return ``value`` as a tuple of ``N_JOINTS`` floats, broadcasting a scalar.
+def per_joint(value, name, *, positive=False, nonnegative=False, lower=None, n=N_JOINTS):
+    """Return ``value`` as a tuple of ``n`` floats (default ``N_JOINTS``), broadcasting a scalar.
 
     Raises ``ValueError`` naming ``name`` when the shape is wrong, a value is not finite,
     or it violates the requested sign (``positive``: > 0, ``nonnegative``: >= 0,
@@ -17,13 +17,17 @@ def per_joint(value, name, *, positive=False, nonnegative=False, lower=None):
     >>> per_joint(2, "x")
     (2.0, 2.0)
     """
-    arr = np.asarray(value, dtype=float)
+    if isinstance(value, str | bytes):
+        raise ValueError(f"{name} must be a number or {N_JOINTS} numbers, got {value!r:.40}")
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a number or {N_JOINTS} numbers, "
+                         f"got {value!r:.40}") from None
     if arr.ndim == 0:
-        arr = np.full(N_JOINTS, float(arr))
-    if arr.shape != (N_JOINTS,):
-        raise ValueError(
-            f"{name} must be a scalar or have {N_JOINTS} entries, got shape {arr.shape}"
-        )
+        arr = np.full(n, float(arr))
+    if arr.shape != (n,):
+        raise ValueError(f"{name} must be a scalar or have {n} entries, got shape {arr.shape}")
     values = tuple(float(v) for v in arr)
     for v in values:
         check_scalar(v, name, positive=positive, nonnegative=nonnegative, lower=lower)
@@ -33,6 +37,8 @@ def per_joint(value, name, *, positive=False, nonnegative=False, lower=None):
 def check_scalar(value, name, *, positive=False, nonnegative=False, lower=None):
     """Return ``float(value)`` after checking it is finite and inside the requested range."""
     try:
+        if isinstance(value, str | bytes):
+            raise TypeError
         v = float(value)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a real number, got {value!r}") from None
@@ -50,6 +56,8 @@ def check_scalar(value, name, *, positive=False, nonnegative=False, lower=None):
 def joint_vector(value, name):
     """Return ``value`` as a finite float64 array of shape (N_JOINTS,), else ``ValueError``."""
     try:
+        if isinstance(value, str | bytes):
+            raise TypeError
         arr = np.array(value, dtype=float)
     except (TypeError, ValueError):
         raise ValueError(f"{name} must be a float array of shape ({N_JOINTS},)") from None
