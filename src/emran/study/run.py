@@ -106,6 +106,8 @@ class RunSpec:
     draw, draw_seed : which draw of its cell the truth is, and the seed it was drawn from
         (recorded; a sweep sets them).
 
+    Examples
+    --------
     >>> spec = RunSpec("PID", {"scale": 2.0}, duration=1.0)
     >>> spec.settings, len(spec.hash)
     ((('scale', 2.0),), 16)

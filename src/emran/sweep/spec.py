@@ -234,6 +234,8 @@ def load_spec(source, folder: Path | None = None) -> SweepSpec:
     """Read and check a sweep spec: a path to a TOML file, or a dict of its contents
     (``folder``: where ``settings_file`` paths are relative to).
 
+    Examples
+    --------
     >>> spec = load_spec({"draws": 2, "controllers": [{"name": "SMC"}],
     ...                   "scenarios": {"no_payload": {}},
     ...                   "uncertainty": {"mass_error": {"uniform": [-0.1, 0.1]}}})
