@@ -7,6 +7,8 @@ not see: links written by generated HTML, and assets fetched from another host.
 """
 
 import functools
+import html as html_module
+import json
 import os
 import re
 import subprocess
@@ -172,8 +174,13 @@ def test_method_page_quotes_every_paper_note_and_links_the_code(site):
         assert re.search(r"# .*\((1[1-3]|2[01])\)", kalman[line - 1]), kalman[line - 1]
 
 
-def test_results_page_is_read_from_benchmarks_md(site):
+def test_results_page_is_read_from_the_committed_results(site):
     html = (site / "results" / "index.html").read_text(encoding="utf-8")
+    results = json.loads((ROOT / "docs/results/results.json").read_text(encoding="utf-8"))
+    from emran.experiments.findings import findings
+
+    for finding in findings(results)[:3]:  # the findings as the file's figures give them
+        assert html_module.escape(finding["claim"], quote=False) in html, finding["claim"]
     bench = (ROOT / "BENCHMARKS.md").read_text(encoding="utf-8")
     # a figure of the file's first table, as the file has it, is on the page
     first_row = next(line for line in bench.splitlines() if line.startswith("| numba, winner"))
@@ -253,6 +260,14 @@ def test_paper_notes_are_parsed_item_by_item():
     box = notes.admonition(2, "**Second** c\n1. sub")
     assert box.startswith('!!! warning "PAPER-NOTES 2: Second"')
     assert "    c\n\n    1. sub" in box  # a blank line before the list, so it renders as one
+
+
+def test_a_note_no_marker_places_is_quoted_at_the_rest_marker(monkeypatch):
+    monkeypatch.setattr(notes, "paper_notes", lambda: {1: "**One.** a", 2: "**Two.** b",
+                                                       3: "**Three.** c"})
+    out = notes.on_page_markdown("<!-- note: 2 -->\nx\n<!-- notes: rest -->", _Page, None, None)
+    assert out.index("PAPER-NOTES 2: Two.") < out.index("x") < out.index("PAPER-NOTES 1: One.")
+    assert out.count("PAPER-NOTES 2:") == 1 and "PAPER-NOTES 3: Three." in out
 
 
 @pytest.mark.parametrize("code, fails", [('print("fine")', False),

@@ -1,4 +1,5 @@
-"""MkDocs hook: a marker ``<!-- note: 5 -->`` becomes PAPER-NOTES item 5, quoted in a box.
+"""MkDocs hook: a marker ``<!-- note: 5 -->`` becomes PAPER-NOTES item 5, quoted in a box;
+``<!-- notes: rest -->`` quotes every item no marker of the page placed.
 
 The items are read from ``docs/PAPER-NOTES.md`` (its section 1, "Errata and interpretations") at
 build time, so the method page quotes the notes as they stand, never a stale paraphrase. A marker
@@ -11,6 +12,7 @@ from pathlib import Path
 NOTES = Path(__file__).resolve().parents[1] / "PAPER-NOTES.md"
 _ITEM = re.compile(r"^(\d+)\. ")
 _MARKER = re.compile(r"<!-- note: (\d+) -->")
+_REST = "<!-- notes: rest -->"
 _TITLE = re.compile(r"^\*\*(.+?)\*\*\s*")
 
 
@@ -49,10 +51,16 @@ def on_page_markdown(markdown, page, config, files):
         return markdown
     notes = paper_notes()
 
+    quoted = set()
+
     def replace(match):
         number = int(match.group(1))
         if number not in notes:
             raise ValueError(f"{page.file.src_uri}: PAPER-NOTES has no item {number}")
+        quoted.add(number)
         return admonition(number, notes[number])
 
-    return _MARKER.sub(replace, markdown)
+    markdown = _MARKER.sub(replace, markdown)
+    # the items no marker places (a note added since the page was written) are all quoted here
+    rest = "\n".join(admonition(n, notes[n]) for n in sorted(notes) if n not in quoted)
+    return markdown.replace(_REST, rest)
