@@ -26,7 +26,7 @@ from urllib.parse import urlsplit
 import pytest
 from websockets.sync.client import connect
 
-from test_docs import built_site
+from test_docs import ROOT, built_site
 
 CHROMIUM = "/usr/bin/chromium"
 WIDTHS = (1280, 412)  # a desktop window and a phone's
@@ -183,6 +183,11 @@ def server():
     shutil.copytree(built_site()[0], root / "site")
     report = report_folder()
     shutil.copytree(report, root / "report")
+    # the report rebuilt from the committed results file, as `emran report` writes it
+    done = subprocess.run([sys.executable, "-m", "emran.cli", "report",
+                           str(ROOT / "docs" / "results" / "results.json"), "--out",
+                           str(root / "committed")], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
     handler = functools.partial(_QuietHandler, directory=str(root))
     httpd = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
     thread = threading.Thread(target=httpd.serve_forever, daemon=True)
@@ -256,6 +261,12 @@ def test_the_tutorials_figures_are_drawn(browser, server):
 def test_report_reads_cleanly(browser, server, width):
     facts, problems = check(browser, f"{server.url}/report/report.html", width)
     assert facts["images"] >= 13  # the counterparts of Figs. 2-14
+    assert not problems, "\n".join(problems)
+
+
+@pytest.mark.parametrize("width", WIDTHS)
+def test_report_of_the_committed_results_reads_cleanly(browser, server, width):
+    facts, problems = check(browser, f"{server.url}/committed/report.html", width)
     assert not problems, "\n".join(problems)
 
 
