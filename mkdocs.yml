@@ -101,6 +101,7 @@ nav:
       - Online learning on a stream: tutorials/online-learning.md
       - The NN-SMC on the 2-link arm: tutorials/nn-smc.md
       - Your own arm from a URDF: tutorials/urdf-arm.md
+      - The faults table: tutorials/faults.md
   - Results: results.md
   - API reference:
       # filled from the package at build time (docs/hooks/api_pages.py)

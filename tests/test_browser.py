@@ -31,7 +31,8 @@ from test_docs import ROOT, built_site
 CHROMIUM = "/usr/bin/chromium"
 WIDTHS = (1280, 412)  # a desktop window and a phone's
 DOCS_PAGES = ("", "getting-started/", "method/", "tutorials/online-learning/",
-              "tutorials/nn-smc/", "results/", "api/network/", "source/emran/network/rbf.py/")
+              "tutorials/nn-smc/", "tutorials/urdf-arm/", "tutorials/faults/", "results/",
+              "api/network/", "source/emran/network/rbf.py/")
 
 CHECK_PAGE = """(() => {
   const clipped = e => {

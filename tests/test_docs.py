@@ -107,7 +107,8 @@ def target_file(site, page, url):
 
 def test_strict_build_reports_the_tutorials_run_times():
     log = built_site()[1]
-    for page in ("tutorials/online-learning.md", "tutorials/nn-smc.md"):
+    for page in ("tutorials/online-learning.md", "tutorials/nn-smc.md", "tutorials/urdf-arm.md",
+                 "tutorials/faults.md"):
         assert re.search(rf"timing: {re.escape(page)} rendered in [0-9.]+ s", log), log
 
 
