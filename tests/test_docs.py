@@ -175,6 +175,14 @@ def test_method_page_quotes_every_paper_note_and_links_the_code(site):
         assert re.search(r"# .*\((1[1-3]|2[01])\)", kalman[line - 1]), kalman[line - 1]
 
 
+def test_faults_tutorial_renders_one_table_per_fault(site):
+    from emran.faults import KINDS
+
+    html = (site / "tutorials" / "faults" / "index.html").read_text(encoding="utf-8")
+    assert html.count("<table>") >= len(KINDS)
+    assert "max |u| [V]</th>" in html  # the escaped pipe of the header, rendered
+
+
 def test_results_page_is_read_from_the_committed_results(site):
     html = (site / "results" / "index.html").read_text(encoding="utf-8")
     results = json.loads((ROOT / "docs/results/results.json").read_text(encoding="utf-8"))

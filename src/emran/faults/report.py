@@ -105,7 +105,8 @@ def markdown_tables(results: dict) -> str:
         spec = results["faults"][kind]
         parts.append(f"### {kind}: {spec['what']} ({spec['start_s']:.2f}-{spec['stop_s']:.2f} s)")
         parts.append("")
-        parts.append("| " + " | ".join(COLUMNS) + " |")
+        # a "|" inside a cell ("max |u|") must be escaped, or the row has more cells
+        parts.append("| " + " | ".join(c.replace("|", "\\|") for c in COLUMNS) + " |")
         parts.append("|" + "---|" * len(COLUMNS))
         for name in results["controllers"]:
             parts.append("| " + " | ".join(_row(name, row[name])) + " |")
