@@ -191,8 +191,11 @@ class EMRANConfig:
         if self.adaptive and self.update_rule != "ekf":
             raise ValueError("adaptive must be False when update_rule is 'lms' (no filter)")
         if self.input_scale is not None:
-            scale = tuple(self.input_scale)
-            if not scale or not all(
+            try:
+                scale = tuple(self.input_scale)
+            except TypeError:
+                scale = ()
+            if isinstance(self.input_scale, str) or not scale or not all(
                 not isinstance(s, bool) and isinstance(s, int | float) and math.isfinite(s)
                 and s > 0 for s in scale):
                 raise ValueError(

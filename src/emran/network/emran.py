@@ -115,8 +115,9 @@ class EMRAN:
             raise ValueError(
                 f"config.input_scale must have n_inputs={n_inputs} entries, "
                 f"got {len(config.input_scale)}")
-        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int | np.integer)):
-            raise ValueError(f"seed must be None or an integer, got {seed!r}")
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int | np.integer)
+                                 or seed < 0):
+            raise ValueError(f"seed must be None or an integer >= 0, got {seed!r}")
         if backend not in _BACKENDS:
             raise ValueError(f"backend must be one of {_BACKENDS}, got {backend!r}")
         self._m, self._n = int(n_inputs), int(n_outputs)
@@ -546,7 +547,7 @@ class EMRAN:
         self._bind()
         self._capacity = capacity
         new = self._v
-        for name in ("bias", "err_ring", "r_ring", "q_ring", "P0"):
+        for name in ("bias", "err_ring", "r_ring", "q_ring", "P0", "vb"):
             new[name][...] = old[name]
         for name in ("weights", "centers", "widths", "counts", "Pb"):
             new[name][:L] = old[name][:L]
@@ -660,8 +661,21 @@ class EMRAN:
                                  f"for the header's sizes, got {a.dtype} {a.shape}")
             if not np.isfinite(a).all():
                 raise ValueError(f"{path!s}: {key} must contain only finite values")
-        if (arrays["widths"] <= 0).any() or (arrays["low_counts"] < 0).any():
-            raise ValueError(f"{path!s}: widths must be > 0 and low_counts >= 0")
+        vb = arrays["vb_state"]
+        signs = {  # name: (values, strictly positive?)
+            "widths": (arrays["widths"], True), "low_counts": (arrays["low_counts"], False),
+            "error_window": (arrays["error_window"], False),
+            "measurement_noise_window": (arrays["measurement_noise_window"], True),
+            "process_noise_window": (arrays["process_noise_window"], False),
+            "vb_state": (np.r_[vb[: 1 + n], vb[1 + 2 * n], vb[3 + 2 * n]], True),
+            "P_lambda0": (np.diagonal(arrays["P_lambda0"]), False),
+            "P_blocks": (np.diagonal(arrays["P_blocks"], axis1=1, axis2=2), False),
+            "P_full": (np.diagonal(arrays["P_full"]), False),
+        }
+        for key, (values, strict) in signs.items():
+            if (values <= 0 if strict else values < 0).any():
+                kind = "positive" if strict else "non-negative"
+                raise ValueError(f"{path!s}: {key} must hold {kind} values")
         if cfg.max_neurons is None and L >= _INITIAL_CAPACITY:
             self._reallocate(1 << int(L).bit_length())  # room to grow, as in learn_one
         self._is[list(_COUNTERS)] = counters

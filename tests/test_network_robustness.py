@@ -1,0 +1,254 @@
+"""A learner that one bad sample cannot break: the transactional step, the innovation gate,
+validated loading, refused sizes, learn_many against learn_one, and fuzzing of the entry
+points with bad values (issue 12)."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from emran import EMRAN, EMRANConfig
+from emran.network import _state
+
+BACKENDS = ["numba", "numpy"]
+VB = EMRANConfig.paper(error_threshold=0.1, rms_threshold=0.06, distance_threshold=0.5,
+                       measurement_noise0=1e-3, process_noise0=1e-4, noise_estimator="vb")
+
+
+def stream(seed, N, m=1):
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-2, 2, (N, m))
+    return X, (np.sin(2 * X.sum(1)) + 0.1 * rng.normal(size=N))[:, None]
+
+
+def state(net):
+    return {k: v.copy() for k, v in net._arrays().items()}
+
+
+def assert_same(a, b):
+    assert a.keys() == b.keys()
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("cfg", [EMRANConfig.paper(), VB], ids=["paper", "vb"])
+def test_a_huge_finite_target_is_refused_and_the_learner_carries_on(backend, cfg):
+    X, Y = stream(0, 200)
+    net = EMRAN(1, 1, cfg, backend=backend).partial_fit(X[:100], Y[:100])
+    before = state(net)
+    with pytest.raises(ValueError, match="y is too far"):
+        net.learn_one(X[100], np.array([1e160]))
+    assert_same(before, state(net))
+    for x, y in zip(X[100:], Y[100:], strict=True):
+        assert np.all(np.isfinite(net.learn_one(x, y).prediction))
+    assert np.all(np.abs(net.predict(X)) < 10)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("cfg", [EMRANConfig.paper(), EMRANConfig.paper(adaptive=False), VB,
+                                 EMRANConfig.mran(adaptive=True, max_neurons=10)],
+                         ids=["paper", "ekf", "vb", "mran"])
+def test_a_failed_update_leaves_the_state_exactly_as_before(backend, cfg):
+    """An indefinite covariance makes S fail to factor: ArithmeticError on both backends and
+    nothing changed (windows, counters, parameters)."""
+    X, Y = stream(1, 120)
+    net = EMRAN(1, 1, cfg, backend=backend).partial_fit(X[:100], Y[:100])
+    for P in (net._v["P0"], net._v["Pb"], net._v["Pf"]):
+        P[...] = -100.0 * np.abs(P)  # indefinite: S = R + H^T P H < 0
+    before, ist = state(net), net._is.copy()
+    x = net.centers[0]  # on a centre: an update, not a growth
+    with pytest.raises(ArithmeticError, match="state is unchanged"):
+        net.learn_one(x, net.predict_one(x) + 1e-3)
+    assert_same(before, state(net))
+    np.testing.assert_array_equal(ist, net._is)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_gated_learner_ignores_outliers_of_a_thousand_times_the_signal(backend):
+    """1 % of the targets off by +-1000: every one is gated, and the gated learner's test
+    error (pooled over seeds: single runs differ by which neurons grew) stays within 10 % of
+    its error on the clean stream; the ungated learner's does not."""
+    seeds, N = (range(4), 6000) if backend == "numba" else (range(1), 200)
+    Xt = np.linspace(-2, 2, 400)[:, None]
+    truth = np.sin(2 * Xt[:, 0])
+
+    def test_error(cfg, Ytrain, X):
+        net = EMRAN(1, 1, cfg, backend=backend)
+        batch = net.learn_many(X, Ytrain)
+        return np.mean((net.predict(Xt)[:, 0] - truth) ** 2), batch
+
+    gated = VB.replace(gate_probability=0.999)
+    clean, dirty, ungated = [], [], []
+    for seed in seeds:
+        X, Y = stream(seed, N)
+        rng = np.random.default_rng(seed + 100)
+        outlier = rng.random(N) < 0.01
+        Yd = Y.copy()
+        Yd[outlier, 0] += 1000 * rng.choice([-1.0, 1.0], int(outlier.sum()))
+        clean.append(test_error(gated, Y, X)[0])
+        mse, batch = test_error(gated, Yd, X)
+        dirty.append(mse)
+        assert batch.gated[outlier].all()
+        ungated.append(test_error(VB, Yd, X)[0])
+    if backend == "numba":  # the numpy reference: a short run, the gating only
+        assert np.sqrt(np.mean(dirty)) <= 1.1 * np.sqrt(np.mean(clean))
+        assert np.sqrt(np.mean(ungated)) > 2 * np.sqrt(np.mean(clean))
+
+
+def test_gate_patience_follows_a_genuine_jump():
+    X, Y = stream(4, 2000)
+    Y[1000:] += 5.0
+    net = EMRAN(1, 1, VB.replace(gate_probability=0.999, gate_patience=3))
+    batch = net.learn_many(X, Y)
+    assert batch.gated[1000:1003].all() and not batch.gated[1003]
+    assert np.mean(np.abs(batch.errors[-200:, 0])) < 0.3
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("cfg", [EMRANConfig.paper(), VB.replace(gate_probability=0.99),
+                                 EMRANConfig.mran(max_neurons=20), EMRANConfig.ran()],
+                         ids=["paper", "vb-gated", "mran", "ran"])
+def test_learn_many_is_bit_identical_to_the_learn_one_loop(backend, cfg):
+    X, Y = stream(5, 1500 if backend == "numba" else 150, m=2)
+    one, many = EMRAN(2, 1, cfg, backend=backend), EMRAN(2, 1, cfg, backend=backend)
+    steps = [one.learn_one(x, y) for x, y in zip(X, Y, strict=True)]
+    batch = many.learn_many(X, Y)
+    assert_same(state(one), state(many))
+    np.testing.assert_array_equal(batch.predictions, [s.prediction for s in steps])
+    assert batch.grew.tolist() == [s.grew for s in steps]
+    assert batch.gated.tolist() == [s.gated for s in steps]
+    assert batch.n_neurons.tolist() == [s.n_neurons for s in steps]
+    np.testing.assert_array_equal(many.predict_many(X), [one.predict_one(x) for x in X])
+
+
+def test_learn_many_grows_beyond_the_initial_capacity_and_names_a_failing_row():
+    X, Y = stream(6, 600)
+    cfg = EMRANConfig.paper(distance_threshold=0.02)
+    net = EMRAN(1, 1, cfg)
+    net.learn_many(X, Y)
+    assert net.n_neurons > 16
+    Y2 = Y[:10].copy()
+    Y2[7] = 1e160
+    with pytest.raises(ValueError, match="row 7"):
+        net.learn_many(X[:10], Y2)
+
+
+def test_max_neurons_needing_absurd_memory_is_refused_before_allocating():
+    with pytest.raises(ValueError, match="GiB"):
+        EMRAN(10, 1, EMRANConfig.mran(max_neurons=10**5))
+
+
+def rewrite(src, dst, **changes):
+    """A copy of a saved learner with some arrays replaced and the checksum recomputed."""
+    from emran.network.emran import _checksum
+
+    with np.load(src) as f:
+        arrays = {k: f[k] for k in f.files if k != "checksum"}
+    arrays.update(changes)
+    arrays["checksum"] = np.array(_checksum(arrays))
+    np.savez(dst, **arrays)
+
+
+@pytest.mark.parametrize("key, bad", [("weights", "nan"), ("widths", "negative"),
+                                      ("P_blocks", "shape"), ("error_window", "inf"),
+                                      ("vb_state", "shape"), ("counters", "negative")])
+def test_load_validates_every_array_against_the_header(tmp_path, key, bad):
+    net = EMRAN(1, 1, VB).partial_fit(*stream(7, 200))
+    good = tmp_path / "good.npz"
+    net.save(good)
+    with np.load(good) as f:
+        a = f[key].copy()
+    if bad == "nan":
+        a.flat[0] = np.nan
+    elif bad == "inf":
+        a.flat[0] = np.inf
+    elif bad == "negative":
+        a.flat[0] = -1
+    else:
+        a = a[:-1]
+    rewrite(good, tmp_path / "bad.npz", **{key: a})
+    with pytest.raises(ValueError, match=key.split("_")[0]):
+        EMRAN.load(tmp_path / "bad.npz")
+    assert EMRAN.load(good).n_neurons == net.n_neurons
+
+
+# ---------------------------------------------------------------- fuzzing
+BAD_VALUES = st.one_of(st.just(float("nan")), st.just(float("inf")), st.just(-1.0),
+                       st.just(-(10**9)), st.just(2.5), st.just("x"), st.just(None),
+                       st.just([1.0]), st.just(True), st.just(1e300))
+FIELDS = [f for f in EMRANConfig.__dataclass_fields__]
+
+
+@settings(deadline=None, max_examples=150)
+@given(field=st.sampled_from(FIELDS), value=BAD_VALUES)
+def test_config_fuzz_raises_naming_the_field_or_accepts(field, value):
+    try:
+        cfg = EMRANConfig(**{field: value})
+    except (ValueError, TypeError) as err:
+        assert field in str(err)
+    else:  # an accepted value is a valid one: a learner can be built and fed
+        net = EMRAN(1, 1, cfg.replace(max_neurons=cfg.max_neurons and min(cfg.max_neurons, 50))
+                    if cfg.input_scale is None else cfg)
+        X, Y = stream(8, 20)
+        net.learn_many(X, Y)
+
+
+@settings(deadline=None, max_examples=60)
+@given(arg=st.sampled_from(["n_inputs", "n_outputs", "config", "seed", "backend"]),
+       value=BAD_VALUES)
+def test_constructor_fuzz_raises_naming_the_argument(arg, value):
+    kwargs = {"n_inputs": 1, "n_outputs": 1, "config": None, "seed": 0, "backend": "numba"}
+    kwargs[arg] = value
+    try:
+        EMRAN(**kwargs)
+    except (ValueError, TypeError) as err:
+        assert arg in str(err)
+    else:
+        assert arg in ("seed", "config") and value is None
+
+
+@settings(deadline=None, max_examples=60)
+@given(which=st.sampled_from(["x", "y"]),
+       value=st.one_of(BAD_VALUES, st.lists(st.floats(allow_nan=True), max_size=3)))
+def test_learn_one_fuzz_raises_naming_the_argument_and_changes_nothing(which, value):
+    net = EMRAN(2, 1, VB).partial_fit(*stream(9, 50, m=2))
+    before, ist = state(net), net._is.copy()
+    args = {"x": np.zeros(2), "y": np.zeros(1)}
+    args[which] = value
+    try:
+        net.learn_one(args["x"], args["y"])
+    except (ValueError, TypeError) as err:
+        assert which in str(err)
+        assert_same(before, state(net))
+        np.testing.assert_array_equal(ist, net._is)
+
+
+@settings(deadline=None, max_examples=40)
+@given(key=st.sampled_from(["bias", "weights", "centers", "widths", "P_lambda0", "P_blocks",
+                            "error_window", "measurement_noise_window",
+                            "process_noise_window", "low_counts", "vb_state", "counters"]),
+       value=st.sampled_from([np.nan, np.inf, -1.0, "shape", "dtype"]))
+def test_load_fuzz_raises_value_error(tmp_path_factory, key, value):
+    tmp = tmp_path_factory.mktemp("load")
+    net = EMRAN(1, 1, VB).partial_fit(*stream(10, 100))
+    net.save(tmp / "good.npz")
+    with np.load(tmp / "good.npz") as f:
+        a = f[key].copy()
+    if value == "shape":
+        a = np.concatenate([a.ravel(), a.ravel()[:1]])
+    elif value == "dtype":
+        a = a.astype(str)
+    elif a.size:
+        a = a.astype(float)
+        a.flat[-1] = value
+    rewrite(tmp / "good.npz", tmp / "bad.npz", **{key: a})
+    try:
+        loaded = EMRAN.load(tmp / "bad.npz")
+    except ValueError:
+        return
+    # accepted only when the change is a valid value: a negative entry where that is allowed
+    assert value == -1.0 and key in ("bias", "weights", "centers", "P_lambda0", "P_blocks",
+                                     "vb_state")  # a mean, off-diagonal or correlation entry
+    assert np.all(np.isfinite(loaded.predict(np.zeros((1, 1)))))
+    assert int(loaded._is[_state.N_NEURONS]) == net.n_neurons
