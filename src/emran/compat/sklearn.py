@@ -29,11 +29,12 @@ class EMRANRegressor(RegressorMixin, BaseEstimator):
 distance_decay, rms_window, prune_threshold, prune_window, overlap, p0, \
 measurement_noise0, process_noise0, adaptive, measurement_noise_window, \
 process_noise_window, winner_only, max_neurons, update_rule, learning_rate, pruning, \
-measurement_noise_floor, process_noise_floor, width_floor, input_scale : optional
+measurement_noise_floor, process_noise_floor, width_floor, input_scale, noise_estimator, \
+noise_forgetting, drift_gain, drift_smoothing, gate_probability, gate_patience : optional
         The :class:`~emran.network.EMRANConfig` field of that name (symbol, equation and range
         are documented there). None, the default, keeps the base's value; to set a field
         to None where the base has a value (``distance_decay``, ``max_neurons``,
-        ``input_scale``), pass an ``EMRANConfig`` as ``config``.
+        ``input_scale``, ``gate_probability``), pass an ``EMRANConfig`` as ``config``.
     n_passes : int, default=1
         Passes of :meth:`fit` over the training rows, >= 1.
     seed : int, optional
@@ -78,7 +79,9 @@ measurement_noise_floor, process_noise_floor, width_floor, input_scale : optiona
                  adaptive=None, measurement_noise_window=None, process_noise_window=None,
                  winner_only=None, max_neurons=None, update_rule=None, learning_rate=None,
                  pruning=None, measurement_noise_floor=None, process_noise_floor=None,
-                 width_floor=None, input_scale=None, n_passes=1, seed=None):
+                 width_floor=None, input_scale=None, noise_estimator=None,
+                 noise_forgetting=None, drift_gain=None, drift_smoothing=None,
+                 gate_probability=None, gate_patience=None, n_passes=1, seed=None):
         self.config = config
         self.error_threshold = error_threshold
         self.rms_threshold = rms_threshold
@@ -105,6 +108,12 @@ measurement_noise_floor, process_noise_floor, width_floor, input_scale : optiona
         self.process_noise_floor = process_noise_floor
         self.width_floor = width_floor
         self.input_scale = input_scale
+        self.noise_estimator = noise_estimator
+        self.noise_forgetting = noise_forgetting
+        self.drift_gain = drift_gain
+        self.drift_smoothing = drift_smoothing
+        self.gate_probability = gate_probability
+        self.gate_patience = gate_patience
         self.n_passes = n_passes
         self.seed = seed
 
