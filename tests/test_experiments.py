@@ -7,10 +7,12 @@ import numpy as np
 import pytest
 
 from emran.cli import main
-from emran.experiments import controllers as ctl
-from emran.experiments.runner import DT, SETTLE_SAMPLES, _Experiment
-from emran.experiments.scenarios import SCENARIOS
+from emran.experiments.runner import SETTLE_SAMPLES
 from emran.metrics import fraction_inside, iae
+from emran.study import controllers as ctl
+from emran.study.closed_loop import DT
+from emran.study.paper_setup import PaperSetup
+from emran.study.scenarios import SCENARIOS
 from emran.trajectory import paper_reference
 
 SLIDING = ("NN-SMC (cold start)", "SMC", "TDE-SMC")
@@ -19,15 +21,21 @@ ALL = (*SLIDING, "PID")
 
 @pytest.fixture(scope="module")
 def experiment():
-    exp = _Experiment("analytic", quick=True)
+    exp = PaperSetup("analytic", quick=True)
     exp.reference = paper_reference(DT, duration=15.0)
     return exp
+
+
+def _controller(exp, name, scenario):
+    estimator = ctl.new_network(True, 0) if name == "NN-SMC (cold start)" else None
+    return ctl.shared_controller(name, exp.model, exp.bounds[scenario], exp.params.voltage_limit,
+                                 estimator)
 
 
 @pytest.fixture(scope="module")
 def loops(experiment):
     """Every controller on every scenario over 15 s of the test reference (seed 0)."""
-    return {(name, sc): experiment.run(experiment.controller(name, sc, {}, 0, 1.0), sc, 0)
+    return {(name, sc): experiment.run(_controller(experiment, name, sc), sc, 0)
             for sc in SCENARIOS for name in ALL}
 
 
@@ -78,7 +86,7 @@ def test_reproduce_quick_end_to_end(quick_run):
     code, out = quick_run
     assert code == 0
     results = json.loads((out / "results.json").read_text())
-    assert results["version"] == 1 and results["plant"] == "analytic"
+    assert results["version"] == 2 and results["plant"] == "analytic"
     assert results["units"]["iae"] == "deg*s"
     for ctrl in ("NN-SMC", "SMC", "PID"):
         for sc in ("no_payload", "payload"):
@@ -95,6 +103,16 @@ def test_reproduce_quick_end_to_end(quick_run):
     assert len(net["residual_mse"]) == 2 and len(net["whiteness"]["passed"]) == 2
     assert net["whiteness"]["level"] == 0.005
     assert set(results["paper"]["table3"]) == {"NN-SMC", "SMC", "PID"}
+    # the IAE on the sensor readings, same shape as the true-position tables
+    measured = results["iae_measured"]
+    for name in ("table3", "table5", "baselines"):
+        assert json.dumps(_shape(measured[name])) == json.dumps(_shape(results[name]))
+    assert all(set(f) >= {"id", "claim", "holds", "values"} for f in results["findings"])
+    assert (out / "results.md").read_text().startswith("# emran reproduce")
+
+
+def _shape(tree):
+    return {k: _shape(v) for k, v in tree.items()} if isinstance(tree, dict) else None
 
 
 def test_report_references_existing_images(quick_run):

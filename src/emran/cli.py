@@ -1,14 +1,21 @@
-"""The ``emran`` command: ``emran reproduce`` (the paper's experiments) and ``emran bench``."""
+"""The ``emran`` command: ``emran reproduce`` (the paper's experiments, on the paper's arm or on a
+built-in robot), ``emran report`` (its report from a saved results.json), ``emran tune`` (the
+equal-budget tuner), ``emran robots`` (the built-in robots), ``emran bench``, ``emran faults``,
+``emran sweep`` and ``emran sweep-report`` (Monte Carlo on Dask) and ``emran export`` (the
+controller as C)."""
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import shutil
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from emran.files import write_text
 
 __all__ = ["main"]
 
@@ -74,6 +81,8 @@ def _reproduce(args) -> int:
         print(f"emran reproduce: error: --out {out}: cannot write there ({exc.strerror or exc})",
               file=sys.stderr)
         return 1
+    if args.robot is not None:
+        return _reproduce_robot(args, out)
     staging = Path(tempfile.mkdtemp(prefix=".emran-partial-", dir=out))
     try:
         results, runs = reproduce(plant=args.plant, n_seeds=args.seeds, quick=args.quick,
@@ -84,6 +93,74 @@ def _reproduce(args) -> int:
         shutil.rmtree(staging, ignore_errors=True)
     print(terminal_table(results))
     print(f"\nreport: {out / 'report.html'}\nresults: {out / 'results.json'}")
+    return 0
+
+
+def _reproduce_robot(args, out: Path) -> int:
+    import json
+
+    from emran.experiments.robot_arm import reproduce_robot, robot_report
+    from emran.robots import load
+
+    try:
+        load(args.robot)
+    except ValueError as exc:
+        print(f"emran reproduce: error: --robot: {exc}", file=sys.stderr)
+        return 2
+    results = reproduce_robot(args.robot, quick=args.quick, n_seeds=args.seeds,
+                              progress=Progress())
+    report = robot_report(results)
+    staging = Path(tempfile.mkdtemp(prefix=".emran-partial-", dir=out))
+    try:
+        (staging / "results.json").write_text(json.dumps(_finite_or_none(results), indent=1,
+                                                         allow_nan=False))
+        (staging / "report.md").write_text(report)
+        _publish(staging, out)
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    print(report)
+    print(f"report: {out / 'report.md'}\nresults: {out / 'results.json'}")
+    return 0
+
+
+def _finite_or_none(value):
+    """``value`` with every non-finite float replaced by None (JSON has no NaN)."""
+    if isinstance(value, dict):
+        return {k: _finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite_or_none(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _robots(args) -> int:
+    from emran.robots import catalogue
+
+    rows = catalogue()
+    width = max(len(r["name"]) for r in rows)
+    print(f"{'name':<{width}}  joints  actuation  source")
+    for r in rows:
+        print(f"{r['name']:<{width}}  {r['joints']:>6}  {r['actuation']:<9}  {r['source']}")
+    return 0
+
+
+def _report(args) -> int:
+    from emran.experiments.report import rebuild
+
+    source, out = Path(args.results_json), Path(args.out)
+    try:
+        _writable_dir(out)
+        rebuild(source, out)
+    except OSError as exc:
+        print(f"emran report: error: {exc.filename or out}: {exc.strerror or exc}",
+              file=sys.stderr)
+        return 1
+    except (ValueError, KeyError) as exc:
+        print(f"emran report: error: results_json: {source} is not a complete emran "
+              f"results.json ({exc})", file=sys.stderr)
+        return 1
+    print(f"report: {out / 'report.html'}\nresults: {out / 'results.md'}")
     return 0
 
 
@@ -99,10 +176,90 @@ def _bench(args) -> int:
         return 1
     text = run_benchmarks(quick=args.quick, peers=not args.no_peers, progress=Progress(),
                           command=" ".join(["emran", *sys.argv[1:]]))
-    tmp = out.with_name(f".{out.name}.partial")
-    tmp.write_text(text)
-    os.replace(tmp, out)
+    write_text(out, text)
     print(f"\nwritten: {out}")
+    return 0
+
+
+def _export(args) -> int:
+    from emran.export.header import export
+
+    try:
+        out = export(args.settings, args.out, args.network, args.max_neurons)
+    except (OSError, ValueError) as exc:
+        print(f"emran export: error: {exc}", file=sys.stderr)
+        return 1
+    print(f"written: {out} (emran_model.h, the library, Makefile, main.c); build with "
+          f"`make -C {out}`")
+    return 0
+
+
+def _faults(args) -> int:
+    from emran.faults import markdown_tables, run_faults, write_faults
+
+    out = Path(args.out)
+    try:
+        _writable_dir(out)
+    except OSError as exc:
+        print(f"emran faults: error: --out {out}: cannot write there ({exc.strerror or exc})",
+              file=sys.stderr)
+        return 1
+    try:
+        measured = run_faults(args.robot, args.quick, progress=Progress())
+    except ValueError as exc:
+        print(f"emran faults: error: --{exc}", file=sys.stderr)
+        return 2
+    results = write_faults(measured, out)
+    print(markdown_tables(results))
+    print("\n".join(results["findings"]))
+    print(f"\nreport: {out / 'faults.html'}\nresults: {out / 'faults.json'}")
+    return 0
+
+
+def _sweep(args) -> int:
+    from emran.sweep import load_spec
+    from emran.sweep.engine import cluster_client, run_sweep
+    from emran.sweep.report import write_report
+
+    try:
+        spec = load_spec(args.spec)
+        if args.scheduler is not None and args.workers is not None:
+            raise ValueError("--workers: the cluster at --scheduler has its own workers")
+    except ValueError as exc:
+        print(f"emran sweep: error: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    try:
+        _writable_dir(out)
+    except OSError as exc:
+        print(f"emran sweep: error: --out {out}: cannot write there ({exc.strerror or exc})",
+              file=sys.stderr)
+        return 1
+    try:
+        with cluster_client(args.scheduler, args.workers) as client:
+            counts = run_sweep(spec, out, client, draws=args.draws, chunk=args.chunk)
+    except KeyboardInterrupt:
+        print(f"\nemran sweep: interrupted; the finished chunks are in {out / 'rows'}; rerun "
+              "the same command to resume", file=sys.stderr)
+        return 130
+    except ValueError as exc:
+        print(f"emran sweep: error: {exc}", file=sys.stderr)
+        return 2
+    report = write_report(out)
+    print(f"{counts['ran']} runs done, {counts['skipped']} already there, "
+          f"{counts['total']} in all\nresults: {out / 'rows'}\nreport: {report}")
+    return 0
+
+
+def _sweep_report(args) -> int:
+    from emran.sweep.report import write_report
+
+    try:
+        report = write_report(Path(args.dir))
+    except (OSError, ValueError) as exc:
+        print(f"emran sweep-report: error: {exc}", file=sys.stderr)
+        return 1
+    print(f"report: {report}")
     return 0
 
 
@@ -127,7 +284,19 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--quick", action="store_true", help="fewer seeds and a shorter sweep")
     rep.add_argument("--plant", choices=("analytic", "mujoco"), default="analytic",
                      help="the simulated arm: the analytic model or its MuJoCo twin")
+    rep.add_argument("--robot", default=None, metavar="NAME",
+                     help="run the scenarios and controllers on this built-in robot (MuJoCo "
+                          "truth, Pinocchio nominal model; see `emran robots`) instead of the "
+                          "paper's 2-link arm")
     rep.set_defaults(run=_reproduce)
+
+    robots = sub.add_parser("robots", help="list the built-in robots")
+    robots.set_defaults(run=_robots)
+    rpt = sub.add_parser("report", help="rebuild report.html, results.md and the findings "
+                         "from a results.json, without rerunning")
+    rpt.add_argument("results_json", help="a results.json written by emran reproduce")
+    rpt.add_argument("--out", required=True, help="output folder")
+    rpt.set_defaults(run=_report)
 
     bench = sub.add_parser("bench", help="benchmarks against peers; writes BENCHMARKS.md")
     bench.add_argument("--quick", action="store_true", help="few repeats, small problems")
@@ -136,6 +305,43 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--no-peers", action="store_true",
                        help="emran's own cases only (no optional peer libraries)")
     bench.set_defaults(run=_bench)
+
+    exp = sub.add_parser("export", help="write the controller as C: a header with a trained "
+                         "learner and the settings, the library, a Makefile and main.c")
+    exp.add_argument("--settings", required=True,
+                     help="controller settings JSON (format: emran.export.settings)")
+    exp.add_argument("--network", default=None,
+                     help="learner file written by EMRAN.save (for the nn and tde+nn estimators)")
+    exp.add_argument("--out", required=True, help="output folder")
+    exp.add_argument("--max-neurons", type=_positive_int, default=None,
+                     help="the C learner's fixed capacity (default: the config's max_neurons, "
+                     "else 32 or the network's size if larger)")
+    exp.set_defaults(run=_export)
+    faults = sub.add_parser("faults", help="every controller through sensor, actuator, load and "
+                                           "learner faults; writes faults.json and faults.html")
+    faults.add_argument("--out", required=True, help="output folder")
+    faults.add_argument("--robot", default="ericc",
+                        help="the simulated arm: ericc (default) or siciliano")
+    faults.add_argument("--quick", action="store_true", help="a 6-s run, small tuning")
+    faults.set_defaults(run=_faults)
+    sweep = sub.add_parser("sweep", help="Monte Carlo sweep of a spec on Dask (resumable)")
+    sweep.add_argument("spec", help="the sweep spec (TOML, e.g. examples/sweep_2link.toml)")
+    sweep.add_argument("--out", required=True,
+                       help="results folder (rows/*.parquet, sweep.json, report.html)")
+    sweep.add_argument("--scheduler", default=None,
+                       help="address of a running Dask scheduler, tcp://HOST:PORT (default: "
+                            "an embedded LocalCluster)")
+    sweep.add_argument("--workers", type=_positive_int, default=None,
+                       help="worker processes of the embedded cluster (default: one per core)")
+    sweep.add_argument("--draws", type=_positive_int, default=None,
+                       help="draws per scenario (default: the spec's)")
+    sweep.add_argument("--chunk", type=_positive_int, default=100,
+                       help="rows per Parquet file (default 100)")
+    sweep.set_defaults(run=_sweep)
+
+    sweep_report = sub.add_parser("sweep-report", help="rebuild a sweep's HTML report")
+    sweep_report.add_argument("dir", help="the sweep's --out folder")
+    sweep_report.set_defaults(run=_sweep_report)
     return parser
 
 

@@ -75,7 +75,7 @@ class EMRANConfig:
     noise_estimator : {"windowed", "vb"}
         With ``adaptive``: "windowed" is the paper's AEKF (20)-(21); "vb" estimates R by the
         variational-Bayes adaptive filter (Sarkka and Nummenmaa 2009) and the process noise q
-        from a whiteness test on the innovations (docs/adaptive-filter.md, PAPER-NOTES 15).
+        from a whiteness test on the innovations (docs/adaptive-filter.md, PAPER-NOTES 16).
     noise_forgetting : float
         rho in (0, 1] of the "vb" estimator: the inverse-gamma statistics of R decay by rho per
         step, an effective window of about 1 / (1 - rho) samples.

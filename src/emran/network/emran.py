@@ -457,7 +457,7 @@ class EMRAN:
         q = self.process_noise  # this step's q: last step's estimate
         P_prior = kf.prior_covariance(P_post, q)
         vb = v["vb"]
-        if self._cfg_i[_state.C_VB]:  # docs/adaptive-filter.md, PAPER-NOTES 15
+        if self._cfg_i[_state.C_VB]:  # docs/adaptive-filter.md, PAPER-NOTES 16
             A = H.T @ P_prior @ H
             alpha, beta, R = kf.vb_measurement_noise(e, A, vb[0], vb[1 : 1 + n],
                                                      cfg.noise_forgetting,

@@ -95,7 +95,7 @@ def window_mean(ring):
 
 
 # --------------------------------------------------------------------------- "vb" estimator
-# A departure from (20)-(21) (PAPER-NOTES 15, docs/adaptive-filter.md): R by the variational-
+# A departure from (20)-(21) (PAPER-NOTES 16, docs/adaptive-filter.md): R by the variational-
 # Bayes adaptive Kalman filter of Sarkka and Nummenmaa (IEEE TAC 2009), q by a whiteness test
 # on the innovations. R_i ~ InvGamma(alpha, beta_i) (one alpha for all outputs: each output
 # sees one sample a step).
