@@ -28,10 +28,17 @@ from emran.bench import datasets
 from emran.bench._timing import Section, markdown_table
 from emran.network import EMRAN, EMRANConfig
 
-__all__ = ["BLOCK", "GRID_SIZE", "Learner", "learners", "one_pass", "run"]
+__all__ = ["BLOCK", "EQUAL_SIZES", "GRID_SIZE", "Learner", "equal_size", "learners", "one_pass",
+           "run"]
 
 BLOCK = 100
 GRID_SIZE = 3
+ONLINE_TARGETS = {"Hermite": (0.002, 20), "Mackey-Glass": (0.015, 25), "Abalone": (0.078, 25)}
+"""Issue 9's targets for the recommended preset, one pass: (test RMSE, neurons), each at
+<= ONLINE_US us per sample."""
+ONLINE_US = 5.0
+EQUAL_SIZES = (12, 25, 50)
+"""Sizes (hidden units) at which the fixed-size peers are set beside EMRAN (issue 9)."""
 ANCHORS = (("MRAN (GAP-RBF paper)", 0.0837, "87.6 neurons"),
            ("GAP-RBF", 0.0966, "23.6 neurons"), ("OS-ELM (sigmoid)", 0.075, "25 nodes"))
 
@@ -199,10 +206,11 @@ def _river_tree(params, problem):
 def _river_rbf(params, problem):
     from river import feature_extraction, linear_model, optim
 
-    model = (feature_extraction.RBFSampler(gamma=params["gamma"], n_components=100, seed=0)
+    k = params.get("n_components", 100)
+    model = (feature_extraction.RBFSampler(gamma=params["gamma"], n_components=k, seed=0)
              | linear_model.LinearRegression(optimizer=optim.SGD(params["lr"]),
                                              intercept_lr=params["lr"]))
-    return _RiverModel(model, lambda m: ("100 features / 101 weights", None))
+    return _RiverModel(model, lambda m: (f"{k} features / {k + 1} weights", k))
 
 
 def _available(module):
@@ -216,6 +224,7 @@ def _available(module):
 def learners(peers=True):
     """Our four presets, then every peer whose library imports (when ``peers``)."""
     ours = [_emran("EMRAN winner AEKF (paper)", EMRANConfig.paper()),
+            _emran("EMRAN online (vb)", EMRANConfig.online()),
             _emran("EMRAN winner EKF", EMRANConfig.paper(adaptive=False)),
             _emran("MRAN full EKF", EMRANConfig.mran()),
             _emran("RAN (LMS)", EMRANConfig.ran())]
@@ -360,17 +369,95 @@ def _abalone(roster, quick, progress, path):
     return rows, data, n_shuffles, n_train
 
 
+def _online_line(name, rmse, neurons, us):
+    """The sentence checking the recommended preset against :data:`ONLINE_TARGETS`."""
+    t_rmse, t_neurons = ONLINE_TARGETS[name]
+    ok = rmse <= t_rmse and (neurons if neurons is not None else math.inf) <= t_neurons
+    return (f"- {name}: EMRAN online (vb) test RMSE {rmse:.4f} with {neurons:.3g} neurons at "
+            f"{us:.3g} us/sample (target <= {t_rmse:g} with <= {t_neurons} neurons, <= "
+            f"{ONLINE_US:g} us): {'met' if ok and us <= ONLINE_US else '**missed**'}.")
+
+
+def _fixed_size_roster(L, peers):
+    """(name, make) of the learners set at L hidden units: EMRAN online capped at L (its
+    size may stay below), and the fixed-size peers with L units, each with its library
+    default (or first-grid) settings - the size is the axis, not a tuned choice."""
+    roster = [("EMRAN online (vb)", lambda p: _EMRANModel(EMRANConfig.online(max_neurons=L),
+                                                          p.X.shape[1]))]
+    if peers and _available("river"):
+        roster.append(("river RBFSampler + LinearRegression",
+                       lambda p: _river_rbf({"gamma": 1.0, "lr": 0.01, "n_components": L}, p)))
+    if peers and _available("sklearn"):
+        roster.append(("sklearn MLPRegressor.partial_fit",
+                       lambda p: _MLPModel({"hidden": L, "learning_rate_init": 1e-2}, p)))
+    if peers and _available("opensmc.estimators.rbf_elm"):
+        roster.append(("opensmc RBF-ELM", lambda p: _RBFELMModel({"n_hidden": L}, p)))
+    if peers and _available("pyoselm"):
+        roster.append(("pyoselm OS-ELM", lambda p: _OSELMModel({"n_hidden": L}, p)))
+    return roster
+
+
+def equal_size(problems, peers=True, sizes=EQUAL_SIZES, progress=None):
+    """Holdout and prequential RMSE of every learner of :func:`_fixed_size_roster` at each
+    size on each problem; returns (markdown lines, data). The claim sentences are computed
+    from the table: at each size, EMRAN against the best peer of that size."""
+    data, lines = {}, []
+    header = ["problem", "units", "learner", "test RMSE", "prequential RMSE", "size",
+              "us/sample"]
+    rows = []
+    for problem in problems:
+        data[problem.name] = {}
+        for L in sizes:
+            cell = data[problem.name][L] = {}
+            for name, make in _fixed_size_roster(L, peers):
+                if progress is not None:
+                    progress(f"equal size {problem.name} L={L}: {name}")
+                model = make(problem)
+                try:
+                    preq, blocks, test = one_pass(model, problem)
+                    size = model.size()
+                except (ValueError, FloatingPointError, np.linalg.LinAlgError):
+                    preq, blocks, test, size = math.inf, [math.nan], math.inf, ("failed", None)
+                med = _us(blocks)[0]
+                cell[name] = {"test_rmse": test, "prequential_rmse": preq, "size": size[0],
+                              "units": size[1], "us_per_sample": med}
+                rows.append([problem.name, L, name, f"{test:.4f}", f"{preq:.4f}", size[0],
+                             f"{med:.3g}"])
+            ours = cell["EMRAN online (vb)"]
+            others = {k: v for k, v in cell.items()
+                      if k != "EMRAN online (vb)" and math.isfinite(v["test_rmse"])}
+            if others:
+                best = min(others, key=lambda k: others[k]["test_rmse"])
+                ratio = ours["test_rmse"] / others[best]["test_rmse"]
+                verdict = ("more accurate than" if ratio < 1.0 else "less accurate than")
+                lines.append(
+                    f"- {problem.name}, {L} units: EMRAN online ({ours['units']} neurons) test "
+                    f"RMSE {ours['test_rmse']:.4f} is {verdict} the best {L}-unit peer, "
+                    f"{best} ({others[best]['test_rmse']:.4f}; ratio {ratio:.2f}); "
+                    f"prequential {ours['prequential_rmse']:.4f} against "
+                    f"{others[best]['prequential_rmse']:.4f}.")
+    table = markdown_table(header, rows)
+    return ["### At equal size", "",
+            "Each learner set at the same number of hidden units (EMRAN online capped at it; "
+            "its size after the pass beside), one pass, test then train; test RMSE on the "
+            "held-out set beside the prequential RMSE of the pass (river's protocol). Peers "
+            "at their default settings: RBFSampler gamma 1, SGD step 0.01; MLP step 1e-2.",
+            "", table, "", *lines, ""], data
+
+
 def run(quick=False, peers=True, progress=None, abalone_path=None):
     """The three synthetic problems and Abalone for our presets and (with ``peers``) the peers."""
     roster = learners(peers)
     if quick:
         problems = [datasets.hermite_problem(500, 300, seed=0),
                     datasets.mackey_glass_problem(800, 200),
-                    datasets.system_identification_problem(1000, 500, seed=0)]
+                    datasets.system_identification_problem(1000, 500, seed=0),
+                    datasets.drifting_problem(1000, 200, seed=0)]
     else:
         problems = [datasets.hermite_problem(2000, 1000, seed=0),
                     datasets.mackey_glass_problem(3000, 500),
-                    datasets.system_identification_problem(5000, 1000, seed=0)]
+                    datasets.system_identification_problem(5000, 1000, seed=0),
+                    datasets.drifting_problem(4000, 500, seed=0)]
     text = [
         "One pass over each training stream, one sample at a time, then test RMSE on held-out "
         "data. " + " ".join(line.strip() for line in __doc__.split("Protocol, fixed before any "
@@ -398,6 +485,10 @@ def run(quick=False, peers=True, progress=None, abalone_path=None):
         text += [f"### {problem.name} ({problem.X.shape[0]} training, "
                  f"{problem.X_test.shape[0]} test samples)", "", markdown_table(header, rows), ""]
         targets += _target_lines(problem.name, pdata)
+        if problem.name in ONLINE_TARGETS:
+            o = pdata["EMRAN online (vb)"]
+            targets.append(_online_line(problem.name, o["test_rmse"], o["neurons"],
+                                        o["us_per_sample"]))
     try:
         datasets.abalone(abalone_path, seed=0)
     except FileNotFoundError:
@@ -417,9 +508,21 @@ def run(quick=False, peers=True, progress=None, abalone_path=None):
                  "Published anchors (recalled from the GAP-RBF and OS-ELM papers, not "
                  "verified; other protocols): " + "; ".join(
                      f"{n} {r} RMSE with {s}" for n, r, s in ANCHORS) + ".", ""]
+        o = adata["EMRAN online (vb)"]
+        targets.append(_online_line("Abalone", o["test_rmse_mean"], o["neurons_mean"],
+                                    o["us_per_sample"]))
         targets.append(f"- Abalone: EMRAN winner AEKF mean test RMSE "
                        f"{ours['test_rmse_mean']:.4f} with {ours['neurons_mean']:.1f} neurons "
                        f"(target <= 0.08 with <= 30 neurons): {'met' if ok else '**missed**'}.")
+    equal_problems = [p for p in problems if p.name != "System identification"]
+    try:
+        equal_problems.append(datasets.abalone(abalone_path, 1000 if quick else 3000, seed=0))
+    except FileNotFoundError:
+        pass
+    equal_text, data["equal_size"] = equal_size(
+        equal_problems, peers, sizes=EQUAL_SIZES[:1] if quick else EQUAL_SIZES,
+        progress=progress)
+    text += equal_text
     text += ["### Targets", "", *(targets or ["- Without peers there is no target to check "
                                               "on the synthetic problems."])]
     return Section("Accuracy, size and speed against online learners", "\n".join(text), data)

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["ABALONE_DEFAULT", "Problem", "abalone", "abalone_path", "hermite", "hermite_problem",
-           "mackey_glass", "mackey_glass_problem", "system_identification",
+           "drifting_problem", "mackey_glass", "mackey_glass_problem", "system_identification",
            "system_identification_problem"]
 
 ABALONE_DEFAULT = "../shared/data/abalone.csv"
@@ -131,6 +131,22 @@ def system_identification_problem(n_train=5000, n_test=1000, seed=0):
     X, Y = system_identification(n_train, seed)
     X_test, Y_test = system_identification(n_test, seed + 1)
     return Problem("System identification", X, Y, X_test, Y_test)
+
+
+def drifting_problem(n_train=4000, n_test=500, noise=0.1, seed=0):
+    """A drifting stream: y = sin 2x + 0.5 sin(2 pi k / 2000) + noise (std ``noise``), x uniform
+    in [-2, 2]; the test set is the noiseless target at the stream's end (what a tracker
+    should predict next), so a learner that stopped adapting scores its stale offset.
+
+    >>> p = drifting_problem(10, 5)
+    >>> p.X.shape, p.Y_test.shape
+    ((10, 1), (5, 1))
+    """
+    rng = np.random.default_rng(seed)
+    X, X_test = rng.uniform(-2.0, 2.0, (n_train, 1)), rng.uniform(-2.0, 2.0, (n_test, 1))
+    offset = 0.5 * np.sin(2 * np.pi * np.arange(n_train + 1) / 2000)
+    Y = np.sin(2 * X) + offset[:n_train, None] + noise * rng.normal(size=(n_train, 1))
+    return Problem("Drifting stream", X, Y, X_test, np.sin(2 * X_test) + offset[n_train])
 
 
 def abalone_path(path=None):

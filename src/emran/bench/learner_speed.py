@@ -33,6 +33,8 @@ VARIANTS = (("numba", True, True), ("numba", True, False), ("numba", False, True
 """(backend, winner_only, adaptive) of every timed learner."""
 
 TARGET_US, TARGET_RATIO = 5.0, 10.0
+BATCH_TARGET_US = 1.5  # learn_many, per sample, winner update at 12 neurons (issue 9)
+BATCH_ESTIMATORS = ("windowed", "vb")
 
 
 def smooth_stream(n_samples, seed=0):
@@ -48,14 +50,15 @@ def smooth_stream(n_samples, seed=0):
     return X, Y
 
 
-def fixed_size_network(n_neurons, winner_only=True, adaptive=True, backend="numba", seed=0):
+def fixed_size_network(n_neurons, winner_only=True, adaptive=True, backend="numba", seed=0,
+                       noise_estimator="windowed"):
     """An EMRAN (6 inputs, 2 outputs) grown to ``n_neurons`` that can neither grow nor prune.
 
     >>> fixed_size_network(5, backend="numpy").n_neurons
     5
     """
     cfg = EMRANConfig.paper(winner_only=winner_only, adaptive=adaptive, max_neurons=n_neurons,
-                            prune_threshold=0.0)
+                            prune_threshold=0.0, noise_estimator=noise_estimator)
     net = EMRAN(N_INPUTS, N_OUTPUTS, cfg, seed=seed, backend=backend)
     X, Y = smooth_stream(200 * n_neurons, seed=seed + 1)
     for x, y in zip(X, Y, strict=True):
@@ -147,6 +150,22 @@ def call_floor(repeats=7):
             "numpy_empty_us": measure(empty, repeats).per(n)[0]}
 
 
+def batch_timing(sizes, repeats, X, Y):
+    """Microseconds per sample of ``learn_many`` over the whole of X, Y (one compiled call) at
+    each size, winner update, for each estimator of :data:`BATCH_ESTIMATORS`."""
+    out = {}
+    for estimator in BATCH_ESTIMATORS:
+        out[estimator] = {}
+        for L in sizes:
+            net = fixed_size_network(L, noise_estimator=estimator)
+            timing = measure(lambda net=net: net.learn_many(X, Y), repeats=repeats, warmup=1)
+            if net.n_neurons != L:
+                raise RuntimeError(f"learn_many {estimator}: the size changed from {L}")
+            med, lo, hi = timing.per(X.shape[0])
+            out[estimator][L] = {"median_us": med, "min_us": lo, "max_us": hi}
+    return out
+
+
 def _label(backend, winner, adaptive):
     return f"{backend}, {'winner' if winner else 'full'}, {'AEKF' if adaptive else 'EKF'}"
 
@@ -208,6 +227,18 @@ def run(quick=False, peers=True, progress=None):
         f"- The numba kernels are {numpy_ratio:.0f}x faster than the numpy reference "
         f"(winner AEKF, {mid} neurons).",
     ]
+    batch = batch_timing(sizes, repeats, X[:2000], Y[:2000])
+    data["learn_many"] = batch
+    at12_batch = batch["windowed"][mid]["median_us"]
+    data["ratios"][f"learn_many_winner_aekf_us_at_{mid}"] = at12_batch
+    verdict.append(
+        f"- `learn_many` (one compiled call over a 2000-sample stream, winner update) at {mid} "
+        f"neurons: **{at12_batch:.2f} us** per sample with the paper's AEKF, "
+        f"{batch['vb'][mid]['median_us']:.2f} us with the \"vb\" estimator (target <= "
+        f"{BATCH_TARGET_US:g} us): **{'met' if at12_batch <= BATCH_TARGET_US else 'missed'}**; "
+        f"{at12 / at12_batch:.1f}x faster than the `predict_one` + `learn_one` loop.")
+    batch_rows = [[f"learn_many, winner, {est}",
+                   *(_fmt(batch[est][L]["median_us"]) for L in sizes)] for est in batch]
     if "error" in cold:
         verdict.append(f"- Cold start in a fresh interpreter failed: {cold['error']}.")
     else:
@@ -223,7 +254,8 @@ def run(quick=False, peers=True, progress=None):
         "`max_neurons` = L, `prune_threshold` = 0: no growth, no pruning, the novelty and "
         "pruning checks still run). The Python loop and the input checks of the public "
         "methods are included: this is what a caller sees.", "",
-        markdown_table(["backend, update, filter", *(f"L = {L}" for L in sizes)], rows), "",
+        markdown_table(["backend, update, filter", *(f"L = {L}" for L in sizes)],
+                       rows + batch_rows), "",
         *verdict,
     ]
     if at12 > TARGET_US:

@@ -11,7 +11,8 @@ library, so ``import emran.compat`` works without the extras.
 
 from emran.network import EMRANConfig
 
-PRESETS = {"paper": EMRANConfig.paper, "mran": EMRANConfig.mran, "ran": EMRANConfig.ran}
+PRESETS = {"paper": EMRANConfig.paper, "online": EMRANConfig.online, "mran": EMRANConfig.mran,
+           "ran": EMRANConfig.ran}
 
 
 def build_config(config=None, changes=None):
@@ -19,7 +20,7 @@ def build_config(config=None, changes=None):
 
     Parameters
     ----------
-    config : None, {"paper", "mran", "ran"} or EMRANConfig
+    config : None, {"paper", "online", "mran", "ran"} or EMRANConfig
         The base settings: None is ``"paper"``, a name picks the preset of that name.
     changes : dict, optional
         Field values that replace the base's (validated again by ``EMRANConfig``).
@@ -33,10 +34,10 @@ def build_config(config=None, changes=None):
     >>> from emran.compat import build_config
     >>> build_config("mran", {"max_neurons": 30}).max_neurons
     30
-    >>> build_config("fast")
+    >>> build_config("fast")  # doctest: +ELLIPSIS
     Traceback (most recent call last):
     ...
-    ValueError: config must be None, an EMRANConfig or one of ('paper', 'mran', 'ran'), got 'fast'
+    ValueError: config must be None, an EMRANConfig or one of ('paper', 'online', ...), got 'fast'
     >>> build_config(None, {"colour": 1})
     Traceback (most recent call last):
     ...

@@ -209,6 +209,27 @@ class EMRANConfig:
         return cls(**changes)
 
     @classmethod
+    def online(cls, **changes):
+        """The recommended preset for regression streams: winner EMRAN with the "vb" noise
+        estimator (docs/adaptive-filter.md), at most 25 neurons.
+
+        The paper's thresholds (E1 = 4e-4, E3 = 0.3) grow a neuron on almost every sample of a
+        noisy stream; these are for data of unit scale (inputs and target roughly in [0, 1]
+        or [-2, 2], as after a min-max or standard scaling): grow only on an error above
+        E1 = 0.02 with a sliding rms above E2 = 0.012 and at least E3 = 0.4 from the nearest
+        centre, overlap 0.5; R starts at 1e-2 and q at 1e-4 and both adapt. The gate stays
+        off: on the smooth problems of the benchmarks it cost accuracy (BENCHMARKS.md).
+
+        >>> cfg = EMRANConfig.online()
+        >>> cfg.noise_estimator, cfg.max_neurons, cfg.gate_probability
+        ('vb', 25, None)
+        """
+        base = dict(noise_estimator="vb", error_threshold=0.02, rms_threshold=0.012,
+                    distance_threshold=0.4, overlap=0.5, measurement_noise0=1e-2,
+                    process_noise0=1e-4, max_neurons=25)
+        return cls(**{**base, **changes})
+
+    @classmethod
     def mran(cls, **changes):
         """MRAN: full EKF update of every parameter, decaying E3 from 1.0 to 0.1 (decay 0.999).
 
