@@ -430,13 +430,14 @@ def equal_size(problems, peers=True, sizes=EQUAL_SIZES, progress=None):
                 best = min(others, key=lambda k: others[k]["test_rmse"])
                 ratio = ours["test_rmse"] / others[best]["test_rmse"]
                 verdict = ("more accurate than" if ratio < 1.0 else "less accurate than")
-                lines.append(
+                lines.append((ratio < 1.0, len(lines),
                     f"- {problem.name}, {L} units: EMRAN online ({ours['units']} neurons) test "
                     f"RMSE {ours['test_rmse']:.4f} is {verdict} the best {L}-unit peer, "
                     f"{best} ({others[best]['test_rmse']:.4f}; ratio {ratio:.2f}); "
                     f"prequential {ours['prequential_rmse']:.4f} against "
-                    f"{others[best]['prequential_rmse']:.4f}.")
+                    f"{others[best]['prequential_rmse']:.4f}."))
     table = markdown_table(header, rows)
+    lines = [text for *_, text in sorted(lines)]  # the cells EMRAN loses first
     return ["### At equal size", "",
             "Each learner set at the same number of hidden units (EMRAN online capped at it; "
             "its size after the pass beside), one pass, test then train; test RMSE on the "
