@@ -21,8 +21,9 @@ Built from the robot by rules stated once, here, before any result was seen:
   of 3n inputs and n outputs trained online (NN-SMC) or cold, and TDE + EMRAN; the PID, computed
   torque and boundary-layer SMC get the same closed-loop acceleration gains per rad of error as
   Table IV's PID has on the ERICC arm (gain x g_min of Table II), divided by this arm's g_jj at
-  home (:func:`acceleration_gains`). The networks use :func:`~emran.study.controllers.
-  network_config` (tuned on the 2-link arm; not retuned per arm).
+  home (:func:`acceleration_gains`); the boundary-layer SMC's K is the sector's uncertainty
+  bound and its layer phi = K T (linear gain 1 / T inside the layer). The networks use
+  :func:`~emran.study.controllers.network_config` (tuned on the 2-link arm; not retuned per arm).
 """
 
 from __future__ import annotations
@@ -40,6 +41,7 @@ from emran.control import (
     SlidingModeController,
     TimeDelayEstimator,
 )
+from emran.control.boundary_layer import uncertainty_gain
 from emran.network import EMRAN
 from emran.robots import PinocchioModel, RobotPlant, Uncertainty, load
 from emran.sim import simulate
@@ -67,13 +69,12 @@ Puma 560 (Unimation, 2.5 kg), Panda (Franka Emika, 3 kg) and UR5 (Universal Robo
 robot gets 10 % of its moving mass (:func:`payload_for`)."""
 
 SMC_LAMBDA, SMC_ALPHA, SMC_THETA = 0.92, 0.95, 0.33
-"""Table II's Lambda (0.92, 0.91) and alpha; Theta the mean of Table II's (0.1624, 0.5019)."""
+"""Table II's Lambda (0.92, 0.91) and alpha; Theta the mean of Table II's (0.1624, 0.5019)
+(PAPER-NOTES 15)."""
 PAPER_G_MIN = 10.3
 """Table II's g_min, (rad/s^2)/V: Table IV's gains times it are accelerations per rad of error."""
 TABLE4 = {"kp": 40.0, "ki": 12.5, "kd": 1.4015}
 """The means of Table IV's gains over joints 2 and 3 (V/rad, V/(rad s), V s/rad)."""
-BOUNDARY_LAYER = 0.05
-"""rad/s, the boundary-layer SMC's phi (about 3 deg/s of speed error)."""
 
 
 def payload_for(robot, model):
@@ -193,10 +194,12 @@ class RobotSetup:
             return ComputedTorqueController(self.model, DT, self.limit, kp=kp * g_home,
                                             kd=kd * g_home)
         if name == "boundary-layer SMC":
-            # s = edot + Lambda_c e with Lambda_c = Kp / Kd of the same gains
-            return BoundaryLayerSMC.from_bounds(self.model, self.bounds[scenario], DT,
-                                                lambda_c=kp / kd, boundary_layer=BOUNDARY_LAYER,
-                                                voltage_limit=self.limit)
+            # s = edot + Lambda_c e with Lambda_c = Kp / Kd of the same gains; K from the sector's
+            # bounds, and phi = K T so that the layer's linear gain K / phi is 1 / T, the largest
+            # a loop sampled every T keeps stable (a larger one chatters or diverges)
+            gain = uncertainty_gain(self.bounds[scenario], self.n)
+            return BoundaryLayerSMC(self.model, DT, self.limit, lambda_c=kp / kd, gain=gain,
+                                    boundary_layer=gain * DT)
         raise ValueError(f"name must be one of {CONTROLLERS}, got {name!r}")
 
     def train(self, seed, residual=False):

@@ -1,0 +1,84 @@
+"""The run core on n-joint robots: every controller closes the loop on the Puma 560 and the Panda
+(MuJoCo truth, Pinocchio nominal), and the findings are computed from the results."""
+
+import numpy as np
+import pytest
+
+from emran.cli import main
+from emran.experiments.robot_arm import robot_findings, robot_report
+from emran.study.robot_setup import CONTROLLERS, SCENARIOS, RobotSetup, acceleration_gains
+from emran.trajectory import joint_space_reference
+
+HORIZON = 3.0
+
+
+@pytest.fixture(scope="module", params=["puma560", "panda"])
+def setup(request):
+    return RobotSetup(request.param, quick=True)
+
+
+def test_every_controller_tracks_the_first_seconds(setup):
+    reference = joint_space_reference(setup.robot.home, setup.robot.q_limits, 0.01, HORIZON)
+    networks = {"AEKF": setup.new_network(0), "TDE+AEKF": setup.new_network(1)}
+    moved = np.abs(reference.q - reference.q[0]).max()
+    assert moved > np.radians(5.0)
+    for name in CONTROLLERS:
+        result = setup.run(setup.controller(name, "payload", networks, 0), "payload", 0,
+                           reference)
+        error = np.abs(result.tracking_error).max()
+        # bounded: every controller keeps the error below the reference's own excursion
+        assert np.isfinite(error) and error < moved, name
+        assert np.all(np.abs(result.u) <= setup.limit + 1e-12), name
+    nn = setup.controller("NN-SMC", "no_payload", networks, 0)
+    assert nn.estimator.n_inputs == 3 * setup.n
+
+
+def test_scenarios_differ_from_the_nominal_as_stated(setup):
+    scenarios = setup.scenarios
+    assert scenarios["no_payload"].payload_mass == 0.0
+    assert scenarios["payload"].payload_mass > 0.0
+    assert scenarios["disturbance"].has_disturbance
+    amplitude = np.array(scenarios["disturbance"].disturbance_amplitude)
+    assert amplitude[0] == pytest.approx(0.10 * setup.limit)
+    # the payload widens the sector (more uncertainty to cover)
+    assert setup.bounds["payload"].rho_f > setup.bounds["no_payload"].rho_f
+
+
+def test_acceleration_gains_give_table_iv_on_a_unit_arm():
+    class Unit:
+        def g(self, q):
+            return np.eye(2) * 10.3
+
+    gains = acceleration_gains(Unit(), np.zeros(2))
+    # g_jj equal to Table II's g_min: Table IV's mean gains come back unchanged
+    assert gains["kp"] == pytest.approx([40.0, 40.0])
+    assert gains["kd"] == pytest.approx([1.4015, 1.4015])
+
+
+def _results(nn, tde, smc):
+    cell = {name: {"mean": [v, v], "std": [0.0, 0.0]}
+            for name, v in (("NN-SMC", nn), ("TDE-SMC", tde), ("SMC", smc), ("PID", 9.0))}
+    return {"robot": "x", "joints": ["a", "b"], "actuation": "torque", "source": "s",
+            "quick": True, "seeds": [0], "payload_kg": 1.0, "controllers": list(cell),
+            "iae": {sc: cell for sc in SCENARIOS}}
+
+
+def test_findings_put_the_unfavourable_cells_first_and_name_the_best():
+    results = _results(nn=2.0, tde=1.0, smc=4.0)
+    lines = robot_findings(results)
+    assert lines[0].startswith("- no_payload: NN-SMC / TDE-SMC = 2.000")
+    assert "does not pay off" in lines[0] and "pays off" in lines[3]
+    assert lines[-1].startswith("- disturbance: best TDE-SMC (1 deg*s), then NN-SMC")
+    results["findings"] = lines
+    assert "## Findings" in robot_report(results)
+
+
+def test_cli_lists_the_robots_and_refuses_an_unknown_one(capsys, tmp_path):
+    assert main(["robots"]) == 0
+    listed = capsys.readouterr().out
+    for name, joints, kind in (("puma560", 6, "voltage"), ("panda", 7, "torque"),
+                               ("ur5", 6, "torque")):
+        line = next(row for row in listed.splitlines() if row.startswith(name))
+        assert f" {joints} " in line and kind in line
+    assert main(["reproduce", "--robot", "abb", "--out", str(tmp_path)]) == 2
+    assert "name must be one of" in capsys.readouterr().err
