@@ -217,7 +217,7 @@ class PinocchioModel:
         The truth set is ``n_truths`` random corners of the parameter-error box (mass and
         inertia errors +-|error|), each with the payload absent and present (unless it is carried
         from t = 0). Sampling bounds from inside: the sample sizes trade tightness for time
-        (PAPER-NOTES 15).
+        (PAPER-NOTES 16).
 
         Returns
         -------
@@ -267,7 +267,7 @@ class PinocchioModel:
         margin += noise_margin(uncertainty, dt)
         rho_f += margin
         g_m = float(np.linalg.norm(g_nom, 2, axis=(1, 2)).max())
-        rho_s = (rho_f + rho_g * float(np.linalg.norm(u_limit))) / g_min  # (32), PAPER-NOTES 9, 15
+        rho_s = (rho_f + rho_g * float(np.linalg.norm(u_limit))) / g_min  # (32), PAPER-NOTES 9, 16
         return ModelBounds(g_min, g_m, rho_f, rho_g, rho_s, float(u_limit.max()), margin)
 
     def _terms(self, model, q, qd):

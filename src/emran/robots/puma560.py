@@ -30,7 +30,7 @@ INERTIAS = ((None, 0.35, None), (0.13, 0.524, 0.539), (0.066, 0.086, 0.020),
 
 #: Link 3's published Izz, 0.0125, violates the triangle inequality of a rigid body
 #: (Ixx + Izz = 0.0785 < Iyy = 0.086): MuJoCo refuses it, so it is raised to 0.020 = Iyy - Ixx,
-#: the smallest physical value (a departure from the consensus set by this rule, PAPER-NOTES 15).
+#: the smallest physical value (a departure from the consensus set by this rule, PAPER-NOTES 16).
 #: Link 1 turns about joint 1's axis only, and its centre of mass sits on that axis (the frame-1
 #: origin): its mass and its inertia about axes normal to the joint enter no joint torque. MuJoCo
 #: still wants a physical body (mass > 0, triangle inequality), so link 1 gets 1 kg and

@@ -70,7 +70,7 @@ robot gets 10 % of its moving mass (:func:`payload_for`)."""
 
 SMC_LAMBDA, SMC_ALPHA, SMC_THETA = 0.92, 0.95, 0.33
 """Table II's Lambda (0.92, 0.91) and alpha; Theta the mean of Table II's (0.1624, 0.5019)
-(PAPER-NOTES 15)."""
+(PAPER-NOTES 16)."""
 PAPER_G_MIN = 10.3
 """Table II's g_min, (rad/s^2)/V: Table IV's gains times it are accelerations per rad of error."""
 TABLE4 = {"kp": 40.0, "ki": 12.5, "kd": 1.4015}
