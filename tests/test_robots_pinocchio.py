@@ -97,12 +97,19 @@ def test_voltage_actuation_terms_follow_23_24():
     assert act.viscous_damping == pytest.approx((0.1, 0.4))
 
 
-def test_puma560_holds_the_stretched_arm_at_half_authority():
+def test_puma560_amplifier_meets_both_rules_one_of_them_exactly():
     robot = load("puma560")
+    act = robot.actuation
     model = PinocchioModel(robot)
     holding = abs(model.gravity(np.array(P.QS))[1])
-    authority = robot.actuation.input_gain[1] * robot.actuation.voltage_limits[1]
-    assert holding / authority == pytest.approx(P.HOLDING_SHARE)
+    share = holding / (act.input_gain[1] * act.voltage_limits[1])
+    # no-load speed: input_gain U_M / back-EMF damping = k_a U_M / (k_r k_v)
+    no_load = np.array(act.input_gain) * np.array(act.voltage_limits) / np.array(
+        act.back_emf_damping)
+    speed_ratio = no_load.min() / P.REFERENCE_SPEED
+    assert share <= P.HOLDING_SHARE + 1e-12 and speed_ratio >= P.SPEED_FACTOR - 1e-12
+    assert share == pytest.approx(P.HOLDING_SHARE) or speed_ratio == pytest.approx(
+        P.SPEED_FACTOR)
     # the published reflected rotor inertias G^2 J_m at joints 1, 2 (PUMA560.md: 0.78, 2.32)
     assert robot.actuation.armature[:2] == pytest.approx((0.784, 2.325), abs=2e-3)
 

@@ -91,13 +91,13 @@ def example_robot_data_urdf(relative):
 def _puma560():
     text = P.puma560_urdf()
     limits = tuple((math.radians(lo), math.radians(hi)) for lo, hi in P.LIMITS_DEG)
-    # the amplifier gain comes from the arm's own gravity at qs (puma560.holding_gain)
+    # the amplifier gain comes from the arm's own gravity at qs (puma560.amplifier_gain)
     from emran.robots.pinocchio_model import PinocchioModel
 
     probe = Robot.from_urdf(text, P.puma560_actuation(1.0), q_limits=limits, home=P.QZ)
     gravity = PinocchioModel(probe).gravity(np.array(P.QS))
     return Robot.from_urdf(
-        text, P.puma560_actuation(P.holding_gain(gravity[1])), name="puma560", flange="flange",
+        text, P.puma560_actuation(P.amplifier_gain(gravity[1])), name="puma560", flange="flange",
         home=P.QZ, q_limits=limits,
         source="Corke & Armstrong-Helouvry, ICRA 1994 consensus set (robots/PUMA560.md); "
                "electrical constants and amplifier chosen (emran.robots.puma560)")

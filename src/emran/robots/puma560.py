@@ -52,6 +52,8 @@ TORQUE_CONSTANTS = (0.22, 0.22, 0.22, 0.07, 0.07, 0.07)
 ARMATURE_RESISTANCES = (2.0, 2.0, 2.0, 4.0, 4.0, 4.0)
 VOLTAGE_LIMIT = 10.0
 HOLDING_SHARE = 0.5
+SPEED_FACTOR = 2.0
+REFERENCE_SPEED = math.radians(35.0)  # the paper's reference bound (section IV-C), rad/s
 
 #: Named postures: qz (zero, the L shape), qr (ready), qs (stretched horizontally).
 QZ = (0.0,) * 6
@@ -114,8 +116,11 @@ def puma560_actuation(amplifier_gain):
     - inductance 0 (the quasi-static motor of PAPER-NOTES 12; an :class:`Uncertainty` adds it).
     - Coulomb friction: the mean of the published magnitudes for the two directions.
     - U_M = 10 V at the amplifier's input (a controller board's range, as for ERICC), one
-      amplifier gain k_a for all joints, ``amplifier_gain``, set by :func:`holding_gain` so that
-      joint 2 holds the stretched arm (qs) at half the authority k_r k_a k_t / R_a U_M.
+      amplifier gain k_a for all joints, ``amplifier_gain``, from :func:`amplifier_gain`: the
+      smallest with which joint 2 holds the stretched arm (qs) within half its authority
+      k_r k_a k_t / R_a U_M and every joint runs unloaded at U_M at least twice the reference
+      speed, 70 deg/s (the no-load speed k_a U_M / (k_r k_v) does not depend on R_a; with the
+      holding rule alone joint 1 could not reach 35 deg/s against its back-EMF).
     """
     return VoltageActuation(
         6, gear_ratios=GEAR_RATIOS, rotor_inertias=ROTOR_INERTIAS,
@@ -126,9 +131,15 @@ def puma560_actuation(amplifier_gain):
         amplifier_gains=amplifier_gain)
 
 
-def holding_gain(gravity_at_qs_joint2):
-    """k_a such that joint 2's holding torque at qs is ``HOLDING_SHARE`` of its authority."""
-    # k_r k_a k_t / R_a * (HOLDING_SHARE U_M) = |G_2(qs)|
+def amplifier_gain(gravity_at_qs_joint2):
+    """The smallest k_a meeting both rules: joint 2 holds the stretched arm (qs) within
+    ``HOLDING_SHARE`` of its authority, and every joint's no-load speed at U_M is at least
+    ``SPEED_FACTOR`` x the reference speed bound ``REFERENCE_SPEED``."""
     j = 1
-    return abs(gravity_at_qs_joint2) * ARMATURE_RESISTANCES[j] / (
+    # k_r k_a k_t / R_a * (HOLDING_SHARE U_M) = |G_2(qs)|
+    holding = abs(gravity_at_qs_joint2) * ARMATURE_RESISTANCES[j] / (
         GEAR_RATIOS[j] * TORQUE_CONSTANTS[j] * HOLDING_SHARE * VOLTAGE_LIMIT)
+    # no-load joint speed k_a U_M / (k_r k_v) >= SPEED_FACTOR V_ref on every joint
+    speed = max(SPEED_FACTOR * REFERENCE_SPEED * kr * kv / VOLTAGE_LIMIT
+                for kr, kv in zip(GEAR_RATIOS, TORQUE_CONSTANTS, strict=True))
+    return max(holding, speed)
