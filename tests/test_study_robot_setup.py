@@ -68,7 +68,8 @@ def test_findings_put_the_unfavourable_cells_first_and_name_the_best():
     lines = robot_findings(results)
     assert lines[0].startswith("- no_payload: NN-SMC / TDE-SMC = 2.000")
     assert "does not pay off" in lines[0] and "pays off" in lines[3]
-    assert lines[-1].startswith("- disturbance: best TDE-SMC (1 deg*s), then NN-SMC")
+    assert lines[-2].startswith("- disturbance: best TDE-SMC (1 deg*s), then NN-SMC")
+    assert lines[-1] == "  - best per joint: a TDE-SMC, b TDE-SMC"
     results["findings"] = lines
     assert "## Findings" in robot_report(results)
 

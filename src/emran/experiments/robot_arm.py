@@ -40,6 +40,11 @@ def robot_findings(results):
         lines.append(f"- {sc}: best {ranked[0]} ({mean[sc][ranked[0]]:.3g} deg*s), then "
                      f"{ranked[1]} ({mean[sc][ranked[1]]:.3g}); worst {ranked[-1]} "
                      f"({mean[sc][ranked[-1]]:.3g} deg*s)")
+        cells = results["iae"][sc]
+        best = [min(cells, key=lambda name, j=j: cells[name]["mean"][j])
+                for j in range(len(results["joints"]))]
+        lines.append("  - best per joint: " + ", ".join(
+            f"{joint} {name}" for joint, name in zip(results["joints"], best, strict=True)))
     return lines
 
 
