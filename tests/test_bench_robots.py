@@ -18,5 +18,5 @@ def test_quick_section_reports_every_case_against_its_target():
     assert set(section.data["f_and_g_us"]) == {"puma560", "ur5", "panda"}
     for case in ("PinocchioModel.f_and_g", "NN-SMC step", "60 s Puma 560"):
         assert case in section.text
-    assert section.text.count("target <=") == 5
+    assert section.text.count("target <=") == 6
     assert all(np.isfinite(v[0]) and v[0] > 0 for v in section.data["f_and_g_us"].values())

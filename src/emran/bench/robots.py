@@ -100,6 +100,10 @@ def run(quick: bool = False, peers: bool = True, progress=None) -> Section:
     figures["run_s"] = (loop.median * RUN_SECONDS / seconds, loop.min * RUN_SECONDS / seconds,
                         loop.max * RUN_SECONDS / seconds)
     figures["run_seconds_measured"] = seconds
+    # the process's CPU time of one run: what the run costs when the cores are not shared
+    cpu = time.process_time()
+    whole_run()
+    figures["run_cpu_s"] = (time.process_time() - cpu) * RUN_SECONDS / seconds
     figures["load_average"] = os.getloadavg()
     figures["elapsed_s"] = time.perf_counter() - started
     return Section("n-joint robots", _text(figures, quick, repeats), figures)
@@ -122,6 +126,8 @@ def _text(fig, quick, repeats):
                                                         TARGET_STEP_US)])
     rows.append(["60 s Puma 560 NN-SMC run on MuJoCo (s)", _cell(fig["run_s"], 2),
                  _verdict(fig["run_s"][0], TARGET_RUN_S)])
+    rows.append(["... its CPU time (s, one run)", f"{fig['run_cpu_s']:.2f}",
+                 _verdict(fig["run_cpu_s"], TARGET_RUN_S)])
     scaled = (f" (quick mode: {fig['run_seconds_measured']:g} s measured, scaled to 60 s)"
               if quick else "")
     return "\n".join([
