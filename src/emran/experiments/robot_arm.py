@@ -21,16 +21,21 @@ __all__ = ["reproduce_robot", "robot_findings", "robot_report"]
 
 def robot_findings(results):
     """Sentences computed from the results, unfavourable cells first: where the network pays off
-    against the time-delay estimate (TDE-SMC) and where cancelling an estimate pays off against
-    none (SMC), then the best and worst controller of each scenario (mean IAE over joints)."""
+    against the time-delay estimate (NN-SMC and TDE+NN-SMC against TDE-SMC) and where cancelling
+    an estimate pays off against none (NN-SMC against SMC), then the best and worst controller of
+    each scenario (mean IAE over joints) and the best per joint."""
     mean = {sc: {name: float(np.mean(cell["mean"])) for name, cell in results["iae"][sc].items()}
             for sc in SCENARIOS}
     unfavourable, favourable = [], []
-    for rival, what in (("TDE-SMC", "the network against the one-sample delay estimate"),
-                        ("SMC", "an estimate in the sector against none")):
+    pairs = (("NN-SMC", "TDE-SMC", "the network against the one-sample delay estimate"),
+             ("TDE+NN-SMC", "TDE-SMC", "the network on the delay estimate's residual"),
+             ("NN-SMC", "SMC", "an estimate in the sector against none"))
+    for ours, rival, what in pairs:
+        if ours not in mean[SCENARIOS[0]]:
+            continue
         for sc in SCENARIOS:
-            ratio = mean[sc]["NN-SMC"] / mean[sc][rival]
-            text = (f"{sc}: NN-SMC / {rival} = {ratio:.3f} ({mean[sc]['NN-SMC']:.3g} against "
+            ratio = mean[sc][ours] / mean[sc][rival]
+            text = (f"{sc}: {ours} / {rival} = {ratio:.3f} ({mean[sc][ours]:.3g} against "
                     f"{mean[sc][rival]:.3g} deg*s): {what} "
                     + ("pays off" if ratio < 1.0 else "does not pay off"))
             (favourable if ratio < 1.0 else unfavourable).append(text)
