@@ -1,5 +1,8 @@
 """The ``emran`` command: ``emran reproduce`` (the paper's experiments, on the paper's arm or on a
-built-in robot), ``emran robots`` (the built-in robots) and ``emran bench``."""
+built-in robot), ``emran report`` (its report from a saved results.json), ``emran tune`` (the
+equal-budget tuner), ``emran robots`` (the built-in robots), ``emran bench``, ``emran faults``,
+``emran sweep`` and ``emran sweep-report`` (Monte Carlo on Dask) and ``emran export`` (the
+controller as C)."""
 
 from __future__ import annotations
 
@@ -11,6 +14,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from emran.files import write_text
 
 __all__ = ["main"]
 
@@ -140,6 +145,25 @@ def _robots(args) -> int:
     return 0
 
 
+def _report(args) -> int:
+    from emran.experiments.report import rebuild
+
+    source, out = Path(args.results_json), Path(args.out)
+    try:
+        _writable_dir(out)
+        rebuild(source, out)
+    except OSError as exc:
+        print(f"emran report: error: {exc.filename or out}: {exc.strerror or exc}",
+              file=sys.stderr)
+        return 1
+    except (ValueError, KeyError) as exc:
+        print(f"emran report: error: results_json: {source} is not a complete emran "
+              f"results.json ({exc})", file=sys.stderr)
+        return 1
+    print(f"report: {out / 'report.html'}\nresults: {out / 'results.md'}")
+    return 0
+
+
 def _bench(args) -> int:
     from emran.bench import run_benchmarks
 
@@ -152,10 +176,90 @@ def _bench(args) -> int:
         return 1
     text = run_benchmarks(quick=args.quick, peers=not args.no_peers, progress=Progress(),
                           command=" ".join(["emran", *sys.argv[1:]]))
-    tmp = out.with_name(f".{out.name}.partial")
-    tmp.write_text(text)
-    os.replace(tmp, out)
+    write_text(out, text)
     print(f"\nwritten: {out}")
+    return 0
+
+
+def _export(args) -> int:
+    from emran.export.header import export
+
+    try:
+        out = export(args.settings, args.out, args.network, args.max_neurons)
+    except (OSError, ValueError) as exc:
+        print(f"emran export: error: {exc}", file=sys.stderr)
+        return 1
+    print(f"written: {out} (emran_model.h, the library, Makefile, main.c); build with "
+          f"`make -C {out}`")
+    return 0
+
+
+def _faults(args) -> int:
+    from emran.faults import markdown_tables, run_faults, write_faults
+
+    out = Path(args.out)
+    try:
+        _writable_dir(out)
+    except OSError as exc:
+        print(f"emran faults: error: --out {out}: cannot write there ({exc.strerror or exc})",
+              file=sys.stderr)
+        return 1
+    try:
+        measured = run_faults(args.robot, args.quick, progress=Progress())
+    except ValueError as exc:
+        print(f"emran faults: error: --{exc}", file=sys.stderr)
+        return 2
+    results = write_faults(measured, out)
+    print(markdown_tables(results))
+    print("\n".join(results["findings"]))
+    print(f"\nreport: {out / 'faults.html'}\nresults: {out / 'faults.json'}")
+    return 0
+
+
+def _sweep(args) -> int:
+    from emran.sweep import load_spec
+    from emran.sweep.engine import cluster_client, run_sweep
+    from emran.sweep.report import write_report
+
+    try:
+        spec = load_spec(args.spec)
+        if args.scheduler is not None and args.workers is not None:
+            raise ValueError("--workers: the cluster at --scheduler has its own workers")
+    except ValueError as exc:
+        print(f"emran sweep: error: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    try:
+        _writable_dir(out)
+    except OSError as exc:
+        print(f"emran sweep: error: --out {out}: cannot write there ({exc.strerror or exc})",
+              file=sys.stderr)
+        return 1
+    try:
+        with cluster_client(args.scheduler, args.workers) as client:
+            counts = run_sweep(spec, out, client, draws=args.draws, chunk=args.chunk)
+    except KeyboardInterrupt:
+        print(f"\nemran sweep: interrupted; the finished chunks are in {out / 'rows'}; rerun "
+              "the same command to resume", file=sys.stderr)
+        return 130
+    except ValueError as exc:
+        print(f"emran sweep: error: {exc}", file=sys.stderr)
+        return 2
+    report = write_report(out)
+    print(f"{counts['ran']} runs done, {counts['skipped']} already there, "
+          f"{counts['total']} in all\nresults: {out / 'rows'}\nreport: {report}")
+    return 0
+
+
+def _sweep_report(args) -> int:
+    from emran.sweep.report import write_report
+
+    try:
+        report = write_report(Path(args.dir))
+    except (OSError, ValueError) as exc:
+        print(f"emran sweep-report: error: {exc}", file=sys.stderr)
+        return 1
+    print(f"report: {report}")
     return 0
 
 
@@ -188,6 +292,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     robots = sub.add_parser("robots", help="list the built-in robots")
     robots.set_defaults(run=_robots)
+    rpt = sub.add_parser("report", help="rebuild report.html, results.md and the findings "
+                         "from a results.json, without rerunning")
+    rpt.add_argument("results_json", help="a results.json written by emran reproduce")
+    rpt.add_argument("--out", required=True, help="output folder")
+    rpt.set_defaults(run=_report)
 
     bench = sub.add_parser("bench", help="benchmarks against peers; writes BENCHMARKS.md")
     bench.add_argument("--quick", action="store_true", help="few repeats, small problems")
@@ -196,6 +305,43 @@ def build_parser() -> argparse.ArgumentParser:
     bench.add_argument("--no-peers", action="store_true",
                        help="emran's own cases only (no optional peer libraries)")
     bench.set_defaults(run=_bench)
+
+    exp = sub.add_parser("export", help="write the controller as C: a header with a trained "
+                         "learner and the settings, the library, a Makefile and main.c")
+    exp.add_argument("--settings", required=True,
+                     help="controller settings JSON (format: emran.export.settings)")
+    exp.add_argument("--network", default=None,
+                     help="learner file written by EMRAN.save (for the nn and tde+nn estimators)")
+    exp.add_argument("--out", required=True, help="output folder")
+    exp.add_argument("--max-neurons", type=_positive_int, default=None,
+                     help="the C learner's fixed capacity (default: the config's max_neurons, "
+                     "else 32 or the network's size if larger)")
+    exp.set_defaults(run=_export)
+    faults = sub.add_parser("faults", help="every controller through sensor, actuator, load and "
+                                           "learner faults; writes faults.json and faults.html")
+    faults.add_argument("--out", required=True, help="output folder")
+    faults.add_argument("--robot", default="ericc",
+                        help="the simulated arm: ericc (default) or siciliano")
+    faults.add_argument("--quick", action="store_true", help="a 6-s run, small tuning")
+    faults.set_defaults(run=_faults)
+    sweep = sub.add_parser("sweep", help="Monte Carlo sweep of a spec on Dask (resumable)")
+    sweep.add_argument("spec", help="the sweep spec (TOML, e.g. examples/sweep_2link.toml)")
+    sweep.add_argument("--out", required=True,
+                       help="results folder (rows/*.parquet, sweep.json, report.html)")
+    sweep.add_argument("--scheduler", default=None,
+                       help="address of a running Dask scheduler, tcp://HOST:PORT (default: "
+                            "an embedded LocalCluster)")
+    sweep.add_argument("--workers", type=_positive_int, default=None,
+                       help="worker processes of the embedded cluster (default: one per core)")
+    sweep.add_argument("--draws", type=_positive_int, default=None,
+                       help="draws per scenario (default: the spec's)")
+    sweep.add_argument("--chunk", type=_positive_int, default=100,
+                       help="rows per Parquet file (default 100)")
+    sweep.set_defaults(run=_sweep)
+
+    sweep_report = sub.add_parser("sweep-report", help="rebuild a sweep's HTML report")
+    sweep_report.add_argument("dir", help="the sweep's --out folder")
+    sweep_report.set_defaults(run=_sweep_report)
     return parser
 
 
