@@ -52,7 +52,9 @@ class VoltageActuation:
     ``voltage_limits``. With the armature inductance neglected (PAPER-NOTES 12) the joint torque is
     tau = k_r k_a k_t / R_a u - k_r^2 (F_m + k_t k_v / R_a) qd.
 
-    Parameters (scalars or one value per joint; motor-side quantities)
+    Every per-joint parameter takes a scalar or one value per joint; quantities are motor-side.
+
+    Parameters
     ----------
     n_joints : int
     gear_ratios : k_r > 0 (motor turns per joint turn; the sign of a gear is not modelled).
@@ -144,7 +146,9 @@ class VoltageActuation:
 class TorqueActuation:
     """Each joint driven by a torque (u in N m, g = B^-1): a torque-controlled arm.
 
-    Parameters (scalars or one value per joint)
+    Every per-joint parameter takes a scalar or one value per joint.
+
+    Parameters
     ----------
     n_joints : int
     torque_limits : > 0, N m.
