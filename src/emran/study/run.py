@@ -30,6 +30,7 @@ from emran.metrics import control_total_variation, fraction_inside, iae, ise, ma
 from emran.robots import ArmParameters, NominalModel, Uncertainty
 from emran.study import controllers as ctl
 from emran.study.closed_loop import DT, PLANT_KINDS, run_closed_loop
+from emran.study.compiled import compiled_supported, simulate_compiled
 from emran.study.scenarios import paper_scenarios, sector_bounds
 from emran.study.training import TRAINING_PAYLOADS, new_estimator, train_online
 from emran.trajectory import paper_reference, training_references
@@ -255,19 +256,58 @@ def prepare(spec: RunSpec):
     return params, truth_of(spec), controller, reference
 
 
+def simulate_spec(spec: RunSpec):
+    """The :class:`~emran.sim.SimulationResult` of ``spec``, through the compiled loop where it
+    runs the controller (:mod:`emran.study.compiled`: the same samples), else
+    :func:`~emran.sim.simulate`; and the seconds spent building what the run needs."""
+    started = time.perf_counter()
+    params, truth, controller, reference = prepare(spec)
+    setup = time.perf_counter() - started
+    if compiled_supported(spec.plant, controller):
+        return simulate_compiled(params, truth, spec.seed, controller, reference, DT), setup
+    return run_closed_loop(controller, spec.plant, params, truth, spec.seed, reference), setup
+
+
 def execute(spec: RunSpec) -> dict:
     """Run ``spec`` and return its row (:func:`row_columns` names the columns).
+
+    A run that leaves the finite numbers (the law or the plant rejects a non-finite value)
+    gives a row with ``finite`` False and infinite error measures.
 
     >>> row = execute(RunSpec("SMC", duration=0.5))
     >>> row["controller"], row["n_joints"], row["iae_1"] > 0, row["finite"]
     ('SMC', 2, True, True)
     """
     started = time.perf_counter()
-    params, truth, controller, reference = prepare(spec)
-    ready = time.perf_counter()
-    result = run_closed_loop(controller, spec.plant, params, truth, spec.seed, reference)
-    wall = time.perf_counter() - ready
-    return result_row(spec, result, params.voltage_limit, wall, ready - started)
+    try:
+        result, setup = simulate_spec(spec)
+    except (ValueError, np.linalg.LinAlgError, FloatingPointError):
+        return diverged_row(spec, time.perf_counter() - started)
+    wall = time.perf_counter() - started - setup
+    return result_row(spec, result, _arm(spec.robot)[0].voltage_limit, wall, setup)
+
+
+def _spec_columns(spec: RunSpec, n_joints: int, finite: bool) -> dict:
+    return {"spec_hash": spec.hash, "controller": spec.controller,
+            "settings": json.dumps(dict(spec.settings), sort_keys=True), "robot": spec.robot,
+            "plant": spec.plant, "scenario": spec.scenario,
+            "truth": json.dumps(dict(spec.truth), sort_keys=True), "reference": spec.reference,
+            "reference_seed": spec.reference_seed, "duration": spec.duration,
+            "seed": spec.seed, "draw": spec.draw, "draw_seed": spec.draw_seed,
+            "n_joints": n_joints, "finite": finite}
+
+
+def diverged_row(spec: RunSpec, wall: float) -> dict:
+    """The row of a run that left the finite numbers: infinite error measures."""
+    n_joints = _arm(spec.robot)[1].n_joints
+    row = _spec_columns(spec, n_joints, False)
+    for name in row_columns(n_joints)[len(row):]:
+        row[name] = math.inf
+    row.update(saturation=math.nan, sector_fraction=math.nan, neurons_final=-1,
+               neurons_max=-1, wall_s=wall, setup_s=0.0, **versions())
+    for j in range(n_joints):
+        row[f"saturation_{j + 1}"] = math.nan
+    return row
 
 
 def result_row(spec: RunSpec, result, voltage_limit, wall: float, setup: float) -> dict:
@@ -285,13 +325,7 @@ def result_row(spec: RunSpec, result, voltage_limit, wall: float, setup: float) 
                               axis=0),
     }
     sliding = bool(np.any(np.isfinite(result.sigma_tilde)))
-    row = {"spec_hash": spec.hash, "controller": spec.controller,
-           "settings": json.dumps(dict(spec.settings), sort_keys=True), "robot": spec.robot,
-           "plant": spec.plant, "scenario": spec.scenario,
-           "truth": json.dumps(dict(spec.truth), sort_keys=True), "reference": spec.reference,
-           "reference_seed": spec.reference_seed, "duration": spec.duration, "seed": spec.seed,
-           "draw": spec.draw, "draw_seed": spec.draw_seed, "n_joints": int(error.shape[1]),
-           "finite": finite}
+    row = _spec_columns(spec, int(error.shape[1]), finite)
     for name, values in per_joint.items():
         values = np.atleast_1d(values)
         for j, value in enumerate(values):

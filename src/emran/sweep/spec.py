@@ -170,16 +170,18 @@ class SweepSpec:
     source: str = ""
 
     def expand(self, draws: int | None = None) -> list[RunSpec]:
-        """Every run: robot x scenario x draw x controller (draws ``0 .. draws - 1``)."""
+        """Every run: draw x robot x scenario x controller (draws ``0 .. draws - 1``), draw
+        by draw, so that a sweep stopped early has every cell on its first draws."""
         draws = self.draws if draws is None else draws
+        arms = {robot: load_robot(robot) for robot in self.robots}
+        bases = {robot: paper_scenarios(params) for robot, params in arms.items()}
         specs = []
-        for robot in self.robots:
-            params = load_robot(robot)
-            bases = paper_scenarios(params)
-            for scenario, distributions in self.scenarios:
-                for index in range(draws):
+        for index in range(draws):
+            for robot, params in arms.items():
+                for scenario, distributions in self.scenarios:
                     seed = draw_seed(self.seed, robot, scenario, index)
-                    truth, sensor_seed = draw_truth(distributions, bases[scenario].uncertainty,
+                    truth, sensor_seed = draw_truth(distributions,
+                                                    bases[robot][scenario].uncertainty,
                                                     params.voltage_limit, seed)
                     specs += [RunSpec(name, settings, robot=robot, plant=self.plant,
                                       scenario=scenario, truth=truth, duration=self.duration,
