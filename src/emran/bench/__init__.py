@@ -12,7 +12,7 @@ from emran.bench._timing import Section, machine_facts, markdown_table
 
 __all__ = ["CASES", "run_benchmarks"]
 
-CASES = ("learner_speed", "memory", "closed_loop", "accuracy", "controllers")
+CASES = ("learner_speed", "memory", "closed_loop", "accuracy", "controllers", "sweep_throughput")
 """Benchmark modules of this package, in the order BENCHMARKS.md presents them."""
 
 

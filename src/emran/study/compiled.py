@@ -39,7 +39,13 @@ from emran.robots.plant import saturate_into
 from emran.robots.sensors import NOISE_BLOCK, SensorModel, readings_into
 from emran.sim import SimulationResult
 
-__all__ = ["compiled_supported", "simulate_compiled"]
+__all__ = ["compilations", "compiled_supported", "simulate_compiled"]
+
+
+def compilations() -> int:
+    """How many signatures of the compiled loop this process compiled rather than loaded from
+    numba's on-disk cache (the workers of a sweep should load them all)."""
+    return int(sum(_loop.stats.cache_misses.values()))
 
 
 def compiled_supported(plant_kind: str, controller) -> bool:

@@ -95,15 +95,24 @@ def run_sweep(spec: SweepSpec, out, client, draws: int | None = None,
     if not todo:
         return counts
     buffer: list[dict] = []
-    futures = _submit(client, todo)
+    # a window of runs in flight, refilled as they finish: the scheduler never holds the
+    # whole sweep, rows start to arrive at once, and Ctrl-C has little to cancel
+    window = max(16, 4 * max(1, len(client.scheduler_info()["workers"])))
+    pending = iter(range(0, len(todo), window))
+    futures = as_completed(_submit(client, todo[:window]))
+    next(pending)
     bar = tqdm(total=len(specs), initial=counts["skipped"], unit="run", disable=not progress,
                smoothing=0.05, dynamic_ncols=True)
     try:
-        for future in as_completed(futures):
+        for future in futures:
             buffer.append(future.result())
             future.release()
             counts["ran"] += 1
             bar.update()
+            if futures.count() < window // 2:
+                start = next(pending, None)
+                if start is not None:
+                    futures.update(_submit(client, todo[start:start + window]))
             if on_row is not None:
                 on_row(buffer[-1])
             if len(buffer) >= chunk:
@@ -112,6 +121,6 @@ def run_sweep(spec: SweepSpec, out, client, draws: int | None = None,
     finally:
         if buffer:
             store.write(buffer)
-        client.cancel(futures)
+        client.cancel(list(futures.futures))
         bar.close()
     return counts
