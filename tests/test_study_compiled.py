@@ -15,6 +15,7 @@ SERIES = ("q", "qd", "q_measured", "qd_measured", "u", "sigma_tilde", "n", "n_ha
     ("SMC", "no_payload", {}, 0),
     ("TDE-SMC", "no_payload", {"mass_error": (0.1, -0.05), "coulomb_friction": (0.4, 0.1)}, 3),
     ("SMC", "payload", {"payload_mass": 2.5, "payload_time": 2.345}, 1),
+    ("TDE-SMC", "payload", {"payload_time": 0.5, "payload_drop_time": 2.0}, 4),
     ("TDE-SMC", "disturbance", {"armature_inductance": 1e-3, "position_noise": 0.0}, 7),
     ("TDE-SMC", "payload", {"velocity_noise": 0.0, "velocity_resolution": 0.0}, 2),
 ])

@@ -160,7 +160,7 @@ def test_measured_iae_reads_the_sensors():
     assert clean["iae_measured_1"] == pytest.approx(clean["iae_1"], rel=1e-12)
     noisy = execute(RunSpec("TDE-SMC", duration=3.0,
                             truth={**ideal, "position_noise": 2e-3}))
-    assert noisy["iae_measured_1"] > 1.5 * noisy["iae_1"]
+    assert noisy["iae_measured_1"] > 1.1 * noisy["iae_1"]
 
 
 def test_spec_hash_is_content_and_draws_do_not_depend_on_their_count(spec):

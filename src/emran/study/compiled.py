@@ -39,7 +39,12 @@ from emran.robots.plant import saturate_into
 from emran.robots.sensors import NOISE_BLOCK, SensorModel, readings_into
 from emran.sim import SimulationResult
 
-__all__ = ["compilations", "compiled_supported", "simulate_compiled"]
+__all__ = ["CompiledFallback", "compilations", "compiled_supported", "simulate_compiled"]
+
+
+class CompiledFallback(RuntimeError):
+    """The run reached a sample where the law falls back (a fault): the compiled loop does not
+    implement the fallbacks, so the caller runs :func:`emran.sim.simulate` instead."""
 
 
 def compilations() -> int:
@@ -57,13 +62,15 @@ def compiled_supported(plant_kind: str, controller) -> bool:
 
 
 @njit(cache=True, error_model="numpy")
-def _loop(n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_step, n_sub, amp,
-          omega, phase, coulomb, smoothing, inductance, locked, plant_limit, noise_std,
+def _loop(n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_step, drop_step,
+          gain, n_sub, amp, omega, phase, coulomb, smoothing, inductance, locked, plant_limit,
+          noise_std,
           resolution, draws, offsets, theta_nominal, Lambda, alpha, g_norm, rho_s, gains,
           outside_paper, limit, delay_estimate, q_log, qd_log, qm_log, qdm_log, u_log,
           sigma_log, inside_log, n_log, n_hat_log):
-    """The loop of :func:`emran.sim.simulate` over the kernels; returns the first sample whose
-    law rejected its input (n_steps if none)."""
+    """The loop of :func:`emran.sim.simulate` over the kernels; returns the first sample at
+    which the law would fall back (a fault, :data:`emran.control.smc.FAULTS`), n_steps if none.
+    """
     x = np.zeros(6)
     x[0], x[1] = q_rows[0, 0], q_rows[0, 1]
     meas = np.empty((2, 2))
@@ -91,8 +98,8 @@ def _loop(n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_step,
         if delay_estimate:
             # TimeDelayEstimator: n_hat(k) = the last n entries of chi(k), n(k-1)
             n_hat[0], n_hat[1] = out[ROW_CHI + 2, 0], out[ROW_CHI + 2, 1]
-        switching_into(qdm, f, g, n_hat, inside, sigma_norm, rho_s, gains, outside_paper, dt,
-                       limit, out, history, g_prev)
+        switching_code = switching_into(qdm, f, g, n_hat, inside, sigma_norm, rho_s, gains,
+                                        outside_paper, dt, limit, out, history, g_prev)
         started = True
         for j in range(2):
             q_log[k, j] = x[j]
@@ -104,9 +111,15 @@ def _loop(n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_step,
             n_hat_log[k, j] = out[ROW_N_HAT, j]
         sigma_log[k] = sigma_norm
         inside_log[k] = inside
+        code, _ = switching_code
+        if code:
+            return k
         if not saturate_into(out[ROW_U_OUT], plant_limit, applied):
             return k
-        theta = theta_payload if k >= payload_step else theta_free
+        # the amplifier scales the held command (its gain is out of the motor's theta)
+        for j in range(2):
+            applied[j] *= gain
+        theta = theta_payload if payload_step <= k < drop_step else theta_free
         integrate_into(theta, x, applied, k * dt, h, n_sub, amp, omega, phase, coulomb,
                        smoothing, inductance, locked)
         readings_into(x[:2], x[2:4], noise_std, resolution, draws, k + 1, offsets, meas)
@@ -142,8 +155,16 @@ def simulate_compiled(params, uncertainty, seed: int, controller, reference,
     plant = AnalyticPlant(params, uncertainty, dt=dt, seed=seed)
     unc = plant.uncertainty
     n_steps = reference.q.shape[0]
-    payload_step = (max(0, math.ceil(unc.payload_time / dt - 1e-9))
-                    if unc.payload_mass > 0.0 else n_steps + 1)
+    # the sample indices of the plant's payload switch (SampledPlant.payload_on)
+    payload_step, drop_step = n_steps + 1, n_steps + 1
+    if unc.payload_mass > 0.0:
+        payload_step = max(0, math.ceil(unc.payload_time / dt - 1e-9))
+        if unc.payload_drop_time is not None:
+            drop_step = math.ceil(unc.payload_drop_time / dt - 1e-9)
+    # as AnalyticPlant: the amplifier's gain A scales the command and the disturbance at its
+    # input; the motor's lumped parameters are those without it
+    gain = plant.truth_params.amplifier_gain
+    motor = plant.truth_params.replace(amplifier_gain=1.0)
     amp, omega, phase = unc.disturbance_arrays()
     noise_std, resolution, draws, offsets = _sensor_arrays(unc, seed, n_steps + 1)
     q_rows = np.concatenate((reference.q, reference.q_ahead))
@@ -151,17 +172,18 @@ def simulate_compiled(params, uncertainty, seed: int, controller, reference,
     logs = [np.full((n_steps, 2), np.nan) for _ in range(7)]
     sigma = np.full(n_steps, np.nan)
     inside = np.zeros(n_steps, dtype=np.bool_)
-    done = _loop(n_steps, q_rows, qd_rows, float(dt), lumped_parameters(plant.truth_params),
-                 lumped_parameters(plant.truth_params, unc.payload_mass), payload_step,
-                 plant.substeps, amp, omega, phase, np.array(unc.coulomb_friction),
-                 plant.smoothing, np.array(unc.armature_inductance), np.zeros(2),
+    done = _loop(n_steps, q_rows, qd_rows, float(dt), lumped_parameters(motor),
+                 lumped_parameters(motor, unc.payload_mass), payload_step, drop_step,
+                 float(gain), plant.substeps, gain * amp, omega, phase,
+                 np.array(unc.coulomb_friction), plant.smoothing,
+                 np.array(unc.armature_inductance), np.zeros(2),
                  float(plant.voltage_limit), noise_std, resolution, draws, offsets,
                  controller.model.theta, controller.Lambda, controller.alpha,
                  controller.g_norm, controller.rho_s, controller.theta,
                  controller.outside == "paper", controller.voltage_limit,
                  controller.estimator is not None, *logs[:5], sigma, inside, *logs[5:])
     if done < n_steps:
-        raise ValueError(f"the loop left the finite numbers at sample {done}")
+        raise CompiledFallback(f"the law falls back at sample {done}: simulate() runs it")
     q, qd, q_meas, qd_meas, u, n_meas, n_hat = logs
     return SimulationResult(
         time=reference.time.copy(), q=q, qd=qd, q_measured=q_meas, qd_measured=qd_meas,

@@ -30,7 +30,7 @@ from emran.metrics import control_total_variation, fraction_inside, iae, ise, ma
 from emran.robots import ArmParameters, NominalModel, Uncertainty
 from emran.study import controllers as ctl
 from emran.study.closed_loop import DT, PLANT_KINDS, run_closed_loop
-from emran.study.compiled import compiled_supported, simulate_compiled
+from emran.study.compiled import CompiledFallback, compiled_supported, simulate_compiled
 from emran.study.scenarios import paper_scenarios, sector_bounds
 from emran.study.training import TRAINING_PAYLOADS, new_estimator, train_online
 from emran.trajectory import paper_reference, training_references
@@ -64,14 +64,20 @@ _BUILTIN_ROBOTS = {"ericc_like": ArmParameters.ericc_like, "siciliano": ArmParam
 
 
 def load_robot(name: str) -> ArmParameters:
-    """The robot ``name``: :func:`emran.robots.load` where the package has it, else the
-    built-in 2-link arms (``ericc_like``, ``siciliano``)."""
-    loader = getattr(emran.robots, "load", None)
-    if loader is not None:
-        return loader(name)
-    if name not in _BUILTIN_ROBOTS:
-        raise ValueError(f"robot: expected one of {sorted(_BUILTIN_ROBOTS)}, got {name!r}")
-    return _BUILTIN_ROBOTS[name]()
+    """The parameters of the 2-link arm ``name`` (``ericc_like``, ``siciliano``), the arms the
+    run core simulates with the analytic plant and the paper's scenarios.
+
+    The n-joint robots of :func:`emran.robots.load` (``puma560``, ``panda``, ``ur5``) have
+    their own setup (:mod:`emran.study.robot_setup`), not yet a run spec: they are refused here
+    with a clear error, before any run.
+    """
+    if name in _BUILTIN_ROBOTS:
+        return _BUILTIN_ROBOTS[name]()
+    known = getattr(emran.robots, "BUILT_IN_ROBOTS", ())
+    if name in known:
+        raise ValueError(f"robot: {name!r} is an n-joint robot of emran.robots.load; the run "
+                         f"core runs the 2-link arms {sorted(_BUILTIN_ROBOTS)} so far")
+    raise ValueError(f"robot: expected one of {sorted(_BUILTIN_ROBOTS)}, got {name!r}")
 
 
 def _frozen(value):
@@ -264,7 +270,10 @@ def simulate_spec(spec: RunSpec):
     params, truth, controller, reference = prepare(spec)
     setup = time.perf_counter() - started
     if compiled_supported(spec.plant, controller):
-        return simulate_compiled(params, truth, spec.seed, controller, reference, DT), setup
+        try:
+            return simulate_compiled(params, truth, spec.seed, controller, reference, DT), setup
+        except CompiledFallback:
+            controller = prepare(spec)[2]
     return run_closed_loop(controller, spec.plant, params, truth, spec.seed, reference), setup
 
 
