@@ -198,3 +198,30 @@ def test_report_is_rebuilt_from_the_data(spec, client, tmp_path, capsys):
         assert name in text
     assert text.count("data:image/png;base64,") == 2
     assert write_report(tmp_path) == tmp_path / "report.html"
+
+
+def test_tuning_on_the_cluster_survives_a_restart(client, tmp_path):
+    from emran.sweep.tuning import open_study, optimize
+
+    def specs_for(trial):
+        scale = trial.suggest_float("scale", 0.5, 16.0, log=True)
+        return [RunSpec("PID", {"scale": scale}, duration=1.0, seed=s) for s in (0, 1)]
+
+    def score(trial, rows):
+        assert [r["seed"] for r in rows] == [0, 1]
+        return rows[0]["iae"] + rows[1]["iae"]
+
+    path = tmp_path / "study.journal"
+    study = optimize(open_study(path, "pid"), 3, specs_for, score, client, batch=2)
+    first = [(t.params["scale"], t.value) for t in study.trials]
+    assert len(first) == 3
+    # the objective is the rows' own figure
+    scale, value = first[0]
+    assert value == pytest.approx(sum(execute(RunSpec("PID", {"scale": scale}, duration=1.0,
+                                                      seed=s))["iae"] for s in (0, 1)))
+    study.ask()  # a trial left running, as by a tuner killed mid-batch
+    reopened = open_study(path, "pid")  # a new process would do the same
+    optimize(reopened, 5, specs_for, score, client, batch=2)
+    states = [t.state.name for t in reopened.trials]
+    assert states.count("COMPLETE") == 5 and states.count("FAIL") == 1
+    assert [(t.params["scale"], t.value) for t in reopened.trials[:3]] == first
