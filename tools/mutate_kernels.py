@@ -1,0 +1,156 @@
+"""Mutation testing of numba kernels, which mutmut skips (it leaves decorated functions alone).
+
+    python tools/mutate_kernels.py MODULE TEST [TEST ...]      e.g.
+    python tools/mutate_kernels.py src/emran/control/_fast.py tests/test_fast_paths.py
+
+Every function of MODULE decorated with ``@njit`` gets the usual operator mutants, one at a time:
+a comparison swapped (< <=, > >=, == !=), an arithmetic operator swapped (+ -, * /), ``and`` /
+``or`` swapped, one operand of a boolean chain dropped, a number constant changed (c -> c + 1,
+and 0.5 c). Each mutant is defined in place of the module's functions (callers reach them as module
+attributes) and the TESTs run in this process under ``NUMBA_DISABLE_JIT=1`` (the kernels as
+plain Python: no compilation per mutant, the same float64 arithmetic; numpy's overflow warnings
+are ignored there, as compiled code raises none). A mutant is killed when the tests fail.
+Prints the score and the survivors with their line. Run it with the repository's ``src`` first
+on PYTHONPATH.
+"""
+
+from __future__ import annotations
+
+import ast
+import contextlib
+import copy
+import os
+import sys
+from pathlib import Path
+
+SWAPS = {ast.Lt: ast.LtE, ast.LtE: ast.Lt, ast.Gt: ast.GtE, ast.GtE: ast.Gt, ast.Eq: ast.NotEq,
+         ast.NotEq: ast.Eq, ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div,
+         ast.Div: ast.Mult, ast.And: ast.Or, ast.Or: ast.And}
+
+
+def _kernels(tree: ast.Module):
+    for node in tree.body:
+        if isinstance(node, ast.FunctionDef) and any(
+                "njit" in ast.unparse(d) for d in node.decorator_list):
+            yield node
+
+
+def mutants(source: str):
+    """(description, line, mutated source) for every mutant of the module's kernels."""
+    tree = ast.parse(source)
+    sites = []
+    for kernel in _kernels(tree):
+        for node in ast.walk(kernel):
+            if isinstance(node, ast.Compare):
+                sites += [(node, "op", i) for i, op in enumerate(node.ops) if type(op) in SWAPS]
+            elif isinstance(node, ast.BinOp | ast.AugAssign) and type(node.op) in SWAPS:
+                sites.append((node, "binop", 0))
+            elif isinstance(node, ast.BoolOp):
+                sites.append((node, "boolop", 0))
+                sites += [(node, "drop", i) for i in range(len(node.values))]
+            elif (isinstance(node, ast.Constant) and isinstance(node.value, int | float)
+                  and not isinstance(node.value, bool)):
+                sites += [(node, "plus1", 0), (node, "half", 0)]
+    for index, (_, kind, i) in enumerate(sites):
+        mutated = copy.deepcopy(tree)
+        target = _site(mutated, index)
+        line = target.lineno
+        if kind == "op":
+            target.ops[i] = SWAPS[type(target.ops[i])]()
+            what = "comparison swapped"
+        elif kind in ("binop", "boolop"):
+            target.op = SWAPS[type(target.op)]()
+            what = "operator swapped"
+        elif kind == "drop":
+            if len(target.values) < 2:
+                continue
+            del target.values[i]
+            if len(target.values) == 1:
+                _replace(mutated, target, target.values[0])
+            what = f"operand {i + 1} of a boolean chain dropped"
+        elif kind == "plus1":
+            target.value = target.value + 1
+            what = "constant + 1"
+        else:
+            if target.value == 0:
+                continue
+            target.value = 0.5 * target.value
+            what = "constant halved"
+        yield what, line, ast.unparse(mutated)
+
+
+def _site(tree, index):
+    """The index-th mutation site of ``tree`` in the order :func:`mutants` lists them."""
+    count = 0
+    for kernel in _kernels(tree):
+        for node in ast.walk(kernel):
+            n = 0
+            if isinstance(node, ast.Compare):
+                n = sum(type(op) in SWAPS for op in node.ops)
+            elif isinstance(node, ast.BinOp | ast.AugAssign) and type(node.op) in SWAPS:
+                n = 1
+            elif isinstance(node, ast.BoolOp):
+                n = 1 + len(node.values)
+            elif (isinstance(node, ast.Constant) and isinstance(node.value, int | float)
+                  and not isinstance(node.value, bool)):
+                n = 2
+            if count <= index < count + n:
+                return node
+            count += n
+    raise IndexError(index)
+
+
+def _replace(tree, old, new):
+    for parent in ast.walk(tree):
+        for field, value in ast.iter_fields(parent):
+            if value is old:
+                setattr(parent, field, new)
+            elif isinstance(value, list):
+                parent_list = value
+                for j, item in enumerate(parent_list):
+                    if item is old:
+                        parent_list[j] = new
+
+
+def main(module: str, tests: list[str]) -> int:
+    # the kernels as plain Python: no compilation per mutant (set before numba is imported)
+    os.environ["NUMBA_DISABLE_JIT"] = "1"
+    import importlib
+
+    import pytest
+
+    root = Path(__file__).resolve().parents[1]
+    path = root / module
+    source = path.read_text()
+    name = ".".join(path.relative_to(root / "src").with_suffix("").parts)
+    namespace = vars(importlib.import_module(name))
+    args = ["-x", "-q", "-p", "no:cacheprovider", "-W", "ignore::RuntimeWarning", *tests]
+
+    def passes(text: str) -> bool:
+        # redefine the module's functions in place: callers reach them as module attributes
+        exec(compile(text, str(path), "exec"), namespace)
+        with open(os.devnull, "w") as sink, contextlib.redirect_stdout(sink):
+            return pytest.main(args) == 0
+
+    if not passes(source):
+        print("the tests fail on the unmutated module under NUMBA_DISABLE_JIT=1", file=sys.stderr)
+        return 2
+    killed, survivors, total = 0, [], 0
+    for what, line, mutated in mutants(source):
+        total += 1
+        try:
+            survived = passes(mutated)
+        except Exception:  # a mutant that cannot even be defined is killed
+            survived = False
+        killed += not survived
+        if survived:
+            survivors.append(f"    line {line}: {what}: {source.splitlines()[line - 1].strip()}")
+    passes(source)
+    print(f"{module} (numba kernels): {killed} of {total} killed "
+          f"({100.0 * killed / max(total, 1):.1f} %)")
+    print("\n".join(survivors))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1], sys.argv[2:]))

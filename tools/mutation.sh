@@ -1,0 +1,49 @@
+#!/usr/bin/env bash
+# Mutation testing (mutmut) of the modules that implement the paper's equations.
+#
+#   tools/mutation.sh [GROUP ...]      groups: smc metrics control trajectory dynamics (default: all)
+#
+# Each group runs in a scratch copy of the repository (mutmut's own configuration is written into
+# the copy's pyproject.toml), mutating only the group's modules and running only the tests that
+# exercise them (the shared CPU is slow); string mutants (error messages) are left out, the tests
+# aim at the equations. The survivors and the score per module go to
+# docs/mutation/GROUP.txt; docs/mutation.md discusses them. Needs the `mutation` extra
+# (pip install -e ".[mutation]"). mutmut skips decorated functions, so the numba kernels
+# (control/_fast.py, network/_kernels.py) are covered by tools/mutate_kernels.py instead.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+declare -A MUTATE=(
+  [smc]='"src/emran/control/smc.py"'
+  [metrics]='"src/emran/metrics.py"'
+  [control]='"src/emran/control/pid.py", "src/emran/control/computed_torque.py", "src/emran/control/boundary_layer.py", "src/emran/control/estimators.py", "src/emran/control/_fallback.py"'
+  [trajectory]='"src/emran/trajectory/*"'
+  [dynamics]='"src/emran/robots/dynamics.py"'
+)
+declare -A TESTS=(
+  [smc]='"tests/test_control_smc.py", "tests/test_control_faults.py", "tests/test_fast_paths.py"'
+  [metrics]='"tests/test_metrics.py"'
+  [control]='"tests/test_control_pid.py", "tests/test_control_alternatives.py", "tests/test_control_estimators.py", "tests/test_control_faults.py", "tests/test_fast_paths.py"'
+  [trajectory]='"tests/test_trajectory.py", "tests/test_sim_validation.py"'
+  [dynamics]='"tests/test_robots_dynamics.py"'
+)
+groups=("$@")
+[ ${#groups[@]} -eq 0 ] && groups=(smc metrics control trajectory dynamics)
+mkdir -p "$root/docs/mutation"
+for group in "${groups[@]}"; do
+  [ -n "${MUTATE[$group]:-}" ] || { echo "unknown group $group" >&2; exit 2; }
+  work=$(mktemp -d "${TMPDIR:-/tmp}/emran-mutation-$group.XXXXXX")
+  cp -r "$root/src" "$root/tests" "$root/pyproject.toml" "$work/"
+  cat >> "$work/pyproject.toml" <<TOML
+
+[tool.mutmut]
+source_paths = ["src"]
+only_mutate = [${MUTATE[$group]}]
+pytest_add_cli_args_test_selection = [${TESTS[$group]}]
+pytest_add_cli_args = ["-p", "no:cacheprovider", "-x", "-q"]
+disable_mutation_types = ["string"]
+TOML
+  echo "== $group in $work"
+  (cd "$work" && env -u PYTHONPATH mutmut run --max-children "${MUTATION_JOBS:-2}" >"$work/run.log" 2>&1 || true)
+  (cd "$work" && env -u PYTHONPATH mutmut results --all true >"$work/results.txt" 2>&1 || true)
+  python3 "$root/tools/mutation_score.py" "$work/results.txt" "$group" | tee "$root/docs/mutation/$group.txt"
+done

@@ -1,0 +1,38 @@
+"""Score per module from ``mutmut results --all true``: tools/mutation_score.py RESULTS GROUP.
+
+A mutant is killed when a test failed or timed out on it; the score is killed / (every mutant
+that ran), and the survivors (and mutants no selected test reaches) are listed by name.
+"""
+
+import re
+import sys
+from collections import Counter, defaultdict
+
+KILLED = {"killed", "timeout", "caught by type check"}
+
+
+def main(path: str, group: str) -> None:
+    status_by_module: dict[str, Counter] = defaultdict(Counter)
+    survivors: dict[str, list[str]] = defaultdict(list)
+    for line in open(path, encoding="utf-8"):
+        found = re.match(r"\s*(\S+): (.+)$", line)
+        if not found or "__mutmut_" not in found.group(1):
+            continue
+        name, status = found.groups()
+        module = re.split(r"\.x[_ǁ]", name, maxsplit=1)[0]
+        status_by_module[module][status] += 1
+        if status not in KILLED:
+            survivors[module].append(f"{name} ({status})")
+    print(f"# mutation group {group}")
+    for module, counts in sorted(status_by_module.items()):
+        ran = sum(n for status, n in counts.items() if status not in ("skipped", "not checked"))
+        killed = sum(counts[s] for s in KILLED)
+        score = f"{100.0 * killed / ran:.1f} %" if ran else "-"
+        print(f"{module}: {killed} of {ran} killed ({score}); " +
+              ", ".join(f"{s} {n}" for s, n in sorted(counts.items())))
+        for survivor in survivors[module]:
+            print(f"    {survivor}")
+
+
+if __name__ == "__main__":
+    main(*sys.argv[1:3])
