@@ -129,7 +129,8 @@ def test_findings_rank_the_losers_first_and_say_why():
     assert lines[1] == "A survives 2 of 2 faults."
     assert "spike: not survived by B (the error did not return to its pre-fault band)." in lines
     assert any(line.startswith("spike: IAE during and after the fault is 3.00 x") for line in lines)
-    assert "drop: no effect on any controller (IAE equal to the fault-free runs')." in lines
+    assert ("drop: no effect (every controller's IAE within 1 % of its fault-free run's)."
+            in lines)
 
 
 def test_the_quick_run_writes_whole_results_with_no_bad_voltage(tmp_path, capsys):

@@ -10,6 +10,8 @@ from emran.files import write_json, write_text
 
 __all__ = ["findings", "markdown_tables", "write_faults"]
 
+NO_EFFECT = 0.01
+"""A fault that changes no controller's IAE by more than 1 % is reported as without effect."""
 COLUMNS = ("controller", "IAE during", "clean", "IAE after", "clean", "return [s]",
            "non-finite u", "max |u| [V]", "neurons", "survived")
 
@@ -34,8 +36,9 @@ def _ratio(cell: dict) -> float:
 
 def _degradation(kind: str, row: dict, names) -> str:
     ratios = {name: _ratio(row[name]) for name in names}
-    if all(abs(r - 1.0) < 1e-6 for r in ratios.values()):
-        return f"{kind}: no effect on any controller (IAE equal to the fault-free runs')."
+    if all(abs(r - 1.0) < NO_EFFECT for r in ratios.values()):
+        return (f"{kind}: no effect (every controller's IAE within {100 * NO_EFFECT:.0f} % of its "
+                f"fault-free run's).")
     worst, best = max(ratios, key=ratios.get), min(ratios, key=ratios.get)
     return (f"{kind}: IAE during and after the fault is {ratios[worst]:.2f} x the fault-free "
             f"run's for {worst} (the most affected), {ratios[best]:.2f} x for {best} (the "
