@@ -465,3 +465,41 @@ def test_the_sector_test_and_both_branches_of_31_by_hand(ratio):
         expected = theta * (ratio * rho_s - rho_s) / np.sqrt(2.0)
     np.testing.assert_allclose(smc.last.u_n, expected, rtol=1e-10)
     np.testing.assert_allclose(smc.last.u, smc.last.u_eq + expected, rtol=1e-10)
+
+
+def test_the_pure_law_functions_by_hand():
+    """Each formula of (25), (28)-(32) on numbers worked out by hand (diagonal Lambda and g)."""
+    from emran.control import smc as S
+
+    lam = np.diag([0.5, 0.25])
+    q, qd = np.array([0.2, -0.4]), np.array([1.0, 2.0])
+    ref_now, ref_next = np.array([0.1, 0.2]), np.array([0.3, -0.1])
+    # (28) s = (I - L) q + T qd - q_d(k+1) + L q_d(k) = (0.1 + 0.01 - 0.3 + 0.05,
+    #                                                   -0.3 + 0.02 + 0.1 + 0.05)
+    np.testing.assert_allclose(S.sliding_variable(q, qd, ref_now, ref_next, lam, T),
+                               [-0.14, -0.13], atol=1e-15)
+    # (29) sigma = s - alpha s_prev
+    np.testing.assert_allclose(S.sliding_surface(np.array([1.0, 2.0]), np.array([0.5, -1.0]),
+                                                 0.8), [0.6, 2.8])
+    # (32) sigma~ = sigma / (T^2 g_norm)
+    np.testing.assert_allclose(S.normalised_surface(np.array([2e-4, -4e-4]), T, 4.0),
+                               [0.5, -1.0])
+    assert S.in_sector(0.5, 0.5) and S.in_sector(0.49, 0.5) and not S.in_sector(0.51, 0.5)
+    g = np.diag([10.0, 20.0])
+    # (31) inside, corrected: u_n = -(T g)^-1 n_hat
+    np.testing.assert_allclose(S.cancelling_term(np.array([0.003, -0.002]), g, T),
+                               [-0.003 / 0.1, 0.002 / 0.2])
+    # (31) outside: Theta (||sigma~|| - rho_s) / sqrt(n)
+    np.testing.assert_allclose(S.reaching_term(1.5, 0.5, np.array([0.2, 0.4])),
+                               np.array([0.2, 0.4]) / np.sqrt(2.0))
+    # (25) n(k-1) = qd(k) - qd(k-1) - T f(k-1) - T g(k-1) u(k-1)
+    np.testing.assert_allclose(
+        S.measured_uncertainty(np.array([1.0, 1.0]), np.array([0.5, 2.0]), np.array([3.0, -1.0]),
+                               g, np.array([0.1, 0.2]), T),
+        [1.0 - 0.5 - 0.03 - 0.01, 1.0 - 2.0 + 0.01 - 0.04])
+    # (30) T^2 g u_eq = -(I - L) q - T (2I - L) qd - T^2 f - L q_d(k+1) + q_d(k+2) + alpha s
+    f, ref_after, s = np.array([1.0, -2.0]), np.array([0.4, 0.0]), np.array([0.01, 0.02])
+    rhs = (-(np.eye(2) - lam) @ q - T * (2 * np.eye(2) - lam) @ qd - T * T * f - lam @ ref_next
+           + ref_after + 0.9 * s)
+    np.testing.assert_allclose(S.equivalent_control(q, qd, ref_next, ref_after, s, f, g, lam,
+                                                    0.9, T), rhs / (T * T) / np.diag(g))
