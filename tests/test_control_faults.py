@@ -175,3 +175,50 @@ def test_an_estimate_so_large_that_the_law_overflows_is_replaced_by_zero():
     u = smc.step(q, qd, *ref)
     assert smc.last.inside and smc.last.fault == "estimate"
     np.testing.assert_array_equal(u, plain.step(q, qd, *ref))
+
+
+def test_a_held_step_records_nan_diagnostics_of_the_right_shapes():
+    smc = CONTROLLERS["NN-SMC"]()
+    held = smc.step(*good_state(0), *reference(0))
+    smc.step(np.array([np.nan, 0.0]), np.zeros(2), *reference(1))
+    last = smc.last
+    assert last.fault == "measurement" and last.inside is False and last.saturated is False
+    assert np.isnan(last.sigma_tilde_norm)
+    assert last.chi.shape == (6,) and np.isnan(last.chi).all()
+    for name in ("s", "sigma", "sigma_tilde", "u_eq", "u_n", "n", "n_hat"):
+        assert getattr(last, name).shape == (2,) and np.isnan(getattr(last, name)).all(), name
+    np.testing.assert_array_equal(last.u, held)
+
+
+class Shaped:
+    """A model or estimator whose output has the wrong shape."""
+
+    def __init__(self, which):
+        self.which = which
+
+    def f(self, q, qd):
+        return np.zeros(3) if self.which == "f" else np.zeros(2)
+
+    def g(self, q):
+        return np.eye(3) if self.which == "g" else np.eye(2)
+
+    def predict_one(self, x):
+        return np.zeros(3)
+
+    def learn_one(self, x, y):
+        pass
+
+
+@pytest.mark.parametrize("make, args, name", [
+    (lambda: SlidingModeController(Shaped("f"), T, **SMC), None, r"model\.f"),
+    (lambda: SlidingModeController(Shaped("g"), T, **SMC), None, r"model\.g"),
+    (lambda: SlidingModeController(MODEL, T, estimator=Shaped(""), **SMC), None,
+     r"estimator\.predict_one"),
+    (lambda: SlidingModeController(MODEL, T, **SMC),
+     (np.zeros(2), np.zeros(2), np.zeros((3, 2)), np.zeros((2, 2))), "qd_ref"),
+])
+def test_outputs_and_arguments_of_the_wrong_shape_are_named(make, args, name):
+    smc = make()
+    args = args or (np.zeros(2), np.zeros(2), np.zeros((3, 2)), np.zeros((3, 2)))
+    with pytest.raises(ValueError, match=name):
+        smc.step(*args)
