@@ -8,10 +8,11 @@ import pytest
 
 from emran.cli import main
 from emran.experiments import controllers as ctl
+from emran.experiments import runner
 from emran.experiments.runner import DT, SETTLE_SAMPLES, _Experiment
 from emran.experiments.scenarios import SCENARIOS
 from emran.metrics import fraction_inside, iae
-from emran.trajectory import paper_reference
+from emran.trajectory import paper_reference, training_references
 
 SLIDING = ("NN-SMC (cold start)", "SMC", "TDE-SMC")
 ALL = (*SLIDING, "PID")
@@ -27,7 +28,7 @@ def experiment():
 @pytest.fixture(scope="module")
 def loops(experiment):
     """Every controller on every scenario over 15 s of the test reference (seed 0)."""
-    return {(name, sc): experiment.run(experiment.controller(name, sc, {}, 0, 1.0), sc, 0)
+    return {(name, sc): experiment.run(experiment.controller(name, sc, {}, 0), sc, 0)
             for sc in SCENARIOS for name in ALL}
 
 
@@ -69,8 +70,15 @@ def test_retuning_picks_the_smallest_summed_iae_and_skips_unstable_loops():
 
 @pytest.fixture(scope="module")
 def quick_run(tmp_path_factory):
+    """The command end to end, on short references (15-s test, 5-s training): what the run
+    writes, not what it measures."""
     out = tmp_path_factory.mktemp("reproduce")
-    code = main(["reproduce", "--quick", "--seeds", "1", "--out", str(out)])
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(runner, "paper_reference", lambda dt: paper_reference(dt, duration=15.0))
+        mp.setattr(runner, "training_references",
+                   lambda seed, n, dt, duration: training_references(seed, n=1, dt=dt,
+                                                                     duration=5.0))
+        code = main(["reproduce", "--quick", "--seeds", "1", "--out", str(out)])
     return code, out
 
 
@@ -101,6 +109,11 @@ def test_reproduce_quick_end_to_end(quick_run):
         assert json.dumps(_shape(measured[name])) == json.dumps(_shape(results[name]))
     assert all(set(f) >= {"id", "claim", "holds", "values"} for f in results["findings"])
     assert (out / "results.md").read_text().startswith("# emran reproduce")
+    tuned = results["tuned"]
+    assert set(tuned["baselines"]) >= {"Boundary-layer SMC", "Computed torque", "TDE-SMC"}
+    tuning = results["tuning"]
+    assert {t["trials"] for t in tuning["controllers"].values()} == {
+        tuning["trials_per_controller"]}
 
 
 def _shape(tree):

@@ -1,23 +1,24 @@
-"""The tuning procedure of emran.experiments.tuning, on a tiny budget (structure, not results)."""
+"""The equal-budget tuner on a tiny budget (2 trials, 3-s references): structure, not results."""
 
-import math
+import json
 
 import numpy as np
 import pytest
 
+from emran.cli import main
 from emran.experiments import runner
+from emran.experiments import settings as st
 from emran.experiments import tuning as tu
-from emran.experiments.scenarios import ACCELERATION_MARGIN, SCENARIOS, SPEED_MARGIN
-from emran.network import EMRANConfig
+from emran.experiments.scenarios import ACCELERATION_MARGIN, SPEED_MARGIN
 from emran.trajectory import PAPER_MAX_ACCELERATION, PAPER_MAX_VELOCITY, WORKSPACE
 
-DURATION = 5.0
+DURATION = 3.0
 
 
 @pytest.fixture(scope="module")
 def experiment():
-    """The reproduction's experiment, with its sectors on a coarse workspace grid (speed only:
-    the procedure is what is tested here)."""
+    """The reproduction's experiment, its sectors on a coarse workspace grid (speed only: the
+    procedure is what is tested here)."""
     def coarse_bounds(model, uncertainty, dt):
         return model.bounds(WORKSPACE[:, 0], WORKSPACE[:, 1],
                             np.full(2, SPEED_MARGIN * PAPER_MAX_VELOCITY), uncertainty, dt=dt,
@@ -30,64 +31,96 @@ def experiment():
 
 
 @pytest.fixture(scope="module")
-def searched(experiment):
-    grid = (("payloads", [(0.0, 1.0, 2.0), (0.0,)]),)
-    return tu.tune(True, grid, exp=experiment, n_training=1, duration=DURATION)
+def document(experiment):
+    return tu.tune(2, seed=3, duration=DURATION, n_training=1, exp=experiment,
+                   command="test")
 
 
-def test_candidate_defaults_are_table_one():
-    assert tu.Candidate().config(True) == EMRANConfig.paper()
-    assert tu.Candidate().config(False) == EMRANConfig.paper(adaptive=False)
-    # the first value of every coordinate is Table I (or the untuned protocol)
-    for name, values in tu.COORDINATES:
-        assert tu.Candidate().with_value(name, values[0]) == tu.Candidate()
+def test_every_controller_gets_the_same_budget(document):
+    assert set(document["controllers"]) == set(tu.TUNED)
+    for name, entry in document["controllers"].items():
+        assert len(entry["trials"]) == 2
+        objectives = [t["objective"] for t in entry["trials"]]
+        assert entry["best_objective"] == min(objectives)
+        assert entry["sampler_seed"] == 3 + tu.TUNED.index(name)
+        assert entry["settings"] == tu.settings_from(
+            name, entry["trials"][entry["best_trial"]]["params"])
+        for trial in entry["trials"]:
+            assert set(trial["params"]) == set(tu.SPACES[name])
+            for key, (low, high, _) in tu.SPACES[name].items():
+                assert low <= trial["params"][key] <= high
 
 
-def test_noise_coordinate_means_floor_for_aekf_and_constant_q_for_ekf():
-    c = tu.Candidate().with_value("process_noise", 1e-4)
-    assert c.config(True).process_noise_floor == 1e-4
-    assert c.config(True).process_noise0 == EMRANConfig.paper().process_noise0
-    assert c.config(False).process_noise0 == 1e-4
-    assert c.config(False).process_noise_floor == 0.0
+def test_seeds_disjoint_from_the_tests_and_the_test_reference_unused(document):
+    assert document["training_seed"] >= 100 and document["validation_seed"] >= 100
+    assert document["training_seed"] != document["validation_seed"]
+    assert document["duration_s"] == DURATION
 
 
-def test_objective_penalises_neurons_and_divergence():
-    assert tu.objective([[1.0, 1.0]], [[1.0, 2.0]], 20) == pytest.approx(1.5)
-    assert tu.objective([[1.0, 1.0]], [[1.0, 2.0]], 25) == pytest.approx(1.5 * 1.5)
-    assert tu.objective([[math.inf, 1.0]], [[1.0, 2.0]], 5) == math.inf
+def test_seeded_tuner_repeats_itself(experiment, document):
+    again = tu.tune(2, seed=3, duration=DURATION, n_training=1, exp=experiment,
+                    controllers=("SMC", "PID"))
+    for name in ("SMC", "PID"):
+        assert again["controllers"][name]["trials"] == document["controllers"][name]["trials"]
 
 
-def test_search_evaluates_each_candidate_once_and_keeps_the_best(searched):
-    best, history = searched
-    # Table I start plus the one new value of the grid; the start is not run twice
-    assert len(history) == 2
-    assert len({ev.candidate for ev in history}) == 2
-    assert best.objective == min(ev.objective for ev in history)
-    for ev in history:
-        assert set(ev.iae) == set(SCENARIOS) and set(ev.total_variation) == set(SCENARIOS)
-        assert all(np.isfinite(ev.iae[sc]).all() for sc in SCENARIOS)
-        assert 0 <= ev.mean_neurons <= ev.max_neurons <= tu.SAFETY_CAP
-        assert np.isfinite(ev.objective) and ev.objective > 0
+def test_settings_file_round_trips_and_is_checked(tmp_path, document):
+    path = st.save(document, tmp_path / "s.json")
+    assert st.load(path) == json.loads(json.dumps(document))
+    bad = dict(document, version=99)
+    st.save(bad, tmp_path / "bad.json")
+    with pytest.raises(ValueError, match="version"):
+        st.load(tmp_path / "bad.json")
+    (tmp_path / "x.json").write_text("{}")
+    with pytest.raises(ValueError, match="emran-settings"):
+        st.load(tmp_path / "x.json")
 
 
-def test_search_never_uses_the_test_reference(experiment, monkeypatch):
-    """Only the training family: building the test reference would fail the search."""
-    def forbidden(*args, **kwargs):
-        raise AssertionError("the tuning used paper_reference")
-
-    monkeypatch.setattr(runner, "paper_reference", forbidden)
-    monkeypatch.setattr(tu, "training_references", _only_tuning_seeds(tu.training_references))
-    tu.tune(False, (("p0", [0.2]),), exp=experiment, n_training=1, duration=2.0)
+def test_tuned_settings_build_every_controller(experiment, document):
+    for name, entry in document["controllers"].items():
+        estimator = None
+        controller = tu.ctl.build(name, entry["settings"], experiment.model,
+                                  experiment.bounds["payload"], runner.DT, estimator)
+        assert controller is not None
 
 
-def _only_tuning_seeds(original):
-    def wrapped(seed, *args, **kwargs):
-        assert seed in (tu.TRAINING_SEED, tu.VALIDATION_SEED)
-        return original(seed, *args, **kwargs)
-    return wrapped
+def test_objective_ranks_cells_equally_and_penalises_failures_and_size():
+    ref = [{"iae": [2.0, 4.0]}, {"iae": [1.0, 1.0]}]
+    assert tu.objective([{"iae": [2.0, 4.0]}, {"iae": [1.0, 1.0]}], ref) == 4.0
+    assert tu.objective([{"iae": [1.0, 2.0]}, {"iae": [1.0, 1.0]}], ref) == 3.0
+    assert tu.objective([{"iae": [1.0, 2.0]}, {"iae": None}], ref) == tu.FAILED
+    assert tu.objective([{"iae": [2.0, 4.0]}, {"iae": [1.0, 1.0]}], ref,
+                        tu.NEURON_TARGET + 5) == pytest.approx(4.0 * 1.5)
 
 
-def test_training_payloads_end_with_the_protocols_last():
-    assert runner.training_payloads(3, (0.0, 1.0, 2.0)) == [0.0, 1.0, 2.0]
-    assert runner.training_payloads(4, (1.0, 2.0, 0.0)) == [0.0, 1.0, 2.0, 0.0]
-    assert runner.training_payloads(2, (0.0,)) == [0.0, 0.0]
+def test_evaluate_runs_takes_a_list_of_runs(experiment):
+    ref = tu.validation_reference(DURATION)
+    runs = [tu.Run("TDE-SMC", {"sliding": st.TABLE2}, sc, ref, tu.VALIDATION_SEED)
+            for sc in ("no_payload", "payload")]
+    rows = tu.evaluate_runs(experiment, runs)
+    assert len(rows) == 2 and all(len(r["iae"]) == 2 for r in rows)
+    assert rows == tu.evaluate_runs(experiment, runs)  # seeded
+
+
+def test_bad_budget_is_refused():
+    with pytest.raises(ValueError, match="trials"):
+        tu.tune(0)
+    with pytest.raises(ValueError, match="controllers"):
+        tu.tune(1, controllers=("LQR",))
+
+
+def test_cli_tune_writes_a_settings_file(tmp_path, monkeypatch, experiment):
+    monkeypatch.setattr(tu, "_Experiment", lambda *a, **k: experiment)
+    out = tmp_path / "settings.json"
+    assert main(["tune", "--trials", "1", "--duration", str(DURATION), "--out", str(out)]) == 0
+    document = st.load(out)
+    assert document["trials"] == 1 and document["command"].startswith("emran tune --trials 1")
+    assert all(len(e["trials"]) == 1 for e in document["controllers"].values())
+
+
+def test_shipped_settings_are_one_recorded_run():
+    document = st.shipped()
+    trials = {len(e["trials"]) for e in document["controllers"].values()}
+    assert trials == {document["trials"]}
+    assert set(document["controllers"]) == set(tu.TUNED)
+    assert document["command"].startswith("emran tune --trials")

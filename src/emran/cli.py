@@ -75,10 +75,19 @@ def _reproduce(args) -> int:
         print(f"emran reproduce: error: --out {out}: cannot write there ({exc.strerror or exc})",
               file=sys.stderr)
         return 1
+    settings = None
+    if args.settings is not None:
+        from emran.experiments.settings import load
+
+        try:
+            settings = load(args.settings)
+        except (OSError, ValueError) as exc:
+            print(f"emran reproduce: error: --settings {args.settings}: {exc}", file=sys.stderr)
+            return 1
     staging = Path(tempfile.mkdtemp(prefix=".emran-partial-", dir=out))
     try:
         results, runs = reproduce(plant=args.plant, n_seeds=args.seeds, quick=args.quick,
-                                  progress=Progress())
+                                  progress=Progress(), settings=settings)
         write_outputs(results, runs, staging)
         _publish(staging, out)
     finally:
@@ -88,13 +97,39 @@ def _reproduce(args) -> int:
     return 0
 
 
+def _tune(args) -> int:
+    from emran.experiments import settings as st
+    from emran.experiments.tuning import tune
+
+    out = Path(args.out)
+    try:
+        _writable_dir(out.parent if str(out.parent) else Path("."))
+    except OSError as exc:
+        print(f"emran tune: error: --out {out}: cannot write there ({exc.strerror or exc})",
+              file=sys.stderr)
+        return 1
+    document = tune(args.trials, seed=args.seed, duration=args.duration, progress=Progress(),
+                    command=f"emran tune --trials {args.trials} --out {args.out} "
+                            f"--seed {args.seed} --duration {args.duration:g}")
+    st.save(document, out)
+    for name, entry in document["controllers"].items():
+        print(f"{name:<22} best J = {entry['best_objective']:.4g} "
+              f"(trial {entry['best_trial']} of {len(entry['trials'])})")
+    print(f"\n{document['elapsed_s']:.0f} s; settings: {out}")
+    return 0
+
+
 def _report(args) -> int:
     from emran.experiments.report import rebuild
 
     source, out = Path(args.results_json), Path(args.out)
     try:
         _writable_dir(out)
-        rebuild(source, out)
+        results = rebuild(source, out)
+        if args.readme is not None:
+            from emran.experiments.report import update_readme
+
+            update_readme(Path(args.readme), results)
     except OSError as exc:
         print(f"emran report: error: {exc.filename or out}: {exc.strerror or exc}",
               file=sys.stderr)
@@ -147,12 +182,27 @@ def build_parser() -> argparse.ArgumentParser:
     rep.add_argument("--quick", action="store_true", help="fewer seeds and a shorter sweep")
     rep.add_argument("--plant", choices=("analytic", "mujoco"), default="analytic",
                      help="the simulated arm: the analytic model or its MuJoCo twin")
+    rep.add_argument("--settings", default=None,
+                     help="a settings file of emran tune for the equal-budget table "
+                          "(default: the shipped one)")
     rep.set_defaults(run=_reproduce)
+
+    tun = sub.add_parser("tune", help="tune every controller with the same budget (Optuna TPE) "
+                         "on training references; writes a settings file")
+    tun.add_argument("--trials", type=_positive_int, required=True,
+                     help="trials per controller")
+    tun.add_argument("--out", required=True, help="the settings file to write (JSON)")
+    tun.add_argument("--seed", type=int, default=0, help="the samplers' seed (default 0)")
+    tun.add_argument("--duration", type=float, default=30.0,
+                     help="s per training and validation reference (default 30)")
+    tun.set_defaults(run=_tune)
 
     rpt = sub.add_parser("report", help="rebuild report.html, results.md and the findings "
                          "from a results.json, without rerunning")
     rpt.add_argument("results_json", help="a results.json written by emran reproduce")
     rpt.add_argument("--out", required=True, help="output folder")
+    rpt.add_argument("--readme", default=None,
+                     help="also rewrite this README's generated results section")
     rpt.set_defaults(run=_report)
 
     bench = sub.add_parser("bench", help="benchmarks against peers; writes BENCHMARKS.md")

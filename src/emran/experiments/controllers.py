@@ -9,85 +9,57 @@
 - ``TDE+NN-SMC``: an ablation, n_hat(k) = n(k-1) + h(chi(k)), the AEKF-EMRAN
   learning what the time-delay estimate leaves;
 - ``PID``: Table IV's gains (PAPER-NOTES 10); ``PID (retuned)``: the same structure retuned for
-  our arm by the rule of :func:`best_pid_scale`.
+  our arm by the rule of :func:`best_pid_scale` (the benchmarks);
+- ``Computed torque`` and ``Boundary-layer SMC``: the controllers a user would pick instead.
 
 Every sliding mode controller uses the same sector, computed from the nominal model and the
-scenario's uncertainty set (``sector_bounds``), and the same Table II Lambda, alpha and theta.
+scenario's uncertainty set (``sector_bounds``); :func:`build` makes any of them from its settings
+(:mod:`emran.experiments.settings`: the paper's, or the equal-budget tuner's).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from emran.control import PIDController, SlidingModeController, TimeDelayEstimator
+from emran.control import (
+    BoundaryLayerSMC,
+    ComputedTorqueController,
+    PIDController,
+    SlidingModeController,
+    TimeDelayEstimator,
+)
+from emran.control.boundary_layer import uncertainty_gain
 from emran.network import EMRAN, EMRANConfig
 
-__all__ = ["PID_GAIN_SCALES", "best_pid_scale", "network_config", "new_network", "pid",
-           "sliding_mode", "time_delay"]
+__all__ = ["PID_GAIN_SCALES", "SLIDING_MODE", "best_pid_scale", "build", "network_config",
+           "new_network", "pid", "sliding_mode", "time_delay"]
 
 N_INPUTS, N_OUTPUTS = 6, 2
 """The network maps chi(k) of (33) (q2, q3, u_n2, u_n3, n2, n3) to n_hat(k) (n2, n3)."""
 
 
-AEKF_CHANGES = {"distance_threshold": 1.2, "error_threshold": 1.2e-2, "rms_threshold": 9e-3,
-                "process_noise_floor": 1e-4, "measurement_noise0": 2.5e-5}
-"""The AEKF-EMRAN's departures from Table I chosen by :mod:`emran.experiments.tuning`."""
-EKF_CHANGES = {"distance_threshold": 0.6, "error_threshold": 4e-3, "rms_threshold": 3e-3,
-               "prune_threshold": 1e-2}
-"""The EKF-EMRAN's departures from Table I chosen by the same procedure and budget."""
-
-
 def network_config(adaptive: bool = True) -> EMRANConfig:
-    """The closed-loop EMRAN: the AEKF (the paper's EMRANAEKF) or a plain EKF (Table V), with
-    Table I's settings retuned for our arm by :func:`emran.experiments.tuning.tune`.
+    """The closed-loop EMRAN the experiments and benchmarks use: the AEKF (the paper's
+    EMRANAEKF, the NN-SMC's settings) or a plain EKF (Table V, the EKF-EMRAN SMC's), with
+    Table I's settings changed as the shipped run of the equal-budget tuner chose
+    (:mod:`emran.experiments.tuning`, :func:`emran.experiments.settings.shipped`).
 
     Table I was chosen "by trial and error" on the ERICC arm (section IV-B). On ours n(k) is
-    dominated by differenced tachometer noise (std about 5e-3 rad/s per sample, PAPER-NOTES
-    section 3), ten times Table I's E1 = 4e-4: with Table I the network grew on noise (up to
-    41 neurons) and the AEKF's process noise collapsed to about 1.7e-5, so it stopped adapting.
-    :meth:`EMRANConfig.paper` stays Table I; this function is what the experiments use.
-
-    **Procedure** (fixed before it was run; details in :mod:`emran.experiments.tuning`): one
-    pass of coordinate search from Table I, the same 9 coordinates and 20 candidates for the
-    AEKF and the EKF; each candidate trains a fresh network online under the NN-SMC on three
-    30-s training references (seed 100) with the candidate's payload protocol, then copies of it
-    control the arm along a held-out 30-s training reference (seed 200) in the three scenarios,
-    still learning. Objective: sum over the six scenario x joint cells of IAE / IAE(TDE-SMC on
-    the same run), times 1 + 0.1 per neuron above 20 (largest count in training and
-    validation). The test reference is never used.
-
-    **Grid** (first value = Table I or the untuned protocol): training payloads (0, 1, 2) |
-    (0,) | (1, 2, 0) kg; ``input_scale`` raw | commensurate (q / 0.5 rad, u_n / 0.05 V,
-    n / 5e-3, PAPER-NOTES 14) | posture-weighted (u_n / 0.5 V, n / 5e-2); E3 0.3 | 0.6 | 1.2;
-    (E1, E2) x 1 | 10 | 30; the process-noise coordinate (AEKF: floor of the one-stage q_hat,
-    PAPER-NOTES 5; EKF: the constant q) 0 (AEKF) or 8e-3 (EKF) | 1e-5 | 1e-4 | 1e-3; sigma_v^2(0)
-    1e-3 | 1e-4 | 2.5e-5; p0 0.2 | 0.02 | 1; gamma 0.4 | 0.8 | 1.2; (delta, xi) (3e-3, 100) |
-    (1e-2, 100) | (3e-3, 400).
-
-    **Chosen** (J = 6 would be TDE-SMC's level; lower is better):
-
-    - AEKF (:data:`AEKF_CHANGES`), J 29.7 -> 7.73, at most 11 neurons: E3 = 1.2 (raw units,
-      PAPER-NOTES 14: both input scalings grew to the safety cap of 60 neurons and were far
-      worse), E1 = 1.2e-2 and E2 = 9e-3 (Table I x 30, above the noise of n), a process-noise
-      floor of 1e-4 (PAPER-NOTES 5: Table I's floor 0 let q collapse; the floor keeps the filter
-      adapting), sigma_v^2(0) = 2.5e-5 (the variance of n when it is tachometer noise).
-    - EKF (:data:`EKF_CHANGES`), J 9.32 -> 7.90, at most 9 neurons: E3 = 0.6, E1 = 4e-3 and
-      E2 = 3e-3 (Table I x 10), delta = 1e-2; its constant q = 8e-3 and R = 1e-3 of Table I
-      were kept (every smaller q was worse: a high-gain filter that follows n).
-    - Training protocol, chosen the same way by both: payloads 1, 2, 0 kg, so that the last
-      training reference is without payload (:data:`emran.experiments.runner.TRAINING_PAYLOADS`).
-
-    Differences of a few per cent in J are within the noise of a single validation seed.
-    Neither variant reached TDE-SMC's level on the validation runs (J = 6).
+    dominated by differenced tachometer noise (PAPER-NOTES section 3), about ten times Table I's
+    E1: with Table I the network grows on noise and the AEKF's process noise collapses.
+    :meth:`EMRANConfig.paper` stays Table I.
 
     Examples
     --------
-    >>> network_config().distance_threshold, network_config(False).adaptive
-    (1.2, False)
+    >>> network_config().adaptive, network_config(False).adaptive
+    (True, False)
     >>> network_config().max_neurons is None
     True
     """
-    return EMRANConfig.paper(adaptive=adaptive, **(AEKF_CHANGES if adaptive else EKF_CHANGES))
+    from emran.experiments.settings import network_config_of, shipped
+
+    name = "NN-SMC" if adaptive else "EKF-EMRAN SMC"
+    return network_config_of(shipped()["controllers"][name]["settings"], adaptive)
 
 
 def new_network(adaptive: bool = True, seed: int = 0, config: EMRANConfig | None = None) -> EMRAN:
@@ -138,3 +110,34 @@ def best_pid_scale(tried: dict) -> float:
     if not usable:
         raise ValueError("tried: no gain factor gave a stable loop")
     return min(usable, key=usable.get)
+
+
+SLIDING_MODE = ("SMC", "TDE-SMC", "NN-SMC", "EKF-EMRAN SMC", "TDE+NN-SMC",
+                "NN-SMC (cold start)")
+"""The controllers that are the sliding mode law (27)-(32) with some estimate of n(k)."""
+
+
+def build(name: str, settings: dict, model, bounds, dt: float, estimator=None, **options):
+    """Controller ``name`` with ``settings`` (the schema of :mod:`emran.experiments.settings`)
+    for a scenario of sector ``bounds``; ``estimator`` is the network-based estimate of n(k) for
+    the NN-SMC family (TDE-SMC builds its own), ``options`` go to the sliding mode law (e.g.
+    Table II's ``rho_s``)."""
+    if name in SLIDING_MODE:
+        if name == "TDE-SMC":
+            estimator = TimeDelayEstimator(N_OUTPUTS)
+        sliding = settings["sliding"]
+        return sliding_mode(model, bounds, dt, estimator=estimator,
+                            lambda_=tuple(sliding["lambda_"]), alpha=float(sliding["alpha"]),
+                            theta=tuple(sliding["theta"]), **options)
+    if name == "PID":
+        return PIDController(kp=settings["kp"], ki=settings["ki"], kd=settings["kd"], dt=dt,
+                             voltage_limit=bounds.voltage_limit)
+    if name == "Computed torque":
+        return ComputedTorqueController(model, dt, bounds.voltage_limit, kp=settings["kp"],
+                                        kd=settings["kd"])
+    if name == "Boundary-layer SMC":
+        # the layer's width phi = K / (K / phi), K the uncertainty bound behind the sector
+        width = uncertainty_gain(bounds, len(settings["lambda_c"])) / settings["layer_gain"]
+        return BoundaryLayerSMC.from_bounds(model, bounds, dt, lambda_c=settings["lambda_c"],
+                                            boundary_layer=width)
+    raise ValueError(f"name: unknown controller {name!r}")

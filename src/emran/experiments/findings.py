@@ -115,13 +115,23 @@ def _comparison(id_, results, name_a, a, name_b, b, labels, expectation, measure
 
 
 def findings(results: dict) -> list[dict]:
-    """Every finding of the reproduction (module docstring), the ones that do not hold first."""
+    """Every finding of the reproduction (module docstring), the ones that do not hold first:
+    those of the paper's settings (``results`` itself), then, ids prefixed ``tuned/``, those of
+    the equal-budget table (``results["tuned"]``) that apply to it."""
     out = [f(results) for f in (
         _table3_order, _ratios_against_paper, _nn_over_smc_target, _smc_against_pid,
-        _pid_retuned, _sweep_crossover, _tde_against_nn, _tde_nn_against_tde, _cold_start,
+        _sweep_crossover, _tde_against_nn, _tde_nn_against_tde, _cold_start,
         _chattering, _payload_growth, _payload_gain, _table5, _network_size, _residual_mse,
         _whiteness, _table2_sector, _sector_inside, _smc_mechanism, _uncertainty_fraction,
         _measured_against_true)]
+    if "tuned" in results:
+        view = {**results["tuned"], "paper": results["paper"]}
+        for f in (_table3_order, _ratios_against_paper, _nn_over_smc_target, _smc_against_pid,
+                  _tde_against_nn, _tde_nn_against_tde, _cold_start, _chattering,
+                  _payload_growth, _table5, _network_size, _sector_inside, _smc_mechanism):
+            finding = f(view)
+            out.append({**finding, "id": f"tuned/{finding['id']}",
+                        "claim": f"Equal-budget tuning: {finding['claim']}"})
     order = {False: 0, True: 1, None: 2}
     return sorted(out, key=lambda f: order[f["holds"]])
 
@@ -173,22 +183,12 @@ def _smc_against_pid(results):
     return finding
 
 
-def _pid_retuned(results):
-    scale = results["settings"]["pid_retuned_scale"]
-    t3, base = results["table3"], results["baselines"]
-    finding = _comparison("pid_retuned_vs_smc", results, f"PID retuned (gains x {scale:g})",
-                          _means(base["PID (retuned)"]), "SMC", _means(t3["SMC"]), CELLS,
-                          None, TRUE, a_must_win=False)
-    finding["values"]["scale"] = scale
-    return finding
-
-
 def _sweep_crossover(results):
     sweep = results["sweeps"]["uncertainty"]
     values = np.asarray(sweep["values"])
     smc = np.asarray(sweep["iae"]["SMC"]).sum(axis=1)
     parts, data = [], {"scales": values.tolist(), "SMC": smc.tolist()}
-    for name in ("PID", "PID (retuned)"):
+    for name in [n for n in sweep["iae"] if n.startswith("PID")]:
         pid = np.asarray(sweep["iae"][name]).sum(axis=1)
         data[name] = pid.tolist()
         better = values[smc < pid]
@@ -237,7 +237,7 @@ def _cold_start(results):
 
 def _chattering(results):
     tv = results["control_total_variation"]
-    names = ("NN-SMC", "TDE-SMC", "TDE+NN-SMC", "SMC", "PID", "PID (retuned)")
+    names = [key[:-len("/no_payload")] for key in tv if key.endswith("/no_payload")]
     values = {name: [tv[f"{name}/no_payload"][j]["mean"] for j in ("q2", "q3")]
               for name in names}
     order = sorted(names, key=lambda n: sum(values[n]))

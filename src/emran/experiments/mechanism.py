@@ -15,6 +15,9 @@ from emran.metrics import iae
 
 __all__ = ["error_recursion", "rest_window", "steady_error", "steady_gain"]
 
+REST_SPEED = 1e-9
+"""rad/s below which the reference is at rest (its generator's round-off)."""
+
 
 def steady_gain(lambdas, alpha: float, dt: float) -> np.ndarray:
     """T / ((1 - alpha)(1 - lambda_j)) per joint (s): the steady error (rad) per rad/s of a
@@ -53,7 +56,7 @@ def rest_window(qd_ref: np.ndarray, start: int) -> slice:
     >>> rest_window(np.array([[1.0], [0.0], [0.0], [0.0], [0.0], [1.0]]), 0)
     slice(3, 5, None)
     """
-    rest = np.all(np.asarray(qd_ref)[start:] == 0.0, axis=1)
+    rest = np.all(np.abs(np.asarray(qd_ref)[start:]) < REST_SPEED, axis=1)
     best, best_len, i = (0, 0), 0, 0
     while i < rest.size:
         if rest[i]:

@@ -18,8 +18,8 @@ import numpy as np
 from emran.experiments.findings import findings
 from emran.metrics import sample_autocovariance
 
-__all__ = ["document", "markdown_report", "rebuild", "terminal_table", "write_outputs",
-           "write_report"]
+__all__ = ["document", "markdown_report", "readme_section", "rebuild", "terminal_table",
+           "update_readme", "write_outputs", "write_report"]
 
 JOINTS = ("q2", "q3")
 SCENARIO_TITLES = {"no_payload": "no payload", "payload": "2 kg payload",
@@ -302,17 +302,42 @@ def _flatten(value, prefix="") -> list[list[str]]:
     return [[prefix, json.dumps(value) if not isinstance(value, str) else value]]
 
 
+def _pass_tables(results, title) -> list[tuple]:
+    """Tables III and V of one pass (paper settings, or equal-budget tuned)."""
+    measured = results["iae_measured"]
+    return [
+        ("h2", f"Table III, {title}, IAE on the measured positions (as the paper measured it)"),
+        ("table", ["controller", *CELL_HEADER],
+         _table3_rows(results, measured) + _ratio_rows(results["ratios"])),
+        ("h2", f"Table III, {title}, IAE on the true positions"),
+        ("table", ["controller", *CELL_HEADER],
+         _table3_rows(results, results) + _ratio_rows(results["true_position_ratios"]["ratios"])),
+        ("h2", f"Table V, {title}: time-varying voltage disturbance"),
+        ("table", ["controller (measured positions)", "q2", "q3"],
+         _table5_rows(results, measured)
+         + [["AEKF/EKF"] + [f"{o:.3f} (paper {p:.3f})" for o, p in
+                            zip(results["table5_ratio"]["ours"], results["table5_ratio"]["paper"],
+                                strict=True)]]),
+        ("table", ["controller (true positions)", "q2", "q3"], _table5_rows(results, results)),
+    ]
+
+
 def document(results: dict) -> list[tuple]:
     """The report as a list of blocks, rendered to HTML and Markdown alike:
     ("h2", text), ("p", text), ("ul", items), ("table", header, rows)."""
     found = results["findings"]
     paper_claims = [f for f in found if (f["expectation"] or "").startswith("paper:")]
     targets = [f for f in found if f["expectation"] and f not in paper_claims]
-    measured, true = results["iae_measured"], results
-    tr = results["true_position_ratios"]
+    tuned = results.get("tuned")
+    passes = [("paper settings", results)] + ([("equal-budget tuned", tuned)] if tuned else [])
     mech = results["smc_mechanism"]
     sector = results["sector"]
     scen = ("no_payload", "payload", "disturbance")
+    best = []
+    for title, res in passes:
+        best += [[f"{title}: {m[0]}", *m[1:], *t[1:]]
+                 for m, t in zip(_best_per_cell(res["iae_measured"]), _best_per_cell(res),
+                                 strict=True)]
     blocks = [
         ("h2", "Summary"),
         ("p", f"Plant {results['plant']}, seeds {results['seeds']}, IAE (40) in deg*s over the "
@@ -325,24 +350,14 @@ def document(results: dict) -> list[tuple]:
                 for f in paper_claims]),
         ("h3", "Best controller per cell"),
         ("table", ["cell", "best (measured positions)", "IAE", "best (true positions)", "IAE"],
-         [m + t[1:] for m, t in zip(_best_per_cell(measured), _best_per_cell(true),
-                                    strict=True)]),
+         best),
         ("h3", "Targets"),
         ("ul", [f"{'MET' if f['holds'] else 'MISSED'}: {f['expectation']}. {f['claim']}"
                 for f in targets]),
-        ("h2", "Table III, IAE on the measured positions (as the paper measured it)"),
-        ("table", ["controller", *CELL_HEADER],
-         _table3_rows(results, measured) + _ratio_rows(results["ratios"])),
-        ("h2", "Table III, IAE on the true positions"),
-        ("table", ["controller", *CELL_HEADER],
-         _table3_rows(results, true) + _ratio_rows(tr["ratios"])),
-        ("h2", "Table V: time-varying voltage disturbance"),
-        ("table", ["controller (measured positions)", "q2", "q3"],
-         _table5_rows(results, measured)
-         + [["AEKF/EKF"] + [f"{o:.3f} (paper {p:.3f})" for o, p in
-                            zip(results["table5_ratio"]["ours"], results["table5_ratio"]["paper"],
-                                strict=True)]]),
-        ("table", ["controller (true positions)", "q2", "q3"], _table5_rows(results, true)),
+    ]
+    for title, res in passes:
+        blocks += _pass_tables(res, title)
+    blocks += [
         ("h2", "Why the standard SMC's payload error is what it is"),
         ("p", "With n_hat = 0 the law leaves s(k+1) = alpha s(k) + T n(k) and "
               "pi(k+1) = Lambda pi(k) + s(k): a constant n gives the steady error "
@@ -367,15 +382,23 @@ def document(results: dict) -> list[tuple]:
              f"{sector['paper_uncertainty_fraction']:.2%}"]]),
     ]
     if "tuning" in results:
+        tuning = results["tuning"]
         blocks += [("h2", "Tuning (equal budget)"),
-                   ("table", ["controller", "trials", "best objective"],
+                   ("p", f"{tuning['command']} (seed {tuning['seed']}, "
+                         f"{tuning['trials_per_controller']} trials per controller, "
+                         f"{tuning['elapsed_s']:.0f} s): Optuna's TPE sampler on training "
+                         "references, objective J = sum over scenario x joint of "
+                         "IAE / IAE(TDE-SMC, Table II) (6 = TDE-SMC's level)."),
+                   ("table", ["controller", "trials", "best objective J"],
                     [[name, str(t["trials"]), f"{t['best_objective']:.4g}"]
-                     for name, t in results["tuning"]["controllers"].items()])]
+                     for name, t in tuning["controllers"].items()])]
     blocks += [
         ("h2", "Findings (the ones that do not hold first)"),
         ("ul", [f"[{_verdict(f)}] {f['claim']}" for f in found]),
         ("h2", "Settings"),
-        ("table", ["setting", "value"], _flatten(results["settings"])),
+        ("table", ["setting (paper settings)", "value"], _flatten(results["settings"])),
+        *([("table", ["setting (equal-budget tuned)", "value"],
+            _flatten(tuned["settings"]["controllers"]))] if tuned else []),
         ("table", ["version", "value"], _flatten(results["versions"])),
     ]
     return blocks
@@ -493,3 +516,71 @@ def rebuild(results_json: Path, out: Path) -> dict:
     _write_text(out / "results.json", json.dumps(results, indent=1, allow_nan=False))
     write_report(results, out, figures)
     return results
+
+
+# --------------------------------------------------------------------------- the README's section
+
+README_START = "<!-- results:start (generated by `emran report --readme`; do not edit) -->"
+README_END = "<!-- results:end -->"
+
+
+def _md_table(header, rows) -> list[str]:
+    return (["| " + " | ".join(_md_cell(h) for h in header) + " |", "|" + "---|" * len(header)]
+            + ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in rows] + [""])
+
+
+def readme_section(results: dict, source: str = "docs/results/results.json") -> str:
+    """The README's results section, every figure from ``results`` (the committed run)."""
+    tuned = results.get("tuned")
+    passes = [("paper settings", results)] + ([("equal budget", tuned)] if tuned else [])
+    paper = results["paper"]
+    header = ["controller", "settings", "no payload q2", "q3", "2 kg q2", "q3"]
+    rows = [[f"{c} (paper)", "paper", *(f"{paper['table3'][c][sc][j]:.2f}"
+                                        for sc in TABLE3_SCENARIOS for j in JOINTS)]
+            for c in paper["table3"]]
+    for title, res in passes:
+        measured = res["iae_measured"]
+        for ctrl, cells in {**measured["table3"], **measured["baselines"]}.items():
+            rows.append([ctrl, title, *(_fmt(cells[sc][j]) for sc in TABLE3_SCENARIOS
+                                        for j in JOINTS)])
+    rows5 = [[f"{c} (paper)", "paper", *(f"{v[j]:.2f}" for j in JOINTS)]
+             for c, v in paper["table5"].items()]
+    for title, res in passes:
+        measured = res["iae_measured"]
+        rows5 += [[c, title, *(_fmt(cell[j]) for j in JOINTS)]
+                  for c, cell in measured["table5"].items()]
+        rows5 += [[c, title, *(_fmt(cells["disturbance"][j]) for j in JOINTS)]
+                  for c, cells in measured["baselines"].items()]
+    claims = [f for f in results["findings"] if (f["expectation"] or "").startswith("paper:")]
+    targets = [f for f in results["findings"]
+               if f["expectation"] and not f["expectation"].startswith("paper:")]
+    lines = [README_START, "",
+             f"From the committed run `{source}` (`emran reproduce`, plant {results['plant']}, "
+             f"seeds {results['seeds']}, {results['elapsed_s']:.0f} s on {results['workers']} "
+             f"workers; `{source.rsplit('/', 1)[0]}/results.md` has every table and finding). "
+             "IAE (40) in deg*s on the measured positions, as the paper measured it, mean ± std "
+             "over seeds; the paper's figures come from the real ERICC arm, so compare ratios "
+             "and orderings, not absolutes (PAPER-NOTES 11). Two tables: the paper's settings "
+             "(Tables I, II, IV as printed, with our arm's computed sector) and every controller "
+             "tuned with the same budget"
+             + (f" ({results['tuning']['trials_per_controller']} Optuna TPE trials each, "
+                f"`{results['tuning']['command']}`)" if "tuning" in results else "") + ".", "",
+             "Table III (no payload, 2 kg payload):", "", *_md_table(header, rows),
+             "Table V (time-varying voltage disturbance):", "",
+             *_md_table(["controller", "settings", "q2", "q3"], rows5),
+             "The paper's claims:", ""]
+    lines += [f"- **{_verdict(f)}**: {f['claim']}" for f in claims] + ["", "Targets:", ""]
+    lines += [f"- **{'met' if f['holds'] else 'missed'}**: {f['claim']}" for f in targets]
+    lines += ["", README_END]
+    return "\n".join(lines)
+
+
+def update_readme(readme: Path, results: dict) -> None:
+    """Replace the README's section between :data:`README_START` and :data:`README_END` with
+    :func:`readme_section` of ``results``."""
+    readme = Path(readme)
+    text = readme.read_text()
+    start, end = text.find(README_START), text.find(README_END)
+    if start < 0 or end < start:
+        raise ValueError(f"readme: {readme} has no results section markers")
+    _write_text(readme, text[:start] + readme_section(results) + text[end + len(README_END):])

@@ -40,6 +40,8 @@ from emran.experiments.scenarios import (
     scaled_uncertainty,
     sector_bounds,
 )
+from emran.experiments.settings import controller_settings, network_config_of, paper_settings
+from emran.experiments.settings import shipped as shipped_settings
 from emran.metrics import (
     control_total_variation,
     fraction_inside,
@@ -61,9 +63,19 @@ SETTLE_SAMPLES = 200
 """The sector statistics skip the first 2 s (the start-up transient)."""
 WHITENESS_LEVEL = 0.005
 WHITENESS_LAGS = 20
-TRAINING_PAYLOADS = (1.0, 2.0, 0.0)
-"""kg per training reference, repeated so that the last one is without payload (the test
-starts there); chosen by :mod:`emran.experiments.tuning` over (0, 1, 2) and (0,)."""
+TRAINING_PAYLOADS = (0.0,)
+"""kg per training reference: every training reference without payload (issue 8 item 7).
+
+The earlier protocol (1, 2, 0 kg) made the warm start hurt: neurons grown on the start-up
+transients of the payload runs were driven by the EKF to centres outside the data
+(PAPER-NOTES 4). Measured before the change (3 seeds, the NN-SMC of the coordinate-searched
+settings, 4 x 60 s training references, IAE deg*s on the test reference, no payload q2/q3 and
+payload q2/q3): cold start 0.711 0.770 1.232 2.417; trained with (1, 2, 0) kg 1.018 0.977 1.584
+2.694 (worse in every cell); with (0,) 0.707 0.776 1.216 2.409 (at the cold start's level:
+better in three cells, +0.8 % in one); with (1, 2, 0) and no learning in each run's first 2 s
+0.847 0.977 1.252 2.416. Keeping the centres inside the inputs seen would need a change in
+``emran.network`` (a clip of each centre update to the running input range), which belongs to
+the learner's owners; the protocol change needs none."""
 
 PAPER = {
     "table3": {
@@ -83,18 +95,29 @@ RESULTS_VERSION = 2
 """results.json's format: 2 made the findings objects and added iae_measured, smc_mechanism."""
 
 TABLE3 = ("NN-SMC", "SMC", "PID")
-BASELINES = ("TDE-SMC", "TDE+NN-SMC", "PID (retuned)", "NN-SMC (cold start)", "EKF-EMRAN SMC",
+BASELINES = ("TDE-SMC", "TDE+NN-SMC", "NN-SMC (cold start)", "EKF-EMRAN SMC",
              "NN-SMC, Table II rho_s", "NN-SMC, Table II rho_s, u_n = 0 outside")
-"""Beyond the paper's tables: the strongest simple baseline (TDE), the network on its residual,
-the PID retuned, a cold start, and the NN-SMC with Table II's sector instead of ours (with the
-paper's reaching term, or u_n = 0 outside the sector, PAPER-NOTES 2)."""
-NETWORKS = ("AEKF", "EKF", "TDE+AEKF")
-"""The networks trained per seed: the NN-SMC's, the EKF-EMRAN's, and the TDE+NN-SMC's (the
-AEKF-EMRAN learning the residual n(k) - n(k-1) on top of the time-delay estimate)."""
-SWEEP_CONTROLLERS = ("NN-SMC", "TDE-SMC", "SMC", "PID", "PID (retuned)")
+"""Beyond the paper's tables, with the paper's settings: the strongest simple baseline (TDE),
+the network on its residual, a cold start, and the NN-SMC with Table II's sector instead of ours
+(with the paper's reaching term, or u_n = 0 outside the sector, PAPER-NOTES 2)."""
+TUNED_BASELINES = ("TDE-SMC", "TDE+NN-SMC", "NN-SMC (cold start)", "EKF-EMRAN SMC",
+                   "Boundary-layer SMC", "Computed torque")
+"""The equal-budget table: every controller the tuner tunes, and the cold start."""
+PASSES = {"paper": BASELINES, "tuned": TUNED_BASELINES}
+"""The two tables: the paper's settings (Tables I, II, IV as printed, our arm's computed
+sector) and every controller tuned with the same budget (:mod:`emran.experiments.tuning`)."""
+SETTINGS_OF = {"NN-SMC (cold start)": "NN-SMC", "NN-SMC, Table II rho_s": "NN-SMC",
+               "NN-SMC, Table II rho_s, u_n = 0 outside": "NN-SMC"}
+"""The controllers that run with another controller's settings."""
+NETWORKS = {"AEKF": "NN-SMC", "EKF": "EKF-EMRAN SMC", "TDE+AEKF": "TDE+NN-SMC"}
+"""The networks trained per seed and the controller whose settings each takes: the NN-SMC's,
+the EKF-EMRAN's, and the TDE+NN-SMC's (the AEKF-EMRAN learning the residual n(k) - n(k-1) on
+top of the time-delay estimate)."""
+SWEEP_CONTROLLERS = ("NN-SMC", "TDE-SMC", "SMC", "PID")
 SWEEP_LABELS = {"uncertainty": "model-error scale", "noise": "sensor-noise level"}
 PID_TUNING_SEED = 10_000
-"""Seed of the training reference the PID is retuned on (distinct from every test seed)."""
+"""Seed of the training reference the benchmarks retune the PID on (distinct from every test
+seed)."""
 
 
 def make_plant(kind: str, params, uncertainty, seed: int):
@@ -167,9 +190,11 @@ def shared_controller(name: str, model, bounds, voltage_limit: float, estimator=
 
 
 class _Experiment:
-    """The fixed parts of one reproduction: arm, nominal model, references, scenarios, sectors."""
+    """The fixed parts of one reproduction: arm, nominal model, references, scenarios, sectors,
+    and the controllers' ``settings`` ({name: settings}, :mod:`emran.experiments.settings`;
+    default the paper's)."""
 
-    def __init__(self, plant_kind: str, quick: bool):
+    def __init__(self, plant_kind: str, quick: bool, settings: dict | None = None):
         self.plant_kind = plant_kind
         self.params = ArmParameters.ericc_like()
         self.model = NominalModel(self.params)
@@ -179,6 +204,7 @@ class _Experiment:
                        for name, sc in self.scenarios.items()}
         self.n_training = 2 if quick else 4
         self.training_duration = 30.0 if quick else 60.0
+        self.settings = paper_settings() if settings is None else settings
 
     def run(self, controller, scenario: str, seed: int, reference=None, payload=None):
         uncertainty = self.scenarios[scenario].uncertainty
@@ -187,47 +213,59 @@ class _Experiment:
         return run_closed_loop(controller, self.plant_kind, self.params, uncertainty, seed,
                                self.reference if reference is None else reference)
 
-    def controller(self, name: str, scenario: str, networks: dict, seed: int, pid_scale: float):
-        """Controller ``name`` for ``scenario``; ``networks`` maps "AEKF"/"EKF"/"TDE+AEKF" to the
-        saved trained network, which each run loads afresh (so every test starts from the same
-        state)."""
-        bounds = self.bounds[scenario]
+    def controller(self, name: str, scenario: str, networks: dict, seed: int):
+        """Controller ``name`` for ``scenario`` with this experiment's settings; ``networks``
+        maps "AEKF"/"EKF"/"TDE+AEKF" to the saved trained network, which each run loads afresh
+        (so every test starts from the same state)."""
+        settings = self.settings[SETTINGS_OF.get(name, name)]
+        options = {}
         if name.startswith("NN-SMC, Table II rho_s"):
-            outside = "zero" if name.endswith("u_n = 0 outside") else "paper"
-            return ctl.sliding_mode(self.model, bounds, DT, rho_s=PAPER_RHO_S, outside=outside,
-                                    estimator=EMRAN.load(networks["AEKF"]))
+            options = {"rho_s": PAPER_RHO_S,
+                       "outside": "zero" if name.endswith("u_n = 0 outside") else "paper"}
         estimators = {
             "NN-SMC": lambda: EMRAN.load(networks["AEKF"]),
+            "NN-SMC, Table II rho_s": lambda: EMRAN.load(networks["AEKF"]),
+            "NN-SMC, Table II rho_s, u_n = 0 outside": lambda: EMRAN.load(networks["AEKF"]),
             "EKF-EMRAN SMC": lambda: EMRAN.load(networks["EKF"]),
-            "NN-SMC (cold start)": lambda: ctl.new_network(True, seed),
+            "NN-SMC (cold start)": lambda: ctl.new_network(
+                True, seed, network_config_of(settings, True)),
             "TDE+NN-SMC": lambda: DelayResidualEstimator(EMRAN.load(networks["TDE+AEKF"]),
                                                          ctl.N_OUTPUTS),
         }
         estimator = estimators[name]() if name in estimators else None
-        return shared_controller(name, self.model, bounds, self.params.voltage_limit,
-                                 estimator, pid_scale)
+        return ctl.build(SETTINGS_OF.get(name, name), settings, self.model,
+                         self.bounds[scenario], DT, estimator, **options)
 
-    def train(self, adaptive: bool, seed: int, config=None, references=None,
-              payloads=None, residual: bool = False):
-        """Online training of a fresh network on the training references (step 1 above,
-        :func:`train_online` in the sector of the payload scenario).
+    def train(self, name: str, seed: int, settings: dict | None = None, references=None,
+              payloads=None, max_neurons: int | None = None):
+        """Online training of a fresh network for controller ``name`` (one of
+        :data:`NETWORKS`' values) on the training references (step 1 above,
+        :func:`train_online` in the sector of the payload scenario, the network learning under
+        ``name``'s own surface).
 
-        ``config`` (default :func:`~emran.experiments.controllers.network_config`), the
-        ``references`` (default ``training_references(seed, ...)``) and the payload protocol
-        (default :data:`TRAINING_PAYLOADS`) can be replaced: :mod:`emran.experiments.tuning`
-        chooses them on training references only. With ``residual`` the network learns what
-        the time-delay estimate leaves (``TDE+NN-SMC``). Returns the network and its neuron
-        counts.
+        ``settings`` (default this experiment's), the ``references`` (default
+        ``training_references(seed, ...)``), the payload protocol (default
+        :data:`TRAINING_PAYLOADS`) and a cap on the neurons can be replaced:
+        :mod:`emran.experiments.tuning` trains its candidates this way. Returns the network and
+        its neuron counts.
         """
+        settings = self.settings[name] if settings is None else settings
+        adaptive, residual = name != "EKF-EMRAN SMC", name == "TDE+NN-SMC"
+        config = network_config_of(settings, adaptive)
+        if max_neurons is not None:
+            config = config.replace(max_neurons=max_neurons)
         estimator = new_estimator(adaptive, seed, config, residual)
         if references is None:
             references = training_references(seed, n=self.n_training, dt=DT,
                                              duration=self.training_duration)
-        neurons = train_online(
-            estimator, self.model, self.bounds["payload"],
-            lambda controller, ref, payload: self.run(controller, "no_payload", seed, ref,
-                                                      payload),
-            references, TRAINING_PAYLOADS if payloads is None else payloads)
+
+        def run(_table2_controller, ref, payload):
+            controller = ctl.build(name, settings, self.model, self.bounds["payload"], DT,
+                                   estimator)
+            return self.run(controller, "no_payload", seed, ref, payload)
+
+        neurons = train_online(estimator, self.model, self.bounds["payload"], run, references,
+                               TRAINING_PAYLOADS if payloads is None else payloads)
         return (estimator.estimator if residual else estimator), neurons
 
 
@@ -256,57 +294,67 @@ def _joint_cells(iaes) -> dict:
 
 # ---------------------------------------------------------------- tasks run in worker processes
 
-_EXP: _Experiment | None = None
+_EXPS: dict = {}
 
 
-def _init_worker(exp: _Experiment) -> None:
-    global _EXP
-    _EXP = exp
+def _init_worker(exps: dict) -> None:
+    global _EXPS
+    _EXPS = exps
 
 
-def _train_task(kind: str, seed: int, folder: str):
-    net, neurons = _EXP.train(kind != "EKF", seed, residual=kind == "TDE+AEKF")
-    path = Path(folder) / f"seed{seed}-{kind.replace('+', '-')}.npz"
+def _train_task(key: str, kind: str, seed: int, folder: str):
+    net, neurons = _EXPS[key].train(NETWORKS[kind], seed)
+    path = Path(folder) / f"{key}-seed{seed}-{kind.replace('+', '-')}.npz"
     net.save(path)
     return str(path), neurons
 
 
-def _pid_task(scale: float):
-    """IAE of the PID with Table IV's gains times ``scale`` on the tuning reference."""
-    tuning_ref = training_references(PID_TUNING_SEED, n=1, dt=DT, duration=30.0)[0]
-    res = _EXP.run(ctl.pid(DT, _EXP.params.voltage_limit, scale), "no_payload", 0,
-                   reference=tuning_ref)
-    return iae(res.tracking_error, DT) if np.all(np.isfinite(res.q)) else None
-
-
-def _test_task(name: str, scenario: str, seed: int, networks: dict, pid_scale: float,
-               keep: bool):
-    controller = _EXP.controller(name, scenario, networks, seed, pid_scale)
-    res = _EXP.run(controller, scenario, seed)
-    sliding = not name.startswith("PID")
+def _test_task(key: str, name: str, scenario: str, seed: int, networks: dict, keep: bool):
+    exp = _EXPS[key]
+    controller = exp.controller(name, scenario, networks, seed)
+    res = exp.run(controller, scenario, seed)
     net = getattr(controller, "estimator", None)
     noise = ({"process": float(net.process_noise),
               "measurement": [float(v) for v in net.measurement_noise]}
              if isinstance(net, EMRAN) else None)
-    mechanism = (steady_error(res, np.diag(controller.Lambda), controller.alpha, DT,
-                              SETTLE_SAMPLES) if name == "SMC" else None)
+    mechanism = None
+    if name == "SMC":
+        lambdas, alpha = np.diag(controller.Lambda), controller.alpha
+        mechanism = {**steady_error(res, lambdas, alpha, DT, SETTLE_SAMPLES),
+                     "lambdas": [float(v) for v in lambdas], "alpha": float(alpha)}
+    network = None
+    if name == "NN-SMC":
+        network = {"max_neurons": int(res.n_neurons.max()),
+                   "final_neurons": int(res.n_neurons[-1])}
+        if scenario == "no_payload":
+            residuals = res.residuals[SETTLE_SAMPLES:]
+            white = [whiteness_test(residuals[:, j], lags=WHITENESS_LAGS, level=WHITENESS_LEVEL)
+                     for j in range(2)]
+            network.update(
+                residual_mse=[float(v) for v in residual_mse(residuals)],
+                whiteness={"level": WHITENESS_LEVEL, "lags": WHITENESS_LAGS,
+                           "statistic": [float(w.statistic) for w in white],
+                           "threshold": float(white[0].threshold),
+                           "passed": [bool(w.passed) for w in white]})
+    sliding = name in ctl.SLIDING_MODE or name.startswith("NN-SMC, Table II")
     return {"iae": iae(res.tracking_error, DT),
             "iae_measured": iae(res.q_measured - res.q_ref, DT),
             "variation": control_total_variation(res.u),
             "inside": fraction_inside(res.inside, start=SETTLE_SAMPLES) if sliding else None,
-            "noise": noise, "mechanism": mechanism, "result": res if keep else None}
+            "noise": noise, "mechanism": mechanism, "network": network,
+            "result": res if keep else None}
 
 
-def _sweep_task(sweep: str, value: float, seed: int, networks: dict, pid_scale: float):
-    base = _EXP.scenarios["no_payload"].uncertainty
+def _sweep_task(key: str, sweep: str, value: float, seed: int, networks: dict):
+    base = _EXPS[key].scenarios["no_payload"].uncertainty
     unc = scaled_uncertainty(base, scale=value if sweep == "uncertainty" else 1.0,
                              noise=value if sweep == "noise" else 1.0)
-    exp = copy.copy(_EXP)
-    exp.scenarios = {**_EXP.scenarios, "sweep": Scenario("sweep", sweep, unc)}
-    exp.bounds = {**_EXP.bounds, "sweep": sector_bounds(_EXP.model, unc, DT)}
+    exp = copy.copy(_EXPS[key])
+    exp.scenarios = {**exp.scenarios, "sweep": Scenario("sweep", sweep, unc)}
+    exp.bounds = {**exp.bounds, "sweep": sector_bounds(exp.model, unc, DT)}
     out = {}
     for name in SWEEP_CONTROLLERS:
-        res = exp.run(exp.controller(name, "sweep", networks, seed, pid_scale), "sweep", seed)
+        res = exp.run(exp.controller(name, "sweep", networks, seed), "sweep", seed)
         out[name] = [float(v) for v in iae(res.tracking_error, DT)]
     return out
 
@@ -326,36 +374,41 @@ class _SerialPool:
         return future
 
 
-def _pool(exp, workers):
+def _pool(exps, workers):
     if workers <= 1:
-        _init_worker(exp)
+        _init_worker(exps)
         return _SerialPool()
-    return ProcessPoolExecutor(max_workers=workers, initializer=_init_worker, initargs=(exp,))
+    return ProcessPoolExecutor(max_workers=workers, initializer=_init_worker, initargs=(exps,))
 
 
 def reproduce(plant: str = "analytic", n_seeds: int | None = None, quick: bool = False,
-              progress=None, workers: int | None = None):
+              progress=None, workers: int | None = None, settings=None):
     """Run the paper's experiments; returns ``(results, runs)``.
 
-    ``results`` is the JSON-ready summary (the schema of ``results.json``); ``runs`` maps
-    (controller, scenario, seed) to its :class:`emran.sim.SimulationResult` (the first seed's
-    runs and every NN-SMC run), plus ("training", "neurons", seed) for Fig. 2. The runs are
-    spread over ``workers`` processes (default: one per core, at most 2); every run is seeded,
-    so the figures do not depend on the number of workers.
+    Two passes over the same runs: the paper's settings (``results`` itself) and the
+    equal-budget tuned ``settings`` (a settings document of :mod:`emran.experiments.settings`,
+    default the shipped one; ``results["tuned"]``). ``results`` is the JSON-ready summary (the
+    schema of ``results.json``); ``runs`` maps (controller, scenario, seed) to its
+    :class:`emran.sim.SimulationResult` (the paper settings' first seed's runs and every NN-SMC
+    run), plus ("training", "neurons", seed) for Fig. 2. The runs are spread over ``workers``
+    processes (default: one per core, at most 2); every run is seeded, so the figures do not
+    depend on the number of workers.
     """
     if plant not in ("analytic", "mujoco"):
         raise ValueError(f"plant: expected 'analytic' or 'mujoco', got {plant!r}")
     n_seeds = (2 if quick else 5) if n_seeds is None else n_seeds
     if isinstance(n_seeds, bool) or not isinstance(n_seeds, int) or n_seeds < 1:
         raise ValueError(f"n_seeds: expected an integer >= 1, got {n_seeds!r}")
+    document = shipped_settings() if settings is None else settings
     workers = min(2, os.cpu_count() or 1) if workers is None else workers
     seeds = list(range(n_seeds))
     started = time.perf_counter()
-    exp = _Experiment(plant, quick)
+    exps = {"paper": _Experiment(plant, quick),
+            "tuned": _Experiment(plant, quick, controller_settings(document))}
     sweep_values = {"uncertainty": (0.0, 1.0, 3.0) if quick else (0.0, 0.5, 1.0, 2.0, 4.0),
                     "noise": (0.0, 1.0, 4.0) if quick else (0.0, 0.5, 1.0, 2.0, 4.0)}
-    names = TABLE3 + BASELINES
-    total = (n_seeds * (len(NETWORKS) + len(SCENARIOS) * len(names)) + len(ctl.PID_GAIN_SCALES)
+    names = {key: TABLE3 + baselines for key, baselines in PASSES.items()}
+    total = (sum(n_seeds * (len(NETWORKS) + len(SCENARIOS) * len(n)) for n in names.values())
              + sum(len(v) - (1.0 in v) for v in sweep_values.values()))
     done = 0
 
@@ -367,45 +420,52 @@ def reproduce(plant: str = "analytic", n_seeds: int | None = None, quick: bool =
             progress(done, total, label)
         return value
 
-    with tempfile.TemporaryDirectory() as folder, _pool(exp, workers) as pool:
-        # step 1: training, and the PID retuning on a training reference, before any test run
-        trained = {(s, kind): pool.submit(_train_task, kind, s, folder)
-                   for s in seeds for kind in NETWORKS}
-        pid_runs = {scale: pool.submit(_pid_task, scale) for scale in ctl.PID_GAIN_SCALES}
-        pid_tried = {scale: collect(f, f"PID retuning, gains x {scale}")
-                     for scale, f in pid_runs.items()}
-        pid_scale = ctl.best_pid_scale(pid_tried)
+    with tempfile.TemporaryDirectory() as folder, _pool(exps, workers) as pool:
+        # step 1: training, before any test run
+        trained = {(key, s, kind): pool.submit(_train_task, key, kind, s, folder)
+                   for key in exps for s in seeds for kind in NETWORKS}
         networks, runs = {}, {}
-        for (s, kind), f in trained.items():
-            path, neurons = collect(f, f"seed {s}: training the {kind}-EMRAN")
-            networks.setdefault(s, {})[kind] = path
-            if kind == "AEKF":
+        for (key, s, kind), f in trained.items():
+            path, neurons = collect(f, f"{key} settings, seed {s}: training the {kind}-EMRAN")
+            networks.setdefault((key, s), {})[kind] = path
+            if kind == "AEKF" and key == "paper":
                 runs[("training", "neurons", s)] = _NeuronTrace(neurons)
         # steps 2 and 3: tests and sweeps
-        tests = {(name, sc, s): pool.submit(_test_task, name, sc, s, networks[s], pid_scale,
-                                            s == seeds[0] or name == "NN-SMC")
-                 for s in seeds for sc in SCENARIOS for name in names}
+        tests = {(key, name, sc, s): pool.submit(
+                     _test_task, key, name, sc, s, networks[(key, s)],
+                     key == "paper" and (s == seeds[0] or name == "NN-SMC"))
+                 for key in exps for s in seeds for sc in SCENARIOS for name in names[key]}
         # the sweeps' unscaled point is the first seed's no-payload test run itself
-        sweep_futures = {(sw, v): pool.submit(_sweep_task, sw, v, seeds[0], networks[seeds[0]],
-                                              pid_scale)
+        sweep_futures = {(sw, v): pool.submit(_sweep_task, "paper", sw, v, seeds[0],
+                                              networks[("paper", seeds[0])])
                          for sw, values in sweep_values.items() for v in values if v != 1.0}
-        outcomes = {key: collect(f, f"seed {key[2]}: {key[0]}, {key[1]}")
+        outcomes = {key: collect(f, f"{key[0]} settings, seed {key[3]}: {key[1]}, {key[2]}")
                     for key, f in tests.items()}
         sweep_out = {key: collect(f, f"sweep {key[0]} = {key[1]}")
                      for key, f in sweep_futures.items()}
+    by_pass = {key: {k[1:]: v for k, v in outcomes.items() if k[0] == key} for key in exps}
     for sw in sweep_values:
         sweep_out[(sw, 1.0)] = {name: [float(v) for v in
-                                       outcomes[(name, "no_payload", seeds[0])]["iae"]]
+                                       by_pass["paper"][(name, "no_payload", seeds[0])]["iae"]]
                                 for name in SWEEP_CONTROLLERS}
 
-    for key, out in outcomes.items():
+    for key, out in by_pass["paper"].items():
         if out["result"] is not None:
             runs[key] = out["result"]
     sweeps = {sw: {"label": SWEEP_LABELS[sw], "scenario": "no_payload", "values": list(values),
                    "iae": {name: [sweep_out[(sw, v)][name] for v in values]
                            for name in SWEEP_CONTROLLERS}}
               for sw, values in sweep_values.items()}
-    results = _summarise(exp, seeds, outcomes, runs, sweeps, pid_scale, pid_tried, quick)
+    results = _summarise(exps["paper"], seeds, by_pass["paper"], BASELINES, quick)
+    results["sweeps"] = sweeps
+    results["tuned"] = _summarise(exps["tuned"], seeds, by_pass["tuned"], TUNED_BASELINES,
+                                  quick)
+    results["tuning"] = {"command": document.get("command"), "seed": document.get("seed"),
+                         "trials_per_controller": document.get("trials"),
+                         "elapsed_s": document.get("elapsed_s"),
+                         "controllers": {name: {"trials": len(entry["trials"]),
+                                                "best_objective": entry["best_objective"]}
+                                         for name, entry in document["controllers"].items()}}
     results["findings"] = findings(results)
     results["elapsed_s"] = time.perf_counter() - started
     results["workers"] = workers
@@ -420,7 +480,8 @@ class _NeuronTrace:
         self.time = np.arange(len(neurons)) * DT
 
 
-def _summarise(exp, seeds, outcomes, runs, sweeps, pid_scale, pid_tried, quick) -> dict:
+def _summarise(exp, seeds, outcomes, baselines, quick) -> dict:
+    """One pass's summary (the schema of ``results.json``) from its test ``outcomes``."""
     def tables(measure):
         def cells(name, scenario):
             return _joint_cells([outcomes[(name, scenario, s)][measure] for s in seeds])
@@ -431,40 +492,34 @@ def _summarise(exp, seeds, outcomes, runs, sweeps, pid_scale, pid_tried, quick) 
             "table5": {"AEKF-EMRAN SMC": cells("NN-SMC", "disturbance"),
                        "EKF-EMRAN SMC": cells("EKF-EMRAN SMC", "disturbance")},
             "baselines": {name: {sc: cells(name, sc) for sc in SCENARIOS}
-                          for name in BASELINES if name != "EKF-EMRAN SMC"},
+                          for name in baselines if name != "EKF-EMRAN SMC"},
         }
 
     true_tables, measured = tables("iae"), tables("iae_measured")
-    names = sorted({key[0] for key in outcomes}, key=(TABLE3 + BASELINES).index)
+    names = TABLE3 + baselines
     variation = {f"{name}/{sc}": _joint_cells([outcomes[(name, sc, s)]["variation"]
                                                for s in seeds])
                  for name in names for sc in SCENARIOS}
     inside = {f"{name}/{sc}": float(np.mean([outcomes[(name, sc, s)]["inside"] for s in seeds]))
-              for name in names for sc in SCENARIOS if not name.startswith("PID")}
+              for name in names for sc in SCENARIOS
+              if outcomes[(name, sc, seeds[0])]["inside"] is not None}
     ratios, payload_growth, table5_ratio = _paper_ratios(measured)
     true_ratios, true_growth, true_t5 = _paper_ratios(true_tables)
     mechanism = [outcomes[("SMC", "payload", s)]["mechanism"] for s in seeds]
-    smc_mechanism = {key: (mechanism[0][key] if key == "window_s" else
+    smc_mechanism = {key: (mechanism[0][key] if key in ("window_s", "lambdas", "alpha") else
                            [float(v) for v in np.mean([m[key] for m in mechanism], axis=0)])
                      for key in mechanism[0]}
-    smc_mechanism.update(scenario="payload", lambdas=list(TABLE2["lambda"]),
-                         alpha=TABLE2["alpha"], dt=DT)
+    smc_mechanism.update(scenario="payload", dt=DT)
 
-    nn_runs = [res for (name, _, _), res in runs.items() if name == "NN-SMC"]
-    first = runs[("NN-SMC", "no_payload", seeds[0])]
-    residuals = first.residuals[SETTLE_SAMPLES:]
-    white = [whiteness_test(residuals[:, j], lags=WHITENESS_LAGS, level=WHITENESS_LEVEL)
-             for j in range(2)]
+    nn = [outcomes[("NN-SMC", sc, s)]["network"] for s in seeds for sc in SCENARIOS]
+    first = outcomes[("NN-SMC", "no_payload", seeds[0])]["network"]
     network = {
-        "max_neurons": int(max(res.n_neurons.max() for res in nn_runs)),
-        "final_neurons": int(first.n_neurons[-1]),
-        "residual_mse": [float(v) for v in residual_mse(residuals)],
-        "whiteness": {"level": WHITENESS_LEVEL, "lags": WHITENESS_LAGS,
-                      "statistic": [float(w.statistic) for w in white],
-                      "threshold": float(white[0].threshold),
-                      "passed": [bool(w.passed) for w in white]},
-        "config": network_config_json(),
-        "ekf_config": network_config_json(adaptive=False),
+        "max_neurons": max(n["max_neurons"] for n in nn),
+        "final_neurons": first["final_neurons"],
+        "residual_mse": first["residual_mse"],
+        "whiteness": first["whiteness"],
+        "config": _config_json(exp.settings["NN-SMC"], True),
+        "ekf_config": _config_json(exp.settings["EKF-EMRAN SMC"], False),
         "aekf_noise_disturbance": outcomes[("NN-SMC", "disturbance", seeds[0])]["noise"],
         "ekf_noise_disturbance": outcomes[("EKF-EMRAN SMC", "disturbance", seeds[0])]["noise"],
     }
@@ -500,7 +555,6 @@ def _summarise(exp, seeds, outcomes, runs, sweeps, pid_scale, pid_tried, quick) 
         "control_total_variation": variation,
         "sector": sector,
         "network": network,
-        "sweeps": sweeps,
         "paper": {"table3": PAPER["table3"], "table5": PAPER["table5"],
                   "network": PAPER["network"], "table2": PAPER["table2"]},
         "settings": {
@@ -509,9 +563,7 @@ def _summarise(exp, seeds, outcomes, runs, sweeps, pid_scale, pid_tried, quick) 
             "sector_bounds": {name: repr(b) for name, b in exp.bounds.items()},
             "training": {"references": exp.n_training, "duration_s": exp.training_duration,
                          "payloads_kg": list(TRAINING_PAYLOADS)},
-            "pid_retuned_scale": pid_scale,
-            "pid_retuning_iae": {str(k): None if v is None else [float(x) for x in v]
-                                 for k, v in pid_tried.items()},
+            "controllers": exp.settings,
         },
         "versions": {"emran": emran.__version__, "numpy": np.__version__,
                      "numba": _version("numba"), "mujoco": _version("mujoco"),
@@ -549,8 +601,8 @@ def _paper_ratios(tables: dict):
     return ratios, growth, table5
 
 
-def network_config_json(adaptive: bool = True):
-    return json.loads(ctl.network_config(adaptive).to_json())
+def _config_json(settings: dict, adaptive: bool) -> dict:
+    return json.loads(network_config_of(settings, adaptive).to_json())
 
 
 def _version(module):

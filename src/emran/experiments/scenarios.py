@@ -11,8 +11,9 @@ never fitted to the paper's numbers:
   moves a payload of 2 Kg"); the nominal model does not know it;
 - ``disturbance``: a time-varying voltage added to both inputs (Figs. 12-14), two sines per joint:
   a slow one (0.1 Hz, 10 % of U_M: amplifier offset and supply drift) and a faster one (0.5 Hz,
-  5 % of U_M: load-dependent supply ripple), with different phases on the two joints; a voltage
-  at the amplifier's input, so the motor sees it times ``amplifier_gain`` (PAPER-NOTES 15).
+  5 % of U_M: load-dependent supply ripple), with different phases on the two joints; sized at
+  the motor as before the amplifier was identified, and applied at the amplifier's input (where
+  the model's bounds put it) divided by ``amplifier_gain`` (PAPER-NOTES 15).
 
 Seeds vary only the sensor noise. The sector of each scenario is computed from the nominal model
 and that scenario's uncertainty set over the references' workspace (PAPER-NOTES 9).
@@ -76,7 +77,7 @@ def paper_scenarios(params: ArmParameters, scale: float = 1.0,
                     noise: float = 1.0) -> dict[str, Scenario]:
     """The three scenarios of section IV-C on the arm ``params`` (see the module docstring)."""
     base = scaled_uncertainty(Uncertainty.realistic(params), scale, noise)
-    u_max = params.voltage_limit
+    u_max = params.voltage_limit / params.amplifier_gain  # referred to the amplifier's input
     return {
         "no_payload": Scenario("no_payload", "no payload", base),
         "payload": Scenario("payload", "2 kg payload",

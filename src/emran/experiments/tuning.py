@@ -1,274 +1,277 @@
-"""Tuning the closed-loop EMRAN settings on training references only.
+"""One tuner, the same budget for every controller: Optuna's TPE sampler on training references.
 
-Table I was tuned "by trial and error" (section IV-B) for the ERICC arm, its sensors and its
-uncertainty; on our arm its thresholds sit below the sensor noise of n(k) (PAPER-NOTES 14 and
-section 3), so the network grows on noise and the AEKF's process noise collapses. This module
-chooses the settings again, by a procedure fixed before it was run:
+The procedure was fixed before it was run:
 
-**Data.** Only the training family of references (:func:`emran.trajectory.training_references`):
-the network is trained on ``n_training`` references of seed :data:`TRAINING_SEED` with the
-payload protocol of the candidate (as :meth:`~emran.experiments.runner._Experiment.train` does
-in ``reproduce``), then a copy of it controls the arm along one held-out reference of seed
-:data:`VALIDATION_SEED` in each of the three scenarios (no payload, 2 kg, disturbance), keeping
-on learning, as the tests do. The plant's sensor-noise seeds are those seeds too, distinct from
-the test seeds 0, 1, .... The test reference (:func:`emran.trajectory.paper_reference`) is never
-used.
+**Controllers and their spaces** (:data:`SPACES`): the network settings and the surface of the
+NN-SMC, the EKF-EMRAN SMC and the TDE+NN-SMC; Lambda, alpha and theta of the SMC and the
+TDE-SMC; the boundary-layer SMC's slopes and in-layer gain; the PID's per-joint kp, ki, kd;
+computed torque's per-joint kp, kd. Every one gets the same number of trials and its own
+:class:`optuna.samplers.TPESampler`, seeded ``seed + its index in TUNED``, with
+:func:`startup_trials` random trials first. A trial whose learner's filter breaks down
+(ArithmeticError) counts as failed.
 
-**Objective.** J = (sum over the six cells, scenario x joint, of IAE(NN-SMC) / IAE(TDE-SMC)
-on the same validation run) x (1 + :data:`NEURON_PENALTY` x max(0, N - :data:`NEURON_TARGET`)),
-N the largest neuron count seen in training or validation; a run that leaves the finite numbers
-gets J = inf. The ratio to TDE-SMC (run once per scenario on the validation reference) weights
-the cells equally, as the reproduction's targets do: a first 5-s structural check showed summed
-raw IAEs dominated by the disturbance scenario (about 10x the others). The control
-total variation (chattering) and the final AEKF noise statistics are recorded, not optimised.
-During the search the network is capped at :data:`SAFETY_CAP` neurons, only to bound the run
-time of hopeless candidates (the penalty already rejects them).
+**Data.** Training references only (:func:`emran.trajectory.training_references`): a network is
+trained online on ``n_training`` references of seed :data:`TRAINING_SEED` (with the reproduction's
+payload protocol, :func:`emran.experiments.runner.train_online`), then every controller follows
+one validation reference of seed :data:`VALIDATION_SEED` in each of the three scenarios (no
+payload, 2 kg, disturbance), a network keeping on learning from a copy of the trained one. The
+network learns under the candidate's own surface. The
+plants' sensor-noise seeds are :data:`TRAINING_SEED` and :data:`VALIDATION_SEED`, disjoint from the
+test seeds 0, 1, ...; the test reference is never used.
 
-**Search.** One pass of coordinate search over :data:`COORDINATES`, starting from Table I with
-the protocol of ``reproduce`` before tuning: along each coordinate every value is tried with
-the others at their current best, and the best value is kept (ties keep the earlier value).
-The AEKF (EMRANAEKF) and the plain EKF (Table V) get the same coordinates and the same number
-of candidates; only the meaning of the noise coordinates differs: for the AEKF they are the
-floor of the one-stage process-noise estimate and the initial R, for the EKF the constant q and R.
+**Objective.** J = (sum over the six scenario x joint cells of IAE / IAE(TDE-SMC with Table II)
+on the same validation run), true positions, times 1 + :data:`NEURON_PENALTY` per neuron above
+:data:`NEURON_TARGET` (largest count in training and validation, network controllers only). The
+ratio to a fixed reference controller weights the cells equally (summed raw IAEs are dominated by
+the disturbance scenario). A run that is not finite or leaves the workspace by more than
+:data:`WORKSPACE_SLACK` gives J = :data:`FAILED`. During the search a network is capped at
+:data:`SAFETY_CAP` neurons, only to bound the run time of hopeless candidates.
 
-Budget: 20 candidates per variant, each 3 training + 3 validation runs of 30 s, plus 3 TDE-SMC
-runs: 123 runs of 30 s per variant (about 5 minutes for both on two busy cores). Run it with
-``python -m emran.experiments.tuning`` (both variants in parallel); the outcome is recorded in
-:func:`emran.experiments.controllers.network_config`.
+The runs of a trial are data (:class:`Run`) and :func:`evaluate_runs` takes a list of them, so the
+evaluation can be spread (e.g. ``client.map`` on Dask) without changing the tuner.
 """
 
 from __future__ import annotations
 
 import math
+import platform
 import tempfile
-from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass, field
+import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+import emran
+from emran.control import DelayResidualEstimator
 from emran.experiments import controllers as ctl
+from emran.experiments import settings as st
 from emran.experiments.runner import DT, _Experiment
 from emran.experiments.scenarios import SCENARIOS
-from emran.metrics import control_total_variation, iae
-from emran.network import EMRAN, EMRANConfig
-from emran.trajectory import training_references
+from emran.metrics import iae
+from emran.network import EMRAN
+from emran.trajectory import WORKSPACE, training_references
 
-__all__ = ["COORDINATES", "Candidate", "Evaluation", "evaluate", "tune", "tune_both"]
+__all__ = ["NETWORKED", "SPACES", "TUNED", "Run", "evaluate_runs", "objective", "suggest",
+           "tune"]
 
 TRAINING_SEED = 100
 VALIDATION_SEED = 200
 NEURON_TARGET = 20
 NEURON_PENALTY = 0.1
-"""Relative penalty per neuron above the target (the reproduction's target: at most 20 neurons)."""
 SAFETY_CAP = 60
+FAILED = 1e6
+"""J of a trial whose loop diverged or left the workspace."""
+WORKSPACE_SLACK = 0.2
+"""rad beyond the references' workspace that a run may reach before it counts as failed."""
 
-# Commensurate scales of chi(k) = [q2, q3, u_n2, u_n3, n2, n3] (PAPER-NOTES 14), from physical
-# reasoning, not from data: q by 0.5 rad (a third of the workspace span); n by 5e-3 rad/s, the
-# std of n(k) when it is tachometer noise differenced (sqrt(2) x 0.2 deg/s); u_n by the voltage
-# that cancels such an n, 5e-3 / (T g_min) with g_min ~ 10 (rad/s^2)/V.
-COMMENSURATE = (0.5, 0.5, 0.05, 0.05, 5e-3, 5e-3)
-# The same with u_n and n weighted ten times less than q: the network sees mostly the posture.
-POSTURE_WEIGHTED = (0.5, 0.5, 0.5, 0.5, 5e-2, 5e-2)
+NETWORKED = {"NN-SMC": (True, False), "EKF-EMRAN SMC": (False, False),
+             "TDE+NN-SMC": (True, True)}
+"""The controllers with a network: (adaptive, learns the time-delay estimate's residual)."""
+TUNED = ("NN-SMC", "EKF-EMRAN SMC", "TDE+NN-SMC", "SMC", "TDE-SMC", "Boundary-layer SMC",
+         "PID", "Computed torque")
+
+SLIDING_SPACE = {"lambda_2": (0.5, 0.99, False), "lambda_3": (0.5, 0.99, False),
+                 "alpha": (0.5, 0.99, False), "theta_2": (0.01, 0.99, True),
+                 "theta_3": (0.01, 0.99, True)}
+"""(low, high, log) per parameter; Table II (0.92, 0.91, 0.95, 0.1624, 0.5019) is inside."""
+NETWORK_SPACE = {"distance_threshold": (0.1, 3.0, True), "threshold_factor": (1.0, 100.0, True),
+                 "process_noise": (1e-6, 1e-2, True), "measurement_noise0": (1e-6, 1e-2, True),
+                 "p0": (0.01, 1.0, True), "overlap": (0.2, 1.5, False),
+                 "prune_threshold": (1e-3, 3e-2, True)}
+"""E3; E1 = 4e-4 and E2 = 3e-4 times one factor (both compare errors of n with the same noise);
+the AEKF's process-noise floor or the EKF's constant q; sigma_v^2(0); p0; gamma; delta. Table I
+(0.3, 1, -, 1e-3, 0.2, 0.4, 3e-3) is inside, but for its process-noise floor 0 (PAPER-NOTES 5)."""
+SPACES = {
+    **{name: {**NETWORK_SPACE, **SLIDING_SPACE} for name in NETWORKED},
+    "SMC": SLIDING_SPACE, "TDE-SMC": SLIDING_SPACE,
+    "Boundary-layer SMC": {"lambda_c_2": (1.0, 100.0, True), "lambda_c_3": (1.0, 100.0, True),
+                           "layer_gain": (1.0, 1000.0, True)},
+    "PID": {"kp_2": (5.0, 2000.0, True), "kp_3": (5.0, 2000.0, True),
+            "ki_2": (0.1, 1000.0, True), "ki_3": (0.1, 1000.0, True),
+            "kd_2": (0.01, 50.0, True), "kd_3": (0.01, 50.0, True)},
+    "Computed torque": {"kp_2": (1.0, 1e4, True), "kp_3": (1.0, 1e4, True),
+                        "kd_2": (0.1, 200.0, True), "kd_3": (0.1, 200.0, True)},
+}
 
 
-def _thresholds(factor):
-    """E1, E2 of Table I times ``factor``, as (field, value) pairs (hashable)."""
-    return (("error_threshold", 4e-4 * factor), ("rms_threshold", 3e-4 * factor))
+def settings_from(name: str, params: dict) -> dict:
+    """A controller's settings (schema of :mod:`emran.experiments.settings`) from the flat
+    parameters of a trial."""
+    p = params
+    out: dict = {}
+    if name in NETWORKED or name in ("SMC", "TDE-SMC"):
+        out["sliding"] = {"lambda_": [p["lambda_2"], p["lambda_3"]], "alpha": p["alpha"],
+                          "theta": [p["theta_2"], p["theta_3"]]}
+    if name in NETWORKED:
+        adaptive = NETWORKED[name][0]
+        out["network"] = {
+            "distance_threshold": p["distance_threshold"],
+            "error_threshold": 4e-4 * p["threshold_factor"],
+            "rms_threshold": 3e-4 * p["threshold_factor"],
+            ("process_noise_floor" if adaptive else "process_noise0"): p["process_noise"],
+            "measurement_noise0": p["measurement_noise0"], "p0": p["p0"],
+            "overlap": p["overlap"], "prune_threshold": p["prune_threshold"]}
+    if name == "Boundary-layer SMC":
+        out = {"lambda_c": [p["lambda_c_2"], p["lambda_c_3"]], "layer_gain": p["layer_gain"]}
+    if name == "PID":
+        out = {g: [p[f"{g}_2"], p[f"{g}_3"]] for g in ("kp", "ki", "kd")}
+    if name == "Computed torque":
+        out = {g: [p[f"{g}_2"], p[f"{g}_3"]] for g in ("kp", "kd")}
+    return out
 
 
-COORDINATES = (
-    ("payloads", [(0.0, 1.0, 2.0), (0.0,), (1.0, 2.0, 0.0)]),
-    ("input_scale", [None, COMMENSURATE, POSTURE_WEIGHTED]),
-    ("distance_threshold", [0.3, 0.6, 1.2]),
-    ("thresholds", [_thresholds(1.0), _thresholds(10.0), _thresholds(30.0)]),
-    ("process_noise", [None, 1e-5, 1e-4, 1e-3]),
-    ("measurement_noise0", [1e-3, 1e-4, 2.5e-5]),
-    ("p0", [0.2, 0.02, 1.0]),
-    ("overlap", [0.4, 0.8, 1.2]),
-    ("pruning", [(("prune_threshold", 3e-3), ("prune_window", 100)),
-                 (("prune_threshold", 1e-2), ("prune_window", 100)),
-                 (("prune_threshold", 3e-3), ("prune_window", 400))]),
-)
-"""The grid: (coordinate, values), the first value being Table I (or the untuned protocol).
-
-``payloads`` is the training protocol (kg per training reference, the last one is the payload
-the tests start from); ``thresholds`` scales E1 and E2 together (both compare errors of n with
-the same noise); ``process_noise`` is the AEKF's ``process_noise_floor`` (None = 0, Table I's
-q(0) = 8e-3 kept as the start) or the EKF's constant ``process_noise0`` (None = 8e-3)."""
+def suggest(trial, name: str) -> dict:
+    """The flat parameters of one trial of controller ``name`` (its :data:`SPACES`)."""
+    return {key: trial.suggest_float(key, low, high, log=log)
+            for key, (low, high, log) in SPACES[name].items()}
 
 
 @dataclass(frozen=True)
-class Candidate:
-    """One point of the grid: a value per coordinate (missing coordinates are at Table I)."""
+class Run:
+    """One closed-loop run of the tuner: a controller (name and settings), a scenario, a
+    reference, the plant's sensor seed, and the saved trained network it starts from."""
 
-    values: tuple = ()
-
-    def get(self, name):
-        return dict(self.values).get(name, dict(COORDINATES)[name][0])
-
-    def with_value(self, name, value) -> Candidate:
-        """This candidate with coordinate ``name`` at ``value`` (Table I values are not stored,
-        so equal settings are equal candidates)."""
-        values = {**dict(self.values), name: value}
-        if value == dict(COORDINATES)[name][0]:
-            del values[name]
-        return Candidate(tuple(sorted(values.items(), key=lambda kv: _ORDER[kv[0]])))
-
-    def config(self, adaptive: bool) -> EMRANConfig:
-        """The EMRANConfig of this candidate (Table I for the untouched fields)."""
-        changes = {"input_scale": self.get("input_scale"),
-                   "distance_threshold": self.get("distance_threshold"),
-                   "measurement_noise0": self.get("measurement_noise0"),
-                   "p0": self.get("p0"), "overlap": self.get("overlap"),
-                   **dict(self.get("thresholds")), **dict(self.get("pruning"))}
-        q = self.get("process_noise")
-        if adaptive:
-            changes["process_noise_floor"] = 0.0 if q is None else q
-        elif q is not None:
-            changes["process_noise0"] = q
-        return EMRANConfig.paper(adaptive=adaptive, **changes)
+    name: str
+    settings: dict
+    scenario: str
+    reference: object
+    seed: int
+    network: str | None = None
 
 
-_ORDER = {name: i for i, (name, _) in enumerate(COORDINATES)}
+def _usable(result) -> bool:
+    q = result.q
+    return bool(np.all(np.isfinite(q))
+                and np.all(q >= WORKSPACE[:, 0] - WORKSPACE_SLACK)
+                and np.all(q <= WORKSPACE[:, 1] + WORKSPACE_SLACK))
 
 
-@dataclass
-class Evaluation:
-    """What one candidate did on the training family of references."""
+def evaluate_runs(exp: _Experiment, runs: list[Run]) -> list[dict]:
+    """Each run's flat result row: ``{"iae": [q2, q3] or None, "max_neurons"}`` (IAE (40) on
+    the true positions, None where the run failed)."""
+    rows = []
+    for run in runs:
+        estimator = None
+        if run.name in NETWORKED:
+            estimator = EMRAN.load(run.network)
+            if NETWORKED[run.name][1]:
+                estimator = DelayResidualEstimator(estimator, ctl.N_OUTPUTS)
+        controller = ctl.build(run.name, run.settings, exp.model, exp.bounds[run.scenario], DT,
+                               estimator)
+        res = exp.run(controller, run.scenario, run.seed, reference=run.reference)
+        rows.append({"iae": [float(v) for v in iae(res.tracking_error, DT)]
+                     if _usable(res) else None,
+                     "max_neurons": int(np.max(res.n_neurons))})
+    return rows
 
-    candidate: Candidate
-    objective: float
-    iae: dict = field(default_factory=dict)
-    """scenario -> [q2, q3] IAE of the validation run, deg*s."""
-    total_variation: dict = field(default_factory=dict)
-    """scenario -> [q2, q3] control total variation of the validation run, V."""
-    max_neurons: int = 0
-    mean_neurons: float = 0.0
-    final_noise: dict = field(default_factory=dict)
-    """R (per output) and q of the network after training."""
+
+def train_network(exp: _Experiment, name: str, settings: dict, references, folder) -> tuple:
+    """Train ``name``'s network online on ``references`` (the reproduction's protocol,
+    :meth:`_Experiment.train`, capped at :data:`SAFETY_CAP`); returns the saved file and the
+    largest neuron count."""
+    net, neurons = exp.train(name, TRAINING_SEED, settings, references, max_neurons=SAFETY_CAP)
+    path = Path(folder) / f"{name.replace(' ', '_').replace('+', '-')}.npz"
+    net.save(path)
+    return str(path), int(neurons.max())
 
 
-def objective(iaes, reference_iaes, max_neurons: int) -> float:
-    """J of the module docstring from the validation IAEs, those of TDE-SMC on the same runs
-    (same shape) and the neuron count.
+def objective(rows: list[dict], reference_rows: list[dict], max_neurons: int = 0) -> float:
+    """J of the module docstring from the validation rows and the reference controller's rows
+    on the same runs.
 
-    >>> objective([[1.0, 2.0]], [[2.0, 2.0]], 22)
+    >>> objective([{"iae": [1.0, 2.0]}], [{"iae": [2.0, 2.0]}], 22)
     1.8
+    >>> objective([{"iae": None}], [{"iae": [2.0, 2.0]}])
+    1000000.0
     """
-    total = float(np.sum(np.asarray(iaes) / np.asarray(reference_iaes)))
+    if any(r["iae"] is None for r in rows):
+        return FAILED
+    total = float(sum(np.sum(np.asarray(r["iae"]) / np.asarray(ref["iae"]))
+                      for r, ref in zip(rows, reference_rows, strict=True)))
     if not math.isfinite(total):
-        return math.inf
+        return FAILED
     return total * (1.0 + NEURON_PENALTY * max(0, max_neurons - NEURON_TARGET))
 
 
-def _copy(net: EMRAN) -> EMRAN:
-    """An independent copy of a trained network through its saved format."""
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "network.npz"
-        net.save(path)
-        return EMRAN.load(path)
+def startup_trials(trials: int) -> int:
+    """Random trials before TPE models the objective: half the budget, at most Optuna's 10.
+
+    >>> startup_trials(12), startup_trials(40)
+    (6, 10)
+    """
+    return max(1, min(10, trials // 2))
 
 
-def validation_reference(duration: float = 30.0):
-    """The held-out reference of the training family the candidates are compared on."""
+def validation_reference(duration: float):
     return training_references(VALIDATION_SEED, n=1, dt=DT, duration=duration)[0]
 
 
-def time_delay_iae(exp: _Experiment, duration: float = 30.0) -> dict:
-    """scenario -> [q2, q3] IAE of TDE-SMC on the validation runs (the objective's unit)."""
-    out = {}
-    for scenario in SCENARIOS:
-        res = exp.run(ctl.time_delay(exp.model, exp.bounds[scenario], DT), scenario,
-                      VALIDATION_SEED, reference=validation_reference(duration))
-        out[scenario] = [float(v) for v in iae(res.tracking_error, DT)]
-    return out
+def _trial_objective(exp, name, settings, references, validation, reference_rows, folder):
+    network, neurons = None, 0
+    if name in NETWORKED:
+        network, neurons = train_network(exp, name, settings, references, folder)
+    runs = [Run(name, settings, sc, validation, VALIDATION_SEED, network) for sc in SCENARIOS]
+    rows = evaluate_runs(exp, runs)
+    neurons = max([neurons] + [r["max_neurons"] for r in rows]) if name in NETWORKED else 0
+    return objective(rows, reference_rows, neurons), neurons
 
 
-def evaluate(exp: _Experiment, candidate: Candidate, adaptive: bool, reference: dict,
-             n_training: int = 3, duration: float = 30.0) -> Evaluation:
-    """Train a network with ``candidate`` on the training references, then run the three
-    validation scenarios from copies of it; ``reference`` is :func:`time_delay_iae`. See the
-    module docstring."""
-    config = candidate.config(adaptive).replace(max_neurons=SAFETY_CAP)
-    refs = training_references(TRAINING_SEED, n=n_training, dt=DT, duration=duration)
-    validation = validation_reference(duration)
-    net, neurons = exp.train(adaptive, TRAINING_SEED, config=config, references=refs,
-                             payloads=candidate.get("payloads"))
-    noise = {"R": [float(v) for v in np.atleast_1d(net.measurement_noise)],
-             "q": float(np.mean(net.process_noise))}
-    counts = [neurons]
-    out = Evaluation(candidate, math.inf, final_noise=noise)
-    for scenario in SCENARIOS:
-        controller = ctl.sliding_mode(exp.model, exp.bounds[scenario], DT, estimator=_copy(net))
-        res = exp.run(controller, scenario, VALIDATION_SEED, reference=validation)
-        finite = np.all(np.isfinite(res.q))
-        out.iae[scenario] = ([float(v) for v in iae(res.tracking_error, DT)] if finite
-                             else [math.inf, math.inf])
-        out.total_variation[scenario] = [float(v) for v in control_total_variation(res.u)]
-        counts.append(res.n_neurons)
-    counts = np.concatenate(counts)
-    out.max_neurons = int(counts.max())
-    out.mean_neurons = float(counts.mean())
-    out.objective = objective([out.iae[sc] for sc in SCENARIOS],
-                              [reference[sc] for sc in SCENARIOS], out.max_neurons)
-    return out
+def tune(trials: int, seed: int = 0, controllers=TUNED, duration: float = 30.0,
+         n_training: int = 3, exp: _Experiment | None = None, progress=None,
+         command: str | None = None) -> dict:
+    """Run the tuner (module docstring): ``trials`` trials for each of ``controllers``; returns
+    the settings document (:mod:`emran.experiments.settings`)."""
+    import optuna
 
-
-def tune(adaptive: bool, coordinates=COORDINATES, exp: _Experiment | None = None,
-         n_training: int = 3, duration: float = 30.0, log=None):
-    """One pass of coordinate search (module docstring); returns ``(best, history)``.
-
-    ``best`` is the chosen :class:`Evaluation`, ``history`` every evaluation in the order run
-    (each distinct candidate is evaluated once). ``coordinates`` may be a sub-grid of
-    :data:`COORDINATES` (same names, fewer values), e.g. for a quick check.
-    """
+    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
+        raise ValueError(f"trials: expected an integer >= 1, got {trials!r}")
+    unknown = set(controllers) - set(TUNED)
+    if unknown:
+        raise ValueError(f"controllers: unknown {sorted(unknown)}, expected some of {TUNED}")
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    started = time.perf_counter()
     exp = _Experiment("analytic", quick=True) if exp is None else exp
-    reference = time_delay_iae(exp, duration)
-    cache: dict = {}
-    history = []
-
-    def score(candidate):
-        if candidate not in cache:
-            cache[candidate] = evaluate(exp, candidate, adaptive, reference, n_training,
-                                        duration)
-            history.append(cache[candidate])
-            if log is not None:
-                log(cache[candidate])
-        return cache[candidate]
-
-    best = score(Candidate())
-    for name, values in coordinates:
-        for value in values:
-            trial = score(best.candidate.with_value(name, value))
-            if trial.objective < best.objective:
-                best = trial
-    return best, history
-
-
-def _tune_task(adaptive: bool):
-    return tune(adaptive, log=_print_evaluation(adaptive))
-
-
-def _print_evaluation(adaptive):
-    label = "AEKF" if adaptive else "EKF"
-
-    def log(ev):
-        print(f"{label}: J={ev.objective:8.3f} neurons max {ev.max_neurons:2d} "
-              f"mean {ev.mean_neurons:5.1f} iae {ev.iae} R {ev.final_noise['R']} "
-              f"q {ev.final_noise['q']:.2e} {dict(ev.candidate.values)}", flush=True)
-    return log
-
-
-def tune_both(workers: int = 2) -> dict:
-    """The AEKF and EKF searches side by side; returns {"AEKF": (best, history), "EKF": ...}."""
-    with ProcessPoolExecutor(workers) as pool:
-        futures = {label: pool.submit(_tune_task, adaptive)
-                   for label, adaptive in (("AEKF", True), ("EKF", False))}
-        return {label: f.result() for label, f in futures.items()}
-
-
-if __name__ == "__main__":
-    for label, (best, history) in tune_both().items():
-        print(f"{label}: chose {dict(best.candidate.values)} J={best.objective:.3f} "
-              f"({len(history)} candidates)")
+    references = training_references(TRAINING_SEED, n=n_training, dt=DT, duration=duration)
+    validation = validation_reference(duration)
+    reference_rows = evaluate_runs(exp, [Run("TDE-SMC", {"sliding": st.TABLE2}, sc, validation,
+                                             VALIDATION_SEED) for sc in SCENARIOS])
+    out = {}
+    total, done = trials * len(controllers), 0
+    with tempfile.TemporaryDirectory() as folder:
+        for name in controllers:
+            sampler = optuna.samplers.TPESampler(seed=seed + TUNED.index(name),
+                                                 n_startup_trials=startup_trials(trials))
+            study = optuna.create_study(direction="minimize", sampler=sampler)
+            history = []
+            for _ in range(trials):
+                trial = study.ask()
+                params = suggest(trial, name)
+                settings = settings_from(name, params)
+                try:
+                    value, neurons = _trial_objective(exp, name, settings, references,
+                                                      validation, reference_rows, folder)
+                except ArithmeticError:  # the learner's filter broke down: a failed candidate
+                    value, neurons = FAILED, 0
+                study.tell(trial, value)
+                history.append({"number": trial.number, "params": params, "objective": value,
+                                "max_neurons": neurons})
+                done += 1
+                if progress is not None:
+                    progress(done, total, f"{name}: trial {trial.number} J = {value:.4g}")
+            best = study.best_trial
+            out[name] = {"settings": settings_from(name, best.params),
+                         "best_objective": float(best.value), "best_trial": best.number,
+                         "sampler_seed": seed + TUNED.index(name), "trials": history}
+    return {
+        "format": st.FORMAT, "version": st.SETTINGS_VERSION,
+        "command": command, "seed": seed, "trials": trials,
+        "duration_s": duration, "n_training": n_training,
+        "training_seed": TRAINING_SEED, "validation_seed": VALIDATION_SEED,
+        "objective": "sum over scenario x joint of IAE / IAE(TDE-SMC, Table II) on the "
+                     "validation runs, x (1 + 0.1 per neuron above 20); 1e6 for a failed run",
+        "elapsed_s": time.perf_counter() - started,
+        "versions": {"emran": emran.__version__, "optuna": optuna.__version__,
+                     "numpy": np.__version__, "python": platform.python_version()},
+        "controllers": out,
+    }
