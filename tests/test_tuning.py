@@ -7,9 +7,9 @@ import pytest
 
 from emran.cli import main
 from emran.experiments import runner
-from emran.experiments import settings as st
 from emran.experiments import tuning as tu
-from emran.experiments.scenarios import ACCELERATION_MARGIN, SPEED_MARGIN
+from emran.study import settings as st
+from emran.study.scenarios import ACCELERATION_MARGIN, SPEED_MARGIN
 from emran.trajectory import PAPER_MAX_ACCELERATION, PAPER_MAX_VELOCITY, WORKSPACE
 
 DURATION = 3.0

@@ -22,11 +22,12 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import brentq
 
-from emran.experiments import controllers as ctl
-from emran.experiments.runner import DT, PAPER, run_closed_loop
-from emran.experiments.scenarios import paper_scenarios
+from emran.experiments.runner import PAPER
 from emran.metrics import iae
 from emran.robots import ArmParameters
+from emran.study import controllers as ctl
+from emran.study.closed_loop import DT, run_closed_loop
+from emran.study.scenarios import paper_scenarios
 from emran.trajectory import PAPER_MAX_ACCELERATION, PAPER_MAX_VELOCITY, training_references
 
 __all__ = ["BRACKET", "IDENTIFICATION_SEED", "identify_amplifier_gain", "pid_iae_at_gain"]

@@ -9,13 +9,13 @@ from __future__ import annotations
 
 import html
 import json
-import os
 import shutil
 from pathlib import Path
 
 import numpy as np
 
 from emran.experiments.findings import findings
+from emran.files import save_figure, write_json, write_text
 from emran.metrics import sample_autocovariance
 
 __all__ = ["document", "markdown_report", "readme_section", "rebuild", "terminal_table",
@@ -88,7 +88,7 @@ def terminal_table(results: dict) -> str:
 # --------------------------------------------------------------------------- figures
 
 def _figure_png(fig, path: Path) -> Path:
-    fig.savefig(path, dpi=90, bbox_inches="tight")
+    save_figure(fig, path, dpi=90, bbox_inches="tight")
     import matplotlib.pyplot as plt
 
     plt.close(fig)
@@ -465,19 +465,12 @@ def markdown_report(results: dict) -> str:
     return "\n".join(lines)
 
 
-def _write_text(path: Path, text: str) -> None:
-    """Write ``text`` whole: a temporary name in the same folder, then os.replace."""
-    tmp = path.with_name(f".{path.name}.partial")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 def write_report(results: dict, out: Path, figures=()) -> None:
     """Write ``report.html`` and ``results.md`` of ``results`` into ``out``; ``figures`` are
     (file name, caption) pairs of images already in ``out``."""
     out = Path(out)
-    _write_text(out / "report.html", _report_html(results, list(figures)))
-    _write_text(out / "results.md", markdown_report(results))
+    write_text(out / "report.html", _report_html(results, list(figures)))
+    write_text(out / "results.md", markdown_report(results))
 
 
 def write_outputs(results: dict, runs: dict, out: Path) -> None:
@@ -485,7 +478,7 @@ def write_outputs(results: dict, runs: dict, out: Path) -> None:
     out = Path(out)
     figures = _figures(results, runs, out)
     results = {**results, "figures": [list(f) for f in figures]}
-    _write_text(out / "results.json", json.dumps(results, indent=1, allow_nan=False))
+    write_json(out / "results.json", results, indent=1, allow_nan=False)
     series = out / "timeseries"
     series.mkdir()
     seed = results["seeds"][0]
@@ -513,7 +506,7 @@ def rebuild(results_json: Path, out: Path) -> dict:
             if source.resolve() != (out / name).resolve():
                 shutil.copyfile(source, out / name)
             figures.append((name, caption))
-    _write_text(out / "results.json", json.dumps(results, indent=1, allow_nan=False))
+    write_json(out / "results.json", results, indent=1, allow_nan=False)
     write_report(results, out, figures)
     return results
 
@@ -583,4 +576,4 @@ def update_readme(readme: Path, results: dict) -> None:
     start, end = text.find(README_START), text.find(README_END)
     if start < 0 or end < start:
         raise ValueError(f"readme: {readme} has no results section markers")
-    _write_text(readme, text[:start] + readme_section(results) + text[end + len(README_END):])
+    write_text(readme, text[:start] + readme_section(results) + text[end + len(README_END):])

@@ -2,17 +2,20 @@
 
 The protocol, fixed before the results were looked at:
 
-1. **Training (section IV-B).** For each seed, an empty network learns online while the NN-SMC
-   itself controls the arm along the training references (other shapes and bounds,
-   :func:`emran.trajectory.training_references`), with payloads of 1, 2 and 0 kg, the last
-   reference without payload (:data:`TRAINING_PAYLOADS`). One network learns with the AEKF, one
-   with the plain EKF, each with the settings of :func:`emran.experiments.controllers.
-   network_config`, chosen on training references by :mod:`emran.experiments.tuning`.
+1. **Training (section IV-B).** For each seed, an empty network learns online while the
+   controller that uses it drives the arm along the training references (other shapes and
+   bounds, :func:`emran.trajectory.training_references`), without payload
+   (:data:`emran.study.training.TRAINING_PAYLOADS`). One network learns with the AEKF
+   (NN-SMC), one with the plain EKF (EKF-EMRAN SMC), one the time-delay estimate's residual
+   (TDE+NN-SMC).
 2. **Tests (section IV-C).** Every controller follows the test reference (like Fig. 5) in every
    scenario, with the same plant, reference and sensor-noise seed; the networks start from a copy
    of the trained one and keep learning. ``NN-SMC (cold start)`` starts from an empty network.
-3. **Sweeps.** IAE of every controller against the scale of the model errors and against the
-   sensor-noise level (no-payload scenario, the first seed).
+3. **Two tables**: steps 1-2 with the paper's settings (Tables I, II, IV as printed, the sector
+   computed from our arm), and with every controller tuned by :mod:`emran.experiments.tuning`
+   with the same budget (the shipped settings, or ``settings``).
+4. **Sweeps.** IAE against the scale of the model errors and against the sensor-noise level
+   (paper settings, no-payload scenario, the first seed).
 """
 
 from __future__ import annotations
@@ -30,18 +33,8 @@ import numpy as np
 
 import emran
 from emran.control import PAPER_RHO_S, DelayResidualEstimator
-from emran.experiments import controllers as ctl
 from emran.experiments.findings import findings
 from emran.experiments.mechanism import steady_error
-from emran.experiments.scenarios import (
-    SCENARIOS,
-    Scenario,
-    paper_scenarios,
-    scaled_uncertainty,
-    sector_bounds,
-)
-from emran.experiments.settings import controller_settings, network_config_of, paper_settings
-from emran.experiments.settings import shipped as shipped_settings
 from emran.metrics import (
     control_total_variation,
     fraction_inside,
@@ -50,33 +43,19 @@ from emran.metrics import (
     whiteness_test,
 )
 from emran.network import EMRAN
-from emran.robots import AnalyticPlant, ArmParameters, MujocoPlant, NominalModel
-from emran.sim import simulate
-from emran.trajectory import paper_reference, training_references
+from emran.study import controllers as ctl
+from emran.study.closed_loop import DT
+from emran.study.paper_setup import PaperSetup
+from emran.study.run import SETTLE_SAMPLES
+from emran.study.scenarios import SCENARIOS, Scenario, scaled_uncertainty, sector_bounds
+from emran.study.settings import controller_settings, network_config_of
+from emran.study.settings import shipped as shipped_settings
+from emran.study.training import TRAINING_PAYLOADS
 
-__all__ = ["reproduce", "PAPER", "make_plant", "run_closed_loop", "new_estimator", "train_online",
-           "shared_controller"]
+__all__ = ["reproduce", "PAPER"]
 
-DT = 0.01
-"""The paper's sampling time (section IV-A), s."""
-SETTLE_SAMPLES = 200
-"""The sector statistics skip the first 2 s (the start-up transient)."""
 WHITENESS_LEVEL = 0.005
 WHITENESS_LAGS = 20
-TRAINING_PAYLOADS = (0.0,)
-"""kg per training reference: every training reference without payload (issue 8 item 7).
-
-The earlier protocol (1, 2, 0 kg) made the warm start hurt: neurons grown on the start-up
-transients of the payload runs were driven by the EKF to centres outside the data
-(PAPER-NOTES 4). Measured before the change (3 seeds, the NN-SMC of the coordinate-searched
-settings, 4 x 60 s training references, IAE deg*s on the test reference, no payload q2/q3 and
-payload q2/q3): cold start 0.711 0.770 1.232 2.417; trained with (1, 2, 0) kg 1.018 0.977 1.584
-2.694 (worse in every cell); with (0,) 0.707 0.776 1.216 2.409 (at the cold start's level:
-better in three cells, +0.8 % in one); with (1, 2, 0) and no learning in each run's first 2 s
-0.847 0.977 1.252 2.416. Keeping the centres inside the inputs seen would need a change in
-``emran.network`` (a clip of each centre update to the running input range), which belongs to
-the learner's owners; the protocol change needs none."""
-
 PAPER = {
     "table3": {
         "NN-SMC": {"no_payload": {"q2": 6.57, "q3": 6.84}, "payload": {"q2": 7.30, "q3": 7.94}},
@@ -115,108 +94,13 @@ the EKF-EMRAN's, and the TDE+NN-SMC's (the AEKF-EMRAN learning the residual n(k)
 top of the time-delay estimate)."""
 SWEEP_CONTROLLERS = ("NN-SMC", "TDE-SMC", "SMC", "PID")
 SWEEP_LABELS = {"uncertainty": "model-error scale", "noise": "sensor-noise level"}
-PID_TUNING_SEED = 10_000
-"""Seed of the training reference the benchmarks retune the PID on (distinct from every test
-seed)."""
-
-
-def make_plant(kind: str, params, uncertainty, seed: int):
-    """The simulated arm: ``"analytic"`` (numba RK4) or ``"mujoco"`` (the independent twin)."""
-    cls = {"analytic": AnalyticPlant, "mujoco": MujocoPlant}[kind]
-    return cls(params, uncertainty, dt=DT, seed=seed)
-
-
-def run_closed_loop(controller, plant_kind: str, params, uncertainty, seed: int, reference):
-    """One seeded run of ``controller`` along ``reference`` on the plant ``make_plant(
-    plant_kind, params, uncertainty, seed)`` (``uncertainty`` is the truth it simulates);
-    the one place both ``reproduce`` and the benchmarks build and run a plant."""
-    return simulate(make_plant(plant_kind, params, uncertainty, seed), controller, reference)
-
-
-def new_estimator(adaptive: bool = True, seed: int = 0, config=None, residual: bool = False):
-    """An empty network (:func:`~emran.experiments.controllers.new_network`); with ``residual``
-    wrapped to learn what the time-delay estimate leaves (``TDE+NN-SMC``)."""
-    net = ctl.new_network(adaptive, seed, config)
-    return DelayResidualEstimator(net, ctl.N_OUTPUTS) if residual else net
-
-
-def train_online(estimator, model, bounds, run, references,
-                 payloads=TRAINING_PAYLOADS) -> np.ndarray:
-    """Step 1 above: ``estimator`` learns online while the NN-SMC (sector ``bounds``) that uses
-    it drives the arm along each of ``references`` in turn, with the payload protocol
-    ``payloads`` (:func:`training_payloads`).
-
-    ``run(controller, reference, payload)`` simulates one training run with ``payload`` kg and
-    returns its :class:`emran.sim.SimulationResult`. Returns the neuron counts over all runs,
-    (sum of the references' samples,).
-    """
-    neurons = []
-    for ref, payload in zip(references, training_payloads(len(references), payloads),
-                            strict=True):
-        controller = ctl.sliding_mode(model, bounds, DT, estimator=estimator)
-        neurons.append(run(controller, ref, payload).n_neurons)
-    return np.concatenate(neurons)
-
-
-SLIDING_MODE_NAMES = ("SMC", "NN-SMC", "EKF-EMRAN SMC", "NN-SMC (cold start)", "TDE+NN-SMC")
-"""The controllers that are the sliding mode law of (33) with a given estimator (none: SMC)."""
-
-
-def shared_controller(name: str, model, bounds, voltage_limit: float, estimator=None,
-                      pid_scale: float | None = None):
-    """A fresh controller ``name`` of those ``reproduce`` and the benchmarks both run.
-
-    One of :data:`SLIDING_MODE_NAMES` (the sliding mode law in sector ``bounds`` with
-    ``estimator``), ``"TDE-SMC"``, ``"PID"`` (Table IV) or ``"PID (retuned)"`` (Table IV's
-    gains times ``pid_scale``).
-
-    >>> params = ArmParameters.ericc_like()
-    >>> shared_controller("PID", NominalModel(params), None, params.voltage_limit).kp.shape
-    (2,)
-    """
-    if name in SLIDING_MODE_NAMES:
-        if (estimator is None) != (name == "SMC"):
-            raise ValueError(f"estimator: {name!r} needs " + ("none" if name == "SMC" else "one"))
-        return ctl.sliding_mode(model, bounds, DT, estimator=estimator)
-    if name == "TDE-SMC":
-        return ctl.time_delay(model, bounds, DT)
-    if name == "PID":
-        return ctl.pid(DT, voltage_limit)
-    if name == "PID (retuned)":
-        if pid_scale is None:
-            raise ValueError("pid_scale: required for 'PID (retuned)'")
-        return ctl.pid(DT, voltage_limit, pid_scale)
-    raise ValueError(f"name: unknown controller {name!r}")
-
-
-class _Experiment:
-    """The fixed parts of one reproduction: arm, nominal model, references, scenarios, sectors,
-    and the controllers' ``settings`` ({name: settings}, :mod:`emran.experiments.settings`;
-    default the paper's)."""
-
-    def __init__(self, plant_kind: str, quick: bool, settings: dict | None = None):
-        self.plant_kind = plant_kind
-        self.params = ArmParameters.ericc_like()
-        self.model = NominalModel(self.params)
-        self.reference = paper_reference(DT)
-        self.scenarios = paper_scenarios(self.params)
-        self.bounds = {name: sector_bounds(self.model, sc.uncertainty, DT)
-                       for name, sc in self.scenarios.items()}
-        self.n_training = 2 if quick else 4
-        self.training_duration = 30.0 if quick else 60.0
-        self.settings = paper_settings() if settings is None else settings
-
-    def run(self, controller, scenario: str, seed: int, reference=None, payload=None):
-        uncertainty = self.scenarios[scenario].uncertainty
-        if payload is not None:
-            uncertainty = uncertainty.replace(payload_mass=payload)
-        return run_closed_loop(controller, self.plant_kind, self.params, uncertainty, seed,
-                               self.reference if reference is None else reference)
+class _Reproduction(PaperSetup):
+    """The paper setup with the reproduction's own controllers (the trained networks)."""
 
     def controller(self, name: str, scenario: str, networks: dict, seed: int):
-        """Controller ``name`` for ``scenario`` with this experiment's settings; ``networks``
-        maps "AEKF"/"EKF"/"TDE+AEKF" to the saved trained network, which each run loads afresh
-        (so every test starts from the same state)."""
+        """Controller ``name`` for ``scenario`` with this setup's settings; ``networks`` maps
+        "AEKF"/"EKF"/"TDE+AEKF" to the saved trained network, which each run loads afresh (so
+        every test starts from the same state)."""
         settings = self.settings[SETTINGS_OF.get(name, name)]
         options = {}
         if name.startswith("NN-SMC, Table II rho_s"):
@@ -235,50 +119,6 @@ class _Experiment:
         estimator = estimators[name]() if name in estimators else None
         return ctl.build(SETTINGS_OF.get(name, name), settings, self.model,
                          self.bounds[scenario], DT, estimator, **options)
-
-    def train(self, name: str, seed: int, settings: dict | None = None, references=None,
-              payloads=None, max_neurons: int | None = None):
-        """Online training of a fresh network for controller ``name`` (one of
-        :data:`NETWORKS`' values) on the training references (step 1 above,
-        :func:`train_online` in the sector of the payload scenario, the network learning under
-        ``name``'s own surface).
-
-        ``settings`` (default this experiment's), the ``references`` (default
-        ``training_references(seed, ...)``), the payload protocol (default
-        :data:`TRAINING_PAYLOADS`) and a cap on the neurons can be replaced:
-        :mod:`emran.experiments.tuning` trains its candidates this way. Returns the network and
-        its neuron counts.
-        """
-        settings = self.settings[name] if settings is None else settings
-        adaptive, residual = name != "EKF-EMRAN SMC", name == "TDE+NN-SMC"
-        config = network_config_of(settings, adaptive)
-        if max_neurons is not None:
-            config = config.replace(max_neurons=max_neurons)
-        estimator = new_estimator(adaptive, seed, config, residual)
-        if references is None:
-            references = training_references(seed, n=self.n_training, dt=DT,
-                                             duration=self.training_duration)
-
-        def run(_table2_controller, ref, payload):
-            controller = ctl.build(name, settings, self.model, self.bounds["payload"], DT,
-                                   estimator)
-            return self.run(controller, "no_payload", seed, ref, payload)
-
-        neurons = train_online(estimator, self.model, self.bounds["payload"], run, references,
-                               TRAINING_PAYLOADS if payloads is None else payloads)
-        return (estimator.estimator if residual else estimator), neurons
-
-
-def training_payloads(n: int, protocol=TRAINING_PAYLOADS) -> list[float]:
-    """The payload (kg) of each of ``n`` training references: ``protocol`` repeated, aligned
-    so that the last reference gets ``protocol[-1]`` (the payload the test starts from).
-
-    >>> training_payloads(4, (0.0, 1.0, 2.0))
-    [2.0, 0.0, 1.0, 2.0]
-    >>> training_payloads(2, (2.0, 0.0))
-    [2.0, 0.0]
-    """
-    return [float(protocol[(i - n) % len(protocol)]) for i in range(n)]
 
 
 def _stats(values) -> dict:
@@ -303,7 +143,7 @@ def _init_worker(exps: dict) -> None:
 
 
 def _train_task(key: str, kind: str, seed: int, folder: str):
-    net, neurons = _EXPS[key].train(NETWORKS[kind], seed)
+    net, neurons = _EXPS[key].train_with(NETWORKS[kind], seed)
     path = Path(folder) / f"{key}-seed{seed}-{kind.replace('+', '-')}.npz"
     net.save(path)
     return str(path), neurons
@@ -386,7 +226,7 @@ def reproduce(plant: str = "analytic", n_seeds: int | None = None, quick: bool =
     """Run the paper's experiments; returns ``(results, runs)``.
 
     Two passes over the same runs: the paper's settings (``results`` itself) and the
-    equal-budget tuned ``settings`` (a settings document of :mod:`emran.experiments.settings`,
+    equal-budget tuned ``settings`` (a settings document of :mod:`emran.study.settings`,
     default the shipped one; ``results["tuned"]``). ``results`` is the JSON-ready summary (the
     schema of ``results.json``); ``runs`` maps (controller, scenario, seed) to its
     :class:`emran.sim.SimulationResult` (the paper settings' first seed's runs and every NN-SMC
@@ -403,8 +243,8 @@ def reproduce(plant: str = "analytic", n_seeds: int | None = None, quick: bool =
     workers = min(2, os.cpu_count() or 1) if workers is None else workers
     seeds = list(range(n_seeds))
     started = time.perf_counter()
-    exps = {"paper": _Experiment(plant, quick),
-            "tuned": _Experiment(plant, quick, controller_settings(document))}
+    exps = {"paper": _Reproduction(plant, quick),
+            "tuned": _Reproduction(plant, quick, controller_settings(document))}
     sweep_values = {"uncertainty": (0.0, 1.0, 3.0) if quick else (0.0, 0.5, 1.0, 2.0, 4.0),
                     "noise": (0.0, 1.0, 4.0) if quick else (0.0, 0.5, 1.0, 2.0, 4.0)}
     names = {key: TABLE3 + baselines for key, baselines in PASSES.items()}

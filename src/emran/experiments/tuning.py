@@ -44,12 +44,13 @@ import numpy as np
 
 import emran
 from emran.control import DelayResidualEstimator
-from emran.experiments import controllers as ctl
-from emran.experiments import settings as st
-from emran.experiments.runner import DT, _Experiment
-from emran.experiments.scenarios import SCENARIOS
 from emran.metrics import iae
 from emran.network import EMRAN
+from emran.study import controllers as ctl
+from emran.study import settings as st
+from emran.study.closed_loop import DT
+from emran.study.paper_setup import PaperSetup
+from emran.study.scenarios import SCENARIOS
 from emran.trajectory import WORKSPACE, training_references
 
 __all__ = ["NETWORKED", "SPACES", "TUNED", "Run", "evaluate_runs", "objective", "suggest",
@@ -96,7 +97,7 @@ SPACES = {
 
 
 def settings_from(name: str, params: dict) -> dict:
-    """A controller's settings (schema of :mod:`emran.experiments.settings`) from the flat
+    """A controller's settings (schema of :mod:`emran.study.settings`) from the flat
     parameters of a trial."""
     p = params
     out: dict = {}
@@ -147,7 +148,7 @@ def _usable(result) -> bool:
                 and np.all(q <= WORKSPACE[:, 1] + WORKSPACE_SLACK))
 
 
-def evaluate_runs(exp: _Experiment, runs: list[Run]) -> list[dict]:
+def evaluate_runs(exp: PaperSetup, runs: list[Run]) -> list[dict]:
     """Each run's flat result row: ``{"iae": [q2, q3] or None, "max_neurons"}`` (IAE (40) on
     the true positions, None where the run failed)."""
     rows = []
@@ -166,11 +167,12 @@ def evaluate_runs(exp: _Experiment, runs: list[Run]) -> list[dict]:
     return rows
 
 
-def train_network(exp: _Experiment, name: str, settings: dict, references, folder) -> tuple:
+def train_network(exp: PaperSetup, name: str, settings: dict, references, folder) -> tuple:
     """Train ``name``'s network online on ``references`` (the reproduction's protocol,
-    :meth:`_Experiment.train`, capped at :data:`SAFETY_CAP`); returns the saved file and the
-    largest neuron count."""
-    net, neurons = exp.train(name, TRAINING_SEED, settings, references, max_neurons=SAFETY_CAP)
+    :meth:`~emran.study.paper_setup.PaperSetup.train_with`, capped at :data:`SAFETY_CAP`);
+    returns the saved file and the largest neuron count."""
+    net, neurons = exp.train_with(name, TRAINING_SEED, settings, references,
+                                  max_neurons=SAFETY_CAP)
     path = Path(folder) / f"{name.replace(' ', '_').replace('+', '-')}.npz"
     net.save(path)
     return str(path), int(neurons.max())
@@ -218,10 +220,10 @@ def _trial_objective(exp, name, settings, references, validation, reference_rows
 
 
 def tune(trials: int, seed: int = 0, controllers=TUNED, duration: float = 30.0,
-         n_training: int = 3, exp: _Experiment | None = None, progress=None,
+         n_training: int = 3, exp: PaperSetup | None = None, progress=None,
          command: str | None = None) -> dict:
     """Run the tuner (module docstring): ``trials`` trials for each of ``controllers``; returns
-    the settings document (:mod:`emran.experiments.settings`)."""
+    the settings document (:mod:`emran.study.settings`)."""
     import optuna
 
     if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
@@ -231,7 +233,7 @@ def tune(trials: int, seed: int = 0, controllers=TUNED, duration: float = 30.0,
         raise ValueError(f"controllers: unknown {sorted(unknown)}, expected some of {TUNED}")
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     started = time.perf_counter()
-    exp = _Experiment("analytic", quick=True) if exp is None else exp
+    exp = PaperSetup("analytic", quick=True) if exp is None else exp
     references = training_references(TRAINING_SEED, n=n_training, dt=DT, duration=duration)
     validation = validation_reference(duration)
     reference_rows = evaluate_runs(exp, [Run("TDE-SMC", {"sliding": st.TABLE2}, sc, validation,

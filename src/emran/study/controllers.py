@@ -14,7 +14,7 @@
 
 Every sliding mode controller uses the same sector, computed from the nominal model and the
 scenario's uncertainty set (``sector_bounds``); :func:`build` makes any of them from its settings
-(:mod:`emran.experiments.settings`: the paper's, or the equal-budget tuner's).
+(:mod:`emran.study.settings`: the paper's, or the equal-budget tuner's).
 """
 
 from __future__ import annotations
@@ -30,9 +30,12 @@ from emran.control import (
 )
 from emran.control.boundary_layer import uncertainty_gain
 from emran.network import EMRAN, EMRANConfig
+from emran.study.closed_loop import DT
+from emran.study.settings import network_config_of, shipped
 
-__all__ = ["PID_GAIN_SCALES", "SLIDING_MODE", "best_pid_scale", "build", "network_config",
-           "new_network", "pid", "sliding_mode", "time_delay"]
+__all__ = ["PID_GAIN_SCALES", "PID_TUNING_SEED", "SLIDING_MODE", "SLIDING_MODE_NAMES",
+           "best_pid_scale", "boundary_layer", "build", "network_config", "new_network", "pid",
+           "shared_controller", "sliding_mode", "time_delay"]
 
 N_INPUTS, N_OUTPUTS = 6, 2
 """The network maps chi(k) of (33) (q2, q3, u_n2, u_n3, n2, n3) to n_hat(k) (n2, n3)."""
@@ -42,7 +45,7 @@ def network_config(adaptive: bool = True) -> EMRANConfig:
     """The closed-loop EMRAN the experiments and benchmarks use: the AEKF (the paper's
     EMRANAEKF, the NN-SMC's settings) or a plain EKF (Table V, the EKF-EMRAN SMC's), with
     Table I's settings changed as the shipped run of the equal-budget tuner chose
-    (:mod:`emran.experiments.tuning`, :func:`emran.experiments.settings.shipped`).
+    (:mod:`emran.experiments.tuning`, :func:`emran.study.settings.shipped`).
 
     Table I was chosen "by trial and error" on the ERICC arm (section IV-B). On ours n(k) is
     dominated by differenced tachometer noise (PAPER-NOTES section 3), about ten times Table I's
@@ -56,8 +59,6 @@ def network_config(adaptive: bool = True) -> EMRANConfig:
     >>> network_config().max_neurons is None
     True
     """
-    from emran.experiments.settings import network_config_of, shipped
-
     name = "NN-SMC" if adaptive else "EKF-EMRAN SMC"
     return network_config_of(shipped()["controllers"][name]["settings"], adaptive)
 
@@ -82,6 +83,17 @@ def time_delay(model, bounds, dt) -> SlidingModeController:
     return sliding_mode(model, bounds, dt, estimator=TimeDelayEstimator(N_OUTPUTS))
 
 
+def boundary_layer(model, bounds, dt, slope: float, layer_gain: float) -> BoundaryLayerSMC:
+    """The boundary-layer SMC with surface slope Lambda_c = ``slope`` (1/s) and the gain K of
+    the uncertainty bound of (32), its layer phi = K / ``layer_gain`` (the linear gain on s
+    inside the layer, 1/s)."""
+    gain = uncertainty_gain(bounds, model.n_joints)
+    return BoundaryLayerSMC.from_bounds(model, bounds, dt, lambda_c=slope,
+                                        boundary_layer=gain / layer_gain)
+
+
+PID_TUNING_SEED = 10_000
+"""Seed of the training reference the PID is retuned on (distinct from every test seed)."""
 PID_GAIN_SCALES = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
 """Common factors on Table IV's gains tried by the retuning rule (:func:`best_pid_scale`)."""
 
@@ -112,15 +124,47 @@ def best_pid_scale(tried: dict) -> float:
     return min(usable, key=usable.get)
 
 
+SLIDING_MODE_NAMES = ("SMC", "NN-SMC", "EKF-EMRAN SMC", "NN-SMC (cold start)", "TDE+NN-SMC")
+"""The controllers that are the sliding mode law of (33) with a given estimator (none: SMC)."""
+
+
+def shared_controller(name: str, model, bounds, voltage_limit: float, estimator=None,
+                      pid_scale: float | None = None):
+    """A fresh controller ``name`` of those ``reproduce``, the benchmarks and the sweeps run.
+
+    One of :data:`SLIDING_MODE_NAMES` (the sliding mode law in sector ``bounds`` with
+    ``estimator``), ``"TDE-SMC"``, ``"PID"`` (Table IV) or ``"PID (retuned)"`` (Table IV's
+    gains times ``pid_scale``).
+
+    >>> from emran.robots import ArmParameters, NominalModel
+    >>> params = ArmParameters.ericc_like()
+    >>> shared_controller("PID", NominalModel(params), None, params.voltage_limit).kp.shape
+    (2,)
+    """
+    if name in SLIDING_MODE_NAMES:
+        if (estimator is None) != (name == "SMC"):
+            raise ValueError(f"estimator: {name!r} needs " + ("none" if name == "SMC" else "one"))
+        return sliding_mode(model, bounds, DT, estimator=estimator)
+    if name == "TDE-SMC":
+        return time_delay(model, bounds, DT)
+    if name == "PID":
+        return pid(DT, voltage_limit)
+    if name == "PID (retuned)":
+        if pid_scale is None:
+            raise ValueError("pid_scale: required for 'PID (retuned)'")
+        return pid(DT, voltage_limit, pid_scale)
+    raise ValueError(f"name: unknown controller {name!r}")
+
+
 SLIDING_MODE = ("SMC", "TDE-SMC", "NN-SMC", "EKF-EMRAN SMC", "TDE+NN-SMC",
                 "NN-SMC (cold start)")
 """The controllers that are the sliding mode law (27)-(32) with some estimate of n(k)."""
 
 
 def build(name: str, settings: dict, model, bounds, dt: float, estimator=None, **options):
-    """Controller ``name`` with ``settings`` (the schema of :mod:`emran.experiments.settings`)
-    for a scenario of sector ``bounds``; ``estimator`` is the network-based estimate of n(k) for
-    the NN-SMC family (TDE-SMC builds its own), ``options`` go to the sliding mode law (e.g.
+    """Controller ``name`` with ``settings`` (the schema of :mod:`emran.study.settings`) for a
+    scenario of sector ``bounds``; ``estimator`` is the network-based estimate of n(k) for the
+    NN-SMC family (TDE-SMC builds its own), ``options`` go to the sliding mode law (e.g.
     Table II's ``rho_s``)."""
     if name in SLIDING_MODE:
         if name == "TDE-SMC":
@@ -136,8 +180,5 @@ def build(name: str, settings: dict, model, bounds, dt: float, estimator=None, *
         return ComputedTorqueController(model, dt, bounds.voltage_limit, kp=settings["kp"],
                                         kd=settings["kd"])
     if name == "Boundary-layer SMC":
-        # the layer's width phi = K / (K / phi), K the uncertainty bound behind the sector
-        width = uncertainty_gain(bounds, len(settings["lambda_c"])) / settings["layer_gain"]
-        return BoundaryLayerSMC.from_bounds(model, bounds, dt, lambda_c=settings["lambda_c"],
-                                            boundary_layer=width)
+        return boundary_layer(model, bounds, dt, settings["lambda_c"], settings["layer_gain"])
     raise ValueError(f"name: unknown controller {name!r}")

@@ -31,7 +31,7 @@ __all__ = ["FORMAT", "SETTINGS_VERSION", "SHIPPED", "TABLE2", "load", "paper_set
 FORMAT = "emran-settings"
 SETTINGS_VERSION = 1
 SHIPPED = "tuned-settings.json"
-"""The file in ``emran.experiments`` that ``emran reproduce`` uses by default."""
+"""The file in ``emran.study`` that ``emran reproduce`` uses by default."""
 
 TABLE2 = {"lambda_": [0.92, 0.91], "alpha": 0.95, "theta": [0.1624, 0.5019]}
 """Table II's Lambda, alpha and theta (the sector rho_s is computed from our arm)."""
@@ -79,7 +79,7 @@ def load(path) -> dict:
 
 def shipped() -> dict:
     """The settings the package ships (one recorded run of ``emran tune``)."""
-    with resources.as_file(resources.files("emran.experiments") / SHIPPED) as path:
+    with resources.as_file(resources.files("emran.study") / SHIPPED) as path:
         return load(path)
 
 
