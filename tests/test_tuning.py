@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 
 from emran.cli import main
-from emran.experiments import runner
 from emran.experiments import tuning as tu
+from emran.study import paper_setup
 from emran.study import settings as st
+from emran.study.closed_loop import DT
 from emran.study.scenarios import ACCELERATION_MARGIN, SPEED_MARGIN
 from emran.trajectory import PAPER_MAX_ACCELERATION, PAPER_MAX_VELOCITY, WORKSPACE
 
@@ -26,8 +27,8 @@ def experiment():
                             n_grid=3, n_speed_grid=2)
 
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(runner, "sector_bounds", coarse_bounds)
-        return runner._Experiment("analytic", quick=True)
+        mp.setattr(paper_setup, "sector_bounds", coarse_bounds)
+        return paper_setup.PaperSetup("analytic", quick=True)
 
 
 @pytest.fixture(scope="module")
@@ -80,7 +81,7 @@ def test_tuned_settings_build_every_controller(experiment, document):
     for name, entry in document["controllers"].items():
         estimator = None
         controller = tu.ctl.build(name, entry["settings"], experiment.model,
-                                  experiment.bounds["payload"], runner.DT, estimator)
+                                  experiment.bounds["payload"], DT, estimator)
         assert controller is not None
 
 
@@ -110,7 +111,7 @@ def test_bad_budget_is_refused():
 
 
 def test_cli_tune_writes_a_settings_file(tmp_path, monkeypatch, experiment):
-    monkeypatch.setattr(tu, "_Experiment", lambda *a, **k: experiment)
+    monkeypatch.setattr(tu, "PaperSetup", lambda *a, **k: experiment)
     out = tmp_path / "settings.json"
     assert main(["tune", "--trials", "1", "--duration", str(DURATION), "--out", str(out)]) == 0
     document = st.load(out)

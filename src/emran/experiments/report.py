@@ -80,6 +80,15 @@ def terminal_table(results: dict) -> str:
               f"{white['level']}: statistic {white['statistic'][0]:.1f}, "
               f"{white['statistic'][1]:.1f}"
               f" vs {white['threshold']:.1f} -> passed {white['passed']}"]
+    tuned = results.get("tuned")
+    if tuned is not None:
+        lines += ["", f"{'equal-budget tuned (true pos.)':<{width}}{'no payload q2':>16}"
+                  f"{'q3':>16}{'payload q2':>16}{'q3':>16}{'disturb. q2':>16}{'q3':>16}"]
+        cells = {**tuned["table3"], **tuned["baselines"]}
+        for ctrl, by_sc in cells.items():
+            lines.append(f"{ctrl:<{width}}" + "".join(
+                f"{by_sc[sc][j]['mean']:>16.3f}" if sc in by_sc else f"{'':>16}"
+                for sc in ("no_payload", "payload", "disturbance") for j in JOINTS))
     lines += ["", "Findings (the ones that do not hold first):"] + [
         f"- [{_verdict(f)}] {f['claim']}" for f in results["findings"]]
     return "\n".join(lines)

@@ -11,8 +11,8 @@ computed torque's per-joint kp, kd. Every one gets the same number of trials and
 (ArithmeticError) counts as failed.
 
 **Data.** Training references only (:func:`emran.trajectory.training_references`): a network is
-trained online on ``n_training`` references of seed :data:`TRAINING_SEED` (with the reproduction's
-payload protocol, :func:`emran.experiments.runner.train_online`), then every controller follows
+trained online on ``n_training`` references of seed :data:`TRAINING_SEED` (the reproduction's
+protocol, :meth:`emran.study.paper_setup.PaperSetup.train_with`), then every controller follows
 one validation reference of seed :data:`VALIDATION_SEED` in each of the three scenarios (no
 payload, 2 kg, disturbance), a network keeping on learning from a copy of the trained one. The
 network learns under the candidate's own surface. The
