@@ -228,7 +228,7 @@ def test_six_joint_controller_matches_python(lib, kind):
         assert net.n_neurons > 0 and c.network.n_neurons == net.n_neurons
 
 
-# The learner's newer options (PAPER-NOTES 15): the "vb" noise estimator and the innovation gate,
+# The learner's newer options (PAPER-NOTES 16): the "vb" noise estimator and the innovation gate,
 # on a stream with 1 % gross outliers so that the gate acts.
 @pytest.mark.parametrize(("changes", "steps"), [
     (dict(noise_estimator="vb"), 30_000),

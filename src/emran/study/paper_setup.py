@@ -1,11 +1,14 @@
 """The fixed parts of the paper's runs on the ERICC-like arm: arm, nominal model, test
-reference, the three scenarios and their sectors; ``reproduce`` and the tuning share it."""
+reference, the three scenarios and their sectors, and the controllers' settings;
+``reproduce`` and the tuning share it."""
 
 from __future__ import annotations
 
 from emran.robots import ArmParameters, NominalModel
+from emran.study import controllers as ctl
 from emran.study.closed_loop import DT, run_closed_loop
 from emran.study.scenarios import paper_scenarios, sector_bounds
+from emran.study.settings import network_config_of, paper_settings
 from emran.study.training import TRAINING_PAYLOADS, new_estimator, train_online
 from emran.trajectory import paper_reference, training_references
 
@@ -13,9 +16,11 @@ __all__ = ["PaperSetup"]
 
 
 class PaperSetup:
-    """The paper's arm, reference, scenarios and sectors (``quick``: shorter training)."""
+    """The paper's arm, reference, scenarios and sectors (``quick``: shorter training), and the
+    controllers' ``settings`` ({name: settings}, :mod:`emran.study.settings`; default the
+    paper's)."""
 
-    def __init__(self, plant_kind: str, quick: bool):
+    def __init__(self, plant_kind: str, quick: bool, settings: dict | None = None):
         self.plant_kind = plant_kind
         self.params = ArmParameters.ericc_like()
         self.model = NominalModel(self.params)
@@ -25,6 +30,7 @@ class PaperSetup:
                        for name, sc in self.scenarios.items()}
         self.n_training = 2 if quick else 4
         self.training_duration = 30.0 if quick else 60.0
+        self.settings = paper_settings() if settings is None else settings
 
     def run(self, controller, scenario: str, seed: int, reference=None, payload=None):
         """One seeded run of ``controller`` in ``scenario`` (``payload`` kg replaces its
@@ -56,4 +62,30 @@ class PaperSetup:
             lambda controller, ref, payload: self.run(controller, "no_payload", seed, ref,
                                                       payload),
             references, TRAINING_PAYLOADS if payloads is None else payloads)
+        return (estimator.estimator if residual else estimator), neurons
+
+    def train_with(self, name: str, seed: int, settings: dict | None = None, references=None,
+                   payloads=None, max_neurons: int | None = None):
+        """Online training of a fresh network for controller ``name`` ("NN-SMC",
+        "EKF-EMRAN SMC" or "TDE+NN-SMC") with its ``settings`` (default this setup's): the
+        network learns under ``name``'s own surface (:func:`~emran.study.controllers.build`),
+        in the sector of the payload scenario. ``references``, ``payloads`` and a cap on the
+        neurons as for :meth:`train`. Returns the network and its neuron counts."""
+        settings = self.settings[name] if settings is None else settings
+        adaptive, residual = name != "EKF-EMRAN SMC", name == "TDE+NN-SMC"
+        config = network_config_of(settings, adaptive)
+        if max_neurons is not None:
+            config = config.replace(max_neurons=max_neurons)
+        estimator = new_estimator(adaptive, seed, config, residual)
+        if references is None:
+            references = training_references(seed, n=self.n_training, dt=DT,
+                                             duration=self.training_duration)
+
+        def run(_table2_controller, ref, payload):
+            controller = ctl.build(name, settings, self.model, self.bounds["payload"], DT,
+                                   estimator)
+            return self.run(controller, "no_payload", seed, ref, payload)
+
+        neurons = train_online(estimator, self.model, self.bounds["payload"], run, references,
+                               TRAINING_PAYLOADS if payloads is None else payloads)
         return (estimator.estimator if residual else estimator), neurons

@@ -79,7 +79,7 @@ typedef struct {
     int64_t pruning;           /* 1: apply (15) */
     int64_t schedule;          /* 1: MRAN's E3(k) = max(distance_max decay^k, distance_min) */
     int64_t vb;                /* with adaptive: 1 = the "vb" noise estimator (variational-Bayes
-                                  R, q moved by a whiteness test; PAPER-NOTES 15), 0 = (20)-(21) */
+                                  R, q moved by a whiteness test; PAPER-NOTES 16), 0 = (20)-(21) */
     int64_t gated;             /* 1: the innovation gate (skip a sample whose e^T S^-1 e exceeds
                                   gate_threshold, at most gate_patience in a row) */
     int64_t gate_patience;     /* >= 1 */

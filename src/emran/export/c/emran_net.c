@@ -325,7 +325,7 @@ static void cho_solve(const double *Lc, const double *v, double *out, int64_t n)
     }
 }
 
-/* The "vb" estimate of R (variational Bayes, Sarkka and Nummenmaa; PAPER-NOTES 15) into R and
+/* The "vb" estimate of R (variational Bayes, Sarkka and Nummenmaa; PAPER-NOTES 16) into R and
  * the new beta into beta, from A = H^T P- H; returns the new alpha, or -1 if S is not positive
  * definite. scratch: 2 n^2 + 2 n. */
 static double vb_noise(const emran_net *net, const double *e, const double *A, double *R,
