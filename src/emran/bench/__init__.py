@@ -13,7 +13,7 @@ from emran.bench._timing import Section, machine_facts, markdown_table
 __all__ = ["CASES", "run_benchmarks"]
 
 CASES = ("learner_speed", "memory", "closed_loop", "accuracy", "controllers", "robots", "soak",
-         "c_speed")
+         "c_speed", "sweep_throughput")
 """Benchmark modules of this package, in the order BENCHMARKS.md presents them."""
 
 
