@@ -7,6 +7,8 @@ site_description: Online-learning minimal resource allocating RBF networks and t
 docs_dir: docs
 exclude_docs: |
   hooks/
+  # the committed run's Markdown report: the Results page renders the same from results.json
+  results/results.md
 strict: true
 watch:
   - src
