@@ -32,7 +32,7 @@ CHROMIUM = "/usr/bin/chromium"
 WIDTHS = (1280, 412)  # a desktop window and a phone's
 DOCS_PAGES = ("", "getting-started/", "method/", "tutorials/online-learning/",
               "tutorials/nn-smc/", "tutorials/urdf-arm/", "tutorials/faults/", "results/",
-              "api/network/", "source/emran/network/rbf.py/")
+              "adaptive-filter/", "api/network/", "source/emran/network/rbf.py/")
 
 CHECK_PAGE = """(() => {
   const clipped = e => {
