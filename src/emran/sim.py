@@ -195,7 +195,11 @@ def simulate(plant, controller, reference, duration: float | None = None,
         estimator has learned *and* its memory of the previous sample; an estimator keeps what it
         learned through a reset anyway.
 
-    The arm starts at rest on the reference's first sample. Returns a :class:`SimulationResult`.
+    Returns
+    -------
+    SimulationResult
+        The recorded run; the arm starts at rest on the reference's first sample.
+
     Every argument is checked before anything runs (:func:`_checked_run`).
     """
     n_steps = _checked_run(plant, controller, reference, duration, reset_controller)
