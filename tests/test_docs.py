@@ -7,6 +7,8 @@ not see: links written by generated HTML, and assets fetched from another host.
 """
 
 import functools
+import html as html_module
+import json
 import os
 import re
 import subprocess
@@ -22,7 +24,9 @@ ROOT = Path(__file__).resolve().parents[1]
 HOOKS = ROOT / "docs" / "hooks"
 sys.path.insert(0, str(HOOKS))
 import equations  # noqa: E402  (the docs' own hooks, tested as code)
+import extra_pages  # noqa: E402
 import notes  # noqa: E402
+import sphinx_roles  # noqa: E402
 
 pytest.importorskip("mkdocs", reason="the docs extra: pip install -e '.[docs]'")
 
@@ -103,7 +107,8 @@ def target_file(site, page, url):
 
 def test_strict_build_reports_the_tutorials_run_times():
     log = built_site()[1]
-    for page in ("tutorials/online-learning.md", "tutorials/nn-smc.md"):
+    for page in ("tutorials/online-learning.md", "tutorials/nn-smc.md", "tutorials/urdf-arm.md",
+                 "tutorials/faults.md"):
         assert re.search(rf"timing: {re.escape(page)} rendered in [0-9.]+ s", log), log
 
 
@@ -116,11 +121,13 @@ def test_every_page_of_the_nav_is_built(site):
 
 
 def test_internal_links_and_anchors_resolve(site):
+    """Links, images, scripts and styles of the built HTML, including what generated HTML
+    (mkdocstrings, the tutorials' output) writes, which MkDocs' own check does not see."""
     broken = []
     for page in pages(site):
-        for tag, _, url in parsed(page).refs:
+        for *_, url in parsed(page).refs:
             parts = urlsplit(url)
-            if parts.scheme or url.startswith(("//", "#", "mailto:")) or tag not in ("a", "link"):
+            if parts.scheme or url.startswith(("//", "#", "mailto:")):
                 continue
             target = target_file(site, page, url)
             if not target.exists():
@@ -168,8 +175,21 @@ def test_method_page_quotes_every_paper_note_and_links_the_code(site):
         assert re.search(r"# .*\((1[1-3]|2[01])\)", kalman[line - 1]), kalman[line - 1]
 
 
-def test_results_page_is_read_from_benchmarks_md(site):
+def test_faults_tutorial_renders_one_table_per_fault(site):
+    from emran.faults import KINDS
+
+    html = (site / "tutorials" / "faults" / "index.html").read_text(encoding="utf-8")
+    assert html.count("<table>") >= len(KINDS)
+    assert "max |u| [V]</th>" in html  # the escaped pipe of the header, rendered
+
+
+def test_results_page_is_read_from_the_committed_results(site):
     html = (site / "results" / "index.html").read_text(encoding="utf-8")
+    results = json.loads((ROOT / "docs/results/results.json").read_text(encoding="utf-8"))
+    from emran.experiments.findings import findings
+
+    for finding in findings(results)[:3]:  # the findings as the file's figures give them
+        assert html_module.escape(finding["claim"], quote=False) in html, finding["claim"]
     bench = (ROOT / "BENCHMARKS.md").read_text(encoding="utf-8")
     # a figure of the file's first table, as the file has it, is on the page
     first_row = next(line for line in bench.splitlines() if line.startswith("| numba, winner"))
@@ -189,6 +209,38 @@ def test_results_page_is_read_from_benchmarks_md(site):
 ])
 def test_equation_citations_are_read_from_comments(comment, expected):
     assert equations.cited_equations(comment) == expected
+
+
+def test_sphinx_roles_become_links_to_the_canonical_objects():
+    html = sphinx_roles.on_page_content(
+        "a :class:<code>~emran.network.EMRAN</code>, :meth:<code>paper</code>, "
+        ":func:<code>emran.metrics.iae</code> and :class:<code>numpy.ndarray</code>",
+        None, None, None)
+    # EMRAN is re-exported by emran.network; its entry is under its defining module
+    assert '<autoref identifier="emran.network.emran.EMRAN" optional><code>EMRAN</code>' in html
+    assert '<autoref identifier="emran.metrics.iae" optional><code>emran.metrics.iae</code>' in html
+    assert ", <code>paper</code>, " in html and "<code>numpy.ndarray</code>" in html
+    assert ":class:" not in html and ":meth:" not in html
+
+
+def test_a_page_the_nav_does_not_list_joins_it(tmp_path, monkeypatch):
+    (tmp_path / "tutorials").mkdir()
+    for name, text in (("index.md", "# Home\n"), ("method.md", "# M\n"),
+                       ("adaptive-filter.md", "Intro\n# The vb filter\n"),
+                       ("tutorials/a.md", "# A\n"), ("tutorials/urdf.md", "# Your arm\n")):
+        (tmp_path / name).write_text(text)
+    monkeypatch.setattr(extra_pages, "DOCS", tmp_path)
+
+    class Config:
+        nav = [{"Home": "index.md"}, {"The method": "method.md"},
+               {"Tutorials": [{"A": "tutorials/a.md"}]}]
+
+    extra_pages.on_config(Config)
+    assert Config.nav == [{"Home": "index.md"}, {"The method": "method.md"},
+                          {"Topics": [{"The vb filter": "adaptive-filter.md"}]},
+                          {"Tutorials": [{"A": "tutorials/a.md"},
+                                         {"Your arm": "tutorials/urdf.md"}]}]
+    assert extra_pages.unlisted_pages(Config.nav) == []
 
 
 class _Page:
@@ -217,6 +269,14 @@ def test_paper_notes_are_parsed_item_by_item():
     box = notes.admonition(2, "**Second** c\n1. sub")
     assert box.startswith('!!! warning "PAPER-NOTES 2: Second"')
     assert "    c\n\n    1. sub" in box  # a blank line before the list, so it renders as one
+
+
+def test_a_note_no_marker_places_is_quoted_at_the_rest_marker(monkeypatch):
+    monkeypatch.setattr(notes, "paper_notes", lambda: {1: "**One.** a", 2: "**Two.** b",
+                                                       3: "**Three.** c"})
+    out = notes.on_page_markdown("<!-- note: 2 -->\nx\n<!-- notes: rest -->", _Page, None, None)
+    assert out.index("PAPER-NOTES 2: Two.") < out.index("x") < out.index("PAPER-NOTES 1: One.")
+    assert out.count("PAPER-NOTES 2:") == 1 and "PAPER-NOTES 3: Three." in out
 
 
 @pytest.mark.parametrize("code, fails", [('print("fine")', False),

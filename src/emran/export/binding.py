@@ -13,7 +13,7 @@ Examples
 >>> from emran.export import build
 >>> lib = CLibrary(build.compile_shared(tempfile.mkdtemp()))
 >>> net = CNetwork(lib, 1, 1, EMRANConfig.paper(max_neurons=8))
->>> net.learn_one(np.array([0.5]), np.array([1.0]))
+>>> net.learn_one(np.array([0.5]), np.array([1.0]))  # grew
 1
 >>> net.n_neurons, net.predict_one(np.array([0.5]))
 (1, array([1.]))
@@ -24,11 +24,13 @@ from __future__ import annotations
 import ctypes as ct
 
 import numpy as np
+from scipy.stats import chi2
 
 from emran.export.build import MAX_JOINTS
 from emran.network import EMRANConfig
 
-__all__ = ["CController", "CLibrary", "CNetwork", "ESTIMATORS", "net_config_struct"]
+__all__ = ["CController", "CLibrary", "CNetwork", "ESTIMATORS", "gate_threshold",
+           "net_config_struct"]
 
 _D, _I = ct.c_double, ct.c_int64
 _PD, _PI = ct.POINTER(ct.c_double), ct.POINTER(ct.c_int64)
@@ -38,11 +40,12 @@ OUTSIDE = ("paper", "zero")
 
 INT_FIELDS = ("n_inputs", "n_outputs", "max_neurons", "rms_window", "prune_window",
               "measurement_noise_window", "process_noise_window", "winner_only", "adaptive",
-              "lms", "pruning", "schedule")
+              "lms", "pruning", "schedule", "vb", "gated", "gate_patience")
 FLOAT_FIELDS = ("error_threshold", "rms_threshold", "distance_threshold", "distance_max",
                 "distance_min", "distance_decay", "prune_threshold", "overlap", "p0",
                 "measurement_noise0", "process_noise0", "measurement_noise_floor",
-                "process_noise_floor", "width_floor", "learning_rate")
+                "process_noise_floor", "width_floor", "learning_rate", "noise_forgetting",
+                "drift_gain", "drift_smoothing", "gate_threshold")
 
 
 class NetConfig(ct.Structure):
@@ -52,9 +55,9 @@ class NetConfig(ct.Structure):
 
 class Net(ct.Structure):
     _fields_ = [("cfg", NetConfig), *((f, _I) for f in ("n_neurons", "n_seen", "n_errors",
-                                                          "n_r", "n_q")),
+                                                          "n_r", "n_q", "n_gated", "n_gate_run")),
                 *((f, _PD) for f in ("bias", "weights", "centers", "widths", "P0", "Pb", "Pf",
-                                     "err_ring", "r_ring", "q_ring", "scale")),
+                                     "err_ring", "r_ring", "q_ring", "vb", "scale")),
                 ("counts", _PI), ("work", _PD), ("keep", _PI)]
 
 
@@ -94,7 +97,7 @@ class CLibrary:
             "emran_net_predict": (ct.c_int, [ct.POINTER(Net), _PD, _PD]),
             "emran_net_learn": (ct.c_int, [ct.POINTER(Net), _PD, _PD, _PD, _PD]),
             "emran_net_load": (ct.c_int, [ct.POINTER(Net), _PI, _PD, _PD, _PD, _PD, _PD, _PD,
-                                          _PD, _PD, _PD, _PD, _PI]),
+                                          _PD, _PD, _PD, _PD, _PD, _PI]),
             "emran_smc_init": (ct.c_int, [ct.POINTER(SMC), ct.POINTER(SMCSettings),
                                           ct.POINTER(Net), err]),
             "emran_smc_step": (ct.c_int, [ct.POINTER(SMC), _PD, _PD, _PD, _PD, _PD, _PD]),
@@ -110,6 +113,14 @@ class CLibrary:
 
 def _ptr(a: np.ndarray, kind=_PD):
     return a.ctypes.data_as(kind)
+
+
+def gate_threshold(config: EMRANConfig, n_outputs: int) -> float:
+    """The gate's bound on e^T S^-1 e: the chi-square quantile of ``gate_probability`` with n
+    degrees of freedom, as the Python learner computes it (1.0, unused, without a gate)."""
+    if config.gate_probability is None:
+        return 1.0
+    return float(chi2.ppf(config.gate_probability, n_outputs))
 
 
 def net_config_struct(config: EMRANConfig, n_inputs: int, n_outputs: int,
@@ -139,7 +150,11 @@ def net_config_struct(config: EMRANConfig, n_inputs: int, n_outputs: int,
         measurement_noise0=config.measurement_noise0, process_noise0=config.process_noise0,
         measurement_noise_floor=config.measurement_noise_floor,
         process_noise_floor=config.process_noise_floor, width_floor=config.width_floor,
-        learning_rate=config.learning_rate, input_scale=_ptr(scale))
+        learning_rate=config.learning_rate, vb=config.noise_estimator == "vb",
+        gated=config.gate_probability is not None, gate_patience=config.gate_patience,
+        noise_forgetting=config.noise_forgetting, drift_gain=config.drift_gain,
+        drift_smoothing=config.drift_smoothing,
+        gate_threshold=gate_threshold(config, n_outputs), input_scale=_ptr(scale))
     return c, scale
 
 
@@ -194,7 +209,7 @@ class CNetwork:
         return out
 
     def learn_one(self, x, y) -> int:
-        """One step; returns grew + 2 pruned (the C return code), raises on an error code."""
+        """One step; returns grew + 4 pruned (the C return code), raises on an error code."""
         x = np.ascontiguousarray(x, dtype=np.float64)
         y = np.ascontiguousarray(y, dtype=np.float64)
         code = self.lib.lib.emran_net_learn(ct.byref(self.struct), _ptr(x), _ptr(y),
@@ -221,8 +236,8 @@ class CNetwork:
         else:
             Pf = self._array("Pf", (NU, NU))[:nu, :nu].copy()
         return {
-            "counters": np.array([s.n_neurons, s.n_seen, s.n_errors, s.n_r, s.n_q],
-                                 dtype=np.int64),
+            "counters": np.array([s.n_neurons, s.n_seen, s.n_errors, s.n_r, s.n_q, s.n_gated,
+                                  s.n_gate_run], dtype=np.int64),
             "bias": self._array("bias", (n,)),
             "weights": self._array("weights", (C, n))[:L].copy(),
             "centers": self._array("centers", (C, m))[:L].copy(),
@@ -235,6 +250,7 @@ class CNetwork:
             "measurement_noise_window": self._array(
                 "r_ring", (int(s.cfg.measurement_noise_window), n)),
             "process_noise_window": self._array("q_ring", (int(s.cfg.process_noise_window),)),
+            "vb_state": self._array("vb", (2 * n + 4,)),
             "low_counts": self._array("counts", (C,), np.int64)[:L].copy(),
         }
 
@@ -243,7 +259,8 @@ class CNetwork:
         a = {k: np.ascontiguousarray(v) for k, v in arrays.items()}
         floats = {k: np.ascontiguousarray(a[k], dtype=np.float64) for k in
                   ("bias", "weights", "centers", "widths", "P_lambda0", "P_blocks", "P_full",
-                   "error_window", "measurement_noise_window", "process_noise_window")}
+                   "error_window", "measurement_noise_window", "process_noise_window",
+                   "vb_state")}
         ints = {k: np.ascontiguousarray(a[k], dtype=np.int64) for k in ("counters",
                                                                         "low_counts")}
         f = self.lib.lib.emran_net_load
@@ -251,7 +268,7 @@ class CNetwork:
                  *(_ptr(floats[k]) for k in ("bias", "weights", "centers", "widths",
                                              "P_lambda0", "P_blocks", "P_full", "error_window",
                                              "measurement_noise_window",
-                                             "process_noise_window")),
+                                             "process_noise_window", "vb_state")),
                  _ptr(ints["low_counts"], _PI))
         if code:
             raise ValueError(f"emran_net_load: {self.lib.error(code)}")

@@ -15,9 +15,19 @@ from emran.study.closed_loop import DT
 
 __all__ = ["TRAINING_PAYLOADS", "new_estimator", "train_online", "training_payloads"]
 
-TRAINING_PAYLOADS = (1.0, 2.0, 0.0)
-"""kg per training reference, repeated so that the last one is without payload (the test
-starts there); chosen by :mod:`emran.experiments.tuning` over (0, 1, 2) and (0,)."""
+TRAINING_PAYLOADS = (0.0,)
+"""kg per training reference: every training reference without payload (issue 8 item 7).
+
+The earlier protocol (1, 2, 0 kg) made the warm start hurt: neurons grown on the start-up
+transients of the payload runs were driven by the EKF to centres outside the data
+(PAPER-NOTES 4). Measured before the change (3 seeds, the NN-SMC of the coordinate-searched
+settings, 4 x 60 s training references, IAE deg*s on the test reference, no payload q2/q3 and
+payload q2/q3): cold start 0.711 0.770 1.232 2.417; trained with (1, 2, 0) kg 1.018 0.977 1.584
+2.694 (worse in every cell); with (0,) 0.707 0.776 1.216 2.409 (at the cold start's level:
+better in three cells, +0.8 % in one); with (1, 2, 0) and no learning in each run's first 2 s
+0.847 0.977 1.252 2.416. Keeping the centres inside the inputs seen would need a change in
+``emran.network`` (a clip of each centre update to the running input range), which belongs to
+the learner's owners; the protocol change needs none."""
 
 
 def new_estimator(adaptive: bool = True, seed: int = 0, config=None, residual: bool = False):
