@@ -222,3 +222,15 @@ def test_outputs_and_arguments_of_the_wrong_shape_are_named(make, args, name):
     args = args or (np.zeros(2), np.zeros(2), np.zeros((3, 2)), np.zeros((3, 2)))
     with pytest.raises(ValueError, match=name):
         smc.step(*args)
+
+
+def test_a_measurement_that_overflows_the_law_is_a_measurement_fault():
+    smc = SlidingModeController(MODEL, T, **SMC)
+    u = smc.step(np.zeros(2), np.full(2, 1e306), *reference(0))  # T^-2 qd overflows (30)
+    assert smc.last.fault == "measurement"
+    np.testing.assert_array_equal(u, [0.0, 0.0])
+
+
+def test_a_non_finite_lambda_matrix_is_refused_naming_it():
+    with pytest.raises(ValueError, match="lambda_"):
+        SlidingModeController(MODEL, T, lambda_=[[np.nan, 0.0], [0.0, 0.5]], **SMC)
