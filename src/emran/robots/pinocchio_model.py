@@ -267,7 +267,7 @@ class PinocchioModel:
         margin += noise_margin(uncertainty, dt)
         rho_f += margin
         g_m = float(np.linalg.norm(g_nom, 2, axis=(1, 2)).max())
-        rho_s = (rho_f + rho_g * float(np.linalg.norm(u_limit))) / g_min  # (32), PAPER-NOTES 9, 16
+        rho_s = (rho_f + rho_g * float(np.linalg.norm(u_limit))) / g_min  # (32), PAPER-NOTES 9, 17
         return ModelBounds(g_min, g_m, rho_f, rho_g, rho_s, float(u_limit.max()), margin)
 
     def _terms(self, model, q, qd):
