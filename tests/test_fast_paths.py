@@ -292,7 +292,9 @@ def test_plant_step_equals_the_copying_integrator():
     for k in range(12):
         u = rng.uniform(-15.0, 15.0, 2)
         theta = plant._theta_payload if k * T >= 0.05 - 1e-9 * T else plant._theta_free
-        x = integrate(theta, x, np.clip(u, -params.voltage_limit, params.voltage_limit), k * T,
+        # the plant's amplifier multiplies the saturated command before the motor equations
+        applied = plant._gain * np.clip(u, -params.voltage_limit, params.voltage_limit)
+        x = integrate(theta, x, applied, k * T,
                       T / plant.substeps, plant.substeps, plant._amp, plant._omega,
                       plant._phase, plant._coulomb, plant.smoothing, plant._inductance,
                       plant._locked)
