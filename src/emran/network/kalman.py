@@ -156,4 +156,4 @@ def drift_test(u, u_prev, c0, c1, q, gain, smoothing, q_min, q_max):
     c0 = (1.0 - smoothing) * c0 + smoothing * float(u @ u) / n
     c1 = (1.0 - smoothing) * c1 + smoothing * float(u @ u_prev) / n
     corr = c1 / c0 if c0 > 0.0 else 0.0
-    return c0, c1, min(max(q * np.exp(gain * corr), q_min), q_max)
+    return c0, c1, float(min(max(q * np.exp(gain * corr), q_min), q_max))
