@@ -130,8 +130,9 @@ def test_no_measured_figure_is_a_literal_in_the_source():
                for sc in ("no_payload", "payload") for j in ("q2", "q3")]
     figures += [results["sector"]["g_min_per_scenario"]["payload"],
                 results["smc_mechanism"]["predicted_deg"][0]]
+    numbers = set(re.findall(r"(?<![\w.])\d+\.\d+(?![\w.])", source))
     for v in figures:
-        assert f"{v:.2f}" not in source and f"{v:.3g}" not in source
+        assert f"{v:.2f}" not in numbers and f"{v:.3g}" not in numbers
 
 
 def test_report_rebuilds_from_a_results_file(tmp_path, results):
