@@ -177,7 +177,7 @@ def _nn_over_smc_target(results):
 
 def _smc_against_pid(results):
     t3 = results["iae_measured"]["table3"]
-    finding = _comparison("smc_vs_pid", results, "SMC", _means(t3["SMC"]), "PID (Table IV)",
+    finding = _comparison("smc_vs_pid", results, "SMC", _means(t3["SMC"]), "PID",
                           _means(t3["PID"]), CELLS,
                           "paper: the standard SMC beats Table IV's PID in every cell", MEASURED)
     return finding
