@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from emran.cli import main
-from emran.experiments import runner
 from emran.experiments.runner import SETTLE_SAMPLES
 from emran.metrics import fraction_inside, iae
 from emran.study import controllers as ctl
+from emran.study import paper_setup
 from emran.study.closed_loop import DT
 from emran.study.paper_setup import PaperSetup
 from emran.study.scenarios import SCENARIOS
@@ -82,8 +82,8 @@ def quick_run(tmp_path_factory):
     writes, not what it measures."""
     out = tmp_path_factory.mktemp("reproduce")
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(runner, "paper_reference", lambda dt: paper_reference(dt, duration=15.0))
-        mp.setattr(runner, "training_references",
+        mp.setattr(paper_setup, "paper_reference", lambda dt: paper_reference(dt, duration=15.0))
+        mp.setattr(paper_setup, "training_references",
                    lambda seed, n, dt, duration: training_references(seed, n=1, dt=dt,
                                                                      duration=5.0))
         code = main(["reproduce", "--quick", "--seeds", "1", "--out", str(out)])
