@@ -170,7 +170,7 @@ class NominalModel:
         Examples
         --------
         >>> from emran.robots import ArmParameters, ERICC_WORKSPACE
-        >>> model = NominalModel(ArmParameters.ericc_like())
+        >>> model = NominalModel(ArmParameters.ericc_like().replace(amplifier_gain=1.0))
         >>> b = model.bounds(*ERICC_WORKSPACE, qdd_max=(1.0, 1.0))
         >>> b.rho_g, round(b.g_min, 2), b.rho_f == b.rho_f_margin
         (0.0, 10.32, True)
