@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from emran import __version__
+from emran.export.binding import gate_threshold
 from emran.export.build import C_FLAGS, HEADER, SOURCES, source_dir
 from emran.export.learner_file import read_learner
 from emran.export.settings import ControllerSettings
@@ -29,26 +30,27 @@ DEFAULT_MAX_NEURONS = 32
 """The C learner's capacity when the saved config has ``max_neurons = None`` (the Python one
 grows without bound; the C one has a fixed size) and no ``max_neurons`` is given."""
 
-_INT_KEYS = ("rms_window", "prune_window", "measurement_noise_window", "process_noise_window")
+_INT_KEYS = ("rms_window", "prune_window", "measurement_noise_window", "process_noise_window",
+             "gate_patience")
 _FLOAT_KEYS = ("error_threshold", "rms_threshold", "distance_threshold", "distance_max",
                "distance_min", "prune_threshold", "overlap", "p0", "measurement_noise0",
                "process_noise0", "measurement_noise_floor", "process_noise_floor", "width_floor",
-               "learning_rate")
+               "learning_rate", "noise_forgetting", "drift_gain", "drift_smoothing")
 
 
 def memory_bytes(n_inputs, n_outputs, capacity, rms_window, lv, leta, winner_only) -> int:
     """What ``emran_net_memory`` returns: the learner's state and one step's scratch, in bytes.
 
     >>> memory_bytes(6, 2, 12, 48, 50, 50, True)
-    13264
+    13496
     """
     n, m, C = n_outputs, n_inputs, capacity
     b = n + m + 1
     NU = n + C * b
     nu = n + b * (1 if winner_only else C)
     state = (n + C * n + C * m + C + (n * n + C * b * b if winner_only else NU * NU)
-             + rms_window + lv * n + leta + m)
-    work = m + 2 * C + n + nu + 3 * nu * n + 4 * n + 2 * n * n + nu * nu
+             + rms_window + lv * n + leta + 2 * n + 4 + m)
+    work = m + 2 * C + n + nu + 3 * nu * n + 8 * n + 1 + 5 * n * n + nu * nu
     return 8 * (state + work) + 8 * (C + NU)
 
 
@@ -101,7 +103,8 @@ def render_header(settings: ControllerSettings, network=None, max_neurons=None,
                            ("centers", "double"), ("widths", "double"), ("P_lambda0", "double"),
                            ("P_blocks", "double"), ("P_full", "double"),
                            ("error_window", "double"), ("measurement_noise_window", "double"),
-                           ("process_noise_window", "double"), ("low_counts", "int64_t")):
+                           ("process_noise_window", "double"), ("vb_state", "double"),
+                           ("low_counts", "int64_t")):
             lines.append(_c_array(ctype, f"emran_model_{key}", arrays[key]).rstrip())
         decay = 1.0 if cfg.distance_decay is None else cfg.distance_decay
         fields = [f"    cfg.n_inputs = {m};", f"    cfg.n_outputs = {n_out};",
@@ -112,6 +115,9 @@ def render_header(settings: ControllerSettings, network=None, max_neurons=None,
                   f"    cfg.lms = {int(cfg.update_rule == 'lms')};",
                   f"    cfg.pruning = {int(cfg.pruning)};",
                   f"    cfg.schedule = {int(cfg.distance_decay is not None)};",
+                  f"    cfg.vb = {int(cfg.noise_estimator == 'vb')};",
+                  f"    cfg.gated = {int(cfg.gate_probability is not None)};",
+                  f"    cfg.gate_threshold = {gate_threshold(cfg, n_out)!r};",
                   *(f"    cfg.{k} = {float(getattr(cfg, k))!r};" for k in _FLOAT_KEYS),
                   f"    cfg.distance_decay = {float(decay)!r};",
                   "    cfg.input_scale = emran_model_input_scale;"]
@@ -126,7 +132,7 @@ def render_header(settings: ControllerSettings, network=None, max_neurons=None,
                  "                          emran_model_error_window,",
                  "                          emran_model_measurement_noise_window,",
                  "                          emran_model_process_noise_window,",
-                 "                          emran_model_low_counts);",
+                 "                          emran_model_vb_state, emran_model_low_counts);",
                  "    if (code != EMRAN_OK)", "        return code;"]
     lam = [v for row in settings.Lambda for v in row]
     kinds = {"none": "EMRAN_EST_NONE", "tde": "EMRAN_EST_TDE", "nn": "EMRAN_EST_NN",

@@ -34,6 +34,7 @@ const char *emran_strerror(int code)
     case EMRAN_E_MEMORY: return "the memory given is NULL or too small";
     case EMRAN_E_NUMERIC: return "innovation covariance S is not positive definite";
     case EMRAN_E_STATE: return "the state to load is inconsistent";
+    case EMRAN_E_OVERFLOW: return "the squared error norm overflows";
     case EMRAN_E_Q: return "q must be finite";
     case EMRAN_E_QD: return "qd must be finite";
     case EMRAN_E_QREF: return "q_ref must be finite";
@@ -75,6 +76,13 @@ emran_net_config emran_net_config_paper(int64_t n_inputs, int64_t n_outputs, int
     c.process_noise_floor = 0.0;
     c.width_floor = 1e-6;
     c.learning_rate = 0.05;
+    c.vb = 0;
+    c.gated = 0;
+    c.gate_patience = 5;
+    c.noise_forgetting = 0.99;
+    c.drift_gain = 0.05;
+    c.drift_smoothing = 0.02;
+    c.gate_threshold = 1.0;
     c.input_scale = 0;
     return c;
 }
@@ -117,6 +125,16 @@ int emran_net_config_check(const emran_net_config *c, const char **field)
          "distance_decay");
     NEED(!c->schedule || c->distance_min <= c->distance_max, "distance_min");
     NEED(!(c->adaptive && c->lms), "adaptive");
+    NEED(c->vb == 0 || c->vb == 1, "noise_estimator");
+    NEED(c->gated == 0 || c->gated == 1, "gate_probability");
+    NEED(c->gate_patience >= 1, "gate_patience");
+    NEED(finite_value(c->noise_forgetting) && c->noise_forgetting > 0.0
+         && c->noise_forgetting <= 1.0, "noise_forgetting");
+    NEED(finite_value(c->drift_gain) && c->drift_gain >= 0.0, "drift_gain");
+    NEED(finite_value(c->drift_smoothing) && c->drift_smoothing > 0.0
+         && c->drift_smoothing <= 1.0, "drift_smoothing");
+    NEED(!c->gated || (finite_value(c->gate_threshold) && c->gate_threshold > 0.0),
+         "gate_probability");
     if (!bad && c->input_scale) {
         for (int64_t j = 0; j < c->n_inputs; j++)
             NEED(finite_value(c->input_scale[j]) && c->input_scale[j] > 0.0, "input_scale");
@@ -138,8 +156,9 @@ static void sizes(const emran_net_config *c, int64_t *n_doubles, int64_t *n_ints
     int64_t NU = n + C * b;
     int64_t nu = n + b * (c->winner_only ? 1 : C);
     int64_t state = n + C * n + C * m + C + (c->winner_only ? n * n + C * b * b : NU * NU)
-                    + c->rms_window + c->measurement_noise_window * n + c->process_noise_window + m;
-    int64_t work = m + 2 * C + n + nu + 3 * nu * n + 4 * n + 2 * n * n + nu * nu;
+                    + c->rms_window + c->measurement_noise_window * n + c->process_noise_window
+                    + 2 * n + 4 + m;
+    int64_t work = m + 2 * C + n + nu + 3 * nu * n + 8 * n + 1 + 5 * n * n + nu * nu;
     *n_doubles = state + work;
     *n_ints = C + NU;
 }
@@ -186,6 +205,7 @@ int emran_net_init(emran_net *net, const emran_net_config *cfg, void *mem, size_
     net->err_ring = p; p += cfg->rms_window;
     net->r_ring = p; p += cfg->measurement_noise_window * n;
     net->q_ring = p; p += cfg->process_noise_window;
+    net->vb = p; p += 2 * n + 4;
     net->scale = p; p += m;
     net->work = p;
     net->counts = (int64_t *)((double *)mem + nd);
@@ -196,6 +216,16 @@ int emran_net_init(emran_net *net, const emran_net_config *cfg, void *mem, size_
         net->scale[j] = cfg->input_scale ? cfg->input_scale[j] : 1.0;
     net->cfg.input_scale = net->scale;
     net->n_neurons = net->n_seen = net->n_errors = net->n_r = net->n_q = 0;
+    net->n_gated = net->n_gate_run = 0;
+    net->vb[0] = 1.0; /* the Python's initial "vb" state: alpha = 1, beta = sigma_v^2(0), */
+    for (int64_t i = 0; i < n; i++) /* c0 = 1, q = sigma_eta^2(0) within its bounds */
+        net->vb[1 + i] = cfg->measurement_noise0;
+    net->vb[1 + 2 * n] = 1.0;
+    {
+        double q_min = max2(cfg->process_noise_floor, 1e-12 * cfg->p0);
+        double q = max2(cfg->process_noise0, q_min);
+        net->vb[3 + 2 * n] = q > cfg->p0 ? cfg->p0 : q;
+    }
     for (int64_t i = 0; i < cfg->measurement_noise_window * n; i++)
         net->r_ring[i] = cfg->measurement_noise0; /* window seeds, PAPER-NOTES 4 */
     for (int64_t i = 0; i < cfg->process_noise_window; i++)
@@ -252,16 +282,144 @@ static double ring_mean(const double *ring, int64_t size)
     return s / (double)size;
 }
 
+/* S = Lc Lc^T with Lc lower triangular (n x n); 0 if S is not positive definite. */
+static int cholesky(const double *S, double *Lc, int64_t n)
+{
+    for (int64_t j = 0; j < n; j++) {
+        double s = S[j * n + j];
+        for (int64_t k = 0; k < j; k++)
+            s -= Lc[j * n + k] * Lc[j * n + k];
+        if (!(s > 0.0))
+            return 0;
+        Lc[j * n + j] = sqrt(s);
+        for (int64_t i = j + 1; i < n; i++) {
+            double t = S[i * n + j];
+            for (int64_t k = 0; k < j; k++)
+                t -= Lc[i * n + k] * Lc[j * n + k];
+            Lc[i * n + j] = t / Lc[j * n + j];
+        }
+    }
+    return 1;
+}
+
+/* out = Lc^-1 v. */
+static void forward_solve(const double *Lc, const double *v, double *out, int64_t n)
+{
+    for (int64_t i = 0; i < n; i++) {
+        double t = v[i];
+        for (int64_t k = 0; k < i; k++)
+            t -= Lc[i * n + k] * out[k];
+        out[i] = t / Lc[i * n + i];
+    }
+}
+
+/* out = (Lc Lc^T)^-1 v. */
+static void cho_solve(const double *Lc, const double *v, double *out, int64_t n)
+{
+    forward_solve(Lc, v, out, n);
+    for (int64_t i = n - 1; i >= 0; i--) {
+        double t = out[i];
+        for (int64_t k = i + 1; k < n; k++)
+            t -= Lc[k * n + i] * out[k];
+        out[i] = t / Lc[i * n + i];
+    }
+}
+
+/* The "vb" estimate of R (variational Bayes, Sarkka and Nummenmaa; PAPER-NOTES 16) into R and
+ * the new beta into beta, from A = H^T P- H; returns the new alpha, or -1 if S is not positive
+ * definite. scratch: 2 n^2 + 2 n. */
+static double vb_noise(const emran_net *net, const double *e, const double *A, double *R,
+                       double *beta, double *scratch)
+{
+    const emran_net_config *c = &net->cfg;
+    int64_t n = c->n_outputs;
+    const double *vb = net->vb;
+    double rho = c->noise_forgetting, floor = c->measurement_noise_floor;
+    double *S = scratch, *Lc = S + n * n, *x = Lc + n * n, *y = x + n;
+    double alpha_prior = rho * (vb[0] - 1.0) + 1.0; /* alpha- = rho (alpha - 1) + 1 */
+    double alpha = alpha_prior + 0.5;               /* alpha = alpha- + 1/2 */
+    for (int64_t i = 0; i < n; i++)
+        R[i] = max2(rho * vb[1 + i] / alpha_prior, floor); /* R = beta- / alpha- */
+    for (int it = 0; it < 2; it++) { /* VB_ITERATIONS fixed-point passes */
+        for (int64_t i = 0; i < n; i++)
+            for (int64_t k = 0; k < n; k++)
+                S[i * n + k] = A[i * n + k] + (i == k ? R[i] : 0.0); /* S = R + H^T P- H */
+        if (!cholesky(S, Lc, n))
+            return -1.0;
+        cho_solve(Lc, e, x, n); /* S^-1 e */
+        for (int64_t i = 0; i < n; i++) {
+            cho_solve(Lc, A + i * n, y, n); /* S^-1 A_i (A is symmetric) */
+            double a_post = A[i * n + i];
+            for (int64_t k = 0; k < n; k++)
+                a_post -= A[i * n + k] * y[k]; /* (H^T P+ H)_ii */
+            double e_post = R[i] * x[i];         /* y - h(w+) = R S^-1 e */
+            beta[i] = rho * vb[1 + i] + 0.5 * (e_post * e_post + a_post);
+        }
+        for (int64_t i = 0; i < n; i++)
+            R[i] = max2(beta[i] / alpha, floor); /* R = beta / alpha */
+    }
+    return alpha;
+}
+
+/* Commit the "vb" state: alpha, beta, and q moved by the whiteness test of the whitened
+ * innovations u (log q += eta rho_1, q kept in [max(q_floor, 1e-12 p0), p0]). */
+static void drift_test(emran_net *net, const double *u, double q, double alpha,
+                       const double *beta)
+{
+    const emran_net_config *c = &net->cfg;
+    int64_t n = c->n_outputs;
+    double *vb = net->vb, uu = 0.0, cross = 0.0;
+    for (int64_t i = 0; i < n; i++) {
+        uu += u[i] * u[i];
+        cross += u[i] * vb[1 + n + i];
+    }
+    double lam = c->drift_smoothing;
+    double c0 = (1.0 - lam) * vb[1 + 2 * n] + lam * uu / (double)n;    /* EW mean u_k^T u_k / n */
+    double c1 = (1.0 - lam) * vb[2 + 2 * n] + lam * cross / (double)n; /* u_k^T u_k-1 / n */
+    double corr = c0 > 0.0 ? c1 / c0 : 0.0;
+    vb[0] = alpha;
+    for (int64_t i = 0; i < n; i++) {
+        vb[1 + i] = beta[i];
+        vb[1 + n + i] = u[i];
+    }
+    vb[1 + 2 * n] = c0;
+    vb[2 + 2 * n] = c1;
+    double q_min = max2(c->process_noise_floor, 1e-12 * c->p0), q_max = c->p0;
+    double qn = max2(q * exp(c->drift_gain * corr), q_min);
+    vb[3 + 2 * n] = q_max < qn ? q_max : qn;
+}
+
+/* This step's q: the "vb" state's, else the mean of the process-noise window (20). */
+static double step_noise(const emran_net *net)
+{
+    if (net->cfg.adaptive && net->cfg.vb)
+        return net->vb[3 + 2 * net->cfg.n_outputs];
+    return ring_mean(net->q_ring, net->cfg.process_noise_window);
+}
+
+/* Restore the window slots and counters this step's pushes changed (the Python's undo). */
+static void undo_windows(emran_net *net, const double *undo)
+{
+    int64_t n = net->cfg.n_outputs, lv = net->cfg.measurement_noise_window;
+    net->n_r -= 1;
+    net->n_q -= 1;
+    for (int64_t i = 0; i < n; i++)
+        net->r_ring[(net->n_r % lv) * n + i] = undo[i];
+    net->q_ring[net->n_q % net->cfg.process_noise_window] = undo[n];
+}
+
 /* The filter in place: w += K e, P <- P+ from the posterior P of the last step, the AEKF noise
  * windows updated (PAPER-NOTES 5). w (nu), P (nu, nu), H (nu, n); scratch from `work`.
- * Returns EMRAN_OK or EMRAN_E_NUMERIC. */
+ * Returns EMRAN_OK, or EMRAN_E_NUMERIC with the windows restored when S is not positive
+ * definite or a result is not finite (w and P are scratch copies). */
 static int filter(emran_net *net, double *w, double *P, const double *H, const double *e,
                   int64_t nu, double *work)
 {
     const emran_net_config *c = &net->cfg;
     int64_t n = c->n_outputs, lv = c->measurement_noise_window, leta = c->process_noise_window;
     double *r_ring = net->r_ring, *q_ring = net->q_ring;
-    double q = ring_mean(q_ring, leta); /* this step's q: last step's window mean */
+    int vbmode = c->adaptive && c->vb, windowed = c->adaptive && !vbmode;
+    double q = step_noise(net); /* this step's q: last step's estimate */
     double *U = work; work += nu * n;   /* P+ H, then P- H = P+ H + q H */
     for (int64_t j = 0; j < nu; j++)
         for (int64_t i = 0; i < n; i++) {
@@ -271,7 +429,9 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
             U[j * n + i] = t;
         }
     double *R = work; work += n;
-    if (c->adaptive) {
+    double *undo = work; work += n + 1; /* window slots the pushes overwrite */
+    int finite = 1;
+    if (windowed) {
         int64_t slot = net->n_r % lv;
         for (int64_t i = 0; i < n; i++) {
             double hph = 0.0, hh = 0.0;
@@ -280,53 +440,64 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
                 hh += H[j * n + i] * H[j * n + i];
             }
             R[i] = hph; /* H_i^T P+ H_i, kept for (20) */
+            undo[i] = r_ring[slot * n + i];
             /* (21) one-stage r_hat_i = max(e_i^2 - H_i^T P- H_i, floor) */
             r_ring[slot * n + i] = max2(e[i] * e[i] - (hph + q * hh), c->measurement_noise_floor);
         }
         net->n_r += 1;
     }
     double qsum = 0.0;
-    for (int64_t i = 0; i < n; i++) {
+    for (int64_t i = 0; !vbmode && i < n; i++) {
         double hph = R[i], s = 0.0, hh = 0.0;
         for (int64_t j = 0; j < lv; j++)
             s += r_ring[j * n + i];
         R[i] = s / (double)lv; /* (21) window mean */
-        if (c->adaptive) {
+        if (windowed) {
             for (int64_t j = 0; j < nu; j++)
                 hh += H[j * n + i] * H[j * n + i];
             /* (20) one-stage q_hat_i = max((e_i^2 - H_i^T P+ H_i - r_i) / H_i^T H_i, floor) */
             qsum += max2((e[i] * e[i] - hph - R[i]) / hh, c->process_noise_floor);
         }
     }
-    if (c->adaptive) {
+    if (windowed) {
+        undo[n] = q_ring[net->n_q % leta];
         q_ring[net->n_q % leta] = qsum / (double)n; /* the q of the next step */
         net->n_q += 1;
+        finite = finite_value(qsum);
     }
     for (int64_t j = 0; j < nu; j++)
         for (int64_t i = 0; i < n; i++)
             U[j * n + i] += q * H[j * n + i]; /* P- H with P- = P+ + q I */
+    double alpha = 0.0, *beta = work;
+    work += n;
+    if (vbmode) {
+        double *A = work; /* H^T P- H */
+        work += n * n;
+        for (int64_t i = 0; i < n; i++)
+            for (int64_t k = 0; k < n; k++) {
+                double t = 0.0;
+                for (int64_t j = 0; j < nu; j++)
+                    t += H[j * n + i] * U[j * n + k];
+                A[i * n + k] = t;
+            }
+        alpha = vb_noise(net, e, A, R, beta, work);
+        work += 2 * n * n + 2 * n;
+    }
     double *S = work; work += n * n; /* (12) S = R + H^T P- H */
-    for (int64_t i = 0; i < n; i++)
+    for (int64_t i = 0; i < n; i++) {
+        finite = finite && finite_value(R[i]);
         for (int64_t k = 0; k < n; k++) {
             double s = i == k ? R[i] : 0.0;
             for (int64_t j = 0; j < nu; j++)
                 s += H[j * n + i] * U[j * n + k];
             S[i * n + k] = s;
         }
+    }
     double *Lc = work; work += n * n; /* S = Lc Lc^T */
-    for (int64_t j = 0; j < n; j++) {
-        double s = S[j * n + j];
-        for (int64_t k = 0; k < j; k++)
-            s -= Lc[j * n + k] * Lc[j * n + k];
-        if (!(s > 0.0))
-            return EMRAN_E_NUMERIC;
-        Lc[j * n + j] = sqrt(s);
-        for (int64_t i = j + 1; i < n; i++) {
-            double t = S[i * n + j];
-            for (int64_t k = 0; k < j; k++)
-                t -= Lc[i * n + k] * Lc[j * n + k];
-            Lc[i * n + j] = t / Lc[j * n + j];
-        }
+    if (!(finite && alpha >= 0.0 && cholesky(S, Lc, n))) {
+        if (windowed)
+            undo_windows(net, undo);
+        return EMRAN_E_NUMERIC;
     }
     double *V = work; work += n * nu; /* Lc^-1 (P- H)^T */
     double *a = work;                 /* Lc^-1 e */
@@ -347,6 +518,7 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
         for (int64_t i = 0; i < n; i++)
             t += V[i * nu + j] * a[i];
         w[j] += t; /* (11) w += K e with K = P- H S^-1 = V^T Lc^-1 */
+        finite = finite && finite_value(w[j]);
     }
     for (int64_t j = 0; j < nu; j++)
         for (int64_t k = j; k < nu; k++) {
@@ -357,7 +529,15 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
             double pjk = P[j * nu + k] + (j == k ? q : 0.0) - t;
             P[j * nu + k] = pjk;
             P[k * nu + j] = pjk;
+            finite = finite && finite_value(pjk);
         }
+    if (!finite) {
+        if (windowed)
+            undo_windows(net, undo);
+        return EMRAN_E_NUMERIC;
+    }
+    if (vbmode)
+        drift_test(net, a, q, alpha, beta);
     return EMRAN_OK;
 }
 
@@ -375,16 +555,14 @@ static void copy_block(double *state, int64_t stride, int64_t size, double *P, i
         }
 }
 
-/* (A)EKF (or LMS) step on neurons z0 .. z0+nz-1 and lambda_0: (11)-(13) or (16)-(19). */
-static int update(emran_net *net, const double *xs, const double *e, int64_t z0, int64_t nz,
-                  const double *phi, const double *d2, double *work)
+/* w and H of (12) for lambda_0 and neurons z0 .. z0+nz-1 into w (nu) and H (nu, n). */
+static void build(const emran_net *net, const double *xs, int64_t z0, int64_t nz,
+                  const double *phi, const double *d2, double *w, double *H)
 {
     const emran_net_config *c = &net->cfg;
     int64_t n = c->n_outputs, m = c->n_inputs, b = block(c);
-    int64_t nu = n + nz * b, NU = n + c->max_neurons * b;
-    double *W = net->weights, *Cn = net->centers, *S = net->widths;
-    double *w = work; work += nu;
-    double *H = work; work += nu * n;
+    int64_t nu = n + nz * b;
+    const double *W = net->weights, *Cn = net->centers, *S = net->widths;
     for (int64_t i = 0; i < nu * n; i++)
         H[i] = 0.0;
     for (int64_t i = 0; i < n; i++) {
@@ -409,6 +587,82 @@ static int update(emran_net *net, const double *xs, const double *e, int64_t z0,
         for (int64_t i = 0; i < n; i++)
             H[(row + n + m) * n + i] = W[z * n + i] * (2.0 * p * d2[z] / beta3); /* dy/dbeta_z */
     }
+}
+
+/* P+ of the subproblem into P (nu, nu): blockdiag(P_lambda0, P_r) in winner mode
+ * (PAPER-NOTES 13), the leading block of the full P otherwise; into_P = 0 writes it back. */
+static void load_covariance(emran_net *net, int64_t z0, int64_t nz, double *P, int into_P)
+{
+    const emran_net_config *c = &net->cfg;
+    int64_t n = c->n_outputs, b = block(c), nu = n + nz * b, NU = n + c->max_neurons * b;
+    if (c->winner_only) {
+        if (into_P)
+            for (int64_t i = 0; i < nu * nu; i++)
+                P[i] = 0.0;
+        copy_block(net->P0, n, n, P, nu, 0, into_P);
+        if (nz == 1)
+            copy_block(net->Pb + z0 * b * b, b, b, P, nu, n, into_P);
+    } else {
+        copy_block(net->Pf, NU, nu, P, nu, 0, into_P);
+    }
+}
+
+/* The gate's normalised innovation e^T S^-1 e, S = R + H^T P- H of this step's subproblem with
+ * the R and q held before the sample; +inf if S is not positive definite. */
+static double gate_statistic(emran_net *net, const double *xs, const double *e, int64_t z0,
+                             int64_t nz, const double *phi, const double *d2, double *work)
+{
+    const emran_net_config *c = &net->cfg;
+    int64_t n = c->n_outputs, nu = n + nz * block(c), lv = c->measurement_noise_window;
+    double *w = work, *H = w + nu, *P = H + nu * n, *U = P + nu * nu;
+    double *S = U + nu * n, *Lc = S + n * n, *a = Lc + n * n;
+    build(net, xs, z0, nz, phi, d2, w, H);
+    load_covariance(net, z0, nz, P, 1);
+    double q = step_noise(net);
+    for (int64_t j = 0; j < nu; j++)
+        for (int64_t i = 0; i < n; i++) {
+            double t = q * H[j * n + i];
+            for (int64_t k = 0; k < nu; k++)
+                t += P[j * nu + k] * H[k * n + i];
+            U[j * n + i] = t; /* P- H */
+        }
+    for (int64_t i = 0; i < n; i++) {
+        double r;
+        if (c->adaptive && c->vb) {
+            r = max2(net->vb[1 + i] / net->vb[0], c->measurement_noise_floor);
+        } else {
+            r = 0.0;
+            for (int64_t j = 0; j < lv; j++)
+                r += net->r_ring[j * n + i];
+            r /= (double)lv;
+        }
+        for (int64_t k = 0; k < n; k++) {
+            double t = i == k ? r : 0.0;
+            for (int64_t j = 0; j < nu; j++)
+                t += H[j * n + i] * U[j * n + k];
+            S[i * n + k] = t;
+        }
+    }
+    if (!cholesky(S, Lc, n))
+        return EMRAN_INF;
+    forward_solve(Lc, e, a, n);
+    double nis = 0.0;
+    for (int64_t i = 0; i < n; i++)
+        nis += a[i] * a[i]; /* e^T S^-1 e = ||Lc^-1 e||^2 */
+    return nis;
+}
+
+/* (A)EKF (or LMS) step on neurons z0 .. z0+nz-1 and lambda_0: (11)-(13) or (16)-(19). */
+static int update(emran_net *net, const double *xs, const double *e, int64_t z0, int64_t nz,
+                  const double *phi, const double *d2, double *work)
+{
+    const emran_net_config *c = &net->cfg;
+    int64_t n = c->n_outputs, m = c->n_inputs, b = block(c);
+    int64_t nu = n + nz * b;
+    double *W = net->weights, *Cn = net->centers, *S = net->widths;
+    double *w = work; work += nu;
+    double *H = work; work += nu * n;
+    build(net, xs, z0, nz, phi, d2, w, H);
     if (c->lms) {
         for (int64_t jz = 0; jz < nz; jz++)
             for (int64_t i = 0; i < n; i++)
@@ -421,26 +675,11 @@ static int update(emran_net *net, const double *xs, const double *e, int64_t z0,
         }
     } else {
         double *P = work; work += nu * nu; /* contiguous copy of this step's P+ */
-        int code;
-        if (c->winner_only) { /* P* = blockdiag(P_lambda0, P_r), PAPER-NOTES 13 */
-            for (int64_t i = 0; i < nu * nu; i++)
-                P[i] = 0.0;
-            copy_block(net->P0, n, n, P, nu, 0, 1);
-            if (nz == 1)
-                copy_block(net->Pb + z0 * b * b, b, b, P, nu, n, 1);
-        } else {
-            copy_block(net->Pf, NU, nu, P, nu, 0, 1);
-        }
-        code = filter(net, w, P, H, e, nu, work);
+        load_covariance(net, z0, nz, P, 1);
+        int code = filter(net, w, P, H, e, nu, work);
         if (code != EMRAN_OK)
             return code;
-        if (c->winner_only) {
-            copy_block(net->P0, n, n, P, nu, 0, 0); /* cross terms dropped, PAPER-NOTES 13 */
-            if (nz == 1)
-                copy_block(net->Pb + z0 * b * b, b, b, P, nu, n, 0);
-        } else {
-            copy_block(net->Pf, NU, nu, P, nu, 0, 0);
-        }
+        load_covariance(net, z0, nz, P, 0); /* cross terms dropped, PAPER-NOTES 13 */
     }
     for (int64_t i = 0; i < n; i++)
         net->bias[i] = w[i];
@@ -585,8 +824,11 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
         e[i] = y[i] - y_hat[i];
         e2 += e[i] * e[i];
     }
-    int64_t M = c->rms_window;
-    net->err_ring[net->n_errors % M] = e2;
+    if (!finite_value(e2))
+        return EMRAN_E_OVERFLOW;
+    int64_t M = c->rms_window, slot = net->n_errors % M, k = net->n_seen;
+    double undo_err = net->err_ring[slot];
+    net->err_ring[slot] = e2;
     net->n_errors += 1;
     int64_t cnt = net->n_errors < M ? net->n_errors : M;
     double e_rms = sqrt(ring_mean(net->err_ring, cnt)); /* (5) */
@@ -598,6 +840,27 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
             best = d2[z];
         }
     double d = r >= 0 ? sqrt(best) : EMRAN_INF; /* (6), r is also the winner */
+    int64_t gate_run = net->n_gate_run;
+    if (c->gated) {
+        int64_t zg = c->winner_only ? (r > 0 ? r : 0) : 0;
+        int64_t nzg = c->winner_only ? (r >= 0 ? 1 : 0) : L;
+        double nis = gate_statistic(net, xs, e, zg, nzg, phi, d2, work);
+        if (nis > c->gate_threshold && net->n_gate_run < c->gate_patience) {
+            net->err_ring[slot] = undo_err; /* a gated sample leaves only the counters */
+            net->n_errors -= 1;
+            net->n_seen = k + 1;
+            net->n_gate_run += 1;
+            net->n_gated += 1;
+            if (y_hat_out)
+                for (int64_t i = 0; i < n; i++)
+                    y_hat_out[i] = y_hat[i];
+            if (e_out)
+                for (int64_t i = 0; i < n; i++)
+                    e_out[i] = e[i];
+            return 2;
+        }
+        net->n_gate_run = 0;
+    }
     double E3k = c->schedule ? max2(c->distance_max * power(c->distance_decay, net->n_seen),
                                     c->distance_min)
                              : c->distance_threshold;
@@ -624,22 +887,27 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
     if (e_out)
         for (int64_t i = 0; i < n; i++)
             e_out[i] = e[i];
-    if (code != EMRAN_OK)
+    if (code != EMRAN_OK) { /* undo the step, as the Python does */
+        net->err_ring[slot] = undo_err;
+        net->n_errors -= 1;
+        net->n_seen = k;
+        net->n_gate_run = gate_run;
         return code;
+    }
     int64_t pruned = 0;
     if (c->pruning && net->n_neurons > 0) {
         for (int64_t z = z0; z < z0 + nz; z++) /* the others' parameters did not change */
             phi[z] = activation(xs, net->centers + z * m, net->widths[z], m, d2 + z);
         pruned = prune(net, phi, peak);
     }
-    return (grew ? 1 : 0) + 2 * (int)pruned;
+    return (grew ? 1 : 0) + 4 * (int)pruned;
 }
 
-int emran_net_load(emran_net *net, const int64_t counters[5], const double *bias,
+int emran_net_load(emran_net *net, const int64_t counters[7], const double *bias,
                    const double *weights, const double *centers, const double *widths,
                    const double *P0, const double *Pb, const double *Pf,
                    const double *err_ring, const double *r_ring, const double *q_ring,
-                   const int64_t *counts)
+                   const double *vb, const int64_t *counts)
 {
     const emran_net_config *c = &net->cfg;
     int64_t n = c->n_outputs, m = c->n_inputs, b = block(c), L = counters[0];
@@ -647,12 +915,13 @@ int emran_net_load(emran_net *net, const int64_t counters[5], const double *bias
     int64_t lv = c->measurement_noise_window, leta = c->process_noise_window;
     if (L < 0 || L > c->max_neurons)
         return EMRAN_E_STATE;
-    for (int i = 1; i < 5; i++)
+    for (int i = 1; i < 7; i++)
         if (counters[i] < 0)
             return EMRAN_E_STATE;
     if (!all_finite(bias, n) || !all_finite(weights, L * n) || !all_finite(centers, L * m)
         || !all_finite(widths, L) || !all_finite(err_ring, c->rms_window)
-        || !all_finite(r_ring, lv * n) || !all_finite(q_ring, leta))
+        || !all_finite(r_ring, lv * n) || !all_finite(q_ring, leta) || !vb
+        || !all_finite(vb, 2 * n + 4))
         return EMRAN_E_STATE;
     if (c->winner_only ? (!P0 || !Pb || !all_finite(P0, n * n) || !all_finite(Pb, L * b * b))
                        : (!Pf || !all_finite(Pf, nu * nu)))
@@ -665,6 +934,10 @@ int emran_net_load(emran_net *net, const int64_t counters[5], const double *bias
     net->n_errors = counters[2];
     net->n_r = counters[3];
     net->n_q = counters[4];
+    net->n_gated = counters[5];
+    net->n_gate_run = counters[6];
+    for (int64_t i = 0; i < 2 * n + 4; i++)
+        net->vb[i] = vb[i];
     for (int64_t i = 0; i < n; i++)
         net->bias[i] = bias[i];
     for (int64_t i = 0; i < L * n; i++)
