@@ -172,8 +172,7 @@ class NominalModel:
         >>> from emran.robots import ArmParameters, ERICC_WORKSPACE
         >>> model = NominalModel(ArmParameters.ericc_like().replace(amplifier_gain=1.0))
         >>> b = model.bounds(*ERICC_WORKSPACE, qdd_max=(1.0, 1.0))
-        >>> amplifier = ArmParameters.ericc_like().amplifier_gain  # g is per commanded volt
-        >>> b.rho_g, round(b.g_min / amplifier, 2), b.rho_f == b.rho_f_margin
+        >>> b.rho_g, round(b.g_min, 2), b.rho_f == b.rho_f_margin
         (0.0, 10.32, True)
         """
         uncertainty = Uncertainty() if uncertainty is None else uncertainty
