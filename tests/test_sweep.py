@@ -10,6 +10,7 @@ import pyarrow.parquet as pq
 import pytest
 
 from emran.cli import main
+from emran.study.compiled import compilations
 from emran.study.run import TIMING_COLUMNS, RunSpec, execute, row_columns
 from emran.sweep import load_spec
 from emran.sweep.engine import cluster_client, evaluate, run_serial, run_sweep
@@ -57,6 +58,8 @@ def test_sweep_equals_serial_and_skips_finished_runs(spec, serial, client, tmp_p
     assert len(ResultStore(tmp_path).parts()) == 5  # 24 rows in chunks of 5
     again = run_sweep(spec, tmp_path, client, chunk=5, progress=False)
     assert again == {"total": 24, "skipped": 24, "ran": 0}
+    # numba's on-disk cache, written by the serial run here, is what the workers loaded
+    assert sum(client.run(compilations).values()) == 0
 
 
 def test_interrupted_sweep_resumes_to_the_same_rows(spec, serial, client, tmp_path):
