@@ -75,7 +75,7 @@ class EMRANConfig:
     noise_estimator : {"windowed", "vb"}
         With ``adaptive``: "windowed" is the paper's AEKF (20)-(21); "vb" estimates R by the
         variational-Bayes adaptive filter (Sarkka and Nummenmaa 2009) and the process noise q
-        from a whiteness test on the innovations (docs/adaptive-filter.md, PAPER-NOTES 15).
+        from a whiteness test on the innovations (docs/adaptive-filter.md, PAPER-NOTES 16).
     noise_forgetting : float
         rho in (0, 1] of the "vb" estimator: the inverse-gamma statistics of R decay by rho per
         step, an effective window of about 1 / (1 - rho) samples.
@@ -191,8 +191,11 @@ class EMRANConfig:
         if self.adaptive and self.update_rule != "ekf":
             raise ValueError("adaptive must be False when update_rule is 'lms' (no filter)")
         if self.input_scale is not None:
-            scale = tuple(self.input_scale)
-            if not scale or not all(
+            try:
+                scale = tuple(self.input_scale)
+            except TypeError:
+                scale = ()
+            if isinstance(self.input_scale, str) or not scale or not all(
                 not isinstance(s, bool) and isinstance(s, int | float) and math.isfinite(s)
                 and s > 0 for s in scale):
                 raise ValueError(
@@ -204,6 +207,27 @@ class EMRANConfig:
     def paper(cls, **changes):
         """Table I of the paper: AEKF-EMRAN, winner strategy, constant E3 = 0.3."""
         return cls(**changes)
+
+    @classmethod
+    def online(cls, **changes):
+        """The recommended preset for regression streams: winner EMRAN with the "vb" noise
+        estimator (docs/adaptive-filter.md), at most 25 neurons.
+
+        The paper's thresholds (E1 = 4e-4, E3 = 0.3) grow a neuron on almost every sample of a
+        noisy stream; these are for data of unit scale (inputs and target roughly in [0, 1]
+        or [-2, 2], as after a min-max or standard scaling): grow only on an error above
+        E1 = 0.02 with a sliding rms above E2 = 0.012 and at least E3 = 0.4 from the nearest
+        centre, overlap 0.5; R starts at 1e-2 and q at 1e-4 and both adapt. The gate stays
+        off: on the smooth problems of the benchmarks it cost accuracy (BENCHMARKS.md).
+
+        >>> cfg = EMRANConfig.online()
+        >>> cfg.noise_estimator, cfg.max_neurons, cfg.gate_probability
+        ('vb', 25, None)
+        """
+        base = dict(noise_estimator="vb", error_threshold=0.02, rms_threshold=0.012,
+                    distance_threshold=0.4, overlap=0.5, measurement_noise0=1e-2,
+                    process_noise0=1e-4, max_neurons=25)
+        return cls(**{**base, **changes})
 
     @classmethod
     def mran(cls, **changes):
