@@ -258,11 +258,8 @@ def test_the_tutorials_figures_are_drawn(browser, server):
         assert facts["images"] >= 1, page
 
 
-# On a phone-wide window both reports overflow on their wide tables, which report.py does not
-# put in a scrolling box (its code, not the docs'). Strict: once it does, these XPASS and fail,
-# and the mark must go.
-REPORT_WIDTHS = (WIDTHS[0], pytest.param(WIDTHS[1], marks=pytest.mark.xfail(
-    strict=True, reason="report.py: wide tables overflow a 412 px window")))
+# Both widths: on a phone-wide window the report's wide tables scroll in their own boxes.
+REPORT_WIDTHS = WIDTHS
 
 
 @pytest.mark.parametrize("width", REPORT_WIDTHS)

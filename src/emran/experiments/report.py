@@ -418,14 +418,16 @@ def document(results: dict) -> list[tuple]:
 STYLE = ("body{font-family:sans-serif;max-width:1100px;margin:auto;padding:0 1em}"
          "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #999;"
          "padding:3px 8px;text-align:right;vertical-align:top}td:first-child,th:first-child"
-         "{text-align:left}td{overflow-wrap:anywhere;max-width:700px}img{max-width:100%}")
+         "{text-align:left}td{overflow-wrap:anywhere;max-width:700px}img{max-width:100%}"
+         # a wide table scrolls in its own box instead of widening the page (phone-wide windows)
+         ".scroll{overflow-x:auto}")
 
 
 def _html_table(header, rows):
     head = "".join(f"<th>{html.escape(str(h))}</th>" for h in header)
     body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>"
                    for row in rows)
-    return f"<table><tr>{head}</tr>{body}</table>"
+    return f"<div class='scroll'><table><tr>{head}</tr>{body}</table></div>"
 
 
 def _report_html(results, figures) -> str:

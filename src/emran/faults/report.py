@@ -123,7 +123,8 @@ def _html(results: dict) -> str:
     parts = ["<!doctype html><html><head><meta charset='utf-8'><title>emran faults</title>",
              "<style>body{font-family:sans-serif;max-width:70em;margin:auto}"
              "table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:2px 6px;"
-             "text-align:right}td:first-child{text-align:left}.no{background:#fdd}</style>",
+             "text-align:right}td:first-child{text-align:left}.no{background:#fdd}"
+             ".scroll{overflow-x:auto}</style>",
              "</head><body>", f"<h1>Faults survived: {esc(results['robot'])} arm"
              f"{' (quick)' if results['quick'] else ''}</h1>", "<h2>Summary</h2><ul>"]
     parts += [f"<li>{esc(line)}</li>" for line in results["findings"]]
@@ -137,13 +138,13 @@ def _html(results: dict) -> str:
     for kind, row in results["table"].items():
         spec = results["faults"][kind]
         parts.append(f"<h2>{esc(kind)}</h2><p>{esc(spec['what'])} "
-                     f"({spec['start_s']:.2f}-{spec['stop_s']:.2f} s)</p><table><tr>"
+                     f"({spec['start_s']:.2f}-{spec['stop_s']:.2f} s)</p><div class='scroll'><table><tr>"
                      + "".join(f"<th>{esc(c)}</th>" for c in COLUMNS) + "</tr>")
         for name in results["controllers"]:
             cls = "" if row[name]["survived"] else " class='no'"
             parts.append(f"<tr{cls}>" + "".join(f"<td>{esc(v)}</td>" for v in
                                                 _row(name, row[name])) + "</tr>")
-        parts.append("</table>")
+        parts.append("</table></div>")
     parts.append(f"<p>versions: {esc(str(results['versions']))}; "
                  f"{results['elapsed_s']:.0f} s.</p></body></html>")
     return "\n".join(parts)

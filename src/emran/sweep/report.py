@@ -142,7 +142,8 @@ def _html(summary: dict, frame, manifest: dict) -> str:
     parts = ["<!doctype html><html><head><meta charset='utf-8'><title>emran sweep</title>",
              "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
              "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;"
-             "text-align:right}th:first-child,td:first-child{text-align:left}</style></head>"
+             "text-align:right}th:first-child,td:first-child{text-align:left}"
+             ".scroll{overflow-x:auto}img{max-width:100%}</style></head>"
              "<body><h1>Monte Carlo sweep</h1>",
              f"<p>{summary['runs']} runs; metric: {esc(summary['metric'])}. Spec: "
              f"{manifest.get('draws')} draws per cell, seed "
@@ -153,7 +154,7 @@ def _html(summary: dict, frame, manifest: dict) -> str:
     parts.append("</ul>")
     for name, cell in summary["cells"].items():
         parts.append(f"<h2>{esc(name)}</h2><p>{cell['draws']} draws, {cell['paired_draws']} "
-                     "with every controller.</p><table><tr><th>controller</th><th>runs</th>"
+                     "with every controller.</p><div class='scroll'><table><tr><th>controller</th><th>runs</th>"
                      "<th>diverged</th><th>P(best)</th><th>median</th><th>90 %</th>"
                      "<th>worst</th><th>worst draw</th><th>s per run</th></tr>")
         order = sorted(cell["controllers"], key=lambda c: -cell["controllers"][c]["median"])
@@ -163,7 +164,7 @@ def _html(summary: dict, frame, manifest: dict) -> str:
                          f"</td><td>{c['p_best']:.3f}</td><td>{_fmt(c['median'])}</td>"
                          f"<td>{_fmt(c['p90'])}</td><td>{_fmt(c['worst'])}</td>"
                          f"<td>{c['worst_draw']}</td><td>{c['wall_s_mean']:.3f}</td></tr>")
-        parts.append("</table>")
+        parts.append("</table></div>")
         cell_rows = frame[(frame["robot"] == cell["robot"])
                           & (frame["scenario"] == cell["scenario"])]
         parts.append(f"<img alt='IAE of {esc(name)}' src='data:image/png;base64,"
