@@ -103,6 +103,8 @@ nav:
       - Online learning on a stream: tutorials/online-learning.md
       - The NN-SMC on the 2-link arm: tutorials/nn-smc.md
       - Your own arm from a URDF: tutorials/urdf-arm.md
+      - A Monte Carlo sweep on Dask: tutorials/sweep.md
+      - Tuning with the equal budget: tutorials/tuning.md
       - The faults table: tutorials/faults.md
   - Results: results.md
   - API reference:
