@@ -61,6 +61,17 @@ def _writable_dir(path: Path) -> Path:
     return path
 
 
+def _file_dir_or_error(command: str, out: Path) -> bool:
+    """Whether the folder of the output file ``out`` takes files; if not, say so for ``command``."""
+    try:
+        _writable_dir(out.parent if str(out.parent) else Path("."))
+    except OSError as exc:
+        print(f"emran {command}: error: --out {out}: cannot write there ({exc.strerror or exc})",
+              file=sys.stderr)
+        return False
+    return True
+
+
 def _publish(staging: Path, out: Path) -> None:
     """Move the finished files from ``staging`` into ``out``, so a failed run leaves nothing behind
     that looks complete."""
@@ -110,11 +121,7 @@ def _tune(args) -> int:
     from emran.study import settings as st
 
     out = Path(args.out)
-    try:
-        _writable_dir(out.parent if str(out.parent) else Path("."))
-    except OSError as exc:
-        print(f"emran tune: error: --out {out}: cannot write there ({exc.strerror or exc})",
-              file=sys.stderr)
+    if not _file_dir_or_error("tune", out):
         return 1
     document = tune(args.trials, seed=args.seed, duration=args.duration, progress=Progress(),
                     command=f"emran tune --trials {args.trials} --out {args.out} "
@@ -203,11 +210,7 @@ def _bench(args) -> int:
     from emran.bench import run_benchmarks
 
     out = Path(args.out)
-    try:
-        _writable_dir(out.parent if str(out.parent) else Path("."))
-    except OSError as exc:
-        print(f"emran bench: error: --out {out}: cannot write there ({exc.strerror or exc})",
-              file=sys.stderr)
+    if not _file_dir_or_error("bench", out):
         return 1
     text = run_benchmarks(quick=args.quick, peers=not args.no_peers, progress=Progress(),
                           command=" ".join(["emran", *sys.argv[1:]]))

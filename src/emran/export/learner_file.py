@@ -9,7 +9,6 @@ SHA-256 over every other entry in sorted key order, each as key, dtype, shape an
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import tempfile
@@ -17,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from emran.network import EMRAN
+from emran.network import EMRAN, state_checksum
 
 __all__ = ["FORMAT_VERSION", "STATE_KEYS", "read_learner", "write_learner"]
 
@@ -25,16 +24,6 @@ FORMAT_VERSION = 2
 STATE_KEYS = ("counters", "bias", "weights", "centers", "widths", "P_lambda0", "P_blocks",
               "P_full", "error_window", "measurement_noise_window", "process_noise_window",
               "low_counts", "vb_state")
-
-
-def _checksum(arrays) -> str:
-    h = hashlib.sha256()
-    for key in sorted(arrays):
-        a = np.ascontiguousarray(arrays[key])
-        h.update(key.encode())
-        h.update(str(a.dtype).encode() + str(a.shape).encode())
-        h.update(a.tobytes())
-    return h.hexdigest()
 
 
 def read_learner(path):
@@ -55,7 +44,7 @@ def read_learner(path):
         raise ValueError(f"this emran saves format_version {int(arrays['format_version'])}; "
                          f"the exporter reads version {FORMAT_VERSION}")
     stored = str(arrays.pop("checksum"))
-    if _checksum(arrays) != stored:  # the writer below must agree with EMRAN.save
+    if state_checksum(arrays) != stored:  # the writer below must agree with EMRAN.save
         raise ValueError("the exporter's checksum disagrees with EMRAN.save's")
     meta = json.loads(str(arrays["meta"]))
     return meta, net.config, {k: arrays[k] for k in STATE_KEYS}
@@ -67,7 +56,7 @@ def write_learner(path, meta, arrays) -> Path:
     path = Path(path)
     content = {"format_version": np.array(FORMAT_VERSION), "meta": np.array(json.dumps(meta)),
                **{k: np.asarray(arrays[k]) for k in STATE_KEYS}}
-    content["checksum"] = np.array(_checksum(content))
+    content["checksum"] = np.array(state_checksum(content))
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".npz")
     try:
         with os.fdopen(fd, "wb") as fh:

@@ -138,7 +138,8 @@ def _html(results: dict) -> str:
     for kind, row in results["table"].items():
         spec = results["faults"][kind]
         parts.append(f"<h2>{esc(kind)}</h2><p>{esc(spec['what'])} "
-                     f"({spec['start_s']:.2f}-{spec['stop_s']:.2f} s)</p><div class='scroll'><table><tr>"
+                     f"({spec['start_s']:.2f}-{spec['stop_s']:.2f} s)</p>"
+                     "<div class='scroll'><table><tr>"
                      + "".join(f"<th>{esc(c)}</th>" for c in COLUMNS) + "</tr>")
         for name in results["controllers"]:
             cls = "" if row[name]["survived"] else " class='no'"

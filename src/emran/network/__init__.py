@@ -2,6 +2,6 @@
 EMRAN) trained by an EKF or the adaptive EKF."""
 
 from emran.network.config import EMRANConfig
-from emran.network.emran import EMRAN, LearnStep
+from emran.network.emran import EMRAN, LearnStep, state_checksum
 
-__all__ = ["EMRAN", "EMRANConfig", "LearnStep"]
+__all__ = ["EMRAN", "EMRANConfig", "LearnStep", "state_checksum"]

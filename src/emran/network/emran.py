@@ -582,7 +582,7 @@ class EMRAN:
                            "n_outputs": self._n, "seed": self.seed})
         arrays = {"format_version": np.array(FORMAT_VERSION), "meta": np.array(meta),
                   **self._arrays()}
-        arrays["checksum"] = np.array(_checksum(arrays))
+        arrays["checksum"] = np.array(state_checksum(arrays))
         path = os.fspath(path)
         tmp = f"{path}.{os.getpid()}.tmp"  # written whole, then renamed over the target
         try:
@@ -613,7 +613,7 @@ class EMRAN:
             raise ValueError(f"{path!s} has format_version {version}; this emran reads "
                              f"versions 1 and {FORMAT_VERSION}")
         stored = str(arrays.pop("checksum"))
-        if _checksum(arrays) != stored:
+        if state_checksum(arrays) != stored:
             raise ValueError(f"{path!s} is corrupt or was altered (checksum mismatch)")
         try:
             meta = json.loads(str(arrays["meta"]))
@@ -704,7 +704,9 @@ def _raise_for(code, where=""):
     raise ArithmeticError(where + _FAILED)
 
 
-def _checksum(arrays):
+def state_checksum(arrays) -> str:
+    """SHA-256 over a saved learner's arrays (names, dtypes, shapes, bytes, in name order): the
+    checksum :meth:`EMRAN.save` stores and :meth:`EMRAN.load` checks."""
     h = hashlib.sha256()
     for key in sorted(arrays):
         a = np.ascontiguousarray(arrays[key])

@@ -154,7 +154,8 @@ def _html(summary: dict, frame, manifest: dict) -> str:
     parts.append("</ul>")
     for name, cell in summary["cells"].items():
         parts.append(f"<h2>{esc(name)}</h2><p>{cell['draws']} draws, {cell['paired_draws']} "
-                     "with every controller.</p><div class='scroll'><table><tr><th>controller</th><th>runs</th>"
+                     "with every controller.</p><div class='scroll'><table><tr>"
+                     "<th>controller</th><th>runs</th>"
                      "<th>diverged</th><th>P(best)</th><th>median</th><th>90 %</th>"
                      "<th>worst</th><th>worst draw</th><th>s per run</th></tr>")
         order = sorted(cell["controllers"], key=lambda c: -cell["controllers"][c]["median"])
