@@ -141,12 +141,12 @@ def test_max_neurons_needing_absurd_memory_is_refused_before_allocating():
 
 def rewrite(src, dst, **changes):
     """A copy of a saved learner with some arrays replaced and the checksum recomputed."""
-    from emran.network.emran import _checksum
+    from emran.network import state_checksum
 
     with np.load(src) as f:
         arrays = {k: f[k] for k in f.files if k != "checksum"}
     arrays.update(changes)
-    arrays["checksum"] = np.array(_checksum(arrays))
+    arrays["checksum"] = np.array(state_checksum(arrays))
     np.savez(dst, **arrays)
 
 
