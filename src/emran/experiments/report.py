@@ -418,7 +418,7 @@ def document(results: dict) -> list[tuple]:
 STYLE = ("body{font-family:sans-serif;max-width:1100px;margin:auto;padding:0 1em}"
          "table{border-collapse:collapse;margin:1em 0}td,th{border:1px solid #999;"
          "padding:3px 8px;text-align:right;vertical-align:top}td:first-child,th:first-child"
-         "{text-align:left}td{overflow-wrap:anywhere;max-width:700px}img{max-width:100%}"
+         "{text-align:left}td{overflow-wrap:break-word;max-width:700px}img{max-width:100%}"
          # a wide table scrolls in its own box instead of widening the page (phone-wide windows)
          ".scroll{overflow-x:auto}")
 
