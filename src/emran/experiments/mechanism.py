@@ -28,6 +28,7 @@ def steady_gain(lambdas, alpha: float, dt: float) -> np.ndarray:
     array([2.5   , 2.2222])
     """
     lam = np.asarray(lambdas, dtype=float)
+    # the fixed point of the recursion above for a constant n (PAPER-NOTES 4)
     return dt / ((1.0 - alpha) * (1.0 - lam))
 
 
@@ -44,8 +45,8 @@ def error_recursion(n: np.ndarray, lambdas, alpha: float, dt: float) -> np.ndarr
     s = np.zeros(n.shape[1])
     pi = np.zeros_like(n)
     for k in range(n.shape[0] - 1):
-        pi[k + 1] = lam * pi[k] + s
-        s = alpha * s + dt * n[k]
+        pi[k + 1] = lam * pi[k] + s  # (27)-(28) pi(k+1) = Lambda pi(k) + s(k)
+        s = alpha * s + dt * n[k]  # (29), (34) with n_hat = 0: s(k+1) = alpha s(k) + T n(k)
     return pi
 
 
