@@ -61,15 +61,21 @@ def _writable_dir(path: Path) -> Path:
     return path
 
 
-def _file_dir_or_error(command: str, out: Path) -> bool:
-    """Whether the folder of the output file ``out`` takes files; if not, say so for ``command``."""
+def _out_dir_or_error(command: str, out: Path, folder: Path | None = None) -> bool:
+    """Whether ``folder`` (default: the output folder ``out`` itself) takes files; if not, say
+    so for ``command``, naming ``--out``."""
     try:
-        _writable_dir(out.parent if str(out.parent) else Path("."))
+        _writable_dir(out if folder is None else folder)
     except OSError as exc:
         print(f"emran {command}: error: --out {out}: cannot write there ({exc.strerror or exc})",
               file=sys.stderr)
         return False
     return True
+
+
+def _file_dir_or_error(command: str, out: Path) -> bool:
+    """Whether the folder of the output file ``out`` takes files; if not, say so for ``command``."""
+    return _out_dir_or_error(command, out, out.parent if str(out.parent) else Path("."))
 
 
 def _publish(staging: Path, out: Path) -> None:
@@ -86,11 +92,7 @@ def _reproduce(args) -> int:
     from emran.experiments import reproduce, terminal_table, write_outputs
 
     out = Path(args.out)
-    try:
-        _writable_dir(out)
-    except OSError as exc:
-        print(f"emran reproduce: error: --out {out}: cannot write there ({exc.strerror or exc})",
-              file=sys.stderr)
+    if not _out_dir_or_error("reproduce", out):
         return 1
     if args.robot is not None:
         return _reproduce_robot(args, out)
@@ -236,11 +238,7 @@ def _faults(args) -> int:
     from emran.faults import markdown_tables, run_faults, write_faults
 
     out = Path(args.out)
-    try:
-        _writable_dir(out)
-    except OSError as exc:
-        print(f"emran faults: error: --out {out}: cannot write there ({exc.strerror or exc})",
-              file=sys.stderr)
+    if not _out_dir_or_error("faults", out):
         return 1
     try:
         measured = run_faults(args.robot, args.quick, progress=Progress())
@@ -267,11 +265,7 @@ def _sweep(args) -> int:
         print(f"emran sweep: error: {exc}", file=sys.stderr)
         return 2
     out = Path(args.out)
-    try:
-        _writable_dir(out)
-    except OSError as exc:
-        print(f"emran sweep: error: --out {out}: cannot write there ({exc.strerror or exc})",
-              file=sys.stderr)
+    if not _out_dir_or_error("sweep", out):
         return 1
     try:
         with cluster_client(args.scheduler, args.workers) as client:
