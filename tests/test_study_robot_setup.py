@@ -1,11 +1,13 @@
 """The run core on n-joint robots: every controller closes the loop on the Puma 560 and the Panda
 (MuJoCo truth, Pinocchio nominal), and the findings are computed from the results."""
 
+import json
+
 import numpy as np
 import pytest
 
 from emran.cli import main
-from emran.experiments.robot_arm import robot_findings, robot_report
+from emran.experiments.robot_arm import robot_findings, robot_report, write_robot_outputs
 from emran.study.robot_setup import CONTROLLERS, SCENARIOS, RobotSetup, acceleration_gains
 from emran.trajectory import joint_space_reference
 
@@ -72,6 +74,19 @@ def test_findings_put_the_unfavourable_cells_first_and_name_the_best():
     assert lines[-1] == "  - best per joint: a TDE-SMC, b TDE-SMC"
     results["findings"] = lines
     assert "## Findings" in robot_report(results)
+
+
+def test_outputs_keep_a_diverged_cell_as_null_and_the_report_beside(tmp_path):
+    results = _results(nn=2.0, tde=1.0, smc=float("inf"))
+    results["iae"]["payload"] = {**results["iae"]["payload"],
+                                 "SMC": {"mean": [float("nan"), 3.0]}}
+    report = write_robot_outputs(results, tmp_path)
+    saved = json.loads((tmp_path / "results.json").read_text())
+    assert saved["iae"]["payload"]["SMC"]["mean"] == [None, 3.0]
+    assert saved["iae"]["no_payload"]["SMC"]["mean"] == [None, None]
+    assert saved["iae"]["no_payload"]["TDE-SMC"]["mean"] == [1.0, 1.0]
+    assert (tmp_path / "report.md").read_text() == report
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report.md", "results.json"]
 
 
 def test_cli_lists_the_robots_and_refuses_an_unknown_one(capsys, tmp_path):

@@ -7,7 +7,6 @@ controller as C)."""
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import shutil
 import sys
@@ -137,9 +136,7 @@ def _tune(args) -> int:
 
 
 def _reproduce_robot(args, out: Path) -> int:
-    import json
-
-    from emran.experiments.robot_arm import reproduce_robot, robot_report
+    from emran.experiments.robot_arm import reproduce_robot, write_robot_outputs
     from emran.robots import load
 
     try:
@@ -149,29 +146,15 @@ def _reproduce_robot(args, out: Path) -> int:
         return 2
     results = reproduce_robot(args.robot, quick=args.quick, n_seeds=args.seeds,
                               progress=Progress())
-    report = robot_report(results)
     staging = Path(tempfile.mkdtemp(prefix=".emran-partial-", dir=out))
     try:
-        (staging / "results.json").write_text(json.dumps(_finite_or_none(results), indent=1,
-                                                         allow_nan=False))
-        (staging / "report.md").write_text(report)
+        report = write_robot_outputs(results, staging)
         _publish(staging, out)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
     print(report)
     print(f"report: {out / 'report.md'}\nresults: {out / 'results.json'}")
     return 0
-
-
-def _finite_or_none(value):
-    """``value`` with every non-finite float replaced by None (JSON has no NaN)."""
-    if isinstance(value, dict):
-        return {k: _finite_or_none(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_finite_or_none(v) for v in value]
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    return value
 
 
 def _robots(args) -> int:

@@ -8,13 +8,14 @@ half-written one. Every writer of results, CSV series, reports and figures goes 
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["save_figure", "write_json", "write_text", "written_whole"]
+__all__ = ["null_non_finite", "save_figure", "write_json", "write_text", "written_whole"]
 
 
 def _umask() -> int:
@@ -65,6 +66,18 @@ def write_json(path: str | Path, data, **dumps_kw) -> Path:
     """Serialise ``data`` first (``json.dumps(data, **dumps_kw)``), then write it whole: a value
     JSON cannot take raises before the file is touched."""
     return write_text(path, json.dumps(data, **dumps_kw))
+
+
+def null_non_finite(value):
+    """``value`` (nested dicts, lists, tuples) with every non-finite float replaced by None:
+    JSON has no NaN or inf, and a diverged run's metric is a fact to keep, not an error."""
+    if isinstance(value, dict):
+        return {k: null_non_finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [null_non_finite(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
 
 
 def save_figure(fig, path: str | Path, **savefig_kw) -> Path:

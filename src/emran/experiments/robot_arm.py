@@ -12,11 +12,12 @@ import time
 import numpy as np
 
 import emran
+from emran.files import null_non_finite, write_json, write_text
 from emran.metrics import iae
 from emran.study.closed_loop import DT
 from emran.study.robot_setup import CONTROLLERS, SCENARIOS, RobotSetup
 
-__all__ = ["reproduce_robot", "robot_findings", "robot_report"]
+__all__ = ["reproduce_robot", "robot_findings", "robot_report", "write_robot_outputs"]
 
 
 def robot_findings(results):
@@ -137,3 +138,15 @@ def robot_report(results):
     if "findings" in results:
         lines += ["## Findings", ""] + results["findings"] + [""]
     return "\n".join(lines)
+
+
+def write_robot_outputs(results, folder):
+    """``results.json`` (non-finite figures as null) and ``report.md`` into ``folder``, each
+    written whole; returns the report's text."""
+    from pathlib import Path
+
+    folder = Path(folder)
+    report = robot_report(results)
+    write_json(folder / "results.json", null_non_finite(results), indent=1, allow_nan=False)
+    write_text(folder / "report.md", report)
+    return report
