@@ -189,6 +189,11 @@ def server():
                            str(ROOT / "docs" / "results" / "results.json"), "--out",
                            str(root / "committed")], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
+    _small_sweep(root / "sweep")
+    process, faults = _faults()
+    _, stderr = process.communicate(timeout=600)
+    assert process.returncode == 0, stderr[-2000:]
+    shutil.copytree(faults, root / "faults")
     handler = functools.partial(_QuietHandler, directory=str(root))
     httpd = http.server.ThreadingHTTPServer(("127.0.0.1", 0), handler)
     thread = threading.Thread(target=httpd.serve_forever, daemon=True)
@@ -208,6 +213,37 @@ def _reproduce():
                                 "--seeds", "1", "--out", str(out)], stdout=subprocess.PIPE,
                                stderr=subprocess.PIPE, text=True)
     return process, out
+
+
+@functools.cache
+def _faults():
+    """Start ``emran faults --quick`` into a fresh folder (it runs while the site builds)."""
+    out = Path(tempfile.mkdtemp(prefix="emran-faults-")) / "faults"
+    process = subprocess.Popen([sys.executable, "-m", "emran.cli", "faults", "--quick", "--out",
+                                str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                               text=True)
+    return process, out
+
+
+def _small_sweep(folder):
+    """A sweep's results folder and its report: two controllers, two scenarios, two draws of
+    1-s runs, run serially here (the cluster has its own tests in test_sweep.py)."""
+    from emran.sweep import load_spec
+    from emran.sweep.engine import run_serial
+    from emran.sweep.report import write_report
+    from emran.sweep.store import ResultStore
+
+    spec = load_spec({
+        "draws": 2, "seed": 3, "duration": 1.0,
+        "controllers": [{"name": "SMC"}, {"name": "TDE-SMC"}],
+        "uncertainty": {"mass_error": {"uniform": [-0.1, 0.1]}},
+        "scenarios": {"no_payload": {}, "payload": {"uncertainty": {
+            "payload_mass": {"uniform": [1.0, 2.0]}, "payload_time": {"fixed": 0.5}}}}})
+    specs = spec.expand()
+    store = ResultStore(folder)
+    store.create({"spec": spec.to_json(), "draws": spec.draws, "runs": len(specs)})
+    store.write(run_serial(specs))
+    write_report(folder)
 
 
 @functools.cache
@@ -273,6 +309,15 @@ def test_report_reads_cleanly(browser, server, width):
 def test_report_of_the_committed_results_reads_cleanly(browser, server, width):
     facts, problems = check(browser, f"{server.url}/committed/report.html", width)
     assert not problems, "\n".join(problems)
+
+
+@pytest.mark.parametrize("width", REPORT_WIDTHS)
+@pytest.mark.parametrize("page", ("sweep/report.html", "faults/faults.html"))
+def test_sweep_and_faults_reports_read_cleanly(browser, server, page, width):
+    facts, problems = check(browser, f"{server.url}/{page}", width)
+    assert not problems, "\n".join(problems)
+    if page.startswith("sweep"):
+        assert facts["images"] >= 2  # the IAE distributions of both cells
 
 
 def test_a_broken_page_is_caught(browser, server):
