@@ -11,6 +11,7 @@ from emran.cli import main
 from emran.control import SlidingModeController
 from emran.faults import Fault, FaultyPlant, LearnerReset, findings, recovery_time
 from emran.faults.injection import SPIKE_POSITION, SPIKE_VELOCITY
+from emran.faults.report import README_END, README_START, readme_section, survival_table
 from emran.network import EMRAN, EMRANConfig
 from emran.robots import AnalyticPlant, ArmParameters, NominalModel, Uncertainty
 
@@ -133,17 +134,40 @@ def test_findings_rank_the_losers_first_and_say_why():
             in lines)
 
 
+def test_the_survival_table_marks_the_lost_cells_and_gives_the_ratios():
+    results = {"controllers": ["A", "B"],
+               "table": {"spike": {"A": cell(True, iae=3.0), "B": cell(False, None)},
+                         "drop": {"A": cell(True), "B": cell(True, iae=0.5)}}}
+    assert survival_table(results).splitlines() == [
+        "| controller | spike | drop |", "|---|---|---|",
+        "| A | 3.00 x | 1.00 x |", "| B | **lost** | 0.50 x |"]
+
+
+def test_a_readme_without_the_section_is_refused_before_the_run(tmp_path, capsys):
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# x\n{README_END}\n{README_START}\n")  # markers in the wrong order
+    assert main(["faults", "--quick", "--out", str(tmp_path / "a"), "--readme",
+                 str(readme)]) == 1
+    assert "no section" in capsys.readouterr().err and not (tmp_path / "a").exists()
+    assert readme.read_text() == f"# x\n{README_END}\n{README_START}\n"
+
+
 def test_the_quick_run_writes_whole_results_with_no_bad_voltage(tmp_path, capsys):
-    assert main(["faults", "--quick", "--out", str(tmp_path)]) == 0
-    results = json.loads((tmp_path / "faults.json").read_text())
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["faults.html", "faults.json"]
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# x\n{README_START}\nold\n{README_END}\ntail\n")
+    out = tmp_path / "run"
+    assert main(["faults", "--quick", "--out", str(out), "--readme", str(readme)]) == 0
+    results = json.loads((out / "faults.json").read_text())
+    assert sorted(p.name for p in out.iterdir()) == ["faults.html", "faults.json"]
+    assert readme.read_text() == (
+        "# x\n" + readme_section(results, source=(out / "faults.json").as_posix()) + "\ntail\n")
     assert set(results["table"]) == set(results["faults"]) and len(results["faults"]) == 10
     for row in results["table"].values():
         assert set(row) == set(results["controllers"])
         for c in row.values():
             assert c["non_finite_u"] == 0 and c["max_abs_u"] <= results["settings"][
                 "voltage_limit"]
-    page = (tmp_path / "faults.html").read_text()
+    page = (out / "faults.html").read_text()
     assert page.index("<h2>Summary</h2>") < page.index("<table>")
     assert results["findings"][0] in page.replace("&#x27;", "'")
     assert "survives" in capsys.readouterr().out

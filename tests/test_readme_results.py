@@ -19,3 +19,24 @@ def test_readme_results_section_is_the_committed_runs():
 def test_committed_results_md_is_the_committed_runs():
     results = json.loads((COMMITTED / "results.json").read_text())
     assert (COMMITTED / "results.md").read_text() == markdown_report(results)
+
+
+def _section(start, end):
+    text = (ROOT / "README.md").read_text()
+    return text[text.index(start):text.index(end) + len(end)]
+
+
+def test_readme_faults_section_is_the_committed_faults_run():
+    from emran.faults.report import README_END, README_START, findings, readme_section
+
+    results = json.loads((COMMITTED / "faults" / "faults.json").read_text())
+    assert results["findings"] == findings(results)  # the saved sentences are the table's
+    assert _section(README_START, README_END) == readme_section(results)
+
+
+def test_readme_sweep_section_is_the_committed_sweep():
+    from emran.sweep.report import README_END, README_START, findings, readme_section
+
+    summary = json.loads((COMMITTED / "sweep-2link" / "summary.json").read_text())
+    assert summary["findings"] == findings(summary["cells"])
+    assert _section(README_START, README_END) == readme_section(summary)

@@ -1,6 +1,7 @@
 """emran sweep on a real LocalCluster (2 worker processes, a small sweep of 1-s runs): the
 dataset equals a serial run's, survives an interrupt and a killed worker, and keeps its schema."""
 
+import json
 import os
 import signal
 
@@ -14,7 +15,7 @@ from emran.study.compiled import compilations
 from emran.study.run import TIMING_COLUMNS, RunSpec, execute, row_columns
 from emran.sweep import load_spec
 from emran.sweep.engine import cluster_client, evaluate, run_serial, run_sweep
-from emran.sweep.report import summarise, write_report
+from emran.sweep.report import README_END, README_START, readme_section, summarise, write_report
 from emran.sweep.store import ResultStore, row_schema
 
 SMALL = {
@@ -195,7 +196,16 @@ def test_summary_probability_of_best_splits_ties():
 
 def test_report_is_rebuilt_from_the_data(spec, client, tmp_path, capsys):
     run_sweep(spec, tmp_path, client, progress=False)
-    assert main(["sweep-report", str(tmp_path)]) == 0
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# x\n{README_START}\nold\n{README_END}\n")
+    assert main(["sweep-report", str(tmp_path), "--readme", str(readme)]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert readme.read_text() == "# x\n" + readme_section(
+        summary, (tmp_path / "summary.json").as_posix()) + "\n"
+    assert summary["findings"][0] in readme.read_text()
+    readme.write_text("# no section\n")
+    assert main(["sweep-report", str(tmp_path), "--readme", str(readme)]) == 1
+    assert "no section" in capsys.readouterr().err
     text = (tmp_path / "report.html").read_text()
     for name in ("SMC", "TDE-SMC", "NN-SMC", "ericc_like/no_payload", "ericc_like/disturbance"):
         assert name in text

@@ -7,6 +7,7 @@ controller as C)."""
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shutil
 import sys
@@ -14,7 +15,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from emran.files import write_text
+from emran.files import replace_section, write_text
 
 __all__ = ["main"]
 
@@ -217,11 +218,31 @@ def _export(args) -> int:
     return 0
 
 
+def _readme_or_error(command: str, readme: str | None, start: str, end: str) -> bool:
+    """True when ``readme`` is None or a file holding the generated section's two markers,
+    checked before a command runs for minutes and then fails to write its section."""
+    if readme is None:
+        return True
+    try:
+        text = Path(readme).read_text()
+    except OSError as exc:
+        print(f"emran {command}: error: --readme {readme}: {exc.strerror or exc}",
+              file=sys.stderr)
+        return False
+    if start not in text or end not in text or text.index(end) < text.index(start):
+        print(f"emran {command}: error: --readme {readme}: no section between {start!r} and "
+              f"{end!r}", file=sys.stderr)
+        return False
+    return True
+
+
 def _faults(args) -> int:
     from emran.faults import markdown_tables, run_faults, write_faults
+    from emran.faults.report import README_END, README_START, readme_section
 
     out = Path(args.out)
-    if not _out_dir_or_error("faults", out):
+    if not (_readme_or_error("faults", args.readme, README_START, README_END)
+            and _out_dir_or_error("faults", out)):
         return 1
     try:
         measured = run_faults(args.robot, args.quick, progress=Progress())
@@ -229,6 +250,9 @@ def _faults(args) -> int:
         print(f"emran faults: error: --{exc}", file=sys.stderr)
         return 2
     results = write_faults(measured, out)
+    if args.readme is not None:
+        replace_section(args.readme, README_START, README_END,
+                        readme_section(results, source=(out / "faults.json").as_posix()))
     print(markdown_tables(results))
     print("\n".join(results["findings"]))
     print(f"\nreport: {out / 'faults.html'}\nresults: {out / 'faults.json'}")
@@ -267,13 +291,19 @@ def _sweep(args) -> int:
 
 
 def _sweep_report(args) -> int:
-    from emran.sweep.report import write_report
+    from emran.sweep.report import README_END, README_START, readme_section, write_report
 
+    if not _readme_or_error("sweep-report", args.readme, README_START, README_END):
+        return 1
     try:
         report = write_report(Path(args.dir))
     except (OSError, ValueError) as exc:
         print(f"emran sweep-report: error: {exc}", file=sys.stderr)
         return 1
+    if args.readme is not None:
+        summary = json.loads((Path(args.dir) / "summary.json").read_text())
+        replace_section(args.readme, README_START, README_END,
+                        readme_section(summary, (Path(args.dir) / "summary.json").as_posix()))
     print(f"report: {report}")
     return 0
 
@@ -354,6 +384,8 @@ def build_parser() -> argparse.ArgumentParser:
     faults.add_argument("--robot", default="ericc",
                         help="the simulated arm: ericc (default) or siciliano")
     faults.add_argument("--quick", action="store_true", help="a 6-s run, small tuning")
+    faults.add_argument("--readme", default=None,
+                        help="also rewrite this README's generated faults section")
     faults.set_defaults(run=_faults)
     sweep = sub.add_parser("sweep", help="Monte Carlo sweep of a spec on Dask (resumable)")
     sweep.add_argument("spec", help="the sweep spec (TOML, e.g. examples/sweep_2link.toml)")
@@ -372,6 +404,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     sweep_report = sub.add_parser("sweep-report", help="rebuild a sweep's HTML report")
     sweep_report.add_argument("dir", help="the sweep's --out folder")
+    sweep_report.add_argument("--readme", default=None,
+                              help="also rewrite this README's generated sweep section")
     sweep_report.set_defaults(run=_sweep_report)
     return parser
 

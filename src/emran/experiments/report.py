@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from emran.experiments.findings import findings
-from emran.files import save_figure, write_json, write_text
+from emran.files import replace_section, save_figure, write_json, write_text
 from emran.metrics import sample_autocovariance
 
 __all__ = ["document", "markdown_report", "readme_section", "rebuild", "terminal_table",
@@ -582,9 +582,4 @@ def readme_section(results: dict, source: str = "docs/results/results.json") -> 
 def update_readme(readme: Path, results: dict) -> None:
     """Replace the README's section between :data:`README_START` and :data:`README_END` with
     :func:`readme_section` of ``results``."""
-    readme = Path(readme)
-    text = readme.read_text()
-    start, end = text.find(README_START), text.find(README_END)
-    if start < 0 or end < start:
-        raise ValueError(f"readme: {readme} has no results section markers")
-    write_text(readme, text[:start] + readme_section(results) + text[end + len(README_END):])
+    replace_section(readme, README_START, README_END, readme_section(results))
