@@ -27,7 +27,7 @@ import numpy as np
 from emran.files import written_whole
 from emran.metrics import estimation_residuals
 
-__all__ = ["SimulationResult", "simulate"]
+__all__ = ["SimulationResult", "network_of", "simulate"]
 
 
 @dataclass(frozen=True)
@@ -123,7 +123,7 @@ class SimulationResult:
         return fig
 
 
-def _network_of(controller):
+def network_of(controller):
     """The innermost estimator that counts neurons (an EMRAN behind adapters), or None."""
     estimator = getattr(controller, "estimator", None)
     while estimator is not None and not hasattr(estimator, "n_neurons"):
@@ -216,7 +216,7 @@ def simulate(plant, controller, reference, duration: float | None = None,
 
     if reset_controller:
         controller.reset()
-    network = _network_of(controller)
+    network = network_of(controller)
     # the windows (3, n) of reference.window(k) as views: rows k .. k+2 of the reference and the
     # two samples past its end
     q_rows = np.concatenate((reference.q, reference.q_ahead))

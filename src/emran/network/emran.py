@@ -520,6 +520,24 @@ class EMRAN:
         self._is[N_NEURONS] = k
         return int(gone.size)
 
+    # ------------------------------------------------------------------ compiled callers
+    def kernel_buffers(self):
+        """(fs, ist): the state as the two flat buffers that the kernels of
+        :mod:`emran.network.kernels` read and write in place (this learner's own memory, not
+        copies; the contract is in that module). A compiled caller that runs ``learn`` and
+        ``predict`` on them, calling :meth:`make_room` when a step fills the capacity, leaves
+        the learner as the same ``learn_one`` / ``predict_one`` calls would."""
+        return self._fs, self._is
+
+    def make_room(self) -> bool:
+        """Double the capacity if the network is full and unbounded (``max_neurons`` None), as
+        :meth:`learn_one` does after a step that fills it; True if it did (the buffers of
+        :meth:`kernel_buffers` are then new ones)."""
+        if self.n_neurons == self._capacity and self.config.max_neurons is None:
+            self._reallocate(2 * self._capacity)
+            return True
+        return False
+
     # ------------------------------------------------------------------ storage
     def _bind(self):
         self._v = _state.views(self._fs, self._is, self._n, self._m)

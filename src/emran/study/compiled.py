@@ -1,16 +1,22 @@
-"""The compiled closed loop for sweeps: plant, sensors and sliding mode law in one numba loop.
+"""The compiled closed loop for sweeps: plant, sensors, sliding mode law and learner in one
+numba loop.
 
 :func:`simulate` runs the arm sample by sample in Python, calling a compiled kernel for each
-part (the controller's law, the nominal model, the plant's RK4, the sensors); most of a run's
-time is the Python between them. :func:`simulate_compiled` runs the same kernels, in the same
-order, inside one compiled loop, for the analytic plant and the sliding mode law without an
-estimator (``SMC``) or with the time-delay estimate (``TDE-SMC``): the same arithmetic, so the
-same samples (``tests/test_study_compiled.py`` checks every sample against :func:`simulate`).
-The sensor noise is drawn beforehand from the plant's generator in the blocks the plant draws
-it in, so the stream is the same.
+part (the controller's law, the nominal model, the plant's RK4, the sensors, the learner's
+step); most of a run's time is the Python between them. :func:`simulate_compiled` runs the
+same kernels, in the same order, inside one compiled loop, for the analytic plant and the
+sliding mode law without an estimator (``SMC``), with the time-delay estimate (``TDE-SMC``),
+with an EMRAN network (``NN-SMC``) or with the time-delay estimate plus a network that learns
+its residual (``TDE+NN-SMC``): the same arithmetic, so the same samples
+(``tests/test_study_compiled.py`` checks every sample against :func:`simulate`). The sensor
+noise is drawn beforehand from the plant's generator in the blocks the plant draws it in, so
+the stream is the same.
 
-The NN-SMC's learner (``emran.network._kernels``) is not fused: its state is managed by
-:class:`~emran.EMRAN` in Python; those runs take :func:`simulate`.
+The network's state stays in the buffers of its :class:`~emran.EMRAN`
+(:meth:`~emran.EMRAN.kernel_buffers`, the contract of :mod:`emran.network.kernels`): the loop
+learns in them in place, and returns to Python only when a step fills the network's capacity
+(:meth:`~emran.EMRAN.make_room`, then the loop resumes from the next sample), so the network
+after the run is the one :func:`simulate` leaves.
 """
 
 from __future__ import annotations
@@ -20,7 +26,7 @@ import math
 import numpy as np
 from numba import njit
 
-from emran.control import SlidingModeController, TimeDelayEstimator
+from emran.control import DelayResidualEstimator, SlidingModeController, TimeDelayEstimator
 from emran.control.kernels import (
     N_HIST,
     N_ROWS,
@@ -31,20 +37,28 @@ from emran.control.kernels import (
     surface_into,
     switching_into,
 )
+from emran.network import EMRAN
+from emran.network.kernels import CAPACITY, N_NEURONS, learn, predict
 from emran.robots import AnalyticPlant
 from emran.robots.analytic import integrate_into
 from emran.robots.lumped import lumped_parameters
 from emran.robots.nominal import drift_and_input_into
 from emran.robots.plant import saturate_into
 from emran.robots.sensors import NOISE_BLOCK, SensorModel, readings_into
-from emran.sim import SimulationResult
+from emran.sim import SimulationResult, network_of
 
 __all__ = ["CompiledFallback", "compilations", "compiled_supported", "simulate_compiled"]
 
+# how the loop estimates n_hat(k): none, n(k-1), h(chi(k)), n(k-1) + h(chi(k))
+NO_ESTIMATE, DELAY, NETWORK, DELAY_NETWORK = 0, 1, 2, 3
+# why the loop returned: the run is done, the law falls back, the network needs room
+DONE, FALLBACK, FULL = 0, 1, 2
+
 
 class CompiledFallback(RuntimeError):
-    """The run reached a sample where the law falls back (a fault): the compiled loop does not
-    implement the fallbacks, so the caller runs :func:`emran.sim.simulate` instead."""
+    """The run reached a sample where the law or the learner falls back (a fault): the compiled
+    loop does not implement the fallbacks, so the caller runs :func:`emran.sim.simulate`
+    instead (with a fresh controller: the loop has changed this one's network)."""
 
 
 def compilations() -> int:
@@ -53,54 +67,106 @@ def compilations() -> int:
     return int(sum(_loop.stats.cache_misses.values()))
 
 
+def _compiled_network(estimator) -> bool:
+    """Whether ``estimator`` is a 6-input, 2-output EMRAN on the numba backend (the learner
+    whose kernels the loop calls; the numpy backend rounds differently)."""
+    return (type(estimator) is EMRAN and estimator.backend == "numba"
+            and estimator.n_inputs == 6 and estimator.n_outputs == 2)
+
+
+def _estimator_kind(estimator) -> int | None:
+    """The loop's estimator code of ``estimator`` (None: the loop does not run it)."""
+    if estimator is None:
+        return NO_ESTIMATE
+    if type(estimator) is TimeDelayEstimator:
+        return DELAY
+    if _compiled_network(estimator):
+        return NETWORK
+    if type(estimator) is DelayResidualEstimator and _compiled_network(estimator.estimator):
+        return DELAY_NETWORK
+    return None
+
+
 def compiled_supported(plant_kind: str, controller) -> bool:
     """Whether :func:`simulate_compiled` runs ``controller`` on the plant ``plant_kind``."""
     return (plant_kind == "analytic" and type(controller) is SlidingModeController
-            and (controller.estimator is None
-                 or type(controller.estimator) is TimeDelayEstimator)
-            and controller.n_joints == 2 and hasattr(controller.model, "theta"))
+            and controller.n_joints == 2 and hasattr(controller.model, "theta")
+            and _estimator_kind(controller.estimator) is not None)
 
 
 @njit(cache=True, error_model="numpy")
-def _loop(n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_step, drop_step,
+def _estimate(kind, chi, chi_prev, has_pair, n_meas, fs, ist, target, learned, n_hat):
+    """SlidingModeController._estimate in the loop: learn (chi(k-1), n(k-1)) if there is a
+    pair, then n_hat(k) into ``n_hat``; False where the controller would fall back (the
+    learner refused the pair or the estimate is not finite)."""
+    if kind == DELAY:
+        # TimeDelayEstimator: n_hat(k) = the last n entries of chi(k), n(k-1)
+        n_hat[0], n_hat[1] = chi[4], chi[5]
+        return True
+    if kind == NO_ESTIMATE:
+        return True
+    for j in range(2):
+        # DelayResidualEstimator learns y - n(k-2), the residual of chi(k-1)'s delayed term
+        target[j] = n_meas[j] - (chi_prev[4 + j] if kind == DELAY_NETWORK else 0.0)
+    if has_pair and learn(chi_prev, target, fs, ist, learned) < 0:
+        return False
+    if not predict(chi, fs, ist, n_hat):
+        return False
+    if kind == DELAY_NETWORK:
+        for j in range(2):
+            if not math.isfinite(n_hat[j]):
+                return False  # the wrapper's check of h(chi) (a ValueError in simulate())
+            n_hat[j] = chi[4 + j] + n_hat[j]
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def _loop(k0, n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_step, drop_step,
           gain, n_sub, amp, omega, phase, coulomb, smoothing, inductance, locked, plant_limit,
-          noise_std,
-          resolution, draws, offsets, theta_nominal, Lambda, alpha, g_norm, rho_s, gains,
-          outside_paper, limit, delay_estimate, q_log, qd_log, qm_log, qdm_log, u_log,
-          sigma_log, inside_log, n_log, n_hat_log):
-    """The loop of :func:`emran.sim.simulate` over the kernels; returns the first sample at
-    which the law would fall back (a fault, :data:`emran.control.smc.FAULTS`), n_steps if none.
+          noise_std, resolution, draws, offsets, theta_nominal, Lambda, alpha, g_norm, rho_s,
+          gains, outside_paper, limit, kind, fs, ist, unbounded, x, meas, history, g_prev, chi,
+          flags, q_log, qd_log, qm_log, qdm_log, u_log, sigma_log, inside_log, n_log,
+          n_hat_log, neurons_log):
+    """The loop of :func:`emran.sim.simulate` over the kernels from sample ``k0``, carrying
+    its state in ``x`` (the plant's), ``meas`` (the readings of sample k0), ``history``,
+    ``g_prev``, ``chi`` (chi(k-1)) and ``flags`` (started, a pair to learn). Returns (k, why):
+    (n_steps, DONE); (k, FALLBACK) at the first sample k where the law or the learner would
+    fall back (a fault, :data:`emran.control.smc.FAULTS`); (k + 1, FULL) after a sample k
+    whose step filled the network (the caller makes room and resumes at k + 1).
     """
-    x = np.zeros(6)
-    x[0], x[1] = q_rows[0, 0], q_rows[0, 1]
-    meas = np.empty((2, 2))
-    readings_into(x[:2], x[2:4], noise_std, resolution, draws, 0, offsets, meas)
-    history = np.zeros((N_HIST, 2))
-    g_prev = np.zeros((2, 2))
     out = np.empty((N_ROWS, 2))
     f = np.empty(2)
     g = np.empty((2, 2))
     n_hat = np.zeros(2)
+    chi_now = np.empty(6)
+    target = np.empty(2)
+    learned = np.empty((2, 2))
     applied = np.empty(2)
-    started = False
     h = dt / n_sub
-    for k in range(n_steps):
+    for k in range(k0, n_steps):
         qm = meas[0].copy()
         qdm = meas[1].copy()
         if not drift_and_input_into(theta_nominal, qm, qdm, f, g):
-            return k
+            return k, FALLBACK
         code, sigma_norm = surface_into(qm, qdm, q_rows[k:k + 3], qd_rows[k:k + 3], f, g,
-                                        history, g_prev, started, Lambda, alpha, dt, g_norm,
-                                        out)
+                                        history, g_prev, flags[0] == 1, Lambda, alpha, dt,
+                                        g_norm, out)
         if code:
-            return k
+            return k, FALLBACK
         inside = sigma_norm <= rho_s
-        if delay_estimate:
-            # TimeDelayEstimator: n_hat(k) = the last n entries of chi(k), n(k-1)
-            n_hat[0], n_hat[1] = out[ROW_CHI + 2, 0], out[ROW_CHI + 2, 1]
+        for i in range(3):  # chi(k) of (33): the rows q_s(k), u_n(k-1), n(k-1)
+            chi_now[2 * i], chi_now[2 * i + 1] = out[ROW_CHI + i, 0], out[ROW_CHI + i, 1]
+        learns = kind >= NETWORK and flags[1] == 1
+        if not _estimate(kind, chi_now, chi, learns, out[ROW_N], fs, ist, target, learned,
+                         n_hat):
+            return k, FALLBACK
         switching_code = switching_into(qdm, f, g, n_hat, inside, sigma_norm, rho_s, gains,
                                         outside_paper, dt, limit, out, history, g_prev)
-        started = True
+        code, _ = switching_code
+        if code:
+            return k, FALLBACK
+        flags[0], flags[1] = 1, 1
+        chi[:] = chi_now
         for j in range(2):
             q_log[k, j] = x[j]
             qd_log[k, j] = x[2 + j]
@@ -111,11 +177,10 @@ def _loop(n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_step,
             n_hat_log[k, j] = out[ROW_N_HAT, j]
         sigma_log[k] = sigma_norm
         inside_log[k] = inside
-        code, _ = switching_code
-        if code:
-            return k
+        if kind >= NETWORK:
+            neurons_log[k] = ist[N_NEURONS]
         if not saturate_into(out[ROW_U_OUT], plant_limit, applied):
-            return k
+            return k, FALLBACK
         # the amplifier scales the held command (its gain is out of the motor's theta)
         for j in range(2):
             applied[j] *= gain
@@ -123,7 +188,9 @@ def _loop(n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_step,
         integrate_into(theta, x, applied, k * dt, h, n_sub, amp, omega, phase, coulomb,
                        smoothing, inductance, locked)
         readings_into(x[:2], x[2:4], noise_std, resolution, draws, k + 1, offsets, meas)
-    return n_steps
+        if learns and unbounded and ist[N_NEURONS] == ist[CAPACITY]:
+            return k + 1, FULL
+    return n_steps, DONE
 
 
 def _sensor_arrays(uncertainty, seed, n_readings):
@@ -145,11 +212,15 @@ def simulate_compiled(params, uncertainty, seed: int, controller, reference,
                       dt: float) -> SimulationResult:
     """The :func:`emran.sim.simulate` run of ``controller`` on ``AnalyticPlant(params,
     uncertainty, dt=dt, seed=seed)`` along the whole ``reference``, in one compiled loop
-    (:func:`compiled_supported` says which controllers). The controller object is only read.
+    (:func:`compiled_supported` says which controllers). The controller's law is only read;
+    its network, if any, learns as in :func:`simulate` (and is left in the state a
+    :func:`simulate` run leaves it in). Raises :class:`CompiledFallback` at a fault, having
+    changed the network: rerun with a fresh controller.
     """
     if not compiled_supported("analytic", controller):
         raise ValueError("controller: the compiled loop runs the sliding mode law without an "
-                         "estimator or with the time-delay estimate only")
+                         "estimator, with the time-delay estimate or with an EMRAN network "
+                         "(numba backend, alone or learning the time-delay residual)")
     if not np.isclose(dt, reference.dt):
         raise ValueError(f"reference: dt {reference.dt} differs from the plant's dt {dt}")
     plant = AnalyticPlant(params, uncertainty, dt=dt, seed=seed)
@@ -172,20 +243,41 @@ def simulate_compiled(params, uncertainty, seed: int, controller, reference,
     logs = [np.full((n_steps, 2), np.nan) for _ in range(7)]
     sigma = np.full(n_steps, np.nan)
     inside = np.zeros(n_steps, dtype=np.bool_)
-    done = _loop(n_steps, q_rows, qd_rows, float(dt), lumped_parameters(motor),
-                 lumped_parameters(motor, unc.payload_mass), payload_step, drop_step,
-                 float(gain), plant.substeps, gain * amp, omega, phase,
-                 np.array(unc.coulomb_friction), plant.smoothing,
-                 np.array(unc.armature_inductance), np.zeros(2),
-                 float(plant.voltage_limit), noise_std, resolution, draws, offsets,
-                 controller.model.theta, controller.Lambda, controller.alpha,
-                 controller.g_norm, controller.rho_s, controller.theta,
-                 controller.outside == "paper", controller.voltage_limit,
-                 controller.estimator is not None, *logs[:5], sigma, inside, *logs[5:])
-    if done < n_steps:
-        raise CompiledFallback(f"the law falls back at sample {done}: simulate() runs it")
+    neurons = np.full(n_steps, -1, dtype=np.int64)
+    # the loop's carried state: as after plant.reset() and controller.reset()
+    x = np.zeros(6)
+    x[0], x[1] = reference.q[0, 0], reference.q[0, 1]
+    meas = np.empty((2, 2))
+    readings_into(x[:2], x[2:4], noise_std, resolution, draws, 0, offsets, meas)
+    history, g_prev = np.zeros((N_HIST, 2)), np.zeros((2, 2))
+    chi, flags = np.zeros(6), np.zeros(2, dtype=np.int64)
+    network = network_of(controller)
+    unbounded = network is not None and network.config.max_neurons is None
+    fixed = (n_steps, q_rows, qd_rows, float(dt), lumped_parameters(motor),
+             lumped_parameters(motor, unc.payload_mass), payload_step, drop_step,
+             float(gain), plant.substeps, gain * amp, omega, phase,
+             np.array(unc.coulomb_friction), plant.smoothing,
+             np.array(unc.armature_inductance), np.zeros(2), float(plant.voltage_limit),
+             noise_std, resolution, draws, offsets, controller.model.theta, controller.Lambda,
+             controller.alpha, controller.g_norm, controller.rho_s, controller.theta,
+             controller.outside == "paper", controller.voltage_limit,
+             _estimator_kind(controller.estimator))
+    def resume(k):
+        if network is None:
+            fs, ist = np.zeros(1), np.zeros(max(N_NEURONS, CAPACITY) + 1, dtype=np.int64)
+        else:
+            fs, ist = network.kernel_buffers()
+        return _loop(k, *fixed, fs, ist, unbounded, x, meas, history, g_prev, chi, flags,
+                     *logs[:5], sigma, inside, *logs[5:], neurons)
+
+    k, why = resume(0)
+    while why == FULL:  # the step before k filled the network: learn_one's reallocation
+        network.make_room()
+        k, why = resume(k)
+    if why == FALLBACK:
+        raise CompiledFallback(f"the law falls back at sample {k}: simulate() runs it")
     q, qd, q_meas, qd_meas, u, n_meas, n_hat = logs
     return SimulationResult(
         time=reference.time.copy(), q=q, qd=qd, q_measured=q_meas, qd_measured=qd_meas,
         q_ref=reference.q.copy(), qd_ref=reference.qd.copy(), u=u, sigma_tilde=sigma,
-        inside=inside, n=n_meas, n_hat=n_hat, n_neurons=np.full(n_steps, -1))
+        inside=inside, n=n_meas, n_hat=n_hat, n_neurons=neurons)
