@@ -1,9 +1,10 @@
 """Benchmark section: sweep throughput, the run core on Dask.
 
-- **Runs per second per worker** for the 2-link 60 s run of each controller of the sweep
-  (:func:`emran.study.run.execute`, warm caches, in this process): SMC and TDE-SMC through the
-  compiled closed loop (:mod:`emran.study.compiled`), and, beside them, the same runs through
-  :func:`emran.sim.simulate` (what they cost before); the NN-SMC through ``simulate``.
+- **Runs per second per worker** for the 2-link 60 s run of each sliding mode controller of
+  the sweep (:func:`emran.study.run.execute`, warm caches, in this process), all through the
+  compiled closed loop (:mod:`emran.study.compiled`; the NN controllers' network learns inside
+  it), and, beside them, the same runs through :func:`emran.sim.simulate` (what they cost
+  before). The goal for the NN-SMC: >= 20 runs/s per worker.
 - **Scaling**: the same batch of TDE-SMC and NN-SMC runs on an embedded ``LocalCluster`` of 1
   and of 2 single-threaded worker processes (the goal: >= 1.8x from 1 to 2); each cluster is
   warmed first (one run per worker), so the figures are steady-state throughput.
@@ -26,13 +27,15 @@ from emran.study.run import RunSpec, execute, prepare
 
 __all__ = ["run"]
 
-CONTROLLERS = ("SMC", "TDE-SMC", "NN-SMC")
+CONTROLLERS = ("SMC", "TDE-SMC", "NN-SMC", "TDE+NN-SMC")
+GOAL_RUNS_PER_S = 20.0
+"""Runs per second per worker the 2-link 60 s NN-SMC run should reach (issue 10)."""
 QUICK_DURATION = 5.0
 """Seconds of reference in quick mode (the structure is tested, not the figures)."""
 
 
 def _spec(name: str, duration: float, seed: int = 0) -> RunSpec:
-    settings = {"training_runs": 1, "training_duration": 10.0} if name == "NN-SMC" else {}
+    settings = {"training_runs": 1, "training_duration": 10.0} if "NN" in name else {}
     return RunSpec(name, settings, duration=duration, seed=seed)
 
 
@@ -66,6 +69,7 @@ def _cluster_figures(specs, workers: int, n_empty: int) -> dict:
 def run(quick: bool = False, peers: bool = True, progress=None) -> Section:
     """The section (see the module docstring); ``peers`` is unused."""
     duration = QUICK_DURATION if quick else 60.0
+    cores = os.cpu_count() or 1
     repeats = 1 if quick else 5
     per_run = {}
     for i, name in enumerate(CONTROLLERS):
@@ -75,13 +79,11 @@ def run(quick: bool = False, peers: bool = True, progress=None) -> Section:
         execute(spec)  # caches: sector, reference, trained network
         timing = measure(lambda spec=spec: execute(spec), repeats=repeats)
         per_run[name] = {"core_s": timing.median, "core_runs_per_s": 1.0 / timing.median}
-        if name != "NN-SMC":
-            python = measure(lambda spec=spec: _python_loop(spec), repeats=repeats)
-            per_run[name]["simulate_s"] = python.median
+        python = measure(lambda spec=spec: _python_loop(spec), repeats=repeats)
+        per_run[name]["simulate_s"] = python.median
     n_batch = 8 if quick else 40
     batch = [_spec(name, duration, seed) for seed in range(n_batch // 2)
              for name in ("TDE-SMC", "NN-SMC")]
-    cores = os.cpu_count() or 1
     scaling = {}
     for workers in (1, 2):
         if progress is not None:
@@ -89,13 +91,19 @@ def run(quick: bool = False, peers: bool = True, progress=None) -> Section:
         scaling[workers] = _cluster_figures(batch, workers, 50 if quick else 500)
     speedup = scaling[2]["runs_per_s"] / scaling[1]["runs_per_s"]
     rows = [[name, f"{1e3 * f['core_s']:.1f}", f"{f['core_runs_per_s']:.1f}",
-             f"{1e3 * f['simulate_s']:.1f}" if "simulate_s" in f else "(simulate)"]
+             f"{1e3 * f['simulate_s']:.1f}", f"{f['simulate_s'] / f['core_s']:.1f}x"]
             for name, f in per_run.items()]
+    nn = per_run["NN-SMC"]["core_runs_per_s"]
+    verdict = (f"The NN-SMC run {'misses' if nn < GOAL_RUNS_PER_S else 'meets'} the goal of "
+               f"{GOAL_RUNS_PER_S:g} runs/s per worker: {nn:.1f} runs/s "
+               f"({1e3 / nn:.1f} ms a run) on {cores} cores under the machine's current load "
+               f"(load average {os.getloadavg()[0]:.1f}).")
     text = "\n".join([
+        verdict, "",
         f"One run = {duration:g} s of the paper's test reference on the 2-link arm (no-payload "
         f"scenario), in this process with warm caches; median of {repeats}.", "",
         markdown_table(["controller", "ms per run (run core)", "runs/s per worker",
-                        "ms per run through simulate()"], rows), "",
+                        "ms per run through simulate()", "speed-up"], rows), "",
         f"Scaling on an embedded LocalCluster ({cores} cores here), {len(batch)} runs "
         "(TDE-SMC and NN-SMC alternating):", "",
         markdown_table(["workers", "runs/s", "s", "signatures compiled in workers"],

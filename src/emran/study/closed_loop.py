@@ -5,7 +5,7 @@ The one place ``reproduce``, the tuning, the benchmarks and the sweeps build and
 
 from __future__ import annotations
 
-from emran.robots import AnalyticPlant, MujocoPlant
+from emran.robots import AnalyticPlant, MujocoPlant, Robot, RobotPlant
 from emran.sim import simulate
 
 __all__ = ["DT", "PLANT_KINDS", "make_plant", "run_closed_loop"]
@@ -17,9 +17,16 @@ PLANT_KINDS = ("analytic", "mujoco")
 
 
 def make_plant(kind: str, params, uncertainty, seed: int):
-    """The simulated arm: ``"analytic"`` (numba RK4) or ``"mujoco"`` (the independent twin)."""
+    """The simulated arm: ``"analytic"`` (numba RK4) or ``"mujoco"`` (the independent twin)
+    of the 2-link :class:`~emran.robots.ArmParameters` ``params``; for an n-joint
+    :class:`~emran.robots.Robot`, its MuJoCo truth (``"mujoco"`` only)."""
     if kind not in PLANT_KINDS:
         raise ValueError(f"kind: expected one of {PLANT_KINDS}, got {kind!r}")
+    if isinstance(params, Robot):
+        if kind != "mujoco":
+            raise ValueError(f"kind: an n-joint Robot runs on its MuJoCo truth ('mujoco'), "
+                             f"got {kind!r}")
+        return RobotPlant(params, uncertainty, dt=DT, seed=seed)
     cls = {"analytic": AnalyticPlant, "mujoco": MujocoPlant}[kind]
     return cls(params, uncertainty, dt=DT, seed=seed)
 

@@ -202,17 +202,21 @@ class RobotSetup:
                                     boundary_layer=gain * DT)
         raise ValueError(f"name must be one of {CONTROLLERS}, got {name!r}")
 
-    def train(self, seed, residual=False):
+    def train(self, seed, residual=False, runs=None, duration=None):
         """A fresh AEKF-EMRAN learning online under the NN-SMC (payload scenario's sector) along
-        the training references, with payloads of half, all and none of the rated payload (the
-        last without, as the test starts); returns the network."""
+        ``runs`` training references of ``duration`` s (default this setup's), with payloads of
+        half, all and none of the rated payload (the last without, as the test starts);
+        returns the network (runs = 0: the empty network, a cold start)."""
         net = self.new_network(seed)
         estimator = DelayResidualEstimator(net, self.n) if residual else net
         payload = self.scenarios["payload"].payload_mass
         protocol = (0.5 * payload, payload, 0.0)
-        references = training_references(seed, n=self.n_training, dt=DT,
-                                         duration=self.training_duration,
-                                         workspace=self.workspace)
+        runs = self.n_training if runs is None else runs
+        if runs == 0:
+            return net
+        references = training_references(
+            seed, n=runs, dt=DT, duration=self.training_duration if duration is None
+            else duration, workspace=self.workspace)
         for ref, load_kg in zip(references, training_payloads(len(references), protocol),
                                 strict=True):
             self.run(self.sliding_mode("payload", estimator), "no_payload", seed, ref, load_kg)

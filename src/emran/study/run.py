@@ -27,16 +27,17 @@ import numpy as np
 
 import emran
 from emran.metrics import control_total_variation, fraction_inside, iae, ise, max_error
-from emran.robots import ArmParameters, NominalModel, Uncertainty
+from emran.robots import BUILT_IN_ROBOTS, ArmParameters, NominalModel, Uncertainty, load
 from emran.study import controllers as ctl
 from emran.study.closed_loop import DT, PLANT_KINDS, run_closed_loop
 from emran.study.compiled import CompiledFallback, compiled_supported, simulate_compiled
+from emran.study.robot_setup import RobotSetup
 from emran.study.scenarios import paper_scenarios, sector_bounds
 from emran.study.training import TRAINING_PAYLOADS, new_estimator, train_online
-from emran.trajectory import paper_reference, training_references
+from emran.trajectory import joint_space_reference, paper_reference, training_references
 
-__all__ = ["CONTROLLERS", "RunSpec", "SETTLE_SAMPLES", "TIMING_COLUMNS", "execute",
-           "load_robot", "row_columns"]
+__all__ = ["CONTROLLERS", "N_JOINT_ROBOTS", "RunSpec", "SETTLE_SAMPLES", "TIMING_COLUMNS",
+           "arm", "execute", "joint_count", "load_robot", "row_columns"]
 
 SETTLE_SAMPLES = 200
 """The sector statistics skip the first 2 s (the start-up transient)."""
@@ -61,23 +62,41 @@ REFERENCES = ("paper", "training")
 TIMING_COLUMNS = ("wall_s", "setup_s")
 """Columns that measure the machine, not the run: they differ between equal specs."""
 _BUILTIN_ROBOTS = {"ericc_like": ArmParameters.ericc_like, "siciliano": ArmParameters.siciliano}
+N_JOINT_ROBOTS = tuple(name for name in BUILT_IN_ROBOTS if name not in _BUILTIN_ROBOTS)
+"""The robots of :func:`emran.robots.load` the run core runs through their n-joint setup
+(:class:`~emran.study.robot_setup.RobotSetup`: Pinocchio nominal model, MuJoCo truth, its
+reference, scenarios, sectors and controllers). The 2-link names (``ericc_like``,
+``siciliano``) keep the paper's setup: the analytic plant (or its MuJoCo twin) and the paper's
+scenarios."""
+N_JOINT_FIXED_GAINS = ("PID", "boundary-layer SMC")
+"""On the n-joint robots these take their gains from the robot (:mod:`~emran.study.
+robot_setup`), so a spec gives them no settings."""
 
 
 def load_robot(name: str) -> ArmParameters:
     """The parameters of the 2-link arm ``name`` (``ericc_like``, ``siciliano``), the arms the
-    run core simulates with the analytic plant and the paper's scenarios.
-
-    The n-joint robots of :func:`emran.robots.load` (``puma560``, ``panda``, ``ur5``) have
-    their own setup (:mod:`emran.study.robot_setup`), not yet a run spec: they are refused here
-    with a clear error, before any run.
-    """
+    run core simulates with the analytic plant and the paper's scenarios; the robots of
+    :data:`N_JOINT_ROBOTS` have no such parameters (:func:`arm` builds them)."""
     if name in _BUILTIN_ROBOTS:
         return _BUILTIN_ROBOTS[name]()
-    known = getattr(emran.robots, "BUILT_IN_ROBOTS", ())
-    if name in known:
-        raise ValueError(f"robot: {name!r} is an n-joint robot of emran.robots.load; the run "
-                         f"core runs the 2-link arms {sorted(_BUILTIN_ROBOTS)} so far")
-    raise ValueError(f"robot: expected one of {sorted(_BUILTIN_ROBOTS)}, got {name!r}")
+    if name in N_JOINT_ROBOTS:
+        raise ValueError(f"robot: {name!r} is an n-joint robot: its run core setup is arm(name), "
+                         f"not 2-link arm parameters")
+    raise ValueError(f"robot: expected one of {list(BUILT_IN_ROBOTS)}, got {name!r}")
+
+
+def joint_count(robot: str) -> int:
+    """The joints of ``robot`` (a name of :data:`emran.robots.BUILT_IN_ROBOTS`), without
+    building its model; ValueError naming ``robot`` for any other name.
+
+    >>> joint_count("ericc_like"), joint_count("puma560")
+    (2, 6)
+    """
+    if robot in _BUILTIN_ROBOTS:
+        return 2
+    if robot in N_JOINT_ROBOTS:
+        return load(robot).n_joints
+    raise ValueError(f"robot: expected one of {list(BUILT_IN_ROBOTS)}, got {robot!r}")
 
 
 def _frozen(value):
@@ -102,8 +121,9 @@ class RunSpec:
     controller : a name of :data:`CONTROLLERS`.
     settings : the controller's settings, a mapping or (name, value) pairs; missing ones take
         the defaults of :data:`CONTROLLERS`.
-    robot : :func:`load_robot` name.
-    plant : ``"analytic"`` or ``"mujoco"``.
+    robot : a name of :data:`emran.robots.BUILT_IN_ROBOTS`.
+    plant : ``"analytic"`` or ``"mujoco"`` for the 2-link arms; ``"mujoco"`` (their MuJoCo
+        truth) for the robots of :data:`N_JOINT_ROBOTS`.
     scenario : the paper scenario (:func:`~emran.study.scenarios.paper_scenarios`) the
         controller is designed for and whose uncertainty set the truth starts from.
     truth : changes to that set the plant simulates (the draw), :class:`Uncertainty` fields.
@@ -158,8 +178,18 @@ class RunSpec:
         if self.scenario not in ("no_payload", "payload", "disturbance"):
             raise ValueError(f"scenario: expected 'no_payload', 'payload' or 'disturbance', "
                              f"got {self.scenario!r}")
+        n_joints = joint_count(self.robot)
+        if self.robot in N_JOINT_ROBOTS:
+            if self.plant != "mujoco":
+                raise ValueError(f"plant: the n-joint robot {self.robot!r} runs on its MuJoCo "
+                                 f"truth, expected 'mujoco', got {self.plant!r}")
+            if self.controller in N_JOINT_FIXED_GAINS and self.settings:
+                raise ValueError(f"settings: on the n-joint robot {self.robot!r} the "
+                                 f"{self.controller} takes its gains from the robot "
+                                 f"(emran.study.robot_setup), got {dict(self.settings)}")
         truth = _pairs(self.truth)
-        Uncertainty().replace(**dict(truth))  # names and values checked here, before any run
+        # names and values checked here, before any run
+        Uncertainty(n_joints=n_joints).replace(**dict(truth))
         object.__setattr__(self, "truth", truth)
         if self.reference not in REFERENCES:
             raise ValueError(f"reference: expected one of {REFERENCES}, got {self.reference!r}")
@@ -196,45 +226,105 @@ class RunSpec:
 
 # ------------------------------------------------------------------- per-process caches
 
+@dataclass(frozen=True)
+class Arm:
+    """What the run core builds once per robot (:func:`arm`)."""
+
+    plant_params: object
+    """What :func:`~emran.study.closed_loop.make_plant` builds the truth from: the 2-link
+    arm's :class:`~emran.robots.ArmParameters`, or the n-joint :class:`~emran.robots.Robot`."""
+    model: object
+    """The nominal model the controllers use."""
+    scenarios: dict
+    """Scenario name -> the :class:`~emran.robots.Uncertainty` a controller is designed for
+    and a draw changes."""
+    voltage_limit: np.ndarray
+    """U_M per joint (the input limit), in command units."""
+    setup: RobotSetup | None
+    """The n-joint setup (None for the 2-link arms)."""
+
+    @property
+    def n_joints(self) -> int:
+        return int(self.voltage_limit.shape[0])
+
+
 @functools.lru_cache(maxsize=8)
-def _arm(robot: str):
+def arm(robot: str) -> Arm:
+    """The :class:`Arm` of ``robot`` (built once per process)."""
+    if robot in N_JOINT_ROBOTS:
+        setup = RobotSetup(robot)
+        return Arm(setup.robot, setup.model, dict(setup.scenarios),
+                   np.array(setup.limit, dtype=float), setup)
     params = load_robot(robot)
-    return params, NominalModel(params), paper_scenarios(params)
+    scenarios = {name: sc.uncertainty for name, sc in paper_scenarios(params).items()}
+    return Arm(params, NominalModel(params), scenarios,
+               np.full(2, float(params.voltage_limit)), None)
 
 
 @functools.lru_cache(maxsize=32)
 def _bounds(robot: str, uncertainty: Uncertainty):
-    return sector_bounds(_arm(robot)[1], uncertainty, DT)
+    return sector_bounds(arm(robot).model, uncertainty, DT)
+
+
+def _sector(robot: str, scenario: str):
+    """The sector bounds of the controllers designed for ``scenario``."""
+    setup = arm(robot).setup
+    if setup is not None:
+        return setup.bounds[scenario]
+    return _bounds(robot, arm(robot).scenarios[scenario])
 
 
 @functools.lru_cache(maxsize=16)
-def _reference(kind: str, seed: int, duration: float):
+def _reference(robot: str, kind: str, seed: int, duration: float):
+    setup = arm(robot).setup
+    if setup is None:
+        if kind == "paper":
+            return paper_reference(DT, duration=duration)
+        return training_references(seed, n=1, dt=DT, duration=duration)[0]
     if kind == "paper":
-        return paper_reference(DT, duration=duration)
-    return training_references(seed, n=1, dt=DT, duration=duration)[0]
+        return joint_space_reference(setup.robot.home, setup.robot.q_limits, DT, duration)
+    return training_references(seed, n=1, dt=DT, duration=duration,
+                               workspace=setup.workspace)[0]
 
 
 @functools.lru_cache(maxsize=8)
 def _trained(robot: str, plant: str, residual: bool, runs: int, duration: float, seed: int):
     """A network trained online as ``reproduce`` does (:class:`~emran.study.paper_setup.
     PaperSetup.train`): the NN-SMC drives the no-payload arm along ``runs`` training
-    references with the protocol's payloads, in the sector of the heaviest."""
-    params, model, scenarios = _arm(robot)
-    base = scenarios["no_payload"].uncertainty
+    references with the protocol's payloads, in the sector of the heaviest. On an n-joint
+    robot, :meth:`RobotSetup.train <emran.study.robot_setup.RobotSetup.train>` (its payload
+    protocol); the network itself, not wrapped for the time-delay residual."""
+    setup = arm(robot).setup
+    if setup is not None:
+        return setup.train(seed, residual, runs=runs, duration=duration)
+    params, base = arm(robot).plant_params, arm(robot).scenarios["no_payload"]
     estimator = new_estimator(True, seed, residual=residual)
     if runs > 0:
         bounds = _bounds(robot, base.replace(payload_mass=max(TRAINING_PAYLOADS)))
         refs = training_references(seed, n=runs, dt=DT, duration=duration)
-        train_online(estimator, model, bounds,
+        train_online(estimator, arm(robot).model, bounds,
                      lambda controller, ref, payload: run_closed_loop(
                          controller, plant, params, base.replace(payload_mass=payload), seed,
                          ref), refs)
     return estimator
 
 
+def _network_setting(spec: RunSpec):
+    """The cached trained network of an NN controller's ``spec``."""
+    return _trained(spec.robot, spec.plant, spec.controller == "TDE+NN-SMC",
+                    spec.setting("training_runs"), spec.setting("training_duration"),
+                    spec.setting("training_seed"))
+
+
 def build_controller(spec: RunSpec, model, bounds, voltage_limit):
     """A fresh controller for ``spec`` (a copy of the cached trained network, if any)."""
     name = spec.controller
+    setup = arm(spec.robot).setup
+    if setup is not None:
+        networks = {}
+        if name in ("NN-SMC", "TDE+NN-SMC"):
+            networks = {"AEKF" if name == "NN-SMC" else "TDE+AEKF": _network_setting(spec)}
+        return setup.controller(name, spec.scenario, networks, spec.seed)
     if name == "boundary-layer SMC":
         return ctl.boundary_layer(model, bounds, DT, spec.setting("slope"),
                                   spec.setting("layer_gain"))
@@ -244,24 +334,23 @@ def build_controller(spec: RunSpec, model, bounds, voltage_limit):
                                      voltage_limit, pid_scale=scale)
     estimator = None
     if name in ("NN-SMC", "TDE+NN-SMC"):
-        estimator = copy.deepcopy(_trained(
-            spec.robot, spec.plant, name == "TDE+NN-SMC", spec.setting("training_runs"),
-            spec.setting("training_duration"), spec.setting("training_seed")))
+        estimator = copy.deepcopy(_network_setting(spec))
     return ctl.shared_controller(name, model, bounds, voltage_limit, estimator)
 
 
 def truth_of(spec: RunSpec) -> Uncertainty:
     """The uncertainty the plant simulates: the scenario's set with the spec's changes."""
-    return _arm(spec.robot)[2][spec.scenario].uncertainty.replace(**dict(spec.truth))
+    return arm(spec.robot).scenarios[spec.scenario].replace(**dict(spec.truth))
 
 
 def prepare(spec: RunSpec):
     """(plant parameters, truth, controller, reference) of ``spec``, ready to run."""
-    params, model, scenarios = _arm(spec.robot)
-    bounds = _bounds(spec.robot, scenarios[spec.scenario].uncertainty)
-    controller = build_controller(spec, model, bounds, params.voltage_limit)
-    reference = _reference(spec.reference, spec.reference_seed, spec.duration)
-    return params, truth_of(spec), controller, reference
+    robot = arm(spec.robot)
+    controller = build_controller(spec, robot.model, _sector(spec.robot, spec.scenario),
+                                  robot.plant_params.voltage_limit
+                                  if robot.setup is None else robot.voltage_limit)
+    reference = _reference(spec.robot, spec.reference, spec.reference_seed, spec.duration)
+    return robot.plant_params, truth_of(spec), controller, reference
 
 
 def simulate_spec(spec: RunSpec):
@@ -295,7 +384,7 @@ def execute(spec: RunSpec) -> dict:
     except (ValueError, np.linalg.LinAlgError, FloatingPointError):
         return diverged_row(spec, time.perf_counter() - started)
     wall = time.perf_counter() - started - setup
-    return result_row(spec, result, _arm(spec.robot)[0].voltage_limit, wall, setup)
+    return result_row(spec, result, arm(spec.robot).voltage_limit, wall, setup)
 
 
 def _spec_columns(spec: RunSpec, n_joints: int, finite: bool) -> dict:
@@ -310,7 +399,7 @@ def _spec_columns(spec: RunSpec, n_joints: int, finite: bool) -> dict:
 
 def diverged_row(spec: RunSpec, wall: float) -> dict:
     """The row of a run that left the finite numbers: infinite error measures."""
-    n_joints = _arm(spec.robot)[1].n_joints
+    n_joints = arm(spec.robot).n_joints
     row = _spec_columns(spec, n_joints, False)
     for name in row_columns(n_joints)[len(row):]:
         row[name] = math.inf

@@ -36,8 +36,8 @@ from pathlib import Path
 import numpy as np
 
 from emran.study.closed_loop import PLANT_KINDS
-from emran.study.run import CONTROLLERS, RunSpec, load_robot
-from emran.study.scenarios import SCENARIOS, paper_scenarios
+from emran.study.run import CONTROLLERS, RunSpec, arm
+from emran.study.scenarios import SCENARIOS
 
 __all__ = ["PARAMETERS", "SweepSpec", "draw_seed", "draw_truth", "load_spec"]
 
@@ -121,14 +121,16 @@ def draw_seed(seed: int, robot: str, scenario: str, index: int) -> int:
     return int(sequence.generate_state(1, np.uint64)[0] >> np.uint64(1))
 
 
-def draw_truth(distributions: dict, base, voltage_limit: float, seed: int) -> tuple[dict, int]:
+def draw_truth(distributions: dict, base, voltage_limit, seed: int) -> tuple[dict, int]:
     """One draw: the :class:`~emran.robots.Uncertainty` changes to ``base`` (the scenario's
-    set) for ``distributions``, and the sensor-noise seed, from ``seed``.
+    set, of ``base.n_joints`` joints) for ``distributions``, and the sensor-noise seed, from
+    ``seed``; ``voltage_limit`` is U_M (a number, or one per joint).
 
     Parameters are drawn in the fixed order of :data:`PARAMETERS` whatever the spec's order.
     """
     rng = np.random.default_rng(seed)
-    values = {name: _sample(rng, distributions[name], 2 if name in PER_JOINT else None)
+    n = base.n_joints
+    values = {name: _sample(rng, distributions[name], n if name in PER_JOINT else None)
               for name in PARAMETERS if name in distributions}
     changes = {}
     for name in ("mass_error", "inertia_error", "friction_error"):
@@ -146,10 +148,10 @@ def draw_truth(distributions: dict, base, voltage_limit: float, seed: int) -> tu
                      "velocity_resolution"):
             changes[name] = tuple(factor * v for v in getattr(base, name))
     if "disturbance_amplitude" in values:
-        amplitude = np.abs(values["disturbance_amplitude"]) * voltage_limit
+        amplitude = np.abs(values["disturbance_amplitude"]) * np.asarray(voltage_limit)
         changes["disturbance_amplitude"] = (tuple(float(a) for a in amplitude),)
         changes["disturbance_frequency"] = (float(abs(values["disturbance_frequency"])),)
-        changes["disturbance_phase"] = (tuple(float(p) for p in rng.uniform(0, 2 * np.pi, 2)),)
+        changes["disturbance_phase"] = (tuple(float(p) for p in rng.uniform(0, 2 * np.pi, n)),)
     sensor_seed = int(rng.integers(2**31))
     return changes, sensor_seed
 
@@ -173,16 +175,15 @@ class SweepSpec:
         """Every run: draw x robot x scenario x controller (draws ``0 .. draws - 1``), draw
         by draw, so that a sweep stopped early has every cell on its first draws."""
         draws = self.draws if draws is None else draws
-        arms = {robot: load_robot(robot) for robot in self.robots}
-        bases = {robot: paper_scenarios(params) for robot, params in arms.items()}
+        arms = {robot: arm(robot) for robot in self.robots}
         specs = []
         for index in range(draws):
-            for robot, params in arms.items():
+            for robot, robot_arm in arms.items():
                 for scenario, distributions in self.scenarios:
                     seed = draw_seed(self.seed, robot, scenario, index)
                     truth, sensor_seed = draw_truth(distributions,
-                                                    bases[robot][scenario].uncertainty,
-                                                    params.voltage_limit, seed)
+                                                    robot_arm.scenarios[scenario],
+                                                    robot_arm.voltage_limit, seed)
                     specs += [RunSpec(name, settings, robot=robot, plant=self.plant,
                                       scenario=scenario, truth=truth, duration=self.duration,
                                       seed=sensor_seed, draw=index, draw_seed=seed)
@@ -281,17 +282,18 @@ def load_spec(source, folder: Path | None = None) -> SweepSpec:
     robots = data.get("robots", ["ericc_like"])
     if not isinstance(robots, list) or not robots:
         raise ValueError(f"robots: expected a non-empty list of names, got {robots!r}")
-    for i, robot in enumerate(robots):
-        try:
-            load_robot(robot)
-        except (ValueError, KeyError, TypeError) as exc:
-            raise ValueError(f"robots[{i}]: {exc}") from None
     entries = data.get("controllers")
     if not isinstance(entries, list) or not entries:
         raise ValueError("controllers: expected a non-empty array of tables ([[controllers]])")
     controllers = tuple(_controller(i, e, folder) for i, e in enumerate(entries))
     if len(set(controllers)) != len(controllers):
         raise ValueError("controllers: the same controller and settings appear twice")
+    for i, robot in enumerate(robots):
+        for name, settings in controllers:
+            try:  # the robot's name, its plant and the controllers it takes
+                RunSpec(name, settings, robot=robot, plant=plant, duration=1.0)
+            except (ValueError, KeyError, TypeError) as exc:
+                raise ValueError(f"robots[{i}]: {exc}") from None
     common = _check_distributions("uncertainty", data.get("uncertainty", {}))
     tables = data.get("scenarios", {name: {} for name in SCENARIOS})
     if not isinstance(tables, dict) or not tables:

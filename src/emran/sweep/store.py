@@ -84,7 +84,8 @@ class ResultStore:
         """Write ``rows`` as one chunk file (whole, then renamed); returns its path."""
         key = hashlib.sha256(",".join(sorted(r["spec_hash"] for r in rows)).encode())
         path = self.rows_dir / f"part-{key.hexdigest()[:16]}.parquet"
-        table = pa.Table.from_pylist(rows, schema=row_schema(rows[0]["n_joints"]))
+        # the widest robot's columns: a chunk may mix robots (a 2-link row has no iae_3)
+        table = pa.Table.from_pylist(rows, schema=row_schema(max(r["n_joints"] for r in rows)))
         _write_whole(path, lambda p: pq.write_table(table, p))
         return path
 
