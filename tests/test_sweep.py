@@ -204,27 +204,44 @@ def test_report_is_rebuilt_from_the_data(spec, client, tmp_path, capsys):
 
 
 def test_tuning_on_the_cluster_survives_a_restart(client, tmp_path):
-    from emran.sweep.tuning import open_study, optimize
+    from emran.sweep.tuning import open_study, optimize, spec_evaluator
 
-    def specs_for(trial):
+    def ask(trial):
         scale = trial.suggest_float("scale", 0.5, 16.0, log=True)
-        return [RunSpec("PID", {"scale": scale}, duration=1.0, seed=s) for s in (0, 1)]
+        return trial, [RunSpec("PID", {"scale": scale}, duration=1.0, seed=s) for s in (0, 1)]
 
     def score(trial, rows):
         assert [r["seed"] for r in rows] == [0, 1]
         return rows[0]["iae"] + rows[1]["iae"]
 
+    evaluate_jobs = spec_evaluator(client, score)
+    calls = []
+
+    def killed_at_the_second_batch(jobs):
+        calls.append(len(jobs))
+        if len(calls) == 2:
+            raise KeyboardInterrupt  # the tuner dies while the batch runs
+        return evaluate_jobs(jobs)
+
+    def run(study, evaluate):
+        return optimize(study, 5, ask, evaluate, seed=5, batch=2, n_startup_trials=2)
+
     path = tmp_path / "study.journal"
-    study = optimize(open_study(path, "pid"), 3, specs_for, score, client, batch=2)
-    first = [(t.params["scale"], t.value) for t in study.trials]
-    assert len(first) == 3
+    with pytest.raises(KeyboardInterrupt):
+        run(open_study(path, "pid"), killed_at_the_second_batch)
+    first = open_study(path, "pid").trials
+    assert [t.state.name for t in first] == ["COMPLETE", "COMPLETE", "RUNNING", "RUNNING"]
     # the objective is the rows' own figure
-    scale, value = first[0]
+    scale, value = first[0].params["scale"], first[0].value
     assert value == pytest.approx(sum(execute(RunSpec("PID", {"scale": scale}, duration=1.0,
                                                       seed=s))["iae"] for s in (0, 1)))
-    study.ask()  # a trial left running, as by a tuner killed mid-batch
-    reopened = open_study(path, "pid")  # a new process would do the same
-    optimize(reopened, 5, specs_for, score, client, batch=2)
+    reopened = run(open_study(path, "pid"), evaluate_jobs)  # a new process would do the same
     states = [t.state.name for t in reopened.trials]
-    assert states.count("COMPLETE") == 5 and states.count("FAIL") == 1
-    assert [(t.params["scale"], t.value) for t in reopened.trials[:3]] == first
+    assert states.count("COMPLETE") == 5 and states.count("FAIL") == 2
+    # the resumed study holds the trials of an uninterrupted one (in memory)
+    straight = run(open_study(None, "pid"), evaluate_jobs)
+    assert ([(t.params["scale"], t.value) for t in straight.trials]
+            == [(t.params["scale"], t.value) for t in reopened.trials
+                if t.state.name == "COMPLETE"])
+    # the killed batch is asked again with the same suggestions
+    assert [t.params for t in first[2:]] == [t.params for t in straight.trials[2:4]]

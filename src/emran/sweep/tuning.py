@@ -1,45 +1,70 @@
-"""Tuning on the sweep's engine: an Optuna study whose trials run on a Dask cluster, stored in
-a journal file that survives a restart.
+"""Tuning on the sweep's engine: an Optuna study whose trials run on a Dask cluster (or in this
+process), stored in a journal file that survives a restart.
 
-:func:`optimize` asks the study for a batch of trials, turns each into run specs
-(``specs_for(trial)``), runs every spec of the batch on the cluster at once
-(:func:`emran.sweep.engine.evaluate`), scores each trial from its rows (``score(trial, rows)``)
-and tells the study, until it holds ``trials`` finished trials. The study lives in
-``JournalStorage(JournalFileBackend(path))``: a killed tuner, restarted with the same call,
-reopens it and runs only the trials still missing (a trial that was running when it died is
-marked failed and not counted). The sampler is seeded, so the first ``batch`` suggestions of a
-fresh study are the same on every machine.
+:func:`optimize` asks the study for a batch of trials (``ask(trial)`` suggests a trial's
+parameters and returns its job), evaluates the batch's jobs at once (``evaluate(jobs)``: on the
+cluster with :func:`map_jobs`, or :func:`spec_evaluator` for trials made of run specs) and
+tells the study, until it holds ``trials`` finished trials. The study lives in
+``JournalStorage(JournalFileBackend(path))`` (or in memory without a path): a killed tuner,
+restarted with the same call, reopens it and runs only the trials still missing; a trial that
+was running when it died is marked failed and asked again.
+
+What is guaranteed. The suggestion of the trial in slot i (the i-th finished trial of the
+study) comes from a TPE sampler seeded by ``(seed, i)`` alone (:func:`slot_sampler`), and the
+trials of one batch are asked before any of them is told, so each sees exactly the finished
+trials of the batches before it (TPE ignores failed and running trials). Hence the study's
+finished trials - parameters, values, order - depend on ``seed``, ``batch`` and the
+evaluation, not on the cluster's size, nor on whether or where the tuner was interrupted:
+a tuner killed at any point but between the tells of one batch (a few milliseconds, after the
+batch's whole evaluation) resumes to the trials of an uninterrupted run. Killed inside that
+window, the batch's told trials stay and the rest are asked with them in the history, so the
+later suggestions may differ. A different ``batch`` is a different search.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from emran.sweep.engine import evaluate
 
-__all__ = ["open_study", "optimize"]
+__all__ = ["finished_trials", "map_jobs", "open_study", "optimize", "slot_sampler",
+           "spec_evaluator"]
 
 
-def open_study(path, name: str, seed: int = 0, direction: str = "minimize"):
-    """The study ``name`` in the journal file ``path`` (created if missing), with a seeded
-    TPE sampler."""
+def open_study(path, name: str, direction: str = "minimize"):
+    """The study ``name`` in the journal file ``path`` (created if missing; None: in memory).
+    Its sampler is set per trial by :func:`optimize`."""
     import optuna
-    from optuna.storages import JournalStorage
-    from optuna.storages.journal import JournalFileBackend
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    storage = JournalStorage(JournalFileBackend(str(path)))
+    storage = None
+    if path is not None:
+        from optuna.storages import JournalStorage
+        from optuna.storages.journal import JournalFileBackend
+
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        storage = JournalStorage(JournalFileBackend(str(path)))
     return optuna.create_study(study_name=name, storage=storage, load_if_exists=True,
-                               direction=direction,
-                               sampler=optuna.samplers.TPESampler(seed=seed))
+                               direction=direction)
 
 
-def _finished(study) -> int:
+def slot_sampler(seed: int, slot: int, n_startup_trials: int = 10):
+    """The TPE sampler that suggests the trial of ``slot`` (module docstring): seeded by
+    ``(seed, slot)`` through a :class:`numpy.random.SeedSequence`."""
     import optuna
 
-    return len(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,)))
+    state = np.random.SeedSequence([seed, slot]).generate_state(1)[0]
+    return optuna.samplers.TPESampler(seed=int(state), n_startup_trials=n_startup_trials)
+
+
+def finished_trials(study) -> list:
+    """The study's finished (COMPLETE) trials, in the order they were asked."""
+    import optuna
+
+    return study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
 
 
 def _fail_stale(study) -> None:
@@ -50,24 +75,57 @@ def _fail_stale(study) -> None:
         study.tell(trial.number, state=optuna.trial.TrialState.FAIL)
 
 
-def optimize(study, trials: int, specs_for, score, client, batch: int = 4):
-    """Run ``study`` to ``trials`` finished trials on ``client``'s cluster (module docstring);
-    returns the study.
+def optimize(study, trials: int, ask, evaluate_jobs, seed: int = 0, batch: int = 4,
+             n_startup_trials: int = 10, on_told=None):
+    """Run ``study`` to ``trials`` finished trials (module docstring); returns the study.
 
-    ``specs_for(trial) -> list[RunSpec]`` suggests the trial's parameters and names its runs;
-    ``score(trial, rows) -> float`` is its objective from those runs' rows (same order).
+    ``ask(trial) -> job`` suggests the trial's parameters; ``evaluate_jobs(jobs) -> [(value,
+    user_attrs), ...]`` evaluates a batch (same order); each trial gets its ``user_attrs``
+    before it is told its value. ``on_told(slot, trial, value)`` is called after each tell.
     """
-    if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
-        raise ValueError(f"trials: expected an integer >= 1, got {trials!r}")
-    if isinstance(batch, bool) or not isinstance(batch, int) or batch < 1:
-        raise ValueError(f"batch: expected an integer >= 1, got {batch!r}")
+    for name, value, low in (("trials", trials, 1), ("batch", batch, 1),
+                             ("n_startup_trials", n_startup_trials, 0)):
+        if isinstance(value, bool) or not isinstance(value, int) or value < low:
+            raise ValueError(f"{name}: expected an integer >= {low}, got {value!r}")
     _fail_stale(study)
-    while (missing := trials - _finished(study)) > 0:
-        asked = [study.ask() for _ in range(min(batch, missing))]
-        specs = [specs_for(trial) for trial in asked]
-        rows = evaluate(client, [s for group in specs for s in group])
-        start = 0
-        for trial, group in zip(asked, specs, strict=True):
-            study.tell(trial, score(trial, rows[start:start + len(group)]))
-            start += len(group)
+    while (done := len(finished_trials(study))) < trials:
+        asked, jobs = [], []
+        for slot in range(done, min(done + batch, trials)):
+            study.sampler = slot_sampler(seed, slot, n_startup_trials)
+            trial = study.ask()
+            jobs.append(ask(trial))
+            asked.append(trial)
+        results = evaluate_jobs(jobs)
+        for slot, trial, (value, attrs) in zip(range(done, done + len(asked)), asked, results,
+                                               strict=True):
+            for key, attr in attrs.items():
+                trial.set_user_attr(key, attr)
+            study.tell(trial, value)
+            if on_told is not None:
+                on_told(slot, trial, value)
     return study
+
+
+def map_jobs(client, function, jobs, *shared) -> list:
+    """``[function(job, *shared) for job in jobs]``, on ``client``'s cluster (each job a task,
+    ``shared`` sent to the workers once) or, with no client, in this process."""
+    if client is None:
+        return [function(job, *shared) for job in jobs]
+    scattered = [client.scatter(value, broadcast=True) for value in shared]
+    futures = [client.submit(function, job, *scattered, pure=False) for job in jobs]
+    return client.gather(futures)
+
+
+def spec_evaluator(client, score):
+    """``evaluate_jobs`` for trials whose job is ``(trial, specs)``: every spec of the batch
+    runs on ``client``'s cluster at once (:func:`emran.sweep.engine.evaluate`) and
+    ``score(trial, rows) -> value`` turns a trial's rows (in its specs' order) into its
+    objective."""
+    def evaluate_jobs(jobs):
+        rows = evaluate(client, [spec for _, specs in jobs for spec in specs])
+        values, start = [], 0
+        for trial, specs in jobs:
+            values.append((score(trial, rows[start:start + len(specs)]), {}))
+            start += len(specs)
+        return values
+    return evaluate_jobs
