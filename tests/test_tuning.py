@@ -125,3 +125,35 @@ def test_shipped_settings_are_one_recorded_run():
     assert trials == {document["trials"]}
     assert set(document["controllers"]) == set(tu.TUNED)
     assert document["command"].startswith("emran tune --trials")
+
+
+def test_a_killed_tuner_on_a_cluster_resumes_to_the_uninterrupted_settings(experiment,
+                                                                          tmp_path):
+    from emran.sweep.engine import cluster_client
+
+    storage = tmp_path / "tune.journal"
+    arguments = dict(seed=4, duration=DURATION, n_training=1, exp=experiment,
+                     controllers=("SMC", "PID"), batch=2)
+
+    def killed_after_five(done, total, message):
+        if done == 5:  # SMC's 3 trials and PID's first batch told
+            raise KeyboardInterrupt
+
+    with cluster_client(workers=2) as client:
+        with pytest.raises(KeyboardInterrupt):
+            tu.tune(3, storage=storage, client=client, progress=killed_after_five,
+                    **arguments)
+        seen = []
+        resumed = tu.tune(3, storage=storage, client=client,
+                          progress=lambda done, total, message: seen.append(done), **arguments)
+    assert seen == [6]  # only PID's last trial ran again
+    straight = tu.tune(3, **arguments)  # in this process, in memory, never interrupted
+    assert resumed["controllers"] == straight["controllers"]
+    assert resumed["batch"] == 2 and all(len(e["trials"]) == 3
+                                         for e in resumed["controllers"].values())
+
+
+def test_cli_tune_refuses_workers_with_a_scheduler(tmp_path, capsys):
+    assert main(["tune", "--trials", "1", "--out", str(tmp_path / "s.json"), "--workers", "2",
+                 "--scheduler", "tcp://127.0.0.1:1"]) == 2
+    assert "--workers" in capsys.readouterr().err

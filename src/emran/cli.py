@@ -119,15 +119,37 @@ def _reproduce(args) -> int:
 
 
 def _tune(args) -> int:
-    from emran.experiments.tuning import tune
-    from emran.study import settings as st
+    import contextlib
 
+    from emran.experiments.tuning import BATCH, tune
+    from emran.study import settings as st
+    from emran.sweep.engine import cluster_client
+
+    batch = BATCH if args.batch is None else args.batch
+
+    if args.scheduler is not None and args.workers is not None:
+        print("emran tune: error: --workers: the cluster at --scheduler has its own workers",
+              file=sys.stderr)
+        return 2
     out = Path(args.out)
     if not _file_dir_or_error("tune", out):
         return 1
-    document = tune(args.trials, seed=args.seed, duration=args.duration, progress=Progress(),
-                    command=f"emran tune --trials {args.trials} --out {args.out} "
-                            f"--seed {args.seed} --duration {args.duration:g}")
+    if args.storage is not None and not _file_dir_or_error("tune", Path(args.storage)):
+        return 1
+    command = (f"emran tune --trials {args.trials} --out {args.out} --seed {args.seed} "
+               f"--duration {args.duration:g} --batch {batch}")
+    on_cluster = args.scheduler is not None or args.workers is not None
+    try:
+        with (cluster_client(args.scheduler, args.workers) if on_cluster
+              else contextlib.nullcontext()) as client:
+            document = tune(args.trials, seed=args.seed, duration=args.duration,
+                            progress=Progress(), command=command, storage=args.storage,
+                            client=client, batch=batch)
+    except KeyboardInterrupt:
+        resume = (f"rerun the same command to resume from {args.storage}" if args.storage
+                  else "give --storage FILE to make a tuner resumable")
+        print(f"\nemran tune: interrupted; {resume}", file=sys.stderr)
+        return 130
     st.save(document, out)
     for name, entry in document["controllers"].items():
         print(f"{name:<22} best J = {entry['best_objective']:.4g} "
@@ -336,6 +358,18 @@ def build_parser() -> argparse.ArgumentParser:
     tun.add_argument("--seed", type=int, default=0, help="the samplers' seed (default 0)")
     tun.add_argument("--duration", type=float, default=30.0,
                      help="s per training and validation reference (default 30)")
+    tun.add_argument("--batch", type=_positive_int, default=None,
+                     help="trials asked together, run in parallel (default: "
+                          "emran.experiments.tuning.BATCH); part of the search: the same batch "
+                          "gives the same trials on any cluster")
+    tun.add_argument("--storage", default=None,
+                     help="an Optuna journal file for the studies: a killed tuner rerun with "
+                          "the same command resumes from it (default: in memory)")
+    tun.add_argument("--scheduler", default=None,
+                     help="run the trials on the Dask scheduler at tcp://HOST:PORT (default: "
+                          "in this process)")
+    tun.add_argument("--workers", type=_positive_int, default=None,
+                     help="run the trials on an embedded LocalCluster of N workers")
     tun.set_defaults(run=_tune)
 
     rpt = sub.add_parser("report", help="rebuild report.html, results.md and the findings "

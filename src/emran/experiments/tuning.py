@@ -5,8 +5,11 @@ The procedure was fixed before it was run:
 **Controllers and their spaces** (:data:`SPACES`): the network settings and the surface of the
 NN-SMC, the EKF-EMRAN SMC and the TDE+NN-SMC; Lambda, alpha and theta of the SMC and the
 TDE-SMC; the boundary-layer SMC's slopes and in-layer gain; the PID's per-joint kp, ki, kd;
-computed torque's per-joint kp, kd. Every one gets the same number of trials and its own
-:class:`optuna.samplers.TPESampler`, seeded ``seed + its index in TUNED``, with
+computed torque's per-joint kp, kd. Every one gets the same number of trials, asked in batches
+of :data:`BATCH` (run in parallel on a cluster), the trial of slot i suggested by a
+:class:`optuna.samplers.TPESampler` seeded by (``seed + its index in TUNED``, i)
+(:func:`emran.sweep.tuning.slot_sampler`, so that a resumed tuner suggests what an uninterrupted
+one does; until the runs on Dask, one sampler per controller drew every trial in turn), with
 :func:`startup_trials` random trials first. A trial whose learner's filter breaks down
 (ArithmeticError) counts as failed.
 
@@ -27,8 +30,10 @@ the disturbance scenario). A run that is not finite or leaves the workspace by m
 :data:`WORKSPACE_SLACK` gives J = :data:`FAILED`. During the search a network is capped at
 :data:`SAFETY_CAP` neurons, only to bound the run time of hopeless candidates.
 
-The runs of a trial are data (:class:`Run`) and :func:`evaluate_runs` takes a list of them, so the
-evaluation can be spread (e.g. ``client.map`` on Dask) without changing the tuner.
+The runs of a trial are data (:class:`Run`) and :func:`evaluate_runs` takes a list of them; a
+trial (training and validation) is one job (:func:`evaluate_trial`), which :func:`tune` runs in
+this process or as one task on a Dask cluster, with the study in an Optuna journal file that
+survives a restart (``emran tune --scheduler/--workers/--storage``).
 """
 
 from __future__ import annotations
@@ -53,8 +58,8 @@ from emran.study.paper_setup import PaperSetup
 from emran.study.scenarios import SCENARIOS
 from emran.trajectory import WORKSPACE, training_references
 
-__all__ = ["NETWORKED", "SPACES", "TUNED", "Run", "evaluate_runs", "objective", "suggest",
-           "tune"]
+__all__ = ["BATCH", "NETWORKED", "SPACES", "TUNED", "Run", "evaluate_runs", "evaluate_trial",
+           "objective", "study_name", "suggest", "tune"]
 
 TRAINING_SEED = 100
 VALIDATION_SEED = 200
@@ -219,55 +224,90 @@ def _trial_objective(exp, name, settings, references, validation, reference_rows
     return objective(rows, reference_rows, neurons), neurons
 
 
+def evaluate_trial(job, exp, references, validation, reference_rows) -> tuple:
+    """One trial's (J, {"max_neurons": ...}); ``job`` is (controller name, settings). The
+    unit a cluster worker runs: the network is trained and saved in a folder of its own."""
+    name, settings = job
+    with tempfile.TemporaryDirectory() as folder:
+        try:
+            value, neurons = _trial_objective(exp, name, settings, references, validation,
+                                              reference_rows, folder)
+        except ArithmeticError:  # the learner's filter broke down: a failed candidate
+            value, neurons = FAILED, 0
+    return value, {"max_neurons": neurons}
+
+
+BATCH = 4
+"""Trials asked together (run in parallel on a cluster); part of the search, not of the
+machine: the same ``batch`` gives the same trials on any number of workers."""
+
+
+def study_name(name: str, seed: int, duration: float, n_training: int, batch: int) -> str:
+    """The study of ``name`` in a storage: everything but the budget that decides its trials,
+    so a storage never mixes two searches and a larger budget continues the same one."""
+    return (f"{name} seed={seed} duration={duration:g} n_training={n_training} "
+            f"batch={batch}")
+
+
 def tune(trials: int, seed: int = 0, controllers=TUNED, duration: float = 30.0,
          n_training: int = 3, exp: PaperSetup | None = None, progress=None,
-         command: str | None = None) -> dict:
+         command: str | None = None, storage=None, client=None, batch: int = BATCH) -> dict:
     """Run the tuner (module docstring): ``trials`` trials for each of ``controllers``; returns
-    the settings document (:mod:`emran.study.settings`)."""
+    the settings document (:mod:`emran.study.settings`).
+
+    The trials of each controller run in batches of ``batch`` (:func:`emran.sweep.tuning.
+    optimize`), on ``client``'s Dask cluster or, without one, in this process; with
+    ``storage`` (an Optuna journal file) a killed tuner, rerun with the same arguments, reuses
+    the trials it finished and gives the document an uninterrupted run gives (but for
+    ``elapsed_s``; what is guaranteed: :mod:`emran.sweep.tuning`).
+    """
     import optuna
+
+    from emran.sweep.tuning import finished_trials, map_jobs, open_study, optimize
 
     if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
         raise ValueError(f"trials: expected an integer >= 1, got {trials!r}")
     unknown = set(controllers) - set(TUNED)
     if unknown:
         raise ValueError(f"controllers: unknown {sorted(unknown)}, expected some of {TUNED}")
-    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    if isinstance(batch, bool) or not isinstance(batch, int) or batch < 1:
+        raise ValueError(f"batch: expected an integer >= 1, got {batch!r}")
     started = time.perf_counter()
     exp = PaperSetup("analytic", quick=True) if exp is None else exp
     references = training_references(TRAINING_SEED, n=n_training, dt=DT, duration=duration)
     validation = validation_reference(duration)
     reference_rows = evaluate_runs(exp, [Run("TDE-SMC", {"sliding": st.TABLE2}, sc, validation,
                                              VALIDATION_SEED) for sc in SCENARIOS])
+    shared = (exp, references, validation, reference_rows)
     out = {}
     total, done = trials * len(controllers), 0
-    with tempfile.TemporaryDirectory() as folder:
-        for name in controllers:
-            sampler = optuna.samplers.TPESampler(seed=seed + TUNED.index(name),
-                                                 n_startup_trials=startup_trials(trials))
-            study = optuna.create_study(direction="minimize", sampler=sampler)
-            history = []
-            for _ in range(trials):
-                trial = study.ask()
-                params = suggest(trial, name)
-                settings = settings_from(name, params)
-                try:
-                    value, neurons = _trial_objective(exp, name, settings, references,
-                                                      validation, reference_rows, folder)
-                except ArithmeticError:  # the learner's filter broke down: a failed candidate
-                    value, neurons = FAILED, 0
-                study.tell(trial, value)
-                history.append({"number": trial.number, "params": params, "objective": value,
-                                "max_neurons": neurons})
-                done += 1
-                if progress is not None:
-                    progress(done, total, f"{name}: trial {trial.number} J = {value:.4g}")
-            best = study.best_trial
-            out[name] = {"settings": settings_from(name, best.params),
-                         "best_objective": float(best.value), "best_trial": best.number,
-                         "sampler_seed": seed + TUNED.index(name), "trials": history}
+    for name in controllers:
+        sampler_seed = seed + TUNED.index(name)
+        study = open_study(storage, study_name(name, seed, duration, n_training, batch))
+
+        def told(slot, trial, value, name=name):
+            nonlocal done
+            done += 1
+            if progress is not None:
+                progress(done, total, f"{name}: trial {slot} J = {value:.4g}")
+
+        done += min(trials, len(finished_trials(study)))  # reused from the storage
+        optimize(study, trials, lambda trial, name=name: (name, settings_from(
+                     name, suggest(trial, name))),
+                 lambda jobs: map_jobs(client, evaluate_trial, jobs, *shared),
+                 seed=sampler_seed, batch=batch, n_startup_trials=startup_trials(trials),
+                 on_told=told)
+        # the budget: the first ``trials`` finished trials, whatever the storage holds more
+        kept = finished_trials(study)[:trials]
+        history = [{"number": slot, "params": t.params, "objective": t.value,
+                    "max_neurons": t.user_attrs["max_neurons"]} for slot, t in enumerate(kept)]
+        best = min(range(len(kept)), key=lambda slot: kept[slot].value)
+        out[name] = {"settings": settings_from(name, kept[best].params),
+                     "best_objective": float(kept[best].value), "best_trial": best,
+                     "sampler_seed": sampler_seed, "trials": history}
     return {
         "format": st.FORMAT, "version": st.SETTINGS_VERSION,
-        "command": command, "seed": seed, "trials": trials,
+        "command": command, "seed": seed, "trials": trials, "batch": batch,
         "duration_s": duration, "n_training": n_training,
         "training_seed": TRAINING_SEED, "validation_seed": VALIDATION_SEED,
         "objective": "sum over scenario x joint of IAE / IAE(TDE-SMC, Table II) on the "
