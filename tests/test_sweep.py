@@ -193,6 +193,26 @@ def test_summary_probability_of_best_splits_ties():
     assert cell["controllers"]["SMC"]["median"] == 3.0
 
 
+def test_findings_open_with_the_sweeps_answer_over_every_cell():
+    rows = []
+    cells = {"s1": [(1.0, 2.0)] * 3 + [(3.0, 1.0)], "s2": [(2.0, 1.0)]}
+    for scenario, draws in cells.items():
+        for draw, scores in enumerate(draws):
+            for name, score in zip(("SMC", "TDE-SMC"), scores, strict=True):
+                rows.append({"controller": name, "settings": "{}", "robot": "r",
+                             "scenario": scenario, "draw": draw, "iae": score,
+                             "finite": True, "wall_s": 0.1})
+    found = summarise(pd.DataFrame(rows))["findings"]
+    # SMC: best on 3 of 4 draws of s1 and 0 of 1 of s2, so 3 of 5; worst cases 3 and 2 vs
+    # TDE-SMC's 2 and 1
+    assert found[0] == ("Over all 2 cells, SMC is the best controller on 60.0 % of 5 paired "
+                        "draws and the most often best in 1 of 2 cells; its worst case is 3 "
+                        "deg*s, while the smallest worst case over the cells is TDE-SMC's "
+                        "(2).")
+    assert len(found) == 3 and found[1].startswith("r/s1: SMC is the best controller on 75.0 %")
+    assert "the smallest worst case is TDE-SMC's (2)" in found[1]
+
+
 def test_report_is_rebuilt_from_the_data(spec, client, tmp_path, capsys):
     run_sweep(spec, tmp_path, client, progress=False)
     assert main(["sweep-report", str(tmp_path)]) == 0

@@ -5,8 +5,9 @@ joints (deg*s, true positions) as a box plot and an empirical CDF, its median, 9
 and worst case (with the draw that gave it), and the probability of being the best controller
 (the fraction of the cell's draws on which its IAE is the lowest of the controllers run on that
 draw; ties share). A run that left the finite numbers counts as an infinite IAE. Every sentence
-of the findings is computed here from the rows; the cells where the paper's controller
-(NN-SMC) is not the most often best come first.
+of the findings is computed here from the rows: first the sweep's answer over every cell
+(:func:`overall`: which controller is best, how often, how bad its worst case is), then the
+cells, those where the paper's controller (NN-SMC) is not the most often best first.
 """
 
 from __future__ import annotations
@@ -16,14 +17,14 @@ import html
 import io
 import json
 import math
-import os
 from pathlib import Path
 
 import numpy as np
 
+from emran.files import write_text
 from emran.sweep.store import ResultStore
 
-__all__ = ["summarise", "write_report"]
+__all__ = ["findings", "overall", "summarise", "write_report"]
 
 METRIC = "iae"
 PAPER_CONTROLLER = "NN-SMC"
@@ -82,18 +83,53 @@ def _fmt(value: float) -> str:
     return "diverged" if not math.isfinite(value) else f"{value:.3g}"
 
 
+def overall(cells: dict) -> str:
+    """The sweep's answer in one sentence: the controller most often best over every paired
+    draw of every cell (each draw weighs the same), how often, in how many cells it is the
+    most often best, and its worst case against the smallest worst case of any controller."""
+    weights = {c: 0.0 for cell in cells.values() for c in cell["controllers"]}
+    draws = sum(cell["paired_draws"] for cell in cells.values())
+    for cell in cells.values():
+        for label, stats in cell["controllers"].items():
+            weights[label] += stats["p_best"] * cell["paired_draws"]
+    top = max(weights, key=weights.get)
+    wins = sum(1 for cell in cells.values()
+               if _most_often_best(cell["controllers"]) == top)
+    worst = max(cell["controllers"][top]["worst"] for cell in cells.values()
+                if top in cell["controllers"])
+    safest = {label: max(cell["controllers"][label]["worst"] for cell in cells.values()
+                         if label in cell["controllers"]) for label in weights}
+    robust = min(safest, key=safest.get)
+    text = (f"Over all {len(cells)} cells, {top} is the best controller on "
+            f"{100 * weights[top] / max(draws, 1):.1f} % of {draws} paired draws and the most "
+            f"often best in {wins} of {len(cells)} cells; its worst case is {_fmt(worst)} "
+            f"deg*s")
+    if robust == top:
+        return text + ", the smallest worst case of all controllers."
+    return (text + f", while the smallest worst case over the cells is {robust}'s "
+            f"({_fmt(safest[robust])}).")
+
+
+def _most_often_best(ctrl: dict) -> str:
+    return max(ctrl, key=lambda c: (ctrl[c]["p_best"], -ctrl[c]["median"]))
+
+
 def findings(cells: dict) -> list[str]:
-    """One sentence per cell: the most often best controller, how often, its median and worst
-    case, and where the paper's NN-SMC stands; cells where the NN-SMC is not the most often
-    best first."""
+    """The overall sentence (:func:`overall`), then one sentence per cell: the most often best
+    controller, how often, its median and worst case, the smallest worst case, and where the
+    paper's NN-SMC stands; cells where the NN-SMC is not the most often best first."""
     out = []
     for name, cell in cells.items():
         ctrl = cell["controllers"]
-        top = max(ctrl, key=lambda c: (ctrl[c]["p_best"], -ctrl[c]["median"]))
+        top = _most_often_best(ctrl)
         stats = ctrl[top]
         text = (f"{name}: {top} is the best controller on {100 * stats['p_best']:.1f} % of "
                 f"{cell['paired_draws']} draws (median {_fmt(stats['median'])}, worst "
                 f"{_fmt(stats['worst'])} deg*s on draw {stats['worst_draw']})")
+        robust = min(ctrl, key=lambda c: ctrl[c]["worst"])
+        if robust != top:
+            text += (f"; the smallest worst case is {robust}'s "
+                     f"({_fmt(ctrl[robust]['worst'])})")
         paper_wins = top == PAPER_CONTROLLER
         if PAPER_CONTROLLER in ctrl and not paper_wins:
             nn = ctrl[PAPER_CONTROLLER]
@@ -102,7 +138,8 @@ def findings(cells: dict) -> list[str]:
         worst_ctrl = max(ctrl, key=lambda c: ctrl[c]["median"])
         text += f"; the weakest by median is {worst_ctrl} ({_fmt(ctrl[worst_ctrl]['median'])})."
         out.append((paper_wins, text))
-    return [text for _, text in sorted(out, key=lambda item: item[0])]
+    cell_texts = [text for _, text in sorted(out, key=lambda item: item[0])]
+    return ([overall(cells)] if cells else []) + cell_texts
 
 
 def _figure(cell, frame):
@@ -193,10 +230,6 @@ def write_report(folder) -> Path:
     labelled = frame.assign(label=[_label(r) for _, r in frame.iterrows()],
                             score=_scores(frame))
     text = _html(summary, labelled, store.manifest())
-    report = store.folder / "report.html"
-    for path, content in ((report, text),
-                          (store.folder / "summary.json", json.dumps(summary, indent=1))):
-        tmp = path.with_name(f".{path.name}.tmp")
-        tmp.write_text(content)
-        os.replace(tmp, path)
+    report = write_text(store.folder / "report.html", text)
+    write_text(store.folder / "summary.json", json.dumps(summary, indent=1))
     return report
