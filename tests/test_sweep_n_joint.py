@@ -90,3 +90,12 @@ def test_bad_n_joint_specs_are_refused_before_any_run(change, message):
 def test_a_sweep_spec_with_an_n_joint_robot_on_the_analytic_plant_is_refused():
     with pytest.raises(ValueError, match=r"robots\[0\]: plant: the n-joint robot"):
         load_spec({**TINY, "plant": "analytic"})
+
+
+def test_the_puma_example_spec_expands_to_six_joint_runs():
+    from pathlib import Path
+
+    spec = load_spec(Path(__file__).parents[1] / "examples" / "sweep_puma560.toml")
+    runs = spec.expand(1)
+    assert {r.robot for r in runs} == {"puma560"} and len(runs) == 3 * 5
+    assert all(len(dict(r.truth)["mass_error"]) == 6 for r in runs)
