@@ -20,6 +20,8 @@ from __future__ import annotations
 import os
 import time
 
+import numpy as np
+
 from emran.bench._timing import Section, markdown_table, measure
 from emran.study.closed_loop import run_closed_loop
 from emran.study.compiled import compilations
@@ -42,6 +44,18 @@ def _spec(name: str, duration: float, seed: int = 0) -> RunSpec:
 def _python_loop(spec: RunSpec):
     params, truth, controller, reference = prepare(spec)
     return run_closed_loop(controller, spec.plant, params, truth, spec.seed, reference)
+
+
+def _cpu_seconds(fn, repeats: int) -> float:
+    """The median CPU time of ``fn()`` in this process (what a run costs its worker, apart
+    from the time the machine's other jobs take the core: wall time on a loaded machine
+    overstates it)."""
+    times = []
+    for _ in range(repeats):
+        start = time.process_time()
+        fn()
+        times.append(time.process_time() - start)
+    return float(np.median(times))
 
 
 def _nothing(i):
@@ -78,7 +92,8 @@ def run(quick: bool = False, peers: bool = True, progress=None) -> Section:
         spec = _spec(name, duration)
         execute(spec)  # caches: sector, reference, trained network
         timing = measure(lambda spec=spec: execute(spec), repeats=repeats)
-        per_run[name] = {"core_s": timing.median, "core_runs_per_s": 1.0 / timing.median}
+        per_run[name] = {"core_s": timing.median, "core_runs_per_s": 1.0 / timing.median,
+                         "core_cpu_s": _cpu_seconds(lambda spec=spec: execute(spec), repeats)}
         python = measure(lambda spec=spec: _python_loop(spec), repeats=repeats)
         per_run[name]["simulate_s"] = python.median
     n_batch = 8 if quick else 40
@@ -91,19 +106,22 @@ def run(quick: bool = False, peers: bool = True, progress=None) -> Section:
         scaling[workers] = _cluster_figures(batch, workers, 50 if quick else 500)
     speedup = scaling[2]["runs_per_s"] / scaling[1]["runs_per_s"]
     rows = [[name, f"{1e3 * f['core_s']:.1f}", f"{f['core_runs_per_s']:.1f}",
-             f"{1e3 * f['simulate_s']:.1f}", f"{f['simulate_s'] / f['core_s']:.1f}x"]
+             f"{1e3 * f['core_cpu_s']:.1f}", f"{1e3 * f['simulate_s']:.1f}",
+             f"{f['simulate_s'] / f['core_s']:.1f}x"]
             for name, f in per_run.items()]
-    nn = per_run["NN-SMC"]["core_runs_per_s"]
-    verdict = (f"The NN-SMC run {'misses' if nn < GOAL_RUNS_PER_S else 'meets'} the goal of "
-               f"{GOAL_RUNS_PER_S:g} runs/s per worker: {nn:.1f} runs/s "
-               f"({1e3 / nn:.1f} ms a run) on {cores} cores under the machine's current load "
-               f"(load average {os.getloadavg()[0]:.1f}).")
+    nn = per_run["NN-SMC"]
+    verdict = (f"The NN-SMC run {'misses' if nn['core_runs_per_s'] < GOAL_RUNS_PER_S else 'meets'}"
+               f" the goal of {GOAL_RUNS_PER_S:g} runs/s per worker: "
+               f"{nn['core_runs_per_s']:.1f} runs/s ({1e3 * nn['core_s']:.1f} ms a run; "
+               f"{1e3 * nn['core_cpu_s']:.1f} ms of CPU, {1 / nn['core_cpu_s']:.1f} runs per "
+               f"CPU-second) on {cores} cores at load average {os.getloadavg()[0]:.1f}.")
     text = "\n".join([
         verdict, "",
         f"One run = {duration:g} s of the paper's test reference on the 2-link arm (no-payload "
         f"scenario), in this process with warm caches; median of {repeats}.", "",
         markdown_table(["controller", "ms per run (run core)", "runs/s per worker",
-                        "ms per run through simulate()", "speed-up"], rows), "",
+                        "CPU ms per run", "ms per run through simulate()", "speed-up"], rows),
+        "",
         f"Scaling on an embedded LocalCluster ({cores} cores here), {len(batch)} runs "
         "(TDE-SMC and NN-SMC alternating):", "",
         markdown_table(["workers", "runs/s", "s", "signatures compiled in workers"],

@@ -144,8 +144,8 @@ def _loop(k0, n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_s
     applied = np.empty(2)
     h = dt / n_sub
     for k in range(k0, n_steps):
-        qm = meas[0].copy()
-        qdm = meas[1].copy()
+        # the readings of sample k (views: meas is rewritten only after the step's last use)
+        qm, qdm = meas[0], meas[1]
         if not drift_and_input_into(theta_nominal, qm, qdm, f, g):
             return k, FALLBACK
         code, sigma_norm = surface_into(qm, qdm, q_rows[k:k + 3], qd_rows[k:k + 3], f, g,
