@@ -38,6 +38,8 @@ survives a restart (``emran tune --scheduler/--workers/--storage``).
 
 from __future__ import annotations
 
+import hashlib
+import json
 import math
 import platform
 import tempfile
@@ -243,10 +245,16 @@ machine: the same ``batch`` gives the same trials on any number of workers."""
 
 
 def study_name(name: str, seed: int, duration: float, n_training: int, batch: int) -> str:
-    """The study of ``name`` in a storage: everything but the budget that decides its trials,
-    so a storage never mixes two searches and a larger budget continues the same one."""
+    """The study of ``name`` in a storage: everything but the budget that decides its trials
+    (its search space by a hash of :data:`SPACES`' entry), so a storage never mixes two
+    searches and a larger budget continues the same one.
+
+    >>> study_name("PID", 0, 30.0, 3, 4)[:44]
+    'PID seed=0 duration=30 n_training=3 batch=4 '
+    """
+    space = hashlib.sha256(json.dumps(SPACES[name], sort_keys=True).encode()).hexdigest()
     return (f"{name} seed={seed} duration={duration:g} n_training={n_training} "
-            f"batch={batch}")
+            f"batch={batch} space={space[:12]}")
 
 
 def tune(trials: int, seed: int = 0, controllers=TUNED, duration: float = 30.0,

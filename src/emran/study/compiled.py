@@ -96,9 +96,9 @@ def compiled_supported(plant_kind: str, controller) -> bool:
 
 @njit(cache=True, error_model="numpy")
 def _estimate(kind, chi, chi_prev, has_pair, n_meas, fs, ist, target, learned, n_hat):
-    """SlidingModeController._estimate in the loop: learn (chi(k-1), n(k-1)) if there is a
-    pair, then n_hat(k) into ``n_hat``; False where the controller would fall back (the
-    learner refused the pair or the estimate is not finite)."""
+    """SlidingModeController._estimate in the loop: learn (chi(k-1), n(k-1)) of (33) if
+    there is a pair, then n_hat(k) into ``n_hat``; False where the controller would fall back
+    (the learner refused the pair or the estimate is not finite)."""
     if kind == DELAY:
         # TimeDelayEstimator: n_hat(k) = the last n entries of chi(k), n(k-1)
         n_hat[0], n_hat[1] = chi[4], chi[5]
