@@ -194,6 +194,26 @@ def test_summary_probability_of_best_splits_ties():
     assert cell["controllers"]["SMC"]["median"] == 3.0
 
 
+def test_findings_open_with_the_sweeps_answer_over_every_cell():
+    rows = []
+    cells = {"s1": [(1.0, 2.0)] * 3 + [(3.0, 1.0)], "s2": [(2.0, 1.0)]}
+    for scenario, draws in cells.items():
+        for draw, scores in enumerate(draws):
+            for name, score in zip(("SMC", "TDE-SMC"), scores, strict=True):
+                rows.append({"controller": name, "settings": "{}", "robot": "r",
+                             "scenario": scenario, "draw": draw, "iae": score,
+                             "finite": True, "wall_s": 0.1})
+    found = summarise(pd.DataFrame(rows))["findings"]
+    # SMC: best on 3 of 4 draws of s1 and 0 of 1 of s2, so 3 of 5; worst cases 3 and 2 vs
+    # TDE-SMC's 2 and 1
+    assert found[0] == ("Over all 2 cells, SMC is the best controller on 60.0 % of 5 paired "
+                        "draws and the most often best in 1 of 2 cells; its worst case is 3 "
+                        "deg*s, while the smallest worst case over the cells is TDE-SMC's "
+                        "(2).")
+    assert len(found) == 3 and found[1].startswith("r/s1: SMC is the best controller on 75.0 %")
+    assert "the smallest worst case is TDE-SMC's (2)" in found[1]
+
+
 def test_report_is_rebuilt_from_the_data(spec, client, tmp_path, capsys):
     run_sweep(spec, tmp_path, client, progress=False)
     readme = tmp_path / "README.md"
@@ -214,27 +234,44 @@ def test_report_is_rebuilt_from_the_data(spec, client, tmp_path, capsys):
 
 
 def test_tuning_on_the_cluster_survives_a_restart(client, tmp_path):
-    from emran.sweep.tuning import open_study, optimize
+    from emran.sweep.tuning import open_study, optimize, spec_evaluator
 
-    def specs_for(trial):
+    def ask(trial):
         scale = trial.suggest_float("scale", 0.5, 16.0, log=True)
-        return [RunSpec("PID", {"scale": scale}, duration=1.0, seed=s) for s in (0, 1)]
+        return trial, [RunSpec("PID", {"scale": scale}, duration=1.0, seed=s) for s in (0, 1)]
 
     def score(trial, rows):
         assert [r["seed"] for r in rows] == [0, 1]
         return rows[0]["iae"] + rows[1]["iae"]
 
+    evaluate_jobs = spec_evaluator(client, score)
+    calls = []
+
+    def killed_at_the_second_batch(jobs):
+        calls.append(len(jobs))
+        if len(calls) == 2:
+            raise KeyboardInterrupt  # the tuner dies while the batch runs
+        return evaluate_jobs(jobs)
+
+    def run(study, evaluate):
+        return optimize(study, 5, ask, evaluate, seed=5, batch=2, n_startup_trials=2)
+
     path = tmp_path / "study.journal"
-    study = optimize(open_study(path, "pid"), 3, specs_for, score, client, batch=2)
-    first = [(t.params["scale"], t.value) for t in study.trials]
-    assert len(first) == 3
+    with pytest.raises(KeyboardInterrupt):
+        run(open_study(path, "pid"), killed_at_the_second_batch)
+    first = open_study(path, "pid").trials
+    assert [t.state.name for t in first] == ["COMPLETE", "COMPLETE", "RUNNING", "RUNNING"]
     # the objective is the rows' own figure
-    scale, value = first[0]
+    scale, value = first[0].params["scale"], first[0].value
     assert value == pytest.approx(sum(execute(RunSpec("PID", {"scale": scale}, duration=1.0,
                                                       seed=s))["iae"] for s in (0, 1)))
-    study.ask()  # a trial left running, as by a tuner killed mid-batch
-    reopened = open_study(path, "pid")  # a new process would do the same
-    optimize(reopened, 5, specs_for, score, client, batch=2)
+    reopened = run(open_study(path, "pid"), evaluate_jobs)  # a new process would do the same
     states = [t.state.name for t in reopened.trials]
-    assert states.count("COMPLETE") == 5 and states.count("FAIL") == 1
-    assert [(t.params["scale"], t.value) for t in reopened.trials[:3]] == first
+    assert states.count("COMPLETE") == 5 and states.count("FAIL") == 2
+    # the resumed study holds the trials of an uninterrupted one (in memory)
+    straight = run(open_study(None, "pid"), evaluate_jobs)
+    assert ([(t.params["scale"], t.value) for t in straight.trials]
+            == [(t.params["scale"], t.value) for t in reopened.trials
+                if t.state.name == "COMPLETE"])
+    # the killed batch is asked again with the same suggestions
+    assert [t.params for t in first[2:]] == [t.params for t in straight.trials[2:4]]
