@@ -48,8 +48,12 @@ def test_every_controller_gets_the_same_budget(document):
             name, entry["trials"][entry["best_trial"]]["params"])
         for trial in entry["trials"]:
             assert set(trial["params"]) == set(tu.SPACES[name])
-            for key, (low, high, _) in tu.SPACES[name].items():
-                assert low <= trial["params"][key] <= high
+            for key, space in tu.SPACES[name].items():
+                value = trial["params"][key]
+                if isinstance(space, tu.Choice):
+                    assert value in space.options
+                else:
+                    assert space[0] <= value <= space[1]
 
 
 def test_seeds_disjoint_from_the_tests_and_the_test_reference_unused(document):
@@ -125,3 +129,32 @@ def test_shipped_settings_are_one_recorded_run():
     assert trials == {document["trials"]}
     assert set(document["controllers"]) == set(tu.TUNED)
     assert document["command"].startswith("emran tune --trials")
+
+
+def _params(name, **changes):
+    """The mid-point of every range of ``name``'s space and the first option of every choice."""
+    params = {key: space.options[0] if isinstance(space, tu.Choice)
+              else float(np.sqrt(space[0] * space[1])) for key, space in tu.SPACES[name].items()}
+    return {**params, **changes}
+
+
+def test_the_network_space_searches_the_filter_gate_and_cap():
+    vb = tu.settings_from("NN-SMC", _params("NN-SMC", noise_estimator="vb",
+                                            gate_probability=0.999, max_neurons=20))
+    config = st.network_config_of(vb, adaptive=True)
+    assert (config.noise_estimator, config.gate_probability, config.max_neurons) == (
+        "vb", 0.999, 20)
+    assert config.noise_forgetting == vb["network"]["noise_forgetting"]
+    windowed = tu.settings_from("NN-SMC", _params("NN-SMC", noise_estimator="windowed"))
+    # the vb parameters are drawn but not used by the windowed estimator
+    assert "noise_forgetting" not in windowed["network"]
+    assert st.network_config_of(windowed, True).gate_probability is None
+    ekf = tu.settings_from("EKF-EMRAN SMC", _params("EKF-EMRAN SMC", max_neurons=10))
+    assert "noise_estimator" not in tu.SPACES["EKF-EMRAN SMC"]
+    assert st.network_config_of(ekf, adaptive=False).max_neurons == 10
+
+
+def test_a_candidate_cap_below_the_safety_cap_is_kept_during_the_search():
+    assert tu.search_cap({"network": {"max_neurons": 10}}) == 10
+    assert tu.search_cap({"network": {"max_neurons": None}}) == tu.SAFETY_CAP
+    assert tu.search_cap({"network": {"max_neurons": 10 * tu.SAFETY_CAP}}) == tu.SAFETY_CAP

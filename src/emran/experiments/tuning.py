@@ -2,7 +2,8 @@
 
 The procedure was fixed before it was run:
 
-**Controllers and their spaces** (:data:`SPACES`): the network settings and the surface of the
+**Controllers and their spaces** (:data:`SPACES`): the network settings (Table I's thresholds,
+the filter: gate, neuron cap and, for the AEKF, its noise estimator) and the surface of the
 NN-SMC, the EKF-EMRAN SMC and the TDE+NN-SMC; Lambda, alpha and theta of the SMC and the
 TDE-SMC; the boundary-layer SMC's slopes and in-layer gain; the PID's per-joint kp, ki, kd;
 computed torque's per-joint kp, kd. Every one gets the same number of trials and its own
@@ -25,7 +26,8 @@ on the same validation run), true positions, times 1 + :data:`NEURON_PENALTY` pe
 ratio to a fixed reference controller weights the cells equally (summed raw IAEs are dominated by
 the disturbance scenario). A run that is not finite or leaves the workspace by more than
 :data:`WORKSPACE_SLACK` gives J = :data:`FAILED`. During the search a network is capped at
-:data:`SAFETY_CAP` neurons, only to bound the run time of hopeless candidates.
+:data:`SAFETY_CAP` neurons (or its own lower cap), only to bound the run time of hopeless
+candidates.
 
 The runs of a trial are data (:class:`Run`) and :func:`evaluate_runs` takes a list of them, so the
 evaluation can be spread (e.g. ``client.map`` on Dask) without changing the tuner.
@@ -53,8 +55,8 @@ from emran.study.paper_setup import PaperSetup
 from emran.study.scenarios import SCENARIOS
 from emran.trajectory import WORKSPACE, training_references
 
-__all__ = ["NETWORKED", "SPACES", "TUNED", "Run", "evaluate_runs", "objective", "suggest",
-           "tune"]
+__all__ = ["ADAPTIVE_SPACE", "FILTER_SPACE", "NETWORKED", "SPACES", "TUNED", "Choice", "Run",
+           "evaluate_runs", "objective", "search_cap", "suggest", "tune"]
 
 TRAINING_SEED = 100
 VALIDATION_SEED = 200
@@ -83,8 +85,30 @@ NETWORK_SPACE = {"distance_threshold": (0.1, 3.0, True), "threshold_factor": (1.
 """E3; E1 = 4e-4 and E2 = 3e-4 times one factor (both compare errors of n with the same noise);
 the AEKF's process-noise floor or the EKF's constant q; sigma_v^2(0); p0; gamma; delta. Table I
 (0.3, 1, -, 1e-3, 0.2, 0.4, 3e-3) is inside, but for its process-noise floor 0 (PAPER-NOTES 5)."""
+
+
+@dataclass(frozen=True)
+class Choice:
+    """A categorical parameter of a space: one of ``options`` (None allowed: "off")."""
+
+    options: tuple
+
+
+FILTER_SPACE = {"gate_probability": Choice((None, 0.99, 0.999, 0.9999)),
+                "max_neurons": Choice((None, 10, 20, 40))}
+"""How every network learns, beside Table I's thresholds: the innovation gate (PAPER-NOTES 16;
+None is off) and a cap on the neurons (None: uncapped, as the paper). An entry named after a
+field of :class:`~emran.network.EMRANConfig` goes to the settings as it is, so a new option of
+the learner (e.g. a boolean ``linear_tail``) is one more ``Choice((False, True))`` here."""
+ADAPTIVE_SPACE = {"noise_estimator": Choice(("windowed", "vb")),
+                  "noise_forgetting": (0.9, 0.999, False), "drift_gain": (0.005, 0.2, True)}
+"""The AEKF's noise estimator, (20)-(21) or the variational-Bayes one (PAPER-NOTES 16), and the
+two parameters of "vb" that set how fast it moves (rho, about 10-1000 samples of memory, and
+eta); they are drawn for every trial (TPE models each parameter on its own) and used only with
+"vb". Only the adaptive networks have them: the EKF's noise statistics are constant."""
 SPACES = {
-    **{name: {**NETWORK_SPACE, **SLIDING_SPACE} for name in NETWORKED},
+    **{name: {**NETWORK_SPACE, **FILTER_SPACE, **(ADAPTIVE_SPACE if adaptive else {}),
+              **SLIDING_SPACE} for name, (adaptive, _) in NETWORKED.items()},
     "SMC": SLIDING_SPACE, "TDE-SMC": SLIDING_SPACE,
     "Boundary-layer SMC": {"lambda_c_2": (1.0, 100.0, True), "lambda_c_3": (1.0, 100.0, True),
                            "layer_gain": (1.0, 1000.0, True)},
@@ -112,7 +136,13 @@ def settings_from(name: str, params: dict) -> dict:
             "rms_threshold": 3e-4 * p["threshold_factor"],
             ("process_noise_floor" if adaptive else "process_noise0"): p["process_noise"],
             "measurement_noise0": p["measurement_noise0"], "p0": p["p0"],
-            "overlap": p["overlap"], "prune_threshold": p["prune_threshold"]}
+            "overlap": p["overlap"], "prune_threshold": p["prune_threshold"],
+            **{key: p[key] for key in FILTER_SPACE}}
+        if adaptive:
+            out["network"]["noise_estimator"] = p["noise_estimator"]
+            if p["noise_estimator"] == "vb":
+                out["network"].update(noise_forgetting=p["noise_forgetting"],
+                                      drift_gain=p["drift_gain"])
     if name == "Boundary-layer SMC":
         out = {"lambda_c": [p["lambda_c_2"], p["lambda_c_3"]], "layer_gain": p["layer_gain"]}
     if name == "PID":
@@ -124,8 +154,9 @@ def settings_from(name: str, params: dict) -> dict:
 
 def suggest(trial, name: str) -> dict:
     """The flat parameters of one trial of controller ``name`` (its :data:`SPACES`)."""
-    return {key: trial.suggest_float(key, low, high, log=log)
-            for key, (low, high, log) in SPACES[name].items()}
+    return {key: trial.suggest_categorical(key, space.options) if isinstance(space, Choice)
+            else trial.suggest_float(key, *space[:2], log=space[2])
+            for key, space in SPACES[name].items()}
 
 
 @dataclass(frozen=True)
@@ -169,13 +200,24 @@ def evaluate_runs(exp: PaperSetup, runs: list[Run]) -> list[dict]:
 
 def train_network(exp: PaperSetup, name: str, settings: dict, references, folder) -> tuple:
     """Train ``name``'s network online on ``references`` (the reproduction's protocol,
-    :meth:`~emran.study.paper_setup.PaperSetup.train_with`, capped at :data:`SAFETY_CAP`);
+    :meth:`~emran.study.paper_setup.PaperSetup.train_with`, capped at :func:`search_cap`);
     returns the saved file and the largest neuron count."""
     net, neurons = exp.train_with(name, TRAINING_SEED, settings, references,
-                                  max_neurons=SAFETY_CAP)
+                                  max_neurons=search_cap(settings))
     path = Path(folder) / f"{name.replace(' ', '_').replace('+', '-')}.npz"
     net.save(path)
     return str(path), int(neurons.max())
+
+
+def search_cap(settings: dict) -> int:
+    """The neuron cap of a candidate during the search: its own (``max_neurons`` of its
+    network settings) when it has one, never above :data:`SAFETY_CAP`.
+
+    >>> search_cap({"network": {"max_neurons": 20}}), search_cap({"network": {}})
+    (20, 60)
+    """
+    own = settings.get("network", {}).get("max_neurons")
+    return SAFETY_CAP if own is None else min(int(own), SAFETY_CAP)
 
 
 def objective(rows: list[dict], reference_rows: list[dict], max_neurons: int = 0) -> float:
