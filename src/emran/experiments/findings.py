@@ -210,9 +210,42 @@ def _tde_against_nn(results):
     nn = _means(results["table3"]["NN-SMC"]) + [
         results["table5"]["AEKF-EMRAN SMC"][j]["mean"] for j in ("q2", "q3")]
     tde = _means(results["baselines"]["TDE-SMC"], SCENARIOS)
-    return _comparison("nn_vs_tde", results, "NN-SMC", nn, "TDE-SMC (n_hat = n(k-1))", tde,
-                       ALL_CELLS, "the paper's controller is at least as good as the simplest "
-                       "estimate of n(k), the last measured one", TRUE)
+    text, won = _versus("NN-SMC", nn, "TDE-SMC (n_hat = n(k-1))", tde, ALL_CELLS)
+    worse = [i for i, (a, b) in enumerate(zip(nn, tde, strict=True)) if a > b]
+    verdict = ("no worse than TDE-SMC in every cell" if not worse else
+               f"worse than TDE-SMC in {len(worse)} of {len(ALL_CELLS)} cells")
+    why = _why_worse(results, "NN-SMC", "TDE-SMC", worse)
+    return _finding("nn_vs_tde", f"The NN-SMC is {verdict}: {text} ({TRUE}): IAE NN-SMC "
+                    f"{_list(nn)} against TDE-SMC {_list(tde)} deg*s{why}.", not worse,
+                    {"NN-SMC": nn, "TDE-SMC": tde, "cells": list(ALL_CELLS), "NN-SMC wins": won,
+                     "NN-SMC worse": [ALL_CELLS[i] for i in worse]},
+                    "the paper's controller is no worse than the simplest estimate of n(k), "
+                    "the last measured one, in any cell")
+
+
+def _why_worse(results, name, baseline, cells) -> str:
+    """Why ``name`` lost the cells (indices of :data:`ALL_CELLS`), from the runs: inside the
+    sector sigma(k+1) = T (n(k) - n_hat(k)) (34), so either its estimate of n(k) was worse
+    (mean square of n - n_hat) or the loop was outside the sector more often."""
+    mse, inside = results.get("estimate_mse"), results["sector"]["fraction_inside"]
+    if not cells:
+        return ""
+    if mse is None:
+        return "; these results hold no estimate errors to say why"
+    parts = []
+    for i in cells:
+        sc, j = SCENARIOS[i // 2], ("q2", "q3")[i % 2]
+        a, b = (mse[f"{n}/{sc}"][j]["mean"] for n in (name, baseline))
+        ins = [inside[f"{n}/{sc}"] for n in (name, baseline)]
+        if a > b:
+            parts.append(f"{ALL_CELLS[i]}: its estimate of n(k) is worse (mean square of "
+                         f"n - n_hat {_num(a)} against {_num(b)} (rad/s)^2)")
+        else:
+            parts.append(f"{ALL_CELLS[i]}: its estimate is no worse ({_num(a)} against "
+                         f"{_num(b)} (rad/s)^2) but the loop is inside the sector "
+                         f"{_list(ins, _pct)} % of the time")
+    return ". Where it loses (inside the sector the surface is T (n - n_hat), (34)): " + \
+        "; ".join(parts)
 
 
 def _tde_nn_against_tde(results):

@@ -177,11 +177,20 @@ def _test_task(key: str, name: str, scenario: str, seed: int, networks: dict, ke
                            "threshold": float(white[0].threshold),
                            "passed": [bool(w.passed) for w in white]})
     sliding = name in ctl.SLIDING_MODE or name.startswith("NN-SMC, Table II")
+    # inside the sector sigma(k+1) = T (n(k) - n_hat(k)) by (34): the estimate's error is
+    # what a sliding mode controller's tracking error is made of
+    estimate_mse = None
+    if sliding:
+        residuals = res.residuals[SETTLE_SAMPLES:]
+        # a step that fell back (a fault) has no estimate to compare
+        estimate_mse = [float(v) for v in
+                        residual_mse(residuals[np.isfinite(residuals).all(axis=1)])]
     return {"iae": iae(res.tracking_error, DT),
             "iae_measured": iae(res.q_measured - res.q_ref, DT),
             "variation": control_total_variation(res.u),
             "inside": fraction_inside(res.inside, start=SETTLE_SAMPLES) if sliding else None,
             "noise": noise, "mechanism": mechanism, "network": network,
+            "estimate_mse": estimate_mse,
             "result": res if keep else None}
 
 
@@ -343,6 +352,10 @@ def _summarise(exp, seeds, outcomes, baselines, quick) -> dict:
     inside = {f"{name}/{sc}": float(np.mean([outcomes[(name, sc, s)]["inside"] for s in seeds]))
               for name in names for sc in SCENARIOS
               if outcomes[(name, sc, seeds[0])]["inside"] is not None}
+    estimate_mse = {f"{name}/{sc}": _joint_cells([outcomes[(name, sc, s)]["estimate_mse"]
+                                                  for s in seeds])
+                    for name in names for sc in SCENARIOS
+                    if outcomes[(name, sc, seeds[0])]["estimate_mse"] is not None}
     ratios, payload_growth, table5_ratio = _paper_ratios(measured)
     true_ratios, true_growth, true_t5 = _paper_ratios(true_tables)
     mechanism = [outcomes[("SMC", "payload", s)]["mechanism"] for s in seeds]
@@ -393,6 +406,7 @@ def _summarise(exp, seeds, outcomes, baselines, quick) -> dict:
                                  "table5_ratio": true_t5},
         "smc_mechanism": smc_mechanism,
         "control_total_variation": variation,
+        "estimate_mse": estimate_mse,
         "sector": sector,
         "network": network,
         "paper": {"table3": PAPER["table3"], "table5": PAPER["table5"],
