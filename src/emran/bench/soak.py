@@ -7,7 +7,8 @@ seed, all drawn from one seeded generator. One controller and one network (start
 learning all the time) run through every lap without a reset, so whatever grows, drifts or
 leaks shows. Measured per tenth of the run: the largest tracking error, the largest network,
 the resident memory (``VmRSS``) at its end; over the whole run: every non-finite value in the
-voltages, states, uncertainty and estimate.
+voltages, states, uncertainty and estimate, and the verdicts of :func:`checks` (the error within
+a bound set by the first tenth, the network no longer growing).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from emran.bench.memory import rss_kib
 from emran.sim import simulate
 from emran.study.controllers import network_config, new_network, shared_controller
 
-__all__ = ["run", "soak"]
+__all__ = ["checks", "run", "soak"]
 
 DT = 0.01
 SOAK_SAMPLES = 10**6
@@ -34,6 +35,27 @@ the time-delay estimate (no network) to tell the network's share from the law's.
 PAYLOADS = (0.0, 1.0, 2.0)
 """kg, drawn per lap."""
 TENTHS = 10
+ERROR_GROWTH = 3.0
+"""The run's error is bounded when no tenth's largest |e| exceeds this many times the first
+tenth's: the first tenth already holds payload changes, so a controller that does not degrade
+stays near it, and one that drifts or diverges leaves it."""
+
+
+def checks(max_error_deg, max_neurons) -> dict:
+    """The soak's verdicts from its per-tenth figures: the error bound (``ERROR_GROWTH`` times
+    the first tenth's largest |e|), whether every tenth kept within it, and whether the network
+    stopped growing (no tenth of the second half above the first half's largest size).
+
+    >>> checks([1.0, 2.9, 2.0, 1.0], [5, 8, 8, 7])["error_bounded"]
+    True
+    >>> checks([1.0, 3.1, 2.0, 1.0], [5, 8, 9, 7])
+    {'error_bound_deg': 3.0, 'error_bounded': False, 'neurons_bounded': False}
+    """
+    bound = ERROR_GROWTH * float(max_error_deg[0])
+    half = len(max_neurons) // 2
+    return {"error_bound_deg": bound,
+            "error_bounded": bool(max(max_error_deg) <= bound),
+            "neurons_bounded": bool(max(max_neurons[half:]) <= max(max_neurons[:half]))}
 
 
 def _lap_uncertainty(base, rng, lap_s: float):
@@ -46,13 +68,16 @@ def _lap_uncertainty(base, rng, lap_s: float):
 
 
 def soak(n_samples: int = SOAK_SAMPLES, seed: int = 0, coarse_bounds: bool = False,
-         controller: str = "NN-SMC", max_neurons: int | None = None) -> dict:
+         controller: str = "NN-SMC", max_neurons: int | None = None, network=None) -> dict:
     """Run the soak for ``n_samples``; returns per-tenth and whole-run figures (JSON-ready).
 
     ``controller`` is "NN-SMC" (its network :func:`~emran.study.controllers.
     network_config` with ``max_neurons``) or "TDE-SMC"; the laps (payloads, times, noise
     seeds) depend on ``seed`` only, so every arm of :data:`ARMS` sees the same ones.
     ``coarse_bounds`` computes the sector on the benchmark's coarse grid (seconds faster).
+    ``network`` runs the NN-SMC with this estimator (one with ``n_neurons``, e.g. a network of
+    other settings wrapped to record every step, ``tools/soak_probe.py``) instead of a fresh
+    one of ``network_config`` and ``max_neurons``.
 
     >>> out = soak(300, coarse_bounds=True)
     >>> out["samples"], out["non_finite"]
@@ -62,11 +87,12 @@ def soak(n_samples: int = SOAK_SAMPLES, seed: int = 0, coarse_bounds: bool = Fal
         raise ValueError(f"n_samples must be an integer >= {TENTHS}, got {n_samples!r}")
     if controller not in ("NN-SMC", "TDE-SMC"):
         raise ValueError(f"controller must be 'NN-SMC' or 'TDE-SMC', got {controller!r}")
+    if network is not None and (controller != "NN-SMC" or not hasattr(network, "n_neurons")):
+        raise ValueError("network: an estimator with n_neurons, for the NN-SMC only")
     arm = Arm.paper(coarse_bounds=coarse_bounds)
     base = arm.scenarios["no_payload"].uncertainty
     bounds = arm.bounds(base.replace(payload_mass=max(PAYLOADS)))
-    network = None
-    if controller == "NN-SMC":
+    if controller == "NN-SMC" and network is None:
         network = new_network(seed=seed, config=network_config().replace(
             max_neurons=max_neurons))
     name = controller
@@ -106,6 +132,7 @@ def soak(n_samples: int = SOAK_SAMPLES, seed: int = 0, coarse_bounds: bool = Fal
         "samples": done, "laps": laps, "payload_changes": payload_changes, "seed": seed,
         "arm_time_h": done * DT / 3600.0, "non_finite": non_finite,
         "max_error_deg": tenth_error.tolist(), "max_neurons": tenth_neurons.tolist(),
+        **checks(tenth_error.tolist(), tenth_neurons.tolist()),
         "rss_kib": tenth_rss,
         "rss_growth_after_first_tenth_kib": (rss[-1] - rss[0]) if len(rss) > 1 else None,
         "final_neurons": None if network is None else int(network.n_neurons),
@@ -125,16 +152,25 @@ def run(quick: bool = False, peers: bool = True, progress=None) -> Section:
     outs = [soak(QUICK_SAMPLES if quick else SOAK_SAMPLES, coarse_bounds=quick,
                  controller=name, max_neurons=cap) for name, cap in ARMS]
     first = outs[0]
+    tde_worst = max(next(o for o in outs if o["controller"] == "TDE-SMC")["max_error_deg"])
     parts = [f"{first['samples']} samples per arm ({first['arm_time_h']:.2f} h of arm time, "
              f"{first['laps']} laps of the test reference, {first['payload_changes']} payload "
              f"pick-ups and drops at random times, the same for every arm, seed "
              f"{first['seed']}), one controller and one network learning throughout, never "
-             "reset. Arms with the largest final error first.", ""]
-    for out in sorted(outs, key=lambda o: -o["max_error_deg"][-1]):
+             "reset. Arms whose error left its bound first, then by the final error.", ""]
+    # unfavourable first: the arms whose error left its bound, then by the final error
+    for out in sorted(outs, key=lambda o: (o["error_bounded"], -o["max_error_deg"][-1])):
         growth = out["rss_growth_after_first_tenth_kib"]
         neurons = ("no network" if out["final_neurons"] is None
                    else f"the network ended with {out['final_neurons']} neurons")
-        parts += [f"**{_label(out)}**: non-finite values anywhere: {out['non_finite']}; "
+        bounded = ("within" if out["error_bounded"] else "NOT within")
+        grows = ("" if out["final_neurons"] is None else
+                 "; the network " + ("stopped growing" if out["neurons_bounded"] else
+                                     "was still growing in the second half"))
+        parts += [f"**{_label(out)}**: the error is {bounded} {ERROR_GROWTH:g} x the first "
+                  f"tenth's in every tenth ({out['error_bound_deg']:.2f} deg){grows}; "
+                  f"worst tenth {max(out['max_error_deg']) / tde_worst:.1f} x TDE-SMC's; "
+                  f"non-finite values anywhere: {out['non_finite']}; "
                   f"max |e| {out['max_error_deg'][0]:.2f} deg in the first tenth, "
                   f"{max(out['max_error_deg']):.2f} at most, {out['max_error_deg'][-1]:.2f} in "
                   f"the last; {neurons}; resident memory grew by "
