@@ -23,7 +23,7 @@ from emran.bench.memory import rss_kib
 from emran.sim import simulate
 from emran.study.controllers import network_config, new_network, shared_controller
 
-__all__ = ["checks", "run", "soak"]
+__all__ = ["checks", "run", "section", "soak"]
 
 DT = 0.01
 SOAK_SAMPLES = 10**6
@@ -149,8 +149,13 @@ def _label(out: dict) -> str:
 def run(quick: bool = False, peers: bool = True, progress=None) -> Section:
     """Benchmark section: every arm of :data:`ARMS` (:data:`QUICK_SAMPLES` with ``quick``).
     ``peers`` unused."""
-    outs = [soak(QUICK_SAMPLES if quick else SOAK_SAMPLES, coarse_bounds=quick,
-                 controller=name, max_neurons=cap) for name, cap in ARMS]
+    return section([soak(QUICK_SAMPLES if quick else SOAK_SAMPLES, coarse_bounds=quick,
+                         controller=name, max_neurons=cap) for name, cap in ARMS])
+
+
+def section(outs: list[dict]) -> Section:
+    """The soak's section from the outputs of :func:`soak` (one per arm, a TDE-SMC among them):
+    the verdicts, the figures, the per-tenth table."""
     first = outs[0]
     tde_worst = max(next(o for o in outs if o["controller"] == "TDE-SMC")["max_error_deg"])
     parts = [f"{first['samples']} samples per arm ({first['arm_time_h']:.2f} h of arm time, "
@@ -169,8 +174,9 @@ def run(quick: bool = False, peers: bool = True, progress=None) -> Section:
                                      "was still growing in the second half"))
         parts += [f"**{_label(out)}**: the error is {bounded} {ERROR_GROWTH:g} x the first "
                   f"tenth's in every tenth ({out['error_bound_deg']:.2f} deg){grows}; "
-                  f"worst tenth {max(out['max_error_deg']) / tde_worst:.1f} x TDE-SMC's; "
-                  f"non-finite values anywhere: {out['non_finite']}; "
+                  + ("" if out["controller"] == "TDE-SMC" else
+                     f"worst tenth {max(out['max_error_deg']) / tde_worst:.1f} x TDE-SMC's; ")
+                  + f"non-finite values anywhere: {out['non_finite']}; "
                   f"max |e| {out['max_error_deg'][0]:.2f} deg in the first tenth, "
                   f"{max(out['max_error_deg']):.2f} at most, {out['max_error_deg'][-1]:.2f} in "
                   f"the last; {neurons}; resident memory grew by "
