@@ -166,8 +166,8 @@ def test_markdown_tables_have_their_header_width(results):
             assert len(widths) == 1
 
 
-def _estimate_mse(nn, tde):
-    """estimate_mse cells of the NN-SMC and TDE-SMC runs: ``nn`` and ``tde`` per scenario."""
+def _estimate_cells(nn, tde):
+    """Estimate-error cells of the NN-SMC and TDE-SMC runs: ``nn`` and ``tde`` per scenario."""
     cell = lambda v: {"q2": {"mean": v, "std": 0.0}, "q3": {"mean": v, "std": 0.0}}  # noqa: E731
     scenarios = ("no_payload", "payload", "disturbance")
     return {**{f"NN-SMC/{sc}": cell(v) for sc, v in zip(scenarios, nn, strict=True)},
@@ -183,14 +183,19 @@ def test_nn_smc_against_tde_says_where_it_is_worse_and_why():
                tde["payload"]["q2"]["mean"], tde["payload"]["q3"]["mean"] / 2])
     for j in ("q2", "q3"):
         results["table5"]["AEKF-EMRAN SMC"][j]["mean"] = tde["disturbance"][j]["mean"]
-    results["estimate_mse"] = _estimate_mse([3e-5, 1e-5, 1e-5], [2e-5, 1e-5, 1e-5])
+    results["estimate_mse"] = _estimate_cells([3e-5, 1e-5, 1e-5], [2e-5, 1e-5, 1e-5])
+    results["estimate_bias"] = _estimate_cells([1e-4, 1e-4, 1e-4], [1e-4, 1e-4, 1e-4])
     finding = by_id(results)["nn_vs_tde"]
     assert finding["holds"] is False
     assert finding["values"]["NN-SMC worse"] == ["no payload q2"]
     assert "worse than TDE-SMC in 1 of 6 cells" in finding["claim"]
     assert "no payload q2: its estimate of n(k) is worse" in finding["claim"]
+    # a smaller mean square but a larger steady bias is still a worse estimate
+    results["estimate_mse"] = _estimate_cells([1e-5, 1e-5, 1e-5], [2e-5, 1e-5, 1e-5])
+    results["estimate_bias"] = _estimate_cells([3e-4, 1e-4, 1e-4], [1e-4, 1e-4, 1e-4])
+    assert "no payload q2: its estimate of n(k) is worse" in by_id(results)["nn_vs_tde"]["claim"]
     # the same loss with an estimate no worse than TDE's: the sector is named instead
-    results["estimate_mse"] = _estimate_mse([1e-5, 1e-5, 1e-5], [2e-5, 1e-5, 1e-5])
+    results["estimate_bias"] = _estimate_cells([1e-4, 1e-4, 1e-4], [1e-4, 1e-4, 1e-4])
     assert "no payload q2: its estimate is no worse" in by_id(results)["nn_vs_tde"]["claim"]
     # ties count as no worse
     set_means(results["table3"]["NN-SMC"], _means_of(tde))

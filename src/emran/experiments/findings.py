@@ -225,25 +225,28 @@ def _tde_against_nn(results):
 
 def _why_worse(results, name, baseline, cells) -> str:
     """Why ``name`` lost the cells (indices of :data:`ALL_CELLS`), from the runs: inside the
-    sector sigma(k+1) = T (n(k) - n_hat(k)) (34), so either its estimate of n(k) was worse
-    (mean square of n - n_hat) or the loop was outside the sector more often."""
-    mse, inside = results.get("estimate_mse"), results["sector"]["fraction_inside"]
+    sector sigma(k+1) = T (n(k) - n_hat(k)) (34), so either its estimate of n(k) was worse (a
+    larger mean square or a larger steady bias of n - n_hat, which the surface sums) or the
+    loop was outside the sector more often."""
+    mse, bias = results.get("estimate_mse"), results.get("estimate_bias")
+    inside = results["sector"]["fraction_inside"]
     if not cells:
         return ""
-    if mse is None:
+    if mse is None or bias is None:
         return "; these results hold no estimate errors to say why"
     parts = []
     for i in cells:
         sc, j = SCENARIOS[i // 2], ("q2", "q3")[i % 2]
-        a, b = (mse[f"{n}/{sc}"][j]["mean"] for n in (name, baseline))
-        ins = [inside[f"{n}/{sc}"] for n in (name, baseline)]
-        if a > b:
-            parts.append(f"{ALL_CELLS[i]}: its estimate of n(k) is worse (mean square of "
-                         f"n - n_hat {_num(a)} against {_num(b)} (rad/s)^2)")
+        m = [mse[f"{n}/{sc}"][j]["mean"] for n in (name, baseline)]
+        b = [bias[f"{n}/{sc}"][j]["mean"] for n in (name, baseline)]
+        figures = (f"mean square of n - n_hat {_num(m[0])} against {_num(m[1])} (rad/s)^2, "
+                   f"bias {_num(b[0])} against {_num(b[1])} rad/s")
+        if m[0] > m[1] or b[0] > b[1]:
+            parts.append(f"{ALL_CELLS[i]}: its estimate of n(k) is worse ({figures})")
         else:
-            parts.append(f"{ALL_CELLS[i]}: its estimate is no worse ({_num(a)} against "
-                         f"{_num(b)} (rad/s)^2) but the loop is inside the sector "
-                         f"{_list(ins, _pct)} % of the time")
+            ins = [inside[f"{n}/{sc}"] for n in (name, baseline)]
+            parts.append(f"{ALL_CELLS[i]}: its estimate is no worse ({figures}) but the loop "
+                         f"is inside the sector {_list(ins, _pct)} % of the time")
     return ". Where it loses (inside the sector the surface is T (n - n_hat), (34)): " + \
         "; ".join(parts)
 

@@ -179,18 +179,20 @@ def _test_task(key: str, name: str, scenario: str, seed: int, networks: dict, ke
     sliding = name in ctl.SLIDING_MODE or name.startswith("NN-SMC, Table II")
     # inside the sector sigma(k+1) = T (n(k) - n_hat(k)) by (34): the estimate's error is
     # what a sliding mode controller's tracking error is made of
-    estimate_mse = None
+    estimate_mse = estimate_bias = None
     if sliding:
         residuals = res.residuals[SETTLE_SAMPLES:]
         # a step that fell back (a fault) has no estimate to compare
-        estimate_mse = [float(v) for v in
-                        residual_mse(residuals[np.isfinite(residuals).all(axis=1)])]
+        residuals = residuals[np.isfinite(residuals).all(axis=1)]
+        estimate_mse = [float(v) for v in residual_mse(residuals)]
+        # the surface sums what the estimate misses, so a steady bias weighs beyond its square
+        estimate_bias = [float(v) for v in np.abs(residuals.mean(axis=0))]
     return {"iae": iae(res.tracking_error, DT),
             "iae_measured": iae(res.q_measured - res.q_ref, DT),
             "variation": control_total_variation(res.u),
             "inside": fraction_inside(res.inside, start=SETTLE_SAMPLES) if sliding else None,
             "noise": noise, "mechanism": mechanism, "network": network,
-            "estimate_mse": estimate_mse,
+            "estimate_mse": estimate_mse, "estimate_bias": estimate_bias,
             "result": res if keep else None}
 
 
@@ -352,10 +354,11 @@ def _summarise(exp, seeds, outcomes, baselines, quick) -> dict:
     inside = {f"{name}/{sc}": float(np.mean([outcomes[(name, sc, s)]["inside"] for s in seeds]))
               for name in names for sc in SCENARIOS
               if outcomes[(name, sc, seeds[0])]["inside"] is not None}
-    estimate_mse = {f"{name}/{sc}": _joint_cells([outcomes[(name, sc, s)]["estimate_mse"]
-                                                  for s in seeds])
-                    for name in names for sc in SCENARIOS
-                    if outcomes[(name, sc, seeds[0])]["estimate_mse"] is not None}
+    estimate = {key: {f"{name}/{sc}": _joint_cells([outcomes[(name, sc, s)][key]
+                                                    for s in seeds])
+                      for name in names for sc in SCENARIOS
+                      if outcomes[(name, sc, seeds[0])][key] is not None}
+                for key in ("estimate_mse", "estimate_bias")}
     ratios, payload_growth, table5_ratio = _paper_ratios(measured)
     true_ratios, true_growth, true_t5 = _paper_ratios(true_tables)
     mechanism = [outcomes[("SMC", "payload", s)]["mechanism"] for s in seeds]
@@ -406,7 +409,7 @@ def _summarise(exp, seeds, outcomes, baselines, quick) -> dict:
                                  "table5_ratio": true_t5},
         "smc_mechanism": smc_mechanism,
         "control_total_variation": variation,
-        "estimate_mse": estimate_mse,
+        **estimate,
         "sector": sector,
         "network": network,
         "paper": {"table3": PAPER["table3"], "table5": PAPER["table5"],
