@@ -1,9 +1,11 @@
 """Instrumented soak: what the NN-SMC's network does sample by sample (PAPER-NOTES 21).
 
-    PYTHONPATH=src python tools/soak_probe.py --samples 280000 [--set KEY=JSON ...] [--out F.npz]
+    PYTHONPATH=src python tools/soak_probe.py --samples 280000 [--settings FILE]
+        [--set KEY=JSON ...] [--out F.npz]
 
-Runs :func:`emran.bench.soak.soak` (coarse sector) with the experiments' network, its settings
-changed by each ``--set`` (an :class:`~emran.network.EMRANConfig` field and a JSON value, e.g.
+Runs :func:`emran.bench.soak.soak` (coarse sector) with the experiments' network (or the NN-SMC's
+of a settings file of ``emran tune``, e.g. an earlier shipped one from git), changed by each
+``--set`` (an :class:`~emran.network.EMRANConfig` field and a JSON value, e.g.
 ``--set noise_estimator='"vb"'``), wrapped so that every ``learn_one`` is recorded: the measured
 n(k-1), the network's estimate of it before learning, the growth, pruning and gate events, the
 filter's q and largest R, the bias and the largest |weight|. Prints the soak's tenths and the
@@ -19,6 +21,7 @@ import numpy as np
 
 from emran.bench.soak import soak
 from emran.study.controllers import network_config, new_network
+from emran.study.settings import load, network_config_of
 
 COLUMNS = ("n2", "n3", "n_hat2", "n_hat3", "grew", "pruned", "gated", "neurons", "q", "r_max",
            "bias_max", "weight_max")
@@ -53,12 +56,14 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--samples", type=int, default=280_000)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--settings", default=None, help="a settings file (default: shipped)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=JSON")
     parser.add_argument("--out", default=None)
     args = parser.parse_args(argv)
     changes = {key: json.loads(value) for key, value in (s.split("=", 1) for s in args.set)}
-    net = RecordingNetwork(new_network(seed=args.seed,
-                                       config=network_config().replace(**changes)))
+    config = (network_config() if args.settings is None else network_config_of(
+        load(args.settings)["controllers"]["NN-SMC"]["settings"], adaptive=True))
+    net = RecordingNetwork(new_network(seed=args.seed, config=config.replace(**changes)))
     out = soak(args.samples, seed=args.seed, coarse_bounds=True, network=net)
     log = np.array(net.rows)
     print("max |e| per tenth [deg]:", np.round(out["max_error_deg"], 2).tolist())
