@@ -295,7 +295,9 @@ def study_name(name: str, seed: int, duration: float, n_training: int, batch: in
     >>> study_name("PID", 0, 30.0, 3, 4)[:44]
     'PID seed=0 duration=30 n_training=3 batch=4 '
     """
-    space = hashlib.sha256(json.dumps(SPACES[name], sort_keys=True).encode()).hexdigest()
+    space = hashlib.sha256(json.dumps(SPACES[name], sort_keys=True,
+                                      default=lambda c: {"choice": list(c.options)})
+                           .encode()).hexdigest()
     return (f"{name} seed={seed} duration={duration:g} n_training={n_training} "
             f"batch={batch} space={space[:12]}")
 
