@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from emran import EMRAN, EMRANConfig
-from emran.network import _state
+from emran.network import _state, state_checksum
 
 CONFIGS = {
     "paper": EMRANConfig.paper(prune_window=5, prune_threshold=0.05),
@@ -26,6 +26,13 @@ CONFIGS = {
                                       prune_threshold=0.05),
     "paper-gated": EMRANConfig.paper(gate_probability=0.9, prune_window=5,
                                      prune_threshold=0.05),
+    "paper-tail": EMRANConfig.paper(linear_tail=True, prune_window=5, prune_threshold=0.05),
+    "vb-tail-gated": EMRANConfig.paper(noise_estimator="vb", linear_tail=True,
+                                       gate_probability=0.95, prune_window=5,
+                                       prune_threshold=0.05),
+    "mran-aekf-tail": EMRANConfig.mran(adaptive=True, linear_tail=True, prune_window=5,
+                                       prune_threshold=0.05),
+    "ran-tail": EMRANConfig.ran(linear_tail=True),
 }
 
 
@@ -104,7 +111,7 @@ def test_config_presets_and_json_round_trip():
 
 
 # ---------------------------------------------------------------- save / load
-@pytest.mark.parametrize("name", ["paper", "mran", "ran"])
+@pytest.mark.parametrize("name", ["paper", "mran", "ran", "paper-tail", "mran-aekf-tail"])
 @pytest.mark.parametrize("backend", ["numba", "numpy"])
 def test_save_load_continues_bit_identically(tmp_path, name, backend):
     N = 120 if backend == "numpy" else 400
@@ -222,7 +229,8 @@ def assert_healthy(net):
     m=st.integers(1, 3), n=st.integers(1, 2),
     log_scale=st.floats(-6, 6),
     constant=st.booleans(),
-    name=st.sampled_from(["paper", "ekf-winner", "mran", "mran-aekf"]),
+    name=st.sampled_from(["paper", "ekf-winner", "mran", "mran-aekf", "paper-tail",
+                          "mran-aekf-tail"]),
     cap=st.integers(1, 8),
 )
 def test_invariants_over_random_streams(seed, m, n, log_scale, constant, name, cap):
@@ -322,3 +330,52 @@ def test_copies_continue_bit_identically(backend):
     for twin in twins:
         assert np.array_equal(twin.predict(X), a.predict(X))
         assert np.array_equal(twin.covariance, a.covariance)
+
+
+# ---------------------------------------------------------------- linear tail (PAPER-NOTES 19)
+@pytest.mark.parametrize("winner_only", [True, False])
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_tail_alone_is_recursive_least_squares_on_a_linear_target(backend, winner_only):
+    """Growth off, constant R, q = 0: the EKF on [lambda_0, A] is recursive least squares, so
+    after N samples its estimate is the ridge solution with prior p0 I, computed here by
+    hand."""
+    rng = np.random.default_rng(11)
+    X = rng.uniform(-1, 1, (200, 3))
+    A_true, b_true = np.array([[0.5, -1.0, 2.0], [1.5, 0.0, -0.5]]), np.array([0.3, -0.2])
+    Y = b_true + X @ A_true.T + 0.01 * rng.normal(size=(200, 2))
+    cfg = EMRANConfig.paper(linear_tail=True, adaptive=False, error_threshold=1e9,
+                            process_noise0=0.0, measurement_noise0=1e-2, p0=0.5,
+                            winner_only=winner_only)
+    net = EMRAN(3, 2, cfg, backend=backend).partial_fit(X, Y)
+    assert net.n_neurons == 0
+    Z = np.c_[np.ones(200), X]  # each output: y_i = [1, x] theta_i, theta_i = [b_i, A_i]
+    theta = np.linalg.solve(Z.T @ Z / 1e-2 + np.eye(4) / 0.5, Z.T @ Y / 1e-2)
+    np.testing.assert_allclose(net.bias, theta[0], rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(net.tail, theta[1:].T, rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(net.predict_one(X[0]), theta[0] + X[0] @ theta[1:],
+                               rtol=1e-10)
+
+
+def test_tail_off_is_the_paper_network():
+    net = EMRAN(2, 1, EMRANConfig.paper())
+    assert net.tail is None and net._v["P0"].shape == (1, 1)
+
+
+def test_tail_files_are_version_3_and_tail_off_files_stay_version_2(tmp_path):
+    X, Y = stream(6, 80, 2, 1)
+    for tail, version in ((False, 2), (True, 3)):
+        net = EMRAN(2, 1, EMRANConfig.paper(linear_tail=tail)).partial_fit(X, Y)
+        net.save(tmp_path / "net.npz")
+        with np.load(tmp_path / "net.npz") as f:
+            assert int(f["format_version"]) == version
+            assert ("tail" in f.files) == tail
+            assert ("linear_tail" in json.loads(str(f["meta"]))["config"]) == tail
+        assert_same_state(net, EMRAN.load(tmp_path / "net.npz"))
+    with np.load(tmp_path / "net.npz") as f:
+        arrays = {k: f[k] for k in f.files if k != "checksum"}
+    arrays["format_version"] = np.array(2)  # a tail learner declared as format 2
+    arrays["checksum"] = np.array(state_checksum(arrays))
+    with open(tmp_path / "bad.npz", "wb") as fh:
+        np.savez(fh, **arrays)
+    with pytest.raises(ValueError, match="linear_tail=True"):
+        EMRAN.load(tmp_path / "bad.npz")

@@ -20,22 +20,24 @@ def test_predict_matches_a_direct_sum():
     np.testing.assert_allclose(rbf.unit_outputs(x, W, C, S).sum(0) + bias, expected, rtol=1e-14)
 
 
+@pytest.mark.parametrize("tail", [False, True])
 @pytest.mark.parametrize("case", range(12))
-def test_gradient_matches_central_differences(case):
+def test_gradient_matches_central_differences(case, tail):
     rng = np.random.default_rng(case)
     m, n, L = rng.integers(1, 7), rng.integers(1, 7), rng.integers(1, 5)
     bias, W, C, S = random_network(rng, m, n, L)
+    A = rng.normal(size=(n, m)) if tail else None
     x = C[0] + 0.5 * rng.normal(size=m)  # near a centre, so every block matters
-    w = rbf.pack_parameters(bias, W, C, S)
-    H = rbf.parameter_gradient(x, W, C, S)
-    assert H.shape == (n + L * (n + m + 1), n)
+    w = rbf.pack_parameters(bias, W, C, S, A)
+    H = rbf.parameter_gradient(x, W, C, S, tail)
+    assert H.shape == (n * (1 + m if tail else 1) + L * (n + m + 1), n)
     h = 1e-6
     for j in range(w.shape[0]):
         wp, wm = w.copy(), w.copy()
         wp[j] += h
         wm[j] -= h
-        fd = (rbf.predict(x, *rbf.unpack_parameters(wp, m, n))
-              - rbf.predict(x, *rbf.unpack_parameters(wm, m, n))) / (2 * h)
+        fd = (rbf.predict(x, *rbf.unpack_parameters(wp, m, n, tail))
+              - rbf.predict(x, *rbf.unpack_parameters(wm, m, n, tail))) / (2 * h)
         np.testing.assert_allclose(H[j], fd, rtol=1e-6, atol=1e-8)
 
 
@@ -52,5 +54,12 @@ def test_pack_unpack_round_trip():
     rng = np.random.default_rng(3)
     parts = random_network(rng, 2, 3, 4)
     w = rbf.pack_parameters(*parts)
-    for a, b in zip(rbf.unpack_parameters(w, 2, 3), parts, strict=True):
+    *got, A = rbf.unpack_parameters(w, 2, 3)
+    assert A is None
+    for a, b in zip(got, parts, strict=True):
+        np.testing.assert_array_equal(a, b)
+    tail = rng.normal(size=(3, 2))
+    w = rbf.pack_parameters(*parts, tail)
+    assert w.shape == (3 + 6 + 4 * 6,)
+    for a, b in zip(rbf.unpack_parameters(w, 2, 3, True), (*parts, tail), strict=True):
         np.testing.assert_array_equal(a, b)

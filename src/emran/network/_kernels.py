@@ -85,12 +85,29 @@ def _all_finite(a):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _linear_size(ist):
+    """l: lambda_0's n floats, and A's n m with the linear tail (PAPER-NOTES 19)."""
+    return ist[OFF_WEIGHTS] - ist[OFF_BIAS]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _net(fs, ist, n, m):
-    """Views (bias, weights, centers, widths) over the whole capacity."""
+    """Views (linear part [lambda_0, A], weights, centers, widths) over the whole capacity."""
     C = ist[CAPACITY]
     ob, ow, oc, os = ist[OFF_BIAS], ist[OFF_WEIGHTS], ist[OFF_CENTERS], ist[OFF_WIDTHS]
-    return (fs[ob : ob + n], fs[ow : ow + C * n].reshape((C, n)),
+    return (fs[ob:ow], fs[ow : ow + C * n].reshape((C, n)),
             fs[oc : oc + C * m].reshape((C, m)), fs[os : os + C])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _linear(xs, lin, n, i):
+    """Output i of the linear part: lambda_0i, plus A_i xs with the tail (PAPER-NOTES 19)."""
+    t = lin[i]
+    if lin.shape[0] > n:
+        m = xs.shape[0]
+        for j in range(m):
+            t += lin[n + i * m + j] * xs[j]  # (1) with the tail: + A x
+    return t
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -104,12 +121,13 @@ def _activation(xs, center, width):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _forward(xs, bias, W, Cn, S, L, phi, d2, y_hat):
+def _forward(xs, lin, W, Cn, S, L, phi, d2, y_hat):
     """(1): y_hat, and phi_z, d_z^2 of every neuron."""
     for z in range(L):
         phi[z], d2[z] = _activation(xs, Cn[z], S[z])
-    for i in range(bias.shape[0]):
-        t = bias[i]  # a local sum: numba cannot rule out that y_hat aliases W
+    n = y_hat.shape[0]
+    for i in range(n):
+        t = _linear(xs, lin, n, i)  # a local sum: numba cannot rule out that y_hat aliases W
         for z in range(L):
             t += phi[z] * W[z, i]  # (1)
         y_hat[i] = t
@@ -125,7 +143,11 @@ def predict(x, fs, ist, out):
     ob, ow, oc, os, sc = (ist[OFF_BIAS], ist[OFF_WEIGHTS], ist[OFF_CENTERS], ist[OFF_WIDTHS],
                           ist[OFF_CFGF] + CFG_F)
     for i in range(n):
-        out[i] = fs[ob + i]
+        t = fs[ob + i]
+        if ow - ob > n:
+            for j in range(m):
+                t += fs[ob + n + i * m + j] * (x[j] / fs[sc + j])  # (1) with the tail: + A x
+        out[i] = t
     for z in range(L):
         s = 0.0
         for j in range(m):
@@ -140,19 +162,26 @@ def predict(x, fs, ist, out):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _build(xs, z0, nz, cfg_i, net, phi, d2, work):
-    """w and H of (12) for lambda_0 and neurons z0 .. z0+nz-1, into work[:nu], work[nu:]."""
+    """w and H of (12) for the linear part and neurons z0 .. z0+nz-1, into work[:nu],
+    work[nu:]."""
     n, m = cfg_i[C_N], cfg_i[C_M]
     b = n + m + 1
-    nu = n + nz * b
-    bias, W, Cn, S = net
+    lin, W, Cn, S = net
+    nl = lin.shape[0]
+    nu = nl + nz * b
     w = work[0:nu]
     H = work[nu : nu + nu * n].reshape((nu, n))
     H[:, :] = 0.0
+    for k in range(nl):
+        w[k] = lin[k]
     for i in range(n):
-        w[i] = bias[i]
         H[i, i] = 1.0  # dy/dlambda_0 = I
+    if nl > n:
+        for i in range(n):
+            for j in range(m):
+                H[n + i * m + j, i] = xs[j]  # dy_i/dA_ij = x_j (PAPER-NOTES 19)
     for jz in range(nz):
-        z, row = z0 + jz, n + jz * b
+        z, row = z0 + jz, nl + jz * b
         beta, p = S[z], phi[z]
         for i in range(n):
             w[row + i] = W[z, i]
@@ -175,14 +204,15 @@ def _load_covariance(z0, nz, fs, ist, cfg_i, P, into_P):
     winner mode dropped)."""
     n, m = cfg_i[C_N], cfg_i[C_M]
     b = n + m + 1
+    nl = _linear_size(ist)
     if cfg_i[C_WINNER]:
         if into_P:
             P[:, :] = 0.0
-        _copy_block(fs, ist[OFF_P0], n, P, 0, into_P)
+        _copy_block(fs, ist[OFF_P0], nl, P, 0, into_P)
         if nz == 1:
-            _copy_block(fs, ist[OFF_PB] + z0 * b * b, b, P, n, into_P)
+            _copy_block(fs, ist[OFF_PB] + z0 * b * b, b, P, nl, into_P)
     else:
-        _copy_full(fs, ist[OFF_PF], n + ist[CAPACITY] * b, P, into_P)
+        _copy_full(fs, ist[OFF_PF], nl + ist[CAPACITY] * b, P, into_P)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -192,14 +222,15 @@ def _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
     the state unchanged, when S is not positive definite or the update is not finite."""
     n, m = cfg_i[C_N], cfg_i[C_M]
     b = n + m + 1
-    nu = n + nz * b
-    bias, W, Cn, S = net
+    lin, W, Cn, S = net
+    nl = lin.shape[0]
+    nu = nl + nz * b
     w, H = _build(xs, z0, nz, cfg_i, net, phi, d2, work)
     o = nu + nu * n
     if cfg_i[C_LMS]:
         for jz in range(nz):
             for i in range(n):
-                H[n + jz * b + n + m, i] = 0.0  # Platt's RAN keeps the widths fixed
+                H[nl + jz * b + n + m, i] = 0.0  # Platt's RAN keeps the widths fixed
         for j in range(nu):
             t = 0.0
             for i in range(n):
@@ -212,10 +243,10 @@ def _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
         if not _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
             return False
         _load_covariance(z0, nz, fs, ist, cfg_i, P, False)
-    for i in range(n):
-        bias[i] = w[i]
+    for k in range(nl):
+        lin[k] = w[k]
     for jz in range(nz):
-        z, row = z0 + jz, n + jz * b
+        z, row = z0 + jz, nl + jz * b
         for i in range(n):
             W[z, i] = w[row + i]
         for j in range(m):
@@ -360,6 +391,8 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
     o += n
     undo = work[o : o + n + 1]  # window slots the pushes overwrite, restored on failure
     o += n + 1
+    hhs = work[o : o + n]  # H_i^T H_i, for (21) and (20)
+    o += n
     finite = True
     if windowed:
         slot = ist[N_R] % lv
@@ -369,6 +402,7 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
                 hph += H[j, i] * U[j, i]
                 hh += H[j, i] * H[j, i]
             R[i] = hph  # H_i^T P+ H_i, kept for (20)
+            hhs[i] = hh
             undo[i] = r_ring[slot, i]
             # (21) one-stage r_hat_i = max(e_i^2 - H_i^T P- H_i, floor)
             r_ring[slot, i] = max(e[i] * e[i] - (hph + q * hh), cfg_f[R_FLOOR])
@@ -377,14 +411,12 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
     if not vbmode:
         for i in range(n):
             hph = R[i]
-            s, hh = 0.0, 0.0
+            s = 0.0
             for j in range(lv):
                 s += r_ring[j, i]
             R[i] = s / lv  # (21) window mean
             if windowed:
-                for j in range(nu):
-                    hh += H[j, i] * H[j, i]
-                qsum += max((e[i] * e[i] - hph - R[i]) / hh, cfg_f[Q_FLOOR])  # (20) one-stage
+                qsum += max((e[i] * e[i] - hph - R[i]) / hhs[i], cfg_f[Q_FLOOR])  # (20)
     if windowed:
         undo[n] = q_ring[ist[N_Q] % leta]
         q_ring[ist[N_Q] % leta] = qsum / n  # the q of the next step
@@ -501,7 +533,7 @@ def _gate_statistic(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
     """Normalised innovation e^T S^-1 e, S = R + H^T P- H of this step's subproblem with the
     R and q held before this sample; inf if S is not positive definite."""
     n, m = cfg_i[C_N], cfg_i[C_M]
-    nu = n + nz * (n + m + 1)
+    nu = _linear_size(ist) + nz * (n + m + 1)
     w, H = _build(xs, z0, nz, cfg_i, net, phi, d2, work)
     o = nu + nu * n
     P = work[o : o + nu * nu].reshape((nu, nu))
@@ -563,7 +595,8 @@ def _grow(xs, e, reach, fs, ist, cfg_f, cfg_i, net, L):
         for i in range(b):
             Pz[i, i] = cfg_f[P0]  # (14), the neuron's own block
     else:
-        NU, nu = n + ist[CAPACITY] * b, n + L * b
+        nl = _linear_size(ist)
+        NU, nu = nl + ist[CAPACITY] * b, nl + L * b
         P = fs[ist[OFF_PF] : ist[OFF_PF] + NU * NU].reshape((NU, NU))
         P[: nu + b, nu : nu + b] = 0.0
         P[nu : nu + b, : nu + b] = 0.0
@@ -598,15 +631,16 @@ def _prune(fs, ist, cfg_f, cfg_i, net, phi, peak):
     if gone == 0:
         return 0
     winner = cfg_i[C_WINNER]
-    keep = np.empty(n + (L - gone) * b, dtype=np.int64)  # kept positions in w of (10)
-    for i in range(n):
+    nl = _linear_size(ist)
+    keep = np.empty(nl + (L - gone) * b, dtype=np.int64)  # kept positions in w of (10)
+    for i in range(nl):
         keep[i] = i
     dst = 0
     for z in range(L):
         if counts[z] >= cfg_i[C_XI]:
             continue
         for i in range(b):
-            keep[n + dst * b + i] = n + z * b + i
+            keep[nl + dst * b + i] = nl + z * b + i
         if dst != z:
             for i in range(n):
                 W[dst, i] = W[z, i]
@@ -619,7 +653,7 @@ def _prune(fs, ist, cfg_f, cfg_i, net, phi, peak):
                     fs[tgt + i] = fs[src + i]
         dst += 1
     if not winner:  # in place: keep is increasing, so no entry is read after it is written
-        NU = n + ist[CAPACITY] * b
+        NU = nl + ist[CAPACITY] * b
         P = fs[ist[OFF_PF] : ist[OFF_PF] + NU * NU].reshape((NU, NU))
         for i in range(keep.shape[0]):
             for k in range(keep.shape[0]):
@@ -651,10 +685,10 @@ def learn(x, y, fs, ist, out):
     for j in range(m):
         xs[j] = x[j] / cfg_f[CFG_F + j]
     net = _net(fs, ist, n, m)
-    bias, W, Cn, S = net
+    lin, W, Cn, S = net
     y_hat = out[0]
     e = out[1]
-    _forward(xs, bias, W, Cn, S, L, phi, d2, y_hat)  # (1)
+    _forward(xs, lin, W, Cn, S, L, phi, d2, y_hat)  # (1)
     e2 = 0.0
     for i in range(n):
         e[i] = y[i] - y_hat[i]

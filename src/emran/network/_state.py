@@ -5,9 +5,11 @@ buffer, so the compiled step takes a handful of arguments; the :class:`EMRAN` ob
 numpy views into the same memory. ``C`` is the neuron capacity, ``b = n + m + 1`` the
 parameters per neuron.
 
-float buffer, in order: bias (n), weights (C, n), centers (C, m), widths (C),
-P_lambda0 (n, n) and per-neuron blocks (C, b, b) in winner mode, or the full P
-(n + C b, n + C b) in full mode; the ring buffers of (5) (M), of R (l_v, n), of q (l_eta);
+float buffer, in order: the linear part, lambda_0 (n) followed, with the linear tail
+(PAPER-NOTES 19), by A (n, m) row by row, ``l = n (1 + m)`` floats in all (``l = n``
+without it); weights (C, n), centers (C, m), widths (C), P_lambda0 (l, l), the linear part's
+covariance, and per-neuron blocks (C, b, b) in winner mode, or the full P (l + C b, l + C b)
+in full mode; the ring buffers of (5) (M), of R (l_v, n), of q (l_eta);
 the state of the "vb" noise estimator (VB_SIZE(n): alpha, beta (n), the last whitened
 innovation u (n), the running moments c0, c1 and q; see ``kalman``); the float configuration
 vector; then a scratch area for the compiled step (no allocation
@@ -46,32 +48,38 @@ CFG_F = 21  # followed by the m input scales
 CFG_I = 14
 
 
-def work_size(n, m, capacity, winner_only):
-    """Scratch floats of one step: xs, phi, d2, w, H, P- H, R, S, its factor, V, a, peak, P,
-    and the "vb" estimator's and the gate's n x n temporaries."""
-    nu = n + (n + m + 1) * (1 if winner_only else capacity)
-    return m + 2 * capacity + nu + 3 * nu * n + 9 * n + 6 * n * n + nu * nu
+def linear_size(n, m, tail):
+    """Floats of the linear part: lambda_0 (n), and A (n, m) with the linear tail."""
+    return n * (1 + m) if tail else n
 
 
-def _sizes(n, m, capacity, rms_window, lv, leta, winner_only, n_cfg_f):
+def work_size(n, m, capacity, winner_only, tail=False):
+    """Scratch floats of one step: xs, phi, d2, w, H, P- H, R, H_i^T H_i, S, its factor, V, a,
+    peak, P, and the "vb" estimator's and the gate's n x n temporaries."""
+    nu = linear_size(n, m, tail) + (n + m + 1) * (1 if winner_only else capacity)
+    return m + 2 * capacity + nu + 3 * nu * n + 10 * n + 6 * n * n + nu * nu
+
+
+def _sizes(n, m, capacity, rms_window, lv, leta, winner_only, n_cfg_f, tail):
     b = n + m + 1
-    nu = n + capacity * b
-    return [n, capacity * n, capacity * m, capacity,
-             n * n if winner_only else 0,
+    nl = linear_size(n, m, tail)
+    nu = nl + capacity * b
+    return [nl, capacity * n, capacity * m, capacity,
+             nl * nl if winner_only else 0,
              capacity * b * b if winner_only else 0,
              0 if winner_only else nu * nu,
              rms_window, lv * n, leta, vb_size(n), n_cfg_f,
-             work_size(n, m, capacity, winner_only)]
+             work_size(n, m, capacity, winner_only, tail)]
 
 
-def state_floats(n, m, capacity, rms_window, lv, leta, winner_only):
+def state_floats(n, m, capacity, rms_window, lv, leta, winner_only, tail=False):
     """Length of the float buffer :func:`allocate` would make (to refuse absurd sizes first)."""
-    return sum(_sizes(n, m, capacity, rms_window, lv, leta, winner_only, CFG_F + m))
+    return sum(_sizes(n, m, capacity, rms_window, lv, leta, winner_only, CFG_F + m, tail))
 
 
-def allocate(n, m, capacity, rms_window, lv, leta, winner_only, cfg_f, cfg_i):
+def allocate(n, m, capacity, rms_window, lv, leta, winner_only, cfg_f, cfg_i, tail=False):
     """Zeroed state buffers for ``capacity`` neurons with their offsets and config filled in."""
-    sizes = _sizes(n, m, capacity, rms_window, lv, leta, winner_only, cfg_f.shape[0])
+    sizes = _sizes(n, m, capacity, rms_window, lv, leta, winner_only, cfg_f.shape[0], tail)
     offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
     fstate = np.zeros(int(offsets[-1]))
     istate = np.zeros(HEADER + capacity + cfg_i.shape[0], dtype=np.int64)
@@ -94,17 +102,20 @@ def views(fstate, istate, n, m):
         start = int(istate[i])
         return fstate[start : start + int(np.prod(shape))].reshape(shape)
 
-    nu = n + C * b
+    nl = int(istate[OFF_WEIGHTS] - istate[OFF_BIAS])  # the linear part's size
+    nu = nl + C * b
     pf = int(istate[OFF_ERR] - istate[OFF_PF])
     rms = int(istate[OFF_R] - istate[OFF_ERR])
     lv = int(istate[OFF_Q] - istate[OFF_R]) // n
     leta = int(istate[OFF_VB] - istate[OFF_Q])
     return {
+        "linear": seg(OFF_BIAS, (nl,)),
         "bias": seg(OFF_BIAS, (n,)),
+        "tail": seg(OFF_BIAS, (nl,))[n:].reshape((n, (nl - n) // n)),
         "weights": seg(OFF_WEIGHTS, (C, n)),
         "centers": seg(OFF_CENTERS, (C, m)),
         "widths": seg(OFF_WIDTHS, (C,)),
-        "P0": seg(OFF_P0, (n, n) if pf == 0 else (0, 0)),
+        "P0": seg(OFF_P0, (nl, nl) if pf == 0 else (0, 0)),
         "Pb": seg(OFF_PB, (C, b, b) if pf == 0 else (0, b, b)),
         "Pf": seg(OFF_PF, (nu, nu) if pf else (0, 0)),
         "err_ring": seg(OFF_ERR, (rms,)),

@@ -91,6 +91,10 @@ class EMRANConfig:
     gate_patience : int
         >= 1: after this many consecutive gated samples the next one is learned anyway, so a
         genuine jump in the target is followed instead of being rejected for ever.
+    linear_tail : bool
+        y = lambda_0 + A chi + sum of units, A (n, m) on the scaled inputs learned by the
+        same filter with lambda_0 (one covariance block for both in winner mode); a departure
+        from (1), off in the paper (PAPER-NOTES 19).
 
     Examples
     --------
@@ -136,6 +140,7 @@ class EMRANConfig:
     drift_smoothing: float = 0.02
     gate_probability: float | None = None
     gate_patience: int = 5
+    linear_tail: bool = False
 
     def __post_init__(self):
         def number(name, low, low_open, high=math.inf):
@@ -181,7 +186,7 @@ class EMRANConfig:
             integer(name, 1)
         if self.max_neurons is not None:
             integer("max_neurons", 1)
-        for name in ("adaptive", "winner_only", "pruning"):
+        for name in ("adaptive", "winner_only", "pruning", "linear_tail"):
             flag(name)
         if self.update_rule not in _RULES:
             raise ValueError(f"update_rule must be one of {_RULES}, got {self.update_rule!r}")

@@ -22,7 +22,11 @@ from emran.network._state import N_ERRORS, N_GATE_RUN, N_GATED, N_NEURONS, N_Q, 
 from emran.network._validation import as_matrix, as_vector, check_finite
 from emran.network.config import EMRANConfig
 
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
+"""Version of the files :meth:`EMRAN.save` writes with the linear tail (format 2 plus the
+``tail`` array, ``P_lambda0`` then the linear part's covariance); a learner without the tail is
+saved as format 2, unchanged, so older readers and the C exporter still read it."""
+_NO_TAIL_VERSION = 2
 _BACKENDS = ("numba", "numpy")
 _COUNTERS = (N_NEURONS, N_SEEN, N_ERRORS, N_R, N_Q, N_GATED, N_GATE_RUN)
 _COUNTERS_V1 = 5  # format 1 saved the first five (no gate, no "vb" state)
@@ -129,9 +133,12 @@ class EMRAN:
         self._numba = backend == "numba"
         self._xshape, self._yshape = (self._m,), (self._n,)
         capacity = config.max_neurons or _INITIAL_CAPACITY
+        self._tail = config.linear_tail
+        self._nl = _state.linear_size(self._n, self._m, self._tail)
         need = 8 * _state.state_floats(self._n, self._m, capacity, config.rms_window,
                                        config.measurement_noise_window,
-                                       config.process_noise_window, config.winner_only)
+                                       config.process_noise_window, config.winner_only,
+                                       self._tail)
         if need > MAX_STATE_BYTES:
             raise ValueError(
                 f"config.max_neurons={config.max_neurons} would need {need / 2**30:.3g} GiB of "
@@ -141,7 +148,8 @@ class EMRAN:
                 f"{'' if config.winner_only else ' or set winner_only=True'}")
         self._fs, self._is = _state.allocate(
             self._n, self._m, capacity, config.rms_window, config.measurement_noise_window,
-            config.process_noise_window, config.winner_only, self._cfg_f, self._cfg_i)
+            config.process_noise_window, config.winner_only, self._cfg_f, self._cfg_i,
+            self._tail)
         self._capacity = capacity
         self._bind()
         self._v["r_ring"][:] = config.measurement_noise0  # window seeds, PAPER-NOTES 4
@@ -150,10 +158,11 @@ class EMRAN:
         vb[0], vb[1 : 1 + self._n], vb[1 + 2 * self._n] = 1.0, config.measurement_noise0, 1.0
         vb[3 + 2 * self._n] = min(max(config.process_noise0, self._cfg_f[_state.Q_MIN]),
                                   self._cfg_f[_state.Q_MAX])
+        nl = self._nl  # lambda_0 (and A) start at 0 with covariance p0 I, PAPER-NOTES 7, 19
         if config.winner_only:
-            self._v["P0"][:] = config.p0 * np.eye(self._n)
+            self._v["P0"][:] = config.p0 * np.eye(nl)
         else:
-            self._v["Pf"][: self._n, : self._n] = config.p0 * np.eye(self._n)
+            self._v["Pf"][:nl, :nl] = config.p0 * np.eye(nl)
 
     # ------------------------------------------------------------------ read-only state
     @property
@@ -200,6 +209,11 @@ class EMRAN:
         return self._v["bias"].copy()
 
     @property
+    def tail(self):
+        """A of the linear tail, shape (n, m) (PAPER-NOTES 19), or None without it."""
+        return self._v["tail"].copy() if self._tail else None
+
+    @property
     def process_noise(self):
         """Current sigma_eta^2: the mean of the process-noise window (20), or the "vb"
         estimator's q."""
@@ -220,16 +234,17 @@ class EMRAN:
 
     @property
     def covariance(self):
-        """The posterior P over w of (10), shape (nu, nu); block-diagonal in winner mode."""
-        n, L = self._n, self.n_neurons
+        """The posterior P over w of (10) (the linear part first, PAPER-NOTES 19), shape
+        (nu, nu); block-diagonal in winner mode."""
+        n, L, nl = self._n, self.n_neurons, self._nl
         b = rbf.block_size(self._m, n)
+        nu = nl + L * b
         if not self.config.winner_only:
-            nu = n + L * b
             return self._v["Pf"][:nu, :nu].copy()
-        P = np.zeros((n + L * b, n + L * b))
-        P[:n, :n] = self._v["P0"]
+        P = np.zeros((nu, nu))
+        P[:nl, :nl] = self._v["P0"]
         for z in range(L):
-            P[n + z * b : n + (z + 1) * b, n + z * b : n + (z + 1) * b] = self._v["Pb"][z]
+            P[nl + z * b : nl + (z + 1) * b, nl + z * b : nl + (z + 1) * b] = self._v["Pb"][z]
         return P
 
     # ------------------------------------------------------------------ data entry points
@@ -340,15 +355,18 @@ class EMRAN:
         v = self._v
         return L, v["bias"], v["weights"][:L], v["centers"][:L], v["widths"][:L]
 
+    def _tail_or_none(self):
+        return self._v["tail"] if self._tail else None
+
     def _predict_numpy(self, xs):
         _, bias, W, C, S = self._active()
-        return rbf.predict(xs, bias, W, C, S)
+        return rbf.predict(xs, bias, W, C, S, self._tail_or_none())
 
     def _learn_numpy(self, xs, y, out):
         """The reference step; returns the kernel's result code (negative: state unchanged)."""
         cfg, v, ist = self.config, self._v, self._is
         L, bias, W, C, S = self._active()
-        y_hat = rbf.predict(xs, bias, W, C, S)  # (1)
+        y_hat = rbf.predict(xs, bias, W, C, S, self._tail_or_none())  # (1)
         e = y - y_hat
         out[0] = y_hat
         out[1] = e
@@ -416,33 +434,37 @@ class EMRAN:
         if cfg.winner_only:
             v["Pb"][L] = gr.enlarge_covariance(np.zeros((0, 0)), b, cfg.p0)  # (14), own block
         else:
-            nu = n + L * b
+            nu = self._nl + L * b
             v["Pf"][: nu + b, : nu + b] = gr.enlarge_covariance(v["Pf"][:nu, :nu], b, cfg.p0)
         self._is[N_NEURONS] = L + 1
 
     def _subproblem(self, xs, r):
         """(w, P+, H) of the parameters this step updates: (17) in winner mode, (10) else."""
-        v, n = self._v, self._n
+        v, n, nl, tail = self._v, self._n, self._nl, self._tail
         L, bias, W, C, S = self._active()
+        A = self._tail_or_none()
         if not self.config.winner_only:
-            nu = n + L * rbf.block_size(self._m, n)
-            return (rbf.pack_parameters(bias, W, C, S), v["Pf"][:nu, :nu].copy(),
-                    rbf.parameter_gradient(xs, W, C, S))  # (10), (12)
+            nu = nl + L * rbf.block_size(self._m, n)
+            return (rbf.pack_parameters(bias, W, C, S, A), v["Pf"][:nu, :nu].copy(),
+                    rbf.parameter_gradient(xs, W, C, S, tail))  # (10), (12)
         if r < 0:
-            return bias.copy(), v["P0"].copy(), np.eye(n)
-        w = rbf.pack_parameters(bias, W[r : r + 1], C[r : r + 1], S[r : r + 1])  # (17)
-        H = rbf.parameter_gradient(xs, W[r : r + 1], C[r : r + 1], S[r : r + 1])
+            return v["linear"].copy(), v["P0"].copy(), rbf.linear_gradient(xs, n, tail)
+        w = rbf.pack_parameters(bias, W[r : r + 1], C[r : r + 1], S[r : r + 1], A)  # (17)
+        H = rbf.parameter_gradient(xs, W[r : r + 1], C[r : r + 1], S[r : r + 1], tail)
         nb = rbf.block_size(self._m, n)
-        P = np.zeros((n + nb, n + nb))
-        P[:n, :n], P[n:, n:] = v["P0"], v["Pb"][r]  # P* = blockdiag(P_lambda0, P_r), PAPER-NOTES 13
+        P = np.zeros((nl + nb, nl + nb))
+        # P* = blockdiag(P_lambda0, P_r), PAPER-NOTES 13 (P_lambda0 covers A too, PAPER-NOTES 19)
+        P[:nl, :nl], P[nl:, nl:] = v["P0"], v["Pb"][r]
         return w, P, H
 
     def _store(self, w, r):
         """Write an updated (sub)vector back, keeping widths above the floor."""
         v, n, m = self._v, self._n, self._m
-        bias, W, C, S = rbf.unpack_parameters(w, m, n)
+        bias, W, C, S, A = rbf.unpack_parameters(w, m, n, self._tail)
         S = np.maximum(S, self.config.width_floor)
         v["bias"][:] = bias
+        if A is not None:
+            v["tail"][:] = A
         if self.config.winner_only:
             if r >= 0:
                 v["weights"][r], v["centers"][r], v["widths"][r] = W[0], C[0], S[0]
@@ -486,14 +508,15 @@ class EMRAN:
         if not cfg.winner_only:
             v["Pf"][: w.shape[0], : w.shape[0]] = P_post
         else:
-            v["P0"][:] = P_post[:n, :n]  # cross terms dropped, PAPER-NOTES 13
+            nl = self._nl
+            v["P0"][:] = P_post[:nl, :nl]  # cross terms dropped, PAPER-NOTES 13
             if r >= 0:
-                v["Pb"][r] = P_post[n:, n:]
+                v["Pb"][r] = P_post[nl:, nl:]
 
     def _lms_numpy(self, xs, e, r):
         w, _, H = self._subproblem(xs, r)
         b = rbf.block_size(self._m, self._n)
-        H[self._n + b - 1 :: b] = 0.0  # Platt's RAN keeps the widths fixed
+        H[self._nl + b - 1 :: b] = 0.0  # Platt's RAN keeps the widths fixed
         self._store(w + self.config.learning_rate * (H @ e), r)  # LMS: w += alpha H e
 
     def _prune_numpy(self, xs):
@@ -513,9 +536,9 @@ class EMRAN:
         if cfg.winner_only:
             v["Pb"][:k] = v["Pb"][keep]
         else:
-            b = rbf.block_size(self._m, n)
-            nu = n + L * b
-            P = pr.remove_parameters(v["Pf"][:nu, :nu], pr.parameter_indices(gone, self._m, n))
+            nu = self._nl + L * rbf.block_size(self._m, n)
+            P = pr.remove_parameters(v["Pf"][:nu, :nu],
+                                     pr.parameter_indices(gone, self._m, n, self._nl))
             v["Pf"][: P.shape[0], : P.shape[0]] = P
         self._is[N_NEURONS] = k
         return int(gone.size)
@@ -541,25 +564,27 @@ class EMRAN:
         old, L = self._v, self.n_neurons
         fs, ist = _state.allocate(n, m, capacity, cfg.rms_window, cfg.measurement_noise_window,
                                   cfg.process_noise_window, cfg.winner_only, self._cfg_f,
-                                  self._cfg_i)
+                                  self._cfg_i, self._tail)
         ist[list(_COUNTERS)] = self._is[list(_COUNTERS)]
         self._fs, self._is = fs, ist
         self._bind()
         self._capacity = capacity
         new = self._v
-        for name in ("bias", "err_ring", "r_ring", "q_ring", "P0", "vb"):
+        for name in ("linear", "err_ring", "r_ring", "q_ring", "P0", "vb"):
             new[name][...] = old[name]
         for name in ("weights", "centers", "widths", "counts", "Pb"):
             new[name][:L] = old[name][:L]
         if not cfg.winner_only:
-            nu = n + L * rbf.block_size(m, n)
+            nu = self._nl + L * rbf.block_size(m, n)
             new["Pf"][:nu, :nu] = old["Pf"][:nu, :nu]
 
     def _arrays(self):
-        """Every piece of state, trimmed to the active neurons (the saved format)."""
+        """Every piece of state, trimmed to the active neurons (the saved format; ``tail``
+        only with the linear tail)."""
         L, v, n = self.n_neurons, self._v, self._n
-        nu = n + L * rbf.block_size(self._m, n)
-        return {
+        nu = self._nl + L * rbf.block_size(self._m, n)
+        tail = {"tail": v["tail"].copy()} if self._tail else {}
+        return {**tail,
             "counters": self._is[list(_COUNTERS)].copy(),
             "bias": v["bias"].copy(), "weights": v["weights"][:L].copy(),
             "centers": v["centers"][:L].copy(), "widths": v["widths"][:L].copy(),
@@ -574,13 +599,18 @@ class EMRAN:
     def save(self, path):
         """Write the learner to ``path`` as an ``.npz`` archive (no pickle).
 
-        Contents: ``format_version``, ``meta`` (JSON: config, n_inputs, n_outputs, seed),
-        every state array of :meth:`_arrays` and ``checksum``, a SHA-256 over all of them;
-        :meth:`load` refuses a file whose version or checksum does not match.
+        Contents: ``format_version`` (:data:`FORMAT_VERSION` with the linear tail, 2 without),
+        ``meta`` (JSON: config, n_inputs, n_outputs, seed), every state array of
+        :meth:`_arrays` and ``checksum``, a SHA-256 over all of them; :meth:`load` refuses a
+        file whose version or checksum does not match.
         """
-        meta = json.dumps({"config": json.loads(self.config.to_json()), "n_inputs": self._m,
+        config = json.loads(self.config.to_json())
+        if not self._tail:  # format 2 as before: its config has no linear_tail field
+            del config["linear_tail"]
+        meta = json.dumps({"config": config, "n_inputs": self._m,
                            "n_outputs": self._n, "seed": self.seed})
-        arrays = {"format_version": np.array(FORMAT_VERSION), "meta": np.array(meta),
+        version = FORMAT_VERSION if self._tail else _NO_TAIL_VERSION
+        arrays = {"format_version": np.array(version), "meta": np.array(meta),
                   **self._arrays()}
         arrays["checksum"] = np.array(state_checksum(arrays))
         path = os.fspath(path)
@@ -609,9 +639,9 @@ class EMRAN:
             version = int(arrays["format_version"])
         except (TypeError, ValueError) as err:
             raise ValueError(f"{path!s}: format_version must be an integer") from err
-        if version not in (1, FORMAT_VERSION):
+        if version not in (1, 2, FORMAT_VERSION):
             raise ValueError(f"{path!s} has format_version {version}; this emran reads "
-                             f"versions 1 and {FORMAT_VERSION}")
+                             f"versions 1 to {FORMAT_VERSION}")
         stored = str(arrays.pop("checksum"))
         if state_checksum(arrays) != stored:
             raise ValueError(f"{path!s} is corrupt or was altered (checksum mismatch)")
@@ -621,6 +651,11 @@ class EMRAN:
             net = cls(meta["n_inputs"], meta["n_outputs"], config, meta["seed"], backend)
         except (KeyError, TypeError, ValueError) as err:
             raise ValueError(f"{path!s} has an invalid header: {err}") from err
+        if config.linear_tail != (version == FORMAT_VERSION):
+            raise ValueError(f"{path!s}: format_version {version} files hold learners "
+                             f"{'with' if version == FORMAT_VERSION else 'without'} the "
+                             f"linear tail, but the config says linear_tail="
+                             f"{config.linear_tail}")
         if version == 1:  # no gate counters, no "vb" state: those start as new
             arrays["counters"] = np.concatenate(
                 [arrays["counters"], np.zeros(len(_COUNTERS) - _COUNTERS_V1, dtype=np.int64)])
@@ -640,11 +675,13 @@ class EMRAN:
             raise ValueError(f"{path!s}: {L} neurons exceed the config's max_neurons "
                              f"{cfg.max_neurons}")
         b = rbf.block_size(m, n)
-        nu = n + L * b
+        nl = self._nl
+        nu = nl + L * b
         winner = cfg.winner_only
         shapes = {
             "bias": (n,), "weights": (L, n), "centers": (L, m), "widths": (L,),
-            "P_lambda0": (n, n) if winner else (0, 0),
+            **({"tail": (n, m)} if self._tail else {}),
+            "P_lambda0": (nl, nl) if winner else (0, 0),
             "P_blocks": (L if winner else 0, b, b),
             "P_full": (0, 0) if winner else (nu, nu),
             "error_window": (cfg.rms_window,),
@@ -681,6 +718,8 @@ class EMRAN:
         self._is[list(_COUNTERS)] = counters
         v = self._v
         v["bias"][:] = arrays["bias"]
+        if self._tail:
+            v["tail"][:] = arrays["tail"]
         for key, name in (("weights", "weights"), ("centers", "centers"), ("widths", "widths"),
                           ("low_counts", "counts"), ("P_blocks", "Pb")):
             v[name][:L] = arrays[key]

@@ -42,14 +42,16 @@ def neurons_to_prune(counts, prune_window):
     return np.flatnonzero(counts >= prune_window)
 
 
-def parameter_indices(neurons, n_inputs, n_outputs):
-    """Positions in w of (10) of the given neurons' blocks [lambda_z, c_z, beta_z].
+def parameter_indices(neurons, n_inputs, n_outputs, n_linear=None):
+    """Positions in w of (10) of the given neurons' blocks [lambda_z, c_z, beta_z];
+    ``n_linear`` parameters (lambda_0, and A with the linear tail) come first, n by default.
 
     >>> parameter_indices(np.array([1]), 1, 1)
     array([4, 5, 6])
     """
     b = n_outputs + n_inputs + 1
-    return (n_outputs + b * np.asarray(neurons)[:, None] + np.arange(b)).ravel()
+    first = n_outputs if n_linear is None else n_linear
+    return (first + b * np.asarray(neurons)[:, None] + np.arange(b)).ravel()
 
 
 def remove_parameters(P, indices):

@@ -4,8 +4,11 @@ Parameters are laid out as the vector w of (10)::
 
     w = [lambda_0, lambda_1, c_1, beta_1, ..., lambda_L, c_L, beta_L]
 
-so each neuron owns a block of ``n + m + 1`` entries (n outputs, m inputs).
-Shapes: ``x`` (m,), ``centers`` (L, m), ``widths`` (L,), ``weights`` (L, n), ``bias`` (n,).
+so each neuron owns a block of ``n + m + 1`` entries (n outputs, m inputs). With the linear
+tail (PAPER-NOTES 19) y = lambda_0 + A x + sum of units, and A (n, m) follows lambda_0 row by
+row: w = [lambda_0, A_1., ..., A_n., lambda_1, c_1, beta_1, ...].
+Shapes: ``x`` (m,), ``centers`` (L, m), ``widths`` (L,), ``weights`` (L, n), ``bias`` (n,),
+``tail`` (n, m) or None (no tail).
 """
 
 import numpy as np
@@ -26,14 +29,18 @@ def hidden_outputs(x, centers, widths):
     return np.exp(-d2 / widths**2)  # (3) phi_z = exp(-d_z^2 / beta_z^2)
 
 
-def predict(x, bias, weights, centers, widths):
-    """Network output y_hat = h(chi) of (1), shape (n,).
+def predict(x, bias, weights, centers, widths, tail=None):
+    """Network output y_hat = h(chi) of (1), plus A x with a ``tail``, shape (n,).
 
     >>> predict(np.array([0.0]), np.array([1.0]), np.array([[2.0]]), np.array([[0.0]]),
     ...         np.array([1.0]))
     array([3.])
+    >>> predict(np.array([2.0]), np.array([1.0]), np.zeros((0, 1)), np.zeros((0, 1)),
+    ...         np.zeros(0), tail=np.array([[0.5]]))
+    array([2.])
     """
-    return bias + hidden_outputs(x, centers, widths) @ weights  # (1)
+    linear = bias if tail is None else bias + tail @ x  # PAPER-NOTES 19: + A x
+    return linear + hidden_outputs(x, centers, widths) @ weights  # (1)
 
 
 def unit_outputs(x, weights, centers, widths):
@@ -62,32 +69,53 @@ def neuron_gradient(x, weight, center, width):
     return G
 
 
-def parameter_gradient(x, weights, centers, widths):
-    """Gradient H of (12) for the full vector w of (10), shape (n + L (n + m + 1), n).
+def linear_gradient(x, n, tail):
+    """Block of H for the linear part [lambda_0, A], shape (l, n): I for lambda_0 and, with the
+    ``tail``, dy_i/dA_ij = x_j (PAPER-NOTES 19).
+
+    >>> linear_gradient(np.array([2.0, 3.0]), 1, True)
+    array([[1.],
+           [2.],
+           [3.]])
+    """
+    blocks = [np.eye(n)]  # dy/dlambda_0 = I
+    if tail:
+        blocks.append(np.kron(np.eye(n), x[:, None]))  # row i m + j, column i: x_j
+    return np.vstack(blocks)
+
+
+def parameter_gradient(x, weights, centers, widths, tail=False):
+    """Gradient H of (12) for the full vector w of (10), shape (l + L (n + m + 1), n), with
+    l = n, or n (1 + m) with the ``tail``.
 
     >>> parameter_gradient(np.zeros(1), np.zeros((0, 2)), np.zeros((0, 1)), np.zeros(0))
     array([[1., 0.],
            [0., 1.]])
     """
     n = weights.shape[1]
-    blocks = [np.eye(n)]  # dy/dlambda_0 = I
+    blocks = [linear_gradient(x, n, tail)]
     blocks += [neuron_gradient(x, weights[z], centers[z], widths[z]) for z in range(len(widths))]
     return np.vstack(blocks)
 
 
-def pack_parameters(bias, weights, centers, widths):
-    """The vector w of (10) from the network's arrays, shape (n + L (n + m + 1),)."""
+def pack_parameters(bias, weights, centers, widths, tail=None):
+    """The vector w of (10) from the network's arrays, shape (l + L (n + m + 1),)."""
     blocks = np.hstack([weights, centers, widths[:, None]])
-    return np.concatenate([bias, blocks.ravel()])
+    linear = [bias] if tail is None else [bias, tail.ravel()]
+    return np.concatenate([*linear, blocks.ravel()])
 
 
-def unpack_parameters(w, n_inputs, n_outputs):
-    """Inverse of :func:`pack_parameters`: ``(bias, weights, centers, widths)``.
+def unpack_parameters(w, n_inputs, n_outputs, tail=False):
+    """Inverse of :func:`pack_parameters`: ``(bias, weights, centers, widths, A)``, A of shape
+    (n, m), or None without the ``tail``.
 
-    >>> b, W, C, s = unpack_parameters(np.arange(5.0), 2, 1)
-    >>> b, W, C, s
-    (array([0.]), array([[1.]]), array([[2., 3.]]), array([4.]))
+    >>> b, W, C, s, A = unpack_parameters(np.arange(5.0), 2, 1)
+    >>> b, W, C, s, A
+    (array([0.]), array([[1.]]), array([[2., 3.]]), array([4.]), None)
     """
     n, m = n_outputs, n_inputs
-    blocks = w[n:].reshape(-1, block_size(m, n))
-    return w[:n].copy(), blocks[:, :n].copy(), blocks[:, n : n + m].copy(), blocks[:, n + m].copy()
+    nl = n * (1 + m) if tail else n
+    A = w[n:nl].reshape(n, m).copy() if tail else None
+    blocks = w[nl:].reshape(-1, block_size(m, n))
+    return (w[:n].copy(), blocks[:, :n].copy(), blocks[:, n : n + m].copy(),
+            blocks[:, n + m].copy(), A)
