@@ -33,6 +33,9 @@ CONFIGS = {
     "mran-aekf-tail": EMRANConfig.mran(adaptive=True, linear_tail=True, prune_window=5,
                                        prune_threshold=0.05),
     "ran-tail": EMRANConfig.ran(linear_tail=True),
+    "online": EMRANConfig.online(prune_window=5, prune_threshold=0.05),
+    "mran-relative": EMRANConfig.mran(relative_thresholds=True, scale_window=50,
+                                      prune_window=5, prune_threshold=0.05),
 }
 
 
@@ -111,7 +114,8 @@ def test_config_presets_and_json_round_trip():
 
 
 # ---------------------------------------------------------------- save / load
-@pytest.mark.parametrize("name", ["paper", "mran", "ran", "paper-tail", "mran-aekf-tail"])
+@pytest.mark.parametrize("name", ["paper", "mran", "ran", "paper-tail", "mran-aekf-tail",
+                                  "mran-relative"])
 @pytest.mark.parametrize("backend", ["numba", "numpy"])
 def test_save_load_continues_bit_identically(tmp_path, name, backend):
     N = 120 if backend == "numpy" else 400
@@ -377,5 +381,5 @@ def test_tail_files_are_version_3_and_tail_off_files_stay_version_2(tmp_path):
     arrays["checksum"] = np.array(state_checksum(arrays))
     with open(tmp_path / "bad.npz", "wb") as fh:
         np.savez(fh, **arrays)
-    with pytest.raises(ValueError, match="linear_tail=True"):
+    with pytest.raises(ValueError, match="does not match its config"):
         EMRAN.load(tmp_path / "bad.npz")

@@ -23,6 +23,7 @@ from emran.network._state import (
     C_N,
     C_PATIENCE,
     C_PRUNING,
+    C_RELATIVE,
     C_RMS,
     C_SCHEDULE,
     C_VB,
@@ -61,6 +62,7 @@ from emran.network._state import (
     OFF_PF,
     OFF_Q,
     OFF_R,
+    OFF_STATS,
     OFF_VB,
     OFF_WEIGHTS,
     OFF_WIDTHS,
@@ -71,6 +73,7 @@ from emran.network._state import (
     Q_MIN,
     R_FLOOR,
     RHO_V,
+    STATS_WEIGHT,
     VB_ITERATIONS,
     W_FLOOR,
 )
@@ -529,6 +532,51 @@ def _drift_test(u, vb, q, cfg_f, n, alpha, beta):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _held_noise(fs, ist, cfg_f, cfg_i, i):
+    """r_i of the R held before this sample: beta_i / alpha of the "vb" state (floored), else
+    the mean of the measurement-noise window (21)."""
+    if cfg_i[C_VB]:
+        vb = fs[ist[OFF_VB] :]
+        return max(vb[1 + i] / vb[0], cfg_f[R_FLOOR])
+    lv, n = cfg_i[C_LV], cfg_i[C_N]
+    o = ist[OFF_R]
+    r = 0.0
+    for j in range(lv):
+        r += fs[o + j * n + i]
+    return r / lv
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _relative_thresholds(fs, ist, cfg_f, cfg_i, E3k, m):
+    """(E1, E2, E3) as multiples of sigma = sqrt(sum_i r_i) and of the inputs' running spread
+    (see ``growth.relative_thresholds``, PAPER-NOTES 20)."""
+    noise = 0.0
+    for i in range(cfg_i[C_N]):
+        noise += _held_noise(fs, ist, cfg_f, cfg_i, i)
+    sigma = math.sqrt(noise)
+    o = ist[OFF_STATS] + 1 + m
+    var = 0.0
+    for j in range(m):
+        var += fs[o + j]
+    return cfg_f[E1] * sigma, cfg_f[E2] * sigma, E3k * math.sqrt(var)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _update_input_statistics(xs, fs, ist, cfg_f):
+    """Running count, mean and variance of the inputs (see
+    ``growth.update_input_statistics``)."""
+    m = xs.shape[0]
+    o = ist[OFF_STATS]
+    k = fs[o] + 1.0
+    w = max(1.0 / k, cfg_f[STATS_WEIGHT])
+    for j in range(m):
+        d = xs[j] - fs[o + 1 + j]
+        fs[o + 1 + j] += w * d  # mean += w d
+        fs[o + 1 + m + j] = (1.0 - w) * (fs[o + 1 + m + j] + w * d * d)  # var
+    fs[o] = k
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _gate_statistic(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
     """Normalised innovation e^T S^-1 e, S = R + H^T P- H of this step's subproblem with the
     R and q held before this sample; inf if S is not positive definite."""
@@ -551,17 +599,8 @@ def _gate_statistic(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
     Sm = work[o : o + n * n].reshape((n, n))
     Lc = work[o + n * n : o + 2 * n * n].reshape((n, n))
     a = work[o + 2 * n * n : o + 2 * n * n + n]
-    lv = cfg_i[C_LV]
-    r_ring = fs[ist[OFF_R] : ist[OFF_R] + lv * n].reshape((lv, n))
-    vb = fs[ist[OFF_VB] : ist[OFF_VB] + 2 * n + 4]
     for i in range(n):
-        if cfg_i[C_VB]:
-            r = max(vb[1 + i] / vb[0], cfg_f[R_FLOOR])
-        else:
-            r = 0.0
-            for j in range(lv):
-                r += r_ring[j, i]
-            r /= lv
+        r = _held_noise(fs, ist, cfg_f, cfg_i, i)
         for k in range(n):
             t = r if i == k else 0.0
             for j in range(nu):
@@ -726,8 +765,12 @@ def learn(x, y, fs, ist, out):
         E3k = max(cfg_f[D_MAX] * cfg_f[D_DECAY] ** float(k), cfg_f[D_MIN])
     else:
         E3k = cfg_f[E3]
+    E1k, E2k = cfg_f[E1], cfg_f[E2]
+    if cfg_i[C_RELATIVE]:  # PAPER-NOTES 20: from the statistics before this sample
+        E1k, E2k, E3k = _relative_thresholds(fs, ist, cfg_f, cfg_i, E3k, m)
     ist[N_SEEN] = k + 1
-    grew = L < C and math.sqrt(e2) > cfg_f[E1] and e_rms > cfg_f[E2] and d > E3k
+    # E3k > 0 always holds for absolute thresholds; relative ones need a spread first
+    grew = (L < C and math.sqrt(e2) > E1k and e_rms > E2k and d > E3k and E3k > 0.0)
     ok = True
     if grew:
         _grow(xs, e, d if r >= 0 else E3k, fs, ist, cfg_f, cfg_i, net, L)  # (4)-(9), (14)
@@ -749,6 +792,8 @@ def learn(x, y, fs, ist, out):
         for z in range(z0, z0 + nz):  # the others' parameters, hence phi_z, did not change
             phi[z], d2[z] = _activation(xs, Cn[z], S[z])
         pruned = _prune(fs, ist, cfg_f, cfg_i, net, phi, peak)
+    if cfg_i[C_RELATIVE]:
+        _update_input_statistics(xs, fs, ist, cfg_f)
     return (1 if grew else 0) + 4 * pruned + (ist[N_NEURONS] << 32)
 
 

@@ -11,7 +11,9 @@ without it); weights (C, n), centers (C, m), widths (C), P_lambda0 (l, l), the l
 covariance, and per-neuron blocks (C, b, b) in winner mode, or the full P (l + C b, l + C b)
 in full mode; the ring buffers of (5) (M), of R (l_v, n), of q (l_eta);
 the state of the "vb" noise estimator (VB_SIZE(n): alpha, beta (n), the last whitened
-innovation u (n), the running moments c0, c1 and q; see ``kalman``); the float configuration
+innovation u (n), the running moments c0, c1 and q; see ``kalman``); with relative
+thresholds, the running input statistics (STATS_SIZE(m): samples counted, mean (m),
+variance (m); see ``growth.update_input_statistics``); the float configuration
 vector; then a scratch area for the compiled step (no allocation
 per step; not part of the state).
 
@@ -27,7 +29,8 @@ N_NEURONS, N_SEEN, N_ERRORS, N_R, N_Q, CAPACITY = 0, 1, 2, 3, 4, 5
 OFF_BIAS, OFF_WEIGHTS, OFF_CENTERS, OFF_WIDTHS, OFF_P0, OFF_PB, OFF_PF = 6, 7, 8, 9, 10, 11, 12
 OFF_ERR, OFF_R, OFF_Q, OFF_CFGF, OFF_WORK, OFF_COUNTS, OFF_CFGI = 13, 14, 15, 16, 17, 18, 19
 OFF_VB, N_GATED, N_GATE_RUN = 20, 21, 22  # the "vb" state; gated samples, consecutive ones
-HEADER = 23
+OFF_STATS = 23  # the running input statistics of the relative thresholds (PAPER-NOTES 20)
+HEADER = 24
 
 # the "vb" estimator's segment: alpha, then beta (n), u (n), then c0, c1, q
 VB_ITERATIONS = 2  # fixed-point iterations of the "vb" estimate of R per step
@@ -37,15 +40,21 @@ def vb_size(n):
     """Floats of the "vb" estimator's state: alpha, beta (n), u (n), c0, c1, q."""
     return 2 * n + 4
 
+
+def stats_size(m, relative):
+    """Floats of the running input statistics: count, mean (m), variance (m); 0 without
+    relative thresholds."""
+    return 1 + 2 * m if relative else 0
+
 # float configuration vector
 (E1, E2, E3, D_MAX, D_MIN, D_DECAY, DELTA, GAMMA, P0, R0, Q0, R_FLOOR, Q_FLOOR, W_FLOOR,
- LR, RHO_V, DRIFT_GAIN, DRIFT_SMOOTH, GATE, Q_MIN, Q_MAX) = range(21)
-CFG_F = 21  # followed by the m input scales
+ LR, RHO_V, DRIFT_GAIN, DRIFT_SMOOTH, GATE, Q_MIN, Q_MAX, STATS_WEIGHT) = range(22)
+CFG_F = 22  # followed by the m input scales
 
 # int configuration vector
 (C_N, C_M, C_RMS, C_XI, C_LV, C_LETA, C_WINNER, C_ADAPTIVE, C_LMS, C_PRUNING,
- C_SCHEDULE, C_VB, C_GATED, C_PATIENCE) = range(14)
-CFG_I = 14
+ C_SCHEDULE, C_VB, C_GATED, C_PATIENCE, C_RELATIVE) = range(15)
+CFG_I = 15
 
 
 def linear_size(n, m, tail):
@@ -60,7 +69,7 @@ def work_size(n, m, capacity, winner_only, tail=False):
     return m + 2 * capacity + nu + 3 * nu * n + 10 * n + 6 * n * n + nu * nu
 
 
-def _sizes(n, m, capacity, rms_window, lv, leta, winner_only, n_cfg_f, tail):
+def _sizes(n, m, capacity, rms_window, lv, leta, winner_only, n_cfg_f, tail, relative):
     b = n + m + 1
     nl = linear_size(n, m, tail)
     nu = nl + capacity * b
@@ -68,27 +77,31 @@ def _sizes(n, m, capacity, rms_window, lv, leta, winner_only, n_cfg_f, tail):
              nl * nl if winner_only else 0,
              capacity * b * b if winner_only else 0,
              0 if winner_only else nu * nu,
-             rms_window, lv * n, leta, vb_size(n), n_cfg_f,
+             rms_window, lv * n, leta, vb_size(n), stats_size(m, relative), n_cfg_f,
              work_size(n, m, capacity, winner_only, tail)]
 
 
-def state_floats(n, m, capacity, rms_window, lv, leta, winner_only, tail=False):
+def state_floats(n, m, capacity, rms_window, lv, leta, winner_only, tail=False,
+                 relative=False):
     """Length of the float buffer :func:`allocate` would make (to refuse absurd sizes first)."""
-    return sum(_sizes(n, m, capacity, rms_window, lv, leta, winner_only, CFG_F + m, tail))
+    return sum(_sizes(n, m, capacity, rms_window, lv, leta, winner_only, CFG_F + m, tail,
+                      relative))
 
 
-def allocate(n, m, capacity, rms_window, lv, leta, winner_only, cfg_f, cfg_i, tail=False):
+def allocate(n, m, capacity, rms_window, lv, leta, winner_only, cfg_f, cfg_i, tail=False,
+             relative=False):
     """Zeroed state buffers for ``capacity`` neurons with their offsets and config filled in."""
-    sizes = _sizes(n, m, capacity, rms_window, lv, leta, winner_only, cfg_f.shape[0], tail)
+    sizes = _sizes(n, m, capacity, rms_window, lv, leta, winner_only, cfg_f.shape[0], tail,
+                   relative)
     offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
     fstate = np.zeros(int(offsets[-1]))
     istate = np.zeros(HEADER + capacity + cfg_i.shape[0], dtype=np.int64)
     istate[CAPACITY] = capacity
     istate[OFF_BIAS:OFF_CFGF] = offsets[:10]
-    istate[OFF_VB], istate[OFF_CFGF], istate[OFF_WORK] = offsets[10:13]
+    istate[OFF_VB], istate[OFF_STATS], istate[OFF_CFGF], istate[OFF_WORK] = offsets[10:14]
     istate[OFF_COUNTS] = HEADER
     istate[OFF_CFGI] = HEADER + capacity
-    fstate[offsets[11] : offsets[12]] = cfg_f
+    fstate[offsets[12] : offsets[13]] = cfg_f
     istate[HEADER + capacity :] = cfg_i
     return fstate, istate
 
@@ -122,5 +135,6 @@ def views(fstate, istate, n, m):
         "r_ring": seg(OFF_R, (lv, n)),
         "q_ring": seg(OFF_Q, (leta,)),
         "vb": seg(OFF_VB, (vb_size(n),)),
+        "stats": seg(OFF_STATS, (int(istate[OFF_CFGF] - istate[OFF_STATS]),)),
         "counts": istate[HEADER : HEADER + C],
     }

@@ -95,6 +95,15 @@ class EMRANConfig:
         y = lambda_0 + A chi + sum of units, A (n, m) on the scaled inputs learned by the
         same filter with lambda_0 (one covariance block for both in winner mode); a departure
         from (1), off in the paper (PAPER-NOTES 19).
+    relative_thresholds : bool
+        Read E1 and E2 as multiples of sigma = sqrt(sum_i r_i), the noise level the filter
+        holds (so ||e|| > E1 sigma is an error the noise does not explain), and E3 (constant
+        or scheduled) as a multiple of the inputs' running spread s = sqrt(sum_j var_j); no
+        neuron grows before s > 0 (PAPER-NOTES 20). False is the paper's absolute numbers.
+    scale_window : int
+        >= 2, samples of the running input statistics of ``relative_thresholds``: their plain
+        mean and variance up to this many samples, then exponentially weighted with weight
+        1 / ``scale_window``.
 
     Examples
     --------
@@ -141,6 +150,8 @@ class EMRANConfig:
     gate_probability: float | None = None
     gate_patience: int = 5
     linear_tail: bool = False
+    relative_thresholds: bool = False
+    scale_window: int = 1000
 
     def __post_init__(self):
         def number(name, low, low_open, high=math.inf):
@@ -184,9 +195,10 @@ class EMRANConfig:
         for name in ("rms_window", "prune_window", "measurement_noise_window",
                      "process_noise_window", "gate_patience"):
             integer(name, 1)
+        integer("scale_window", 2)
         if self.max_neurons is not None:
             integer("max_neurons", 1)
-        for name in ("adaptive", "winner_only", "pruning", "linear_tail"):
+        for name in ("adaptive", "winner_only", "pruning", "linear_tail", "relative_thresholds"):
             flag(name)
         if self.update_rule not in _RULES:
             raise ValueError(f"update_rule must be one of {_RULES}, got {self.update_rule!r}")

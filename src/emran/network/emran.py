@@ -23,10 +23,12 @@ from emran.network._validation import as_matrix, as_vector, check_finite
 from emran.network.config import EMRANConfig
 
 FORMAT_VERSION = 3
-"""Version of the files :meth:`EMRAN.save` writes with the linear tail (format 2 plus the
-``tail`` array, ``P_lambda0`` then the linear part's covariance); a learner without the tail is
-saved as format 2, unchanged, so older readers and the C exporter still read it."""
-_NO_TAIL_VERSION = 2
+"""Version of the files :meth:`EMRAN.save` writes for a learner that uses a field added after
+format 2 (:data:`V3_FIELDS` not at its default): format 2 plus the ``tail`` and
+``input_stats`` arrays (``P_lambda0`` then the covariance of the whole linear part). Any other
+learner is saved as format 2, unchanged, so older readers and the C exporter still read it."""
+V3_FIELDS = ("linear_tail", "relative_thresholds", "scale_window")
+_V2 = 2
 _BACKENDS = ("numba", "numpy")
 _COUNTERS = (N_NEURONS, N_SEEN, N_ERRORS, N_R, N_Q, N_GATED, N_GATE_RUN)
 _COUNTERS_V1 = 5  # format 1 saved the first five (no gate, no "vb" state)
@@ -134,11 +136,12 @@ class EMRAN:
         self._xshape, self._yshape = (self._m,), (self._n,)
         capacity = config.max_neurons or _INITIAL_CAPACITY
         self._tail = config.linear_tail
+        self._relative = config.relative_thresholds
         self._nl = _state.linear_size(self._n, self._m, self._tail)
         need = 8 * _state.state_floats(self._n, self._m, capacity, config.rms_window,
                                        config.measurement_noise_window,
                                        config.process_noise_window, config.winner_only,
-                                       self._tail)
+                                       self._tail, self._relative)
         if need > MAX_STATE_BYTES:
             raise ValueError(
                 f"config.max_neurons={config.max_neurons} would need {need / 2**30:.3g} GiB of "
@@ -149,7 +152,7 @@ class EMRAN:
         self._fs, self._is = _state.allocate(
             self._n, self._m, capacity, config.rms_window, config.measurement_noise_window,
             config.process_noise_window, config.winner_only, self._cfg_f, self._cfg_i,
-            self._tail)
+            self._tail, self._relative)
         self._capacity = capacity
         self._bind()
         self._v["r_ring"][:] = config.measurement_noise0  # window seeds, PAPER-NOTES 4
@@ -389,10 +392,12 @@ class EMRAN:
             ist[N_GATE_RUN] = 0
         E3 = gr.distance_threshold_at(int(ist[N_SEEN]), cfg.distance_threshold, cfg.distance_max,
                                       cfg.distance_min, cfg.distance_decay)
+        E1, E2 = cfg.error_threshold, cfg.rms_threshold
+        if self._relative:  # PAPER-NOTES 20: from the statistics before this sample
+            E1, E2, E3 = gr.relative_thresholds(E1, E2, E3, self._current_noise(), v["stats"])
         ist[N_SEEN] += 1
-        room = L < ist[_state.CAPACITY]
-        grew = room and gr.is_novel(np.sqrt(e2), e_rms, d, cfg.error_threshold,
-                                    cfg.rms_threshold, E3)
+        room = L < ist[_state.CAPACITY] and E3 > 0.0  # relative E3 needs a spread first
+        grew = room and gr.is_novel(np.sqrt(e2), e_rms, d, E1, E2, E3)
         if grew:
             self._grow_numpy(xs, e, d, E3)
         elif cfg.update_rule == "ekf":
@@ -405,6 +410,8 @@ class EMRAN:
         else:
             self._lms_numpy(xs, e, r)
         pruned = self._prune_numpy(xs) if cfg.pruning else 0
+        if self._relative:
+            gr.update_input_statistics(v["stats"], xs, self._cfg_f[_state.STATS_WEIGHT])
         return int(grew) + 4 * pruned + (self.n_neurons << 32)  # the kernel's result code
 
     def _innovation_statistic(self, xs, e, r):
@@ -564,13 +571,13 @@ class EMRAN:
         old, L = self._v, self.n_neurons
         fs, ist = _state.allocate(n, m, capacity, cfg.rms_window, cfg.measurement_noise_window,
                                   cfg.process_noise_window, cfg.winner_only, self._cfg_f,
-                                  self._cfg_i, self._tail)
+                                  self._cfg_i, self._tail, self._relative)
         ist[list(_COUNTERS)] = self._is[list(_COUNTERS)]
         self._fs, self._is = fs, ist
         self._bind()
         self._capacity = capacity
         new = self._v
-        for name in ("linear", "err_ring", "r_ring", "q_ring", "P0", "vb"):
+        for name in ("linear", "err_ring", "r_ring", "q_ring", "P0", "vb", "stats"):
             new[name][...] = old[name]
         for name in ("weights", "centers", "widths", "counts", "Pb"):
             new[name][:L] = old[name][:L]
@@ -579,12 +586,13 @@ class EMRAN:
             new["Pf"][:nu, :nu] = old["Pf"][:nu, :nu]
 
     def _arrays(self):
-        """Every piece of state, trimmed to the active neurons (the saved format; ``tail``
-        only with the linear tail)."""
+        """Every piece of state, trimmed to the active neurons (the saved format; ``tail`` and
+        ``input_stats`` only in format 3)."""
         L, v, n = self.n_neurons, self._v, self._n
         nu = self._nl + L * rbf.block_size(self._m, n)
-        tail = {"tail": v["tail"].copy()} if self._tail else {}
-        return {**tail,
+        later = ({"tail": v["tail"].copy(), "input_stats": v["stats"].copy()}
+                 if self._uses_v3() else {})  # format 3's arrays
+        return {**later,
             "counters": self._is[list(_COUNTERS)].copy(),
             "bias": v["bias"].copy(), "weights": v["weights"][:L].copy(),
             "centers": v["centers"][:L].copy(), "widths": v["widths"][:L].copy(),
@@ -596,20 +604,25 @@ class EMRAN:
             "vb_state": v["vb"].copy(),
         }
 
+    def _uses_v3(self):
+        defaults = EMRANConfig()
+        return any(getattr(self.config, f) != getattr(defaults, f) for f in V3_FIELDS)
+
     def save(self, path):
         """Write the learner to ``path`` as an ``.npz`` archive (no pickle).
 
-        Contents: ``format_version`` (:data:`FORMAT_VERSION` with the linear tail, 2 without),
+        Contents: ``format_version`` (:data:`FORMAT_VERSION`, or 2, see there),
         ``meta`` (JSON: config, n_inputs, n_outputs, seed), every state array of
         :meth:`_arrays` and ``checksum``, a SHA-256 over all of them; :meth:`load` refuses a
         file whose version or checksum does not match.
         """
         config = json.loads(self.config.to_json())
-        if not self._tail:  # format 2 as before: its config has no linear_tail field
-            del config["linear_tail"]
+        version = FORMAT_VERSION if self._uses_v3() else _V2
+        if version == _V2:  # format 2 as before: its config has none of the later fields
+            for name in V3_FIELDS:
+                del config[name]
         meta = json.dumps({"config": config, "n_inputs": self._m,
                            "n_outputs": self._n, "seed": self.seed})
-        version = FORMAT_VERSION if self._tail else _NO_TAIL_VERSION
         arrays = {"format_version": np.array(version), "meta": np.array(meta),
                   **self._arrays()}
         arrays["checksum"] = np.array(state_checksum(arrays))
@@ -651,11 +664,9 @@ class EMRAN:
             net = cls(meta["n_inputs"], meta["n_outputs"], config, meta["seed"], backend)
         except (KeyError, TypeError, ValueError) as err:
             raise ValueError(f"{path!s} has an invalid header: {err}") from err
-        if config.linear_tail != (version == FORMAT_VERSION):
-            raise ValueError(f"{path!s}: format_version {version} files hold learners "
-                             f"{'with' if version == FORMAT_VERSION else 'without'} the "
-                             f"linear tail, but the config says linear_tail="
-                             f"{config.linear_tail}")
+        if net._uses_v3() != (version == FORMAT_VERSION):
+            raise ValueError(f"{path!s}: format_version {version} does not match its config "
+                             f"({', '.join(f'{f}={getattr(config, f)!r}' for f in V3_FIELDS)})")
         if version == 1:  # no gate counters, no "vb" state: those start as new
             arrays["counters"] = np.concatenate(
                 [arrays["counters"], np.zeros(len(_COUNTERS) - _COUNTERS_V1, dtype=np.int64)])
@@ -680,7 +691,9 @@ class EMRAN:
         winner = cfg.winner_only
         shapes = {
             "bias": (n,), "weights": (L, n), "centers": (L, m), "widths": (L,),
-            **({"tail": (n, m)} if self._tail else {}),
+            **({"tail": (n, m if self._tail else 0),
+                "input_stats": (_state.stats_size(m, self._relative),)}
+               if self._uses_v3() else {}),
             "P_lambda0": (nl, nl) if winner else (0, 0),
             "P_blocks": (L if winner else 0, b, b),
             "P_full": (0, 0) if winner else (nu, nu),
@@ -709,6 +722,9 @@ class EMRAN:
             "P_blocks": (np.diagonal(arrays["P_blocks"], axis1=1, axis2=2), False),
             "P_full": (np.diagonal(arrays["P_full"]), False),
         }
+        if self._relative:  # the count and the variances
+            stats = arrays["input_stats"]
+            signs["input_stats"] = (np.r_[stats[:1], stats[1 + m :]], False)
         for key, (values, strict) in signs.items():
             if (values <= 0 if strict else values < 0).any():
                 kind = "positive" if strict else "non-negative"
@@ -718,8 +734,9 @@ class EMRAN:
         self._is[list(_COUNTERS)] = counters
         v = self._v
         v["bias"][:] = arrays["bias"]
-        if self._tail:
+        if self._uses_v3():
             v["tail"][:] = arrays["tail"]
+            v["stats"][:] = arrays["input_stats"]
         for key, name in (("weights", "weights"), ("centers", "centers"), ("widths", "widths"),
                           ("low_counts", "counts"), ("P_blocks", "Pb")):
             v[name][:L] = arrays[key]
@@ -772,6 +789,7 @@ def _pack_config(cfg, m, n):
                       else chi2.ppf(cfg.gate_probability, n))  # the gate's chi-square bound
     f[_state.Q_MIN] = max(cfg.process_noise_floor, Q_MIN_RELATIVE * cfg.p0)
     f[_state.Q_MAX] = cfg.p0
+    f[_state.STATS_WEIGHT] = 1.0 / cfg.scale_window
     f[_state.CFG_F :] = 1.0 if cfg.input_scale is None else cfg.input_scale
     i = np.zeros(_state.CFG_I, dtype=np.int64)
     i[_state.C_N], i[_state.C_M], i[_state.C_RMS], i[_state.C_XI] = n, m, cfg.rms_window, \
@@ -783,4 +801,5 @@ def _pack_config(cfg, m, n):
     i[_state.C_VB] = cfg.adaptive and cfg.noise_estimator == "vb"
     i[_state.C_GATED] = cfg.gate_probability is not None
     i[_state.C_PATIENCE] = cfg.gate_patience
+    i[_state.C_RELATIVE] = cfg.relative_thresholds
     return f, i

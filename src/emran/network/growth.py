@@ -83,3 +83,44 @@ def enlarge_covariance(P, n_new, p0):
     out[:nu, :nu] = P
     out[nu:, nu:] = p0 * np.eye(n_new)  # (14)
     return out
+
+
+# --------------------------------------------------------------------------- relative thresholds
+# A departure from (4)-(6) (PAPER-NOTES 20, off in the paper): E1 and E2 as multiples of the
+# running noise level, E3 as a multiple of the running spread of the inputs.
+
+
+def update_input_statistics(stats, x, weight):
+    """In place: stats = [k, mean (m), variance (m)] of the inputs seen, with sample k + 1.
+
+    Exponentially weighted with the weight w = max(1 / (k + 1), ``weight``): the plain mean
+    and (population) variance until 1 / ``weight`` samples are seen, then a running window of
+    about that length. d = x - mean; mean += w d; var = (1 - w) (var + w d^2).
+
+    >>> s = np.zeros(3)
+    >>> update_input_statistics(s, np.array([1.0]), 0.01)
+    >>> update_input_statistics(s, np.array([3.0]), 0.01)
+    >>> s  # two samples: mean 2, variance 1
+    array([2., 2., 1.])
+    """
+    m = x.shape[0]
+    k = stats[0] + 1.0
+    w = max(1.0 / k, weight)
+    d = x - stats[1 : 1 + m]
+    stats[1 : 1 + m] += w * d
+    stats[1 + m :] = (1.0 - w) * (stats[1 + m :] + w * d * d)
+    stats[0] = k
+
+
+def relative_thresholds(error_threshold, rms_threshold, distance_threshold, noise, stats):
+    """(E1, E2, E3) of (4)-(6) read as multiples: E1 sigma, E2 sigma and E3 s, with
+    sigma = sqrt(sum_i r_i) the expected ||e|| of pure noise (``noise`` the diagonal of R)
+    and s = sqrt(sum_j var_j) the inputs' running spread (rms distance to their mean).
+
+    >>> relative_thresholds(2.0, 1.0, 0.5, np.array([0.01]), np.array([2.0, 0.0, 4.0]))
+    (0.2, 0.1, 1.0)
+    """
+    m = (stats.shape[0] - 1) // 2
+    sigma = float(np.sqrt(np.sum(noise)))
+    spread = float(np.sqrt(np.sum(stats[1 + m :])))
+    return error_threshold * sigma, rms_threshold * sigma, distance_threshold * spread
