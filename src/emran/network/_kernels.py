@@ -11,7 +11,11 @@ compile). Equation numbers as in those modules.
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils
+from numba.core.imputils import impl_ret_borrowed
+from numba.extending import intrinsic
+from numba.np.arrayobj import make_array, populate_array
 
 from emran.network._state import (
     C_ADAPTIVE,
@@ -79,6 +83,32 @@ from emran.network._state import (
 )
 
 
+@intrinsic
+def _matrix(typingctx, a, rows, cols):
+    """The 1-D C-contiguous ``a`` seen as a (rows, cols) C-contiguous matrix (no copy).
+
+    ``a.reshape((rows, cols))`` does the same through a C helper that costs about 60-70 ns a
+    call (nine calls a learning step, a third of it at 12 neurons); this only fills the view's
+    shape and strides. The caller guarantees a.size == rows * cols (every use slices exactly
+    that many floats out of a buffer whose segments are sized by ``_state``)."""
+    if not (isinstance(a, types.Array) and a.ndim == 1 and a.layout == "C"):
+        return None
+    matrix = a.copy(ndim=2, layout="C")
+
+    def codegen(context, builder, sig, args):
+        src = make_array(sig.args[0])(context, builder, args[0])
+        view = make_array(matrix)(context, builder)
+        r = context.cast(builder, args[1], sig.args[1], types.intp)
+        c = context.cast(builder, args[2], sig.args[2], types.intp)
+        item = src.itemsize
+        populate_array(view, data=src.data, shape=cgutils.pack_array(builder, [r, c]),
+                       strides=cgutils.pack_array(builder, [builder.mul(c, item), item]),
+                       itemsize=item, meminfo=src.meminfo, parent=src.parent)
+        return impl_ret_borrowed(context, builder, matrix, view._getvalue())
+
+    return matrix(a, rows, cols), codegen
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def _all_finite(a):
     for v in a:
@@ -98,8 +128,8 @@ def _net(fs, ist, n, m):
     """Views (linear part [lambda_0, A], weights, centers, widths) over the whole capacity."""
     C = ist[CAPACITY]
     ob, ow, oc, os = ist[OFF_BIAS], ist[OFF_WEIGHTS], ist[OFF_CENTERS], ist[OFF_WIDTHS]
-    return (fs[ob:ow], fs[ow : ow + C * n].reshape((C, n)),
-            fs[oc : oc + C * m].reshape((C, m)), fs[os : os + C])
+    return (fs[ob:ow], _matrix(fs[ow : ow + C * n], C, n),
+            _matrix(fs[oc : oc + C * m], C, m), fs[os : os + C])
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -141,7 +171,7 @@ def predict(x, fs, ist, out):
     """y_hat of (1) into ``out``; False (and nothing written) if x is not finite."""
     if not _all_finite(x):
         return False
-    # flat offsets, not the 2-D views of _net: a reshape costs about as much as this loop
+    # flat offsets: one pass over the neurons needs no 2-D views
     n, m, L = out.shape[0], x.shape[0], ist[N_NEURONS]
     ob, ow, oc, os, sc = (ist[OFF_BIAS], ist[OFF_WEIGHTS], ist[OFF_CENTERS], ist[OFF_WIDTHS],
                           ist[OFF_CFGF] + CFG_F)
@@ -173,7 +203,7 @@ def _build(xs, z0, nz, cfg_i, net, phi, d2, work):
     nl = lin.shape[0]
     nu = nl + nz * b
     w = work[0:nu]
-    H = work[nu : nu + nu * n].reshape((nu, n))
+    H = _matrix(work[nu : nu + nu * n], nu, n)
     H[:, :] = 0.0
     for k in range(nl):
         w[k] = lin[k]
@@ -240,7 +270,7 @@ def _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
                 t += H[j, i] * e[i]
             w[j] += cfg_f[LR] * t  # LMS: w += alpha H e
     else:
-        P = work[o : o + nu * nu].reshape((nu, nu))  # contiguous copy of this step's P+
+        P = _matrix(work[o : o + nu * nu], nu, nu)  # contiguous copy of this step's P+
         o += nu * nu
         _load_covariance(z0, nz, fs, ist, cfg_i, P, True)
         if not _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
@@ -376,11 +406,11 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
     lv, leta = cfg_i[C_LV], cfg_i[C_LETA]
     vbmode = cfg_i[C_VB]
     windowed = cfg_i[C_ADAPTIVE] and not vbmode
-    r_ring = fs[ist[OFF_R] : ist[OFF_R] + lv * n].reshape((lv, n))
+    r_ring = _matrix(fs[ist[OFF_R] : ist[OFF_R] + lv * n], lv, n)
     q_ring = fs[ist[OFF_Q] : ist[OFF_Q] + leta]
     vb = fs[ist[OFF_VB] : ist[OFF_VB] + 2 * n + 4]
     q = _step_noise(fs, ist, cfg_i, n)  # this step's q: last step's estimate
-    U = work[o : o + nu * n].reshape((nu, n))  # P+ H, then P- H = P+ H + q H
+    U = _matrix(work[o : o + nu * n], nu, n)  # P+ H, then P- H = P+ H + q H
     o += nu * n
     for j in range(nu):
         for i in range(n):
@@ -432,7 +462,7 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
     beta = work[o : o + n]
     o += n
     if vbmode:
-        A = work[o : o + n * n].reshape((n, n))  # H^T P- H
+        A = _matrix(work[o : o + n * n], n, n)  # H^T P- H
         o += n * n
         for i in range(n):
             for k in range(n):
@@ -440,13 +470,13 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
                 for j in range(nu):
                     t += H[j, i] * U[j, k]
                 A[i, k] = t
-        Sv = work[o : o + n * n].reshape((n, n))
-        Lv = work[o + n * n : o + 2 * n * n].reshape((n, n))
+        Sv = _matrix(work[o : o + n * n], n, n)
+        Lv = _matrix(work[o + n * n : o + 2 * n * n], n, n)
         alpha = _vb_noise(e, A, vb, cfg_f[RHO_V], cfg_f[R_FLOOR], R, beta, Sv, Lv,
                           work[o + 2 * n * n : o + 2 * n * n + n],
                           work[o + 2 * n * n + n : o + 2 * n * n + 2 * n])
         o += 2 * n * n + 2 * n
-    Sm = work[o : o + n * n].reshape((n, n))  # (12) S = R + H^T P- H
+    Sm = _matrix(work[o : o + n * n], n, n)  # (12) S = R + H^T P- H
     o += n * n
     for i in range(n):
         finite = finite and math.isfinite(R[i])
@@ -455,12 +485,12 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
             for j in range(nu):
                 s += H[j, i] * U[j, k]
             Sm[i, k] = s
-    Lc = work[o : o + n * n].reshape((n, n))  # S = Lc Lc^T
+    Lc = _matrix(work[o : o + n * n], n, n)  # S = Lc Lc^T
     o += n * n
     if not (finite and alpha >= 0.0 and _cholesky(Sm, Lc)):
         _undo_windows(r_ring, q_ring, undo, ist, windowed)
         return False
-    V = work[o : o + n * nu].reshape((n, nu))  # Lc^-1 (P- H)^T
+    V = _matrix(work[o : o + n * nu], n, nu)  # Lc^-1 (P- H)^T
     o += n * nu
     a = work[o : o + n]  # Lc^-1 e, the whitened innovation
     o += n
@@ -584,11 +614,11 @@ def _gate_statistic(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
     nu = _linear_size(ist) + nz * (n + m + 1)
     w, H = _build(xs, z0, nz, cfg_i, net, phi, d2, work)
     o = nu + nu * n
-    P = work[o : o + nu * nu].reshape((nu, nu))
+    P = _matrix(work[o : o + nu * nu], nu, nu)
     o += nu * nu
     _load_covariance(z0, nz, fs, ist, cfg_i, P, True)
     q = _step_noise(fs, ist, cfg_i, n)
-    U = work[o : o + nu * n].reshape((nu, n))  # P- H
+    U = _matrix(work[o : o + nu * n], nu, n)  # P- H
     o += nu * n
     for j in range(nu):
         for i in range(n):
@@ -596,8 +626,8 @@ def _gate_statistic(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
             for k in range(nu):
                 t += P[j, k] * H[k, i]
             U[j, i] = t
-    Sm = work[o : o + n * n].reshape((n, n))
-    Lc = work[o + n * n : o + 2 * n * n].reshape((n, n))
+    Sm = _matrix(work[o : o + n * n], n, n)
+    Lc = _matrix(work[o + n * n : o + 2 * n * n], n, n)
     a = work[o + 2 * n * n : o + 2 * n * n + n]
     for i in range(n):
         r = _held_noise(fs, ist, cfg_f, cfg_i, i)
@@ -629,14 +659,14 @@ def _grow(xs, e, reach, fs, ist, cfg_f, cfg_i, net, L):
     ist[ist[OFF_COUNTS] + L] = 0
     if cfg_i[C_WINNER]:
         o1 = ist[OFF_PB] + L * b * b
-        Pz = fs[o1 : o1 + b * b].reshape((b, b))
+        Pz = _matrix(fs[o1 : o1 + b * b], b, b)
         Pz[:, :] = 0.0
         for i in range(b):
             Pz[i, i] = cfg_f[P0]  # (14), the neuron's own block
     else:
         nl = _linear_size(ist)
         NU, nu = nl + ist[CAPACITY] * b, nl + L * b
-        P = fs[ist[OFF_PF] : ist[OFF_PF] + NU * NU].reshape((NU, NU))
+        P = _matrix(fs[ist[OFF_PF] : ist[OFF_PF] + NU * NU], NU, NU)
         P[: nu + b, nu : nu + b] = 0.0
         P[nu : nu + b, : nu + b] = 0.0
         for i in range(nu, nu + b):
@@ -693,7 +723,7 @@ def _prune(fs, ist, cfg_f, cfg_i, net, phi, peak):
         dst += 1
     if not winner:  # in place: keep is increasing, so no entry is read after it is written
         NU = nl + ist[CAPACITY] * b
-        P = fs[ist[OFF_PF] : ist[OFF_PF] + NU * NU].reshape((NU, NU))
+        P = _matrix(fs[ist[OFF_PF] : ist[OFF_PF] + NU * NU], NU, NU)
         for i in range(keep.shape[0]):
             for k in range(keep.shape[0]):
                 P[i, k] = P[keep[i], keep[k]]
