@@ -108,9 +108,9 @@ def test_gate_patience_follows_a_genuine_jump():
 @pytest.mark.parametrize("backend", BACKENDS)
 @pytest.mark.parametrize("cfg", [EMRANConfig.paper(), VB.replace(gate_probability=0.99),
                                  EMRANConfig.mran(max_neurons=20), EMRANConfig.ran(),
-                                 EMRANConfig.online(linear_tail=True),
+                                 EMRANConfig.online(),
                                  EMRANConfig.mran(max_neurons=20, linear_tail=True)],
-                         ids=["paper", "vb-gated", "mran", "ran", "online-tail", "mran-tail"])
+                         ids=["paper", "vb-gated", "mran", "ran", "online", "mran-tail"])
 def test_learn_many_is_bit_identical_to_the_learn_one_loop(backend, cfg):
     X, Y = stream(5, 1500 if backend == "numba" else 150, m=2)
     one, many = EMRAN(2, 1, cfg, backend=backend), EMRAN(2, 1, cfg, backend=backend)

@@ -37,6 +37,9 @@ ONLINE_TARGETS = {"Hermite": (0.002, 20), "Mackey-Glass": (0.015, 25), "Abalone"
 """Issue 9's targets for the recommended preset, one pass: (test RMSE, neurons), each at
 <= ONLINE_US us per sample."""
 ONLINE_US = 5.0
+ONLINE = "EMRAN online (vb)"
+"""The recommended preset's row; its target lines use its default candidate (the preset as it
+is), never the grid's choice: per-dataset tuning is what issue 9 rules out."""
 EQUAL_SIZES = (12, 25, 50)
 """Sizes (hidden units) at which the fixed-size peers are set beside EMRAN (issue 9)."""
 ANCHORS = (("MRAN (GAP-RBF paper)", 0.0837, "87.6 neurons"),
@@ -69,7 +72,8 @@ class _EMRANModel:
 
     def size(self):
         L = self.net.n_neurons
-        return f"{L} neurons / {1 + L * (self.m + 2)} params", L
+        linear = 1 + (self.m if self.net.config.linear_tail else 0)  # lambda_0, and A
+        return f"{L} neurons / {linear + L * (self.m + 2)} params", L
 
 
 def _candidate(config, e3_scale, e1):
@@ -224,7 +228,7 @@ def _available(module):
 def learners(peers=True):
     """Our four presets, then every peer whose library imports (when ``peers``)."""
     ours = [_emran("EMRAN winner AEKF (paper)", EMRANConfig.paper()),
-            _emran("EMRAN online (vb)", EMRANConfig.online()),
+            _emran(ONLINE, EMRANConfig.online()),
             _emran("EMRAN winner EKF", EMRANConfig.paper(adaptive=False)),
             _emran("MRAN full EKF", EMRANConfig.mran()),
             _emran("RAN (LMS)", EMRANConfig.ran())]
@@ -278,8 +282,9 @@ def one_pass(model, problem):
 
 
 def _tuned(learner, problem, quick):
-    """(params, model, prequential RMSE, block times, test RMSE) of the grid's best candidate."""
-    best = None
+    """(params, model, prequential RMSE, block times, test RMSE) of the grid's best candidate,
+    and the same tuple for the default candidate (the grid's first)."""
+    best = default = None
     for params in learner.grid[:1] if quick else learner.grid:
         model = learner.make(params, problem)
         try:
@@ -287,9 +292,11 @@ def _tuned(learner, problem, quick):
         except (ValueError, FloatingPointError, np.linalg.LinAlgError) as err:
             preq, blocks, test = math.inf, [math.nan], math.inf
             model = f"failed: {err}"
+        if default is None:
+            default = (params, model, preq, blocks, test)
         if best is None or preq < best[2]:
             best = (params, model, preq, blocks, test)
-    return best
+    return best, default
 
 
 def _params(params):
@@ -306,12 +313,17 @@ def _synthetic(problem, roster, quick, progress):
     for learner in roster:
         if progress is not None:
             progress(learner.name)
-        params, model, preq, blocks, test = _tuned(learner, problem, quick)
+        (params, model, preq, blocks, test), default = _tuned(learner, problem, quick)
         size = model.size() if not isinstance(model, str) else (model, None)
         med, lo, hi = _us(blocks)
         data[learner.name] = {"params": params, "prequential_rmse": preq, "test_rmse": test,
                               "size": size[0], "neurons": size[1], "us_per_sample": med,
                               "us_min": lo, "us_max": hi, "peer": learner.peer}
+        if learner.name == ONLINE:
+            _, d_model, _, d_blocks, d_test = default
+            d_size = d_model.size() if not isinstance(d_model, str) else (d_model, None)
+            data[learner.name]["default"] = {"test_rmse": d_test, "neurons": d_size[1],
+                                             "us_per_sample": _us(d_blocks)[0]}
         rows.append([learner.name, f"{test:.4f}", f"{preq:.4f}", size[0],
                      f"{med:.3g} ({lo:.3g}-{hi:.3g})", _params(params)])
     return rows, data
@@ -340,28 +352,22 @@ def _abalone(roster, quick, progress, path):
     for learner in roster:
         if progress is not None:
             progress(f"Abalone: {learner.name}")
-        params, model, *_ = _tuned(learner, datasets.abalone(path, n_train, seed=0), quick)
-        tests, times, sizes, neurons = [], [], [], []
-        for seed in range(n_shuffles):
-            problem = datasets.abalone(path, n_train, seed=seed)
-            model = learner.make(params, problem)
-            try:
-                _, blocks, test = one_pass(model, problem)
-                size = model.size()
-            except (ValueError, FloatingPointError, np.linalg.LinAlgError):
-                blocks, test, size = [math.nan], math.inf, ("failed", None)
-            tests.append(test)
-            times.append(float(np.mean(blocks)))
-            sizes.append(size[0])
-            neurons.append(size[1])
+        (params, *_), _ = _tuned(learner, datasets.abalone(path, n_train, seed=0), quick)
+        tests, times, sizes, neurons = _shuffles(learner, params, n_shuffles, n_train, path)
         med, lo, hi = _us(times)
-        mean_neurons = (float(np.mean(neurons)) if all(n is not None for n in neurons)
-                        else None)
+        mean_neurons = _mean_neurons(neurons)
         data[learner.name] = {"params": params, "test_rmse_mean": float(np.mean(tests)),
                               "test_rmse_std": float(np.std(tests)), "test_rmse": tests,
                               "sizes": sizes, "neurons_mean": mean_neurons,
                               "us_per_sample": med, "us_min": lo, "us_max": hi,
                               "peer": learner.peer}
+        if learner.name == ONLINE:  # the preset as it is, for its target line
+            d_tests, d_times, _, d_neurons = (
+                (tests, times, sizes, neurons) if params == learner.grid[0]
+                else _shuffles(learner, learner.grid[0], n_shuffles, n_train, path))
+            data[learner.name]["default"] = {"test_rmse_mean": float(np.mean(d_tests)),
+                                             "neurons_mean": _mean_neurons(d_neurons),
+                                             "us_per_sample": _us(d_times)[0]}
         size_cell = (f"{mean_neurons:.1f} neurons (mean)" if mean_neurons is not None
                      else sizes[0])
         rows.append([learner.name, f"{np.mean(tests):.4f} +- {np.std(tests):.4f}", size_cell,
@@ -369,11 +375,34 @@ def _abalone(roster, quick, progress, path):
     return rows, data, n_shuffles, n_train
 
 
+def _shuffles(learner, params, n_shuffles, n_train, path):
+    """(test RMSEs, mean us per sample, sizes, neurons) of one candidate over the shuffles."""
+    tests, times, sizes, neurons = [], [], [], []
+    for seed in range(n_shuffles):
+        problem = datasets.abalone(path, n_train, seed=seed)
+        model = learner.make(params, problem)
+        try:
+            _, blocks, test = one_pass(model, problem)
+            size = model.size()
+        except (ValueError, FloatingPointError, np.linalg.LinAlgError):
+            blocks, test, size = [math.nan], math.inf, ("failed", None)
+        tests.append(test)
+        times.append(float(np.mean(blocks)))
+        sizes.append(size[0])
+        neurons.append(size[1])
+    return tests, times, sizes, neurons
+
+
+def _mean_neurons(neurons):
+    return float(np.mean(neurons)) if all(n is not None for n in neurons) else None
+
+
 def _online_line(name, rmse, neurons, us):
     """The sentence checking the recommended preset against :data:`ONLINE_TARGETS`."""
     t_rmse, t_neurons = ONLINE_TARGETS[name]
     ok = rmse <= t_rmse and (neurons if neurons is not None else math.inf) <= t_neurons
-    return (f"- {name}: EMRAN online (vb) test RMSE {rmse:.4f} with {neurons:.3g} neurons at "
+    return (f"- {name}: EMRAN online (vb) as it is (untuned) test RMSE {rmse:.4f} with "
+            f"{neurons:.3g} neurons at "
             f"{us:.3g} us/sample (target <= {t_rmse:g} with <= {t_neurons} neurons, <= "
             f"{ONLINE_US:g} us): {'met' if ok and us <= ONLINE_US else '**missed**'}.")
 
@@ -382,7 +411,7 @@ def _fixed_size_roster(L, peers):
     """(name, make) of the learners set at L hidden units: EMRAN online capped at L (its
     size may stay below), and the fixed-size peers with L units, each with its library
     default (or first-grid) settings - the size is the axis, not a tuned choice."""
-    roster = [("EMRAN online (vb)", lambda p: _EMRANModel(EMRANConfig.online(max_neurons=L),
+    roster = [(ONLINE, lambda p: _EMRANModel(EMRANConfig.online(max_neurons=L),
                                                           p.X.shape[1]))]
     if peers and _available("river"):
         roster.append(("river RBFSampler + LinearRegression",
@@ -423,9 +452,9 @@ def equal_size(problems, peers=True, sizes=EQUAL_SIZES, progress=None):
                               "units": size[1], "us_per_sample": med}
                 rows.append([problem.name, L, name, f"{test:.4f}", f"{preq:.4f}", size[0],
                              f"{med:.3g}"])
-            ours = cell["EMRAN online (vb)"]
+            ours = cell[ONLINE]
             others = {k: v for k, v in cell.items()
-                      if k != "EMRAN online (vb)" and math.isfinite(v["test_rmse"])}
+                      if k != ONLINE and math.isfinite(v["test_rmse"])}
             if others:
                 best = min(others, key=lambda k: others[k]["test_rmse"])
                 ratio = ours["test_rmse"] / others[best]["test_rmse"]
@@ -487,7 +516,7 @@ def run(quick=False, peers=True, progress=None, abalone_path=None):
                  f"{problem.X_test.shape[0]} test samples)", "", markdown_table(header, rows), ""]
         targets += _target_lines(problem.name, pdata)
         if problem.name in ONLINE_TARGETS:
-            o = pdata["EMRAN online (vb)"]
+            o = pdata[ONLINE]["default"]
             targets.append(_online_line(problem.name, o["test_rmse"], o["neurons"],
                                         o["us_per_sample"]))
     try:
@@ -509,7 +538,7 @@ def run(quick=False, peers=True, progress=None, abalone_path=None):
                  "Published anchors (recalled from the GAP-RBF and OS-ELM papers, not "
                  "verified; other protocols): " + "; ".join(
                      f"{n} {r} RMSE with {s}" for n, r, s in ANCHORS) + ".", ""]
-        o = adata["EMRAN online (vb)"]
+        o = adata[ONLINE]["default"]
         targets.append(_online_line("Abalone", o["test_rmse_mean"], o["neurons_mean"],
                                     o["us_per_sample"]))
         targets.append(f"- Abalone: EMRAN winner AEKF mean test RMSE "

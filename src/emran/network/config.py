@@ -228,22 +228,43 @@ class EMRANConfig:
     @classmethod
     def online(cls, **changes):
         """The recommended preset for regression streams: winner EMRAN with the "vb" noise
-        estimator (docs/adaptive-filter.md), at most 25 neurons.
+        estimator (docs/adaptive-filter.md), the linear tail and thresholds relative to the
+        data (docs/online-preset.md, PAPER-NOTES 19, 20), at most 25 neurons.
 
-        The paper's thresholds (E1 = 4e-4, E3 = 0.3) grow a neuron on almost every sample of a
-        noisy stream; these are for data of unit scale (inputs and target roughly in [0, 1]
-        or [-2, 2], as after a min-max or standard scaling): grow only on an error above
-        E1 = 0.02 with a sliding rms above E2 = 0.012 and at least E3 = 0.4 from the nearest
-        centre, overlap 0.5; R starts at 1e-2 and q at 1e-4 and both adapt. The gate stays
-        off: on the smooth problems of the benchmarks it cost accuracy (BENCHMARKS.md).
+        The rule, for data of any scale: a sample grows a neuron when its error exceeds the
+        noise level the filter holds, ||e|| > 1.0 sigma with sigma = sqrt(sum_i r_i) (E1), the
+        sliding rms of (5) exceeds 0.6 sigma (E2), and the nearest centre is farther than
+        0.35 s (E3), s the inputs' running spread (rms distance to their running mean over
+        ``scale_window`` = 1000 samples); the new width is 0.5 times that distance. A neuron
+        is pruned after 500 consecutive low observations (xi; the paper's 100 prunes and regrows
+        units of 25 that tile a stationary input space: a unit hit by 1/25 of the samples
+        misses 100 in a row often, 500 almost never). R starts
+        at 1e-2 and q at 1e-4 and both adapt; p0 = 0.02 is the prior variance of new
+        parameters and the ceiling of q. The gate stays off. p0 and the starting R are the
+        only absolute numbers left: they assume targets of roughly unit scale (as after a
+        min-max or standard scaling), which is where the first samples' gain comes from.
 
         >>> cfg = EMRANConfig.online()
-        >>> cfg.noise_estimator, cfg.max_neurons, cfg.gate_probability
-        ('vb', 25, None)
+        >>> cfg.noise_estimator, cfg.max_neurons, cfg.linear_tail, cfg.relative_thresholds
+        ('vb', 25, True, True)
+
+        Inputs in [-0.1, 0.1]: E3 follows their spread, where an absolute E3 = 0.4 (the
+        earlier preset's) sees every sample as near the first neuron and grows no other:
+
+        >>> import numpy as np
+        >>> from emran import EMRAN
+        >>> rng = np.random.default_rng(0)
+        >>> X = rng.uniform(-0.1, 0.1, (1000, 2))
+        >>> Y = np.sin(20 * X[:, :1]) + 5 * X[:, 1:]
+        >>> absolute = EMRANConfig.online(relative_thresholds=False, error_threshold=0.02,
+        ...                               rms_threshold=0.012, distance_threshold=0.4)
+        >>> [EMRAN(2, 1, c).partial_fit(X, Y).n_neurons > 5 for c in (cfg, absolute)]
+        [True, False]
         """
-        base = dict(noise_estimator="vb", error_threshold=0.02, rms_threshold=0.012,
-                    distance_threshold=0.4, overlap=0.5, measurement_noise0=1e-2,
-                    process_noise0=1e-4, max_neurons=25)
+        base = dict(noise_estimator="vb", linear_tail=True, relative_thresholds=True,
+                    error_threshold=1.0, rms_threshold=0.6, distance_threshold=0.35,
+                    overlap=0.5, measurement_noise0=1e-2, process_noise0=1e-4, p0=0.02,
+                    prune_window=500, max_neurons=25)
         return cls(**{**base, **changes})
 
     @classmethod
