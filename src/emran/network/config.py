@@ -258,8 +258,8 @@ class EMRANConfig:
         >>> Y = np.sin(20 * X[:, :1]) + 5 * X[:, 1:]
         >>> absolute = EMRANConfig.online(relative_thresholds=False, error_threshold=0.02,
         ...                               rms_threshold=0.012, distance_threshold=0.4)
-        >>> [EMRAN(2, 1, c).partial_fit(X, Y).n_neurons > 5 for c in (cfg, absolute)]
-        [True, False]
+        >>> tuple(EMRAN(2, 1, c).partial_fit(X, Y).n_neurons > 5 for c in (cfg, absolute))
+        (True, False)
         """
         base = dict(noise_estimator="vb", linear_tail=True, relative_thresholds=True,
                     error_threshold=1.0, rms_threshold=0.6, distance_threshold=0.35,
