@@ -30,7 +30,8 @@ distance_decay, rms_window, prune_threshold, prune_window, overlap, p0, \
 measurement_noise0, process_noise0, adaptive, measurement_noise_window, \
 process_noise_window, winner_only, max_neurons, update_rule, learning_rate, pruning, \
 measurement_noise_floor, process_noise_floor, width_floor, input_scale, noise_estimator, \
-noise_forgetting, drift_gain, drift_smoothing, gate_probability, gate_patience : optional
+noise_forgetting, drift_gain, drift_smoothing, gate_probability, gate_patience, \
+linear_tail, relative_thresholds, scale_window : optional
         The :class:`~emran.network.EMRANConfig` field of that name (symbol, equation and range
         are documented there). None, the default, keeps the base's value; to set a field
         to None where the base has a value (``distance_decay``, ``max_neurons``,
@@ -81,7 +82,8 @@ noise_forgetting, drift_gain, drift_smoothing, gate_probability, gate_patience :
                  pruning=None, measurement_noise_floor=None, process_noise_floor=None,
                  width_floor=None, input_scale=None, noise_estimator=None,
                  noise_forgetting=None, drift_gain=None, drift_smoothing=None,
-                 gate_probability=None, gate_patience=None, n_passes=1, seed=None):
+                 gate_probability=None, gate_patience=None, linear_tail=None,
+                 relative_thresholds=None, scale_window=None, n_passes=1, seed=None):
         self.config = config
         self.error_threshold = error_threshold
         self.rms_threshold = rms_threshold
@@ -114,6 +116,9 @@ noise_forgetting, drift_gain, drift_smoothing, gate_probability, gate_patience :
         self.drift_smoothing = drift_smoothing
         self.gate_probability = gate_probability
         self.gate_patience = gate_patience
+        self.linear_tail = linear_tail
+        self.relative_thresholds = relative_thresholds
+        self.scale_window = scale_window
         self.n_passes = n_passes
         self.seed = seed
 
