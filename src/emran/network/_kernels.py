@@ -11,7 +11,11 @@ compile). Equation numbers as in those modules.
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core import cgutils
+from numba.core.imputils import impl_ret_borrowed
+from numba.extending import intrinsic
+from numba.np.arrayobj import make_array, populate_array
 
 from emran.network._state import (
     C_ADAPTIVE,
@@ -23,6 +27,7 @@ from emran.network._state import (
     C_N,
     C_PATIENCE,
     C_PRUNING,
+    C_RELATIVE,
     C_RMS,
     C_SCHEDULE,
     C_VB,
@@ -61,6 +66,7 @@ from emran.network._state import (
     OFF_PF,
     OFF_Q,
     OFF_R,
+    OFF_STATS,
     OFF_VB,
     OFF_WEIGHTS,
     OFF_WIDTHS,
@@ -71,9 +77,36 @@ from emran.network._state import (
     Q_MIN,
     R_FLOOR,
     RHO_V,
+    STATS_WEIGHT,
     VB_ITERATIONS,
     W_FLOOR,
 )
+
+
+@intrinsic
+def _matrix(typingctx, a, rows, cols):
+    """The 1-D C-contiguous ``a`` seen as a (rows, cols) C-contiguous matrix (no copy).
+
+    ``a.reshape((rows, cols))`` does the same through a C helper that costs about 60-70 ns a
+    call (nine calls a learning step, a third of it at 12 neurons); this only fills the view's
+    shape and strides. The caller guarantees a.size == rows * cols (every use slices exactly
+    that many floats out of a buffer whose segments are sized by ``_state``)."""
+    if not (isinstance(a, types.Array) and a.ndim == 1 and a.layout == "C"):
+        return None
+    matrix = a.copy(ndim=2, layout="C")
+
+    def codegen(context, builder, sig, args):
+        src = make_array(sig.args[0])(context, builder, args[0])
+        view = make_array(matrix)(context, builder)
+        r = context.cast(builder, args[1], sig.args[1], types.intp)
+        c = context.cast(builder, args[2], sig.args[2], types.intp)
+        item = src.itemsize
+        populate_array(view, data=src.data, shape=cgutils.pack_array(builder, [r, c]),
+                       strides=cgutils.pack_array(builder, [builder.mul(c, item), item]),
+                       itemsize=item, meminfo=src.meminfo, parent=src.parent)
+        return impl_ret_borrowed(context, builder, matrix, view._getvalue())
+
+    return matrix(a, rows, cols), codegen
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -85,12 +118,29 @@ def _all_finite(a):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _linear_size(ist):
+    """l: lambda_0's n floats, and A's n m with the linear tail (PAPER-NOTES 19)."""
+    return ist[OFF_WEIGHTS] - ist[OFF_BIAS]
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _net(fs, ist, n, m):
-    """Views (bias, weights, centers, widths) over the whole capacity."""
+    """Views (linear part [lambda_0, A], weights, centers, widths) over the whole capacity."""
     C = ist[CAPACITY]
     ob, ow, oc, os = ist[OFF_BIAS], ist[OFF_WEIGHTS], ist[OFF_CENTERS], ist[OFF_WIDTHS]
-    return (fs[ob : ob + n], fs[ow : ow + C * n].reshape((C, n)),
-            fs[oc : oc + C * m].reshape((C, m)), fs[os : os + C])
+    return (fs[ob:ow], _matrix(fs[ow : ow + C * n], C, n),
+            _matrix(fs[oc : oc + C * m], C, m), fs[os : os + C])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _linear(xs, lin, n, i):
+    """Output i of the linear part: lambda_0i, plus A_i xs with the tail (PAPER-NOTES 19)."""
+    t = lin[i]
+    if lin.shape[0] > n:
+        m = xs.shape[0]
+        for j in range(m):
+            t += lin[n + i * m + j] * xs[j]  # (1) with the tail: + A x
+    return t
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -104,12 +154,13 @@ def _activation(xs, center, width):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _forward(xs, bias, W, Cn, S, L, phi, d2, y_hat):
+def _forward(xs, lin, W, Cn, S, L, phi, d2, y_hat):
     """(1): y_hat, and phi_z, d_z^2 of every neuron."""
     for z in range(L):
         phi[z], d2[z] = _activation(xs, Cn[z], S[z])
-    for i in range(bias.shape[0]):
-        t = bias[i]  # a local sum: numba cannot rule out that y_hat aliases W
+    n = y_hat.shape[0]
+    for i in range(n):
+        t = _linear(xs, lin, n, i)  # a local sum: numba cannot rule out that y_hat aliases W
         for z in range(L):
             t += phi[z] * W[z, i]  # (1)
         y_hat[i] = t
@@ -120,12 +171,16 @@ def predict(x, fs, ist, out):
     """y_hat of (1) into ``out``; False (and nothing written) if x is not finite."""
     if not _all_finite(x):
         return False
-    # flat offsets, not the 2-D views of _net: a reshape costs about as much as this loop
+    # flat offsets: one pass over the neurons needs no 2-D views
     n, m, L = out.shape[0], x.shape[0], ist[N_NEURONS]
     ob, ow, oc, os, sc = (ist[OFF_BIAS], ist[OFF_WEIGHTS], ist[OFF_CENTERS], ist[OFF_WIDTHS],
                           ist[OFF_CFGF] + CFG_F)
     for i in range(n):
-        out[i] = fs[ob + i]
+        t = fs[ob + i]
+        if ow - ob > n:
+            for j in range(m):
+                t += fs[ob + n + i * m + j] * (x[j] / fs[sc + j])  # (1) with the tail: + A x
+        out[i] = t
     for z in range(L):
         s = 0.0
         for j in range(m):
@@ -140,19 +195,26 @@ def predict(x, fs, ist, out):
 
 @njit(cache=True, error_model="numpy", inline="always")
 def _build(xs, z0, nz, cfg_i, net, phi, d2, work):
-    """w and H of (12) for lambda_0 and neurons z0 .. z0+nz-1, into work[:nu], work[nu:]."""
+    """w and H of (12) for the linear part and neurons z0 .. z0+nz-1, into work[:nu],
+    work[nu:]."""
     n, m = cfg_i[C_N], cfg_i[C_M]
     b = n + m + 1
-    nu = n + nz * b
-    bias, W, Cn, S = net
+    lin, W, Cn, S = net
+    nl = lin.shape[0]
+    nu = nl + nz * b
     w = work[0:nu]
-    H = work[nu : nu + nu * n].reshape((nu, n))
+    H = _matrix(work[nu : nu + nu * n], nu, n)
     H[:, :] = 0.0
+    for k in range(nl):
+        w[k] = lin[k]
     for i in range(n):
-        w[i] = bias[i]
         H[i, i] = 1.0  # dy/dlambda_0 = I
+    if nl > n:
+        for i in range(n):
+            for j in range(m):
+                H[n + i * m + j, i] = xs[j]  # dy_i/dA_ij = x_j (PAPER-NOTES 19)
     for jz in range(nz):
-        z, row = z0 + jz, n + jz * b
+        z, row = z0 + jz, nl + jz * b
         beta, p = S[z], phi[z]
         for i in range(n):
             w[row + i] = W[z, i]
@@ -175,14 +237,15 @@ def _load_covariance(z0, nz, fs, ist, cfg_i, P, into_P):
     winner mode dropped)."""
     n, m = cfg_i[C_N], cfg_i[C_M]
     b = n + m + 1
+    nl = _linear_size(ist)
     if cfg_i[C_WINNER]:
         if into_P:
             P[:, :] = 0.0
-        _copy_block(fs, ist[OFF_P0], n, P, 0, into_P)
+        _copy_block(fs, ist[OFF_P0], nl, P, 0, into_P)
         if nz == 1:
-            _copy_block(fs, ist[OFF_PB] + z0 * b * b, b, P, n, into_P)
+            _copy_block(fs, ist[OFF_PB] + z0 * b * b, b, P, nl, into_P)
     else:
-        _copy_full(fs, ist[OFF_PF], n + ist[CAPACITY] * b, P, into_P)
+        _copy_full(fs, ist[OFF_PF], nl + ist[CAPACITY] * b, P, into_P)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -192,30 +255,31 @@ def _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
     the state unchanged, when S is not positive definite or the update is not finite."""
     n, m = cfg_i[C_N], cfg_i[C_M]
     b = n + m + 1
-    nu = n + nz * b
-    bias, W, Cn, S = net
+    lin, W, Cn, S = net
+    nl = lin.shape[0]
+    nu = nl + nz * b
     w, H = _build(xs, z0, nz, cfg_i, net, phi, d2, work)
     o = nu + nu * n
     if cfg_i[C_LMS]:
         for jz in range(nz):
             for i in range(n):
-                H[n + jz * b + n + m, i] = 0.0  # Platt's RAN keeps the widths fixed
+                H[nl + jz * b + n + m, i] = 0.0  # Platt's RAN keeps the widths fixed
         for j in range(nu):
             t = 0.0
             for i in range(n):
                 t += H[j, i] * e[i]
             w[j] += cfg_f[LR] * t  # LMS: w += alpha H e
     else:
-        P = work[o : o + nu * nu].reshape((nu, nu))  # contiguous copy of this step's P+
+        P = _matrix(work[o : o + nu * nu], nu, nu)  # contiguous copy of this step's P+
         o += nu * nu
         _load_covariance(z0, nz, fs, ist, cfg_i, P, True)
         if not _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
             return False
         _load_covariance(z0, nz, fs, ist, cfg_i, P, False)
-    for i in range(n):
-        bias[i] = w[i]
+    for k in range(nl):
+        lin[k] = w[k]
     for jz in range(nz):
-        z, row = z0 + jz, n + jz * b
+        z, row = z0 + jz, nl + jz * b
         for i in range(n):
             W[z, i] = w[row + i]
         for j in range(m):
@@ -342,11 +406,11 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
     lv, leta = cfg_i[C_LV], cfg_i[C_LETA]
     vbmode = cfg_i[C_VB]
     windowed = cfg_i[C_ADAPTIVE] and not vbmode
-    r_ring = fs[ist[OFF_R] : ist[OFF_R] + lv * n].reshape((lv, n))
+    r_ring = _matrix(fs[ist[OFF_R] : ist[OFF_R] + lv * n], lv, n)
     q_ring = fs[ist[OFF_Q] : ist[OFF_Q] + leta]
     vb = fs[ist[OFF_VB] : ist[OFF_VB] + 2 * n + 4]
     q = _step_noise(fs, ist, cfg_i, n)  # this step's q: last step's estimate
-    U = work[o : o + nu * n].reshape((nu, n))  # P+ H, then P- H = P+ H + q H
+    U = _matrix(work[o : o + nu * n], nu, n)  # P+ H, then P- H = P+ H + q H
     o += nu * n
     for j in range(nu):
         for i in range(n):
@@ -360,6 +424,8 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
     o += n
     undo = work[o : o + n + 1]  # window slots the pushes overwrite, restored on failure
     o += n + 1
+    hhs = work[o : o + n]  # H_i^T H_i, for (21) and (20)
+    o += n
     finite = True
     if windowed:
         slot = ist[N_R] % lv
@@ -369,6 +435,7 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
                 hph += H[j, i] * U[j, i]
                 hh += H[j, i] * H[j, i]
             R[i] = hph  # H_i^T P+ H_i, kept for (20)
+            hhs[i] = hh
             undo[i] = r_ring[slot, i]
             # (21) one-stage r_hat_i = max(e_i^2 - H_i^T P- H_i, floor)
             r_ring[slot, i] = max(e[i] * e[i] - (hph + q * hh), cfg_f[R_FLOOR])
@@ -377,14 +444,12 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
     if not vbmode:
         for i in range(n):
             hph = R[i]
-            s, hh = 0.0, 0.0
+            s = 0.0
             for j in range(lv):
                 s += r_ring[j, i]
             R[i] = s / lv  # (21) window mean
             if windowed:
-                for j in range(nu):
-                    hh += H[j, i] * H[j, i]
-                qsum += max((e[i] * e[i] - hph - R[i]) / hh, cfg_f[Q_FLOOR])  # (20) one-stage
+                qsum += max((e[i] * e[i] - hph - R[i]) / hhs[i], cfg_f[Q_FLOOR])  # (20)
     if windowed:
         undo[n] = q_ring[ist[N_Q] % leta]
         q_ring[ist[N_Q] % leta] = qsum / n  # the q of the next step
@@ -397,7 +462,7 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
     beta = work[o : o + n]
     o += n
     if vbmode:
-        A = work[o : o + n * n].reshape((n, n))  # H^T P- H
+        A = _matrix(work[o : o + n * n], n, n)  # H^T P- H
         o += n * n
         for i in range(n):
             for k in range(n):
@@ -405,13 +470,13 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
                 for j in range(nu):
                     t += H[j, i] * U[j, k]
                 A[i, k] = t
-        Sv = work[o : o + n * n].reshape((n, n))
-        Lv = work[o + n * n : o + 2 * n * n].reshape((n, n))
+        Sv = _matrix(work[o : o + n * n], n, n)
+        Lv = _matrix(work[o + n * n : o + 2 * n * n], n, n)
         alpha = _vb_noise(e, A, vb, cfg_f[RHO_V], cfg_f[R_FLOOR], R, beta, Sv, Lv,
                           work[o + 2 * n * n : o + 2 * n * n + n],
                           work[o + 2 * n * n + n : o + 2 * n * n + 2 * n])
         o += 2 * n * n + 2 * n
-    Sm = work[o : o + n * n].reshape((n, n))  # (12) S = R + H^T P- H
+    Sm = _matrix(work[o : o + n * n], n, n)  # (12) S = R + H^T P- H
     o += n * n
     for i in range(n):
         finite = finite and math.isfinite(R[i])
@@ -420,12 +485,12 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
             for j in range(nu):
                 s += H[j, i] * U[j, k]
             Sm[i, k] = s
-    Lc = work[o : o + n * n].reshape((n, n))  # S = Lc Lc^T
+    Lc = _matrix(work[o : o + n * n], n, n)  # S = Lc Lc^T
     o += n * n
     if not (finite and alpha >= 0.0 and _cholesky(Sm, Lc)):
         _undo_windows(r_ring, q_ring, undo, ist, windowed)
         return False
-    V = work[o : o + n * nu].reshape((n, nu))  # Lc^-1 (P- H)^T
+    V = _matrix(work[o : o + n * nu], n, nu)  # Lc^-1 (P- H)^T
     o += n * nu
     a = work[o : o + n]  # Lc^-1 e, the whitened innovation
     o += n
@@ -497,18 +562,63 @@ def _drift_test(u, vb, q, cfg_f, n, alpha, beta):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def _held_noise(fs, ist, cfg_f, cfg_i, i):
+    """r_i of the R held before this sample: beta_i / alpha of the "vb" state (floored), else
+    the mean of the measurement-noise window (21)."""
+    if cfg_i[C_VB]:
+        vb = fs[ist[OFF_VB] :]
+        return max(vb[1 + i] / vb[0], cfg_f[R_FLOOR])
+    lv, n = cfg_i[C_LV], cfg_i[C_N]
+    o = ist[OFF_R]
+    r = 0.0
+    for j in range(lv):
+        r += fs[o + j * n + i]
+    return r / lv
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _relative_thresholds(fs, ist, cfg_f, cfg_i, E3k, m):
+    """(E1, E2, E3) as multiples of sigma = sqrt(sum_i r_i) and of the inputs' running spread
+    (see ``growth.relative_thresholds``, PAPER-NOTES 20)."""
+    noise = 0.0
+    for i in range(cfg_i[C_N]):
+        noise += _held_noise(fs, ist, cfg_f, cfg_i, i)
+    sigma = math.sqrt(noise)
+    o = ist[OFF_STATS] + 1 + m
+    var = 0.0
+    for j in range(m):
+        var += fs[o + j]
+    return cfg_f[E1] * sigma, cfg_f[E2] * sigma, E3k * math.sqrt(var)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _update_input_statistics(xs, fs, ist, cfg_f):
+    """Running count, mean and variance of the inputs (see
+    ``growth.update_input_statistics``)."""
+    m = xs.shape[0]
+    o = ist[OFF_STATS]
+    k = fs[o] + 1.0
+    w = max(1.0 / k, cfg_f[STATS_WEIGHT])
+    for j in range(m):
+        d = xs[j] - fs[o + 1 + j]
+        fs[o + 1 + j] += w * d  # mean += w d
+        fs[o + 1 + m + j] = (1.0 - w) * (fs[o + 1 + m + j] + w * d * d)  # var
+    fs[o] = k
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def _gate_statistic(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
     """Normalised innovation e^T S^-1 e, S = R + H^T P- H of this step's subproblem with the
     R and q held before this sample; inf if S is not positive definite."""
     n, m = cfg_i[C_N], cfg_i[C_M]
-    nu = n + nz * (n + m + 1)
+    nu = _linear_size(ist) + nz * (n + m + 1)
     w, H = _build(xs, z0, nz, cfg_i, net, phi, d2, work)
     o = nu + nu * n
-    P = work[o : o + nu * nu].reshape((nu, nu))
+    P = _matrix(work[o : o + nu * nu], nu, nu)
     o += nu * nu
     _load_covariance(z0, nz, fs, ist, cfg_i, P, True)
     q = _step_noise(fs, ist, cfg_i, n)
-    U = work[o : o + nu * n].reshape((nu, n))  # P- H
+    U = _matrix(work[o : o + nu * n], nu, n)  # P- H
     o += nu * n
     for j in range(nu):
         for i in range(n):
@@ -516,20 +626,11 @@ def _gate_statistic(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
             for k in range(nu):
                 t += P[j, k] * H[k, i]
             U[j, i] = t
-    Sm = work[o : o + n * n].reshape((n, n))
-    Lc = work[o + n * n : o + 2 * n * n].reshape((n, n))
+    Sm = _matrix(work[o : o + n * n], n, n)
+    Lc = _matrix(work[o + n * n : o + 2 * n * n], n, n)
     a = work[o + 2 * n * n : o + 2 * n * n + n]
-    lv = cfg_i[C_LV]
-    r_ring = fs[ist[OFF_R] : ist[OFF_R] + lv * n].reshape((lv, n))
-    vb = fs[ist[OFF_VB] : ist[OFF_VB] + 2 * n + 4]
     for i in range(n):
-        if cfg_i[C_VB]:
-            r = max(vb[1 + i] / vb[0], cfg_f[R_FLOOR])
-        else:
-            r = 0.0
-            for j in range(lv):
-                r += r_ring[j, i]
-            r /= lv
+        r = _held_noise(fs, ist, cfg_f, cfg_i, i)
         for k in range(n):
             t = r if i == k else 0.0
             for j in range(nu):
@@ -558,13 +659,14 @@ def _grow(xs, e, reach, fs, ist, cfg_f, cfg_i, net, L):
     ist[ist[OFF_COUNTS] + L] = 0
     if cfg_i[C_WINNER]:
         o1 = ist[OFF_PB] + L * b * b
-        Pz = fs[o1 : o1 + b * b].reshape((b, b))
+        Pz = _matrix(fs[o1 : o1 + b * b], b, b)
         Pz[:, :] = 0.0
         for i in range(b):
             Pz[i, i] = cfg_f[P0]  # (14), the neuron's own block
     else:
-        NU, nu = n + ist[CAPACITY] * b, n + L * b
-        P = fs[ist[OFF_PF] : ist[OFF_PF] + NU * NU].reshape((NU, NU))
+        nl = _linear_size(ist)
+        NU, nu = nl + ist[CAPACITY] * b, nl + L * b
+        P = _matrix(fs[ist[OFF_PF] : ist[OFF_PF] + NU * NU], NU, NU)
         P[: nu + b, nu : nu + b] = 0.0
         P[nu : nu + b, : nu + b] = 0.0
         for i in range(nu, nu + b):
@@ -598,15 +700,16 @@ def _prune(fs, ist, cfg_f, cfg_i, net, phi, peak):
     if gone == 0:
         return 0
     winner = cfg_i[C_WINNER]
-    keep = np.empty(n + (L - gone) * b, dtype=np.int64)  # kept positions in w of (10)
-    for i in range(n):
+    nl = _linear_size(ist)
+    keep = np.empty(nl + (L - gone) * b, dtype=np.int64)  # kept positions in w of (10)
+    for i in range(nl):
         keep[i] = i
     dst = 0
     for z in range(L):
         if counts[z] >= cfg_i[C_XI]:
             continue
         for i in range(b):
-            keep[n + dst * b + i] = n + z * b + i
+            keep[nl + dst * b + i] = nl + z * b + i
         if dst != z:
             for i in range(n):
                 W[dst, i] = W[z, i]
@@ -619,8 +722,8 @@ def _prune(fs, ist, cfg_f, cfg_i, net, phi, peak):
                     fs[tgt + i] = fs[src + i]
         dst += 1
     if not winner:  # in place: keep is increasing, so no entry is read after it is written
-        NU = n + ist[CAPACITY] * b
-        P = fs[ist[OFF_PF] : ist[OFF_PF] + NU * NU].reshape((NU, NU))
+        NU = nl + ist[CAPACITY] * b
+        P = _matrix(fs[ist[OFF_PF] : ist[OFF_PF] + NU * NU], NU, NU)
         for i in range(keep.shape[0]):
             for k in range(keep.shape[0]):
                 P[i, k] = P[keep[i], keep[k]]
@@ -651,10 +754,10 @@ def learn(x, y, fs, ist, out):
     for j in range(m):
         xs[j] = x[j] / cfg_f[CFG_F + j]
     net = _net(fs, ist, n, m)
-    bias, W, Cn, S = net
+    lin, W, Cn, S = net
     y_hat = out[0]
     e = out[1]
-    _forward(xs, bias, W, Cn, S, L, phi, d2, y_hat)  # (1)
+    _forward(xs, lin, W, Cn, S, L, phi, d2, y_hat)  # (1)
     e2 = 0.0
     for i in range(n):
         e[i] = y[i] - y_hat[i]
@@ -692,8 +795,12 @@ def learn(x, y, fs, ist, out):
         E3k = max(cfg_f[D_MAX] * cfg_f[D_DECAY] ** float(k), cfg_f[D_MIN])
     else:
         E3k = cfg_f[E3]
+    E1k, E2k = cfg_f[E1], cfg_f[E2]
+    if cfg_i[C_RELATIVE]:  # PAPER-NOTES 20: from the statistics before this sample
+        E1k, E2k, E3k = _relative_thresholds(fs, ist, cfg_f, cfg_i, E3k, m)
     ist[N_SEEN] = k + 1
-    grew = L < C and math.sqrt(e2) > cfg_f[E1] and e_rms > cfg_f[E2] and d > E3k
+    # E3k > 0 always holds for absolute thresholds; relative ones need a spread first
+    grew = (L < C and math.sqrt(e2) > E1k and e_rms > E2k and d > E3k and E3k > 0.0)
     ok = True
     if grew:
         _grow(xs, e, d if r >= 0 else E3k, fs, ist, cfg_f, cfg_i, net, L)  # (4)-(9), (14)
@@ -715,6 +822,8 @@ def learn(x, y, fs, ist, out):
         for z in range(z0, z0 + nz):  # the others' parameters, hence phi_z, did not change
             phi[z], d2[z] = _activation(xs, Cn[z], S[z])
         pruned = _prune(fs, ist, cfg_f, cfg_i, net, phi, peak)
+    if cfg_i[C_RELATIVE]:
+        _update_input_statistics(xs, fs, ist, cfg_f)
     return (1 if grew else 0) + 4 * pruned + (ist[N_NEURONS] << 32)
 
 

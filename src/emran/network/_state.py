@@ -5,11 +5,15 @@ buffer, so the compiled step takes a handful of arguments; the :class:`EMRAN` ob
 numpy views into the same memory. ``C`` is the neuron capacity, ``b = n + m + 1`` the
 parameters per neuron.
 
-float buffer, in order: bias (n), weights (C, n), centers (C, m), widths (C),
-P_lambda0 (n, n) and per-neuron blocks (C, b, b) in winner mode, or the full P
-(n + C b, n + C b) in full mode; the ring buffers of (5) (M), of R (l_v, n), of q (l_eta);
+float buffer, in order: the linear part, lambda_0 (n) followed, with the linear tail
+(PAPER-NOTES 19), by A (n, m) row by row, ``l = n (1 + m)`` floats in all (``l = n``
+without it); weights (C, n), centers (C, m), widths (C), P_lambda0 (l, l), the linear part's
+covariance, and per-neuron blocks (C, b, b) in winner mode, or the full P (l + C b, l + C b)
+in full mode; the ring buffers of (5) (M), of R (l_v, n), of q (l_eta);
 the state of the "vb" noise estimator (VB_SIZE(n): alpha, beta (n), the last whitened
-innovation u (n), the running moments c0, c1 and q; see ``kalman``); the float configuration
+innovation u (n), the running moments c0, c1 and q; see ``kalman``); with relative
+thresholds, the running input statistics (STATS_SIZE(m): samples counted, mean (m),
+variance (m); see ``growth.update_input_statistics``); the float configuration
 vector; then a scratch area for the compiled step (no allocation
 per step; not part of the state).
 
@@ -25,7 +29,8 @@ N_NEURONS, N_SEEN, N_ERRORS, N_R, N_Q, CAPACITY = 0, 1, 2, 3, 4, 5
 OFF_BIAS, OFF_WEIGHTS, OFF_CENTERS, OFF_WIDTHS, OFF_P0, OFF_PB, OFF_PF = 6, 7, 8, 9, 10, 11, 12
 OFF_ERR, OFF_R, OFF_Q, OFF_CFGF, OFF_WORK, OFF_COUNTS, OFF_CFGI = 13, 14, 15, 16, 17, 18, 19
 OFF_VB, N_GATED, N_GATE_RUN = 20, 21, 22  # the "vb" state; gated samples, consecutive ones
-HEADER = 23
+OFF_STATS = 23  # the running input statistics of the relative thresholds (PAPER-NOTES 20)
+HEADER = 24
 
 # the "vb" estimator's segment: alpha, then beta (n), u (n), then c0, c1, q
 VB_ITERATIONS = 2  # fixed-point iterations of the "vb" estimate of R per step
@@ -35,52 +40,68 @@ def vb_size(n):
     """Floats of the "vb" estimator's state: alpha, beta (n), u (n), c0, c1, q."""
     return 2 * n + 4
 
+
+def stats_size(m, relative):
+    """Floats of the running input statistics: count, mean (m), variance (m); 0 without
+    relative thresholds."""
+    return 1 + 2 * m if relative else 0
+
 # float configuration vector
 (E1, E2, E3, D_MAX, D_MIN, D_DECAY, DELTA, GAMMA, P0, R0, Q0, R_FLOOR, Q_FLOOR, W_FLOOR,
- LR, RHO_V, DRIFT_GAIN, DRIFT_SMOOTH, GATE, Q_MIN, Q_MAX) = range(21)
-CFG_F = 21  # followed by the m input scales
+ LR, RHO_V, DRIFT_GAIN, DRIFT_SMOOTH, GATE, Q_MIN, Q_MAX, STATS_WEIGHT) = range(22)
+CFG_F = 22  # followed by the m input scales
 
 # int configuration vector
 (C_N, C_M, C_RMS, C_XI, C_LV, C_LETA, C_WINNER, C_ADAPTIVE, C_LMS, C_PRUNING,
- C_SCHEDULE, C_VB, C_GATED, C_PATIENCE) = range(14)
-CFG_I = 14
+ C_SCHEDULE, C_VB, C_GATED, C_PATIENCE, C_RELATIVE) = range(15)
+CFG_I = 15
 
 
-def work_size(n, m, capacity, winner_only):
-    """Scratch floats of one step: xs, phi, d2, w, H, P- H, R, S, its factor, V, a, peak, P,
-    and the "vb" estimator's and the gate's n x n temporaries."""
-    nu = n + (n + m + 1) * (1 if winner_only else capacity)
-    return m + 2 * capacity + nu + 3 * nu * n + 9 * n + 6 * n * n + nu * nu
+def linear_size(n, m, tail):
+    """Floats of the linear part: lambda_0 (n), and A (n, m) with the linear tail."""
+    return n * (1 + m) if tail else n
 
 
-def _sizes(n, m, capacity, rms_window, lv, leta, winner_only, n_cfg_f):
+def work_size(n, m, capacity, winner_only, tail=False):
+    """Scratch floats of one step: xs, phi, d2, w, H, P- H, R, H_i^T H_i, S, its factor, V, a,
+    peak, P, and the "vb" estimator's and the gate's n x n temporaries."""
+    nu = linear_size(n, m, tail) + (n + m + 1) * (1 if winner_only else capacity)
+    return m + 2 * capacity + nu + 3 * nu * n + 10 * n + 6 * n * n + nu * nu
+
+
+def _sizes(n, m, capacity, rms_window, lv, leta, winner_only, n_cfg_f, tail, relative):
     b = n + m + 1
-    nu = n + capacity * b
-    return [n, capacity * n, capacity * m, capacity,
-             n * n if winner_only else 0,
+    nl = linear_size(n, m, tail)
+    nu = nl + capacity * b
+    return [nl, capacity * n, capacity * m, capacity,
+             nl * nl if winner_only else 0,
              capacity * b * b if winner_only else 0,
              0 if winner_only else nu * nu,
-             rms_window, lv * n, leta, vb_size(n), n_cfg_f,
-             work_size(n, m, capacity, winner_only)]
+             rms_window, lv * n, leta, vb_size(n), stats_size(m, relative), n_cfg_f,
+             work_size(n, m, capacity, winner_only, tail)]
 
 
-def state_floats(n, m, capacity, rms_window, lv, leta, winner_only):
+def state_floats(n, m, capacity, rms_window, lv, leta, winner_only, tail=False,
+                 relative=False):
     """Length of the float buffer :func:`allocate` would make (to refuse absurd sizes first)."""
-    return sum(_sizes(n, m, capacity, rms_window, lv, leta, winner_only, CFG_F + m))
+    return sum(_sizes(n, m, capacity, rms_window, lv, leta, winner_only, CFG_F + m, tail,
+                      relative))
 
 
-def allocate(n, m, capacity, rms_window, lv, leta, winner_only, cfg_f, cfg_i):
+def allocate(n, m, capacity, rms_window, lv, leta, winner_only, cfg_f, cfg_i, tail=False,
+             relative=False):
     """Zeroed state buffers for ``capacity`` neurons with their offsets and config filled in."""
-    sizes = _sizes(n, m, capacity, rms_window, lv, leta, winner_only, cfg_f.shape[0])
+    sizes = _sizes(n, m, capacity, rms_window, lv, leta, winner_only, cfg_f.shape[0], tail,
+                   relative)
     offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
     fstate = np.zeros(int(offsets[-1]))
     istate = np.zeros(HEADER + capacity + cfg_i.shape[0], dtype=np.int64)
     istate[CAPACITY] = capacity
     istate[OFF_BIAS:OFF_CFGF] = offsets[:10]
-    istate[OFF_VB], istate[OFF_CFGF], istate[OFF_WORK] = offsets[10:13]
+    istate[OFF_VB], istate[OFF_STATS], istate[OFF_CFGF], istate[OFF_WORK] = offsets[10:14]
     istate[OFF_COUNTS] = HEADER
     istate[OFF_CFGI] = HEADER + capacity
-    fstate[offsets[11] : offsets[12]] = cfg_f
+    fstate[offsets[12] : offsets[13]] = cfg_f
     istate[HEADER + capacity :] = cfg_i
     return fstate, istate
 
@@ -94,22 +115,26 @@ def views(fstate, istate, n, m):
         start = int(istate[i])
         return fstate[start : start + int(np.prod(shape))].reshape(shape)
 
-    nu = n + C * b
+    nl = int(istate[OFF_WEIGHTS] - istate[OFF_BIAS])  # the linear part's size
+    nu = nl + C * b
     pf = int(istate[OFF_ERR] - istate[OFF_PF])
     rms = int(istate[OFF_R] - istate[OFF_ERR])
     lv = int(istate[OFF_Q] - istate[OFF_R]) // n
     leta = int(istate[OFF_VB] - istate[OFF_Q])
     return {
+        "linear": seg(OFF_BIAS, (nl,)),
         "bias": seg(OFF_BIAS, (n,)),
+        "tail": seg(OFF_BIAS, (nl,))[n:].reshape((n, (nl - n) // n)),
         "weights": seg(OFF_WEIGHTS, (C, n)),
         "centers": seg(OFF_CENTERS, (C, m)),
         "widths": seg(OFF_WIDTHS, (C,)),
-        "P0": seg(OFF_P0, (n, n) if pf == 0 else (0, 0)),
+        "P0": seg(OFF_P0, (nl, nl) if pf == 0 else (0, 0)),
         "Pb": seg(OFF_PB, (C, b, b) if pf == 0 else (0, b, b)),
         "Pf": seg(OFF_PF, (nu, nu) if pf else (0, 0)),
         "err_ring": seg(OFF_ERR, (rms,)),
         "r_ring": seg(OFF_R, (lv, n)),
         "q_ring": seg(OFF_Q, (leta,)),
         "vb": seg(OFF_VB, (vb_size(n),)),
+        "stats": seg(OFF_STATS, (int(istate[OFF_CFGF] - istate[OFF_STATS]),)),
         "counts": istate[HEADER : HEADER + C],
     }
