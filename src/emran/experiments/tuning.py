@@ -103,9 +103,11 @@ class Choice:
 
 
 FILTER_SPACE = {"gate_probability": Choice((None, 0.99, 0.999, 0.9999)),
-                "max_neurons": Choice((None, 10, 20, 40))}
+                "max_neurons": Choice((None, 10, 20, 40)),
+                "linear_tail": Choice((False, True))}
 """How every network learns, beside Table I's thresholds: the innovation gate (PAPER-NOTES 16;
-None is off) and a cap on the neurons (None: uncapped, as the paper). An entry named after a
+None is off), a cap on the neurons (None: uncapped, as the paper) and the linear tail
+(PAPER-NOTES 19: with it the network contains the time-delay estimate's linear map of (33)). An entry named after a
 field of :class:`~emran.network.EMRANConfig` goes to the settings as it is, so a new option of
 the learner (e.g. a boolean ``linear_tail``) is one more ``Choice((False, True))`` here."""
 ADAPTIVE_SPACE = {"noise_estimator": Choice(("windowed", "vb")),
