@@ -126,13 +126,16 @@ def test_the_command_line_either_parses_or_exits_with_status_2_and_a_message(com
         if command == "reproduce":
             assert args.seeds is None or args.seeds >= 1
             assert args.plant in ("analytic", "mujoco")
-        if command == "faults":
-            assert args.out  # required
+        for name in ("out", "readme", "storage", "settings"):
+            value = getattr(args, name, None)
+            assert value is None or value.strip()  # a path argument is never empty
 
 
 @pytest.mark.parametrize("argv, option", [
     (["reproduce", "--seeds", "0"], "--seeds"), (["reproduce", "--seeds", "two"], "--seeds"),
     (["reproduce", "--plant", "puma"], "--plant"), (["faults"], "--out"),
+    (["faults", "--out", ""], "--out"), (["sweep-report", "d", "--readme", " "], "--readme"),
+    (["tune", "--trials", "1", "--out", "s.json", "--storage", ""], "--storage"),
 ])
 def test_a_bad_option_names_itself(argv, option, capsys):
     with pytest.raises(SystemExit) as stop:

@@ -330,6 +330,14 @@ def _sweep_report(args) -> int:
     return 0
 
 
+def _path(text: str) -> str:
+    """A file or folder argument: any non-empty text (an empty one would mean the current
+    folder without saying so)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"expected a non-empty path, got {text!r}")
+    return text
+
+
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -345,13 +353,14 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     rep = sub.add_parser("reproduce", help="run the paper's experiments on the simulated arm")
-    rep.add_argument("--out", default="results", help="output folder (default: results)")
+    rep.add_argument("--out", type=_path, default="results",
+                     help="output folder (default: results)")
     rep.add_argument("--seeds", type=_positive_int, default=None,
                      help="sensor-noise seeds per cell (default 5, or 2 with --quick)")
     rep.add_argument("--quick", action="store_true", help="fewer seeds and a shorter sweep")
     rep.add_argument("--plant", choices=("analytic", "mujoco"), default="analytic",
                      help="the simulated arm: the analytic model or its MuJoCo twin")
-    rep.add_argument("--settings", default=None,
+    rep.add_argument("--settings", type=_path, default=None,
                      help="a settings file of emran tune for the equal-budget table "
                           "(default: the shipped one)")
     rep.add_argument("--robot", default=None, metavar="NAME",
@@ -367,7 +376,7 @@ def build_parser() -> argparse.ArgumentParser:
                          "on training references; writes a settings file")
     tun.add_argument("--trials", type=_positive_int, required=True,
                      help="trials per controller")
-    tun.add_argument("--out", required=True, help="the settings file to write (JSON)")
+    tun.add_argument("--out", type=_path, required=True, help="the settings file to write (JSON)")
     tun.add_argument("--seed", type=int, default=0, help="the samplers' seed (default 0)")
     tun.add_argument("--duration", type=float, default=30.0,
                      help="s per training and validation reference (default 30)")
@@ -375,7 +384,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="trials asked together, run in parallel (default: "
                           "emran.experiments.tuning.BATCH); part of the search: the same batch "
                           "gives the same trials on any cluster")
-    tun.add_argument("--storage", default=None,
+    tun.add_argument("--storage", type=_path, default=None,
                      help="an Optuna journal file for the studies: a killed tuner rerun with "
                           "the same command resumes from it (default: in memory)")
     tun.add_argument("--scheduler", default=None,
@@ -388,14 +397,14 @@ def build_parser() -> argparse.ArgumentParser:
     rpt = sub.add_parser("report", help="rebuild report.html, results.md and the findings "
                          "from a results.json, without rerunning")
     rpt.add_argument("results_json", help="a results.json written by emran reproduce")
-    rpt.add_argument("--out", required=True, help="output folder")
-    rpt.add_argument("--readme", default=None,
+    rpt.add_argument("--out", type=_path, required=True, help="output folder")
+    rpt.add_argument("--readme", type=_path, default=None,
                      help="also rewrite this README's generated results section")
     rpt.set_defaults(run=_report)
 
     bench = sub.add_parser("bench", help="benchmarks against peers; writes BENCHMARKS.md")
     bench.add_argument("--quick", action="store_true", help="few repeats, small problems")
-    bench.add_argument("--out", default="BENCHMARKS.md",
+    bench.add_argument("--out", type=_path, default="BENCHMARKS.md",
                        help="output file (default: BENCHMARKS.md)")
     bench.add_argument("--no-peers", action="store_true",
                        help="emran's own cases only (no optional peer libraries)")
@@ -403,27 +412,27 @@ def build_parser() -> argparse.ArgumentParser:
 
     exp = sub.add_parser("export", help="write the controller as C: a header with a trained "
                          "learner and the settings, the library, a Makefile and main.c")
-    exp.add_argument("--settings", required=True,
+    exp.add_argument("--settings", type=_path, required=True,
                      help="controller settings JSON (format: emran.export.settings)")
     exp.add_argument("--network", default=None,
                      help="learner file written by EMRAN.save (for the nn and tde+nn estimators)")
-    exp.add_argument("--out", required=True, help="output folder")
+    exp.add_argument("--out", type=_path, required=True, help="output folder")
     exp.add_argument("--max-neurons", type=_positive_int, default=None,
                      help="the C learner's fixed capacity (default: the config's max_neurons, "
                      "else 32 or the network's size if larger)")
     exp.set_defaults(run=_export)
     faults = sub.add_parser("faults", help="every controller through sensor, actuator, load and "
                                            "learner faults; writes faults.json and faults.html")
-    faults.add_argument("--out", required=True, help="output folder")
+    faults.add_argument("--out", type=_path, required=True, help="output folder")
     faults.add_argument("--robot", default="ericc",
                         help="the simulated arm: ericc (default) or siciliano")
     faults.add_argument("--quick", action="store_true", help="a 6-s run, small tuning")
-    faults.add_argument("--readme", default=None,
+    faults.add_argument("--readme", type=_path, default=None,
                         help="also rewrite this README's generated faults section")
     faults.set_defaults(run=_faults)
     sweep = sub.add_parser("sweep", help="Monte Carlo sweep of a spec on Dask (resumable)")
     sweep.add_argument("spec", help="the sweep spec (TOML, e.g. examples/sweep_2link.toml)")
-    sweep.add_argument("--out", required=True,
+    sweep.add_argument("--out", type=_path, required=True,
                        help="results folder (rows/*.parquet, sweep.json, report.html)")
     sweep.add_argument("--scheduler", default=None,
                        help="address of a running Dask scheduler, tcp://HOST:PORT (default: "
@@ -438,7 +447,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sweep_report = sub.add_parser("sweep-report", help="rebuild a sweep's HTML report")
     sweep_report.add_argument("dir", help="the sweep's --out folder")
-    sweep_report.add_argument("--readme", default=None,
+    sweep_report.add_argument("--readme", type=_path, default=None,
                               help="also rewrite this README's generated sweep section")
     sweep_report.set_defaults(run=_sweep_report)
     return parser

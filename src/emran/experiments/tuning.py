@@ -107,9 +107,9 @@ FILTER_SPACE = {"gate_probability": Choice((None, 0.99, 0.999, 0.9999)),
                 "linear_tail": Choice((False, True))}
 """How every network learns, beside Table I's thresholds: the innovation gate (PAPER-NOTES 16;
 None is off), a cap on the neurons (None: uncapped, as the paper) and the linear tail
-(PAPER-NOTES 19: with it the network contains the time-delay estimate's linear map of (33)). An entry named after a
-field of :class:`~emran.network.EMRANConfig` goes to the settings as it is, so a new option of
-the learner (e.g. a boolean ``linear_tail``) is one more ``Choice((False, True))`` here."""
+(PAPER-NOTES 19: with it the network can hold the time-delay estimate, linear in the pattern
+(33)). An entry named after a field of :class:`~emran.network.EMRANConfig` goes to the settings
+as it is, so a new option of the learner is one more :class:`Choice` here."""
 ADAPTIVE_SPACE = {"noise_estimator": Choice(("windowed", "vb")),
                   "noise_forgetting": (0.9, 0.999, False), "drift_gain": (0.005, 0.2, True)}
 """The AEKF's noise estimator, (20)-(21) or the variational-Bayes one (PAPER-NOTES 16), and the
