@@ -5,7 +5,7 @@ Joint order is (q2, q3), the two controlled links of the ERICC arm, in radians o
 
 import numpy as np
 
-from ._validation import positive_scalar
+from ._validation import float_array, positive_scalar
 from .reference import generate, minimum_time, step_targets
 
 PAPER_MAX_VELOCITY = np.radians(35.0)
@@ -137,7 +137,8 @@ def training_references(
     ):
         if not (np.isfinite(low) and np.isfinite(high) and 0.0 < low <= high):
             raise ValueError(f"{name} must be (low, high) with 0 < low <= high, got {(low, high)}")
-    workspace = np.asarray(workspace, dtype=float)
+    # a non-numeric workspace is refused naming it (numpy's own error names no argument)
+    workspace = float_array(workspace, "workspace")
     if workspace.ndim != 2 or workspace.shape[1] != 2 or not np.all(
         workspace[:, 0] < workspace[:, 1]
     ):
