@@ -131,6 +131,8 @@ def test_methods_broadcast_and_validate():
         model.inertia(np.zeros(3))
     with pytest.raises(ValueError, match="qd"):
         model.f(np.zeros(2), [np.nan, 0.0])
+    with pytest.raises(ValueError, match="^qd must be a float array"):
+        model.friction(["a", "b"])
 
 
 class TestBounds:

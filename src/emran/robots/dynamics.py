@@ -81,7 +81,10 @@ def input_matrix(theta, q):
 
 def check_joint_array(value, name):
     """Return ``value`` as a float array of shape (..., 2), finite, else ``ValueError``."""
-    arr = np.asarray(value, dtype=float)
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:  # numpy's own message names no argument
+        raise ValueError(f"{name} must be a float array of shape (..., {N_JOINTS})") from exc
     if arr.ndim == 0 or arr.shape[-1] != N_JOINTS:
         raise ValueError(f"{name} must have shape (..., {N_JOINTS}), got {arr.shape}")
     if not np.all(np.isfinite(arr)):
