@@ -1,7 +1,8 @@
 """Mutation testing of numba kernels, which mutmut skips (it leaves decorated functions alone).
 
-    python tools/mutate_kernels.py MODULE TEST [TEST ...]      e.g.
-    python tools/mutate_kernels.py src/emran/control/_fast.py tests/test_fast_paths.py
+    python tools/mutate_kernels.py [--out SCORE_FILE] MODULE TEST [TEST ...]      e.g.
+    python tools/mutate_kernels.py --out docs/mutation/kernels-fast.txt \
+        src/emran/control/_fast.py tests/test_fast_paths.py
 
 Every function of MODULE decorated with ``@njit`` gets the usual operator mutants, one at a time:
 a comparison swapped (< <=, > >=, == !=), an arithmetic operator swapped (+ -, * /), ``and`` /
@@ -10,8 +11,9 @@ and 0.5 c). Each mutant is defined in place of the module's functions (callers r
 attributes) and the TESTs run in this process under ``NUMBA_DISABLE_JIT=1`` (the kernels as
 plain Python: no compilation per mutant, the same float64 arithmetic; numpy's overflow warnings
 are ignored there, as compiled code raises none). A mutant is killed when the tests fail.
-Prints the score and the survivors with their line. Run it with the repository's ``src`` first
-on PYTHONPATH.
+Prints the score and the survivors with their line (and writes them to SCORE_FILE, in the
+format of tools/mutation_score.py, for tools/mutation_table.py). Run it with the repository's
+``src`` first on PYTHONPATH.
 """
 
 from __future__ import annotations
@@ -112,7 +114,7 @@ def _replace(tree, old, new):
                         parent_list[j] = new
 
 
-def main(module: str, tests: list[str]) -> int:
+def main(module: str, tests: list[str], out: str | None = None) -> int:
     # the kernels as plain Python: no compilation per mutant (set before numba is imported)
     os.environ["NUMBA_DISABLE_JIT"] = "1"
     import importlib
@@ -146,11 +148,22 @@ def main(module: str, tests: list[str]) -> int:
         if survived:
             survivors.append(f"    line {line}: {what}: {source.splitlines()[line - 1].strip()}")
     passes(source)
-    print(f"{module} (numba kernels): {killed} of {total} killed "
-          f"({100.0 * killed / max(total, 1):.1f} %)")
-    print("\n".join(survivors))
+    report = "\n".join([
+        f"# mutation of the numba kernels of {module}",
+        f"{name} (numba kernels): {killed} of {total} killed "
+        f"({100.0 * killed / max(total, 1):.1f} %); killed {killed}, survived {len(survivors)}",
+        *survivors]) + "\n"
+    print(report, end="")
+    if out is not None:
+        from emran.files import write_text
+
+        write_text(out, report)
     return 0
 
 
 if __name__ == "__main__":
-    raise SystemExit(main(sys.argv[1], sys.argv[2:]))
+    arguments = sys.argv[1:]
+    out = None
+    if arguments[:1] == ["--out"]:
+        out, arguments = arguments[1], arguments[2:]
+    raise SystemExit(main(arguments[0], arguments[1:], out))

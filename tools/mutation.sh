@@ -45,5 +45,5 @@ TOML
   echo "== $group in $work"
   (cd "$work" && env -u PYTHONPATH mutmut run --max-children "${MUTATION_JOBS:-2}" >"$work/run.log" 2>&1 || true)
   (cd "$work" && env -u PYTHONPATH mutmut results --all true >"$work/results.txt" 2>&1 || true)
-  python3 "$root/tools/mutation_score.py" "$work/results.txt" "$group" | tee "$root/docs/mutation/$group.txt"
+  python3 "$root/tools/mutation_score.py" "$work/results.txt" "$group" "$root/docs/mutation/$group.txt"
 done

@@ -1,17 +1,19 @@
-"""Score per module from ``mutmut results --all true``: tools/mutation_score.py RESULTS GROUP.
+"""Score per module from ``mutmut results --all true``: tools/mutation_score.py RESULTS GROUP OUT.
 
 A mutant is killed when a test failed or timed out on it; the score is killed / (every mutant
-that ran), and the survivors (and mutants no selected test reaches) are listed by name.
+that ran), and the survivors (and mutants no selected test reaches) are listed by name; the
+report is printed and written whole to OUT (docs/mutation/GROUP.txt).
 """
 
 import re
 import sys
 from collections import Counter, defaultdict
+from pathlib import Path
 
 KILLED = {"killed", "timeout", "caught by type check"}
 
 
-def main(path: str, group: str) -> None:
+def main(path: str, group: str, out: str) -> None:
     status_by_module: dict[str, Counter] = defaultdict(Counter)
     survivors: dict[str, list[str]] = defaultdict(list)
     for line in open(path, encoding="utf-8"):
@@ -23,16 +25,22 @@ def main(path: str, group: str) -> None:
         status_by_module[module][status] += 1
         if status not in KILLED:
             survivors[module].append(f"{name} ({status})")
-    print(f"# mutation group {group}")
+    lines = [f"# mutation group {group}"]
     for module, counts in sorted(status_by_module.items()):
         ran = sum(n for status, n in counts.items() if status not in ("skipped", "not checked"))
         killed = sum(counts[s] for s in KILLED)
         score = f"{100.0 * killed / ran:.1f} %" if ran else "-"
-        print(f"{module}: {killed} of {ran} killed ({score}); " +
-              ", ".join(f"{s} {n}" for s, n in sorted(counts.items())))
-        for survivor in survivors[module]:
-            print(f"    {survivor}")
+        lines.append(f"{module}: {killed} of {ran} killed ({score}); " +
+                     ", ".join(f"{s} {n}" for s, n in sorted(counts.items())))
+        lines += [f"    {survivor}" for survivor in survivors[module]]
+    report = "\n".join(lines) + "\n"
+    print(report, end="")
+    # the repository's own emran (this file is tools/mutation_score.py)
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
+    from emran.files import write_text
+
+    write_text(out, report)
 
 
 if __name__ == "__main__":
-    main(*sys.argv[1:3])
+    main(*sys.argv[1:4])
