@@ -1,6 +1,6 @@
 """The controllers and estimators at the edges the mutation run found unchecked: one output, a
 pattern of exactly n entries, a model that does not say its joint count, options passed through
-the paper's preset, and each bad argument refused naming it.
+the paper's preset (the bad arguments are in test_control_arguments.py).
 """
 
 from types import SimpleNamespace
@@ -22,8 +22,14 @@ class ThreeJoints:
         return np.eye(3)
 
 
-class TwoJoints(ThreeJoints):
+class TwoJoints:
     n_joints = 2
+
+    def f(self, q, qd):
+        return np.zeros(2)
+
+    def g(self, q):
+        return np.eye(2)
 
 
 class Doubling:
@@ -59,6 +65,47 @@ def test_from_bandwidth_places_the_poles_counting_the_joints_from_its_arguments(
     ct = ComputedTorqueController.from_bandwidth(ThreeJoints(), 0.01, 10.0, bandwidth, damping)
     np.testing.assert_allclose(ct.kp, kp)
     np.testing.assert_allclose(ct.kd, kd)
+
+
+@pytest.mark.parametrize("per_joint", ["voltage_limit", "lambda_c", "gain", "boundary_layer"])
+def test_the_boundary_layer_law_counts_the_joints_from_any_per_joint_argument(per_joint):
+    args = {"voltage_limit": 10.0, "lambda_c": 2.0, "gain": 4.0, "boundary_layer": 0.5}
+    smc = BoundaryLayerSMC(ThreeJoints(), 0.1, **(args | {per_joint: [1.0, 2.0, 3.0]}))
+    assert smc.n_joints == 3
+    for name in args:
+        assert getattr(smc, name).shape == (3,), name
+
+
+def test_a_zero_switching_gain_is_allowed_and_switches_nothing():
+    smc = BoundaryLayerSMC(TwoJoints(), 0.1, voltage_limit=10.0, lambda_c=2.0, gain=0.0,
+                           boundary_layer=0.5)
+    smc.step(np.zeros(2), np.zeros(2), np.ones((3, 2)), np.zeros((3, 2)))
+    np.testing.assert_array_equal(smc.last.switching, [0.0, 0.0])
+
+
+@pytest.mark.parametrize("per_joint", ["voltage_limit", "kp", "kd"])
+def test_computed_torque_counts_the_joints_from_any_per_joint_argument(per_joint):
+    args = {"voltage_limit": 10.0, "kp": 2.0, "kd": 4.0}
+    ct = ComputedTorqueController(ThreeJoints(), 0.1, **(args | {per_joint: [1.0, 2.0, 3.0]}))
+    assert ct.n_joints == 3
+    for name in args:
+        assert getattr(ct, name).shape == (3,), name
+
+
+def test_computed_torque_records_its_terms_by_hand_and_allows_zero_gains():
+    # f = 0, g = I, kp = 0, kd = 3: e = (0.1, -0.1, 1), edot = (0.2, 0, 0),
+    # qdd_d = (qd_ref[1] - qd_ref[0]) / T = (1, 0, -2); qdd_des = qdd_d + 3 edot = (1.6, 0, -2)
+    ct = ComputedTorqueController(ThreeJoints(), 0.1, voltage_limit=10.0, kp=0.0,
+                                  kd=[3.0, 3.0, 3.0])
+    q_ref = np.array([[0.1, -0.1, 1.0]] * 3)
+    qd_ref = np.array([[0.2, 0.0, 0.0], [0.3, 0.0, -0.2], [0.4, 0.0, -0.4]])
+    u = ct.step(np.zeros(3), np.zeros(3), q_ref, qd_ref)
+    last = ct.last
+    np.testing.assert_allclose(last.error, [0.1, -0.1, 1.0])
+    np.testing.assert_allclose(last.error_rate, [0.2, 0.0, 0.0])
+    np.testing.assert_allclose(last.qdd_ref, [1.0, 0.0, -2.0])
+    np.testing.assert_allclose(last.qdd_desired, [1.6, 0.0, -2.0])
+    np.testing.assert_allclose(u, [1.6, 0.0, -2.0])
 
 
 def test_the_boundary_layer_step_records_its_terms_by_hand():
@@ -102,22 +149,3 @@ def test_the_delay_residual_estimator_adds_and_learns_the_residual_by_hand():
 def test_the_paper_preset_passes_the_options_on():
     pid = PIDController.paper(0.01, 10.0, derivative_filter=0.0, anti_windup="none")
     assert pid.derivative_filter == 0.0 and pid.anti_windup == "none"
-
-
-@pytest.mark.parametrize("call, message", [
-    (lambda: TimeDelayEstimator(2).predict_one(["a", "b", "c"]), "x must be a 1-D float array"),
-    (lambda: TimeDelayEstimator(2).predict_one([1.0, np.nan]), "x must be finite"),
-    (lambda: TimeDelayEstimator(2).predict_one([1.0]), "x must be 1-D with at least 2"),
-    (lambda: DelayResidualEstimator(SimpleNamespace(predict_one=len), 2),
-     "estimator must have predict_one"),
-    (lambda: DelayResidualEstimator(SimpleNamespace(learn_one=len), 2),
-     "estimator must have predict_one"),
-    (lambda: ComputedTorqueController.from_bandwidth(TwoJoints(), 0.01, 10.0, [1.0, 2.0, 3.0]),
-     "^bandwidth must have one value per joint"),
-    (lambda: ComputedTorqueController.from_bandwidth(TwoJoints(), 0.01, 10.0, 1.0,
-                                                     [1.0, 2.0, 3.0]),
-     "^damping must have one value per joint"),
-])
-def test_bad_arguments_are_refused_naming_them(call, message):
-    with pytest.raises(ValueError, match=message):
-        call()

@@ -87,6 +87,8 @@ def test_a_1d_input_gives_a_python_float():
     (lambda: metrics.sample_autocovariance([np.nan, 0.0], 1), "residuals must be finite"),
     (lambda: metrics.sample_autocovariance([1.0, 2.0], 2), "residuals must have shape .* 3"),
     (lambda: metrics.whiteness_test([1.0, 2.0], lags=2), "residuals must have shape .* 3"),
+    # too few samples and a bad level: the samples, checked first, are named
+    (lambda: metrics.whiteness_test([1.0, 2.0], lags=2, level=2.0), "residuals must have shape"),
     (lambda: metrics.whiteness_test([1.0, 2.0], lags=1, level="x"), "level must be a number"),
     (lambda: metrics.whiteness_test([1.0, 2.0], lags=1, level=0.0), "level must lie in"),
     (lambda: metrics.fraction_inside(np.array([[True, False]])), "inside must be"),
