@@ -34,7 +34,9 @@ def moves(ref):
     return found
 
 
-@pytest.fixture(scope="module")
+# per test, not per module: mutmut runs on a mutant only the tests that called the mutated
+# function, and a module's fixture is called by its first test alone
+@pytest.fixture
 def references():
     return training_references(seed=11, n=8)
 
