@@ -58,11 +58,13 @@ def mutants(source: str):
         target = _site(mutated, index)
         line = target.lineno
         if kind == "op":
-            target.ops[i] = SWAPS[type(target.ops[i])]()
-            what = "comparison swapped"
+            old = type(target.ops[i])
+            target.ops[i] = SWAPS[old]()
+            what = f"comparison {old.__name__} -> {SWAPS[old].__name__}"
         elif kind in ("binop", "boolop"):
-            target.op = SWAPS[type(target.op)]()
-            what = "operator swapped"
+            old = type(target.op)
+            target.op = SWAPS[old]()
+            what = f"operator {old.__name__} -> {SWAPS[old].__name__}"
         elif kind == "drop":
             if len(target.values) < 2:
                 continue
@@ -71,13 +73,13 @@ def mutants(source: str):
                 _replace(mutated, target, target.values[0])
             what = f"operand {i + 1} of a boolean chain dropped"
         elif kind == "plus1":
+            what = f"constant {target.value!r} + 1"
             target.value = target.value + 1
-            what = "constant + 1"
         else:
             if target.value == 0:
                 continue
+            what = f"constant {target.value!r} halved"
             target.value = 0.5 * target.value
-            what = "constant halved"
         yield what, line, ast.unparse(mutated)
 
 

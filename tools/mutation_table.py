@@ -1,6 +1,6 @@
 """The score table of docs/mutation.md, from the score files the mutation tools write.
 
-    python tools/mutation_table.py          rewrite the table between the markers of docs/mutation.md
+    python tools/mutation_table.py      # rewrites the table between the markers of docs/mutation.md
 
 ``docs/mutation/GROUP.txt`` holds the latest run of a group (tools/mutation.sh, or
 tools/mutate_kernels.py with ``--out``), ``docs/mutation/first/GROUP.txt`` its first run, kept
