@@ -64,3 +64,13 @@ def test_an_output_exactly_at_the_limit_still_integrates():
         u = pid.step(np.zeros(1), np.zeros(1), q_ref, np.zeros((3, 1)))
         assert pid.last.integral[0] == integral
     assert u[0] == 1.0 and not pid.last.saturated
+
+
+def test_a_saturated_output_against_the_error_still_integrates():
+    # Kp = 0, Ki = Kd = 1, T = 0.5, no filter: e = -0.5, edot = 3: I = -0.25, u = -0.25 + 3 = 2.75
+    # is past the 1 V limit but against the error, so the integral (which pulls back) updates
+    pid = PIDController(kp=0.0, ki=1.0, kd=1.0, dt=0.5, voltage_limit=1.0, derivative_filter=0.0)
+    qd_ref = np.full((3, 1), 3.0)
+    u = pid.step(np.array([0.5]), np.zeros(1), np.zeros((3, 1)), qd_ref)
+    assert pid.last.integral[0] == -0.25 and pid.last.u_unsaturated[0] == 2.75
+    assert u[0] == 1.0 and pid.last.saturated
