@@ -21,9 +21,9 @@ declare -A MUTATE=(
 )
 declare -A TESTS=(
   [smc]='"tests/test_control_smc.py", "tests/test_control_faults.py", "tests/test_fast_paths.py"'
-  [metrics]='"tests/test_metrics.py"'
-  [control]='"tests/test_control_pid.py", "tests/test_control_alternatives.py", "tests/test_control_estimators.py", "tests/test_control_faults.py", "tests/test_fast_paths.py"'
-  [trajectory]='"tests/test_trajectory.py", "tests/test_sim_validation.py"'
+  [metrics]='"tests/test_metrics.py", "tests/test_metrics_edges.py"'
+  [control]='"tests/test_control_pid.py", "tests/test_control_edges.py", "tests/test_control_arguments.py", "tests/test_control_alternatives.py", "tests/test_control_estimators.py", "tests/test_control_faults.py", "tests/test_fast_paths.py"'
+  [trajectory]='"tests/test_trajectory.py", "tests/test_trajectory_joint_space.py", "tests/test_trajectory_training.py", "tests/test_trajectory_edges.py", "tests/test_sim_validation.py"'
   [dynamics]='"tests/test_robots_dynamics.py"'
 )
 groups=("$@")
@@ -45,5 +45,5 @@ TOML
   echo "== $group in $work"
   (cd "$work" && env -u PYTHONPATH mutmut run --max-children "${MUTATION_JOBS:-2}" >"$work/run.log" 2>&1 || true)
   (cd "$work" && env -u PYTHONPATH mutmut results --all true >"$work/results.txt" 2>&1 || true)
-  python3 "$root/tools/mutation_score.py" "$work/results.txt" "$group" | tee "$root/docs/mutation/$group.txt"
+  python3 "$root/tools/mutation_score.py" "$work/results.txt" "$group" "$root/docs/mutation/$group.txt"
 done
