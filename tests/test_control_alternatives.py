@@ -6,6 +6,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from emran.control import BoundaryLayerSMC, ComputedTorqueController
+from stand_ins import IdentityModel
 
 DT = 0.01
 
@@ -92,17 +93,8 @@ def test_boundary_layer_is_linear_inside_and_saturates_outside(s, phi, gain):
     """K sat(s / phi): K s / phi for |s| <= phi, K sign(s) beyond; f = 0, g = I, on the
     reference velocity, so that qdd_desired = Lambda_c edot + K sat(s/phi) = K sat(s/phi)."""
 
-    class Identity:
-        n_joints = 1
-
-        def f(self, q, qd):
-            return np.zeros(1)
-
-        def g(self, q):
-            return np.eye(1)
-
     lambda_c = 4.0
-    smc = BoundaryLayerSMC(Identity(), DT, 1e6, lambda_c=lambda_c, gain=gain,
+    smc = BoundaryLayerSMC(IdentityModel(1), DT, 1e6, lambda_c=lambda_c, gain=gain,
                            boundary_layer=phi)
     q = np.array([-s / lambda_c])  # e = s / lambda_c, edot = 0
     u = smc.step(q, np.zeros(1), np.zeros((3, 1)), np.zeros((3, 1)))

@@ -10,55 +10,38 @@ import pytest
 
 from emran.control import BoundaryLayerSMC, ComputedTorqueController, PIDController
 from emran.control.estimators import DelayResidualEstimator, TimeDelayEstimator
+from stand_ins import IdentityModel
+
+UNCOUNTED = IdentityModel(2, says_count=False)  # a model that does not say its joint count
 
 
-class TwoJoints:
-    n_joints = 2
-
-    def f(self, q, qd):
-        return np.zeros(2)
-
-    def g(self, q):
-        return np.eye(2)
-
-
-class NoCount:
-    """A model that does not say its joint count."""
-
-    def f(self, q, qd):
-        return np.zeros(2)
-
-    def g(self, q):
-        return np.eye(2)
-
-
-class WrongF(TwoJoints):
+class WrongF(IdentityModel):
     def f(self, q, qd):
         return np.zeros(3)
 
 
-class WrongG(TwoJoints):
+class WrongG(IdentityModel):
     def g(self, q):
         return np.eye(3)
 
 
-class NanF(TwoJoints):
+class NanF(IdentityModel):
     def f(self, q, qd):
         return np.array([np.nan, 0.0])
 
 
 def counted(n):
-    return SimpleNamespace(n_joints=n, f=TwoJoints().f, g=TwoJoints().g)
+    return SimpleNamespace(n_joints=n, f=IdentityModel().f, g=IdentityModel().g)
 
 
 def ct(model=None, **kw):
     args = {"voltage_limit": 10.0, "kp": 10.0, "kd": 1.0} | kw
-    return ComputedTorqueController(TwoJoints() if model is None else model, 0.01, **args)
+    return ComputedTorqueController(IdentityModel() if model is None else model, 0.01, **args)
 
 
 def bl(model=None, **kw):
     args = {"voltage_limit": 10.0, "lambda_c": 2.0, "gain": 4.0, "boundary_layer": 0.5} | kw
-    return BoundaryLayerSMC(TwoJoints() if model is None else model, 0.01, **args)
+    return BoundaryLayerSMC(IdentityModel() if model is None else model, 0.01, **args)
 
 
 def pid(**kw):
@@ -108,13 +91,13 @@ def test_the_pid_defaults_to_a_20_ms_derivative_filter():
      "estimator must have predict_one"),
     (lambda: DelayResidualEstimator(SimpleNamespace(learn_one=len), 2),
      "estimator must have predict_one"),
-    (lambda: ct(SimpleNamespace(f=TwoJoints().f)), "model must have methods f"),
-    (lambda: ct(SimpleNamespace(g=TwoJoints().g)), "model must have methods f"),
+    (lambda: ct(SimpleNamespace(f=IdentityModel().f)), "model must have methods f"),
+    (lambda: ct(SimpleNamespace(g=IdentityModel().g)), "model must have methods f"),
     (lambda: ct(counted(0)), "model.n_joints must be a positive integer"),
     (lambda: ct(counted(2.5)), "model.n_joints must be a positive integer"),
     (lambda: ct(counted(True)), "model.n_joints must be a positive integer"),
-    (lambda: ct(NoCount()), "model must have n_joints when every per-joint argument is a scalar"),
-    (lambda: ct(NoCount(), kp=[np.nan, 1.0]), "^kp must be finite"),
+    (lambda: ct(UNCOUNTED), "model must have n_joints when every per-joint argument is a scalar"),
+    (lambda: ct(UNCOUNTED, kp=[np.nan, 1.0]), "^kp must be finite"),
     (lambda: ct(kp=-1.0), "^kp must be >= 0 for every joint"),
     (lambda: bl(lambda_c=-1.0), "^lambda_c must be > 0 for every joint"),
     (lambda: ct().step(np.zeros(2), np.zeros(2), WINDOW, np.zeros((2, 2))),
@@ -123,12 +106,12 @@ def test_the_pid_defaults_to_a_20_ms_derivative_filter():
      r"^model\.f\(q, qd\) must have shape \(2,\)"),
     (lambda: ct(WrongG()).step(np.zeros(2), np.zeros(2), WINDOW, WINDOW),
      r"^model\.g\(q\) must have shape \(2, 2\)"),
-    (lambda: BoundaryLayerSMC(TwoJoints(), 0.0, 10.0, 2.0, 4.0, 0.5), "^dt must be > 0"),
-    (lambda: BoundaryLayerSMC(TwoJoints(), 0.1, -1.0, 2.0, 4.0, 0.5),
+    (lambda: BoundaryLayerSMC(IdentityModel(), 0.0, 10.0, 2.0, 4.0, 0.5), "^dt must be > 0"),
+    (lambda: BoundaryLayerSMC(IdentityModel(), 0.1, -1.0, 2.0, 4.0, 0.5),
      "^voltage_limit must be > 0"),
-    (lambda: ComputedTorqueController.from_bandwidth(TwoJoints(), 0.01, 10.0, [1.0, 2.0, 3.0]),
+    (lambda: ComputedTorqueController.from_bandwidth(IdentityModel(), 0.01, 10.0, [1.0, 2.0, 3.0]),
      "^bandwidth must have one value per joint"),
-    (lambda: ComputedTorqueController.from_bandwidth(TwoJoints(), 0.01, 10.0, 1.0,
+    (lambda: ComputedTorqueController.from_bandwidth(IdentityModel(), 0.01, 10.0, 1.0,
                                                      [1.0, 2.0, 3.0]),
      "^damping must have one value per joint"),
     (lambda: pid(voltage_limit=[np.nan]), "^voltage_limit must be finite"),

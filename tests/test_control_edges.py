@@ -10,26 +10,10 @@ import pytest
 
 from emran.control import BoundaryLayerSMC, ComputedTorqueController, PIDController
 from emran.control.estimators import DelayResidualEstimator, TimeDelayEstimator, ZeroEstimator
+from stand_ins import IdentityModel
 
-
-class ThreeJoints:
-    """A nominal model with no ``n_joints``: the per-joint arguments give the joint count."""
-
-    def f(self, q, qd):
-        return np.zeros(3)
-
-    def g(self, q):
-        return np.eye(3)
-
-
-class TwoJoints:
-    n_joints = 2
-
-    def f(self, q, qd):
-        return np.zeros(2)
-
-    def g(self, q):
-        return np.eye(2)
+# three joints and no n_joints: the per-joint arguments must give the count
+THREE_UNCOUNTED = IdentityModel(3, says_count=False)
 
 
 class Doubling:
@@ -51,7 +35,7 @@ def test_from_bounds_counts_the_joints_from_either_per_joint_argument(per_joint)
     # K = rho_f + rho_g sqrt(n) U_M (PAPER-NOTES 9) with n = 3 from the (3,) argument
     args = {"lambda_c": 5.0, "boundary_layer": 0.1} | {per_joint: [1.0, 2.0, 3.0]}
     bounds = SimpleNamespace(rho_f=3.0, rho_g=0.25, voltage_limit=10.0)
-    smc = BoundaryLayerSMC.from_bounds(ThreeJoints(), bounds, 0.01, **args)
+    smc = BoundaryLayerSMC.from_bounds(THREE_UNCOUNTED, bounds, 0.01, **args)
     np.testing.assert_allclose(smc.gain, 3.0 + 0.25 * np.sqrt(3.0) * 10.0)
     assert smc.n_joints == 3
 
@@ -62,7 +46,7 @@ def test_from_bounds_counts_the_joints_from_either_per_joint_argument(per_joint)
 ])
 def test_from_bandwidth_places_the_poles_counting_the_joints_from_its_arguments(
         bandwidth, damping, kp, kd):
-    ct = ComputedTorqueController.from_bandwidth(ThreeJoints(), 0.01, 10.0, bandwidth, damping)
+    ct = ComputedTorqueController.from_bandwidth(THREE_UNCOUNTED, 0.01, 10.0, bandwidth, damping)
     np.testing.assert_allclose(ct.kp, kp)
     np.testing.assert_allclose(ct.kd, kd)
 
@@ -70,14 +54,14 @@ def test_from_bandwidth_places_the_poles_counting_the_joints_from_its_arguments(
 @pytest.mark.parametrize("per_joint", ["voltage_limit", "lambda_c", "gain", "boundary_layer"])
 def test_the_boundary_layer_law_counts_the_joints_from_any_per_joint_argument(per_joint):
     args = {"voltage_limit": 10.0, "lambda_c": 2.0, "gain": 4.0, "boundary_layer": 0.5}
-    smc = BoundaryLayerSMC(ThreeJoints(), 0.1, **(args | {per_joint: [1.0, 2.0, 3.0]}))
+    smc = BoundaryLayerSMC(THREE_UNCOUNTED, 0.1, **(args | {per_joint: [1.0, 2.0, 3.0]}))
     assert smc.n_joints == 3
     for name in args:
         assert getattr(smc, name).shape == (3,), name
 
 
 def test_a_zero_switching_gain_is_allowed_and_switches_nothing():
-    smc = BoundaryLayerSMC(TwoJoints(), 0.1, voltage_limit=10.0, lambda_c=2.0, gain=0.0,
+    smc = BoundaryLayerSMC(IdentityModel(), 0.1, voltage_limit=10.0, lambda_c=2.0, gain=0.0,
                            boundary_layer=0.5)
     smc.step(np.zeros(2), np.zeros(2), np.ones((3, 2)), np.zeros((3, 2)))
     np.testing.assert_array_equal(smc.last.switching, [0.0, 0.0])
@@ -86,7 +70,7 @@ def test_a_zero_switching_gain_is_allowed_and_switches_nothing():
 @pytest.mark.parametrize("per_joint", ["voltage_limit", "kp", "kd"])
 def test_computed_torque_counts_the_joints_from_any_per_joint_argument(per_joint):
     args = {"voltage_limit": 10.0, "kp": 2.0, "kd": 4.0}
-    ct = ComputedTorqueController(ThreeJoints(), 0.1, **(args | {per_joint: [1.0, 2.0, 3.0]}))
+    ct = ComputedTorqueController(THREE_UNCOUNTED, 0.1, **(args | {per_joint: [1.0, 2.0, 3.0]}))
     assert ct.n_joints == 3
     for name in args:
         assert getattr(ct, name).shape == (3,), name
@@ -95,7 +79,7 @@ def test_computed_torque_counts_the_joints_from_any_per_joint_argument(per_joint
 def test_computed_torque_records_its_terms_by_hand_and_allows_zero_gains():
     # f = 0, g = I, kp = 0, kd = 3: e = (0.1, -0.1, 1), edot = (0.2, 0, 0),
     # qdd_d = (qd_ref[1] - qd_ref[0]) / T = (1, 0, -2); qdd_des = qdd_d + 3 edot = (1.6, 0, -2)
-    ct = ComputedTorqueController(ThreeJoints(), 0.1, voltage_limit=10.0, kp=0.0,
+    ct = ComputedTorqueController(THREE_UNCOUNTED, 0.1, voltage_limit=10.0, kp=0.0,
                                   kd=[3.0, 3.0, 3.0])
     q_ref = np.array([[0.1, -0.1, 1.0]] * 3)
     qd_ref = np.array([[0.2, 0.0, 0.0], [0.3, 0.0, -0.2], [0.4, 0.0, -0.4]])
@@ -112,7 +96,7 @@ def test_the_boundary_layer_step_records_its_terms_by_hand():
     # f = 0, g = I; e = (0.1, -0.1, 1), edot = (0.2, 0, 0), reference acceleration 0:
     # s = edot + 2 e = (0.4, -0.2, 2); K sat(s / phi) = 4 (0.8, -0.4, 1);
     # qdd_d = 2 edot + K sat(s / phi) = (3.6, -1.6, 4) = u (g = I, inside the 10 V limit)
-    smc = BoundaryLayerSMC(ThreeJoints(), 0.1, voltage_limit=10.0, lambda_c=[2.0, 2.0, 2.0],
+    smc = BoundaryLayerSMC(THREE_UNCOUNTED, 0.1, voltage_limit=10.0, lambda_c=[2.0, 2.0, 2.0],
                            gain=4.0, boundary_layer=0.5)
     q_ref = np.array([[0.1, -0.1, 1.0]] * 3)
     qd_ref = np.array([[0.2, 0.0, 0.0]] * 3)
