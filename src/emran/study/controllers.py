@@ -56,7 +56,8 @@ def network_config(adaptive: bool = True) -> EMRANConfig:
     --------
     >>> network_config().adaptive, network_config(False).adaptive
     (True, False)
-    >>> network_config().max_neurons is None
+    >>> chosen = shipped()["controllers"]["NN-SMC"]["settings"]["network"]
+    >>> network_config().max_neurons == chosen.get("max_neurons")
     True
     """
     name = "NN-SMC" if adaptive else "EKF-EMRAN SMC"
