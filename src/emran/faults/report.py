@@ -153,8 +153,10 @@ def readme_section(results: dict, source: str = "docs/results/faults/faults.json
 def _html(results: dict) -> str:
     esc = html.escape
     s = results["settings"]
-    parts = ["<!doctype html><html><head><meta charset='utf-8'><title>emran faults</title>",
-             "<style>body{font-family:sans-serif;max-width:70em;margin:auto}"
+    parts = ["<!doctype html><html><head><meta charset='utf-8'>"
+             "<meta name='viewport' content='width=device-width, initial-scale=1'>"
+             "<title>emran faults</title>",
+             "<style>body{font-family:sans-serif;max-width:70em;margin:auto;padding:0 1em}"
              "table{border-collapse:collapse}td,th{border:1px solid #bbb;padding:2px 6px;"
              "text-align:right}td:first-child{text-align:left}.no{background:#fdd}"
              ".scroll{overflow-x:auto}</style>",

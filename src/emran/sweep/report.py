@@ -177,8 +177,10 @@ def _figure(cell, frame):
 
 def _html(summary: dict, frame, manifest: dict) -> str:
     esc = html.escape
-    parts = ["<!doctype html><html><head><meta charset='utf-8'><title>emran sweep</title>",
-             "<style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
+    parts = ["<!doctype html><html><head><meta charset='utf-8'>"
+             "<meta name='viewport' content='width=device-width, initial-scale=1'>"
+             "<title>emran sweep</title>",
+             "<style>body{font-family:sans-serif;max-width:1100px;margin:auto;padding:0 1em}"
              "table{border-collapse:collapse}td,th{border:1px solid #ccc;padding:3px 8px;"
              "text-align:right}th:first-child,td:first-child{text-align:left}"
              ".scroll{overflow-x:auto}img{max-width:100%}</style></head>"
