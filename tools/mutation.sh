@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Mutation testing (mutmut) of the modules that implement the paper's equations.
 #
-#   tools/mutation.sh [GROUP ...]      groups: smc metrics control trajectory dynamics (default: all)
+#   tools/mutation.sh [GROUP ...]      groups: smc metrics control trajectory dynamics network
+#                                      (default: all)
 #
 # Each group runs in a scratch copy of the repository (mutmut's own configuration is written into
 # the copy's pyproject.toml), mutating only the group's modules and running only the tests that
@@ -18,6 +19,7 @@ declare -A MUTATE=(
   [control]='"src/emran/control/pid.py", "src/emran/control/computed_torque.py", "src/emran/control/boundary_layer.py", "src/emran/control/estimators.py", "src/emran/control/_fallback.py"'
   [trajectory]='"src/emran/trajectory/*"'
   [dynamics]='"src/emran/robots/dynamics.py"'
+  [network]='"src/emran/network/rbf.py", "src/emran/network/growth.py", "src/emran/network/pruning.py", "src/emran/network/kalman.py"'
 )
 declare -A TESTS=(
   [smc]='"tests/test_control_smc.py", "tests/test_control_faults.py", "tests/test_fast_paths.py"'
@@ -25,9 +27,10 @@ declare -A TESTS=(
   [control]='"tests/test_control_pid.py", "tests/test_control_edges.py", "tests/test_control_arguments.py", "tests/test_control_alternatives.py", "tests/test_control_estimators.py", "tests/test_control_faults.py", "tests/test_fast_paths.py"'
   [trajectory]='"tests/test_trajectory.py", "tests/test_trajectory_joint_space.py", "tests/test_trajectory_training.py", "tests/test_trajectory_edges.py", "tests/test_sim_validation.py"'
   [dynamics]='"tests/test_robots_dynamics.py"'
+  [network]='"tests/test_network_rbf.py", "tests/test_network_growth.py", "tests/test_network_update.py", "tests/test_network_filter.py", "tests/test_network_churn.py", "tests/test_network_pruning.py", "tests/test_network_equations_by_hand.py"'
 )
 groups=("$@")
-[ ${#groups[@]} -eq 0 ] && groups=(smc metrics control trajectory dynamics)
+[ ${#groups[@]} -eq 0 ] && groups=(smc metrics control trajectory dynamics network)
 mkdir -p "$root/docs/mutation"
 for group in "${groups[@]}"; do
   [ -n "${MUTATE[$group]:-}" ] || { echo "unknown group $group" >&2; exit 2; }
