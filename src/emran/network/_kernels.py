@@ -11,6 +11,7 @@ compile). Equation numbers as in those modules.
 import math
 
 import numpy as np
+from numba import config as numba_config
 from numba import njit, types
 from numba.core import cgutils
 from numba.core.imputils import impl_ret_borrowed
@@ -107,6 +108,11 @@ def _matrix(typingctx, a, rows, cols):
         return impl_ret_borrowed(context, builder, matrix, view._getvalue())
 
     return matrix(a, rows, cols), codegen
+
+
+if numba_config.DISABLE_JIT:  # an intrinsic has no Python form (tools/mutate_kernels.py runs
+    def _matrix(a, rows, cols):  # the kernels as Python): the same view by reshape
+        return a.reshape((rows, cols))
 
 
 @njit(cache=True, error_model="numpy", inline="always")
