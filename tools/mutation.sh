@@ -22,7 +22,7 @@ declare -A MUTATE=(
   [network]='"src/emran/network/rbf.py", "src/emran/network/growth.py", "src/emran/network/pruning.py", "src/emran/network/kalman.py"'
 )
 declare -A TESTS=(
-  [smc]='"tests/test_control_smc.py", "tests/test_control_faults.py", "tests/test_fast_paths.py"'
+  [smc]='"tests/test_control_smc.py", "tests/test_control_smc_arguments.py", "tests/test_control_faults.py", "tests/test_fast_paths.py"'
   [metrics]='"tests/test_metrics.py", "tests/test_metrics_edges.py"'
   [control]='"tests/test_control_pid.py", "tests/test_control_edges.py", "tests/test_control_arguments.py", "tests/test_control_alternatives.py", "tests/test_control_estimators.py", "tests/test_control_faults.py", "tests/test_fast_paths.py"'
   [trajectory]='"tests/test_trajectory.py", "tests/test_trajectory_joint_space.py", "tests/test_trajectory_training.py", "tests/test_trajectory_edges.py", "tests/test_sim_validation.py"'
