@@ -22,6 +22,8 @@ def test_lambda_as_eigenvalues_as_a_scalar_and_as_a_matrix():
     np.testing.assert_array_equal(smc(lambda_=full).Lambda, full)
     # numbers given as text are numbers (float64), as every other argument reads them
     assert smc(lambda_=("0.5", "0.25")).Lambda.dtype == np.float64
+    np.testing.assert_array_equal(smc(lambda_=[["0.5", "0"], ["0", "0.5"]]).Lambda,
+                                  np.diag([0.5, 0.5]))
 
 
 @pytest.mark.parametrize("lambda_, message", [
@@ -29,6 +31,7 @@ def test_lambda_as_eigenvalues_as_a_scalar_and_as_a_matrix():
     (np.zeros((3, 2)) + 0.1, r"lambda_ must be a finite square matrix, got shape \(3, 2\)"),
     ("abc", "lambda_ must be the eigenvalues"),
     (0.7, "lambda_ must be the eigenvalues"),  # a scalar is neither form
+    ((), "lambda_ must be a number or a non-empty"),
     (np.zeros((2, 2, 2)), "lambda_ must be the eigenvalues"),
 ])
 def test_a_bad_lambda_is_refused_naming_it(lambda_, message):

@@ -149,7 +149,7 @@ def measured_uncertainty(qd, qd_prev, f_prev, g_prev, u_prev, dt):
     return qd - qd_prev - dt * (f_prev + g_prev @ u_prev)
 
 
-def _lambda_matrix(lambda_, n: int | None) -> np.ndarray:
+def _lambda_matrix(lambda_) -> np.ndarray:
     expected = "lambda_ must be the eigenvalues (n,) of a diagonal Lambda or an (n, n) matrix"
     try:
         array = np.array(lambda_, dtype=np.float64)
@@ -158,7 +158,7 @@ def _lambda_matrix(lambda_, n: int | None) -> np.ndarray:
     if array.ndim not in (1, 2):
         raise ValueError(f"{expected}, got {lambda_!r}")
     if array.ndim == 1:
-        array = np.diag(per_joint("lambda_", array, n))
+        array = np.diag(per_joint("lambda_", array))
     if array.shape[0] != array.shape[1] or array.shape[0] == 0 or not np.isfinite(array).all():
         raise ValueError(f"lambda_ must be a finite square matrix, got shape {array.shape}")
     eigenvalues = np.linalg.eigvals(array)
@@ -247,7 +247,7 @@ class SlidingModeController:
             raise ValueError("model must have methods f(q, qd) -> (n,) and g(q) -> (n, n)")
         self.model = model
         self.dt = positive("dt", dt)
-        self.Lambda = _lambda_matrix(lambda_, None)
+        self.Lambda = _lambda_matrix(lambda_)
         n = self.Lambda.shape[0]
         self.theta = per_joint("theta", theta, n)
         if np.any((self.theta <= 0.0) | (self.theta >= 1.0)):
