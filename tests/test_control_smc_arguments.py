@@ -62,3 +62,17 @@ def test_a_model_without_both_f_and_g_is_refused(model):
 def test_an_estimator_without_both_methods_is_refused(estimator):
     with pytest.raises(ValueError, match="estimator"):
         smc(estimator=estimator)
+
+
+@pytest.mark.parametrize("bad", ["f", "g"])
+def test_a_model_that_fails_at_a_state_is_a_model_fault_not_a_measurement_one(bad):
+    class Failing(IdentityModel):
+        def f(self, q, qd):
+            return np.full(2, np.nan) if bad == "f" else super().f(q, qd)
+
+        def g(self, q):
+            return np.full((2, 2), np.nan) if bad == "g" else super().g(q)
+
+    controller = smc(model=Failing())
+    u = controller.step(np.zeros(2), np.zeros(2), np.zeros((3, 2)), np.zeros((3, 2)))
+    assert np.isfinite(u).all() and controller.last.fault == "model"
