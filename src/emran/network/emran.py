@@ -285,8 +285,7 @@ class EMRAN:
         if code < 0:
             _raise_for(code)
         grew, gated, pruned, L = _decode(code)
-        if L == self._capacity and self.config.max_neurons is None:
-            self._reallocate(2 * L)  # so that the next step has room to grow
+        self._room_after(L)  # so that the next step has room to grow
         return LearnStep(out[0], out[1], grew, pruned, L, gated)
 
     def learn_many(self, X, Y):
@@ -318,9 +317,7 @@ class EMRAN:
                 k += 1 if codes[k] >= 0 else 0
             if k < N and codes[k] < 0:
                 _raise_for(codes[k], f"row {k}: ")
-            L = int(codes[k - 1] >> 32)
-            if unbounded and L == self._capacity:
-                self._reallocate(2 * L)
+            self._room_after(int(codes[k - 1] >> 32))
         return LearnBatch(out[:, 0], out[:, 1], (codes & 1).astype(bool),
                           (codes >> 2) & 0x3FFFFFFF, codes >> 32, (codes & 2).astype(bool))
 
@@ -563,8 +560,13 @@ class EMRAN:
         """Double the capacity if the network is full and unbounded (``max_neurons`` None), as
         :meth:`learn_one` does after a step that fills it; True if it did (the buffers of
         :meth:`kernel_buffers` are then new ones)."""
-        if self.n_neurons == self._capacity and self.config.max_neurons is None:
-            self._reallocate(2 * self._capacity)
+        return self._room_after(self.n_neurons)
+
+    def _room_after(self, L):
+        """Double the capacity when a step left L = capacity neurons and the size is unbounded;
+        True if it did."""
+        if L == self._capacity and self.config.max_neurons is None:
+            self._reallocate(2 * L)
             return True
         return False
 
