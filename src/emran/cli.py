@@ -15,7 +15,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from emran.files import replace_section, write_text
+from emran.files import find_section, replace_section, write_text
 
 __all__ = ["main"]
 
@@ -246,14 +246,13 @@ def _readme_or_error(command: str, readme: str | None, start: str, end: str) -> 
     if readme is None:
         return True
     try:
-        text = Path(readme).read_text()
+        find_section(Path(readme).read_text(), start, end, f"--readme {readme}")
     except OSError as exc:
         print(f"emran {command}: error: --readme {readme}: {exc.strerror or exc}",
               file=sys.stderr)
         return False
-    if start not in text or end not in text or text.index(end) < text.index(start):
-        print(f"emran {command}: error: --readme {readme}: no section between {start!r} and "
-              f"{end!r}", file=sys.stderr)
+    except ValueError as exc:
+        print(f"emran {command}: error: {exc}", file=sys.stderr)
         return False
     return True
 

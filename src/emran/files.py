@@ -15,8 +15,8 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
 
-__all__ = ["null_non_finite", "replace_section", "save_figure", "write_json", "write_text",
-           "written_whole"]
+__all__ = ["find_section", "null_non_finite", "replace_section", "save_figure", "write_json",
+           "write_text", "written_whole"]
 
 
 def _umask() -> int:
@@ -69,15 +69,22 @@ def write_json(path: str | Path, data, **dumps_kw) -> Path:
     return write_text(path, json.dumps(data, **dumps_kw))
 
 
+def find_section(text: str, start: str, end: str, where="the text") -> tuple[int, int]:
+    """(first, last): where the markers ``start`` and ``end`` begin in ``text``; ValueError
+    naming ``where`` unless both are there, in that order."""
+    first, last = text.find(start), text.find(end)
+    if first < 0 or last < first:
+        raise ValueError(f"{where} has no section between {start!r} and {end!r}")
+    return first, last
+
+
 def replace_section(path: str | Path, start: str, end: str, section: str) -> Path:
     """Replace the text of ``path`` from the line ``start`` to the line ``end`` (both markers
     included) by ``section`` (which carries the markers again), written whole; a file without
     both markers, in that order, is refused before anything is written."""
     path = Path(path)
     text = path.read_text()
-    first, last = text.find(start), text.find(end)
-    if first < 0 or last < first:
-        raise ValueError(f"{path} has no section between {start!r} and {end!r}")
+    first, last = find_section(text, start, end, path)
     return write_text(path, text[:first] + section + text[last + len(end):])
 
 
