@@ -50,13 +50,17 @@ def test_neurons_are_pruned_at_xi_consecutive_lows():
 
 def test_parameter_blocks_by_hand_with_and_without_a_linear_part():
     # n_inputs = 2, n_outputs = 1: a block is [lambda_z (1), c_z (2), beta_z (1)] = 4 entries
-    np.testing.assert_array_equal(parameter_indices(np.array([0, 2]), 2, 1),
+    np.testing.assert_array_equal(parameter_indices(np.array([0, 2]), 4, 1),
                                   [1, 2, 3, 4, 9, 10, 11, 12])  # after lambda_0 (1)
     # with a linear tail lambda_0 + A (1 + 2 = 3 linear parameters) the blocks start at 3
-    np.testing.assert_array_equal(parameter_indices(np.array([0, 2]), 2, 1, n_linear=3),
+    np.testing.assert_array_equal(parameter_indices(np.array([0, 2]), 4, 3),
                                   [3, 4, 5, 6, 11, 12, 13, 14])
-    np.testing.assert_array_equal(parameter_indices(np.array([1]), 1, 2),
-                                  [2 + 4, 2 + 5, 2 + 6, 2 + 7])  # n = 2 outputs first
+    # n = 2 outputs, m = 1 input: blocks of 4 after lambda_0 (2)
+    np.testing.assert_array_equal(parameter_indices(np.array([1]), 4, 2),
+                                  [2 + 4, 2 + 5, 2 + 6, 2 + 7])
+    # the joint output block (PAPER-NOTES 22): lambda_z (n = 2) of neuron 1 after the linear
+    # part of n (1 + m) = 4 with m = 1
+    np.testing.assert_array_equal(parameter_indices(np.array([1]), 2, 4), [6, 7])
 
 
 def test_removing_blocks_keeps_every_other_entry_in_place():

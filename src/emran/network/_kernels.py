@@ -21,6 +21,7 @@ from numba.np.arrayobj import make_array, populate_array
 from emran.network._state import (
     C_ADAPTIVE,
     C_GATED,
+    C_JOINT,
     C_LETA,
     C_LMS,
     C_LV,
@@ -200,14 +201,25 @@ def predict(x, fs, ist, out):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _build(xs, z0, nz, cfg_i, net, phi, d2, work):
-    """w and H of (12) for the linear part and neurons z0 .. z0+nz-1, into work[:nu],
-    work[nu:]."""
+def _unit_block(cfg_i):
+    """A neuron's own block in winner mode: [lambda_z, c_z, beta_z], or [c_z, beta_z] with the
+    joint output-weight filter (PAPER-NOTES 22)."""
+    return cfg_i[C_M] + 1 if cfg_i[C_JOINT] else cfg_i[C_N] + cfg_i[C_M] + 1
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _build(xs, z0, nz, L_out, cfg_i, net, phi, d2, work):
+    """w and H of (12) for the linear part, the output weights lambda_z of neurons 0 .. L_out-1
+    (the joint output block, PAPER-NOTES 22; L_out = 0 without it) and the own blocks of
+    neurons z0 .. z0+nz-1 ([lambda_z, c_z, beta_z], or [c_z, beta_z] with the joint block),
+    into work[:nu], work[nu:]."""
     n, m = cfg_i[C_N], cfg_i[C_M]
-    b = n + m + 1
+    bu = _unit_block(cfg_i)
+    own = bu - m - 1  # output weights in a unit's own block: n, or 0 with the joint block
     lin, W, Cn, S = net
     nl = lin.shape[0]
-    nu = nl + nz * b
+    no = nl + L_out * n
+    nu = no + nz * bu
     w = work[0:nu]
     H = _matrix(work[nu : nu + nu * n], nu, n)
     H[:, :] = 0.0
@@ -219,57 +231,72 @@ def _build(xs, z0, nz, cfg_i, net, phi, d2, work):
         for i in range(n):
             for j in range(m):
                 H[n + i * m + j, i] = xs[j]  # dy_i/dA_ij = x_j (PAPER-NOTES 19)
-    for jz in range(nz):
-        z, row = z0 + jz, nl + jz * b
-        beta, p = S[z], phi[z]
+    for z in range(L_out):
         for i in range(n):
+            w[nl + z * n + i] = W[z, i]
+            H[nl + z * n + i, i] = phi[z]  # dy/dlambda_z = phi_z I, every z (PAPER-NOTES 22)
+    for jz in range(nz):
+        z, row = z0 + jz, no + jz * bu
+        beta, p = S[z], phi[z]
+        for i in range(own):
             w[row + i] = W[z, i]
             H[row + i, i] = p  # dy/dlambda_z = phi_z I
+        rc = row + own  # the unit's c_z
         for j in range(m):
-            w[row + n + j] = Cn[z, j]
+            w[rc + j] = Cn[z, j]
             coef = 2.0 * p / (beta * beta) * (xs[j] - Cn[z, j])
             for i in range(n):
-                H[row + n + j, i] = coef * W[z, i]  # dy/dc_z
-        w[row + n + m] = beta
+                H[rc + j, i] = coef * W[z, i]  # dy/dc_z
+        w[rc + m] = beta
         for i in range(n):
-            H[row + n + m, i] = W[z, i] * (2.0 * p * d2[z] / beta**3)  # dy/dbeta_z
+            H[rc + m, i] = W[z, i] * (2.0 * p * d2[z] / beta**3)  # dy/dbeta_z
     return w, H
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _load_covariance(z0, nz, fs, ist, cfg_i, P, into_P):
-    """P+ of the subproblem: blockdiag(P_lambda0, P_r) in winner mode (PAPER-NOTES 13), the
-    leading block of the full P otherwise; ``into_P=False`` writes P back (cross terms of the
-    winner mode dropped)."""
-    n, m = cfg_i[C_N], cfg_i[C_M]
-    b = n + m + 1
-    nl = _linear_size(ist)
-    if cfg_i[C_WINNER]:
-        if into_P:
-            P[:, :] = 0.0
-        _copy_block(fs, ist[OFF_P0], nl, P, 0, into_P)
-        if nz == 1:
-            _copy_block(fs, ist[OFF_PB] + z0 * b * b, b, P, nl, into_P)
-    else:
-        _copy_full(fs, ist[OFF_PF], nl + ist[CAPACITY] * b, P, into_P)
+def _output_stride(ist, cfg_i):
+    """Side of the stored P_lambda0: l, or l + C n with the joint block (PAPER-NOTES 22)."""
+    return _linear_size(ist) + (ist[CAPACITY] * cfg_i[C_N] if cfg_i[C_JOINT] else 0)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
-    """(A)EKF step in predict/update form (PAPER-NOTES 5) on neurons z0 .. z0+nz-1 and
-    lambda_0; ``work`` is scratch. LMS instead when the config says so. Returns False, with
-    the state unchanged, when S is not positive definite or the update is not finite."""
+def _load_covariance(z0, nz, no, fs, ist, cfg_i, P, into_P):
+    """P+ of the subproblem: blockdiag(P_lambda0, P_r) in winner mode (PAPER-NOTES 13), with
+    P_lambda0's leading ``no`` rows (the linear part, and every lambda_z with the joint block,
+    PAPER-NOTES 22), the leading block of the full P otherwise; ``into_P=False`` writes P back
+    (cross terms of the winner mode dropped)."""
     n, m = cfg_i[C_N], cfg_i[C_M]
-    b = n + m + 1
+    if cfg_i[C_WINNER]:
+        bu = _unit_block(cfg_i)
+        if into_P:
+            P[:, :] = 0.0
+        _copy_square(fs, ist[OFF_P0], _output_stride(ist, cfg_i), no, P, 0, into_P)
+        if nz == 1:
+            _copy_square(fs, ist[OFF_PB] + z0 * bu * bu, bu, bu, P, no, into_P)
+    else:
+        _copy_square(fs, ist[OFF_PF], _linear_size(ist) + ist[CAPACITY] * (n + m + 1),
+                     P.shape[0], P, 0, into_P)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _ekf(xs, e, z0, nz, L_out, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
+    """(A)EKF step in predict/update form (PAPER-NOTES 5) on neurons z0 .. z0+nz-1 and
+    lambda_0 (and the output weights of neurons 0 .. L_out-1, the joint block of PAPER-NOTES
+    22); ``work`` is scratch. LMS instead when the config says so. Returns False, with the
+    state unchanged, when S is not positive definite or the update is not finite."""
+    n, m = cfg_i[C_N], cfg_i[C_M]
+    bu = _unit_block(cfg_i)
+    own = bu - m - 1  # output weights in a unit's own block (0 with the joint block)
     lin, W, Cn, S = net
     nl = lin.shape[0]
-    nu = nl + nz * b
-    w, H = _build(xs, z0, nz, cfg_i, net, phi, d2, work)
+    no = nl + L_out * n
+    nu = no + nz * bu
+    w, H = _build(xs, z0, nz, L_out, cfg_i, net, phi, d2, work)
     o = nu + nu * n
     if cfg_i[C_LMS]:
         for jz in range(nz):
             for i in range(n):
-                H[nl + jz * b + n + m, i] = 0.0  # Platt's RAN keeps the widths fixed
+                H[nl + jz * bu + n + m, i] = 0.0  # Platt's RAN keeps the widths fixed
         for j in range(nu):
             t = 0.0
             for i in range(n):
@@ -278,43 +305,35 @@ def _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
     else:
         P = _matrix(work[o : o + nu * nu], nu, nu)  # contiguous copy of this step's P+
         o += nu * nu
-        _load_covariance(z0, nz, fs, ist, cfg_i, P, True)
+        _load_covariance(z0, nz, no, fs, ist, cfg_i, P, True)
         if not _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
             return False
-        _load_covariance(z0, nz, fs, ist, cfg_i, P, False)
+        _load_covariance(z0, nz, no, fs, ist, cfg_i, P, False)
     for k in range(nl):
         lin[k] = w[k]
-    for jz in range(nz):
-        z, row = z0 + jz, nl + jz * b
+    for z in range(L_out):
         for i in range(n):
+            W[z, i] = w[nl + z * n + i]
+    for jz in range(nz):
+        z, row = z0 + jz, no + jz * bu
+        for i in range(own):
             W[z, i] = w[row + i]
         for j in range(m):
-            Cn[z, j] = w[row + n + j]
-        S[z] = max(w[row + n + m], cfg_f[W_FLOOR])
+            Cn[z, j] = w[row + own + j]
+        S[z] = max(w[row + own + m], cfg_f[W_FLOOR])
     return True
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _copy_block(fs, start, size, P, at, into_P):
-    """Copy a (size, size) block stored at fs[start:] into P[at:, at:] (or back)."""
+def _copy_square(fs, start, stride, size, P, at, into_P):
+    """Copy the leading (size, size) part of a matrix stored at fs[start:] with row stride
+    ``stride`` into P[at:, at:] (or back)."""
     for i in range(size):
         for k in range(size):
             if into_P:
-                P[at + i, at + k] = fs[start + i * size + k]
+                P[at + i, at + k] = fs[start + i * stride + k]
             else:
-                fs[start + i * size + k] = P[at + i, at + k]
-
-
-@njit(cache=True, error_model="numpy", inline="always")
-def _copy_full(fs, start, stride, P, into_P):
-    """Copy the leading (nu, nu) part of the full P stored with row stride ``stride``."""
-    nu = P.shape[0]
-    for i in range(nu):
-        for k in range(nu):
-            if into_P:
-                P[i, k] = fs[start + i * stride + k]
-            else:
-                fs[start + i * stride + k] = P[i, k]
+                fs[start + i * stride + k] = P[at + i, at + k]
 
 
 @njit(cache=True, error_model="numpy", inline="always")
@@ -613,16 +632,17 @@ def _update_input_statistics(xs, fs, ist, cfg_f):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _gate_statistic(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
+def _gate_statistic(xs, e, z0, nz, L_out, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
     """Normalised innovation e^T S^-1 e, S = R + H^T P- H of this step's subproblem with the
     R and q held before this sample; inf if S is not positive definite."""
-    n, m = cfg_i[C_N], cfg_i[C_M]
-    nu = _linear_size(ist) + nz * (n + m + 1)
-    w, H = _build(xs, z0, nz, cfg_i, net, phi, d2, work)
+    n = cfg_i[C_N]
+    no = _linear_size(ist) + L_out * n
+    nu = no + nz * _unit_block(cfg_i)
+    w, H = _build(xs, z0, nz, L_out, cfg_i, net, phi, d2, work)
     o = nu + nu * n
     P = _matrix(work[o : o + nu * nu], nu, nu)
     o += nu * nu
-    _load_covariance(z0, nz, fs, ist, cfg_i, P, True)
+    _load_covariance(z0, nz, no, fs, ist, cfg_i, P, True)
     q = _step_noise(fs, ist, cfg_i, n)
     U = _matrix(work[o : o + nu * n], nu, n)  # P- H
     o += nu * n
@@ -664,11 +684,20 @@ def _grow(xs, e, reach, fs, ist, cfg_f, cfg_i, net, L):
     S[L] = max(cfg_f[GAMMA] * reach, cfg_f[W_FLOOR])  # (9)
     ist[ist[OFF_COUNTS] + L] = 0
     if cfg_i[C_WINNER]:
-        o1 = ist[OFF_PB] + L * b * b
-        Pz = _matrix(fs[o1 : o1 + b * b], b, b)
+        bu = _unit_block(cfg_i)
+        o1 = ist[OFF_PB] + L * bu * bu
+        Pz = _matrix(fs[o1 : o1 + bu * bu], bu, bu)
         Pz[:, :] = 0.0
-        for i in range(b):
+        for i in range(bu):
             Pz[i, i] = cfg_f[P0]  # (14), the neuron's own block
+        if cfg_i[C_JOINT]:  # (14) on the output block: lambda_L joins it (PAPER-NOTES 22)
+            NO = _output_stride(ist, cfg_i)
+            no = _linear_size(ist) + L * n
+            P = _matrix(fs[ist[OFF_P0] : ist[OFF_P0] + NO * NO], NO, NO)
+            P[: no + n, no : no + n] = 0.0
+            P[no : no + n, : no + n] = 0.0
+            for i in range(no, no + n):
+                P[i, i] = cfg_f[P0]
     else:
         nl = _linear_size(ist)
         NU, nu = nl + ist[CAPACITY] * b, nl + L * b
@@ -707,15 +736,18 @@ def _prune(fs, ist, cfg_f, cfg_i, net, phi, peak):
         return 0
     winner = cfg_i[C_WINNER]
     nl = _linear_size(ist)
-    keep = np.empty(nl + (L - gone) * b, dtype=np.int64)  # kept positions in w of (10)
+    bu = _unit_block(cfg_i)
+    # kept positions in w of (10), or in the joint output block (its lambda_z, PAPER-NOTES 22)
+    bk = n if cfg_i[C_JOINT] else b
+    keep = np.empty(nl + (L - gone) * bk, dtype=np.int64)
     for i in range(nl):
         keep[i] = i
     dst = 0
     for z in range(L):
         if counts[z] >= cfg_i[C_XI]:
             continue
-        for i in range(b):
-            keep[nl + dst * b + i] = nl + z * b + i
+        for i in range(bk):
+            keep[nl + dst * bk + i] = nl + z * bk + i
         if dst != z:
             for i in range(n):
                 W[dst, i] = W[z, i]
@@ -723,13 +755,18 @@ def _prune(fs, ist, cfg_f, cfg_i, net, phi, peak):
                 Cn[dst, j] = Cn[z, j]
             S[dst], counts[dst] = S[z], counts[z]
             if winner:
-                src, tgt = ist[OFF_PB] + z * b * b, ist[OFF_PB] + dst * b * b
-                for i in range(b * b):
+                src, tgt = ist[OFF_PB] + z * bu * bu, ist[OFF_PB] + dst * bu * bu
+                for i in range(bu * bu):
                     fs[tgt + i] = fs[src + i]
         dst += 1
-    if not winner:  # in place: keep is increasing, so no entry is read after it is written
-        NU = nl + ist[CAPACITY] * b
-        P = _matrix(fs[ist[OFF_PF] : ist[OFF_PF] + NU * NU], NU, NU)
+    if not winner or cfg_i[C_JOINT]:
+        # in place: keep is increasing, so no entry is read after it is written
+        if winner:
+            NU = _output_stride(ist, cfg_i)
+            P = _matrix(fs[ist[OFF_P0] : ist[OFF_P0] + NU * NU], NU, NU)
+        else:
+            NU = nl + ist[CAPACITY] * b
+            P = _matrix(fs[ist[OFF_PF] : ist[OFF_PF] + NU * NU], NU, NU)
         for i in range(keep.shape[0]):
             for k in range(keep.shape[0]):
                 P[i, k] = P[keep[i], keep[k]]
@@ -783,12 +820,14 @@ def learn(x, y, fs, ist, out):
             r, best = z, d2[z]
     d = math.sqrt(best) if r >= 0 else np.inf  # (6), r is also the winner
     k, gate_run = ist[N_SEEN], ist[N_GATE_RUN]
+    L_out = L if cfg_i[C_JOINT] and r >= 0 else 0  # the joint block's neurons, PAPER-NOTES 22
     if cfg_i[C_GATED]:
         if cfg_i[C_WINNER]:
             zg, nzg = max(r, 0), 1 if r >= 0 else 0
         else:
             zg, nzg = 0, L
-        nis = _gate_statistic(xs, e, zg, nzg, fs, ist, cfg_f, cfg_i, net, phi, d2, work)
+        nis = _gate_statistic(xs, e, zg, nzg, L_out, fs, ist, cfg_f, cfg_i, net, phi, d2,
+                              work)
         if nis > cfg_f[GATE] and ist[N_GATE_RUN] < cfg_i[C_PATIENCE]:
             fs[slot] = undo_err  # a gated sample leaves only the counters behind
             ist[N_ERRORS] -= 1
@@ -813,10 +852,10 @@ def learn(x, y, fs, ist, out):
         z0, nz = L, 1  # the only neuron whose activation changed
     elif cfg_i[C_WINNER]:
         z0, nz = max(r, 0), 1 if r >= 0 else 0
-        ok = _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work)  # (16)-(19)
+        ok = _ekf(xs, e, z0, nz, L_out, fs, ist, cfg_f, cfg_i, net, phi, d2, work)  # (16)-(19)
     else:
         z0, nz = 0, L
-        ok = _ekf(xs, e, z0, nz, fs, ist, cfg_f, cfg_i, net, phi, d2, work)  # (11)-(13)
+        ok = _ekf(xs, e, z0, nz, 0, fs, ist, cfg_f, cfg_i, net, phi, d2, work)  # (11)-(13)
     if not ok:
         fs[slot] = undo_err
         ist[N_ERRORS] -= 1

@@ -9,7 +9,10 @@ float buffer, in order: the linear part, lambda_0 (n) followed, with the linear 
 (PAPER-NOTES 19), by A (n, m) row by row, ``l = n (1 + m)`` floats in all (``l = n``
 without it); weights (C, n), centers (C, m), widths (C), P_lambda0 (l, l), the linear part's
 covariance, and per-neuron blocks (C, b, b) in winner mode, or the full P (l + C b, l + C b)
-in full mode; the ring buffers of (5) (M), of R (l_v, n), of q (l_eta);
+in full mode; with the joint output-weight filter (PAPER-NOTES 22) P_lambda0 is the output
+block (l + C n, l + C n) over [lambda_0, A, lambda_1, ..., lambda_C] and the per-neuron
+blocks hold [c_z, beta_z] only, (C, m + 1, m + 1); the ring buffers of (5) (M), of R
+(l_v, n), of q (l_eta);
 the state of the "vb" noise estimator (VB_SIZE(n): alpha, beta (n), the last whitened
 innovation u (n), the running moments c0, c1 and q; see ``kalman``); with relative
 thresholds, the running input statistics (STATS_SIZE(m): samples counted, mean (m),
@@ -21,6 +24,8 @@ int buffer: the header below, the consecutive-low counters of pruning (C), then 
 configuration vector. Keeping the configuration inside the buffers keeps the compiled
 step's argument list (and so its call overhead) short.
 """
+
+import math
 
 import numpy as np
 
@@ -53,8 +58,8 @@ CFG_F = 22  # followed by the m input scales
 
 # int configuration vector
 (C_N, C_M, C_RMS, C_XI, C_LV, C_LETA, C_WINNER, C_ADAPTIVE, C_LMS, C_PRUNING,
- C_SCHEDULE, C_VB, C_GATED, C_PATIENCE, C_RELATIVE) = range(15)
-CFG_I = 15
+ C_SCHEDULE, C_VB, C_GATED, C_PATIENCE, C_RELATIVE, C_JOINT) = range(16)
+CFG_I = 16
 
 
 def linear_size(n, m, tail):
@@ -62,37 +67,53 @@ def linear_size(n, m, tail):
     return n * (1 + m) if tail else n
 
 
-def work_size(n, m, capacity, winner_only, tail=False):
+def output_block_size(n, m, capacity, tail, joint):
+    """Side of the stored P_lambda0: the linear part's l, or l + C n with the joint
+    output-weight filter (PAPER-NOTES 22)."""
+    return linear_size(n, m, tail) + (capacity * n if joint else 0)
+
+
+def unit_block_size(n, m, joint):
+    """Side of a neuron's stored block in winner mode: n + m + 1 ([lambda_z, c_z, beta_z]), or
+    m + 1 ([c_z, beta_z]) with the joint output-weight filter (PAPER-NOTES 22)."""
+    return m + 1 if joint else n + m + 1
+
+
+def work_size(n, m, capacity, winner_only, tail=False, joint=False):
     """Scratch floats of one step: xs, phi, d2, w, H, P- H, R, H_i^T H_i, S, its factor, V, a,
     peak, P, and the "vb" estimator's and the gate's n x n temporaries."""
-    nu = linear_size(n, m, tail) + (n + m + 1) * (1 if winner_only else capacity)
+    if winner_only:
+        nu = output_block_size(n, m, capacity, tail, joint) + unit_block_size(n, m, joint)
+    else:
+        nu = linear_size(n, m, tail) + (n + m + 1) * capacity
     return m + 2 * capacity + nu + 3 * nu * n + 10 * n + 6 * n * n + nu * nu
 
 
-def _sizes(n, m, capacity, rms_window, lv, leta, winner_only, n_cfg_f, tail, relative):
+def _sizes(n, m, capacity, rms_window, lv, leta, winner_only, n_cfg_f, tail, relative, joint):
     b = n + m + 1
     nl = linear_size(n, m, tail)
     nu = nl + capacity * b
+    no, bz = output_block_size(n, m, capacity, tail, joint), unit_block_size(n, m, joint)
     return [nl, capacity * n, capacity * m, capacity,
-             nl * nl if winner_only else 0,
-             capacity * b * b if winner_only else 0,
+             no * no if winner_only else 0,
+             capacity * bz * bz if winner_only else 0,
              0 if winner_only else nu * nu,
              rms_window, lv * n, leta, vb_size(n), stats_size(m, relative), n_cfg_f,
-             work_size(n, m, capacity, winner_only, tail)]
+             work_size(n, m, capacity, winner_only, tail, joint)]
 
 
 def state_floats(n, m, capacity, rms_window, lv, leta, winner_only, tail=False,
-                 relative=False):
+                 relative=False, joint=False):
     """Length of the float buffer :func:`allocate` would make (to refuse absurd sizes first)."""
     return sum(_sizes(n, m, capacity, rms_window, lv, leta, winner_only, CFG_F + m, tail,
-                      relative))
+                      relative, joint))
 
 
 def allocate(n, m, capacity, rms_window, lv, leta, winner_only, cfg_f, cfg_i, tail=False,
-             relative=False):
+             relative=False, joint=False):
     """Zeroed state buffers for ``capacity`` neurons with their offsets and config filled in."""
     sizes = _sizes(n, m, capacity, rms_window, lv, leta, winner_only, cfg_f.shape[0], tail,
-                   relative)
+                   relative, joint)
     offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
     fstate = np.zeros(int(offsets[-1]))
     istate = np.zeros(HEADER + capacity + cfg_i.shape[0], dtype=np.int64)
@@ -117,6 +138,8 @@ def views(fstate, istate, n, m):
 
     nl = int(istate[OFF_WEIGHTS] - istate[OFF_BIAS])  # the linear part's size
     nu = nl + C * b
+    no = math.isqrt(int(istate[OFF_PB] - istate[OFF_P0]))  # P_lambda0's side
+    bz = math.isqrt(int(istate[OFF_PF] - istate[OFF_PB]) // C) if C else b  # a unit block's
     pf = int(istate[OFF_ERR] - istate[OFF_PF])
     rms = int(istate[OFF_R] - istate[OFF_ERR])
     lv = int(istate[OFF_Q] - istate[OFF_R]) // n
@@ -128,8 +151,8 @@ def views(fstate, istate, n, m):
         "weights": seg(OFF_WEIGHTS, (C, n)),
         "centers": seg(OFF_CENTERS, (C, m)),
         "widths": seg(OFF_WIDTHS, (C,)),
-        "P0": seg(OFF_P0, (nl, nl) if pf == 0 else (0, 0)),
-        "Pb": seg(OFF_PB, (C, b, b) if pf == 0 else (0, b, b)),
+        "P0": seg(OFF_P0, (no, no)),
+        "Pb": seg(OFF_PB, (C, bz, bz) if pf == 0 else (0, b, b)),
         "Pf": seg(OFF_PF, (nu, nu) if pf else (0, 0)),
         "err_ring": seg(OFF_ERR, (rms,)),
         "r_ring": seg(OFF_R, (lv, n)),

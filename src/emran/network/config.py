@@ -100,6 +100,11 @@ class EMRANConfig:
         holds (so ||e|| > E1 sigma is an error the noise does not explain), and E3 (constant
         or scheduled) as a multiple of the inputs' running spread s = sqrt(sum_j var_j); no
         neuron grows before s > 0 (PAPER-NOTES 20). False is the paper's absolute numbers.
+    joint_output_weights : bool
+        Winner mode only: one covariance block over the output weights of every neuron and
+        the linear part ([lambda_0, A, lambda_1, ..., lambda_L]), updated jointly each step,
+        while the winner's centre and width keep their own block; a departure from (16)-(19)
+        and PAPER-NOTES 13, off in the paper (PAPER-NOTES 22).
     scale_window : int
         >= 2, samples of the running input statistics of ``relative_thresholds``: their plain
         mean and variance up to this many samples, then exponentially weighted with weight
@@ -152,6 +157,7 @@ class EMRANConfig:
     linear_tail: bool = False
     relative_thresholds: bool = False
     scale_window: int = 1000
+    joint_output_weights: bool = False
 
     def __post_init__(self):
         def number(name, low, low_open, high=math.inf):
@@ -198,7 +204,8 @@ class EMRANConfig:
         integer("scale_window", 2)
         if self.max_neurons is not None:
             integer("max_neurons", 1)
-        for name in ("adaptive", "winner_only", "pruning", "linear_tail", "relative_thresholds"):
+        for name in ("adaptive", "winner_only", "pruning", "linear_tail", "relative_thresholds",
+                     "joint_output_weights"):
             flag(name)
         if self.update_rule not in _RULES:
             raise ValueError(f"update_rule must be one of {_RULES}, got {self.update_rule!r}")
@@ -207,6 +214,9 @@ class EMRANConfig:
                              f"got {self.noise_estimator!r}")
         if self.adaptive and self.update_rule != "ekf":
             raise ValueError("adaptive must be False when update_rule is 'lms' (no filter)")
+        if self.joint_output_weights and not (self.winner_only and self.update_rule == "ekf"):
+            raise ValueError("joint_output_weights needs winner_only=True and update_rule='ekf' "
+                             "(it is a covariance block of the winner strategy's filter)")
         if self.input_scale is not None:
             try:
                 scale = tuple(self.input_scale)

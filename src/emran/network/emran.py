@@ -22,12 +22,17 @@ from emran.network._state import N_ERRORS, N_GATE_RUN, N_GATED, N_NEURONS, N_Q, 
 from emran.network._validation import as_matrix, as_vector, check_finite
 from emran.network.config import EMRANConfig
 
-FORMAT_VERSION = 3
-"""Version of the files :meth:`EMRAN.save` writes for a learner that uses a field added after
-format 2 (:data:`V3_FIELDS` not at its default): format 2 plus the ``tail`` and
-``input_stats`` arrays (``P_lambda0`` then the covariance of the whole linear part). Any other
-learner is saved as format 2, unchanged, so older readers and the C exporter still read it."""
+FORMAT_VERSION = 4
+"""Version of the files :meth:`EMRAN.save` writes for a learner with the joint output-weight
+filter (:data:`V4_FIELDS` on, PAPER-NOTES 22): format 3 with ``P_lambda0`` the output block
+(l + L n square, over [lambda_0, A, lambda_1, ..., lambda_L]) and ``P_blocks`` (L, m + 1, m + 1)
+over each neuron's [c_z, beta_z]. A learner that uses a field added after format 2
+(:data:`V3_FIELDS` not at its default) and no V4 field is saved as format 3: format 2 plus the
+``tail`` and ``input_stats`` arrays (``P_lambda0`` then the covariance of the whole linear
+part). Any other learner is saved as format 2, unchanged, so older readers and the C exporter
+still read it."""
 V3_FIELDS = ("linear_tail", "relative_thresholds", "scale_window")
+V4_FIELDS = ("joint_output_weights",)
 _V2 = 2
 _BACKENDS = ("numba", "numpy")
 _COUNTERS = (N_NEURONS, N_SEEN, N_ERRORS, N_R, N_Q, N_GATED, N_GATE_RUN)
@@ -137,11 +142,12 @@ class EMRAN:
         capacity = config.max_neurons or _INITIAL_CAPACITY
         self._tail = config.linear_tail
         self._relative = config.relative_thresholds
+        self._joint = config.joint_output_weights
         self._nl = _state.linear_size(self._n, self._m, self._tail)
         need = 8 * _state.state_floats(self._n, self._m, capacity, config.rms_window,
                                        config.measurement_noise_window,
                                        config.process_noise_window, config.winner_only,
-                                       self._tail, self._relative)
+                                       self._tail, self._relative, self._joint)
         if need > MAX_STATE_BYTES:
             raise ValueError(
                 f"config.max_neurons={config.max_neurons} would need {need / 2**30:.3g} GiB of "
@@ -152,7 +158,7 @@ class EMRAN:
         self._fs, self._is = _state.allocate(
             self._n, self._m, capacity, config.rms_window, config.measurement_noise_window,
             config.process_noise_window, config.winner_only, self._cfg_f, self._cfg_i,
-            self._tail, self._relative)
+            self._tail, self._relative, self._joint)
         self._capacity = capacity
         self._bind()
         self._v["r_ring"][:] = config.measurement_noise0  # window seeds, PAPER-NOTES 4
@@ -163,7 +169,7 @@ class EMRAN:
                                   self._cfg_f[_state.Q_MAX])
         nl = self._nl  # lambda_0 (and A) start at 0 with covariance p0 I, PAPER-NOTES 7, 19
         if config.winner_only:
-            self._v["P0"][:] = config.p0 * np.eye(nl)
+            self._v["P0"][:nl, :nl] = config.p0 * np.eye(nl)
         else:
             self._v["Pf"][:nl, :nl] = config.p0 * np.eye(nl)
 
@@ -245,9 +251,16 @@ class EMRAN:
         if not self.config.winner_only:
             return self._v["Pf"][:nu, :nu].copy()
         P = np.zeros((nu, nu))
-        P[:nl, :nl] = self._v["P0"]
+        units = nl + b * np.arange(L)[:, None]  # where each neuron's block starts in w
+        if self._joint:  # the output block's rows are lambda_0, A and every lambda_z
+            out = np.r_[np.arange(nl), (units + np.arange(n)).ravel()]
+            P[np.ix_(out, out)] = self._v["P0"][: out.size, : out.size]
+            own = units + np.arange(n, b)  # each neuron's [c_z, beta_z]
+        else:
+            P[:nl, :nl] = self._v["P0"]
+            own = units + np.arange(b)
         for z in range(L):
-            P[nl + z * b : nl + (z + 1) * b, nl + z * b : nl + (z + 1) * b] = self._v["Pb"][z]
+            P[np.ix_(own[z], own[z])] = self._v["Pb"][z]
         return P
 
     # ------------------------------------------------------------------ data entry points
@@ -436,7 +449,12 @@ class EMRAN:
         v["weights"][L], v["centers"][L], v["widths"][L] = lam, c, beta
         v["counts"][L] = 0
         if cfg.winner_only:
-            v["Pb"][L] = gr.enlarge_covariance(np.zeros((0, 0)), b, cfg.p0)  # (14), own block
+            if self._joint:  # (14) on the output block: lambda_L joins it (PAPER-NOTES 22)
+                no = self._output_size(L)
+                v["P0"][: no + n, : no + n] = gr.enlarge_covariance(v["P0"][:no, :no], n,
+                                                                   cfg.p0)
+            bz = v["Pb"].shape[1]
+            v["Pb"][L] = gr.enlarge_covariance(np.zeros((0, 0)), bz, cfg.p0)  # (14), own block
         else:
             nu = self._nl + L * b
             v["Pf"][: nu + b, : nu + b] = gr.enlarge_covariance(v["Pf"][:nu, :nu], b, cfg.p0)
@@ -452,18 +470,41 @@ class EMRAN:
             return (rbf.pack_parameters(bias, W, C, S, A), v["Pf"][:nu, :nu].copy(),
                     rbf.parameter_gradient(xs, W, C, S, tail))  # (10), (12)
         if r < 0:
-            return v["linear"].copy(), v["P0"].copy(), rbf.linear_gradient(xs, n, tail)
-        w = rbf.pack_parameters(bias, W[r : r + 1], C[r : r + 1], S[r : r + 1], A)  # (17)
-        H = rbf.parameter_gradient(xs, W[r : r + 1], C[r : r + 1], S[r : r + 1], tail)
-        nb = rbf.block_size(self._m, n)
-        P = np.zeros((nl + nb, nl + nb))
-        # P* = blockdiag(P_lambda0, P_r), PAPER-NOTES 13 (P_lambda0 covers A too, PAPER-NOTES 19)
-        P[:nl, :nl], P[nl:, nl:] = v["P0"], v["Pb"][r]
+            return (v["linear"].copy(), v["P0"][:nl, :nl].copy(),
+                    rbf.linear_gradient(xs, n, tail))
+        if self._joint:  # PAPER-NOTES 22: w* = [lambda_0, A, lambda_1..L, c_r, beta_r]
+            G = rbf.neuron_gradient(xs, W[r], C[r], S[r])
+            phi = rbf.hidden_outputs(xs, C, S)
+            w = np.concatenate([v["linear"], W.ravel(), C[r], S[r : r + 1]])
+            H = np.vstack([rbf.linear_gradient(xs, n, tail),
+                           np.kron(phi[:, None], np.eye(n)),  # dy/dlambda_z = phi_z I, every z
+                           G[n:]])  # dy/dc_r, dy/dbeta_r
+        else:
+            w = rbf.pack_parameters(bias, W[r : r + 1], C[r : r + 1], S[r : r + 1], A)  # (17)
+            H = rbf.parameter_gradient(xs, W[r : r + 1], C[r : r + 1], S[r : r + 1], tail)
+        no = self._output_size(L)
+        P = np.zeros((w.shape[0], w.shape[0]))
+        # P* = blockdiag(P_lambda0, P_r), PAPER-NOTES 13 (P_lambda0 covers A too, PAPER-NOTES 19,
+        # and every lambda_z with the joint block, PAPER-NOTES 22)
+        P[:no, :no], P[no:, no:] = v["P0"][:no, :no], v["Pb"][r]
         return w, P, H
+
+    def _output_size(self, L):
+        """Side of the output block of P at L neurons: the linear part's, plus L n with the
+        joint output-weight filter (PAPER-NOTES 22)."""
+        return self._nl + (L * self._n if self._joint else 0)
 
     def _store(self, w, r):
         """Write an updated (sub)vector back, keeping widths above the floor."""
         v, n, m = self._v, self._n, self._m
+        if self._joint and r >= 0:  # [lambda_0, A, lambda_1..L, c_r, beta_r], PAPER-NOTES 22
+            nl, L = self._nl, self.n_neurons
+            no = self._output_size(L)
+            v["linear"][:] = w[:nl]
+            v["weights"][:L] = w[nl:no].reshape(L, n)
+            v["centers"][r] = w[no : no + m]
+            v["widths"][r] = max(w[no + m], self.config.width_floor)
+            return
         bias, W, C, S, A = rbf.unpack_parameters(w, m, n, self._tail)
         S = np.maximum(S, self.config.width_floor)
         v["bias"][:] = bias
@@ -512,10 +553,10 @@ class EMRAN:
         if not cfg.winner_only:
             v["Pf"][: w.shape[0], : w.shape[0]] = P_post
         else:
-            nl = self._nl
-            v["P0"][:] = P_post[:nl, :nl]  # cross terms dropped, PAPER-NOTES 13
+            no = self._output_size(self.n_neurons)
+            v["P0"][:no, :no] = P_post[:no, :no]  # cross terms dropped, PAPER-NOTES 13
             if r >= 0:
-                v["Pb"][r] = P_post[nl:, nl:]
+                v["Pb"][r] = P_post[no:, no:]
 
     def _lms_numpy(self, xs, e, r):
         w, _, H = self._subproblem(xs, r)
@@ -539,10 +580,15 @@ class EMRAN:
             v[name][:k] = v[name][keep]
         if cfg.winner_only:
             v["Pb"][:k] = v["Pb"][keep]
+            if self._joint:  # the gone lambda_z's rows and columns of the output block
+                no = self._output_size(L)
+                P = pr.remove_parameters(v["P0"][:no, :no],
+                                         pr.parameter_indices(gone, n, self._nl))
+                v["P0"][: P.shape[0], : P.shape[0]] = P
         else:
             nu = self._nl + L * rbf.block_size(self._m, n)
-            P = pr.remove_parameters(v["Pf"][:nu, :nu],
-                                     pr.parameter_indices(gone, self._m, n, self._nl))
+            P = pr.remove_parameters(v["Pf"][:nu, :nu], pr.parameter_indices(
+                gone, rbf.block_size(self._m, n), self._nl))
             v["Pf"][: P.shape[0], : P.shape[0]] = P
         self._is[N_NEURONS] = k
         return int(gone.size)
@@ -591,14 +637,16 @@ class EMRAN:
         old, L = self._v, self.n_neurons
         fs, ist = _state.allocate(n, m, capacity, cfg.rms_window, cfg.measurement_noise_window,
                                   cfg.process_noise_window, cfg.winner_only, self._cfg_f,
-                                  self._cfg_i, self._tail, self._relative)
+                                  self._cfg_i, self._tail, self._relative, self._joint)
         ist[list(_COUNTERS)] = self._is[list(_COUNTERS)]
         self._fs, self._is = fs, ist
         self._bind()
         self._capacity = capacity
         new = self._v
-        for name in ("linear", "err_ring", "r_ring", "q_ring", "P0", "vb", "stats"):
+        for name in ("linear", "err_ring", "r_ring", "q_ring", "vb", "stats"):
             new[name][...] = old[name]
+        no = self._output_size(L) if cfg.winner_only else 0
+        new["P0"][:no, :no] = old["P0"][:no, :no]
         for name in ("weights", "centers", "widths", "counts", "Pb"):
             new[name][:L] = old[name][:L]
         if not cfg.winner_only:
@@ -610,13 +658,14 @@ class EMRAN:
         ``input_stats`` only in format 3)."""
         L, v, n = self.n_neurons, self._v, self._n
         nu = self._nl + L * rbf.block_size(self._m, n)
+        no = self._output_size(L) if self.config.winner_only else 0
         later = ({"tail": v["tail"].copy(), "input_stats": v["stats"].copy()}
-                 if self._uses_v3() else {})  # format 3's arrays
+                 if self._format() > _V2 else {})  # format 3's arrays
         return {**later,
             "counters": self._is[list(_COUNTERS)].copy(),
             "bias": v["bias"].copy(), "weights": v["weights"][:L].copy(),
             "centers": v["centers"][:L].copy(), "widths": v["widths"][:L].copy(),
-            "P_lambda0": v["P0"].copy(), "P_blocks": v["Pb"][:L].copy(),
+            "P_lambda0": v["P0"][:no, :no].copy(), "P_blocks": v["Pb"][:L].copy(),
             "P_full": v["Pf"][:nu, :nu].copy() if not self.config.winner_only
             else np.zeros((0, 0)),
             "error_window": v["err_ring"].copy(), "measurement_noise_window": v["r_ring"].copy(),
@@ -624,23 +673,28 @@ class EMRAN:
             "vb_state": v["vb"].copy(),
         }
 
-    def _uses_v3(self):
+    def _format(self):
+        """The format version :meth:`save` writes for this learner's config: 4, 3 or 2."""
         defaults = EMRANConfig()
-        return any(getattr(self.config, f) != getattr(defaults, f) for f in V3_FIELDS)
+        for version, fields in ((FORMAT_VERSION, V4_FIELDS), (3, V3_FIELDS)):
+            if any(getattr(self.config, f) != getattr(defaults, f) for f in fields):
+                return version
+        return _V2
 
     def save(self, path):
         """Write the learner to ``path`` as an ``.npz`` archive (no pickle).
 
-        Contents: ``format_version`` (:data:`FORMAT_VERSION`, or 2, see there),
+        Contents: ``format_version`` (:data:`FORMAT_VERSION`, or 3 or 2, see there),
         ``meta`` (JSON: config, n_inputs, n_outputs, seed), every state array of
         :meth:`_arrays` and ``checksum``, a SHA-256 over all of them; :meth:`load` refuses a
         file whose version or checksum does not match.
         """
         config = json.loads(self.config.to_json())
-        version = FORMAT_VERSION if self._uses_v3() else _V2
-        if version == _V2:  # format 2 as before: its config has none of the later fields
-            for name in V3_FIELDS:
-                del config[name]
+        version = self._format()
+        # each older format as before: its config has none of the later fields
+        for name in (*(V3_FIELDS if version == _V2 else ()),
+                     *(V4_FIELDS if version < FORMAT_VERSION else ())):
+            del config[name]
         meta = json.dumps({"config": config, "n_inputs": self._m,
                            "n_outputs": self._n, "seed": self.seed})
         arrays = {"format_version": np.array(version), "meta": np.array(meta),
@@ -672,7 +726,7 @@ class EMRAN:
             version = int(arrays["format_version"])
         except (TypeError, ValueError) as err:
             raise ValueError(f"{path!s}: format_version must be an integer") from err
-        if version not in (1, 2, FORMAT_VERSION):
+        if version not in (1, 2, 3, FORMAT_VERSION):
             raise ValueError(f"{path!s} has format_version {version}; this emran reads "
                              f"versions 1 to {FORMAT_VERSION}")
         stored = str(arrays.pop("checksum"))
@@ -684,9 +738,10 @@ class EMRAN:
             net = cls(meta["n_inputs"], meta["n_outputs"], config, meta["seed"], backend)
         except (KeyError, TypeError, ValueError) as err:
             raise ValueError(f"{path!s} has an invalid header: {err}") from err
-        if net._uses_v3() != (version == FORMAT_VERSION):
-            raise ValueError(f"{path!s}: format_version {version} does not match its config "
-                             f"({', '.join(f'{f}={getattr(config, f)!r}' for f in V3_FIELDS)})")
+        if net._format() != max(version, _V2):  # format 1 learners read as format 2 ones
+            raise ValueError(
+                f"{path!s}: format_version {version} does not match its config "
+                f"({', '.join(f'{f}={getattr(config, f)!r}' for f in V3_FIELDS + V4_FIELDS)})")
         if version == 1:  # no gate counters, no "vb" state: those start as new
             arrays["counters"] = np.concatenate(
                 [arrays["counters"], np.zeros(len(_COUNTERS) - _COUNTERS_V1, dtype=np.int64)])
@@ -709,13 +764,15 @@ class EMRAN:
         nl = self._nl
         nu = nl + L * b
         winner = cfg.winner_only
+        no = self._output_size(L) if winner else 0
+        bz = _state.unit_block_size(n, m, self._joint)
         shapes = {
             "bias": (n,), "weights": (L, n), "centers": (L, m), "widths": (L,),
             **({"tail": (n, m if self._tail else 0),
                 "input_stats": (_state.stats_size(m, self._relative),)}
-               if self._uses_v3() else {}),
-            "P_lambda0": (nl, nl) if winner else (0, 0),
-            "P_blocks": (L if winner else 0, b, b),
+               if self._format() > _V2 else {}),
+            "P_lambda0": (no, no),
+            "P_blocks": (L, bz, bz) if winner else (0, b, b),
             "P_full": (0, 0) if winner else (nu, nu),
             "error_window": (cfg.rms_window,),
             "measurement_noise_window": (cfg.measurement_noise_window, n),
@@ -754,13 +811,13 @@ class EMRAN:
         self._is[list(_COUNTERS)] = counters
         v = self._v
         v["bias"][:] = arrays["bias"]
-        if self._uses_v3():
+        if self._format() > _V2:
             v["tail"][:] = arrays["tail"]
             v["stats"][:] = arrays["input_stats"]
         for key, name in (("weights", "weights"), ("centers", "centers"), ("widths", "widths"),
                           ("low_counts", "counts"), ("P_blocks", "Pb")):
             v[name][:L] = arrays[key]
-        v["P0"][...] = arrays["P_lambda0"]
+        v["P0"][:no, :no] = arrays["P_lambda0"]
         if not winner:
             v["Pf"][:nu, :nu] = arrays["P_full"]
         v["err_ring"][:] = arrays["error_window"]
@@ -822,4 +879,5 @@ def _pack_config(cfg, m, n):
     i[_state.C_GATED] = cfg.gate_probability is not None
     i[_state.C_PATIENCE] = cfg.gate_patience
     i[_state.C_RELATIVE] = cfg.relative_thresholds
+    i[_state.C_JOINT] = cfg.joint_output_weights
     return f, i

@@ -42,16 +42,16 @@ def neurons_to_prune(counts, prune_window):
     return np.flatnonzero(counts >= prune_window)
 
 
-def parameter_indices(neurons, n_inputs, n_outputs, n_linear=None):
-    """Positions in w of (10) of the given neurons' blocks [lambda_z, c_z, beta_z];
-    ``n_linear`` parameters (lambda_0, and A with the linear tail) come first, n by default.
+def parameter_indices(neurons, block, first):
+    """Positions of the given neurons' blocks of ``block`` parameters in a vector that holds
+    ``first`` others before them: [lambda_z, c_z, beta_z] (n + m + 1) in w of (10), after
+    lambda_0 (and A with the linear tail); or lambda_z (n) in the joint output block
+    (PAPER-NOTES 22).
 
-    >>> parameter_indices(np.array([1]), 1, 1)
+    >>> parameter_indices(np.array([1]), 3, 1)
     array([4, 5, 6])
     """
-    b = n_outputs + n_inputs + 1
-    first = n_outputs if n_linear is None else n_linear
-    return (first + b * np.asarray(neurons)[:, None] + np.arange(b)).ravel()
+    return (first + block * np.asarray(neurons)[:, None] + np.arange(block)).ravel()
 
 
 def remove_parameters(P, indices):
