@@ -76,6 +76,7 @@ from emran.network._state import (
     P0,
     Q_FLOOR,
     Q_MAX,
+    Q_RATIO,
     Q_MIN,
     R_FLOOR,
     RHO_V,
@@ -582,8 +583,12 @@ def _drift_test(u, vb, q, cfg_f, n, alpha, beta):
         vb[1 + i] = beta[i]
         vb[1 + n + i] = u[i]
     vb[1 + 2 * n], vb[2 + 2 * n] = c0, c1
+    r = 0.0
+    for i in range(n):
+        r += max(beta[i] / alpha, cfg_f[R_FLOOR])
+    q_max = min(cfg_f[Q_MAX], cfg_f[Q_RATIO] * r / n)  # q <= kappa^2 mean(R), PAPER-NOTES 22
     vb[3 + 2 * n] = min(max(q * math.exp(cfg_f[DRIFT_GAIN] * corr), cfg_f[Q_MIN]),
-                        cfg_f[Q_MAX])  # log q += eta rho_1
+                        q_max)  # log q += eta rho_1
 
 
 @njit(cache=True, error_model="numpy", inline="always")

@@ -53,8 +53,8 @@ def stats_size(m, relative):
 
 # float configuration vector
 (E1, E2, E3, D_MAX, D_MIN, D_DECAY, DELTA, GAMMA, P0, R0, Q0, R_FLOOR, Q_FLOOR, W_FLOOR,
- LR, RHO_V, DRIFT_GAIN, DRIFT_SMOOTH, GATE, Q_MIN, Q_MAX, STATS_WEIGHT) = range(22)
-CFG_F = 22  # followed by the m input scales
+ LR, RHO_V, DRIFT_GAIN, DRIFT_SMOOTH, GATE, Q_MIN, Q_MAX, STATS_WEIGHT, Q_RATIO) = range(23)
+CFG_F = 23  # followed by the m input scales
 
 # int configuration vector
 (C_N, C_M, C_RMS, C_XI, C_LV, C_LETA, C_WINNER, C_ADAPTIVE, C_LMS, C_PRUNING,

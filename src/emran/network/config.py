@@ -105,6 +105,11 @@ class EMRANConfig:
         the linear part ([lambda_0, A, lambda_1, ..., lambda_L]), updated jointly each step,
         while the winner's centre and width keep their own block; a departure from (16)-(19)
         and PAPER-NOTES 13, off in the paper (PAPER-NOTES 22).
+    process_noise_ratio : float or None
+        kappa^2 > 0 of the "vb" estimator: q is kept <= kappa^2 times the mean of the R it
+        holds (and <= p0), so the filter's steady gain on a random walk, about
+        sqrt(q / r), stays below kappa; None (the default) keeps p0 alone as the ceiling
+        (PAPER-NOTES 22).
     scale_window : int
         >= 2, samples of the running input statistics of ``relative_thresholds``: their plain
         mean and variance up to this many samples, then exponentially weighted with weight
@@ -158,6 +163,7 @@ class EMRANConfig:
     relative_thresholds: bool = False
     scale_window: int = 1000
     joint_output_weights: bool = False
+    process_noise_ratio: float | None = None
 
     def __post_init__(self):
         def number(name, low, low_open, high=math.inf):
@@ -188,6 +194,8 @@ class EMRANConfig:
         number("noise_forgetting", 0.0, True, 1.0)
         number("drift_gain", 0.0, False)
         number("drift_smoothing", 0.0, True, 1.0)
+        if self.process_noise_ratio is not None:
+            number("process_noise_ratio", 0.0, True)
         if self.gate_probability is not None:
             number("gate_probability", 0.0, True, 1.0)
             if self.gate_probability == 1.0:
@@ -250,7 +258,8 @@ class EMRANConfig:
         units of 25 that tile a stationary input space: a unit hit by 1/25 of the samples
         misses 100 in a row often, 500 almost never). R starts
         at 1e-2 and q at 1e-4 and both adapt; p0 = 0.02 is the prior variance of new
-        parameters and the ceiling of q. The gate stays off. p0 and the starting R are the
+        parameters, and q stays below 1e-3 times the R held (``process_noise_ratio``: the
+        gain on a drift stays below about 0.03, PAPER-NOTES 22) and below p0. The gate stays off. p0 and the starting R are the
         only absolute numbers left: they assume targets of roughly unit scale (as after a
         min-max or standard scaling), which is where the first samples' gain comes from.
 
@@ -274,7 +283,7 @@ class EMRANConfig:
         base = dict(noise_estimator="vb", linear_tail=True, relative_thresholds=True,
                     error_threshold=1.0, rms_threshold=0.6, distance_threshold=0.35,
                     overlap=0.5, measurement_noise0=1e-2, process_noise0=1e-4, p0=0.02,
-                    prune_window=500, max_neurons=25)
+                    prune_window=500, max_neurons=25, process_noise_ratio=1e-3)
         return cls(**{**base, **changes})
 
     @classmethod

@@ -24,7 +24,7 @@ from emran.network.config import EMRANConfig
 
 FORMAT_VERSION = 4
 """Version of the files :meth:`EMRAN.save` writes for a learner with the joint output-weight
-filter (:data:`V4_FIELDS` on, PAPER-NOTES 22): format 3 with ``P_lambda0`` the output block
+filter or the q ceiling relative to R (:data:`V4_FIELDS`, PAPER-NOTES 22): format 3 with ``P_lambda0`` the output block
 (l + L n square, over [lambda_0, A, lambda_1, ..., lambda_L]) and ``P_blocks`` (L, m + 1, m + 1)
 over each neuron's [c_z, beta_z]. A learner that uses a field added after format 2
 (:data:`V3_FIELDS` not at its default) and no V4 field is saved as format 3: format 2 plus the
@@ -32,7 +32,7 @@ over each neuron's [c_z, beta_z]. A learner that uses a field added after format
 part). Any other learner is saved as format 2, unchanged, so older readers and the C exporter
 still read it."""
 V3_FIELDS = ("linear_tail", "relative_thresholds", "scale_window")
-V4_FIELDS = ("joint_output_weights",)
+V4_FIELDS = ("joint_output_weights", "process_noise_ratio")
 _V2 = 2
 _BACKENDS = ("numba", "numpy")
 _COUNTERS = (N_NEURONS, N_SEEN, N_ERRORS, N_R, N_Q, N_GATED, N_GATE_RUN)
@@ -75,6 +75,9 @@ class LearnBatch(NamedTuple):
     pruned: np.ndarray
     n_neurons: np.ndarray
     gated: np.ndarray
+
+
+_new_tuple = tuple.__new__
 
 
 def _decode(code):
@@ -297,9 +300,12 @@ class EMRAN:
             code = self._learn_numpy(x / self._scale, y, out)
         if code < 0:
             _raise_for(code)
-        grew, gated, pruned, L = _decode(code)
-        self._room_after(L)  # so that the next step has room to grow
-        return LearnStep(out[0], out[1], grew, pruned, L, gated)
+        L = code >> 32  # the result code's fields, as _decode reads them
+        if L == self._capacity:
+            self._room_after(L)  # so that the next step has room to grow
+        # tuple.__new__ builds the same LearnStep at about half the cost of its __new__
+        return _new_tuple(LearnStep, (out[0], out[1], code & 1 == 1,
+                                      (code >> 2) & 0x3FFFFFFF, L, code & 2 == 2))
 
     def learn_many(self, X, Y):
         """Learn the rows of X (N, m) and Y (N, n) in order in one compiled call; the state
@@ -489,6 +495,12 @@ class EMRAN:
         P[:no, :no], P[no:, no:] = v["P0"][:no, :no], v["Pb"][r]
         return w, P, H
 
+    def _process_noise_ceiling(self, R):
+        """The "vb" estimator's ceiling of q: p0, or kappa^2 mean_i(R_i) if lower (the
+        ``process_noise_ratio``, PAPER-NOTES 22), with R this step's estimate."""
+        return min(self._cfg_f[_state.Q_MAX],
+                   self._cfg_f[_state.Q_RATIO] * float(np.sum(R)) / self._n)
+
     def _output_size(self, L):
         """Side of the output block of P at L neurons: the linear part's, plus L n with the
         joint output-weight filter (PAPER-NOTES 22)."""
@@ -546,7 +558,7 @@ class EMRAN:
             c0, c1, q_next = kf.drift_test(u, vb[1 + n : 1 + 2 * n], vb[1 + 2 * n],
                                            vb[2 + 2 * n], q, cfg.drift_gain,
                                            cfg.drift_smoothing, self._cfg_f[_state.Q_MIN],
-                                           self._cfg_f[_state.Q_MAX])
+                                           self._process_noise_ceiling(R))
             vb[0], vb[1 : 1 + n], vb[1 + n : 1 + 2 * n] = alpha, beta, u
             vb[1 + 2 * n], vb[2 + 2 * n], vb[3 + 2 * n] = c0, c1, q_next
         self._store(w, r)
@@ -866,6 +878,8 @@ def _pack_config(cfg, m, n):
                       else chi2.ppf(cfg.gate_probability, n))  # the gate's chi-square bound
     f[_state.Q_MIN] = max(cfg.process_noise_floor, Q_MIN_RELATIVE * cfg.p0)
     f[_state.Q_MAX] = cfg.p0
+    f[_state.Q_RATIO] = (np.inf if cfg.process_noise_ratio is None
+                         else cfg.process_noise_ratio)
     f[_state.STATS_WEIGHT] = 1.0 / cfg.scale_window
     f[_state.CFG_F :] = 1.0 if cfg.input_scale is None else cfg.input_scale
     i = np.zeros(_state.CFG_I, dtype=np.int64)
