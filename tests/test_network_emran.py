@@ -36,6 +36,14 @@ CONFIGS = {
     "online": EMRANConfig.online(prune_window=5, prune_threshold=0.05),
     "mran-relative": EMRANConfig.mran(relative_thresholds=True, scale_window=50,
                                       prune_window=5, prune_threshold=0.05),
+    "joint": EMRANConfig.paper(joint_output_weights=True, prune_window=5,
+                               prune_threshold=0.05),
+    "joint-vb-tail-gated": EMRANConfig.paper(joint_output_weights=True, noise_estimator="vb",
+                                             linear_tail=True, gate_probability=0.95,
+                                             prune_window=5, prune_threshold=0.05,
+                                             process_noise_ratio=1e-2),
+    "online-joint": EMRANConfig.online(joint_output_weights=True, prune_window=5,
+                                       prune_threshold=0.05),
 }
 
 
@@ -115,7 +123,7 @@ def test_config_presets_and_json_round_trip():
 
 # ---------------------------------------------------------------- save / load
 @pytest.mark.parametrize("name", ["paper", "mran", "ran", "paper-tail", "mran-aekf-tail",
-                                  "mran-relative"])
+                                  "mran-relative", "joint", "online-joint"])
 @pytest.mark.parametrize("backend", ["numba", "numpy"])
 def test_save_load_continues_bit_identically(tmp_path, name, backend):
     N = 120 if backend == "numpy" else 400
@@ -213,15 +221,10 @@ def test_backends_agree_over_a_short_free_run():
 
 # ---------------------------------------------------------------- numerical health
 def assert_healthy(net):
-    v, L = net._v, net.n_neurons
-    if net.config.winner_only:
-        blocks = [v["P0"], *v["Pb"][:L]]
-    else:
-        blocks = [net.covariance]
-    for P in blocks:
-        assert np.all(np.isfinite(P))
-        np.testing.assert_array_equal(P, P.T)
-        np.linalg.cholesky(P)  # raises unless positive definite
+    P = net.covariance  # block-diagonal in winner mode: positive definite iff every block is
+    assert np.all(np.isfinite(P))
+    np.testing.assert_array_equal(P, P.T)
+    np.linalg.cholesky(P)  # raises unless positive definite
     for a in (net.bias, net.weights, net.centers, net.widths, net.measurement_noise):
         assert np.all(np.isfinite(a))
     assert np.all(net.widths > 0)
@@ -234,7 +237,7 @@ def assert_healthy(net):
     log_scale=st.floats(-6, 6),
     constant=st.booleans(),
     name=st.sampled_from(["paper", "ekf-winner", "mran", "mran-aekf", "paper-tail",
-                          "mran-aekf-tail"]),
+                          "mran-aekf-tail", "joint", "joint-vb-tail-gated"]),
     cap=st.integers(1, 8),
 )
 def test_invariants_over_random_streams(seed, m, n, log_scale, constant, name, cap):
