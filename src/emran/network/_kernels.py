@@ -76,8 +76,8 @@ from emran.network._state import (
     P0,
     Q_FLOOR,
     Q_MAX,
-    Q_RATIO,
     Q_MIN,
+    Q_RATIO,
     R_FLOOR,
     RHO_V,
     STATS_WEIGHT,
@@ -586,7 +586,7 @@ def _drift_test(u, vb, q, cfg_f, n, alpha, beta):
     r = 0.0
     for i in range(n):
         r += max(beta[i] / alpha, cfg_f[R_FLOOR])
-    q_max = min(cfg_f[Q_MAX], cfg_f[Q_RATIO] * r / n)  # q <= kappa^2 mean(R), PAPER-NOTES 22
+    q_max = min(cfg_f[Q_MAX], cfg_f[Q_RATIO] * r / n)  # q <= kappa^2 mean(R), PAPER-NOTES 23
     vb[3 + 2 * n] = min(max(q * math.exp(cfg_f[DRIFT_GAIN] * corr), cfg_f[Q_MIN]),
                         q_max)  # log q += eta rho_1
 

@@ -109,7 +109,7 @@ class EMRANConfig:
         kappa^2 > 0 of the "vb" estimator: q is kept <= kappa^2 times the mean of the R it
         holds (and <= p0), so the filter's steady gain on a random walk, about
         sqrt(q / r), stays below kappa; None (the default) keeps p0 alone as the ceiling
-        (PAPER-NOTES 22).
+        (PAPER-NOTES 23).
     scale_window : int
         >= 2, samples of the running input statistics of ``relative_thresholds``: their plain
         mean and variance up to this many samples, then exponentially weighted with weight
@@ -256,16 +256,19 @@ class EMRANConfig:
         ``scale_window`` = 1000 samples); the new width is 0.5 times that distance. A neuron
         is pruned after 500 consecutive low observations (xi; the paper's 100 prunes and regrows
         units of 25 that tile a stationary input space: a unit hit by 1/25 of the samples
-        misses 100 in a row often, 500 almost never). R starts
-        at 1e-2 and q at 1e-4 and both adapt; p0 = 0.02 is the prior variance of new
-        parameters, and q stays below 1e-3 times the R held (``process_noise_ratio``: the
-        gain on a drift stays below about 0.03, PAPER-NOTES 22) and below p0. The gate stays off. p0 and the starting R are the
-        only absolute numbers left: they assume targets of roughly unit scale (as after a
-        min-max or standard scaling), which is where the first samples' gain comes from.
+        misses 100 in a row often, 500 almost never). R starts at 1e-2 and q at 1e-4 and both
+        adapt; p0 = 0.02 is the prior variance of new parameters, and q stays below p0 and
+        below 1e-3 times the R held (``process_noise_ratio``: a gain of at most about 0.03 on
+        a drift, PAPER-NOTES 23; the value chosen by ``tools/choose_online_preset.py``). The
+        gate and the joint output-weight filter stay off. p0 and the starting R are the only
+        absolute numbers left: they assume targets of roughly unit scale (as after a min-max
+        or standard scaling), which is where the first samples' gain comes from.
 
         >>> cfg = EMRANConfig.online()
         >>> cfg.noise_estimator, cfg.max_neurons, cfg.linear_tail, cfg.relative_thresholds
         ('vb', 25, True, True)
+        >>> cfg.process_noise_ratio, cfg.joint_output_weights
+        (0.001, False)
 
         Inputs in [-0.1, 0.1]: E3 follows their spread, where an absolute E3 = 0.4 (the
         earlier preset's) sees every sample as near the first neuron and grows no other:

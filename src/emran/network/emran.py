@@ -23,10 +23,11 @@ from emran.network._validation import as_matrix, as_vector, check_finite
 from emran.network.config import EMRANConfig
 
 FORMAT_VERSION = 4
-"""Version of the files :meth:`EMRAN.save` writes for a learner with the joint output-weight
-filter or the q ceiling relative to R (:data:`V4_FIELDS`, PAPER-NOTES 22): format 3 with ``P_lambda0`` the output block
-(l + L n square, over [lambda_0, A, lambda_1, ..., lambda_L]) and ``P_blocks`` (L, m + 1, m + 1)
-over each neuron's [c_z, beta_z]. A learner that uses a field added after format 2
+"""Version of the files :meth:`EMRAN.save` writes for a learner that uses a field of
+:data:`V4_FIELDS` (the joint output-weight filter, PAPER-NOTES 22, or the q ceiling relative to
+R, PAPER-NOTES 23): format 3, and with the joint filter ``P_lambda0`` is the output block
+(l + L n square, over [lambda_0, A, lambda_1, ..., lambda_L]) and ``P_blocks`` (L, m + 1,
+m + 1) over each neuron's [c_z, beta_z]. A learner that uses a field added after format 2
 (:data:`V3_FIELDS` not at its default) and no V4 field is saved as format 3: format 2 plus the
 ``tail`` and ``input_stats`` arrays (``P_lambda0`` then the covariance of the whole linear
 part). Any other learner is saved as format 2, unchanged, so older readers and the C exporter
@@ -497,7 +498,7 @@ class EMRAN:
 
     def _process_noise_ceiling(self, R):
         """The "vb" estimator's ceiling of q: p0, or kappa^2 mean_i(R_i) if lower (the
-        ``process_noise_ratio``, PAPER-NOTES 22), with R this step's estimate."""
+        ``process_noise_ratio``, PAPER-NOTES 23), with R this step's estimate."""
         return min(self._cfg_f[_state.Q_MAX],
                    self._cfg_f[_state.Q_RATIO] * float(np.sum(R)) / self._n)
 
