@@ -31,11 +31,13 @@ measurement_noise0, process_noise0, adaptive, measurement_noise_window, \
 process_noise_window, winner_only, max_neurons, update_rule, learning_rate, pruning, \
 measurement_noise_floor, process_noise_floor, width_floor, input_scale, noise_estimator, \
 noise_forgetting, drift_gain, drift_smoothing, gate_probability, gate_patience, \
-linear_tail, relative_thresholds, scale_window : optional
+linear_tail, relative_thresholds, scale_window, joint_output_weights, \
+process_noise_ratio : optional
         The :class:`~emran.network.EMRANConfig` field of that name (symbol, equation and range
         are documented there). None, the default, keeps the base's value; to set a field
         to None where the base has a value (``distance_decay``, ``max_neurons``,
-        ``input_scale``, ``gate_probability``), pass an ``EMRANConfig`` as ``config``.
+        ``input_scale``, ``gate_probability``, ``process_noise_ratio``), pass an
+        ``EMRANConfig`` as ``config``.
     n_passes : int, default=1
         Passes of :meth:`fit` over the training rows, >= 1.
     seed : int, optional
@@ -83,7 +85,8 @@ linear_tail, relative_thresholds, scale_window : optional
                  width_floor=None, input_scale=None, noise_estimator=None,
                  noise_forgetting=None, drift_gain=None, drift_smoothing=None,
                  gate_probability=None, gate_patience=None, linear_tail=None,
-                 relative_thresholds=None, scale_window=None, n_passes=1, seed=None):
+                 relative_thresholds=None, scale_window=None, joint_output_weights=None,
+                 process_noise_ratio=None, n_passes=1, seed=None):
         self.config = config
         self.error_threshold = error_threshold
         self.rms_threshold = rms_threshold
@@ -119,6 +122,8 @@ linear_tail, relative_thresholds, scale_window : optional
         self.linear_tail = linear_tail
         self.relative_thresholds = relative_thresholds
         self.scale_window = scale_window
+        self.joint_output_weights = joint_output_weights
+        self.process_noise_ratio = process_noise_ratio
         self.n_passes = n_passes
         self.seed = seed
 
