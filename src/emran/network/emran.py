@@ -81,11 +81,6 @@ class LearnBatch(NamedTuple):
 _new_tuple = tuple.__new__
 
 
-def _decode(code):
-    """(grew, gated, pruned, L) of a kernel result code."""
-    return bool(code & 1), bool(code & 2), (code >> 2) & 0x3FFFFFFF, code >> 32
-
-
 class EMRAN:
     """Extended minimal resource allocating network with an (adaptive) EKF.
 
@@ -301,7 +296,7 @@ class EMRAN:
             code = self._learn_numpy(x / self._scale, y, out)
         if code < 0:
             _raise_for(code)
-        L = code >> 32  # the result code's fields, as _decode reads them
+        L = code >> 32  # the result code: grew + 2 gated + 4 pruned + 2^32 L
         if L == self._capacity:
             self._room_after(L)  # so that the next step has room to grow
         # tuple.__new__ builds the same LearnStep at about half the cost of its __new__
