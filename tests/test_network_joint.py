@@ -132,7 +132,7 @@ def test_the_c_exporter_refuses_a_joint_learner_by_its_format(tmp_path):
 
     net = EMRAN(2, 1, JOINT).partial_fit(*stream(6, 50, 2, 1))
     net.save(tmp_path / "net.npz")
-    with pytest.raises(ValueError, match="format_version 4"):
+    with pytest.raises(ValueError, match="format_version 4.*joint_output_weights=True"):
         read_learner(tmp_path / "net.npz")
 
 

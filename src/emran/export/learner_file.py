@@ -16,7 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from emran.network import EMRAN, state_checksum
+from emran.network import EMRAN, EMRANConfig, state_checksum
+from emran.network.emran import V3_FIELDS, V4_FIELDS
 
 __all__ = ["FORMAT_VERSION", "STATE_KEYS", "read_learner", "write_learner"]
 
@@ -41,8 +42,12 @@ def read_learner(path):
         with open(current, "rb") as fh, np.load(fh, allow_pickle=False) as f:
             arrays = {k: f[k] for k in f.files}
     if int(arrays["format_version"]) != FORMAT_VERSION:
+        defaults = EMRANConfig()
+        later = [f"{f}={getattr(net.config, f)!r}" for f in (*V3_FIELDS, *V4_FIELDS)
+                 if getattr(net.config, f) != getattr(defaults, f)]
         raise ValueError(f"this emran saves format_version {int(arrays['format_version'])}; "
-                         f"the exporter reads version {FORMAT_VERSION}")
+                         f"the exporter reads version {FORMAT_VERSION}: the C learner does "
+                         f"not implement {', '.join(later)}")
     stored = str(arrays.pop("checksum"))
     if state_checksum(arrays) != stored:  # the writer below must agree with EMRAN.save
         raise ValueError("the exporter's checksum disagrees with EMRAN.save's")
