@@ -307,7 +307,8 @@ def _ekf(xs, e, z0, nz, L_out, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
         P = _matrix(work[o : o + nu * nu], nu, nu)  # contiguous copy of this step's P+
         o += nu * nu
         _load_covariance(z0, nz, no, fs, ist, cfg_i, P, True)
-        if not _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
+        split = no if cfg_i[C_WINNER] else nu  # P's first diagonal block (PAPER-NOTES 13)
+        if not _filter(w, P, H, e, split, fs, ist, cfg_f, cfg_i, work, o):
             return False
         _load_covariance(z0, nz, no, fs, ist, cfg_i, P, False)
     for k in range(nl):
@@ -423,9 +424,12 @@ def _step_noise(fs, ist, cfg_i, n):
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
+def _filter(w, P, H, e, split, fs, ist, cfg_f, cfg_i, work, o):
     """In place: w += K e, P <- P+ from the posterior P of the last step (see ``kalman``).
 
+    P is blockdiag(P[:split, :split], P[split:, split:]) (the winner mode's P*, PAPER-NOTES
+    13; split = nu, one block, in full mode): P+ H skips the zero blocks' terms, and of P+
+    only the two diagonal blocks are computed, the cross blocks being dropped by the caller.
     Returns False, with every piece of state as before the call, when S is not positive
     definite or a result is not finite (``w`` and ``P`` are scratch copies)."""
     nu, n = H.shape
@@ -439,11 +443,12 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
     U = _matrix(work[o : o + nu * n], nu, n)  # P+ H, then P- H = P+ H + q H
     o += nu * n
     for j in range(nu):
+        lo, hi = (0, split) if j < split else (split, nu)  # j's diagonal block of P
         for i in range(n):
             # a local sum: U shares ``work`` with H, so accumulating in U[j, i] would make
             # every term wait for the previous store
             t = 0.0
-            for k in range(nu):
+            for k in range(lo, hi):
                 t += P[j, k] * H[k, i]
             U[j, i] = t
     R = work[o : o + n]
@@ -537,7 +542,7 @@ def _filter(w, P, H, e, fs, ist, cfg_f, cfg_i, work, o):
         w[j] += t  # (11) w += K e with K = P- H S^-1 = V^T Lc^-1
         finite = finite and math.isfinite(w[j])
     for j in range(nu):
-        for k in range(j, nu):
+        for k in range(j, split if j < split else nu):  # the diagonal blocks only
             t = 0.0
             for i in range(n):
                 t += V[i, j] * V[i, k]
