@@ -24,9 +24,20 @@ def by_id(results):
 
 
 def set_means(block, values, scenarios=("no_payload", "payload")):
+    """Each cell's mean set to its value, and its per-seed figures (if the results hold them)
+    all to that value, so the paired comparison sees the means' order without noise."""
     cells = [(sc, j) for sc in scenarios for j in ("q2", "q3")]
     for (sc, j), v in zip(cells, values, strict=True):
         block[sc][j]["mean"] = v
+        if "values" in block[sc][j]:
+            block[sc][j]["values"] = [v] * len(block[sc][j]["values"])
+
+
+def set_seeds(block, cells):
+    """Each cell's per-seed figures (and their mean) set, cells ordered as set_means'."""
+    keys = [(sc, j) for sc in ("no_payload", "payload", "disturbance") for j in ("q2", "q3")]
+    for (sc, j), seeds in zip(keys, cells):
+        block[sc][j].update(mean=sum(seeds) / len(seeds), values=list(seeds))
 
 
 def test_every_finding_is_data_with_its_figures(results):
@@ -183,6 +194,8 @@ def test_nn_smc_against_tde_says_where_it_is_worse_and_why():
                tde["payload"]["q2"]["mean"], tde["payload"]["q3"]["mean"] / 2])
     for j in ("q2", "q3"):
         results["table5"]["AEKF-EMRAN SMC"][j]["mean"] = tde["disturbance"][j]["mean"]
+        results["table5"]["AEKF-EMRAN SMC"][j].pop("values", None)
+        tde["disturbance"][j].pop("values", None)
     results["estimate_mse"] = _estimate_cells([3e-5, 1e-5, 1e-5], [2e-5, 1e-5, 1e-5])
     results["estimate_bias"] = _estimate_cells([1e-4, 1e-4, 1e-4], [1e-4, 1e-4, 1e-4])
     finding = by_id(results)["nn_vs_tde"]
@@ -205,3 +218,28 @@ def test_nn_smc_against_tde_says_where_it_is_worse_and_why():
 
 def _means_of(block):
     return [block[sc][j]["mean"] for sc in ("no_payload", "payload") for j in ("q2", "q3")]
+
+
+def test_a_difference_within_the_seeds_uncertainty_is_a_tie():
+    """Hand-made per-seed IAEs: TDE-SMC's seed luck (the same sensor noise for both) moves
+    both controllers; a paired difference well inside its interval is a tie, a consistent one
+    of the same mean size is not."""
+    results = json.loads(COMMITTED.read_text())
+    luck = [0.0, 0.05, -0.04, 0.02, -0.03]
+    tde = [[1.0 + x for x in luck]] * 6
+    noisy = [0.004, -0.006, 0.005, -0.002, 0.003]  # mean 0.0008, std 0.0046
+    nn = [[a + d for a, d in zip(cell, noisy)] for cell in tde]
+    set_seeds(results["baselines"]["TDE-SMC"], tde)
+    set_seeds(results["table3"]["NN-SMC"], nn[:4])
+    for j, cell in zip(("q2", "q3"), nn[4:]):
+        results["table5"]["AEKF-EMRAN SMC"][j].update(mean=sum(cell) / 5, values=cell)
+    finding = by_id(results)["nn_vs_tde"]
+    assert finding["holds"] is True
+    assert "6 of 6 cells tie" in finding["claim"] or "tie in every cell" in finding["claim"]
+    # the same small mean difference on every seed is beyond the seeds' uncertainty
+    worse = [[a + 0.0008 for a in cell] for cell in tde]
+    set_seeds(results["table3"]["NN-SMC"], worse[:4])
+    finding = by_id(results)["nn_vs_tde"]
+    assert finding["holds"] is False
+    assert finding["values"]["NN-SMC worse"] == ["no payload q2", "no payload q3",
+                                                 "payload q2", "payload q3"]

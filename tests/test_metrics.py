@@ -99,3 +99,40 @@ def test_fraction_inside():
 def test_bad_input_raises_naming_the_argument(call, name):
     with pytest.raises(ValueError, match=name):
         call()
+
+
+def test_paired_comparison_by_hand():
+    # d = [1, -1, 2, 0]: mean 0.5, std sqrt(5/3), half-width t(0.975, 3) std / 2
+    a, b = [3.0, 1.0, 4.0, 2.0], [2.0, 2.0, 2.0, 2.0]
+    out = metrics.paired_comparison(a, b)
+    half = stats.t.ppf(0.975, 3) * np.sqrt(5.0 / 3.0) / 2.0
+    assert out.difference == pytest.approx(0.5) and out.uncertainty == pytest.approx(half)
+    assert out.verdict == 0  # 0.5 < 2.05: a tie
+    # the same mean difference on every seed has no uncertainty: b is lower
+    assert metrics.paired_comparison([2.5, 2.5], [2.0, 2.0]) == (0.5, 0.0, 1)
+    # a consistent difference is not a tie; at a lower confidence the interval shrinks
+    d = [0.2, 0.25, 0.15]  # mean 0.2, half-width t(0.975, 2) 0.05 / sqrt(3) = 0.124
+    assert metrics.paired_comparison(d, [0.0] * 3).verdict == 1
+    assert metrics.paired_comparison([0.1, 0.3, -0.1], [0.0] * 3).verdict == 0
+    assert metrics.paired_comparison([0.1, 0.3, -0.1], [0.0] * 3, level=0.5).verdict == 1
+
+
+def test_paired_comparison_cancels_the_seeds_luck():
+    rng = np.random.default_rng(3)
+    luck = rng.normal(0.0, 1.0, 8)  # per-seed noise shared by both controllers
+    a = 2.0 + luck + rng.normal(0.0, 1e-3, 8)
+    b = 2.01 + luck + rng.normal(0.0, 1e-3, 8)
+    # unpaired, a 0.01 difference is lost in the seeds' spread of 1; paired it is clear
+    assert metrics.paired_comparison(a, b).verdict == -1
+    assert metrics.paired_comparison(b, a).verdict == 1
+    shifted = metrics.paired_comparison(a + 5.0 * luck, b + 5.0 * luck)
+    assert shifted.verdict == -1 and shifted.difference == pytest.approx(
+        metrics.paired_comparison(a, b).difference)
+
+
+@pytest.mark.parametrize("a, b, name", [([1.0, 2.0], [1.0], "a and b"),
+                                        ([[1.0, 2.0]], [[1.0, 2.0]], "a and b"),
+                                        ([1.0, np.nan], [1.0, 2.0], "a must be finite")])
+def test_paired_comparison_refuses_unpaired_figures(a, b, name):
+    with pytest.raises(ValueError, match=name):
+        metrics.paired_comparison(a, b)

@@ -275,3 +275,57 @@ def fraction_inside(inside, start: int = 0) -> float:
 def _per_column(values: np.ndarray):
     """A reduction of a 1-D input as a float, of an (N, n) input as an array (n,)."""
     return float(values) if np.ndim(values) == 0 else values
+
+
+TIE_LEVEL = 0.95
+"""Confidence of :func:`paired_comparison`: a mean paired difference inside its two-sided
+95 % interval of zero is a tie (a paired t-test at the 5 % level)."""
+
+
+class PairedComparison(NamedTuple):
+    """Result of :func:`paired_comparison` of two controllers' figures on the same seeds.
+
+    Attributes
+    ----------
+    difference : mean over the seeds of a - b (negative: ``a`` is lower).
+    uncertainty : half-width of the :data:`TIE_LEVEL` confidence interval of that mean, from
+        Student's t with (seeds - 1) degrees of freedom; 0 with one seed (nothing to estimate
+        it from, so any difference counts).
+    verdict : -1 where ``a`` is lower beyond the uncertainty, 1 where ``b`` is, 0 a tie.
+    """
+
+    difference: float
+    uncertainty: float
+    verdict: int
+
+
+def paired_comparison(a, b, level: float = TIE_LEVEL) -> PairedComparison:
+    """Compare two controllers' figures (e.g. IAE) paired over the seeds they share.
+
+    ``a[s]`` and ``b[s]`` come from the same seed s (the same sensor noise), so the seed's own
+    luck cancels in d_s = a_s - b_s. A difference no larger than the confidence half-width
+    t_{(1 + level)/2, S-1} std(d) / sqrt(S) is a tie: the seeds do not tell the two apart.
+    With a single seed the half-width is 0 and the figures are compared as they are.
+
+    >>> paired_comparison([1.0, 2.0, 3.0], [1.1, 2.1, 3.1]).verdict
+    -1
+    >>> paired_comparison([1.0, 2.0, 3.0], [1.2, 1.9, 3.0]).verdict
+    0
+    >>> paired_comparison([2.0], [1.0])
+    PairedComparison(difference=1.0, uncertainty=0.0, verdict=1)
+    """
+    a = _samples("a", a)
+    b = _samples("b", b)
+    if a.ndim != 1 or a.shape != b.shape:
+        raise ValueError(f"a and b must be 1-D of the same length (one figure per seed), got "
+                         f"shapes {a.shape} and {b.shape}")
+    if not (isinstance(level, float | int) and 0.0 < level < 1.0):
+        raise ValueError(f"level must be in (0, 1), got {level!r}")
+    d = a - b
+    mean = float(d.mean())
+    half = 0.0
+    if d.size > 1:
+        half = float(stats.t.ppf(0.5 + level / 2.0, d.size - 1) * d.std(ddof=1)
+                     / np.sqrt(d.size))
+    verdict = 0 if abs(mean) <= half else (-1 if mean < 0.0 else 1)
+    return PairedComparison(mean, half, verdict)

@@ -11,11 +11,19 @@ not hold first.
 Comparisons with the paper use the IAE on the measured positions (``results["iae_measured"]``,
 what the ERICC arm's potentiometers gave, PAPER-NOTES 4); comparisons the paper does not make
 use the true positions (``results["table3"]`` ...), stated in each claim.
+
+A cell-by-cell comparison of two controllers is paired over the seeds where the results hold
+each seed's figure (``"values"`` beside ``"mean"``): the same seed means the same sensor noise,
+and a mean difference within its confidence interval is a tie
+(:func:`emran.metrics.paired_comparison`). Results without the per-seed figures are compared
+on the means as they are.
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from emran.metrics import TIE_LEVEL, paired_comparison
 
 __all__ = ["findings"]
 
@@ -65,6 +73,20 @@ def _means(block, scenarios=("no_payload", "payload")) -> list[float]:
     return [block[sc][j]["mean"] for sc in scenarios for j in ("q2", "q3")]
 
 
+def _seeds(block, scenarios=("no_payload", "payload")) -> list | None:
+    """Each cell's per-seed figures (ordered as :func:`_means`), None where a cell lacks them."""
+    cells = [block[sc][j].get("values") for sc in scenarios for j in ("q2", "q3")]
+    return None if any(c is None for c in cells) else cells
+
+
+def _verdicts(a, b, a_seeds=None, b_seeds=None) -> list[int]:
+    """Per cell -1 (``a`` lower), 1 (``b`` lower) or 0 (a tie): paired over the seeds when
+    both sides have them (module docstring), else the means' order (0 only where equal)."""
+    if a_seeds is None or b_seeds is None:
+        return [int(np.sign(x - y)) for x, y in zip(a, b, strict=True)]
+    return [paired_comparison(x, y).verdict for x, y in zip(a_seeds, b_seeds, strict=True)]
+
+
 def _margin(winner, loser) -> str:
     """How much lower the winner's figures are than the loser's: a factor when it is at least
     2 everywhere, a percentage otherwise."""
@@ -74,10 +96,13 @@ def _margin(winner, loser) -> str:
     return f"{_span([1 - a / b for a, b in zip(winner, loser, strict=True)], _pct)} % lower IAE"
 
 
-def _versus(name_a, a, name_b, b, labels) -> tuple[str, list[str]]:
-    """The sentence of a cell-by-cell IAE comparison, and the cells ``name_a`` won."""
-    a_wins = [i for i, (x, y) in enumerate(zip(a, b, strict=True)) if x < y]
-    b_wins = [i for i, (x, y) in enumerate(zip(a, b, strict=True)) if y < x]
+def _versus(name_a, a, name_b, b, labels, a_seeds=None, b_seeds=None) -> tuple[str, list[str]]:
+    """The sentence of a cell-by-cell IAE comparison, and the cells ``name_a`` won (beyond
+    the seeds' uncertainty when ``a_seeds`` and ``b_seeds`` give each cell's per-seed
+    figures, :func:`_verdicts`)."""
+    verdicts = _verdicts(a, b, a_seeds, b_seeds)
+    a_wins = [i for i, v in enumerate(verdicts) if v < 0]
+    b_wins = [i for i, v in enumerate(verdicts) if v > 0]
 
     def pick(values, idx):
         return [values[i] for i in idx]
@@ -97,16 +122,19 @@ def _versus(name_a, a, name_b, b, labels) -> tuple[str, list[str]]:
             if idx:
                 parts.append(f"{winner} beats {loser} in {len(idx)} of {n} cells ({cells(idx)}; "
                              f"{_margin(pick(w, idx), pick(l_, idx))})")
-        ties = n - len(a_wins) - len(b_wins)
+        ties = [i for i, v in enumerate(verdicts) if v == 0]
         if ties:
-            parts.append(f"{ties} cells tie")
+            parts.append(f"{len(ties)} of {n} cells tie ({cells(ties)})")
         text = "; ".join(parts) if parts else f"{name_a} and {name_b} tie in every cell"
+    if a_seeds is not None and b_seeds is not None:
+        text += (f" (paired over {len(a_seeds[0])} seeds: a difference within its "
+                 f"{_pct(TIE_LEVEL)} % interval is a tie)")
     return text, [labels[i] for i in a_wins]
 
 
 def _comparison(id_, results, name_a, a, name_b, b, labels, expectation, measure,
-                a_must_win=True):
-    text, won = _versus(name_a, a, name_b, b, labels)
+                a_must_win=True, a_seeds=None, b_seeds=None):
+    text, won = _versus(name_a, a, name_b, b, labels, a_seeds, b_seeds)
     holds = len(won) == len(labels) if a_must_win else None
     return _finding(id_, f"{text} ({measure}): IAE {name_a} {_list(a)} against {name_b} "
                     f"{_list(b)} deg*s.", holds,
@@ -143,8 +171,9 @@ TRUE = "IAE on the true positions"
 def _table3_order(results):
     t3 = results["iae_measured"]["table3"]
     nn, smc, pid = (_means(t3[c]) for c in ("NN-SMC", "SMC", "PID"))
-    smc_text, smc_won = _versus("NN-SMC", nn, "SMC", smc, CELLS)
-    pid_text, pid_won = _versus("NN-SMC", nn, "PID", pid, CELLS)
+    nn_s, smc_s, pid_s = (_seeds(t3[c]) for c in ("NN-SMC", "SMC", "PID"))
+    smc_text, smc_won = _versus("NN-SMC", nn, "SMC", smc, CELLS, nn_s, smc_s)
+    pid_text, pid_won = _versus("NN-SMC", nn, "PID", pid, CELLS, nn_s, pid_s)
     holds = len(smc_won) == len(pid_won) == len(CELLS)
     return _finding("table3_order", f"Table III ({MEASURED}): {smc_text}; {pid_text}.", holds,
                     {"NN-SMC": nn, "SMC": smc, "PID": pid, "cells": list(CELLS)},
@@ -179,7 +208,8 @@ def _smc_against_pid(results):
     t3 = results["iae_measured"]["table3"]
     finding = _comparison("smc_vs_pid", results, "SMC", _means(t3["SMC"]), "PID",
                           _means(t3["PID"]), CELLS,
-                          "paper: the standard SMC beats Table IV's PID in every cell", MEASURED)
+                          "paper: the standard SMC beats Table IV's PID in every cell", MEASURED,
+                          a_seeds=_seeds(t3["SMC"]), b_seeds=_seeds(t3["PID"]))
     return finding
 
 
@@ -206,12 +236,24 @@ def _sweep_crossover(results):
                     + "; ".join(parts) + ".", None, data)
 
 
+def _all_cells(results, name, table5_name=None):
+    """(means, per-seed figures or None) of ``name`` over :data:`ALL_CELLS`: its Table III
+    block and its Table V one (``table5_name``), or its baseline block of every scenario."""
+    if table5_name is None:
+        block = results["baselines"][name]
+        return _means(block, SCENARIOS), _seeds(block, SCENARIOS)
+    t3, t5 = results["table3"][name], results["table5"][table5_name]
+    means = _means(t3) + [t5[j]["mean"] for j in ("q2", "q3")]
+    seeds = _seeds(t3)
+    extra = [t5[j].get("values") for j in ("q2", "q3")]
+    return means, (None if seeds is None or None in extra else seeds + extra)
+
+
 def _tde_against_nn(results):
-    nn = _means(results["table3"]["NN-SMC"]) + [
-        results["table5"]["AEKF-EMRAN SMC"][j]["mean"] for j in ("q2", "q3")]
-    tde = _means(results["baselines"]["TDE-SMC"], SCENARIOS)
-    text, won = _versus("NN-SMC", nn, "TDE-SMC (n_hat = n(k-1))", tde, ALL_CELLS)
-    worse = [i for i, (a, b) in enumerate(zip(nn, tde, strict=True)) if a > b]
+    nn, nn_s = _all_cells(results, "NN-SMC", "AEKF-EMRAN SMC")
+    tde, tde_s = _all_cells(results, "TDE-SMC")
+    text, won = _versus("NN-SMC", nn, "TDE-SMC (n_hat = n(k-1))", tde, ALL_CELLS, nn_s, tde_s)
+    worse = [i for i, v in enumerate(_verdicts(nn, tde, nn_s, tde_s)) if v > 0]
     verdict = ("no worse than TDE-SMC in every cell" if not worse else
                f"worse than TDE-SMC in {len(worse)} of {len(ALL_CELLS)} cells")
     why = _why_worse(results, "NN-SMC", "TDE-SMC", worse)
@@ -252,18 +294,20 @@ def _why_worse(results, name, baseline, cells) -> str:
 
 
 def _tde_nn_against_tde(results):
-    both = _means(results["baselines"]["TDE+NN-SMC"], SCENARIOS)
-    tde = _means(results["baselines"]["TDE-SMC"], SCENARIOS)
+    both, both_s = _all_cells(results, "TDE+NN-SMC")
+    tde, tde_s = _all_cells(results, "TDE-SMC")
     return _comparison("tde_nn_vs_tde", results, "TDE+NN-SMC", both, "TDE-SMC", tde, ALL_CELLS,
                        "the network learning the time-delay estimate's residual improves on it",
-                       TRUE)
+                       TRUE, a_seeds=both_s, b_seeds=tde_s)
 
 
 def _cold_start(results):
     trained = _means(results["table3"]["NN-SMC"])
     cold = _means(results["baselines"]["NN-SMC (cold start)"])
-    text, won = _versus("NN-SMC (trained)", trained, "NN-SMC (cold start)", cold, CELLS)
-    no_worse = all(a <= b for a, b in zip(trained, cold, strict=True))
+    seeds = (_seeds(results["table3"]["NN-SMC"]),
+             _seeds(results["baselines"]["NN-SMC (cold start)"]))
+    text, won = _versus("NN-SMC (trained)", trained, "NN-SMC (cold start)", cold, CELLS, *seeds)
+    no_worse = all(v <= 0 for v in _verdicts(trained, cold, *seeds))
     return _finding("warm_start", f"{text} ({TRUE}): IAE trained {_list(trained)} against cold "
                     f"start {_list(cold)} deg*s.", no_worse,
                     {"trained": trained, "cold_start": cold, "cells": list(CELLS)},
@@ -316,7 +360,9 @@ def _table5(results):
     held = all(o <= p for o, p in zip(t5["ours"], t5["paper"], strict=True))
     a5, e5 = results["table5"]["AEKF-EMRAN SMC"], results["table5"]["EKF-EMRAN SMC"]
     a, e = ([blk[j]["mean"] for j in ("q2", "q3")] for blk in (a5, e5))
-    text, _ = _versus("AEKF-EMRAN SMC", a, "EKF-EMRAN SMC", e, ("q2", "q3"))
+    a_s, e_s = ([blk[j].get("values") for j in ("q2", "q3")] for blk in (a5, e5))
+    paired = (None, None) if None in a_s + e_s else (a_s, e_s)
+    text, _ = _versus("AEKF-EMRAN SMC", a, "EKF-EMRAN SMC", e, ("q2", "q3"), *paired)
     claim = (f"Table V: {text} ({TRUE}); IAE(AEKF)/IAE(EKF) = {_list(t5['ours'])} ({MEASURED}; "
              f"paper {_list(t5['paper'])}), so the AEKF's advantage is "
              f"{'at least' if held else 'less than'} the paper's. At the end of the disturbance "
@@ -372,12 +418,12 @@ def _whiteness(results):
 
 
 def _table2_sector(results):
-    ours = _means(results["table3"]["NN-SMC"])
-    ours += [results["table5"]["AEKF-EMRAN SMC"][j]["mean"] for j in ("q2", "q3")]
-    fixed = _means(results["baselines"][TABLE2_NAMES[0]], SCENARIOS)
+    ours, ours_s = _all_cells(results, "NN-SMC", "AEKF-EMRAN SMC")
+    fixed, fixed_s = _all_cells(results, TABLE2_NAMES[0])
     zero = _means(results["baselines"][TABLE2_NAMES[1]], SCENARIOS)
     share = [results["sector"]["fraction_inside"][f"{TABLE2_NAMES[0]}/{sc}"] for sc in SCENARIOS]
-    text, won = _versus("the computed sector", ours, "Table II's", fixed, ALL_CELLS)
+    text, won = _versus("the computed sector", ours, "Table II's", fixed, ALL_CELLS, ours_s,
+                        fixed_s)
     rho = results["sector"]["paper_rho_s"]
     return _finding("table2_sector",
                     f"The NN-SMC with Table II's sector (rho_s = {_num(rho)} V) is inside it in "

@@ -123,7 +123,8 @@ class _Reproduction(PaperSetup):
 
 def _stats(values) -> dict:
     arr = np.asarray(values, dtype=float)
-    return {"mean": float(arr.mean()), "std": float(arr.std(ddof=1)) if arr.size > 1 else 0.0}
+    return {"mean": float(arr.mean()), "std": float(arr.std(ddof=1)) if arr.size > 1 else 0.0,
+            "values": [float(v) for v in arr]}
 
 
 def _joint_cells(iaes) -> dict:
