@@ -1,9 +1,17 @@
 """The simple estimators of emran.control.estimators."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 
-from emran.control import DelayResidualEstimator, TimeDelayEstimator, ZeroEstimator
+from emran.control import (
+    GUARD_WINDOW,
+    DelayResidualEstimator,
+    GuardedEstimator,
+    TimeDelayEstimator,
+    ZeroEstimator,
+)
 
 
 class Recorder:
@@ -62,3 +70,79 @@ def test_bad_inputs():
     with pytest.raises(ValueError, match="y"):
         DelayResidualEstimator(inner, 2).learn_one(CHI, [np.nan, 0.0])
     assert inner.learned == []
+
+
+def test_the_guard_clips_to_the_largest_target_learned():
+    inner = Recorder([0.5, -0.3])
+    est = GuardedEstimator(inner, 2)
+    np.testing.assert_array_equal(est.predict_one(CHI), [0.0, 0.0])  # nothing learned yet
+    est.learn_one(CHI, [0.6, -0.25])  # error (0.1, 0.05) against the prior's (0.6, -0.25)
+    assert est.trusted
+    np.testing.assert_allclose(est.bound, [0.6, 0.25])
+    np.testing.assert_allclose(est.predict_one(CHI), [0.5, -0.25])  # -0.3 clipped
+    x, y = inner.learned[-1]
+    np.testing.assert_array_equal(y, [0.6, -0.25])  # the target goes through unchanged
+
+
+def test_the_guard_uses_the_learner_only_while_it_beats_the_prior():
+    """Running mean squares with weight w = 1 / GUARD_WINDOW, by hand: after a pair with
+    error e and target y, s_h = w |e|^2 and s_0 = w |y|^2; the output is used while s_h < s_0."""
+    w = 1.0 / GUARD_WINDOW
+    est = GuardedEstimator(Recorder([0.5, -0.3]), 2)
+    est.learn_one(CHI, [0.6, -0.25])
+    np.testing.assert_allclose(est.state[3:], [w * 0.0125, w * 0.4225])
+    # targets at 0 from now on: h's error stays |(0.5, -0.3)|^2 = 0.34, the prior's is 0
+    for k in range(1, 200):
+        est.learn_one(CHI, [0.0, 0.0])
+        s_h = (1 - w) ** k * w * 0.0125 + (1 - (1 - w) ** k) * 0.34
+        s_0 = (1 - w) ** k * w * 0.4225
+        assert est.trusted == (s_h < s_0)
+    assert not est.trusted
+    np.testing.assert_array_equal(est.predict_one(CHI), [0.0, 0.0])
+
+
+def test_a_pair_the_inner_estimator_refuses_leaves_the_bound():
+    class Refusing(Recorder):
+        def learn_one(self, x, y):
+            raise ArithmeticError("filter failed")
+
+    est = GuardedEstimator(Refusing([1.0, 1.0]), 2)
+    with pytest.raises(ArithmeticError):
+        est.learn_one(CHI, [0.5, 0.5])
+    np.testing.assert_array_equal(est.state, np.zeros(5))
+    with pytest.raises(ValueError, match="y must be finite"):
+        est.learn_one(CHI, [np.nan, 0.0])
+
+
+def test_after_a_gated_pair_the_guard_gives_the_prior_until_a_pair_is_learned():
+    class Gating(Recorder):
+        gate = False
+
+        def learn_one(self, x, y):
+            super().learn_one(x, y)
+            return SimpleNamespace(gated=self.gate)
+
+    inner = Gating([0.3, 0.3])
+    est = GuardedEstimator(inner, 2)
+    est.learn_one(CHI, [0.35, 0.35])
+    np.testing.assert_allclose(est.predict_one(CHI), [0.3, 0.3])
+    inner.gate = True
+    est.learn_one(CHI, [9.0, -9.0])  # an outlier by the learner's own gate
+    assert not est.trusted
+    np.testing.assert_array_equal(est.predict_one(CHI), [0.0, 0.0])
+    np.testing.assert_allclose(est.bound, [0.35, 0.35])  # a gated target does not widen it
+    # under the time-delay prior a rejecting guard leaves the time-delay estimate
+    np.testing.assert_allclose(DelayResidualEstimator(est, 2).predict_one(CHI), CHI[4:])
+    inner.gate = False
+    est.learn_one(CHI, [0.3, 0.3])
+    assert est.trusted
+    np.testing.assert_allclose(est.predict_one(CHI), [0.3, 0.3])
+
+
+def test_the_guard_refuses_a_non_estimator_and_a_bad_estimate():
+    with pytest.raises(ValueError, match="estimator"):
+        GuardedEstimator(object(), 2)
+    with pytest.raises(ValueError, match="n_outputs"):
+        GuardedEstimator(Recorder([0.0]), 0)
+    with pytest.raises(ValueError, match=r"estimator.predict_one\(x\)"):
+        GuardedEstimator(Recorder([np.inf, 0.0]), 2).predict_one(CHI)

@@ -10,6 +10,7 @@ import pytest
 from emran.cli import main
 from emran.experiments.findings import NEURON_TARGET, findings
 from emran.experiments.report import markdown_report, rebuild
+from emran.metrics import paired_comparison
 
 COMMITTED = Path(__file__).resolve().parents[1] / "docs" / "results" / "results.json"
 
@@ -36,7 +37,7 @@ def set_means(block, values, scenarios=("no_payload", "payload")):
 def set_seeds(block, cells):
     """Each cell's per-seed figures (and their mean) set, cells ordered as set_means'."""
     keys = [(sc, j) for sc in ("no_payload", "payload", "disturbance") for j in ("q2", "q3")]
-    for (sc, j), seeds in zip(keys, cells):
+    for (sc, j), seeds in zip(keys[:len(cells)], cells, strict=True):
         block[sc][j].update(mean=sum(seeds) / len(seeds), values=list(seeds))
 
 
@@ -59,9 +60,14 @@ def test_swapping_two_controllers_flips_the_comparison(results):
     before, after = by_id(results)["tde_nn_vs_tde"], by_id(altered)["tde_nn_vs_tde"]
     won_before = set(before["values"]["TDE+NN-SMC wins"])
     won_after = set(after["values"]["TDE+NN-SMC wins"])
-    cells = set(before["values"]["cells"])
-    assert won_after == cells - won_before  # no ties in a real run
-    assert after["holds"] == (won_after == cells)
+    cells = before["values"]["cells"]
+    # the cells TDE-SMC won before, by the paired rule on the per-seed figures
+    keys = [(sc, j) for sc in ("no_payload", "payload", "disturbance") for j in ("q2", "q3")]
+    lost_before = {cell for cell, (sc, j) in zip(cells, keys, strict=True)
+                   if paired_comparison(base["TDE-SMC"][sc][j]["values"],
+                                        base["TDE+NN-SMC"][sc][j]["values"]).verdict > 0}
+    assert won_after == lost_before and not won_after & won_before
+    assert after["holds"] == (won_after == set(cells))
 
 
 def test_the_winner_is_named_with_its_margin():
@@ -228,10 +234,10 @@ def test_a_difference_within_the_seeds_uncertainty_is_a_tie():
     luck = [0.0, 0.05, -0.04, 0.02, -0.03]
     tde = [[1.0 + x for x in luck]] * 6
     noisy = [0.004, -0.006, 0.005, -0.002, 0.003]  # mean 0.0008, std 0.0046
-    nn = [[a + d for a, d in zip(cell, noisy)] for cell in tde]
+    nn = [[a + d for a, d in zip(cell, noisy, strict=True)] for cell in tde]
     set_seeds(results["baselines"]["TDE-SMC"], tde)
     set_seeds(results["table3"]["NN-SMC"], nn[:4])
-    for j, cell in zip(("q2", "q3"), nn[4:]):
+    for j, cell in zip(("q2", "q3"), nn[4:], strict=True):
         results["table5"]["AEKF-EMRAN SMC"][j].update(mean=sum(cell) / 5, values=cell)
     finding = by_id(results)["nn_vs_tde"]
     assert finding["holds"] is True
@@ -243,3 +249,34 @@ def test_a_difference_within_the_seeds_uncertainty_is_a_tie():
     assert finding["holds"] is False
     assert finding["values"]["NN-SMC worse"] == ["no payload q2", "no payload q3",
                                                  "payload q2", "payload q3"]
+
+
+def test_nn_vs_tde_says_how_often_the_estimate_was_the_time_delay_one(results):
+    altered = copy.deepcopy(results)
+    altered["delay_share"] = {"NN-SMC/no_payload": 0.9, "NN-SMC/payload": 0.5,
+                              "NN-SMC/disturbance": 0.25, "TDE-SMC/no_payload": 1.0}
+    claim = by_id(altered)["nn_vs_tde"]["claim"]
+    assert "time-delay one (its network not used) in 90, 50, 25 % of the samples" in claim
+    altered["delay_share"] = {f"NN-SMC/{sc}": 0.0
+                              for sc in ("no_payload", "payload", "disturbance")}
+    assert "time-delay one" not in by_id(altered)["nn_vs_tde"]["claim"]
+
+
+def test_a_loss_with_the_time_delay_estimate_throughout_is_the_surfaces():
+    results = json.loads(COMMITTED.read_text())
+    tde = results["baselines"]["TDE-SMC"]
+    set_means(results["table3"]["NN-SMC"],
+              [tde["no_payload"]["q2"]["mean"] * 2, *_means_of(tde)[1:]])
+    for j in ("q2", "q3"):
+        results["table5"]["AEKF-EMRAN SMC"][j].update(mean=tde["disturbance"][j]["mean"])
+        results["table5"]["AEKF-EMRAN SMC"][j].pop("values", None)
+        tde["disturbance"][j].pop("values", None)
+    results["estimate_mse"] = _estimate_cells([3e-5, 1e-5, 1e-5], [2e-5, 1e-5, 1e-5])
+    results["estimate_bias"] = _estimate_cells([1e-4, 1e-4, 1e-4], [1e-4, 1e-4, 1e-4])
+    results["delay_share"] = {f"NN-SMC/{sc}": 1.0
+                              for sc in ("no_payload", "payload", "disturbance")}
+    claim = by_id(results)["nn_vs_tde"]["claim"]
+    assert "no payload q2: its estimate was the time-delay one at every sample" in claim
+    assert "the loss is its surface's" in claim
+    results["delay_share"]["NN-SMC/no_payload"] = 0.7
+    assert "no payload q2: its estimate of n(k) is worse" in by_id(results)["nn_vs_tde"]["claim"]

@@ -30,6 +30,9 @@ def test_the_checks_follow_the_figures():
         "error_bound_deg": 2.0 * ERROR_GROWTH, "error_bounded": True, "neurons_bounded": True}
     assert not checks([1.0, 1.01 * ERROR_GROWTH], [4, 4])["error_bounded"]
     assert not checks([1.0, 1.0, 1.0, 1.0], [3, 4, 5, 3])["neurons_bounded"]
+    # a capped network reaching its cap late is bounded; above the cap it would not be
+    assert checks([1.0, 1.0, 1.0, 1.0], [3, 4, 5, 5], cap=5)["neurons_bounded"]
+    assert not checks([1.0, 1.0, 1.0, 1.0], [3, 4, 6, 5], cap=5)["neurons_bounded"]
 
 
 def test_a_given_network_is_the_one_that_runs():

@@ -111,7 +111,7 @@ def test_other_controllers_and_plants_take_simulate():
     for name in ("PID", "boundary-layer SMC"):
         assert not compiled_supported("analytic", prepare(RunSpec(name, duration=1.0))[2])
     nn = prepare(RunSpec("NN-SMC", {"training_runs": 0}, duration=1.0))[2]
-    nn.estimator = EMRAN(6, 2, config=nn.estimator.config, backend="numpy")
+    nn.estimator = EMRAN(6, 2, config=network_of(nn).config, backend="numpy")
     assert not compiled_supported("analytic", nn)  # another rounding than the kernels
     assert not compiled_supported("mujoco", prepare(RunSpec("SMC", duration=1.0))[2])
     with pytest.raises(ValueError, match="controller: the compiled loop"):

@@ -6,8 +6,10 @@
 Runs :func:`emran.bench.soak.soak` (coarse sector) with the experiments' network (or the NN-SMC's
 of a settings file of ``emran tune``, e.g. an earlier shipped one from git), changed by each
 ``--set`` (an :class:`~emran.network.EMRANConfig` field and a JSON value, e.g.
-``--set noise_estimator='"vb"'``), wrapped so that every ``learn_one`` is recorded: the measured
-n(k-1), the network's estimate of it before learning, the growth, pruning and gate events, the
+``--set noise_estimator='"vb"'``), under the settings' prior mean of the estimate (PAPER-NOTES
+24, and its bound, 25; ``--prior`` replaces the prior), wrapped so that every ``learn_one``
+is recorded: the measured
+n(k-1), the estimate of it before learning, the growth, pruning and gate events, the
 filter's q and largest R, the bias and the largest |weight|. Prints the soak's tenths and the
 window around the largest estimate error (where an excursion starts); ``--out`` keeps the log.
 """
@@ -20,18 +22,21 @@ import json
 import numpy as np
 
 from emran.bench.soak import soak
-from emran.study.controllers import network_config, new_network
-from emran.study.settings import load, network_config_of
+from emran.study.controllers import PRIORS, estimate_of, new_network
+from emran.study.settings import load, network_config_of, shipped
 
 COLUMNS = ("n2", "n3", "n_hat2", "n_hat3", "grew", "pruned", "gated", "neurons", "q", "r_max",
            "bias_max", "weight_max")
 
 
 class RecordingNetwork:
-    """An EMRAN that records each learning step (:data:`COLUMNS`) and otherwise behaves as it."""
+    """An EMRAN's ``estimate`` (the network itself, or wrapped by
+    :func:`~emran.study.controllers.with_prior`) that records each learning step
+    (:data:`COLUMNS`) and otherwise behaves as it."""
 
-    def __init__(self, net):
+    def __init__(self, net, estimate):
         self.net = net
+        self.estimate = estimate
         self.rows: list[tuple] = []
 
     @property
@@ -39,12 +44,13 @@ class RecordingNetwork:
         return self.net.n_neurons
 
     def predict_one(self, x):
-        return self.net.predict_one(x)
+        return self.estimate.predict_one(x)
 
     def learn_one(self, x, y):
-        step = self.net.learn_one(x, y)
+        before = self.estimate.predict_one(x)  # n_hat of the pair, whatever the prior
+        step = self.estimate.learn_one(x, y)
         weights = self.net.weights
-        self.rows.append((*y, *step.prediction, step.grew, step.pruned, step.gated,
+        self.rows.append((*y, *before, step.grew, step.pruned, step.gated,
                           step.n_neurons, self.net.process_noise,
                           float(np.max(self.net.measurement_noise)),
                           float(np.max(np.abs(self.net.bias))),
@@ -58,12 +64,18 @@ def main(argv=None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--settings", default=None, help="a settings file (default: shipped)")
     parser.add_argument("--set", action="append", default=[], metavar="KEY=JSON")
+    parser.add_argument("--prior", choices=PRIORS, default=None,
+                        help="the estimate's prior mean (default: the settings')")
     parser.add_argument("--out", default=None)
     args = parser.parse_args(argv)
     changes = {key: json.loads(value) for key, value in (s.split("=", 1) for s in args.set)}
-    config = (network_config() if args.settings is None else network_config_of(
-        load(args.settings)["controllers"]["NN-SMC"]["settings"], adaptive=True))
-    net = RecordingNetwork(new_network(seed=args.seed, config=config.replace(**changes)))
+    document = shipped() if args.settings is None else load(args.settings)
+    settings = document["controllers"]["NN-SMC"]["settings"]
+    if args.prior is not None:
+        settings = {**settings, "prior": args.prior}
+    network = new_network(seed=args.seed, config=network_config_of(
+        settings, adaptive=True).replace(**changes))
+    net = RecordingNetwork(network, estimate_of("NN-SMC", settings, network))
     out = soak(args.samples, seed=args.seed, coarse_bounds=True, network=net)
     log = np.array(net.rows)
     print("max |e| per tenth [deg]:", np.round(out["max_error_deg"], 2).tolist())

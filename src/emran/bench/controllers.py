@@ -501,8 +501,8 @@ def run(quick: bool = False, peers: bool = True, progress=None,
                               for name, tried in scores.items()}},
         "table": {f"{name}/{scenario}": cell for (name, scenario), cell in table.items()},
         "sweeps": sweep,
-        "neurons": {"NN": trained["NN"].n_neurons,
-                    "residual": trained["residual"].estimator.n_neurons},
+        "neurons": {"NN": ctl.network_in(trained["NN"]).n_neurons,
+                    "residual": ctl.network_in(trained["residual"]).n_neurons},
         "elapsed_s": elapsed,
     }
     return Section("Controllers a user would pick instead", _text(

@@ -21,7 +21,13 @@ from emran.bench._timing import Section, markdown_table
 from emran.bench.controllers import Arm
 from emran.bench.memory import rss_kib
 from emran.sim import simulate
-from emran.study.controllers import network_config, new_network, shared_controller
+from emran.study.controllers import (
+    network_config,
+    network_in,
+    new_network,
+    shared_controller,
+    shipped_estimate,
+)
 
 __all__ = ["checks", "run", "section", "soak"]
 
@@ -29,9 +35,10 @@ DT = 0.01
 SOAK_SAMPLES = 10**6
 QUICK_SAMPLES = 2 * 10**4
 ARMS = (("NN-SMC", None), ("NN-SMC", 20), ("TDE-SMC", None))
-"""(controller, max_neurons) of each soak: the experiments' network as it is (no cap), the same
-with a cap of 20 neurons (the size above which the tuning's objective penalises a network), and
-the time-delay estimate (no network) to tell the network's share from the law's."""
+"""(controller, max_neurons) of each soak: the experiments' network as it is (None: its own
+cap), the same with a cap of 20 neurons (the size above which the tuning's objective penalises
+a network), and the time-delay estimate (no network) to tell the network's share from the
+law's."""
 PAYLOADS = (0.0, 1.0, 2.0)
 """kg, drawn per lap."""
 TENTHS = 10
@@ -41,21 +48,27 @@ tenth's: the first tenth already holds payload changes, so a controller that doe
 stays near it, and one that drifts or diverges leaves it."""
 
 
-def checks(max_error_deg, max_neurons) -> dict:
+def checks(max_error_deg, max_neurons, cap: int | None = None) -> dict:
     """The soak's verdicts from its per-tenth figures: the error bound (``ERROR_GROWTH`` times
     the first tenth's largest |e|), whether every tenth kept within it, and whether the network
-    stopped growing (no tenth of the second half above the first half's largest size).
+    stopped growing (no tenth of the second half above the first half's largest size, or, for
+    a network with a neuron ``cap``, never above the cap: it cannot grow past it, so reaching
+    it later is not growth without end).
 
     >>> checks([1.0, 2.9, 2.0, 1.0], [5, 8, 8, 7])["error_bounded"]
     True
     >>> checks([1.0, 3.1, 2.0, 1.0], [5, 8, 9, 7])
     {'error_bound_deg': 3.0, 'error_bounded': False, 'neurons_bounded': False}
+    >>> checks([1.0, 1.0, 1.0, 1.0], [5, 8, 10, 10], cap=10)["neurons_bounded"]
+    True
     """
     bound = ERROR_GROWTH * float(max_error_deg[0])
     half = len(max_neurons) // 2
+    stopped = max(max_neurons[half:]) <= max(max_neurons[:half])
     return {"error_bound_deg": bound,
             "error_bounded": bool(max(max_error_deg) <= bound),
-            "neurons_bounded": bool(max(max_neurons[half:]) <= max(max_neurons[:half]))}
+            "neurons_bounded": bool(stopped or (cap is not None
+                                                and max(max_neurons) <= cap))}
 
 
 def _lap_uncertainty(base, rng, lap_s: float):
@@ -72,12 +85,14 @@ def soak(n_samples: int = SOAK_SAMPLES, seed: int = 0, coarse_bounds: bool = Fal
     """Run the soak for ``n_samples``; returns per-tenth and whole-run figures (JSON-ready).
 
     ``controller`` is "NN-SMC" (its network :func:`~emran.study.controllers.
-    network_config` with ``max_neurons``) or "TDE-SMC"; the laps (payloads, times, noise
+    network_config`, its cap replaced by ``max_neurons`` unless None, made the shipped
+    NN-SMC's estimate by :func:`~emran.study.controllers.shipped_estimate`) or "TDE-SMC";
+    the laps (payloads, times, noise
     seeds) depend on ``seed`` only, so every arm of :data:`ARMS` sees the same ones.
     ``coarse_bounds`` computes the sector on the benchmark's coarse grid (seconds faster).
-    ``network`` runs the NN-SMC with this estimator (one with ``n_neurons``, e.g. a network of
-    other settings wrapped to record every step, ``tools/soak_probe.py``) instead of a fresh
-    one of ``network_config`` and ``max_neurons``.
+    ``network`` runs the NN-SMC with this estimator (one with ``n_neurons``, itself or behind
+    adapters, e.g. a network of other settings wrapped to record every step,
+    ``tools/soak_probe.py``) instead of a fresh one of ``network_config`` and ``max_neurons``.
 
     >>> out = soak(300, coarse_bounds=True)
     >>> out["samples"], out["non_finite"]
@@ -87,14 +102,17 @@ def soak(n_samples: int = SOAK_SAMPLES, seed: int = 0, coarse_bounds: bool = Fal
         raise ValueError(f"n_samples must be an integer >= {TENTHS}, got {n_samples!r}")
     if controller not in ("NN-SMC", "TDE-SMC"):
         raise ValueError(f"controller must be 'NN-SMC' or 'TDE-SMC', got {controller!r}")
-    if network is not None and (controller != "NN-SMC" or not hasattr(network, "n_neurons")):
+    if network is not None and (controller != "NN-SMC" or network_in(network) is None):
         raise ValueError("network: an estimator with n_neurons, for the NN-SMC only")
     arm = Arm.paper(coarse_bounds=coarse_bounds)
     base = arm.scenarios["no_payload"].uncertainty
     bounds = arm.bounds(base.replace(payload_mass=max(PAYLOADS)))
     if controller == "NN-SMC" and network is None:
-        network = new_network(seed=seed, config=network_config().replace(
-            max_neurons=max_neurons))
+        config = network_config()
+        if max_neurons is not None:
+            config = config.replace(max_neurons=max_neurons)
+        max_neurons = config.max_neurons
+        network = shipped_estimate(new_network(seed=seed, config=config))
     name = controller
     controller = shared_controller(name, arm.model, bounds, arm.params.voltage_limit, network)
     controller.reset()
@@ -132,12 +150,18 @@ def soak(n_samples: int = SOAK_SAMPLES, seed: int = 0, coarse_bounds: bool = Fal
         "samples": done, "laps": laps, "payload_changes": payload_changes, "seed": seed,
         "arm_time_h": done * DT / 3600.0, "non_finite": non_finite,
         "max_error_deg": tenth_error.tolist(), "max_neurons": tenth_neurons.tolist(),
-        **checks(tenth_error.tolist(), tenth_neurons.tolist()),
+        **checks(tenth_error.tolist(), tenth_neurons.tolist(), _cap(network)),
         "rss_kib": tenth_rss,
         "rss_growth_after_first_tenth_kib": (rss[-1] - rss[0]) if len(rss) > 1 else None,
-        "final_neurons": None if network is None else int(network.n_neurons),
+        "final_neurons": None if network is None else int(network_in(network).n_neurons),
         "elapsed_s": elapsed, "us_per_sample": 1e6 * elapsed / done,
     }
+
+
+def _cap(network) -> int | None:
+    """The neuron cap of the soak's network (None without a network or a cap)."""
+    config = getattr(network_in(network), "config", None) if network is not None else None
+    return getattr(config, "max_neurons", None)
 
 
 def _label(out: dict) -> str:

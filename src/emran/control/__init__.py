@@ -10,8 +10,10 @@ nominal model and an uncertainty estimator only through small protocols (``f``/`
 from emran.control.boundary_layer import BoundaryLayerSMC, BoundaryLayerStep
 from emran.control.computed_torque import ComputedTorqueController, ComputedTorqueStep
 from emran.control.estimators import (
+    GUARD_WINDOW,
     DelayResidualEstimator,
     Estimator,
+    GuardedEstimator,
     TimeDelayEstimator,
     ZeroEstimator,
 )
@@ -19,6 +21,7 @@ from emran.control.pid import PIDController, PIDStep
 from emran.control.smc import PAPER_RHO_S, Model, SlidingModeController, SMCStep
 
 __all__ = [
+    "GUARD_WINDOW",
     "PAPER_RHO_S",
     "BoundaryLayerSMC",
     "BoundaryLayerStep",
@@ -29,6 +32,7 @@ __all__ = [
     "Model",
     "PIDController",
     "PIDStep",
+    "GuardedEstimator",
     "SMCStep",
     "SlidingModeController",
     "TimeDelayEstimator",

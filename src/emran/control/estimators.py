@@ -141,3 +141,118 @@ class DelayResidualEstimator:
         delayed = _last_entries(x, self.n_outputs)
         y = finite_array("y", y, (self.n_outputs,))
         return self.estimator.learn_one(x, y - delayed)
+
+
+GUARD_WINDOW = 50
+"""Samples of the running mean squares :class:`GuardedEstimator` compares (an exponential
+weight 1 / 50, 0.5 s at T = 0.01 s: the default length of the AEKF's noise windows)."""
+
+
+class GuardedEstimator:
+    """An estimate kept to what the wrapped learner knows: its output h(chi) only where the
+    learner has earned it, else 0 (the prior).
+
+    Three rules, each from what the learner has shown on the data (PAPER-NOTES 25):
+
+    - **range**: the output is clipped to +-m, m_i the largest |y_i| among the targets h has
+      learned. Beyond that range an RBF network's output is an artefact of its units, not
+      something it was taught: where chi leaves the region the network was fitted on, units of
+      large, cancelling weights can put out several times any n ever measured, and the
+      cancelling term (31) turns that into a voltage kick (PAPER-NOTES 21);
+    - **gate**: after a pair the learner gated (``LearnStep.gated``: its innovation beyond the
+      gate's chi-square bound, PAPER-NOTES 16), data it does not explain by its own test, the
+      estimate is 0 until it learns a pair again (and the gated target does not widen m);
+    - **record**: the output is used only while its running mean square error on the pairs
+      learned (prediction before learning, weight 1 / :data:`GUARD_WINDOW`) is below that of
+      the estimate 0 (the mean square of the targets): the learner has to beat its prior on
+      the latest data to be used, and at the start it has not.
+
+    Under the time-delay prior (:class:`DelayResidualEstimator`) the estimate 0 is the
+    time-delay estimate. A departure from the paper.
+
+    Parameters
+    ----------
+    estimator : object with ``predict_one`` and ``learn_one``
+        The estimator h: (3 n,) -> (n,); its ``learn_one`` may return an object with a
+        ``gated`` attribute (an EMRAN's ``LearnStep``).
+    n_outputs : int
+        Length n of the estimate.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> class Constant:
+    ...     gate = False
+    ...     def predict_one(self, x):
+    ...         return np.array([0.5, -0.3])
+    ...     def learn_one(self, x, y):
+    ...         return SimpleNamespace(gated=self.gate)
+    >>> est = GuardedEstimator(Constant(), 2)
+    >>> est.predict_one(np.zeros(6))  # no record yet: the prior
+    array([0., 0.])
+    >>> for _ in range(3):
+    ...     _ = est.learn_one(np.zeros(6), [0.6, -0.2])  # closer than 0 to these targets
+    >>> est.predict_one(np.zeros(6))  # used, clipped to the targets' range
+    array([ 0.5, -0.2])
+    >>> est.estimator.gate = True
+    >>> _ = est.learn_one(np.zeros(6), [3.0, 3.0])
+    >>> est.predict_one(np.zeros(6)), est.bound
+    (array([0., 0.]), array([0.6, 0.2]))
+    """
+
+    def __init__(self, estimator: Estimator, n_outputs: int):
+        if not (callable(getattr(estimator, "predict_one", None))
+                and callable(getattr(estimator, "learn_one", None))):
+            raise ValueError("estimator must have predict_one(x) and learn_one(x, y) methods")
+        self.estimator = estimator
+        self.n_outputs = _positive_count(n_outputs)
+        # [m_1 .. m_n, 1 after a gated pair, mean square error of h, of 0]: one array, which
+        # the compiled loop (emran.study.compiled) shares and updates in place
+        self.state = np.zeros(self.n_outputs + 3)
+
+    @property
+    def bound(self) -> np.ndarray:
+        """m (n_outputs,): the largest |target| learned per output (a copy)."""
+        return self.state[: self.n_outputs].copy()
+
+    @property
+    def trusted(self) -> bool:
+        """Whether the output is used: the last pair was not gated and the learner's running
+        mean square error is below the prior's."""
+        n = self.n_outputs
+        return not self.state[n] and self.state[n + 1] < self.state[n + 2]
+
+    def predict_one(self, x) -> np.ndarray:
+        """h(x) clipped to +-``bound`` while ``trusted``, else zeros; shape (n_outputs,)."""
+        raw = finite_array("estimator.predict_one(x)", self.estimator.predict_one(x),
+                           (self.n_outputs,))
+        if not self.trusted:
+            return np.zeros(self.n_outputs)
+        m = self.state[: self.n_outputs]
+        return np.clip(raw, -m, m)
+
+    def learn_one(self, x, y):
+        """Train h on (x, y) and update the three rules' state from the pair (module
+        docstring); returns what the wrapped ``learn_one`` returns (a pair it raised on leaves
+        the state as it was)."""
+        n = self.n_outputs
+        y = finite_array("y", y, (n,))
+        before = finite_array("estimator.predict_one(x)", self.estimator.predict_one(x), (n,))
+        out = self.estimator.learn_one(x, y)
+        gated = bool(getattr(out, "gated", False))
+        self.state[n] = float(gated)
+        if not gated:
+            m = self.state[:n]
+            np.maximum(m, np.abs(y), out=m)
+        weight = 1.0 / GUARD_WINDOW
+        self.state[n + 1] += weight * (_square_sum(y - before) - self.state[n + 1])
+        self.state[n + 2] += weight * (_square_sum(y) - self.state[n + 2])
+        return out
+
+
+def _square_sum(v) -> float:
+    """sum_i v_i^2 added in index order (as the compiled loop adds it)."""
+    total = 0.0
+    for a in v:
+        total += float(a) * float(a)
+    return total

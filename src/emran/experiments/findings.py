@@ -256,13 +256,26 @@ def _tde_against_nn(results):
     worse = [i for i, v in enumerate(_verdicts(nn, tde, nn_s, tde_s)) if v > 0]
     verdict = ("no worse than TDE-SMC in every cell" if not worse else
                f"worse than TDE-SMC in {len(worse)} of {len(ALL_CELLS)} cells")
-    why = _why_worse(results, "NN-SMC", "TDE-SMC", worse)
+    why = _why_worse(results, "NN-SMC", "TDE-SMC", worse) + _delay_share(results, "NN-SMC")
     return _finding("nn_vs_tde", f"The NN-SMC is {verdict}: {text} ({TRUE}): IAE NN-SMC "
                     f"{_list(nn)} against TDE-SMC {_list(tde)} deg*s{why}.", not worse,
                     {"NN-SMC": nn, "TDE-SMC": tde, "cells": list(ALL_CELLS), "NN-SMC wins": won,
                      "NN-SMC worse": [ALL_CELLS[i] for i in worse]},
                     "the paper's controller is no worse than the simplest estimate of n(k), "
                     "the last measured one, in any cell")
+
+
+def _delay_share(results, name) -> str:
+    """How often ``name``'s estimate was the time-delay one, n_hat(k) = n(k-1) (where its
+    guarded network under the time-delay prior was not used, PAPER-NOTES 24, 25); "" where
+    the results do not hold it or it never was."""
+    share = results.get("delay_share", {})
+    values = [share.get(f"{name}/{sc}") for sc in SCENARIOS]
+    if None in values or not any(values):
+        return ""
+    return (f". Its estimate was the time-delay one (its network not used) in "
+            f"{_list(values, _pct)} % of the samples after 2 s (no payload, payload, "
+            "disturbance)")
 
 
 def _why_worse(results, name, baseline, cells) -> str:
@@ -283,7 +296,13 @@ def _why_worse(results, name, baseline, cells) -> str:
         b = [bias[f"{n}/{sc}"][j]["mean"] for n in (name, baseline)]
         figures = (f"mean square of n - n_hat {_num(m[0])} against {_num(m[1])} (rad/s)^2, "
                    f"bias {_num(b[0])} against {_num(b[1])} rad/s")
-        if m[0] > m[1] or b[0] > b[1]:
+        if baseline == "TDE-SMC" and results.get("delay_share", {}).get(f"{name}/{sc}") == 1.0:
+            # the same estimate rule as the baseline's at every sample: what differs is the
+            # surface each was tuned with, and the loop it makes
+            parts.append(f"{ALL_CELLS[i]}: its estimate was the time-delay one at every "
+                         f"sample after 2 s, as TDE-SMC's, so the loss is its surface's "
+                         f"(its own Lambda, alpha, theta; {figures} in the loop each makes)")
+        elif m[0] > m[1] or b[0] > b[1]:
             parts.append(f"{ALL_CELLS[i]}: its estimate of n(k) is worse ({figures})")
         else:
             ins = [inside[f"{n}/{sc}"] for n in (name, baseline)]

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 import emran
-from emran.control import PAPER_RHO_S, DelayResidualEstimator
+from emran.control import PAPER_RHO_S
 from emran.experiments.findings import findings
 from emran.experiments.mechanism import steady_error
 from emran.metrics import (
@@ -43,6 +43,7 @@ from emran.metrics import (
     whiteness_test,
 )
 from emran.network import EMRAN
+from emran.sim import network_of
 from emran.study import controllers as ctl
 from emran.study.closed_loop import DT
 from emran.study.paper_setup import PaperSetup
@@ -113,10 +114,12 @@ class _Reproduction(PaperSetup):
             "EKF-EMRAN SMC": lambda: EMRAN.load(networks["EKF"]),
             "NN-SMC (cold start)": lambda: ctl.new_network(
                 True, seed, network_config_of(settings, True)),
-            "TDE+NN-SMC": lambda: DelayResidualEstimator(EMRAN.load(networks["TDE+AEKF"]),
-                                                         ctl.N_OUTPUTS),
+            "TDE+NN-SMC": lambda: EMRAN.load(networks["TDE+AEKF"]),
         }
-        estimator = estimators[name]() if name in estimators else None
+        estimator = None
+        if name in estimators:
+            estimator = ctl.estimate_of(SETTINGS_OF.get(name, name), settings,
+                                        estimators[name]())
         return ctl.build(SETTINGS_OF.get(name, name), settings, self.model,
                          self.bounds[scenario], DT, estimator, **options)
 
@@ -154,7 +157,7 @@ def _test_task(key: str, name: str, scenario: str, seed: int, networks: dict, ke
     exp = _EXPS[key]
     controller = exp.controller(name, scenario, networks, seed)
     res = exp.run(controller, scenario, seed)
-    net = getattr(controller, "estimator", None)
+    net = network_of(controller)  # the EMRAN itself, also behind the time-delay prior
     noise = ({"process": float(net.process_noise),
               "measurement": [float(v) for v in net.measurement_noise]}
              if isinstance(net, EMRAN) else None)
@@ -188,12 +191,17 @@ def _test_task(key: str, name: str, scenario: str, seed: int, networks: dict, ke
         estimate_mse = [float(v) for v in residual_mse(residuals)]
         # the surface sums what the estimate misses, so a steady bias weighs beyond its square
         estimate_bias = [float(v) for v in np.abs(residuals.mean(axis=0))]
+    # the share of the samples whose estimate was the time-delay one, n_hat(k) = n(k-1) (a
+    # guarded network under the time-delay prior falls back to it, PAPER-NOTES 25)
+    delay_share = (float(np.mean(np.all(res.n_hat[SETTLE_SAMPLES:] == res.n[SETTLE_SAMPLES:],
+                                        axis=1))) if sliding else None)
     return {"iae": iae(res.tracking_error, DT),
             "iae_measured": iae(res.q_measured - res.q_ref, DT),
             "variation": control_total_variation(res.u),
             "inside": fraction_inside(res.inside, start=SETTLE_SAMPLES) if sliding else None,
             "noise": noise, "mechanism": mechanism, "network": network,
             "estimate_mse": estimate_mse, "estimate_bias": estimate_bias,
+            "delay_share": delay_share,
             "result": res if keep else None}
 
 
@@ -352,9 +360,11 @@ def _summarise(exp, seeds, outcomes, baselines, quick) -> dict:
     variation = {f"{name}/{sc}": _joint_cells([outcomes[(name, sc, s)]["variation"]
                                                for s in seeds])
                  for name in names for sc in SCENARIOS}
-    inside = {f"{name}/{sc}": float(np.mean([outcomes[(name, sc, s)]["inside"] for s in seeds]))
-              for name in names for sc in SCENARIOS
-              if outcomes[(name, sc, seeds[0])]["inside"] is not None}
+    inside, delay_share = ({f"{name}/{sc}": float(np.mean([outcomes[(name, sc, s)][key]
+                                                           for s in seeds]))
+                            for name in names for sc in SCENARIOS
+                            if outcomes[(name, sc, seeds[0])][key] is not None}
+                           for key in ("inside", "delay_share"))
     estimate = {key: {f"{name}/{sc}": _joint_cells([outcomes[(name, sc, s)][key]
                                                     for s in seeds])
                       for name in names for sc in SCENARIOS
@@ -411,6 +421,7 @@ def _summarise(exp, seeds, outcomes, baselines, quick) -> dict:
         "smc_mechanism": smc_mechanism,
         "control_total_variation": variation,
         **estimate,
+        "delay_share": delay_share,
         "sector": sector,
         "network": network,
         "paper": {"table3": PAPER["table3"], "table5": PAPER["table5"],

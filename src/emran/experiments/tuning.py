@@ -3,7 +3,8 @@
 The procedure was fixed before it was run:
 
 **Controllers and their spaces** (:data:`SPACES`): the network settings (Table I's thresholds,
-the filter: gate, neuron cap and, for the AEKF, its noise estimator) and the surface of the
+the filter: gate, neuron cap and, for the AEKF, its noise estimator; the prior mean of the
+estimate, :data:`PRIOR_SPACE`) and the surface of the
 NN-SMC, the EKF-EMRAN SMC and the TDE+NN-SMC; Lambda, alpha and theta of the SMC and the
 TDE-SMC; the boundary-layer SMC's slopes and in-layer gain; the PID's per-joint kp, ki, kd;
 computed torque's per-joint kp, kd. Every one gets the same number of trials, asked in batches
@@ -52,7 +53,6 @@ from pathlib import Path
 import numpy as np
 
 import emran
-from emran.control import DelayResidualEstimator
 from emran.metrics import iae
 from emran.network import EMRAN
 from emran.study import controllers as ctl
@@ -62,7 +62,8 @@ from emran.study.paper_setup import PaperSetup
 from emran.study.scenarios import SCENARIOS
 from emran.trajectory import WORKSPACE, training_references
 
-__all__ = ["ADAPTIVE_SPACE", "BATCH", "FILTER_SPACE", "NETWORKED", "SPACES", "TUNED", "Choice",
+__all__ = ["ADAPTIVE_SPACE", "BATCH", "FILTER_SPACE", "NETWORKED", "PRIOR_SPACE",
+           "GUARDED", "SPACES", "TUNED", "Choice",
            "Run", "evaluate_runs", "evaluate_trial", "objective", "search_cap", "study_name",
            "suggest", "tune"]
 
@@ -76,9 +77,8 @@ FAILED = 1e6
 WORKSPACE_SLACK = 0.2
 """rad beyond the references' workspace that a run may reach before it counts as failed."""
 
-NETWORKED = {"NN-SMC": (True, False), "EKF-EMRAN SMC": (False, False),
-             "TDE+NN-SMC": (True, True)}
-"""The controllers with a network: (adaptive, learns the time-delay estimate's residual)."""
+NETWORKED = {"NN-SMC": True, "EKF-EMRAN SMC": False, "TDE+NN-SMC": True}
+"""The controllers with a network, and whether its filter is the AEKF (adaptive)."""
 TUNED = ("NN-SMC", "EKF-EMRAN SMC", "TDE+NN-SMC", "SMC", "TDE-SMC", "Boundary-layer SMC",
          "PID", "Computed torque")
 
@@ -103,10 +103,12 @@ class Choice:
 
 
 FILTER_SPACE = {"gate_probability": Choice((None, 0.99, 0.999, 0.9999)),
-                "max_neurons": Choice((None, 10, 20, 40)),
+                "max_neurons": Choice((5, 10, 20)),
                 "linear_tail": Choice((False, True))}
 """How every network learns, beside Table I's thresholds: the innovation gate (PAPER-NOTES 16;
-None is off), a cap on the neurons (None: uncapped, as the paper) and the linear tail
+None is off), a cap on the neurons (always one in the loop: a controller's step must take a
+bounded time, and a growing network's does not; the paper's holds about 12 and the target is
+at most 20, PAPER-NOTES 25) and the linear tail
 (PAPER-NOTES 19: with it the network can hold the time-delay estimate, linear in the pattern
 (33)). An entry named after a field of :class:`~emran.network.EMRANConfig` goes to the settings
 as it is, so a new option of the learner is one more :class:`Choice` here."""
@@ -116,9 +118,20 @@ ADAPTIVE_SPACE = {"noise_estimator": Choice(("windowed", "vb")),
 two parameters of "vb" that set how fast it moves (rho, about 10-1000 samples of memory, and
 eta); they are drawn for every trial (TPE models each parameter on its own) and used only with
 "vb". Only the adaptive networks have them: the EKF's noise statistics are constant."""
+GUARDED = True
+"""Every tuned network's output is kept to what it knows (:class:`~emran.control.
+GuardedEstimator`: within the range of the targets it learned, the prior while its gate
+rejects the data): fixed, not searched, from the mechanism of PAPER-NOTES 21 (outside its data
+an RBF network's output is its units' artefact; PAPER-NOTES 25)."""
+PRIOR_SPACE = {"prior": Choice(ctl.PRIORS)}
+"""The prior mean of the network's estimate (:data:`~emran.study.controllers.PRIORS`): zero,
+as the paper, or the time-delay map n(k-1), so that the network starts as TDE-SMC and learns
+what it adds (PAPER-NOTES 24). Only the NN-SMC and the EKF-EMRAN SMC choose it: the
+TDE+NN-SMC's prior is the time-delay map by definition."""
 SPACES = {
     **{name: {**NETWORK_SPACE, **FILTER_SPACE, **(ADAPTIVE_SPACE if adaptive else {}),
-              **SLIDING_SPACE} for name, (adaptive, _) in NETWORKED.items()},
+              **({} if name == "TDE+NN-SMC" else PRIOR_SPACE), **SLIDING_SPACE}
+       for name, adaptive in NETWORKED.items()},
     "SMC": SLIDING_SPACE, "TDE-SMC": SLIDING_SPACE,
     "Boundary-layer SMC": {"lambda_c_2": (1.0, 100.0, True), "lambda_c_3": (1.0, 100.0, True),
                            "layer_gain": (1.0, 1000.0, True)},
@@ -139,7 +152,10 @@ def settings_from(name: str, params: dict) -> dict:
         out["sliding"] = {"lambda_": [p["lambda_2"], p["lambda_3"]], "alpha": p["alpha"],
                           "theta": [p["theta_2"], p["theta_3"]]}
     if name in NETWORKED:
-        adaptive = NETWORKED[name][0]
+        adaptive = NETWORKED[name]
+        if "prior" in p:
+            out["prior"] = p["prior"]
+        out["guarded"] = GUARDED
         out["network"] = {
             "distance_threshold": p["distance_threshold"],
             "error_threshold": 4e-4 * p["threshold_factor"],
@@ -196,9 +212,7 @@ def evaluate_runs(exp: PaperSetup, runs: list[Run]) -> list[dict]:
     for run in runs:
         estimator = None
         if run.name in NETWORKED:
-            estimator = EMRAN.load(run.network)
-            if NETWORKED[run.name][1]:
-                estimator = DelayResidualEstimator(estimator, ctl.N_OUTPUTS)
+            estimator = ctl.estimate_of(run.name, run.settings, EMRAN.load(run.network))
         controller = ctl.build(run.name, run.settings, exp.model, exp.bounds[run.scenario], DT,
                                estimator)
         res = exp.run(controller, run.scenario, run.seed, reference=run.reference)

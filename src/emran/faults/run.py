@@ -29,7 +29,7 @@ import numpy as np
 
 import emran
 from emran.bench.controllers import TABLE, Arm, build, pretrained_estimator, tune
-from emran.faults.injection import KINDS, Fault, FaultyPlant, LearnerReset
+from emran.faults.injection import KINDS, Fault, FaultyPlant, LearnerReset, innermost_network
 from emran.metrics import iae
 from emran.network import EMRAN
 from emran.robots import ArmParameters, NominalModel
@@ -200,8 +200,9 @@ def run_faults(robot: str = "ericc", quick: bool = False, progress=None) -> dict
                      "training_seed": 0, "voltage_limit": voltage_limit,
                      "tuned": {k: list(v) if isinstance(v, tuple) else v
                                for k, v in tuned.items()},
-                     "trained_neurons": {"NN": trained["NN"].n_neurons,
-                                         "residual": trained["residual"].estimator.n_neurons}},
+                     "trained_neurons": {
+                         kind: innermost_network(trained[kind])[1].n_neurons
+                         for kind in ("NN", "residual")}},
         "versions": {"emran": emran.__version__, "numpy": np.__version__,
                      "python": platform.python_version()},
         "elapsed_s": time.perf_counter() - started,

@@ -26,7 +26,13 @@ import math
 import numpy as np
 from numba import njit
 
-from emran.control import DelayResidualEstimator, SlidingModeController, TimeDelayEstimator
+from emran.control import (
+    GUARD_WINDOW,
+    DelayResidualEstimator,
+    GuardedEstimator,
+    SlidingModeController,
+    TimeDelayEstimator,
+)
 from emran.control.kernels import (
     N_HIST,
     N_ROWS,
@@ -74,17 +80,34 @@ def _compiled_network(estimator) -> bool:
             and estimator.n_inputs == 6 and estimator.n_outputs == 2)
 
 
+def _unguarded(estimator):
+    """(the estimator inside a :class:`~emran.control.GuardedEstimator`, the guard's state
+    array), or (``estimator``, None) when it is not one."""
+    if type(estimator) is GuardedEstimator and estimator.n_outputs == 2:
+        return estimator.estimator, estimator.state
+    return estimator, None
+
+
 def _estimator_kind(estimator) -> int | None:
     """The loop's estimator code of ``estimator`` (None: the loop does not run it)."""
     if estimator is None:
         return NO_ESTIMATE
     if type(estimator) is TimeDelayEstimator:
         return DELAY
-    if _compiled_network(estimator):
+    if _compiled_network(_unguarded(estimator)[0]):
         return NETWORK
-    if type(estimator) is DelayResidualEstimator and _compiled_network(estimator.estimator):
+    if (type(estimator) is DelayResidualEstimator
+            and _compiled_network(_unguarded(estimator.estimator)[0])):
         return DELAY_NETWORK
     return None
+
+
+def _guard_state(estimator):
+    """The state array of the estimator's :class:`~emran.control.GuardedEstimator` (shared:
+    the loop updates it in place), or None without one."""
+    if type(estimator) is DelayResidualEstimator:
+        estimator = estimator.estimator
+    return _unguarded(estimator)[1]
 
 
 def compiled_supported(plant_kind: str, controller) -> bool:
@@ -95,10 +118,14 @@ def compiled_supported(plant_kind: str, controller) -> bool:
 
 
 @njit(cache=True, error_model="numpy")
-def _estimate(kind, chi, chi_prev, has_pair, n_meas, fs, ist, target, learned, n_hat):
+def _estimate(kind, chi, chi_prev, has_pair, n_meas, fs, ist, target, learned, n_hat,
+              guarded, guard):
     """SlidingModeController._estimate in the loop: learn (chi(k-1), n(k-1)) of (33) if
     there is a pair, then n_hat(k) into ``n_hat``; False where the controller would fall back
-    (the learner refused the pair or the estimate is not finite)."""
+    (the learner refused the pair or the estimate is not finite). With ``guarded``, the
+    GuardedEstimator's rules on its state ``guard`` = [m_1, m_2, gated, mean square error of
+    h, of 0]: the output clipped to +-m (m widened by each target learned), 0 after a gated
+    pair or while h's running mean square error is not below 0's."""
     if kind == DELAY:
         # TimeDelayEstimator: n_hat(k) = the last n entries of chi(k), n(k-1)
         n_hat[0], n_hat[1] = chi[4], chi[5]
@@ -108,10 +135,31 @@ def _estimate(kind, chi, chi_prev, has_pair, n_meas, fs, ist, target, learned, n
     for j in range(2):
         # DelayResidualEstimator learns y - n(k-2), the residual of chi(k-1)'s delayed term
         target[j] = n_meas[j] - (chi_prev[4 + j] if kind == DELAY_NETWORK else 0.0)
-    if has_pair and learn(chi_prev, target, fs, ist, learned) < 0:
-        return False
+    if has_pair:
+        code = learn(chi_prev, target, fs, ist, learned)
+        if code < 0:
+            return False
+        if guarded:
+            gated = (code & 2) != 0  # the LearnStep's gated bit
+            guard[2] = 1.0 if gated else 0.0
+            if not gated:
+                for j in range(2):
+                    guard[j] = max(guard[j], abs(target[j]))
+            e2, y2 = 0.0, 0.0
+            for j in range(2):  # learned[1] is the pair's error before the update
+                e2 += learned[1, j] * learned[1, j]
+                y2 += target[j] * target[j]
+            guard[3] += (1.0 / GUARD_WINDOW) * (e2 - guard[3])
+            guard[4] += (1.0 / GUARD_WINDOW) * (y2 - guard[4])
     if not predict(chi, fs, ist, n_hat):
         return False
+    if guarded:
+        for j in range(2):
+            if not math.isfinite(n_hat[j]):
+                return False  # the guard's check of h(chi) (a ValueError in simulate())
+        trusted = guard[2] == 0.0 and guard[3] < guard[4]
+        for j in range(2):
+            n_hat[j] = min(max(n_hat[j], -guard[j]), guard[j]) if trusted else 0.0
     if kind == DELAY_NETWORK:
         for j in range(2):
             if not math.isfinite(n_hat[j]):
@@ -124,9 +172,9 @@ def _estimate(kind, chi, chi_prev, has_pair, n_meas, fs, ist, target, learned, n
 def _loop(k0, n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_step, drop_step,
           gain, n_sub, amp, omega, phase, coulomb, smoothing, inductance, locked, plant_limit,
           noise_std, resolution, draws, offsets, theta_nominal, Lambda, alpha, g_norm, rho_s,
-          gains, outside_paper, limit, kind, fs, ist, unbounded, x, meas, history, g_prev, chi,
-          flags, q_log, qd_log, qm_log, qdm_log, u_log, sigma_log, inside_log, n_log,
-          n_hat_log, neurons_log):
+          gains, outside_paper, limit, kind, guarded, guard, fs, ist, unbounded, x, meas,
+          history, g_prev, chi, flags, q_log, qd_log, qm_log, qdm_log, u_log, sigma_log,
+          inside_log, n_log, n_hat_log, neurons_log):
     """The loop of :func:`emran.sim.simulate` over the kernels from sample ``k0``, carrying
     its state in ``x`` (the plant's), ``meas`` (the readings of sample k0), ``history``,
     ``g_prev``, ``chi`` (chi(k-1)) and ``flags`` (started, a pair to learn). Returns (k, why):
@@ -158,7 +206,7 @@ def _loop(k0, n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_s
             chi_now[2 * i], chi_now[2 * i + 1] = out[ROW_CHI + i, 0], out[ROW_CHI + i, 1]
         learns = kind >= NETWORK and flags[1] == 1
         if not _estimate(kind, chi_now, chi, learns, out[ROW_N], fs, ist, target, learned,
-                         n_hat):
+                         n_hat, guarded, guard):
             return k, FALLBACK
         switching_code = switching_into(qdm, f, g, n_hat, inside, sigma_norm, rho_s, gains,
                                         outside_paper, dt, limit, out, history, g_prev)
@@ -262,12 +310,16 @@ def simulate_compiled(params, uncertainty, seed: int, controller, reference,
              controller.alpha, controller.g_norm, controller.rho_s, controller.theta,
              controller.outside == "paper", controller.voltage_limit,
              _estimator_kind(controller.estimator))
+    guard = _guard_state(controller.estimator)
+    guarded = guard is not None
+    guard = guard if guarded else np.zeros(5)
     def resume(k):
         if network is None:
             fs, ist = np.zeros(1), np.zeros(max(N_NEURONS, CAPACITY) + 1, dtype=np.int64)
         else:
             fs, ist = network.kernel_buffers()
-        return _loop(k, *fixed, fs, ist, unbounded, x, meas, history, g_prev, chi, flags,
+        return _loop(k, *fixed, guarded, guard, fs, ist, unbounded, x, meas, history, g_prev,
+                     chi, flags,
                      *logs[:5], sigma, inside, *logs[5:], neurons)
 
     k, why = resume(0)

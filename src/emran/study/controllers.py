@@ -24,6 +24,8 @@ import numpy as np
 from emran.control import (
     BoundaryLayerSMC,
     ComputedTorqueController,
+    DelayResidualEstimator,
+    GuardedEstimator,
     PIDController,
     SlidingModeController,
     TimeDelayEstimator,
@@ -33,9 +35,11 @@ from emran.network import EMRAN, EMRANConfig
 from emran.study.closed_loop import DT
 from emran.study.settings import network_config_of, shipped
 
-__all__ = ["PID_GAIN_SCALES", "PID_TUNING_SEED", "SLIDING_MODE", "SLIDING_MODE_NAMES",
-           "best_pid_scale", "boundary_layer", "build", "network_config", "new_network", "pid",
-           "shared_controller", "sliding_mode", "time_delay"]
+__all__ = ["PID_GAIN_SCALES", "PID_TUNING_SEED", "PRIORS", "SLIDING_MODE", "SLIDING_MODE_NAMES",
+           "best_pid_scale", "boundary_layer", "build", "estimate_of", "estimate_prior",
+           "guarded", "network_config", "network_in", "network_prior", "new_network", "pid",
+           "shared_controller", "shipped_estimate", "sliding_mode", "time_delay",
+           "with_prior"]
 
 N_INPUTS, N_OUTPUTS = 6, 2
 """The network maps chi(k) of (33) (q2, q3, u_n2, u_n3, n2, n3) to n_hat(k) (n2, n3)."""
@@ -72,6 +76,83 @@ def new_network(adaptive: bool = True, seed: int = 0, config: EMRANConfig | None
     """
     config = network_config(adaptive) if config is None else config
     return EMRAN(N_INPUTS, N_OUTPUTS, config=config, seed=seed)
+
+
+PRIORS = ("zero", "time_delay")
+"""The prior mean of a network's estimate of n(k), a networked controller's ``"prior"``
+setting: ``"zero"`` (the paper: the network learns n from nothing) or ``"time_delay"``, the
+time-delay map n(k-1) of (33), so that the network starts as TDE-SMC (PAPER-NOTES 24)."""
+
+
+def network_prior(settings: dict) -> str:
+    """The prior of a networked controller's settings (:data:`PRIORS`; absent: "zero").
+
+    >>> network_prior({"network": {}}), network_prior({"prior": "time_delay"})
+    ('zero', 'time_delay')
+    """
+    prior = settings.get("prior", "zero")
+    if prior not in PRIORS:
+        raise ValueError(f"settings: prior must be one of {PRIORS}, got {prior!r}")
+    return prior
+
+
+def estimate_prior(name: str, settings: dict) -> str:
+    """The prior of controller ``name``'s network: the TDE+NN-SMC's is the time-delay map by
+    definition, the others' their settings' (:func:`network_prior`)."""
+    return "time_delay" if name == "TDE+NN-SMC" else network_prior(settings)
+
+
+def guarded(settings: dict) -> bool:
+    """Whether a networked controller's settings keep its network's output to what it knows
+    (``"guarded"``, :class:`~emran.control.GuardedEstimator`; absent: False, as the paper;
+    PAPER-NOTES 25)."""
+    guard = settings.get("guarded", False)
+    if not isinstance(guard, bool):
+        raise ValueError(f"settings: guarded must be true or false, got {guard!r}")
+    return guard
+
+
+def with_prior(network, prior: str, guard: bool = False):
+    """The estimate of n(k) of ``network`` with prior mean ``prior`` (:data:`PRIORS`), with
+    ``guard`` kept to what it knows (:class:`~emran.control.GuardedEstimator`: its output
+    within the range of its targets, the prior while its gate rejects; PAPER-NOTES 25).
+
+    "zero": the network itself, n_hat = h(chi). "time_delay": n_hat = n(k-1) + h(chi), the
+    network learning what the time-delay estimate leaves (:class:`~emran.control.
+    DelayResidualEstimator`). The two are one learner with two prior means: with the linear
+    tail (PAPER-NOTES 19) the residual form is exactly the network whose tail slopes start at
+    the time-delay map A0 = [0 0 I] instead of 0 (the output is linear in the tail, so the
+    filter's gradients, innovations and every decision are the same, PAPER-NOTES 24); without
+    the tail the map is held fixed.
+    """
+    if prior not in PRIORS:
+        raise ValueError(f"prior: expected one of {PRIORS}, got {prior!r}")
+    estimate = GuardedEstimator(network, N_OUTPUTS) if guard else network
+    return DelayResidualEstimator(estimate, N_OUTPUTS) if prior == "time_delay" else estimate
+
+
+def estimate_of(name: str, settings: dict, network):
+    """The estimate of n(k) that controller ``name``'s ``settings`` make of ``network``: its
+    prior (:func:`estimate_prior`) and guard (:func:`guarded`)."""
+    return with_prior(network, estimate_prior(name, settings), guarded(settings))
+
+
+def shipped_estimate(network, adaptive: bool = True, residual: bool = False):
+    """:func:`estimate_of` ``network`` with the shipped NN-SMC's (``adaptive``) or EKF-EMRAN
+    SMC's settings, the companion of :func:`network_config`; with ``residual`` under the
+    TDE+NN-SMC's time-delay prior (the benchmarks' and sweeps' TDE+NN-SMC, which take the
+    NN-SMC's network)."""
+    own = "NN-SMC" if adaptive else "EKF-EMRAN SMC"
+    return estimate_of("TDE+NN-SMC" if residual else own,
+                       shipped()["controllers"][own]["settings"], network)
+
+
+def network_in(estimate):
+    """The network (the estimator that counts neurons) inside ``estimate``, itself or behind
+    the wrappers of :func:`with_prior`; None if there is none."""
+    while estimate is not None and not hasattr(estimate, "n_neurons"):
+        estimate = getattr(estimate, "estimator", None)
+    return estimate
 
 
 def sliding_mode(model, bounds, dt, estimator=None, **options) -> SlidingModeController:

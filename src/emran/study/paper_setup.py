@@ -62,21 +62,25 @@ class PaperSetup:
             lambda controller, ref, payload: self.run(controller, "no_payload", seed, ref,
                                                       payload),
             references, TRAINING_PAYLOADS if payloads is None else payloads)
-        return (estimator.estimator if residual else estimator), neurons
+        return ctl.network_in(estimator), neurons
 
     def train_with(self, name: str, seed: int, settings: dict | None = None, references=None,
                    payloads=None, max_neurons: int | None = None):
         """Online training of a fresh network for controller ``name`` ("NN-SMC",
         "EKF-EMRAN SMC" or "TDE+NN-SMC") with its ``settings`` (default this setup's): the
-        network learns under ``name``'s own surface (:func:`~emran.study.controllers.build`),
+        network learns within ``name``'s estimate (:func:`~emran.study.controllers.
+        estimate_of`) under ``name``'s own surface (:func:`~emran.study.controllers.build`),
         in the sector of the payload scenario. ``references``, ``payloads`` and a cap on the
         neurons as for :meth:`train`. Returns the network and its neuron counts."""
         settings = self.settings[name] if settings is None else settings
-        adaptive, residual = name != "EKF-EMRAN SMC", name == "TDE+NN-SMC"
+        adaptive = name != "EKF-EMRAN SMC"
         config = network_config_of(settings, adaptive)
         if max_neurons is not None:
             config = config.replace(max_neurons=max_neurons)
-        estimator = new_estimator(adaptive, seed, config, residual)
+        # the network learns under the estimate it serves (with the time-delay prior, the
+        # residual n - n(k-1), PAPER-NOTES 24)
+        network = ctl.new_network(adaptive, seed, config)
+        estimator = ctl.estimate_of(name, settings, network)
         if references is None:
             references = training_references(seed, n=self.n_training, dt=DT,
                                              duration=self.training_duration)
@@ -88,4 +92,4 @@ class PaperSetup:
 
         neurons = train_online(estimator, self.model, self.bounds["payload"], run, references,
                                TRAINING_PAYLOADS if payloads is None else payloads)
-        return (estimator.estimator if residual else estimator), neurons
+        return network, neurons

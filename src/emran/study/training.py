@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from emran.control import DelayResidualEstimator
 from emran.study import controllers as ctl
 from emran.study.closed_loop import DT
 
@@ -31,10 +30,15 @@ the learner's owners; the protocol change needs none."""
 
 
 def new_estimator(adaptive: bool = True, seed: int = 0, config=None, residual: bool = False):
-    """An empty network (:func:`~emran.study.controllers.new_network`); with ``residual``
-    wrapped to learn what the time-delay estimate leaves (``TDE+NN-SMC``)."""
+    """An empty network (:func:`~emran.study.controllers.new_network`) as the estimate of
+    n(k) it serves. Without ``config``: the shipped network as the shipped controller's
+    estimate (its prior and bound, :func:`~emran.study.controllers.shipped_estimate`;
+    ``residual``: under the TDE+NN-SMC's time-delay prior). With a ``config``: the network
+    itself, or with ``residual`` wrapped to learn what the time-delay estimate leaves."""
     net = ctl.new_network(adaptive, seed, config)
-    return DelayResidualEstimator(net, ctl.N_OUTPUTS) if residual else net
+    if config is None:
+        return ctl.shipped_estimate(net, adaptive, residual)
+    return ctl.with_prior(net, "time_delay" if residual else "zero")
 
 
 def training_payloads(n: int, protocol=TRAINING_PAYLOADS) -> list[float]:
