@@ -37,6 +37,7 @@ from emran.bench.controllers import (
     rows,
 )
 from emran.study.closed_loop import DT
+from emran.study.controllers import network_in
 
 __all__ = ["run"]
 
@@ -118,7 +119,8 @@ def run(quick: bool = False, peers: bool = True, progress=None) -> Section:
     windows = [arm.reference.window(k) for k in range(steps)]
     q0 = arm.reference.q[0]
 
-    figures: dict = {"steps": steps, "neurons": network.n_neurons, "loop": {}, "parts": {}}
+    figures: dict = {"steps": steps, "neurons": network_in(network).n_neurons, "loop": {},
+                     "parts": {}}
     for i, name in enumerate(CONTROLLERS):
         if progress is not None:
             progress(i, len(CONTROLLERS), name)
