@@ -7,6 +7,7 @@ import pytest
 
 from emran.cli import main
 from emran.experiments import tuning as tu
+from emran.metrics import iae
 from emran.study import paper_setup
 from emran.study import settings as st
 from emran.study.closed_loop import DT
@@ -190,3 +191,81 @@ def test_a_candidate_cap_below_the_safety_cap_is_kept_during_the_search():
     assert tu.search_cap({"network": {"max_neurons": 10}}) == 10
     assert tu.search_cap({"network": {"max_neurons": None}}) == tu.SAFETY_CAP
     assert tu.search_cap({"network": {"max_neurons": 10 * tu.SAFETY_CAP}}) == tu.SAFETY_CAP
+
+
+def test_the_nested_controller_is_tuned_first_and_its_best_is_the_first_trial(document):
+    """Each controller of NESTS starts from the nested controller's best trial, mapped: the same
+    surface, the network held near its time-delay prior; the other trials are the search's."""
+    inner = document["controllers"]["TDE-SMC"]
+    best = inner["trials"][inner["best_trial"]]["params"]
+    for name, nested in tu.NESTS.items():
+        first = document["controllers"][name]["trials"][0]["params"]
+        assert document["controllers"][name]["nests"] == nested == "TDE-SMC"
+        assert first == tu.nested_params(name, best)
+        assert {key: first[key] for key in tu.SLIDING_SPACE} == best
+        assert tu.settings_from(name, first).get("prior", "time_delay") == "time_delay"
+        assert document["controllers"][name]["trials"][1]["params"] != first
+    assert list(document["controllers"]).index("TDE-SMC") < min(
+        list(document["controllers"]).index(name) for name in tu.NESTS)
+
+
+def test_nested_trial_runs_tde_smc_sample_for_sample_where_the_guard_holds_the_prior(
+        experiment, tmp_path):
+    """The NN-SMC's nested trial against TDE-SMC with the same surface on the same validation
+    runs: wherever its estimate is n(k-1) at every sample (the guard held the prior), the two
+    runs' IAEs agree to 1e-9, and the run with no payload is one of them. (Where the guard
+    passed the learned bias, the runs differ; PAPER-NOTES 26.)"""
+    from emran.network import EMRAN
+    from emran.study import controllers as ctl
+    from emran.study.scenarios import SCENARIOS
+    from emran.trajectory import training_references
+
+    surface = {"lambda_2": 0.9, "lambda_3": 0.85, "alpha": 0.93, "theta_2": 0.2,
+               "theta_3": 0.4}
+    nested = tu.settings_from("NN-SMC", tu.nested_params("NN-SMC", surface))
+    plain = tu.settings_from("TDE-SMC", surface)
+    references = training_references(tu.TRAINING_SEED, n=1, dt=DT, duration=DURATION)
+    validation = tu.validation_reference(DURATION)
+    network, _ = tu.train_network(experiment, "NN-SMC", nested, references, tmp_path)
+    held = []
+    for scenario in SCENARIOS:
+        bounds = experiment.bounds[scenario]
+        estimate = ctl.estimate_of("NN-SMC", nested, EMRAN.load(network))
+        runs = [experiment.run(ctl.build(name, settings, experiment.model, bounds, DT, est),
+                               scenario, tu.VALIDATION_SEED, reference=validation)
+                for name, settings, est in (("NN-SMC", nested, estimate),
+                                            ("TDE-SMC", plain, None))]
+        if np.array_equal(runs[0].n_hat, runs[1].n_hat):
+            held.append(scenario)
+            np.testing.assert_allclose(iae(runs[0].tracking_error, DT),
+                                       iae(runs[1].tracking_error, DT), rtol=1e-9, atol=0)
+    assert "no_payload" in held
+
+
+def test_nested_params_refuse_a_controller_that_nests_none_or_a_partial_trial():
+    with pytest.raises(ValueError, match="name"):
+        tu.nested_params("PID", {})
+    with pytest.raises(ValueError, match="inner"):
+        tu.nested_params("NN-SMC", {"lambda_2": 0.9})
+
+
+def test_a_tuner_killed_in_the_nested_trial_resumes_to_the_uninterrupted_settings(
+        experiment, tmp_path, monkeypatch):
+    storage = tmp_path / "tune.journal"
+    arguments = dict(seed=5, duration=DURATION, n_training=1, exp=experiment,
+                     controllers=("NN-SMC",), batch=1)
+    evaluate = tu.evaluate_trial
+
+    def killed_in_the_network(job, *shared):
+        if job[0] == "NN-SMC":  # the enqueued trial is running
+            raise KeyboardInterrupt
+        return evaluate(job, *shared)
+
+    monkeypatch.setattr(tu, "evaluate_trial", killed_in_the_network)
+    with pytest.raises(KeyboardInterrupt):
+        tu.tune(2, storage=storage, **arguments)
+    monkeypatch.setattr(tu, "evaluate_trial", evaluate)
+    resumed = tu.tune(2, storage=storage, **arguments)
+    straight = tu.tune(2, **arguments)
+    assert list(resumed["controllers"]) == ["TDE-SMC", "NN-SMC"]
+    assert resumed["controllers"] == straight["controllers"]

@@ -15,6 +15,16 @@ one does; until the runs on Dask, one sampler per controller drew every trial in
 :func:`startup_trials` random trials first. A trial whose learner's filter breaks down
 (ArithmeticError) counts as failed.
 
+**Nesting** (a revision, PAPER-NOTES 26, made after the tuned table had shown the search,
+not the estimator, deciding NN-SMC against TDE-SMC: under the time-delay prior and the guard
+the tuned NN-SMC's estimate was the time-delay one at every sample, and the two differed only by
+the surface each search found, about 20 dimensions against 5 for the same 40 trials). Where a
+controller's space holds another as a special case (:data:`NESTS`), the nested one is tuned
+first (:func:`tuning_order`) and its best trial, mapped into the larger space
+(:func:`nested_params`: the same surface, the network held near its prior,
+:data:`HELD_AT_PRIOR`), is the first trial of the larger one's study (Optuna's
+``enqueue_trial``), inside its budget: every controller still gets the same number of trials.
+
 **Data.** Training references only (:func:`emran.trajectory.training_references`): a network is
 trained online on ``n_training`` references of seed :data:`TRAINING_SEED` (the reproduction's
 protocol, :meth:`emran.study.paper_setup.PaperSetup.train_with`), then every controller follows
@@ -62,10 +72,10 @@ from emran.study.paper_setup import PaperSetup
 from emran.study.scenarios import SCENARIOS
 from emran.trajectory import WORKSPACE, training_references
 
-__all__ = ["ADAPTIVE_SPACE", "BATCH", "FILTER_SPACE", "NETWORKED", "PRIOR_SPACE",
-           "GUARDED", "SPACES", "TUNED", "Choice",
-           "Run", "evaluate_runs", "evaluate_trial", "objective", "search_cap", "study_name",
-           "suggest", "tune"]
+__all__ = ["ADAPTIVE_SPACE", "BATCH", "FILTER_SPACE", "HELD_AT_PRIOR", "NESTS", "NETWORKED",
+           "PRIOR_SPACE", "GUARDED", "SPACES", "TUNED", "Choice",
+           "Run", "evaluate_runs", "evaluate_trial", "nested_params", "objective", "search_cap",
+           "study_name", "suggest", "tune", "tuning_order"]
 
 TRAINING_SEED = 100
 VALIDATION_SEED = 200
@@ -141,6 +151,58 @@ SPACES = {
     "Computed torque": {"kp_2": (1.0, 1e4, True), "kp_3": (1.0, 1e4, True),
                         "kd_2": (0.1, 200.0, True), "kd_3": (0.1, 200.0, True)},
 }
+
+
+NESTS = {"NN-SMC": "TDE-SMC", "EKF-EMRAN SMC": "TDE-SMC", "TDE+NN-SMC": "TDE-SMC"}
+"""Which controller's space holds which as a special case (PAPER-NOTES 26): a networked
+controller under the time-delay prior whose guarded network never beats that prior is TDE-SMC
+(PAPER-NOTES 24, 25 (c)); the surface (Lambda, alpha, theta) has the same names in both spaces.
+The nested controller is tuned first and its best trial, mapped by :func:`nested_params`, is the
+first trial of the controller that nests it."""
+HELD_AT_PRIOR = {"distance_threshold": 3.0, "threshold_factor": 100.0, "process_noise": 1e-6,
+                 "measurement_noise0": 1e-2, "p0": 0.01, "overlap": 0.4,
+                 "prune_threshold": 3e-3, "gate_probability": 0.99, "max_neurons": 5,
+                 "linear_tail": False, "noise_estimator": "windowed",
+                 "noise_forgetting": 0.99, "drift_gain": 0.05, "prior": "time_delay"}
+"""The network part of a nested trial: the time-delay prior and the corner of the space where
+the network departs least from it (the largest growth thresholds E3 and E1 = 4e-4 x 100, the
+smallest process noise q and initial covariance p0, the largest sigma_v^2(0), the strictest
+gate, the smallest cap, no linear tail); Table I's gamma and delta; the "vb" parameters, unused
+with "windowed", at mid-range. The trial is TDE-SMC's exactly where the guard
+(:data:`GUARDED`) holds the prior at every sample. It does not everywhere: with no neuron the
+filter still learns the bias a0 of (1), and the guard's record rule passes that learned
+constant where it beats the time-delay estimate in mean square (PAPER-NOTES 26)."""
+
+
+def nested_params(name: str, inner: dict) -> dict:
+    """The flat parameters of ``name``'s trial that holds the trial ``inner`` of the controller
+    it nests (:data:`NESTS`): ``inner``'s shared entries (the surface) as they are, the rest
+    from :data:`HELD_AT_PRIOR`; only the keys of ``name``'s space.
+
+    >>> p = nested_params("TDE+NN-SMC", {"lambda_2": 0.9, "lambda_3": 0.8, "alpha": 0.7,
+    ...                                  "theta_2": 0.2, "theta_3": 0.3})
+    >>> p["lambda_2"], p["max_neurons"], "prior" in p
+    (0.9, 5, False)
+    """
+    if name not in NESTS:
+        raise ValueError(f"name: {name!r} nests no controller, expected one of {sorted(NESTS)}")
+    space = SPACES[name]
+    missing = set(SPACES[NESTS[name]]) - set(inner)
+    if missing:
+        raise ValueError(f"inner: missing {sorted(missing)} of {NESTS[name]}'s space")
+    return {key: inner[key] if key in inner else HELD_AT_PRIOR[key] for key in space}
+
+
+def tuning_order(controllers) -> list:
+    """``controllers`` and those they nest (:data:`NESTS`), each nested one before the
+    controllers that nest it, otherwise in the order of :data:`TUNED`.
+
+    >>> tuning_order(["PID", "NN-SMC"])
+    ['TDE-SMC', 'NN-SMC', 'PID']
+    """
+    wanted = set(controllers) | {NESTS[n] for n in controllers if n in NESTS}
+    inner = [n for n in TUNED if n in wanted and n in NESTS.values()]
+    return inner + [n for n in TUNED if n in wanted and n not in inner]
 
 
 def settings_from(name: str, params: dict) -> dict:
@@ -314,8 +376,9 @@ def study_name(name: str, seed: int, duration: float, n_training: int, batch: in
     space = hashlib.sha256(json.dumps(SPACES[name], sort_keys=True,
                                       default=lambda c: {"choice": list(c.options)})
                            .encode()).hexdigest()
+    nests = f" nests={NESTS[name]}" if name in NESTS else ""
     return (f"{name} seed={seed} duration={duration:g} n_training={n_training} "
-            f"batch={batch} space={space[:12]}")
+            f"batch={batch} space={space[:12]}{nests}")
 
 
 def tune(trials: int, seed: int = 0, controllers=TUNED, duration: float = 30.0,
@@ -332,7 +395,7 @@ def tune(trials: int, seed: int = 0, controllers=TUNED, duration: float = 30.0,
     """
     import optuna
 
-    from emran.sweep.tuning import finished_trials, map_jobs, open_study, optimize
+    from emran.sweep.tuning import finished_trials, map_jobs, open_study, optimize, share
 
     if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
         raise ValueError(f"trials: expected an integer >= 1, got {trials!r}")
@@ -347,12 +410,20 @@ def tune(trials: int, seed: int = 0, controllers=TUNED, duration: float = 30.0,
     validation = validation_reference(duration)
     reference_rows = evaluate_runs(exp, [Run("TDE-SMC", {"sliding": st.TABLE2}, sc, validation,
                                              VALIDATION_SEED) for sc in SCENARIOS])
-    shared = (exp, references, validation, reference_rows)
+    # sent to the cluster once and held for every batch (re-sent per batch, a worker once lost
+    # the data of a batch still running: Dask's "lost dependencies")
+    shared = share(client, exp, references, validation, reference_rows)
+    order = tuning_order(controllers)
     out = {}
-    total, done = trials * len(controllers), 0
-    for name in controllers:
+    total, done = trials * len(order), 0
+    for name in order:
         sampler_seed = seed + TUNED.index(name)
         study = open_study(storage, study_name(name, seed, duration, n_training, batch))
+        if name in NESTS and not finished_trials(study) and not study.get_trials(
+                deepcopy=False, states=(optuna.trial.TrialState.WAITING,)):
+            # slot 0: the nested controller's best, inside this budget (PAPER-NOTES 26)
+            inner = out[NESTS[name]]["trials"][out[NESTS[name]]["best_trial"]]["params"]
+            study.enqueue_trial(nested_params(name, inner))
 
         def told(slot, trial, value, name=name):
             nonlocal done
@@ -374,6 +445,8 @@ def tune(trials: int, seed: int = 0, controllers=TUNED, duration: float = 30.0,
         out[name] = {"settings": settings_from(name, kept[best].params),
                      "best_objective": float(kept[best].value), "best_trial": best,
                      "sampler_seed": sampler_seed, "trials": history}
+        if name in NESTS:
+            out[name]["nests"] = NESTS[name]
     return {
         "format": st.FORMAT, "version": st.SETTINGS_VERSION,
         "command": command, "seed": seed, "trials": trials, "batch": batch,

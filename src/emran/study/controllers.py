@@ -113,7 +113,8 @@ def guarded(settings: dict) -> bool:
 
 
 def with_prior(network, prior: str, guard: bool = False):
-    """The estimate of n(k) of ``network`` with prior mean ``prior`` (:data:`PRIORS`), with
+    """The estimate of n(k) of ``network`` (an EMRAN of any ``n_outputs``) with prior mean
+    ``prior`` (:data:`PRIORS`), with
     ``guard`` kept to what it knows (:class:`~emran.control.GuardedEstimator`: its output
     within the range of its targets, the prior while its gate rejects; PAPER-NOTES 25).
 
@@ -127,8 +128,9 @@ def with_prior(network, prior: str, guard: bool = False):
     """
     if prior not in PRIORS:
         raise ValueError(f"prior: expected one of {PRIORS}, got {prior!r}")
-    estimate = GuardedEstimator(network, N_OUTPUTS) if guard else network
-    return DelayResidualEstimator(estimate, N_OUTPUTS) if prior == "time_delay" else estimate
+    n = network.n_outputs  # n joints: the 2-link arm's or an n-joint robot's network
+    estimate = GuardedEstimator(network, n) if guard else network
+    return DelayResidualEstimator(estimate, n) if prior == "time_delay" else estimate
 
 
 def estimate_of(name: str, settings: dict, network):

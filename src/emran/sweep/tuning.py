@@ -29,7 +29,7 @@ import numpy as np
 
 from emran.sweep.engine import evaluate
 
-__all__ = ["finished_trials", "map_jobs", "open_study", "optimize", "slot_sampler",
+__all__ = ["finished_trials", "map_jobs", "open_study", "optimize", "share", "slot_sampler",
            "spec_evaluator"]
 
 
@@ -106,13 +106,21 @@ def optimize(study, trials: int, ask, evaluate_jobs, seed: int = 0, batch: int =
     return study
 
 
+def share(client, *values) -> list:
+    """``values`` sent to every worker of ``client``'s cluster once, as futures to pass to
+    :func:`map_jobs` batch after batch (the caller holds them, so the cluster keeps the data);
+    with no client, the values themselves."""
+    if client is None:
+        return list(values)
+    return [client.scatter(value, broadcast=True) for value in values]
+
+
 def map_jobs(client, function, jobs, *shared) -> list:
-    """``[function(job, *shared) for job in jobs]``, on ``client``'s cluster (each job a task,
-    ``shared`` sent to the workers once) or, with no client, in this process."""
+    """``[function(job, *shared) for job in jobs]``, on ``client``'s cluster (each job a task;
+    ``shared`` as :func:`share` returned it) or, with no client, in this process."""
     if client is None:
         return [function(job, *shared) for job in jobs]
-    scattered = [client.scatter(value, broadcast=True) for value in shared]
-    futures = [client.submit(function, job, *scattered, pure=False) for job in jobs]
+    futures = [client.submit(function, job, *shared, pure=False) for job in jobs]
     return client.gather(futures)
 
 
