@@ -145,3 +145,14 @@ def test_compiled_loop_runs_the_guarded_estimate_as_simulate(prior, scenario, tm
 
 def _guard(estimate):
     return estimate.estimator if isinstance(estimate, DelayResidualEstimator) else estimate
+
+
+def test_the_prior_and_guard_take_the_joint_count_from_the_network():
+    """A 3-joint network (chi of 9, n of 3): an empty guarded network under the time-delay
+    prior puts out n(k-1), the last 3 entries of chi (the 2-link arm's count would not fit)."""
+    net = EMRAN(9, 3, config=EMRANConfig.paper(), seed=0)
+    estimate = ctl.with_prior(net, "time_delay", guard=True)
+    chi = np.arange(1.0, 10.0) / 10.0
+    np.testing.assert_array_equal(estimate.predict_one(chi), [0.7, 0.8, 0.9])
+    assert ctl.network_in(estimate) is net
+    assert ctl.with_prior(net, "zero").predict_one(chi).shape == (3,)
