@@ -64,7 +64,9 @@ def _assert_same_network(a, b, tmp_path):
 @pytest.mark.parametrize("controller, settings, scenario, truth, seed", [
     ("NN-SMC", {"training_runs": 0}, "payload", {"payload_time": 1.0}, 3),
     ("TDE+NN-SMC", {"training_runs": 0}, "disturbance", {}, 5),
-    ("NN-SMC", {"training_runs": 1, "training_duration": 3.0}, "no_payload",
+    # the disturbance: with the shipped thresholds this trained network grows in it, not
+    # in the no-payload run
+    ("NN-SMC", {"training_runs": 1, "training_duration": 3.0}, "disturbance",
      {"mass_error": (0.2, 0.1)}, 1),
     ("TDE+NN-SMC", {"training_runs": 1, "training_duration": 3.0}, "payload", {}, 0),
 ])
