@@ -384,8 +384,9 @@ def study_name(name: str, seed: int, duration: float, n_training: int, batch: in
 def tune(trials: int, seed: int = 0, controllers=TUNED, duration: float = 30.0,
          n_training: int = 3, exp: PaperSetup | None = None, progress=None,
          command: str | None = None, storage=None, client=None, batch: int = BATCH) -> dict:
-    """Run the tuner (module docstring): ``trials`` trials for each of ``controllers``; returns
-    the settings document (:mod:`emran.study.settings`).
+    """Run the tuner (module docstring): ``trials`` trials for each of ``controllers`` and of
+    the controllers they nest, in :func:`tuning_order`; returns the settings document
+    (:mod:`emran.study.settings`).
 
     The trials of each controller run in batches of ``batch`` (:func:`emran.sweep.tuning.
     optimize`), on ``client``'s Dask cluster or, without one, in this process; with
@@ -410,8 +411,8 @@ def tune(trials: int, seed: int = 0, controllers=TUNED, duration: float = 30.0,
     validation = validation_reference(duration)
     reference_rows = evaluate_runs(exp, [Run("TDE-SMC", {"sliding": st.TABLE2}, sc, validation,
                                              VALIDATION_SEED) for sc in SCENARIOS])
-    # sent to the cluster once and held for every batch (re-sent per batch, a worker once lost
-    # the data of a batch still running: Dask's "lost dependencies")
+    # sent to the cluster once and held for every batch: scattered anew for each batch, a
+    # tuner on 2 workers once died on Dask's "lost dependencies"
     shared = share(client, exp, references, validation, reference_rows)
     order = tuning_order(controllers)
     out = {}
