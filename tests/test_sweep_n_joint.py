@@ -48,8 +48,13 @@ def test_a_tiny_puma_sweep_gives_six_joint_rows_on_its_draws(rows):
     cells = {(r["scenario"], r["draw"]): r["truth"] for r in rows}
     assert len(set(cells.values())) == 4
     assert all(r["truth"] == cells[r["scenario"], r["draw"]] for r in rows)
+    # its network learned during the run: its estimate changed the loop of the same law
+    # without one, and under the disturbance it grew (with the shipped thresholds a small
+    # n leaves it without neurons, its filter learning the bias a0 of (1))
+    smc = {(r["scenario"], r["draw"]): r["iae"] for r in rows if r["controller"] == "SMC"}
     nn = [r for r in rows if r["controller"] == "NN-SMC"]
-    assert all(r["neurons_max"] >= 1 for r in nn)  # its network learned during the run
+    assert all(r["iae"] != smc[r["scenario"], r["draw"]] for r in nn)
+    assert all(r["neurons_max"] >= 1 for r in nn if r["scenario"] == "disturbance")
 
 
 def test_the_row_is_the_robot_setups_own_run():
