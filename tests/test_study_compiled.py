@@ -64,7 +64,9 @@ def _assert_same_network(a, b, tmp_path):
 @pytest.mark.parametrize("controller, settings, scenario, truth, seed", [
     ("NN-SMC", {"training_runs": 0}, "payload", {"payload_time": 1.0}, 3),
     ("TDE+NN-SMC", {"training_runs": 0}, "disturbance", {}, 5),
-    ("NN-SMC", {"training_runs": 1, "training_duration": 3.0}, "no_payload",
+    # the disturbance: with the shipped thresholds this trained network grows in it, not
+    # in the no-payload run
+    ("NN-SMC", {"training_runs": 1, "training_duration": 3.0}, "disturbance",
      {"mass_error": (0.2, 0.1)}, 1),
     ("TDE+NN-SMC", {"training_runs": 1, "training_duration": 3.0}, "payload", {}, 0),
 ])
@@ -111,7 +113,7 @@ def test_other_controllers_and_plants_take_simulate():
     for name in ("PID", "boundary-layer SMC"):
         assert not compiled_supported("analytic", prepare(RunSpec(name, duration=1.0))[2])
     nn = prepare(RunSpec("NN-SMC", {"training_runs": 0}, duration=1.0))[2]
-    nn.estimator = EMRAN(6, 2, config=nn.estimator.config, backend="numpy")
+    nn.estimator = EMRAN(6, 2, config=network_of(nn).config, backend="numpy")
     assert not compiled_supported("analytic", nn)  # another rounding than the kernels
     assert not compiled_supported("mujoco", prepare(RunSpec("SMC", duration=1.0))[2])
     with pytest.raises(ValueError, match="controller: the compiled loop"):

@@ -3,7 +3,8 @@
 The procedure was fixed before it was run:
 
 **Controllers and their spaces** (:data:`SPACES`): the network settings (Table I's thresholds,
-the filter: gate, neuron cap and, for the AEKF, its noise estimator) and the surface of the
+the filter: gate, neuron cap and, for the AEKF, its noise estimator; the prior mean of the
+estimate, :data:`PRIOR_SPACE`) and the surface of the
 NN-SMC, the EKF-EMRAN SMC and the TDE+NN-SMC; Lambda, alpha and theta of the SMC and the
 TDE-SMC; the boundary-layer SMC's slopes and in-layer gain; the PID's per-joint kp, ki, kd;
 computed torque's per-joint kp, kd. Every one gets the same number of trials, asked in batches
@@ -13,6 +14,16 @@ of :data:`BATCH` (run in parallel on a cluster), the trial of slot i suggested b
 one does; until the runs on Dask, one sampler per controller drew every trial in turn), with
 :func:`startup_trials` random trials first. A trial whose learner's filter breaks down
 (ArithmeticError) counts as failed.
+
+**Nesting** (a revision, PAPER-NOTES 26, made after the tuned table had shown the search,
+not the estimator, deciding NN-SMC against TDE-SMC: under the time-delay prior and the guard
+the tuned NN-SMC's estimate was the time-delay one at every sample, and the two differed only by
+the surface each search found, about 20 dimensions against 5 for the same 40 trials). Where a
+controller's space holds another as a special case (:data:`NESTS`), the nested one is tuned
+first (:func:`tuning_order`) and its best trial, mapped into the larger space
+(:func:`nested_params`: the same surface, the network held near its prior,
+:data:`HELD_AT_PRIOR`), is the first trial of the larger one's study (Optuna's
+``enqueue_trial``), inside its budget: every controller still gets the same number of trials.
 
 **Data.** Training references only (:func:`emran.trajectory.training_references`): a network is
 trained online on ``n_training`` references of seed :data:`TRAINING_SEED` (the reproduction's
@@ -52,7 +63,6 @@ from pathlib import Path
 import numpy as np
 
 import emran
-from emran.control import DelayResidualEstimator
 from emran.metrics import iae
 from emran.network import EMRAN
 from emran.study import controllers as ctl
@@ -62,9 +72,10 @@ from emran.study.paper_setup import PaperSetup
 from emran.study.scenarios import SCENARIOS
 from emran.trajectory import WORKSPACE, training_references
 
-__all__ = ["ADAPTIVE_SPACE", "BATCH", "FILTER_SPACE", "NETWORKED", "SPACES", "TUNED", "Choice",
-           "Run", "evaluate_runs", "evaluate_trial", "objective", "search_cap", "study_name",
-           "suggest", "tune"]
+__all__ = ["ADAPTIVE_SPACE", "BATCH", "FILTER_SPACE", "HELD_AT_PRIOR", "NESTS", "NETWORKED",
+           "PRIOR_SPACE", "GUARDED", "SPACES", "TUNED", "Choice",
+           "Run", "evaluate_runs", "evaluate_trial", "nested_params", "objective", "search_cap",
+           "study_name", "suggest", "tune", "tuning_order"]
 
 TRAINING_SEED = 100
 VALIDATION_SEED = 200
@@ -76,9 +87,8 @@ FAILED = 1e6
 WORKSPACE_SLACK = 0.2
 """rad beyond the references' workspace that a run may reach before it counts as failed."""
 
-NETWORKED = {"NN-SMC": (True, False), "EKF-EMRAN SMC": (False, False),
-             "TDE+NN-SMC": (True, True)}
-"""The controllers with a network: (adaptive, learns the time-delay estimate's residual)."""
+NETWORKED = {"NN-SMC": True, "EKF-EMRAN SMC": False, "TDE+NN-SMC": True}
+"""The controllers with a network, and whether its filter is the AEKF (adaptive)."""
 TUNED = ("NN-SMC", "EKF-EMRAN SMC", "TDE+NN-SMC", "SMC", "TDE-SMC", "Boundary-layer SMC",
          "PID", "Computed torque")
 
@@ -103,10 +113,12 @@ class Choice:
 
 
 FILTER_SPACE = {"gate_probability": Choice((None, 0.99, 0.999, 0.9999)),
-                "max_neurons": Choice((None, 10, 20, 40)),
+                "max_neurons": Choice((5, 10, 20)),
                 "linear_tail": Choice((False, True))}
 """How every network learns, beside Table I's thresholds: the innovation gate (PAPER-NOTES 16;
-None is off), a cap on the neurons (None: uncapped, as the paper) and the linear tail
+None is off), a cap on the neurons (always one in the loop: a controller's step must take a
+bounded time, and a growing network's does not; the paper's holds about 12 and the target is
+at most 20, PAPER-NOTES 25) and the linear tail
 (PAPER-NOTES 19: with it the network can hold the time-delay estimate, linear in the pattern
 (33)). An entry named after a field of :class:`~emran.network.EMRANConfig` goes to the settings
 as it is, so a new option of the learner is one more :class:`Choice` here."""
@@ -116,9 +128,20 @@ ADAPTIVE_SPACE = {"noise_estimator": Choice(("windowed", "vb")),
 two parameters of "vb" that set how fast it moves (rho, about 10-1000 samples of memory, and
 eta); they are drawn for every trial (TPE models each parameter on its own) and used only with
 "vb". Only the adaptive networks have them: the EKF's noise statistics are constant."""
+GUARDED = True
+"""Every tuned network's output is kept to what it knows (:class:`~emran.control.
+GuardedEstimator`: within the range of the targets it learned, the prior while its gate
+rejects the data): fixed, not searched, from the mechanism of PAPER-NOTES 21 (outside its data
+an RBF network's output is its units' artefact; PAPER-NOTES 25)."""
+PRIOR_SPACE = {"prior": Choice(ctl.PRIORS)}
+"""The prior mean of the network's estimate (:data:`~emran.study.controllers.PRIORS`): zero,
+as the paper, or the time-delay map n(k-1), so that the network starts as TDE-SMC and learns
+what it adds (PAPER-NOTES 24). Only the NN-SMC and the EKF-EMRAN SMC choose it: the
+TDE+NN-SMC's prior is the time-delay map by definition."""
 SPACES = {
     **{name: {**NETWORK_SPACE, **FILTER_SPACE, **(ADAPTIVE_SPACE if adaptive else {}),
-              **SLIDING_SPACE} for name, (adaptive, _) in NETWORKED.items()},
+              **({} if name == "TDE+NN-SMC" else PRIOR_SPACE), **SLIDING_SPACE}
+       for name, adaptive in NETWORKED.items()},
     "SMC": SLIDING_SPACE, "TDE-SMC": SLIDING_SPACE,
     "Boundary-layer SMC": {"lambda_c_2": (1.0, 100.0, True), "lambda_c_3": (1.0, 100.0, True),
                            "layer_gain": (1.0, 1000.0, True)},
@@ -130,6 +153,58 @@ SPACES = {
 }
 
 
+NESTS = {"NN-SMC": "TDE-SMC", "EKF-EMRAN SMC": "TDE-SMC", "TDE+NN-SMC": "TDE-SMC"}
+"""Which controller's space holds which as a special case (PAPER-NOTES 26): a networked
+controller under the time-delay prior whose guarded network never beats that prior is TDE-SMC
+(PAPER-NOTES 24, 25 (c)); the surface (Lambda, alpha, theta) has the same names in both spaces.
+The nested controller is tuned first and its best trial, mapped by :func:`nested_params`, is the
+first trial of the controller that nests it."""
+HELD_AT_PRIOR = {"distance_threshold": 3.0, "threshold_factor": 100.0, "process_noise": 1e-6,
+                 "measurement_noise0": 1e-2, "p0": 0.01, "overlap": 0.4,
+                 "prune_threshold": 3e-3, "gate_probability": 0.99, "max_neurons": 5,
+                 "linear_tail": False, "noise_estimator": "windowed",
+                 "noise_forgetting": 0.99, "drift_gain": 0.05, "prior": "time_delay"}
+"""The network part of a nested trial: the time-delay prior and the corner of the space where
+the network departs least from it (the largest growth thresholds E3 and E1 = 4e-4 x 100, the
+smallest process noise q and initial covariance p0, the largest sigma_v^2(0), the strictest
+gate, the smallest cap, no linear tail); Table I's gamma and delta; the "vb" parameters, unused
+with "windowed", at mid-range. The trial is TDE-SMC's exactly where the guard
+(:data:`GUARDED`) holds the prior at every sample. It does not everywhere: with no neuron the
+filter still learns the bias a0 of (1), and the guard's record rule passes that learned
+constant where it beats the time-delay estimate in mean square (PAPER-NOTES 26)."""
+
+
+def nested_params(name: str, inner: dict) -> dict:
+    """The flat parameters of ``name``'s trial that holds the trial ``inner`` of the controller
+    it nests (:data:`NESTS`): ``inner``'s shared entries (the surface) as they are, the rest
+    from :data:`HELD_AT_PRIOR`; only the keys of ``name``'s space.
+
+    >>> p = nested_params("TDE+NN-SMC", {"lambda_2": 0.9, "lambda_3": 0.8, "alpha": 0.7,
+    ...                                  "theta_2": 0.2, "theta_3": 0.3})
+    >>> p["lambda_2"], p["max_neurons"], "prior" in p
+    (0.9, 5, False)
+    """
+    if name not in NESTS:
+        raise ValueError(f"name: {name!r} nests no controller, expected one of {sorted(NESTS)}")
+    space = SPACES[name]
+    missing = set(SPACES[NESTS[name]]) - set(inner)
+    if missing:
+        raise ValueError(f"inner: missing {sorted(missing)} of {NESTS[name]}'s space")
+    return {key: inner[key] if key in inner else HELD_AT_PRIOR[key] for key in space}
+
+
+def tuning_order(controllers) -> list:
+    """``controllers`` and those they nest (:data:`NESTS`), each nested one before the
+    controllers that nest it, otherwise in the order of :data:`TUNED`.
+
+    >>> tuning_order(["PID", "NN-SMC"])
+    ['TDE-SMC', 'NN-SMC', 'PID']
+    """
+    wanted = set(controllers) | {NESTS[n] for n in controllers if n in NESTS}
+    inner = [n for n in TUNED if n in wanted and n in NESTS.values()]
+    return inner + [n for n in TUNED if n in wanted and n not in inner]
+
+
 def settings_from(name: str, params: dict) -> dict:
     """A controller's settings (schema of :mod:`emran.study.settings`) from the flat
     parameters of a trial."""
@@ -139,7 +214,10 @@ def settings_from(name: str, params: dict) -> dict:
         out["sliding"] = {"lambda_": [p["lambda_2"], p["lambda_3"]], "alpha": p["alpha"],
                           "theta": [p["theta_2"], p["theta_3"]]}
     if name in NETWORKED:
-        adaptive = NETWORKED[name][0]
+        adaptive = NETWORKED[name]
+        if "prior" in p:
+            out["prior"] = p["prior"]
+        out["guarded"] = GUARDED
         out["network"] = {
             "distance_threshold": p["distance_threshold"],
             "error_threshold": 4e-4 * p["threshold_factor"],
@@ -196,9 +274,7 @@ def evaluate_runs(exp: PaperSetup, runs: list[Run]) -> list[dict]:
     for run in runs:
         estimator = None
         if run.name in NETWORKED:
-            estimator = EMRAN.load(run.network)
-            if NETWORKED[run.name][1]:
-                estimator = DelayResidualEstimator(estimator, ctl.N_OUTPUTS)
+            estimator = ctl.estimate_of(run.name, run.settings, EMRAN.load(run.network))
         controller = ctl.build(run.name, run.settings, exp.model, exp.bounds[run.scenario], DT,
                                estimator)
         res = exp.run(controller, run.scenario, run.seed, reference=run.reference)
@@ -300,15 +376,17 @@ def study_name(name: str, seed: int, duration: float, n_training: int, batch: in
     space = hashlib.sha256(json.dumps(SPACES[name], sort_keys=True,
                                       default=lambda c: {"choice": list(c.options)})
                            .encode()).hexdigest()
+    nests = f" nests={NESTS[name]}" if name in NESTS else ""
     return (f"{name} seed={seed} duration={duration:g} n_training={n_training} "
-            f"batch={batch} space={space[:12]}")
+            f"batch={batch} space={space[:12]}{nests}")
 
 
 def tune(trials: int, seed: int = 0, controllers=TUNED, duration: float = 30.0,
          n_training: int = 3, exp: PaperSetup | None = None, progress=None,
          command: str | None = None, storage=None, client=None, batch: int = BATCH) -> dict:
-    """Run the tuner (module docstring): ``trials`` trials for each of ``controllers``; returns
-    the settings document (:mod:`emran.study.settings`).
+    """Run the tuner (module docstring): ``trials`` trials for each of ``controllers`` and of
+    the controllers they nest, in :func:`tuning_order`; returns the settings document
+    (:mod:`emran.study.settings`).
 
     The trials of each controller run in batches of ``batch`` (:func:`emran.sweep.tuning.
     optimize`), on ``client``'s Dask cluster or, without one, in this process; with
@@ -318,7 +396,7 @@ def tune(trials: int, seed: int = 0, controllers=TUNED, duration: float = 30.0,
     """
     import optuna
 
-    from emran.sweep.tuning import finished_trials, map_jobs, open_study, optimize
+    from emran.sweep.tuning import finished_trials, map_jobs, open_study, optimize, share
 
     if isinstance(trials, bool) or not isinstance(trials, int) or trials < 1:
         raise ValueError(f"trials: expected an integer >= 1, got {trials!r}")
@@ -333,12 +411,20 @@ def tune(trials: int, seed: int = 0, controllers=TUNED, duration: float = 30.0,
     validation = validation_reference(duration)
     reference_rows = evaluate_runs(exp, [Run("TDE-SMC", {"sliding": st.TABLE2}, sc, validation,
                                              VALIDATION_SEED) for sc in SCENARIOS])
-    shared = (exp, references, validation, reference_rows)
+    # sent to the cluster once and held for every batch: scattered anew for each batch, a
+    # tuner on 2 workers once died on Dask's "lost dependencies"
+    shared = share(client, exp, references, validation, reference_rows)
+    order = tuning_order(controllers)
     out = {}
-    total, done = trials * len(controllers), 0
-    for name in controllers:
+    total, done = trials * len(order), 0
+    for name in order:
         sampler_seed = seed + TUNED.index(name)
         study = open_study(storage, study_name(name, seed, duration, n_training, batch))
+        if name in NESTS and not finished_trials(study) and not study.get_trials(
+                deepcopy=False, states=(optuna.trial.TrialState.WAITING,)):
+            # slot 0: the nested controller's best, inside this budget (PAPER-NOTES 26)
+            inner = out[NESTS[name]]["trials"][out[NESTS[name]]["best_trial"]]["params"]
+            study.enqueue_trial(nested_params(name, inner))
 
         def told(slot, trial, value, name=name):
             nonlocal done
@@ -360,6 +446,8 @@ def tune(trials: int, seed: int = 0, controllers=TUNED, duration: float = 30.0,
         out[name] = {"settings": settings_from(name, kept[best].params),
                      "best_objective": float(kept[best].value), "best_trial": best,
                      "sampler_seed": sampler_seed, "trials": history}
+        if name in NESTS:
+            out[name]["nests"] = NESTS[name]
     return {
         "format": st.FORMAT, "version": st.SETTINGS_VERSION,
         "command": command, "seed": seed, "trials": trials, "batch": batch,
