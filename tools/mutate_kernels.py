@@ -128,11 +128,22 @@ def main(module: str, tests: list[str], out: str | None = None) -> int:
     source = path.read_text()
     name = ".".join(path.relative_to(root / "src").with_suffix("").parts)
     namespace = vars(importlib.import_module(name))
+    kernel_names = {kernel.name for kernel in _kernels(ast.parse(source))}
+    # every kernel object defined so far, by identity (kept alive), to find where it was imported
+    defined = {id(namespace[kernel]): (namespace[kernel], kernel) for kernel in kernel_names}
     args = ["-x", "-q", "-p", "no:cacheprovider", "-W", "ignore::RuntimeWarning", *tests]
 
     def passes(text: str) -> bool:
-        # redefine the module's functions in place: callers reach them as module attributes
+        # redefine the module's functions in place: callers reach them as module attributes,
+        # and modules that imported a kernel by name (``from ._filter import run_filter``) get
+        # the redefined one too
         exec(compile(text, str(path), "exec"), namespace)
+        for module in list(sys.modules.values()):
+            for attr, value in list(vars(module).items()):
+                if id(value) in defined and defined[id(value)][0] is value:
+                    setattr(module, attr, namespace[defined[id(value)][1]])
+        defined.update({id(namespace[kernel]): (namespace[kernel], kernel)
+                        for kernel in kernel_names})
         with open(os.devnull, "w") as sink, contextlib.redirect_stdout(sink):
             return pytest.main(args) == 0
 

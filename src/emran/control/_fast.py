@@ -85,17 +85,11 @@ def surface_into(q, qd, q_ref, qd_ref, f, g, history, g_prev, started, Lambda, a
     """s, sigma, sigma~, n(k-1), chi(k) and u_eq(k) of one sample into ``out``; returns
     (code, ||sigma~||).
 
-    code 0: done; 1, 2, 3, 4, 5, 6: q, qd, q_ref, qd_ref, f, g is not finite; 7: g is singular;
-    8: a result overflowed (finite inputs too large for the law). ``history`` is only read.
+    code 0: done; 5, 6: f, g is not finite; 7: g is singular; 8: a result is not finite (finite
+    inputs too large for the law). The caller checks the measurement q, qd and the reference
+    q_ref, qd_ref first (both callers do: the controller's step and the compiled loop); a
+    non-finite one would give code 8. ``history`` is only read.
     """
-    if not _finite(q):
-        return 1, 0.0
-    if not _finite(qd):
-        return 2, 0.0
-    if not _finite(q_ref):
-        return 3, 0.0
-    if not _finite(qd_ref):
-        return 4, 0.0
     if not _finite(f):
         return 5, 0.0
     if not _finite(g):
@@ -202,7 +196,8 @@ def pid_into(q, qd, q_ref, qd_ref, integral_prev, rate_prev, started, kp, ki, kd
 
     Gains and ``limit`` have one entry per joint or one for all. code 0: done; 1, 2, 3, 4: q, qd,
     q_ref, qd_ref is not finite (nothing written); 5: the error, its rate, the integral or the
-    output overflowed (``out`` written, not to be used).
+    output overflowed, each of which makes the output u_raw non-finite (``out`` written, not to
+    be used).
     """
     if not _finite(q_ref):
         return 3, False
@@ -236,6 +231,8 @@ def pid_into(q, qd, q_ref, qd_ref, integral_prev, rate_prev, started, kp, ki, kd
         out[PID_U_RAW, i] = u_raw
         out[PID_U, i] = u
         out[PID_U_OUT, i] = u
-    if not (_finite(out[PID_RATE]) and _finite(out[PID_INTEGRAL]) and _finite(out[PID_U_RAW])):
+    # a non-finite rate or integral makes u_raw non-finite (Kd rate, Ki integral: inf, or NaN
+    # for a zero gain), except an integral the anti-windup replaced by the finite previous one
+    if not _finite(out[PID_U_RAW]):
         return 5, False
     return 0, saturated
