@@ -2,7 +2,7 @@
 # Mutation testing (mutmut) of the modules that implement the paper's equations.
 #
 #   tools/mutation.sh [GROUP ...]      groups: smc metrics control trajectory dynamics network
-#                                      (default: all)
+#                                      learner (default: all)
 #
 # Each group runs in a scratch copy of the repository (mutmut's own configuration is written into
 # the copy's pyproject.toml), mutating only the group's modules and running only the tests that
@@ -20,6 +20,7 @@ declare -A MUTATE=(
   [trajectory]='"src/emran/trajectory/*"'
   [dynamics]='"src/emran/robots/dynamics.py"'
   [network]='"src/emran/network/rbf.py", "src/emran/network/growth.py", "src/emran/network/pruning.py", "src/emran/network/kalman.py"'
+  [learner]='"src/emran/network/emran.py", "src/emran/network/config.py"'
 )
 declare -A TESTS=(
   [smc]='"tests/test_control_smc.py", "tests/test_control_smc_arguments.py", "tests/test_control_faults.py", "tests/test_fast_paths.py"'
@@ -28,9 +29,10 @@ declare -A TESTS=(
   [trajectory]='"tests/test_trajectory.py", "tests/test_trajectory_joint_space.py", "tests/test_trajectory_training.py", "tests/test_trajectory_edges.py", "tests/test_sim_validation.py"'
   [dynamics]='"tests/test_robots_dynamics.py"'
   [network]='"tests/test_network_rbf.py", "tests/test_network_growth.py", "tests/test_network_update.py", "tests/test_network_filter.py", "tests/test_network_churn.py", "tests/test_network_pruning.py", "tests/test_network_equations_by_hand.py"'
+  [learner]='"tests/test_network_kernel_branches.py", "tests/test_growth_rms_criterion.py", "tests/test_network_robustness.py", "tests/test_network_emran.py"'
 )
 groups=("$@")
-[ ${#groups[@]} -eq 0 ] && groups=(smc metrics control trajectory dynamics network)
+[ ${#groups[@]} -eq 0 ] && groups=(smc metrics control trajectory dynamics network learner)
 mkdir -p "$root/docs/mutation"
 for group in "${groups[@]}"; do
   [ -n "${MUTATE[$group]:-}" ] || { echo "unknown group $group" >&2; exit 2; }
