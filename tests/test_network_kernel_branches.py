@@ -201,3 +201,20 @@ def test_an_error_whose_square_overflows_changes_nothing(backend):
     with pytest.raises(ValueError, match="x must contain only finite"):
         net.predict_one(np.array([0.0, np.nan]))
     np.testing.assert_array_equal(ist, before[1])
+
+
+@pytest.mark.parametrize("winner_only", [True, False])
+def test_inputs_far_from_every_centre_leave_every_neuron_low(winner_only):
+    """Far from every centre every phi_z underflows to 0, so every output's peak |o_zi| is 0:
+    by (15) read as 0 / 0 := 0 every neuron is low, and at the cap (no growth) all of them are
+    pruned after xi such samples."""
+    cfg = EMRANConfig.paper(max_neurons=3, winner_only=winner_only, **TIGHT)
+    fast, ref = EMRAN(2, 1, cfg, backend="numba"), EMRAN(2, 1, cfg, backend="numpy")
+    X, Y = stream(11, 30, 2, 1, outliers=False)
+    X[20:] = 50.0
+    for x, y in zip(X[:20], Y[:20], strict=True):
+        assert_step_agrees(fast, ref, x, y)
+    assert ref.n_neurons == 3
+    pruned = sum(assert_step_agrees(fast, ref, x, y).pruned for x, y in zip(X[20:], Y[20:],
+                                                                            strict=True))
+    assert pruned == 3

@@ -1,16 +1,19 @@
 #!/usr/bin/env bash
 # Mutation testing (mutmut) of the modules that implement the paper's equations.
 #
-#   tools/mutation.sh [GROUP ...]      groups: smc metrics control trajectory dynamics network
-#                                      learner (default: all)
+#   tools/mutation.sh [GROUP ...]      mutmut groups: smc metrics control trajectory dynamics
+#                                      network learner; kernel groups: kernels-fast
+#                                      kernels-network kernels-filter (default: all)
 #
-# Each group runs in a scratch copy of the repository (mutmut's own configuration is written into
-# the copy's pyproject.toml), mutating only the group's modules and running only the tests that
-# exercise them (the shared CPU is slow); string mutants (error messages) are left out, the tests
-# aim at the equations. The survivors and the score per module go to
+# Each mutmut group runs in a scratch copy of the repository (mutmut's own configuration is
+# written into the copy's pyproject.toml), mutating only the group's modules and running only the
+# tests that exercise them (the shared CPU is slow); string mutants (error messages) are left out,
+# the tests aim at the equations. The survivors and the score per module go to
 # docs/mutation/GROUP.txt; docs/mutation.md discusses them. Needs the `mutation` extra
 # (pip install -e ".[mutation]"). mutmut skips decorated functions, so the numba kernels
-# (control/_fast.py, network/_kernels.py) are covered by tools/mutate_kernels.py instead.
+# (control/_fast.py, network/_kernels.py, trajectory/_filter.py) are the kernel groups: their
+# module and tests go to tools/mutate_kernels.py, which runs in this checkout (the kernels as
+# Python, the mutants defined in memory) and writes docs/mutation/GROUP.txt too.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 declare -A MUTATE=(
@@ -22,6 +25,12 @@ declare -A MUTATE=(
   [network]='"src/emran/network/rbf.py", "src/emran/network/growth.py", "src/emran/network/pruning.py", "src/emran/network/kalman.py"'
   [learner]='"src/emran/network/emran.py", "src/emran/network/config.py"'
 )
+# kernel groups: the module, then the tests (fast ones first: a mutant stops at its first failure)
+declare -A KERNELS=(
+  [kernels-fast]='src/emran/control/_fast.py tests/test_fast_kernel_codes.py tests/test_fast_paths.py tests/test_fast_kernel_edges.py tests/test_control_smc.py tests/test_control_pid.py'
+  [kernels-network]='src/emran/network/_kernels.py tests/test_network_kernel_branches.py tests/test_network_gate_by_hand.py tests/test_growth_rms_criterion.py tests/test_network_emran.py::test_numba_and_numpy_backends_agree_step_by_step tests/test_network_robustness.py::test_a_huge_finite_target_is_refused_and_the_learner_carries_on[paper-numba] tests/test_network_robustness.py::test_a_huge_finite_target_is_refused_and_the_learner_carries_on[vb-numba] tests/test_network_robustness.py::test_gate_patience_follows_a_genuine_jump'
+  [kernels-filter]='src/emran/trajectory/_filter.py tests/test_trajectory_filter_by_hand.py tests/test_trajectory.py tests/test_trajectory_edges.py tests/test_trajectory_joint_space.py tests/test_trajectory_training.py --deselect tests/test_trajectory.py::test_compiled_law_equals_interpreted_law'
+)
 declare -A TESTS=(
   [smc]='"tests/test_control_smc.py", "tests/test_control_smc_arguments.py", "tests/test_control_faults.py", "tests/test_fast_paths.py"'
   [metrics]='"tests/test_metrics.py", "tests/test_metrics_edges.py"'
@@ -29,12 +38,20 @@ declare -A TESTS=(
   [trajectory]='"tests/test_trajectory.py", "tests/test_trajectory_joint_space.py", "tests/test_trajectory_training.py", "tests/test_trajectory_edges.py", "tests/test_sim_validation.py"'
   [dynamics]='"tests/test_robots_dynamics.py"'
   [network]='"tests/test_network_rbf.py", "tests/test_network_growth.py", "tests/test_network_update.py", "tests/test_network_filter.py", "tests/test_network_churn.py", "tests/test_network_pruning.py", "tests/test_network_equations_by_hand.py"'
-  [learner]='"tests/test_network_kernel_branches.py", "tests/test_growth_rms_criterion.py", "tests/test_network_robustness.py", "tests/test_network_emran.py"'
+  [learner]='"tests/test_network_kernel_branches.py", "tests/test_network_gate_by_hand.py", "tests/test_growth_rms_criterion.py", "tests/test_network_robustness.py", "tests/test_network_emran.py", "--deselect", "tests/test_network_emran.py::test_long_winner_run_stays_positive_definite_and_converges", "--deselect", "tests/test_network_robustness.py::test_a_gated_learner_ignores_outliers_of_a_thousand_times_the_signal"'
 )
 groups=("$@")
-[ ${#groups[@]} -eq 0 ] && groups=(smc metrics control trajectory dynamics network learner)
+[ ${#groups[@]} -eq 0 ] && groups=(smc metrics control trajectory dynamics network learner
+                                   kernels-fast kernels-network kernels-filter)
 mkdir -p "$root/docs/mutation"
 for group in "${groups[@]}"; do
+  if [ -n "${KERNELS[$group]:-}" ]; then
+    read -r -a kernel_args <<<"${KERNELS[$group]}"  # no globbing of the test ids' brackets
+    echo "== $group (tools/mutate_kernels.py)"
+    (cd "$root" && PYTHONPATH="$root/src" python3 tools/mutate_kernels.py \
+      --out "docs/mutation/$group.txt" "${kernel_args[@]}")
+    continue
+  fi
   [ -n "${MUTATE[$group]:-}" ] || { echo "unknown group $group" >&2; exit 2; }
   work=$(mktemp -d "${TMPDIR:-/tmp}/emran-mutation-$group.XXXXXX")
   cp -r "$root/src" "$root/tests" "$root/pyproject.toml" "$work/"
