@@ -158,6 +158,8 @@ def main(module: str, tests: list[str], out: str | None = None) -> int:
         except Exception:  # a mutant that cannot even be defined is killed
             survived = False
         killed += not survived
+        print(f"{total} {'survived' if survived else 'killed'}: line {line}: {what}",
+              file=sys.stderr, flush=True)  # progress, for a long run
         if survived:
             survivors.append(f"    line {line}: {what}: {source.splitlines()[line - 1].strip()}")
     passes(source)
