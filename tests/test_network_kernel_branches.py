@@ -1,15 +1,16 @@
 """The compiled EMRAN step (``network/_kernels.py``) against the numpy reference, branch by branch.
 
 Each case drives a numba-backend learner and a numpy-backend learner over a short seeded stream
-chosen to take one branch of the step, and starts every step of both from the same state, so
+chosen to take some branches of the step, and starts every step of both from the same state, so
 that rounding cannot accumulate: the step's result and the whole state after it (every buffer
-entry outside the kernels' scratch area) must agree to 1e-9 (relative). The branches: growth refused by
-each criterion alone (E1 of (4), E2 of (5), E3 of (6)), the first neuron's width gamma E3, the
-width floor, the cap, pruning by (15) and its xi counter, the AEKF windows (20)-(21) as they
-wrap, the "vb" estimator, the innovation gate and its patience, the linear tail, relative
-thresholds, the input scale; then learn_many / predict_many against the one-row calls, and the
-error paths (nothing changed). Fast under ``NUMBA_DISABLE_JIT=1`` (the kernels as Python), so
-that tools/mutate_kernels.py can run it for every mutant of the kernels.
+entry outside the kernels' scratch area) must agree to a relative 1e-9. The streams revisit a
+few places, so growth is decided by the error (4), the rms window (5) and the distance (6) in
+turn; with them: the first neuron's width gamma E3, the width floor, the cap, pruning by (15)
+and its xi counter, the AEKF windows (20)-(21) as they wrap, the "vb" estimator, the innovation
+gate, the linear tail, relative thresholds, the input scale, LMS; then learn_many /
+predict_many against the one-row calls, and the error paths (nothing changed). Fast under
+``NUMBA_DISABLE_JIT=1`` (the kernels as Python), so that tools/mutate_kernels.py can run it for
+every mutant of the kernels (``tools/mutation.sh kernels-network``).
 """
 
 import numpy as np
