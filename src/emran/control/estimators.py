@@ -123,10 +123,7 @@ class DelayResidualEstimator:
     """
 
     def __init__(self, estimator: Estimator, n_outputs: int):
-        if not (callable(getattr(estimator, "predict_one", None))
-                and callable(getattr(estimator, "learn_one", None))):
-            raise ValueError("estimator must have predict_one(x) and learn_one(x, y) methods")
-        self.estimator = estimator
+        self.estimator = _estimator(estimator)
         self.n_outputs = _positive_count(n_outputs)
 
     def predict_one(self, x) -> np.ndarray:
@@ -141,6 +138,14 @@ class DelayResidualEstimator:
         delayed = _last_entries(x, self.n_outputs)
         y = finite_array("y", y, (self.n_outputs,))
         return self.estimator.learn_one(x, y - delayed)
+
+
+def _estimator(estimator):
+    """``estimator`` as it is, once it is checked to have the protocol's two methods."""
+    if not (callable(getattr(estimator, "predict_one", None))
+            and callable(getattr(estimator, "learn_one", None))):
+        raise ValueError("estimator must have predict_one(x) and learn_one(x, y) methods")
+    return estimator
 
 
 GUARD_WINDOW = 50
@@ -201,10 +206,7 @@ class GuardedEstimator:
     """
 
     def __init__(self, estimator: Estimator, n_outputs: int):
-        if not (callable(getattr(estimator, "predict_one", None))
-                and callable(getattr(estimator, "learn_one", None))):
-            raise ValueError("estimator must have predict_one(x) and learn_one(x, y) methods")
-        self.estimator = estimator
+        self.estimator = _estimator(estimator)
         self.n_outputs = _positive_count(n_outputs)
         # [m_1 .. m_n, 1 after a gated pair, mean square error of h, of 0]: one array, which
         # the compiled loop (emran.study.compiled) shares and updates in place
