@@ -289,7 +289,9 @@ class EMRAN:
             y = as_vector(y, self._n, "y")
         out = np.empty((2, self._n))  # rows y_hat, e: a row costs less than a slice
         if self._numba:
-            code = _kernels.learn(x, y, self._fs, self._is, out)
+            # int: the same Python types in the LearnStep whether the kernel ran compiled
+            # (an int) or as Python under NUMBA_DISABLE_JIT (a numpy integer)
+            code = int(_kernels.learn(x, y, self._fs, self._is, out))
         else:
             check_finite(x, "x")
             check_finite(y, "y")
