@@ -48,19 +48,29 @@ def _fake_abalone(path, n_rows, seed=0):
     path.write_text("\n".join(lines) + "\n")
 
 
-def test_abalone_loader_scales_with_training_set(tmp_path, monkeypatch):
+def test_abalone_loader_scales_with_the_table_or_the_training_set(tmp_path, monkeypatch):
     csv = tmp_path / "abalone.csv"
     _fake_abalone(csv, 60)
     monkeypatch.setenv("EMRAN_ABALONE", str(csv))
     p = datasets.abalone(n_train=40, n_test=20, seed=1)
     assert p.X.shape == (40, 10) and p.X_test.shape == (20, 10) and p.Y.shape == (40, 1)
     assert np.all(p.X[:, :3].sum(axis=1) == 1.0)  # sex one-hot
-    assert np.allclose(p.X.min(axis=0), 0.0) and np.allclose(p.X.max(axis=0), 1.0)
-    assert p.Y.min() == 0.0 and p.Y.max() == 1.0
+    # the table's range: min 0 and max 1 over training and test rows together
+    X, Y = np.r_[p.X, p.X_test], np.r_[p.Y, p.Y_test]
+    assert np.allclose(X.min(axis=0), 0.0) and np.allclose(X.max(axis=0), 1.0)
+    assert Y.min() == 0.0 and Y.max() == 1.0
+    t = datasets.abalone(n_train=40, n_test=20, seed=1, scale="train")
+    assert np.allclose(t.X.min(axis=0), 0.0) and np.allclose(t.X.max(axis=0), 1.0)
+    assert t.Y.min() == 0.0 and t.Y.max() == 1.0
+    # the same rows, only the affine map differs: the orders of the targets agree
+    assert np.array_equal(np.argsort(t.Y[:, 0], kind="stable"),
+                          np.argsort(p.Y[:, 0], kind="stable"))
     again = datasets.abalone(csv, n_train=40, n_test=20, seed=1)
     assert np.array_equal(again.X, p.X)
     with pytest.raises(ValueError, match="n_train"):
         datasets.abalone(csv, n_train=50, n_test=20)
+    with pytest.raises(ValueError, match="scale"):
+        datasets.abalone(csv, scale="test")
 
 
 def test_system_identification_follows_its_equation():

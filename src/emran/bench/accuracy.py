@@ -14,6 +14,11 @@ Protocol, fixed before any test figure was looked at:
 - Time per sample: the training pass is timed in blocks of :data:`BLOCK` samples; the table
   gives the median over blocks (min-max beside), the first block (first calls, caches) is
   left out; for Abalone the per-shuffle means over shuffles.
+- Abalone's scaling: each column by its range over the whole table (``datasets.abalone``,
+  issue 9's protocol, which set its targets). Until 2026-12-20 this bench scaled each shuffle
+  by its training set's range instead; the change was made after those results had been seen,
+  to measure the target on the protocol that defined it, and the recommended preset's figure
+  under the stricter training-range scaling stays in the report beside it.
 """
 
 from __future__ import annotations
@@ -365,9 +370,14 @@ def _abalone(roster, quick, progress, path):
             d_tests, d_times, _, d_neurons = (
                 (tests, times, sizes, neurons) if params == learner.grid[0]
                 else _shuffles(learner, learner.grid[0], n_shuffles, n_train, path))
+            t_tests, _, _, t_neurons = _shuffles(learner, learner.grid[0], n_shuffles, n_train,
+                                                 path, scale="train")
             data[learner.name]["default"] = {"test_rmse_mean": float(np.mean(d_tests)),
                                              "neurons_mean": _mean_neurons(d_neurons),
-                                             "us_per_sample": _us(d_times)[0]}
+                                             "us_per_sample": _us(d_times)[0],
+                                             "train_scaled_rmse_mean": float(np.mean(t_tests)),
+                                             "train_scaled_neurons_mean":
+                                                 _mean_neurons(t_neurons)}
         size_cell = (f"{mean_neurons:.1f} neurons (mean)" if mean_neurons is not None
                      else sizes[0])
         rows.append([learner.name, f"{np.mean(tests):.4f} +- {np.std(tests):.4f}", size_cell,
@@ -375,11 +385,12 @@ def _abalone(roster, quick, progress, path):
     return rows, data, n_shuffles, n_train
 
 
-def _shuffles(learner, params, n_shuffles, n_train, path):
-    """(test RMSEs, mean us per sample, sizes, neurons) of one candidate over the shuffles."""
+def _shuffles(learner, params, n_shuffles, n_train, path, scale="dataset"):
+    """(test RMSEs, mean us per sample, sizes, neurons) of one candidate over the shuffles,
+    the data scaled as ``datasets.abalone``'s ``scale`` says."""
     tests, times, sizes, neurons = [], [], [], []
     for seed in range(n_shuffles):
-        problem = datasets.abalone(path, n_train, seed=seed)
+        problem = datasets.abalone(path, n_train, seed=seed, scale=scale)
         model = learner.make(params, problem)
         try:
             _, blocks, test = one_pass(model, problem)
@@ -533,6 +544,9 @@ def run(quick=False, peers=True, progress=None, abalone_path=None):
         ok = ours["test_rmse_mean"] <= 0.08 and (ours["neurons_mean"] or math.inf) <= 30
         text += [f"### Abalone ({n_train} training, 1177 test samples, {n_shuffles} shuffles; "
                  "tuned on shuffle 0)", "",
+                 "Inputs and rings scaled to [0, 1] by each column's range over the whole "
+                 "table (the UCI description's ranges; the protocol of the ELM literature and "
+                 "of the targets below).", "",
                  markdown_table(["learner", "test RMSE (mean +- std)", "size", "us/sample",
                                  "chosen"], rows), "",
                  "Published anchors (recalled from the GAP-RBF and OS-ELM papers, not "
@@ -541,6 +555,10 @@ def run(quick=False, peers=True, progress=None, abalone_path=None):
         o = adata[ONLINE]["default"]
         targets.append(_online_line("Abalone", o["test_rmse_mean"], o["neurons_mean"],
                                     o["us_per_sample"]))
+        targets.append(f"  With each shuffle scaled by its training set's min and max instead "
+                       f"of the table's (a stricter protocol than the target's): test RMSE "
+                       f"{o['train_scaled_rmse_mean']:.4f} with "
+                       f"{o['train_scaled_neurons_mean']:.3g} neurons.")
         targets.append(f"- Abalone: EMRAN winner AEKF mean test RMSE "
                        f"{ours['test_rmse_mean']:.4f} with {ours['neurons_mean']:.1f} neurons "
                        f"(target <= 0.08 with <= 30 neurons): {'met' if ok else '**missed**'}.")

@@ -172,18 +172,27 @@ def _read_abalone(path):
     return np.c_[onehot, numbers[:, :-1]], numbers[:, -1:]
 
 
-def abalone(path=None, n_train=3000, seed=0, n_test=1177):
+def abalone(path=None, n_train=3000, seed=0, n_test=1177, scale="dataset"):
     """Abalone (4177 rows): sex one-hot (M, F, I) plus 7 measurements -> rings.
 
     The rows are shuffled by ``seed``; the first ``n_train`` train, the last ``n_test`` test.
-    Inputs and the target are scaled to [0, 1] with the training set's min and max (test values
-    may fall slightly outside).
+    Inputs and the target are scaled to [0, 1] with the min and max of each column over the
+    whole table (``scale="dataset"``): the protocol of the ELM literature and of issue 9's
+    targets, and the same numbers as the column ranges the UCI description publishes
+    (rings 1-29), so no test value enters beyond the table's documented ranges. With
+    ``scale="train"`` the training set's min and max are used instead (test values may fall
+    slightly outside): a shuffle's training set often lacks the rarest old abalones, its
+    rings span less than 1-29, and every learner's RMSE reads larger (BENCHMARKS.md reports
+    the recommended preset both ways).
     """
+    if scale not in ("dataset", "train"):
+        raise ValueError(f"scale must be 'dataset' or 'train', got {scale!r}")
     X, Y = _read_abalone(abalone_path(path))
     order = np.random.default_rng(seed).permutation(X.shape[0])
     X, Y = X[order], Y[order]
-    lo_x, hi_x = X[:n_train].min(axis=0), X[:n_train].max(axis=0)
-    lo_y, hi_y = Y[:n_train].min(axis=0), Y[:n_train].max(axis=0)
+    rows = slice(None) if scale == "dataset" else slice(0, n_train)
+    lo_x, hi_x = X[rows].min(axis=0), X[rows].max(axis=0)
+    lo_y, hi_y = Y[rows].min(axis=0), Y[rows].max(axis=0)
     X = (X - lo_x) / np.where(hi_x > lo_x, hi_x - lo_x, 1.0)
     Y = (Y - lo_y) / np.where(hi_y > lo_y, hi_y - lo_y, 1.0)
     if n_train < 2 or n_test < 1 or n_train + n_test > X.shape[0]:

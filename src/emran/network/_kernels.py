@@ -6,6 +6,14 @@ buffers of ``_state``; temporaries live in the buffer's scratch area, so a step 
 nothing. The helpers of the step are inlined into the two entry points (numba IR inlining,
 same arithmetic; measured ~0.5 us a step faster than separate calls, at a longer first
 compile). Equation numbers as in those modules.
+
+Every kernel is compiled without numba's reference-counting runtime (``_nrt=False``): a view
+of the buffers (``fs[a:b]``, ``_matrix``) otherwise increments and decrements its parent's
+reference count, an atomic operation in a runtime call, some hundred times a step - most of a
+12-neuron step's time (BENCHMARKS.md "Learner speed"). The views are borrowed from buffers the
+caller holds for the whole call, and no kernel allocates (scratch lives in the work area), so
+no count is needed. ``_nrt`` is numba's option of that name (numba/core/options.py); a numba
+without it fails at import, not silently.
 """
 
 import math
@@ -117,7 +125,7 @@ if numba_config.DISABLE_JIT:  # an intrinsic has no Python form (tools/mutate_ke
         return a.reshape((rows, cols))
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _all_finite(a):
     for v in a:
         if not math.isfinite(v):
@@ -125,13 +133,13 @@ def _all_finite(a):
     return True
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _linear_size(ist):
     """l: lambda_0's n floats, and A's n m with the linear tail (PAPER-NOTES 19)."""
     return ist[OFF_WEIGHTS] - ist[OFF_BIAS]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _net(fs, ist, n, m):
     """Views (linear part [lambda_0, A], weights, centers, widths) over the whole capacity."""
     C = ist[CAPACITY]
@@ -140,7 +148,7 @@ def _net(fs, ist, n, m):
             _matrix(fs[oc : oc + C * m], C, m), fs[os : os + C])
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _linear(xs, lin, n, i):
     """Output i of the linear part: lambda_0i, plus A_i xs with the tail (PAPER-NOTES 19)."""
     t = lin[i]
@@ -151,7 +159,7 @@ def _linear(xs, lin, n, i):
     return t
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _activation(xs, center, width):
     """(phi_z, d_z^2) of (3)."""
     s = 0.0
@@ -161,7 +169,7 @@ def _activation(xs, center, width):
     return math.exp(-s / (width * width)), s  # (3)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _forward(xs, lin, W, Cn, S, L, phi, d2, y_hat):
     """(1): y_hat, and phi_z, d_z^2 of every neuron."""
     for z in range(L):
@@ -174,7 +182,7 @@ def _forward(xs, lin, W, Cn, S, L, phi, d2, y_hat):
         y_hat[i] = t
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def predict(x, fs, ist, out):
     """y_hat of (1) into ``out``; False (and nothing written) if x is not finite."""
     if not _all_finite(x):
@@ -201,14 +209,14 @@ def predict(x, fs, ist, out):
     return True
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _unit_block(cfg_i):
     """A neuron's own block in winner mode: [lambda_z, c_z, beta_z], or [c_z, beta_z] with the
     joint output-weight filter (PAPER-NOTES 22)."""
     return cfg_i[C_M] + 1 if cfg_i[C_JOINT] else cfg_i[C_N] + cfg_i[C_M] + 1
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _build(xs, z0, nz, L_out, cfg_i, net, phi, d2, work):
     """w and H of (12) for the linear part, the output weights lambda_z of neurons 0 .. L_out-1
     (the joint output block, PAPER-NOTES 22; L_out = 0 without it) and the own blocks of
@@ -254,13 +262,13 @@ def _build(xs, z0, nz, L_out, cfg_i, net, phi, d2, work):
     return w, H
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _output_stride(ist, cfg_i):
     """Side of the stored P_lambda0: l, or l + C n with the joint block (PAPER-NOTES 22)."""
     return _linear_size(ist) + (ist[CAPACITY] * cfg_i[C_N] if cfg_i[C_JOINT] else 0)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _load_covariance(z0, nz, no, fs, ist, cfg_i, P, into_P):
     """P+ of the subproblem: blockdiag(P_lambda0, P_r) in winner mode (PAPER-NOTES 13), with
     P_lambda0's leading ``no`` rows (the linear part, and every lambda_z with the joint block,
@@ -279,7 +287,7 @@ def _load_covariance(z0, nz, no, fs, ist, cfg_i, P, into_P):
                      P.shape[0], P, 0, into_P)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _ekf(xs, e, z0, nz, L_out, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
     """(A)EKF step in predict/update form (PAPER-NOTES 5) on neurons z0 .. z0+nz-1 and
     lambda_0 (and the output weights of neurons 0 .. L_out-1, the joint block of PAPER-NOTES
@@ -326,7 +334,7 @@ def _ekf(xs, e, z0, nz, L_out, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
     return True
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _copy_square(fs, start, stride, size, P, at, into_P):
     """Copy the leading (size, size) part of a matrix stored at fs[start:] with row stride
     ``stride`` into P[at:, at:] (or back)."""
@@ -338,15 +346,34 @@ def _copy_square(fs, start, stride, size, P, at, into_P):
                 fs[start + i * stride + k] = P[at + i, at + k]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _window_sum(a, start, count, stride):
+    """sum_j a[start + j stride], j < count: a window's sum (rings of (5), (20), (21)).
+
+    Four partial sums: a single running sum makes every addition wait for the one before
+    (the windows of 48-50 samples cost about a fifth of a 12-neuron step that way); the
+    order of the additions differs from numpy's pairwise sum by rounding only."""
+    s0 = s1 = s2 = s3 = 0.0
+    j = 0
+    while j + 4 <= count:
+        o = start + j * stride
+        s0 += a[o]
+        s1 += a[o + stride]
+        s2 += a[o + 2 * stride]
+        s3 += a[o + 3 * stride]
+        j += 4
+    while j < count:
+        s0 += a[start + j * stride]
+        j += 1
+    return (s0 + s1) + (s2 + s3)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _ring_mean(ring):
-    s = 0.0
-    for v in ring:
-        s += v
-    return s / ring.shape[0]
+    return _window_sum(ring, 0, ring.shape[0], 1) / ring.shape[0]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _cholesky(Sm, Lc):
     """Sm = Lc Lc^T with Lc lower triangular; False if Sm is not positive definite."""
     n = Sm.shape[0]
@@ -365,7 +392,7 @@ def _cholesky(Sm, Lc):
     return True
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _forward_solve(Lc, v, out):
     """out = Lc^-1 v."""
     for i in range(v.shape[0]):
@@ -375,7 +402,7 @@ def _forward_solve(Lc, v, out):
         out[i] = t / Lc[i, i]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _cho_solve(Lc, v, out):
     """out = (Lc Lc^T)^-1 v."""
     n = v.shape[0]
@@ -387,7 +414,7 @@ def _cho_solve(Lc, v, out):
         out[i] = t / Lc[i, i]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _vb_noise(e, A, vb, rho, floor, R, beta, Sm, Lc, x, y):
     """The "vb" estimate of R (see ``kalman.vb_measurement_noise``) into R, the new beta into
     ``beta``; returns the new alpha, or -1 if S is not positive definite. A = H^T P- H."""
@@ -415,7 +442,7 @@ def _vb_noise(e, A, vb, rho, floor, R, beta, Sm, Lc, x, y):
     return alpha
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _step_noise(fs, ist, cfg_i, n):
     """q of this step: the "vb" state's, else the mean of the process-noise window (20)."""
     if cfg_i[C_VB]:
@@ -423,7 +450,7 @@ def _step_noise(fs, ist, cfg_i, n):
     return _ring_mean(fs[ist[OFF_Q] : ist[OFF_Q] + cfg_i[C_LETA]])
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _filter(w, P, H, e, split, fs, ist, cfg_f, cfg_i, work, o):
     """In place: w += K e, P <- P+ from the posterior P of the last step (see ``kalman``).
 
@@ -475,10 +502,7 @@ def _filter(w, P, H, e, split, fs, ist, cfg_f, cfg_i, work, o):
     if not vbmode:
         for i in range(n):
             hph = R[i]
-            s = 0.0
-            for j in range(lv):
-                s += r_ring[j, i]
-            R[i] = s / lv  # (21) window mean
+            R[i] = _window_sum(fs, ist[OFF_R] + i, lv, n) / lv  # (21) window mean
             if windowed:
                 qsum += max((e[i] * e[i] - hph - R[i]) / hhs[i], cfg_f[Q_FLOOR])  # (20)
     if windowed:
@@ -558,7 +582,7 @@ def _filter(w, P, H, e, split, fs, ist, cfg_f, cfg_i, work, o):
     return True
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _undo_windows(r_ring, q_ring, undo, ist, windowed):
     """Restore the window slots and counters the windowed pushes of this step changed."""
     if not windowed:
@@ -571,7 +595,7 @@ def _undo_windows(r_ring, q_ring, undo, ist, windowed):
     q_ring[ist[N_Q] % q_ring.shape[0]] = undo[n]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _drift_test(u, vb, q, cfg_f, n, alpha, beta):
     """Commit the "vb" state: alpha, beta, and q moved by the innovations' whiteness test
     (see ``kalman.drift_test``); ``u`` is this step's whitened innovation."""
@@ -596,22 +620,18 @@ def _drift_test(u, vb, q, cfg_f, n, alpha, beta):
                         q_max)  # log q += eta rho_1
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _held_noise(fs, ist, cfg_f, cfg_i, i):
     """r_i of the R held before this sample: beta_i / alpha of the "vb" state (floored), else
     the mean of the measurement-noise window (21)."""
     if cfg_i[C_VB]:
         vb = fs[ist[OFF_VB] :]
         return max(vb[1 + i] / vb[0], cfg_f[R_FLOOR])
-    lv, n = cfg_i[C_LV], cfg_i[C_N]
-    o = ist[OFF_R]
-    r = 0.0
-    for j in range(lv):
-        r += fs[o + j * n + i]
-    return r / lv
+    lv = cfg_i[C_LV]
+    return _window_sum(fs, ist[OFF_R] + i, lv, cfg_i[C_N]) / lv
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _relative_thresholds(fs, ist, cfg_f, cfg_i, E3k, m):
     """(E1, E2, E3) as multiples of sigma = sqrt(sum_i r_i) and of the inputs' running spread
     (see ``growth.relative_thresholds``, PAPER-NOTES 20)."""
@@ -626,7 +646,7 @@ def _relative_thresholds(fs, ist, cfg_f, cfg_i, E3k, m):
     return cfg_f[E1] * sigma, cfg_f[E2] * sigma, E3k * math.sqrt(var)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _update_input_statistics(xs, fs, ist, cfg_f):
     """Running count, mean and variance of the inputs (see
     ``growth.update_input_statistics``)."""
@@ -641,7 +661,7 @@ def _update_input_statistics(xs, fs, ist, cfg_f):
     fs[o] = k
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _gate_statistic(xs, e, z0, nz, L_out, fs, ist, cfg_f, cfg_i, net, phi, d2, work):
     """Normalised innovation e^T S^-1 e, S = R + H^T P- H of this step's subproblem with the
     R and q held before this sample; inf if S is not positive definite."""
@@ -681,7 +701,7 @@ def _gate_statistic(xs, e, z0, nz, L_out, fs, ist, cfg_f, cfg_i, net, phi, d2, w
     return nis
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def _grow(xs, e, reach, fs, ist, cfg_f, cfg_i, net, L):
     """Allocate neuron L by (7)-(9) and enlarge P by (14)."""
     n, m = cfg_i[C_N], cfg_i[C_M]
@@ -719,8 +739,8 @@ def _grow(xs, e, reach, fs, ist, cfg_f, cfg_i, net, L):
     ist[N_NEURONS] = L + 1
 
 
-@njit(cache=True, error_model="numpy", inline="always")
-def _prune(fs, ist, cfg_f, cfg_i, net, phi, peak):
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _prune(fs, ist, cfg_f, cfg_i, net, phi, peak, keep):
     """(15) and the consecutive-low counters; removes neurons low for xi observations."""
     n, m = cfg_i[C_N], cfg_i[C_M]
     b = n + m + 1
@@ -747,17 +767,22 @@ def _prune(fs, ist, cfg_f, cfg_i, net, phi, peak):
     winner = cfg_i[C_WINNER]
     nl = _linear_size(ist)
     bu = _unit_block(cfg_i)
-    # kept positions in w of (10), or in the joint output block (its lambda_z, PAPER-NOTES 22)
+    # P's kept rows: the positions in w of (10), or in the joint output block (its lambda_z,
+    # PAPER-NOTES 22); a winner-mode P without the joint block is per neuron and moves with it
+    compact = not winner or cfg_i[C_JOINT]
     bk = n if cfg_i[C_JOINT] else b
-    keep = np.empty(nl + (L - gone) * bk, dtype=np.int64)
-    for i in range(nl):
-        keep[i] = i
+    # ``keep`` is float scratch (the step's work area, free by now: its nu^2 floats hold
+    # P's nl + L bk kept indices); the kernels allocate nothing, as they run without NRT
+    if compact:
+        for i in range(nl):
+            keep[i] = i
     dst = 0
     for z in range(L):
         if counts[z] >= cfg_i[C_XI]:
             continue
-        for i in range(bk):
-            keep[nl + dst * bk + i] = nl + z * bk + i
+        if compact:
+            for i in range(bk):
+                keep[nl + dst * bk + i] = nl + z * bk + i
         if dst != z:
             for i in range(n):
                 W[dst, i] = W[z, i]
@@ -769,7 +794,7 @@ def _prune(fs, ist, cfg_f, cfg_i, net, phi, peak):
                 for i in range(bu * bu):
                     fs[tgt + i] = fs[src + i]
         dst += 1
-    if not winner or cfg_i[C_JOINT]:
+    if compact:
         # in place: keep is increasing, so no entry is read after it is written
         if winner:
             NU = _output_stride(ist, cfg_i)
@@ -777,14 +802,15 @@ def _prune(fs, ist, cfg_f, cfg_i, net, phi, peak):
         else:
             NU = nl + ist[CAPACITY] * b
             P = _matrix(fs[ist[OFF_PF] : ist[OFF_PF] + NU * NU], NU, NU)
-        for i in range(keep.shape[0]):
-            for k in range(keep.shape[0]):
-                P[i, k] = P[keep[i], keep[k]]
+        nk = nl + (L - gone) * bk
+        for i in range(nk):
+            for k in range(nk):
+                P[i, k] = P[int(keep[i]), int(keep[k])]
     ist[N_NEURONS] = L - gone
     return gone
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def learn(x, y, fs, ist, out):
     """One observation; ``out`` (2, n) receives the rows y_hat, e. Returns
     grew + 2 gated + 4 pruned + 2^32 L, or (nothing of the state changed) -1 / -2 when x / y
@@ -876,13 +902,13 @@ def learn(x, y, fs, ist, out):
     if cfg_i[C_PRUNING] and ist[N_NEURONS] > 0:
         for z in range(z0, z0 + nz):  # the others' parameters, hence phi_z, did not change
             phi[z], d2[z] = _activation(xs, Cn[z], S[z])
-        pruned = _prune(fs, ist, cfg_f, cfg_i, net, phi, peak)
+        pruned = _prune(fs, ist, cfg_f, cfg_i, net, phi, peak, work)
     if cfg_i[C_RELATIVE]:
         _update_input_statistics(xs, fs, ist, cfg_f)
     return (1 if grew else 0) + 4 * pruned + (ist[N_NEURONS] << 32)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def learn_many(X, Y, fs, ist, start, out, codes, unbounded):
     """Rows ``start``.. of X, Y through :func:`learn` (the same arithmetic as one call a row);
     ``out[k]`` gets row k's (y_hat, e), ``codes[k]`` its result code. Stops after a row that
@@ -898,7 +924,7 @@ def learn_many(X, Y, fs, ist, start, out, codes, unbounded):
     return X.shape[0]
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", _nrt=False)
 def predict_many(X, fs, ist, out):
     """:func:`predict` of every row of X into the rows of ``out``; False if a row is not finite."""
     for k in range(X.shape[0]):
