@@ -146,3 +146,66 @@ def test_the_guard_refuses_a_non_estimator_and_a_bad_estimate():
         GuardedEstimator(Recorder([0.0]), 0)
     with pytest.raises(ValueError, match=r"estimator.predict_one\(x\)"):
         GuardedEstimator(Recorder([np.inf, 0.0]), 2).predict_one(CHI)
+
+
+class Reporting(Recorder):
+    """A learner whose learn_one reports the pair's error, honestly or not, and counts the
+    predictions asked of it."""
+
+    def __init__(self, output, lie=0.0):
+        super().__init__(output)
+        self.lie, self.predictions = lie, 0
+
+    def predict_one(self, x):
+        self.predictions += 1
+        return self.output
+
+    def learn_one(self, x, y):
+        super().learn_one(x, y)
+        return SimpleNamespace(error=np.asarray(y, float) - self.output + self.lie, gated=False)
+
+
+def test_the_guard_takes_the_error_a_learner_reports_once_it_has_checked_it():
+    w = 1.0 / GUARD_WINDOW
+    honest = Reporting([0.5, -0.3])
+    est = GuardedEstimator(honest, 2)
+    est.learn_one(CHI, [0.6, -0.25])  # the first pair predicts, and checks the step's error
+    assert honest.predictions == 1
+    est.learn_one(CHI, [0.6, -0.25])  # then the step's error stands in for a prediction
+    assert honest.predictions == 1
+    s_h = (1 - w) * w * 0.0125 + w * 0.0125
+    np.testing.assert_allclose(est.state[3], s_h)
+    # a learner whose reported error is not y - h(x) before learning is asked every time,
+    # and the record is the predicted error's
+    liar = Reporting([0.5, -0.3], lie=1.0)
+    est = GuardedEstimator(liar, 2)
+    for _ in range(3):
+        est.learn_one(CHI, [0.6, -0.25])
+    assert liar.predictions == 3
+    np.testing.assert_allclose(est.state[3], w * 0.0125 * sum((1 - w) ** k for k in range(3)))
+
+
+def test_the_guard_over_an_emran_predicts_once_a_step_and_matches_predicting_again():
+    from emran import EMRAN, EMRANConfig
+
+    rng = np.random.default_rng(3)
+    X, Y = rng.uniform(-1, 1, (300, 6)), rng.uniform(-1, 1, (300, 2))
+    Y[:, 0] += np.sin(3 * X[:, 0])
+
+    class WithoutError:  # the same learner, its steps stripped of their error
+        def __init__(self, net):
+            self.net = net
+
+        def predict_one(self, x):
+            return self.net.predict_one(x)
+
+        def learn_one(self, x, y):
+            return SimpleNamespace(gated=self.net.learn_one(x, y).gated)
+
+    def run(wrap):
+        est = GuardedEstimator(wrap(EMRAN(6, 2, EMRANConfig.paper(), seed=0)), 2)
+        for x, y in zip(X, Y, strict=True):
+            est.learn_one(x, y)
+        return est.state.copy()
+
+    np.testing.assert_array_equal(run(lambda net: net), run(WithoutError))

@@ -219,3 +219,15 @@ def test_inputs_far_from_every_centre_leave_every_neuron_low(winner_only):
     pruned = sum(assert_step_agrees(fast, ref, x, y).pruned for x, y in zip(X[20:], Y[20:],
                                                                             strict=True))
     assert pruned == 3
+
+
+@pytest.mark.parametrize("winner, joint", [(False, False), (True, True)])
+@pytest.mark.parametrize("tail", [False, True])
+@pytest.mark.parametrize("n, m, capacity", [(1, 1, 1), (2, 6, 12), (3, 2, 200), (1, 10, 25)])
+def test_the_work_area_holds_prunings_kept_indices(winner, joint, tail, n, m, capacity):
+    # _prune compacts P through nl + L bk kept indices written into the step's work area (the
+    # kernels allocate nothing): it must hold them at full capacity, in every mode that
+    # compacts P (full mode, and the joint output block); boundscheck is off in the kernels
+    work = _state.work_size(n, m, capacity, winner, tail, joint) - (m + 2 * capacity + n)
+    kept = _state.linear_size(n, m, tail) + capacity * (n if joint else n + m + 1)
+    assert work >= kept

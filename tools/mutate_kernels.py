@@ -1,6 +1,6 @@
 """Mutation testing of numba kernels, which mutmut skips (it leaves decorated functions alone).
 
-    python tools/mutate_kernels.py [--out SCORE_FILE] MODULE TEST [TEST ...]      e.g.
+    python tools/mutate_kernels.py [--out SCORE_FILE] [--jobs N] MODULE TEST [TEST ...]   e.g.
     python tools/mutate_kernels.py --out docs/mutation/kernels-fast.txt \
         src/emran/control/_fast.py tests/test_fast_paths.py
 
@@ -13,7 +13,9 @@ plain Python: no compilation per mutant, the same float64 arithmetic; numpy's ov
 are ignored there, as compiled code raises none). A mutant is killed when the tests fail.
 Prints the score and the survivors with their line (and writes them to SCORE_FILE, in the
 format of tools/mutation_score.py, for tools/mutation_table.py). Run it with the repository's
-``src`` first on PYTHONPATH.
+``src`` first on PYTHONPATH. ``--jobs N`` tries the mutants in N forked processes (each one a
+copy of this process after the unmutated check, so each redefines the kernels in its own
+memory); the report is the same, in the same order.
 """
 
 from __future__ import annotations
@@ -21,8 +23,11 @@ from __future__ import annotations
 import ast
 import contextlib
 import copy
+import multiprocessing
 import os
+import signal
 import sys
+import time
 from pathlib import Path
 
 SWAPS = {ast.Lt: ast.LtE, ast.LtE: ast.Lt, ast.Gt: ast.GtE, ast.GtE: ast.Gt, ast.Eq: ast.NotEq,
@@ -116,7 +121,28 @@ def _replace(tree, old, new):
                         parent_list[j] = new
 
 
-def main(module: str, tests: list[str], out: str | None = None) -> int:
+_TRIAL: list = []
+"""[passes, mutated sources, seconds allowed] of the running :func:`main`, for
+:func:`_survives` (a forked worker finds them here)."""
+
+
+def _too_long(signum, frame):
+    raise TimeoutError("the mutant ran ten times longer than the unmutated module")
+
+
+def _survives(index: int) -> bool:
+    passes, texts, limit = _TRIAL
+    signal.signal(signal.SIGALRM, _too_long)  # a mutated loop bound may never end
+    signal.alarm(limit)
+    try:
+        return passes(texts[index])
+    except Exception:  # a mutant that cannot even be defined, or that hangs, is killed
+        return False
+    finally:
+        signal.alarm(0)
+
+
+def main(module: str, tests: list[str], out: str | None = None, jobs: int = 1) -> int:
     # the kernels as plain Python: no compilation per mutant (set before numba is imported)
     os.environ["NUMBA_DISABLE_JIT"] = "1"
     import importlib
@@ -147,21 +173,28 @@ def main(module: str, tests: list[str], out: str | None = None) -> int:
         with open(os.devnull, "w") as sink, contextlib.redirect_stdout(sink):
             return pytest.main(args) == 0
 
+    start = time.perf_counter()
     if not passes(source):
         print("the tests fail on the unmutated module under NUMBA_DISABLE_JIT=1", file=sys.stderr)
         return 2
-    killed, survivors, total = 0, [], 0
-    for what, line, mutated in mutants(source):
-        total += 1
-        try:
-            survived = passes(mutated)
-        except Exception:  # a mutant that cannot even be defined is killed
-            survived = False
+    limit = max(30, round(10 * (time.perf_counter() - start)))
+    listed = list(mutants(source))
+    _TRIAL[:] = [passes, [text for _, _, text in listed], limit]
+    killed, survivors, total = 0, [], len(listed)
+    if jobs > 1:  # fork: the children inherit the imported modules and ``passes``
+        pool = multiprocessing.get_context("fork").Pool(jobs)
+        outcomes = pool.imap(_survives, range(total))
+    else:
+        pool, outcomes = None, map(_survives, range(total))
+    for index, ((what, line, _), survived) in enumerate(zip(listed, outcomes, strict=True)):
         killed += not survived
-        print(f"{total} {'survived' if survived else 'killed'}: line {line}: {what}",
+        print(f"{index + 1} {'survived' if survived else 'killed'}: line {line}: {what}",
               file=sys.stderr, flush=True)  # progress, for a long run
         if survived:
             survivors.append(f"    line {line}: {what}: {source.splitlines()[line - 1].strip()}")
+    if pool is not None:
+        pool.close()
+        pool.join()
     passes(source)
     report = "\n".join([
         f"# mutation of the numba kernels of {module}",
@@ -178,7 +211,8 @@ def main(module: str, tests: list[str], out: str | None = None) -> int:
 
 if __name__ == "__main__":
     arguments = sys.argv[1:]
-    out = None
-    if arguments[:1] == ["--out"]:
-        out, arguments = arguments[1], arguments[2:]
-    raise SystemExit(main(arguments[0], arguments[1:], out))
+    options = {"--out": None, "--jobs": "1"}
+    while arguments[:1] and arguments[0] in options:
+        options[arguments[0]], arguments = arguments[1], arguments[2:]
+    raise SystemExit(main(arguments[0], arguments[1:], options["--out"],
+                          int(options["--jobs"])))

@@ -13,7 +13,8 @@
 # (pip install -e ".[mutation]"). mutmut skips decorated functions, so the numba kernels
 # (control/_fast.py, network/_kernels.py, trajectory/_filter.py) are the kernel groups: their
 # module and tests go to tools/mutate_kernels.py, which runs in this checkout (the kernels as
-# Python, the mutants defined in memory) and writes docs/mutation/GROUP.txt too.
+# Python, the mutants defined in memory) and writes docs/mutation/GROUP.txt too, trying the
+# mutants in MUTATION_JOBS processes (default: one per core).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 declare -A MUTATE=(
@@ -49,7 +50,7 @@ for group in "${groups[@]}"; do
     read -r -a kernel_args <<<"${KERNELS[$group]}"  # no globbing of the test ids' brackets
     echo "== $group (tools/mutate_kernels.py)"
     (cd "$root" && PYTHONPATH="$root/src" python3 tools/mutate_kernels.py \
-      --out "docs/mutation/$group.txt" "${kernel_args[@]}")
+      --jobs "${MUTATION_JOBS:-$(nproc)}" --out "docs/mutation/$group.txt" "${kernel_args[@]}")
     continue
   fi
   [ -n "${MUTATE[$group]:-}" ] || { echo "unknown group $group" >&2; exit 2; }

@@ -211,6 +211,9 @@ class GuardedEstimator:
         # [m_1 .. m_n, 1 after a gated pair, mean square error of h, of 0]: one array, which
         # the compiled loop (emran.study.compiled) shares and updates in place
         self.state = np.zeros(self.n_outputs + 3)
+        # whether the wrapped learn_one reports the pair's error y - h(x) before its update
+        # (an EMRAN's LearnStep.error): unknown (None) until the first pair has shown it
+        self._reports_error = None
 
     @property
     def bound(self) -> np.ndarray:
@@ -236,25 +239,53 @@ class GuardedEstimator:
     def learn_one(self, x, y):
         """Train h on (x, y) and update the three rules' state from the pair (module
         docstring); returns what the wrapped ``learn_one`` returns (a pair it raised on leaves
-        the state as it was)."""
+        the state as it was).
+
+        The record rule needs the error of h before it learns the pair. A wrapped
+        ``learn_one`` that returns it (an ``error`` of shape (n_outputs,), as an EMRAN's
+        ``LearnStep``) is asked once: the first pair checks it against y - h(x) predicted
+        before learning, and while it agrees later pairs take it from the step instead of a
+        second prediction (the compiled loop takes the kernel's too). Any other estimator is
+        asked for h(x) before every pair.
+        """
         n = self.n_outputs
-        y = finite_array("y", y, (n,))
-        before = finite_array("estimator.predict_one(x)", self.estimator.predict_one(x), (n,))
+        y = finite_array("y", y, (n,), copy=False)
+        before = None
+        if not self._reports_error:
+            before = finite_array("estimator.predict_one(x)", self.estimator.predict_one(x),
+                                  (n,))
         out = self.estimator.learn_one(x, y)
+        error = _reported_error(out, n)
+        if before is not None:
+            # the step's error is used only if it is the one predicted before learning
+            self._reports_error = error is not None and np.array_equal(error, y - before)
+            error = y - before
+        elif error is None:  # it stopped reporting one: its error after learning, this once
+            self._reports_error = False
+            error = y - finite_array("estimator.predict_one(x)",
+                                     self.estimator.predict_one(x), (n,))
         gated = bool(getattr(out, "gated", False))
         self.state[n] = float(gated)
         if not gated:
             m = self.state[:n]
             np.maximum(m, np.abs(y), out=m)
         weight = 1.0 / GUARD_WINDOW
-        self.state[n + 1] += weight * (_square_sum(y - before) - self.state[n + 1])
+        self.state[n + 1] += weight * (_square_sum(error) - self.state[n + 1])
         self.state[n + 2] += weight * (_square_sum(y) - self.state[n + 2])
         return out
+
+
+def _reported_error(step, n: int):
+    """``step.error`` as a float array of shape (n,), or None if the step carries none."""
+    error = getattr(step, "error", None)
+    if not isinstance(error, np.ndarray) or error.shape != (n,) or error.dtype != np.float64:
+        return None
+    return error
 
 
 def _square_sum(v) -> float:
     """sum_i v_i^2 added in index order (as the compiled loop adds it)."""
     total = 0.0
-    for a in v:
-        total += float(a) * float(a)
+    for a in v.tolist():  # Python floats: the same double arithmetic, without numpy scalars
+        total += a * a
     return total

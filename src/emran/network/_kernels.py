@@ -277,8 +277,8 @@ def _load_covariance(z0, nz, no, fs, ist, cfg_i, P, into_P):
     n, m = cfg_i[C_N], cfg_i[C_M]
     if cfg_i[C_WINNER]:
         bu = _unit_block(cfg_i)
-        if into_P:
-            P[:, :] = 0.0
+        # only the two diagonal blocks are written: the cross blocks of P* are zero, and no
+        # reader (``_filter``, ``_gate_statistic``) looks at them
         _copy_square(fs, ist[OFF_P0], _output_stride(ist, cfg_i), no, P, 0, into_P)
         if nz == 1:
             _copy_square(fs, ist[OFF_PB] + z0 * bu * bu, bu, bu, P, no, into_P)
@@ -348,24 +348,13 @@ def _copy_square(fs, start, stride, size, P, at, into_P):
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _window_sum(a, start, count, stride):
-    """sum_j a[start + j stride], j < count: a window's sum (rings of (5), (20), (21)).
-
-    Four partial sums: a single running sum makes every addition wait for the one before
-    (the windows of 48-50 samples cost about a fifth of a 12-neuron step that way); the
-    order of the additions differs from numpy's pairwise sum by rounding only."""
-    s0 = s1 = s2 = s3 = 0.0
-    j = 0
-    while j + 4 <= count:
-        o = start + j * stride
-        s0 += a[o]
-        s1 += a[o + stride]
-        s2 += a[o + 2 * stride]
-        s3 += a[o + 3 * stride]
-        j += 4
-    while j < count:
-        s0 += a[start + j * stride]
-        j += 1
-    return (s0 + s1) + (s2 + s3)
+    """sum_j a[start + j stride], j < count, added in index order: a window's sum (the rings
+    of (5), (20), (21)). The order is the portable C's (``emran.export``), whose learner
+    state must equal this one's to rounding."""
+    s = 0.0
+    for j in range(count):
+        s += a[start + j * stride]
+    return s
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -676,10 +665,12 @@ def _gate_statistic(xs, e, z0, nz, L_out, fs, ist, cfg_f, cfg_i, net, phi, d2, w
     q = _step_noise(fs, ist, cfg_i, n)
     U = _matrix(work[o : o + nu * n], nu, n)  # P- H
     o += nu * n
+    split = no if cfg_i[C_WINNER] else nu  # P's first diagonal block, as in ``_filter``
     for j in range(nu):
+        lo, hi = (0, split) if j < split else (split, nu)  # j's diagonal block of P
         for i in range(n):
             t = q * H[j, i]
-            for k in range(nu):
+            for k in range(lo, hi):
                 t += P[j, k] * H[k, i]
             U[j, i] = t
     Sm = _matrix(work[o : o + n * n], n, n)

@@ -112,7 +112,11 @@ def share(client, *values) -> list:
     with no client, the values themselves."""
     if client is None:
         return list(values)
-    return [client.scatter(value, broadcast=True) for value in values]
+    # hash=False: a key of its own for every call. Keyed by the value's hash, a tuner run again
+    # on the same cluster after one was interrupted re-scattered the same keys while the
+    # scheduler was still releasing the interrupted run's, which then took the new data with
+    # them (Dask's "lost dependencies", seen in tests/test_tuning.py's resume test)
+    return [client.scatter(value, broadcast=True, hash=False) for value in values]
 
 
 def map_jobs(client, function, jobs, *shared) -> list:
