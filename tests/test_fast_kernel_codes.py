@@ -61,4 +61,6 @@ def test_a_surface_too_small_to_square_has_its_norm():
     smc.step(np.array([3e-200, 4e-200]), np.zeros(2), np.zeros((3, 2)), np.zeros((3, 2)))
     sigma_tilde = smc.last.sigma_tilde
     assert np.all(sigma_tilde**2 == 0.0) and np.all(sigma_tilde != 0.0)
-    assert smc.last.sigma_tilde_norm == pytest.approx(np.hypot(*sigma_tilde), rel=1e-12)
+    # abs=0: pytest.approx's default absolute tolerance, 1e-12, would take any norm near
+    # 1e-196, 0 included
+    assert smc.last.sigma_tilde_norm == pytest.approx(np.hypot(*sigma_tilde), rel=1e-12, abs=0)

@@ -50,6 +50,12 @@ CASES = {
     "lms-tail": (EMRANConfig.ran(linear_tail=True, input_scale=SCALE, max_neurons=4,
                                  pruning=True, **TIGHT), 2, 2),
     "lms-winner": (EMRANConfig.ran(winner_only=True, input_scale=SCALE, **TIGHT), 2, 1),
+    # three outputs: a 3 x 3 S, whose Cholesky factor has a row below the first two (with
+    # n <= 2 the factor's inner sums over earlier columns never run)
+    "winner-aekf-three": (EMRANConfig.paper(input_scale=SCALE, **TIGHT), 2, 3),
+    "vb-gated-three": (EMRANConfig.paper(noise_estimator="vb", gate_probability=0.6,
+                                         gate_patience=2, **TIGHT), 2, 3),
+    "full-aekf-three": (EMRANConfig.mran(adaptive=True, max_neurons=4, **TIGHT), 2, 3),
 }
 
 

@@ -1,6 +1,7 @@
 """Mutation testing of numba kernels, which mutmut skips (it leaves decorated functions alone).
 
-    python tools/mutate_kernels.py [--out SCORE_FILE] [--jobs N] MODULE TEST [TEST ...]   e.g.
+    python tools/mutate_kernels.py [--out SCORE_FILE] [--jobs N] [--retry SCORE_FILE]
+                                   MODULE TEST [TEST ...]                        e.g.
     python tools/mutate_kernels.py --out docs/mutation/kernels-fast.txt \
         src/emran/control/_fast.py tests/test_fast_paths.py
 
@@ -15,7 +16,12 @@ Prints the score and the survivors with their line (and writes them to SCORE_FIL
 format of tools/mutation_score.py, for tools/mutation_table.py). Run it with the repository's
 ``src`` first on PYTHONPATH. ``--jobs N`` tries the mutants in N forked processes (each one a
 copy of this process after the unmutated check, so each redefines the kernels in its own
-memory); the report is the same, in the same order.
+memory); the report is the same, in the same order. ``--retry SCORE_FILE`` (a report of this
+tool on the same, unchanged module) tries again only the mutants whose line and description
+it lists as survivors (every mutant of that line and description, where several share them)
+and counts the others as killed, as they were by tests that are still there: after tests were
+added for the survivors, that is the rerun's score without the hour of the full run. The
+report says it was a retry.
 """
 
 from __future__ import annotations
@@ -142,7 +148,18 @@ def _survives(index: int) -> bool:
         signal.alarm(0)
 
 
-def main(module: str, tests: list[str], out: str | None = None, jobs: int = 1) -> int:
+def _survivors(report: str) -> set[tuple[int, str]]:
+    """(line, description) of every survivor a report of :func:`main` lists."""
+    found = set()
+    for text in report.splitlines():
+        parts = text.strip().split(": ", 2)
+        if text.startswith("    line ") and len(parts) == 3:
+            found.add((int(parts[0].removeprefix("line ")), parts[1]))
+    return found
+
+
+def main(module: str, tests: list[str], out: str | None = None, jobs: int = 1,
+         retry: str | None = None) -> int:
     # the kernels as plain Python: no compilation per mutant (set before numba is imported)
     os.environ["NUMBA_DISABLE_JIT"] = "1"
     import importlib
@@ -179,13 +196,22 @@ def main(module: str, tests: list[str], out: str | None = None, jobs: int = 1) -
         return 2
     limit = max(30, round(10 * (time.perf_counter() - start)))
     listed = list(mutants(source))
+    total = len(listed)
+    again = None
+    if retry is not None:
+        previous = Path(retry).read_text()
+        if f"numba kernels of {module}" not in previous:
+            print(f"{retry} is not a report on {module}", file=sys.stderr)
+            return 2
+        again = _survivors(previous)
+        listed = [(what, line, text) for what, line, text in listed if (line, what) in again]
     _TRIAL[:] = [passes, [text for _, _, text in listed], limit]
-    killed, survivors, total = 0, [], len(listed)
+    killed, survivors = total - len(listed), []
     if jobs > 1:  # fork: the children inherit the imported modules and ``passes``
         pool = multiprocessing.get_context("fork").Pool(jobs)
-        outcomes = pool.imap(_survives, range(total))
+        outcomes = pool.imap(_survives, range(len(listed)))
     else:
-        pool, outcomes = None, map(_survives, range(total))
+        pool, outcomes = None, map(_survives, range(len(listed)))
     for index, ((what, line, _), survived) in enumerate(zip(listed, outcomes, strict=True)):
         killed += not survived
         print(f"{index + 1} {'survived' if survived else 'killed'}: line {line}: {what}",
@@ -196,8 +222,11 @@ def main(module: str, tests: list[str], out: str | None = None, jobs: int = 1) -
         pool.close()
         pool.join()
     passes(source)
+    retried = ([] if again is None else
+               [f"# a retry of the {len(listed)} mutants {retry} listed as survivors (by line "
+                "and description); the others counted killed, as in that run"])
     report = "\n".join([
-        f"# mutation of the numba kernels of {module}",
+        f"# mutation of the numba kernels of {module}", *retried,
         f"{name} (numba kernels): {killed} of {total} killed "
         f"({100.0 * killed / max(total, 1):.1f} %); killed {killed}, survived {len(survivors)}",
         *survivors]) + "\n"
@@ -211,8 +240,8 @@ def main(module: str, tests: list[str], out: str | None = None, jobs: int = 1) -
 
 if __name__ == "__main__":
     arguments = sys.argv[1:]
-    options = {"--out": None, "--jobs": "1"}
+    options = {"--out": None, "--jobs": "1", "--retry": None}
     while arguments[:1] and arguments[0] in options:
         options[arguments[0]], arguments = arguments[1], arguments[2:]
     raise SystemExit(main(arguments[0], arguments[1:], options["--out"],
-                          int(options["--jobs"])))
+                          int(options["--jobs"]), options["--retry"]))

@@ -14,7 +14,8 @@
 # (control/_fast.py, network/_kernels.py, trajectory/_filter.py) are the kernel groups: their
 # module and tests go to tools/mutate_kernels.py, which runs in this checkout (the kernels as
 # Python, the mutants defined in memory) and writes docs/mutation/GROUP.txt too, trying the
-# mutants in MUTATION_JOBS processes (default: one per core).
+# mutants in MUTATION_JOBS processes (default: one per core); with MUTATION_RETRY=1 only the
+# mutants the group's last report lists as survivors run again (the module unchanged since).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 declare -A MUTATE=(
@@ -29,7 +30,7 @@ declare -A MUTATE=(
 # kernel groups: the module, then the tests (fast ones first: a mutant stops at its first failure)
 declare -A KERNELS=(
   [kernels-fast]='src/emran/control/_fast.py tests/test_fast_kernel_codes.py tests/test_fast_paths.py tests/test_fast_kernel_edges.py tests/test_control_smc.py tests/test_control_pid.py'
-  [kernels-network]='src/emran/network/_kernels.py tests/test_network_kernel_branches.py tests/test_network_gate_by_hand.py tests/test_growth_rms_criterion.py tests/test_network_emran.py::test_numba_and_numpy_backends_agree_step_by_step tests/test_network_robustness.py::test_a_huge_finite_target_is_refused_and_the_learner_carries_on[paper-numba] tests/test_network_robustness.py::test_a_huge_finite_target_is_refused_and_the_learner_carries_on[vb-numba] tests/test_network_robustness.py::test_gate_patience_follows_a_genuine_jump'
+  [kernels-network]='src/emran/network/_kernels.py tests/test_network_kernel_branches.py tests/test_network_kernel_boundaries.py tests/test_network_gate_by_hand.py tests/test_growth_rms_criterion.py tests/test_network_emran.py::test_numba_and_numpy_backends_agree_step_by_step tests/test_network_robustness.py::test_a_huge_finite_target_is_refused_and_the_learner_carries_on[paper-numba] tests/test_network_robustness.py::test_a_huge_finite_target_is_refused_and_the_learner_carries_on[vb-numba] tests/test_network_robustness.py::test_gate_patience_follows_a_genuine_jump tests/test_network_robustness.py::test_a_failed_update_leaves_the_state_exactly_as_before'
   [kernels-filter]='src/emran/trajectory/_filter.py tests/test_trajectory_filter_by_hand.py tests/test_trajectory.py tests/test_trajectory_edges.py tests/test_trajectory_joint_space.py tests/test_trajectory_training.py --deselect tests/test_trajectory.py::test_compiled_law_equals_interpreted_law'
 )
 declare -A TESTS=(
@@ -49,8 +50,11 @@ for group in "${groups[@]}"; do
   if [ -n "${KERNELS[$group]:-}" ]; then
     read -r -a kernel_args <<<"${KERNELS[$group]}"  # no globbing of the test ids' brackets
     echo "== $group (tools/mutate_kernels.py)"
+    retry=()  # MUTATION_RETRY=1: only the survivors of the last report, after new tests
+    [ -n "${MUTATION_RETRY:-}" ] && retry=(--retry "docs/mutation/$group.txt")
     (cd "$root" && PYTHONPATH="$root/src" python3 tools/mutate_kernels.py \
-      --jobs "${MUTATION_JOBS:-$(nproc)}" --out "docs/mutation/$group.txt" "${kernel_args[@]}")
+      --jobs "${MUTATION_JOBS:-$(nproc)}" "${retry[@]}" --out "docs/mutation/$group.txt" \
+      "${kernel_args[@]}")
     continue
   fi
   [ -n "${MUTATE[$group]:-}" ] || { echo "unknown group $group" >&2; exit 2; }

@@ -393,7 +393,8 @@ class EMRAN:
             return -4
         saved = self._fs.copy(), self._is.copy()  # the reference path restores by copy
         ist[N_ERRORS] = kf.push(v["err_ring"], ist[N_ERRORS], e2)
-        e_rms = gr.rms_error(v["err_ring"], int(ist[N_ERRORS]))  # (5)
+        with np.errstate(over="ignore"):  # two errors near the overflow: inf, as compiled
+            e_rms = gr.rms_error(v["err_ring"], int(ist[N_ERRORS]))  # (5)
         r, d = gr.nearest_center(xs, C)  # (6), also the winner
         if cfg.gate_probability is not None:
             if (self._innovation_statistic(xs, e, r) > self._cfg_f[_state.GATE]
@@ -547,6 +548,8 @@ class EMRAN:
             ist[N_Q] = kf.push(v["q_ring"], ist[N_Q], q_hat)  # (20), q of the next step
         else:
             R = kf.window_mean(v["r_ring"])
+        if not np.isfinite(R).all():  # an overflowed window: refused before S, as compiled
+            raise FloatingPointError("non-finite measurement noise")
         w, P_post = kf.ekf_update(w, P_prior, H, e, R)  # (11)-(13) or (16)-(19)
         if not (np.isfinite(w).all() and np.isfinite(P_post).all() and np.isfinite(R).all()
                 and np.isfinite(v["q_ring"]).all()):

@@ -1,0 +1,133 @@
+"""The learner's step at the edges its conditions draw, by hand, on both backends.
+
+Each case sits exactly on a boundary of the step: a strict inequality met with equality (the
+novelty tests (4)-(6), the pruning ratio (15)), a tie between two winners (6), a lone neuron
+whose output underflows to 0, a whitened innovation of 0 in the "vb" drift test, and a noise
+window that overflows. They were written for the mutants of
+``network/_kernels.py`` that survived the branch-by-branch comparison with the numpy reference
+(docs/mutation.md), whose streams never land on a boundary; ``tools/mutation.sh
+kernels-network`` runs them.
+"""
+
+import numpy as np
+import pytest
+
+from emran import EMRAN, EMRANConfig
+
+BACKENDS = ["numba", "numpy"]
+
+
+def arrays(net):
+    """The whole state as named copies (the saved format's arrays)."""
+    return {k: v.copy() for k, v in net._arrays().items()}
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("error_threshold, grows", [(1.0, False), (0.999, True)])
+def test_growth_needs_an_error_strictly_above_e1(backend, error_threshold, grows):
+    # from an empty network e = y and ||y|| = sqrt(0.36 + 0.64) = 1 exactly in doubles
+    config = EMRANConfig.paper(error_threshold=error_threshold, rms_threshold=0.01)
+    net = EMRAN(1, 2, config, backend=backend)
+    assert net.learn_one([0.0], [0.6, 0.8]).grew is grows
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("x, grows", [(0.5, False), (0.5000000000000001, True)])
+def test_growth_needs_a_distance_strictly_above_e3(backend, x, grows):
+    # a neuron at 0 (8); d = |x - 0| against E3 = 0.5, the error far above E1 and E2
+    config = EMRANConfig.paper(error_threshold=1e-3, rms_threshold=1e-3,
+                               distance_threshold=0.5)
+    net = EMRAN(1, 1, config, backend=backend)
+    assert net.learn_one([0.0], [1.0]).grew
+    assert net.learn_one([x], [50.0]).grew is grows
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_relative_thresholds_grow_nothing_before_the_inputs_spread(backend):
+    # the same input again and again: its running spread, hence E3 = k s, is 0 (PAPER-NOTES
+    # 20), and no distance is "far enough" - not even the empty network's infinite one
+    config = EMRANConfig.online()
+    net = EMRAN(2, 1, config, backend=backend)
+    for _ in range(4):
+        assert not net.learn_one([0.3, -0.2], [5.0]).grew
+    assert net.n_neurons == 0
+    # the thresholds come from the statistics before the sample: the first other input
+    # gives the spread, the one after it can grow
+    assert not net.learn_one([0.9, 0.4], [5.0]).grew
+    assert net.learn_one([0.9, 0.4], [5.0]).grew
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_of_two_equidistant_centres_the_first_is_the_winner(backend):
+    # centres at exactly -1 and +1 (8); x = 0 is at d^2 = 1 from both: the winner of the
+    # update (16)-(19) is the first, as numpy's argmin picks it
+    config = EMRANConfig.paper(error_threshold=1e-3, rms_threshold=1e-3, distance_threshold=0.9,
+                               overlap=1.0, max_neurons=2, pruning=False)
+    net = EMRAN(1, 1, config, backend=backend)
+    assert net.learn_one([-1.0], [1.0]).grew and net.learn_one([1.0], [1.0]).grew
+    centers, widths = net.centers, net.widths
+    step = net.learn_one([0.0], [3.0])
+    assert not step.grew
+    assert net.centers[1, 0] == centers[1, 0] and net.widths[1] == widths[1]
+    assert net.centers[0, 0] != centers[0, 0] and net.widths[0] != widths[0]
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_lone_neuron_whose_output_underflows_is_pruned(backend):
+    # one neuron, then inputs so far that exp(-d^2 / beta^2) is 0: every output of (2) is 0,
+    # the peak is 0 and (15) counts the neuron low; after xi = 3 such samples it goes
+    config = EMRANConfig.paper(max_neurons=1, prune_window=3)
+    net = EMRAN(1, 1, config, backend=backend)
+    assert net.learn_one([0.0], [1.0]).grew
+    pruned = [net.learn_one([1e3], [0.1]).pruned for _ in range(3)]
+    assert pruned == [0, 0, 1] and net.n_neurons == 0
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_the_pruning_ratio_must_be_strictly_below_delta(backend):
+    # a lone neuron is its own peak: its ratio (15) is 1, and with delta = 1 it is never low
+    config = EMRANConfig.paper(max_neurons=1, prune_window=2, prune_threshold=1.0)
+    net = EMRAN(1, 1, config, backend=backend)
+    assert net.learn_one([0.0], [1.0]).grew
+    for x in np.linspace(-0.1, 0.1, 6):
+        assert net.learn_one([x], [1.0]).pruned == 0
+    assert net.n_neurons == 1
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_first_innovation_of_zero_leaves_the_drift_test_at_rest(backend):
+    """y = 0 to an empty network: e = 0, so the whitened innovation u is 0, the running lag-one
+    moment c1 = lambda u_k^T u_k-1 / n stays 0 and c0 decays from its start, 1, to 1 - lambda:
+    rho_1 = c1 / c0 = 0, no evidence of drift, and q keeps its value; the learner goes on."""
+    config = EMRANConfig.paper(noise_estimator="vb")
+    net = EMRAN(1, 2, config, backend=backend)
+    q0 = net.process_noise
+    step = net.learn_one([0.0], [0.0, 0.0])
+    assert not step.grew and np.all(step.error == 0.0)
+    assert net.process_noise == q0
+    rng = np.random.default_rng(0)
+    for x in rng.uniform(-1, 1, 30):
+        net.learn_one([x], [np.sin(3 * x), np.cos(3 * x)])
+    assert np.isfinite(net.process_noise) and net.n_neurons > 0
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_noise_window_that_overflows_is_refused_whole(backend):
+    """Two targets 1e154 off: each error squared, 1e308, is finite, and the first enters the
+    measurement-noise window (21); the second would make the window's sum overflow, R = inf.
+    That step is refused, ArithmeticError, with every window, counter and parameter as before
+    (a filter fed R = inf would otherwise take a zero gain and keep the overflowed window)."""
+    config = EMRANConfig.paper(max_neurons=3)
+    net = EMRAN(1, 1, config, backend=backend)
+    rng = np.random.default_rng(1)
+    for x in rng.uniform(-1, 1, 40):
+        net.learn_one([x], [np.sin(3 * x)])
+    x = net.centers[0]
+    net.learn_one(x, net.predict_one(x) + 1e154)  # accepted: the window's sum is finite
+    before, ist = arrays(net), net.kernel_buffers()[1].copy()
+    with pytest.raises(ArithmeticError, match="state is unchanged"):
+        net.learn_one(x, net.predict_one(x) + 1e154)
+    after = arrays(net)
+    for key in before:
+        np.testing.assert_array_equal(after[key], before[key], err_msg=key)
+    np.testing.assert_array_equal(net.kernel_buffers()[1], ist)
