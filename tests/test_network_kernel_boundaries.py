@@ -131,3 +131,37 @@ def test_a_noise_window_that_overflows_is_refused_whole(backend):
     for key in before:
         np.testing.assert_array_equal(after[key], before[key], err_msg=key)
     np.testing.assert_array_equal(net.kernel_buffers()[1], ist)
+
+
+def _exact_square_root(value):
+    """A double e with e * e == value exactly, searched near sqrt(value); None if none."""
+    e = np.sqrt(value)
+    for _ in range(64):
+        e = np.nextafter(e, 0.0)
+    for _ in range(128):
+        if e * e == value:
+            return float(e)
+        e = np.nextafter(e, np.inf)
+    return None
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_the_gate_rejects_only_a_statistic_strictly_above_its_bound(backend):
+    """An empty network with one output: the gate's subproblem is lambda_0 alone, H = 1, and
+    S = r + p0 + q = 0.5 + 0.25 + 0.25 = 1 exactly, so e^T S^-1 e = e * e. A target whose
+    square is the chi-square bound exactly passes; the next double above it is gated."""
+    from scipy.stats import chi2
+
+    for probability in (0.9, 0.95, 0.99, 0.8, 0.75, 0.6):
+        e = _exact_square_root(chi2.ppf(probability, 1))
+        if e is not None:
+            break
+    assert e is not None
+    config = EMRANConfig.paper(gate_probability=probability, measurement_noise0=0.5, p0=0.25,
+                               process_noise0=0.25, error_threshold=1e9, rms_threshold=1e9)
+
+    def first_step(y):
+        return EMRAN(1, 1, config, backend=backend).learn_one([0.0], [y])
+
+    assert not first_step(e).gated
+    assert first_step(float(np.nextafter(e, np.inf))).gated
