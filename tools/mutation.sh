@@ -70,7 +70,10 @@ pytest_add_cli_args = ["-p", "no:cacheprovider", "-x", "-q"]
 disable_mutation_types = ["string"]
 TOML
   echo "== $group in $work"
-  (cd "$work" && env -u PYTHONPATH mutmut run --max-children "${MUTATION_JOBS:-2}" >"$work/run.log" 2>&1 || true)
+  # MUTATION_TIME_LIMIT (seconds, 0 = none): stop the run there; the mutants not reached are
+  # "not checked" in the score file, which then scores the ones that ran
+  (cd "$work" && env -u PYTHONPATH timeout "${MUTATION_TIME_LIMIT:-0}" \
+     mutmut run --max-children "${MUTATION_JOBS:-2}" >"$work/run.log" 2>&1 || true)
   (cd "$work" && env -u PYTHONPATH mutmut results --all true >"$work/results.txt" 2>&1 || true)
   python3 "$root/tools/mutation_score.py" "$work/results.txt" "$group" "$root/docs/mutation/$group.txt"
 done
