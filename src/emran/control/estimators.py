@@ -258,8 +258,9 @@ class GuardedEstimator:
         error = _reported_error(out, n)
         if before is not None:
             # the step's error is used only if it is the one predicted before learning
-            self._reports_error = error is not None and np.array_equal(error, y - before)
-            error = y - before
+            predicted = y - before
+            self._reports_error = error is not None and np.array_equal(error, predicted)
+            error = predicted
         elif error is None:  # it stopped reporting one: its error after learning, this once
             self._reports_error = False
             error = y - finite_array("estimator.predict_one(x)",

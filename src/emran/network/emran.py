@@ -551,7 +551,7 @@ class EMRAN:
         if not np.isfinite(R).all():  # an overflowed window: refused before S, as compiled
             raise FloatingPointError("non-finite measurement noise")
         w, P_post = kf.ekf_update(w, P_prior, H, e, R)  # (11)-(13) or (16)-(19)
-        if not (np.isfinite(w).all() and np.isfinite(P_post).all() and np.isfinite(R).all()
+        if not (np.isfinite(w).all() and np.isfinite(P_post).all()
                 and np.isfinite(v["q_ring"]).all()):
             raise FloatingPointError("non-finite update")
         if self._cfg_i[_state.C_VB]:
