@@ -165,3 +165,64 @@ def test_the_gate_rejects_only_a_statistic_strictly_above_its_bound(backend):
 
     assert not first_step(e).gated
     assert first_step(float(np.nextafter(e, np.inf))).gated
+
+
+def _one_neuron(n_outputs, backend, **changes):
+    """A learner with one neuron at x = 0 (grown by the first sample) and max_neurons = 1,
+    so every later sample is an update of it (16)-(19), wherever x is."""
+    config = EMRANConfig.paper(max_neurons=1, pruning=False, **changes)
+    net = EMRAN(1, n_outputs, config, backend=backend)
+    assert net.learn_one([0.0], np.full(n_outputs, 0.5)).grew
+    return net
+
+
+def _assert_refused_whole(net, x, y):
+    before, ist = arrays(net), net.kernel_buffers()[1].copy()
+    with pytest.raises(ArithmeticError, match="state is unchanged"):
+        net.learn_one(x, y)
+    after = arrays(net)
+    for key in before:
+        np.testing.assert_array_equal(after[key], before[key], err_msg=key)
+    np.testing.assert_array_equal(net.kernel_buffers()[1], ist)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("n_outputs", [1, 3])
+@pytest.mark.parametrize("adaptive", [True, False], ids=["aekf", "ekf"])
+def test_a_covariance_entry_that_overflows_in_13_is_refused_whole(backend, n_outputs, adaptive):
+    """P+ = P- - P- H S^-1 H^T P- of (13) with P- = P + q I: the first output weight's
+    variance at the largest double and q = 1e306 held in the process-noise window make that
+    one entry overflow, every other entry and the parameters staying finite (x is so far from
+    the centre that phi ~ 1e-204, so S ~ q I factors). The step is refused, ArithmeticError,
+    after S was factored, and the windows the AEKF pushed before it, with three outputs too,
+    are restored slot by slot."""
+    net = _one_neuron(n_outputs, backend, adaptive=adaptive)
+    net._v["q_ring"][:] = 1e306  # this step's q: the window's mean (20), finite
+    net._v["Pb"][0, 0, 0] = np.finfo(float).max  # lambda_1 of the block [lambda, c, beta]
+    x = np.array([2.6])
+    assert 0.0 < np.exp(-(x[0] / net.widths[0]) ** 2) < 1e-200
+    _assert_refused_whole(net, x, net.predict_one(x) + 0.1)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_an_output_weight_that_overflows_in_11_is_refused_whole(backend):
+    """w += K e of (11) overflowing in one output weight, the covariance staying finite:
+    R = 1e-300 (no adaptation), the bias's variance 1e-300 and lambda_1's 1e300, at an input
+    where phi^2 * 1e300 ~ R. Then lambda_1's gain is about 3e299, and an error of 1e10 on
+    the first output (of two: lambda_2, H = 0 for it, stays put) makes lambda_1 inf while P+
+    stays near 1e300. Refused, ArithmeticError, nothing changed."""
+    net = _one_neuron(2, backend, adaptive=False, measurement_noise0=1e-300, process_noise0=0.0)
+    net._v["P0"][:2, :2] = 1e-300 * np.eye(2)
+    net._v["Pb"][0, 0, 0] = 1e300
+    x = np.array([net.widths[0] * np.sqrt(300 * np.log(10))])  # phi = 1e-300
+    _assert_refused_whole(net, x, net.predict_one(x) + np.array([1e10, 0.0]))
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_process_noise_estimate_that_overflows_in_20_is_refused_whole(backend):
+    """The one-stage q of (20) is the mean over outputs of max(q_hat_i, floor): with a floor
+    of 1e308 and two outputs the sum overflows, while R, S and the update stay finite.
+    Refused, ArithmeticError, every window slot and counter as before."""
+    net = _one_neuron(2, backend, process_noise_floor=1e308)
+    x = np.array([0.05])
+    _assert_refused_whole(net, x, net.predict_one(x) + 0.1)

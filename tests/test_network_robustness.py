@@ -254,3 +254,65 @@ def test_load_fuzz_raises_value_error(tmp_path_factory, key, value):
                                      "vb_state")  # a mean, off-diagonal or correlation entry
     assert np.all(np.isfinite(loaded.predict(np.zeros((1, 1)))))
     assert int(loaded._is[_state.N_NEURONS]) == net.n_neurons
+
+
+# ---------------------------------------------------------------- the entry points by hand
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_learn_many_with_scaled_inputs_and_quiet_rows_is_the_learn_one_loop(backend):
+    """Scaled inputs, and first rows whose target is 0: an empty network that grows nothing
+    (||e|| = 0 <= E1) gives the result code 0, a step like any other. The batch's flags are
+    booleans, its rows are the loop's."""
+    cfg = EMRANConfig.paper(input_scale=(2.0, 0.5), error_threshold=0.05, rms_threshold=0.02)
+    X, Y = stream(11, 60, m=2)
+    Y[:5] = 0.0
+    one, many = EMRAN(2, 1, cfg, backend=backend), EMRAN(2, 1, cfg, backend=backend)
+    steps = [one.learn_one(x, y) for x, y in zip(X, Y, strict=True)]
+    batch = many.learn_many(X, Y)
+    assert batch.n_neurons[:5].tolist() == [0] * 5 and batch.n_neurons[-1] > 0
+    assert batch.grew.dtype == bool and batch.gated.dtype == bool
+    assert batch.grew.tolist() == [s.grew for s in steps]
+    assert batch.pruned.tolist() == [s.pruned for s in steps]
+    np.testing.assert_array_equal(batch.predictions, [s.prediction for s in steps])
+    np.testing.assert_array_equal(batch.errors, [s.error for s in steps])
+    assert_same(state(one), state(many))
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_learn_many_stops_at_a_failing_row_with_the_rows_before_it_learned(backend):
+    X, Y = stream(12, 12)
+    Y[7] = 1e160
+    net, ref = EMRAN(1, 1, VB, backend=backend), EMRAN(1, 1, VB, backend=backend)
+    with pytest.raises(ValueError, match="^row 7: y is too far"):
+        net.learn_many(X, Y)
+    ref.learn_many(X[:7], Y[:7])
+    assert_same(state(ref), state(net))
+
+
+def test_the_batch_arguments_are_named_with_their_shapes():
+    net = EMRAN(2, 1)
+    with pytest.raises(ValueError, match=r"^Y must have shape \(N, 1\)"):
+        net.learn_many(np.zeros((3, 2)), np.zeros((3, 2)))
+    with pytest.raises(ValueError, match="X and Y must have the same number of rows, got 3 and 4"):
+        net.learn_many(np.zeros((3, 2)), np.zeros((4, 1)))
+    with pytest.raises(ValueError, match=r"^X must have shape \(N, 2\)"):
+        net.predict_many(np.zeros((3, 3)))
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_every_form_of_an_input_predicts_the_same(backend):
+    """A list, a float32 array, a non-contiguous view and an integer array are converted to
+    the float64 vector the step reads; a wrong length is refused naming x."""
+    net = EMRAN(2, 1, VB, backend=backend).partial_fit(*stream(13, 80, m=2))
+    x = np.array([0.25, -0.5])
+    expected = net.predict_one(x)
+    strided = np.array([0.25, 9.0, -0.5, 9.0])[::2]
+    assert not strided.flags.c_contiguous
+    for form in ([0.25, -0.5], x.astype(np.float32), strided, (0.25, -0.5)):
+        np.testing.assert_array_equal(net.predict_one(form), expected)
+        np.testing.assert_array_equal(net.predict_many(np.asarray(form)[None, :]), [expected])
+    np.testing.assert_array_equal(net.predict_one(np.array([1, 0])), net.predict_one([1.0, 0.0]))
+    for bad in ([0.25, -0.5, 1.0], [0.25]):
+        with pytest.raises(ValueError, match=r"^x must have shape \(2,\)"):
+            net.predict_one(bad)
+        with pytest.raises(ValueError, match=r"^x must have shape \(2,\)"):
+            net.learn_one(bad, [0.0])

@@ -33,13 +33,18 @@ def prior_covariance(P_post, process_noise):
 def ekf_update(w, P_prior, H, e, r):
     """One EKF measurement update; returns ``(w+, P+)``.
 
+    Raises FloatingPointError when S is not finite and LinAlgError when it is not positive
+    definite (the learner then restores its state).
+
     >>> w, P = ekf_update(np.zeros(1), np.eye(1), np.eye(1), np.array([1.0]), np.array([1.0]))
     >>> w, P
     (array([0.5]), array([[0.5]]))
     """
     U = P_prior @ H  # P- H, (nu, n)
     S = np.diag(r) + H.T @ U  # (12) S = R + H^T P- H
-    L, _ = cho_factor(S, lower=True)
+    if not np.isfinite(S).all():  # an overflowed P- or H: refused as the compiled step does
+        raise FloatingPointError("non-finite innovation covariance S")
+    L, _ = cho_factor(S, lower=True, check_finite=False)
     V = solve_triangular(L, U.T, lower=True, check_finite=False)  # L^-1 (P- H)^T
     a = solve_triangular(L, e, lower=True, check_finite=False)  # L^-1 e
     w_post = w + V.T @ a  # (11) w += K e with K = P- H S^-1 = V^T L^-1

@@ -1,0 +1,408 @@
+"""A saved learner by its file's contract, and the learner's capacity as it grows.
+
+Every refusal of :meth:`EMRAN.load` names the file; every array's shape, finiteness and sign
+rule is checked one by one, on its edge (a zero width refused, a zero variance taken); format 1
+files read as documented; a loaded learner has the original's capacity and goes on
+bit-identically; a failed save leaves nothing behind. A learner that grows past its initial
+capacity, in every mode, is the same as one allocated large from the start, and a compiled
+caller that calls ``make_room`` leaves the learner as ``learn_one`` does.
+"""
+
+import json
+import re
+
+import numpy as np
+import pytest
+
+from emran import EMRAN, EMRANConfig
+from emran.network import state_checksum
+from emran.network.emran import FORMAT_VERSION, V3_FIELDS, V4_FIELDS
+from emran.network.kernels import CAPACITY, N_NEURONS, learn
+
+VB = EMRANConfig.paper(noise_estimator="vb")
+# thresholds that grow a neuron for nearly every sample of a sweep (the capacity tests)
+GROW = dict(error_threshold=0.0, rms_threshold=0.0, distance_threshold=0.04, pruning=False)
+
+
+def stream(seed, N, m=1, n=1):
+    rng = np.random.default_rng(seed)
+    X = rng.uniform(-1, 1, (N, m))
+    Y = np.sin(2 * X.sum(1, keepdims=True)) * np.arange(1, n + 1)
+    return X, Y
+
+
+def sweep(N, m=1):
+    """Inputs moving steadily across [-3, 3]: a new neuron every few samples."""
+    X = np.linspace(-3, 3, N)[:, None] * np.ones(m)
+    return X, np.sin(X.sum(1, keepdims=True))
+
+
+def read(path):
+    with np.load(path, allow_pickle=False) as f:
+        return {k: f[k] for k in f.files}
+
+
+def write(path, arrays, checksum=True):
+    """An archive of ``arrays``, with the checksum recomputed over them unless told not to."""
+    arrays = {k: v for k, v in arrays.items() if k != "checksum"}
+    if checksum:
+        arrays["checksum"] = np.array(state_checksum(arrays))
+    np.savez(path, **arrays)
+    return path
+
+
+def state_of(net, folder, name):
+    """The learner's state as its saved file holds it (header and checksum aside)."""
+    path = folder / f"{name}.npz"
+    net.save(path)
+    return {k: v for k, v in read(path).items() if k not in ("meta", "checksum")}
+
+
+def assert_same_arrays(a, b):
+    assert a.keys() == b.keys()
+    for key in a:
+        np.testing.assert_array_equal(a[key], b[key], err_msg=key)
+
+
+def assert_goes_on_alike(a, b, X, Y):
+    for x, y in zip(X, Y, strict=True):
+        sa, sb = a.learn_one(x, y), b.learn_one(x, y)
+        np.testing.assert_array_equal(sa.prediction, sb.prediction)
+        assert (sa.grew, sa.pruned, sa.n_neurons) == (sb.grew, sb.pruned, sb.n_neurons)
+
+
+@pytest.fixture
+def saved(tmp_path):
+    net = EMRAN(2, 1, VB, seed=3).partial_fit(*stream(0, 150, m=2))
+    net.save(tmp_path / "good.npz")
+    return net, tmp_path / "good.npz"
+
+
+# ------------------------------------------------------------------ refusals name the file
+@pytest.mark.parametrize("missing", ["format_version", "checksum"])
+def test_a_file_without_its_version_or_its_checksum_is_not_a_learner_file(saved, missing):
+    _, good = saved
+    arrays = read(good)
+    del arrays[missing]
+    bad = write(good.with_name("bad.npz"), arrays, checksum=False)
+    with pytest.raises(ValueError, match=re.escape(f"{bad} is not an emran learner file")):
+        EMRAN.load(bad)
+
+
+def _bad_version(arrays):
+    arrays["format_version"] = np.array("four")
+
+
+def _bad_header(arrays):
+    arrays["meta"] = np.array("{not json")
+
+
+def _no_widths(arrays):
+    del arrays["widths"]
+
+
+def _no_counters(arrays):
+    del arrays["counters"]
+
+
+def _float_counters(arrays):
+    arrays["counters"] = arrays["counters"].astype(float)
+
+
+@pytest.mark.parametrize("change, message", [
+    (_bad_version, "format_version must be an integer"),
+    (_bad_header, "has an invalid header"),
+    (_no_widths, "has no array 'widths'"),
+    (_no_counters, "counters must be 7 non-negative integers"),
+    (_float_counters, "counters must be 7 non-negative integers"),
+])
+def test_each_refusal_names_the_file_and_what_is_wrong(saved, change, message):
+    _, good = saved
+    arrays = read(good)
+    change(arrays)
+    bad = write(good.with_name("bad.npz"), arrays)
+    with pytest.raises(ValueError, match=re.escape(f"{bad}") + ".*" + re.escape(message)):
+        EMRAN.load(bad)
+
+
+def test_an_archive_holding_a_pickled_object_is_refused_unread(saved):
+    """np.load with allow_pickle=False: an object array is never unpickled (it could run
+    code); the file is refused as unreadable, not read and then found altered."""
+    _, good = saved
+    arrays = read(good)
+    arrays["extra"] = np.array([{"a": 1}], dtype=object)
+    bad = good.with_name("bad.npz")
+    np.savez(bad, **arrays)  # numpy pickles object arrays when it writes them
+    with pytest.raises(ValueError, match=re.escape(f"{bad} is not a readable emran learner")):
+        EMRAN.load(bad)
+
+
+def test_a_file_with_more_neurons_than_max_neurons_is_refused_and_one_at_it_loads(tmp_path):
+    config = EMRANConfig.paper(max_neurons=3, **GROW)
+    net = EMRAN(1, 1, config).partial_fit(*sweep(30))
+    assert net.n_neurons == 3
+    net.save(tmp_path / "full.npz")
+    loaded = EMRAN.load(tmp_path / "full.npz")
+    assert loaded.n_neurons == 3
+    arrays = read(tmp_path / "full.npz")
+    meta = json.loads(str(arrays["meta"]))
+    meta["config"]["max_neurons"] = 2
+    arrays["meta"] = np.array(json.dumps(meta))
+    bad = write(tmp_path / "bad.npz", arrays)
+    with pytest.raises(ValueError, match=re.escape(f"{bad}: 3 neurons exceed the config's "
+                                                   "max_neurons 2")):
+        EMRAN.load(bad)
+
+
+# ------------------------------------------------------------------ each array's rules
+def _vb_learner(tmp_path):
+    return EMRAN(1, 1, VB).partial_fit(*stream(1, 120))
+
+
+def _relative_learner(tmp_path):
+    return EMRAN(2, 1, EMRANConfig.online()).partial_fit(*stream(2, 200, m=2))
+
+
+def _mran_learner(tmp_path):
+    return EMRAN(1, 2, EMRANConfig.mran(max_neurons=6)).partial_fit(*stream(3, 120, n=2))
+
+
+def _tail_learner(tmp_path):
+    return EMRAN(2, 2, EMRANConfig.paper(linear_tail=True)).partial_fit(*stream(4, 120, 2, 2))
+
+
+# (learner, array, index of the changed entry, new value, accepted?): each rule on its edge.
+# vb_state is [alpha, beta (n), u (n), c0, c1, q]: alpha, beta, c0 and q are positive, the
+# innovation u and the lag-one moment c1 any sign; input_stats is [count, mean (m), var (m)].
+RULES = [
+    (_vb_learner, "widths", 0, 0.0, False),
+    (_vb_learner, "widths", 0, 1e-300, True),
+    (_vb_learner, "low_counts", 0, -1, False),
+    (_vb_learner, "low_counts", 0, 0, True),
+    (_vb_learner, "error_window", 0, -1e-9, False),
+    (_vb_learner, "error_window", 0, 0.0, True),
+    (_vb_learner, "measurement_noise_window", 0, 0.0, False),
+    (_vb_learner, "process_noise_window", 0, -1e-9, False),
+    (_vb_learner, "process_noise_window", 0, 0.0, True),
+    (_vb_learner, "vb_state", 0, 0.0, False),
+    (_vb_learner, "vb_state", 1, 0.0, False),
+    (_vb_learner, "vb_state", 2, -0.5, True),
+    (_vb_learner, "vb_state", 3, 0.0, False),
+    (_vb_learner, "vb_state", 4, -0.5, True),
+    (_vb_learner, "vb_state", 5, 0.0, False),
+    (_vb_learner, "P_lambda0", (0, 0), 0.0, True),
+    (_vb_learner, "P_lambda0", (0, 0), -1e-9, False),
+    (_vb_learner, "P_blocks", (0, 1, 1), 0.0, True),
+    (_vb_learner, "P_blocks", (0, 2, 2), -1e-9, False),
+    (_vb_learner, "P_blocks", (0, 1, 2), -0.5, True),
+    (_mran_learner, "P_full", (3, 3), 0.0, True),
+    (_mran_learner, "P_full", (4, 4), -1e-9, False),
+    (_mran_learner, "P_full", (3, 4), -0.5, True),
+    (_tail_learner, "P_lambda0", (0, 1), -0.5, True),
+    (_tail_learner, "tail", (1, 1), -3.0, True),
+    (_relative_learner, "input_stats", 0, -1.0, False),
+    (_relative_learner, "input_stats", 1, -1.0, True),
+    (_relative_learner, "input_stats", 3, -1e-9, False),
+    (_relative_learner, "input_stats", 4, -1e-9, False),
+    (_relative_learner, "input_stats", 3, 0.0, True),
+]
+
+
+@pytest.mark.parametrize("make, key, index, value, accepted", RULES,
+                         ids=[f"{r[1]}{r[2]}={r[3]}" for r in RULES])
+def test_each_array_is_held_to_its_sign_rule_on_its_edge(tmp_path, make, key, index, value,
+                                                        accepted):
+    net = make(tmp_path)
+    net.save(tmp_path / "good.npz")
+    arrays = read(tmp_path / "good.npz")
+    arrays[key] = arrays[key].copy()
+    arrays[key][index] = value
+    if key.startswith("P_") and len(np.shape(index)) and index[0] != index[-1]:
+        arrays[key][index[::-1]] = value  # an off-diagonal entry of a symmetric matrix
+    bad = write(tmp_path / "changed.npz", arrays)
+    if accepted:
+        loaded = EMRAN.load(bad)
+        np.testing.assert_array_equal(state_of(loaded, tmp_path, "again")[key], arrays[key])
+    else:
+        kind = {"widths": "positive", "measurement_noise_window": "positive",
+                "vb_state": "positive"}.get(key, "non-negative")
+        with pytest.raises(ValueError, match=re.escape(f"{bad}: {key} must hold {kind} "
+                                                       "values")):
+            EMRAN.load(bad)
+
+
+@pytest.mark.parametrize("key, change, message", [
+    ("tail", lambda a: a[:, :1], "tail must be a numeric array of shape (2, 2)"),
+    ("input_stats", lambda a: np.r_[a[:1] * np.nan, a[1:]],
+     "input_stats must contain only finite values"),
+    ("P_blocks", lambda a: a.astype(str), "P_blocks must be a numeric array"),
+])
+def test_the_later_formats_arrays_are_checked_too(tmp_path, key, change, message):
+    make = _tail_learner if key == "tail" else (
+        _relative_learner if key == "input_stats" else _vb_learner)
+    net = make(tmp_path)
+    net.save(tmp_path / "good.npz")
+    arrays = read(tmp_path / "good.npz")
+    arrays[key] = change(arrays[key])
+    bad = write(tmp_path / "bad.npz", arrays)
+    with pytest.raises(ValueError, match=re.escape(f"{bad}: {message}")):
+        EMRAN.load(bad)
+
+
+def test_the_checksum_covers_names_dtypes_shapes_and_bytes():
+    a = np.arange(6, dtype=np.float64)
+    base = state_checksum({"x": a})
+    assert state_checksum({"x": a.copy()}) == base
+    assert state_checksum({"x": a.view(np.int64)}) != base  # the same bytes, another dtype
+    assert state_checksum({"x": a.reshape(2, 3)}) != base  # the same bytes, another shape
+    assert state_checksum({"y": a}) != base
+    b = a.copy()
+    b[5] = np.nextafter(b[5], 10.0)
+    assert state_checksum({"x": b}) != base
+    assert state_checksum({"x": a, "y": a}) == state_checksum({"y": a, "x": a})
+
+
+# ------------------------------------------------------------------ formats
+def test_a_format_1_file_reads_with_fresh_gate_counters_and_vb_state(tmp_path):
+    """Format 1 saved five counters and no "vb" state: they read as a new learner's, and the
+    learner goes on as the one that was saved."""
+    X, Y = stream(5, 300)
+    net = EMRAN(1, 1, EMRANConfig.paper(), seed=2).partial_fit(X[:150], Y[:150])
+    net.save(tmp_path / "v2.npz")
+    arrays = read(tmp_path / "v2.npz")
+    assert int(arrays["format_version"]) == 2
+    arrays["format_version"] = np.array(1)
+    arrays["counters"] = arrays["counters"][:5]
+    fresh_vb = arrays.pop("vb_state")
+    v1 = write(tmp_path / "v1.npz", arrays)
+    loaded = EMRAN.load(v1)
+    again = state_of(loaded, tmp_path, "again")
+    assert again["counters"].dtype == np.int64
+    np.testing.assert_array_equal(again["counters"][5:], [0, 0])
+    np.testing.assert_array_equal(again["vb_state"], fresh_vb)  # never used by this config
+    assert_same_arrays(state_of(net, tmp_path, "orig"), again)
+    assert_goes_on_alike(net, loaded, X[150:], Y[150:])
+
+
+@pytest.mark.parametrize("config, version", [
+    (EMRANConfig.paper(), 2), (EMRANConfig.paper(linear_tail=True), 3),
+    (EMRANConfig.online(), FORMAT_VERSION)])
+def test_a_file_of_an_older_format_holds_only_that_formats_fields(tmp_path, config, version):
+    """An older emran reads a format it knows, whose config names no later field."""
+    EMRAN(1, 1, config).save(tmp_path / "net.npz")
+    arrays = read(tmp_path / "net.npz")
+    assert int(arrays["format_version"]) == version
+    fields = set(json.loads(str(arrays["meta"]))["config"])
+    assert fields.isdisjoint(V4_FIELDS) == (version < FORMAT_VERSION)
+    assert fields.isdisjoint(V3_FIELDS) == (version < 3)
+
+
+def test_a_failed_save_leaves_the_old_file_and_no_partial_one(tmp_path, monkeypatch):
+    path = tmp_path / "net.npz"
+    net = EMRAN(1, 1, VB).partial_fit(*stream(6, 50))
+    net.save(path)
+    before = path.read_bytes()
+
+    def interrupted(fh, **arrays):
+        fh.write(b"PK\x03\x04 half an archive")
+        raise OSError("disk full")
+
+    monkeypatch.setattr(np, "savez", interrupted)
+    with pytest.raises(OSError, match="disk full"):
+        net.learn_one([0.3], [0.1]) and net.save(path)
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["net.npz"]
+
+
+# ------------------------------------------------------------------ capacity
+def test_a_loaded_learner_has_the_capacity_of_the_saved_one_and_goes_on_alike(tmp_path):
+    """16 neurons exactly, the initial capacity: the learner that reached them doubled its
+    buffers after that step, and so must the loaded one (load allocates the next power of
+    two above the count), or the next novel sample would find no room."""
+    X, Y = sweep(400)
+    net = EMRAN(1, 1, EMRANConfig.paper(**GROW), seed=1)
+    k = 0
+    while net.n_neurons < 16:
+        net.learn_one(X[k], Y[k])
+        k += 1
+    assert net.n_neurons == 16
+    net.save(tmp_path / "net.npz")
+    loaded = EMRAN.load(tmp_path / "net.npz")
+    assert [b.shape for b in loaded.kernel_buffers()] == [b.shape for b in net.kernel_buffers()]
+    assert_goes_on_alike(net, loaded, X[k:], Y[k:])
+    assert loaded.n_neurons > 16
+
+
+def test_a_loaded_bounded_learner_keeps_its_bound(tmp_path):
+    X, Y = sweep(200)
+    net = EMRAN(1, 1, EMRANConfig.paper(max_neurons=5, **GROW)).partial_fit(X[:60], Y[:60])
+    assert net.n_neurons == 5
+    net.save(tmp_path / "net.npz")
+    loaded = EMRAN.load(tmp_path / "net.npz")
+    assert [b.shape for b in loaded.kernel_buffers()] == [b.shape for b in net.kernel_buffers()]
+    assert_goes_on_alike(net, loaded, X[60:], Y[60:])
+    assert loaded.n_neurons == 5
+
+
+MODES = {
+    "paper": EMRANConfig.paper(**GROW),
+    "vb-tail": EMRANConfig.paper(noise_estimator="vb", linear_tail=True, **GROW),
+    "relative": EMRANConfig.paper(relative_thresholds=True, scale_window=5,
+                                  **{**GROW, "distance_threshold": 0.02}),
+    "joint": EMRANConfig.paper(joint_output_weights=True, **GROW),
+    "mran": EMRANConfig.mran(distance_decay=None, **GROW),
+}
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("mode", MODES)
+def test_growing_past_the_initial_capacity_changes_nothing(tmp_path, mode, backend):
+    """An unbounded learner doubles its buffers when a step fills them (16 neurons, then
+    32); one bounded at 64 is allocated for 64 from the start. Fed the same samples, with
+    fewer than 64 neurons, both are the same learner, in every mode's buffers (the linear
+    part and tail, the input statistics, the joint output block, the full covariance)."""
+    X, Y = sweep(48)
+    Y2 = np.c_[Y, np.cos(X[:, :1])]
+    config = MODES[mode]
+    grown = EMRAN(1, 2, config, seed=4, backend=backend)
+    large = EMRAN(1, 2, config.replace(max_neurons=64), seed=4, backend=backend)
+    assert_goes_on_alike(grown, large, X, Y2)
+    assert 32 < grown.n_neurons < 64
+    a, b = state_of(grown, tmp_path, "grown"), state_of(large, tmp_path, "large")
+    assert_same_arrays(a, b)
+
+
+def test_a_compiled_caller_that_makes_room_leaves_the_learner_as_learn_one_does(tmp_path):
+    """The buffer contract of ``emran.network.kernels``: run ``learn`` on the buffers and,
+    when a step leaves the network at its capacity, call ``make_room`` (True then, and the
+    buffers are new); the learner is the one that learn_one gives."""
+    X, Y = sweep(48)
+    config = EMRANConfig.paper(**GROW)
+    reference = EMRAN(1, 1, config, seed=7)
+    for x, y in zip(X, Y, strict=True):
+        reference.learn_one(x, y)
+    net = EMRAN(1, 1, config, seed=7)
+    out = np.empty((2, 1))
+    fs, ist = net.kernel_buffers()
+    made = []
+    for x, y in zip(X, Y, strict=True):
+        assert learn(x, y, fs, ist, out) >= 0
+        full = ist[N_NEURONS] == ist[CAPACITY]
+        assert net.make_room() == full
+        if full:
+            made.append(int(ist[N_NEURONS]))
+            fs, ist = net.kernel_buffers()
+            assert ist[CAPACITY] == 2 * made[-1]
+    assert made == [16, 32]
+    assert not net.make_room()
+    assert_same_arrays(state_of(reference, tmp_path, "a"), state_of(net, tmp_path, "b"))
+
+
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+def test_predict_many_equals_predict_one_with_scaled_inputs(backend):
+    config = EMRANConfig.paper(input_scale=(2.0, 0.5))
+    net = EMRAN(2, 1, config, backend=backend).partial_fit(*stream(8, 100, m=2))
+    X = stream(9, 20, m=2)[0] * 3
+    np.testing.assert_array_equal(net.predict_many(X), [net.predict_one(x) for x in X])
+    with pytest.raises(ValueError, match="X"):
+        net.predict_many(np.zeros((3, 3)))
