@@ -226,3 +226,98 @@ def test_a_process_noise_estimate_that_overflows_in_20_is_refused_whole(backend)
     net = _one_neuron(2, backend, process_noise_floor=1e308)
     x = np.array([0.05])
     _assert_refused_whole(net, x, net.predict_one(x) + 0.1)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_the_vb_process_noise_stops_at_its_floor_and_at_its_ceiling(backend):
+    """The "vb" estimator keeps q in [max(q_floor, 1e-12 p0), p0] (docs/adaptive-filter.md):
+    targets alternating +-1 at one input give innovations of alternating sign, a lag-one
+    correlation near -1, and q falls by exp(-eta) a step until it sits on 1e-12 p0 exactly;
+    a target that climbs steadily gives correlated innovations, and q rises to p0 exactly."""
+    config = EMRANConfig.paper(noise_estimator="vb", drift_gain=0.5, max_neurons=1)
+    falling = EMRAN(1, 1, config, backend=backend)
+    for k in range(400):
+        falling.learn_one([0.0], [(-1.0) ** k])
+    assert falling.process_noise == 1e-12 * config.p0
+    floored = EMRAN(1, 1, config.replace(process_noise_floor=1e-6), backend=backend)
+    for k in range(400):
+        floored.learn_one([0.0], [(-1.0) ** k])
+    assert floored.process_noise == 1e-6
+    rising = EMRAN(1, 1, config, backend=backend)
+    for k in range(400):
+        rising.learn_one([0.0], [0.05 * k])
+    assert rising.process_noise == config.p0
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_the_input_statistics_are_plain_then_weighted_by_one_over_scale_window(backend,
+                                                                              tmp_path):
+    """PAPER-NOTES 20's running spread: with scale_window = 4, the first four inputs give
+    their plain mean and population variance; from the fifth on, mean += d / 4 and
+    var = (3 / 4) (var + d^2 / 4), d = x - mean."""
+    config = EMRANConfig.paper(relative_thresholds=True, scale_window=4)
+    net = EMRAN(2, 1, config, backend=backend)
+    X = np.array([[0.5, -1.0], [1.5, 2.0], [-0.5, 0.0], [2.5, 1.0], [4.0, -3.0], [0.0, 0.5]])
+
+    def stats():
+        net.save(tmp_path / "net.npz")
+        with np.load(tmp_path / "net.npz") as f:
+            return f["input_stats"]
+
+    for x in X[:4]:
+        net.learn_one(x, [0.0])
+    np.testing.assert_allclose(stats(), np.r_[4, X[:4].mean(0), X[:4].var(0)], rtol=1e-15)
+    mean, var = X[:4].mean(0), X[:4].var(0)
+    for x in X[4:]:
+        net.learn_one(x, [0.0])
+        d = x - mean
+        mean, var = mean + d / 4, 0.75 * (var + d * d / 4)
+    np.testing.assert_allclose(stats(), np.r_[6, mean, var], rtol=1e-14)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_the_decaying_distance_threshold_and_the_widths_by_hand(backend):
+    """MRAN's E3(k) = max(distance_max * decay^k, distance_min) of the k-th sample (from 0):
+    1, 0.5, 0.25, 0.125, then 0.1 with decay 0.5 and distance_min 0.1. A sample grows a
+    neuron only if its nearest centre is farther than E3(k); the first neuron's width is
+    gamma E3(0) (PAPER-NOTES 7), every later one's gamma times that distance (9)."""
+    config = EMRANConfig.paper(error_threshold=0.0, rms_threshold=0.0, distance_decay=0.5,
+                               distance_max=1.0, distance_min=0.1, overlap=0.5, pruning=False)
+    net = EMRAN(1, 1, config, backend=backend)
+    # (x, grows); E3(k) beside each, and the distance to the nearest centre
+    plan = [(0.0, True),     # k = 0, E3 = 1: the first neuron
+            (0.6, True),     # k = 1, E3 = 0.5, d = 0.6
+            (-0.3, True),    # k = 2, E3 = 0.25, d = 0.3
+            (0.1, False),    # k = 3, E3 = 0.125, d = 0.1
+            (0.75, True),    # k = 4, E3 = max(0.0625, 0.1), d = 0.15
+            (-0.39, False),  # k = 5, E3 = 0.1, d = 0.09
+            (-0.41, True)]   # k = 6, E3 = 0.1, d = 0.11 (less the update's move of -0.3)
+    for x, grows in plan:
+        centers = net.centers[:, 0]
+        assert net.learn_one([x], [1.0 + x]).grew == grows, x
+        if grows:  # the new neuron, before any update moves it
+            reach = np.min(np.abs(centers - x)) if centers.size else 1.0
+            assert net.centers[-1, 0] == x
+            assert net.widths[-1] == pytest.approx(0.5 * reach, rel=1e-12, abs=0)
+    assert net.n_neurons == 5
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_one_lms_step_of_ran_by_hand(backend):
+    """Platt's LMS step w += alpha H e on the winner's subproblem (RAN): with one neuron
+    (lambda, c, beta) and the bias, H = [1, phi, 2 lambda phi (x - c) / beta^2, 0] (the width
+    held), so the bias moves by alpha e, lambda by alpha phi e, c by alpha H_c e."""
+    config = EMRANConfig.ran(learning_rate=0.1, max_neurons=1)
+    net = EMRAN(1, 1, config, backend=backend)
+    assert net.learn_one([0.0], [1.0]).grew
+    bias, lam, c, beta = net.bias[0], net.weights[0, 0], net.centers[0, 0], net.widths[0]
+    x = 0.05
+    step = net.learn_one([x], [0.3])
+    e = step.error[0]
+    phi = np.exp(-((x - c) ** 2) / beta**2)
+    assert e == pytest.approx(0.3 - bias - lam * phi, rel=1e-12, abs=0)
+    assert net.bias[0] == pytest.approx(bias + 0.1 * e, rel=1e-12, abs=0)
+    assert net.weights[0, 0] == pytest.approx(lam + 0.1 * phi * e, rel=1e-12, abs=0)
+    assert net.centers[0, 0] == pytest.approx(
+        c + 0.1 * 2 * lam * phi * (x - c) / beta**2 * e, rel=1e-12, abs=0)
+    assert net.widths[0] == beta

@@ -16,6 +16,8 @@
 # Python, the mutants defined in memory) and writes docs/mutation/GROUP.txt too, trying the
 # mutants in MUTATION_JOBS processes (default: one per core); with MUTATION_RETRY=1 only the
 # mutants the group's last report lists as survivors run again (the module unchanged since).
+# For a mutmut group, MUTATION_RETRY=1 reruns what the group's last run (its newest scratch
+# copy) did not kill, or did not reach, against the current tests (tools/mutmut_retry.py).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 declare -A MUTATE=(
@@ -40,7 +42,7 @@ declare -A TESTS=(
   [trajectory]='"tests/test_trajectory.py", "tests/test_trajectory_joint_space.py", "tests/test_trajectory_training.py", "tests/test_trajectory_edges.py", "tests/test_sim_validation.py"'
   [dynamics]='"tests/test_robots_dynamics.py"'
   [network]='"tests/test_network_rbf.py", "tests/test_network_growth.py", "tests/test_network_update.py", "tests/test_network_filter.py", "tests/test_network_churn.py", "tests/test_network_pruning.py", "tests/test_network_equations_by_hand.py"'
-  [learner]='"tests/test_network_config.py", "tests/test_network_kernel_branches.py", "tests/test_network_gate_by_hand.py", "tests/test_growth_rms_criterion.py", "tests/test_network_robustness.py", "tests/test_network_emran.py", "--deselect", "tests/test_network_emran.py::test_long_winner_run_stays_positive_definite_and_converges", "--deselect", "tests/test_network_robustness.py::test_a_gated_learner_ignores_outliers_of_a_thousand_times_the_signal"'
+  [learner]='"tests/test_network_config.py", "tests/test_network_save_load.py", "tests/test_network_kernel_boundaries.py", "tests/test_network_kernel_branches.py", "tests/test_network_gate_by_hand.py", "tests/test_growth_rms_criterion.py", "tests/test_network_robustness.py", "tests/test_network_emran.py", "--deselect", "tests/test_network_emran.py::test_long_winner_run_stays_positive_definite_and_converges", "--deselect", "tests/test_network_robustness.py::test_a_gated_learner_ignores_outliers_of_a_thousand_times_the_signal"'
 )
 groups=("$@")
 [ ${#groups[@]} -eq 0 ] && groups=(smc metrics control trajectory dynamics network learner
@@ -58,6 +60,14 @@ for group in "${groups[@]}"; do
     continue
   fi
   [ -n "${MUTATE[$group]:-}" ] || { echo "unknown group $group" >&2; exit 2; }
+  if [ -n "${MUTATION_RETRY:-}" ]; then  # the last run's scratch copy: what it left alive, again
+    work=$(ls -td "${TMPDIR:-/tmp}/emran-mutation-$group".* 2>/dev/null | head -1)
+    [ -n "$work" ] || { echo "no earlier run of $group to retry" >&2; exit 2; }
+    echo "== $group: retry in $work (tools/mutmut_retry.py)"
+    python3 "$root/tools/mutmut_retry.py" "$work" "$group" "${MUTATION_JOBS:-2}" "${TESTS[$group]}"
+    python3 "$root/tools/mutation_score.py" "$work/results.txt" "$group" "$root/docs/mutation/$group.txt"
+    continue
+  fi
   work=$(mktemp -d "${TMPDIR:-/tmp}/emran-mutation-$group.XXXXXX")
   cp -r "$root/src" "$root/tests" "$root/pyproject.toml" "$work/"
   cat >> "$work/pyproject.toml" <<TOML

@@ -26,6 +26,7 @@ def main(path: str, group: str, out: str) -> None:
         if status not in KILLED:
             survivors[module].append(f"{name} ({status})")
     lines = [f"# mutation group {group}"]
+    lines += [line.rstrip() for line in open(path, encoding="utf-8") if line.startswith("# ")]
     for module, counts in sorted(status_by_module.items()):
         ran = sum(n for status, n in counts.items() if status not in ("skipped", "not checked"))
         killed = sum(counts[s] for s in KILLED)
