@@ -3,17 +3,18 @@
     python tools/mutmut_retry.py SCRATCH GROUP JOBS TESTS
 
 TESTS is the group's test selection as ``tools/mutation.sh`` holds it (quoted, comma-separated
-pytest arguments). SCRATCH is the group's scratch copy from its last ``tools/mutation.sh GROUP`` run (with its
-``results.txt``). Every mutant that run did not kill (survived, no tests, suspicious, or not checked when the
-run was stopped) runs again
-in mutmut's way, ``MUTANT_UNDER_TEST=NAME python -m pytest -x TESTS`` in the copy's ``mutants``
-folder, with the repository's tests and unmutated modules copied in first; the mutants that were
-killed count as killed, as they were by tests that are still there. A full mutmut run with a new
-test selection starts again from nothing (and this group's runs take more than an hour); this is
-that run's score for the new tests. A mutant is killed when a test fails, or when the tests take
-five times as long as on the unmutated modules (at least 120 s). Refused if a mutated module changed since the run (its
-mutants would no longer be the module's). Writes ``SCRATCH/results.txt`` anew, in the format of
-``mutmut results --all true``, and prints a line per mutant tried.
+pytest arguments). SCRATCH is the group's scratch copy from its last ``tools/mutation.sh GROUP``
+run (with its ``results.txt``). Every mutant that run did not kill (survived, no tests,
+suspicious, or not checked when the run was stopped) runs again as mutmut runs it:
+``pytest -x TESTS`` in the copy's ``mutants`` folder, in a process forked per mutant that
+selects it by name, with the repository's tests and unmutated modules copied in first. The
+mutants that were killed count as killed, as they were by tests that are still there. A full
+mutmut run with a new test selection starts again from nothing (and this group's runs take more
+than an hour); this is that run's score for the new tests. A mutant is killed when a test
+fails, or when its tests take five times as long as on the unmutated modules (at least 120 s).
+Refused if a mutated module changed since the run (its mutants would no longer be the
+module's). Writes ``SCRATCH/results.txt`` anew, in the format of ``mutmut results --all
+true``, and prints a line per mutant tried.
 """
 
 from __future__ import annotations
@@ -23,10 +24,9 @@ import json
 import os
 import re
 import shutil
-import subprocess
+import signal
 import sys
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 KILLED = {"killed", "timeout", "caught by type check"}
@@ -51,20 +51,55 @@ def _sync(root: Path, scratch: Path) -> None:
         shutil.copytree(root / "tests", folder)
 
 
-def _try(mutants_dir: Path, name: str, tests: list[str], timeout: float) -> str:
-    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-    env.update(MUTANT_UNDER_TEST=name, PYTHONPATH=str(mutants_dir / "src"))
-    command = [sys.executable, "-m", "pytest", "-x", "-q", "-p", "no:cacheprovider", *tests]
-    try:
-        done = subprocess.run(command, cwd=mutants_dir, env=env, capture_output=True,
-                              timeout=timeout, check=False)
-    except subprocess.TimeoutExpired:
-        return "timeout"
-    if done.returncode == 0:
-        return "survived"
-    if done.returncode == 1:  # a test failed
-        return "killed"
-    sys.exit(f"pytest exited with {done.returncode} on {name}:\n{done.stdout.decode()[-2000:]}")
+def _run(mutants_dir: Path, names: list[str], tests: list[str], jobs: int,
+         timeout: float) -> dict[str, str]:
+    """Each mutant's tests in a child forked from this process, after it imported the copy's
+    emran and loaded its compiled kernels once (mutmut's own way: an interpreter per mutant
+    costs seconds of imports); the child picks its mutant with mutmut's trampoline."""
+    import pytest
+    from mutmut.mutation.trampoline import set_mutant_under_test
+
+    os.chdir(mutants_dir)
+    sys.path.insert(0, str(mutants_dir / "src"))
+    import numpy as np
+
+    from emran import EMRAN  # the copy's, imported and compiled once for every child
+
+    EMRAN(1, 1).partial_fit(np.zeros((2, 1)), np.ones((2, 1))).predict(np.zeros((1, 1)))
+
+    args = ["-x", "-q", "-p", "no:cacheprovider", *tests]
+    queue, running, outcomes, stopped = list(names), {}, {}, set()
+    while queue or running:
+        while queue and len(running) < jobs:
+            name = queue.pop(0)
+            pid = os.fork()
+            if pid == 0:  # the child: its mutant, the tests, its exit code
+                set_mutant_under_test(name)
+                quiet = os.open(os.devnull, os.O_WRONLY)
+                os.dup2(quiet, 1)
+                os.dup2(quiet, 2)
+                os._exit(int(pytest.main(args)))
+            running[pid] = (name, time.perf_counter())
+        pid, status = os.waitpid(-1, os.WNOHANG)
+        if pid == 0:
+            time.sleep(0.02)
+            for child, (_, started) in running.items():
+                if child not in stopped and time.perf_counter() - started > timeout:
+                    os.kill(child, signal.SIGKILL)
+                    stopped.add(child)
+            continue
+        name, _ = running.pop(pid)
+        code = os.waitstatus_to_exitcode(status)
+        if pid in stopped:
+            outcomes[name] = "timeout"
+        elif code == 0:
+            outcomes[name] = "survived"
+        elif code in (1, 3):  # a test failed, or the mutant broke pytest's own run
+            outcomes[name] = "killed"
+        else:
+            sys.exit(f"pytest exited with {code} on {name!r}")
+        print(f"{len(outcomes)}/{len(names)} {outcomes[name]}: {name}", flush=True)
+    return outcomes
 
 
 def main(scratch: str, group: str, jobs: str, selection: str) -> None:
@@ -82,15 +117,13 @@ def main(scratch: str, group: str, jobs: str, selection: str) -> None:
              if status not in KILLED and status != "skipped"]
     _sync(root, scratch_dir)
     started = time.perf_counter()
-    if _try(scratch_dir / "mutants", "", tests, TIMEOUT_S) != "survived":
+    if _run(scratch_dir / "mutants", [""], tests, 1, TIMEOUT_S)[""] != "survived":
         sys.exit("the tests fail on the unmutated modules in the scratch copy")
     # a mutant may recompile the kernels (another dtype) or loop for ever
     limit = max(120.0, 5 * (time.perf_counter() - started))
-    with ThreadPoolExecutor(int(jobs)) as pool:
-        outcomes = list(pool.map(lambda n: _try(scratch_dir / "mutants", n, tests, limit),
-                                 retry))
+    found = _run(scratch_dir / "mutants", retry, tests, int(jobs), limit)
+    outcomes = [found[name] for name in retry]
     for name, outcome in zip(retry, outcomes, strict=True):
-        print(f"{outcome}: {name} (was {statuses[name]})")
         statuses[name] = outcome
     note = (f"# a retry ({group}) of the {len(retry)} mutants the run did not kill, against "
             "the tests of the repository then (tools/mutmut_retry.py); the others counted "
