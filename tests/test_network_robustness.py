@@ -316,3 +316,15 @@ def test_every_form_of_an_input_predicts_the_same(backend):
             net.predict_one(bad)
         with pytest.raises(ValueError, match=r"^x must have shape \(2,\)"):
             net.learn_one(bad, [0.0])
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_float64_target_of_the_wrong_shape_is_refused_naming_y(backend):
+    """A float64, C-contiguous y skips the conversion only when its shape is (n,); any other
+    shape is refused before the step reads it."""
+    net = EMRAN(1, 1, VB, backend=backend).partial_fit(*stream(14, 30))
+    before = state(net)
+    for bad in (np.zeros(2), np.zeros((1, 1)), np.zeros(0)):
+        with pytest.raises(ValueError, match=r"^y must have shape \(1,\)"):
+            net.learn_one(np.zeros(1), bad)
+    assert_same(before, state(net))

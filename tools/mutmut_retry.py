@@ -52,7 +52,7 @@ def _sync(root: Path, scratch: Path) -> None:
 
 
 def _run(mutants_dir: Path, names: list[str], tests: list[str], jobs: int,
-         timeout: float) -> dict[str, str]:
+         timeout: float, record=None) -> dict[str, str]:
     """Each mutant's tests in a child forked from this process, after it imported the copy's
     emran and loaded its compiled kernels once (mutmut's own way: an interpreter per mutant
     costs seconds of imports); the child picks its mutant with mutmut's trampoline."""
@@ -99,6 +99,8 @@ def _run(mutants_dir: Path, names: list[str], tests: list[str], jobs: int,
         else:
             sys.exit(f"pytest exited with {code} on {name!r}")
         print(f"{len(outcomes)}/{len(names)} {outcomes[name]}: {name}", flush=True)
+        if record is not None:
+            record(name, outcomes[name])
     return outcomes
 
 
@@ -113,24 +115,28 @@ def main(scratch: str, group: str, jobs: str, selection: str) -> None:
         found = re.match(r"\s*(\S+): (.+)$", line)
         if found and "__mutmut_" in found.group(1):
             statuses[found.group(1)] = found.group(2)
-    retry = [name for name, status in statuses.items()
-             if status not in KILLED and status != "skipped"]
+    # the survivors first (what new tests aim at), then what the run did not reach
+    retry = sorted((name for name, status in statuses.items()
+                    if status not in KILLED and status != "skipped"),
+                   key=lambda name: statuses[name] == "not checked")
     _sync(root, scratch_dir)
     started = time.perf_counter()
     if _run(scratch_dir / "mutants", [""], tests, 1, TIMEOUT_S)[""] != "survived":
         sys.exit("the tests fail on the unmutated modules in the scratch copy")
     # a mutant may recompile the kernels (another dtype) or loop for ever
     limit = max(120.0, 5 * (time.perf_counter() - started))
-    found = _run(scratch_dir / "mutants", retry, tests, int(jobs), limit)
-    outcomes = [found[name] for name in retry]
-    for name, outcome in zip(retry, outcomes, strict=True):
-        statuses[name] = outcome
     note = (f"# a retry ({group}) of the {len(retry)} mutants the run did not kill, against "
             "the tests of the repository then (tools/mutmut_retry.py); the others counted "
             "killed, as in that run")
-    results.write_text(note + "\n" + "".join(f"    {name}: {status}\n"
-                                             for name, status in statuses.items()),
+
+    def record(name, outcome):  # the file stays a whole report if the retry is stopped
+        statuses[name] = outcome
+        tmp = results.with_suffix(".tmp")
+        tmp.write_text(note + "\n" + "".join(f"    {n}: {s}\n" for n, s in statuses.items()),
                        encoding="utf-8")
+        tmp.replace(results)
+
+    _run(scratch_dir / "mutants", retry, tests, int(jobs), limit, record)
 
 
 if __name__ == "__main__":
