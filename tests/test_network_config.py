@@ -116,7 +116,8 @@ def test_a_number_that_is_not_a_finite_real_is_refused_by_name(name, bad):
 
 
 def test_an_integer_number_is_taken_as_a_number():
-    assert EMRANConfig(overlap=2).overlap == 2 and EMRANConfig(error_threshold=0).error_threshold == 0
+    assert EMRANConfig(overlap=2).overlap == 2
+    assert EMRANConfig(error_threshold=0).error_threshold == 0
 
 
 @pytest.mark.parametrize("name,low", [("rms_window", 1), ("prune_window", 1),

@@ -13,14 +13,16 @@ from pathlib import Path
 KILLED = {"killed", "timeout", "caught by type check"}
 
 
+def statuses(path: str) -> dict[str, str]:
+    """Mutant name -> status, in the file's order, from ``mutmut results --all true``."""
+    found = (re.match(r"\s*(\S+): (.+)$", line) for line in open(path, encoding="utf-8"))
+    return {m.group(1): m.group(2) for m in found if m and "__mutmut_" in m.group(1)}
+
+
 def main(path: str, group: str, out: str) -> None:
     status_by_module: dict[str, Counter] = defaultdict(Counter)
     survivors: dict[str, list[str]] = defaultdict(list)
-    for line in open(path, encoding="utf-8"):
-        found = re.match(r"\s*(\S+): (.+)$", line)
-        if not found or "__mutmut_" not in found.group(1):
-            continue
-        name, status = found.groups()
+    for name, status in statuses(path).items():
         module = re.split(r"\.x[_ǁ]", name, maxsplit=1)[0]
         status_by_module[module][status] += 1
         if status not in KILLED:

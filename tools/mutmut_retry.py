@@ -29,7 +29,9 @@ import sys
 import time
 from pathlib import Path
 
-KILLED = {"killed", "timeout", "caught by type check"}
+from mutation_score import KILLED  # this folder is on the path of a script run from it
+from mutation_score import statuses as read_statuses
+
 TIMEOUT_S = 1200  # the unmutated run, which compiles the kernels in the copy
 
 
@@ -109,12 +111,7 @@ def main(scratch: str, group: str, jobs: str, selection: str) -> None:
     root = Path(__file__).resolve().parents[1]
     scratch_dir = Path(scratch)
     results = scratch_dir / "results.txt"
-    lines = results.read_text(encoding="utf-8").splitlines()
-    statuses = {}
-    for line in lines:
-        found = re.match(r"\s*(\S+): (.+)$", line)
-        if found and "__mutmut_" in found.group(1):
-            statuses[found.group(1)] = found.group(2)
+    statuses = read_statuses(str(results))
     # the survivors first (what new tests aim at), then what the run did not reach
     retry = sorted((name for name, status in statuses.items()
                     if status not in KILLED and status != "skipped"),
