@@ -6,6 +6,7 @@ Each check names the field and the expectation of the docstring, so a bound move
 
 import json
 import math
+import re
 
 import pytest
 
@@ -68,14 +69,17 @@ TINY = 5e-324
 
 @pytest.mark.parametrize("name", CLOSED_AT_ZERO)
 def test_a_bound_closed_at_zero_takes_zero_and_refuses_below(name):
+    """The message states the whole range: no upper bound where the field has none."""
     assert getattr(EMRANConfig(**{name: 0.0}), name) == 0.0
-    with pytest.raises(ValueError, match=rf"^{name} must be >= 0"):
+    upper = re.escape(" and <= 1") if name in AT_MOST_ONE else ""
+    with pytest.raises(ValueError, match=rf"^{name} must be >= 0{upper}, got -5e-324$"):
         EMRANConfig(**{name: -TINY})
 
 
 @pytest.mark.parametrize("name", OPEN_AT_ZERO)
 def test_a_bound_open_at_zero_refuses_zero_and_takes_the_smallest_double(name):
-    with pytest.raises(ValueError, match=rf"^{name} must be > 0"):
+    upper = re.escape(" and <= 1") if name in AT_MOST_ONE else ""
+    with pytest.raises(ValueError, match=rf"^{name} must be > 0{upper}, got 0.0$"):
         EMRANConfig(**{name: 0.0})
     changes = {name: TINY}
     if name == "distance_max":  # distance_min <= distance_max is checked only with a decay

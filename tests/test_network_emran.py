@@ -97,8 +97,18 @@ def test_bad_constructor_arguments():
         EMRAN(1, 1, backend="cuda")
     with pytest.raises(ValueError, match="input_scale"):
         EMRAN(2, 1, EMRANConfig.paper(input_scale=(1.0,)))
-    with pytest.raises(ValueError, match="config"):
+    with pytest.raises(ValueError, match=r"^config must be an EMRANConfig, got dict$"):
         EMRAN(1, 1, config={"overlap": 1})
+
+
+def test_the_constructor_arguments_are_read_back():
+    config = EMRANConfig.mran()
+    net = EMRAN(2, 3, config, seed=5, backend="numpy")
+    assert (net.n_inputs, net.n_outputs, net.config, net.seed, net.backend) == (
+        2, 3, config, 5, "numpy")
+    default = EMRAN(1, 1)
+    assert (default.config, default.seed, default.backend) == (EMRANConfig.paper(), None,
+                                                               "numba")
 
 
 @pytest.mark.parametrize("field,value", [

@@ -141,6 +141,33 @@ def test_max_neurons_needing_absurd_memory_is_refused_before_allocating():
         EMRAN(10, 1, EMRANConfig.mran(max_neurons=10**5))
 
 
+@pytest.mark.parametrize("config", [
+    EMRANConfig.paper(max_neurons=8),
+    EMRANConfig.paper(max_neurons=8, linear_tail=True),
+    EMRANConfig.paper(max_neurons=8, relative_thresholds=True),
+    EMRANConfig.paper(max_neurons=8, joint_output_weights=True),
+    EMRANConfig.mran(max_neurons=8, distance_decay=None),  # the full covariance
+], ids=["winner", "tail", "relative", "joint", "full"])
+def test_the_memory_check_counts_the_state_the_learner_allocates(monkeypatch, config):
+    """The check before allocating uses the size of the float state as allocated (8 bytes a
+    double, every mode's buffers): a limit at exactly that size lets the learner be built,
+    one byte less refuses it, with both sizes in GiB and the way out for the mode."""
+    import emran.network.emran as module
+
+    allocated = EMRAN(3, 2, config).kernel_buffers()[0].nbytes
+    monkeypatch.setattr(module, "MAX_STATE_BYTES", allocated)
+    assert EMRAN(3, 2, config).kernel_buffers()[0].nbytes == allocated
+    monkeypatch.setattr(module, "MAX_STATE_BYTES", allocated - 1)
+    full = not config.winner_only
+    expected = (f"config.max_neurons=8 would need {allocated / 2**30:.3g} GiB of state for "
+                f"n_inputs=3, n_outputs=2{' with the full covariance' if full else ''} "
+                f"(limit {(allocated - 1) / 2**30:.3g} GiB): lower max_neurons"
+                f"{' or set winner_only=True' if full else ''}")
+    with pytest.raises(ValueError) as refused:
+        EMRAN(3, 2, config)
+    assert str(refused.value) == expected
+
+
 def rewrite(src, dst, **changes):
     """A copy of a saved learner with some arrays replaced and the checksum recomputed."""
     from emran.network import state_checksum

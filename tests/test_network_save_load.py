@@ -263,6 +263,22 @@ def test_the_checksum_covers_names_dtypes_shapes_and_bytes():
 
 
 # ------------------------------------------------------------------ formats
+@pytest.mark.parametrize("q0, q", [(1e-3, 1e-3), (1e-20, 1e-12 * 0.5), (2.0, 0.5)])
+def test_a_new_learner_starts_the_vb_estimator_at_its_prior(tmp_path, q0, q):
+    """[alpha, beta (n), u (n), c0, c1, q] of a new learner, as its file holds it: alpha = 1
+    and beta = sigma_v^2(0), so that R = beta / alpha starts at sigma_v^2(0); no last
+    whitened innovation (u = 0); the drift test's means c0 = 1, c1 = 0 (no correlation
+    yet); q = sigma_eta^2(0) held in [max(floor, 1e-12 p0), p0] (PAPER-NOTES 20)."""
+    config = VB.replace(measurement_noise0=0.3, process_noise0=q0, p0=0.5,
+                        process_noise_floor=0.0)
+    net = EMRAN(2, 3, config)
+    np.testing.assert_array_equal(net.measurement_noise, [0.3] * 3)
+    assert net.process_noise == q
+    net.save(tmp_path / "net.npz")
+    np.testing.assert_array_equal(read(tmp_path / "net.npz")["vb_state"],
+                                  [1.0, 0.3, 0.3, 0.3, 0.0, 0.0, 0.0, 1.0, 0.0, q])
+
+
 def test_a_format_1_file_reads_with_fresh_gate_counters_and_vb_state(tmp_path):
     """Format 1 saved five counters and no "vb" state: they read as a new learner's, and the
     learner goes on as the one that was saved."""
@@ -333,15 +349,19 @@ def test_a_loaded_learner_has_the_capacity_of_the_saved_one_and_goes_on_alike(tm
     assert loaded.n_neurons > 16
 
 
-def test_a_loaded_bounded_learner_keeps_its_bound(tmp_path):
-    X, Y = sweep(200)
-    net = EMRAN(1, 1, EMRANConfig.paper(max_neurons=5, **GROW)).partial_fit(X[:60], Y[:60])
-    assert net.n_neurons == 5
+@pytest.mark.parametrize("bound", [5, 20])
+def test_a_loaded_bounded_learner_keeps_its_bound(tmp_path, bound):
+    """A bounded learner is allocated for its bound and never reallocated, at 16 neurons or
+    more too (where an unbounded one's load allocates the next power of two)."""
+    X, Y = sweep(400)
+    net = EMRAN(1, 1, EMRANConfig.paper(max_neurons=bound, **GROW)).partial_fit(X[:200],
+                                                                                 Y[:200])
+    assert net.n_neurons == bound
     net.save(tmp_path / "net.npz")
     loaded = EMRAN.load(tmp_path / "net.npz")
     assert [b.shape for b in loaded.kernel_buffers()] == [b.shape for b in net.kernel_buffers()]
-    assert_goes_on_alike(net, loaded, X[60:], Y[60:])
-    assert loaded.n_neurons == 5
+    assert_goes_on_alike(net, loaded, X[200:], Y[200:])
+    assert loaded.n_neurons == bound
 
 
 MODES = {
