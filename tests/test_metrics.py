@@ -117,6 +117,27 @@ def test_paired_comparison_by_hand():
     assert metrics.paired_comparison([0.1, 0.3, -0.1], [0.0] * 3, level=0.5).verdict == 1
 
 
+def test_paired_comparison_at_its_edges():
+    # no difference at all is a tie: |mean| = half-width = 0, with one seed or two
+    assert metrics.paired_comparison([1.0, 2.0], [1.0, 2.0]) == (0.0, 0.0, 0)
+    assert metrics.paired_comparison([1.0], [1.0]) == (0.0, 0.0, 0)
+    # one seed: no spread to estimate, a half-width of 0, the figures compared as they are
+    assert metrics.paired_comparison([2.0], [1.0]) == (1.0, 0.0, 1)
+    assert metrics.paired_comparison([1.0], [2.0]) == (-1.0, 0.0, -1)
+    # two seeds already give an interval: d = [1, 3], std sqrt(2), t(0.975, 1) sqrt(2) / sqrt(2)
+    out = metrics.paired_comparison([1.0, 3.0], [0.0, 0.0])
+    assert out.uncertainty == pytest.approx(stats.t.ppf(0.975, 1), rel=1e-12)
+    assert out.difference == 2.0 and out.verdict == 0
+
+
+@pytest.mark.parametrize("level", [0.0, 1.0, 1.5, -0.1, "0.9", None])
+def test_paired_comparison_refuses_a_level_outside_0_1(level):
+    with pytest.raises(ValueError, match=r"^level must be in \(0, 1\), got "):
+        metrics.paired_comparison([1.0, 2.0], [0.0, 0.0], level=level)
+    for inside in (1e-9, 1.0 - 1e-9):
+        assert metrics.paired_comparison([1.0, 2.0], [0.0, 0.0], level=inside).difference == 1.5
+
+
 def test_paired_comparison_cancels_the_seeds_luck():
     rng = np.random.default_rng(3)
     luck = rng.normal(0.0, 1.0, 8)  # per-seed noise shared by both controllers
@@ -132,7 +153,8 @@ def test_paired_comparison_cancels_the_seeds_luck():
 
 @pytest.mark.parametrize("a, b, name", [([1.0, 2.0], [1.0], "a and b"),
                                         ([[1.0, 2.0]], [[1.0, 2.0]], "a and b"),
-                                        ([1.0, np.nan], [1.0, 2.0], "a must be finite")])
+                                        ([1.0, np.nan], [1.0, 2.0], "^a must be finite"),
+                                        ([1.0, 2.0], [np.inf, 2.0], "^b must be finite")])
 def test_paired_comparison_refuses_unpaired_figures(a, b, name):
     with pytest.raises(ValueError, match=name):
         metrics.paired_comparison(a, b)

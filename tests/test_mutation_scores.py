@@ -1,7 +1,9 @@
 """docs/mutation.md quotes the mutation scores the tools wrote, not figures typed by hand."""
 
+import hashlib
 import importlib.util
 import re
+import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -18,21 +20,50 @@ def _table_tool():
 
 def test_a_score_file_is_read_module_by_module(tmp_path):
     tool = _table_tool()
-    (tmp_path / "first").mkdir()
-    (tmp_path / "first" / "g.txt").write_text(
+    src = tmp_path / "src" / "emran"
+    src.mkdir(parents=True)
+    (src / "a.py").write_text("x = 1\n")
+    (src / "b.py").write_text("x = 2\n")
+    digest = hashlib.sha256(b"x = 1\n").hexdigest()
+    scores = tmp_path / "scores"
+    (scores / "first").mkdir(parents=True)
+    (scores / "first" / "g.txt").write_text(
         "# mutation group g\nemran.a: 3 of 4 killed (75.0 %); killed 3, survived 1\n"
         "    emran.a.x_f__mutmut_1 (survived)\n")
-    (tmp_path / "g.txt").write_text(
-        "# mutation group g\nemran.a: 4 of 4 killed (100.0 %); killed 4\n"
+    (scores / "g.txt").write_text(
+        f"# mutation group g\n# source emran.a sha256={digest}\n"
+        f"# source emran.b sha256={digest}\n"
+        "emran.a: 4 of 4 killed (100.0 %); killed 4\n"
         "emran.b: 0 of 0 killed (-); not checked 2\n")
-    (tmp_path / "k.txt").write_text(
+    (scores / "k.txt").write_text(
         "# kernels\nemran._k (numba kernels): 1 of 3 killed (33.3 %); killed 1, survived 2\n")
-    assert tool.scores(tmp_path / "g.txt") == {"emran.a": (4, 4), "emran.b": (0, 0)}
-    assert tool.table(tmp_path).splitlines()[2:] == [
-        "| g | `emran.a` | 3 of 4 (75.0 %) | 4 of 4 (100.0 %) |",
-        "| g | `emran.b` | - | 0 of 0 (-) |",
-        "| k | `emran._k` | - | 1 of 3 (33.3 %) |",
+    assert tool.scores(scores / "g.txt") == {"emran.a": (4, 4), "emran.b": (0, 0)}
+    assert tool.sources(scores / "g.txt") == {"emran.a": digest, "emran.b": digest}
+    assert tool.table(scores, tmp_path / "src").splitlines()[2:] == [
+        "| g | `emran.a` | 3 of 4 (75.0 %) | 4 of 4 (100.0 %) | yes |",
+        "| g | `emran.b` | - | 0 of 0 (-) | **no: changed since** |",
+        "| k | `emran._k` | - | 1 of 3 (33.3 %) | not recorded |",
     ]
+
+
+def test_the_score_tools_fingerprint_the_source_the_table_compares(tmp_path):
+    """The line mutation_score.py (and mutate_kernels.py) write is the one the table reads."""
+    sys.path.insert(0, str(ROOT / "tools"))
+    try:
+        from mutation_score import module_path, source_line
+    finally:
+        sys.path.remove(str(ROOT / "tools"))
+    path = module_path(ROOT / "src", "emran.metrics")
+    assert path == ROOT / "src" / "emran" / "metrics.py"
+    (tmp_path / "m.txt").write_text(source_line("emran.metrics", path) + "\n")
+    assert _table_tool().sources(tmp_path / "m.txt") == {
+        "emran.metrics": hashlib.sha256(path.read_bytes()).hexdigest()}
+
+
+def test_every_latest_score_records_the_source_it_mutated():
+    tool = _table_tool()
+    for path in SCORES.glob("*.txt"):
+        assert set(tool.scores(path)) <= set(tool.sources(path)), path.name
 
 
 def test_the_note_quotes_the_table_of_the_committed_score_files():

@@ -107,3 +107,15 @@ def test_r_follows_a_step_in_the_noise_level_within_a_window():
     after = r[3300:] / (9 * S2)
     assert abs(np.mean(after) - 1.0) < 0.1
     assert np.all(np.abs(after - 1.0) < 0.5)  # a window of ~100 samples: +-14 % one sigma
+
+
+def test_ekf_update_refuses_a_non_finite_or_indefinite_s_as_documented():
+    """S = R + H^T P- H (12) that is not finite raises FloatingPointError, saying so, before
+    any factoring; one that is finite but not positive definite raises LinAlgError."""
+    w, H, e = np.zeros(1), np.eye(1), np.array([1.0])
+    with pytest.raises(FloatingPointError, match="^non-finite innovation covariance S$"):
+        kf.ekf_update(w, np.array([[np.inf]]), H, e, np.array([1.0]))
+    with pytest.raises(FloatingPointError, match="^non-finite innovation covariance S$"):
+        kf.ekf_update(w, np.eye(1), H, e, np.array([np.nan]))
+    with pytest.raises(np.linalg.LinAlgError):
+        kf.ekf_update(w, np.eye(1), H, e, np.array([-2.0]))  # S = -1

@@ -250,6 +250,22 @@ def test_the_vb_process_noise_stops_at_its_floor_and_at_its_ceiling(backend):
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("n", [1, 2])
+def test_the_vb_process_noise_ratio_caps_q_at_kappa2_times_the_mean_r(backend, n):
+    """With ``process_noise_ratio`` kappa^2 the ceiling of q is min(p0, kappa^2 mean_i R_i),
+    R this step's estimate (PAPER-NOTES 23): the climbing target that takes q to p0 above
+    takes it to kappa^2 mean(R) exactly, well below p0."""
+    config = EMRANConfig.paper(noise_estimator="vb", drift_gain=0.5, max_neurons=1,
+                               process_noise_ratio=1e-3)
+    net = EMRAN(1, n, config, backend=backend)
+    for k in range(400):
+        net.learn_one([0.0], 0.05 * k * np.arange(1, n + 1))
+    ceiling = 1e-3 * float(np.sum(net.measurement_noise)) / n
+    assert ceiling < config.p0 / 50
+    assert net.process_noise == pytest.approx(ceiling, rel=1e-14)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
 def test_the_input_statistics_are_plain_then_weighted_by_one_over_scale_window(backend,
                                                                               tmp_path):
     """PAPER-NOTES 20's running spread: with scale_window = 4, the first four inputs give

@@ -36,6 +36,8 @@ import sys
 import time
 from pathlib import Path
 
+from mutation_score import source_line  # this folder is on the path of a script run from it
+
 SWAPS = {ast.Lt: ast.LtE, ast.LtE: ast.Lt, ast.Gt: ast.GtE, ast.GtE: ast.Gt, ast.Eq: ast.NotEq,
          ast.NotEq: ast.Eq, ast.Add: ast.Sub, ast.Sub: ast.Add, ast.Mult: ast.Div,
          ast.Div: ast.Mult, ast.And: ast.Or, ast.Or: ast.And}
@@ -226,7 +228,7 @@ def main(module: str, tests: list[str], out: str | None = None, jobs: int = 1,
                [f"# a retry of the {len(listed)} mutants {retry} listed as survivors (by line "
                 "and description); the others counted killed, as in that run"])
     report = "\n".join([
-        f"# mutation of the numba kernels of {module}", *retried,
+        f"# mutation of the numba kernels of {module}", *retried, source_line(name, path),
         f"{name} (numba kernels): {killed} of {total} killed "
         f"({100.0 * killed / max(total, 1):.1f} %); killed {killed}, survived {len(survivors)}",
         *survivors]) + "\n"

@@ -41,7 +41,7 @@ declare -A TESTS=(
   [control]='"tests/test_control_pid.py", "tests/test_control_edges.py", "tests/test_control_arguments.py", "tests/test_control_alternatives.py", "tests/test_control_estimators.py", "tests/test_control_faults.py", "tests/test_fast_paths.py"'
   [trajectory]='"tests/test_trajectory.py", "tests/test_trajectory_joint_space.py", "tests/test_trajectory_training.py", "tests/test_trajectory_edges.py", "tests/test_sim_validation.py"'
   [dynamics]='"tests/test_robots_dynamics.py"'
-  [network]='"tests/test_network_rbf.py", "tests/test_network_growth.py", "tests/test_network_update.py", "tests/test_network_filter.py", "tests/test_network_churn.py", "tests/test_network_pruning.py", "tests/test_network_equations_by_hand.py"'
+  [network]='"tests/test_network_rbf.py", "tests/test_network_growth.py", "tests/test_network_update.py", "tests/test_network_filter.py", "tests/test_network_churn.py", "tests/test_network_pruning.py", "tests/test_network_equations_by_hand.py", "tests/test_network_joint.py", "tests/test_network_kernel_boundaries.py"'
   [learner]='"tests/test_network_config.py", "tests/test_network_save_load.py", "tests/test_network_kernel_boundaries.py", "tests/test_network_kernel_branches.py", "tests/test_network_gate_by_hand.py", "tests/test_growth_rms_criterion.py", "tests/test_network_robustness.py", "tests/test_network_emran.py", "--deselect", "tests/test_network_emran.py::test_long_winner_run_stays_positive_definite_and_converges", "--deselect", "tests/test_network_robustness.py::test_a_gated_learner_ignores_outliers_of_a_thousand_times_the_signal"'
 )
 groups=("$@")

@@ -2,15 +2,29 @@
 
 A mutant is killed when a test failed or timed out on it; the score is killed / (every mutant
 that ran), and the survivors (and mutants no selected test reaches) are listed by name; the
-report is printed and written whole to OUT (docs/mutation/GROUP.txt).
+report is printed and written whole to OUT (docs/mutation/GROUP.txt). It records the SHA-256
+of each mutated module as the run mutated it (RESULTS lies in the run's scratch copy, whose
+``src`` holds them), so that ``tools/mutation_table.py`` can tell a score of the current
+source from one of a source changed since.
 """
 
+import hashlib
 import re
 import sys
 from collections import Counter, defaultdict
 from pathlib import Path
 
 KILLED = {"killed", "timeout", "caught by type check"}
+
+
+def source_line(module: str, path: Path) -> str:
+    """The report line that fingerprints ``module`` (``emran.metrics``) by its file's SHA-256."""
+    return f"# source {module} sha256={hashlib.sha256(path.read_bytes()).hexdigest()}"
+
+
+def module_path(src: Path, module: str) -> Path:
+    """``src/emran/metrics.py`` for ``emran.metrics``."""
+    return src.joinpath(*module.split(".")).with_suffix(".py")
 
 
 def statuses(path: str) -> dict[str, str]:
@@ -29,6 +43,8 @@ def main(path: str, group: str, out: str) -> None:
             survivors[module].append(f"{name} ({status})")
     lines = [f"# mutation group {group}"]
     lines += [line.rstrip() for line in open(path, encoding="utf-8") if line.startswith("# ")]
+    src = Path(path).resolve().parent / "src"  # the scratch copy's modules, as mutated
+    lines += [source_line(module, module_path(src, module)) for module in sorted(status_by_module)]
     for module, counts in sorted(status_by_module.items()):
         ran = sum(n for status, n in counts.items() if status not in ("skipped", "not checked"))
         killed = sum(counts[s] for s in KILLED)

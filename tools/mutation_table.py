@@ -5,11 +5,15 @@
 ``docs/mutation/GROUP.txt`` holds the latest run of a group (tools/mutation.sh, or
 tools/mutate_kernels.py with ``--out``), ``docs/mutation/first/GROUP.txt`` its first run, kept
 as it was; the table gives both per module, so the note never quotes a score by hand
-(tests/test_mutation_scores.py checks that the committed table is this one).
+(tests/test_mutation_scores.py checks that the committed table is this one). Its last column
+says whether the latest run mutated the module as it is now: the SHA-256 the report recorded
+against the file's. An edit of a scored module changes the table (the test then asks for it
+to be written again), and the table then says the score is of the source before the edit.
 """
 
 from __future__ import annotations
 
+import hashlib
 import re
 import sys
 from pathlib import Path
@@ -17,6 +21,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 BEGIN, END = "<!-- scores:begin -->", "<!-- scores:end -->"
 SCORE_LINE = re.compile(r"^(\S+)(?: \(numba kernels\))?: (\d+) of (\d+) killed \(([^)]*)\)")
+SOURCE_LINE = re.compile(r"^# source (\S+) sha256=([0-9a-f]{64})$")
 
 
 def scores(path: Path) -> dict[str, tuple[int, int]]:
@@ -29,6 +34,20 @@ def scores(path: Path) -> dict[str, tuple[int, int]]:
     return found
 
 
+def sources(path: Path) -> dict[str, str]:
+    """Module -> the SHA-256 of its file as the run recorded it in the score file."""
+    found = (SOURCE_LINE.match(line) for line in path.read_text(encoding="utf-8").splitlines())
+    return {m.group(1): m.group(2) for m in found if m}
+
+
+def _current(module: str, recorded: str | None, src: Path) -> str:
+    if recorded is None:
+        return "not recorded"
+    path = src.joinpath(*module.split(".")).with_suffix(".py")
+    now = hashlib.sha256(path.read_bytes()).hexdigest() if path.exists() else None
+    return "yes" if now == recorded else "**no: changed since**"
+
+
 def _cell(counts: tuple[int, int] | None) -> str:
     if counts is None:
         return "-"
@@ -37,15 +56,19 @@ def _cell(counts: tuple[int, int] | None) -> str:
     return f"{killed} of {ran} ({percent})"
 
 
-def table(folder: Path) -> str:
-    """The Markdown table: group, module, first run, latest run (killed of the mutants run)."""
-    rows = ["| group | module | first run | latest run |", "|---|---|---|---|"]
+def table(folder: Path, src: Path = ROOT / "src") -> str:
+    """The Markdown table: group, module, first run, latest run (killed of the mutants run),
+    and whether the latest run mutated the module's current source (under ``src``)."""
+    rows = ["| group | module | first run | latest run | latest run on the current source |",
+            "|---|---|---|---|---|"]
     for latest_file in sorted(folder.glob("*.txt")):
         group = latest_file.stem
         first_file = folder / "first" / latest_file.name
         first = scores(first_file) if first_file.exists() else {}
+        recorded = sources(latest_file)
         for module, counts in sorted(scores(latest_file).items()):
-            rows.append(f"| {group} | `{module}` | {_cell(first.get(module))} | {_cell(counts)} |")
+            rows.append(f"| {group} | `{module}` | {_cell(first.get(module))} | {_cell(counts)} "
+                        f"| {_current(module, recorded.get(module), src)} |")
     return "\n".join(rows)
 
 
