@@ -209,3 +209,95 @@ def test_the_guard_over_an_emran_predicts_once_a_step_and_matches_predicting_aga
         return est.state.copy()
 
     np.testing.assert_array_equal(run(lambda net: net), run(WithoutError))
+
+
+class Linear(Recorder):
+    """h(chi) = offset + chi[:2]: an estimate that depends on the pattern it is given."""
+
+    def predict_one(self, x):
+        return self.output + np.asarray(x)[:2]
+
+
+def test_the_guard_clips_from_above_and_below_what_the_learner_predicts_for_this_pattern():
+    est = GuardedEstimator(Linear([0.0, 0.0]), 2)
+    est.learn_one([0.01, 0.01, 0, 0, 0, 0], [0.01, 0.01])  # error 0 against the prior's |y|^2
+    assert est.trusted
+    np.testing.assert_allclose(est.bound, [0.01, 0.01])
+    inside = np.array([0.004, -0.002, 0.0, 0.0, 0.0, 0.0])
+    np.testing.assert_allclose(est.predict_one(inside), [0.004, -0.002])
+    beyond = np.array([0.5, -0.5, 0.0, 0.0, 0.0, 0.0])
+    np.testing.assert_allclose(est.predict_one(beyond), [0.01, -0.01])
+    np.testing.assert_allclose(est.predict_one(-beyond), [-0.01, 0.01])
+
+
+def test_the_guard_names_the_learner_when_its_prediction_before_a_pair_is_not_finite():
+    est = GuardedEstimator(Recorder([np.nan, 0.0]), 2)
+    with pytest.raises(ValueError, match=r"^estimator\.predict_one\(x\) must be finite"):
+        est.learn_one(CHI, [0.1, 0.1])
+    np.testing.assert_array_equal(est.state, np.zeros(5))
+
+
+class Halving(Linear):
+    """A learner that moves its offset half-way to each target, predicting h = offset + chi[:2];
+    its steps report the error before learning while ``report`` holds, then ``report`` itself
+    (a step with no usable error: absent, of another shape or dtype, not an array)."""
+
+    def __init__(self, output, report):
+        super().__init__(output)
+        self.output = self.output.astype(float)
+        self.report, self.reports_left, self.predictions = report, 1, 0
+
+    def predict_one(self, x):
+        self.predictions += 1
+        return super().predict_one(x)
+
+    def learn_one(self, x, y):
+        error = np.asarray(y, float) - (self.output + np.asarray(x)[:2])
+        self.output = self.output + 0.5 * error
+        if self.reports_left:
+            self.reports_left -= 1
+            return SimpleNamespace(error=error, gated=False)
+        step = SimpleNamespace(gated=False)
+        if self.report is not None:
+            step.error = self.report
+        return step
+
+
+@pytest.mark.parametrize("report", [None, np.zeros(3), np.zeros(2, np.float32), [0.0, 0.0]],
+                         ids=["absent", "shape", "dtype", "list"])
+def test_a_learner_that_stops_reporting_its_error_is_asked_for_it_from_then_on(report):
+    """By hand: the first pair predicts and takes the step's (checked) error, the second its
+    error after learning (the step has none to give), every later pair the prediction before
+    learning; the running mean square has weight w = 1 / GUARD_WINDOW."""
+    w, x, y = 1.0 / GUARD_WINDOW, CHI, np.array([0.4, -0.2])
+    inner = Halving([0.1, 0.1], report)
+    est = GuardedEstimator(inner, 2)
+    offset, s_h, errors = np.array([0.1, 0.1]), 0.0, []
+    errors.append(y - (offset + x[:2]))  # pair 1: before learning, which the step reports
+    offset = offset + 0.5 * errors[-1]
+    offset = offset + 0.5 * (y - (offset + x[:2]))  # pair 2 learns, then is asked
+    errors.append(y - (offset + x[:2]))
+    for _ in range(2):  # pairs 3 and 4: asked before learning
+        errors.append(y - (offset + x[:2]))
+        offset = offset + 0.5 * errors[-1]
+    for k, e in enumerate(errors):
+        est.learn_one(x, y)
+        s_h += w * (float(e @ e) - s_h)
+        np.testing.assert_allclose(est.state[3], s_h, rtol=1e-14, err_msg=f"pair {k + 1}")
+    assert inner.predictions == 4
+
+
+def test_the_guard_names_the_learner_when_its_prediction_after_a_pair_is_not_finite():
+    class Diverging(Halving):  # its second pair leaves it predicting inf
+        def learn_one(self, x, y):
+            step = super().learn_one(x, y)
+            if not self.reports_left and not hasattr(step, "error"):
+                self.output = np.array([np.inf, 0.0])
+            return step
+
+    est = GuardedEstimator(Diverging([0.1, 0.1], None), 2)
+    est.learn_one(CHI, [0.4, -0.2])  # reported and checked
+    state = est.state.copy()
+    with pytest.raises(ValueError, match=r"^estimator\.predict_one\(x\) must be finite"):
+        est.learn_one(CHI, [0.4, -0.2])
+    np.testing.assert_array_equal(est.state, state)
