@@ -16,13 +16,12 @@ def test_presets_and_validation():
             ArmParameters.siciliano().replace(amplifier_gain=bad)
 
 
-@pytest.mark.parametrize("plant_cls", [AnalyticPlant, MujocoPlant])
-@pytest.mark.parametrize("inductance", [0.0, 1e-3])
+# the MuJoCo twin has no armature inductance: it is tried without one only
+@pytest.mark.parametrize(("plant_cls", "inductance"), [
+    (AnalyticPlant, 0.0), (AnalyticPlant, 1e-3), (MujocoPlant, 0.0)])
 def test_plant_with_gain_a_is_the_plant_without_driven_by_a_u(plant_cls, inductance):
     """Commanding u through an amplifier of gain A moves the arm as A u without one (the
     disturbance, a voltage at the amplifier's input, included)."""
-    if plant_cls is MujocoPlant and inductance > 0:
-        pytest.skip("the MuJoCo twin has no armature inductance")
     bare = ArmParameters.ericc_like().replace(amplifier_gain=1.0)
     unc = Uncertainty(armature_inductance=inductance,
                       disturbance_amplitude=((0.2, 0.1),), disturbance_frequency=(0.5,),

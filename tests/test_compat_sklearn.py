@@ -2,6 +2,9 @@
 
 import dataclasses
 import inspect
+import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -11,21 +14,40 @@ pytest.importorskip("sklearn")
 from sklearn.base import clone  # noqa: E402
 from sklearn.exceptions import NotFittedError  # noqa: E402
 from sklearn.model_selection import GridSearchCV  # noqa: E402
-from sklearn.utils.estimator_checks import parametrize_with_checks  # noqa: E402
+from sklearn.utils.estimator_checks import (  # noqa: E402
+    check_array_api_input,
+    parametrize_with_checks,
+)
 
 from emran import EMRAN, EMRANConfig  # noqa: E402
 from emran.compat.sklearn import EMRANRegressor  # noqa: E402
 
 # Checks that contradict a fixed-size online network. None does: the checks on sample order
 # only permute the rows given to predict, which is row-wise. A skip added here must carry its
-# reason; sklearn itself skips the array-API and pandas checks when those are not installed.
+# reason; sklearn itself skips the pandas checks when pandas is not installed.
 EXPECTED_FAILED_CHECKS = {}
 
 
 @parametrize_with_checks([EMRANRegressor()],
                          expected_failed_checks=lambda estimator: EXPECTED_FAILED_CHECKS)
 def test_sklearn_estimator_checks(estimator, check):
-    check(estimator)
+    if getattr(check, "func", None) is check_array_api_input:
+        in_array_api_process(check)
+    else:
+        check(estimator)
+
+
+def in_array_api_process(check):
+    """Run sklearn's array-API check where it runs: scipy reads SCIPY_ARRAY_API once, when it
+    is imported, and without it sklearn skips the check; a process of its own keeps the mode
+    out of every other test."""
+    call = (f"check_array_api_input({', '.join(map(repr, check.args))}, EMRANRegressor(), "
+            + ", ".join(f"{k}={v!r}" for k, v in check.keywords.items()) + ")")
+    code = ("from sklearn.utils.estimator_checks import check_array_api_input\n"
+            "from emran.compat.sklearn import EMRANRegressor\n" + call)
+    run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env={**os.environ, "SCIPY_ARRAY_API": "1"}, timeout=600)
+    assert run.returncode == 0, run.stderr  # a skip (SkipTest) fails here too
 
 
 def _data(n=200, m=2, n_outputs=1, seed=0):
