@@ -11,10 +11,15 @@ SCORES = ROOT / "docs" / "mutation"
 
 
 def _table_tool():
-    spec = importlib.util.spec_from_file_location("mutation_table",
-                                                  ROOT / "tools" / "mutation_table.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
+    """tools/mutation_table.py, imported as its script runs: with tools/ on the path."""
+    sys.path.insert(0, str(ROOT / "tools"))
+    try:
+        spec = importlib.util.spec_from_file_location("mutation_table",
+                                                      ROOT / "tools" / "mutation_table.py")
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+    finally:
+        sys.path.remove(str(ROOT / "tools"))
     return module
 
 

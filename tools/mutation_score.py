@@ -17,9 +17,14 @@ from pathlib import Path
 KILLED = {"killed", "timeout", "caught by type check"}
 
 
+def fingerprint(path: Path) -> str:
+    """The SHA-256 of the file at ``path``, in hex."""
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
 def source_line(module: str, path: Path) -> str:
     """The report line that fingerprints ``module`` (``emran.metrics``) by its file's SHA-256."""
-    return f"# source {module} sha256={hashlib.sha256(path.read_bytes()).hexdigest()}"
+    return f"# source {module} sha256={fingerprint(path)}"
 
 
 def module_path(src: Path, module: str) -> Path:

@@ -13,10 +13,11 @@ to be written again), and the table then says the score is of the source before 
 
 from __future__ import annotations
 
-import hashlib
 import re
 import sys
 from pathlib import Path
+
+from mutation_score import fingerprint, module_path  # this folder is on a script's path
 
 ROOT = Path(__file__).resolve().parents[1]
 BEGIN, END = "<!-- scores:begin -->", "<!-- scores:end -->"
@@ -43,8 +44,8 @@ def sources(path: Path) -> dict[str, str]:
 def _current(module: str, recorded: str | None, src: Path) -> str:
     if recorded is None:
         return "not recorded"
-    path = src.joinpath(*module.split(".")).with_suffix(".py")
-    now = hashlib.sha256(path.read_bytes()).hexdigest() if path.exists() else None
+    path = module_path(src, module)
+    now = fingerprint(path) if path.exists() else None
     return "yes" if now == recorded else "**no: changed since**"
 
 
