@@ -1,4 +1,5 @@
-"""Test-suite settings: optional adapters' doctests and hypothesis profiles.
+"""Test-suite settings: optional adapters' doctests, hypothesis profiles, and the system
+dependencies checked once, before any test runs.
 
 numba compiles a kernel on its first call (seconds on a cold cache), which hypothesis would
 report as a deadline miss of whatever example came first, so no test has a deadline. Under CI the
@@ -8,7 +9,9 @@ elsewhere hypothesis explores afresh each run.
 
 import importlib.util
 import os
+from pathlib import Path
 
+import pytest
 from hypothesis import settings
 
 collect_ignore = []
@@ -20,3 +23,18 @@ for module, path in (("river", "src/emran/compat/river.py"),
 settings.register_profile("emran", deadline=None)
 settings.register_profile("ci", deadline=None, derandomize=True)
 settings.load_profile("ci" if os.environ.get("CI") else "emran")
+
+SYSTEM_DEPENDENCIES = {"/usr/bin/chromium": "tests/test_browser.py (Debian's chromium)",
+                       "/usr/bin/clang": "tests/test_export_fuzz.py (Debian's clang, libFuzzer)"}
+"""What the suite needs from the system; tools/install-system-deps.sh installs each."""
+
+
+def pytest_collection_finish(session):
+    """Stop with one line, before the first test, when a collected test needs a system package
+    that is missing (rather than one error per test)."""
+    needed = {item.path.name for item in session.items}
+    missing = [f"{path} for {who}" for path, who in SYSTEM_DEPENDENCIES.items()
+               if Path(who.split()[0]).name in needed and not Path(path).is_file()]
+    if missing:
+        pytest.exit(f"missing system dependency: {'; '.join(missing)}: run "
+                    "`bash tools/install-system-deps.sh`", returncode=4)

@@ -1,6 +1,7 @@
 """The learner benchmarks run in quick mode and produce sane sections (nothing about time)."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -14,7 +15,7 @@ def test_quick_learner_cases_produce_sections(monkeypatch, tmp_path):
     assert "## Learner speed" in text and "## Accuracy, size and speed" in text
     assert "| numba, winner, AEKF |" in text
     assert "Skipped: no data file" in text  # Abalone skips cleanly without its file
-    assert "nan" not in text.split("## Raw figures")[0].lower()
+    assert not re.search(r"\bnan\b", text.split("## Raw figures")[0].lower())  # a figure
 
 
 def test_learner_speed_sizes_are_held_fixed():

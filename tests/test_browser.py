@@ -5,8 +5,9 @@ it: every image loaded (``naturalWidth > 0``), nothing wider than the window
 (``scrollWidth <= innerWidth``), no error in the console or thrown by a script, no request to
 another host. The browser is driven through the Chrome DevTools Protocol on a websocket.
 
-Chromium is Debian's ``chromium`` package (``.ci/run`` installs it). Without it these tests fail:
-a check that skips where it cannot run would pass on every machine that lacks the browser.
+Chromium is Debian's ``chromium`` package (``tools/install-system-deps.sh`` installs it);
+without it the run stops before its first test with one line (conftest.py): a check that skips
+where it cannot run would pass on every machine that lacks the browser.
 """
 
 import contextlib
@@ -67,7 +68,7 @@ class Browser:
     def __init__(self, profile):
         self._stack = contextlib.ExitStack()
         if not Path(CHROMIUM).is_file():
-            pytest.fail(f"{CHROMIUM} is missing: apt-get install -y chromium (.ci/run does)")
+            pytest.fail(f"{CHROMIUM} is missing: bash tools/install-system-deps.sh")
         self.process = subprocess.Popen(
             [CHROMIUM, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
              "--no-first-run", "--disable-background-networking", "--disable-component-update",
@@ -187,11 +188,11 @@ def server():
     # the report rebuilt from the committed results file, as `emran report` writes it
     done = subprocess.run([sys.executable, "-m", "emran.cli", "report",
                            str(ROOT / "docs" / "results" / "results.json"), "--out",
-                           str(root / "committed")], capture_output=True, text=True, timeout=300)
+                           str(root / "committed")], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr[-2000:]
     _small_sweep(root / "sweep")
     process, faults = _faults()
-    _, stderr = process.communicate(timeout=600)
+    _, stderr = process.communicate()
     assert process.returncode == 0, stderr[-2000:]
     shutil.copytree(faults, root / "faults")
     handler = functools.partial(_QuietHandler, directory=str(root))
@@ -250,7 +251,7 @@ def _small_sweep(folder):
 def report_folder():
     """The folder of a fresh report.html."""
     process, out = _reproduce()
-    _, stderr = process.communicate(timeout=600)
+    _, stderr = process.communicate()
     assert process.returncode == 0, stderr[-2000:]
     assert (out / "report.html").is_file()
     return out

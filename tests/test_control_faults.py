@@ -6,13 +6,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from emran import EMRAN
 from emran.control import (
     BoundaryLayerSMC,
     ComputedTorqueController,
+    DelayResidualEstimator,
     PIDController,
     SlidingModeController,
     TimeDelayEstimator,
 )
+from emran.network import _state
 from emran.robots import ArmParameters, NominalModel
 
 T = 0.01
@@ -234,3 +237,74 @@ def test_a_measurement_that_overflows_the_law_is_a_measurement_fault():
 def test_a_non_finite_lambda_matrix_is_refused_naming_it():
     with pytest.raises(ValueError, match="lambda_"):
         SlidingModeController(MODEL, T, lambda_=[[np.nan, 0.0], [0.0, 0.5]], **SMC)
+
+
+def _learned_state(net):
+    return {k: v.copy() for k, v in net._arrays().items()}
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # the numpy learner's overflow notes
+@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("delayed", [False, True], ids=["NN-SMC", "TDE+NN-SMC"])
+def test_a_huge_finite_measurement_the_learner_refuses_leaves_the_nn_smc_working(backend,
+                                                                                 delayed):
+    """Issue 26 (2): qd = 1e300 gives a target n(k-1) whose squared error overflows; the
+    learner refuses the pair (state unchanged) and the step goes on without it instead of
+    raising out of the controller."""
+    net = EMRAN(6, 2, backend=backend)
+    estimator = DelayResidualEstimator(net, 2) if delayed else net
+    smc = SlidingModeController(MODEL, T, estimator=estimator, **SMC)
+    for k in range(3):
+        smc.step(*good_state(k), *reference(k))
+    before, seen = _learned_state(net), net._is[_state.N_SEEN]
+    u = smc.step(np.zeros(2), np.full(2, 1e300), *reference(3))
+    assert np.isfinite(u).all() and np.all(np.abs(u) <= LIMIT)
+    assert smc.last.fault == "learning"
+    after = _learned_state(net)
+    for key in before:
+        np.testing.assert_array_equal(after[key], before[key], err_msg=key)
+    u = smc.step(np.full(2, 1e200), np.full(2, 1e300), *reference(4))
+    assert np.isfinite(u).all() and np.all(np.abs(u) <= LIMIT)
+    for k in range(5, 12):
+        u = smc.step(*good_state(k), *reference(k))
+        assert np.isfinite(u).all() and np.all(np.abs(u) <= LIMIT)
+        assert smc.last.fault == ""
+    assert net._is[_state.N_SEEN] > seen  # the good pairs after it are learned again
+
+
+def test_a_plain_value_error_of_an_estimator_is_not_absorbed():
+    """Only the learner's refusal of a sample is skipped: any other ValueError (a wrong shape,
+    a bug of the caller) still stops the controller."""
+
+    class Wrong(Recorder):
+        def learn_one(self, x, y):
+            raise ValueError("x must have shape (6,)")
+
+    smc = SlidingModeController(MODEL, T, estimator=Wrong(), **SMC)
+    smc.step(*good_state(0), *reference(0))
+    with pytest.raises(ValueError, match="shape"):
+        smc.step(*good_state(1), *reference(1))
+
+
+def test_a_law_that_fails_even_without_its_estimate_holds_the_last_voltage(monkeypatch):
+    from emran.control import _fast
+
+    controller = SlidingModeController(MODEL, T, estimator=Recorder((0.1, -0.1)), **SMC)
+    for k in range(3):
+        held = controller.step(*good_state(k), *reference(k))
+    real = _fast.switching_into
+    calls = []
+
+    def failing(*args):  # as a failing (31) does: the history untouched, the row not to be used
+        calls.append(args[3].copy())
+        args[11][...] = np.nan
+        return 1, False
+
+    monkeypatch.setattr(_fast, "switching_into", failing)
+    u = controller.step(*good_state(3), *reference(3))
+    np.testing.assert_array_equal(u, held)
+    assert controller.last.fault == "law" and len(calls) == 2
+    np.testing.assert_array_equal(calls[1], np.zeros(2))  # the retry was the law with n_hat = 0
+    monkeypatch.setattr(_fast, "switching_into", real)
+    u = controller.step(*good_state(4), *reference(4))
+    assert np.isfinite(u).all() and controller.last.fault == ""

@@ -42,8 +42,7 @@ def mkdocs_build(config, site_dir):
     """Run ``mkdocs build --strict`` on ``config`` into ``site_dir``; the finished process."""
     return subprocess.run(
         [sys.executable, "-m", "mkdocs", "build", "--strict", "-f", str(config), "-d",
-         str(site_dir)], cwd=config.parent, env=_env(), capture_output=True, text=True,
-        timeout=600)
+         str(site_dir)], cwd=config.parent, env=_env(), capture_output=True, text=True)
 
 
 @functools.cache

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from emran.cli import main
+from emran.experiments.results_file import validate_results
 from emran.experiments.runner import SETTLE_SAMPLES
 from emran.metrics import fraction_inside, iae
 from emran.study import controllers as ctl
@@ -123,6 +124,14 @@ def test_reproduce_quick_end_to_end(quick_run):
     tuning = results["tuning"]
     assert {t["trials"] for t in tuning["controllers"].values()} == {
         tuning["trials_per_controller"]}
+
+
+def test_reproduce_writes_what_report_reads(quick_run, tmp_path):
+    """The schema emran report checks a file against takes what emran reproduce writes."""
+    _, out = quick_run
+    validate_results(json.loads((out / "results.json").read_text()))
+    assert main(["report", str(out / "results.json"), "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "fig02_neurons.png").is_file()  # the figures came along
 
 
 def _shape(tree):

@@ -296,7 +296,8 @@ def test_plant_step_equals_the_copying_integrator():
         applied = plant._gain * np.clip(u, -params.voltage_limit, params.voltage_limit)
         x = integrate(theta, x, applied, k * T,
                       T / plant.substeps, plant.substeps, plant._amp, plant._omega,
-                      plant._phase, plant._coulomb, plant.smoothing, plant._inductance,
+                      plant._phase, plant._coulomb, plant._stribeck, plant.smoothing,
+                      plant._inductance,
                       plant._locked)
         m = plant.step(u)
         np.testing.assert_array_equal(m.q, x[:2])

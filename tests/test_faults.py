@@ -174,5 +174,8 @@ def test_the_quick_run_writes_whole_results_with_no_bad_voltage(tmp_path, capsys
 
 
 def test_an_unknown_robot_is_refused_naming_the_option(tmp_path, capsys):
-    assert main(["faults", "--robot", "puma", "--out", str(tmp_path)]) == 2
-    assert "robot" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as stop:  # argparse's choices: the 2-link arms' names
+        main(["faults", "--robot", "puma", "--out", str(tmp_path)])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert "--robot" in err and "ericc_like" in err and err.count("\n") == 1

@@ -11,6 +11,7 @@ import re
 import pytest
 
 from emran import EMRANConfig
+from emran.network.config import DEFAULT_CAPACITY
 
 # Table I of the paper (section IV), read off the paper's text, and the settings the
 # docstring gives the paper's configuration (AEKF-EMRAN, winner strategy, constant E3).
@@ -25,7 +26,8 @@ def test_the_paper_preset_is_table_i():
     assert cfg.adaptive and cfg.winner_only and cfg.pruning
     assert cfg.update_rule == "ekf" and cfg.noise_estimator == "windowed"
     assert cfg.distance_decay is None and cfg.gate_probability is None
-    assert cfg.max_neurons is None and cfg.input_scale is None
+    # the capacity is not Table I's (the paper sets none): PAPER-NOTES 27
+    assert cfg.max_neurons == DEFAULT_CAPACITY and cfg.input_scale is None
     assert not (cfg.linear_tail or cfg.relative_thresholds or cfg.joint_output_weights)
     assert cfg.process_noise_ratio is None
     assert EMRANConfig() == cfg

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from emran import EMRAN, EMRANConfig
-from emran.network import _state
+from emran.network import LearnerRefusal, _state
 
 BACKENDS = ["numba", "numpy"]
 VB = EMRANConfig.paper(error_threshold=0.1, rms_threshold=0.06, distance_threshold=0.5,
@@ -355,3 +355,32 @@ def test_a_float64_target_of_the_wrong_shape_is_refused_naming_y(backend):
         with pytest.raises(ValueError, match=r"^y must have shape \(1,\)"):
             net.learn_one(np.zeros(1), bad)
     assert_same(before, state(net))
+
+
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # the numpy learner's overflow notes
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("x, y, message, batch_message", [
+    ([np.nan], [0.0], "^x must contain only finite", "^X must contain only finite"),
+    ([0.0], [np.inf], "^y must contain only finite", "^Y must contain only finite"),
+    ([0.0], [1e200], "^y is too far", "^row 0: y is too far"),
+])
+def test_every_refusal_of_a_sample_is_a_learner_refusal_and_changes_nothing(
+        backend, x, y, message, batch_message):
+    """Issue 26 (2): the refusals have a type of their own (a ValueError), on both backends,
+    for learn_one, learn_many and predict_one; a caller's wrong shape stays a plain
+    ValueError, which a controller must not absorb."""
+    net = EMRAN(1, 1, VB, backend=backend).partial_fit(*stream(15, 40))
+    before = state(net)
+    with pytest.raises(LearnerRefusal, match=message):
+        net.learn_one(np.array(x), np.array(y))
+    with pytest.raises(LearnerRefusal, match=batch_message):
+        net.learn_many(np.array([x]), np.array([y]))
+    assert_same(before, state(net))
+    if not np.isfinite(x).all():
+        with pytest.raises(LearnerRefusal, match=message):
+            net.predict_one(np.array(x))
+        with pytest.raises(LearnerRefusal):
+            net.predict_many(np.array([x]))
+    with pytest.raises(ValueError) as wrong_shape:
+        net.learn_one(np.zeros(2), np.zeros(1))
+    assert not isinstance(wrong_shape.value, LearnerRefusal)

@@ -4,7 +4,7 @@ Every refusal of :meth:`EMRAN.load` names the file; every array's shape, finiten
 rule is checked one by one, on its edge (a zero width refused, a zero variance taken); format 1
 files read as documented; a loaded learner has the original's capacity and goes on
 bit-identically; a failed save leaves nothing behind. A learner that grows past its initial
-capacity, in every mode, is the same as one allocated large from the start, and a compiled
+capacity, in every mode, is the same as one with a larger capacity, and a compiled
 caller that calls ``make_room`` leaves the learner as ``learn_one`` does.
 """
 
@@ -174,9 +174,16 @@ def _tail_learner(tmp_path):
 # (learner, array, index of the changed entry, new value, accepted?): each rule on its edge.
 # vb_state is [alpha, beta (n), u (n), c0, c1, q]: alpha, beta, c0 and q are positive, the
 # innovation u and the lag-one moment c1 any sign; input_stats is [count, mean (m), var (m)].
+# A width is at least the config's width_floor (1e-6 here, what the learner keeps), so 1e-300
+# (whose square underflows: phi = exp(-0 / 0) is NaN) and the subnormal 1e-320 are refused; a
+# covariance is symmetric positive definite (issue 26 (4)), so a zero variance is refused too.
+WIDTH_FLOOR = EMRANConfig.paper().width_floor
 RULES = [
     (_vb_learner, "widths", 0, 0.0, False),
-    (_vb_learner, "widths", 0, 1e-300, True),
+    (_vb_learner, "widths", 0, 1e-300, False),
+    (_vb_learner, "widths", 0, 1e-320, False),
+    (_vb_learner, "widths", 0, np.nextafter(WIDTH_FLOOR, 0.0), False),
+    (_vb_learner, "widths", 0, WIDTH_FLOOR, True),
     (_vb_learner, "low_counts", 0, -1, False),
     (_vb_learner, "low_counts", 0, 0, True),
     (_vb_learner, "error_window", 0, -1e-9, False),
@@ -190,15 +197,21 @@ RULES = [
     (_vb_learner, "vb_state", 3, 0.0, False),
     (_vb_learner, "vb_state", 4, -0.5, True),
     (_vb_learner, "vb_state", 5, 0.0, False),
-    (_vb_learner, "P_lambda0", (0, 0), 0.0, True),
+    (_vb_learner, "P_lambda0", (0, 0), 1e-300, True),
+    (_vb_learner, "P_lambda0", (0, 0), 0.0, False),
     (_vb_learner, "P_lambda0", (0, 0), -1e-9, False),
-    (_vb_learner, "P_blocks", (0, 1, 1), 0.0, True),
+    (_vb_learner, "P_blocks", (0, 1, 1), 0.0, False),
     (_vb_learner, "P_blocks", (0, 2, 2), -1e-9, False),
-    (_vb_learner, "P_blocks", (0, 1, 2), -0.5, True),
-    (_mran_learner, "P_full", (3, 3), 0.0, True),
+    (_vb_learner, "P_blocks", (0, 1, 2), 1e-9, True),
+    (_vb_learner, "P_blocks", (0, 1, 2), -0.5, False),
+    (_mran_learner, "P_full", (3, 3), 0.0, False),
     (_mran_learner, "P_full", (4, 4), -1e-9, False),
-    (_mran_learner, "P_full", (3, 4), -0.5, True),
-    (_tail_learner, "P_lambda0", (0, 1), -0.5, True),
+    (_mran_learner, "P_full", (3, 3), 1.0, True),  # a larger variance keeps P definite
+    (_mran_learner, "P_full", (3, 4), -0.5, False),
+    (_tail_learner, "P_lambda0", (0, 1), 1e-9, True),
+    (_tail_learner, "P_lambda0", (0, 1), -0.5, False),
+    (_vb_learner, "P_blocks", (0, 1, 2), "one side", False),
+    (_mran_learner, "P_full", (3, 4), "one side", False),
     (_tail_learner, "tail", (1, 1), -3.0, True),
     (_relative_learner, "input_stats", 0, -1.0, False),
     (_relative_learner, "input_stats", 1, -1.0, True),
@@ -216,18 +229,27 @@ def test_each_array_is_held_to_its_sign_rule_on_its_edge(tmp_path, make, key, in
     net.save(tmp_path / "good.npz")
     arrays = read(tmp_path / "good.npz")
     arrays[key] = arrays[key].copy()
-    arrays[key][index] = value
-    if key.startswith("P_") and len(np.shape(index)) and index[0] != index[-1]:
-        arrays[key][index[::-1]] = value  # an off-diagonal entry of a symmetric matrix
+    if value == "one side":  # P[i, j] changed, P[j, i] not: not symmetric
+        arrays[key][index] *= 1.0 + 1e-12
+    else:
+        arrays[key][index] = value
+    if (key.startswith("P_") and len(np.shape(index)) and index[-2] != index[-1]
+            and value != "one side"):
+        # an off-diagonal entry of a symmetric matrix (of one block of P_blocks)
+        arrays[key][(*index[:-2], index[-1], index[-2])] = value
     bad = write(tmp_path / "changed.npz", arrays)
     if accepted:
         loaded = EMRAN.load(bad)
         np.testing.assert_array_equal(state_of(loaded, tmp_path, "again")[key], arrays[key])
     else:
-        kind = {"widths": "positive", "measurement_noise_window": "positive",
+        kind = {"measurement_noise_window": "positive",
                 "vb_state": "positive"}.get(key, "non-negative")
-        with pytest.raises(ValueError, match=re.escape(f"{bad}: {key} must hold {kind} "
-                                                       "values")):
+        message = {"widths": f"widths must hold values >= {WIDTH_FLOOR:g}",
+                   "P_lambda0": "P_lambda0 must be a symmetric positive definite covariance",
+                   "P_blocks": "P_blocks (block 0) must be a symmetric positive definite",
+                   "P_full": "P_full must be a symmetric positive definite covariance",
+                   }.get(key, f"{key} must hold {kind} values")
+        with pytest.raises(ValueError, match=re.escape(f"{bad}: {message}")):
             EMRAN.load(bad)
 
 
@@ -351,8 +373,8 @@ def test_a_loaded_learner_has_the_capacity_of_the_saved_one_and_goes_on_alike(tm
 
 @pytest.mark.parametrize("bound", [5, 20])
 def test_a_loaded_bounded_learner_keeps_its_bound(tmp_path, bound):
-    """A bounded learner is allocated for its bound and never reallocated, at 16 neurons or
-    more too (where an unbounded one's load allocates the next power of two)."""
+    """A bounded learner's buffers grow up to its bound and never past it (5: allocated at
+    once; 20: 16, then 20), and the loaded one's hold the same."""
     X, Y = sweep(400)
     net = EMRAN(1, 1, EMRANConfig.paper(max_neurons=bound, **GROW)).partial_fit(X[:200],
                                                                                  Y[:200])
@@ -377,10 +399,10 @@ MODES = {
 @pytest.mark.parametrize("backend", ["numba", "numpy"])
 @pytest.mark.parametrize("mode", MODES)
 def test_growing_past_the_initial_capacity_changes_nothing(tmp_path, mode, backend):
-    """An unbounded learner doubles its buffers when a step fills them (16 neurons, then
-    32); one bounded at 64 is allocated for 64 from the start. Fed the same samples, with
-    fewer than 64 neurons, both are the same learner, in every mode's buffers (the linear
-    part and tail, the input statistics, the joint output block, the full covariance)."""
+    """A learner doubles its buffers when a step fills them (16 neurons, then 32), up to its
+    capacity: the default one (200) and one of 64. Fed the same samples, with fewer than 64
+    neurons, both are the same learner, in every mode's buffers (the linear part and tail,
+    the input statistics, the joint output block, the full covariance)."""
     X, Y = sweep(48)
     Y2 = np.c_[Y, np.cos(X[:, :1])]
     config = MODES[mode]

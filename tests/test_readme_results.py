@@ -1,7 +1,11 @@
-"""The README's results come from the committed run: its section is regenerated and compared."""
+"""The README's answer comes from the committed run, the guide's faults and sweep sections from
+theirs: each section is regenerated and compared; the README's code runs as written."""
 
 import json
+import re
 from pathlib import Path
+
+import pytest
 
 from emran.experiments.report import README_END, README_START, markdown_report, readme_section
 
@@ -21,8 +25,12 @@ def test_committed_results_md_is_the_committed_runs():
     assert (COMMITTED / "results.md").read_text() == markdown_report(results)
 
 
+GUIDE = ROOT / "docs" / "guide.md"
+"""Where the faults and sweep sections live (``--readme docs/guide.md``)."""
+
+
 def _section(start, end):
-    text = (ROOT / "README.md").read_text()
+    text = GUIDE.read_text()
     return text[text.index(start):text.index(end) + len(end)]
 
 
@@ -40,3 +48,38 @@ def test_readme_sweep_section_is_the_committed_sweep():
     summary = json.loads((COMMITTED / "sweep-2link" / "summary.json").read_text())
     assert summary["findings"] == findings(summary["cells"])
     assert _section(README_START, README_END) == readme_section(summary)
+
+
+def test_the_readme_is_read_in_two_minutes():
+    lines = (ROOT / "README.md").read_text().splitlines()
+    assert len(lines) < 200
+    assert lines[0] == "# emran"
+    commands = [i for i, line in enumerate(lines) if "python -m pip install -e " in line
+                and not line.startswith("-")]
+    assert len(commands) == 2 and "emran reproduce" in lines[commands[0]]
+    assert "python -m pytest" in lines[commands[1]]
+    assert lines.index("## The answer") < 40  # the answer comes right after the commands
+
+
+@pytest.mark.parametrize("index", [0, 1])
+def test_the_readme_code_runs_as_written(index, tmp_path, monkeypatch):
+    blocks = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)
+    assert len(blocks) == 2  # the learner and the controller
+    assert len(blocks[index].strip().splitlines()) <= 16
+    monkeypatch.chdir(tmp_path)
+    namespace = {}
+    exec(compile(blocks[index], f"README.md block {index}", "exec"), namespace)
+    if index == 0:
+        assert (tmp_path / "hermite.npz").is_file() and 1 <= namespace["net"].n_neurons <= 25
+    else:
+        assert namespace["result"].tracking_error.shape[1] == 2
+
+
+def test_readme_answer_is_the_committed_conditions_study():
+    from emran.experiments.conditions import README_END, README_START, readme_section
+
+    text = (ROOT / "README.md").read_text()
+    document = json.loads((COMMITTED / "conditions" / "conditions.json").read_text())
+    start, end = text.index(README_START), text.index(README_END) + len(README_END)
+    assert text[start:end] == readme_section(document)
+    assert start < text.index("<!-- results:start")  # the answer comes first

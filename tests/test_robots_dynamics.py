@@ -117,7 +117,8 @@ def test_kernel_matches_the_pure_functions():
     for _ in range(20):
         q, qd, u = rng.uniform(-3, 3, 2), rng.uniform(-2, 2, 2), rng.uniform(-50, 50, 2)
         x = np.concatenate([q, qd, zeros])
-        dx = derivative(theta, x, u, 0.0, *no_sines, zeros, 0.005, zeros, zeros)
+        dx = derivative(theta, x, u, 0.0, *no_sines, zeros, np.array([zeros, 0.1 + zeros]),
+                        0.005, zeros, zeros)
         np.testing.assert_allclose(dx[:2], qd)
         np.testing.assert_allclose(dx[2:4], model.f(q, qd) + model.g(q) @ u, rtol=1e-10, atol=1e-9)
 

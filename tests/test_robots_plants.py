@@ -49,7 +49,8 @@ def test_torque_mode_conserves_energy(params):
     swing = e0 - energy(params, np.array([-math.pi / 2, 0.0]), zeros, theta)
     drift = top_speed = 0.0
     for k in range(1000):
-        x = integrate(theta, x, zeros, k * 0.01, 0.001, 10, *NO_SINES, zeros, 0.005, zeros, zeros)
+        x = integrate(theta, x, zeros, k * 0.01, 0.001, 10, *NO_SINES, zeros,
+                      np.array([zeros, 0.1 + zeros]), 0.005, zeros, zeros)
         drift = max(drift, abs(energy(params, x[:2], x[2:4], theta) - e0))
         top_speed = max(top_speed, np.abs(x[2:4]).max())
     assert top_speed > 1.0  # it really swings

@@ -129,4 +129,6 @@ def test_a_run_that_leaves_the_finite_numbers_gives_a_row_not_an_error(monkeypat
     monkeypatch.setattr(run, "simulate_spec", diverge)
     row = run.execute(RunSpec("SMC", duration=1.0))
     assert list(row) == run.row_columns(2)
-    assert row["finite"] is False and row["iae"] == np.inf and row["iae_2"] == np.inf
+    assert row["finite"] is False and row["diverged"] is True
+    assert row["reason"] == "ValueError: q must be finite"
+    assert np.isnan(row["iae"]) and np.isnan(row["iae_2"])  # no measure of a lost run

@@ -96,5 +96,8 @@ def test_cli_lists_the_robots_and_refuses_an_unknown_one(capsys, tmp_path):
                                ("ur5", 6, "torque")):
         line = next(row for row in listed.splitlines() if row.startswith(name))
         assert f" {joints} " in line and kind in line
-    assert main(["reproduce", "--robot", "abb", "--out", str(tmp_path)]) == 2
-    assert "name must be one of" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as stop:  # argparse's choices: exit 2 with one line
+        main(["reproduce", "--robot", "abb", "--out", str(tmp_path)])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err
+    assert "invalid choice: 'abb'" in err and "puma560" in err and err.count("\n") == 1

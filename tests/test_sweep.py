@@ -1,22 +1,25 @@
 """emran sweep on a real LocalCluster (2 worker processes, a small sweep of 1-s runs): the
 dataset equals a serial run's, survives an interrupt and a killed worker, and keeps its schema."""
 
+import dataclasses
 import json
 import os
 import signal
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
 from emran.cli import main
+from emran.study import run
 from emran.study.compiled import compilations
 from emran.study.run import TIMING_COLUMNS, RunSpec, execute, row_columns
 from emran.sweep import load_spec
 from emran.sweep.engine import cluster_client, evaluate, run_serial, run_sweep
 from emran.sweep.report import README_END, README_START, readme_section, summarise, write_report
-from emran.sweep.store import ResultStore, row_schema
+from emran.sweep.store import OLD_REASON, ResultStore, row_schema
 
 SMALL = {
     "draws": 3, "seed": 7, "duration": 1.0,
@@ -53,11 +56,11 @@ def client():
 
 
 def test_sweep_equals_serial_and_skips_finished_runs(spec, serial, client, tmp_path):
-    counts = run_sweep(spec, tmp_path, client, chunk=5, progress=False)
+    counts = run_sweep(spec, tmp_path, client, chunk=5)
     assert counts == {"total": 24, "skipped": 0, "ran": 24}
     pd.testing.assert_frame_equal(_comparable(ResultStore(tmp_path).read()), serial)
     assert len(ResultStore(tmp_path).parts()) == 5  # 24 rows in chunks of 5
-    again = run_sweep(spec, tmp_path, client, chunk=5, progress=False)
+    again = run_sweep(spec, tmp_path, client, chunk=5)
     assert again == {"total": 24, "skipped": 24, "ran": 0}
     # numba's on-disk cache, written by the serial run here, is what the workers loaded
     assert sum(client.run(compilations).values()) == 0
@@ -72,11 +75,11 @@ def test_interrupted_sweep_resumes_to_the_same_rows(spec, serial, client, tmp_pa
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        run_sweep(spec, tmp_path, client, chunk=3, progress=False, on_row=interrupt)
+        run_sweep(spec, tmp_path, client, chunk=3, on_row=interrupt)
     kept = ResultStore(tmp_path).finished()
     assert kept == {row["spec_hash"] for row in seen}  # the chunk in progress was written
     assert not list((tmp_path / "rows").glob(".*"))  # no temporary file left behind
-    counts = run_sweep(spec, tmp_path, client, chunk=3, progress=False)
+    counts = run_sweep(spec, tmp_path, client, chunk=3)
     assert counts["skipped"] == 7 and counts["ran"] == 24 - 7
     pd.testing.assert_frame_equal(_comparable(ResultStore(tmp_path).read()), serial)
 
@@ -91,7 +94,7 @@ def test_worker_killed_mid_sweep_costs_only_its_runs(spec, serial, client, tmp_p
             os.kill(victim, signal.SIGKILL)
             killed.append(victim)
 
-    counts = run_sweep(spec, tmp_path, client, chunk=4, progress=False, on_row=kill_once)
+    counts = run_sweep(spec, tmp_path, client, chunk=4, on_row=kill_once)
     assert killed and counts["ran"] == 24
     assert victim not in client.run(os.getpid).values()
     pd.testing.assert_frame_equal(_comparable(ResultStore(tmp_path).read()), serial)
@@ -138,6 +141,7 @@ def test_cli_rejects_a_bad_spec_before_anything_runs(tmp_path, capsys):
 ROW_COLUMNS_2 = [
     "spec_hash", "controller", "settings", "robot", "plant", "scenario", "truth", "reference",
     "reference_seed", "duration", "seed", "draw", "draw_seed", "n_joints", "finite",
+    "diverged", "reason",
     "iae_1", "iae_2", "iae", "iae_measured_1", "iae_measured_2", "iae_measured",
     "ise_1", "ise_2", "ise", "max_error_1", "max_error_2", "max_error",
     "control_tv_1", "control_tv_2", "control_tv", "saturation_1", "saturation_2", "saturation",
@@ -215,7 +219,7 @@ def test_findings_open_with_the_sweeps_answer_over_every_cell():
 
 
 def test_report_is_rebuilt_from_the_data(spec, client, tmp_path, capsys):
-    run_sweep(spec, tmp_path, client, progress=False)
+    run_sweep(spec, tmp_path, client)
     readme = tmp_path / "README.md"
     readme.write_text(f"# x\n{README_START}\nold\n{README_END}\n")
     assert main(["sweep-report", str(tmp_path), "--readme", str(readme)]) == 0
@@ -275,3 +279,143 @@ def test_tuning_on_the_cluster_survives_a_restart(client, tmp_path):
                 if t.state.name == "COMPLETE"])
     # the killed batch is asked again with the same suggestions
     assert [t.params for t in first[2:]] == [t.params for t in straight.trials[2:4]]
+
+
+# --------------------------------------------------------------- a sweep survives a bad draw
+
+# a payload drawn from a normal of std 1e300 kg: the draws below 0 carry none (the draw is
+# clipped at 0 kg), the others some 1e299 kg, a run that leaves the finite numbers
+WILD = {"draws": 6, "seed": 3, "duration": 0.5,
+        "controllers": [{"name": "SMC"}, {"name": "TDE-SMC"}],
+        "scenarios": {"payload": {"uncertainty": {"payload_mass": {"normal": [0.0, 1e300]}}}}}
+
+
+def _payload(row) -> float:
+    return json.loads(row["truth"])["payload_mass"]
+
+
+def test_a_bad_draw_is_a_diverged_row_and_the_sweep_goes_on(client, tmp_path):
+    wild = load_spec(WILD)
+    counts = run_sweep(wild, tmp_path, client, chunk=4)
+    assert counts == {"total": 12, "skipped": 0, "ran": 12}  # every draw has its row
+    frame = ResultStore(tmp_path).read()
+    heavy = frame.apply(_payload, axis=1) > 1e6
+    assert heavy.any() and not heavy.all()  # the spec draws both kinds
+    assert list(frame["diverged"]) == list(heavy)
+    assert list(frame["finite"]) == list(~heavy)
+    bad, good = frame[heavy], frame[~heavy]
+    assert bad["reason"].str.startswith("non-finite result: q").all()
+    assert (good["reason"] == "").all()
+    for name in ("iae", "iae_2", "ise", "max_error", "control_tv", "saturation"):
+        assert bad[name].isna().all() and np.isfinite(good[name]).all()
+    for part in ResultStore(tmp_path).parts():
+        assert pq.read_schema(part) == row_schema(2)  # one schema, diverged rows or not
+    pd.testing.assert_frame_equal(_comparable(frame),
+                                  _comparable(pd.DataFrame(run_serial(wild.expand()))))
+    # the report counts and lists them, the controller that diverges most often first
+    write_report(tmp_path)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["diverged"]["runs"] == int(heavy.sum())
+    # both controllers diverge on the same draws, so as often: by name, then by draw
+    draws = sorted(set(bad["draw"]))
+    assert [(r["controller"], r["draw"]) for r in summary["diverged"]["listed"]] == [
+        (name, d) for name in ("SMC", "TDE-SMC") for d in draws]
+    cell = summary["cells"]["ericc_like/payload"]["controllers"]
+    assert cell["SMC"]["diverged"] == cell["TDE-SMC"]["diverged"] == int(heavy.sum()) // 2
+    assert summary["findings"][1].startswith(f"{int(heavy.sum())} of 12 runs diverged")
+    page = (tmp_path / "report.html").read_text()
+    assert "Diverged runs" in page and "non-finite result" in page
+
+
+@pytest.mark.parametrize("error", [
+    OverflowError("math range error"), ZeroDivisionError("float division by zero"),
+    FloatingPointError("overflow encountered in multiply"),
+    np.linalg.LinAlgError("Singular matrix"), ValueError("u must be finite, got [nan nan]")])
+def test_a_run_that_fails_by_arithmetic_is_a_row_saying_why(monkeypatch, error):
+    def fail(spec):
+        raise error
+
+    monkeypatch.setattr(run, "simulate_spec", fail)
+    row = execute(RunSpec("SMC", duration=1.0))
+    assert list(row) == row_columns(2)
+    assert row["diverged"] is True and row["finite"] is False
+    assert row["reason"] == f"{type(error).__name__}: {error}"
+    assert all(np.isnan(row[name]) for name in ("iae", "iae_1", "ise_2", "saturation",
+                                                "sector_fraction"))
+    assert row["neurons_final"] == row["neurons_max"] == -1
+
+
+@pytest.mark.parametrize("error", [TypeError("unsupported operand"), KeyError("payload"),
+                                   AttributeError("no attribute 'q'"), IndexError("index 2")])
+def test_a_programming_error_in_a_run_still_fails_loudly(monkeypatch, error):
+    def fail(spec):
+        raise error
+
+    monkeypatch.setattr(run, "simulate_spec", fail)
+    with pytest.raises(type(error)):
+        execute(RunSpec("SMC", duration=1.0))
+
+
+def test_a_measure_that_overflows_makes_the_run_diverged(monkeypatch):
+    """Finite samples whose squares overflow: the ISE would be inf in a row that claims to have
+    converged."""
+    real = run.simulate_spec
+
+    def huge(spec):
+        result, setup = real(spec)
+        return dataclasses.replace(result, q=result.q_ref + 1e200), setup
+
+    monkeypatch.setattr(run, "simulate_spec", huge)
+    row = execute(RunSpec("SMC", duration=0.5))
+    assert row["diverged"] is True and np.isnan(row["ise"])
+    assert row["reason"].startswith("FloatingPointError: overflow")
+
+
+def test_a_long_reason_is_cut_to_one_line(monkeypatch):
+    def fail(spec):
+        raise ValueError("u must be finite, got\n" + "[nan " * 1000 + "]")
+
+    monkeypatch.setattr(run, "simulate_spec", fail)
+    reason = execute(RunSpec("SMC", duration=1.0))["reason"]
+    assert len(reason) == run.REASON_CHARS and "\n" not in reason
+    assert reason.startswith("ValueError: u must be finite, got [nan")
+
+
+def test_rows_of_an_older_sweep_read_with_their_divergence(tmp_path):
+    """A part written before the diverged and reason columns: its rows are kept, a run that
+    was not finite reads as diverged."""
+    good = execute(RunSpec("SMC", duration=0.5))
+    bad = {**good, "spec_hash": "0" * 16, "finite": False, "iae": np.inf}
+    store = ResultStore(tmp_path)
+    store.create({"spec": {}})
+    table = pa.Table.from_pylist([good, bad], schema=row_schema(2))
+    old = table.drop_columns(["diverged", "reason"])
+    pq.write_table(old, store.rows_dir / "part-0000000000000000.parquet")
+    frame = store.read().set_index("spec_hash")
+    assert frame.loc["0" * 16, "diverged"] and frame.loc["0" * 16, "reason"] == OLD_REASON
+    assert not frame.loc[good["spec_hash"], "diverged"]
+    assert frame.loc[good["spec_hash"], "reason"] == ""
+
+
+def test_summary_lists_the_diverged_runs_most_frequent_first():
+    rows = []
+    diverging = {"SMC": {1}, "PID": {0, 2}}  # the PID diverges more often: listed first
+    for draw in range(3):
+        for name in ("SMC", "PID"):
+            lost = draw in diverging[name]
+            rows.append({"controller": name, "settings": "{}", "robot": "r", "scenario": "s",
+                         "draw": draw, "iae": np.nan if lost else 1.0 + draw,
+                         "finite": not lost, "diverged": lost, "truth": "{}",
+                         "reason": f"OverflowError: draw {draw}" if lost else "",
+                         "wall_s": 0.1})
+    summary = summarise(pd.DataFrame(rows))
+    listed = summary["diverged"]["listed"]
+    assert [(r["controller"], r["draw"]) for r in listed] == [("PID", 0), ("PID", 2),
+                                                              ("SMC", 1)]
+    assert listed[0]["reason"] == "OverflowError: draw 0" and listed[0]["cell"] == "r/s"
+    assert summary["diverged"]["runs"] == 3
+    assert summary["cells"]["r/s"]["controllers"]["PID"]["diverged"] == 2
+    assert summary["findings"][1] == (
+        "3 of 6 runs diverged and count as an infinite IAE: PID in r/s on 2 of 3 draws "
+        "(draw 0: OverflowError: draw 0); SMC in r/s on 1 of 3 draws (draw 1: OverflowError: "
+        "draw 1).")

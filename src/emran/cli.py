@@ -1,6 +1,8 @@
 """The ``emran`` command: ``emran reproduce`` (the paper's experiments, on the paper's arm or on a
 built-in robot), ``emran report`` (its report from a saved results.json), ``emran tune`` (the
-equal-budget tuner), ``emran robots`` (the built-in robots), ``emran bench``, ``emran faults``,
+equal-budget tuner), ``emran robots`` (the built-in robots), ``emran conditions`` (does a
+network beat the time-delay estimate, under which conditions, and why), ``emran bench``,
+``emran faults``,
 ``emran sweep`` and ``emran sweep-report`` (Monte Carlo on Dask) and ``emran export`` (the
 controller as C)."""
 
@@ -8,49 +10,30 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import shutil
 import sys
 import tempfile
-import time
 from pathlib import Path
 
-from emran.files import find_section, replace_section, write_text
+import emran
+from emran.extras import extra_for, require
+from emran.files import find_section, replace_section, staged, write_text
+from emran.progress import Progress, compile_note
+from emran.robots.builtin import NAMES as BUILT_IN_ROBOTS
+from emran.robots.parameters import TWO_LINK_ARMS
 
 __all__ = ["main"]
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse that reports a bad option on one line and exits with status 2."""
+    """argparse that reports a bad option on one line and exits with status 2, and takes an
+    option only by its whole name (``--seed`` is not ``--seeds``)."""
+
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("allow_abbrev", False)
+        super().__init__(*args, **kwargs)
 
     def error(self, message):
         self.exit(2, f"{self.prog}: error: {message}\n")
-
-
-class Progress:
-    """A one-line progress bar on stderr (redrawn in place on a terminal, else sparse lines)."""
-
-    def __init__(self, stream=None, width: int = 30):
-        self.stream = stream or sys.stderr
-        self.width = width
-        self.tty = self.stream.isatty()
-        self.start = time.perf_counter()
-        self._last_printed = -1.0
-
-    def __call__(self, done: int, total: int, label: str = "") -> None:
-        fraction = done / total if total else 1.0
-        filled = int(round(self.width * fraction))
-        elapsed = time.perf_counter() - self.start
-        line = (f"[{'#' * filled}{'.' * (self.width - filled)}] {done}/{total} "
-                f"{elapsed:5.1f} s  {label}")
-        if self.tty:
-            self.stream.write("\r" + line[:110].ljust(110))
-            if done >= total:
-                self.stream.write("\n")
-        elif done >= total or elapsed - self._last_printed >= 5.0:
-            self._last_printed = elapsed
-            self.stream.write(line + "\n")
-        self.stream.flush()
 
 
 def _writable_dir(path: Path) -> Path:
@@ -78,19 +61,7 @@ def _file_dir_or_error(command: str, out: Path) -> bool:
     return _out_dir_or_error(command, out, out.parent if str(out.parent) else Path("."))
 
 
-def _publish(staging: Path, out: Path) -> None:
-    """Move the finished files from ``staging`` into ``out``, so a failed run leaves nothing behind
-    that looks complete."""
-    for item in sorted(staging.iterdir()):
-        target = out / item.name
-        if target.is_dir() and not target.is_symlink():
-            shutil.rmtree(target)
-        os.replace(item, target)
-
-
 def _reproduce(args) -> int:
-    from emran.experiments import reproduce, terminal_table, write_outputs
-
     out = Path(args.out)
     if not _out_dir_or_error("reproduce", out):
         return 1
@@ -105,16 +76,22 @@ def _reproduce(args) -> int:
         except (OSError, ValueError) as exc:
             print(f"emran reproduce: error: --settings {args.settings}: {exc}", file=sys.stderr)
             return 1
-    staging = Path(tempfile.mkdtemp(prefix=".emran-partial-", dir=out))
-    try:
-        results, runs = reproduce(plant=args.plant, n_seeds=args.seeds, quick=args.quick,
-                                  progress=Progress(), settings=settings)
-        write_outputs(results, runs, staging)
-        _publish(staging, out)
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
+    seeds = args.seeds or (2 if args.quick else 5)
+    first = (f"emran reproduce: the paper's experiments on the {args.plant} 2-link arm, "
+             f"{seeds} seeds{' (--quick)' if args.quick else ''}, both passes (paper and "
+             f"equal-budget settings) on 2 workers; {compile_note()}")
+    with staged(out) as folder, Progress(first) as progress:
+        progress(0, None, "loading the package")
+        from emran.experiments import reproduce, terminal_table, write_outputs
+
+        results, runs, deployable = reproduce(plant=args.plant, n_seeds=args.seeds,
+                                              quick=args.quick, progress=progress,
+                                              settings=settings)
+        write_outputs(results, runs, folder, deployable)
     print(terminal_table(results))
-    print(f"\nreport: {out / 'report.html'}\nresults: {out / 'results.json'}")
+    print(f"\nreport: {out / 'report.html'}\nresults: {out / 'results.json'}\n"
+          f"controllers to export: {out / 'controllers'} (emran export --from {out} "
+          f"--controller NN-SMC --out controller)")
     return 0
 
 
@@ -142,9 +119,12 @@ def _tune(args) -> int:
     try:
         with (cluster_client(args.scheduler, args.workers) if on_cluster
               else contextlib.nullcontext()) as client:
-            document = tune(args.trials, seed=args.seed, duration=args.duration,
-                            progress=Progress(), command=command, storage=args.storage,
-                            client=client, batch=batch)
+            first = (f"emran tune: {args.trials} trials per controller, batches of {batch}, "
+                     f"{args.duration:g} s training references; {compile_note()}")
+            with Progress(first) as progress:
+                document = tune(args.trials, seed=args.seed, duration=args.duration,
+                                progress=progress, command=command, storage=args.storage,
+                                client=client, batch=batch)
     except KeyboardInterrupt:
         resume = (f"rerun the same command to resume from {args.storage}" if args.storage
                   else "give --storage FILE to make a tuner resumable")
@@ -159,24 +139,56 @@ def _tune(args) -> int:
 
 
 def _reproduce_robot(args, out: Path) -> int:
-    from emran.experiments.robot_arm import reproduce_robot, write_robot_outputs
-    from emran.robots import load
+    # every --robot runs on its Pinocchio model, the 2-link arms too
+    require("pinocchio", "emran reproduce --robot")
+    first = (f"emran reproduce --robot {args.robot}: the three scenarios and the controllers "
+             f"on {args.robot}{' (--quick)' if args.quick else ''}; {compile_note()}")
+    with staged(out) as folder, Progress(first) as progress:
+        progress(0, None, f"building {args.robot}'s models")
+        from emran.experiments.robot_arm import reproduce_robot, write_robot_outputs
 
-    try:
-        load(args.robot)
-    except ValueError as exc:
-        print(f"emran reproduce: error: --robot: {exc}", file=sys.stderr)
-        return 2
-    results = reproduce_robot(args.robot, quick=args.quick, n_seeds=args.seeds,
-                              progress=Progress())
-    staging = Path(tempfile.mkdtemp(prefix=".emran-partial-", dir=out))
-    try:
-        report = write_robot_outputs(results, staging)
-        _publish(staging, out)
-    finally:
-        shutil.rmtree(staging, ignore_errors=True)
+        results = reproduce_robot(args.robot, quick=args.quick, n_seeds=args.seeds,
+                                  progress=progress)
+        report = write_robot_outputs(results, folder)
     print(report)
     print(f"report: {out / 'report.md'}\nresults: {out / 'results.json'}")
+    return 0
+
+
+def _conditions(args) -> int:
+    from emran.experiments.conditions import README_END, README_START
+
+    out = Path(args.out)
+    if not (_readme_or_error("conditions", args.readme, README_START, README_END)
+            and _out_dir_or_error("conditions", out)):
+        return 1
+    if args.robot not in TWO_LINK_ARMS:
+        require("pinocchio", "emran conditions --robot")
+    from emran.experiments.conditions import BUDGETS, grid
+
+    budget = BUDGETS["quick" if args.quick else "full"]
+    conditions, estimators = grid(args.robot)
+    first = (f"emran conditions: {len(estimators)} estimators x {len(conditions)} conditions on "
+             f"{args.robot}{' (--quick)' if args.quick else ''}, {budget.trials} trials each, "
+             f"{budget.seeds} test seeds, on {args.workers} worker(s); {compile_note()}")
+    with staged(out) as folder, Progress(first) as progress:
+        progress(0, None, "loading the package")
+        from emran.experiments.conditions import (
+            conditions_study,
+            verdict_sentences,
+            write_outputs,
+        )
+
+        document = conditions_study(args.robot, quick=args.quick, workers=args.workers,
+                                    progress=progress)
+        write_outputs(document, folder)
+    if args.readme is not None:
+        from emran.experiments.conditions import readme_section
+
+        replace_section(args.readme, README_START, README_END,
+                        readme_section(document, (out / "conditions.json").as_posix()))
+    print("\n".join(verdict_sentences(document)))
+    print(f"\nreport: {out / 'report.html'}\nresults: {out / 'conditions.json'}")
     return 0
 
 
@@ -192,9 +204,11 @@ def _robots(args) -> int:
 
 
 def _report(args) -> int:
-    from emran.experiments.report import rebuild
+    from emran.experiments.report import README_END, README_START, rebuild
 
     source, out = Path(args.results_json), Path(args.out)
+    if not _readme_or_error("report", args.readme, README_START, README_END):
+        return 1
     try:
         _writable_dir(out)
         results = rebuild(source, out)
@@ -206,9 +220,12 @@ def _report(args) -> int:
         print(f"emran report: error: {exc.filename or out}: {exc.strerror or exc}",
               file=sys.stderr)
         return 1
-    except (ValueError, KeyError) as exc:
+    except ValueError as exc:  # the reader's message names the file, the JSON path, the rule
+        print(f"emran report: error: {exc}", file=sys.stderr)
+        return 1
+    except KeyError as exc:
         print(f"emran report: error: results_json: {source} is not a complete emran "
-              f"results.json ({exc})", file=sys.stderr)
+              f"results.json (no {exc})", file=sys.stderr)
         return 1
     print(f"report: {out / 'report.html'}\nresults: {out / 'results.md'}")
     return 0
@@ -220,18 +237,35 @@ def _bench(args) -> int:
     out = Path(args.out)
     if not _file_dir_or_error("bench", out):
         return 1
-    text = run_benchmarks(quick=args.quick, peers=not args.no_peers, progress=Progress(),
-                          command=" ".join(["emran", *sys.argv[1:]]))
+    first = (f"emran bench: the benchmarks{' (--quick)' if args.quick else ''}, "
+             f"{'without' if args.no_peers else 'with'} the peer libraries; {compile_note()}")
+    with Progress(first) as progress:
+        text = run_benchmarks(quick=args.quick, peers=not args.no_peers, progress=progress,
+                              command=" ".join(["emran", *sys.argv[1:]]))
     write_text(out, text)
     print(f"\nwritten: {out}")
     return 0
 
 
 def _export(args) -> int:
+    from emran.export.deployable import find
     from emran.export.header import export
 
     try:
-        out = export(args.settings, args.out, args.network, args.max_neurons)
+        settings, network = args.settings, args.network
+        if args.from_ is not None:
+            if settings is not None or network is not None:
+                raise ValueError("--from: give either --from with --controller, or --settings "
+                                 "(and --network), not both")
+            if args.controller is None:
+                raise ValueError("--controller: required with --from (e.g. NN-SMC)")
+            settings, network = find(args.from_, args.controller, args.pass_)
+        elif settings is None:
+            raise ValueError("--settings: required without --from (or give --from "
+                             "RESULTS_DIR --controller NAME)")
+        elif args.controller is not None:
+            raise ValueError("--controller: only with --from")
+        out = export(settings, args.out, network, args.max_neurons)
     except (OSError, ValueError) as exc:
         print(f"emran export: error: {exc}", file=sys.stderr)
         return 1
@@ -266,7 +300,10 @@ def _faults(args) -> int:
             and _out_dir_or_error("faults", out)):
         return 1
     try:
-        measured = run_faults(args.robot, args.quick, progress=Progress())
+        first = (f"emran faults: every controller through every fault on {args.robot}"
+                 f"{' (--quick)' if args.quick else ''}; {compile_note()}")
+        with Progress(first) as progress:
+            measured = run_faults(args.robot, args.quick, progress=progress)
     except ValueError as exc:
         print(f"emran faults: error: --{exc}", file=sys.stderr)
         return 2
@@ -296,8 +333,14 @@ def _sweep(args) -> int:
     if not _out_dir_or_error("sweep", out):
         return 1
     try:
-        with cluster_client(args.scheduler, args.workers) as client:
-            counts = run_sweep(spec, out, client, draws=args.draws, chunk=args.chunk)
+        first = (f"emran sweep: {args.spec} on "
+                 f"{args.scheduler or 'an embedded Dask cluster'}, the workers started first "
+                 f"({compile_note()})")
+        with Progress(first) as progress:
+            progress(0, None, "starting the cluster")
+            with cluster_client(args.scheduler, args.workers) as client:
+                counts = run_sweep(spec, out, client, draws=args.draws, chunk=args.chunk,
+                                   progress=progress)
     except KeyboardInterrupt:
         print(f"\nemran sweep: interrupted; the finished chunks are in {out / 'rows'}; rerun "
               "the same command to resume", file=sys.stderr)
@@ -349,6 +392,7 @@ def _positive_int(text: str) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="emran", description=__doc__)
+    parser.add_argument("--version", action="version", version=f"emran {emran.__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
     rep = sub.add_parser("reproduce", help="run the paper's experiments on the simulated arm")
@@ -356,17 +400,42 @@ def build_parser() -> argparse.ArgumentParser:
                      help="output folder (default: results)")
     rep.add_argument("--seeds", type=_positive_int, default=None,
                      help="sensor-noise seeds per cell (default 5, or 2 with --quick)")
-    rep.add_argument("--quick", action="store_true", help="fewer seeds and a shorter sweep")
+    rep.add_argument("--quick", action="store_true",
+                     help="a smoke run, not the paper's figures: 2 seeds instead of 5, the "
+                          "networks trained on 2 references of 30 s instead of 4 of 60 s, 3 "
+                          "sweep points instead of 5 (with --robot: a 20 s reference, one 20 s "
+                          "training reference, 1 seed)")
     rep.add_argument("--plant", choices=("analytic", "mujoco"), default="analytic",
                      help="the simulated arm: the analytic model or its MuJoCo twin")
     rep.add_argument("--settings", type=_path, default=None,
                      help="a settings file of emran tune for the equal-budget table "
                           "(default: the shipped one)")
-    rep.add_argument("--robot", default=None, metavar="NAME",
+    rep.add_argument("--robot", default=None, choices=BUILT_IN_ROBOTS, metavar="NAME",
                      help="run the scenarios and controllers on this built-in robot (MuJoCo "
-                          "truth, Pinocchio nominal model; see `emran robots`) instead of the "
+                          "truth, Pinocchio nominal model: the robots extra; one of "
+                          f"{', '.join(BUILT_IN_ROBOTS)}, see `emran robots`) instead of the "
                           "paper's 2-link arm")
     rep.set_defaults(run=_reproduce)
+
+    cond = sub.add_parser("conditions", help="does an online network beat the one-line "
+                          "time-delay estimate, by how much and why: every estimator tuned "
+                          "with the same budget under conditions that stress it")
+    cond.add_argument("--robot", default="ericc_like", choices=BUILT_IN_ROBOTS, metavar="NAME",
+                      help="the arm (default ericc_like, the analytic 2-link plant: every "
+                           "condition and estimator; puma560 and the other n-joint robots run "
+                           "on their MuJoCo truth, the robots extra, a smaller grid)")
+    cond.add_argument("--quick", action="store_true",
+                      help="a smoke run, under 10 minutes on 2 cores: 4 trials per estimator "
+                           "and condition instead of 16, 2 test seeds instead of 5, one 15 s "
+                           "training and a 15 s validation reference instead of two of 30 s "
+                           "and one of 30 s, a 20 s test reference instead of 60 s (periodic "
+                           "task: 2 cycles instead of 3); its figures are not the study's")
+    cond.add_argument("--workers", type=_positive_int, default=2,
+                      help="processes to run the cells on (default 2)")
+    cond.add_argument("--out", type=_path, required=True, help="output folder")
+    cond.add_argument("--readme", type=_path, default=None,
+                      help="also rewrite this README's generated conditions section (the answer)")
+    cond.set_defaults(run=_conditions)
 
     robots = sub.add_parser("robots", help="list the built-in robots")
     robots.set_defaults(run=_robots)
@@ -402,7 +471,9 @@ def build_parser() -> argparse.ArgumentParser:
     rpt.set_defaults(run=_report)
 
     bench = sub.add_parser("bench", help="benchmarks against peers; writes BENCHMARKS.md")
-    bench.add_argument("--quick", action="store_true", help="few repeats, small problems")
+    bench.add_argument("--quick", action="store_true",
+                       help="a smoke run: few repeats and small problems, figures not for "
+                            "BENCHMARKS.md")
     bench.add_argument("--out", type=_path, default="BENCHMARKS.md",
                        help="output file (default: BENCHMARKS.md)")
     bench.add_argument("--no-peers", action="store_true",
@@ -410,8 +481,23 @@ def build_parser() -> argparse.ArgumentParser:
     bench.set_defaults(run=_bench)
 
     exp = sub.add_parser("export", help="write the controller as C: a header with a trained "
-                         "learner and the settings, the library, a Makefile and main.c")
-    exp.add_argument("--settings", type=_path, required=True,
+                         "learner and the settings, the library, a Makefile and main.c",
+                         description="Write a sliding mode controller as C. Either take it "
+                         "from a reproduction (emran reproduce --out RESULTS_DIR writes every "
+                         "controller's settings and trained network into RESULTS_DIR/"
+                         "controllers/): emran export --from RESULTS_DIR --controller NN-SMC "
+                         "--out DIR; or give the files: --settings FILE [--network FILE].")
+    exp.add_argument("--from", dest="from_", type=_path, default=None, metavar="RESULTS_DIR",
+                     help="the --out folder of emran reproduce, whose controllers/ holds the "
+                          "settings and trained networks (designed for the payload scenario's "
+                          "sector, trained on seed 0)")
+    exp.add_argument("--controller", default=None, metavar="NAME",
+                     help="with --from: the controller to export (NN-SMC, SMC, TDE-SMC, "
+                          "TDE+NN-SMC, ...; controllers/controllers.json lists them)")
+    exp.add_argument("--pass", dest="pass_", default="paper", choices=("paper", "tuned"),
+                     help="with --from: the paper's settings (default) or the equal-budget "
+                          "tuned ones")
+    exp.add_argument("--settings", type=_path, default=None,
                      help="controller settings JSON (format: emran.export.settings)")
     exp.add_argument("--network", default=None,
                      help="learner file written by EMRAN.save (for the nn and tde+nn estimators)")
@@ -423,9 +509,11 @@ def build_parser() -> argparse.ArgumentParser:
     faults = sub.add_parser("faults", help="every controller through sensor, actuator, load and "
                                            "learner faults; writes faults.json and faults.html")
     faults.add_argument("--out", type=_path, required=True, help="output folder")
-    faults.add_argument("--robot", default="ericc",
-                        help="the simulated arm: ericc (default) or siciliano")
-    faults.add_argument("--quick", action="store_true", help="a 6-s run, small tuning")
+    faults.add_argument("--robot", default="ericc_like", choices=tuple(TWO_LINK_ARMS),
+                        help="the simulated 2-link arm: ericc_like (default) or siciliano")
+    faults.add_argument("--quick", action="store_true",
+                        help="a smoke run: 6 s runs with each fault at 2 s, one 2 s training "
+                             "reference, coarse sectors")
     faults.add_argument("--readme", type=_path, default=None,
                         help="also rewrite this README's generated faults section")
     faults.set_defaults(run=_faults)
@@ -452,9 +540,24 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+NEEDS = {"tune": ("optuna",), "conditions": ("optuna",), "sweep": ("distributed", "pyarrow"),
+         "sweep-report": ("pyarrow",)}
+"""The optional packages each command needs (:data:`emran.extras.EXTRAS` names their extras),
+checked before the command prints or writes anything."""
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    return args.run(args)
+    try:
+        for module in NEEDS.get(args.command, ()):
+            require(module, f"emran {args.command}")
+        return args.run(args)
+    except ImportError as exc:
+        missing = extra_for(exc)
+        if missing is None:
+            raise
+        print(f"emran {args.command}: error: {missing}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -329,3 +329,22 @@ def paired_comparison(a, b, level: float = TIE_LEVEL) -> PairedComparison:
                      / np.sqrt(d.size))
     verdict = 0 if abs(mean) <= half else (-1 if mean < 0.0 else 1)
     return PairedComparison(mean, half, verdict)
+
+
+def ratio_interval(a, b, level: float = TIE_LEVEL) -> tuple[float, float, float]:
+    """(ratio, low, high): the geometric mean over the seeds of a_s / b_s and its ``level``
+    confidence interval, from :func:`paired_comparison` of log a against log b (a ratio of
+    positive figures, e.g. IAE, is compared on the log scale, where a / b and b / a are
+    symmetric).
+
+    >>> ratio_interval([2.0, 4.0], [1.0, 2.0])
+    (2.0, 2.0, 2.0)
+    >>> r, low, high = ratio_interval([1.0, 1.2, 0.9], [1.0, 1.0, 1.0])
+    >>> low < r < high and round(r, 4)
+    1.0260
+    """
+    a, b = _samples("a", a), _samples("b", b)
+    if np.any(a <= 0.0) or np.any(b <= 0.0):
+        raise ValueError("a and b must be positive (a ratio of IAE-like figures)")
+    diff, half, _ = paired_comparison(np.log(a), np.log(b), level)
+    return float(np.exp(diff)), float(np.exp(diff - half)), float(np.exp(diff + half))

@@ -9,6 +9,7 @@ import importlib
 import json
 
 from emran.bench._timing import Section, machine_facts, markdown_table
+from emran.provenance import provenance
 
 __all__ = ["CASES", "run_benchmarks"]
 
@@ -21,6 +22,7 @@ def run_benchmarks(quick: bool = False, peers: bool = True, progress=None,
                    command: str = "emran bench", cases=CASES) -> str:
     """Run ``cases`` and return BENCHMARKS.md (machine, command, one section per case)."""
     facts = machine_facts()
+    made = provenance()
     sections: list[Section] = []
     for i, name in enumerate(cases):
         if progress is not None:
@@ -34,9 +36,11 @@ def run_benchmarks(quick: bool = False, peers: bool = True, progress=None,
              "table was measured in the same process, side by side; ratios compare runs of that "
              "process. Times are medians over repeated runs after warm-up (min and max beside), "
              "with compiled kernels cached; cold first calls are reported apart.", "",
+             f"Provenance: emran {made['emran']}, commit {made['commit']}, settings sha256 "
+             f"{made['settings_sha256']}.", "",
              "## Machine", "", markdown_table(["", ""], facts.items()), ""]
     for section in sections:
         parts += [f"## {section.title}", "", section.text, ""]
-    parts += ["## Raw figures", "", "```json",
-              json.dumps({s.title: s.data for s in sections}, indent=1, default=str), "```", ""]
+    raw = {"provenance": made, **{s.title: s.data for s in sections}}
+    parts += ["## Raw figures", "", "```json", json.dumps(raw, indent=1, default=str), "```", ""]
     return "\n".join(parts)

@@ -31,6 +31,7 @@ import numpy as np
 
 from emran.bench import datasets
 from emran.bench._timing import Section, markdown_table
+from emran.extras import installed
 from emran.network import EMRAN, EMRANConfig
 
 __all__ = ["BLOCK", "EQUAL_SIZES", "GRID_SIZE", "Learner", "equal_size", "learners", "one_pass",
@@ -222,14 +223,6 @@ def _river_rbf(params, problem):
     return _RiverModel(model, lambda m: (f"{k} features / {k + 1} weights", k))
 
 
-def _available(module):
-    try:
-        __import__(module)
-    except ImportError:
-        return False
-    return True
-
-
 def learners(peers=True):
     """Our four presets, then every peer whose library imports (when ``peers``)."""
     ours = [_emran("EMRAN winner AEKF (paper)", EMRANConfig.paper()),
@@ -240,13 +233,13 @@ def learners(peers=True):
     if not peers:
         return ours
     out = list(ours)
-    if _available("opensmc.estimators.rbf_elm"):
+    if installed("opensmc.estimators.rbf_elm"):
         out.append(Learner("opensmc RBF-ELM", _RBFELMModel,
                            [{"n_hidden": h} for h in (50, 25, 100)], peer=True))
-    if _available("pyoselm"):
+    if installed("pyoselm"):
         out.append(Learner("pyoselm OS-ELM", _OSELMModel,
                            [{"n_hidden": h} for h in (25, 50, 100)], peer=True))
-    if _available("river"):
+    if installed("river"):
         out += [Learner("river KNNRegressor", _river_knn,
                         [{"n_neighbors": 5, "window_size": 50},
                          {"n_neighbors": 5, "window_size": 200},
@@ -256,7 +249,7 @@ def learners(peers=True):
                 Learner("river RBFSampler + LinearRegression", _river_rbf,
                         [{"gamma": g, "lr": lr} for g, lr in ((1.0, 0.01), (1.0, 0.003),
                                                               (4.0, 0.001))], peer=True)]
-    if _available("sklearn"):
+    if installed("sklearn"):
         out.append(Learner("sklearn MLPRegressor.partial_fit", _MLPModel,
                            [{"hidden": 25, "learning_rate_init": lr}
                             for lr in (1e-3, 1e-2, 3e-2)], peer=True))
@@ -424,15 +417,15 @@ def _fixed_size_roster(L, peers):
     default (or first-grid) settings - the size is the axis, not a tuned choice."""
     roster = [(ONLINE, lambda p: _EMRANModel(EMRANConfig.online(max_neurons=L),
                                                           p.X.shape[1]))]
-    if peers and _available("river"):
+    if peers and installed("river"):
         roster.append(("river RBFSampler + LinearRegression",
                        lambda p: _river_rbf({"gamma": 1.0, "lr": 0.01, "n_components": L}, p)))
-    if peers and _available("sklearn"):
+    if peers and installed("sklearn"):
         roster.append(("sklearn MLPRegressor.partial_fit",
                        lambda p: _MLPModel({"hidden": L, "learning_rate_init": 1e-2}, p)))
-    if peers and _available("opensmc.estimators.rbf_elm"):
+    if peers and installed("opensmc.estimators.rbf_elm"):
         roster.append(("opensmc RBF-ELM", lambda p: _RBFELMModel({"n_hidden": L}, p)))
-    if peers and _available("pyoselm"):
+    if peers and installed("pyoselm"):
         roster.append(("pyoselm OS-ELM", lambda p: _OSELMModel({"n_hidden": L}, p)))
     return roster
 

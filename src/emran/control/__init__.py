@@ -4,7 +4,8 @@ All controllers share one step: ``u = controller.step(q, qd, q_ref, qd_ref)`` wi
 q, qd (n,) at sample k and the reference q_ref, qd_ref (3, n) at k, k+1, k+2; ``reset()`` clears
 the state and ``last`` holds the diagnostics of the last step. The sliding mode controller uses a
 nominal model and an uncertainty estimator only through small protocols (``f``/``g`` and
-``predict_one``/``learn_one``), so this package imports nothing else of ``emran``.
+``predict_one``/``learn_one``), so this package imports nothing else of ``emran`` but the
+learner's :class:`~emran.network.LearnerRefusal`, one of the estimator failures a step absorbs.
 """
 
 from emran.control.boundary_layer import BoundaryLayerSMC, BoundaryLayerStep
@@ -12,8 +13,10 @@ from emran.control.computed_torque import ComputedTorqueController, ComputedTorq
 from emran.control.estimators import (
     GUARD_WINDOW,
     DelayResidualEstimator,
+    DisturbanceObserver,
     Estimator,
     GuardedEstimator,
+    SecondOrderDelayEstimator,
     TimeDelayEstimator,
     ZeroEstimator,
 )
@@ -28,12 +31,14 @@ __all__ = [
     "ComputedTorqueController",
     "ComputedTorqueStep",
     "DelayResidualEstimator",
+    "DisturbanceObserver",
     "Estimator",
     "Model",
     "PIDController",
     "PIDStep",
     "GuardedEstimator",
     "SMCStep",
+    "SecondOrderDelayEstimator",
     "SlidingModeController",
     "TimeDelayEstimator",
     "ZeroEstimator",

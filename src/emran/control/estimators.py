@@ -101,6 +101,123 @@ class TimeDelayEstimator:
         """Ignore the pair: TDE has nothing to learn."""
 
 
+class SecondOrderDelayEstimator:
+    """Second-order time-delay estimation: n_hat(k) = 2 n(k-1) - n(k-2), the uncertainty
+    extrapolated linearly from its last two measurements (PAPER-NOTES 28).
+
+    Exact on an uncertainty that changes at a constant rate (a ramp), where the first-order
+    estimate n(k-1) lags by one sample's change; the price is the noise: with white noise of
+    variance s^2 on n, the estimate's is 5 s^2 against TDE's s^2. The older measurement n(k-2)
+    is the last block of the pattern chi(k-1) of the pair the controller offers at sample k
+    (:meth:`learn_one`), n(k-1) that of chi(k); before any pair the estimate is n(k-1).
+
+    Parameters
+    ----------
+    n_outputs : int
+        Length n of the estimate.
+
+    Examples
+    --------
+    >>> est = SecondOrderDelayEstimator(1)
+    >>> chi = lambda q, u, n: np.array([q, u, n])   # chi(k) = [q(k), u_n(k-1), n(k-1)]
+    >>> est.learn_one(chi(0.0, 0.0, 0.1), [0.2])    # the pair (chi(k-1), n(k-1)): n(k-2) = 0.1
+    >>> est.predict_one(chi(0.0, 0.0, 0.2))         # 2 * 0.2 - 0.1
+    array([0.3])
+    """
+
+    def __init__(self, n_outputs: int):
+        self.n_outputs = _positive_count(n_outputs)
+        self._older: np.ndarray | None = None
+
+    def predict_one(self, x) -> np.ndarray:
+        """Return 2 n(k-1) - n(k-2), n(k-1) the last ``n_outputs`` entries of ``x``."""
+        delayed = _last_entries(x, self.n_outputs)
+        if self._older is None:
+            return delayed
+        return 2.0 * delayed - self._older
+
+    def learn_one(self, x, y) -> None:
+        """Keep n(k-2), the last block of the pair's pattern ``x`` = chi(k-1); ``y`` = n(k-1)
+        is checked, and read again from chi(k) when predicting."""
+        older = _last_entries(x, self.n_outputs)
+        finite_array("y", y, (self.n_outputs,))
+        self._older = older
+
+
+class DisturbanceObserver:
+    """A discrete disturbance observer of n: the measured uncertainty through a first-order
+    low-pass Q-filter, n_hat(k) = a n_hat(k-1) + (1 - a) n(k-1), a = exp(-2 pi f_c T)
+    (PAPER-NOTES 28).
+
+    The disturbance observer of Ohnishi, Shibata and Murakami (IEEE/ASME Trans. Mechatronics
+    1(1), 1996), whose disturbance estimate is the measured one through a low-pass Q, in the
+    discrete form of a first-order Q held over each sample (the zero-order-hold equivalent of
+    2 pi f_c / (s + 2 pi f_c)); on the Euler model (25) the measured disturbance is n(k-1), so
+    the time-delay estimate (Youcef-Toumi and Ito, ASME J. Dyn. Syst. Meas. Control 112(1),
+    1990) is the observer with Q = 1 (a = 0, f_c -> infinity). A lower cut-off trades lag for
+    noise: in steady state its variance is (1 - a) / (1 + a) of the noise's.
+
+    Parameters
+    ----------
+    n_outputs : int
+        Length n of the estimate.
+    cutoff : float
+        f_c, Hz (> 0); ``math.inf`` gives a = 0, the time-delay estimate.
+    dt : float
+        Sampling time T, s (> 0).
+
+    Examples
+    --------
+    >>> dob = DisturbanceObserver(1, cutoff=np.log(2.0) / (2 * np.pi), dt=1.0)  # a = 1/2
+    >>> for _ in range(3):
+    ...     dob.learn_one(np.zeros(3), [1.0])      # a unit step of n
+    ...     print(dob.predict_one(np.zeros(3)))
+    [0.5]
+    [0.75]
+    [0.875]
+    """
+
+    def __init__(self, n_outputs: int, cutoff: float, dt: float):
+        self.n_outputs = _positive_count(n_outputs)
+        for name, value in (("cutoff", cutoff), ("dt", dt)):
+            if isinstance(value, bool) or not isinstance(value, int | float | np.floating) or (
+                    np.isnan(value) or value <= 0.0 or (name == "dt" and np.isinf(value))):
+                raise ValueError(f"{name} must be a number > 0 (cutoff may be inf, dt must be "
+                                 f"finite), got {value!r}")
+        self.cutoff, self.dt = float(cutoff), float(dt)
+        self.pole = float(np.exp(-2.0 * np.pi * self.cutoff * self.dt))  # inf -> 0.0
+        self.state = np.zeros(self.n_outputs)
+
+    @classmethod
+    def from_pole(cls, n_outputs: int, pole: float, dt: float) -> DisturbanceObserver:
+        """The observer of filter pole ``pole`` = a in [0, 1) at sampling time ``dt``
+        (f_c = -ln(a) / (2 pi T); a = 0 is the time-delay estimate).
+
+        >>> DisturbanceObserver.from_pole(2, 0.0, 0.01).pole, DisturbanceObserver.from_pole(
+        ...     2, 0.5, 0.01).pole
+        (0.0, 0.5)
+        """
+        if isinstance(pole, bool) or not isinstance(pole, int | float | np.floating) or not (
+                0.0 <= pole < 1.0):
+            raise ValueError(f"pole must be a number in [0, 1), got {pole!r}")
+        cutoff = np.inf if pole == 0.0 else -np.log(pole) / (2.0 * np.pi * dt)
+        observer = cls(n_outputs, float(cutoff), dt)
+        observer.pole = float(pole)  # exactly, not through exp(log(.))
+        return observer
+
+    def predict_one(self, x) -> np.ndarray:
+        """Return the filtered estimate (a copy), shape (n_outputs,); ``x`` is only checked."""
+        _last_entries(x, self.n_outputs)
+        return self.state.copy()
+
+    def learn_one(self, x, y) -> None:
+        """Filter the measured n(k-1) = ``y``: state <- a state + (1 - a) y."""
+        _last_entries(x, self.n_outputs)
+        y = finite_array("y", y, (self.n_outputs,))
+        # Q(z) = (1 - a) / (1 - a z^-1) on the measured uncertainty
+        self.state = self.pole * self.state + (1.0 - self.pole) * y
+
+
 class DelayResidualEstimator:
     """TDE plus a learned correction: n_hat(k) = n(k-1) + h(chi(k)).
 

@@ -24,6 +24,7 @@ from emran.control import _fast
 from emran.control._checks import per_joint, positive, scalar
 from emran.control._fallback import fallback_step
 from emran.control.estimators import Estimator
+from emran.network import LearnerRefusal
 
 #: Table II's sector width rho_s, sized for the ERICC arm of the paper (not for ours; see
 #: PAPER-NOTES 9 and :meth:`SlidingModeController.from_bounds`).
@@ -31,15 +32,18 @@ PAPER_RHO_S = 0.0859
 
 OUTSIDE_RULES = ("paper", "zero")
 
-FAULTS = ("measurement", "model", "estimate", "learning")
+FAULTS = ("measurement", "model", "estimate", "learning", "law")
 """What a step can fall back from (``SMCStep.fault``): a non-finite q or qd, or one so large that
 the law overflows (hold); f or g not finite or g singular at the measured state (hold); an
 estimate that is not finite, overflows (31) or whose estimator raised (the law with n_hat = 0);
-a ``learn_one`` that raised (the pair is dropped, the step goes on)."""
+a ``learn_one`` that raised (the pair is dropped, the step goes on); (31) failing even with
+n_hat = 0 (hold)."""
 
-ESTIMATOR_FAILURES = (ArithmeticError, np.linalg.LinAlgError)
+ESTIMATOR_FAILURES = (ArithmeticError, np.linalg.LinAlgError, LearnerRefusal)
 """What an estimator may raise on a sample it cannot take (overflow, a filter that fails to
-factor); the step falls back instead of stopping the controller. Other errors propagate."""
+factor, an EMRAN's refusal of a sample, such as a target so far from its prediction that the
+squared error overflows); the step falls back instead of stopping the controller. Other errors,
+a plain ValueError among them (a wrong shape is a bug of the caller), propagate."""
 
 
 class Model(Protocol):
@@ -373,6 +377,8 @@ class SlidingModeController:
             code, saturated = _fast.switching_into(qd, f, g, estimate, inside, sigma_tilde_norm,
                                                self.rho_s, self.theta, self.outside == "paper",
                                                dt, self.voltage_limit, out, history, g_prev)
+            if code:  # not even the law without an estimate: hold, as for a bad sample
+                return self._hold("law")
 
         self._started = True
         self._chi_prev = chi

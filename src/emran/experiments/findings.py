@@ -143,7 +143,7 @@ def _comparison(id_, results, name_a, a, name_b, b, labels, expectation, measure
 
 
 def findings(results: dict) -> list[dict]:
-    """Every finding of the reproduction (module docstring), the ones that do not hold first:
+    """Every finding of the reproduction (module docstring), the unfavourable first:
     those of the paper's settings (``results`` itself), then, ids prefixed ``tuned/``, those of
     the equal-budget table (``results["tuned"]``) that apply to it."""
     out = [f(results) for f in (

@@ -14,12 +14,29 @@ from pathlib import Path
 
 import numpy as np
 
-from emran.experiments.findings import findings
-from emran.files import replace_section, save_figure, write_json, write_text
+from emran.experiments.findings import MEASURED, findings
+from emran.experiments.results_file import load_results
+from emran.experiments.verdict import (
+    FIGURE,
+    verdict_figure,
+    verdict_markdown,
+    verdict_sentences,
+    verdict_table,
+)
+from emran.export.deployable import write_deployable
+from emran.files import (
+    file_stem,
+    inside,
+    replace_section,
+    save_figure,
+    staged,
+    write_json,
+    write_text,
+)
 from emran.metrics import sample_autocovariance
 
-__all__ = ["document", "markdown_report", "readme_section", "rebuild", "terminal_table",
-           "update_readme", "write_outputs", "write_report"]
+__all__ = ["document", "html_table", "markdown_report", "readme_section", "rebuild",
+           "terminal_table", "update_readme", "write_outputs", "write_report"]
 
 JOINTS = ("q2", "q3")
 SCENARIO_TITLES = {"no_payload": "no payload", "payload": "2 kg payload",
@@ -35,17 +52,29 @@ def _mean_std(cell) -> str:  # the terminal's fixed-width cell
     return f"{cell['mean']:>9.3f}+-{cell['std']:<5.3f}"
 
 
+def _whiteness_line(white) -> str:
+    """The whiteness test (38)-(39) per joint in words: "passed" or "failed", never a list of
+    booleans."""
+    verdicts = ", ".join(f"{joint} {'passed' if ok else 'failed'}"
+                         for joint, ok in zip(JOINTS, white["passed"], strict=True))
+    stats = ", ".join(f"{v:.1f}" for v in white["statistic"])
+    return (f"whiteness (38)-(39), {white['lags']} lags at level {white['level']}: statistic "
+            f"{stats} against {white['threshold']:.1f}: {verdicts}")
+
+
 def terminal_table(results: dict) -> str:
-    """Tables III and V: our IAE (mean over seeds, deg*s) beside the paper's, and the ratios."""
-    paper = results["paper"]
-    width = 2 + max(len(name) for name in (*results["table3"], *results["baselines"],
-                                       "NN-SMC payload growth"))
-    lines = [f"emran reproduce: plant {results['plant']}, seeds {results['seeds']}, "
-             f"IAE (40) in deg*s, mean +- std over seeds", ""]
+    """Tables III and V and the baselines, our IAE (mean +- std over seeds, deg*s) beside the
+    paper's, and the ratios, every figure of one measure: the IAE on the measured positions, as
+    the paper measured it (``iae_measured``), from which ``ratios`` are computed too."""
+    paper, measured = results["paper"], results["iae_measured"]
+    width = 2 + max(len(name) for name in (*measured["table3"], *measured["baselines"],
+                                           "NN-SMC payload growth"))
+    lines = [f"emran reproduce: plant {results['plant']}, seeds {results['seeds']}; IAE (40) in "
+             f"deg*s, {MEASURED}, mean +- std over seeds; (paper) beside each ratio", ""]
     header = f"{'Table III':<{width}}{'no payload q2':>16}{'q3':>16}{'payload q2':>16}{'q3':>16}"
     lines += [header, "-" * len(header)]
-    for ctrl in results["table3"]:
-        ours = [_cell(results, "table3", ctrl, sc)[j] for sc in ("no_payload", "payload")
+    for ctrl in measured["table3"]:
+        ours = [_cell(measured, "table3", ctrl, sc)[j] for sc in ("no_payload", "payload")
                 for j in JOINTS]
         lines.append(f"{ctrl:<{width}}" + "".join(_mean_std(c) for c in ours))
         if ctrl in paper["table3"]:
@@ -55,7 +84,7 @@ def terminal_table(results: dict) -> str:
         lines.append(f"{name:<{width}}" + "".join(
             f"{rows['ours'][i]:>9.3f} ({rows['paper'][i]:.3f})" for i in range(4)))
     lines += ["", f"{'Table V (disturbance)':<{width}}{'q2':>16}{'q3':>16}", "-" * (width + 32)]
-    for ctrl, cell in results["table5"].items():
+    for ctrl, cell in measured["table5"].items():
         lines.append(f"{ctrl:<{width}}" + "".join(_mean_std(cell[j]) for j in JOINTS))
         if ctrl in paper["table5"]:
             lines.append(f"{'  paper':<{width}}" + "".join(f"{paper['table5'][ctrl][j]:>16.2f}"
@@ -66,30 +95,26 @@ def terminal_table(results: dict) -> str:
     t5 = results["table5_ratio"]
     lines.append(f"{'AEKF/EKF':<{width}}" + "".join(f"{t5['ours'][i]:>9.3f} ({t5['paper'][i]:.3f})"
                                                for i in range(2)))
-    lines += ["", f"{'baselines':<{width}}{'no payload q2':>16}{'q3':>16}{'payload q2':>16}"
-              f"{'q3':>16}{'disturb. q2':>16}{'q3':>16}"]
-    for ctrl, cells in results["baselines"].items():
+    scenarios = ("no_payload", "payload", "disturbance")
+    columns = f"{'no payload q2':>16}{'q3':>16}{'payload q2':>16}{'q3':>16}{'disturb. q2':>16}" \
+              f"{'q3':>16}"
+    lines += ["", f"{'baselines':<{width}}{columns}"]
+    for ctrl, cells in measured["baselines"].items():
         lines.append(f"{ctrl:<{width}}" + "".join(
-            f"{cells[sc][j]['mean']:>16.3f}" for sc in ("no_payload", "payload", "disturbance")
-            for j in JOINTS))
+            f"{cells[sc][j]['mean']:>16.3f}" for sc in scenarios for j in JOINTS))
     net = results["network"]
-    white = net["whiteness"]
     lines += ["", f"network: final {net['final_neurons']} neurons (max over the runs "
               f"{net['max_neurons']}), residual MSE {net['residual_mse'][0]:.3g}, "
-              f"{net['residual_mse'][1]:.3g} (paper 1.27e-4, 1.52e-4); whiteness at level "
-              f"{white['level']}: statistic {white['statistic'][0]:.1f}, "
-              f"{white['statistic'][1]:.1f}"
-              f" vs {white['threshold']:.1f} -> passed {white['passed']}"]
+              f"{net['residual_mse'][1]:.3g} (paper 1.27e-4, 1.52e-4); "
+              + _whiteness_line(net["whiteness"])]
     tuned = results.get("tuned")
     if tuned is not None:
-        lines += ["", f"{'equal-budget tuned (true pos.)':<{width}}{'no payload q2':>16}"
-                  f"{'q3':>16}{'payload q2':>16}{'q3':>16}{'disturb. q2':>16}{'q3':>16}"]
-        cells = {**tuned["table3"], **tuned["baselines"]}
-        for ctrl, by_sc in cells.items():
+        lines += ["", f"{'equal-budget tuned':<{width}}{columns}"]
+        for ctrl, by_sc in _controllers(tuned["iae_measured"]).items():
             lines.append(f"{ctrl:<{width}}" + "".join(
                 f"{by_sc[sc][j]['mean']:>16.3f}" if sc in by_sc else f"{'':>16}"
-                for sc in ("no_payload", "payload", "disturbance") for j in JOINTS))
-    lines += ["", "Findings (the ones that do not hold first):"] + [
+                for sc in scenarios for j in JOINTS))
+    lines += ["", "Findings (the unfavourable first: does not hold, missed):"] + [
         f"- [{_verdict(f)}] {f['claim']}" for f in results["findings"]]
     return "\n".join(lines)
 
@@ -241,7 +266,13 @@ ALL_HEADER = [*CELL_HEADER, "disturbance q2", "q3"]
 
 
 def _verdict(finding) -> str:
-    return {True: "holds", False: "does not hold", None: "reported"}[finding["holds"]]
+    """The report's one word for a finding: a claim of the paper holds or does not hold, a
+    target is met or missed, anything else is reported (the terminal and the report alike)."""
+    if finding["holds"] is None:
+        return "reported"
+    if (finding["expectation"] or "").startswith("paper:") or not finding["expectation"]:
+        return "holds" if finding["holds"] else "does not hold"
+    return "met" if finding["holds"] else "missed"
 
 
 def _fmt(cell) -> str:
@@ -347,7 +378,13 @@ def document(results: dict) -> list[tuple]:
         best += [[f"{title}: {m[0]}", *m[1:], *t[1:]]
                  for m, t in zip(_best_per_cell(res["iae_measured"]), _best_per_cell(res),
                                  strict=True)]
+    caption, header, rows = verdict_table(results)
     blocks = [
+        ("h2", "The answer"),
+        ("p", " ".join(verdict_sentences(results))),
+        ("img", *FIGURE),
+        ("p", caption),
+        ("table", header, rows),
         ("h2", "Summary"),
         ("p", f"Plant {results['plant']}, seeds {results['seeds']}, IAE (40) in deg*s over the "
               f"{results['duration']:.0f} s test reference, mean ± std over seeds. The paper's "
@@ -361,8 +398,7 @@ def document(results: dict) -> list[tuple]:
         ("table", ["cell", "best (measured positions)", "IAE", "best (true positions)", "IAE"],
          best),
         ("h3", "Targets"),
-        ("ul", [f"{'MET' if f['holds'] else 'MISSED'}: {f['expectation']}. {f['claim']}"
-                for f in targets]),
+        ("ul", [f"{_verdict(f).upper()}: {f['expectation']}. {f['claim']}" for f in targets]),
     ]
     for title, res in passes:
         blocks += _pass_tables(res, title)
@@ -402,7 +438,7 @@ def document(results: dict) -> list[tuple]:
                     [[name, str(t["trials"]), f"{t['best_objective']:.4g}"]
                      for name, t in tuning["controllers"].items()])]
     blocks += [
-        ("h2", "Findings (the ones that do not hold first)"),
+        ("h2", "Findings (the unfavourable first: does not hold, missed)"),
         ("ul", [f"[{_verdict(f)}] {f['claim']}" for f in found]),
         ("h2", "Settings"),
         ("table", ["setting (paper settings)", "value"], _flatten(results["settings"])),
@@ -423,10 +459,18 @@ STYLE = ("body{font-family:sans-serif;max-width:1100px;margin:auto;padding:0 1em
          ".scroll{overflow-x:auto}")
 
 
-def _html_table(header, rows):
+def _html_cell(text) -> str:
+    """A table cell: escaped, a Markdown ``**bold**`` cell (the best of a column) in <b>."""
+    text = str(text)
+    if len(text) > 4 and text.startswith("**") and text.endswith("**"):
+        return f"<td><b>{html.escape(text[2:-2])}</b></td>"
+    return f"<td>{html.escape(text)}</td>"
+
+
+def html_table(header, rows) -> str:
+    """A table as HTML in its own scrolling box; a ``**bold**`` cell is set in <b>."""
     head = "".join(f"<th>{html.escape(str(h))}</th>" for h in header)
-    body = "".join("<tr>" + "".join(f"<td>{html.escape(str(c))}</td>" for c in row) + "</tr>"
-                   for row in rows)
+    body = "".join("<tr>" + "".join(_html_cell(c) for c in row) + "</tr>" for row in rows)
     return f"<div class='scroll'><table><tr>{head}</tr>{body}</table></div>"
 
 
@@ -440,8 +484,11 @@ def _report_html(results, figures) -> str:
         elif kind == "ul":
             parts.append("<ul>" + "".join(f"<li>{html.escape(i)}</li>" for i in block[1])
                          + "</ul>")
+        elif kind == "img":
+            parts.append(f"<figure><img src='{block[1]}' alt='{html.escape(block[2])}'>"
+                         f"<figcaption>{html.escape(block[2])}</figcaption></figure>")
         else:
-            parts.append(_html_table(block[1], block[2]))
+            parts.append(html_table(block[1], block[2]))
     if figures:
         parts.append("<h2>Figures</h2>")
     for name, caption in figures:
@@ -468,6 +515,8 @@ def markdown_report(results: dict) -> str:
             lines += [block[1], ""]
         elif kind == "ul":
             lines += [f"- {item}" for item in block[1]] + [""]
+        elif kind == "img":
+            lines += [f"![{block[2]}]({block[1]})", ""]
         else:
             lines.append("| " + " | ".join(_md_cell(h) for h in block[1]) + " |")
             lines.append("|" + "---|" * len(block[1]))
@@ -480,12 +529,14 @@ def write_report(results: dict, out: Path, figures=()) -> None:
     """Write ``report.html`` and ``results.md`` of ``results`` into ``out``; ``figures`` are
     (file name, caption) pairs of images already in ``out``."""
     out = Path(out)
+    verdict_figure(results, out / FIGURE[0])
     write_text(out / "report.html", _report_html(results, list(figures)))
     write_text(out / "results.md", markdown_report(results))
 
 
-def write_outputs(results: dict, runs: dict, out: Path) -> None:
-    """Write results.json, the CSV time series, the figures, report.html and results.md."""
+def write_outputs(results: dict, runs: dict, out: Path, deployable: dict | None = None) -> None:
+    """Write results.json, the CSV time series, the figures, report.html and results.md, and
+    the ``deployable`` controllers (:func:`~emran.export.deployable.write_deployable`)."""
     out = Path(out)
     figures = _figures(results, runs, out)
     results = {**results, "figures": [list(f) for f in figures]}
@@ -495,30 +546,37 @@ def write_outputs(results: dict, runs: dict, out: Path) -> None:
     seed = results["seeds"][0]
     for (ctrl, scenario, s), res in runs.items():
         if s == seed and ctrl != "training":
-            res.to_csv(series / f"{ctrl.replace(' ', '_')}_{scenario}_seed{s}.csv")
+            res.to_csv(series / f"{file_stem(ctrl)}_{scenario}_seed{s}.csv")
+    if deployable is not None:
+        write_deployable(out, deployable)
     write_report(results, out, figures)
 
 
 def rebuild(results_json: Path, out: Path) -> dict:
     """``emran report``: the findings, ``report.html`` and ``results.md`` (and ``results.json``
     with the recomputed findings) from a saved ``results.json``, without rerunning anything.
-    The figures the file lists are copied along when they sit beside it."""
+    The figures the file lists are copied along when they sit beside it.
+
+    The file is checked first (:func:`~emran.experiments.results_file.load_results`: its size,
+    its schema); a figure it names must lie in its folder (no ``..``, absolute path or link
+    that leads out). Every file is written into a hidden folder inside ``out`` and moved into
+    place at the end, so a call that fails (ValueError, OSError) writes nothing into ``out``.
+    """
     results_json, out = Path(results_json), Path(out)
-    results = json.loads(results_json.read_text())
-    if not isinstance(results, dict) or "table3" not in results:
-        raise ValueError(f"results_json: {results_json} is not an emran results.json")
-    results["findings"] = findings(results)
-    out.mkdir(parents=True, exist_ok=True)
+    results = load_results(results_json)
     figures = []
-    for entry in results.get("figures", []):
+    for i, entry in enumerate(results.get("figures", [])):
         name, caption = (entry, entry) if isinstance(entry, str) else entry
-        source = results_json.parent / name
+        source = inside(results_json.parent, name, f"results_json: figures[{i}]")
         if source.is_file():
-            if source.resolve() != (out / name).resolve():
-                shutil.copyfile(source, out / name)
-            figures.append((name, caption))
-    write_json(out / "results.json", results, indent=1, allow_nan=False)
-    write_report(results, out, figures)
+            figures.append((name, caption, source))
+    results["findings"] = findings(results)
+    with staged(out) as staging:
+        for name, _, source in figures:
+            # a plain file name (the schema's), so the copy lands in the staging folder
+            shutil.copyfile(source, inside(staging, name, f"results_json: figures: {name}"))
+        write_json(staging / "results.json", results, indent=1, allow_nan=False)
+        write_report(results, staging, [(name, caption) for name, caption, _ in figures])
     return results
 
 
@@ -528,54 +586,17 @@ README_START = "<!-- results:start (generated by `emran report --readme`; do not
 README_END = "<!-- results:end -->"
 
 
-def _md_table(header, rows) -> list[str]:
-    return (["| " + " | ".join(_md_cell(h) for h in header) + " |", "|" + "---|" * len(header)]
-            + ["| " + " | ".join(_md_cell(c) for c in row) + " |" for row in rows] + [""])
-
-
 def readme_section(results: dict, source: str = "docs/results/results.json") -> str:
-    """The README's results section, every figure from ``results`` (the committed run)."""
-    tuned = results.get("tuned")
-    passes = [("paper settings", results)] + ([("equal budget", tuned)] if tuned else [])
-    paper = results["paper"]
-    header = ["controller", "settings", "no payload q2", "q3", "2 kg q2", "q3"]
-    rows = [[f"{c} (paper)", "paper", *(f"{paper['table3'][c][sc][j]:.2f}"
-                                        for sc in TABLE3_SCENARIOS for j in JOINTS)]
-            for c in paper["table3"]]
-    for title, res in passes:
-        measured = res["iae_measured"]
-        for ctrl, cells in {**measured["table3"], **measured["baselines"]}.items():
-            rows.append([ctrl, title, *(_fmt(cells[sc][j]) for sc in TABLE3_SCENARIOS
-                                        for j in JOINTS)])
-    rows5 = [[f"{c} (paper)", "paper", *(f"{v[j]:.2f}" for j in JOINTS)]
-             for c, v in paper["table5"].items()]
-    for title, res in passes:
-        measured = res["iae_measured"]
-        rows5 += [[c, title, *(_fmt(cell[j]) for j in JOINTS)]
-                  for c, cell in measured["table5"].items()]
-        rows5 += [[c, title, *(_fmt(cells["disturbance"][j]) for j in JOINTS)]
-                  for c, cells in measured["baselines"].items()]
-    claims = [f for f in results["findings"] if (f["expectation"] or "").startswith("paper:")]
-    targets = [f for f in results["findings"]
-               if f["expectation"] and not f["expectation"].startswith("paper:")]
+    """The README's answer: the verdict of ``results`` (the committed run), its figure and its
+    table (:mod:`emran.experiments.verdict`), and where every other table is."""
+    folder = source.rsplit("/", 1)[0]
+    made = results.get("provenance") or {}
     lines = [README_START, "",
              f"From the committed run `{source}` (`emran reproduce`, plant {results['plant']}, "
-             f"seeds {results['seeds']}, {results['elapsed_s']:.0f} s on {results['workers']} "
-             f"workers; `{source.rsplit('/', 1)[0]}/results.md` has every table and finding). "
-             "IAE (40) in deg*s on the measured positions, as the paper measured it, mean ± std "
-             "over seeds; the paper's figures come from the real ERICC arm, so compare ratios "
-             "and orderings, not absolutes (PAPER-NOTES 11). Two tables: the paper's settings "
-             "(Tables I, II, IV as printed, with our arm's computed sector) and every controller "
-             "tuned with the same budget"
-             + (f" ({results['tuning']['trials_per_controller']} Optuna TPE trials each, "
-                f"`{results['tuning']['command']}`)" if "tuning" in results else "") + ".", "",
-             "Table III (no payload, 2 kg payload):", "", *_md_table(header, rows),
-             "Table V (time-varying voltage disturbance):", "",
-             *_md_table(["controller", "settings", "q2", "q3"], rows5),
-             "The paper's claims:", ""]
-    lines += [f"- **{_verdict(f)}**: {f['claim']}" for f in claims] + ["", "Targets:", ""]
-    lines += [f"- **{'met' if f['holds'] else 'missed'}**: {f['claim']}" for f in targets]
-    lines += ["", README_END]
+             f"seeds {results['seeds']}, settings sha256 "
+             f"{(made.get('settings_sha256') or 'not recorded')[:12]}). The paper's Tables III "
+             f"and V beside ours, their orderings and every finding: `{folder}/results.md`.", "",
+             verdict_markdown(results, f"{folder}/{FIGURE[0]}"), "", README_END]
     return "\n".join(lines)
 
 

@@ -35,6 +35,7 @@ import emran
 from emran.control import PAPER_RHO_S
 from emran.experiments.findings import findings
 from emran.experiments.mechanism import steady_error
+from emran.export.deployable import DESIGN_SCENARIO
 from emran.metrics import (
     control_total_variation,
     fraction_inside,
@@ -43,6 +44,7 @@ from emran.metrics import (
     whiteness_test,
 )
 from emran.network import EMRAN
+from emran.provenance import provenance
 from emran.sim import network_of
 from emran.study import controllers as ctl
 from emran.study.closed_loop import DT
@@ -52,6 +54,7 @@ from emran.study.scenarios import SCENARIOS, Scenario, scaled_uncertainty, secto
 from emran.study.settings import controller_settings, network_config_of
 from emran.study.settings import shipped as shipped_settings
 from emran.study.training import TRAINING_PAYLOADS
+from emran.workers import end_with_parent
 
 __all__ = ["reproduce", "PAPER"]
 
@@ -146,6 +149,11 @@ def _init_worker(exps: dict) -> None:
     _EXPS = exps
 
 
+def _init_pool_worker(exps: dict) -> None:
+    _init_worker(exps)
+    end_with_parent()
+
+
 def _train_task(key: str, kind: str, seed: int, folder: str):
     net, neurons = _EXPS[key].train_with(NETWORKS[kind], seed)
     path = Path(folder) / f"{key}-seed{seed}-{kind.replace('+', '-')}.npz"
@@ -238,21 +246,25 @@ def _pool(exps, workers):
     if workers <= 1:
         _init_worker(exps)
         return _SerialPool()
-    return ProcessPoolExecutor(max_workers=workers, initializer=_init_worker, initargs=(exps,))
+    return ProcessPoolExecutor(max_workers=workers, initializer=_init_pool_worker,
+                               initargs=(exps,))
 
 
 def reproduce(plant: str = "analytic", n_seeds: int | None = None, quick: bool = False,
               progress=None, workers: int | None = None, settings=None):
-    """Run the paper's experiments; returns ``(results, runs)``.
+    """Run the paper's experiments; returns ``(results, runs, deployable)``.
 
     Two passes over the same runs: the paper's settings (``results`` itself) and the
     equal-budget tuned ``settings`` (a settings document of :mod:`emran.study.settings`,
     default the shipped one; ``results["tuned"]``). ``results`` is the JSON-ready summary (the
     schema of ``results.json``); ``runs`` maps (controller, scenario, seed) to its
     :class:`emran.sim.SimulationResult` (the paper settings' first seed's runs and every NN-SMC
-    run), plus ("training", "neurons", seed) for Fig. 2. The runs are spread over ``workers``
-    processes (default: one per core, at most 2); every run is seeded, so the figures do not
-    depend on the number of workers.
+    run), plus ("training", "neurons", seed) for Fig. 2; ``deployable`` maps each pass and
+    controller to ``(controller, bounds)`` as trained on the first seed, designed for the
+    scenario of :data:`~emran.export.deployable.DESIGN_SCENARIO` (what ``emran export --from``
+    deploys, :func:`~emran.export.deployable.write_deployable`). The runs are spread over
+    ``workers`` processes (default: one per core, at most 2); every run is seeded, so the
+    figures do not depend on the number of workers.
     """
     if plant not in ("analytic", "mujoco"):
         raise ValueError(f"plant: expected 'analytic' or 'mujoco', got {plant!r}")
@@ -290,6 +302,12 @@ def reproduce(plant: str = "analytic", n_seeds: int | None = None, quick: bool =
             networks.setdefault((key, s), {})[kind] = path
             if kind == "AEKF" and key == "paper":
                 runs[("training", "neurons", s)] = _NeuronTrace(neurons)
+        # what `emran export --from` deploys: the first seed's controllers as trained
+        deployable = {key: {name: (exp.controller(name, DESIGN_SCENARIO,
+                                                  networks[(key, seeds[0])], seeds[0]),
+                                   exp.bounds[DESIGN_SCENARIO])
+                            for name in names[key]}
+                      for key, exp in exps.items()}
         # steps 2 and 3: tests and sweeps
         tests = {(key, name, sc, s): pool.submit(
                      _test_task, key, name, sc, s, networks[(key, s)],
@@ -327,9 +345,10 @@ def reproduce(plant: str = "analytic", n_seeds: int | None = None, quick: bool =
                                                 "best_objective": entry["best_objective"]}
                                          for name, entry in document["controllers"].items()}}
     results["findings"] = findings(results)
+    results["provenance"] = provenance(document)
     results["elapsed_s"] = time.perf_counter() - started
     results["workers"] = workers
-    return results, runs
+    return results, runs, deployable
 
 
 class _NeuronTrace:

@@ -242,9 +242,15 @@ def settings_from(name: str, params: dict) -> dict:
 
 def suggest(trial, name: str) -> dict:
     """The flat parameters of one trial of controller ``name`` (its :data:`SPACES`)."""
-    return {key: trial.suggest_categorical(key, space.options) if isinstance(space, Choice)
-            else trial.suggest_float(key, *space[:2], log=space[2])
-            for key, space in SPACES[name].items()}
+    return suggest_space(trial, SPACES[name])
+
+
+def suggest_space(trial, space: dict) -> dict:
+    """The flat parameters of one trial in ``space`` ({key: (low, high, log) or
+    :class:`Choice`}, as :data:`SPACES`' entries); ``emran conditions`` asks its own spaces."""
+    return {key: trial.suggest_categorical(key, entry.options) if isinstance(entry, Choice)
+            else trial.suggest_float(key, *entry[:2], log=entry[2])
+            for key, entry in space.items()}
 
 
 @dataclass(frozen=True)
@@ -260,11 +266,12 @@ class Run:
     network: str | None = None
 
 
-def _usable(result) -> bool:
+def usable(result, workspace=WORKSPACE) -> bool:
+    """Whether a run stayed finite and within :data:`WORKSPACE_SLACK` of ``workspace``."""
     q = result.q
     return bool(np.all(np.isfinite(q))
-                and np.all(q >= WORKSPACE[:, 0] - WORKSPACE_SLACK)
-                and np.all(q <= WORKSPACE[:, 1] + WORKSPACE_SLACK))
+                and np.all(q >= workspace[:, 0] - WORKSPACE_SLACK)
+                and np.all(q <= workspace[:, 1] + WORKSPACE_SLACK))
 
 
 def evaluate_runs(exp: PaperSetup, runs: list[Run]) -> list[dict]:
@@ -279,7 +286,7 @@ def evaluate_runs(exp: PaperSetup, runs: list[Run]) -> list[dict]:
                                estimator)
         res = exp.run(controller, run.scenario, run.seed, reference=run.reference)
         rows.append({"iae": [float(v) for v in iae(res.tracking_error, DT)]
-                     if _usable(res) else None,
+                     if usable(res) else None,
                      "max_neurons": int(np.max(res.n_neurons))})
     return rows
 

@@ -78,7 +78,7 @@ class SMC(ct.Structure):
                 *((f, _D * _J) for f in ("s", "sigma", "sigma_tilde", "n_meas", "n_hat", "u_eq",
                                         "u_n", "u")),
                 ("chi", _D * (3 * _J)), ("sigma_tilde_norm", _D), ("inside", _I),
-                ("saturated", _I), ("scratch", _D * (_J * (_J + 3)))]
+                ("saturated", _I), ("fault", _I), ("scratch", _D * (_J * (_J + 3)))]
 
 
 class CLibrary:
@@ -325,13 +325,23 @@ class CController:
 
     def step(self, q, qd, q_ref, f, g) -> np.ndarray:
         """u(k) from the measurements, q_ref (3, n) and the model's f (n,), g (n, n)."""
-        args = [np.ascontiguousarray(a, dtype=np.float64) for a in (q, qd, q_ref, f, g)]
-        u = np.empty(self.n)
-        code = self.lib.lib.emran_smc_step(ct.byref(self.struct), *(_ptr(a) for a in args),
-                                           _ptr(u))
+        code, u = self.try_step(q, qd, q_ref, f, g)
         if code:
             raise ValueError(self.lib.error(code))
         return u
+
+    def try_step(self, q, qd, q_ref, f, g) -> tuple[int, np.ndarray]:
+        """(code, u) of ``emran_smc_step``: on an error code u is what C wrote there (the last
+        good voltage)."""
+        args = [np.ascontiguousarray(a, dtype=np.float64) for a in (q, qd, q_ref, f, g)]
+        u = np.full(self.n, np.nan)
+        code = self.lib.lib.emran_smc_step(ct.byref(self.struct), *(_ptr(a) for a in args),
+                                           _ptr(u))
+        return int(code), u
+
+    def state_bytes(self) -> bytes:
+        """The controller's state (every field before the step's scratch), as bytes."""
+        return bytes(self.struct)[: SMC.scratch.offset]
 
     def diagnostic(self, name: str) -> np.ndarray:
         """One row of the last step's diagnostics ("s", "sigma", "n_meas", "n_hat", "u_n", ...)."""

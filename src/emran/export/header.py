@@ -10,6 +10,7 @@ controller. Include it in one C file of the user's program.
 from __future__ import annotations
 
 import hashlib
+import math
 import os
 import shutil
 import tempfile
@@ -20,15 +21,17 @@ import numpy as np
 
 from emran import __version__
 from emran.export.binding import gate_threshold
-from emran.export.build import C_FLAGS, HEADER, SOURCES, source_dir
+from emran.export.build import C_FLAGS, HEADER, MAX_JOINTS, SOURCES, source_dir
 from emran.export.learner_file import read_learner
 from emran.export.settings import ControllerSettings
+from emran.network.emran import MAX_STATE_BYTES
 
-__all__ = ["DEFAULT_MAX_NEURONS", "export", "memory_bytes", "render_header"]
+__all__ = ["DEFAULT_MAX_NEURONS", "export", "library_header", "memory_bytes", "render_header"]
 
 DEFAULT_MAX_NEURONS = 32
 """The C learner's capacity when the saved config has ``max_neurons = None`` (the Python one
-grows without bound; the C one has a fixed size) and no ``max_neurons`` is given."""
+grows up to the most neurons its memory limit allows; the C one has a fixed size) and no
+``max_neurons`` is given."""
 
 _INT_KEYS = ("rms_window", "prune_window", "measurement_noise_window", "process_noise_window",
              "gate_patience")
@@ -54,12 +57,45 @@ def memory_bytes(n_inputs, n_outputs, capacity, rms_window, lv, leta, winner_onl
     return 8 * (state + work) + 8 * (C + NU)
 
 
+_INT64 = (-(2**63) + 1, 2**63 - 1)  # int64_t literals C reads without a cast (not -2^63)
+_MAX_JOINTS_LINE = "#define EMRAN_MAX_JOINTS {}\n"
+
+
+def _c_double(name, value) -> str:
+    """``value`` as a C double literal that reads back exactly (``repr``); ValueError naming
+    ``name`` when it is not finite (C has no literal for inf or NaN: ``repr`` would write the
+    undeclared identifier ``inf``)."""
+    v = float(value)
+    if not math.isfinite(v):
+        raise ValueError(f"{name} = {v!r} cannot be written into C (not a finite double)")
+    return repr(v)
+
+
+def _c_int(name, value) -> str:
+    v = int(value)
+    if not _INT64[0] <= v <= _INT64[1]:
+        raise ValueError(f"{name} = {v} cannot be written into C (outside int64_t)")
+    return str(v)
+
+
 def _c_array(ctype, name, values) -> str:
     flat = np.asarray(values).ravel()
     if flat.size == 0:  # C99 has no empty arrays; the loader reads none of this one
         return f"static const {ctype} {name}[1] = {{0}};\n"
-    text = ", ".join(repr(float(v)) if ctype == "double" else str(int(v)) for v in flat)
+    write = _c_double if ctype == "double" else _c_int
+    text = ", ".join(write(name, v) for v in flat)
     return f"static const {ctype} {name}[{flat.size}] = {{{text}}};\n"
+
+
+def library_header(n_joints: int) -> str:
+    """The library's ``emran.h`` sized for ``n_joints``: its default ``EMRAN_MAX_JOINTS``
+    (``build.MAX_JOINTS``) raised to the joint count when that is larger, so that every file of
+    the exported folder, and any build of it, agrees on the structs' size."""
+    text = (source_dir() / HEADER).read_text(encoding="utf-8")
+    line = _MAX_JOINTS_LINE.format(MAX_JOINTS)
+    if text.count(line) != 1:
+        raise RuntimeError(f"{HEADER} must define EMRAN_MAX_JOINTS {MAX_JOINTS} once")
+    return text.replace(line, _MAX_JOINTS_LINE.format(max(MAX_JOINTS, int(n_joints))))
 
 
 def render_header(settings: ControllerSettings, network=None, max_neurons=None,
@@ -79,7 +115,9 @@ def render_header(settings: ControllerSettings, network=None, max_neurons=None,
              "#ifndef EMRAN_MODEL_H", "#define EMRAN_MODEL_H", "", '#include "emran.h"', "",
              f"#define EMRAN_MODEL_N_JOINTS {n}",
              f"#define EMRAN_MODEL_HAS_NETWORK {int(network is not None)}", "",
-             f"#if EMRAN_MAX_JOINTS < {n}", "#error EMRAN_MAX_JOINTS is below the joints",
+             f"#if EMRAN_MAX_JOINTS < {n}",
+             f"#error EMRAN_MAX_JOINTS is below the {n} joints: use the emran.h exported with "
+             "this header, or define EMRAN_MAX_JOINTS >= the joints for every file",
              "#endif", ""]
     body = []
     if network is not None:
@@ -94,6 +132,10 @@ def render_header(settings: ControllerSettings, network=None, max_neurons=None,
             raise ValueError(f"max_neurons must be >= the network's {L} neurons, got {capacity}")
         size = memory_bytes(m, n_out, capacity, cfg.rms_window, cfg.measurement_noise_window,
                             cfg.process_noise_window, cfg.winner_only)
+        if size > MAX_STATE_BYTES:  # the Python learner's own bound; a static buffer this
+            raise ValueError(  # large would not link without a large code model
+                f"max_neurons = {capacity} needs {size} bytes of learner memory, above the "
+                f"{MAX_STATE_BYTES} an exported learner may take")
         lines += [f"#define EMRAN_MODEL_MAX_NEURONS {capacity}",
                   f"#define EMRAN_MODEL_NET_MEMORY {size} /* bytes, = emran_net_memory() */",
                   "", "static double emran_model_memory[EMRAN_MODEL_NET_MEMORY / 8];"]
@@ -117,9 +159,10 @@ def render_header(settings: ControllerSettings, network=None, max_neurons=None,
                   f"    cfg.schedule = {int(cfg.distance_decay is not None)};",
                   f"    cfg.vb = {int(cfg.noise_estimator == 'vb')};",
                   f"    cfg.gated = {int(cfg.gate_probability is not None)};",
-                  f"    cfg.gate_threshold = {gate_threshold(cfg, n_out)!r};",
-                  *(f"    cfg.{k} = {float(getattr(cfg, k))!r};" for k in _FLOAT_KEYS),
-                  f"    cfg.distance_decay = {float(decay)!r};",
+                  f"    cfg.gate_threshold = "
+                  f"{_c_double('gate_threshold', gate_threshold(cfg, n_out))};",
+                  *(f"    cfg.{k} = {_c_double(k, getattr(cfg, k))};" for k in _FLOAT_KEYS),
+                  f"    cfg.distance_decay = {_c_double('distance_decay', decay)};",
                   "    cfg.input_scale = emran_model_input_scale;"]
         body += ["    emran_net_config cfg;", *fields,
                  "    code = emran_net_init(net, &cfg, emran_model_memory, "
@@ -138,15 +181,17 @@ def render_header(settings: ControllerSettings, network=None, max_neurons=None,
     kinds = {"none": "EMRAN_EST_NONE", "tde": "EMRAN_EST_TDE", "nn": "EMRAN_EST_NN",
              "tde+nn": "EMRAN_EST_TDE_NN"}
     body += ["    emran_smc_settings set = {0};", f"    set.n_joints = {n};",
-             f"    set.dt = {settings.dt!r};", f"    set.alpha = {settings.alpha!r};",
-             f"    set.rho_s = {settings.rho_s!r};",
-             f"    set.g_norm = {settings.g_norm!r}; /* g_M + rho_g = {settings.g_M!r} + "
-             f"{settings.rho_g!r} */",
+             f"    set.dt = {_c_double('T', settings.dt)};",
+             f"    set.alpha = {_c_double('alpha', settings.alpha)};",
+             f"    set.rho_s = {_c_double('rho_s', settings.rho_s)};",
+             f"    set.g_norm = {_c_double('g_M + rho_g', settings.g_norm)}; /* g_M + rho_g = "
+             f"{_c_double('g_M', settings.g_M)} + {_c_double('rho_g', settings.rho_g)} */",
              f"    set.outside = EMRAN_OUTSIDE_{settings.outside.upper()};",
              f"    set.estimator = {kinds[settings.estimator]};",
-             *(f"    set.lambda[{i}] = {v!r};" for i, v in enumerate(lam)),
-             *(f"    set.theta[{i}] = {v!r};" for i, v in enumerate(settings.theta)),
-             *(f"    set.voltage_limit[{i}] = {v!r};" for i, v in
+             *(f"    set.lambda[{i}] = {_c_double('Lambda', v)};" for i, v in enumerate(lam)),
+             *(f"    set.theta[{i}] = {_c_double('theta', v)};"
+               for i, v in enumerate(settings.theta)),
+             *(f"    set.voltage_limit[{i}] = {_c_double('U_M', v)};" for i, v in
                enumerate(settings.voltage_limit)),
              f"    return emran_smc_init(ctrl, &set, {'net' if network is not None else '0'}, "
              "field);"]
@@ -181,7 +226,8 @@ def export(settings_path, out_dir, network_path=None, max_neurons=None) -> Path:
     with tempfile.TemporaryDirectory(dir=out, prefix=".emran-export-") as tmp:
         staging = Path(tmp)
         (staging / "emran_model.h").write_text(text, encoding="utf-8")
-        for name in (HEADER, *SOURCES):
+        (staging / HEADER).write_text(library_header(settings.n_joints), encoding="utf-8")
+        for name in SOURCES:
             shutil.copyfile(source_dir() / name, staging / name)
         makefile = (templates / "Makefile").read_text(encoding="utf-8")
         (staging / "Makefile").write_text(makefile.replace("@CFLAGS@", " ".join(C_FLAGS)),

@@ -18,7 +18,13 @@ Format (``"format": "emran-smc-settings"``, ``"version": 1``); symbols as the pa
       "outside": "paper"               u_n outside the sector: "paper" (31) or "zero"
     }
 
-The number of joints n is the length of ``theta``. ``outside`` is optional (default "paper").
+The number of joints n is the length of ``theta`` (at most :data:`MAX_JOINTS`). ``outside`` is
+optional (default "paper").
+
+Besides each value, what the law derives from them is checked, since it is written into C and
+divided by: g_M + rho_g must be finite, and T^2 (30) and T^2 (g_M + rho_g) (32) finite normal
+doubles (neither 0 nor subnormal, whose reciprocals overflow), so that every accepted file
+exports a header that builds and a controller that ``emran_smc_init`` accepts.
 
 Examples
 --------
@@ -36,22 +42,45 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from dataclasses import asdict, dataclass
 
 import numpy as np
 
-__all__ = ["ESTIMATOR_KINDS", "FORMAT", "ControllerSettings"]
+__all__ = ["ESTIMATOR_KINDS", "FORMAT", "MAX_JOINTS", "ControllerSettings"]
 
 FORMAT, VERSION = "emran-smc-settings", 1
 ESTIMATOR_KINDS = ("none", "tde", "nn", "tde+nn")
 OUTSIDE_RULES = ("paper", "zero")
 _KEYS = ("T", "Lambda", "alpha", "theta", "rho_s", "g_M", "rho_g", "U_M", "estimator", "outside")
+MAX_JOINTS = 64
+"""Most joints an exported controller takes. The export sizes the C library for the joint count
+(``EMRAN_MAX_JOINTS``); its controller keeps n x n arrays in its struct and checks Lambda with
+2 n^2 doubles on the stack (64 KB at 64 joints, which desktop and most embedded stacks hold)."""
+_NORMAL = sys.float_info.min  # the smallest normal double: 1 / _NORMAL is finite
 
 
 def _number(name, value):
     if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
         raise ValueError(f"{name} must be a finite number, got {value!r}")
     return float(value)
+
+
+def _check_derived(dt, g_M, rho_g):
+    """The divisors of the law, computed as the C computes them (dt * dt, then times g_norm):
+    ValueError naming the settings when one is not a finite normal double."""
+    g_norm = g_M + rho_g
+    if not math.isfinite(g_norm):
+        raise ValueError(f"g_M + rho_g must be finite ((32) divides by it), got {g_M!r} + "
+                         f"{rho_g!r} = {g_norm!r}")
+    square = dt * dt
+    if not (math.isfinite(square) and square >= _NORMAL):
+        raise ValueError(f"T = {dt!r} gives T^2 = {square!r}, which (30) divides by: T^2 must "
+                         f"be a finite normal double (T between about 1.5e-154 and 1.3e154)")
+    divisor = square * g_norm
+    if not (math.isfinite(divisor) and divisor >= _NORMAL):
+        raise ValueError(f"T = {dt!r} and g_M + rho_g = {g_norm!r} give T^2 (g_M + rho_g) = "
+                         f"{divisor!r}, which (32) divides by: it must be a finite normal double")
 
 
 def _numbers(name, value, n=None):
@@ -87,6 +116,9 @@ class ControllerSettings:
             raise ValueError(f"T must be > 0, got {self.dt!r}")
         theta = _numbers("theta", list(self.theta))
         n = len(theta)
+        if n > MAX_JOINTS:
+            raise ValueError(f"theta has {n} joints; an exported controller takes at most "
+                             f"{MAX_JOINTS}")
         if not all(0.0 < t < 1.0 for t in theta):
             raise ValueError(f"theta must lie in (0, 1) for every joint (31), got {theta}")
         lam = np.array(self.Lambda, dtype=np.float64)
@@ -103,6 +135,7 @@ class ControllerSettings:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)!r}")
         if _number("rho_g", self.rho_g) < 0.0:
             raise ValueError(f"rho_g must be >= 0, got {self.rho_g!r}")
+        _check_derived(float(self.dt), float(self.g_M), float(self.rho_g))
         limit = _numbers("U_M", list(self.voltage_limit), n)
         if not all(v > 0.0 for v in limit):
             raise ValueError(f"U_M must be > 0, got {limit}")

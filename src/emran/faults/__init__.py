@@ -7,7 +7,7 @@ the faults themselves.
 
 from emran.faults.injection import KINDS, Fault, FaultyPlant, LearnerReset
 from emran.faults.report import findings, markdown_tables, write_faults
-from emran.faults.run import ROBOTS, fault_windows, recovery_time, run_faults
+from emran.faults.run import fault_windows, recovery_time, run_faults
 
-__all__ = ["KINDS", "ROBOTS", "Fault", "FaultyPlant", "LearnerReset", "fault_windows",
+__all__ = ["KINDS", "Fault", "FaultyPlant", "LearnerReset", "fault_windows",
            "findings", "markdown_tables", "recovery_time", "run_faults", "write_faults"]

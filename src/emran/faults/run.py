@@ -32,16 +32,15 @@ from emran.bench.controllers import TABLE, Arm, build, pretrained_estimator, tun
 from emran.faults.injection import KINDS, Fault, FaultyPlant, LearnerReset, innermost_network
 from emran.metrics import iae
 from emran.network import EMRAN
-from emran.robots import ArmParameters, NominalModel
+from emran.provenance import provenance
+from emran.robots import TWO_LINK_ARMS, NominalModel
 from emran.sim import simulate
 from emran.study.scenarios import paper_scenarios
 from emran.trajectory import WORKSPACE, paper_reference
 
-__all__ = ["ROBOTS", "fault_windows", "recovery_time", "run_faults"]
+__all__ = ["fault_windows", "recovery_time", "run_faults"]
 
 DT = 0.01
-ROBOTS = {"ericc": ArmParameters.ericc_like, "siciliano": ArmParameters.siciliano}
-"""The arms ``emran faults --robot`` knows."""
 PLANT_SEED = 1
 """Sensor-noise seed of every run (the networks are trained with seed 0)."""
 BAND_LOOKBACK = 2.0
@@ -140,16 +139,16 @@ def _fresh_network(network):
                  backend=network.backend)
 
 
-def run_faults(robot: str = "ericc", quick: bool = False, progress=None) -> dict:
+def run_faults(robot: str = "ericc_like", quick: bool = False, progress=None) -> dict:
     """Run the protocol above; returns the results (JSON-ready, ``faults.json``'s content).
 
     ``progress(done, total, label)`` is called after each run when given.
     """
-    if robot not in ROBOTS:
-        raise ValueError(f"robot must be one of {sorted(ROBOTS)}, got {robot!r}")
+    if robot not in TWO_LINK_ARMS:
+        raise ValueError(f"robot must be one of {sorted(TWO_LINK_ARMS)}, got {robot!r}")
     started = time.perf_counter()
     duration, t0, window, horizon_s = (6.0, 2.0, 1.0, 2.0) if quick else (60.0, 20.0, 10.0, 5.0)
-    params = ROBOTS[robot]()
+    params = TWO_LINK_ARMS[robot]()
     arm = Arm(params, NominalModel(params), paper_scenarios(params),
               paper_reference(DT, duration=duration), "analytic", coarse_bounds=quick)
     base = arm.scenarios["no_payload"].uncertainty
@@ -205,5 +204,6 @@ def run_faults(robot: str = "ericc", quick: bool = False, progress=None) -> dict
                          for kind in ("NN", "residual")}},
         "versions": {"emran": emran.__version__, "numpy": np.__version__,
                      "python": platform.python_version()},
+        "provenance": provenance(),
         "elapsed_s": time.perf_counter() - started,
     }

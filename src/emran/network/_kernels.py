@@ -900,17 +900,18 @@ def learn(x, y, fs, ist, out):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False)
-def learn_many(X, Y, fs, ist, start, out, codes, unbounded):
+def learn_many(X, Y, fs, ist, start, out, codes, can_grow):
     """Rows ``start``.. of X, Y through :func:`learn` (the same arithmetic as one call a row);
     ``out[k]`` gets row k's (y_hat, e), ``codes[k]`` its result code. Stops after a row that
-    fills the capacity when ``unbounded`` (the caller enlarges the buffers) or at a row whose
+    fills the buffers when ``can_grow`` (they are below the learner's capacity: the caller
+    enlarges them) or at a row whose
     code is negative; returns the index of the next row to learn (or of the failed row)."""
     for k in range(start, X.shape[0]):
         code = learn(X[k], Y[k], fs, ist, out[k])
         codes[k] = code
         if code < 0:
             return k
-        if unbounded and (code >> 32) == ist[CAPACITY]:
+        if can_grow and (code >> 32) == ist[CAPACITY]:
             return k + 1
     return X.shape[0]
 

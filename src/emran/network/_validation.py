@@ -3,6 +3,18 @@
 import numpy as np
 
 
+class LearnerRefusal(ValueError):
+    """The learner refused a sample and left its state unchanged: an input or target that is
+    not finite, or a target so far from the prediction that ||y - y_hat||^2 overflows.
+
+    A ValueError (what these refusals raised before they had a type of their own), so callers
+    that catch ValueError still do; a caller that can skip a sample (the sliding mode
+    controller's ``ESTIMATOR_FAILURES``) catches this type alone, not every ValueError, which
+    would also hide wrong shapes and other bugs of the caller. A failed filter update (S not
+    positive definite) is an ArithmeticError instead, as before.
+    """
+
+
 def as_vector(value, size, name):
     """``value`` as a C-contiguous float64 array of shape (size,), or ValueError naming it.
 
@@ -25,9 +37,9 @@ def as_matrix(value, columns, name):
 
 
 def check_finite(value, name):
-    """ValueError naming ``name`` unless every entry is finite."""
+    """:class:`LearnerRefusal` naming ``name`` unless every entry is finite."""
     if not np.isfinite(value).all():
-        raise ValueError(f"{name} must contain only finite values (no NaN or inf)")
+        raise LearnerRefusal(f"{name} must contain only finite values (no NaN or inf)")
 
 
 def _convert(value, name):

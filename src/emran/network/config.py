@@ -5,6 +5,16 @@ import json
 import math
 from dataclasses import dataclass
 
+DEFAULT_CAPACITY = 200
+"""The default ``max_neurons`` of :meth:`EMRANConfig.paper` (the dataclass default),
+:meth:`~EMRANConfig.mran` and :meth:`~EMRANConfig.ran` (PAPER-NOTES 27). The paper sets no cap;
+without one a learner fed pure noise grows a neuron every few samples (RAN: 4156 in 20 000,
+6.4 GB) until memory runs out. 200 is ten times what any shipped run holds (the paper's
+settings in the reproduction: at most 19 neurons, the paper about 12; the tuned controllers
+cap theirs at 5, ``online()`` at 25) and above the 87.6 neurons MRAN needs on Abalone in the
+GAP-RBF paper, so a preset reaches it only on data it cannot learn; there the learner keeps
+adapting its 200 neurons instead of failing."""
+
 _RULES = ("ekf", "lms")
 _ESTIMATORS = ("windowed", "vb")
 
@@ -55,7 +65,12 @@ class EMRANConfig:
         EMRAN (16)-(19): update only lambda_0 and the neuron nearest the input, with a
         block-diagonal P (PAPER-NOTES 13). False is MRAN's update of the full w of (10).
     max_neurons : int or None
-        Cap on the number of neurons (>= 1); at the cap a novel sample is used for an update.
+        Capacity, the cap on the number of neurons (>= 1), :data:`DEFAULT_CAPACITY` = 200 by
+        default (PAPER-NOTES 27): at the cap a novel sample is used for an update, so the
+        learner keeps adapting the neurons it has. None is no cap but memory: the buffers then
+        grow up to the most neurons whose state fits in ``emran.network.emran.MAX_STATE_BYTES``
+        (2 GiB), which is the capacity. Either way the state buffers start at 16 neurons (or the
+        cap, if lower) and double as the network grows, so a large cap costs nothing unused.
     update_rule : {"ekf", "lms"}
         Parameter update of a non-novel sample: the (A)EKF, or Platt's LMS step (RAN).
     learning_rate : float
@@ -145,7 +160,7 @@ class EMRANConfig:
     measurement_noise_window: int = 50
     process_noise_window: int = 50
     winner_only: bool = True
-    max_neurons: int | None = None
+    max_neurons: int | None = DEFAULT_CAPACITY
     update_rule: str = "ekf"
     learning_rate: float = 0.05
     pruning: bool = True
@@ -240,14 +255,21 @@ class EMRANConfig:
 
     @classmethod
     def paper(cls, **changes):
-        """Table I of the paper: AEKF-EMRAN, winner strategy, constant E3 = 0.3."""
+        """Table I of the paper: AEKF-EMRAN, winner strategy, constant E3 = 0.3, and a capacity
+        of :data:`DEFAULT_CAPACITY` = 200 neurons, which the paper does not set (PAPER-NOTES 27:
+        ten times what the reproduction's network holds, so Table I's runs never reach it).
+
+        >>> EMRANConfig.paper().max_neurons
+        200
+        """
         return cls(**changes)
 
     @classmethod
     def online(cls, **changes):
         """The recommended preset for regression streams: winner EMRAN with the "vb" noise
         estimator (docs/adaptive-filter.md), the linear tail and thresholds relative to the
-        data (docs/online-preset.md, PAPER-NOTES 19, 20), at most 25 neurons.
+        data (docs/online-preset.md, PAPER-NOTES 19, 20), at most 25 neurons (its capacity,
+        issue 9's size target; PAPER-NOTES 27).
 
         The rule, for data of any scale: a sample grows a neuron when its error exceeds the
         noise level the filter holds, ||e|| > 1.0 sigma with sigma = sqrt(sum_i r_i) (E1), the
@@ -293,7 +315,15 @@ class EMRANConfig:
     def mran(cls, **changes):
         """MRAN: full EKF update of every parameter, decaying E3 from 1.0 to 0.1 (decay 0.999).
 
-        The thresholds other than E3 are Table I's.
+        The thresholds other than E3 are Table I's, and so is the capacity,
+        :data:`DEFAULT_CAPACITY` = 200 neurons (PAPER-NOTES 27; above MRAN's 87.6 on Abalone in
+        the GAP-RBF paper). The full covariance makes it costly: with m inputs and n outputs the
+        state at the cap is about 16 (200 (m + n + 1))^2 bytes (52 MB for m = 6, n = 2), and a
+        learner whose cap does not fit in 2 GiB is refused at construction (lower
+        ``max_neurons``).
+
+        >>> EMRANConfig.mran().max_neurons
+        200
         """
         base = dict(winner_only=False, adaptive=False, distance_decay=0.999,
                     distance_max=1.0, distance_min=0.1)
@@ -305,7 +335,12 @@ class EMRANConfig:
 
         E2 = 0 disables the rms criterion; E1 = 0.02, E3 decays from 0.7 to 0.07
         (decay 0.999), overlap kappa = 0.87 and the LMS step alpha = 0.02 follow Platt's
-        choices. LMS adapts weights and centres, never widths.
+        choices. LMS adapts weights and centres, never widths. Platt's RAN has no cap; this one
+        holds at most :data:`DEFAULT_CAPACITY` = 200 neurons (PAPER-NOTES 27): on pure noise
+        E3's decay lets it grow without end, a neuron every few samples.
+
+        >>> EMRANConfig.ran().max_neurons
+        200
         """
         base = dict(error_threshold=0.02, rms_threshold=0.0, distance_decay=0.999,
                     distance_max=0.7, distance_min=0.07, overlap=0.87, update_rule="lms",

@@ -6,8 +6,12 @@ through either the numba kernels of ``_kernels`` (default) or the pure numpy fun
 """
 
 import hashlib
+import io
 import json
+import math
 import os
+import zipfile
+import zlib
 from typing import NamedTuple
 
 import numpy as np
@@ -19,7 +23,7 @@ from emran.network import growth as gr
 from emran.network import kalman as kf
 from emran.network import pruning as pr
 from emran.network._state import N_ERRORS, N_GATE_RUN, N_GATED, N_NEURONS, N_Q, N_R, N_SEEN
-from emran.network._validation import as_matrix, as_vector, check_finite
+from emran.network._validation import LearnerRefusal, as_matrix, as_vector, check_finite
 from emran.network.config import EMRANConfig
 
 FORMAT_VERSION = 4
@@ -41,6 +45,17 @@ _COUNTERS_V1 = 5  # format 1 saved the first five (no gate, no "vb" state)
 _INITIAL_CAPACITY = 16
 _F64 = np.dtype(np.float64)
 MAX_STATE_BYTES = 2**31  # a configuration needing more state than this is refused
+WIDTH_MIN = float(np.sqrt(np.finfo(np.float64).tiny))
+"""The smallest width a file may hold whatever its width_floor: beta^2 is then a normal double,
+so that d^2 / beta^2 of (3) is a number (a subnormal beta, 1e-320, squares to 0)."""
+_NPY_OVERHEAD = 4096  # bytes of an .npy member beyond its data: the magic and its header
+_META_BYTES = 2**20  # the JSON header: a config and three sizes, a few kB
+_CHECKSUM_CHARS = 64  # a SHA-256 in hex
+_MEMBERS = frozenset(("format_version", "meta", "checksum", "counters", "bias", "weights",
+                      "centers", "widths", "tail", "input_stats", "P_lambda0", "P_blocks",
+                      "P_full", "error_window", "measurement_noise_window",
+                      "process_noise_window", "low_counts", "vb_state"))
+_UNREADABLE = (zipfile.BadZipFile, EOFError, ValueError, zlib.error, NotImplementedError)
 Q_MIN_RELATIVE = 1e-12  # the "vb" estimator keeps q in [max(q_floor, 1e-12 p0), p0]
 _FAILED = ("the update failed (innovation covariance S not positive definite, or a non-finite "
            "result); the learner's state is unchanged")
@@ -134,19 +149,15 @@ class EMRAN:
         self._config = config
         self.seed = None if seed is None else int(seed)
         self._backend = backend
-        self._cfg_f, self._cfg_i = _pack_config(config, self._m, self._n)
-        self._scale = self._cfg_f[_state.CFG_F:].copy()
         self._numba = backend == "numba"
         self._xshape, self._yshape = (self._m,), (self._n,)
-        capacity = config.max_neurons or _INITIAL_CAPACITY
         self._tail = config.linear_tail
         self._relative = config.relative_thresholds
         self._joint = config.joint_output_weights
         self._nl = _state.linear_size(self._n, self._m, self._tail)
-        need = 8 * _state.state_floats(self._n, self._m, capacity, config.rms_window,
-                                       config.measurement_noise_window,
-                                       config.process_noise_window, config.winner_only,
-                                       self._tail, self._relative, self._joint)
+        # the most neurons the buffers may ever hold: max_neurons, whose state is checked
+        # against the memory limit now, or without one the most that fit in that limit
+        need = self._state_bytes(config.max_neurons or _INITIAL_CAPACITY)
         if need > MAX_STATE_BYTES:
             raise ValueError(
                 f"config.max_neurons={config.max_neurons} would need {need / 2**30:.3g} GiB of "
@@ -154,6 +165,12 @@ class EMRAN:
                 f"{'' if config.winner_only else ' with the full covariance'} (limit "
                 f"{MAX_STATE_BYTES / 2**30:.3g} GiB): lower max_neurons"
                 f"{'' if config.winner_only else ' or set winner_only=True'}")
+        self._limit = config.max_neurons or self._largest_capacity()
+        self._cfg_f, self._cfg_i = _pack_config(config, self._m, self._n)  # m + 23 floats
+        self._scale = self._cfg_f[_state.CFG_F:].copy()
+        # the buffers start small and double up to the limit (make_room), so that a large
+        # capacity costs memory only once the network has grown into it
+        capacity = min(self._limit, _INITIAL_CAPACITY)
         self._fs, self._is = _state.allocate(
             self._n, self._m, capacity, config.rms_window, config.measurement_noise_window,
             config.process_noise_window, config.winner_only, self._cfg_f, self._cfg_i,
@@ -271,7 +288,7 @@ class EMRAN:
         out = np.empty(self._n)
         if self._numba:
             if not _kernels.predict(x, self._fs, self._is, out):
-                raise ValueError("x must contain only finite values (no NaN or inf)")
+                raise LearnerRefusal("x must contain only finite values (no NaN or inf)")
             return out
         check_finite(x, "x")
         return self._predict_numpy(x / self._scale)
@@ -280,6 +297,9 @@ class EMRAN:
         """Learn one observation (chi(k), y(k)): x (m,), y (n,) -> :class:`LearnStep`.
 
         ``prediction`` and ``error`` of the result are fresh arrays owned by the caller.
+        A sample the learner refuses (x or y not finite, or ||y - y_hat||^2 overflowing)
+        raises :class:`~emran.network.LearnerRefusal` (a ValueError), a failed filter update
+        ArithmeticError; either way the state is unchanged.
         """
         if (type(x) is not np.ndarray or x.dtype is not _F64 or x.shape != self._xshape
                 or not x.flags.c_contiguous):
@@ -310,8 +330,8 @@ class EMRAN:
         afterwards is bit-identical to a :meth:`learn_one` loop. Returns a :class:`LearnBatch`.
 
         X and Y are validated whole before anything is learned. If a row's update fails
-        (ArithmeticError) or its error overflows (ValueError), the rows before it stay learned,
-        the state is as after the last of them, and the message names the row.
+        (ArithmeticError) or its error overflows (LearnerRefusal), the rows before it stay
+        learned, the state is as after the last of them, and the message names the row.
 
         >>> import numpy as np
         >>> net = EMRAN(1, 1)
@@ -324,11 +344,11 @@ class EMRAN:
         N = X.shape[0]
         out = np.empty((N, 2, self._n))
         codes = np.zeros(N, dtype=np.int64)
-        unbounded = self.config.max_neurons is None
         k = 0
         while k < N:
-            if self._numba:
-                k = _kernels.learn_many(X, Y, self._fs, self._is, k, out, codes, unbounded)
+            if self._numba:  # returns after a row that fills buffers that can still grow
+                k = _kernels.learn_many(X, Y, self._fs, self._is, k, out, codes,
+                                        self.buffers_can_grow)
             else:
                 codes[k] = self._learn_numpy(X[k] / self._scale, Y[k], out[k])
                 k += 1 if codes[k] >= 0 else 0
@@ -615,19 +635,52 @@ class EMRAN:
         the learner as the same ``learn_one`` / ``predict_one`` calls would."""
         return self._fs, self._is
 
+    @property
+    def capacity(self):
+        """The most neurons this learner ever holds: ``config.max_neurons``, or without one the
+        most whose state fits in :data:`MAX_STATE_BYTES`. At the capacity a novel sample
+        updates the existing neurons instead of growing one."""
+        return self._limit
+
+    @property
+    def buffers_can_grow(self):
+        """Whether the buffers hold fewer neurons than :attr:`capacity`, so that a step that
+        fills them needs :meth:`make_room` (the contract of :mod:`emran.network.kernels`)."""
+        return self._capacity < self._limit
+
     def make_room(self) -> bool:
-        """Double the capacity if the network is full and unbounded (``max_neurons`` None), as
-        :meth:`learn_one` does after a step that fills it; True if it did (the buffers of
-        :meth:`kernel_buffers` are then new ones)."""
+        """Enlarge the buffers if the network fills them and they are below :attr:`capacity`
+        (double them, up to it), as :meth:`learn_one` does after a step that fills them; True
+        if it did (the buffers of :meth:`kernel_buffers` are then new ones)."""
         return self._room_after(self.n_neurons)
 
     def _room_after(self, L):
-        """Double the capacity when a step left L = capacity neurons and the size is unbounded;
-        True if it did."""
-        if L == self._capacity and self.config.max_neurons is None:
-            self._reallocate(2 * L)
+        """Double the buffers, up to the capacity, when a step left them full; True if it
+        did."""
+        if L == self._capacity and self._capacity < self._limit:
+            self._reallocate(min(2 * L, self._limit))
             return True
         return False
+
+    def _state_bytes(self, capacity):
+        """Bytes of the state buffers for ``capacity`` neurons (this learner's sizes)."""
+        cfg = self.config
+        return 8 * _state.state_floats(self._n, self._m, capacity, cfg.rms_window,
+                                       cfg.measurement_noise_window, cfg.process_noise_window,
+                                       cfg.winner_only, self._tail, self._relative,
+                                       self._joint)
+
+    def _largest_capacity(self):
+        """The most neurons whose state fits in :data:`MAX_STATE_BYTES` (the size of the state
+        grows with the capacity, so a bisection finds it); >= the initial capacity, which the
+        constructor checked."""
+        low, high = _INITIAL_CAPACITY, 2 * _INITIAL_CAPACITY
+        while self._state_bytes(high) <= MAX_STATE_BYTES:
+            low, high = high, 2 * high
+        while high - low > 1:  # state_bytes(low) fits, state_bytes(high) does not
+            mid = (low + high) // 2
+            low, high = (mid, high) if self._state_bytes(mid) <= MAX_STATE_BYTES else (low, mid)
+        return low
 
     # ------------------------------------------------------------------ storage
     def _bind(self):
@@ -725,16 +778,40 @@ class EMRAN:
 
     @classmethod
     def load(cls, path, backend="numba"):
-        """Read a learner written by :meth:`save`; feeding it data continues bit-identically."""
-        try:
-            with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as f:
-                arrays = {k: f[k] for k in f.files}
-        except OSError:
-            raise
-        except Exception as err:  # BadZipFile, EOFError, ValueError from a corrupt archive
-            raise ValueError(f"{path!s} is not a readable emran learner file: {err}") from err
-        if "format_version" not in arrays or "checksum" not in arrays:
+        """Read a learner written by :meth:`save`; feeding it data continues bit-identically.
+
+        The cost is bounded by the header before anything else is read: ``format_version``
+        and ``meta`` are read first, each with a size limit; the learner the header describes
+        is checked against :data:`MAX_STATE_BYTES` (the constructor's check) before it is
+        allocated; then every member is read only if its uncompressed size is within what the
+        header's sizes imply. Values a learner could not learn from are refused by name: any
+        non-finite entry, a width below the config's ``width_floor``, a covariance that is
+        not symmetric positive definite.
+        """
+        with open(path, "rb") as fh:
+            try:
+                archive = zipfile.ZipFile(fh)
+            except _UNREADABLE as err:  # not a zip archive, or a corrupt one
+                raise _unreadable(path, err) from err
+            with archive:
+                return cls._read(archive, path, backend)
+
+    @classmethod
+    def _read(cls, archive, path, backend):
+        """load's body on the open archive: header first, then each member within its limit."""
+        members = {}
+        for info in archive.infolist():
+            key = info.filename.removesuffix(".npy")
+            if key not in _MEMBERS or key + ".npy" != info.filename:
+                raise _unreadable(path, f"unexpected member {info.filename!r}")
+            members[key] = info
+
+        def member(key, limit):
+            return _read_member(archive, members[key], limit, path)
+
+        if "format_version" not in members or "checksum" not in members:
             raise ValueError(f"{path!s} is not an emran learner file (no format_version)")
+        arrays = {"format_version": member("format_version", _NPY_OVERHEAD + 8)}
         try:
             version = int(arrays["format_version"])
         except (TypeError, ValueError) as err:
@@ -742,12 +819,13 @@ class EMRAN:
         if version not in (1, 2, 3, FORMAT_VERSION):
             raise ValueError(f"{path!s} has format_version {version}; this emran reads "
                              f"versions 1 to {FORMAT_VERSION}")
-        stored = str(arrays.pop("checksum"))
-        if state_checksum(arrays) != stored:
-            raise ValueError(f"{path!s} is corrupt or was altered (checksum mismatch)")
+        if "meta" not in members:
+            raise ValueError(f"{path!s} has an invalid header: no meta")
+        arrays["meta"] = member("meta", _META_BYTES)
         try:
             meta = json.loads(str(arrays["meta"]))
             config = EMRANConfig.from_json(json.dumps(meta["config"]))
+            # the constructor checks the sizes against the memory limit before allocating
             net = cls(meta["n_inputs"], meta["n_outputs"], config, meta["seed"], backend)
         except (KeyError, TypeError, ValueError) as err:
             raise ValueError(f"{path!s} has an invalid header: {err}") from err
@@ -755,31 +833,52 @@ class EMRAN:
             raise ValueError(
                 f"{path!s}: format_version {version} does not match its config "
                 f"({', '.join(f'{f}={getattr(config, f)!r}' for f in V3_FIELDS + V4_FIELDS)})")
+        n_counters = _COUNTERS_V1 if version == 1 else len(_COUNTERS)
+        if "counters" in members:
+            arrays["counters"] = member("counters", _NPY_OVERHEAD + 8 * n_counters)
+        L = net._neurons_in(arrays.get("counters"), n_counters, path)
+        shapes = net._shapes(L)
+        for key in members.keys() - arrays.keys():
+            if key == "checksum":
+                arrays[key] = member(key, _NPY_OVERHEAD + 4 * _CHECKSUM_CHARS)
+            elif key in shapes and not (version == 1 and key == "vb_state"):
+                arrays[key] = _read_member(archive, members[key],
+                                           _NPY_OVERHEAD + 8 * math.prod(shapes[key]), path,
+                                           shapes[key])
+            else:  # a member this format and config do not have
+                raise ValueError(f"{path!s} has an array {key!r} that its header's format "
+                                 f"{version} and config do not have")
+        stored = str(arrays.pop("checksum"))
+        if state_checksum(arrays) != stored:
+            raise ValueError(f"{path!s} is corrupt or was altered (checksum mismatch)")
         if version == 1:  # no gate counters, no "vb" state: those start as new
             arrays["counters"] = np.concatenate(
                 [arrays["counters"], np.zeros(len(_COUNTERS) - _COUNTERS_V1, dtype=np.int64)])
             arrays["vb_state"] = net._v["vb"].copy()
-        net._restore(arrays, path)
+        net._restore(arrays, L, shapes, path)
         return net
 
-    def _restore(self, arrays, path):
-        """Check every saved array against the header, then copy it in (load's second half)."""
-        cfg, n, m = self.config, self._n, self._m
-        counters = arrays.get("counters")
-        if (counters is None or counters.shape != (len(_COUNTERS),)
+    def _neurons_in(self, counters, size, path):
+        """L from the saved counters (``size`` of them), checked against the capacity."""
+        if (counters is None or counters.shape != (size,)
                 or counters.dtype.kind not in "iu" or (counters < 0).any()):
             raise ValueError(f"{path!s}: counters must be {len(_COUNTERS)} non-negative integers")
         L = int(counters[0])
-        if cfg.max_neurons is not None and L > cfg.max_neurons:
-            raise ValueError(f"{path!s}: {L} neurons exceed the config's max_neurons "
-                             f"{cfg.max_neurons}")
-        b = rbf.block_size(m, n)
-        nl = self._nl
-        nu = nl + L * b
-        winner = cfg.winner_only
-        no = self._output_size(L) if winner else 0
+        if L > self._limit:
+            raise ValueError(
+                f"{path!s}: {L} neurons exceed the config's max_neurons {self._limit}"
+                if self.config.max_neurons is not None else
+                f"{path!s}: {L} neurons exceed the capacity {self._limit} (the most whose "
+                f"state fits in {MAX_STATE_BYTES / 2**30:.3g} GiB)")
+        return L
+
+    def _shapes(self, L):
+        """The shape of every saved state array of this learner at L neurons (its format's)."""
+        cfg, n, m = self.config, self._n, self._m
+        winner, b = cfg.winner_only, rbf.block_size(m, n)
+        nu, no = self._nl + L * b, self._output_size(L) if winner else 0
         bz = _state.unit_block_size(n, m, self._joint)
-        shapes = {
+        return {
             "bias": (n,), "weights": (L, n), "centers": (L, m), "widths": (L,),
             **({"tail": (n, m if self._tail else 0),
                 "input_stats": (_state.stats_size(m, self._relative),)}
@@ -792,25 +891,25 @@ class EMRAN:
             "process_noise_window": (cfg.process_noise_window,),
             "low_counts": (L,), "vb_state": (_state.vb_size(n),),
         }
-        for key, shape in shapes.items():
+
+    def _restore(self, arrays, L, shapes, path):
+        """Check every saved array against the header, then copy it in (load's last part)."""
+        cfg, n, m = self.config, self._n, self._m
+        nu = self._nl + L * rbf.block_size(m, n)
+        no = self._output_size(L) if cfg.winner_only else 0
+        for key in shapes:  # their shapes and dtypes were checked as they were read
             a = arrays.get(key)
             if a is None:
                 raise ValueError(f"{path!s} has no array {key!r}")
-            if a.shape != shape or a.dtype.kind not in "iuf":
-                raise ValueError(f"{path!s}: {key} must be a numeric array of shape {shape} "
-                                 f"for the header's sizes, got {a.dtype} {a.shape}")
             if not np.isfinite(a).all():
                 raise ValueError(f"{path!s}: {key} must contain only finite values")
         vb = arrays["vb_state"]
         signs = {  # name: (values, strictly positive?)
-            "widths": (arrays["widths"], True), "low_counts": (arrays["low_counts"], False),
+            "low_counts": (arrays["low_counts"], False),
             "error_window": (arrays["error_window"], False),
             "measurement_noise_window": (arrays["measurement_noise_window"], True),
             "process_noise_window": (arrays["process_noise_window"], False),
             "vb_state": (np.r_[vb[: 1 + n], vb[1 + 2 * n], vb[3 + 2 * n]], True),
-            "P_lambda0": (np.diagonal(arrays["P_lambda0"]), False),
-            "P_blocks": (np.diagonal(arrays["P_blocks"], axis1=1, axis2=2), False),
-            "P_full": (np.diagonal(arrays["P_full"]), False),
         }
         if self._relative:  # the count and the variances
             stats = arrays["input_stats"]
@@ -819,9 +918,24 @@ class EMRAN:
             if (values <= 0 if strict else values < 0).any():
                 kind = "positive" if strict else "non-negative"
                 raise ValueError(f"{path!s}: {key} must hold {kind} values")
-        if cfg.max_neurons is None and L >= _INITIAL_CAPACITY:
-            self._reallocate(1 << int(L).bit_length())  # room to grow, as in learn_one
-        self._is[list(_COUNTERS)] = counters
+        # every width the learner makes is >= width_floor ((9) and each update), and one whose
+        # square underflows would make phi_z = exp(-d^2 / beta^2) NaN
+        floor = max(cfg.width_floor, WIDTH_MIN)
+        if (arrays["widths"] < floor).any():
+            raise ValueError(f"{path!s}: widths must hold values >= {floor:g} (the config's "
+                             f"width_floor, and at least {WIDTH_MIN:.3g})")
+        # the filter's covariances: the learner keeps them exactly symmetric and positive
+        # definite; an indefinite one gives an S that is not, or a negative variance
+        for key in ("P_lambda0", "P_blocks", "P_full"):
+            blocks = arrays[key] if key == "P_blocks" else arrays[key][None]
+            for i, P in enumerate(blocks):
+                if not _is_covariance(P):
+                    where = f" (block {i})" if key == "P_blocks" else ""
+                    raise ValueError(f"{path!s}: {key}{where} must be a symmetric positive "
+                                     "definite covariance")
+        if L >= self._capacity and self.buffers_can_grow:  # room to grow, as in learn_one
+            self._reallocate(min(1 << int(L).bit_length(), self._limit))
+        self._is[list(_COUNTERS)] = arrays["counters"]
         v = self._v
         v["bias"][:] = arrays["bias"]
         if self._format() > _V2:
@@ -831,7 +945,7 @@ class EMRAN:
                           ("low_counts", "counts"), ("P_blocks", "Pb")):
             v[name][:L] = arrays[key]
         v["P0"][:no, :no] = arrays["P_lambda0"]
-        if not winner:
+        if not cfg.winner_only:
             v["Pf"][:nu, :nu] = arrays["P_full"]
         v["err_ring"][:] = arrays["error_window"]
         v["r_ring"][:] = arrays["measurement_noise_window"]
@@ -839,14 +953,76 @@ class EMRAN:
         v["vb"][:] = arrays["vb_state"]
 
 
+def _is_covariance(P):
+    """Whether P is exactly symmetric and positive definite (its Cholesky factor exists)."""
+    if not np.array_equal(P, P.T):
+        return False
+    try:
+        np.linalg.cholesky(P)
+    except np.linalg.LinAlgError:
+        return False
+    return True
+
+
+def _read_member(archive, info, limit, path, shape=None):
+    """One .npy member of ``archive``, read only if it is within ``limit`` bytes (what the
+    header's sizes allow) and, with ``shape``, only if its own .npy header declares that shape
+    and a numeric dtype of at most 8 bytes; nothing is allocated for a member refused."""
+    key = info.filename.removesuffix(".npy")
+    try:
+        with archive.open(info) as fh:
+            head = fh.read(_NPY_OVERHEAD)  # the magic and the .npy header, no more
+            buffer = io.BytesIO(head)
+            version = np.lib.format.read_magic(buffer)
+            if version == (1, 0):
+                declared, _, dtype = np.lib.format.read_array_header_1_0(buffer)
+            elif version == (2, 0):
+                declared, _, dtype = np.lib.format.read_array_header_2_0(buffer)
+            else:
+                raise _unreadable(path, f"{info.filename}: .npy version {version} is not read")
+            if dtype.hasobject:  # never unpickled (it could run code)
+                raise _unreadable(path, f"{info.filename} holds Python objects")
+            if shape is not None and (declared != shape or dtype.kind not in "iuf"
+                                      or dtype.itemsize > 8):
+                raise _MemberError(_shape_error(path, key, shape, dtype, declared))
+            if info.file_size > limit:
+                raise _MemberError(f"{path!s}: {key} holds {info.file_size} bytes uncompressed, "
+                                   f"more than the {limit} its header's sizes allow")
+            data = head + fh.read(limit + 1 - len(head))  # bounded whatever the zip says
+        if len(data) > limit:
+            raise _MemberError(f"{path!s}: {key} holds more than the {limit} bytes its "
+                               "header's sizes allow")
+        if math.prod(declared) * dtype.itemsize > len(data) - buffer.tell():
+            raise _unreadable(path, f"{info.filename} declares more data than it holds")
+        return np.lib.format.read_array(io.BytesIO(data), allow_pickle=False)
+    except _MemberError:
+        raise
+    except _UNREADABLE as err:  # a corrupt member: bad CRC, truncated data or header
+        raise _unreadable(path, err) from err
+
+
+def _shape_error(path, key, shape, dtype, got):
+    return (f"{path!s}: {key} must be a numeric array of shape {shape} for the header's sizes, "
+            f"got {dtype} {got}")
+
+
+class _MemberError(ValueError):
+    """A refusal of load that names the file and its reason (never wrapped again)."""
+
+
+def _unreadable(path, reason):
+    return _MemberError(f"{path!s} is not a readable emran learner file: {reason}")
+
+
 def _raise_for(code, where=""):
-    """The documented exception of a negative kernel result code (both backends)."""
+    """The documented exception of a negative kernel result code (both backends): the
+    refusals of a sample (-1, -2, -4) are LearnerRefusal, a failed update ArithmeticError."""
     if code == -1:
-        raise ValueError(f"{where}x must contain only finite values (no NaN or inf)")
+        raise LearnerRefusal(f"{where}x must contain only finite values (no NaN or inf)")
     if code == -2:
-        raise ValueError(f"{where}y must contain only finite values (no NaN or inf)")
+        raise LearnerRefusal(f"{where}y must contain only finite values (no NaN or inf)")
     if code == -4:
-        raise ValueError(where + _OVERFLOW)
+        raise LearnerRefusal(where + _OVERFLOW)
     raise ArithmeticError(where + _FAILED)
 
 

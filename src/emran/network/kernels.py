@@ -16,12 +16,14 @@ A learner's whole state is two flat buffers, ``fs`` (float64) and ``ist`` (int64
   (2, n) receives the rows y_hat, e. A code >= 0 is ``grew + 2 gated + 4 pruned + 2**32 L``
   (L the neuron count after the step, also ``ist[N_NEURONS]``); -1 / -2: x / y not finite,
   -3: the step's filter failed, -4: ||e||^2 overflowed, and then nothing of the state changed.
-  :meth:`EMRAN.learn_one` raises ValueError for -1, -2, -4 and ArithmeticError for -3.
+  :meth:`EMRAN.learn_one` raises :class:`~emran.network.LearnerRefusal` (a ValueError)
+  for -1, -2, -4 and ArithmeticError for -3.
 - The buffers hold ``ist[CAPACITY]`` neurons. When a ``learn`` leaves ``ist[N_NEURONS] ==
   ist[CAPACITY]``, the caller returns to Python and calls :meth:`EMRAN.make_room` before the
   next ``learn`` (as ``learn_one`` does after such a step); the buffers are then new ones, so
-  it takes them again from :meth:`EMRAN.kernel_buffers`. A network with ``max_neurons`` set
-  never grows past it, and never needs room.
+  it takes them again from :meth:`EMRAN.kernel_buffers`. The buffers grow up to
+  :attr:`EMRAN.capacity` (``max_neurons``, or the most the memory limit allows), never past
+  it: once they hold it (:attr:`EMRAN.buffers_can_grow` False) they never need room.
 - Only the ``"numba"`` backend's learner runs these kernels by itself; the ``"numpy"``
   backend computes the same maths with another rounding.
 """

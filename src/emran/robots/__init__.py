@@ -14,7 +14,7 @@ from emran.robots.calibration import calibration_figures
 from emran.robots.description import Robot
 from emran.robots.mujoco_plant import MujocoPlant, arm_mjcf
 from emran.robots.nominal import ModelBounds, NominalModel
-from emran.robots.parameters import ERICC_WORKSPACE, ArmParameters, Workspace
+from emran.robots.parameters import ERICC_WORKSPACE, TWO_LINK_ARMS, ArmParameters, Workspace
 from emran.robots.robot_plant import RobotPlant
 from emran.robots.sensors import Measurement
 from emran.robots.uncertainty import Uncertainty
@@ -31,6 +31,7 @@ __all__ = [
     "PinocchioModel",
     "Robot",
     "RobotPlant",
+    "TWO_LINK_ARMS",
     "TorqueActuation",
     "Uncertainty",
     "VoltageActuation",

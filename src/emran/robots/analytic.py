@@ -23,11 +23,27 @@ _B11, _BC, _J2, _ARM2, _CPL, _G1, _G2 = L.B11, L.B_COS, L.J2, L.ARM2, L.COUPLING
 _GAIN, _VISC, _EMF, _KT, _RES, _KV = 7, 9, 11, 13, 15, 17
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def friction_torque(qd, coulomb, excess, velocity, smoothing):
+    """Friction beyond the viscous term at speed ``qd``, N m (PAPER-NOTES 28).
+
+    tau_f = (F_c + (F_s - F_c) exp(-(qd / v_s)^2)) tanh(qd / v_smooth): the Stribeck curve of
+    Armstrong-Helouvry, Dupont and Canudas de Wit (Automatica 30(7), 1994, eq. (2), delta = 2),
+    with sgn(qd) smoothed as the Coulomb term (:data:`COULOMB_SMOOTHING`). ``excess`` 0 gives the
+    Coulomb term alone, F_c tanh(qd / v_smooth).
+    """
+    level = coulomb
+    if excess != 0.0:
+        ratio = qd / velocity
+        level += excess * math.exp(-ratio * ratio)
+    return level * math.tanh(qd / smoothing)
+
+
 # error_model="numpy": no zero-division checks in the hot loop (det B > 0, R_a > 0, checked
 # inductances); inline: the RK4 stages call it 4 n_sub times per sample
 @njit(cache=True, error_model="numpy", inline="always")
 def derivative_into(
-    theta, x, v_cmd, t, amp, omega, phase, coulomb, smoothing, inductance, locked, dx
+    theta, x, v_cmd, t, amp, omega, phase, coulomb, stribeck, smoothing, inductance, locked, dx
 ):
     """Write dx/dt (6,) of x = [q (2), qd (2), armature current (2)] into ``dx``.
 
@@ -50,7 +66,9 @@ def derivative_into(
         else:
             dx[4 + j] = 0.0
             tau = theta[_GAIN + j] * v - theta[_EMF + j] * qd
-        tau -= theta[_VISC + j] * qd + coulomb[j] * math.tanh(qd / smoothing)
+        tau -= theta[_VISC + j] * qd + friction_torque(
+            qd, coulomb[j], stribeck[0, j], stribeck[1, j], smoothing
+        )
         if j == 0:
             tau0 = tau
         else:
@@ -78,18 +96,21 @@ def derivative_into(
 
 
 @njit(cache=True)
-def derivative(theta, x, v_cmd, t, amp, omega, phase, coulomb, smoothing, inductance, locked):
+def derivative(theta, x, v_cmd, t, amp, omega, phase, coulomb, stribeck, smoothing, inductance,
+               locked):
     """dx/dt (6,) as a new array (see :func:`derivative_into`)."""
     dx = np.empty(6)
     derivative_into(
-        theta, x, v_cmd, t, amp, omega, phase, coulomb, smoothing, inductance, locked, dx
+        theta, x, v_cmd, t, amp, omega, phase, coulomb, stribeck, smoothing, inductance, locked,
+        dx
     )
     return dx
 
 
 @njit(cache=True, error_model="numpy")
 def integrate_into(
-    theta, x, v_cmd, t0, h, n_sub, amp, omega, phase, coulomb, smoothing, inductance, locked
+    theta, x, v_cmd, t0, h, n_sub, amp, omega, phase, coulomb, stribeck, smoothing, inductance,
+    locked
 ):
     """Classical RK4, ``n_sub`` substeps of length ``h`` from time t0, updating x (6,) in place."""
     stage = np.empty(6)
@@ -109,6 +130,7 @@ def integrate_into(
                 omega,
                 phase,
                 coulomb,
+                stribeck,
                 smoothing,
                 inductance,
                 locked,
@@ -121,12 +143,14 @@ def integrate_into(
 
 @njit(cache=True)
 def integrate(
-    theta, x, v_cmd, t0, h, n_sub, amp, omega, phase, coulomb, smoothing, inductance, locked
+    theta, x, v_cmd, t0, h, n_sub, amp, omega, phase, coulomb, stribeck, smoothing, inductance,
+    locked
 ):
     """The new x (6,) after :func:`integrate_into` from a copy of ``x``."""
     x = x.copy()
     integrate_into(
-        theta, x, v_cmd, t0, h, n_sub, amp, omega, phase, coulomb, smoothing, inductance, locked
+        theta, x, v_cmd, t0, h, n_sub, amp, omega, phase, coulomb, stribeck, smoothing,
+        inductance, locked
     )
     return x
 
@@ -143,13 +167,18 @@ def default_substeps(theta, uncertainty, dt, smoothing):
     for j in range(N_JOINTS):
         if inductance[j] > 0.0:
             h = min(h, 0.5 * inductance[j] / theta[_RES + j])
-    coulomb = np.asarray(uncertainty.coulomb_friction)
+    coulomb = np.asarray(uncertainty.friction_bound())
     if coulomb.max() > 0.0:
         elbow = np.linspace(-math.pi, math.pi, 73)
         q = np.stack([np.zeros_like(elbow), elbow], -1)
         b_min = float(np.linalg.eigvalsh(inertia_matrix(theta, q)).min())
         h = min(h, smoothing * b_min / coulomb.max())
     return max(1, math.ceil(dt / h - 1e-9))
+
+
+def stribeck_table(uncertainty):
+    """The kernels' Stribeck argument (2, n) of ``uncertainty``: rows F_s - F_c and v_s."""
+    return np.array([uncertainty.stribeck_friction, uncertainty.stribeck_velocity], dtype=float)
 
 
 class AnalyticPlant(SampledPlant):
@@ -194,6 +223,7 @@ class AnalyticPlant(SampledPlant):
         amp, self._omega, self._phase = unc.disturbance_arrays()
         self._amp = self._gain * amp
         self._coulomb = np.array(unc.coulomb_friction)
+        self._stribeck = stribeck_table(unc)
         self._inductance = np.array(unc.armature_inductance)
         self._locked = np.array(
             [1.0 if flag else 0.0 for flag in np.broadcast_to(locked, N_JOINTS)]
@@ -238,6 +268,7 @@ class AnalyticPlant(SampledPlant):
             self._omega,
             self._phase,
             self._coulomb,
+            self._stribeck,
             self.smoothing,
             self._inductance,
             self._locked,

@@ -13,10 +13,13 @@ from __future__ import annotations
 import functools
 import importlib.metadata
 import math
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from emran.extras import MissingExtra
 from emran.robots import puma560 as P
 from emran.robots.actuation import TorqueActuation, VoltageActuation
 from emran.robots.description import Robot, urdf_joint_damping
@@ -80,8 +83,7 @@ def example_robot_data_urdf(relative):
     try:
         files = importlib.metadata.files("example-robot-data") or []
     except importlib.metadata.PackageNotFoundError:
-        raise ValueError("name: this robot needs the example-robot-data package "
-                         '(pip install "emran[robots]")') from None
+        raise MissingExtra("example_robot_data", "robots", f"the robot of {relative}") from None
     for file in files:
         if str(file).replace("\\", "/").endswith(relative):
             return Path(file.locate())
@@ -140,16 +142,27 @@ def _ur5():
     return _torque_arm("ur_description/urdf/ur5_robot.urdf", "ur5", "tool0", UR5_HOME, limits)
 
 
+@dataclass(frozen=True)
+class BuiltIn:
+    """One built-in robot as ``emran robots`` lists it, before (or without) building it."""
+
+    joints: int
+    actuation: str
+    build: Callable[[], Robot]
+    extra: str | None = None
+    """The extra its description or its nominal model needs beyond the base install."""
+
+
 _BUILT_IN = {
-    "ericc_like": lambda: from_arm_parameters(
+    "ericc_like": BuiltIn(2, "voltage", lambda: from_arm_parameters(
         ArmParameters.ericc_like(), "ericc_like",
-        "ArmParameters.ericc_like(): an arm like the ERICC's links 2 and 3 (PAPER-NOTES 2)"),
-    "siciliano": lambda: from_arm_parameters(
+        "ArmParameters.ericc_like(): an arm like the ERICC's links 2 and 3 (PAPER-NOTES 2)")),
+    "siciliano": BuiltIn(2, "voltage", lambda: from_arm_parameters(
         ArmParameters.siciliano(), "siciliano",
-        "ArmParameters.siciliano(): Siciliano et al. (2009) sec. 7.3.2, motors of sec. 8.7"),
-    "puma560": _puma560,
-    "panda": _panda,
-    "ur5": _ur5,
+        "ArmParameters.siciliano(): Siciliano et al. (2009) sec. 7.3.2, motors of sec. 8.7")),
+    "puma560": BuiltIn(6, "voltage", _puma560, extra="robots"),
+    "panda": BuiltIn(7, "torque", _panda, extra="robots"),
+    "ur5": BuiltIn(6, "torque", _ur5, extra="robots"),
 }
 
 NAMES = tuple(_BUILT_IN)
@@ -168,14 +181,20 @@ def load(name):
     """
     if name not in _BUILT_IN:
         raise ValueError(f"name must be one of {NAMES}, got {name!r}")
-    return _BUILT_IN[name]()
+    return _BUILT_IN[name].build()
 
 
 def catalogue():
-    """One row per built-in robot: name, joints, actuation, source (what ``emran robots`` lists)."""
+    """One row per built-in robot: name, joints, actuation, source (what ``emran robots`` lists).
+
+    A robot whose extra is not installed is listed all the same, its source saying which extra
+    to install."""
     rows = []
-    for name in NAMES:
-        robot = load(name)
-        rows.append({"name": name, "joints": robot.n_joints, "actuation": robot.kind,
-                     "source": robot.source})
+    for name, entry in _BUILT_IN.items():
+        try:
+            source = load(name).source
+        except MissingExtra as exc:
+            source = f'needs the {exc.extra} extra: pip install -e ".[{exc.extra}]"'
+        rows.append({"name": name, "joints": entry.joints, "actuation": entry.actuation,
+                     "source": source})
     return rows

@@ -29,6 +29,10 @@ _URDF_DROPPED_IN_LINKS = ("visual", "collision")
 _URDF_DROPPED_IN_JOINTS = ("dynamics", "mimic", "safety_controller", "calibration")
 _URDF_DROPPED_TOP = ("transmission", "gazebo")
 _UNREACHED = 1e6  # rad, the limits given to a continuous joint
+_INERTIA = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+_TRIANGLE_TOLERANCE = 1e-9
+"""Relative slack of the triangle inequality of the principal moments: a thin disc or rod meets
+it with equality, up to the rounding of the decimals in the file."""
 
 
 def _read_text(source):
@@ -101,6 +105,93 @@ def _parse(text, fmt):
         raise ValueError(f"path: a {fmt.upper()} document's root must be <{expected}>, got "
                          f"<{root.tag}>")
     return root
+
+
+def _number(text, where):
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        raise ValueError(f"{where}: expected a number, got {text!r}") from None
+
+
+def check_inertia(where, mass, tensor):
+    """Refuse, with a ValueError naming ``where`` (the link or body), a ``mass`` (kg) and an
+    inertia ``tensor`` (3 x 3, kg m^2) that no rigid body has: a non-finite or negative mass, a
+    non-finite tensor, a mass without a positive definite tensor, principal
+    moments that break the triangle inequality (each at most the sum of the other two), or a
+    massless body with inertia. A massless body without inertia (a frame) is accepted.
+
+    >>> check_inertia("link 'a'", 1.0, np.diag([0.1, 0.1, 0.3]))  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    ValueError: link 'a': inertia must satisfy the triangle inequality of the principal ...
+    """
+    if not np.isfinite(mass) or mass < 0:
+        raise ValueError(f"{where}: mass must be a finite number >= 0 kg, got {mass}")
+    tensor = np.asarray(tensor, dtype=float)
+    if tensor.shape != (3, 3) or not np.all(np.isfinite(tensor)):
+        raise ValueError(f"{where}: inertia must be a finite 3 x 3 tensor, got "
+                         f"{tensor.tolist()}")
+    if mass == 0:
+        if np.any(tensor != 0):
+            raise ValueError(f"{where}: a massless link must have no inertia, got "
+                             f"{tensor.tolist()} kg m^2")
+        return
+    moments = np.linalg.eigvalsh(tensor)
+    if not moments[0] > 0:
+        raise ValueError(f"{where}: inertia must be positive definite for a mass of {mass} kg, "
+                         f"got principal moments {moments.tolist()} kg m^2")
+    if moments[2] > (moments[0] + moments[1]) + _TRIANGLE_TOLERANCE * moments.sum():
+        raise ValueError(f"{where}: inertia must satisfy the triangle inequality of the "
+                         f"principal moments (each <= the sum of the other two), got "
+                         f"{moments.tolist()} kg m^2")
+
+
+def check_urdf_dynamics(root, joints):
+    """Refuse a URDF (its parsed ``root``) whose dynamics no engine can build: a link's
+    ``<inertial>`` that :func:`check_inertia` refuses, or a controlled joint (of ``joints``)
+    that moves no mass (its column of the inertia matrix would be zero: g = inf). Every
+    ValueError names the link or joint, the quantity and the expectation."""
+    masses = {}
+    for link in root.findall("link"):
+        name = link.get("name")
+        inertial = link.find("inertial")
+        if inertial is None:
+            masses[name] = 0.0
+            continue
+        where = f"link {name!r}"
+        mass = inertial.find("mass")
+        if mass is None or mass.get("value") is None:
+            raise ValueError(f"{where}: <inertial> must give <mass value=...>")
+        masses[name] = _number(mass.get("value"), f"{where}: mass")
+        inertia = inertial.find("inertia")
+        if inertia is None:
+            raise ValueError(f"{where}: <inertial> must give <inertia ixx=... izz=...>")
+        i = {k: _number(inertia.get(k, "0"), f"{where}: inertia {k}") for k in _INERTIA}
+        check_inertia(where, masses[name], [[i["ixx"], i["ixy"], i["ixz"]],
+                                            [i["ixy"], i["iyy"], i["iyz"]],
+                                            [i["ixz"], i["iyz"], i["izz"]]])
+    children: dict = {}
+    child_of = {}
+    for joint in root.findall("joint"):
+        parent, child = joint.find("parent"), joint.find("child")
+        if parent is None or child is None:
+            raise ValueError(f"joint {joint.get('name')!r}: must name its <parent> and <child> "
+                             f"links")
+        children.setdefault(parent.get("link"), []).append(child.get("link"))
+        child_of[joint.get("name")] = child.get("link")
+    for name in joints:
+        moved, todo, seen = 0.0, [child_of[name]], set()
+        while todo:  # the links downstream of the joint (a URDF is a tree; seen guards a loop)
+            link = todo.pop()
+            if link in seen:
+                continue
+            seen.add(link)
+            moved += masses.get(link, 0.0)
+            todo += children.get(link, [])
+        if not moved > 0:
+            raise ValueError(f"joint {name!r}: moves no mass (the links after it are massless),"
+                             f" so its inertia is zero; expected a link with a mass > 0 after it")
 
 
 def _urdf_child_links(text):
@@ -203,11 +294,18 @@ class Robot:
         text = _read_text(path)
         root = _parse(text, "urdf")
         moving = urdf_moving_joints(text)
+        if not moving:
+            raise ValueError("path: the URDF has no revolute or continuous joint to control")
         joints = moving if joints is None else tuple(joints)
+        if not joints:
+            raise ValueError(f"joints must name at least one of the URDF's joints {moving}")
         unknown = [j for j in joints if j not in moving]
         if unknown:
             raise ValueError(f"joints must be revolute or continuous joints of the URDF, unknown: "
                              f"{unknown}")
+        # the inertials checked before either engine builds a model from them (a NaN mass
+        # gives f = nan, a massless joint g = inf, with no word of which link)
+        check_urdf_dynamics(root, joints)
         links = {link.get("name") for link in root.findall("link")}
         flange = _urdf_child_links(text)[joints[-1]] if flange is None else flange
         if flange not in links:
@@ -250,10 +348,21 @@ class Robot:
         try:
             model = mujoco.MjModel.from_xml_string(text)
         except ValueError as exc:
-            raise ValueError(f"path: MuJoCo cannot compile the MJCF ({exc})") from None
+            # on one line: MuJoCo puts the element it refused on a line of its own
+            raise ValueError(f"path: MuJoCo cannot compile the MJCF "
+                             f"({' '.join(str(exc).split())})") from None
         hinges = tuple(model.joint(i).name for i in range(model.njnt)
                        if model.jnt_type[i] == mujoco.mjtJoint.mjJNT_HINGE)
+        if not hinges:
+            raise ValueError("path: the MJCF has no hinge joint to control")
+        # MuJoCo's compiler refuses a NaN, negative or zero mass or inertia of a moving body
+        # and the triangle inequality; an infinite one it takes, so it is refused here
+        for body in range(1, model.nbody):
+            check_inertia(f"body {model.body(body).name!r}", float(model.body_mass[body]),
+                          np.diag(model.body_inertia[body]))
         joints = hinges if joints is None else tuple(joints)
+        if not joints:
+            raise ValueError(f"joints must name at least one of the MJCF's hinges {hinges}")
         unknown = [j for j in joints if j not in hinges]
         if unknown:
             raise ValueError(f"joints must be hinge joints of the MJCF, unknown: {unknown}")

@@ -128,6 +128,9 @@ class MujocoPlant(SampledPlant):
         self, params, uncertainty=None, dt=0.01, seed=None, timestep=0.001, integrator="RK4"
     ):
         super().__init__(params, uncertainty, dt, seed)
+        if self.uncertainty.has_stribeck:
+            raise ValueError("uncertainty: the MuJoCo twin has no Stribeck term (frictionloss is "
+                             "Coulomb only); AnalyticPlant has it (PAPER-NOTES 28)")
         if params.rotor_coupling:
             raise ValueError(
                 "params.rotor_coupling must be False for MujocoPlant: joint armature cannot "

@@ -193,7 +193,7 @@ class NominalModel:
         g_nom = D.input_matrix(self.theta, q)
         f_nom = D.drift(self.theta, q, qd)
         signs = np.array(list(itertools.product((-1.0, 1.0), repeat=N_JOINTS)))
-        tau_c = signs * np.array(uncertainty.coulomb_friction)
+        tau_c = signs * uncertainty.friction_bound()  # Coulomb, and the Stribeck peak at rest
         volts_d = signs * uncertainty.disturbance_bound()
         g_min, rho_g, rho_f = math.inf, 0.0, 0.0
         for theta in _truth_set(self.params, uncertainty):

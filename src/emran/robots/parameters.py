@@ -263,3 +263,8 @@ class ArmParameters:
             voltage_limit=10.0,
             amplifier_gain=ERICC_AMPLIFIER_GAIN,
         )
+
+
+TWO_LINK_ARMS = {"ericc_like": ArmParameters.ericc_like, "siciliano": ArmParameters.siciliano}
+"""The built-in 2-link arms by their one name (``emran robots``, ``--robot``, sweep specs), each a
+constructor of its :class:`ArmParameters`."""

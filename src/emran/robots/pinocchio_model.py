@@ -17,11 +17,13 @@ import os
 import tempfile
 
 import numpy as np
-import pinocchio as pin
 from numba import njit
 
+from emran.extras import require
 from emran.robots.nominal import ModelBounds, noise_margin
 from emran.robots.uncertainty import Uncertainty
+
+pin = require("pinocchio", "the n-joint robots' nominal model")
 
 
 def build_pinocchio_model(robot):
@@ -244,7 +246,7 @@ class PinocchioModel:
         f_nom, g_nom = self._terms(self.model, q, qd)
         payloads = {uncertainty.payload_time == 0.0, True} if uncertainty.payload_mass > 0 \
             else {False}
-        coulomb = np.array(uncertainty.coulomb_friction)
+        coulomb = uncertainty.friction_bound()
         disturbance = uncertainty.disturbance_bound()
         g_min, rho_g, rho_f = math.inf, 0.0, 0.0
         for t in range(n_truths):

@@ -10,6 +10,36 @@ from emran.robots.sensors import SensorModel
 from emran.robots.uncertainty import Uncertainty
 
 
+class ActuatorDelay:
+    """The actuator delay of an :class:`Uncertainty` (``actuator_delay`` samples, PAPER-NOTES
+    27): :meth:`push` takes the command of sample k and returns the one the actuator acts on
+    over it, that of sample k - delay (zeros before the first); delay 0 passes it through.
+
+    >>> line = ActuatorDelay(1, 2)
+    >>> line.push(np.array([1.0, 2.0])), line.push(np.array([3.0, 4.0]))
+    (array([0., 0.]), array([1., 2.]))
+    """
+
+    def __init__(self, delay: int, n_joints: int):
+        self.delay = int(delay)
+        self._buffer = np.zeros((self.delay, n_joints))
+        self._next = 0
+
+    def reset(self) -> None:
+        """Forget the commands held (zeros again)."""
+        self._buffer[:] = 0.0
+        self._next = 0
+
+    def push(self, u: np.ndarray) -> np.ndarray:
+        """The command to act on now, given this sample's ``u`` (n,)."""
+        if self.delay == 0:
+            return u
+        out = self._buffer[self._next].copy()
+        self._buffer[self._next] = u
+        self._next = (self._next + 1) % self.delay
+        return out
+
+
 class SampledPlant:
     """Base of :class:`AnalyticPlant` and :class:`MujocoPlant`: a sampled arm driven by voltages.
 
@@ -18,8 +48,10 @@ class SampledPlant:
     applied voltage = clip(u, -U_M, U_M) + d(t). The disturbance is a voltage in the armature
     circuit beyond the amplifier (supply ripple, an injected test signal), so the controller knows
     exactly the saturated command it applied (PAPER-NOTES 6), and d(t) is the paper's "disturbance
-    added to the voltage inputs". Subclasses implement ``_set_state``, ``_true_state`` and
-    ``_advance``.
+    added to the voltage inputs". With an ``actuator_delay`` of d samples the arm acts over
+    sample k on the command of sample k - d (:class:`ActuatorDelay`); ``applied_voltage`` stays
+    the command sent, the one the controller knows. Subclasses implement ``_set_state``,
+    ``_true_state`` and ``_advance``.
 
     Attributes
     ----------
@@ -45,6 +77,7 @@ class SampledPlant:
         self._sensors = SensorModel(uncertainty, np.random.default_rng(seed))
         self._steps = 0
         self.applied_voltage = np.zeros(N_JOINTS)
+        self._delay = ActuatorDelay(uncertainty.actuator_delay, N_JOINTS)
         # the first sample index with the payload on (see payload_on), so no float test per step
         self._drop_step = math.inf
         if uncertainty.payload_mass > 0.0:
@@ -78,6 +111,7 @@ class SampledPlant:
         qd = np.zeros(N_JOINTS) if qd is None else joint_vector(qd, "qd")
         self._steps = 0
         self.applied_voltage = np.zeros(N_JOINTS)
+        self._delay.reset()
         self._set_state(q, qd)
         return self._sensors.read(*self._true_state())
 
@@ -92,7 +126,7 @@ class SampledPlant:
         applied = np.empty(N_JOINTS)
         if not saturate_into(u, self.voltage_limit, applied):
             raise ValueError(f"u must be finite, got {u}")
-        self._advance(applied)
+        self._advance(self._delay.push(applied))
         self.applied_voltage = applied
         self._steps += 1
         return self._sensors.read(*self._true_state())

@@ -24,6 +24,7 @@ import mujoco
 import numpy as np
 
 from emran.robots._validation import check_scalar
+from emran.robots.plant import ActuatorDelay
 from emran.robots.sensors import SensorModel
 from emran.robots.uncertainty import Uncertainty, disturbance_voltage
 
@@ -106,6 +107,9 @@ class RobotPlant:
         if integrator not in _INTEGRATORS:
             raise ValueError(f"integrator must be one of {tuple(_INTEGRATORS)}, got "
                              f"{integrator!r}")
+        if uncertainty.has_stribeck:
+            raise ValueError("uncertainty: the MuJoCo truth has no Stribeck term (frictionloss is "
+                             "Coulomb only); the analytic 2-link plant has it (PAPER-NOTES 28)")
         self.robot = robot
         self.uncertainty = uncertainty
         self.n_joints = n
@@ -138,6 +142,7 @@ class RobotPlant:
         self._sensors = SensorModel(uncertainty, np.random.default_rng(seed))
         self._steps = 0
         self.applied_voltage = np.zeros(n)
+        self._delay = ActuatorDelay(uncertainty.actuator_delay, n)
         self._payload_step = (max(0, math.ceil(uncertainty.payload_time / self.dt - 1e-9))
                               if uncertainty.payload_mass > 0.0 else math.inf)
 
@@ -190,6 +195,7 @@ class RobotPlant:
         qd = np.zeros(self.n_joints) if qd is None else self._joint_vector(qd, "qd")
         self._steps = 0
         self.applied_voltage = np.zeros(self.n_joints)
+        self._delay.reset()
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[self._qpos] = q
         self.data.qvel[self._qvel] = qd
@@ -213,16 +219,17 @@ class RobotPlant:
     def step(self, u):
         """Apply the command ``u`` (n,) for one sample; returns the next :class:`Measurement`."""
         applied = np.clip(self._joint_vector(u, "u"), -self.voltage_limit, self.voltage_limit)
+        acted = self._delay.push(applied)  # the command the actuators act on (PAPER-NOTES 28)
         self._update_payload()
         ctrl = self.data.ctrl
         if not self._disturbed:
-            ctrl[self._actuators] = applied * self._ctrl_scale
+            ctrl[self._actuators] = acted * self._ctrl_scale
             mujoco.mj_step(self.model, self.data, nstep=self.substeps)
         else:
             h = self.dt / self.substeps
             for i in range(self.substeps):
                 d = disturbance_voltage(self._amp, self._omega, self._phase, self.time + i * h)
-                ctrl[self._actuators] = (applied + d) * self._ctrl_scale
+                ctrl[self._actuators] = (acted + d) * self._ctrl_scale
                 mujoco.mj_step(self.model, self.data)
         self.applied_voltage = applied
         self._steps += 1

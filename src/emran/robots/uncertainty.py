@@ -49,6 +49,16 @@ class Uncertainty:
         inertias I_l about their centres of mass, and the motors' viscous friction F_m, per joint.
     coulomb_friction : float or (2,), N m
         Coulomb friction at each joint (the joint side of the gears), >= 0.
+    stribeck_friction, stribeck_velocity : float or (2,), N m and rad/s
+        The Stribeck term (PAPER-NOTES 28): the friction's excess at rest over its Coulomb level,
+        F_s - F_c >= 0, and the Stribeck velocity v_s > 0 over which it decays,
+        tau_f = (F_c + (F_s - F_c) exp(-(qd / v_s)^2)) sgn(qd) + F_v qd (Armstrong-Helouvry,
+        Dupont and Canudas de Wit, Automatica 30(7), 1994, eq. (2) with delta = 2); 0 = none.
+        The analytic plant only (:class:`~emran.robots.AnalyticPlant`).
+    actuator_delay : int, samples
+        Samples between the command and its action (0 = none): the plant holds over sample k the
+        command of sample k - ``actuator_delay`` (0 V before the first), as a servo amplifier
+        that latches its input one period late (PAPER-NOTES 28).
     armature_inductance : float or (2,), H
         Armature inductance L_a (0 = the quasi-static motor of PAPER-NOTES 12); nonzero adds the
         armature currents to the plant's state, L_a di/dt = v - R_a i - k_r k_v qd, tau = k_r k_t i.
@@ -90,6 +100,9 @@ class Uncertainty:
     inertia_error: tuple = 0.0
     friction_error: tuple = 0.0
     coulomb_friction: tuple = 0.0
+    stribeck_friction: tuple = 0.0
+    stribeck_velocity: tuple = 0.1
+    actuator_delay: int = 0
     armature_inductance: tuple = 0.0
     position_noise: tuple = 0.0
     velocity_noise: tuple = 0.0
@@ -119,8 +132,18 @@ class Uncertainty:
             object.__setattr__(self, "payload_drop_time", drop)
         for name in ("mass_error", "inertia_error", "friction_error"):
             object.__setattr__(self, name, per_joint(getattr(self, name), name, lower=-1.0, n=n))
+        if isinstance(self.actuator_delay, bool) or not isinstance(
+            self.actuator_delay, int | np.integer
+        ) or self.actuator_delay < 0:
+            raise ValueError(
+                f"actuator_delay must be an integer >= 0 (samples), got {self.actuator_delay!r}"
+            )
+        object.__setattr__(self, "actuator_delay", int(self.actuator_delay))
+        velocity = per_joint(self.stribeck_velocity, "stribeck_velocity", positive=True, n=n)
+        object.__setattr__(self, "stribeck_velocity", velocity)
         for name in (
             "coulomb_friction",
+            "stribeck_friction",
             "armature_inductance",
             "position_noise",
             "velocity_noise",
@@ -150,6 +173,20 @@ class Uncertainty:
     def has_disturbance(self):
         """True when some disturbance amplitude is nonzero."""
         return any(a != 0.0 for row in self.disturbance_amplitude for a in row)
+
+    @property
+    def has_stribeck(self):
+        """True when some Stribeck excess F_s - F_c is nonzero (the analytic plant only)."""
+        return any(v > 0.0 for v in self.stribeck_friction)
+
+    def friction_bound(self):
+        """Per-joint bound (n,) on the friction beyond the viscous term, N m: the static level
+        F_s = F_c + (F_s - F_c) the Stribeck curve peaks at (rest), which the sectors bound.
+
+        >>> Uncertainty(coulomb_friction=1.0, stribeck_friction=(0.5, 0.0)).friction_bound()
+        array([1.5, 1. ])
+        """
+        return np.array(self.coulomb_friction) + np.array(self.stribeck_friction)
 
     @property
     def has_inductance(self):

@@ -16,22 +16,25 @@ PLANT_KINDS = ("analytic", "mujoco")
 """The simulated arms: the numba RK4 model, or its independent MuJoCo twin."""
 
 
-def make_plant(kind: str, params, uncertainty, seed: int):
+def make_plant(kind: str, params, uncertainty, seed: int, dt: float = DT):
     """The simulated arm: ``"analytic"`` (numba RK4) or ``"mujoco"`` (the independent twin)
     of the 2-link :class:`~emran.robots.ArmParameters` ``params``; for an n-joint
-    :class:`~emran.robots.Robot`, its MuJoCo truth (``"mujoco"`` only)."""
+    :class:`~emran.robots.Robot`, its MuJoCo truth (``"mujoco"`` only). ``dt`` is the sampling
+    time (default :data:`DT`, the paper's; ``emran conditions`` varies it)."""
     if kind not in PLANT_KINDS:
         raise ValueError(f"kind: expected one of {PLANT_KINDS}, got {kind!r}")
     if isinstance(params, Robot):
         if kind != "mujoco":
             raise ValueError(f"kind: an n-joint Robot runs on its MuJoCo truth ('mujoco'), "
                              f"got {kind!r}")
-        return RobotPlant(params, uncertainty, dt=DT, seed=seed)
+        return RobotPlant(params, uncertainty, dt=dt, seed=seed)
     cls = {"analytic": AnalyticPlant, "mujoco": MujocoPlant}[kind]
-    return cls(params, uncertainty, dt=DT, seed=seed)
+    return cls(params, uncertainty, dt=dt, seed=seed)
 
 
 def run_closed_loop(controller, plant_kind: str, params, uncertainty, seed: int, reference):
     """One seeded run of ``controller`` along ``reference`` on the plant ``make_plant(
-    plant_kind, params, uncertainty, seed)`` (``uncertainty`` is the truth it simulates)."""
-    return simulate(make_plant(plant_kind, params, uncertainty, seed), controller, reference)
+    plant_kind, params, uncertainty, seed, reference.dt)`` (``uncertainty`` is the truth it
+    simulates; the plant samples as the reference does)."""
+    return simulate(make_plant(plant_kind, params, uncertainty, seed, reference.dt), controller,
+                    reference)

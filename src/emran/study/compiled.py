@@ -46,7 +46,7 @@ from emran.control.kernels import (
 from emran.network import EMRAN
 from emran.network.kernels import CAPACITY, N_NEURONS, learn, predict
 from emran.robots import AnalyticPlant
-from emran.robots.analytic import integrate_into
+from emran.robots.analytic import integrate_into, stribeck_table
 from emran.robots.lumped import lumped_parameters
 from emran.robots.nominal import drift_and_input_into
 from emran.robots.plant import saturate_into
@@ -170,9 +170,10 @@ def _estimate(kind, chi, chi_prev, has_pair, n_meas, fs, ist, target, learned, n
 
 @njit(cache=True, error_model="numpy")
 def _loop(k0, n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_step, drop_step,
-          gain, n_sub, amp, omega, phase, coulomb, smoothing, inductance, locked, plant_limit,
+          gain, n_sub, amp, omega, phase, coulomb, stribeck, smoothing, inductance, locked,
+          plant_limit,
           noise_std, resolution, draws, offsets, theta_nominal, Lambda, alpha, g_norm, rho_s,
-          gains, outside_paper, limit, kind, guarded, guard, fs, ist, unbounded, x, meas,
+          gains, outside_paper, limit, kind, guarded, guard, fs, ist, can_grow, x, meas,
           history, g_prev, chi, flags, q_log, qd_log, qm_log, qdm_log, u_log, sigma_log,
           inside_log, n_log, n_hat_log, neurons_log):
     """The loop of :func:`emran.sim.simulate` over the kernels from sample ``k0``, carrying
@@ -234,9 +235,9 @@ def _loop(k0, n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_s
             applied[j] *= gain
         theta = theta_payload if payload_step <= k < drop_step else theta_free
         integrate_into(theta, x, applied, k * dt, h, n_sub, amp, omega, phase, coulomb,
-                       smoothing, inductance, locked)
+                       stribeck, smoothing, inductance, locked)
         readings_into(x[:2], x[2:4], noise_std, resolution, draws, k + 1, offsets, meas)
-        if learns and unbounded and ist[N_NEURONS] == ist[CAPACITY]:
+        if learns and can_grow and ist[N_NEURONS] == ist[CAPACITY]:
             return k + 1, FULL
     return n_steps, DONE
 
@@ -273,6 +274,9 @@ def simulate_compiled(params, uncertainty, seed: int, controller, reference,
         raise ValueError(f"reference: dt {reference.dt} differs from the plant's dt {dt}")
     plant = AnalyticPlant(params, uncertainty, dt=dt, seed=seed)
     unc = plant.uncertainty
+    if unc.actuator_delay:
+        # the loop applies each command at once; simulate() runs the delayed plant
+        raise CompiledFallback("an actuator delay: simulate() runs the delayed plant")
     n_steps = reference.q.shape[0]
     # the sample indices of the plant's payload switch (SampledPlant.payload_on)
     payload_step, drop_step = n_steps + 1, n_steps + 1
@@ -300,11 +304,10 @@ def simulate_compiled(params, uncertainty, seed: int, controller, reference,
     history, g_prev = np.zeros((N_HIST, 2)), np.zeros((2, 2))
     chi, flags = np.zeros(6), np.zeros(2, dtype=np.int64)
     network = network_of(controller)
-    unbounded = network is not None and network.config.max_neurons is None
     fixed = (n_steps, q_rows, qd_rows, float(dt), lumped_parameters(motor),
              lumped_parameters(motor, unc.payload_mass), payload_step, drop_step,
              float(gain), plant.substeps, gain * amp, omega, phase,
-             np.array(unc.coulomb_friction), plant.smoothing,
+             np.array(unc.coulomb_friction), stribeck_table(unc), plant.smoothing,
              np.array(unc.armature_inductance), np.zeros(2), float(plant.voltage_limit),
              noise_std, resolution, draws, offsets, controller.model.theta, controller.Lambda,
              controller.alpha, controller.g_norm, controller.rho_s, controller.theta,
@@ -318,7 +321,9 @@ def simulate_compiled(params, uncertainty, seed: int, controller, reference,
             fs, ist = np.zeros(1), np.zeros(max(N_NEURONS, CAPACITY) + 1, dtype=np.int64)
         else:
             fs, ist = network.kernel_buffers()
-        return _loop(k, *fixed, guarded, guard, fs, ist, unbounded, x, meas, history, g_prev,
+        # asked at every resume: after the last make_room the buffers hold the whole capacity
+        can_grow = network is not None and network.buffers_can_grow
+        return _loop(k, *fixed, guarded, guard, fs, ist, can_grow, x, meas, history, g_prev,
                      chi, flags,
                      *logs[:5], sigma, inside, *logs[5:], neurons)
 

@@ -43,7 +43,7 @@ from emran.control import (
 )
 from emran.control.boundary_layer import uncertainty_gain
 from emran.network import EMRAN
-from emran.robots import PinocchioModel, RobotPlant, Uncertainty, load
+from emran.robots import RobotPlant, Uncertainty, load
 from emran.sim import simulate
 from emran.study.closed_loop import DT
 from emran.study.controllers import network_config
@@ -137,6 +137,9 @@ class RobotSetup:
     def __init__(self, robot, quick=False):
         self.robot = load(robot) if isinstance(robot, str) else robot
         self.quick = quick
+        # Pinocchio is the robots extra: imported when an n-joint setup is first built
+        from emran.robots.pinocchio_model import PinocchioModel
+
         self.model = PinocchioModel(self.robot)
         self.n = self.robot.n_joints
         duration = 20.0 if quick else 60.0
@@ -144,15 +147,19 @@ class RobotSetup:
                                                duration)
         self.workspace = reference_workspace(self.robot.home, self.robot.q_limits)
         self.scenarios = robot_scenarios(self.robot, self.model)
-        qd_max = np.full(self.n, SPEED_MARGIN * PAPER_MAX_VELOCITY)
-        qdd_max = np.full(self.n, ACCELERATION_MARGIN * PAPER_MAX_ACCELERATION)
-        self.bounds = {name: self.model.bounds(self.workspace[:, 0], self.workspace[:, 1],
-                                               qd_max, unc, dt=DT, qdd_max=qdd_max)
-                       for name, unc in self.scenarios.items()}
+        self.bounds = {name: self.bounds_for(unc) for name, unc in self.scenarios.items()}
         self.limit = np.array(self.robot.actuation.input_limit)
         self.gains = acceleration_gains(self.model, self.robot.home)
         self.n_training = 1 if quick else 4
         self.training_duration = 20.0 if quick else 60.0
+
+    def bounds_for(self, uncertainty, dt=DT):
+        """The sector bounds of ``uncertainty`` over the reference box at the sampling time
+        ``dt``, with the speed and acceleration margins of :mod:`emran.study.scenarios`."""
+        qd_max = np.full(self.n, SPEED_MARGIN * PAPER_MAX_VELOCITY)
+        qdd_max = np.full(self.n, ACCELERATION_MARGIN * PAPER_MAX_ACCELERATION)
+        return self.model.bounds(self.workspace[:, 0], self.workspace[:, 1], qd_max,
+                                 uncertainty, dt=dt, qdd_max=qdd_max)
 
     def run(self, controller, scenario, seed, reference=None, payload=None):
         """One closed-loop run on the MuJoCo truth of ``scenario``; a SimulationResult."""

@@ -27,7 +27,14 @@ import numpy as np
 
 import emran
 from emran.metrics import control_total_variation, fraction_inside, iae, ise, max_error
-from emran.robots import BUILT_IN_ROBOTS, ArmParameters, NominalModel, Uncertainty, load
+from emran.robots import (
+    BUILT_IN_ROBOTS,
+    TWO_LINK_ARMS,
+    ArmParameters,
+    NominalModel,
+    Uncertainty,
+    load,
+)
 from emran.study import controllers as ctl
 from emran.study.closed_loop import DT, PLANT_KINDS, run_closed_loop
 from emran.study.compiled import CompiledFallback, compiled_supported, simulate_compiled
@@ -36,8 +43,8 @@ from emran.study.scenarios import paper_scenarios, sector_bounds
 from emran.study.training import TRAINING_PAYLOADS, new_estimator, train_online
 from emran.trajectory import joint_space_reference, paper_reference, training_references
 
-__all__ = ["CONTROLLERS", "N_JOINT_ROBOTS", "RunSpec", "SETTLE_SAMPLES", "TIMING_COLUMNS",
-           "arm", "execute", "joint_count", "load_robot", "row_columns"]
+__all__ = ["CONTROLLERS", "DIVERGED_ERRORS", "N_JOINT_ROBOTS", "RunSpec", "SETTLE_SAMPLES",
+           "TIMING_COLUMNS", "arm", "execute", "joint_count", "load_robot", "row_columns"]
 
 SETTLE_SAMPLES = 200
 """The sector statistics skip the first 2 s (the start-up transient)."""
@@ -61,8 +68,7 @@ reference (:mod:`emran.bench.controllers`)."""
 REFERENCES = ("paper", "training")
 TIMING_COLUMNS = ("wall_s", "setup_s")
 """Columns that measure the machine, not the run: they differ between equal specs."""
-_BUILTIN_ROBOTS = {"ericc_like": ArmParameters.ericc_like, "siciliano": ArmParameters.siciliano}
-N_JOINT_ROBOTS = tuple(name for name in BUILT_IN_ROBOTS if name not in _BUILTIN_ROBOTS)
+N_JOINT_ROBOTS = tuple(name for name in BUILT_IN_ROBOTS if name not in TWO_LINK_ARMS)
 """The robots of :func:`emran.robots.load` the run core runs through their n-joint setup
 (:class:`~emran.study.robot_setup.RobotSetup`: Pinocchio nominal model, MuJoCo truth, its
 reference, scenarios, sectors and controllers). The 2-link names (``ericc_like``,
@@ -77,8 +83,8 @@ def load_robot(name: str) -> ArmParameters:
     """The parameters of the 2-link arm ``name`` (``ericc_like``, ``siciliano``), the arms the
     run core simulates with the analytic plant and the paper's scenarios; the robots of
     :data:`N_JOINT_ROBOTS` have no such parameters (:func:`arm` builds them)."""
-    if name in _BUILTIN_ROBOTS:
-        return _BUILTIN_ROBOTS[name]()
+    if name in TWO_LINK_ARMS:
+        return TWO_LINK_ARMS[name]()
     if name in N_JOINT_ROBOTS:
         raise ValueError(f"robot: {name!r} is an n-joint robot: its run core setup is arm(name), "
                          f"not 2-link arm parameters")
@@ -92,7 +98,7 @@ def joint_count(robot: str) -> int:
     >>> joint_count("ericc_like"), joint_count("puma560")
     (2, 6)
     """
-    if robot in _BUILTIN_ROBOTS:
+    if robot in TWO_LINK_ARMS:
         return 2
     if robot in N_JOINT_ROBOTS:
         return load(robot).n_joints
@@ -368,51 +374,86 @@ def simulate_spec(spec: RunSpec):
     return run_closed_loop(controller, spec.plant, params, truth, spec.seed, reference), setup
 
 
+DIVERGED_ERRORS = (ArithmeticError, np.linalg.LinAlgError, ValueError)
+"""What a run that leaves the finite numbers raises: an ArithmeticError (OverflowError,
+FloatingPointError, ZeroDivisionError), a singular matrix, or the ValueError by which the law,
+the plant and the metrics refuse a non-finite value. The spec was checked when it was made, so
+these come from the draw; anything else (TypeError, KeyError, ...) is a programming error and
+propagates."""
+REASON_CHARS = 300
+"""A diverged row's ``reason`` is cut to this many characters (the refusals quote arrays)."""
+METRICS = ("iae", "iae_measured", "ise", "max_error", "control_tv", "saturation")
+"""The per-joint measures of a row; each has one column per joint and their sum (saturation:
+their mean)."""
+
+
 def execute(spec: RunSpec) -> dict:
     """Run ``spec`` and return its row (:func:`row_columns` names the columns).
 
-    A run that leaves the finite numbers (the law or the plant rejects a non-finite value)
-    gives a row with ``finite`` False and infinite error measures.
+    A run that leaves the finite numbers (a non-finite state or voltage, an error of
+    :data:`DIVERGED_ERRORS`, or a measure that overflows) gives a row with ``diverged`` True,
+    ``reason`` saying why, and NaN measures (:func:`diverged_row`): a bad draw is a result of
+    the sweep, not the end of it.
 
     >>> row = execute(RunSpec("SMC", duration=0.5))
-    >>> row["controller"], row["n_joints"], row["iae_1"] > 0, row["finite"]
-    ('SMC', 2, True, True)
+    >>> row["controller"], row["n_joints"], row["iae_1"] > 0, row["diverged"], row["reason"]
+    ('SMC', 2, True, False, '')
     """
     started = time.perf_counter()
     try:
         result, setup = simulate_spec(spec)
-    except (ValueError, np.linalg.LinAlgError, FloatingPointError):
-        return diverged_row(spec, time.perf_counter() - started)
-    wall = time.perf_counter() - started - setup
-    return result_row(spec, result, arm(spec.robot).voltage_limit, wall, setup)
+        reason = _non_finite(result)
+        if reason is None:
+            wall = time.perf_counter() - started - setup
+            # finite samples can still overflow a sum (a 1e200 error squared): raise, so the
+            # row says so, instead of an inf measure in a row that claims to have converged
+            with np.errstate(over="raise"):
+                return result_row(spec, result, arm(spec.robot).voltage_limit, wall, setup)
+    except DIVERGED_ERRORS as exc:
+        reason = f"{type(exc).__name__}: {exc}"
+    return diverged_row(spec, time.perf_counter() - started, reason)
 
 
-def _spec_columns(spec: RunSpec, n_joints: int, finite: bool) -> dict:
+def _non_finite(result) -> str | None:
+    """Why ``result`` holds a non-finite sample the measures would read, or None."""
+    for name in ("q", "q_measured", "u"):
+        values = np.asarray(getattr(result, name))
+        bad = ~np.isfinite(values)
+        if bad.any():
+            sample, joint = (int(i) for i in np.argwhere(bad)[0])
+            return (f"non-finite result: {name} of joint {joint + 1} is {values[sample, joint]} "
+                    f"at sample {sample} (t = {sample * DT:.2f} s)")
+    return None
+
+
+def _spec_columns(spec: RunSpec, n_joints: int, reason: str | None) -> dict:
+    # one definition of a diverged row: ``finite`` (kept for the readers of older sweeps) is
+    # its negation, and ``reason`` is empty for a run that converged
     return {"spec_hash": spec.hash, "controller": spec.controller,
             "settings": json.dumps(dict(spec.settings), sort_keys=True), "robot": spec.robot,
             "plant": spec.plant, "scenario": spec.scenario,
             "truth": json.dumps(dict(spec.truth), sort_keys=True), "reference": spec.reference,
             "reference_seed": spec.reference_seed, "duration": spec.duration,
             "seed": spec.seed, "draw": spec.draw, "draw_seed": spec.draw_seed,
-            "n_joints": n_joints, "finite": finite}
+            "n_joints": n_joints, "finite": reason is None, "diverged": reason is not None,
+            "reason": "" if reason is None else " ".join(reason.split())[:REASON_CHARS]}
 
 
-def diverged_row(spec: RunSpec, wall: float) -> dict:
-    """The row of a run that left the finite numbers: infinite error measures."""
+def diverged_row(spec: RunSpec, wall: float, reason: str) -> dict:
+    """The row of a run that left the finite numbers: ``diverged`` True, ``reason`` (a
+    non-empty text), NaN measures and no network (-1 neurons)."""
+    if not isinstance(reason, str) or not reason.strip():
+        raise ValueError(f"reason: expected a non-empty text, got {reason!r}")
     n_joints = arm(spec.robot).n_joints
-    row = _spec_columns(spec, n_joints, False)
+    row = _spec_columns(spec, n_joints, reason)
     for name in row_columns(n_joints)[len(row):]:
-        row[name] = math.inf
-    row.update(saturation=math.nan, sector_fraction=math.nan, neurons_final=-1,
-               neurons_max=-1, wall_s=wall, setup_s=0.0, **versions())
-    for j in range(n_joints):
-        row[f"saturation_{j + 1}"] = math.nan
+        row[name] = math.nan
+    row.update(neurons_final=-1, neurons_max=-1, wall_s=wall, setup_s=0.0, **versions())
     return row
 
 
 def result_row(spec: RunSpec, result, voltage_limit, wall: float, setup: float) -> dict:
     """The flat row of ``spec``'s :class:`~emran.sim.SimulationResult` (deg, deg*s, V)."""
-    finite = bool(np.all(np.isfinite(result.q)) and np.all(np.isfinite(result.u)))
     error = result.tracking_error
     measured = result.q_measured - result.q_ref
     per_joint = {
@@ -425,9 +466,9 @@ def result_row(spec: RunSpec, result, voltage_limit, wall: float, setup: float) 
                               axis=0),
     }
     sliding = bool(np.any(np.isfinite(result.sigma_tilde)))
-    row = _spec_columns(spec, int(error.shape[1]), finite)
-    for name, values in per_joint.items():
-        values = np.atleast_1d(values)
+    row = _spec_columns(spec, int(error.shape[1]), None)
+    for name in METRICS:  # the columns' order
+        values = np.atleast_1d(per_joint[name])
         for j, value in enumerate(values):
             row[f"{name}_{j + 1}"] = float(value)
         row[name] = float(np.sum(values)) if name != "saturation" else float(np.mean(values))
@@ -456,9 +497,9 @@ def row_columns(n_joints: int = 2) -> list[str]:
     """The columns of a row of an ``n_joints`` robot, in order (the schema a sweep keeps)."""
     head = ["spec_hash", "controller", "settings", "robot", "plant", "scenario", "truth",
             "reference", "reference_seed", "duration", "seed", "draw", "draw_seed", "n_joints",
-            "finite"]
+            "finite", "diverged", "reason"]
     metrics = []
-    for name in ("iae", "iae_measured", "ise", "max_error", "control_tv", "saturation"):
+    for name in METRICS:
         metrics += [f"{name}_{j + 1}" for j in range(n_joints)] + [name]
     return head + metrics + ["sector_fraction", "neurons_final", "neurons_max",
                              *TIMING_COLUMNS, *versions()]

@@ -15,9 +15,9 @@ import logging
 import os
 import uuid
 
+from emran.provenance import provenance
 from emran.study.run import RunSpec, execute
 from emran.sweep.spec import SweepSpec
-from emran.sweep.store import ResultStore
 
 __all__ = ["cluster_client", "evaluate", "run_serial", "run_sweep"]
 
@@ -74,21 +74,28 @@ def run_serial(specs: list[RunSpec]) -> list[dict]:
 
 
 def run_sweep(spec: SweepSpec, out, client, draws: int | None = None,
-              chunk: int = DEFAULT_CHUNK, progress: bool = True, on_row=None) -> dict:
+              chunk: int = DEFAULT_CHUNK, progress=None, on_row=None) -> dict:
     """Run every missing run of ``spec`` (``draws`` replaces its count) on ``client``, writing
     the rows to ``out``; returns {"total", "skipped", "ran"}.
+
+    ``progress(done, total, label)`` (:class:`emran.progress.Progress`) is told when the runs
+    are submitted and after each row.
 
     ``on_row(row)`` is called for each new row after it joins the chunk being filled (an
     exception there, like Ctrl-C, stops the sweep after that chunk is written).
     """
     from distributed import as_completed
-    from tqdm import tqdm
+
+    # pyarrow (the sweep extra) only where rows are stored: the tuner evaluates on this module
+    # with the tune extra alone
+    from emran.sweep.store import ResultStore
 
     if isinstance(chunk, bool) or not isinstance(chunk, int) or chunk < 1:
         raise ValueError(f"chunk: expected an integer >= 1, got {chunk!r}")
     specs = spec.expand(draws)
     store = ResultStore(out)
-    store.create({"spec": spec.to_json(), "draws": draws or spec.draws, "runs": len(specs)})
+    store.create({"spec": spec.to_json(), "draws": draws or spec.draws, "runs": len(specs),
+                  "provenance": provenance()})
     done = store.finished()
     todo = [s for s in specs if s.hash not in done]
     counts = {"total": len(specs), "skipped": len(specs) - len(todo), "ran": 0}
@@ -101,14 +108,18 @@ def run_sweep(spec: SweepSpec, out, client, draws: int | None = None,
     pending = iter(range(0, len(todo), window))
     futures = as_completed(_submit(client, todo[:window]))
     next(pending)
-    bar = tqdm(total=len(specs), initial=counts["skipped"], unit="run", disable=not progress,
-               smoothing=0.05, dynamic_ncols=True)
+    def tell(label):
+        if progress is not None:
+            progress(counts["skipped"] + counts["ran"], len(specs), label)
+
+    tell(f"{len(todo)} runs submitted, waiting for the first (each worker builds its arm "
+         "and compiles its kernels first)")
     try:
         for future in futures:
             buffer.append(future.result())
             future.release()
             counts["ran"] += 1
-            bar.update()
+            tell(f"{counts['ran']} of {len(todo)} new runs done")
             if futures.count() < window // 2:
                 start = next(pending, None)
                 if start is not None:
@@ -122,5 +133,4 @@ def run_sweep(spec: SweepSpec, out, client, draws: int | None = None,
         if buffer:
             store.write(buffer)
         client.cancel(list(futures.futures))
-        bar.close()
     return counts

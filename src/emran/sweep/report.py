@@ -4,10 +4,13 @@ Per cell (robot x scenario) and controller: the distribution of the summed IAE o
 joints (deg*s, true positions) as a box plot and an empirical CDF, its median, 90th percentile
 and worst case (with the draw that gave it), and the probability of being the best controller
 (the fraction of the cell's draws on which its IAE is the lowest of the controllers run on that
-draw; ties share). A run that left the finite numbers counts as an infinite IAE. Every sentence
-of the findings is computed here from the rows: first the sweep's answer over every cell
-(:func:`overall`: which controller is best, how often, how bad its worst case is), then the
-cells, those where the paper's controller (NN-SMC) is not the most often best first.
+draw; ties share). A run that diverged (left the finite numbers: its row says ``diverged`` and
+why) counts as an infinite IAE, and the report counts and lists the diverged runs, the
+controllers that diverge most often first (:func:`diverged_runs`). Every sentence of the
+findings is computed here from the rows: first the sweep's answer over every cell
+(:func:`overall`: which controller is best, how often, how bad its worst case is), then how many
+runs diverged (if any), then the cells, those where the paper's controller (NN-SMC) is not the
+most often best first.
 """
 
 from __future__ import annotations
@@ -24,11 +27,14 @@ import numpy as np
 from emran.files import write_text
 from emran.sweep.store import ResultStore
 
-__all__ = ["README_END", "README_START", "findings", "overall", "readme_section", "summarise",
-           "write_report"]
+__all__ = ["README_END", "README_START", "diverged_runs", "findings", "overall",
+           "readme_section", "summarise", "write_report"]
 
 METRIC = "iae"
 PAPER_CONTROLLER = "NN-SMC"
+LISTED_DIVERGED = 100
+"""At most this many diverged runs are listed in summary.json and the report (all are
+counted): a controller that diverges on every draw of a large sweep would fill the page."""
 
 
 def _label(row) -> str:
@@ -37,9 +43,38 @@ def _label(row) -> str:
                                 settings else "")
 
 
+def _diverged(frame) -> np.ndarray:
+    """Whether each row diverged: its ``diverged`` column, or ``finite`` False in a frame
+    without one (rows built by hand)."""
+    if "diverged" in frame:
+        return frame["diverged"].to_numpy(dtype=bool)
+    return ~frame["finite"].to_numpy(dtype=bool)
+
+
 def _scores(frame):
     values = frame[METRIC].to_numpy(dtype=float)
-    return np.where(frame["finite"].to_numpy() & np.isfinite(values), values, np.inf)
+    return np.where(~_diverged(frame) & np.isfinite(values), values, np.inf)
+
+
+def diverged_runs(frame) -> list[dict]:
+    """Every diverged run of ``frame`` (rows with their ``label``) as {"cell", "controller",
+    "draw", "truth", "reason"}: the (cell, controller) pairs that diverge most often first,
+    then by cell, controller and draw."""
+    mask = _diverged(frame)
+    if not mask.any():
+        return []
+    rows = frame.loc[mask]
+    reasons = rows["reason"] if "reason" in rows else [""] * len(rows)
+    runs = [{"cell": f"{r['robot']}/{r['scenario']}", "controller": r["label"],
+             "draw": int(r["draw"]), "truth": str(r.get("truth", "")),
+             "reason": str(reason) or "not recorded"}
+            for (_, r), reason in zip(rows.iterrows(), reasons, strict=True)]
+    counts: dict = {}
+    for run in runs:
+        counts[run["cell"], run["controller"]] = counts.get((run["cell"], run["controller"]),
+                                                            0) + 1
+    return sorted(runs, key=lambda r: (-counts[r["cell"], r["controller"]], r["cell"],
+                                       r["controller"], r["draw"]))
 
 
 def summarise(frame) -> dict:
@@ -76,8 +111,11 @@ def summarise(frame) -> dict:
                                         "draws": int(wide.shape[0]),
                                         "paired_draws": int(len(complete)),
                                         "controllers": controllers}
+    diverged = diverged_runs(frame)
     return {"metric": "summed IAE over the joints, deg*s (true positions)",
-            "runs": int(len(frame)), "cells": cells, "findings": findings(cells)}
+            "runs": int(len(frame)), "cells": cells,
+            "diverged": {"runs": len(diverged), "listed": diverged[:LISTED_DIVERGED]},
+            "findings": findings(cells, diverged)}
 
 
 def _fmt(value: float) -> str:
@@ -115,10 +153,29 @@ def _most_often_best(ctrl: dict) -> str:
     return max(ctrl, key=lambda c: (ctrl[c]["p_best"], -ctrl[c]["median"]))
 
 
-def findings(cells: dict) -> list[str]:
-    """The overall sentence (:func:`overall`), then one sentence per cell: the most often best
-    controller, how often, its median and worst case, the smallest worst case, and where the
-    paper's NN-SMC stands; cells where the NN-SMC is not the most often best first."""
+def _diverged_sentence(cells: dict, diverged: list[dict]) -> str:
+    """How many runs diverged, and where most often (the first three pairs of
+    :func:`diverged_runs`, each with its first draw's reason)."""
+    runs = sum(c["runs"] for cell in cells.values() for c in cell["controllers"].values())
+    first: dict = {}
+    for run in diverged:
+        first.setdefault((run["cell"], run["controller"]), []).append(run)
+    parts = [f"{controller} in {cell} on {len(found)} of "
+             f"{cells[cell]['controllers'][controller]['runs']} draws (draw {found[0]['draw']}: "
+             f"{found[0]['reason']})"
+             for (cell, controller), found in list(first.items())[:3]]
+    more = len(first) - len(parts)
+    return (f"{len(diverged)} of {runs} runs diverged and count as an infinite IAE: "
+            + "; ".join(parts) + (f"; and {more} more controller-cell pairs" if more else "")
+            + ".")
+
+
+def findings(cells: dict, diverged: list[dict] = ()) -> list[str]:
+    """The overall sentence (:func:`overall`), then how many runs diverged (``diverged``: the
+    list of :func:`diverged_runs`, when it is not empty), then one sentence per cell: the most
+    often best controller, how often, its median and worst case, the smallest worst case, and
+    where the paper's NN-SMC stands; cells where the NN-SMC is not the most often best
+    first."""
     out = []
     for name, cell in cells.items():
         ctrl = cell["controllers"]
@@ -140,7 +197,8 @@ def findings(cells: dict) -> list[str]:
         text += f"; the weakest by median is {worst_ctrl} ({_fmt(ctrl[worst_ctrl]['median'])})."
         out.append((paper_wins, text))
     cell_texts = [text for _, text in sorted(out, key=lambda item: item[0])]
-    return ([overall(cells)] if cells else []) + cell_texts
+    return (([overall(cells)] if cells else [])
+            + ([_diverged_sentence(cells, list(diverged))] if diverged else []) + cell_texts)
 
 
 def _figure(cell, frame):
@@ -192,6 +250,19 @@ def _html(summary: dict, frame, manifest: dict) -> str:
              "<h2>Findings</h2><ul>"]
     parts += [f"<li>{esc(text)}</li>" for text in summary["findings"]]
     parts.append("</ul>")
+    diverged = summary["diverged"]
+    if diverged["runs"]:
+        listed = diverged["listed"]
+        parts.append(f"<h2>Diverged runs</h2><p>{diverged['runs']} runs diverged (they count "
+                     "as an infinite IAE)" + (f"; the first {len(listed)} of them"
+                                              if len(listed) < diverged["runs"] else "")
+                     + ", the controllers that diverge most often first.</p>"
+                     "<div class='scroll'><table><tr><th>cell</th><th>controller</th>"
+                     "<th>draw</th><th>truth</th><th>reason</th></tr>")
+        parts += [f"<tr><td>{esc(r['cell'])}</td><td>{esc(r['controller'])}</td>"
+                  f"<td>{r['draw']}</td><td>{esc(r['truth'])}</td><td>{esc(r['reason'])}</td>"
+                  "</tr>" for r in listed]
+        parts.append("</table></div>")
     for name, cell in summary["cells"].items():
         parts.append(f"<h2>{esc(name)}</h2><p>{cell['draws']} draws, {cell['paired_draws']} "
                      "with every controller.</p><div class='scroll'><table><tr>"
@@ -229,7 +300,8 @@ def write_report(folder) -> Path:
     frame = store.read()
     if frame.empty:
         raise ValueError(f"dir: {store.folder} holds no rows yet")
-    summary = summarise(frame)
+    # the rows were made by the code and settings the manifest records
+    summary = {**summarise(frame), "provenance": store.manifest().get("provenance")}
     labelled = frame.assign(label=[_label(r) for _, r in frame.iterrows()],
                             score=_scores(frame))
     text = _html(summary, labelled, store.manifest())
@@ -245,9 +317,13 @@ README_END = "<!-- sweep:end -->"
 def readme_section(summary: dict, source: str = "docs/results/sweep-2link/summary.json") -> str:
     """The README's sweep section from a sweep's ``summary.json``: per cell and controller the
     probability of being best, the median, 90 % and worst summed IAE; then the findings."""
+    made = summary.get("provenance") or {}
     lines = [README_START, "",
              f"From the committed sweep `{source}` ({summary['runs']} runs; "
-             f"`{source.rsplit('/', 1)[0]}/report.html` has the distributions). "
+             f"`{source.rsplit('/', 1)[0]}/report.html` has the distributions), made by emran "
+             f"{made.get('emran', '(version not recorded)')} at commit "
+             f"{(made.get('commit') or 'not recorded')[:12]} with the settings of sha256 "
+             f"{(made.get('settings_sha256') or 'not recorded')[:12]}. "
              f"Metric: {summary['metric']}.", ""]
     for name, cell in summary["cells"].items():
         lines += [f"{name}, {cell['draws']} draws:", "",

@@ -23,9 +23,12 @@ __all__ = ["ResultStore", "row_schema"]
 
 FORMAT = "emran-sweep/1"
 _STRINGS = {"spec_hash", "controller", "settings", "robot", "plant", "scenario", "truth",
-            "reference"}
+            "reference", "reason"}
 _INTEGERS = {"reference_seed", "seed", "draw", "draw_seed", "n_joints", "neurons_final",
              "neurons_max"}
+_BOOLEANS = {"finite", "diverged"}
+OLD_REASON = "not recorded (a row written before emran recorded why a run diverged)"
+"""The ``reason`` a diverged row of an older sweep (no ``diverged`` column) reads with."""
 
 
 def row_schema(n_joints: int = 2) -> pa.Schema:
@@ -35,7 +38,7 @@ def row_schema(n_joints: int = 2) -> pa.Schema:
             return pa.string()
         if name in _INTEGERS:
             return pa.int64()
-        return pa.bool_() if name == "finite" else pa.float64()
+        return pa.bool_() if name in _BOOLEANS else pa.float64()
 
     return pa.schema([(name, kind(name)) for name in row_columns(n_joints)])
 
@@ -55,7 +58,8 @@ class ResultStore:
 
     def create(self, manifest: dict) -> None:
         """Make the folders and record ``manifest``; a folder that holds another spec's rows
-        is refused (ValueError), so results of two different sweeps never mix."""
+        or rows made with other settings (the manifests' ``provenance``) is refused
+        (ValueError), so results of two different sweeps never mix."""
         self.rows_dir.mkdir(parents=True, exist_ok=True)
         path = self.folder / "sweep.json"
         manifest = {"format": FORMAT, **manifest}
@@ -65,6 +69,11 @@ class ResultStore:
                     and any(self.rows_dir.glob("part-*.parquet")):
                 raise ValueError(f"out: {self.folder} holds the results of another spec; "
                                  f"choose another folder")
+            made = [(m.get("provenance") or {}).get("settings_sha256") for m in (old, manifest)]
+            if made[0] != made[1] and any(self.rows_dir.glob("part-*.parquet")):
+                raise ValueError(f"out: {self.folder} holds rows made with other settings "
+                                 f"(settings sha256 {made[0]}, now {made[1]}); choose another "
+                                 "folder")
         _write_whole(path, lambda p: p.write_text(json.dumps(manifest, indent=1)))
 
     def manifest(self) -> dict:
@@ -96,6 +105,17 @@ class ResultStore:
         parts = self.parts()
         if not parts:
             return pd.DataFrame(columns=row_schema().names)
-        frame = pd.concat([pq.read_table(p).to_pandas() for p in parts], ignore_index=True)
+        frame = pd.concat([_with_divergence(pq.read_table(p).to_pandas()) for p in parts],
+                          ignore_index=True)
         return (frame.drop_duplicates("spec_hash").sort_values("spec_hash")
                 .reset_index(drop=True))
+
+
+def _with_divergence(frame):
+    """A part's rows with the ``diverged`` and ``reason`` columns: a part written before they
+    existed marked a diverged run by ``finite`` False alone, so its rows are kept, not lost."""
+    if "diverged" not in frame:
+        diverged = ~frame["finite"].astype(bool)
+        frame = frame.assign(diverged=diverged,
+                             reason=diverged.map({True: OLD_REASON, False: ""}))
+    return frame

@@ -32,7 +32,9 @@ extern "C" {
 
 #define EMRAN_VERSION 1
 
-/* Largest number of joints the controller handles (its buffers live in the struct). */
+/* Largest number of joints the controller handles (its buffers live in the struct). Every file
+ * that includes this header must see the same value; `emran export` writes the exported joint
+ * count here when it is larger. */
 #ifndef EMRAN_MAX_JOINTS
 #define EMRAN_MAX_JOINTS 8
 #endif
@@ -48,13 +50,31 @@ enum {
                               finite: the step is undone, nothing changed */
     EMRAN_E_STATE = -6,    /* a state handed to emran_net_load is inconsistent */
     EMRAN_E_OVERFLOW = -7, /* ||e||^2 overflows (nothing changed) */
+    EMRAN_E_RANGE = -8,    /* x is finite but beyond the learner's range: x / input_scale, or
+                              the width of the neuron x would grow, is not finite (nothing
+                              changed) */
     EMRAN_E_Q = -11,       /* controller: q is not finite */
     EMRAN_E_QD = -12,      /* qd is not finite */
     EMRAN_E_QREF = -13,    /* q_ref is not finite */
     EMRAN_E_F = -15,       /* f(q, qd) is not finite */
     EMRAN_E_G = -16,       /* g(q) is not finite */
     EMRAN_E_SINGULAR = -17,/* g(q) is singular */
-    EMRAN_E_NHAT = -18     /* the estimate n_hat(k) is not finite */
+    EMRAN_E_NHAT = -18,    /* (no longer returned: a non-finite estimate n_hat(k) is replaced
+                              by 0 and flagged EMRAN_FAULT_ESTIMATE; kept for the numbering) */
+    EMRAN_E_SURFACE = -19, /* s(k) of (28), sigma(k) of (29) or sigma~(k) of (32) overflows at
+                              this sample: q, qd or q_ref too large for T^2 (g_M + rho_g) */
+    EMRAN_E_UEQ = -20      /* u_eq(k) of (30) overflows: q, qd, q_ref or f too large for T^2 g */
+};
+
+/* What a successful controller step fell back from (emran_smc.fault, bit flags; the Python's
+ * SMCStep.fault). */
+enum {
+    EMRAN_FAULT_NONE = 0,
+    EMRAN_FAULT_LEARNING = 1, /* the learner refused the pair (chi(k-1), n(k-1)): not learned */
+    EMRAN_FAULT_ESTIMATE = 2, /* n_hat(k), or the cancelling term (31) from it, was not finite:
+                                 the law ran with n_hat = 0 */
+    EMRAN_FAULT_HISTORY = 4   /* the history overflowed the law at this sample (an earlier
+                                 sample was huge): the sample was taken as a first step */
 };
 
 /* A short English description of an error code. */
@@ -161,7 +181,9 @@ int emran_net_predict(const emran_net *net, const double *x, double *y_hat);
  * With the gate, a sample whose e^T S^-1 e exceeds the threshold is skipped (returns 2).
  * Returns grew + 2 * gated + 4 * pruned (>= 0, the Python's layout),
  * or, with nothing of the state changed: EMRAN_E_X / EMRAN_E_Y (not finite), EMRAN_E_OVERFLOW,
- * EMRAN_E_NUMERIC (the update failed and was undone, as the Python's transactional step). */
+ * EMRAN_E_RANGE (x / input_scale or a new width not finite), EMRAN_E_NUMERIC (the update failed
+ * or would leave a non-finite value in the state, and was undone, as the Python's transactional
+ * step). A step that returns >= 0 leaves every value of the state finite. */
 int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_hat, double *e);
 
 /* Replace the state by a saved one (the arrays of EMRAN.save format 2, trimmed to L neurons):
@@ -212,7 +234,8 @@ typedef struct {
     double u_n[EMRAN_MAX_JOINTS], u[EMRAN_MAX_JOINTS], chi[3 * EMRAN_MAX_JOINTS];
     double sigma_tilde_norm;
     int64_t inside, saturated;
-    double scratch[EMRAN_MAX_JOINTS * (EMRAN_MAX_JOINTS + 3)];
+    int64_t fault;                     /* EMRAN_FAULT_* bits of the last step */
+    double scratch[EMRAN_MAX_JOINTS * (EMRAN_MAX_JOINTS + 3)]; /* of one step (not state) */
 } emran_smc;
 
 /* Check the settings (SlidingModeController's rules); EMRAN_E_CONFIG with *field naming the
@@ -240,8 +263,19 @@ void emran_smc_reset(emran_smc *ctrl);
  *        outside: u_n = Theta (||sigma~|| - rho_s) [1/sqrt(n), ...]^T (PAPER-NOTES 2) or 0.
  * q, qd (n): measured positions (rad) and velocities (rad/s); q_ref (3, n) row-major: q_d(k),
  * q_d(k+1), q_d(k+2); f (n), g (n, n) row-major: the nominal model at (q, qd), qddot = f + g u.
- * u (n) receives the voltage, clipped at +-U_M. Errors EMRAN_E_Q .. EMRAN_E_SINGULAR change
- * nothing; EMRAN_E_NHAT (or a learner error) comes after the estimator learned, as in the Python. */
+ *
+ * Returns EMRAN_OK with u (n) finite and within +-U_M (every value of the step, and so every
+ * value it keeps for the next one, was checked finite), or an error code with u = the last good
+ * voltage (0 after init or reset) and nothing of the controller or its learner changed:
+ * EMRAN_E_Q .. EMRAN_E_SINGULAR (bad inputs), EMRAN_E_SURFACE, EMRAN_E_UEQ (finite inputs too
+ * large for the law). The step computes into scratch and commits only on success.
+ * Where the Python controller falls back, this step does too and says so in ctrl->fault: a
+ * learner that refuses the pair (not learned), a non-finite estimate (n_hat = 0). A history that
+ * overflows the law at a good sample (left by a huge but accepted one) is dropped and the sample
+ * taken as a first step (EMRAN_FAULT_HISTORY), so that a bad sample never blocks a later good
+ * one. The Python holds its last voltage at such a sample and restarts at the next; after a
+ * refused sample it restarts too, where this step keeps the last good history (the state is
+ * unchanged by a refused sample), so the next good sample's n(k-1) of (25) spans two samples. */
 int emran_smc_step(emran_smc *ctrl, const double *q, const double *qd, const double *q_ref,
                    const double *f, const double *g, double *u);
 

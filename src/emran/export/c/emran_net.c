@@ -32,9 +32,13 @@ const char *emran_strerror(int code)
     case EMRAN_E_Y: return "y must contain only finite values (no NaN or inf)";
     case EMRAN_E_CONFIG: return "a setting is out of range";
     case EMRAN_E_MEMORY: return "the memory given is NULL or too small";
-    case EMRAN_E_NUMERIC: return "innovation covariance S is not positive definite";
+    case EMRAN_E_NUMERIC: return "the update failed (innovation covariance S not positive "
+                                 "definite, or a non-finite result); the learner's state is "
+                                 "unchanged";
     case EMRAN_E_STATE: return "the state to load is inconsistent";
     case EMRAN_E_OVERFLOW: return "the squared error norm overflows";
+    case EMRAN_E_RANGE: return "x is beyond the learner's range (x / input_scale, or the new "
+                               "neuron's width, is not finite); the learner's state is unchanged";
     case EMRAN_E_Q: return "q must be finite";
     case EMRAN_E_QD: return "qd must be finite";
     case EMRAN_E_QREF: return "q_ref must be finite";
@@ -42,6 +46,10 @@ const char *emran_strerror(int code)
     case EMRAN_E_G: return "model.g(q) must be finite";
     case EMRAN_E_SINGULAR: return "model.g(q) is singular";
     case EMRAN_E_NHAT: return "estimator prediction n_hat must be finite";
+    case EMRAN_E_SURFACE: return "the sliding surface overflows at this sample: s (28), sigma (29) "
+                                 "or sigma~ (32) is not finite (q, qd or q_ref too large for T)";
+    case EMRAN_E_UEQ: return "the equivalent control u_eq (30) overflows at this sample (q, qd, "
+                             "q_ref or f too large for T^2 g)";
     default: return "unknown error";
     }
 }
@@ -362,9 +370,11 @@ static double vb_noise(const emran_net *net, const double *e, const double *A, d
 }
 
 /* Commit the "vb" state: alpha, beta, and q moved by the whiteness test of the whitened
- * innovations u (log q += eta rho_1, q kept in [max(q_floor, 1e-12 p0), p0]). */
-static void drift_test(emran_net *net, const double *u, double q, double alpha,
-                       const double *beta)
+ * innovations u (log q += eta rho_1, q kept in [max(q_floor, 1e-12 p0), p0]). Returns 0, with
+ * nothing written, if a value of the new state is not finite (u so large that u^T u
+ * overflows, say). */
+static int drift_test(emran_net *net, const double *u, double q, double alpha,
+                      const double *beta)
 {
     const emran_net_config *c = &net->cfg;
     int64_t n = c->n_outputs;
@@ -377,6 +387,12 @@ static void drift_test(emran_net *net, const double *u, double q, double alpha,
     double c0 = (1.0 - lam) * vb[1 + 2 * n] + lam * uu / (double)n;    /* EW mean u_k^T u_k / n */
     double c1 = (1.0 - lam) * vb[2 + 2 * n] + lam * cross / (double)n; /* u_k^T u_k-1 / n */
     double corr = c0 > 0.0 ? c1 / c0 : 0.0;
+    double q_min = max2(c->process_noise_floor, 1e-12 * c->p0), q_max = c->p0;
+    double qn = max2(q * exp(c->drift_gain * corr), q_min);
+    qn = q_max < qn ? q_max : qn;
+    if (!(finite_value(alpha) && finite_value(c0) && finite_value(c1) && finite_value(qn)
+          && all_finite(beta, n) && all_finite(u, n)))
+        return 0;
     vb[0] = alpha;
     for (int64_t i = 0; i < n; i++) {
         vb[1 + i] = beta[i];
@@ -384,9 +400,8 @@ static void drift_test(emran_net *net, const double *u, double q, double alpha,
     }
     vb[1 + 2 * n] = c0;
     vb[2 + 2 * n] = c1;
-    double q_min = max2(c->process_noise_floor, 1e-12 * c->p0), q_max = c->p0;
-    double qn = max2(q * exp(c->drift_gain * corr), q_min);
-    vb[3 + 2 * n] = q_max < qn ? q_max : qn;
+    vb[3 + 2 * n] = qn;
+    return 1;
 }
 
 /* This step's q: the "vb" state's, else the mean of the process-noise window (20). */
@@ -536,8 +551,8 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
             undo_windows(net, undo);
         return EMRAN_E_NUMERIC;
     }
-    if (vbmode)
-        drift_test(net, a, q, alpha, beta);
+    if (vbmode && !drift_test(net, a, q, alpha, beta))
+        return EMRAN_E_NUMERIC; /* nothing committed: "vb" mode has no windows to restore */
     return EMRAN_OK;
 }
 
@@ -673,6 +688,8 @@ static int update(emran_net *net, const double *xs, const double *e, int64_t z0,
                 t += H[j * n + i] * e[i];
             w[j] += c->learning_rate * t; /* LMS: w += alpha H e */
         }
+        if (!all_finite(w, nu)) /* w is a copy: nothing committed yet */
+            return EMRAN_E_NUMERIC;
     } else {
         double *P = work; work += nu * nu; /* contiguous copy of this step's P+ */
         load_covariance(net, z0, nz, P, 1);
@@ -811,6 +828,8 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
     double *e = y_hat + n, *work = e + n;
     for (int64_t j = 0; j < m; j++)
         xs[j] = x[j] / net->scale[j];
+    if (!all_finite(xs, m)) /* a centre of (8) or a term of H (12) would not be finite */
+        return EMRAN_E_RANGE;
     for (int64_t z = 0; z < L; z++)
         phi[z] = activation(xs, net->centers + z * m, net->widths[z], m, d2 + z);
     for (int64_t i = 0; i < n; i++) {
@@ -869,7 +888,12 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
     int64_t z0, nz;
     int code = EMRAN_OK;
     if (grew) { /* (4)-(9), (14) */
-        grow(net, xs, e, r >= 0 ? d : E3k);
+        double reach = r >= 0 ? d : E3k;
+        /* (9)'s width gamma d overflows when x is ~1e154 from every centre: refused */
+        if (finite_value(max2(c->overlap * reach, c->width_floor)))
+            grow(net, xs, e, reach);
+        else
+            code = EMRAN_E_RANGE;
         z0 = L;
         nz = 1; /* the only neuron whose activation changed */
     } else if (c->winner_only) { /* (16)-(19) */

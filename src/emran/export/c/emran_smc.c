@@ -6,7 +6,8 @@
  */
 #include "emran.h"
 
-#include <math.h> /* sqrt only */
+#include <float.h> /* DBL_MIN */
+#include <math.h>  /* sqrt only */
 
 static int finite_value(double v) { return v - v == 0.0; }
 
@@ -124,6 +125,11 @@ int emran_smc_settings_check(const emran_smc_settings *s, const char **field)
     }
     NEED(finite_value(s->rho_s) && s->rho_s > 0.0, "rho_s");
     NEED(finite_value(s->g_norm) && s->g_norm > 0.0, "g_norm");
+    /* the law divides by T^2 (30) and T^2 (g_M + rho_g) (32): both must be normal doubles
+     * (neither 0 nor subnormal, whose reciprocals overflow) and finite */
+    NEED(finite_value(s->dt * s->dt) && s->dt * s->dt >= DBL_MIN, "dt");
+    NEED(finite_value(s->dt * s->dt * s->g_norm) && s->dt * s->dt * s->g_norm >= DBL_MIN,
+         "g_norm");
     NEED(s->outside == EMRAN_OUTSIDE_PAPER || s->outside == EMRAN_OUTSIDE_ZERO, "outside");
     NEED(s->estimator >= EMRAN_EST_NONE && s->estimator <= EMRAN_EST_TDE_NN, "estimator");
 #undef NEED
@@ -162,6 +168,105 @@ int emran_smc_init(emran_smc *c, const emran_smc_settings *set, emran_net *net,
     return EMRAN_OK;
 }
 
+/* ||x|| scaled by max |x_i| first, so that squaring cannot overflow (x finite): the Python's
+ * _fast.scaled_norm, in its order, so that the sector test (32) decides as the Python's. */
+static double scaled_norm(const double *x, int64_t n)
+{
+    double largest = 0.0, square = 0.0;
+    for (int64_t i = 0; i < n; i++)
+        largest = absv(x[i]) > largest ? absv(x[i]) : largest;
+    if (largest == 0.0)
+        return 0.0;
+    for (int64_t i = 0; i < n; i++) {
+        double r = x[i] / largest;
+        square += r * r;
+    }
+    return largest * sqrt(square);
+}
+
+/* One step's values before they are committed: the step computes into this (on the stack),
+ * checks it, and copies it into the controller only when the voltage is good. */
+typedef struct {
+    double s[EMRAN_MAX_JOINTS], sigma[EMRAN_MAX_JOINTS], st[EMRAN_MAX_JOINTS];
+    double nm[EMRAN_MAX_JOINTS], n_hat[EMRAN_MAX_JOINTS], u_eq[EMRAN_MAX_JOINTS];
+    double u_n[EMRAN_MAX_JOINTS], u[EMRAN_MAX_JOINTS], chi[3 * EMRAN_MAX_JOINTS];
+    double norm;
+    int inside, saturated;
+} step_values;
+
+/* (29), (32), (25), (33) and, outside the sector, (31)'s reaching term, with the history
+ * (use_history) or as a first step (s(-1) := s(0), n(-1) := 0, u_n(-1) := 0). Returns EMRAN_OK,
+ * or EMRAN_E_SURFACE (sigma, sigma~, ||sigma~||, n(k-1), chi or u_n not finite); writes only
+ * *v. */
+static int surface(const emran_smc *c, int use_history, const double *q, const double *qd,
+                   step_values *v)
+{
+    const emran_smc_settings *set = &c->set;
+    int64_t n = set->n_joints;
+    double dt = set->dt, alpha = set->alpha;
+    for (int64_t i = 0; i < n; i++) {
+        double s = v->s[i];
+        /* (29) sigma(k) = s(k) - alpha s(k-1), with s(-1) := s(0) */
+        v->sigma[i] = s - alpha * (use_history ? c->hist_s[i] : s);
+        /* (32) sigma~(k) = sigma(k) / (T^2 (g_M + rho_g)) */
+        v->st[i] = v->sigma[i] / (dt * dt * set->g_norm);
+        if (use_history) {
+            double gu = 0.0;
+            for (int64_t j = 0; j < n; j++)
+                gu += c->g_prev[i * n + j] * c->hist_u[j];
+            /* (25) n(k-1) = qdot_s(k) - qdot_s(k-1) - T f(k-1) - T g(k-1) u(k-1) */
+            v->nm[i] = qd[i] - c->hist_qd[i] - dt * (c->hist_f[i] + gu);
+        } else {
+            v->nm[i] = 0.0;
+        }
+        /* (33) chi(k) = [q_s(k), u_n(k-1), n(k-1)] */
+        v->chi[i] = q[i];
+        v->chi[n + i] = use_history ? c->hist_u_n[i] : 0.0;
+        v->chi[2 * n + i] = v->nm[i];
+    }
+    if (!all_finite(v->sigma, n) || !all_finite(v->st, n))
+        return EMRAN_E_SURFACE;
+    if (!all_finite(v->nm, n) || !all_finite(v->chi, 3 * n))
+        return EMRAN_E_SURFACE; /* only with the history: (25) overflowed */
+    v->norm = scaled_norm(v->st, n);
+    if (!finite_value(v->norm)) /* ||sigma~|| beyond the largest double */
+        return EMRAN_E_SURFACE;
+    v->inside = v->norm <= set->rho_s;
+    if (!v->inside) { /* the reaching term does not depend on the estimate: settle it here */
+        double root = sqrt((double)n);
+        for (int64_t i = 0; i < n; i++) /* (31) Theta (||sigma~|| - rho_s) [1/sqrt(n), ...]^T */
+            v->u_n[i] = set->outside == EMRAN_OUTSIDE_PAPER
+                        ? set->theta[i] * ((v->norm - set->rho_s) / root) : 0.0;
+        if (!all_finite(v->u_n, n)) /* cannot happen (theta < 1, ||sigma~|| finite): checked */
+            return EMRAN_E_SURFACE;  /* all the same, as it is kept for chi(k+1) */
+    }
+    return EMRAN_OK;
+}
+
+/* Inside the sector, (31) corrected (PAPER-NOTES 1): u_n = -(T g)^-1 n_hat; 0 if it is not
+ * finite (n_hat too large for T g). */
+static int cancelling(const emran_smc *c, const double *g, const double *n_hat, double *u_n,
+                      double *scratch)
+{
+    int64_t n = c->set.n_joints;
+    double b[EMRAN_MAX_JOINTS] = {0};
+    for (int64_t i = 0; i < n; i++)
+        b[i] = n_hat[i] / c->set.dt;
+    solve(g, b, u_n, n, scratch); /* g is not singular: the step's (30) solved with it */
+    for (int64_t i = 0; i < n; i++)
+        u_n[i] = -u_n[i];
+    return all_finite(u_n, n);
+}
+
+/* The step's answer on an error: the last good voltage (0 after init or reset), nothing of the
+ * controller changed. */
+static int refuse(const emran_smc *c, double *u_out, int code)
+{
+    for (int64_t i = 0; i < c->set.n_joints; i++)
+        u_out[i] = c->hist_u[i];
+    return code;
+}
+
 int emran_smc_step(emran_smc *c, const double *q, const double *qd, const double *q_ref,
                    const double *f, const double *g, double *u_out)
 {
@@ -169,19 +274,18 @@ int emran_smc_step(emran_smc *c, const double *q, const double *qd, const double
     int64_t n = set->n_joints;
     double dt = set->dt, alpha = set->alpha;
     const double *Lambda = set->lambda;
-    double s_[EMRAN_MAX_JOINTS], rhs[EMRAN_MAX_JOINTS] = {0}, u_eq[EMRAN_MAX_JOINTS];
-    double sigma[EMRAN_MAX_JOINTS], st[EMRAN_MAX_JOINTS], nm[EMRAN_MAX_JOINTS];
-    double chi[3 * EMRAN_MAX_JOINTS], n_hat[EMRAN_MAX_JOINTS], u_n[EMRAN_MAX_JOINTS];
+    double rhs[EMRAN_MAX_JOINTS] = {0};
+    step_values v;
     if (!all_finite(q, n))
-        return EMRAN_E_Q;
+        return refuse(c, u_out, EMRAN_E_Q);
     if (!all_finite(qd, n))
-        return EMRAN_E_QD;
+        return refuse(c, u_out, EMRAN_E_QD);
     if (!all_finite(q_ref, 3 * n))
-        return EMRAN_E_QREF;
+        return refuse(c, u_out, EMRAN_E_QREF);
     if (!all_finite(f, n))
-        return EMRAN_E_F;
+        return refuse(c, u_out, EMRAN_E_F);
     if (!all_finite(g, n * n))
-        return EMRAN_E_G;
+        return refuse(c, u_out, EMRAN_E_G);
     for (int64_t i = 0; i < n; i++) {
         double lq = 0.0, lqd = 0.0, lr0 = 0.0, lr1 = 0.0;
         for (int64_t j = 0; j < n; j++) {
@@ -192,113 +296,103 @@ int emran_smc_step(emran_smc *c, const double *q, const double *qd, const double
         }
         /* (28) s(k) = (I - Lambda) q_s(k) + T qdot_s(k) - q_d(k+1) + Lambda q_d(k) */
         double s = q[i] - lq + dt * qd[i] - q_ref[n + i] + lr0;
-        s_[i] = s;
+        v.s[i] = s;
         /* (30) T^2 g u_eq = -(I - Lambda) q_s - T (2I - Lambda) qdot_s - T^2 f
          *                   - Lambda q_d(k+1) + q_d(k+2) + alpha s(k) */
         rhs[i] = (lq - q[i] - dt * (2.0 * qd[i] - lqd) - dt * dt * f[i] - lr1 + q_ref[2 * n + i]
                   + alpha * s) / (dt * dt);
     }
-    if (!solve(g, rhs, u_eq, n, c->scratch))
-        return EMRAN_E_SINGULAR;
-    double square = 0.0;
-    for (int64_t i = 0; i < n; i++) {
-        double s = s_[i];
-        /* (29) sigma(k) = s(k) - alpha s(k-1), with s(-1) := s(0) */
-        sigma[i] = s - alpha * (c->started ? c->hist_s[i] : s);
-        /* (32) sigma~(k) = sigma(k) / (T^2 (g_M + rho_g)) */
-        st[i] = sigma[i] / (dt * dt * set->g_norm);
-        square += st[i] * st[i];
-        if (c->started) {
-            double gu = 0.0;
-            for (int64_t j = 0; j < n; j++)
-                gu += c->g_prev[i * n + j] * c->hist_u[j];
-            /* (25) n(k-1) = qdot_s(k) - qdot_s(k-1) - T f(k-1) - T g(k-1) u(k-1) */
-            nm[i] = qd[i] - c->hist_qd[i] - dt * (c->hist_f[i] + gu);
-        } else {
-            nm[i] = 0.0;
-        }
-        /* (33) chi(k) = [q_s(k), u_n(k-1), n(k-1)] */
-        chi[i] = q[i];
-        chi[n + i] = c->started ? c->hist_u_n[i] : 0.0;
-        chi[2 * n + i] = nm[i];
+    if (!all_finite(v.s, n))
+        return refuse(c, u_out, EMRAN_E_SURFACE);
+    if (!solve(g, rhs, v.u_eq, n, c->scratch))
+        return refuse(c, u_out, EMRAN_E_SINGULAR);
+    if (!all_finite(v.u_eq, n)) /* also rhs: a non-finite rhs gives a non-finite solution */
+        return refuse(c, u_out, EMRAN_E_UEQ);
+    /* s and u_eq use this sample only; (29), (25), (33) use the history too. A history that
+     * overflows the law at this sample (left by an earlier sample that was huge but finite) is
+     * dropped and the sample taken as a first step, so that no history can block every later
+     * sample: a sample the law cannot take even so is refused. */
+    int64_t fault = EMRAN_FAULT_NONE, restarted = 0;
+    int code = surface(c, (int)c->started, q, qd, &v);
+    if (code != EMRAN_OK && c->started) {
+        code = surface(c, 0, q, qd, &v);
+        restarted = 1;
+        fault |= EMRAN_FAULT_HISTORY;
     }
-    double norm = sqrt(square);
-    int inside = norm <= set->rho_s;
-
-    /* the estimator: learn (chi(k-1), n(k-1)), then predict n_hat(k) (PAPER-NOTES 6) */
+    if (code != EMRAN_OK)
+        return refuse(c, u_out, code);
+    /* Every check that can refuse the sample is behind us: only now may the learner change.
+     * The estimator learns (chi(k-1), n(k-1)), then predicts n_hat(k) (PAPER-NOTES 6); a learner
+     * that fails keeps its state and the step goes on, an estimate that is not finite is
+     * replaced by 0 (the law of the standard DT-SMC), as the Python controller does. */
     int64_t est = set->estimator;
+    int estimate_ok = 1;
     if (est == EMRAN_EST_NONE) {
         for (int64_t i = 0; i < n; i++)
-            n_hat[i] = 0.0;
+            v.n_hat[i] = 0.0;
     } else if (est == EMRAN_EST_TDE) {
         for (int64_t i = 0; i < n; i++)
-            n_hat[i] = chi[2 * n + i]; /* TDE: n_hat(k) = n(k-1) */
+            v.n_hat[i] = v.chi[2 * n + i]; /* TDE: n_hat(k) = n(k-1) */
     } else {
-        if (c->have_chi_prev) {
+        if (c->have_chi_prev && !restarted) {
             double target[EMRAN_MAX_JOINTS];
             for (int64_t i = 0; i < n; i++) /* TDE+NN learns the residual n - n(k-2) */
-                target[i] = est == EMRAN_EST_TDE_NN ? nm[i] - c->chi_prev[2 * n + i] : nm[i];
-            int code = emran_net_learn(c->net, c->chi_prev, target, 0, 0);
-            c->have_chi_prev = 0; /* the pair is learned once, as in the Python */
-            if (code < 0)
-                return code;
+                target[i] = est == EMRAN_EST_TDE_NN ? v.nm[i] - c->chi_prev[2 * n + i]
+                                                    : v.nm[i];
+            if (emran_net_learn(c->net, c->chi_prev, target, 0, 0) < 0)
+                fault |= EMRAN_FAULT_LEARNING;
         }
-        int code = emran_net_predict(c->net, chi, n_hat);
-        if (code < 0)
-            return code;
-        if (est == EMRAN_EST_TDE_NN)
+        if (emran_net_predict(c->net, v.chi, v.n_hat) != EMRAN_OK)
+            estimate_ok = 0;
+        else if (est == EMRAN_EST_TDE_NN)
             for (int64_t i = 0; i < n; i++)
-                n_hat[i] = chi[2 * n + i] + n_hat[i]; /* n_hat = n(k-1) + h(chi) */
+                v.n_hat[i] = v.chi[2 * n + i] + v.n_hat[i]; /* n_hat = n(k-1) + h(chi) */
     }
-    if (!all_finite(n_hat, n))
-        return EMRAN_E_NHAT;
-
-    /* (31) and the saturation */
-    if (inside) {
-        double b[EMRAN_MAX_JOINTS] = {0};
+    estimate_ok = estimate_ok && all_finite(v.n_hat, n);
+    if (estimate_ok && v.inside)
+        estimate_ok = cancelling(c, g, v.n_hat, v.u_n, c->scratch);
+    if (!estimate_ok) { /* the law with n_hat = 0 */
+        fault |= EMRAN_FAULT_ESTIMATE;
         for (int64_t i = 0; i < n; i++)
-            b[i] = n_hat[i] / dt;
-        solve(g, b, u_n, n, c->scratch); /* (31), corrected (PAPER-NOTES 1): -(T g)^-1 n_hat */
-        for (int64_t i = 0; i < n; i++)
-            u_n[i] = -u_n[i];
-    } else if (set->outside == EMRAN_OUTSIDE_PAPER) {
-        double root = sqrt((double)n);
-        for (int64_t i = 0; i < n; i++) /* (31) Theta (||sigma~|| - rho_s) [1/sqrt(n), ...]^T */
-            u_n[i] = set->theta[i] * ((norm - set->rho_s) / root);
-    } else {
-        for (int64_t i = 0; i < n; i++)
-            u_n[i] = 0.0;
+            v.n_hat[i] = 0.0;
+        if (v.inside)
+            cancelling(c, g, v.n_hat, v.u_n, c->scratch); /* -(T g)^-1 0: finite */
     }
-    int saturated = 0;
+    v.saturated = 0;
     for (int64_t i = 0; i < n; i++) {
-        double raw = u_eq[i] + u_n[i], lim = set->voltage_limit[i];
-        double lo = -lim > raw ? -lim : raw; /* Python's max(raw, -lim) */
-        double u = lim < lo ? lim : lo;      /* min(., lim) */
-        saturated = saturated || u != raw;
-        u_out[i] = u;
-        c->s[i] = s_[i];
-        c->sigma[i] = sigma[i];
-        c->sigma_tilde[i] = st[i];
-        c->n_meas[i] = nm[i];
-        c->n_hat[i] = n_hat[i];
-        c->u_eq[i] = u_eq[i];
-        c->u_n[i] = u_n[i];
-        c->u[i] = u;
+        /* u_eq and u_n are finite, their sum finite or +-inf: the clamp maps either into
+         * [-U_M, U_M] (and would map a NaN to -U_M, never through) */
+        double raw = v.u_eq[i] + v.u_n[i], lim = set->voltage_limit[i];
+        v.u[i] = raw >= -lim ? (raw <= lim ? raw : lim) : -lim;
+        v.saturated = v.saturated || v.u[i] != raw;
+    }
+    /* commit: the diagnostics, then the history of the next step */
+    for (int64_t i = 0; i < n; i++) {
+        u_out[i] = v.u[i];
+        c->s[i] = v.s[i];
+        c->sigma[i] = v.sigma[i];
+        c->sigma_tilde[i] = v.st[i];
+        c->n_meas[i] = v.nm[i];
+        c->n_hat[i] = v.n_hat[i];
+        c->u_eq[i] = v.u_eq[i];
+        c->u_n[i] = v.u_n[i];
+        c->u[i] = v.u[i];
         c->hist_qd[i] = qd[i];
         c->hist_f[i] = f[i];
-        c->hist_u[i] = u;
-        c->hist_s[i] = s_[i];
-        c->hist_u_n[i] = u_n[i];
+        c->hist_u[i] = v.u[i];
+        c->hist_s[i] = v.s[i];
+        c->hist_u_n[i] = v.u_n[i];
         for (int64_t j = 0; j < n; j++)
             c->g_prev[i * n + j] = g[i * n + j];
     }
     for (int64_t i = 0; i < 3 * n; i++) {
-        c->chi[i] = chi[i];
-        c->chi_prev[i] = chi[i];
+        c->chi[i] = v.chi[i];
+        c->chi_prev[i] = v.chi[i];
     }
-    c->sigma_tilde_norm = norm;
-    c->inside = inside;
-    c->saturated = saturated;
+    c->sigma_tilde_norm = v.norm;
+    c->inside = v.inside;
+    c->saturated = v.saturated;
+    c->fault = fault;
     c->started = 1;
     c->have_chi_prev = 1;
     return EMRAN_OK;

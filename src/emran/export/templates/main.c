@@ -36,6 +36,7 @@ int main(void)
     }
     double q[N] = {0}, qd[N] = {0}, f[N], g[N * N], q_ref[3 * N], u[N];
     double T = ctrl.set.dt, worst = 0.0;
+    long refused = 0;
     for (long k = 0; k < 2000; k++) {
         for (int r = 0; r < 3; r++) /* the reference at k, k+1, k+2: a slow ramp to 0.2 rad */
             for (int i = 0; i < N; i++) {
@@ -44,9 +45,9 @@ int main(void)
             }
         nominal_model(q, qd, f, g);
         code = emran_smc_step(&ctrl, q, qd, q_ref, f, g, u);
-        if (code != EMRAN_OK) {
-            fprintf(stderr, "emran_smc_step: %s\n", emran_strerror(code));
-            return 1;
+        if (code != EMRAN_OK) { /* a refused sample: u holds the last good voltage, apply it */
+            if (refused++ == 0)
+                fprintf(stderr, "emran_smc_step at %ld: %s\n", k, emran_strerror(code));
         }
         for (int i = 0; i < N; i++) { /* the stand-in plant: model + 0.5 rad/s^2 unmodelled */
             double qdd = f[i] + 0.5;
@@ -62,7 +63,7 @@ int main(void)
                 worst = e > worst ? e : worst;
             }
     }
-    printf("max |q - q_ref| after 10 s: %.3g rad; neurons: %ld\n", worst,
-           EMRAN_MODEL_HAS_NETWORK ? (long)net.n_neurons : -1L);
+    printf("max |q - q_ref| after 10 s: %.3g rad; neurons: %ld; refused samples: %ld\n", worst,
+           EMRAN_MODEL_HAS_NETWORK ? (long)net.n_neurons : -1L, refused);
     return 0;
 }

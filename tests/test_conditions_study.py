@@ -1,0 +1,190 @@
+"""The study of ``emran conditions`` on a tiny grid: a well-formed document, verdict sentences
+computed from its numbers, the report, the command (issue 24, parts 3-5)."""
+
+import copy
+import json
+
+import numpy as np
+import pytest
+
+from emran.experiments import conditions as study
+from emran.experiments.conditions import (
+    BASELINE,
+    Budget,
+    conditions_study,
+    network_against_fixed,
+    relative_table,
+    verdict_sentences,
+    write_outputs,
+)
+
+TINY = Budget(trials=2, seeds=2, test_duration=3.0, n_training=1, training_duration=3.0,
+              validation_duration=3.0, periodic_cycles=2, batch=2)
+GRID = (("nominal", "actuator_delay"), ("TDE-SMC", "TDE2-SMC", "DOB-SMC", "EMRAN (online)"))
+
+
+@pytest.fixture(scope="module")
+def document():
+    return conditions_study("ericc_like", quick=True, conditions=GRID[0], estimators=GRID[1],
+                            budget=TINY, workers=1)
+
+
+def test_document_is_well_formed(document):
+    assert document["format"] == study.FORMAT and document["version"] == study.VERSION
+    assert set(document["provenance"]) >= {"emran", "commit", "settings_sha256"}
+    assert len(document["study_sha256"]) == 64
+    assert document["settings"]["test_seeds"] == [0, 1]
+    assert document["settings"]["budget"]["trials"] == TINY.trials
+    assert list(document["conditions"]) == list(GRID[0])
+    for entry in document["conditions"].values():
+        assert list(entry["estimators"]) == list(GRID[1])
+        for name, cell in entry["estimators"].items():
+            assert cell["available"]
+            assert len(cell["tuned"]["objectives"]) == TINY.trials
+            assert len(cell["test"]["iae"]) == TINY.seeds
+            why = cell["test"]["why"]
+            assert why["n_mse"] >= 0 and 0 <= why["inside"] <= 1
+            assert (why["prior_share"] is None) == (name != "EMRAN (online)")
+    json.dumps(document, allow_nan=False)
+
+
+def test_nesting_opens_with_tde_smcs_best(document):
+    for entry in document["conditions"].values():
+        inner = entry["estimators"][BASELINE]["tuned"]["params"]
+        dob = entry["estimators"]["DOB-SMC"]["tuned"]
+        assert dob["nested"]
+        assert not entry["estimators"]["TDE2-SMC"]["tuned"]["nested"]
+        # its first trial is TDE-SMC's best surface at the pole a = 0, TDE-SMC exactly: its
+        # validation objective
+        best = entry["estimators"][BASELINE]["tuned"]["objective"]
+        assert dob["objectives"][0] == pytest.approx(best, rel=1e-12)
+        assert inner
+
+
+def test_same_spec_same_numbers(document):
+    again = conditions_study("ericc_like", quick=True, conditions=GRID[0][:1],
+                             estimators=GRID[1][:2], budget=TINY, workers=1)
+    a = document["conditions"]["nominal"]["estimators"]["TDE2-SMC"]["test"]["iae"]
+    b = again["conditions"]["nominal"]["estimators"]["TDE2-SMC"]["test"]["iae"]
+    assert a == b
+
+
+def test_relative_table_is_paired_over_seeds(document):
+    table = relative_table(document)
+    cells = document["conditions"]["nominal"]["estimators"]
+    a = np.array([sum(v) for v in cells["TDE2-SMC"]["test"]["iae"]])
+    b = np.array([sum(v) for v in cells[BASELINE]["test"]["iae"]])
+    assert table["nominal"]["TDE2-SMC"][0] == pytest.approx(float(np.exp(np.mean(np.log(a / b)))))
+    assert table["nominal"][BASELINE] == (1.0, 1.0, 1.0)
+
+
+def scaled(document, condition, name, factor):
+    doc = copy.deepcopy(document)
+    cell = doc["conditions"][condition]["estimators"][name]["test"]
+    cell["iae"] = [[factor * v for v in seed] for seed in cell["iae"]]
+    return doc
+
+
+def test_verdict_sentences_follow_the_numbers(document):
+    sentences = verdict_sentences(document)
+    assert 1 <= len(sentences) <= 3
+    # the network made 100 times better under one condition: the first sentence says it wins
+    best_fixed = network_against_fixed(document)["actuator_delay"][1]
+    fixed = np.array([sum(v) for v in document["conditions"]["actuator_delay"]["estimators"][
+        best_fixed]["test"]["iae"]])
+    net = np.array([sum(v) for v in document["conditions"]["actuator_delay"]["estimators"][
+        "EMRAN (online)"]["test"]["iae"]])
+    won = scaled(document, "actuator_delay", "EMRAN (online)",
+                 0.01 * float(np.min(fixed / net)))
+    first = verdict_sentences(won)[0]
+    assert "a network beats the best fixed estimator" in first
+    assert "actuator_delay (EMRAN (online), 0.01 x" in first
+    assert verdict_sentences(won)[2].startswith("Where a network wins")
+    # and made 100 times worse everywhere: a fixed estimate does as well, said first
+    lost = scaled(scaled(document, "actuator_delay", "EMRAN (online)", 100.0), "nominal",
+                  "EMRAN (online)", 100.0)
+    assert verdict_sentences(lost)[0].startswith("A fixed estimate does as well as the online "
+                                                 "networks under every condition")
+    assert "worse in 2" in verdict_sentences(lost)[0]
+
+
+def test_a_beaten_tde_is_named_with_its_ratio(document):
+    doc = scaled(document, "nominal", "TDE2-SMC", 1e-3)
+    ratio = relative_table(doc)["nominal"]["TDE2-SMC"][0]
+    assert (f"most under nominal by TDE2-SMC ({ratio:.2f} x its IAE"
+            in verdict_sentences(doc)[1])
+
+
+def test_report_opens_with_the_verdict(document, tmp_path):
+    write_outputs(document, tmp_path)
+    text = (tmp_path / "report.md").read_text()
+    lines = [line for line in text.splitlines() if line]
+    sentences = verdict_sentences(document)
+    assert lines[0].startswith("# emran conditions: ericc_like")
+    assert lines[1:1 + len(sentences)] == sentences
+    assert lines[1 + len(sentences)].startswith("![Figure 1.")
+    assert text.index("## Per condition") < text.index("## Why, measured") < text.index(
+        "## Settings")
+    assert (tmp_path / "fig_conditions.png").stat().st_size > 1000
+    html = (tmp_path / "report.html").read_text()
+    assert "fig_conditions.png" in html and "<table>" in html
+    saved = json.loads((tmp_path / "conditions.json").read_text())
+    assert saved["study_sha256"] == document["study_sha256"]
+
+
+def test_unknown_names_are_refused():
+    with pytest.raises(ValueError, match="conditions"):
+        conditions_study("ericc_like", conditions=["nope"], budget=TINY, workers=1)
+    with pytest.raises(ValueError, match="estimators"):
+        conditions_study("ericc_like", conditions=["nominal"], estimators=["nope"],
+                         budget=TINY, workers=1)
+
+
+def test_unavailable_peer_is_a_row_not_an_error(monkeypatch):
+    kind = study.EstimatorKind("X", "a missing peer", True, library="no_such_module_here")
+    monkeypatch.setitem(study.ESTIMATORS, "X", kind)
+    cell = study.run_cell("ericc_like", "nominal", "X", TINY, None)
+    assert cell == {"available": False, "reason": "no_such_module_here is not installed"}
+
+
+def test_cli(monkeypatch, tmp_path, capsys):
+    from emran.cli import main
+
+    monkeypatch.setitem(study.BUDGETS, "quick", TINY)
+    monkeypatch.setattr(study, "grid", lambda robot: (("nominal",), ("TDE-SMC", "TDE2-SMC")))
+    out = tmp_path / "out"
+    assert main(["conditions", "--quick", "--workers", "1", "--out", str(out)]) == 0
+    printed = capsys.readouterr()
+    assert printed.err.startswith("emran conditions: 2 estimators x 1 conditions on ericc_like "
+                                  "(--quick)")
+    assert {"conditions.json", "report.md", "report.html", "fig_conditions.png"} <= {
+        p.name for p in out.iterdir()}
+    document = json.loads((out / "conditions.json").read_text())
+    assert printed.out.splitlines()[0] == verdict_sentences(document)[0]
+
+
+def test_cli_help_says_what_quick_is(capsys):
+    from emran.cli import main
+
+    with pytest.raises(SystemExit):
+        main(["conditions", "--help"])
+    text = " ".join(capsys.readouterr().out.split())
+    assert "under 10 minutes on 2 cores" in text and "2 test seeds" in text
+
+
+def test_the_readme_section_is_the_verdict_and_one_row_per_condition(document):
+    from emran.experiments.conditions import (
+        FIGURE,
+        README_END,
+        README_START,
+        condition_order,
+        readme_section,
+    )
+
+    text = readme_section(document, "out/conditions.json")
+    assert text.startswith(README_START) and text.endswith(README_END)
+    for sentence in verdict_sentences(document):
+        assert sentence in text
+    assert f"(out/{FIGURE[0]})" in text
+    rows = [line for line in text.splitlines() if line.startswith("| ")][1:]
+    assert [row.split(" | ")[0][2:] for row in rows] == condition_order(document)
