@@ -11,11 +11,10 @@ from emran.experiments.results_file import validate_results
 from emran.experiments.runner import SETTLE_SAMPLES
 from emran.metrics import fraction_inside, iae
 from emran.study import controllers as ctl
-from emran.study import paper_setup
 from emran.study.closed_loop import DT
 from emran.study.paper_setup import PaperSetup
 from emran.study.scenarios import SCENARIOS
-from emran.trajectory import paper_reference, training_references
+from emran.trajectory import paper_reference
 
 SLIDING = ("NN-SMC (cold start)", "SMC", "TDE-SMC")
 ALL = (*SLIDING, "PID")
@@ -78,22 +77,8 @@ def test_retuning_picks_the_smallest_summed_iae_and_skips_unstable_loops():
         ctl.best_pid_scale({1.0: None})
 
 
-@pytest.fixture(scope="module")
-def quick_run(tmp_path_factory):
-    """The command end to end, on short references (15-s test, 5-s training): what the run
-    writes, not what it measures."""
-    out = tmp_path_factory.mktemp("reproduce")
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(paper_setup, "paper_reference", lambda dt: paper_reference(dt, duration=15.0))
-        mp.setattr(paper_setup, "training_references",
-                   lambda seed, n, dt, duration: training_references(seed, n=1, dt=dt,
-                                                                     duration=5.0))
-        code = main(["reproduce", "--quick", "--seeds", "1", "--out", str(out)])
-    return code, out
-
-
 def test_reproduce_quick_end_to_end(quick_run):
-    code, out = quick_run
+    code, out = quick_run.code, quick_run.out
     assert code == 0
     results = json.loads((out / "results.json").read_text())
     assert results["version"] == 2 and results["plant"] == "analytic"
@@ -128,7 +113,7 @@ def test_reproduce_quick_end_to_end(quick_run):
 
 def test_reproduce_writes_what_report_reads(quick_run, tmp_path):
     """The schema emran report checks a file against takes what emran reproduce writes."""
-    _, out = quick_run
+    out = quick_run.out
     validate_results(json.loads((out / "results.json").read_text()))
     assert main(["report", str(out / "results.json"), "--out", str(tmp_path)]) == 0
     assert (tmp_path / "fig02_neurons.png").is_file()  # the figures came along
@@ -139,7 +124,7 @@ def _shape(tree):
 
 
 def test_report_references_existing_images(quick_run):
-    _, out = quick_run
+    out = quick_run.out
     html = (out / "report.html").read_text()
     images = re.findall(r"<img src='([^']+)'", html)
     assert len(images) >= 13

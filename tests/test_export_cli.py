@@ -1,7 +1,6 @@
 """`emran export`: the header carries the trained learner and the settings exactly; the folder
 builds and runs; the C state read back loads into Python and continues identically."""
 
-import ctypes as ct
 import json
 import subprocess
 
@@ -10,7 +9,6 @@ import pytest
 
 from emran.cli import main
 from emran.control import SlidingModeController
-from emran.export import binding, build
 from emran.export.learner_file import read_learner, write_learner
 from emran.export.settings import ControllerSettings
 from emran.network import EMRAN
@@ -19,6 +17,7 @@ from emran.sim import simulate
 from emran.study.controllers import network_config
 from emran.study.scenarios import sector_bounds
 from emran.trajectory import paper_reference
+from exported import attach
 
 DT = 0.01
 
@@ -48,23 +47,10 @@ def _export(folder, out):
     return out
 
 
-def _attach(out, tmp_path):
-    """Build the exported folder's library with a wrapper exposing emran_model_init."""
-    wrapper = tmp_path / "wrapper.c"
-    wrapper.write_text('#include "emran_model.h"\n'
-                       "int wrapped_init(emran_net *net, emran_smc *ctrl)\n"
-                       "{ return emran_model_init(net, ctrl, 0); }\n")
-    lib = binding.CLibrary(build.compile_shared(tmp_path / "so", [wrapper], [out]))
-    net_s, ctrl_s = binding.Net(), binding.SMC()
-    assert lib.lib.wrapped_init(ct.byref(net_s), ct.byref(ctrl_s)) == 0
-    return lib, net_s, ctrl_s
-
-
 def test_header_state_round_trips_and_continues(trained, tmp_path):
     folder, net, *_ = trained
     out = _export(folder, tmp_path / "out")
-    lib, net_s, _ = _attach(out, tmp_path)
-    c_net = binding.CNetwork.attach(lib, net_s, net.config)
+    _, c_net, _ = attach(out, tmp_path, net.config)
     meta, _, saved = read_learner(folder / "net.npz")
     back = c_net.arrays()
     for key, value in saved.items():
@@ -87,9 +73,7 @@ def test_header_controller_follows_the_python_one(trained, tmp_path):
     folder, net, smc, model, params, truth = trained
     net_copy = EMRAN.load(folder / "net.npz")
     out = _export(folder, tmp_path / "out")
-    lib, net_s, ctrl_s = _attach(out, tmp_path)
-    c_net = binding.CNetwork.attach(lib, net_s, net.config)
-    ctrl = binding.CController.attach(lib, ctrl_s, c_net)
+    _, _, ctrl = attach(out, tmp_path, net.config)
     python = SlidingModeController(model, smc.dt, smc.voltage_limit, smc.rho_s, smc.g_norm,
                                    smc.Lambda, smc.alpha, smc.theta, net_copy, smc.outside)
     plant = AnalyticPlant(params, truth, dt=DT, seed=2)
@@ -118,7 +102,8 @@ def test_exported_folder_builds_and_runs(trained, tmp_path):
 
 @pytest.mark.parametrize(("change", "message"), [
     ({"alpha": 1.5}, "alpha must satisfy"), ({"estimator": "tde"}, "uses no network"),
-    ({"Lambda": [1.2, 0.5]}, "eigenvalues"), ({"version": 2}, '"version": 1')])
+    ({"Lambda": [1.2, 0.5]}, "eigenvalues"), ({"version": 3}, '"version" one of (1, 2)'),
+    ({"guarded": 1}, "guarded must be true or false")])
 def test_bad_settings_are_refused(trained, tmp_path, capsys, change, message):
     folder = trained[0]
     data = {**json.loads((folder / "smc.json").read_text()), **change}

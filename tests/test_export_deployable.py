@@ -60,7 +60,8 @@ def test_every_controller_is_listed_with_its_files_or_its_reason(results_dir):
     assert list(entries) == list(controllers)
     assert [entries[n].get("estimator") for n in ("SMC", "TDE-SMC", "NN-SMC", "TDE+NN-SMC")] \
         == ["none", "tde", "nn", "tde+nn"]
-    assert "guarded" in entries["guarded NN-SMC"]["not_exportable"]
+    assert entries["guarded NN-SMC"]["estimator"] == "nn" and entries["guarded NN-SMC"]["guarded"]
+    assert not any(entries[n]["guarded"] for n in ("SMC", "TDE-SMC", "NN-SMC", "TDE+NN-SMC"))
     assert "PIDController" in entries["PID"]["not_exportable"]
     assert json.loads((folder / FOLDER / MANIFEST).read_text()) == manifest
     on_disk = sorted(p.name for p in (folder / FOLDER).iterdir())
@@ -72,10 +73,11 @@ def test_every_controller_is_listed_with_its_files_or_its_reason(results_dir):
 
 def test_the_files_are_the_controller_exactly(results_dir):
     folder, _, controllers, bounds, net = results_dir
-    for name, kind in (("NN-SMC", "nn"), ("TDE+NN-SMC", "tde+nn"), ("TDE-SMC", "tde")):
+    for name, kind in (("NN-SMC", "nn"), ("TDE+NN-SMC", "tde+nn"), ("TDE-SMC", "tde"),
+                       ("guarded NN-SMC", "nn")):
         settings_path, network_path = find(folder, name)
         assert ControllerSettings.read(settings_path) == ControllerSettings.from_controller(
-            controllers[name], bounds, kind)
+            controllers[name], bounds, kind, guarded=name.startswith("guarded"))
         assert (network_path is None) == (kind == "tde")
         if network_path is not None:
             loaded = EMRAN.load(network_path)
@@ -98,6 +100,11 @@ def test_c_estimator_refuses_what_the_c_library_lacks():
     bounds = sector_bounds(model, Uncertainty.realistic(params), DT)
     smc = SlidingModeController.from_bounds(model, bounds, DT, estimator=Other())
     with pytest.raises(ValueError, match="Other is not an EMRAN"):
+        c_estimator(smc)
+    guard = GuardedEstimator(EMRAN(6, 2, network_config(), seed=0), 2)
+    guard.learn_one(np.zeros(6), np.array([0.1, 0.2]))  # a guard that has a record already
+    smc = SlidingModeController.from_bounds(model, bounds, DT, estimator=guard)
+    with pytest.raises(ValueError, match="its guard has a record already"):
         c_estimator(smc)
 
 

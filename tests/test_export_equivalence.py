@@ -5,7 +5,7 @@ voltages on a closed loop. Both run the same data; differences are rounding at m
 import numpy as np
 import pytest
 
-from emran.control import SlidingModeController, TimeDelayEstimator
+from emran.control import GuardedEstimator, SlidingModeController, TimeDelayEstimator
 from emran.control.estimators import DelayResidualEstimator
 from emran.export import binding, build
 from emran.export.learner_file import read_learner
@@ -143,6 +143,61 @@ def test_controller_voltages_match_python(lib, kind):
     assert result.inside.any()  # the law's inside-sector branch ran
     if net is not None:
         assert result.n_neurons.max() > 0 and c_net.n_neurons == net.n_neurons
+
+
+@pytest.mark.parametrize("kind", ["nn", "tde+nn"])
+def test_guarded_controller_voltages_match_python(lib, tmp_path, kind):
+    """The guard in C (emran_smc_settings.guarded) decides each sample as GuardedEstimator:
+    the prior while the network has no record or was gated, its output clipped to the
+    targets' range, or its output as it is; the NN-SMC's run goes through all three."""
+    params = ArmParameters.ericc_like()
+    model = NominalModel(params)
+    truth = Uncertainty.realistic(params).replace(payload_mass=2.0)
+    bounds = sector_bounds(model, truth, DT)
+    net = EMRAN(6, 2, network_config().replace(max_neurons=40, gate_probability=0.9), seed=0)
+    # trained first without the guard (a deployed network is a trained one): its output then
+    # beats the prior early, while the guard's range is still that of the few targets seen
+    pretraining = DelayResidualEstimator(net, 2) if kind == "tde+nn" else net
+    simulate(AnalyticPlant(params, truth, dt=DT, seed=4),
+             SlidingModeController.from_bounds(model, bounds, DT, estimator=pretraining),
+             paper_reference(DT))
+    guard = GuardedEstimator(net, 2)
+    estimator = DelayResidualEstimator(guard, 2) if kind == "tde+nn" else guard
+    python = SlidingModeController.from_bounds(model, bounds, DT, estimator=estimator)
+    settings = binding.smc_settings_struct(
+        2, DT, python.Lambda, python.alpha, python.theta, python.rho_s, python.g_norm,
+        python.voltage_limit, python.outside, kind, guarded=True)
+    c_net = _c_network(lib, net)
+    net.save(tmp_path / "trained.npz")
+    c_net.load_arrays(read_learner(tmp_path / "trained.npz")[2])
+    c_ctrl = binding.CController(lib, settings, c_net)
+    decided = {"prior": 0, "clipped": 0, "as it is": 0}
+
+    class Watch(Lockstep):
+        def step(self, q, qd, q_ref, qd_ref):
+            u = super().step(q, qd, q_ref, qd_ref)
+            raw = net.predict_one(self.python.last.chi)
+            rule = ("prior" if not guard.trusted else
+                    "clipped" if np.any(np.abs(raw) > guard.bound) else "as it is")
+            decided[rule] += 1
+            return u
+
+    twin = Watch(python, c_ctrl, model)
+    simulate(AnalyticPlant(params, truth, dt=DT, seed=3), twin, paper_reference(DT))
+    assert max(twin.gaps) <= RTOL * float(np.max(python.voltage_limit))
+    # the network earns little on top of the time-delay estimate (PAPER-NOTES 25): under that
+    # prior the run sees the prior and the output as it is, without the clip
+    rules = decided if kind == "nn" else {k: decided[k] for k in ("prior", "as it is")}
+    assert min(rules.values()) > 0, decided
+    assert net.n_gated > 0  # the gate rule ran too
+    np.testing.assert_array_equal(np.array(c_ctrl.struct.guard[:5]), guard.state)
+
+
+def test_guarded_needs_a_network_estimate(lib):
+    settings = binding.smc_settings_struct(2, DT, [0.9, 0.9], 0.9, 0.3, 0.5, 30.0, 10.0,
+                                           estimator="tde", guarded=True)
+    with pytest.raises(ValueError, match="b'guarded'"):
+        binding.CController(lib, settings)
 
 
 def test_lambda_check_decides_the_spectral_radius(lib):

@@ -332,6 +332,7 @@ static void fuzz_law(program *b, int64_t kind)
     set.alpha = take(b) % 2u ? 0.95 : -0.5;
     set.outside = take(b) % 2u ? EMRAN_OUTSIDE_PAPER : EMRAN_OUTSIDE_ZERO;
     set.estimator = kind;
+    set.guarded = (kind == EMRAN_EST_NN || kind == EMRAN_EST_TDE_NN) && take(b) % 2u;
     for (int64_t i = 0; i < n; i++) {
         set.lambda[i * n + i] = 0.92;
         if (i + 1 < n)

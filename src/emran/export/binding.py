@@ -67,7 +67,7 @@ _J = MAX_JOINTS
 class SMCSettings(ct.Structure):
     _fields_ = [("n_joints", _I), ("dt", _D), ("lambda_", _D * (_J * _J)), ("alpha", _D),
                 ("theta", _D * _J), ("rho_s", _D), ("g_norm", _D), ("voltage_limit", _D * _J),
-                ("outside", _I), ("estimator", _I)]
+                ("outside", _I), ("estimator", _I), ("guarded", _I)]
 
 
 class SMC(ct.Structure):
@@ -75,6 +75,7 @@ class SMC(ct.Structure):
                 ("have_chi_prev", _I),
                 *((f, _D * _J) for f in ("hist_qd", "hist_f", "hist_u", "hist_s", "hist_u_n")),
                 ("g_prev", _D * (_J * _J)), ("chi_prev", _D * (3 * _J)),
+                ("guard", _D * (_J + 3)),
                 *((f, _D * _J) for f in ("s", "sigma", "sigma_tilde", "n_meas", "n_hat", "u_eq",
                                         "u_n", "u")),
                 ("chi", _D * (3 * _J)), ("sigma_tilde_norm", _D), ("inside", _I),
@@ -275,8 +276,9 @@ class CNetwork:
 
 
 def smc_settings_struct(n_joints, dt, lambda_, alpha, theta, rho_s, g_norm, voltage_limit,
-                        outside="paper", estimator="none") -> SMCSettings:
-    """The C controller's settings; ``lambda_`` (n,) eigenvalues of a diagonal Lambda or (n, n)."""
+                        outside="paper", estimator="none", guarded=False) -> SMCSettings:
+    """The C controller's settings; ``lambda_`` (n,) eigenvalues of a diagonal Lambda or (n, n);
+    ``guarded``: the network's estimate behind the guard (GuardedEstimator)."""
     n = int(n_joints)
     if not 1 <= n <= MAX_JOINTS:
         raise ValueError(f"n_joints must be in 1..{MAX_JOINTS}, got {n_joints!r}")
@@ -289,7 +291,8 @@ def smc_settings_struct(n_joints, dt, lambda_, alpha, theta, rho_s, g_norm, volt
     if estimator not in ESTIMATORS:
         raise ValueError(f"estimator must be one of {ESTIMATORS}, got {estimator!r}")
     s = SMCSettings(n_joints=n, dt=dt, alpha=alpha, rho_s=rho_s, g_norm=g_norm,
-                    outside=OUTSIDE.index(outside), estimator=ESTIMATORS.index(estimator))
+                    outside=OUTSIDE.index(outside), estimator=ESTIMATORS.index(estimator),
+                    guarded=int(bool(guarded)))
     flat = lam.ravel()
     for i in range(n * n):
         s.lambda_[i] = flat[i]

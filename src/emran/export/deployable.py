@@ -31,27 +31,36 @@ DESIGN_SCENARIO = "payload"
 """The scenario whose sector the exported controllers are designed for."""
 
 
-def c_estimator(controller) -> tuple[str, object | None]:
-    """``(kind, network)``: the estimator of ``controller`` as the C library names it
-    (:data:`~emran.export.settings.ESTIMATOR_KINDS`) and the learner it carries (None for
-    "none" and "tde"); ValueError with the reason when the C library cannot run it."""
+def c_estimator(controller) -> tuple[str, bool, object | None]:
+    """``(kind, guarded, network)``: the estimator of ``controller`` as the C library names it
+    (:data:`~emran.export.settings.ESTIMATOR_KINDS`), whether its network's output is guarded
+    (:class:`~emran.control.GuardedEstimator`, as ``emran_smc_settings.guarded``) and the
+    learner it carries (None for "none" and "tde"); ValueError with the reason when the C
+    library cannot run it.
+
+    A guard exports with no record (the C controller's starts empty, PAPER-NOTES 25): the
+    shipped controllers wrap each test run's freshly loaded network in a new guard, so the
+    deployed controller starts as they do."""
     if not isinstance(controller, SlidingModeController):
         raise ValueError(f"the C library implements the sliding mode law (27)-(33) only, not "
                          f"{type(controller).__name__}")
     estimator = controller.estimator
     if estimator is None:
-        return "none", None
+        return "none", False, None
     if isinstance(estimator, TimeDelayEstimator):
-        return "tde", None
+        return "tde", False, None
     kind = "nn"
     if isinstance(estimator, DelayResidualEstimator):
         kind, estimator = "tde+nn", estimator.estimator
-    if isinstance(estimator, GuardedEstimator):
-        raise ValueError("its estimate is guarded (GuardedEstimator, PAPER-NOTES 25), which "
-                         "the C library does not implement yet")
+    guarded = isinstance(estimator, GuardedEstimator)
+    if guarded:
+        if estimator.state.any():
+            raise ValueError("its guard has a record already (GuardedEstimator.state); the C "
+                             "controller's guard starts empty: export before it runs")
+        estimator = estimator.estimator
     if not hasattr(estimator, "save"):
         raise ValueError(f"its estimator {type(estimator).__name__} is not an EMRAN")
-    return kind, estimator
+    return kind, guarded, estimator
 
 
 def write_deployable(folder: Path, controllers: dict) -> dict:
@@ -68,14 +77,14 @@ def write_deployable(folder: Path, controllers: dict) -> dict:
         for name, (controller, bounds) in named.items():
             stem = f"{pass_name}-{file_stem(name)}"
             try:
-                kind, network = c_estimator(controller)
-                entry = {"estimator": kind, "settings": f"{stem}.settings.json",
-                         "network": None}
+                kind, guard, network = c_estimator(controller)
+                entry = {"estimator": kind, "guarded": guard,
+                         "settings": f"{stem}.settings.json", "network": None}
                 if network is not None:
                     entry["network"] = f"{stem}.network.npz"
                     network.save(target / entry["network"])
                     read_learner(target / entry["network"])  # the exporter's own check
-                settings = ControllerSettings.from_controller(controller, bounds, kind)
+                settings = ControllerSettings.from_controller(controller, bounds, kind, guard)
                 write_text(target / entry["settings"], settings.to_json())
             except ValueError as exc:
                 for leftover in target.glob(f"{stem}.*"):

@@ -188,6 +188,7 @@ def render_header(settings: ControllerSettings, network=None, max_neurons=None,
              f"{_c_double('g_M', settings.g_M)} + {_c_double('rho_g', settings.rho_g)} */",
              f"    set.outside = EMRAN_OUTSIDE_{settings.outside.upper()};",
              f"    set.estimator = {kinds[settings.estimator]};",
+             f"    set.guarded = {int(settings.guarded)}; /* GuardedEstimator (PAPER-NOTES 25) */",
              *(f"    set.lambda[{i}] = {_c_double('Lambda', v)};" for i, v in enumerate(lam)),
              *(f"    set.theta[{i}] = {_c_double('theta', v)};"
                for i, v in enumerate(settings.theta)),

@@ -1,9 +1,9 @@
 """The controller's settings file of ``emran export``: JSON, versioned, validated.
 
-Format (``"format": "emran-smc-settings"``, ``"version": 1``); symbols as the paper's::
+Format (``"format": "emran-smc-settings"``, ``"version": 2``); symbols as the paper's::
 
     {
-      "format": "emran-smc-settings", "version": 1,
+      "format": "emran-smc-settings", "version": 2,
       "T": 0.01,                       sampling time, s (> 0)
       "Lambda": [0.92, 0.91],          Lambda of (27): eigenvalues of a diagonal matrix, or the
                                        n x n matrix as a list of rows; |eigenvalues| < 1
@@ -15,11 +15,14 @@ Format (``"format": "emran-smc-settings"``, ``"version": 1``); symbols as the pa
       "U_M": 10.0,                     voltage limit per joint (a number or n numbers), V (> 0)
       "estimator": "nn",               "none" (DT-SMC), "tde" (n_hat = n(k-1)), "nn" (EMRAN,
                                        the NN-SMC) or "tde+nn" (n(k-1) + EMRAN)
-      "outside": "paper"               u_n outside the sector: "paper" (31) or "zero"
+      "outside": "paper",              u_n outside the sector: "paper" (31) or "zero"
+      "guarded": false                 "nn" and "tde+nn": the network's output only where it
+                                       has earned it (GuardedEstimator, PAPER-NOTES 25)
     }
 
-The number of joints n is the length of ``theta`` (at most :data:`MAX_JOINTS`). ``outside`` is
-optional (default "paper").
+The number of joints n is the length of ``theta`` (at most :data:`MAX_JOINTS`). ``outside``
+(default "paper") and ``guarded`` (default false) are optional. Version 1 (the same without
+``guarded``) is read too.
 
 Besides each value, what the law derives from them is checked, since it is written into C and
 divided by: g_M + rho_g must be finite, and T^2 (30) and T^2 (g_M + rho_g) (32) finite normal
@@ -29,7 +32,7 @@ exports a header that builds and a controller that ``emran_smc_init`` accepts.
 Examples
 --------
 >>> s = ControllerSettings.from_json(
-...     '{"format": "emran-smc-settings", "version": 1, "T": 0.01, "Lambda": [0.92, 0.91],'
+...     '{"format": "emran-smc-settings", "version": 2, "T": 0.01, "Lambda": [0.92, 0.91],'
 ...     ' "alpha": 0.95, "theta": [0.16, 0.5], "rho_s": 0.5, "g_M": 30.0, "rho_g": 5.0,'
 ...     ' "U_M": 10.0, "estimator": "tde"}')
 >>> s.n_joints, s.g_norm, s.voltage_limit
@@ -49,10 +52,14 @@ import numpy as np
 
 __all__ = ["ESTIMATOR_KINDS", "FORMAT", "MAX_JOINTS", "ControllerSettings"]
 
-FORMAT, VERSION = "emran-smc-settings", 1
+FORMAT, VERSION = "emran-smc-settings", 2
+READS = (1, 2)
+"""Versions read: 1 had no ``guarded`` (every version-1 file is unguarded)."""
 ESTIMATOR_KINDS = ("none", "tde", "nn", "tde+nn")
 OUTSIDE_RULES = ("paper", "zero")
-_KEYS = ("T", "Lambda", "alpha", "theta", "rho_s", "g_M", "rho_g", "U_M", "estimator", "outside")
+_KEYS = ("T", "Lambda", "alpha", "theta", "rho_s", "g_M", "rho_g", "U_M", "estimator", "outside",
+         "guarded")
+_OPTIONAL = ("outside", "guarded")
 MAX_JOINTS = 64
 """Most joints an exported controller takes. The export sizes the C library for the joint count
 (``EMRAN_MAX_JOINTS``); its controller keeps n x n arrays in its struct and checks Lambda with
@@ -110,6 +117,7 @@ class ControllerSettings:
     voltage_limit: tuple[float, ...]
     estimator: str
     outside: str = "paper"
+    guarded: bool = False
 
     def __post_init__(self):
         if _number("T", self.dt) <= 0.0:
@@ -143,6 +151,11 @@ class ControllerSettings:
             raise ValueError(f"estimator must be one of {ESTIMATOR_KINDS}, got {self.estimator!r}")
         if self.outside not in OUTSIDE_RULES:
             raise ValueError(f"outside must be one of {OUTSIDE_RULES}, got {self.outside!r}")
+        if not isinstance(self.guarded, bool):
+            raise ValueError(f"guarded must be true or false, got {self.guarded!r}")
+        if self.guarded and not self.uses_network:
+            raise ValueError(f"guarded needs a network's estimate (estimator 'nn' or "
+                             f"'tde+nn'), got estimator {self.estimator!r}")
         for name, value in (("dt", float(self.dt)), ("alpha", float(self.alpha)),
                             ("theta", theta), ("voltage_limit", limit),
                             ("rho_s", float(self.rho_s)), ("g_M", float(self.g_M)),
@@ -167,13 +180,16 @@ class ControllerSettings:
     def from_dict(cls, data) -> ControllerSettings:
         if not isinstance(data, dict):
             raise ValueError("settings must be a JSON object")
-        if data.get("format") != FORMAT or data.get("version") != VERSION:
-            raise ValueError(f'settings must have "format": "{FORMAT}" and "version": {VERSION}, '
-                             f"got {data.get('format')!r}, {data.get('version')!r}")
-        unknown = set(data) - {*_KEYS, "format", "version"}
+        version = data.get("version")
+        if data.get("format") != FORMAT or isinstance(version, bool) or version not in READS:
+            raise ValueError(f'settings must have "format": "{FORMAT}" and "version" one of '
+                             f"{READS}, got {data.get('format')!r}, {version!r}")
+        keys = _KEYS if version >= 2 else tuple(k for k in _KEYS if k != "guarded")
+        unknown = set(data) - {*keys, "format", "version"}
         if unknown:
-            raise ValueError(f"settings have unknown keys {sorted(unknown)}")
-        missing = [k for k in _KEYS if k not in data and k != "outside"]
+            raise ValueError(f"settings (version {version}) have unknown keys "
+                             f"{sorted(unknown)}")
+        missing = [k for k in keys if k not in data and k not in _OPTIONAL]
         if missing:
             raise ValueError(f"settings lack the keys {missing}")
         theta = _numbers("theta", data["theta"])
@@ -183,7 +199,8 @@ class ControllerSettings:
         return cls(dt=data["T"], Lambda=lam, alpha=data["alpha"], theta=theta,
                    rho_s=data["rho_s"], g_M=data["g_M"], rho_g=data["rho_g"],
                    voltage_limit=_numbers("U_M", data["U_M"], len(theta)),
-                   estimator=data["estimator"], outside=data.get("outside", "paper"))
+                   estimator=data["estimator"], outside=data.get("outside", "paper"),
+                   guarded=data.get("guarded", False))
 
     @classmethod
     def from_json(cls, text: str) -> ControllerSettings:
@@ -199,14 +216,16 @@ class ControllerSettings:
             return cls.from_json(fh.read())
 
     @classmethod
-    def from_controller(cls, controller, bounds, estimator: str) -> ControllerSettings:
+    def from_controller(cls, controller, bounds, estimator: str,
+                        guarded: bool = False) -> ControllerSettings:
         """The settings of a :class:`~emran.control.SlidingModeController` built from ``bounds``
-        (a ModelBounds: its g_M and rho_g give the controller's g_norm)."""
+        (a ModelBounds: its g_M and rho_g give the controller's g_norm), its estimate of kind
+        ``estimator``, ``guarded`` or not (:func:`emran.export.deployable.c_estimator`)."""
         return cls(dt=controller.dt, Lambda=controller.Lambda.tolist(), alpha=controller.alpha,
                    theta=tuple(controller.theta), rho_s=controller.rho_s,
                    g_M=float(bounds.g_M), rho_g=float(bounds.rho_g),
                    voltage_limit=tuple(controller.voltage_limit), estimator=estimator,
-                   outside=controller.outside)
+                   outside=controller.outside, guarded=guarded)
 
     def to_json(self) -> str:
         d = asdict(self)
@@ -214,5 +233,5 @@ class ControllerSettings:
                 "Lambda": [list(r) for r in d["Lambda"]], "alpha": d["alpha"],
                 "theta": list(d["theta"]), "rho_s": d["rho_s"], "g_M": d["g_M"],
                 "rho_g": d["rho_g"], "U_M": list(d["voltage_limit"]),
-                "estimator": d["estimator"], "outside": d["outside"]}
+                "estimator": d["estimator"], "outside": d["outside"], "guarded": d["guarded"]}
         return json.dumps(data, indent=1)

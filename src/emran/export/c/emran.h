@@ -216,7 +216,16 @@ typedef struct {
     int64_t outside;                  /* EMRAN_OUTSIDE_PAPER: (31)'s fixed direction; _ZERO: u_n = 0 */
     int64_t estimator;                /* EMRAN_EST_*: none (standard DT-SMC), TDE n_hat = n(k-1),
                                          NN n_hat = h(chi), TDE+NN n_hat = n(k-1) + h(chi) */
+    int64_t guarded;                  /* 1 (NN and TDE+NN only): h(chi) is used only where the
+                                         network has earned it, else 0 (the prior): clipped to
+                                         the range of its targets, 0 after a gated pair and
+                                         while its running mean square error is not below the
+                                         targets' (emran.control.GuardedEstimator,
+                                         PAPER-NOTES 25); 0: h(chi) as it is */
 } emran_smc_settings;
+
+/* The guard's running weight: 1 / 50 samples (emran.control.estimators.GUARD_WINDOW). */
+#define EMRAN_GUARD_WINDOW 50
 
 /* The controller: settings, the previous sample, the diagnostics of the last step. */
 typedef struct {
@@ -228,6 +237,10 @@ typedef struct {
     double hist_s[EMRAN_MAX_JOINTS], hist_u_n[EMRAN_MAX_JOINTS];
     double g_prev[EMRAN_MAX_JOINTS * EMRAN_MAX_JOINTS];
     double chi_prev[3 * EMRAN_MAX_JOINTS];
+    double guard[EMRAN_MAX_JOINTS + 3]; /* with guarded: m_1 .. m_n (the largest |target|
+                                         learned), 1 after a gated pair, the running mean
+                                         square error of h and of the estimate 0 (the layout
+                                         of GuardedEstimator.state); 0 at init, kept by reset */
     /* diagnostics of the last step (emran.control.SMCStep) */
     double s[EMRAN_MAX_JOINTS], sigma[EMRAN_MAX_JOINTS], sigma_tilde[EMRAN_MAX_JOINTS];
     double n_meas[EMRAN_MAX_JOINTS], n_hat[EMRAN_MAX_JOINTS], u_eq[EMRAN_MAX_JOINTS];
@@ -243,11 +256,14 @@ typedef struct {
 int emran_smc_settings_check(const emran_smc_settings *set, const char **field);
 
 /* Set up the controller; `net` is required for NN and TDE+NN (m = 3 n inputs, n outputs (33))
- * and ignored otherwise. The network is not reset: a trained one is meant to be reused. */
+ * and ignored otherwise. The network is not reset: a trained one is meant to be reused; the
+ * guard starts with no record (its estimate is the prior until the network beats it), as a
+ * GuardedEstimator wrapped around a loaded network. */
 int emran_smc_init(emran_smc *ctrl, const emran_smc_settings *set, emran_net *net,
                    const char **field);
 
-/* Forget the history (s(k-1), the previous sample, u_n(k-1), n(k-1)); keeps the network. */
+/* Forget the history (s(k-1), the previous sample, u_n(k-1), n(k-1)); keeps the network and
+ * the guard's record of it. */
 void emran_smc_reset(emran_smc *ctrl);
 
 /* One sample k of the law u = sat(u_eq + u_n) (section III-B):

@@ -132,6 +132,9 @@ int emran_smc_settings_check(const emran_smc_settings *s, const char **field)
          "g_norm");
     NEED(s->outside == EMRAN_OUTSIDE_PAPER || s->outside == EMRAN_OUTSIDE_ZERO, "outside");
     NEED(s->estimator >= EMRAN_EST_NONE && s->estimator <= EMRAN_EST_TDE_NN, "estimator");
+    NEED(s->guarded == 0 || (s->guarded == 1 && (s->estimator == EMRAN_EST_NN
+                                                 || s->estimator == EMRAN_EST_TDE_NN)),
+         "guarded");
 #undef NEED
 done:
     if (field)
@@ -164,6 +167,8 @@ int emran_smc_init(emran_smc *c, const emran_smc_settings *set, emran_net *net,
     }
     c->set = *set;
     c->net = needs_net ? net : 0;
+    for (int64_t i = 0; i < set->n_joints + 3; i++)
+        c->guard[i] = 0.0;
     emran_smc_reset(c);
     return EMRAN_OK;
 }
@@ -258,6 +263,44 @@ static int cancelling(const emran_smc *c, const double *g, const double *n_hat, 
     return all_finite(u_n, n);
 }
 
+/* sum_i v_i^2 in index order (GuardedEstimator's _square_sum). */
+static double square_sum(const double *v, int64_t n)
+{
+    double total = 0.0;
+    for (int64_t i = 0; i < n; i++)
+        total += v[i] * v[i];
+    return total;
+}
+
+/* The guard's record after the network learned the pair (chi(k-1), y) with error e = y - h
+ * before its update, gated or not (GuardedEstimator.learn_one, PAPER-NOTES 25): the range m
+ * widens to |y| unless the pair was gated, the two running mean squares move by 1/50. */
+static void guard_learned(emran_smc *c, const double *y, const double *e, int gated)
+{
+    int64_t n = c->set.n_joints;
+    double *m = c->guard, weight = 1.0 / EMRAN_GUARD_WINDOW;
+    m[n] = gated ? 1.0 : 0.0;
+    if (!gated)
+        for (int64_t i = 0; i < n; i++)
+            m[i] = absv(y[i]) > m[i] ? absv(y[i]) : m[i];
+    m[n + 1] += weight * (square_sum(e, n) - m[n + 1]);
+    m[n + 2] += weight * (square_sum(y, n) - m[n + 2]);
+}
+
+/* h (finite) as the guard lets it through (GuardedEstimator.predict_one): 0 unless the last
+ * pair was not gated and the network's running mean square error is below the estimate 0's,
+ * else clipped to +-m. */
+static void guard_estimate(const emran_smc *c, double *h)
+{
+    int64_t n = c->set.n_joints;
+    const double *m = c->guard;
+    int trusted = m[n] == 0.0 && m[n + 1] < m[n + 2];
+    for (int64_t i = 0; i < n; i++) {
+        double v = h[i] > -m[i] ? h[i] : -m[i];
+        h[i] = trusted ? (v < m[i] ? v : m[i]) : 0.0;
+    }
+}
+
 /* The step's answer on an error: the last good voltage (0 after init or reset), nothing of the
  * controller changed. */
 static int refuse(const emran_smc *c, double *u_out, int code)
@@ -335,18 +378,27 @@ int emran_smc_step(emran_smc *c, const double *q, const double *qd, const double
             v.n_hat[i] = v.chi[2 * n + i]; /* TDE: n_hat(k) = n(k-1) */
     } else {
         if (c->have_chi_prev && !restarted) {
-            double target[EMRAN_MAX_JOINTS];
+            double target[EMRAN_MAX_JOINTS], error[EMRAN_MAX_JOINTS];
             for (int64_t i = 0; i < n; i++) /* TDE+NN learns the residual n - n(k-2) */
                 target[i] = est == EMRAN_EST_TDE_NN ? v.nm[i] - c->chi_prev[2 * n + i]
                                                     : v.nm[i];
-            if (emran_net_learn(c->net, c->chi_prev, target, 0, 0) < 0)
-                fault |= EMRAN_FAULT_LEARNING;
+            int learned = emran_net_learn(c->net, c->chi_prev, target, 0, error);
+            if (learned < 0)
+                fault |= EMRAN_FAULT_LEARNING; /* a refused pair leaves the guard as it was */
+            else if (set->guarded)
+                guard_learned(c, target, error, learned & 2);
         }
         if (emran_net_predict(c->net, v.chi, v.n_hat) != EMRAN_OK)
             estimate_ok = 0;
-        else if (est == EMRAN_EST_TDE_NN)
-            for (int64_t i = 0; i < n; i++)
-                v.n_hat[i] = v.chi[2 * n + i] + v.n_hat[i]; /* n_hat = n(k-1) + h(chi) */
+        else if (set->guarded && !all_finite(v.n_hat, n))
+            estimate_ok = 0; /* the guard refuses a non-finite h before it looks at its record */
+        else {
+            if (set->guarded)
+                guard_estimate(c, v.n_hat);
+            if (est == EMRAN_EST_TDE_NN)
+                for (int64_t i = 0; i < n; i++)
+                    v.n_hat[i] = v.chi[2 * n + i] + v.n_hat[i]; /* n_hat = n(k-1) + h(chi) */
+        }
     }
     estimate_ok = estimate_ok && all_finite(v.n_hat, n);
     if (estimate_ok && v.inside)
