@@ -11,6 +11,7 @@ import pytest
 from emran.cli import main
 from emran.control import GuardedEstimator
 from emran.export.deployable import c_estimator
+from emran.export.settings import ControllerSettings
 from emran.robots import AnalyticPlant, ArmParameters
 from emran.study.paper_setup import PaperSetup
 from emran.trajectory import paper_reference
@@ -89,3 +90,39 @@ def test_exported_controller_runs_as_the_python_one(shipped, tmp_path, pass_name
         np.testing.assert_allclose(c_ctrl.struct.guard[:5], guard.state, rtol=1e-9, atol=0)
     print(f"{pass_name} {name}: {kind}, guarded {guarded}, gap {worst:.2e} V, trusted "
           f"{trusted} samples, {network.n_neurons if network else 0} neurons")
+
+
+def test_the_puma_nn_smc_exports_and_runs_as_the_python_one(tmp_path):
+    """The shipped NN-SMC on the Puma 560 (6 joints: the guard and the prior for n joints, the
+    C's Gaussian elimination against LAPACK): trained, exported, 60 s beside the Python on the
+    MuJoCo truth with the rated payload."""
+    from emran.robots import RobotPlant
+    from emran.study.robot_setup import RobotSetup
+    from emran.trajectory import joint_space_reference
+
+    setup = RobotSetup("puma560", quick=True)
+    python = setup.controller("NN-SMC", "payload", {"AEKF": setup.train(0, runs=1)}, 0)
+    kind, guarded, network = c_estimator(python)
+    assert (kind, guarded, network.n_outputs) == ("tde+nn", True, 6)
+    network.save(tmp_path / "net.npz")
+    (tmp_path / "smc.json").write_text(ControllerSettings.from_controller(
+        python, setup.bounds["payload"], kind, guarded).to_json())
+    folder = tmp_path / "controller"
+    assert main(["export", "--network", str(tmp_path / "net.npz"), "--settings",
+                 str(tmp_path / "smc.json"), "--out", str(folder)]) == 0
+    _, c_net, c_ctrl = attach(folder, tmp_path, network.config)
+    plant = RobotPlant(setup.robot, setup.scenarios["payload"], dt=DT, seed=7)
+    ref = joint_space_reference(setup.robot.home, setup.robot.q_limits, DT, 60.0)
+    m = plant.reset(ref.q[0], ref.qd[0])
+    worst, steps = 0.0, 0
+    for k in range(len(ref.q) - 2):
+        u = python.step(m.q, m.qd, ref.q[k : k + 3], ref.qd[k : k + 3])
+        f, g = python.model.f_and_g(m.q, m.qd)
+        u_c = c_ctrl.step(m.q, m.qd, ref.q[k : k + 3], f, g)
+        worst, steps = max(worst, float(np.max(np.abs(u_c - u)))), steps + 1
+        m = plant.step(u)
+    assert steps == 5998
+    print(f"Puma NN-SMC: gap {worst:.2e} V, {network.n_neurons} neurons")
+    assert worst <= RTOL * float(np.max(python.voltage_limit))
+    np.testing.assert_allclose(c_ctrl.struct.guard[:9], python.estimator.estimator.state,
+                               rtol=1e-9, atol=1e-15)

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from emran.cli import main
+from emran.control import DelayResidualEstimator, GuardedEstimator
 from emran.experiments.robot_arm import robot_findings, robot_report, write_robot_outputs
 from emran.study.robot_setup import CONTROLLERS, SCENARIOS, RobotSetup, acceleration_gains
 from emran.trajectory import joint_space_reference
@@ -31,8 +32,29 @@ def test_every_controller_tracks_the_first_seconds(setup):
         # bounded: every controller keeps the error below the reference's own excursion
         assert np.isfinite(error) and error < moved, name
         assert np.all(np.abs(result.u) <= setup.limit + 1e-12), name
+    # the shipped NN-SMC's estimate, as on the 2-link arm: its network behind the guard,
+    # under the time-delay prior (PAPER-NOTES 24, 25), on the n joints
     nn = setup.controller("NN-SMC", "no_payload", networks, 0)
-    assert nn.estimator.n_inputs == 3 * setup.n
+    assert isinstance(nn.estimator, DelayResidualEstimator)
+    guard = nn.estimator.estimator
+    assert isinstance(guard, GuardedEstimator) and guard.n_outputs == setup.n
+    assert guard.estimator.n_inputs == 3 * setup.n
+    assert guard.estimator is not networks["AEKF"]  # a copy: every run starts the same
+
+
+def test_the_networks_learn_under_the_estimate_they_serve(setup):
+    """Training wraps the network in the estimate it will serve; in a run the guard's range m
+    is that of the targets the network learned, the residuals n(k-1) - n(k-2) the time-delay
+    estimate leaves (PAPER-NOTES 24), not n itself."""
+    net = setup.train(0, runs=1, duration=2.0)
+    assert np.any(net.bias != 0.0)  # it learned
+    controller = setup.controller("NN-SMC", "no_payload", {"AEKF": net}, 0)
+    result = setup.run(controller, "no_payload", 0,
+                       joint_space_reference(setup.robot.home, setup.robot.q_limits, 0.01, 2.0))
+    n_meas = np.nan_to_num(np.asarray(result.n))  # n(-1) := 0 at the first sample
+    guard = controller.estimator.estimator
+    residual = np.abs(np.diff(n_meas, axis=0)).max(axis=0)
+    np.testing.assert_allclose(guard.bound, residual, rtol=1e-12)
 
 
 def test_scenarios_differ_from_the_nominal_as_stated(setup):

@@ -23,7 +23,10 @@ Built from the robot by rules stated once, here, before any result was seen:
   Table IV's PID has on the ERICC arm (gain x g_min of Table II), divided by this arm's g_jj at
   home (:func:`acceleration_gains`); the boundary-layer SMC's K is the sector's uncertainty
   bound and its layer phi = K T (linear gain 1 / T inside the layer). The networks use
-  :func:`~emran.study.controllers.network_config` (tuned on the 2-link arm; not retuned per arm).
+  :func:`~emran.study.controllers.network_config` (tuned on the 2-link arm; not retuned per arm)
+  and serve the shipped NN-SMC's estimate (:func:`~emran.study.controllers.shipped_estimate`:
+  its prior and its guard, PAPER-NOTES 24, 25), as on the 2-link arm; each learns under the
+  estimate it serves.
 """
 
 from __future__ import annotations
@@ -36,7 +39,6 @@ import numpy as np
 from emran.control import (
     BoundaryLayerSMC,
     ComputedTorqueController,
-    DelayResidualEstimator,
     PIDController,
     SlidingModeController,
     TimeDelayEstimator,
@@ -46,7 +48,7 @@ from emran.network import EMRAN
 from emran.robots import RobotPlant, Uncertainty, load
 from emran.sim import simulate
 from emran.study.closed_loop import DT
-from emran.study.controllers import network_config
+from emran.study.controllers import network_config, shipped_estimate
 from emran.study.scenarios import ACCELERATION_MARGIN, SCENARIOS, SPEED_MARGIN
 from emran.study.training import training_payloads
 from emran.trajectory import (
@@ -187,12 +189,13 @@ class RobotSetup:
         if name == "TDE-SMC":
             return self.sliding_mode(scenario, TimeDelayEstimator(self.n))
         if name == "NN-SMC":
-            return self.sliding_mode(scenario, copy.deepcopy(networks["AEKF"]))
+            return self.sliding_mode(scenario,
+                                     shipped_estimate(copy.deepcopy(networks["AEKF"])))
         if name == "NN-SMC (cold start)":
-            return self.sliding_mode(scenario, self.new_network(seed))
+            return self.sliding_mode(scenario, shipped_estimate(self.new_network(seed)))
         if name == "TDE+NN-SMC":
-            return self.sliding_mode(scenario, DelayResidualEstimator(
-                copy.deepcopy(networks["TDE+AEKF"]), self.n))
+            return self.sliding_mode(scenario, shipped_estimate(
+                copy.deepcopy(networks["TDE+AEKF"]), residual=True))
         kp, ki, kd = self.gains["kp"], self.gains["ki"], self.gains["kd"]
         if name == "PID":
             return PIDController(kp=kp, ki=ki, kd=kd, dt=DT, voltage_limit=self.limit)
@@ -213,9 +216,11 @@ class RobotSetup:
         """A fresh AEKF-EMRAN learning online under the NN-SMC (payload scenario's sector) along
         ``runs`` training references of ``duration`` s (default this setup's), with payloads of
         half, all and none of the rated payload (the last without, as the test starts);
-        returns the network (runs = 0: the empty network, a cold start)."""
+        the network learns within the estimate it serves (:func:`~emran.study.controllers.
+        shipped_estimate`, ``residual`` for the TDE+NN-SMC's). Returns the network (runs = 0:
+        the empty network, a cold start)."""
         net = self.new_network(seed)
-        estimator = DelayResidualEstimator(net, self.n) if residual else net
+        estimator = shipped_estimate(net, residual=residual)
         payload = self.scenarios["payload"].payload_mass
         protocol = (0.5 * payload, payload, 0.0)
         runs = self.n_training if runs is None else runs
