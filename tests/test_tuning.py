@@ -8,8 +8,9 @@ import pytest
 from emran.cli import main
 from emran.experiments import tuning as tu
 from emran.metrics import iae
-from emran.study import paper_setup
+from emran.study import paper_setup, registry
 from emran.study import settings as st
+from emran.study import spaces as sp
 from emran.study.closed_loop import DT
 from emran.study.scenarios import ACCELERATION_MARGIN, SPEED_MARGIN
 from emran.trajectory import PAPER_MAX_ACCELERATION, PAPER_MAX_VELOCITY, WORKSPACE
@@ -39,19 +40,19 @@ def document(experiment):
 
 
 def test_every_controller_gets_the_same_budget(document):
-    assert set(document["controllers"]) == set(tu.TUNED)
+    assert set(document["controllers"]) == set(registry.BUILT_IN)
     for name, entry in document["controllers"].items():
         assert len(entry["trials"]) == 2
         objectives = [t["objective"] for t in entry["trials"]]
         assert entry["best_objective"] == min(objectives)
-        assert entry["sampler_seed"] == 3 + tu.TUNED.index(name)
-        assert entry["settings"] == tu.settings_from(
+        assert entry["sampler_seed"] == 3 + registry.BUILT_IN.index(name)
+        assert entry["settings"] == sp.settings_from(
             name, entry["trials"][entry["best_trial"]]["params"])
         for trial in entry["trials"]:
-            assert set(trial["params"]) == set(tu.SPACES[name])
-            for key, space in tu.SPACES[name].items():
+            assert set(trial["params"]) == set(sp.SPACES[name])
+            for key, space in sp.SPACES[name].items():
                 value = trial["params"][key]
-                if isinstance(space, tu.Choice):
+                if isinstance(space, sp.Choice):
                     assert value in space.options
                 else:
                     assert space[0] <= value <= space[1]
@@ -128,7 +129,7 @@ def test_shipped_settings_are_one_recorded_run():
     document = st.shipped()
     trials = {len(e["trials"]) for e in document["controllers"].values()}
     assert trials == {document["trials"]}
-    assert set(document["controllers"]) == set(tu.TUNED)
+    assert set(document["controllers"]) == set(registry.BUILT_IN)
     assert document["command"].startswith("emran tune --trials")
 
 
@@ -166,24 +167,24 @@ def test_cli_tune_refuses_workers_with_a_scheduler(tmp_path, capsys):
 
 def _params(name, **changes):
     """The mid-point of every range of ``name``'s space and the first option of every choice."""
-    params = {key: space.options[0] if isinstance(space, tu.Choice)
-              else float(np.sqrt(space[0] * space[1])) for key, space in tu.SPACES[name].items()}
+    params = {key: space.options[0] if isinstance(space, sp.Choice)
+              else float(np.sqrt(space[0] * space[1])) for key, space in sp.SPACES[name].items()}
     return {**params, **changes}
 
 
 def test_the_network_space_searches_the_filter_gate_and_cap():
-    vb = tu.settings_from("NN-SMC", _params("NN-SMC", noise_estimator="vb",
+    vb = sp.settings_from("NN-SMC", _params("NN-SMC", noise_estimator="vb",
                                             gate_probability=0.999, max_neurons=20))
     config = st.network_config_of(vb, adaptive=True)
     assert (config.noise_estimator, config.gate_probability, config.max_neurons) == (
         "vb", 0.999, 20)
     assert config.noise_forgetting == vb["network"]["noise_forgetting"]
-    windowed = tu.settings_from("NN-SMC", _params("NN-SMC", noise_estimator="windowed"))
+    windowed = sp.settings_from("NN-SMC", _params("NN-SMC", noise_estimator="windowed"))
     # the vb parameters are drawn but not used by the windowed estimator
     assert "noise_forgetting" not in windowed["network"]
     assert st.network_config_of(windowed, True).gate_probability is None
-    ekf = tu.settings_from("EKF-EMRAN SMC", _params("EKF-EMRAN SMC", max_neurons=10))
-    assert "noise_estimator" not in tu.SPACES["EKF-EMRAN SMC"]
+    ekf = sp.settings_from("EKF-EMRAN SMC", _params("EKF-EMRAN SMC", max_neurons=10))
+    assert "noise_estimator" not in sp.SPACES["EKF-EMRAN SMC"]
     assert st.network_config_of(ekf, adaptive=False).max_neurons == 10
 
 
@@ -198,15 +199,15 @@ def test_the_nested_controller_is_tuned_first_and_its_best_is_the_first_trial(do
     surface, the network held near its time-delay prior; the other trials are the search's."""
     inner = document["controllers"]["TDE-SMC"]
     best = inner["trials"][inner["best_trial"]]["params"]
-    for name, nested in tu.NESTS.items():
+    for name, nested in sp.NESTS.items():
         first = document["controllers"][name]["trials"][0]["params"]
         assert document["controllers"][name]["nests"] == nested == "TDE-SMC"
-        assert first == tu.nested_params(name, best)
-        assert {key: first[key] for key in tu.SLIDING_SPACE} == best
-        assert tu.settings_from(name, first).get("prior", "time_delay") == "time_delay"
+        assert first == sp.nested_params(name, best)
+        assert {key: first[key] for key in sp.SLIDING_SPACE} == best
+        assert sp.settings_from(name, first).get("prior", "time_delay") == "time_delay"
         assert document["controllers"][name]["trials"][1]["params"] != first
     assert list(document["controllers"]).index("TDE-SMC") < min(
-        list(document["controllers"]).index(name) for name in tu.NESTS)
+        list(document["controllers"]).index(name) for name in sp.NESTS)
 
 
 def test_nested_trial_runs_tde_smc_sample_for_sample_where_the_guard_holds_the_prior(
@@ -222,8 +223,8 @@ def test_nested_trial_runs_tde_smc_sample_for_sample_where_the_guard_holds_the_p
 
     surface = {"lambda_2": 0.9, "lambda_3": 0.85, "alpha": 0.93, "theta_2": 0.2,
                "theta_3": 0.4}
-    nested = tu.settings_from("NN-SMC", tu.nested_params("NN-SMC", surface))
-    plain = tu.settings_from("TDE-SMC", surface)
+    nested = sp.settings_from("NN-SMC", sp.nested_params("NN-SMC", surface))
+    plain = sp.settings_from("TDE-SMC", surface)
     references = training_references(tu.TRAINING_SEED, n=1, dt=DT, duration=DURATION)
     validation = tu.validation_reference(DURATION)
     network, _ = tu.train_network(experiment, "NN-SMC", nested, references, tmp_path)
@@ -244,9 +245,9 @@ def test_nested_trial_runs_tde_smc_sample_for_sample_where_the_guard_holds_the_p
 
 def test_nested_params_refuse_a_controller_that_nests_none_or_a_partial_trial():
     with pytest.raises(ValueError, match="name"):
-        tu.nested_params("PID", {})
+        sp.nested_params("PID", {})
     with pytest.raises(ValueError, match="inner"):
-        tu.nested_params("NN-SMC", {"lambda_2": 0.9})
+        sp.nested_params("NN-SMC", {"lambda_2": 0.9})
 
 
 def test_a_tuner_killed_in_the_nested_trial_resumes_to_the_uninterrupted_settings(

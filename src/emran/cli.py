@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import sys
 import tempfile
 from pathlib import Path
@@ -99,10 +100,17 @@ def _tune(args) -> int:
     import contextlib
 
     from emran.experiments.tuning import BATCH, tune
+    from emran.study import registry
     from emran.study import settings as st
     from emran.sweep.engine import cluster_client
 
     batch = BATCH if args.batch is None else args.batch
+    tunable = registry.names(tuned=True)
+    unknown = [n for n in args.controllers or () if n not in tunable]
+    if unknown:
+        print(f"emran tune: error: --controllers: expected some of {list(tunable)}, got "
+              f"{unknown}", file=sys.stderr)
+        return 2
 
     if args.scheduler is not None and args.workers is not None:
         print("emran tune: error: --workers: the cluster at --scheduler has its own workers",
@@ -115,6 +123,8 @@ def _tune(args) -> int:
         return 1
     command = (f"emran tune --trials {args.trials} --out {args.out} --seed {args.seed} "
                f"--duration {args.duration:g} --batch {batch}")
+    if args.controllers:
+        command += " --controllers " + " ".join(shlex.quote(n) for n in args.controllers)
     on_cluster = args.scheduler is not None or args.workers is not None
     try:
         with (cluster_client(args.scheduler, args.workers) if on_cluster
@@ -124,7 +134,7 @@ def _tune(args) -> int:
             with Progress(first) as progress:
                 document = tune(args.trials, seed=args.seed, duration=args.duration,
                                 progress=progress, command=command, storage=args.storage,
-                                client=client, batch=batch)
+                                client=client, batch=batch, controllers=args.controllers)
     except KeyboardInterrupt:
         resume = (f"rerun the same command to resume from {args.storage}" if args.storage
                   else "give --storage FILE to make a tuner resumable")
@@ -445,6 +455,10 @@ def build_parser() -> argparse.ArgumentParser:
     tun.add_argument("--trials", type=_positive_int, required=True,
                      help="trials per controller")
     tun.add_argument("--out", type=_path, required=True, help="the settings file to write (JSON)")
+    tun.add_argument("--controllers", nargs="+", default=None, metavar="NAME",
+                     help="tune these registered controllers (and those they nest) only "
+                          "(default: every one with a tuning space, emran.study.registry; "
+                          "EMRAN_PLUGINS=module:function registers your own)")
     tun.add_argument("--seed", type=int, default=0, help="the samplers' seed (default 0)")
     tun.add_argument("--duration", type=float, default=30.0,
                      help="s per training and validation reference (default 30)")

@@ -14,7 +14,7 @@ EMRAN (the preset learning the time-delay residual, guarded), and the RBF-ELM an
 of :mod:`emran.bench.accuracy` (where their libraries import), one per output of n.
 
 **Equal budget per condition.** Every estimator's free parameters - the surface (Lambda, alpha,
-theta: :data:`emran.experiments.tuning.SLIDING_SPACE` on the 2-link arm, one Lambda, alpha and
+theta: :data:`emran.study.spaces.SLIDING_SPACE` on the 2-link arm, one Lambda, alpha and
 theta for every joint on an n-joint robot) and its own (:attr:`EstimatorKind.space`: the DOB's
 filter pole a in [0, 0.98], a = 0 being its Q = 1, the time-delay estimate; an ELM's hidden
 units; the EMRAN presets are the presets) - get the same number of trials of the tuner's
@@ -70,13 +70,10 @@ from emran.control import (
 from emran.experiments.tuning import (
     BATCH,
     FAILED,
-    SLIDING_SPACE,
     TRAINING_SEED,
     VALIDATION_SEED,
-    Choice,
     objective,
     startup_trials,
-    suggest_space,
     usable,
 )
 from emran.extras import installed
@@ -85,6 +82,7 @@ from emran.study import controllers as ctl
 from emran.study.closed_loop import run_closed_loop
 from emran.study.conditions import CONDITIONS, PERIODIC_CYCLES, Condition, periodic, truth_of
 from emran.study.settings import TABLE2
+from emran.study.spaces import SLIDING_SPACE, Choice, suggest_space
 
 __all__ = ["BASELINE", "BUDGETS", "ESTIMATORS", "FORMAT", "N_JOINT_GRID", "VERSION", "Budget",
            "EstimatorKind", "README_END", "README_START", "conditions_study", "readme_section",
@@ -131,7 +129,7 @@ ESTIMATORS = {e.name: e for e in (
 N_JOINT_SURFACE = {"lambda": (0.5, 0.99, False), "alpha": (0.5, 0.99, False),
                    "theta": (0.01, 0.99, True)}
 """The surface of an n-joint robot: one Lambda, alpha and theta for every joint (the ranges of
-:data:`~emran.experiments.tuning.SLIDING_SPACE`)."""
+:data:`~emran.study.spaces.SLIDING_SPACE`)."""
 
 
 @dataclass(frozen=True)

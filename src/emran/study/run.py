@@ -36,6 +36,7 @@ from emran.robots import (
     load,
 )
 from emran.study import controllers as ctl
+from emran.study import registry
 from emran.study.closed_loop import DT, PLANT_KINDS, run_closed_loop
 from emran.study.compiled import CompiledFallback, compiled_supported, simulate_compiled
 from emran.study.robot_setup import RobotSetup
@@ -43,7 +44,7 @@ from emran.study.scenarios import paper_scenarios, sector_bounds
 from emran.study.training import TRAINING_PAYLOADS, new_estimator, train_online
 from emran.trajectory import joint_space_reference, paper_reference, training_references
 
-__all__ = ["CONTROLLERS", "DIVERGED_ERRORS", "N_JOINT_ROBOTS", "RunSpec", "SETTLE_SAMPLES",
+__all__ = ["DIVERGED_ERRORS", "N_JOINT_ROBOTS", "RunSpec", "SETTLE_SAMPLES",
            "TIMING_COLUMNS", "arm", "execute", "joint_count", "load_robot", "row_columns"]
 
 SETTLE_SAMPLES = 200
@@ -51,20 +52,6 @@ SETTLE_SAMPLES = 200
 SPEC_VERSION = 1
 """Bumped when the meaning of a spec field or of a row column changes (it is in the hash)."""
 
-_NETWORK = {"training_runs": (int, 4), "training_duration": (float, 60.0),
-            "training_seed": (int, 0)}
-CONTROLLERS = {
-    "SMC": {},
-    "TDE-SMC": {},
-    "NN-SMC": _NETWORK,
-    "TDE+NN-SMC": _NETWORK,
-    "boundary-layer SMC": {"slope": (float, 20.0), "layer_gain": (float, 160.0)},
-    "PID": {"scale": (float, 1.0)},
-}
-"""Controller name -> {setting: (type, default)}. The NN controllers' networks learn online
-on ``training_runs`` training references first (0: a cold start); the boundary-layer SMC's
-defaults and a PID ``scale`` other than 1 come from the benchmarks' tuning on the training
-reference (:mod:`emran.bench.controllers`)."""
 REFERENCES = ("paper", "training")
 TIMING_COLUMNS = ("wall_s", "setup_s")
 """Columns that measure the machine, not the run: they differ between equal specs."""
@@ -124,9 +111,9 @@ class RunSpec:
 
     Parameters
     ----------
-    controller : a name of :data:`CONTROLLERS`.
+    controller : a registered controller that takes part in sweeps (:mod:`emran.study.registry`).
     settings : the controller's settings, a mapping or (name, value) pairs; missing ones take
-        the defaults of :data:`CONTROLLERS`.
+        the defaults of its registered ``sweep_settings``.
     robot : a name of :data:`emran.robots.BUILT_IN_ROBOTS`.
     plant : ``"analytic"`` or ``"mujoco"`` for the 2-link arms; ``"mujoco"`` (their MuJoCo
         truth) for the robots of :data:`N_JOINT_ROBOTS`.
@@ -163,10 +150,7 @@ class RunSpec:
     version: int = field(default=SPEC_VERSION)
 
     def __post_init__(self):
-        if self.controller not in CONTROLLERS:
-            raise ValueError(f"controller: expected one of {sorted(CONTROLLERS)}, got "
-                             f"{self.controller!r}")
-        allowed = CONTROLLERS[self.controller]
+        allowed = _sweep_settings(self.controller)
         settings = dict(self.settings)
         for key, value in settings.items():
             if key not in allowed:
@@ -210,7 +194,7 @@ class RunSpec:
 
     def setting(self, name: str):
         """The value of setting ``name`` (its default where the spec does not give it)."""
-        return dict(self.settings).get(name, CONTROLLERS[self.controller][name][1])
+        return dict(self.settings).get(name, _sweep_settings(self.controller)[name][1])
 
     def to_json(self) -> str:
         """The spec as canonical JSON (sorted keys, no spaces): what :attr:`hash` hashes."""
@@ -322,9 +306,29 @@ def _network_setting(spec: RunSpec):
                     spec.setting("training_seed"))
 
 
+def _sweep_settings(name: str) -> dict:
+    """{setting: (type, default)} a spec may give controller ``name`` (its registered
+    ``sweep_settings``, :mod:`emran.study.registry`); ValueError if it takes no part in sweeps.
+    A networked controller's network learns online on ``training_runs`` training references
+    first (0: a cold start); the boundary-layer SMC's defaults and a PID ``scale`` other than 1
+    come from the benchmarks' tuning on the training reference (:mod:`emran.bench.controllers`).
+    """
+    kind = registry.get(name)
+    if kind.sweep_settings is None:
+        raise ValueError(f"controller: {name!r} takes no part in sweeps; expected one of "
+                         f"{list(registry.names(swept=True))}")
+    return dict(kind.sweep_settings)
+
+
 def build_controller(spec: RunSpec, model, bounds, voltage_limit):
-    """A fresh controller for ``spec`` (a copy of the cached trained network, if any)."""
+    """A fresh controller for ``spec`` (a copy of the cached trained network, if any): a
+    built-in one as the reproduction builds it, any other registered one by its ``build``
+    with the spec's settings (its defaults where the spec gives none)."""
     name = spec.controller
+    kind = registry.get(name)
+    if kind.name not in registry.BUILT_IN:
+        settings = {key: spec.setting(key) for key in kind.sweep_settings}
+        return kind.build(model, bounds, DT, settings)
     setup = arm(spec.robot).setup
     if setup is not None:
         networks = {}

@@ -35,8 +35,9 @@ from pathlib import Path
 
 import numpy as np
 
+from emran.study import registry
 from emran.study.closed_loop import PLANT_KINDS
-from emran.study.run import CONTROLLERS, RunSpec, arm
+from emran.study.run import RunSpec, arm
 from emran.study.scenarios import SCENARIOS
 
 __all__ = ["PARAMETERS", "SweepSpec", "draw_seed", "draw_truth", "load_spec"]
@@ -214,8 +215,11 @@ def _controller(i, entry, folder: Path):
         raise ValueError(f"{where}: unknown fields {sorted(unknown)} (expected name, settings, "
                          f"settings_file)")
     name = entry["name"]
-    if name not in CONTROLLERS:
-        raise ValueError(f"{where}.name: expected one of {sorted(CONTROLLERS)}, got {name!r}")
+    try:
+        registry.get(name)
+    except ValueError:
+        raise ValueError(f"{where}.name: expected one of {list(registry.names(swept=True))}, "
+                         f"got {name!r}") from None
     settings = {}
     if "settings_file" in entry:
         path = folder / entry["settings_file"]
