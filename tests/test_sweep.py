@@ -118,7 +118,11 @@ def test_evaluate_keeps_the_order_and_equals_serial(spec, serial, client):
     ({"uncertainty": {"mass_eror": {"uniform": [0, 1]}}}, "uncertainty.mass_eror: unknown"),
     ({"uncertainty": {"mass_error": {"uniform": [1, 0]}}}, "low <= high"),
     ({"uncertainty": {"mass_error": {"beta": [1, 2]}}}, "unknown distribution 'beta'"),
-    ({"scenarios": {"windy": {}}}, "scenarios.windy: expected one of"),
+    ({"scenarios": {"windy": {}}}, "scenarios.windy: base: expected one of"),
+    ({"scenarios": {"windy": {"base": "storm"}}}, "scenarios.windy: base: expected one of"),
+    ({"scenarios": {"payload": {"base": "no_payload"}}}, "scenarios.payload: is the paper"),
+    ({"scenarios": {"a b": {"base": "payload"}}}, "scenarios.a b: a name of letters"),
+    ({"scenarios": {"windy": {"base": "payload", "speed": 2}}}, "only 'base' and an"),
     ({"scenarios": {"no_payload": {"uncertainty": {
         "disturbance_amplitude": {"fixed": 0.1}}}}}, "drawn together"),
 ])
@@ -139,9 +143,9 @@ def test_cli_rejects_a_bad_spec_before_anything_runs(tmp_path, capsys):
 
 
 ROW_COLUMNS_2 = [
-    "spec_hash", "controller", "settings", "robot", "plant", "scenario", "truth", "reference",
-    "reference_seed", "duration", "seed", "draw", "draw_seed", "n_joints", "finite",
-    "diverged", "reason",
+    "spec_hash", "controller", "settings", "robot", "plant", "scenario", "design_scenario",
+    "truth", "reference", "reference_seed", "duration", "seed", "draw", "draw_seed",
+    "n_joints", "finite", "diverged", "reason",
     "iae_1", "iae_2", "iae", "iae_measured_1", "iae_measured_2", "iae_measured",
     "ise_1", "ise_2", "ise", "max_error_1", "max_error_2", "max_error",
     "control_tv_1", "control_tv_2", "control_tv", "saturation_1", "saturation_2", "saturation",
@@ -181,6 +185,31 @@ def test_spec_hash_is_content_and_draws_do_not_depend_on_their_count(spec):
     # a draw is shared by every controller of its cell
     first = [s for s in three if s.scenario == "disturbance" and s.draw == 1]
     assert len(first) == 4 and len({(s.truth, s.seed) for s in first}) == 1
+
+
+def test_a_named_cell_draws_on_its_base_design_with_seeds_of_its_own():
+    """A condition drawn on a paper scenario's design: the controllers are the base's, the
+    draws its own (their seeds follow the cell's name), and the rows carry both names."""
+    fast = {"base": "no_payload", "uncertainty": {
+        "disturbance_amplitude": {"uniform": [0.02, 0.05]},
+        "disturbance_frequency": {"loguniform": [1.0, 10.0]}}}
+    spec = load_spec({**SMALL, "draws": 2, "controllers": [{"name": "SMC"}],
+                      "scenarios": {"no_payload": {}, "fast_disturbance": fast}})
+    runs = spec.expand()
+    plain = [s for s in runs if not s.cell]
+    fast_runs = [s for s in runs if s.cell == "fast_disturbance"]
+    assert len(plain) == len(fast_runs) == 2
+    assert {s.scenario for s in fast_runs} == {"no_payload"}
+    assert not {s.draw_seed for s in plain} & {s.draw_seed for s in fast_runs}
+    frequencies = [dict(s.truth)["disturbance_frequency"] for s in fast_runs]
+    assert all(1.0 <= np.min(f) and np.max(f) <= 10.0 for f in frequencies)
+    assert "cell" not in json.loads(plain[0].to_json())  # the hash of a spec without cells
+    assert dataclasses.replace(plain[0], cell="x").hash != plain[0].hash
+    row = execute(dataclasses.replace(fast_runs[0], duration=0.3))
+    assert (row["scenario"], row["design_scenario"]) == ("fast_disturbance", "no_payload")
+    assert spec.to_json()["scenarios"]["fast_disturbance"]["base"] == "no_payload"
+    with pytest.raises(ValueError, match="cell: expected letters"):
+        RunSpec("SMC", cell="a/b")
 
 
 def test_summary_probability_of_best_splits_ties():
@@ -382,19 +411,20 @@ def test_a_long_reason_is_cut_to_one_line(monkeypatch):
 
 
 def test_rows_of_an_older_sweep_read_with_their_divergence(tmp_path):
-    """A part written before the diverged and reason columns: its rows are kept, a run that
-    was not finite reads as diverged."""
+    """A part written before the diverged, reason and design_scenario columns: its rows are
+    kept, a run that was not finite reads as diverged, its scenario was its design's."""
     good = execute(RunSpec("SMC", duration=0.5))
     bad = {**good, "spec_hash": "0" * 16, "finite": False, "iae": np.inf}
     store = ResultStore(tmp_path)
     store.create({"spec": {}})
     table = pa.Table.from_pylist([good, bad], schema=row_schema(2))
-    old = table.drop_columns(["diverged", "reason"])
+    old = table.drop_columns(["diverged", "reason", "design_scenario"])
     pq.write_table(old, store.rows_dir / "part-0000000000000000.parquet")
     frame = store.read().set_index("spec_hash")
     assert frame.loc["0" * 16, "diverged"] and frame.loc["0" * 16, "reason"] == OLD_REASON
     assert not frame.loc[good["spec_hash"], "diverged"]
     assert frame.loc[good["spec_hash"], "reason"] == ""
+    assert (frame["design_scenario"] == frame["scenario"]).all()
 
 
 def test_summary_lists_the_diverged_runs_most_frequent_first():

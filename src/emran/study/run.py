@@ -20,6 +20,7 @@ import hashlib
 import json
 import math
 import platform
+import re
 import time
 from dataclasses import asdict, dataclass, field, fields
 
@@ -44,7 +45,7 @@ from emran.study.scenarios import paper_scenarios, sector_bounds
 from emran.study.training import TRAINING_PAYLOADS, new_estimator, train_online
 from emran.trajectory import joint_space_reference, paper_reference, training_references
 
-__all__ = ["DIVERGED_ERRORS", "N_JOINT_ROBOTS", "RunSpec", "SETTLE_SAMPLES",
+__all__ = ["CELL_NAME", "DIVERGED_ERRORS", "N_JOINT_ROBOTS", "RunSpec", "SETTLE_SAMPLES",
            "TIMING_COLUMNS", "arm", "execute", "joint_count", "load_robot", "row_columns"]
 
 SETTLE_SAMPLES = 200
@@ -53,6 +54,8 @@ SPEC_VERSION = 1
 """Bumped when the meaning of a spec field or of a row column changes (it is in the hash)."""
 
 REFERENCES = ("paper", "training")
+CELL_NAME = re.compile(r"[A-Za-z0-9_.-]*")
+"""What a sweep's scenario-table name may hold (it names files and report sections)."""
 TIMING_COLUMNS = ("wall_s", "setup_s")
 """Columns that measure the machine, not the run: they differ between equal specs."""
 N_JOINT_ROBOTS = tuple(name for name in BUILT_IN_ROBOTS if name not in TWO_LINK_ARMS)
@@ -125,6 +128,10 @@ class RunSpec:
     seed : the sensor noise's seed.
     draw, draw_seed : which draw of its cell the truth is, and the seed it was drawn from
         (recorded; a sweep sets them).
+    cell : the sweep's name of the scenario table the draw belongs to, when it is not the
+        ``scenario`` itself (a condition such as ``fast_disturbance`` drawn on the design of
+        ``no_payload``); rows record it as their ``scenario`` and the design scenario as
+        ``design_scenario``. Letters, digits, ``_``, ``-`` and ``.`` only (a file name).
 
     Examples
     --------
@@ -147,6 +154,7 @@ class RunSpec:
     seed: int = 0
     draw: int = 0
     draw_seed: int = 0
+    cell: str = ""
     version: int = field(default=SPEC_VERSION)
 
     def __post_init__(self):
@@ -168,6 +176,9 @@ class RunSpec:
         if self.scenario not in ("no_payload", "payload", "disturbance"):
             raise ValueError(f"scenario: expected 'no_payload', 'payload' or 'disturbance', "
                              f"got {self.scenario!r}")
+        if not isinstance(self.cell, str) or not CELL_NAME.fullmatch(self.cell):
+            raise ValueError(f"cell: expected letters, digits, '_', '-' or '.' (or ''), got "
+                             f"{self.cell!r}")
         n_joints = joint_count(self.robot)
         if self.robot in N_JOINT_ROBOTS:
             if self.plant != "mujoco":
@@ -197,8 +208,14 @@ class RunSpec:
         return dict(self.settings).get(name, _sweep_settings(self.controller)[name][1])
 
     def to_json(self) -> str:
-        """The spec as canonical JSON (sorted keys, no spaces): what :attr:`hash` hashes."""
-        return json.dumps(asdict(self), sort_keys=True, separators=(",", ":"))
+        """The spec as canonical JSON (sorted keys, no spaces): what :attr:`hash` hashes.
+
+        An empty ``cell`` is left out, so a spec keeps the hash it had before sweeps named
+        their cells (the rows of an earlier sweep are found again)."""
+        data = asdict(self)
+        if not data["cell"]:
+            del data["cell"]
+        return json.dumps(data, sort_keys=True, separators=(",", ":"))
 
     @classmethod
     def from_json(cls, text: str) -> RunSpec:
@@ -435,7 +452,8 @@ def _spec_columns(spec: RunSpec, n_joints: int, reason: str | None) -> dict:
     # its negation, and ``reason`` is empty for a run that converged
     return {"spec_hash": spec.hash, "controller": spec.controller,
             "settings": json.dumps(dict(spec.settings), sort_keys=True), "robot": spec.robot,
-            "plant": spec.plant, "scenario": spec.scenario,
+            "plant": spec.plant, "scenario": spec.cell or spec.scenario,
+            "design_scenario": spec.scenario,
             "truth": json.dumps(dict(spec.truth), sort_keys=True), "reference": spec.reference,
             "reference_seed": spec.reference_seed, "duration": spec.duration,
             "seed": spec.seed, "draw": spec.draw, "draw_seed": spec.draw_seed,
@@ -499,7 +517,8 @@ def versions() -> dict:
 
 def row_columns(n_joints: int = 2) -> list[str]:
     """The columns of a row of an ``n_joints`` robot, in order (the schema a sweep keeps)."""
-    head = ["spec_hash", "controller", "settings", "robot", "plant", "scenario", "truth",
+    head = ["spec_hash", "controller", "settings", "robot", "plant", "scenario",
+            "design_scenario", "truth",
             "reference", "reference_seed", "duration", "seed", "draw", "draw_seed", "n_joints",
             "finite", "diverged", "reason"]
     metrics = []

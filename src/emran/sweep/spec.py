@@ -18,6 +18,16 @@ A spec (``examples/sweep_2link.toml`` is one)::
     [scenarios.payload.uncertainty]   # a scenario adds (or replaces) distributions
     payload_mass = { uniform = [1.0, 3.0] }
 
+    [scenarios.fast_disturbance]      # a cell of its own name, on a paper scenario's design
+    base = "no_payload"
+    uncertainty = { disturbance_frequency = { loguniform = [1.0, 10.0] }, ... }
+
+A scenario table named after a paper scenario (``no_payload``, ``payload``, ``disturbance``)
+is that scenario; any other name needs ``base``, the paper scenario whose uncertainty set the
+controllers are designed for and the draws start from (the conditions of ``emran conditions``
+that change the truth alone are drawn this way: a faster disturbance, noisier sensors, more
+friction).
+
 Every controller of a cell runs on the same draws (a paired comparison). Draw ``i`` of a cell
 comes from its own seed (:func:`draw_seed`), so it is the same whatever ``draws``, the order or
 the worker. Every field is checked when the file is read; a bad one raises ``ValueError``
@@ -37,7 +47,7 @@ import numpy as np
 
 from emran.study import registry
 from emran.study.closed_loop import PLANT_KINDS
-from emran.study.run import RunSpec, arm
+from emran.study.run import CELL_NAME, RunSpec, arm
 from emran.study.scenarios import SCENARIOS
 
 __all__ = ["PARAMETERS", "SweepSpec", "draw_seed", "draw_truth", "load_spec"]
@@ -169,7 +179,7 @@ class SweepSpec:
     controllers: tuple
     """((name, settings dict as sorted pairs), ...)"""
     scenarios: tuple
-    """((scenario, {parameter: distribution}), ...)"""
+    """((cell name, paper scenario it is designed on, {parameter: distribution}), ...)"""
     source: str = ""
 
     def expand(self, draws: int | None = None) -> list[RunSpec]:
@@ -180,14 +190,14 @@ class SweepSpec:
         specs = []
         for index in range(draws):
             for robot, robot_arm in arms.items():
-                for scenario, distributions in self.scenarios:
-                    seed = draw_seed(self.seed, robot, scenario, index)
-                    truth, sensor_seed = draw_truth(distributions,
-                                                    robot_arm.scenarios[scenario],
+                for cell, base, distributions in self.scenarios:
+                    seed = draw_seed(self.seed, robot, cell, index)
+                    truth, sensor_seed = draw_truth(distributions, robot_arm.scenarios[base],
                                                     robot_arm.voltage_limit, seed)
                     specs += [RunSpec(name, settings, robot=robot, plant=self.plant,
-                                      scenario=scenario, truth=truth, duration=self.duration,
-                                      seed=sensor_seed, draw=index, draw_seed=seed)
+                                      scenario=base, truth=truth, duration=self.duration,
+                                      seed=sensor_seed, draw=index, draw_seed=seed,
+                                      cell="" if cell == base else cell)
                               for name, settings in self.controllers]
         return specs
 
@@ -195,8 +205,9 @@ class SweepSpec:
         return {"draws": self.draws, "seed": self.seed, "duration": self.duration,
                 "plant": self.plant, "robots": list(self.robots),
                 "controllers": [{"name": n, "settings": dict(s)} for n, s in self.controllers],
-                "scenarios": {sc: {k: list(v) for k, v in d.items()}
-                              for sc, d in self.scenarios},
+                "scenarios": {cell: {**({} if cell == base else {"base": base}),
+                                     **{k: list(v) for k, v in d.items()}}
+                              for cell, base, d in self.scenarios},
                 "source": self.source}
 
 
@@ -304,16 +315,24 @@ def load_spec(source, folder: Path | None = None) -> SweepSpec:
         raise ValueError(f"scenarios: expected a table of {SCENARIOS}, got {tables!r}")
     scenarios = []
     for name, table in tables.items():
-        if name not in SCENARIOS:
-            raise ValueError(f"scenarios.{name}: expected one of {SCENARIOS}")
-        if not isinstance(table, dict) or set(table) - {"uncertainty"}:
-            raise ValueError(f"scenarios.{name}: only an 'uncertainty' table is allowed, got "
-                             f"{table!r}")
+        if not isinstance(table, dict) or set(table) - {"uncertainty", "base"}:
+            raise ValueError(f"scenarios.{name}: only 'base' and an 'uncertainty' table are "
+                             f"allowed, got {table!r}")
+        base = table.get("base", name if name in SCENARIOS else None)
+        if base not in SCENARIOS:
+            raise ValueError(f"scenarios.{name}: base: expected one of {SCENARIOS} (the paper "
+                             f"scenario the controllers are designed for), got {base!r}")
+        if name in SCENARIOS and base != name:
+            raise ValueError(f"scenarios.{name}: is the paper scenario of that name; give "
+                             f"another name to draw on the design of {base!r}")
+        if not name or not CELL_NAME.fullmatch(name):
+            raise ValueError(f"scenarios.{name}: a name of letters, digits, '_', '-' or '.' "
+                             "(it names report sections and files)")
         merged = {**common, **_check_distributions(f"scenarios.{name}.uncertainty",
                                                    table.get("uncertainty", {}))}
         if ("disturbance_amplitude" in merged) != ("disturbance_frequency" in merged):
             raise ValueError(f"scenarios.{name}: disturbance_amplitude and "
                              f"disturbance_frequency are drawn together (give both)")
-        scenarios.append((name, merged))
+        scenarios.append((name, base, merged))
     return SweepSpec(draws, seed, float(duration), plant, tuple(robots), controllers,
                      tuple(scenarios), text)

@@ -22,8 +22,8 @@ from emran.study.run import row_columns
 __all__ = ["ResultStore", "row_schema"]
 
 FORMAT = "emran-sweep/1"
-_STRINGS = {"spec_hash", "controller", "settings", "robot", "plant", "scenario", "truth",
-            "reference", "reason"}
+_STRINGS = {"spec_hash", "controller", "settings", "robot", "plant", "scenario",
+            "design_scenario", "truth", "reference", "reason"}
 _INTEGERS = {"reference_seed", "seed", "draw", "draw_seed", "n_joints", "neurons_final",
              "neurons_max"}
 _BOOLEANS = {"finite", "diverged"}
@@ -112,8 +112,11 @@ class ResultStore:
 
 
 def _with_divergence(frame):
-    """A part's rows with the ``diverged`` and ``reason`` columns: a part written before they
-    existed marked a diverged run by ``finite`` False alone, so its rows are kept, not lost."""
+    """A part's rows with the ``diverged``, ``reason`` and ``design_scenario`` columns: a part
+    written before they existed marked a diverged run by ``finite`` False alone, and its
+    scenario was its design scenario, so its rows are kept, not lost."""
+    if "design_scenario" not in frame:
+        frame = frame.assign(design_scenario=frame["scenario"])
     if "diverged" not in frame:
         diverged = ~frame["finite"].astype(bool)
         frame = frame.assign(diverged=diverged,
