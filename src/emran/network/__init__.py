@@ -4,5 +4,7 @@ EMRAN) trained by an EKF or the adaptive EKF."""
 from emran.network._validation import LearnerRefusal
 from emran.network.config import EMRANConfig
 from emran.network.emran import EMRAN, LearnStep, state_checksum
+from emran.network.standardized import Standardized
 
-__all__ = ["EMRAN", "EMRANConfig", "LearnStep", "LearnerRefusal", "state_checksum"]
+__all__ = ["EMRAN", "EMRANConfig", "LearnStep", "LearnerRefusal", "Standardized",
+           "state_checksum"]
