@@ -1,5 +1,5 @@
 # The emran documentation site: `mkdocs serve` after `pip install -e ".[docs]"`.
-# Built offline: no fonts, scripts or styles come from another host (tests/test_docs.py checks it);
+# Built offline: no fonts, scripts or styles come from another host (tests/docs/test_docs.py checks it);
 # equations are turned into MathML at build time (docs/hooks/equations.py), so no MathJax is loaded.
 site_name: emran
 site_description: Online-learning minimal resource allocating RBF networks and the neural

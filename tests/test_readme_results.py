@@ -75,11 +75,16 @@ def test_the_readme_code_runs_as_written(index, tmp_path, monkeypatch):
         assert namespace["result"].tracking_error.shape[1] == 2
 
 
-def test_readme_answer_is_the_committed_conditions_study():
-    from emran.experiments.conditions import README_END, README_START, readme_section
+@pytest.mark.parametrize("folder", sorted(p.name for p in COMMITTED.glob("conditions*")))
+def test_readme_answer_is_the_committed_conditions_study(folder):
+    """Every committed study (the 2-link arm's, the Puma's) is its README section, rewritten
+    from its results by the code that writes it."""
+    from emran.experiments.conditions import readme_markers, readme_section
 
     text = (ROOT / "README.md").read_text()
-    document = json.loads((COMMITTED / "conditions" / "conditions.json").read_text())
-    start, end = text.index(README_START), text.index(README_END) + len(README_END)
-    assert text[start:end] == readme_section(document)
+    source = f"docs/results/{folder}/conditions.json"
+    document = json.loads((ROOT / source).read_text())
+    start_marker, end_marker = readme_markers(document["robot"])
+    start, end = text.index(start_marker), text.index(end_marker) + len(end_marker)
+    assert text[start:end] == readme_section(document, source)
     assert start < text.index("<!-- results:start")  # the answer comes first

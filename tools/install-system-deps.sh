@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # What the test suite needs from the system, not from PyPI: Debian's headless Chromium, which
-# tests/test_browser.py drives to look at the docs site and the reports, and clang, whose
-# libFuzzer tests/test_export_fuzz.py runs on the C library (its seeded harness needs only gcc).
+# tests/docs/test_browser.py drives to look at the docs site and the reports, and clang, whose
+# libFuzzer tests/export/test_export_fuzz.py runs on the C library (its seeded harness needs only gcc).
 # Idempotent; run as root or with sudo available (the README's test command runs it).
 set -euo pipefail
 missing=()

@@ -3,7 +3,7 @@
     python tools/mutate_kernels.py [--out SCORE_FILE] [--jobs N] [--retry SCORE_FILE]
                                    MODULE TEST [TEST ...]                        e.g.
     python tools/mutate_kernels.py --out docs/mutation/kernels-fast.txt \
-        src/emran/control/_fast.py tests/test_fast_paths.py
+        src/emran/control/_fast.py tests/study/test_fast_paths.py
 
 Every function of MODULE decorated with ``@njit`` gets the usual operator mutants, one at a time:
 a comparison swapped (< <=, > >=, == !=), an arithmetic operator swapped (+ -, * /), ``and`` /

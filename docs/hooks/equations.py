@@ -81,7 +81,7 @@ def equation_tests():
     """{equation number: ["tests/test_x.py::test_name", ...]}: the tests whose docstring or
     comments cite the equation."""
     found = defaultdict(list)
-    for path in sorted(TESTS.glob("test_*.py")):
+    for path in sorted(TESTS.rglob("test_*.py")):
         source = path.read_text(encoding="utf-8")
         tree = ast.parse(source)
         tests = [(node.lineno, node.end_lineno, node) for node in ast.walk(tree)
@@ -93,7 +93,7 @@ def equation_tests():
             text = (ast.get_docstring(node) or "") + " ".join(
                 c for line, c in comments if start <= line <= end)
             for eq in sorted(set(cited_equations(text))):
-                found[eq].append(f"tests/{path.name}::{node.name}")
+                found[eq].append(f"{path.relative_to(TESTS.parent).as_posix()}::{node.name}")
     return found
 
 

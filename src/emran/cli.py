@@ -166,10 +166,11 @@ def _reproduce_robot(args, out: Path) -> int:
 
 
 def _conditions(args) -> int:
-    from emran.experiments.conditions import README_END, README_START
+    from emran.experiments.conditions import readme_markers
 
     out = Path(args.out)
-    if not (_readme_or_error("conditions", args.readme, README_START, README_END)
+    markers = readme_markers(args.robot)
+    if not (_readme_or_error("conditions", args.readme, *markers)
             and _out_dir_or_error("conditions", out)):
         return 1
     if args.robot not in TWO_LINK_ARMS:
@@ -178,6 +179,8 @@ def _conditions(args) -> int:
 
     budget = BUDGETS["quick" if args.quick else "full"]
     conditions, estimators = grid(args.robot)
+    if args.estimators is not None:
+        estimators = tuple(dict.fromkeys(["TDE-SMC", *args.estimators]))
     first = (f"emran conditions: {len(estimators)} estimators x {len(conditions)} conditions on "
              f"{args.robot}{' (--quick)' if args.quick else ''}, {budget.trials} trials each, "
              f"{budget.seeds} test seeds, on {args.workers} worker(s); {compile_note()}")
@@ -189,13 +192,13 @@ def _conditions(args) -> int:
             write_outputs,
         )
 
-        document = conditions_study(args.robot, quick=args.quick, workers=args.workers,
-                                    progress=progress)
+        document = conditions_study(args.robot, quick=args.quick, estimators=estimators,
+                                    workers=args.workers, progress=progress)
         write_outputs(document, folder)
     if args.readme is not None:
         from emran.experiments.conditions import readme_section
 
-        replace_section(args.readme, README_START, README_END,
+        replace_section(args.readme, *markers,
                         readme_section(document, (out / "conditions.json").as_posix()))
     print("\n".join(verdict_sentences(document)))
     print(f"\nreport: {out / 'report.html'}\nresults: {out / 'conditions.json'}")
@@ -400,6 +403,15 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _estimator_name(text: str) -> str:
+    # read where it is used: the study's module is not loaded to build the parser
+    from emran.experiments.conditions import ESTIMATORS
+
+    if text not in ESTIMATORS:
+        raise argparse.ArgumentTypeError(f"expected one of {list(ESTIMATORS)}, got {text!r}")
+    return text
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(prog="emran", description=__doc__)
     parser.add_argument("--version", action="version", version=f"emran {emran.__version__}")
@@ -440,6 +452,11 @@ def build_parser() -> argparse.ArgumentParser:
                            "training and a 15 s validation reference instead of two of 30 s "
                            "and one of 30 s, a 20 s test reference instead of 60 s (periodic "
                            "task: 2 cycles instead of 3); its figures are not the study's")
+    cond.add_argument("--estimators", nargs="+", metavar="NAME", default=None,
+                      type=_estimator_name,
+                      help="the estimators to compare (TDE-SMC, the baseline, always runs; "
+                           "default: the robot's grid, which leaves out OS-ELM for its cost); "
+                           "names as in the report, e.g. 'RBF-ELM' 'OS-ELM'")
     cond.add_argument("--workers", type=_positive_int, default=2,
                       help="processes to run the cells on (default 2)")
     cond.add_argument("--out", type=_path, required=True, help="output folder")

@@ -3,7 +3,7 @@
 The pure functions of ``smc`` are the reference; these kernels re-state them with loops over the
 n joints (closed-form 2x2 solves when n == 2, LAPACK otherwise) and write into a per-step block
 of rows (``ROW_*``), so that a step costs microseconds instead of numpy's per-call overhead.
-``tests/test_fast_paths.py`` checks them against the pure functions on random cases.
+``tests/study/test_fast_paths.py`` checks them against the pure functions on random cases.
 
 Each kernel checks its inputs first and returns a nonzero code, having written no state, when
 one is not finite, g is singular or a result overflows, so that the controller can raise or fall

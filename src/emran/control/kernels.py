@@ -1,6 +1,6 @@
 """The sliding mode law's compiled one-sample kernels, public for code that fuses them into a
 compiled closed loop (:mod:`emran.study.compiled`). They are the ones
-:class:`~emran.control.SlidingModeController` calls; ``tests/test_fast_paths.py`` checks them
+:class:`~emran.control.SlidingModeController` calls; ``tests/study/test_fast_paths.py`` checks them
 against the pure functions of :mod:`emran.control.smc`."""
 
 from emran.control._fast import (

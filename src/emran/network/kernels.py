@@ -2,7 +2,7 @@
 loop (:mod:`emran.study.compiled` fuses them into the closed loop of a sweep run).
 
 They are the kernels :class:`~emran.EMRAN` calls for ``predict_one`` and ``learn_one``;
-``tests/test_network_*.py`` check them against the pure functions of ``rbf``, ``growth``,
+``tests/network/`` check them against the pure functions of ``rbf``, ``growth``,
 ``pruning`` and ``kalman``.
 
 The buffer contract

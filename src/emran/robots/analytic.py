@@ -1,7 +1,7 @@
 """The true arm integrated from its equations: RK4 under a zero-order hold, compiled with numba.
 
 The kernel re-states the formulas of ``dynamics`` in scalar form (numba cannot broadcast them);
-``tests/test_robots_analytic.py`` checks it against those pure functions on random states.
+``tests/robots/test_robots_dynamics.py`` checks it against those pure functions on random states.
 """
 
 import math

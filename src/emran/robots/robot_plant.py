@@ -15,7 +15,7 @@ are dropped, see :mod:`emran.robots.description`), then edited from the actuatio
 - the mass and inertia errors scale every body joint j moves rigidly.
 
 MuJoCo's dynamics (its own CRB, RNE and integrator) never touch Pinocchio's, so the comparison in
-``tests/test_robots_nominal_vs_plant.py`` can fail.
+``tests/robots/test_robots_nominal_vs_plant.py`` can fail.
 """
 
 import math
@@ -84,7 +84,7 @@ class RobotPlant:
     dt : float, sample time (s), a whole number of ``timestep``.
     seed : int or None, for the sensor noise.
     timestep : float, MuJoCo's timestep (s); 2 ms by default: RK4's error there is far below the
-        sensors' resolution (``tests/test_robots_nominal_vs_plant.py``), the mechanical time
+        sensors' resolution (``tests/robots/test_robots_nominal_vs_plant.py``), the mechanical time
         constants are tens of ms, and MuJoCo integrates a dcmotor's current exactly over a step.
     integrator : {"RK4", "Euler", "implicit", "implicitfast"}
 

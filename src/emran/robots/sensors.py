@@ -27,7 +27,7 @@ def quantize(x, step):
 def reading_into(x, noise_std, step, z, offset, out):
     """Write quantize(x + noise_std z[offset:offset + n], step) into ``out`` (n,).
 
-    The compiled form of a :class:`Channel` reading (``tests/test_fast_paths.py`` checks it
+    The compiled form of a :class:`Channel` reading (``tests/study/test_fast_paths.py`` checks it
     against :func:`quantize`); ``offset`` < 0 means no noise. ``np.round`` rounds half to even in
     both.
     """

@@ -8,7 +8,7 @@ same kernels, in the same order, inside one compiled loop, for the analytic plan
 sliding mode law without an estimator (``SMC``), with the time-delay estimate (``TDE-SMC``),
 with an EMRAN network (``NN-SMC``) or with the time-delay estimate plus a network that learns
 its residual (``TDE+NN-SMC``): the same arithmetic, so the same samples
-(``tests/test_study_compiled.py`` checks every sample against :func:`simulate`). The sensor
+(``tests/study/test_study_compiled.py`` checks every sample against :func:`simulate`). The sensor
 noise is drawn beforehand from the plant's generator in the blocks the plant draws it in, so
 the stream is the same.
 

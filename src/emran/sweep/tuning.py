@@ -115,7 +115,7 @@ def share(client, *values) -> list:
     # hash=False: a key of its own for every call. Keyed by the value's hash, a tuner run again
     # on the same cluster after one was interrupted re-scattered the same keys while the
     # scheduler was still releasing the interrupted run's, which then took the new data with
-    # them (Dask's "lost dependencies", seen in tests/test_tuning.py's resume test)
+    # them (Dask's "lost dependencies", seen in tests/experiments/test_tuning.py's resume test)
     return [client.scatter(value, broadcast=True, hash=False) for value in values]
 
 

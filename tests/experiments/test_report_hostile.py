@@ -16,7 +16,7 @@ from emran.experiments.report import rebuild
 from emran.experiments.results_file import MAX_DEPTH, load_results, validate_results
 from emran.experiments.verdict import FIGURE
 
-COMMITTED = Path(__file__).resolve().parents[1] / "docs" / "results" / "results.json"
+COMMITTED = Path(__file__).resolve().parents[2] / "docs" / "results" / "results.json"
 HUGE, NAN = "__huge__", "__nan__"  # replaced in the text: json.dumps writes neither
 
 

@@ -1,6 +1,6 @@
 """The C law and learner never keep or answer a non-finite value: a step returns EMRAN_OK with a
 finite voltage within +-U_M, or an error with the last good voltage and nothing changed, and a
-bad sample never blocks the good ones after it. Cases by hand; tests/test_export_fuzz.py
+bad sample never blocks the good ones after it. Cases by hand; tests/export/test_export_fuzz.py
 drives the same guarantees with hostile programs."""
 
 import numpy as np

@@ -137,3 +137,21 @@ def test_dob_at_pole_zero_is_exactly_tde():
         previous = n
     with pytest.raises(ValueError, match="pole"):
         DisturbanceObserver.from_pole(2, 1.0, 0.01)
+
+
+@pytest.mark.parametrize("name", ["RBF-ELM", "OS-ELM"])
+def test_an_elm_peer_learns_each_output_of_n_through_the_protocol(name):
+    """One library learner per output of n (PerOutput): each learns its own output, and one
+    that is not ready yet (OS-ELM buffering its first block) estimates 0, not garbage."""
+    from emran.experiments.conditions import PerOutput, peer_learner
+
+    target = np.array([0.02, -0.05])
+    domain = np.stack([np.r_[-np.ones(4), target - 0.1], np.r_[np.ones(4), target + 0.1]])
+    estimator = PerOutput(peer_learner(name), {"n_hidden": 25}, 2, domain)
+    assert len(estimator.models) == 2
+    first = estimator.predict_one(chi(target))
+    if name == "OS-ELM":
+        np.testing.assert_array_equal(first, 0.0)
+    estimates = protocol(estimator, lambda k: target, 300)
+    assert np.all(np.isfinite(estimates))
+    np.testing.assert_allclose(estimates[-1], target, rtol=0.1)

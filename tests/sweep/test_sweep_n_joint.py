@@ -100,7 +100,7 @@ def test_a_sweep_spec_with_an_n_joint_robot_on_the_analytic_plant_is_refused():
 def test_the_puma_example_spec_expands_to_six_joint_runs():
     from pathlib import Path
 
-    spec = load_spec(Path(__file__).parents[1] / "examples" / "sweep_puma560.toml")
+    spec = load_spec(Path(__file__).parents[2] / "examples" / "sweep_puma560.toml")
     runs = spec.expand(1)
     assert {r.robot for r in runs} == {"puma560"} and len(runs) == 3 * 5
     assert all(len(dict(r.truth)["mass_error"]) == 6 for r in runs)

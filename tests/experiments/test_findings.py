@@ -12,7 +12,7 @@ from emran.experiments.findings import NEURON_TARGET, findings
 from emran.experiments.report import markdown_report, rebuild
 from emran.metrics import paired_comparison
 
-COMMITTED = Path(__file__).resolve().parents[1] / "docs" / "results" / "results.json"
+COMMITTED = Path(__file__).resolve().parents[2] / "docs" / "results" / "results.json"
 
 
 @pytest.fixture(scope="module")
@@ -141,7 +141,7 @@ def test_no_measured_figure_is_a_literal_in_the_source():
     """The figures the findings quote come from the results: none of the committed run's
     leading figures appears in findings.py or report.py."""
     results = json.loads(COMMITTED.read_text())
-    source = "".join((Path(__file__).resolve().parents[1] / "src" / "emran" / "experiments" / f)
+    source = "".join((Path(__file__).resolve().parents[2] / "src" / "emran" / "experiments" / f)
                      .read_text() for f in ("findings.py", "report.py"))
     figures = [results["table3"][c][sc][j]["mean"] for c in results["table3"]
                for sc in ("no_payload", "payload") for j in ("q2", "q3")]

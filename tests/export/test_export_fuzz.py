@@ -1,4 +1,4 @@
-"""The C library under hostile inputs: ``tests/fuzz/emran_fuzz.c`` built with AddressSanitizer
+"""The C library under hostile inputs: ``tests/export/fuzz/emran_fuzz.c`` built with AddressSanitizer
 and UndefinedBehaviorSanitizer (any error aborts), which asserts the guarantees of ``emran.h``
 after every call.
 

@@ -17,7 +17,7 @@ from emran.experiments.verdict import (
 )
 from emran.metrics import ratio_interval
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")

@@ -20,7 +20,7 @@ from urllib.parse import unquote, urlsplit
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 HOOKS = ROOT / "docs" / "hooks"
 sys.path.insert(0, str(HOOKS))
 import equations  # noqa: E402  (the docs' own hooks, tested as code)
@@ -47,7 +47,7 @@ def mkdocs_build(config, site_dir):
 
 @functools.cache
 def built_site():
-    """The site built once per test session (tests/test_browser.py uses it too)."""
+    """The site built once per test session (tests/docs/test_browser.py uses it too)."""
     site = Path(tempfile.mkdtemp(prefix="emran-site-")) / "site"
     done = mkdocs_build(ROOT / "mkdocs.yml", site)
     if done.returncode != 0:

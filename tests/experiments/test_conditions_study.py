@@ -188,3 +188,15 @@ def test_the_readme_section_is_the_verdict_and_one_row_per_condition(document):
     assert f"(out/{FIGURE[0]})" in text
     rows = [line for line in text.splitlines() if line.startswith("| ")][1:]
     assert [row.split(" | ")[0][2:] for row in rows] == condition_order(document)
+
+
+def test_another_robots_section_has_its_own_markers_and_no_figure(document):
+    """Each robot's study is a README section of its own; the figure is the 2-link arm's."""
+    from emran.experiments.conditions import FIGURE, README_START, readme_markers, readme_section
+
+    other = {**document, "robot": "puma560"}
+    start, end = readme_markers("puma560")
+    text = readme_section(other, "docs/results/conditions-puma560/conditions.json")
+    assert text.startswith(start) and text.endswith(end) and start != README_START
+    assert "robot puma560" in text and FIGURE[0] not in text
+    assert readme_markers(document["robot"])[0] == README_START
