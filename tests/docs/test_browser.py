@@ -25,9 +25,8 @@ from pathlib import Path
 from urllib.parse import urlsplit
 
 import pytest
-from websockets.sync.client import connect
-
 from test_docs import ROOT, built_site
+from websockets.sync.client import connect
 
 CHROMIUM = "/usr/bin/chromium"
 WIDTHS = (1280, 412)  # a desktop window and a phone's

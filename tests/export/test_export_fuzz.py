@@ -1,6 +1,6 @@
-"""The C library under hostile inputs: ``tests/export/fuzz/emran_fuzz.c`` built with AddressSanitizer
-and UndefinedBehaviorSanitizer (any error aborts), which asserts the guarantees of ``emran.h``
-after every call.
+"""The C library under hostile inputs: ``tests/export/fuzz/emran_fuzz.c`` built with
+AddressSanitizer and UndefinedBehaviorSanitizer (any error aborts), which asserts the
+guarantees of ``emran.h`` after every call.
 
 Law (each estimator kind): EMRAN_OK with a finite voltage within +-U_M and a finite kept
 state, or an error code with the last good voltage and the controller and its learner bytewise

@@ -2,9 +2,10 @@
 
 ``dynamics`` broadcasts over grids; a controller needs f and g at one state per sample, where
 numpy's per-call overhead (tens of microseconds) dwarfs the arithmetic. These kernels re-state the
-formulas of ``dynamics`` in scalar form for the 2-link arm; ``tests/study/test_fast_paths.py`` checks
-them against those pure functions on random states. Each returns False, having written nothing,
-when an input is not finite, so that the caller can raise before any state changes.
+formulas of ``dynamics`` in scalar form for the 2-link arm;
+``tests/study/test_fast_paths.py`` checks them against those pure functions on random states.
+Each returns False, having written nothing, when an input is not finite, so that the caller
+can raise before any state changes.
 """
 
 import math

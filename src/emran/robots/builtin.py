@@ -1,8 +1,8 @@
 """The built-in robots: ``load(name)`` and the table ``emran robots`` prints.
 
 - ``ericc_like``, ``siciliano``: the two-link vertical arms of :class:`ArmParameters` as a URDF
-  (the same arm as the embedded analytic model, which ``tests/robots/test_robots_pinocchio.py`` checks
-  against Pinocchio on this description);
+  (the same arm as the embedded analytic model, which
+  ``tests/robots/test_robots_pinocchio.py`` checks against Pinocchio on this description);
 - ``puma560``: 6 joints, voltage, the published set (:mod:`emran.robots.puma560`);
 - ``panda`` (7 joints) and ``ur5`` (6), torque, from the URDFs of the ``example-robot-data``
   wheel (BSD-3), found inside the installed package.

@@ -222,8 +222,8 @@ class ArmParameters:
           with the paper's gains, on training references without payload, gives the paper's summed
           IAE (14.92 + 15.99 deg*s); the rule is
           :func:`emran.experiments.amplifier.identify_amplifier_gain`, re-run by
-          ``tests/robots/test_amplifier.py``. The calibration figures below are per volt at the motor
-          (``calibration_figures`` leaves the amplifier out).
+          ``tests/robots/test_amplifier.py``. The calibration figures below are per volt at the
+          motor (``calibration_figures`` leaves the amplifier out).
         - g = 9.81 m/s^2, the rotor coupling k_r I_m of b12 left out (see ``rotor_coupling``).
 
         Calibration figures (``calibration_figures`` over ``ERICC_WORKSPACE``, a 41 x 42 grid;

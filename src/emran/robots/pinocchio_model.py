@@ -73,7 +73,8 @@ def perturbed_model(model, robot, uncertainty, payload_on):
 def drift_and_input_into(b_inv, bias, damping, gain, q, qd, f, g):
     """(24) from Pinocchio's B^-1 (n, n) and C qd + G (n,) into ``f`` (n,), ``g`` (n, n);
     False, nothing written, if q or qd is not finite (numpy's per-call overhead would be most of
-    a 6-joint step; ``tests/robots/test_robots_pinocchio.py`` checks it against :meth:`f`, :meth:`g`)."""
+    a 6-joint step; ``tests/robots/test_robots_pinocchio.py`` checks it against :meth:`f`,
+    :meth:`g`)."""
     n = q.shape[0]
     for i in range(n):
         if not (math.isfinite(q[i]) and math.isfinite(qd[i])):
