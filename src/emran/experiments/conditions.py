@@ -10,8 +10,10 @@ task that stress what the time-delay estimate n_hat(k) = n(k-1) assumes.
 n(k) through the controller's protocol: none (DT-SMC), n(k-1) (TDE-SMC), 2 n(k-1) - n(k-2)
 (TDE2-SMC), a first-order disturbance observer (DOB-SMC), EMRAN with the paper's Table I
 (``EMRANConfig.paper()``) and with the recommended preset (``EMRANConfig.online()``), TDE +
-EMRAN (the preset learning the time-delay residual, guarded), and the RBF-ELM and OS-ELM peers
-of :mod:`emran.bench.accuracy` (where their libraries import), one per output of n.
+EMRAN (the preset learning the time-delay residual, guarded), the preset behind
+:class:`~emran.network.Standardized` (n(k) is of order 1e-3 rad/s, PAPER-NOTES 29), and the
+RBF-ELM and OS-ELM peers of :mod:`emran.bench.accuracy` (where their libraries import), one per
+output of n.
 
 **Equal budget per condition.** Every estimator's free parameters - the surface (Lambda, alpha,
 theta: :data:`emran.study.spaces.SLIDING_SPACE` on the 2-link arm, one Lambda, alpha and
@@ -125,6 +127,9 @@ ESTIMATORS = {e.name: e for e in (
                   {"n_hidden": Choice((25, 50, 100))}, library="opensmc.estimators.rbf_elm"),
     EstimatorKind("OS-ELM", "pyoselm OS-ELM, one per output (online)", True,
                   {"n_hidden": Choice((25, 50, 100))}, library="pyoselm"),
+    # last, so that the tuning seeds of the others (seed + index) stay as they were
+    EstimatorKind("EMRAN (standardised)", "EMRAN, EMRANConfig.online() behind Standardized "
+                  "(PAPER-NOTES 29: n(k) and chi(k) in their own units)", True),
 )}
 """Every estimator of the study, by name (the module docstring)."""
 N_JOINT_SURFACE = {"lambda": (0.5, 0.99, False), "alpha": (0.5, 0.99, False),
@@ -154,6 +159,8 @@ BUDGETS = {
                     training_duration=15.0, validation_duration=15.0, periodic_cycles=2),
 }
 """The full study and ``--quick`` (fewer trials and seeds, shorter references)."""
+STANDARDISED_WARMUP = 100
+"""Samples (1 s at T = 0.01 s) whose statistics fix the standardised EMRAN's maps."""
 SLOW_ESTIMATORS = ("OS-ELM",)
 """Estimators left out of the default grids for their cost alone (decided before any of their
 results was seen; ``--estimators`` runs them): pyoselm's OS-ELM costs about 1 ms per sample
@@ -332,7 +339,7 @@ def _chi_domain(s: Setting, bounds, dt: float) -> np.ndarray:
 def make_estimator(name: str, params: dict, s: Setting, bounds, dt: float, seed: int):
     """A fresh estimator ``name`` of :data:`ESTIMATORS` with its trial ``params`` (None for
     DT-SMC)."""
-    from emran.network import EMRAN, EMRANConfig
+    from emran.network import EMRAN, EMRANConfig, Standardized
 
     n = s.n
     if name == "DT-SMC":
@@ -350,6 +357,9 @@ def make_estimator(name: str, params: dict, s: Setting, bounds, dt: float, seed:
     if name == "TDE+EMRAN":
         net = EMRAN(3 * n, n, config=EMRANConfig.online(), seed=seed)
         return DelayResidualEstimator(GuardedEstimator(net, n), n)
+    if name == "EMRAN (standardised)":
+        return Standardized(EMRAN(3 * n, n, config=EMRANConfig.online(), seed=seed),
+                            warmup=STANDARDISED_WARMUP)
     if name in ("RBF-ELM", "OS-ELM"):
         return PerOutput(peer_learner(name), {"n_hidden": int(params["n_hidden"])}, n,
                          _chi_domain(s, bounds, dt))

@@ -96,6 +96,20 @@ class LearnBatch(NamedTuple):
 _new_tuple = tuple.__new__
 
 
+def write_npz(path, arrays: dict) -> None:
+    """``arrays`` as an ``.npz`` archive at ``path`` (no pickle), written whole under a
+    temporary name, then renamed over the target: a reader never sees half a file."""
+    path = os.fspath(path)
+    tmp = f"{path}.{os.getpid()}.tmp"
+    try:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, **arrays)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
 class EMRAN:
     """Extended minimal resource allocating network with an (adaptive) EKF.
 
@@ -766,15 +780,7 @@ class EMRAN:
         arrays = {"format_version": np.array(version), "meta": np.array(meta),
                   **self._arrays()}
         arrays["checksum"] = np.array(state_checksum(arrays))
-        path = os.fspath(path)
-        tmp = f"{path}.{os.getpid()}.tmp"  # written whole, then renamed over the target
-        try:
-            with open(tmp, "wb") as fh:
-                np.savez(fh, **arrays)
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.remove(tmp)
+        write_npz(path, arrays)
 
     @classmethod
     def load(cls, path, backend="numba"):

@@ -47,7 +47,7 @@ import zipfile
 import numpy as np
 
 from emran.network._validation import as_matrix, as_vector, check_finite
-from emran.network.emran import EMRAN, MAX_STATE_BYTES, LearnBatch, LearnStep
+from emran.network.emran import EMRAN, MAX_STATE_BYTES, LearnBatch, LearnStep, write_npz
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "Standardized"]
 
@@ -239,15 +239,7 @@ class Standardized:
         if self._map is not None:
             arrays["map"] = np.stack([np.r_[self._map[0], self._map[2]],
                                       np.r_[self._map[1], self._map[3]]])
-        path = os.fspath(path)
-        tmp = f"{path}.{os.getpid()}.tmp"
-        try:
-            with open(tmp, "wb") as fh:
-                np.savez(fh, **arrays)
-            os.replace(tmp, path)
-        finally:
-            if os.path.exists(tmp):
-                os.remove(tmp)
+        write_npz(path, arrays)
 
     @classmethod
     def load(cls, path, backend: str = "numba") -> Standardized:
