@@ -9,8 +9,8 @@ exclude_docs: |
   hooks/
   # the committed run's Markdown report: the Results page renders the same from results.json
   results/results.md
-  # the committed conditions study's Markdown report (its report.html is served as it is)
-  results/conditions/report.md
+  # the committed conditions studies' Markdown reports (their report.html are served as they are)
+  results/conditions*/report.md
 strict: true
 watch:
   - src

@@ -34,7 +34,10 @@ ARTEFACTS = {
               "DIR, copy its sweep.json, summary.json and report.html to "
               "docs/results/sweep-2link, then emran sweep-report --readme docs/guide.md"),
     "conditions": (_json("conditions", "conditions.json"), "emran conditions --out "
-                   "docs/results/conditions"),
+                   "docs/results/conditions --readme README.md"),
+    "conditions-puma560": (_json("conditions-puma560", "conditions.json"), "emran conditions "
+                           "--robot puma560 --out docs/results/conditions-puma560 --readme "
+                           "README.md"),
     "benchmarks": (_benchmarks, "emran bench --out BENCHMARKS.md"),
 }
 """Every committed artefact: how to read its provenance, and the command that regenerates it."""
@@ -69,18 +72,18 @@ def test_provenance_records_the_version_and_the_settings():
     assert made["commit"] is None or re.fullmatch(r"[0-9a-f]{40}(\+dirty)?", made["commit"])
 
 
-def test_the_committed_conditions_study_is_the_shipped_study():
+@pytest.mark.parametrize("folder", ["conditions", "conditions-puma560"])
+def test_the_committed_conditions_study_is_the_shipped_study(folder):
     """Its settings (conditions, estimators, spaces, budget, seeds) are today's full study's."""
     import hashlib
 
     from emran.experiments.conditions import BUDGETS, study_settings
 
-    document = json.loads((RESULTS / "conditions" / "conditions.json").read_text())
+    document = json.loads((RESULTS / folder / "conditions.json").read_text())
     settings = document["settings"]
     now = study_settings(document["robot"], BUDGETS["full"], list(settings["conditions"]),
                          list(settings["estimators"]), settings["seed"])
     assert not document["quick"]
-    assert json.loads(json.dumps(now)) == settings, "regenerate: emran conditions --out " \
-        "docs/results/conditions --readme README.md"
+    assert json.loads(json.dumps(now)) == settings, f"regenerate: {ARTEFACTS[folder][1]}"
     assert hashlib.sha256(json.dumps(settings, sort_keys=True).encode()).hexdigest() \
         == document["study_sha256"]
