@@ -198,6 +198,22 @@ def test_results_page_is_read_from_the_committed_results(site):
         assert (site / "assets" / "benchmarks" / figure).is_file()
 
 
+def test_results_page_opens_with_the_answer_of_every_committed_study(site):
+    """The conditions studies' verdicts come first, before the paper's tables."""
+    from emran.experiments.conditions import verdict_sentences
+
+    html = (site / "results" / "index.html").read_text(encoding="utf-8")
+    paper = html.index('id="the-papers-experiments"')
+    folders = sorted((ROOT / "docs" / "results").glob("conditions*"))
+    assert len(folders) >= 2
+    for folder in folders:
+        study = json.loads((folder / "conditions.json").read_text(encoding="utf-8"))
+        for sentence in verdict_sentences(study):
+            at = html.find(html_module.escape(sentence, quote=False))
+            assert 0 <= at < paper, sentence
+    assert (site / "results" / "conditions" / "fig_conditions.png").is_file()
+
+
 @pytest.mark.parametrize("comment, expected", [
     ("# (12) K = P H [R + H^T P H]^-1", [12]),
     ("# (4)-(9), (14)", [4, 5, 6, 7, 8, 9, 14]),
