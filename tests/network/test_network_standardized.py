@@ -166,3 +166,23 @@ def test_a_file_of_another_format_or_version_is_refused(tmp_path):
             dst.writestr(item, data)
     with pytest.raises(ValueError, match="not an emran-standardized file of version 1"):
         Standardized.load(tmp_path / "v9.npz")
+
+
+def test_a_kept_sample_the_learner_refuses_is_skipped_not_the_rest(monkeypatch):
+    """The warm-up's samples are learned one by one when the maps are fixed: a refusal of one
+    (as the controller would skip it) leaves the others learned."""
+    net = fresh(warmup=6)
+    seen, real = [], net.learner.learn_one
+
+    def learn_one(x, y):
+        seen.append(float(y[0]))
+        if len(seen) == 3:
+            raise LearnerRefusal("y is too far from the prediction")
+        return real(x, y)
+
+    monkeypatch.setattr(net.learner, "learn_one", learn_one)
+    for k in range(6):
+        net.learn_one([float(k)], [float(k) ** 2])
+    assert net.ready and len(seen) == 6
+    _, _, cy, sy = net.centers_and_scales
+    np.testing.assert_allclose(np.array(seen) * sy[0] + cy[0], [k ** 2 for k in range(6)])

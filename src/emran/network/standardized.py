@@ -46,7 +46,7 @@ import zipfile
 
 import numpy as np
 
-from emran.network._validation import as_matrix, as_vector, check_finite
+from emran.network._validation import LearnerRefusal, as_matrix, as_vector, check_finite
 from emran.network.emran import EMRAN, MAX_STATE_BYTES, LearnBatch, LearnStep, write_npz
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "Standardized"]
@@ -183,8 +183,8 @@ class Standardized:
         self._y_sum += y
         grew = pruned = 0
         if self._count == self.warmup:
-            batch = self._fix_and_replay()
-            grew, pruned = bool(batch.grew.any()), int(batch.pruned.sum())
+            steps = self._fix_and_replay()
+            grew, pruned = any(st.grew for st in steps), sum(st.pruned for st in steps)
         return LearnStep(prediction, y - prediction, grew, pruned, self.n_neurons)
 
     def learn_many(self, X, Y) -> LearnBatch:
@@ -206,15 +206,23 @@ class Standardized:
             parts.append(batch._replace(predictions=predictions, errors=Y[k:] - predictions))
         return LearnBatch(*(np.concatenate(column) for column in zip(*parts, strict=True)))
 
-    def _fix_and_replay(self) -> LearnBatch:
+    def _fix_and_replay(self) -> list:
+        """Fix the maps and learn the kept samples in their order; a sample the learner
+        refuses (its error overflows, its filter fails) is skipped, as the controller skips
+        it, so that one bad row does not lose the others."""
         m = self.n_inputs
         rows = self._buffer[: self._count]
         cx, sx = _affine(self.x_range) or _statistics(rows[:, :m])
         cy, sy = _affine(self.y_range) or _statistics(rows[:, m:])
         self._map = (cx, sx, cy, sy)
-        batch = self.learner.learn_many((rows[:, :m] - cx) / sx, (rows[:, m:] - cy) / sy)
         self._buffer = np.empty((0, rows.shape[1]))
-        return batch
+        steps = []
+        for row in rows:
+            try:
+                steps.append(self.learner.learn_one((row[:m] - cx) / sx, (row[m:] - cy) / sy))
+            except (LearnerRefusal, ArithmeticError):
+                continue
+        return steps
 
     # ------------------------------------------------------------------ files
     def save(self, path) -> None:
