@@ -18,7 +18,11 @@ def main() -> None:
     print("| problem | learner | " + " | ".join(f"x {c:g}" for c in FACTORS) + " |")
     print("|---|---|" + "---|" * len(FACTORS))
     for make in (hermite_problem, system_identification_problem, abalone):
-        p = make()
+        try:
+            p = make()
+        except FileNotFoundError as exc:  # the real Abalone table is not in the repository
+            print(f"| Abalone | (not run: {exc.filename} not found; set EMRAN_ABALONE) | |")
+            continue
         Y, Y_test = p.Y.reshape(len(p.Y), -1), p.Y_test.reshape(len(p.Y_test), -1)
         for label, wrap in (("online()", lambda net: net),
                             ("Standardized(online())", Standardized)):

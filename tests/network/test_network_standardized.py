@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from emran import EMRAN, EMRANConfig
-from emran.bench.datasets import abalone, hermite_problem
+from emran.bench.datasets import hermite_problem, system_identification_problem
 from emran.network import LearnerRefusal
 from emran.network.standardized import Standardized
 
@@ -20,7 +20,8 @@ def normalised_mse(net, X, Y):
     return float(np.mean((net.predict_many(X) - Y) ** 2) / np.mean((Y - Y.mean(0)) ** 2))
 
 
-@pytest.mark.parametrize("make", [hermite_problem, abalone], ids=["hermite", "abalone"])
+@pytest.mark.parametrize("make", [hermite_problem, system_identification_problem],
+                         ids=["hermite", "system identification"])
 def test_the_same_stream_in_other_units_gives_the_same_accuracy(make):
     """x and y times 1e-3, 1 or 1e3: the normalised test error within 10 % (issue 25.2; here
     to rounding), where the preset alone diverges or loses on the scaled streams."""
