@@ -200,3 +200,29 @@ def test_another_robots_section_has_its_own_markers_and_no_figure(document):
     assert text.startswith(start) and text.endswith(end) and start != README_START
     assert "robot puma560" in text and FIGURE[0] not in text
     assert readme_markers(document["robot"])[0] == README_START
+
+
+def test_a_condition_without_a_reference_is_reported_and_the_study_goes_on(monkeypatch,
+                                                                            tmp_path):
+    """Where the objective's reference TDE-SMC fails (the Panda under a one-sample delay),
+    that condition's cells say why, the others run, and the report is written."""
+    real = study.tune_one
+
+    def tune_one(robot, cond, name, *args, **kwargs):
+        if cond.name == "actuator_delay":
+            raise study.NoReference("actuator_delay: the reference TDE-SMC fails")
+        return real(robot, cond, name, *args, **kwargs)
+
+    monkeypatch.setattr(study, "tune_one", tune_one)
+    doc = conditions_study("ericc_like", quick=True, conditions=GRID[0],
+                           estimators=GRID[1][:2], budget=TINY, workers=1)
+    failed = doc["conditions"]["actuator_delay"]["estimators"]
+    assert not failed[BASELINE]["available"] and "reference TDE-SMC fails" in \
+        failed[BASELINE]["reason"]
+    assert failed["TDE2-SMC"] == {"available": False, "reason": "TDE-SMC did not run under "
+                                  "actuator_delay: actuator_delay: the reference TDE-SMC fails"}
+    assert doc["conditions"]["nominal"]["estimators"]["TDE2-SMC"]["available"]
+    assert relative_table(doc)["actuator_delay"] == {BASELINE: None, "TDE2-SMC": None}
+    assert verdict_sentences(doc)
+    write_outputs(doc, tmp_path)
+    assert (tmp_path / "report.html").is_file()

@@ -87,7 +87,8 @@ from emran.study.settings import TABLE2
 from emran.study.spaces import SLIDING_SPACE, Choice, suggest_space
 
 __all__ = ["BASELINE", "BUDGETS", "ESTIMATORS", "FORMAT", "N_JOINT_GRID", "SLOW_ESTIMATORS",
-           "VERSION", "Budget", "EstimatorKind", "README_END", "README_ROBOT", "README_START",
+           "VERSION", "Budget", "EstimatorKind", "NoReference", "README_END", "README_ROBOT",
+           "README_START",
            "conditions_study", "readme_markers", "readme_section", "relative_table",
            "verdict_sentences", "write_outputs"]
 
@@ -460,8 +461,9 @@ def tune_one(robot: str, cond: Condition, name: str, budget: Budget, refs: dict,
                                                                VALIDATION_SEED)])[0]
     reference_rows = [_row(r, s.workspace, cond.dt) for r in base]
     if reference_rows[0]["iae"] is None:
-        raise RuntimeError(f"{cond.name}: the reference TDE-SMC (Table II) fails on the "
-                           "validation run; the objective has no reference")
+        raise NoReference(f"{cond.name}: the reference TDE-SMC (Table II's surface, or the "
+                          "robot's) fails on the validation run, so the objective has no "
+                          "reference")
     kind = ESTIMATORS[name]
     study = open_study(None, f"{robot} {cond.name} {name}")
     if inner is not None and kind.nests is not None:
@@ -546,16 +548,25 @@ def test_one(robot: str, cond: Condition, name: str, params: dict, budget: Budge
             "failed": ""}
 
 
+class NoReference(RuntimeError):
+    """The reference TDE-SMC of the objective fails under a condition: nothing can be tuned
+    there (the condition is reported as such, the study goes on)."""
+
+
 def run_cell(robot: str, cond_name: str, name: str, budget: Budget, inner: dict | None,
              seed: int = 0) -> dict:
-    """Tune, then test, estimator ``name`` under condition ``cond_name`` (one job)."""
+    """Tune, then test, estimator ``name`` under condition ``cond_name`` (one job); a cell
+    that cannot run says why (``available`` False and ``reason``)."""
     started = time.perf_counter()
     cond = CONDITIONS[cond_name]
     reason = available(ESTIMATORS[name])
     if reason is not None:
         return {"available": False, "reason": reason}
     refs = references(robot, cond, budget)
-    tuned = tune_one(robot, cond, name, budget, refs, inner, seed)
+    try:
+        tuned = tune_one(robot, cond, name, budget, refs, inner, seed)
+    except NoReference as exc:
+        return {"available": False, "reason": str(exc)}
     test = test_one(robot, cond, name, tuned["params"], budget, refs)
     return {"available": True, "tuned": tuned, "test": test,
             "wall_s": time.perf_counter() - started}
@@ -641,8 +652,18 @@ def conditions_study(robot: str = "ericc_like", quick: bool = False, conditions=
     # TDE-SMC first under every condition: its best surface opens the nesting searches
     first = _map([(robot, c, BASELINE, budget, None, seed) for c in conditions], workers, done)
     cells = {c: {BASELINE: cell} for c, cell in zip(conditions, first, strict=True)}
+    # a condition whose baseline could not run has nothing to compare against: its other
+    # cells say why instead of running
+    for c in conditions:
+        if not cells[c][BASELINE]["available"]:
+            for e in estimators:
+                if e != BASELINE:
+                    cells[c][e] = {"available": False, "reason": f"{BASELINE} did not run "
+                                   f"under {c}: {cells[c][BASELINE]['reason']}"}
+                    done((robot, c, e), cells[c][e])
     rest = [(robot, c, e, budget, cells[c][BASELINE]["tuned"]["params"], seed)
-            for c in conditions for e in estimators if e != BASELINE]
+            for c in conditions if cells[c][BASELINE]["available"]
+            for e in estimators if e != BASELINE]
     for job, cell in zip(rest, _map(rest, workers, done), strict=True):
         cells[job[1]][job[2]] = cell
     settings = study_settings(robot, budget, conditions, estimators, seed)
