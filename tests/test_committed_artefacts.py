@@ -33,11 +33,11 @@ ARTEFACTS = {
     "sweep": (_json("sweep-2link", "summary.json"), "emran sweep examples/sweep_2link.toml --out "
               "DIR, copy its sweep.json, summary.json and report.html to "
               "docs/results/sweep-2link, then emran sweep-report --readme docs/guide.md"),
-    "conditions": (_json("conditions", "conditions.json"), "emran conditions --out "
-                   "docs/results/conditions --readme README.md"),
-    "conditions-puma560": (_json("conditions-puma560", "conditions.json"), "emran conditions "
-                           "--robot puma560 --out docs/results/conditions-puma560 --readme "
-                           "README.md"),
+    **{folder.name: (_json(folder.name, "conditions.json"),
+                     "emran conditions " + ("" if folder.name == "conditions" else
+                                            f"--robot {folder.name.split('-', 1)[1]} ")
+                     + f"--out docs/results/{folder.name} --readme README.md")
+       for folder in sorted(RESULTS.glob("conditions*"))},
     "benchmarks": (_benchmarks, "emran bench --out BENCHMARKS.md"),
 }
 """Every committed artefact: how to read its provenance, and the command that regenerates it."""
@@ -72,7 +72,7 @@ def test_provenance_records_the_version_and_the_settings():
     assert made["commit"] is None or re.fullmatch(r"[0-9a-f]{40}(\+dirty)?", made["commit"])
 
 
-@pytest.mark.parametrize("folder", ["conditions", "conditions-puma560"])
+@pytest.mark.parametrize("folder", sorted(p.name for p in RESULTS.glob("conditions*")))
 def test_the_committed_conditions_study_is_the_shipped_study(folder):
     """Its settings (conditions, estimators, spaces, budget, seeds) are today's full study's."""
     import hashlib

@@ -75,10 +75,25 @@ def test_the_readme_code_runs_as_written(index, tmp_path, monkeypatch):
         assert namespace["result"].tracking_error.shape[1] == 2
 
 
-@pytest.mark.parametrize("folder", sorted(p.name for p in COMMITTED.glob("conditions*")))
+def _readme_studies():
+    from emran.experiments.conditions import README_ROBOTS
+
+    return [p.name for p in sorted(COMMITTED.glob("conditions*"))
+            if json.loads((p / "conditions.json").read_text())["robot"] in README_ROBOTS]
+
+
+def test_the_readme_shows_a_committed_study_of_each_of_its_robots():
+    from emran.experiments.conditions import README_ROBOTS
+
+    robots = {json.loads((COMMITTED / f / "conditions.json").read_text())["robot"]
+              for f in _readme_studies()}
+    assert robots == set(README_ROBOTS)
+
+
+@pytest.mark.parametrize("folder", _readme_studies())
 def test_readme_answer_is_the_committed_conditions_study(folder):
-    """Every committed study (the 2-link arm's, the Puma's) is its README section, rewritten
-    from its results by the code that writes it."""
+    """Every committed study of the README's robots (the 2-link arm's, the Puma's) is its
+    README section, rewritten from its results by the code that writes it."""
     from emran.experiments.conditions import readme_markers, readme_section
 
     text = (ROOT / "README.md").read_text()

@@ -88,7 +88,7 @@ from emran.study.spaces import SLIDING_SPACE, Choice, suggest_space
 
 __all__ = ["BASELINE", "BUDGETS", "ESTIMATORS", "FORMAT", "N_JOINT_GRID", "SLOW_ESTIMATORS",
            "VERSION", "Budget", "EstimatorKind", "NoReference", "README_END", "README_ROBOT",
-           "README_START",
+           "README_ROBOTS", "README_START",
            "conditions_study", "readme_markers", "readme_section", "relative_table",
            "verdict_sentences", "write_outputs"]
 
@@ -1028,6 +1028,9 @@ def write_outputs(document: dict, folder) -> Path:
 
 README_ROBOT = "ericc_like"
 """The robot whose study is the README's answer (its section carries the figure)."""
+README_ROBOTS = (README_ROBOT, "puma560")
+"""The robots whose committed studies the README shows (the docs' Results page shows every
+committed study): the embedded arm and one n-joint robot keep the README short."""
 
 
 def readme_markers(robot: str) -> tuple[str, str]:
