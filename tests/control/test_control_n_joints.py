@@ -189,3 +189,26 @@ def test_boundary_layer_smc_for_three_joints_by_hand():
     expected = (np.array([2.0, -4.0, -4.5]) + qd) / np.array(G_DIAG)
     assert u == pytest.approx(expected)
     assert smc.last.inside_layer.tolist() == [True, False, True]
+
+
+class Huge:
+    """A finite estimate so large that n_hat / T overflows (a learner running away)."""
+
+    def predict_one(self, x):
+        return np.full(3, 1e308)
+
+    def learn_one(self, x, y):
+        """Nothing to learn."""
+
+
+def test_an_estimate_that_overflows_over_t_falls_back_on_three_joints():
+    """n > 2 solves (31) with LAPACK, which raises on an infinite right-hand side: the law
+    must see the overflow first and take n_hat = 0, as on two joints (found when the Panda's
+    conditions study crashed on such a trial)."""
+    smc, plain = _smc(10.0, Huge(), Triangular()), _smc(10.0, None, Triangular())
+    q, qd = np.zeros(3), np.zeros(3)
+    ref = (np.zeros((3, 3)), np.zeros((3, 3)))
+    u = smc.step(q, qd, *ref)
+    assert smc.last.inside and smc.last.fault == "estimate"
+    np.testing.assert_array_equal(u, plain.step(q, qd, *ref))
+    assert np.all(np.isfinite(u))

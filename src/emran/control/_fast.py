@@ -155,6 +155,8 @@ def switching_into(qd, f, g, n_hat, inside, sigma_tilde_norm, rho_s, theta, outs
         b = np.empty(n)
         for i in range(n):
             b[i] = n_hat[i] / dt
+        if not _finite(b):  # a finite n_hat near the largest float overflows over T
+            return 2, False
         # (31), corrected (PAPER-NOTES 1): u_n = -(T g)^-1 n_hat
         _solve(g, b, u_n)  # g was checked by surface_into
         for i in range(n):

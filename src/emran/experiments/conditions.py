@@ -440,8 +440,8 @@ def _trial(robot, cond, name, params, refs, reference_rows) -> tuple[float, dict
     try:
         results, neurons = episode(robot, cond, name, params, refs["training"],
                                    [(refs["validation"], VALIDATION_SEED)])
-    except ArithmeticError:  # a learner's filter broke down: a failed candidate
-        return FAILED, {"max_neurons": 0}
+    except (ArithmeticError, np.linalg.LinAlgError):  # a filter or a solve broke down: a
+        return FAILED, {"max_neurons": 0}              # failed candidate, not a failed study
     if results is None:
         return FAILED, {"max_neurons": neurons}
     rows = [_row(r, s.workspace, cond.dt) for r in results]
