@@ -175,12 +175,12 @@ def _conditions(args) -> int:
         return 1
     if args.robot not in TWO_LINK_ARMS:
         require("pinocchio", "emran conditions --robot")
-    from emran.experiments.conditions import BUDGETS, grid
+    from emran.experiments.conditions import BASELINE, BUDGETS, grid
 
     budget = BUDGETS["quick" if args.quick else "full"]
     conditions, estimators = grid(args.robot)
-    if args.estimators is not None:
-        estimators = tuple(dict.fromkeys(["TDE-SMC", *args.estimators]))
+    if args.estimators is not None:  # the baseline first, as the study runs it
+        estimators = tuple(dict.fromkeys([BASELINE, *args.estimators]))
     first = (f"emran conditions: {len(estimators)} estimators x {len(conditions)} conditions on "
              f"{args.robot}{' (--quick)' if args.quick else ''}, {budget.trials} trials each, "
              f"{budget.seeds} test seeds, on {args.workers} worker(s); {compile_note()}")

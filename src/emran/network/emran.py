@@ -813,7 +813,7 @@ class EMRAN:
             members[key] = info
 
         def member(key, limit):
-            return _read_member(archive, members[key], limit, path)
+            return read_member(archive, members[key], limit, path)
 
         if "format_version" not in members or "checksum" not in members:
             raise ValueError(f"{path!s} is not an emran learner file (no format_version)")
@@ -848,7 +848,7 @@ class EMRAN:
             if key == "checksum":
                 arrays[key] = member(key, _NPY_OVERHEAD + 4 * _CHECKSUM_CHARS)
             elif key in shapes and not (version == 1 and key == "vb_state"):
-                arrays[key] = _read_member(archive, members[key],
+                arrays[key] = read_member(archive, members[key],
                                            _NPY_OVERHEAD + 8 * math.prod(shapes[key]), path,
                                            shapes[key])
             else:  # a member this format and config do not have
@@ -970,7 +970,7 @@ def _is_covariance(P):
     return True
 
 
-def _read_member(archive, info, limit, path, shape=None):
+def read_member(archive, info, limit, path, shape=None):
     """One .npy member of ``archive``, read only if it is within ``limit`` bytes (what the
     header's sizes allow) and, with ``shape``, only if its own .npy header declares that shape
     and a numeric dtype of at most 8 bytes; nothing is allocated for a member refused."""

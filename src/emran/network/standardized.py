@@ -38,7 +38,6 @@ False
 
 from __future__ import annotations
 
-import io
 import json
 import os
 import tempfile
@@ -47,7 +46,14 @@ import zipfile
 import numpy as np
 
 from emran.network._validation import LearnerRefusal, as_matrix, as_vector, check_finite
-from emran.network.emran import EMRAN, MAX_STATE_BYTES, LearnBatch, LearnStep, write_npz
+from emran.network.emran import (
+    EMRAN,
+    MAX_STATE_BYTES,
+    LearnBatch,
+    LearnStep,
+    read_member,
+    write_npz,
+)
 
 __all__ = ["FORMAT", "FORMAT_VERSION", "Standardized"]
 
@@ -256,24 +262,24 @@ class Standardized:
         read by :meth:`EMRAN.load`, with its limits."""
         try:
             with zipfile.ZipFile(path) as archive:
-                meta = json.loads(_member(archive, "meta", _META_BYTES).item())
+                meta = json.loads(_member(archive, "meta", _META_BYTES, path).item())
                 if meta.get("version") != FORMAT_VERSION or \
-                        _member(archive, "format", 256).item() != FORMAT:
+                        _member(archive, "format", 256, path).item() != FORMAT:
                     raise ValueError(f"{path}: not an {FORMAT} file of version "
                                      f"{FORMAT_VERSION} (got {meta.get('version')!r})")
                 with tempfile.TemporaryDirectory() as tmp:
                     inner = os.path.join(tmp, "learner.npz")
                     with open(inner, "wb") as fh:
-                        fh.write(_member(archive, "learner", MAX_STATE_BYTES).tobytes())
+                        fh.write(_member(archive, "learner", MAX_STATE_BYTES, path).tobytes())
                     learner = EMRAN.load(inner, backend=backend)
                 m, n = learner.n_inputs, learner.n_outputs
                 small = 1024 + 8 * 4 * (m + n)
-                declared = {name: _member(archive, name, small) for name in
+                declared = {name: _member(archive, name, small, path) for name in
                             ("x_range", "y_range") if meta[name]}
                 buffer = _member(archive, "buffer",
-                                 1024 + 8 * int(meta["warmup"]) * (m + n))
-                y_sum = _member(archive, "y_sum", small)
-                mapped = _member(archive, "map", small) if meta["ready"] else None
+                                 1024 + 8 * int(meta["warmup"]) * (m + n), path)
+                y_sum = _member(archive, "y_sum", small, path)
+                mapped = _member(archive, "map", small, path) if meta["ready"] else None
         except (KeyError, zipfile.BadZipFile, json.JSONDecodeError, TypeError) as err:
             raise ValueError(f"{path}: not a readable {FORMAT} file ({err})") from err
 
@@ -300,11 +306,8 @@ class Standardized:
         return net
 
 
-def _member(archive: zipfile.ZipFile, name: str, limit: int) -> np.ndarray:
-    """The array ``name`` of ``archive``, refused (ValueError) above ``limit`` bytes."""
-    info = archive.getinfo(f"{name}.npy")
-    if info.file_size > limit:
-        raise ValueError(f"member {name!r}: {info.file_size} bytes, more than the {limit} its "
-                         "header allows")
-    with archive.open(info) as fh:
-        return np.load(io.BytesIO(fh.read(limit + 1)), allow_pickle=False)
+def _member(archive: zipfile.ZipFile, name: str, limit: int, path) -> np.ndarray:
+    """The array ``name`` of ``archive``, read within ``limit`` bytes by the learner file's own
+    bounded reader (:func:`emran.network.emran.read_member`: no object arrays, nothing
+    allocated for a member refused)."""
+    return read_member(archive, archive.getinfo(f"{name}.npy"), limit, path)
