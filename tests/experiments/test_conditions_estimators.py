@@ -143,7 +143,8 @@ def test_dob_at_pole_zero_is_exactly_tde():
 def test_an_elm_peer_learns_each_output_of_n_through_the_protocol(name):
     """One library learner per output of n (PerOutput): each learns its own output, and one
     that is not ready yet (OS-ELM buffering its first block) estimates 0, not garbage."""
-    from emran.experiments.conditions import PerOutput, peer_learner
+    from emran.bench.accuracy import PerOutput
+    from emran.experiments.conditions import peer_learner
 
     target = np.array([0.02, -0.05])
     domain = np.stack([np.r_[-np.ones(4), target - 0.1], np.r_[np.ones(4), target + 0.1]])

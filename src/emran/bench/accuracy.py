@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -34,8 +35,8 @@ from emran.bench._timing import Section, markdown_table
 from emran.extras import installed
 from emran.network import EMRAN, EMRANConfig
 
-__all__ = ["BLOCK", "EQUAL_SIZES", "GRID_SIZE", "Learner", "equal_size", "learners", "one_pass",
-           "run"]
+__all__ = ["BLOCK", "EQUAL_SIZES", "GRID_SIZE", "Learner", "PerOutput", "equal_size", "learners",
+           "one_pass", "run"]
 
 BLOCK = 100
 GRID_SIZE = 3
@@ -254,6 +255,39 @@ def learners(peers=True):
                            [{"hidden": 25, "learning_rate_init": lr}
                             for lr in (1e-3, 1e-2, 3e-2)], peer=True))
     return out
+
+
+class PerOutput:
+    """One scalar online learner per output of n (the :class:`~emran.bench.accuracy.Learner`
+    protocol: ``step(x, y) -> y_hat``, ``predict(X)``), as an estimator of the controller
+    (``predict_one``, ``learn_one``) or as a multi-output learner of the bench (``step``).
+
+    ``domain`` (rows, m) are inputs whose bounding box the learners are told (an RBF-ELM places
+    its centres in it): the controller gives the (2, 3 n) box of chi(k), the bench its training
+    inputs. A learner that is not ready (an OS-ELM buffering its first block) predicts
+    0, as in the bench.
+    """
+
+    def __init__(self, learner, params: dict, n_outputs: int, domain: np.ndarray):
+        problem = SimpleNamespace(X=np.asarray(domain, dtype=float))
+        self.models = [learner.make(params, problem) for _ in range(n_outputs)]
+        self.n_outputs = n_outputs
+
+    def predict_one(self, x) -> np.ndarray:
+        x = np.asarray(x, dtype=float)
+        out = np.zeros(self.n_outputs)
+        for j, model in enumerate(self.models):
+            if getattr(model, "ready", True):
+                out[j] = float(np.ravel(model.predict(x[None, :]))[0])
+        return out
+
+    def step(self, x, y) -> np.ndarray:
+        """Predict each output of ``x``, then learn ``y`` (test, then train); (n,)."""
+        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
+        return np.array([float(model.step(x, y[j:j + 1])) for j, model in enumerate(self.models)])
+
+    def learn_one(self, x, y) -> None:
+        self.step(x, y)
 
 
 # --------------------------------------------------------------------------- protocol

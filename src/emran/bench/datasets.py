@@ -13,14 +13,21 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["ABALONE_DEFAULT", "Problem", "abalone", "abalone_path", "hermite", "hermite_problem",
-           "drifting_problem", "mackey_glass", "mackey_glass_problem", "system_identification",
-           "system_identification_problem"]
+__all__ = ["ABALONE_DEFAULT", "SARCOS_DEFAULT", "Problem", "abalone", "abalone_path", "hermite",
+           "hermite_problem", "drifting_problem", "sarcos", "sarcos_path", "mackey_glass",
+           "mackey_glass_problem", "system_identification", "system_identification_problem"]
 
 ABALONE_DEFAULT = "../shared/data/abalone.csv"
 """Where ``abalone_path`` looks when neither an argument nor ``EMRAN_ABALONE`` names a file:
 relative to the working folder, as the project's checkouts keep the shared data beside them
 (run ``emran bench`` from the repository's root)."""
+SARCOS_DEFAULT = "../shared/data/sarcos_inv_test.csv"
+"""Where ``sarcos_path`` looks when neither an argument nor ``EMRAN_SARCOS`` names a file (as
+:data:`ABALONE_DEFAULT`)."""
+SARCOS_JOINTS = 7
+SARCOS_MAX_ROWS = 50_000
+"""The most rows :func:`sarcos` reads (the GPML training file has 44,484): a larger file is
+refused rather than read whole."""
 
 
 @dataclass(frozen=True)
@@ -200,3 +207,43 @@ def abalone(path=None, n_train=3000, seed=0, n_test=1177, scale="dataset"):
                          f"got {n_train} and {n_test}")
     return Problem(f"Abalone (shuffle {seed})", X[:n_train], Y[:n_train], X[-n_test:],
                    Y[-n_test:])
+
+
+def sarcos_path(path=None):
+    """The SARCOS CSV: ``path`` if given, else ``$EMRAN_SARCOS``, else :data:`SARCOS_DEFAULT`.
+
+    The file may not exist; :func:`sarcos` raises FileNotFoundError then.
+    """
+    return Path(path or os.environ.get("EMRAN_SARCOS") or SARCOS_DEFAULT)
+
+
+def sarcos(path=None):
+    """The GPML SARCOS inverse dynamics table in file order: X (N, 21) the 7 joints' positions,
+    velocities and accelerations, Y (N, 7) their torques (header q1..q7, qd1..qd7, qdd1..qdd7,
+    tau1..tau7; at most :data:`SARCOS_MAX_ROWS` rows, read one at a time)."""
+    path = sarcos_path(path)
+    n = SARCOS_JOINTS
+    expected = [f"{k}{j}" for k in ("q", "qd", "qdd", "tau") for j in range(1, n + 1)]
+    rows = []
+    with open(path, newline="") as fh:
+        reader = csv.reader(fh)
+        header = [h.strip().lower() for h in next(reader, [])]
+        if header != expected:
+            raise ValueError(f"{path!s}: expected the header {','.join(expected)}, got "
+                             f"{','.join(header)[:200]}")
+        for line, row in enumerate(reader, start=2):
+            if not row:
+                continue
+            if len(rows) == SARCOS_MAX_ROWS:
+                raise ValueError(f"{path!s}: more than {SARCOS_MAX_ROWS} rows")
+            try:
+                values = [float(v) for v in row]
+            except ValueError as err:
+                raise ValueError(f"{path!s}, line {line}: not a number ({err})") from err
+            if len(values) != 4 * n or not all(np.isfinite(values)):
+                raise ValueError(f"{path!s}, line {line}: expected {4 * n} finite numbers")
+            rows.append(values)
+    if len(rows) < 2 * n:
+        raise ValueError(f"{path!s}: expected at least {2 * n} rows, got {len(rows)}")
+    table = np.array(rows)
+    return table[:, :3 * n], table[:, 3 * n:]

@@ -58,7 +58,6 @@ import math
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 
@@ -294,34 +293,6 @@ def references(robot: str, cond: Condition, budget: Budget) -> dict:
 # ------------------------------------------------------------------------ estimators
 
 
-class PerOutput:
-    """One scalar online learner per output of n (the :class:`~emran.bench.accuracy.Learner`
-    protocol: ``step(x, y) -> y_hat``, ``predict(X)``), as an estimator of the controller.
-
-    ``domain`` (2, 3 n) is the box of chi(k) the learners are told (an RBF-ELM places its
-    centres in it). A learner that is not ready (an OS-ELM buffering its first block) predicts
-    0, as in the bench.
-    """
-
-    def __init__(self, learner, params: dict, n_outputs: int, domain: np.ndarray):
-        problem = SimpleNamespace(X=np.asarray(domain, dtype=float))
-        self.models = [learner.make(params, problem) for _ in range(n_outputs)]
-        self.n_outputs = n_outputs
-
-    def predict_one(self, x) -> np.ndarray:
-        x = np.asarray(x, dtype=float)
-        out = np.zeros(self.n_outputs)
-        for j, model in enumerate(self.models):
-            if getattr(model, "ready", True):
-                out[j] = float(np.ravel(model.predict(x[None, :]))[0])
-        return out
-
-    def learn_one(self, x, y) -> None:
-        x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
-        for j, model in enumerate(self.models):
-            model.step(x, y[j:j + 1])
-
-
 def peer_learner(name: str):
     """The bench's library learner of the estimator ``name`` ("RBF-ELM" or "OS-ELM")."""
     from emran.bench.accuracy import learners
@@ -362,6 +333,8 @@ def make_estimator(name: str, params: dict, s: Setting, bounds, dt: float, seed:
         return Standardized(EMRAN(3 * n, n, config=EMRANConfig.online(), seed=seed),
                             warmup=STANDARDISED_WARMUP)
     if name in ("RBF-ELM", "OS-ELM"):
+        from emran.bench.accuracy import PerOutput
+
         return PerOutput(peer_learner(name), {"n_hidden": int(params["n_hidden"])}, n,
                          _chi_domain(s, bounds, dt))
     raise ValueError(f"estimator: expected one of {list(ESTIMATORS)}, got {name!r}")

@@ -1,0 +1,156 @@
+"""The robot-data benchmark (emran.bench.robot_data): its streams, its score and its verdicts."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from emran.bench import datasets, robot_data
+from emran.bench.robot_data import HOLD_OUT, Stream, held_out, normalised_mse, verdict
+from emran.extras import installed
+
+
+def test_predicting_each_joints_mean_scores_one_and_a_perfect_fit_zero():
+    """nMSE = mean over joints of MSE_j / var_j: joints of very different scales count alike."""
+    rng = np.random.default_rng(0)
+    Y = rng.normal(size=(400, 2)) * np.array([100.0, 0.01])
+    assert normalised_mse(np.broadcast_to(Y.mean(axis=0), Y.shape), Y) == pytest.approx(1.0)
+    assert normalised_mse(Y, Y) == 0.0
+    # joint 0 perfect, joint 1 its mean: (0 + 1) / 2, whatever the scales
+    half = Y.copy()
+    half[:, 1] = Y[:, 1].mean()
+    assert normalised_mse(half, Y) == pytest.approx(0.5)
+    assert normalised_mse(np.full_like(Y, np.nan), Y) == math.inf
+
+
+def test_every_fifth_row_is_held_out_and_a_changed_stream_is_scored_after_its_change():
+    X = np.arange(40.0)[:, None]
+    s = held_out("s", X, 2 * X)
+    assert s.order == "recorded"
+    np.testing.assert_array_equal(s.X_test[:, 0], np.arange(HOLD_OUT - 1, 40, HOLD_OUT))
+    assert set(s.X[:, 0]).isdisjoint(s.X_test[:, 0])
+    assert s.X.shape[0] + s.X_test.shape[0] == 40
+    np.testing.assert_array_equal(np.diff(s.X[:, 0]) > 0, True)  # recorded order kept
+    late = held_out("s", X, 2 * X, test_from=20)
+    assert late.X_test[:, 0].min() >= 20
+    np.testing.assert_array_equal(late.X, s.X)
+
+
+def test_a_shuffled_stream_holds_the_same_rows_and_the_same_test():
+    X = np.arange(60.0).reshape(30, 2)
+    s = held_out("s", X, X[:, :1])
+    t = s.shuffled(3)
+    assert t.order == "shuffled"
+    assert sorted(map(tuple, t.X)) == sorted(map(tuple, s.X))
+    np.testing.assert_array_equal(t.Y[:, 0], t.X[:, 0])  # rows move with their targets
+    np.testing.assert_array_equal(t.X_test, s.X_test)
+    assert not np.array_equal(t.X, s.X)
+
+
+def _write_sarcos(path, rows, header=None):
+    names = header or [f"{k}{j}" for k in ("q", "qd", "qdd", "tau") for j in range(1, 8)]
+    lines = [",".join(names)] + [",".join(str(v) for v in r) for r in rows]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def test_the_sarcos_reader_splits_inputs_and_torques(tmp_path):
+    table = np.arange(28 * 20, dtype=float).reshape(20, 28)
+    _write_sarcos(tmp_path / "s.csv", table)
+    X, Y = datasets.sarcos(tmp_path / "s.csv")
+    np.testing.assert_array_equal(X, table[:, :21])
+    np.testing.assert_array_equal(Y, table[:, 21:])
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda rows, path: _write_sarcos(path, rows, header=["a"] * 28), "expected the header"),
+    (lambda rows, path: _write_sarcos(path, [*rows[:3], ["x"] * 28]), "line 5: not a number"),
+    (lambda rows, path: _write_sarcos(path, [*rows[:3], [1.0] * 27]), "line 5: expected 28"),
+    (lambda rows, path: _write_sarcos(path, [*rows[:3], [math.inf] * 28]), "28 finite"),
+    (lambda rows, path: _write_sarcos(path, rows[:5]), "at least 14 rows"),
+])
+def test_a_foreign_sarcos_file_is_refused_by_name(tmp_path, change, message):
+    rows = np.ones((20, 28)).tolist()
+    change(rows, tmp_path / "s.csv")
+    with pytest.raises(ValueError, match=message) as err:
+        datasets.sarcos(tmp_path / "s.csv")
+    assert "s.csv" in str(err.value)
+
+
+def test_a_sarcos_file_longer_than_the_limit_is_refused_not_read_whole(tmp_path, monkeypatch):
+    monkeypatch.setattr(datasets, "SARCOS_MAX_ROWS", 30)
+    _write_sarcos(tmp_path / "s.csv", np.ones((31, 28)))
+    with pytest.raises(ValueError, match="more than 30 rows"):
+        datasets.sarcos(tmp_path / "s.csv")
+
+
+def _rows(ours, peer, floor):
+    return {"EMRAN": {"kind": "ours", "test_nmse": ours},
+            "peer": {"kind": "peer", "test_nmse": peer},
+            "linear ridge (batch floor)": {"kind": "batch", "test_nmse": floor}}
+
+
+def test_the_verdict_names_the_best_rows_and_says_met_or_missed_from_the_figures():
+    met = verdict("S", "recorded", _rows(0.05, 0.08, 0.1))
+    assert "no worse: met" in met and "below it: met" in met and "0.05" in met
+    missed = verdict("S", "recorded", _rows(0.4, 0.08, 0.1))
+    assert "no worse: **missed**" in missed and "below it: **missed**" in missed
+    tie = verdict("S", "recorded", _rows(0.1, 0.1, 0.1))  # no worse holds, below does not
+    assert "no worse: met" in tie and "below it: **missed**" in tie
+
+
+def test_on_a_linear_map_the_linear_floor_is_exact_and_every_row_is_scored():
+    """A stream whose torques are a linear map of the inputs: the batch linear floor fits it
+    to the noise, and every learner of the roster runs the protocol to a finite score."""
+    rng = np.random.default_rng(1)
+    X = rng.uniform(-1, 1, (400, 3))
+    Y = X @ np.array([[1.0, -2.0], [0.5, 0.0], [0.0, 3.0]]) * 50.0 + 7.0
+    rows = robot_data.evaluate(held_out("linear", X, Y))
+    assert rows["linear ridge (batch floor)"]["test_nmse"] < 1e-6
+    for name, row in rows.items():
+        assert math.isfinite(row["test_nmse"]), name
+        if row["kind"] != "batch":
+            assert row["us_per_sample"] > 0, name
+    # the tail learns a linear map in one pass whatever the units
+    assert rows["EMRAN online, one net"]["test_nmse"] < 0.05
+    assert rows["EMRAN online, one net, raw units"]["test_nmse"] < 0.05
+
+
+@pytest.mark.skipif(not installed("pinocchio"), reason="the robots extra")
+def test_the_pinocchio_stream_is_the_rigid_body_model_and_the_payload_changes_it_midway(
+        monkeypatch):
+    """Without noise, tau = B qdd + C qd + G + F_v qd of the robot's own model (computed by
+    other Pinocchio calls than the stream's RNEA); with the payload change, the rows before the
+    middle are the same and the later rows differ, and only those are tested."""
+    from emran.robots import load
+    from emran.robots.pinocchio_model import PinocchioModel
+
+    monkeypatch.setattr(robot_data, "NOISE", dict.fromkeys(robot_data.NOISE, 0.0))
+    plain = robot_data.pinocchio_stream("puma560")
+    model = PinocchioModel(load("puma560"))
+    n = model.n_joints
+    for k in (0, 100, 2000):
+        q, qd, qdd = plain.X[k, :n], plain.X[k, n:2 * n], plain.X[k, 2 * n:]
+        tau = (model.inertia(q) @ qdd + model.coriolis(q, qd) @ qd + model.gravity(q)
+               + model.friction(qd))
+        np.testing.assert_allclose(plain.Y[k], tau, rtol=1e-9, atol=1e-9)
+    changed = robot_data.pinocchio_stream("puma560", payload_change=True)
+    half = plain.X.shape[0] // 2
+    np.testing.assert_array_equal(changed.X, plain.X)
+    np.testing.assert_array_equal(changed.Y[:half // 2], plain.Y[:half // 2])
+    assert np.abs(changed.Y[-100:] - plain.Y[-100:]).max() > 0.1
+    assert changed.X_test.shape[0] < plain.X_test.shape[0] / 2 + 2
+
+
+def test_the_section_opens_with_its_verdicts(monkeypatch):
+    """run() computes one verdict per stream and puts them first."""
+    rng = np.random.default_rng(2)
+    X = rng.uniform(-1, 1, (300, 2))
+    stream = held_out("toy", X, np.c_[np.sin(3 * X[:, 0]), X[:, 1]])
+    monkeypatch.setattr(robot_data, "streams", lambda quick, path: [stream, stream.shuffled()])
+    section = robot_data.run(quick=True)
+    assert section.text.startswith("### Verdicts")
+    assert section.text.count("- toy, ") == 2
+    assert set(section.data["toy"]) == {"recorded", "shuffled"}
+    assert isinstance(stream, Stream)
