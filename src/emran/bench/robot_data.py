@@ -124,7 +124,8 @@ def pinocchio_stream(robot: str, payload_change: bool = False, seed: int = 0,
     from emran.trajectory import training_references
 
     setup = RobotSetup(robot, quick=True)
-    refs = training_references(seed, n=references, dt=0.01, duration=60.0, workspace=setup.workspace)
+    refs = training_references(seed, n=references, dt=0.01, duration=60.0,
+                               workspace=setup.workspace)
     q = np.concatenate([r.q for r in refs])[::SUBSAMPLE]
     qd = np.concatenate([r.qd for r in refs])[::SUBSAMPLE]
     qdd = np.concatenate([r.qdd for r in refs])[::SUBSAMPLE]
