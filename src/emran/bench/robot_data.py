@@ -18,7 +18,8 @@ Protocol, fixed before any figure was looked at:
 
 - Every learner sees the inputs and the torques standardised by the training rows' mean and
   standard deviation (the ranges a user would declare for their arm), except the rows marked
-  "raw units", which show what the learner does when it is not told (N m and rad as they are).
+  "raw units", which show what the learner does when it is not told (N m and rad as they are),
+  or is told only each column's range ("declared ranges": the training rows' min and max).
 - Test, then train, one sample at a time, one pass; the score is the normalised MSE on the
   held-out rows, the MSE of each joint divided by the variance of that joint's held-out
   torques, averaged over the joints (1 = predicting the mean; GPML's "standardised MSE").
@@ -244,6 +245,13 @@ def _ridge(stream, quadratic):
     return model.predict(stream.X_test)
 
 
+def _raw_range(unit, scale):
+    """The (2, k) [min, max] of the training rows in raw units: the ranges a user declares."""
+    mean, std = scale
+    raw = unit * std + mean
+    return np.stack([raw.min(axis=0), raw.max(axis=0)])
+
+
 def roster(stream, scale):
     """(name, kind, make) of every learner set beside each other on ``stream``; kind is
     "ours", "peer" or "batch"."""
@@ -256,6 +264,9 @@ def roster(stream, scale):
             lambda: _Raw(EMRAN(m, n, preset, seed=0), scale)),
            ("Standardized(EMRAN online), raw units", "ours",
             lambda: _Raw(Standardized(EMRAN(m, n, preset, seed=0)), scale)),
+           ("Standardized(EMRAN online), declared ranges, raw units", "ours",
+            lambda: _Raw(Standardized(EMRAN(m, n, preset, seed=0), x_range=_raw_range(
+                stream.X, scale[:2]), y_range=_raw_range(stream.Y, scale[2:])), scale)),
            ("EMRAN online without drift model, one net per joint", "ours",
             lambda: _Net(steady, m, n, True))]
     peers = {learner.name: learner for learner in learners(peers=True)}
