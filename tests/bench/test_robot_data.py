@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from emran.bench import datasets, robot_data
-from emran.bench.robot_data import HOLD_OUT, Stream, held_out, normalised_mse, verdict
+from emran.bench.robot_data import HOLD_OUT, held_out, normalised_mse, verdict
 from emran.extras import installed
 
 
@@ -34,7 +34,7 @@ def test_every_fifth_row_is_held_out_and_a_changed_stream_is_scored_after_its_ch
     assert s.X.shape[0] + s.X_test.shape[0] == 40
     np.testing.assert_array_equal(np.diff(s.X[:, 0]) > 0, True)  # recorded order kept
     late = held_out("s", X, 2 * X, test_from=20)
-    assert late.X_test[:, 0].min() >= 20
+    np.testing.assert_array_equal(late.X_test[:, 0], [24, 29, 34, 39])
     np.testing.assert_array_equal(late.X, s.X)
 
 
@@ -79,16 +79,41 @@ def test_a_foreign_sarcos_file_is_refused_by_name(tmp_path, change, message):
 
 
 def test_a_sarcos_file_longer_than_the_limit_is_refused_not_read_whole(tmp_path, monkeypatch):
+    """The row after the limit is malformed: a reader that read everything before counting
+    would report it, not the limit."""
     monkeypatch.setattr(datasets, "SARCOS_MAX_ROWS", 30)
-    _write_sarcos(tmp_path / "s.csv", np.ones((31, 28)))
+    _write_sarcos(tmp_path / "s.csv", [*np.ones((30, 28)).tolist(), ["x"] * 28])
     with pytest.raises(ValueError, match="more than 30 rows"):
         datasets.sarcos(tmp_path / "s.csv")
 
 
-def _rows(ours, peer, floor):
-    return {"EMRAN": {"kind": "ours", "test_nmse": ours},
+def test_a_sarcos_line_longer_than_the_limit_is_refused_before_it_is_read_whole(tmp_path):
+    path = tmp_path / "s.csv"
+    _write_sarcos(path, np.ones((20, 28)))
+    with open(path, "a") as fh:
+        fh.write("1," * 10**6 + "\n")
+    with pytest.raises(ValueError, match=f"line 22: longer than {datasets.SARCOS_MAX_LINE}"):
+        datasets.sarcos(path)
+
+
+@pytest.mark.parametrize("call, message", [
+    (lambda: robot_data.sarcos_streams(rows=-5), "rows: expected None or an integer >= 10"),
+    (lambda: robot_data.sarcos_streams(rows=True), "rows: expected"),
+    (lambda: robot_data.pinocchio_stream("puma560", references=0),
+     "references: expected an integer >= 1"),
+])
+def test_stream_sizes_are_checked_by_name(call, message):
+    with pytest.raises(ValueError, match=message):
+        call()
+
+
+def _rows(ours, peer, floor, diagnosis=None):
+    rows = {"EMRAN": {"kind": "ours", "test_nmse": ours},
             "peer": {"kind": "peer", "test_nmse": peer},
             "linear ridge (batch floor)": {"kind": "batch", "test_nmse": floor}}
+    if diagnosis is not None:
+        rows["EMRAN diagnosis"] = {"kind": "diagnosis", "test_nmse": diagnosis}
+    return rows
 
 
 def test_the_verdict_names_the_best_rows_and_says_met_or_missed_from_the_figures():
@@ -100,6 +125,13 @@ def test_the_verdict_names_the_best_rows_and_says_met_or_missed_from_the_figures
     assert "no worse: met" in tie and "below it: **missed**" in tie
 
 
+def test_a_row_added_after_the_results_never_decides_a_verdict():
+    """A diagnosis row better than everything is left out: the verdict is the protocol's."""
+    text = verdict("S", "recorded", _rows(0.4, 0.08, 0.1, diagnosis=0.01))
+    assert "**EMRAN**" in text and "no worse: **missed**" in text and "0.01" not in text
+
+
+@pytest.mark.skipif(not installed("sklearn"), reason="the batch floors need scikit-learn")
 def test_on_a_linear_map_the_linear_floor_is_exact_and_every_row_is_scored():
     """A stream whose torques are a linear map of the inputs: the batch linear floor fits it
     to the noise, and every learner of the roster runs the protocol to a finite score."""
@@ -121,26 +153,34 @@ def test_on_a_linear_map_the_linear_floor_is_exact_and_every_row_is_scored():
 def test_the_pinocchio_stream_is_the_rigid_body_model_and_the_payload_changes_it_midway(
         monkeypatch):
     """Without noise, tau = B qdd + C qd + G + F_v qd of the robot's own model (computed by
-    other Pinocchio calls than the stream's RNEA); with the payload change, the rows before the
-    middle are the same and the later rows differ, and only those are tested."""
+    other Pinocchio calls than the stream's RNEA; F_v the joints' viscous friction, not the
+    motors' back-EMF); with the payload change, the training rows before the middle are the
+    same, the first after it differs, and the test rows are exactly the held-out rows after
+    it."""
     from emran.robots import load
     from emran.robots.pinocchio_model import PinocchioModel
 
     monkeypatch.setattr(robot_data, "NOISE", dict.fromkeys(robot_data.NOISE, 0.0))
-    plain = robot_data.pinocchio_stream("puma560")
-    model = PinocchioModel(load("puma560"))
+    plain = robot_data.pinocchio_stream("puma560", references=1)
+    arm = load("puma560")
+    model = PinocchioModel(arm)
     n = model.n_joints
-    for k in (0, 100, 2000):
+    viscous = np.array(arm.actuation.viscous_damping)
+    for k in (0, 100, 1000):
         q, qd, qdd = plain.X[k, :n], plain.X[k, n:2 * n], plain.X[k, 2 * n:]
         tau = (model.inertia(q) @ qdd + model.coriolis(q, qd) @ qd + model.gravity(q)
-               + model.friction(qd))
+               + viscous * qd)
         np.testing.assert_allclose(plain.Y[k], tau, rtol=1e-9, atol=1e-9)
-    changed = robot_data.pinocchio_stream("puma560", payload_change=True)
-    half = plain.X.shape[0] // 2
+    changed = robot_data.pinocchio_stream("puma560", payload_change=True, references=1)
+    total = plain.X.shape[0] + plain.X_test.shape[0]
+    middle = total // 2
+    before = sum(1 for k in range(middle) if k % HOLD_OUT != HOLD_OUT - 1)
     np.testing.assert_array_equal(changed.X, plain.X)
-    np.testing.assert_array_equal(changed.Y[:half // 2], plain.Y[:half // 2])
-    assert np.abs(changed.Y[-100:] - plain.Y[-100:]).max() > 0.1
-    assert changed.X_test.shape[0] < plain.X_test.shape[0] / 2 + 2
+    np.testing.assert_array_equal(changed.Y[:before], plain.Y[:before])
+    assert np.abs(changed.Y[before] - plain.Y[before]).max() > 1e-3
+    late = (np.arange(total) % HOLD_OUT == HOLD_OUT - 1) & (np.arange(total) >= middle)
+    np.testing.assert_array_equal(changed.X_test, plain.X_test[-late.sum():])
+    assert 0 < changed.X_test.shape[0] < plain.X_test.shape[0]
 
 
 def test_the_section_opens_with_its_verdicts(monkeypatch):
@@ -153,4 +193,3 @@ def test_the_section_opens_with_its_verdicts(monkeypatch):
     assert section.text.startswith("### Verdicts")
     assert section.text.count("- toy, ") == 2
     assert set(section.data["toy"]) == {"recorded", "shuffled"}
-    assert isinstance(stream, Stream)

@@ -127,7 +127,9 @@ class _RBFELMModel:
 
 class _OSELMModel:
     """pyoselm's OS-ELM: its first fit needs a block of n_hidden samples (the OS-ELM
-    initialisation phase); those are buffered and predicted as 0, the rest go one by one."""
+    initialisation phase); those are buffered and predicted as 0, the rest go one by one.
+    One output gives floats (the protocol of the bench's problems); several outputs share the
+    hidden layer and give arrays (pyoselm takes 2-D targets)."""
 
     def __init__(self, params, problem):
         from pyoselm import OSELMRegressor
@@ -136,22 +138,29 @@ class _OSELMModel:
                                     random_state=0)
         self.n_init, self.buffer, self.ready = params["n_hidden"], [], False
 
+    def _targets(self, Y):
+        Y = np.asarray(Y, dtype=float)
+        return Y[:, 0] if Y.shape[1] == 1 else Y
+
+    def _out(self, y_hat, n):
+        return float(y_hat[0]) if n == 1 else np.asarray(y_hat, dtype=float).reshape(n)
+
     def step(self, x, y):
-        x2 = x[None, :]
+        x2, y = x[None, :], np.atleast_1d(y)
         if not self.ready:
             self.buffer.append((x, y))
             if len(self.buffer) == self.n_init:
                 X0 = np.array([b[0] for b in self.buffer])
-                Y0 = np.array([b[1][0] for b in self.buffer])
-                self.model.partial_fit(X0, Y0)
+                self.model.partial_fit(X0, self._targets([b[1] for b in self.buffer]))
                 self.ready, self.buffer = True, []
-            return 0.0
-        y_hat = float(self.model.predict(x2)[0])
-        self.model.partial_fit(x2, y[:1])
+            return self._out(np.zeros(y.size), y.size)
+        y_hat = self._out(np.ravel(self.model.predict(x2)), y.size)
+        self.model.partial_fit(x2, self._targets(y[None, :]))
         return y_hat
 
     def predict(self, X):
-        return np.asarray(self.model.predict(X)).ravel()
+        out = np.asarray(self.model.predict(X), dtype=float)
+        return out.ravel() if out.ndim == 1 or out.shape[1] == 1 else out
 
     def size(self):
         L = self.n_init
@@ -289,6 +298,18 @@ class PerOutput:
     def learn_one(self, x, y) -> None:
         self.step(x, y)
 
+    def predict(self, X) -> np.ndarray:
+        """(N, n): each output's learner on the rows of ``X``."""
+        return np.column_stack([np.ravel(model.predict(np.asarray(X, dtype=float)))
+                                for model in self.models])
+
+    def size(self):
+        """(description, the hidden units of all the learners or None if one does not count
+        them), the protocol of :class:`Learner`."""
+        units = [model.size()[1] for model in self.models]
+        total = None if None in units else sum(units)
+        return f"{self.n_outputs} learners, {total} units", total
+
 
 # --------------------------------------------------------------------------- protocol
 def _rmse(a, b):
@@ -297,10 +318,11 @@ def _rmse(a, b):
     return value if math.isfinite(value) else math.inf
 
 
-def one_pass(model, problem):
-    """Feed the training stream once; (prequential RMSE, per-block us/sample, test RMSE)."""
+def one_pass(model, problem, score=_rmse):
+    """Feed the training stream once; (prequential score, per-block us/sample, test score),
+    the scores ``score(predictions, targets)`` (RMSE by default)."""
     X, Y = problem.X, problem.Y
-    y_hat = np.empty(X.shape[0])
+    y_hat = np.empty(np.shape(Y))
     blocks = []
     with np.errstate(all="ignore"):
         for s in range(0, X.shape[0], BLOCK):
@@ -309,8 +331,8 @@ def one_pass(model, problem):
             for i in range(s, e):
                 y_hat[i] = model.step(X[i], Y[i])
             blocks.append((time.perf_counter() - start) / (e - s) * 1e6)
-        test = _rmse(model.predict(problem.X_test), problem.Y_test)
-    return _rmse(y_hat, Y), blocks[1:] or blocks, test
+        test = score(model.predict(problem.X_test), problem.Y_test)
+    return score(y_hat, Y), blocks[1:] or blocks, test
 
 
 def _tuned(learner, problem, quick):

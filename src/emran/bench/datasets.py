@@ -7,6 +7,7 @@ training stream (seen once, in order) and a held-out test set.
 from __future__ import annotations
 
 import csv
+import itertools
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +29,8 @@ SARCOS_JOINTS = 7
 SARCOS_MAX_ROWS = 50_000
 """The most rows :func:`sarcos` reads (the GPML training file has 44,484): a larger file is
 refused rather than read whole."""
+SARCOS_MAX_LINE = 2000
+"""The most characters of one line of :func:`sarcos`'s file (28 numbers take about 300)."""
 
 
 @dataclass(frozen=True)
@@ -156,12 +159,17 @@ def drifting_problem(n_train=4000, n_test=500, noise=0.1, seed=0):
     return Problem("Drifting stream", X, Y, X_test, np.sin(2 * X_test) + offset[n_train])
 
 
+def _data_path(path, variable, default):
+    """``path`` if given, else the environment's ``variable``, else ``default``."""
+    return Path(path or os.environ.get(variable) or default)
+
+
 def abalone_path(path=None):
     """The Abalone CSV: ``path`` if given, else ``$EMRAN_ABALONE``, else :data:`ABALONE_DEFAULT`.
 
     The file may not exist; :func:`abalone` raises FileNotFoundError then.
     """
-    return Path(path or os.environ.get("EMRAN_ABALONE") or ABALONE_DEFAULT)
+    return _data_path(path, "EMRAN_ABALONE", ABALONE_DEFAULT)
 
 
 def _read_abalone(path):
@@ -214,34 +222,42 @@ def sarcos_path(path=None):
 
     The file may not exist; :func:`sarcos` raises FileNotFoundError then.
     """
-    return Path(path or os.environ.get("EMRAN_SARCOS") or SARCOS_DEFAULT)
+    return _data_path(path, "EMRAN_SARCOS", SARCOS_DEFAULT)
 
 
 def sarcos(path=None):
     """The GPML SARCOS inverse dynamics table in file order: X (N, 21) the 7 joints' positions,
     velocities and accelerations, Y (N, 7) their torques (header q1..q7, qd1..qd7, qdd1..qdd7,
-    tau1..tau7; at most :data:`SARCOS_MAX_ROWS` rows, read one at a time)."""
+    tau1..tau7; at most :data:`SARCOS_MAX_ROWS` rows of at most :data:`SARCOS_MAX_LINE`
+    characters, read one line at a time)."""
     path = sarcos_path(path)
     n = SARCOS_JOINTS
     expected = [f"{k}{j}" for k in ("q", "qd", "qdd", "tau") for j in range(1, n + 1)]
     rows = []
     with open(path, newline="") as fh:
-        reader = csv.reader(fh)
-        header = [h.strip().lower() for h in next(reader, [])]
-        if header != expected:
-            raise ValueError(f"{path!s}: expected the header {','.join(expected)}, got "
-                             f"{','.join(header)[:200]}")
-        for line, row in enumerate(reader, start=2):
-            if not row:
+        for number in itertools.count(1):
+            line = fh.readline(SARCOS_MAX_LINE + 1)
+            if not line:
+                break
+            if len(line) > SARCOS_MAX_LINE:
+                raise ValueError(f"{path!s}, line {number}: longer than {SARCOS_MAX_LINE} "
+                                 "characters")
+            fields = line.strip().split(",")
+            if number == 1:
+                if [h.strip().lower() for h in fields] != expected:
+                    raise ValueError(f"{path!s}: expected the header {','.join(expected)}, "
+                                     f"got {line.strip()[:200]}")
+                continue
+            if fields == [""]:
                 continue
             if len(rows) == SARCOS_MAX_ROWS:
                 raise ValueError(f"{path!s}: more than {SARCOS_MAX_ROWS} rows")
             try:
-                values = [float(v) for v in row]
+                values = [float(v) for v in fields]
             except ValueError as err:
-                raise ValueError(f"{path!s}, line {line}: not a number ({err})") from err
+                raise ValueError(f"{path!s}, line {number}: not a number ({err})") from err
             if len(values) != 4 * n or not all(np.isfinite(values)):
-                raise ValueError(f"{path!s}, line {line}: expected {4 * n} finite numbers")
+                raise ValueError(f"{path!s}, line {number}: expected {4 * n} finite numbers")
             rows.append(values)
     if len(rows) < 2 * n:
         raise ValueError(f"{path!s}: expected at least {2 * n} rows, got {len(rows)}")

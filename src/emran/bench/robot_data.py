@@ -7,17 +7,19 @@ The streams (inputs q, qd, qdd of every joint -> the torques of every joint):
   (rows of the same trajectories), the others are streamed once in file order ("recorded"),
   then once in a shuffled order (seed 0), the same rows either way.
 - **Pinocchio**: the inverse dynamics tau = B(q) qdd + C(q, qd) qd + G(q) + F_v qd (Pinocchio's
-  RNEA plus the description's damping) of a built-in robot along the project's own training
-  references (:func:`emran.trajectory.training_references` in the robot's reference box, 4 of
-  60 s, every fourth sample (:data:`SUBSAMPLE`) of T = 0.01 s), with sensor noise on every input and
+  RNEA plus the joints' viscous friction; a voltage-driven arm's back-EMF belongs to its motor,
+  not to the joint's torque) of a built-in robot along the project's own training references
+  (:func:`emran.trajectory.training_references` in the robot's reference box, 4 of 60 s,
+  every fourth sample (:data:`SUBSAMPLE`) of T = 0.01 s), with sensor noise on every input and
   on the torque (:data:`NOISE`); and the same stream with the robot's rated payload at the
-  flange from the stream's middle on (a real change of the function), scored on the rows held
-  out of the second half.
+  flange from the stream's middle on (a real change of the function; the links unchanged),
+  scored on the rows held out of the second half.
 
 Protocol, fixed before any figure was looked at:
 
 - Every learner sees the inputs and the torques standardised by the training rows' mean and
-  standard deviation (the ranges a user would declare for their arm), except the rows marked
+  standard deviation (the scales a user who knows their arm would declare), except the rows
+  marked
   "raw units", which show what the learner does when it is not told (N m and rad as they are),
   or is told only each column's range ("declared ranges": the training rows' min and max).
 - Test, then train, one sample at a time, one pass; the score is the normalised MSE on the
@@ -32,25 +34,27 @@ Protocol, fixed before any figure was looked at:
   all the training rows at once are the batch floors.
 - The verdict of a stream compares the best EMRAN row with the best equal-size online peer
   and with the batch linear floor.
-- The row "without drift model" (the preset with q held at 1e-8) was added after the first run
-  had shown the preset forgetting in recorded order: a diagnosis of where the forgetting comes
-  from (PAPER-NOTES 30), not a candidate chosen on these streams.
+- Two rows were added after the first run had shown the preset forgetting in recorded order:
+  "without drift model" (the preset with q held at 1e-8) and "declared ranges". They are
+  diagnoses of where the loss comes from (PAPER-NOTES 30), not candidates chosen on these
+  streams, and the verdicts leave them out.
 """
 
 from __future__ import annotations
 
 import math
 import re
-import time
 from dataclasses import dataclass
+from types import SimpleNamespace
 
 import numpy as np
 
 from emran.bench import datasets
 from emran.bench._timing import Section, markdown_table
-from emran.bench.accuracy import BLOCK, PerOutput, learners
+from emran.bench.accuracy import PerOutput, learners, one_pass
 from emran.extras import installed
 from emran.network import EMRAN, EMRANConfig, Standardized
+from emran.robots.uncertainty import Uncertainty
 
 __all__ = ["HOLD_OUT", "NOISE", "SIZE", "Stream", "normalised_mse", "pinocchio_stream", "run",
            "sarcos_streams"]
@@ -61,7 +65,8 @@ SUBSAMPLE = 4
 """The Pinocchio streams keep every SUBSAMPLE-th sample of the T = 0.01 s references."""
 SIZE = 50
 """Hidden units of every network of the comparison (EMRAN capped at it)."""
-NOISE = {"q": 7.2e-4, "qd": 3.5e-3, "qdd": 0.05, "tau": 0.005}
+NOISE = {"q": float(Uncertainty.realistic().position_noise[0]),
+         "qd": float(Uncertainty.realistic().velocity_noise[0]), "qdd": 0.05, "tau": 0.005}
 """Standard deviations of the Pinocchio streams' sensor noise: q (rad) and qd (rad/s) as
 :meth:`emran.robots.Uncertainty.realistic`'s encoder and tachometer, qdd a filtered
 derivative's (rad/s^2, chosen), tau a torque sensor's as a share of each joint's largest
@@ -96,7 +101,8 @@ class Stream:
 def held_out(name, X, Y, test_from: int = 0) -> Stream:
     """A recorded-order :class:`Stream` of ``X``, ``Y`` with every :data:`HOLD_OUT`-th row held
     out; only held-out rows at index >= ``test_from`` are test rows (a stream whose function
-    changes is scored on the function it ends with)."""
+    changes is scored on the function it ends with), the others are dropped (neither learned
+    nor tested)."""
     index = np.arange(X.shape[0])
     test = index % HOLD_OUT == HOLD_OUT - 1
     train = ~test
@@ -107,6 +113,9 @@ def held_out(name, X, Y, test_from: int = 0) -> Stream:
 def sarcos_streams(path=None, rows: int | None = None) -> list[Stream]:
     """The SARCOS file (its first ``rows`` rows, default all) in recorded order and shuffled
     (see the module docstring)."""
+    if rows is not None and (isinstance(rows, bool) or not isinstance(rows, int)
+                             or rows < 2 * HOLD_OUT):
+        raise ValueError(f"rows: expected None or an integer >= {2 * HOLD_OUT}, got {rows!r}")
     X, Y = datasets.sarcos(path)
     X, Y = X[:rows], Y[:rows]
     stream = held_out("SARCOS (real 7-joint arm)", X, Y)
@@ -120,25 +129,33 @@ def pinocchio_stream(robot: str, payload_change: bool = False, seed: int = 0,
     payload from the middle on (see the module docstring)."""
     import pinocchio as pin
 
-    from emran.robots.pinocchio_model import perturbed_model
-    from emran.study.robot_setup import RobotSetup
-    from emran.trajectory import training_references
+    from emran.robots import Uncertainty, load
+    from emran.robots.pinocchio_model import build_pinocchio_model, perturbed_model
+    from emran.study.robot_setup import payload_for
+    from emran.trajectory import reference_workspace, training_references
 
-    setup = RobotSetup(robot, quick=True)
+    if isinstance(references, bool) or not isinstance(references, int) or references < 1:
+        raise ValueError(f"references: expected an integer >= 1, got {references!r}")
+    arm = load(robot)
+    model = build_pinocchio_model(arm)
     refs = training_references(seed, n=references, dt=0.01, duration=60.0,
-                               workspace=setup.workspace)
+                               workspace=reference_workspace(arm.home, arm.q_limits))
     q = np.concatenate([r.q for r in refs])[::SUBSAMPLE]
     qd = np.concatenate([r.qd for r in refs])[::SUBSAMPLE]
     qdd = np.concatenate([r.qdd for r in refs])[::SUBSAMPLE]
-    model = setup.model.model
-    loaded = perturbed_model(model, setup.robot, setup.scenarios["payload"], payload_on=True)
+    # the payload alone changes: no mass or inertia error on the links
+    payload = Uncertainty(n_joints=arm.n_joints,
+                          payload_mass=payload_for(arm, SimpleNamespace(model=model)))
+    loaded = perturbed_model(model, arm, payload, payload_on=True)
     middle = q.shape[0] // 2 if payload_change else q.shape[0]
     datas = {id(m): m.createData() for m in (model, loaded)}
     tau = np.empty_like(q)
     for k in range(q.shape[0]):
         truth = loaded if k >= middle else model
         tau[k] = pin.rnea(truth, datas[id(truth)], q[k], qd[k], qdd[k])
-    tau += setup.model.damping * qd
+    # the joint's viscous friction; a voltage-driven arm's back-EMF is the motor's, not the
+    # joint's torque
+    tau += np.array(arm.actuation.viscous_damping) * qd
     rng = np.random.default_rng(seed)
     noisy = [a + rng.normal(0.0, NOISE[key], a.shape) for a, key in
              ((q, "q"), (qd, "qd"), (qdd, "qdd"))]
@@ -165,7 +182,8 @@ class _Net:
         return np.hstack([net.predict(X) for net in self.nets])
 
     def size(self):
-        return sum(net.n_neurons for net in self.nets)
+        total = sum(net.n_neurons for net in self.nets)
+        return f"{len(self.nets)} nets, {total} neurons", total
 
 
 class _Raw:
@@ -183,53 +201,7 @@ class _Raw:
         return (self.model.predict_many(X * self.sx + self.mx) - self.my) / self.sy
 
     def size(self):
-        return self.model.n_neurons
-
-
-class _Peer:
-    """A peer of :func:`emran.bench.accuracy.learners`, one per output (:class:`PerOutput`)."""
-
-    def __init__(self, learner, params, stream):
-        self.model = PerOutput(learner, params, stream.Y.shape[1], stream.X)
-
-    def step(self, x, y):
-        return self.model.step(x, y)
-
-    def predict(self, X):
-        return np.array([self.model.predict_one(x) for x in X])
-
-    def size(self):
-        units = [model.size()[1] for model in self.model.models]
-        return None if None in units else sum(units)
-
-
-class _OneOSELM:
-    """pyoselm's OS-ELM with every output on one hidden layer (it takes 2-D targets): the
-    first block of n_hidden rows is buffered (predicted as 0), then one row at a time."""
-
-    def __init__(self, n_hidden):
-        from pyoselm import OSELMRegressor
-
-        self.model = OSELMRegressor(n_hidden=n_hidden, activation_func="sigmoid", random_state=0)
-        self.n_init, self.buffer, self.ready = n_hidden, [], False
-
-    def step(self, x, y):
-        if not self.ready:
-            self.buffer.append((x, y))
-            if len(self.buffer) == self.n_init:
-                self.model.partial_fit(np.array([b[0] for b in self.buffer]),
-                                       np.array([b[1] for b in self.buffer]))
-                self.ready, self.buffer = True, []
-            return np.zeros_like(y)
-        y_hat = np.asarray(self.model.predict(x[None, :]), dtype=float).reshape(y.shape)
-        self.model.partial_fit(x[None, :], y[None, :])
-        return y_hat
-
-    def predict(self, X):
-        return np.asarray(self.model.predict(X), dtype=float).reshape(X.shape[0], -1)
-
-    def size(self):
-        return self.n_init
+        return f"{self.model.n_neurons} neurons", self.model.n_neurons
 
 
 def _ridge(stream, quadratic):
@@ -246,15 +218,19 @@ def _ridge(stream, quadratic):
 
 
 def _raw_range(unit, scale):
-    """The (2, k) [min, max] of the training rows in raw units: the ranges a user declares."""
+    """The (2, k) [min, max] of the training rows in raw units: the ranges a user declares
+    (a constant column's widened by 1 about its value)."""
     mean, std = scale
     raw = unit * std + mean
-    return np.stack([raw.min(axis=0), raw.max(axis=0)])
+    low, high = raw.min(axis=0), raw.max(axis=0)
+    flat = high <= low
+    return np.stack([np.where(flat, low - 0.5, low), np.where(flat, high + 0.5, high)])
 
 
-def roster(stream, scale):
+def roster(stream, scale, peers=True):
     """(name, kind, make) of every learner set beside each other on ``stream``; kind is
-    "ours", "peer" or "batch"."""
+    "ours", "diagnosis" (a row added after the first results, left out of the verdicts),
+    "peer" (with ``peers``) or "batch"."""
     m, n = stream.X.shape[1], stream.Y.shape[1]
     preset = EMRANConfig.online(max_neurons=SIZE)
     steady = preset.replace(**STEADY)
@@ -264,20 +240,20 @@ def roster(stream, scale):
             lambda: _Raw(EMRAN(m, n, preset, seed=0), scale)),
            ("Standardized(EMRAN online), raw units", "ours",
             lambda: _Raw(Standardized(EMRAN(m, n, preset, seed=0)), scale)),
-           ("Standardized(EMRAN online), declared ranges, raw units", "ours",
+           ("Standardized(EMRAN online), declared ranges, raw units", "diagnosis",
             lambda: _Raw(Standardized(EMRAN(m, n, preset, seed=0), x_range=_raw_range(
                 stream.X, scale[:2]), y_range=_raw_range(stream.Y, scale[2:])), scale)),
-           ("EMRAN online without drift model, one net per joint", "ours",
+           ("EMRAN online without drift model, one net per joint", "diagnosis",
             lambda: _Net(steady, m, n, True))]
-    peers = {learner.name: learner for learner in learners(peers=True)}
+    library = {learner.name: learner for learner in learners(peers=peers)}
     for name, params in PEER_GRID.items():
-        if name in peers:
-            label = f"{name}, one per joint"
-            out.append((label, "peer",
-                        lambda learner=peers[name], params=params: _Peer(learner, params,
-                                                                         stream)))
-    if installed("pyoselm"):
-        out.append(("pyoselm OS-ELM, one net", "peer", lambda: _OneOSELM(SIZE)))
+        if name in library:
+            out.append((f"{name}, one per joint", "peer",
+                        lambda learner=library[name], params=params: PerOutput(
+                            learner, params, n, stream.X)))
+    if "pyoselm OS-ELM" in library:  # one hidden layer for every output (2-D targets)
+        out.append(("pyoselm OS-ELM, one net", "peer",
+                    lambda: library["pyoselm OS-ELM"].make({"n_hidden": SIZE}, stream)))
     if installed("sklearn"):
         out += [("linear ridge (batch floor)", "batch", lambda: False),
                 ("quadratic ridge (batch floor)", "batch", lambda: True)]
@@ -301,27 +277,12 @@ def _standardised(stream):
     return unit, (mx, sx, my, sy)
 
 
-def one_pass(model, stream):
-    """(prequential nMSE, per-block us/sample, test nMSE) of one test-then-train pass."""
-    Y_hat = np.empty_like(stream.Y)
-    blocks = []
-    with np.errstate(all="ignore"):
-        for s in range(0, stream.X.shape[0], BLOCK):
-            e = min(s + BLOCK, stream.X.shape[0])
-            start = time.perf_counter()
-            for i in range(s, e):
-                Y_hat[i] = model.step(stream.X[i], stream.Y[i])
-            blocks.append((time.perf_counter() - start) / (e - s) * 1e6)
-        test = normalised_mse(model.predict(stream.X_test), stream.Y_test)
-    return normalised_mse(Y_hat, stream.Y), blocks[1:] or blocks, test
-
-
-def evaluate(stream, progress=None) -> dict:
+def evaluate(stream, peers=True, progress=None) -> dict:
     """Every learner of :func:`roster` on ``stream``: {name: {kind, test_nmse, prequential_nmse,
     us_per_sample, units}}."""
     unit, scale = _standardised(stream)
     out = {}
-    for name, kind, make in roster(unit, scale):
+    for name, kind, make in roster(unit, scale, peers):
         if progress is not None:
             progress(f"{stream.name} ({stream.order}): {name}")
         if kind == "batch":
@@ -329,10 +290,10 @@ def evaluate(stream, progress=None) -> dict:
                 _ridge(unit, make()), unit.Y_test), "prequential_nmse": None,
                 "us_per_sample": None, "units": None}
             continue
-        model = make()
         try:
-            preq, blocks, test = one_pass(model, unit)
-            units = model.size()
+            model = make()
+            preq, blocks, test = one_pass(model, unit, score=normalised_mse)
+            units = model.size()[1]
         except (ValueError, FloatingPointError, np.linalg.LinAlgError) as err:
             preq, blocks, test, units = math.inf, [math.nan], math.inf, f"failed: {err}"
         out[name] = {"kind": kind, "test_nmse": test, "prequential_nmse": preq,
@@ -343,7 +304,7 @@ def evaluate(stream, progress=None) -> dict:
 def verdict(stream_name, order, rows) -> str:
     """The stream's sentence: the best EMRAN row against the best equal-size online peer and
     the batch linear floor (both targets of issue 25)."""
-    ours = {k: v for k, v in rows.items() if v["kind"] == "ours"}
+    ours = {k: v for k, v in rows.items() if v["kind"] == "ours"}  # not the diagnoses
     peers = {k: v for k, v in rows.items() if v["kind"] == "peer"}
     best = min(ours, key=lambda k: ours[k]["test_nmse"])
     floor = rows.get("linear ridge (batch floor)")
@@ -416,9 +377,7 @@ def run(quick=False, peers=True, progress=None, sarcos_path=None):
         where = datasets.sarcos_path(sarcos_path)
         text += [f"SARCOS skipped: no data file at `{where}` (set `EMRAN_SARCOS`).", ""]
     for stream in found:
-        rows = evaluate(stream, progress)
-        if not peers:
-            rows = {k: v for k, v in rows.items() if v["kind"] != "peer"}
+        rows = evaluate(stream, peers, progress)
         data.setdefault(stream.name, {})[stream.order] = rows
         ordered = sorted(rows, key=lambda k: rows[k]["test_nmse"])
         text += [f"### {stream.name}, {stream.order} order ({stream.X.shape[0]} training rows, "
