@@ -16,6 +16,7 @@ import tempfile
 from pathlib import Path
 
 import emran
+from emran.bench import CASES as BENCH_CASES
 from emran.extras import extra_for, require
 from emran.files import find_section, replace_section, staged, write_text
 from emran.progress import Progress, compile_note
@@ -254,7 +255,8 @@ def _bench(args) -> int:
              f"{'without' if args.no_peers else 'with'} the peer libraries; {compile_note()}")
     with Progress(first) as progress:
         text = run_benchmarks(quick=args.quick, peers=not args.no_peers, progress=progress,
-                              command=" ".join(["emran", *sys.argv[1:]]))
+                              command=" ".join(["emran", *sys.argv[1:]]),
+                              **({"cases": tuple(args.cases)} if args.cases else {}))
     write_text(out, text)
     print(f"\nwritten: {out}")
     return 0
@@ -509,6 +511,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="output file (default: BENCHMARKS.md)")
     bench.add_argument("--no-peers", action="store_true",
                        help="emran's own cases only (no optional peer libraries)")
+    bench.add_argument("--cases", nargs="+", metavar="CASE", choices=BENCH_CASES,
+                       help="only these sections, in this order (default: all of "
+                            f"{', '.join(BENCH_CASES)}); the file holds only them")
     bench.set_defaults(run=_bench)
 
     exp = sub.add_parser("export", help="write the controller as C: a header with a trained "

@@ -96,3 +96,24 @@ def test_one_pass_on_a_tiny_problem_is_prequential():
     preq, blocks, test = accuracy.one_pass(learner.make(learner.grid[0], problem), problem)
     assert math.isfinite(preq) and math.isfinite(test) and test < preq  # learnt something
     assert len(blocks) == 2 and all(b > 0 for b in blocks)
+
+
+def test_emran_bench_cases_runs_only_the_sections_named_in_their_order(tmp_path, monkeypatch):
+    """--cases reaches run_benchmarks as given, and the file written is what it returns."""
+    import emran.bench
+    from emran.cli import main
+
+    seen = {}
+
+    def fake(**kw):
+        seen.update(kw)
+        return "# only these\n"
+
+    monkeypatch.setattr(emran.bench, "run_benchmarks", fake)
+    out = tmp_path / "B.md"
+    assert main(["bench", "--cases", "robot_data", "accuracy", "--out", str(out)]) == 0
+    assert seen["cases"] == ("robot_data", "accuracy")
+    assert out.read_text() == "# only these\n"
+    seen.clear()
+    assert main(["bench", "--out", str(out)]) == 0
+    assert "cases" not in seen  # every case, run_benchmarks' default
