@@ -24,8 +24,10 @@ settings.register_profile("emran", deadline=None)
 settings.register_profile("ci", deadline=None, derandomize=True)
 settings.load_profile("ci" if os.environ.get("CI") else "emran")
 
-SYSTEM_DEPENDENCIES = {"/usr/bin/chromium": "tests/docs/test_browser.py (Debian's chromium)",
-                       "/usr/bin/clang": "tests/export/test_export_fuzz.py (Debian's clang, libFuzzer)"}
+SYSTEM_DEPENDENCIES = {
+    "/usr/bin/chromium": "tests/docs/test_browser.py (Debian's chromium)",
+    "/usr/bin/clang": "tests/export/test_export_fuzz.py (Debian's clang, libFuzzer)",
+}
 """What the suite needs from the system; tools/install-system-deps.sh installs each."""
 
 
