@@ -299,9 +299,8 @@ class PerOutput:
         self.step(x, y)
 
     def predict(self, X) -> np.ndarray:
-        """(N, n): each output's learner on the rows of ``X``."""
-        return np.column_stack([np.ravel(model.predict(np.asarray(X, dtype=float)))
-                                for model in self.models])
+        """(N, n): :meth:`predict_one` of each row of ``X``."""
+        return np.array([self.predict_one(x) for x in np.asarray(X, dtype=float)])
 
     def size(self):
         """(description, the hidden units of all the learners or None if one does not count

@@ -6,7 +6,7 @@ The streams (inputs q, qd, qdd of every joint -> the torques of every joint):
   real 7-joint arm in the order they were recorded; every fifth row (:data:`HOLD_OUT`) is held out
   (rows of the same trajectories), the others are streamed once in file order ("recorded"),
   then once in a shuffled order (seed 0), the same rows either way.
-- **Pinocchio**: the inverse dynamics tau = B(q) qdd + C(q, qd) qd + G(q) + F_v qd (Pinocchio's
+- **Pinocchio**: the inverse dynamics (22) tau = B(q) qdd + C(q, qd) qd + G(q) + F_v qd (Pinocchio's
   RNEA plus the joints' viscous friction; a voltage-driven arm's back-EMF belongs to its motor,
   not to the joint's torque) of a built-in robot along the project's own training references
   (:func:`emran.trajectory.training_references` in the robot's reference box, 4 of 60 s,
@@ -45,7 +45,6 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
-from types import SimpleNamespace
 
 import numpy as np
 
@@ -129,32 +128,32 @@ def pinocchio_stream(robot: str, payload_change: bool = False, seed: int = 0,
     payload from the middle on (see the module docstring)."""
     import pinocchio as pin
 
-    from emran.robots import Uncertainty, load
-    from emran.robots.pinocchio_model import build_pinocchio_model, perturbed_model
+    from emran.robots import load
+    from emran.robots.pinocchio_model import PinocchioModel, perturbed_model
     from emran.study.robot_setup import payload_for
     from emran.trajectory import reference_workspace, training_references
 
     if isinstance(references, bool) or not isinstance(references, int) or references < 1:
         raise ValueError(f"references: expected an integer >= 1, got {references!r}")
     arm = load(robot)
-    model = build_pinocchio_model(arm)
+    nominal = PinocchioModel(arm)
+    model = nominal.model
     refs = training_references(seed, n=references, dt=0.01, duration=60.0,
                                workspace=reference_workspace(arm.home, arm.q_limits))
     q = np.concatenate([r.q for r in refs])[::SUBSAMPLE]
     qd = np.concatenate([r.qd for r in refs])[::SUBSAMPLE]
     qdd = np.concatenate([r.qdd for r in refs])[::SUBSAMPLE]
     # the payload alone changes: no mass or inertia error on the links
-    payload = Uncertainty(n_joints=arm.n_joints,
-                          payload_mass=payload_for(arm, SimpleNamespace(model=model)))
+    payload = Uncertainty(n_joints=arm.n_joints, payload_mass=payload_for(arm, nominal))
     loaded = perturbed_model(model, arm, payload, payload_on=True)
     middle = q.shape[0] // 2 if payload_change else q.shape[0]
     datas = {id(m): m.createData() for m in (model, loaded)}
     tau = np.empty_like(q)
     for k in range(q.shape[0]):
         truth = loaded if k >= middle else model
-        tau[k] = pin.rnea(truth, datas[id(truth)], q[k], qd[k], qdd[k])
-    # the joint's viscous friction; a voltage-driven arm's back-EMF is the motor's, not the
-    # joint's torque
+        tau[k] = pin.rnea(truth, datas[id(truth)], q[k], qd[k], qdd[k])  # B qdd + C qd + G, (22)
+    # + F_v qd of (22), the joints' viscous friction; a voltage-driven arm's back-EMF is the
+    # motor's, not the joint's torque
     tau += np.array(arm.actuation.viscous_damping) * qd
     rng = np.random.default_rng(seed)
     noisy = [a + rng.normal(0.0, NOISE[key], a.shape) for a, key in
@@ -179,7 +178,7 @@ class _Net:
                          for j, net in enumerate(self.nets)])
 
     def predict(self, X):
-        return np.hstack([net.predict(X) for net in self.nets])
+        return np.hstack([net.predict_many(X) for net in self.nets])
 
     def size(self):
         total = sum(net.n_neurons for net in self.nets)
