@@ -305,3 +305,20 @@ def test_a_tutorial_that_raises_fails_the_strict_build(tmp_path, code, fails):
     done = mkdocs_build(tmp_path / "mkdocs.yml", tmp_path / "site")
     assert (done.returncode != 0) == fails, done.stderr
     assert ("broken tutorial" in done.stdout + done.stderr) == fails
+
+
+def test_the_pages_prose_names_the_committed_sweeps_draws_and_runs():
+    """The sentences beside the generated sweep sections say what the committed summary holds
+    (they went stale once, at 200 draws)."""
+    summary = json.loads((ROOT / "docs/results/sweep-2link/summary.json").read_text())
+    draws = {cell["draws"] for cell in summary["cells"].values()}
+    assert len(draws) == 1
+    results = (ROOT / "docs/results.md").read_text()
+    guide = (ROOT / "docs/guide.md").read_text()
+    said = re.search(r"\((\d+) draws of the uncertainty per scenario", results)
+    assert said, "the Results page's sweep sentence"
+    assert {int(said.group(1))} == draws
+    found = re.search(r"its (\d+) draws per scenario\s*\n?\s*\(([\d,]+) runs", guide)
+    assert found, "the guide's sweep sentence"
+    assert int(found.group(1)) == int(said.group(1))
+    assert int(found.group(2).replace(",", "")) == summary["runs"]
