@@ -6,7 +6,7 @@ import inspect
 import numpy as np
 import pytest
 
-from emran import EMRAN, EMRANConfig
+from emran import EMRAN, EMRANConfig, compat
 from emran.network import emran as emran_module
 from emran.network.config import DEFAULT_CAPACITY
 
@@ -21,7 +21,8 @@ def noise(seed, N, m, n):
 
 
 def test_the_presets_are_every_classmethod_that_makes_a_config():
-    assert PRESETS == ["mran", "online", "paper", "ran"]
+    assert PRESETS == ["mran", "online", "paper", "ran", "trajectory"]
+    assert sorted(compat.PRESETS) == PRESETS  # the adapters' names find every preset
     for name in PRESETS:
         assert isinstance(getattr(EMRANConfig, name)(), EMRANConfig)
 

@@ -138,7 +138,8 @@ def test_an_integer_field_takes_its_lowest_value_and_refuses_below(name, low):
 
 
 @pytest.mark.parametrize("name", ["adaptive", "winner_only", "pruning", "linear_tail",
-                                  "relative_thresholds", "joint_output_weights"])
+                                  "relative_thresholds", "joint_output_weights",
+                                  "tail_per_output"])
 def test_a_flag_must_be_a_bool(name):
     for bad in (1, 0, "True", None):
         with pytest.raises(ValueError, match=rf"^{name} must be a bool, got"):
@@ -158,6 +159,11 @@ def test_the_named_choices_and_their_combinations():
     for changes in (dict(winner_only=False), dict(update_rule="lms", adaptive=False)):
         with pytest.raises(ValueError, match="joint_output_weights needs winner_only=True"):
             EMRANConfig(joint_output_weights=True, **changes)
+    assert EMRANConfig(linear_tail=True, tail_per_output=True).tail_per_output
+    for changes in (dict(linear_tail=False), dict(winner_only=False),
+                    dict(joint_output_weights=True)):
+        with pytest.raises(ValueError, match="tail_per_output needs linear_tail=True"):
+            EMRANConfig(**{"linear_tail": True, "tail_per_output": True, **changes})
 
 
 def test_the_decaying_schedule_needs_its_minimum_below_its_maximum():

@@ -44,6 +44,8 @@ CONFIGS = {
                                              process_noise_ratio=1e-2),
     "online-joint": EMRANConfig.online(joint_output_weights=True, prune_window=5,
                                        prune_threshold=0.05),
+    "online-tail-per-output": EMRANConfig.online(tail_per_output=True, prune_window=5,
+                                                 prune_threshold=0.05),
 }
 
 

@@ -16,7 +16,7 @@ import pytest
 
 from emran import EMRAN, EMRANConfig
 from emran.network import state_checksum
-from emran.network.emran import FORMAT_VERSION, V3_FIELDS, V4_FIELDS
+from emran.network.emran import FIELDS_SINCE, FORMAT_VERSION
 from emran.network.kernels import CAPACITY, N_NEURONS, learn
 
 VB = EMRANConfig.paper(noise_estimator="vb")
@@ -324,15 +324,16 @@ def test_a_format_1_file_reads_with_fresh_gate_counters_and_vb_state(tmp_path):
 
 @pytest.mark.parametrize("config, version", [
     (EMRANConfig.paper(), 2), (EMRANConfig.paper(linear_tail=True), 3),
-    (EMRANConfig.online(), FORMAT_VERSION)])
+    (EMRANConfig.online(), 4), (EMRANConfig.online(tail_per_output=True), 5)])
 def test_a_file_of_an_older_format_holds_only_that_formats_fields(tmp_path, config, version):
     """An older emran reads a format it knows, whose config names no later field."""
     EMRAN(1, 1, config).save(tmp_path / "net.npz")
     arrays = read(tmp_path / "net.npz")
     assert int(arrays["format_version"]) == version
     fields = set(json.loads(str(arrays["meta"]))["config"])
-    assert fields.isdisjoint(V4_FIELDS) == (version < FORMAT_VERSION)
-    assert fields.isdisjoint(V3_FIELDS) == (version < 3)
+    for since, added in FIELDS_SINCE.items():
+        assert fields.isdisjoint(added) == (version < since), since
+    assert max(FIELDS_SINCE) == FORMAT_VERSION
 
 
 def test_a_failed_save_leaves_the_old_file_and_no_partial_one(tmp_path, monkeypatch):
@@ -392,6 +393,8 @@ MODES = {
     "relative": EMRANConfig.paper(relative_thresholds=True, scale_window=5,
                                   **{**GROW, "distance_threshold": 0.02}),
     "joint": EMRANConfig.paper(joint_output_weights=True, **GROW),
+    "tail-per-output": EMRANConfig.paper(noise_estimator="vb", linear_tail=True,
+                                         tail_per_output=True, **GROW),
     "mran": EMRANConfig.mran(distance_decay=None, **GROW),
 }
 

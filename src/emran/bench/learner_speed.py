@@ -22,7 +22,8 @@ import numpy as np
 from emran.bench._timing import Section, markdown_table, measure
 from emran.network import EMRAN, EMRANConfig
 
-__all__ = ["VARIANTS", "cold_start", "fixed_size_network", "run", "smooth_stream", "step_timing"]
+__all__ = ["OUTPUT_SHAPES", "VARIANTS", "cold_start", "fixed_size_network", "online_network",
+           "output_cost", "output_stream", "run", "smooth_stream", "step_timing"]
 
 N_INPUTS, N_OUTPUTS = 6, 2
 SIZES = (1, 5, 12, 25, 50, 100)
@@ -166,6 +167,88 @@ def batch_timing(sizes, repeats, X, Y):
     return out
 
 
+OUTPUT_SHAPES = ((18, 6), (21, 7))
+"""(inputs, outputs) of the many-output timing: a 6-joint arm's and a 7-joint arm's inverse
+dynamics, (q, qdot, qddot) -> tau."""
+OUTPUT_NEURONS = 25  # the online preset's cap
+OUTPUT_TARGET = 3.0  # issue 25: n outputs with the tail at <= 3x the cost of one
+
+
+def output_stream(n_samples, n_inputs, n_outputs, seed=0):
+    """x uniform in [-1, 1]^m, y_i = sin(2 x_i) + x_(m-1-i): a smooth map with a linear part.
+
+    >>> [a.shape for a in output_stream(3, 4, 2)]
+    [(3, 4), (3, 2)]
+    """
+    X = np.random.default_rng(seed).uniform(-1.0, 1.0, (n_samples, n_inputs))
+    return X, np.sin(2 * X[:, :n_outputs]) + X[:, ::-1][:, :n_outputs]
+
+
+def online_network(n_inputs, n_outputs, per_output, n_neurons=OUTPUT_NEURONS, seed=0):
+    """``EMRANConfig.online()`` grown to ``n_neurons`` (its cap) that no longer prunes, with
+    the linear tail's covariance joint or per output (PAPER-NOTES 31)."""
+    cfg = EMRANConfig.online(max_neurons=n_neurons, prune_threshold=0.0,
+                             tail_per_output=per_output)
+    net = EMRAN(n_inputs, n_outputs, cfg, seed=seed)
+    X, Y = output_stream(400 * n_neurons, n_inputs, n_outputs, seed=seed + 1)
+    for x, y in zip(X, Y, strict=True):
+        if net.n_neurons == n_neurons:
+            return net
+        net.learn_one(x, y)
+    raise RuntimeError(f"the stream grew only {net.n_neurons} of {n_neurons} neurons")
+
+
+def output_cost(repeats, block_seconds):
+    """Per-step and ``learn_many`` microseconds of the online preset at 1 and at n outputs,
+    the tail's covariance joint and per output, for each shape of :data:`OUTPUT_SHAPES`."""
+    out = {}
+    for m, n in OUTPUT_SHAPES:
+        X, Y = output_stream(4000, m, max(n, 1), seed=98)
+        for outputs in (1, n):
+            for per_output in (False, True):
+                net = online_network(m, outputs, per_output)
+                timing, steps = step_timing(net, X, Y[:, :outputs], repeats, block_seconds)
+                Xb, Yb = X[:2000], Y[:2000, :outputs]
+                batch = measure(lambda net=net, Xb=Xb, Yb=Yb: net.learn_many(Xb, Yb),
+                                repeats=repeats, warmup=1)
+                if net.n_neurons != OUTPUT_NEURONS:
+                    raise RuntimeError(f"{m} inputs, {outputs} outputs: the size changed")
+                out[f"{m}x{outputs}, {'per output' if per_output else 'joint'}"] = {
+                    "inputs": m, "outputs": outputs, "per_output": per_output,
+                    "step_us": timing.per(steps)[0], "learn_many_us": batch.per(2000)[0]}
+    return out
+
+
+def _output_section(cost):
+    """The many-output table and its verdicts, from :func:`output_cost`'s figures."""
+    rows, verdict = [], []
+    for m, n in OUTPUT_SHAPES:
+        one = cost[f"{m}x1, per output"]
+        for outputs in (1, n):
+            for mode in ("joint", "per output"):
+                c = cost[f"{m}x{outputs}, {mode}"]
+                rows.append([m, outputs, mode, _fmt(c["step_us"]),
+                             f"{c['step_us'] / one['step_us']:.2f}",
+                             _fmt(c["learn_many_us"]),
+                             f"{c['learn_many_us'] / one['learn_many_us']:.2f}"])
+        many, joint = cost[f"{m}x{n}, per output"], cost[f"{m}x{n}, joint"]
+        ratio = many["step_us"] / one["step_us"]
+        met = "met" if ratio <= OUTPUT_TARGET else "missed"
+        verdict.append(
+            f"- {m} inputs, {n} outputs, per-output tail blocks: **{ratio:.2f}x** one output's "
+            f"step (target <= {OUTPUT_TARGET:g}x): **{met}**; "
+            f"{many['learn_many_us'] / one['learn_many_us']:.2f}x inside `learn_many`, where "
+            f"no Python call is shared. The joint tail block costs "
+            f"{joint['step_us'] / one['step_us']:.1f}x.")
+    return [
+        f"Many outputs: `EMRANConfig.online()` at its cap of {OUTPUT_NEURONS} neurons, the linear "
+        "tail's covariance one block over [lambda_0, A] (`joint`, the preset) or one block per "
+        "output (`tail_per_output=True`, PAPER-NOTES 31); ratios against one output with the "
+        "same inputs and per-output blocks (one output is one block either way).", "",
+        markdown_table(["inputs", "outputs", "tail covariance", "step us", "x one output",
+                        "learn_many us", "x one output"], rows), "", *verdict]
+
+
 def _label(backend, winner, adaptive):
     return f"{backend}, {'winner' if winner else 'full'}, {'AEKF' if adaptive else 'EKF'}"
 
@@ -258,6 +341,8 @@ def run(quick=False, peers=True, progress=None):
                        rows + batch_rows), "",
         *verdict,
     ]
+    data["many_outputs"] = output_cost(repeats, block)
+    text += ["", *_output_section(data["many_outputs"])]
     if at12 > TARGET_US:
         prof_rows, prof_total = _profile(fixed_size_network(mid), X[:2000], Y[:2000])
         floor = call_floor(repeats)

@@ -38,6 +38,12 @@ Protocol, fixed before any figure was looked at:
   "without drift model" (the preset with q held at 1e-8) and "declared ranges". They are
   diagnoses of where the loss comes from (PAPER-NOTES 30), not candidates chosen on these
   streams, and the verdicts leave them out.
+- Two candidates were added later, each chosen away from these streams: the
+  ``EMRANConfig.trajectory()`` preset, one net per joint (chosen on the seed-1 Pinocchio
+  streams by ``tools/choose_trajectory_preset.py``, PAPER-NOTES 32; one net for all joints
+  would hold a joint output block of some 500 parameters), and the online preset as one net
+  with the tail's covariance per output (``tail_per_output``, PAPER-NOTES 31: a choice of
+  cost, made on timings).
 """
 
 from __future__ import annotations
@@ -56,7 +62,7 @@ from emran.network import EMRAN, EMRANConfig, Standardized
 from emran.robots.uncertainty import Uncertainty
 
 __all__ = ["HOLD_OUT", "NOISE", "SIZE", "Stream", "normalised_mse", "pinocchio_stream", "run",
-           "sarcos_streams"]
+           "sarcos_streams", "test_nmse"]
 
 HOLD_OUT = 5
 """Every HOLD_OUT-th row of a stream is held out for the test."""
@@ -233,8 +239,12 @@ def roster(stream, scale, peers=True):
     m, n = stream.X.shape[1], stream.Y.shape[1]
     preset = EMRANConfig.online(max_neurons=SIZE)
     steady = preset.replace(**STEADY)
+    trajectory = EMRANConfig.trajectory(max_neurons=SIZE)
     out = [("EMRAN online, one net", "ours", lambda: _Net(preset, m, n, False)),
+           ("EMRAN online, one net, tail per output", "ours", lambda: _Net(
+               preset.replace(tail_per_output=True), m, n, False)),
            ("EMRAN online, one net per joint", "ours", lambda: _Net(preset, m, n, True)),
+           ("EMRAN trajectory, one net per joint", "ours", lambda: _Net(trajectory, m, n, True)),
            ("EMRAN online, one net, raw units", "ours",
             lambda: _Raw(EMRAN(m, n, preset, seed=0), scale)),
            ("Standardized(EMRAN online), raw units", "ours",
@@ -257,6 +267,14 @@ def roster(stream, scale, peers=True):
         out += [("linear ridge (batch floor)", "batch", lambda: False),
                 ("quadratic ridge (batch floor)", "batch", lambda: True)]
     return out
+
+
+def test_nmse(config, stream, per_joint=True) -> float:
+    """The test nMSE of EMRAN with ``config`` on ``stream`` by this benchmark's protocol (the
+    stream standardised by its training rows, one pass, test then train)."""
+    unit, _ = _standardised(stream)
+    model = _Net(config, unit.X.shape[1], unit.Y.shape[1], per_joint)
+    return one_pass(model, unit, score=normalised_mse)[2]
 
 
 def normalised_mse(Y_hat, Y) -> float:

@@ -11,8 +11,8 @@ library, so ``import emran.compat`` works without the extras.
 
 from emran.network import EMRANConfig
 
-PRESETS = {"paper": EMRANConfig.paper, "online": EMRANConfig.online, "mran": EMRANConfig.mran,
-           "ran": EMRANConfig.ran}
+PRESETS = {"paper": EMRANConfig.paper, "online": EMRANConfig.online,
+           "trajectory": EMRANConfig.trajectory, "mran": EMRANConfig.mran, "ran": EMRANConfig.ran}
 
 
 def build_config(config=None, changes=None):
@@ -20,7 +20,7 @@ def build_config(config=None, changes=None):
 
     Parameters
     ----------
-    config : None, {"paper", "online", "mran", "ran"} or EMRANConfig
+    config : None, {"paper", "online", "trajectory", "mran", "ran"} or EMRANConfig
         The base settings: None is ``"paper"``, a name picks the preset of that name.
     changes : dict, optional
         Field values that replace the base's (validated again by ``EMRANConfig``).

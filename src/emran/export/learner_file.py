@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from emran.network import EMRAN, EMRANConfig, state_checksum
-from emran.network.emran import V3_FIELDS, V4_FIELDS
+from emran.network.emran import LATER_FIELDS
 
 __all__ = ["FORMAT_VERSION", "STATE_KEYS", "read_learner", "write_learner"]
 
@@ -43,7 +43,7 @@ def read_learner(path):
             arrays = {k: f[k] for k in f.files}
     if int(arrays["format_version"]) != FORMAT_VERSION:
         defaults = EMRANConfig()
-        later = [f"{f}={getattr(net.config, f)!r}" for f in (*V3_FIELDS, *V4_FIELDS)
+        later = [f"{f}={getattr(net.config, f)!r}" for f in LATER_FIELDS
                  if getattr(net.config, f) != getattr(defaults, f)]
         raise ValueError(f"this emran saves format_version {int(arrays['format_version'])}; "
                          f"the exporter reads version {FORMAT_VERSION}: the C learner does "

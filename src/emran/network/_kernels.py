@@ -40,6 +40,7 @@ from emran.network._state import (
     C_RELATIVE,
     C_RMS,
     C_SCHEDULE,
+    C_TAIL_BLOCKS,
     C_VB,
     C_WINNER,
     C_XI,
@@ -277,9 +278,12 @@ def _load_covariance(z0, nz, no, fs, ist, cfg_i, P, into_P):
     n, m = cfg_i[C_N], cfg_i[C_M]
     if cfg_i[C_WINNER]:
         bu = _unit_block(cfg_i)
-        # only the two diagonal blocks are written: the cross blocks of P* are zero, and no
+        # only the diagonal blocks are written: the cross blocks of P* are zero, and no
         # reader (``_filter``, ``_gate_statistic``) looks at them
-        _copy_square(fs, ist[OFF_P0], _output_stride(ist, cfg_i), no, P, 0, into_P)
+        # the per-output tail blocks (PAPER-NOTES 31) are read and updated where they are
+        # stored (``_tail_covariance``), not copied
+        if not cfg_i[C_TAIL_BLOCKS]:
+            _copy_square(fs, ist[OFF_P0], _output_stride(ist, cfg_i), no, P, 0, into_P)
         if nz == 1:
             _copy_square(fs, ist[OFF_PB] + z0 * bu * bu, bu, bu, P, no, into_P)
     else:
@@ -344,6 +348,48 @@ def _copy_square(fs, start, stride, size, P, at, into_P):
                 P[at + i, at + k] = fs[start + i * stride + k]
             else:
                 fs[start + i * stride + k] = P[at + i, at + k]
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _tail_output(j, n, m):
+    """The output whose linear part holds parameter j of [lambda_0, A] (A row-major, n m)."""
+    return j if j < n else (j - n) // m
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _tail_covariance(fs, ist):
+    """The stored covariance of the linear part, (l, l): with ``tail_per_output`` its blocks
+    are read and updated in place (PAPER-NOTES 31)."""
+    nl = _linear_size(ist)
+    return _matrix(fs[ist[OFF_P0] : ist[OFF_P0] + nl * nl], nl, nl)
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _covariance_gradient(P, Pt, H, split, nl, per_output, m, q, U):
+    """U = P H + q H for P = blockdiag(P[:split, :split], P[split:, split:]) (PAPER-NOTES 13),
+    summing over each row's diagonal block only; with ``per_output`` the first block is
+    itself n blocks, output i's over [lambda_0i, A_i], read from the stored ``Pt``
+    (PAPER-NOTES 31), whose rows of H are zero outside column i. The other entries of P are
+    never read."""
+    nu, n = H.shape
+    for j in range(nu):
+        if per_output and j < nl:
+            i = _tail_output(j, n, m)
+            for c in range(n):
+                U[j, c] = 0.0  # (P H)[j, c] = 0 and H[j, c] = 0 for c != i
+            t = q * H[j, i] + Pt[j, i] * H[i, i]
+            for k in range(n + i * m, n + i * m + m):
+                t += Pt[j, k] * H[k, i]
+            U[j, i] = t
+            continue
+        lo, hi = (0, split) if j < split else (split, nu)  # j's diagonal block of P
+        for c in range(n):
+            # a local sum: U shares ``work`` with H, so accumulating in U[j, c] would make
+            # every term wait for the previous store
+            t = q * H[j, c]
+            for k in range(lo, hi):
+                t += P[j, k] * H[k, c]
+            U[j, c] = t
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -458,15 +504,9 @@ def _filter(w, P, H, e, split, fs, ist, cfg_f, cfg_i, work, o):
     q = _step_noise(fs, ist, cfg_i, n)  # this step's q: last step's estimate
     U = _matrix(work[o : o + nu * n], nu, n)  # P+ H, then P- H = P+ H + q H
     o += nu * n
-    for j in range(nu):
-        lo, hi = (0, split) if j < split else (split, nu)  # j's diagonal block of P
-        for i in range(n):
-            # a local sum: U shares ``work`` with H, so accumulating in U[j, i] would make
-            # every term wait for the previous store
-            t = 0.0
-            for k in range(lo, hi):
-                t += P[j, k] * H[k, i]
-            U[j, i] = t
+    nl, per_output, m = _linear_size(ist), cfg_i[C_TAIL_BLOCKS], cfg_i[C_M]
+    Pt = _tail_covariance(fs, ist)
+    _covariance_gradient(P, Pt, H, split, nl, per_output, m, 0.0, U)
     R = work[o : o + n]
     o += n
     undo = work[o : o + n + 1]  # window slots the pushes overwrite, restored on failure
@@ -510,10 +550,7 @@ def _filter(w, P, H, e, split, fs, ist, cfg_f, cfg_i, work, o):
         o += n * n
         for i in range(n):
             for k in range(n):
-                t = 0.0
-                for j in range(nu):
-                    t += H[j, i] * U[j, k]
-                A[i, k] = t
+                A[i, k] = _gradient_product(H, U, nl, per_output, m, i, k, 0.0)
         Sv = _matrix(work[o : o + n * n], n, n)
         Lv = _matrix(work[o + n * n : o + 2 * n * n], n, n)
         alpha = _vb_noise(e, A, vb, cfg_f[RHO_V], cfg_f[R_FLOOR], R, beta, Sv, Lv,
@@ -525,10 +562,8 @@ def _filter(w, P, H, e, split, fs, ist, cfg_f, cfg_i, work, o):
     for i in range(n):
         finite = finite and math.isfinite(R[i])
         for k in range(n):
-            s = R[i] if i == k else 0.0
-            for j in range(nu):
-                s += H[j, i] * U[j, k]
-            Sm[i, k] = s
+            Sm[i, k] = _gradient_product(H, U, nl, per_output, m, i, k,
+                                         R[i] if i == k else 0.0)
     Lc = _matrix(work[o : o + n * n], n, n)  # S = Lc Lc^T
     o += n * n
     if not (finite and alpha >= 0.0 and _cholesky(Sm, Lc)):
@@ -538,37 +573,115 @@ def _filter(w, P, H, e, split, fs, ist, cfg_f, cfg_i, work, o):
     o += n * nu
     a = work[o : o + n]  # Lc^-1 e, the whitened innovation
     o += n
+    j0 = nl if per_output else 0  # the per-output tail blocks take the shortcut below
     for i in range(n):
         t = e[i]
         for k in range(i):
             t -= Lc[i, k] * a[k]
         a[i] = t / Lc[i, i]
-        for j in range(nu):
+        for j in range(j0, nu):
             t = U[j, i]
             for k in range(i):
                 t -= Lc[i, k] * V[k, j]
             V[i, j] = t / Lc[i, i]
-    for j in range(nu):
+    for j in range(j0, nu):
         t = 0.0
         for i in range(n):
             t += V[i, j] * a[i]
         w[j] += t  # (11) w += K e with K = P- H S^-1 = V^T Lc^-1
         finite = finite and math.isfinite(w[j])
-    for j in range(nu):
+    for j in range(j0, nu):
         for k in range(j, split if j < split else nu):  # the diagonal blocks only
-            t = 0.0
-            for i in range(n):
-                t += V[i, j] * V[i, k]
-            pjk = P[j, k] + (q if j == k else 0.0) - t  # (13) P+ = P- - P- H S^-1 H^T P-
-            P[j, k] = pjk
-            P[k, j] = pjk  # symmetric by construction
-            finite = finite and math.isfinite(pjk)
+            ok = _update_entry(P, V, q, j, k)
+            finite = finite and ok
+    if per_output:
+        # Output i's block: its rows of P- H are zero but in column i, so K e and the
+        # correction of (13) reduce to (S^-1 e)_i and the rank one (S^-1)_ii u u^T, with
+        # u = P- H[:, i] on the block (PAPER-NOTES 31). The new blocks go to the scratch P
+        # (whose tail part is otherwise unused) and replace the stored ones only once the
+        # whole step is known to be finite.
+        g = work[o : o + n]  # S^-1 e = Lc^-T a
+        col = work[o + n : o + 2 * n]  # e_i, then Lc^-1 e_i
+        o += 2 * n
+        ub = work[o : o + m + 1]  # u on output i's block, contiguous
+        o += m + 1
+        _cho_solve(Lc, e, g)
+        bad = 0.0  # v - v is 0 for a finite v and NaN otherwise
+        for i in range(n):
+            for k in range(n):
+                col[k] = 1.0 if k == i else 0.0
+            _forward_solve(Lc, col, col)  # in place: entry k is read before it is written
+            sii = 0.0
+            for k in range(n):
+                sii += col[k] * col[k]  # (S^-1)_ii = ||Lc^-1 e_i||^2
+            a0 = n + i * m  # the block: lambda_0i (index i), then A_i (a0 .. a0 + m - 1)
+            for r in range(m + 1):
+                ub[r] = U[_tail_index(i, r, n, m), i]
+            for r in range(m + 1):
+                j = _tail_index(i, r, n, m)
+                w[j] += ub[r] * g[i]  # (11) on the block
+                v = Pt[j, i] - sii * (ub[r] * ub[0])  # (13), u_j u_k commutes: symmetric
+                P[j, i] = v
+                bad += v - v
+                for c in range(m):
+                    v = Pt[j, a0 + c] - sii * (ub[r] * ub[1 + c])
+                    P[j, a0 + c] = v
+                    bad += v - v
+                P[j, j] += q  # P- = P+ + q I
+                bad += w[j] - w[j]
+        finite = finite and bad == 0.0
     if not finite:
         _undo_windows(r_ring, q_ring, undo, ist, windowed)
         return False
+    if per_output:
+        for i in range(n):
+            a0 = n + i * m
+            for r in range(m + 1):
+                j = _tail_index(i, r, n, m)
+                Pt[j, i] = P[j, i]
+                for c in range(m):
+                    Pt[j, a0 + c] = P[j, a0 + c]
     if vbmode:
         _drift_test(a, vb, q, cfg_f, n, alpha, beta)
     return True
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _tail_index(i, r, n, m):
+    """Parameter r < m + 1 of output i's block of the linear part: lambda_0i, then A_i
+    (PAPER-NOTES 31)."""
+    return i if r == 0 else n + i * m + r - 1
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _gradient_product(H, U, nl, per_output, m, i, k, t):
+    """t + (H^T U)[i, k] with U = P- H; with ``per_output`` a tail row of output z is zero
+    in H and in U but in column z, so the tail adds to the diagonal only, over output i's
+    block [lambda_0i, A_i] (PAPER-NOTES 31)."""
+    nu, n = H.shape
+    lo = 0
+    if per_output:
+        lo = nl
+        if i == k:
+            t += H[i, i] * U[i, i]
+            for j in range(n + i * m, n + i * m + m):
+                t += H[j, i] * U[j, i]
+    for j in range(lo, nu):
+        t += H[j, i] * U[j, k]
+    return t
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _update_entry(P, V, q, j, k):
+    """(13) P+ = P- - P- H S^-1 H^T P- at (j, k) and (k, j), with P- = P+ + q I and
+    V = Lc^-1 (P- H)^T; False if the entry is not finite."""
+    t = 0.0
+    for i in range(V.shape[0]):
+        t += V[i, j] * V[i, k]
+    pjk = P[j, k] + (q if j == k else 0.0) - t
+    P[j, k] = pjk
+    P[k, j] = pjk  # symmetric by construction
+    return math.isfinite(pjk)
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -666,13 +779,8 @@ def _gate_statistic(xs, e, z0, nz, L_out, fs, ist, cfg_f, cfg_i, net, phi, d2, w
     U = _matrix(work[o : o + nu * n], nu, n)  # P- H
     o += nu * n
     split = no if cfg_i[C_WINNER] else nu  # P's first diagonal block, as in ``_filter``
-    for j in range(nu):
-        lo, hi = (0, split) if j < split else (split, nu)  # j's diagonal block of P
-        for i in range(n):
-            t = q * H[j, i]
-            for k in range(lo, hi):
-                t += P[j, k] * H[k, i]
-            U[j, i] = t
+    _covariance_gradient(P, _tail_covariance(fs, ist), H, split, _linear_size(ist),
+                         cfg_i[C_TAIL_BLOCKS], cfg_i[C_M], q, U)
     Sm = _matrix(work[o : o + n * n], n, n)
     Lc = _matrix(work[o + n * n : o + 2 * n * n], n, n)
     a = work[o + 2 * n * n : o + 2 * n * n + n]

@@ -58,8 +58,8 @@ CFG_F = 23  # followed by the m input scales
 
 # int configuration vector
 (C_N, C_M, C_RMS, C_XI, C_LV, C_LETA, C_WINNER, C_ADAPTIVE, C_LMS, C_PRUNING,
- C_SCHEDULE, C_VB, C_GATED, C_PATIENCE, C_RELATIVE, C_JOINT) = range(16)
-CFG_I = 16
+ C_SCHEDULE, C_VB, C_GATED, C_PATIENCE, C_RELATIVE, C_JOINT, C_TAIL_BLOCKS) = range(17)
+CFG_I = 17
 
 
 def linear_size(n, m, tail):
@@ -81,12 +81,13 @@ def unit_block_size(n, m, joint):
 
 def work_size(n, m, capacity, winner_only, tail=False, joint=False):
     """Scratch floats of one step: xs, phi, d2, w, H, P- H, R, H_i^T H_i, S, its factor, V, a,
-    peak, P, and the "vb" estimator's and the gate's n x n temporaries."""
+    peak, P, the "vb" estimator's and the gate's n x n temporaries, and the per-output tail
+    blocks' two n-vectors and one (m + 1)-vector (PAPER-NOTES 31)."""
     if winner_only:
         nu = output_block_size(n, m, capacity, tail, joint) + unit_block_size(n, m, joint)
     else:
         nu = linear_size(n, m, tail) + (n + m + 1) * capacity
-    return m + 2 * capacity + nu + 3 * nu * n + 10 * n + 6 * n * n + nu * nu
+    return 2 * m + 1 + 2 * capacity + nu + 3 * nu * n + 12 * n + 6 * n * n + nu * nu
 
 
 def _sizes(n, m, capacity, rms_window, lv, leta, winner_only, n_cfg_f, tail, relative, joint):

@@ -120,6 +120,15 @@ class EMRANConfig:
         the linear part ([lambda_0, A, lambda_1, ..., lambda_L]), updated jointly each step,
         while the winner's centre and width keep their own block; a departure from (16)-(19)
         and PAPER-NOTES 13, off in the paper (PAPER-NOTES 22).
+    tail_per_output : bool
+        Winner mode with the linear tail only: the linear part's covariance is one block per
+        output, over [lambda_0i, A_i] (n blocks of m + 1), instead of one block over the
+        whole [lambda_0, A]; a step then costs about what one output's does (issue 25). Exact
+        while no unit is updated (output i's linear part enters y_i alone and R is
+        diagonal, so the filter keeps P block-diagonal); a step on a unit drops the cross
+        terms between outputs that the winner's shared centre and width bring, as
+        PAPER-NOTES 13 drops those between units. A departure, off in every preset
+        (PAPER-NOTES 31).
     process_noise_ratio : float or None
         kappa^2 > 0 of the "vb" estimator: q is kept <= kappa^2 times the mean of the R it
         holds (and <= p0), so the filter's steady gain on a random walk, about
@@ -179,6 +188,7 @@ class EMRANConfig:
     scale_window: int = 1000
     joint_output_weights: bool = False
     process_noise_ratio: float | None = None
+    tail_per_output: bool = False
 
     def __post_init__(self):
         def number(name, low, low_open, high=math.inf):
@@ -228,7 +238,7 @@ class EMRANConfig:
         if self.max_neurons is not None:
             integer("max_neurons", 1)
         for name in ("adaptive", "winner_only", "pruning", "linear_tail", "relative_thresholds",
-                     "joint_output_weights"):
+                     "joint_output_weights", "tail_per_output"):
             flag(name)
         if self.update_rule not in _RULES:
             raise ValueError(f"update_rule must be one of {_RULES}, got {self.update_rule!r}")
@@ -240,6 +250,12 @@ class EMRANConfig:
         if self.joint_output_weights and not (self.winner_only and self.update_rule == "ekf"):
             raise ValueError("joint_output_weights needs winner_only=True and update_rule='ekf' "
                              "(it is a covariance block of the winner strategy's filter)")
+        if self.tail_per_output and not (self.linear_tail and self.winner_only
+                                         and self.update_rule == "ekf"
+                                         and not self.joint_output_weights):
+            raise ValueError("tail_per_output needs linear_tail=True, winner_only=True, "
+                             "update_rule='ekf' and joint_output_weights=False (it splits the "
+                             "winner strategy's covariance block of the linear tail)")
         if self.input_scale is not None:
             try:
                 scale = tuple(self.input_scale)
@@ -310,6 +326,34 @@ class EMRANConfig:
                     overlap=0.5, measurement_noise0=1e-2, process_noise0=1e-4, p0=0.02,
                     prune_window=500, max_neurons=25, process_noise_ratio=1e-3)
         return cls(**{**base, **changes})
+
+    @classmethod
+    def trajectory(cls, **changes):
+        """The preset for streams whose inputs follow a trajectory, such as a robot's joint
+        states -> torques: a global map learned in one pass, whatever order the regions come
+        in (PAPER-NOTES 32). :meth:`online` with a fixed EKF (R = 0.1 and q = 1e-14 held: no
+        noise estimator, no drift model), the output weights and the linear tail in one
+        block (``joint_output_weights``, PAPER-NOTES 22) and at most 50 neurons.
+
+        Why: along a trajectory consecutive innovations are correlated because the inputs
+        move slowly, not because the function drifts. The "vb" drift model reads that as
+        drift and its q makes the filter follow the current stretch; and even with q held,
+        an R estimated online follows the local misfit, so that a one-pass fit weights each
+        stretch by the R of its time: on a nonlinear target that is a different, worse fit
+        than the uniform one. With R and q held, the linear part alone is recursive least
+        squares, the batch ridge solution in any order. The price: nothing is forgotten, so
+        a real change of the function is followed as a least-squares fit follows it, as the
+        new data's share grows. The settings were chosen by
+        ``tools/choose_trajectory_preset.py`` on training streams only (Pinocchio streams of
+        the Puma 560 and the Panda, seed 1; the benchmark uses seed 0 and the SARCOS file).
+
+        >>> cfg = EMRANConfig.trajectory()
+        >>> cfg.adaptive, cfg.joint_output_weights, cfg.measurement_noise0, cfg.max_neurons
+        (False, True, 0.1, 50)
+        """
+        base = dict(adaptive=False, process_noise0=1e-14, measurement_noise0=0.1,
+                    joint_output_weights=True, max_neurons=50)
+        return cls.online(**{**base, **changes})
 
     @classmethod
     def mran(cls, **changes):

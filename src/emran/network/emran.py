@@ -26,18 +26,23 @@ from emran.network._state import N_ERRORS, N_GATE_RUN, N_GATED, N_NEURONS, N_Q, 
 from emran.network._validation import LearnerRefusal, as_matrix, as_vector, check_finite
 from emran.network.config import EMRANConfig
 
-FORMAT_VERSION = 4
+FORMAT_VERSION = 5
 """Version of the files :meth:`EMRAN.save` writes for a learner that uses a field of
-:data:`V4_FIELDS` (the joint output-weight filter, PAPER-NOTES 22, or the q ceiling relative to
-R, PAPER-NOTES 23): format 3, and with the joint filter ``P_lambda0`` is the output block
-(l + L n square, over [lambda_0, A, lambda_1, ..., lambda_L]) and ``P_blocks`` (L, m + 1,
-m + 1) over each neuron's [c_z, beta_z]. A learner that uses a field added after format 2
-(:data:`V3_FIELDS` not at its default) and no V4 field is saved as format 3: format 2 plus the
-``tail`` and ``input_stats`` arrays (``P_lambda0`` then the covariance of the whole linear
-part). Any other learner is saved as format 2, unchanged, so older readers and the C exporter
-still read it."""
+:data:`V5_FIELDS` (the linear tail's covariance per output, PAPER-NOTES 31): format 4's arrays,
+``P_lambda0`` zero between outputs. A learner is saved in the oldest format whose fields
+(:data:`FIELDS_SINCE`) hold its config: format 4 for a field of :data:`V4_FIELDS` (the joint
+output-weight filter, PAPER-NOTES 22, or the q ceiling relative to R, PAPER-NOTES 23): format
+3, and with the joint filter ``P_lambda0`` is the output block (l + L n square, over
+[lambda_0, A, lambda_1, ..., lambda_L]) and ``P_blocks`` (L, m + 1, m + 1) over each neuron's
+[c_z, beta_z]. Format 3 for a field of :data:`V3_FIELDS`: format 2 plus the ``tail`` and
+``input_stats`` arrays (``P_lambda0`` then the covariance of the whole linear part). Any other
+learner is saved as format 2, unchanged, so older readers and the C exporter still read it."""
 V3_FIELDS = ("linear_tail", "relative_thresholds", "scale_window")
 V4_FIELDS = ("joint_output_weights", "process_noise_ratio")
+V5_FIELDS = ("tail_per_output",)
+FIELDS_SINCE = {3: V3_FIELDS, 4: V4_FIELDS, 5: V5_FIELDS}
+"""The config fields each format added, newest last: one table for save, load and export."""
+LATER_FIELDS = tuple(f for fields in FIELDS_SINCE.values() for f in fields)
 _V2 = 2
 _BACKENDS = ("numba", "numpy")
 _COUNTERS = (N_NEURONS, N_SEEN, N_ERRORS, N_R, N_Q, N_GATED, N_GATE_RUN)
@@ -602,6 +607,8 @@ class EMRAN:
         else:
             no = self._output_size(self.n_neurons)
             v["P0"][:no, :no] = P_post[:no, :no]  # cross terms dropped, PAPER-NOTES 13
+            if self.config.tail_per_output:  # and those between outputs, PAPER-NOTES 31
+                v["P0"][:no, :no] *= rbf.same_output(self._n, self._m)
             if r >= 0:
                 v["Pb"][r] = P_post[no:, no:]
 
@@ -754,9 +761,9 @@ class EMRAN:
         }
 
     def _format(self):
-        """The format version :meth:`save` writes for this learner's config: 4, 3 or 2."""
+        """The format version :meth:`save` writes for this learner's config: 5, 4, 3 or 2."""
         defaults = EMRANConfig()
-        for version, fields in ((FORMAT_VERSION, V4_FIELDS), (3, V3_FIELDS)):
+        for version, fields in sorted(FIELDS_SINCE.items(), reverse=True):
             if any(getattr(self.config, f) != getattr(defaults, f) for f in fields):
                 return version
         return _V2
@@ -764,7 +771,7 @@ class EMRAN:
     def save(self, path):
         """Write the learner to ``path`` as an ``.npz`` archive (no pickle).
 
-        Contents: ``format_version`` (:data:`FORMAT_VERSION`, or 3 or 2, see there),
+        Contents: ``format_version`` (:data:`FORMAT_VERSION`, or 4, 3 or 2, see there),
         ``meta`` (JSON: config, n_inputs, n_outputs, seed), every state array of
         :meth:`_arrays` and ``checksum``, a SHA-256 over all of them; :meth:`load` refuses a
         file whose version or checksum does not match.
@@ -772,9 +779,10 @@ class EMRAN:
         config = json.loads(self.config.to_json())
         version = self._format()
         # each older format as before: its config has none of the later fields
-        for name in (*(V3_FIELDS if version == _V2 else ()),
-                     *(V4_FIELDS if version < FORMAT_VERSION else ())):
-            del config[name]
+        for since, fields in FIELDS_SINCE.items():
+            if version < since:
+                for name in fields:
+                    del config[name]
         meta = json.dumps({"config": config, "n_inputs": self._m,
                            "n_outputs": self._n, "seed": self.seed})
         arrays = {"format_version": np.array(version), "meta": np.array(meta),
@@ -822,7 +830,7 @@ class EMRAN:
             version = int(arrays["format_version"])
         except (TypeError, ValueError) as err:
             raise ValueError(f"{path!s}: format_version must be an integer") from err
-        if version not in (1, 2, 3, FORMAT_VERSION):
+        if version not in range(1, FORMAT_VERSION + 1):
             raise ValueError(f"{path!s} has format_version {version}; this emran reads "
                              f"versions 1 to {FORMAT_VERSION}")
         if "meta" not in members:
@@ -838,7 +846,7 @@ class EMRAN:
         if net._format() != max(version, _V2):  # format 1 learners read as format 2 ones
             raise ValueError(
                 f"{path!s}: format_version {version} does not match its config "
-                f"({', '.join(f'{f}={getattr(config, f)!r}' for f in V3_FIELDS + V4_FIELDS)})")
+                f"({', '.join(f'{f}={getattr(config, f)!r}' for f in LATER_FIELDS)})")
         n_counters = _COUNTERS_V1 if version == 1 else len(_COUNTERS)
         if "counters" in members:
             arrays["counters"] = member("counters", _NPY_OVERHEAD + 8 * n_counters)
@@ -1077,4 +1085,5 @@ def _pack_config(cfg, m, n):
     i[_state.C_PATIENCE] = cfg.gate_patience
     i[_state.C_RELATIVE] = cfg.relative_thresholds
     i[_state.C_JOINT] = cfg.joint_output_weights
+    i[_state.C_TAIL_BLOCKS] = cfg.tail_per_output
     return f, i

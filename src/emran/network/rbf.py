@@ -98,6 +98,21 @@ def parameter_gradient(x, weights, centers, widths, tail=False):
     return np.vstack(blocks)
 
 
+def same_output(n_outputs, n_inputs):
+    """Mask of the linear part's covariance entries between parameters of one output (the
+    per-output blocks of PAPER-NOTES 31), shape (l, l) for [lambda_0, A] with the tail:
+    lambda_0i and A_i (row i of A) belong to output i.
+
+    >>> same_output(2, 1).astype(int)
+    array([[1, 0, 1, 0],
+           [0, 1, 0, 1],
+           [1, 0, 1, 0],
+           [0, 1, 0, 1]])
+    """
+    owner = np.concatenate([np.arange(n_outputs), np.repeat(np.arange(n_outputs), n_inputs)])
+    return owner[:, None] == owner[None, :]
+
+
 def pack_parameters(bias, weights, centers, widths, tail=None):
     """The vector w of (10) from the network's arrays, shape (l + L (n + m + 1),)."""
     blocks = np.hstack([weights, centers, widths[:, None]])
