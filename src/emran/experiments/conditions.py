@@ -11,7 +11,10 @@ n(k) through the controller's protocol: none (DT-SMC), n(k-1) (TDE-SMC), 2 n(k-1
 (TDE2-SMC), a first-order disturbance observer (DOB-SMC), EMRAN with the paper's Table I
 (``EMRANConfig.paper()``) and with the recommended preset (``EMRANConfig.online()``), TDE +
 EMRAN (the preset learning the time-delay residual, guarded), the preset behind
-:class:`~emran.network.Standardized` (n(k) is of order 1e-3 rad/s, PAPER-NOTES 29), and the
+:class:`~emran.network.Standardized` (n(k) is of order 1e-3 rad/s, PAPER-NOTES 29), the
+trajectory preset (``EMRANConfig.trajectory()``, PAPER-NOTES 32: chi(k) follows the
+reference) behind it with the declared box of chi(k) and n (added for issue 25 after the
+study's first results), and the
 RBF-ELM and OS-ELM peers of :mod:`emran.bench.accuracy` (where their libraries import), one per
 output of n.
 
@@ -130,6 +133,9 @@ ESTIMATORS = {e.name: e for e in (
     # last, so that the tuning seeds of the others (seed + index) stay as they were
     EstimatorKind("EMRAN (standardised)", "EMRAN, EMRANConfig.online() behind Standardized "
                   "(PAPER-NOTES 29: n(k) and chi(k) in their own units)", True),
+    # issue 25 part 5, after the others for the same reason
+    EstimatorKind("EMRAN (trajectory)", "EMRAN, EMRANConfig.trajectory() behind Standardized "
+                  "with the declared box of chi(k) and of n (PAPER-NOTES 32)", True),
 )}
 """Every estimator of the study, by name (the module docstring)."""
 N_JOINT_SURFACE = {"lambda": (0.5, 0.99, False), "alpha": (0.5, 0.99, False),
@@ -332,6 +338,11 @@ def make_estimator(name: str, params: dict, s: Setting, bounds, dt: float, seed:
     if name == "EMRAN (standardised)":
         return Standardized(EMRAN(3 * n, n, config=EMRANConfig.online(), seed=seed),
                             warmup=STANDARDISED_WARMUP)
+    if name == "EMRAN (trajectory)":
+        box = _chi_domain(s, bounds, dt)
+        n_box = box[:, 2 * n :]  # the sector's +-T rho_f, which also bounds n(k)
+        return Standardized(EMRAN(3 * n, n, config=EMRANConfig.trajectory(), seed=seed),
+                            x_range=box, y_range=n_box)
     if name in ("RBF-ELM", "OS-ELM"):
         from emran.bench.accuracy import PerOutput
 
