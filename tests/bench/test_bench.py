@@ -14,6 +14,9 @@ def test_quick_learner_cases_produce_sections(monkeypatch, tmp_path):
     text = run_benchmarks(quick=True, peers=False, cases=("learner_speed", "accuracy"))
     assert "## Learner speed" in text and "## Accuracy, size and speed" in text
     assert "| numba, winner, AEKF |" in text
+    for m, n in learner_speed.OUTPUT_SHAPES:  # the many-output table and a verdict per shape
+        assert f"| {m} | {n} | per output |" in text
+        assert f"- {m} inputs, {n} outputs, per-output tail blocks:" in text
     assert "Skipped: no data file" in text  # Abalone skips cleanly without its file
     assert not re.search(r"\bnan\b", text.split("## Raw figures")[0].lower())  # a figure
 

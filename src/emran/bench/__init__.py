@@ -13,8 +13,8 @@ from emran.provenance import provenance
 
 __all__ = ["CASES", "run_benchmarks"]
 
-CASES = ("learner_speed", "memory", "closed_loop", "accuracy", "robot_data", "controllers",
-         "robots", "soak", "c_speed", "sweep_throughput")
+CASES = ("learner_speed", "memory", "closed_loop", "accuracy", "robot_data", "scale",
+         "controllers", "robots", "soak", "c_speed", "sweep_throughput")
 """Benchmark modules of this package, in the order BENCHMARKS.md presents them."""
 
 
