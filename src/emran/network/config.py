@@ -123,7 +123,7 @@ class EMRANConfig:
     tail_per_output : bool
         Winner mode with the linear tail only: the linear part's covariance is one block per
         output, over [lambda_0i, A_i] (n blocks of m + 1), instead of one block over the
-        whole [lambda_0, A]; a step then costs about what one output's does (issue 25). Exact
+        whole [lambda_0, A]; 6-7 outputs then cost about 3x one output, not 15-23x. Exact
         while no unit is updated (output i's linear part enters y_i alone and R is
         diagonal, so the filter keeps P block-diagonal); a step on a unit drops the cross
         terms between outputs that the winner's shared centre and width bring, as
