@@ -137,6 +137,14 @@ def test_preset_and_config_object_and_input_scale_list():
     assert scaled.network_.config.input_scale == (2.0, 4.0)
 
 
+@pytest.mark.parametrize("name", ["paper", "online", "trajectory", "mran", "ran"])
+def test_every_preset_is_reached_by_its_name(name):
+    """The names the docstring lists are the presets of EMRANConfig, by the same name."""
+    X, Y = _data(n=60)
+    fitted = EMRANRegressor(config=name).fit(X, Y)
+    assert fitted.network_.config == getattr(EMRANConfig, name)()
+
+
 def test_clone_and_grid_search():
     X, Y = _data(n=120)
     model = EMRANRegressor(config="mran", max_neurons=10)

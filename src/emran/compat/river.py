@@ -20,7 +20,7 @@ class EMRANRegressor(base.Regressor):
 
     Parameters
     ----------
-    config : None, {"paper", "mran", "ran"} or EMRANConfig
+    config : None, {"paper", "online", "trajectory", "mran", "ran"} or EMRANConfig
         Base settings; None is ``EMRANConfig.paper()`` (Table I).
     seed : int, optional
         Passed to :class:`~emran.network.EMRAN` (bookkeeping; the learner makes no random

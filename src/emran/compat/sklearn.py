@@ -23,7 +23,7 @@ class EMRANRegressor(RegressorMixin, BaseEstimator):
 
     Parameters
     ----------
-    config : {"paper", "mran", "ran"} or EMRANConfig, default="paper"
+    config : {"paper", "online", "trajectory", "mran", "ran"} or EMRANConfig, default="paper"
         Base settings: a preset of :class:`~emran.network.EMRANConfig`, or a config object.
     error_threshold, rms_threshold, distance_threshold, distance_max, distance_min, \
 distance_decay, rms_window, prune_threshold, prune_window, overlap, p0, \
