@@ -357,6 +357,13 @@ def _tail_output(j, n, m):
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
+def _tail_start(i, n, m):
+    """Index of A_i's first entry in [lambda_0, A]: output i's block is lambda_0i (index i)
+    and A_i (``_tail_start`` .. + m - 1), PAPER-NOTES 31."""
+    return n + i * m
+
+
+@njit(cache=True, error_model="numpy", _nrt=False, inline="always")
 def _tail_covariance(fs, ist):
     """The stored covariance of the linear part, (l, l): with ``tail_per_output`` its blocks
     are read and updated in place (PAPER-NOTES 31)."""
@@ -372,16 +379,17 @@ def _covariance_gradient(P, Pt, H, split, nl, per_output, m, q, U):
     (PAPER-NOTES 31), whose rows of H are zero outside column i. The other entries of P are
     never read."""
     nu, n = H.shape
-    for j in range(nu):
-        if per_output and j < nl:
-            i = _tail_output(j, n, m)
-            for c in range(n):
-                U[j, c] = 0.0  # (P H)[j, c] = 0 and H[j, c] = 0 for c != i
-            t = q * H[j, i] + Pt[j, i] * H[i, i]
-            for k in range(n + i * m, n + i * m + m):
-                t += Pt[j, k] * H[k, i]
-            U[j, i] = t
-            continue
+    j0 = nl if per_output else 0  # rows below j0 are the per-output tail blocks'
+    for j in range(j0):
+        i = _tail_output(j, n, m)
+        for c in range(n):
+            U[j, c] = 0.0  # (P H)[j, c] = 0 and H[j, c] = 0 for c != i
+        a0 = _tail_start(i, n, m)
+        t = q * H[j, i] + Pt[j, i] * H[i, i]
+        for k in range(a0, a0 + m):
+            t += Pt[j, k] * H[k, i]
+        U[j, i] = t
+    for j in range(j0, nu):
         lo, hi = (0, split) if j < split else (split, nu)  # j's diagonal block of P
         for c in range(n):
             # a local sum: U shares ``work`` with H, so accumulating in U[j, c] would make
@@ -614,7 +622,7 @@ def _filter(w, P, H, e, split, fs, ist, cfg_f, cfg_i, work, o):
             sii = 0.0
             for k in range(n):
                 sii += col[k] * col[k]  # (S^-1)_ii = ||Lc^-1 e_i||^2
-            a0 = n + i * m  # the block: lambda_0i (index i), then A_i (a0 .. a0 + m - 1)
+            a0 = _tail_start(i, n, m)  # the block: lambda_0i (index i), then A_i
             for r in range(m + 1):
                 ub[r] = U[_tail_index(i, r, n, m), i]
             for r in range(m + 1):
@@ -635,7 +643,7 @@ def _filter(w, P, H, e, split, fs, ist, cfg_f, cfg_i, work, o):
         return False
     if per_output:
         for i in range(n):
-            a0 = n + i * m
+            a0 = _tail_start(i, n, m)
             for r in range(m + 1):
                 j = _tail_index(i, r, n, m)
                 Pt[j, i] = P[j, i]
@@ -650,7 +658,7 @@ def _filter(w, P, H, e, split, fs, ist, cfg_f, cfg_i, work, o):
 def _tail_index(i, r, n, m):
     """Parameter r < m + 1 of output i's block of the linear part: lambda_0i, then A_i
     (PAPER-NOTES 31)."""
-    return i if r == 0 else n + i * m + r - 1
+    return i if r == 0 else _tail_start(i, n, m) + r - 1
 
 
 @njit(cache=True, error_model="numpy", _nrt=False, inline="always")
@@ -663,8 +671,9 @@ def _gradient_product(H, U, nl, per_output, m, i, k, t):
     if per_output:
         lo = nl
         if i == k:
+            a0 = _tail_start(i, n, m)
             t += H[i, i] * U[i, i]
-            for j in range(n + i * m, n + i * m + m):
+            for j in range(a0, a0 + m):
                 t += H[j, i] * U[j, i]
     for j in range(lo, nu):
         t += H[j, i] * U[j, k]
