@@ -203,7 +203,7 @@ def output_cost(repeats, block_seconds):
     the tail's covariance joint and per output, for each shape of :data:`OUTPUT_SHAPES`."""
     out = {}
     for m, n in OUTPUT_SHAPES:
-        X, Y = output_stream(4000, m, max(n, 1), seed=98)
+        X, Y = output_stream(4000, m, n, seed=98)
         for outputs in (1, n):
             for per_output in (False, True):
                 net = online_network(m, outputs, per_output)

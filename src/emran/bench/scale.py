@@ -17,18 +17,13 @@ import numpy as np
 
 from emran.bench import datasets
 from emran.bench._timing import Section, markdown_table
+from emran.bench.robot_data import held_out, normalised_mse
 from emran.network import EMRAN, EMRANConfig, Standardized
 
 __all__ = ["FACTORS", "TOLERANCE", "run", "spread"]
 
 FACTORS = (1e-3, 1.0, 1e3)
 TOLERANCE = 0.10  # issue 25: the same normalised accuracy within 10 % at every factor
-
-
-def _nmse(Y_hat, Y) -> float:
-    with np.errstate(all="ignore"):
-        value = float(np.mean(np.mean((Y_hat - Y) ** 2, axis=0) / np.var(Y, axis=0)))
-    return value if math.isfinite(value) else math.inf
 
 
 def spread(scores) -> float:
@@ -80,10 +75,8 @@ def _problems(quick):
         X = None
     if X is not None:
         rows = 1500 if quick else X.shape[0]
-        X, Y = X[:rows], Y[:rows]
-        test = np.arange(rows) % 5 == 4  # the robot-data benchmark's held-out rows
-        out.append(("SARCOS (real 7-joint arm)", X[~test], Y[~test], X[test], Y[test],
-                    "recorded order"))
+        s = held_out("SARCOS (real 7-joint arm)", X[:rows], Y[:rows])  # as in "Robot data"
+        out.append((s.name, s.X, s.Y, s.X_test, s.Y_test, "recorded order"))
     return out
 
 
@@ -121,7 +114,7 @@ def run(quick=False, peers=True, progress=None):
                 model = make(c)
                 try:
                     model.learn_many(c * X, c * Y)
-                    scores.append(_nmse(model.predict_many(c * X_test), c * Y_test))
+                    scores.append(normalised_mse(model.predict_many(c * X_test), c * Y_test))
                 except (ValueError, ArithmeticError, np.linalg.LinAlgError):
                     scores.append(math.inf)
             s = spread(scores)
