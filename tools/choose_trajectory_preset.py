@@ -1,4 +1,5 @@
-"""The procedure that chose the numbers of ``EMRANConfig.trajectory()`` (PAPER-NOTES 32).
+"""The procedure that chose the numbers of ``EMRANConfig.trajectory()`` (PAPER-NOTES 32, 33)
+and the forgetting the robot-data benchmark applies at a change the robot knows of.
 
 Training streams only: the Pinocchio inverse-dynamics streams of ``emran.bench.robot_data``
 with seed 1 (the Puma 560, the Panda, and the Puma 560 with its rated payload from the
@@ -6,9 +7,16 @@ middle on); the benchmark scores seed 0 and the SARCOS file, which this procedur
 Each candidate is ``EMRANConfig.online()`` with a fixed EKF (R and q held), at the
 benchmark's size, one net per joint, one pass in recorded order (test, then train) with the
 benchmark's protocol; its score on a stream is the normalised test MSE on the stream's
-held-out rows, and the preset is the candidate with the smallest mean over the three
-streams. The grid (the joint output-weight filter or not, R in {0.01, 0.1, 1}) was fixed
-after the diagnosis of PAPER-NOTES 32 on these same seed-1 streams.
+held-out rows, and a stage keeps the candidate with the smallest mean over the three streams.
+
+1. The filter (stop 29, after the diagnosis of PAPER-NOTES 32 on these streams): the joint
+   output-weight filter or not, R in {0.01, 0.1, 1}, the growth thresholds of ``online()``.
+2. The growth thresholds (stop 30, PAPER-NOTES 33): with stage 1's filter, E1 in
+   {0.25, 0.5, 1} (relative to the noise level, E2 = 0.6 E1 as in ``online()``) and E3 in
+   {0.2, 0.35, 0.5, 0.75} (relative to the inputs' spread).
+3. The forgetting at a known change (PAPER-NOTES 33): with the preset, on the payload stream
+   alone, :meth:`EMRAN.forget` of each net at the row where the payload is attached, with an
+   amount in {1e-3, 1e-2, 0.1, 1}.
 
     PYTHONPATH=src python tools/choose_trajectory_preset.py
 """
@@ -21,8 +29,11 @@ from emran import EMRANConfig
 from emran.bench import robot_data
 
 SEED = 1
-CANDIDATES = [dict(joint_output_weights=joint, measurement_noise0=r)
-              for joint, r in itertools.product((False, True), (0.01, 0.1, 1.0))]
+FILTERS = [dict(joint_output_weights=joint, measurement_noise0=r)
+           for joint, r in itertools.product((False, True), (0.01, 0.1, 1.0))]
+THRESHOLDS = [dict(error_threshold=e1, rms_threshold=0.6 * e1, distance_threshold=e3)
+              for e1, e3 in itertools.product((0.25, 0.5, 1.0), (0.2, 0.35, 0.5, 0.75))]
+FORGETTING = (1e-3, 1e-2, 0.1, 1.0)
 
 
 def streams():
@@ -31,18 +42,30 @@ def streams():
             robot_data.pinocchio_stream("puma560", payload_change=True, seed=SEED)]
 
 
+def best(candidates, score, label):
+    """The candidate of the smallest score (the first of equals), each printed."""
+    scores = [score(c) for c in candidates]
+    for candidate, value in zip(candidates, scores, strict=True):
+        print(label, candidate, f"{value:.4f}")
+    return candidates[int(np.argmin(scores))]
+
+
 def main():
     data = streams()
-    table = []
-    for changes in CANDIDATES:
+
+    def mean_nmse(changes):
         config = EMRANConfig.online(adaptive=False, process_noise0=1e-14,
                                     max_neurons=robot_data.SIZE, **changes)
-        table.append([robot_data.test_nmse(config, stream, per_joint=True) for stream in data])
-    table = np.array(table)
-    for changes, row in zip(CANDIDATES, table, strict=True):
-        print(changes, " ".join(f"{v:.4f}" for v in row), f"mean {row.mean():.4f}")
-    best = CANDIDATES[int(np.argmin(table.mean(axis=1)))]
-    print("chosen:", best, "on", [s.name for s in data])
+        return float(np.mean([robot_data.test_nmse(config, s, per_joint=True) for s in data]))
+
+    chosen = best(FILTERS, mean_nmse, "filter")
+    chosen = {**chosen, **best([{**chosen, **t} for t in THRESHOLDS], mean_nmse, "thresholds")}
+    preset = EMRANConfig.online(adaptive=False, process_noise0=1e-14,
+                                max_neurons=robot_data.SIZE, **chosen)
+    payload = data[2]
+    amount = best(FORGETTING, lambda a: robot_data.test_nmse(preset, payload, forget=a),
+                  "forgetting")
+    print("chosen:", chosen, "forgetting:", amount)
 
 
 if __name__ == "__main__":

@@ -33,9 +33,33 @@ def test_every_fifth_row_is_held_out_and_a_changed_stream_is_scored_after_its_ch
     assert set(s.X[:, 0]).isdisjoint(s.X_test[:, 0])
     assert s.X.shape[0] + s.X_test.shape[0] == 40
     np.testing.assert_array_equal(np.diff(s.X[:, 0]) > 0, True)  # recorded order kept
-    late = held_out("s", X, 2 * X, test_from=20)
+    assert s.change is None
+    late = held_out("s", X, 2 * X, change=20)
     np.testing.assert_array_equal(late.X_test[:, 0], [24, 29, 34, 39])
     np.testing.assert_array_equal(late.X, s.X)
+    assert late.X[late.change, 0] == 20  # the first training row of the changed function
+    assert late.X[late.change - 1, 0] == 18  # (row 19 is held out)
+    assert late.shuffled(0).change is None  # no row of a shuffled stream marks it
+
+
+def _jump_stream(N=1500):
+    """A slow path through a 2-D box, revisited; the target jumps by 1 at the middle."""
+    t = np.linspace(0.0, 6.0, N)
+    X = np.c_[np.sin(2 * np.pi * t), np.cos(2 * np.pi * 1.5 * t)]
+    Y = np.c_[np.sin(2 * X[:, 0]) + X[:, 1] + np.where(np.arange(N) >= N // 2, 1.0, 0.0)]
+    return held_out("jump", X, Y, change=N // 2)
+
+
+def test_told_the_change_the_learner_forgets_and_scores_better_after_it():
+    """test_nmse's ``forget``: the nets forget at the stream's change, which a learner that
+    forgets nothing follows only as a least-squares fit does (PAPER-NOTES 33)."""
+    from emran import EMRANConfig
+
+    stream, cfg = _jump_stream(), EMRANConfig.trajectory(max_neurons=10)
+    told = robot_data.test_nmse(cfg, stream, forget=0.1)
+    assert told < 0.5 * robot_data.test_nmse(cfg, stream)
+    with pytest.raises(ValueError, match="forget: jump \\(shuffled\\) marks no change"):
+        robot_data.test_nmse(cfg, stream.shuffled(0), forget=0.1)
 
 
 def test_a_shuffled_stream_holds_the_same_rows_and_the_same_test():
@@ -129,6 +153,23 @@ def test_a_row_added_after_the_results_never_decides_a_verdict():
     """A diagnosis row better than everything is left out: the verdict is the protocol's."""
     text = verdict("S", "recorded", _rows(0.4, 0.08, 0.1, diagnosis=0.01))
     assert "**EMRAN**" in text and "no worse: **missed**" in text and "0.01" not in text
+
+
+def test_a_row_told_the_change_has_a_verdict_of_its_own_and_stays_out_of_the_streams():
+    rows = {**_rows(0.4, 0.08, 0.1), "EMRAN told": {"kind": "told", "test_nmse": 0.05}}
+    unaided = verdict("S", "recorded", rows)
+    assert "**EMRAN**" in unaided and "0.05" not in unaided and "told" not in unaided
+    told = verdict("S", "recorded", rows, kind="told")
+    assert told.startswith("- S, recorded, told the change (no peer is): best EMRAN row "
+                           "**EMRAN told** test nMSE 0.05")
+    assert "no worse: met" in told and "below it: met" in told
+
+
+def test_only_a_stream_that_changes_has_the_told_row():
+    X = np.zeros((50, 2))
+    kinds = [[kind for _, kind, _ in robot_data.roster(stream, None, peers=False)]
+             for stream in (held_out("s", X, X), held_out("s", X, X, change=25))]
+    assert "told" not in kinds[0] and kinds[1].count("told") == 1
 
 
 @pytest.mark.skipif(not installed("sklearn"), reason="the batch floors need scikit-learn")

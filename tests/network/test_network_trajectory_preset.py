@@ -77,13 +77,20 @@ def test_on_a_robots_trajectory_the_preset_keeps_the_map_the_online_one_forgets(
 @pytest.mark.skipif(not importlib.util.find_spec("pinocchio"), reason="needs the robots extra")
 def test_the_preset_is_the_choice_of_its_written_procedure(capsys):
     """tools/choose_trajectory_preset.py, run on its training streams, chooses the preset's
-    numbers (a changed stream or grid that chooses others makes this fail)."""
+    numbers and the benchmark's forgetting at a told change (a changed stream or grid that
+    chooses others makes this fail)."""
+    from emran.bench import robot_data
+
     spec = importlib.util.spec_from_file_location("choose_trajectory_preset", TOOL)
     tool = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(tool)
     tool.main()
     chosen = capsys.readouterr().out.splitlines()[-1]
-    preset = EMRANConfig.trajectory()
-    assert chosen.startswith(f"chosen: {{'joint_output_weights': {preset.joint_output_weights}, "
-                             f"'measurement_noise0': {preset.measurement_noise0}}}")
-    assert (preset.adaptive, preset.process_noise0) == (False, 1e-14)
+    p = EMRANConfig.trajectory()
+    assert chosen == (f"chosen: {{'joint_output_weights': {p.joint_output_weights}, "
+                      f"'measurement_noise0': {p.measurement_noise0}, "
+                      f"'error_threshold': {p.error_threshold}, "
+                      f"'rms_threshold': {p.rms_threshold}, "
+                      f"'distance_threshold': {p.distance_threshold}}} "
+                      f"forgetting: {robot_data.FORGETTING}")
+    assert (p.adaptive, p.process_noise0) == (False, 1e-14)

@@ -44,6 +44,13 @@ Protocol, fixed before any figure was looked at:
   would hold a joint output block of some 500 parameters), and the online preset as one net
   with the tail's covariance per output (``tail_per_output``, PAPER-NOTES 31: a choice of
   cost, made on timings).
+- Stop 30 widened that procedure's grid to the growth thresholds (PAPER-NOTES 33), still on
+  the seed-1 streams alone, and added the row "told the change" on the payload stream: the
+  trajectory preset whose nets forget (:meth:`EMRAN.forget`, :data:`FORGETTING`, chosen on
+  the seed-1 payload stream) at the row where the payload is attached, as a robot that knows
+  when it grasps would. No peer is told, so that row has a verdict of its own and the
+  stream's verdict leaves it out. A drift test that finds the change unaided is not built:
+  the two tried failed on stationary streams (PAPER-NOTES 33).
 """
 
 from __future__ import annotations
@@ -61,8 +68,8 @@ from emran.extras import installed
 from emran.network import EMRAN, EMRANConfig, Standardized
 from emran.robots.uncertainty import Uncertainty
 
-__all__ = ["HOLD_OUT", "NOISE", "SIZE", "Stream", "normalised_mse", "pinocchio_stream", "run",
-           "sarcos_streams", "test_nmse"]
+__all__ = ["FORGETTING", "HOLD_OUT", "NOISE", "SIZE", "Stream", "normalised_mse",
+           "pinocchio_stream", "run", "sarcos_streams", "test_nmse"]
 
 HOLD_OUT = 5
 """Every HOLD_OUT-th row of a stream is held out for the test."""
@@ -79,6 +86,10 @@ torque along the stream."""
 STEADY = {"drift_gain": 0.0, "process_noise0": 1e-8}
 """The preset's changes in the "without drift model" row: q held at a negligible 1e-8 instead of
 driven by the whiteness test of the innovations (PAPER-NOTES 30)."""
+FORGETTING = 0.1
+"""What each net forgets (:meth:`EMRAN.forget`) at a change it is told of, in the "told the
+change" rows; chosen by ``tools/choose_trajectory_preset.py`` on a training stream
+(PAPER-NOTES 33)."""
 PEER_GRID = {"opensmc RBF-ELM": {"n_hidden": SIZE},
              "river KNNRegressor": {"n_neighbors": 5, "window_size": 200},
              "river HoeffdingAdaptiveTree": {"grace_period": 200}}
@@ -88,7 +99,9 @@ PEER_GRID = {"opensmc RBF-ELM": {"n_hidden": SIZE},
 @dataclass(frozen=True)
 class Stream:
     """A multi-output stream: training rows ``X`` (N, m), ``Y`` (N, n) in the order they are
-    learned, held-out rows ``X_test``, ``Y_test``; ``order`` says which order that is."""
+    learned, held-out rows ``X_test``, ``Y_test``; ``order`` says which order that is;
+    ``change`` the training row from which the function is another (None: it does not
+    change)."""
 
     name: str
     order: str
@@ -96,23 +109,26 @@ class Stream:
     Y: np.ndarray
     X_test: np.ndarray
     Y_test: np.ndarray
+    change: int | None = None
 
     def shuffled(self, seed: int = 0) -> Stream:
-        """The same rows, learned in a random order."""
+        """The same rows, learned in a random order (in which no row marks a change)."""
         p = np.random.default_rng(seed).permutation(self.X.shape[0])
         return Stream(self.name, "shuffled", self.X[p], self.Y[p], self.X_test, self.Y_test)
 
 
-def held_out(name, X, Y, test_from: int = 0) -> Stream:
+def held_out(name, X, Y, change: int | None = None) -> Stream:
     """A recorded-order :class:`Stream` of ``X``, ``Y`` with every :data:`HOLD_OUT`-th row held
-    out; only held-out rows at index >= ``test_from`` are test rows (a stream whose function
-    changes is scored on the function it ends with), the others are dropped (neither learned
-    nor tested)."""
+    out. A stream whose function changes at row ``change`` is scored on the function it ends
+    with: only held-out rows from ``change`` on are test rows, the others are dropped
+    (neither learned nor tested)."""
     index = np.arange(X.shape[0])
     test = index % HOLD_OUT == HOLD_OUT - 1
     train = ~test
-    test &= index >= test_from
-    return Stream(name, "recorded", X[train], Y[train], X[test], Y[test])
+    if change is not None:
+        test &= index >= change
+    return Stream(name, "recorded", X[train], Y[train], X[test], Y[test],
+                  None if change is None else int(np.count_nonzero(train[:change])))
 
 
 def sarcos_streams(path=None, rows: int | None = None) -> list[Stream]:
@@ -166,18 +182,25 @@ def pinocchio_stream(robot: str, payload_change: bool = False, seed: int = 0,
              ((q, "q"), (qd, "qd"), (qdd, "qdd"))]
     tau = tau + rng.normal(0.0, 1.0, tau.shape) * NOISE["tau"] * np.abs(tau).max(axis=0)
     name = f"Pinocchio {robot}" + (", payload from the middle" if payload_change else "")
-    return held_out(name, np.hstack(noisy), tau, test_from=middle if payload_change else 0)
+    return held_out(name, np.hstack(noisy), tau, change=middle if payload_change else None)
 
 
 # --------------------------------------------------------------------------- learners
 class _Net:
-    """EMRAN on the (standardised) stream: one net of n outputs, or one per output."""
+    """EMRAN on the (standardised) stream: one net of n outputs, or one per output; with
+    ``forget`` = (row, amount), each net forgets ``amount`` (:meth:`EMRAN.forget`) before it
+    learns training row ``row``."""
 
-    def __init__(self, config, m, n, per_joint):
+    def __init__(self, config, m, n, per_joint, forget=None):
         self.nets = ([EMRAN(m, 1, config, seed=j) for j in range(n)] if per_joint
                      else [EMRAN(m, n, config, seed=0)])
+        self.forget, self.rows = forget, 0
 
     def step(self, x, y):
+        if self.forget is not None and self.rows == self.forget[0]:
+            for net in self.nets:
+                net.forget(self.forget[1])
+        self.rows += 1
         if len(self.nets) == 1:
             return self.nets[0].learn_one(x, y).prediction
         return np.array([net.learn_one(x, y[j:j + 1]).prediction[0]
@@ -235,6 +258,7 @@ def _raw_range(unit, scale):
 def roster(stream, scale, peers=True):
     """(name, kind, make) of every learner set beside each other on ``stream``; kind is
     "ours", "diagnosis" (a row added after the first results, left out of the verdicts),
+    "told" (on a stream that changes: told when, which no peer is; a verdict of its own),
     "peer" (with ``peers``) or "batch"."""
     m, n = stream.X.shape[1], stream.Y.shape[1]
     preset = EMRANConfig.online(max_neurons=SIZE)
@@ -254,6 +278,9 @@ def roster(stream, scale, peers=True):
                 stream.X, scale[:2]), y_range=_raw_range(stream.Y, scale[2:])), scale)),
            ("EMRAN online without drift model, one net per joint", "diagnosis",
             lambda: _Net(steady, m, n, True))]
+    if stream.change is not None:
+        out.append(("EMRAN trajectory, one net per joint, told the change", "told",
+                    lambda: _Net(trajectory, m, n, True, (stream.change, FORGETTING))))
     library = {learner.name: learner for learner in learners(peers=peers)}
     for name, params in PEER_GRID.items():
         if name in library:
@@ -269,11 +296,16 @@ def roster(stream, scale, peers=True):
     return out
 
 
-def test_nmse(config, stream, per_joint=True) -> float:
+def test_nmse(config, stream, per_joint=True, forget=None) -> float:
     """The test nMSE of EMRAN with ``config`` on ``stream`` by this benchmark's protocol (the
-    stream standardised by its training rows, one pass, test then train)."""
+    stream standardised by its training rows, one pass, test then train); with ``forget``
+    (an amount), each net forgets it at the stream's change (told, as a robot knows when it
+    grasps a payload)."""
+    if forget is not None and stream.change is None:
+        raise ValueError(f"forget: {stream.name} ({stream.order}) marks no change")
     unit, _ = _standardised(stream)
-    model = _Net(config, unit.X.shape[1], unit.Y.shape[1], per_joint)
+    model = _Net(config, unit.X.shape[1], unit.Y.shape[1], per_joint,
+                 None if forget is None else (stream.change, forget))
     return one_pass(model, unit, score=normalised_mse)[2]
 
 
@@ -290,7 +322,7 @@ def _standardised(stream):
     my, sy = stream.Y.mean(axis=0), stream.Y.std(axis=0)
     sx, sy = np.where(sx > 0, sx, 1.0), np.where(sy > 0, sy, 1.0)
     unit = Stream(stream.name, stream.order, (stream.X - mx) / sx, (stream.Y - my) / sy,
-                  (stream.X_test - mx) / sx, (stream.Y_test - my) / sy)
+                  (stream.X_test - mx) / sx, (stream.Y_test - my) / sy, stream.change)
     return unit, (mx, sx, my, sy)
 
 
@@ -318,14 +350,16 @@ def evaluate(stream, peers=True, progress=None) -> dict:
     return out
 
 
-def verdict(stream_name, order, rows) -> str:
-    """The stream's sentence: the best EMRAN row against the best equal-size online peer and
-    the batch linear floor (both targets of issue 25)."""
-    ours = {k: v for k, v in rows.items() if v["kind"] == "ours"}  # not the diagnoses
+def verdict(stream_name, order, rows, kind="ours") -> str:
+    """The stream's sentence: the best EMRAN row of ``kind`` ("ours", or "told" for the rows
+    told of the change) against the best equal-size online peer and the batch linear floor
+    (both targets of issue 25)."""
+    ours = {k: v for k, v in rows.items() if v["kind"] == kind}  # not the diagnoses
     peers = {k: v for k, v in rows.items() if v["kind"] == "peer"}
     best = min(ours, key=lambda k: ours[k]["test_nmse"])
     floor = rows.get("linear ridge (batch floor)")
-    parts = [f"- {stream_name}, {order}: best EMRAN row **{best}** test nMSE "
+    told = ", told the change (no peer is)" if kind == "told" else ""
+    parts = [f"- {stream_name}, {order}{told}: best EMRAN row **{best}** test nMSE "
              f"{ours[best]['test_nmse']:.3g}"]
     if peers:
         peer = min(peers, key=lambda k: peers[k]["test_nmse"])
@@ -406,5 +440,7 @@ def run(quick=False, peers=True, progress=None, sarcos_path=None):
                                           _cell(rows[k]["us_per_sample"])] for k in ordered]),
                  ""]
         verdicts.append(verdict(stream.name, stream.order, rows))
+        if any(row["kind"] == "told" for row in rows.values()):
+            verdicts.append(verdict(stream.name, stream.order, rows, kind="told"))
     text = ["### Verdicts", "", *verdicts, "", *text]
     return Section("Robot data: inverse dynamics as a robot streams it", "\n".join(text), data)

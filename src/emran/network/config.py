@@ -333,7 +333,10 @@ class EMRANConfig:
         states -> torques: a global map learned in one pass, whatever order the regions come
         in (PAPER-NOTES 32). :meth:`online` with a fixed EKF (R = 0.1 and q = 1e-14 held: no
         noise estimator, no drift model), the output weights and the linear tail in one
-        block (``joint_output_weights``, PAPER-NOTES 22) and at most 50 neurons.
+        block (``joint_output_weights``, PAPER-NOTES 22), at most 50 neurons, and growth at
+        half the error (E1 = 0.5 sigma, E2 = 0.3 sigma) and a wider distance (E3 = 0.5 s):
+        a trajectory stays long where the fit is good enough for ``online()``'s E1 and
+        leaves 40 % of the units ungrown (PAPER-NOTES 33).
 
         Why: along a trajectory consecutive innovations are correlated because the inputs
         move slowly, not because the function drifts. The "vb" drift model reads that as
@@ -350,9 +353,12 @@ class EMRANConfig:
         >>> cfg = EMRANConfig.trajectory()
         >>> cfg.adaptive, cfg.joint_output_weights, cfg.measurement_noise0, cfg.max_neurons
         (False, True, 0.1, 50)
+        >>> cfg.error_threshold, cfg.rms_threshold, cfg.distance_threshold
+        (0.5, 0.3, 0.5)
         """
         base = dict(adaptive=False, process_noise0=1e-14, measurement_noise0=0.1,
-                    joint_output_weights=True, max_neurons=50)
+                    joint_output_weights=True, max_neurons=50, error_threshold=0.5,
+                    rms_threshold=0.3, distance_threshold=0.5)
         return cls.online(**{**base, **changes})
 
     @classmethod

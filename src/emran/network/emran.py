@@ -388,6 +388,36 @@ class EMRAN:
                 out[k] = self._predict_numpy(x / self._scale)
         return out
 
+    def forget(self, amount):
+        """Widen the posterior of every output weight: P+ <- P+ + ``amount`` I on the rows of
+        lambda_0, A and each lambda_z, the sigma_eta^2 I term of (13) applied once to the
+        output layer (PAPER-NOTES 33), so that what follows outweighs what was learned
+        before. The centres, widths and their covariance are kept. ``amount`` is in the
+        units of the weights' variance (the prior is ``p0``); a drift test calls this when it
+        finds the function changed (:class:`~emran.network.RevisitDrift`).
+
+        >>> net = EMRAN(1, 1, EMRANConfig(p0=1.0))
+        >>> net.forget(0.5)
+        >>> float(net.covariance[0, 0])
+        1.5
+        """
+        if isinstance(amount, bool) or not isinstance(amount, int | float | np.floating) \
+                or not math.isfinite(amount) or amount < 0:
+            raise ValueError(f"amount: expected a finite number >= 0, got {amount!r}")
+        if self.config.update_rule != "ekf":
+            raise ValueError("forget: the 'lms' update rule keeps no covariance to widen")
+        n, L, nl, v = self._n, self.n_neurons, self._nl, self._v
+        if not self.config.winner_only:  # one P over [lambda_0, A, (lambda_z, c_z, beta_z)_z]
+            units = nl + rbf.block_size(self._m, n) * np.arange(L)[:, None]
+            rows = np.r_[np.arange(nl), (units + np.arange(n)).ravel()]
+            v["Pf"][rows, rows] += amount
+            return
+        rows = np.arange(self._output_size(L))  # [lambda_0, A] (and each lambda_z if joint)
+        v["P0"][rows, rows] += amount
+        if not self._joint:  # each neuron's block starts with its lambda_z
+            outputs = np.arange(n)
+            v["Pb"][:L, outputs, outputs] += amount
+
     def partial_fit(self, X, Y):
         """Learn the rows of X (N, m) and Y (N, n) in order (:meth:`learn_many`); returns self."""
         self.learn_many(X, Y)
