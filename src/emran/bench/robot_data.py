@@ -68,7 +68,7 @@ from emran.extras import installed
 from emran.network import EMRAN, EMRANConfig, Standardized
 from emran.robots.uncertainty import Uncertainty
 
-__all__ = ["FORGETTING", "HOLD_OUT", "NOISE", "SIZE", "Stream", "normalised_mse",
+__all__ = ["FORGETTING", "HOLD_OUT", "NOISE", "Nets", "SIZE", "Stream", "normalised_mse",
            "pinocchio_stream", "run", "sarcos_streams", "test_nmse"]
 
 HOLD_OUT = 5
@@ -186,32 +186,47 @@ def pinocchio_stream(robot: str, payload_change: bool = False, seed: int = 0,
 
 
 # --------------------------------------------------------------------------- learners
-class _Net:
-    """EMRAN on the (standardised) stream: one net of n outputs, or one per output; with
-    ``forget`` = (row, amount), each net forgets ``amount`` (:meth:`EMRAN.forget`) before it
-    learns training row ``row``."""
+class Nets:
+    """Learners on a stream's n outputs, as one: a single learner of all n (``nets`` of one),
+    or one per output (``nets[j]`` learns output j). The bench's learner protocol (``step``,
+    ``predict``, ``size``) and the batch one (``learn_many``, ``predict_many``). With
+    ``forget`` = (row, amount), each learner forgets ``amount`` (:meth:`EMRAN.forget`) before
+    it learns the ``step`` of training row ``row``."""
 
-    def __init__(self, config, m, n, per_joint, forget=None):
-        self.nets = ([EMRAN(m, 1, config, seed=j) for j in range(n)] if per_joint
-                     else [EMRAN(m, n, config, seed=0)])
+    def __init__(self, nets, forget=None):
+        self.nets = list(nets)
         self.forget, self.rows = forget, 0
+
+    def _columns(self, Y):
+        return [Y] if len(self.nets) == 1 else [Y[..., j : j + 1] for j in range(len(self.nets))]
 
     def step(self, x, y):
         if self.forget is not None and self.rows == self.forget[0]:
             for net in self.nets:
                 net.forget(self.forget[1])
         self.rows += 1
-        if len(self.nets) == 1:
-            return self.nets[0].learn_one(x, y).prediction
-        return np.array([net.learn_one(x, y[j:j + 1]).prediction[0]
-                         for j, net in enumerate(self.nets)])
+        return np.concatenate([net.learn_one(x, column).prediction
+                               for net, column in zip(self.nets, self._columns(y), strict=True)])
 
-    def predict(self, X):
+    def learn_many(self, X, Y):
+        for net, column in zip(self.nets, self._columns(Y), strict=True):
+            net.learn_many(X, column)
+
+    def predict_many(self, X):
         return np.hstack([net.predict_many(X) for net in self.nets])
+
+    predict = predict_many
 
     def size(self):
         total = sum(net.n_neurons for net in self.nets)
         return f"{len(self.nets)} nets, {total} neurons", total
+
+
+def _emran(config, m, n, per_joint, forget=None) -> Nets:
+    """EMRAN with ``config`` on m inputs and n outputs: one net per joint (seeds 0..n-1) or
+    one net for all (seed 0)."""
+    return Nets([EMRAN(m, 1, config, seed=j) for j in range(n)] if per_joint
+                else [EMRAN(m, n, config, seed=0)], forget)
 
 
 class _Raw:
@@ -264,11 +279,11 @@ def roster(stream, scale, peers=True):
     preset = EMRANConfig.online(max_neurons=SIZE)
     steady = preset.replace(**STEADY)
     trajectory = EMRANConfig.trajectory(max_neurons=SIZE)
-    out = [("EMRAN online, one net", "ours", lambda: _Net(preset, m, n, False)),
-           ("EMRAN online, one net, tail per output", "ours", lambda: _Net(
+    out = [("EMRAN online, one net", "ours", lambda: _emran(preset, m, n, False)),
+           ("EMRAN online, one net, tail per output", "ours", lambda: _emran(
                preset.replace(tail_per_output=True), m, n, False)),
-           ("EMRAN online, one net per joint", "ours", lambda: _Net(preset, m, n, True)),
-           ("EMRAN trajectory, one net per joint", "ours", lambda: _Net(trajectory, m, n, True)),
+           ("EMRAN online, one net per joint", "ours", lambda: _emran(preset, m, n, True)),
+           ("EMRAN trajectory, one net per joint", "ours", lambda: _emran(trajectory, m, n, True)),
            ("EMRAN online, one net, raw units", "ours",
             lambda: _Raw(EMRAN(m, n, preset, seed=0), scale)),
            ("Standardized(EMRAN online), raw units", "ours",
@@ -277,10 +292,10 @@ def roster(stream, scale, peers=True):
             lambda: _Raw(Standardized(EMRAN(m, n, preset, seed=0), x_range=_raw_range(
                 stream.X, scale[:2]), y_range=_raw_range(stream.Y, scale[2:])), scale)),
            ("EMRAN online without drift model, one net per joint", "diagnosis",
-            lambda: _Net(steady, m, n, True))]
+            lambda: _emran(steady, m, n, True))]
     if stream.change is not None:
         out.append(("EMRAN trajectory, one net per joint, told the change", "told",
-                    lambda: _Net(trajectory, m, n, True, (stream.change, FORGETTING))))
+                    lambda: _emran(trajectory, m, n, True, (stream.change, FORGETTING))))
     library = {learner.name: learner for learner in learners(peers=peers)}
     for name, params in PEER_GRID.items():
         if name in library:
@@ -304,8 +319,8 @@ def test_nmse(config, stream, per_joint=True, forget=None) -> float:
     if forget is not None and stream.change is None:
         raise ValueError(f"forget: {stream.name} ({stream.order}) marks no change")
     unit, _ = _standardised(stream)
-    model = _Net(config, unit.X.shape[1], unit.Y.shape[1], per_joint,
-                 None if forget is None else (stream.change, forget))
+    model = _emran(config, unit.X.shape[1], unit.Y.shape[1], per_joint,
+                   None if forget is None else (stream.change, forget))
     return one_pass(model, unit, score=normalised_mse)[2]
 
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from emran.bench import datasets
 from emran.bench._timing import Section, markdown_table
-from emran.bench.robot_data import held_out, normalised_mse
+from emran.bench.robot_data import Nets, held_out, normalised_mse
 from emran.network import EMRAN, EMRANConfig, Standardized
 
 __all__ = ["FACTORS", "TOLERANCE", "run", "spread"]
@@ -31,20 +31,6 @@ def spread(scores) -> float:
     if not all(math.isfinite(s) and s > 0 for s in scores):
         return math.inf
     return max(scores) / min(scores) - 1.0
-
-
-class _PerJoint:
-    """One learner per output column, each on its own target."""
-
-    def __init__(self, make, n):
-        self.nets = [make(j) for j in range(n)]
-
-    def learn_many(self, X, Y):
-        for j, net in enumerate(self.nets):
-            net.learn_many(X, Y[:, j : j + 1])
-
-    def predict_many(self, X):
-        return np.hstack([net.predict_many(X) for net in self.nets])
 
 
 def _spread_cell(s):
@@ -94,10 +80,10 @@ def _learners(X, Y):
     if n > 1:  # the robot stream: the trajectory preset, one net per joint, ranges declared
         def trajectory(factor):
             x_range = factor * np.stack([X.min(axis=0), X.max(axis=0)])
-            return _PerJoint(lambda j: Standardized(
+            return Nets([Standardized(
                 EMRAN(m, 1, EMRANConfig.trajectory(), seed=j), x_range=x_range,
                 y_range=factor * np.stack([Y[:, j : j + 1].min(axis=0),
-                                           Y[:, j : j + 1].max(axis=0)])), n)
+                                           Y[:, j : j + 1].max(axis=0)])) for j in range(n)])
         out.append(("Standardized(trajectory()), declared ranges, per joint", trajectory))
     return out
 
