@@ -5,7 +5,7 @@ import zipfile
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from emran import EMRAN, EMRANConfig
@@ -233,10 +233,13 @@ def test_backends_agree_over_a_short_free_run():
 
 # ---------------------------------------------------------------- numerical health
 def assert_healthy(net):
-    P = net.covariance  # block-diagonal in winner mode: positive definite iff every block is
+    P = net.covariance  # block-diagonal in winner mode: semi-definite iff every block is
     assert np.all(np.isfinite(P))
     np.testing.assert_array_equal(P, P.T)
-    np.linalg.cholesky(P)  # raises unless positive definite
+    # positive semi-definite to rounding: an update whose H P H^T dwarfs R collapses a
+    # direction to a few 1e-17 below zero (COVARIANCE_ROUNDING); the variances stay positive
+    values = np.linalg.eigvalsh(P)
+    assert values[0] >= -1e-12 * values[-1] and np.all(np.diag(P) > 0)
     for a in (net.bias, net.weights, net.centers, net.widths, net.measurement_noise):
         assert np.all(np.isfinite(a))
     assert np.all(net.widths > 0)
@@ -252,6 +255,7 @@ def assert_healthy(net):
                           "mran-aekf-tail", "joint", "joint-vb-tail-gated"]),
     cap=st.integers(1, 8),
 )
+@example(seed=143, m=1, n=1, log_scale=6.0, constant=False, name="mran", cap=5)  # a collapse
 def test_invariants_over_random_streams(seed, m, n, log_scale, constant, name, cap):
     rng = np.random.default_rng(seed)
     net = EMRAN(m, n, CONFIGS[name].replace(max_neurons=cap))

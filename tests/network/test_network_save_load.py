@@ -245,9 +245,9 @@ def test_each_array_is_held_to_its_sign_rule_on_its_edge(tmp_path, make, key, in
         kind = {"measurement_noise_window": "positive",
                 "vb_state": "positive"}.get(key, "non-negative")
         message = {"widths": f"widths must hold values >= {WIDTH_FLOOR:g}",
-                   "P_lambda0": "P_lambda0 must be a symmetric positive definite covariance",
-                   "P_blocks": "P_blocks (block 0) must be a symmetric positive definite",
-                   "P_full": "P_full must be a symmetric positive definite covariance",
+                   "P_lambda0": "P_lambda0 must be a symmetric positive semi-definite covariance",
+                   "P_blocks": "P_blocks (block 0) must be a symmetric positive semi-definite",
+                   "P_full": "P_full must be a symmetric positive semi-definite covariance",
                    }.get(key, f"{key} must hold {kind} values")
         with pytest.raises(ValueError, match=re.escape(f"{bad}: {message}")):
             EMRAN.load(bad)
@@ -451,3 +451,48 @@ def test_predict_many_equals_predict_one_with_scaled_inputs(backend):
     np.testing.assert_array_equal(net.predict_many(X), [net.predict_one(x) for x in X])
     with pytest.raises(ValueError, match="X"):
         net.predict_many(np.zeros((3, 3)))
+
+
+def _with_smallest_eigenvalue(P, relative):
+    """P with its smallest eigenvalue set to ``relative`` times its largest, exactly
+    symmetric."""
+    values, vectors = np.linalg.eigh(P)
+    values[0] = relative * values[-1]
+    Q = (vectors * values) @ vectors.T
+    return (Q + Q.T) / 2.0
+
+
+@pytest.mark.parametrize("relative, accepted", [(-1e-15, True), (-1e-7, False)])
+def test_a_covariance_a_rounding_below_definite_loads_and_a_clearly_indefinite_one_does_not(
+        tmp_path, relative, accepted):
+    """COVARIANCE_ROUNDING: an update can leave P+ a few 1e-17 below definite in a collapsed
+    direction; such a file is a learner's. One 1e-7 below is not."""
+    net = _mran_learner(tmp_path)
+    net.save(tmp_path / "good.npz")
+    arrays = read(tmp_path / "good.npz")
+    arrays["P_full"] = _with_smallest_eigenvalue(arrays["P_full"], relative)
+    assert np.linalg.eigvalsh(arrays["P_full"])[0] < 0
+    changed = write(tmp_path / "changed.npz", arrays)
+    if accepted:
+        np.testing.assert_array_equal(EMRAN.load(changed).covariance, arrays["P_full"])
+    else:
+        with pytest.raises(ValueError, match="P_full must be a symmetric positive semi-definite"):
+            EMRAN.load(changed)
+
+
+def test_a_state_whose_update_collapsed_a_direction_saves_loads_and_goes_on(tmp_path):
+    """The case hypothesis found (tests/network/test_network_emran.py's invariants): full MRAN,
+    targets of 1e6 against R = 1e-3, 5 units. Its posterior ends a rounding below definite;
+    the file loads and the two learners go on bit-identically."""
+    rng = np.random.default_rng(143)
+    X, Y = rng.uniform(-3, 3, (60, 1)), 1e6 * rng.normal(size=(60, 1))
+    net = EMRAN(1, 1, EMRANConfig.mran(prune_threshold=0.05, prune_window=5,
+                                       error_threshold=4e-4, rms_threshold=3e-4,
+                                       distance_threshold=0.3, max_neurons=5))
+    net.partial_fit(X[:18], Y[:18])
+    assert np.linalg.eigvalsh(net.covariance)[0] < 0 < np.linalg.eigvalsh(net.covariance)[-1]
+    net.save(tmp_path / "collapsed.npz")
+    again = EMRAN.load(tmp_path / "collapsed.npz")
+    net.partial_fit(X[18:], Y[18:])
+    again.partial_fit(X[18:], Y[18:])
+    assert_same_arrays(state_of(net, tmp_path, "a"), state_of(again, tmp_path, "b"))

@@ -830,7 +830,7 @@ class EMRAN:
         allocated; then every member is read only if its uncompressed size is within what the
         header's sizes imply. Values a learner could not learn from are refused by name: any
         non-finite entry, a width below the config's ``width_floor``, a covariance that is
-        not symmetric positive definite.
+        not symmetric positive semi-definite to rounding (:data:`COVARIANCE_ROUNDING`).
         """
         with open(path, "rb") as fh:
             try:
@@ -969,14 +969,15 @@ class EMRAN:
             raise ValueError(f"{path!s}: widths must hold values >= {floor:g} (the config's "
                              f"width_floor, and at least {WIDTH_MIN:.3g})")
         # the filter's covariances: the learner keeps them exactly symmetric and positive
-        # definite; an indefinite one gives an S that is not, or a negative variance
+        # semi-definite to rounding; an indefinite one gives an S that is not, or a negative
+        # variance
         for key in ("P_lambda0", "P_blocks", "P_full"):
             blocks = arrays[key] if key == "P_blocks" else arrays[key][None]
             for i, P in enumerate(blocks):
                 if not _is_covariance(P):
                     where = f" (block {i})" if key == "P_blocks" else ""
                     raise ValueError(f"{path!s}: {key}{where} must be a symmetric positive "
-                                     "definite covariance")
+                                     "semi-definite covariance (to rounding)")
         if L >= self._capacity and self.buffers_can_grow:  # room to grow, as in learn_one
             self._reallocate(min(1 << int(L).bit_length(), self._limit))
         self._is[list(_COUNTERS)] = arrays["counters"]
@@ -997,12 +998,22 @@ class EMRAN:
         v["vb"][:] = arrays["vb_state"]
 
 
+COVARIANCE_ROUNDING = 1e-9
+"""How far below definite, relative to its largest variance, a saved covariance may be: an
+update whose H P H^T dwarfs R (a target of 1e6 against R = 1e-3) collapses one direction
+of P+ to a rounding error, which can land a few 1e-17 below zero; the next step's q I lifts
+it again, so such a state is a learner's and its file must load."""
+
+
 def _is_covariance(P):
-    """Whether P is exactly symmetric and positive definite (its Cholesky factor exists)."""
+    """Whether P is exactly symmetric and positive semi-definite to rounding: P plus
+    :data:`COVARIANCE_ROUNDING` times its largest variance on the diagonal has a Cholesky
+    factor."""
     if not np.array_equal(P, P.T):
         return False
+    shift = COVARIANCE_ROUNDING * float(np.max(np.diag(P), initial=0.0))
     try:
-        np.linalg.cholesky(P)
+        np.linalg.cholesky(P + shift * np.eye(P.shape[0]))
     except np.linalg.LinAlgError:
         return False
     return True
