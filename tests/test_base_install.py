@@ -15,6 +15,8 @@ import pytest
 
 from emran.cli import build_parser
 
+pytestmark = pytest.mark.slow  # a fresh venv and a base install: the long tier
+
 ROOT = Path(__file__).resolve().parents[1]
 
 

@@ -5,6 +5,8 @@ import pytest
 from emran.bench.soak import ERROR_GROWTH, checks, soak
 from emran.study.controllers import network_config, new_network
 
+pytestmark = pytest.mark.slow  # long runs: the long tier
+
 
 def test_a_long_nn_smc_run_stays_finite_bounded_and_flat():
     """The experiments' network as shipped (no cap), learning through 17 laps with payload

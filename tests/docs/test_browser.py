@@ -28,6 +28,8 @@ import pytest
 from test_docs import ROOT, built_site
 from websockets.sync.client import connect
 
+pytestmark = pytest.mark.slow  # the docs site read in a browser: the long tier
+
 CHROMIUM = "/usr/bin/chromium"
 WIDTHS = (1280, 412)  # a desktop window and a phone's
 DOCS_PAGES = ("", "getting-started/", "method/", "tutorials/online-learning/",

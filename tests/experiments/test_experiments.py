@@ -77,6 +77,7 @@ def test_retuning_picks_the_smallest_summed_iae_and_skips_unstable_loops():
         ctl.best_pid_scale({1.0: None})
 
 
+@pytest.mark.slow  # a reproduction, end to end
 def test_reproduce_quick_end_to_end(quick_run):
     code, out = quick_run.code, quick_run.out
     assert code == 0
@@ -111,6 +112,7 @@ def test_reproduce_quick_end_to_end(quick_run):
         tuning["trials_per_controller"]}
 
 
+@pytest.mark.slow  # a reproduction, end to end
 def test_reproduce_writes_what_report_reads(quick_run, tmp_path):
     """The schema emran report checks a file against takes what emran reproduce writes."""
     out = quick_run.out
@@ -123,6 +125,7 @@ def _shape(tree):
     return {k: _shape(v) for k, v in tree.items()} if isinstance(tree, dict) else None
 
 
+@pytest.mark.slow  # a reproduction, end to end
 def test_report_references_existing_images(quick_run):
     out = quick_run.out
     html = (out / "report.html").read_text()

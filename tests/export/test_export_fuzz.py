@@ -20,6 +20,8 @@ import pytest
 
 from emran.export import build
 
+pytestmark = pytest.mark.slow  # libFuzzer builds: the long tier
+
 HARNESS = Path(__file__).parent / "fuzz" / "emran_fuzz.c"
 SANITIZERS = ("-g", "-fsanitize=address,undefined", "-fno-sanitize-recover=all")
 # programs per target: about 20 s together under the sanitizers (a learner step with the filter

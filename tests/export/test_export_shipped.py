@@ -17,6 +17,8 @@ from emran.study.paper_setup import PaperSetup
 from emran.trajectory import paper_reference
 from exported import attach
 
+pytestmark = pytest.mark.slow  # every shipped controller compiled: the long tier
+
 DT = 0.01
 RTOL = 1e-12
 

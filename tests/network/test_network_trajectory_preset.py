@@ -74,6 +74,7 @@ def test_on_a_robots_trajectory_the_preset_keeps_the_map_the_online_one_forgets(
     assert scores["trajectory"] < 0.3 * scores["online"]
 
 
+@pytest.mark.slow  # the whole procedure, 19 candidates on 3 streams
 @pytest.mark.skipif(not importlib.util.find_spec("pinocchio"), reason="needs the robots extra")
 def test_the_preset_is_the_choice_of_its_written_procedure(capsys):
     """tools/choose_trajectory_preset.py, run on its training streams, chooses the preset's

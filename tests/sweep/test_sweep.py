@@ -21,6 +21,8 @@ from emran.sweep.engine import cluster_client, evaluate, run_serial, run_sweep
 from emran.sweep.report import README_END, README_START, readme_section, summarise, write_report
 from emran.sweep.store import OLD_REASON, ResultStore, row_schema
 
+pytestmark = pytest.mark.slow  # Dask clusters: the long tier
+
 SMALL = {
     "draws": 3, "seed": 7, "duration": 1.0,
     "controllers": [{"name": "SMC"}, {"name": "TDE-SMC"},
