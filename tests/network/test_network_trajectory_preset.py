@@ -2,14 +2,12 @@
 (PAPER-NOTES 32)."""
 
 import importlib.util
-from pathlib import Path
 
 import numpy as np
 import pytest
 
 from emran import EMRAN, EMRANConfig
-
-TOOL = Path(__file__).parents[2] / "tools" / "choose_trajectory_preset.py"
+from procedures import choice_of
 
 
 def trajectory_stream(N=1500, seed=0):
@@ -82,11 +80,7 @@ def test_the_preset_is_the_choice_of_its_written_procedure(capsys):
     chooses others makes this fail)."""
     from emran.bench import robot_data
 
-    spec = importlib.util.spec_from_file_location("choose_trajectory_preset", TOOL)
-    tool = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(tool)
-    tool.main()
-    chosen = capsys.readouterr().out.splitlines()[-1]
+    chosen = choice_of("choose_trajectory_preset", capsys)
     p = EMRANConfig.trajectory()
     assert chosen == (f"chosen: {{'joint_output_weights': {p.joint_output_weights}, "
                       f"'measurement_noise0': {p.measurement_noise0}, "
