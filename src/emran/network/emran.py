@@ -288,7 +288,7 @@ class EMRAN:
         P = np.zeros((nu, nu))
         units = nl + b * np.arange(L)[:, None]  # where each neuron's block starts in w
         if self._joint:  # the output block's rows are lambda_0, A and every lambda_z
-            out = np.r_[np.arange(nl), (units + np.arange(n)).ravel()]
+            out = self._output_rows(L)
             P[np.ix_(out, out)] = self._v["P0"][: out.size, : out.size]
             own = units + np.arange(n, b)  # each neuron's [c_z, beta_z]
         else:
@@ -297,6 +297,13 @@ class EMRAN:
         for z in range(L):
             P[np.ix_(own[z], own[z])] = self._v["Pb"][z]
         return P
+
+    def _output_rows(self, L):
+        """Where the output weights sit in w at L neurons: lambda_0 and A (the linear part),
+        then each neuron's lambda_z, the first n of its block [lambda_z, c_z, beta_z]."""
+        n, nl = self._n, self._nl
+        units = nl + rbf.block_size(self._m, n) * np.arange(L)[:, None]
+        return np.r_[np.arange(nl), (units + np.arange(n)).ravel()]
 
     # ------------------------------------------------------------------ data entry points
     def predict_one(self, x):
@@ -393,8 +400,9 @@ class EMRAN:
         lambda_0, A and each lambda_z, the sigma_eta^2 I term of (13) applied once to the
         output layer (PAPER-NOTES 33), so that what follows outweighs what was learned
         before. The centres, widths and their covariance are kept. ``amount`` is in the
-        units of the weights' variance (the prior is ``p0``); a drift test calls this when it
-        finds the function changed (:class:`~emran.network.RevisitDrift`).
+        units of the weights' variance (the prior is ``p0``). Call it when the function is
+        known to have changed (a robot that grasps a payload): no test in the library finds
+        such a change unaided (PAPER-NOTES 33).
 
         >>> net = EMRAN(1, 1, EMRANConfig(p0=1.0))
         >>> net.forget(0.5)
@@ -406,10 +414,9 @@ class EMRAN:
             raise ValueError(f"amount: expected a finite number >= 0, got {amount!r}")
         if self.config.update_rule != "ekf":
             raise ValueError("forget: the 'lms' update rule keeps no covariance to widen")
-        n, L, nl, v = self._n, self.n_neurons, self._nl, self._v
+        n, L, v = self._n, self.n_neurons, self._v
         if not self.config.winner_only:  # one P over [lambda_0, A, (lambda_z, c_z, beta_z)_z]
-            units = nl + rbf.block_size(self._m, n) * np.arange(L)[:, None]
-            rows = np.r_[np.arange(nl), (units + np.arange(n)).ravel()]
+            rows = self._output_rows(L)
             v["Pf"][rows, rows] += amount
             return
         rows = np.arange(self._output_size(L))  # [lambda_0, A] (and each lambda_z if joint)
