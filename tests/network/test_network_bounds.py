@@ -79,7 +79,7 @@ def state_bytes(net):
     return sum(b.nbytes for b in net.kernel_buffers())
 
 
-@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
 def test_an_uncapped_learner_grows_its_buffers_only_up_to_the_memory_limit(limit,
                                                                            backend):
     """max_neurons=None: the buffers double while the network grows and stop at the most

@@ -5,6 +5,7 @@ import zipfile
 
 import numpy as np
 import pytest
+from backend_support import implemented
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
@@ -72,7 +73,7 @@ BAD_X = [np.array([np.nan, 0.0]), np.array([0.0, np.inf]), np.zeros((1, 2)), np.
          np.zeros(1), ["a", "b"], "ab", None, np.array([1j, 0])]
 
 
-@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
 @pytest.mark.parametrize("bad", BAD_X, ids=range(len(BAD_X)))
 def test_bad_input_raises_and_leaves_the_learner_unchanged(backend, bad):
     net = EMRAN(2, 1, EMRANConfig.paper(), backend=backend)
@@ -109,8 +110,9 @@ def test_the_constructor_arguments_are_read_back():
     assert (net.n_inputs, net.n_outputs, net.config, net.seed, net.backend) == (
         2, 3, config, 5, "numpy")
     default = EMRAN(1, 1)
-    assert (default.config, default.seed, default.backend) == (EMRANConfig.paper(), None,
-                                                               "numba")
+    assert (default.config, default.seed, default.backend) == (EMRANConfig.paper(), None, "c")
+    # the C library implements the configs saved as format 2; numba runs the others
+    assert EMRAN(1, 1, EMRANConfig.online()).backend == "numba"
 
 
 @pytest.mark.parametrize("field,value", [
@@ -136,8 +138,9 @@ def test_config_presets_and_json_round_trip():
 # ---------------------------------------------------------------- save / load
 @pytest.mark.parametrize("name", ["paper", "mran", "ran", "paper-tail", "mran-aekf-tail",
                                   "mran-relative", "joint", "online-joint"])
-@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
 def test_save_load_continues_bit_identically(tmp_path, name, backend):
+    implemented(backend, CONFIGS[name])
     N = 120 if backend == "numpy" else 400
     X, Y = stream(1, 2 * N, 3, 2)
     a = EMRAN(3, 2, CONFIGS[name], seed=5, backend=backend)
@@ -295,7 +298,7 @@ def test_long_winner_run_stays_positive_definite_and_converges():
 
 
 # ---------------------------------------------------------------- options
-@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
 def test_input_scale_divides_the_inputs(backend):
     X, Y = stream(5, 80, 2, 1)
     scaled = EMRAN(2, 1, EMRANConfig.paper(input_scale=(2.0, 0.5)), backend=backend)
@@ -306,7 +309,7 @@ def test_input_scale_divides_the_inputs(backend):
     np.testing.assert_array_equal(scaled.centers, plain.centers)
 
 
-@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
 def test_lms_keeps_widths_and_moves_weights(backend):
     net = EMRAN(1, 1, EMRANConfig.ran(), backend=backend)
     net.learn_one(np.array([0.0]), np.array([1.0]))
@@ -323,7 +326,7 @@ def test_partial_fit_rejects_mismatched_rows():
     assert net.n_neurons == 0
 
 
-@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
 def test_widths_never_go_below_the_floor(backend):
     cfg = EMRANConfig.paper(width_floor=0.3, overlap=0.1, pruning=False)
     net = EMRAN(1, 1, cfg, backend=backend)
@@ -334,7 +337,7 @@ def test_widths_never_go_below_the_floor(backend):
     assert np.any(net.widths == 0.3)  # allocation hit the floor (gamma d < 0.3)
 
 
-@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
 def test_copies_continue_bit_identically(backend):
     """copy.deepcopy and in-memory pickling (multiprocessing, river's clone) give learners that
     continue exactly like the original, past a reallocation of the state buffers."""

@@ -190,7 +190,7 @@ def test_a_step_that_cannot_factor_S_changes_nothing_on_either_backend(name):
         assert net.n_neurons == before[1][_state.N_NEURONS] + 1
 
 
-@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
 def test_an_error_whose_square_overflows_changes_nothing(backend):
     cfg, m, n = CASES["winner-floor-cap"]
     X, Y = stream(3, 30, m, n, outliers=False)

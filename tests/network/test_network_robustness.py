@@ -4,13 +4,14 @@ points with bad values (issue 12)."""
 
 import numpy as np
 import pytest
+from backend_support import implemented
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from emran import EMRAN, EMRANConfig
 from emran.network import LearnerRefusal, _state
 
-BACKENDS = ["numba", "numpy"]
+BACKENDS = ["c", "numba", "numpy"]
 VB = EMRANConfig.paper(error_threshold=0.1, rms_threshold=0.06, distance_threshold=0.5,
                        measurement_noise0=1e-3, process_noise0=1e-4, noise_estimator="vb")
 
@@ -112,7 +113,8 @@ def test_gate_patience_follows_a_genuine_jump():
                                  EMRANConfig.mran(max_neurons=20, linear_tail=True)],
                          ids=["paper", "vb-gated", "mran", "ran", "online", "mran-tail"])
 def test_learn_many_is_bit_identical_to_the_learn_one_loop(backend, cfg):
-    X, Y = stream(5, 1500 if backend == "numba" else 150, m=2)
+    implemented(backend, cfg)
+    X, Y = stream(5, 1500 if backend != "numpy" else 150, m=2)
     one, many = EMRAN(2, 1, cfg, backend=backend), EMRAN(2, 1, cfg, backend=backend)
     steps = [one.learn_one(x, y) for x, y in zip(X, Y, strict=True)]
     batch = many.learn_many(X, Y)
@@ -234,7 +236,7 @@ def test_constructor_fuzz_raises_naming_the_argument(arg, value):
     except (ValueError, TypeError) as err:
         assert arg in str(err)
     else:
-        assert arg in ("seed", "config") and value is None
+        assert arg in ("seed", "config", "backend") and value is None
 
 
 @settings(deadline=None, max_examples=60)

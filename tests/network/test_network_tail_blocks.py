@@ -6,7 +6,7 @@ import pytest
 from emran import EMRAN, EMRANConfig
 from emran.network import rbf
 
-BACKENDS = ["numba", "numpy"]
+BACKENDS = ["numba", "numpy"]  # the per-output tail blocks are format 5: no C
 
 
 def stream(seed, N, m, n):

@@ -8,7 +8,7 @@ import pytest
 from emran import EMRAN, EMRANConfig
 from emran.network._state import N_Q, N_R
 
-BACKENDS = ["numba", "numpy"]
+BACKENDS = ["c", "numba", "numpy"]
 
 
 def build(cfg, bias, W, C, S, backend):

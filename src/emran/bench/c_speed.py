@@ -23,9 +23,10 @@ import numpy as np
 
 from emran.bench._timing import Section, markdown_table
 from emran.export.build import C_FLAGS, SOURCES, find_compiler
-from emran.export.header import export, memory_bytes
+from emran.export.header import export
 from emran.export.settings import ControllerSettings
 from emran.network import EMRAN, EMRANConfig
+from emran.network.backends import memory_bytes
 
 __all__ = ["ARMS", "GOAL_US", "footprints", "run", "time_controller"]
 
@@ -76,7 +77,8 @@ def footprints(n_joints, sizeof_net, sizeof_smc):
     rows = []
     for capacity in CAPACITIES:
         for winner in (True, False):
-            net = memory_bytes(3 * n_joints, n_joints, capacity, 48, 50, 50, winner)
+            net = memory_bytes(EMRANConfig.paper(winner_only=winner), 3 * n_joints, n_joints,
+                               capacity)
             rows.append({"capacity": capacity, "winner_only": winner,
                          "bytes": sizeof_net + net + sizeof_smc})
     return rows

@@ -24,29 +24,18 @@ from __future__ import annotations
 import ctypes as ct
 
 import numpy as np
-from scipy.stats import chi2
 
 from emran.export.build import MAX_JOINTS
 from emran.network import EMRANConfig
+from emran.network.backends import FLOAT_FIELDS, INT_FIELDS, c_settings
 
-__all__ = ["CController", "CLibrary", "CNetwork", "ESTIMATORS", "gate_threshold",
-           "net_config_struct"]
+__all__ = ["CController", "CLibrary", "CNetwork", "ESTIMATORS", "net_config_struct"]
 
 _D, _I = ct.c_double, ct.c_int64
 _PD, _PI = ct.POINTER(ct.c_double), ct.POINTER(ct.c_int64)
 ESTIMATORS = ("none", "tde", "nn", "tde+nn")
 """Estimator kinds of the C controller, in the order of its EMRAN_EST_* codes."""
 OUTSIDE = ("paper", "zero")
-
-INT_FIELDS = ("n_inputs", "n_outputs", "max_neurons", "rms_window", "prune_window",
-              "measurement_noise_window", "process_noise_window", "winner_only", "adaptive",
-              "lms", "pruning", "schedule", "vb", "gated", "gate_patience")
-FLOAT_FIELDS = ("error_threshold", "rms_threshold", "distance_threshold", "distance_max",
-                "distance_min", "distance_decay", "prune_threshold", "overlap", "p0",
-                "measurement_noise0", "process_noise0", "measurement_noise_floor",
-                "process_noise_floor", "width_floor", "learning_rate", "noise_forgetting",
-                "drift_gain", "drift_smoothing", "gate_threshold")
-
 
 class NetConfig(ct.Structure):
     _fields_ = [*((f, _I) for f in INT_FIELDS), *((f, _D) for f in FLOAT_FIELDS),
@@ -116,14 +105,6 @@ def _ptr(a: np.ndarray, kind=_PD):
     return a.ctypes.data_as(kind)
 
 
-def gate_threshold(config: EMRANConfig, n_outputs: int) -> float:
-    """The gate's bound on e^T S^-1 e: the chi-square quantile of ``gate_probability`` with n
-    degrees of freedom, as the Python learner computes it (1.0, unused, without a gate)."""
-    if config.gate_probability is None:
-        return 1.0
-    return float(chi2.ppf(config.gate_probability, n_outputs))
-
-
 def net_config_struct(config: EMRANConfig, n_inputs: int, n_outputs: int,
                       max_neurons: int | None = None) -> tuple[NetConfig, np.ndarray]:
     """The C settings of ``config`` and the input-scale buffer they point at.
@@ -136,26 +117,7 @@ def net_config_struct(config: EMRANConfig, n_inputs: int, n_outputs: int,
         raise ValueError("max_neurons must be given when config.max_neurons is None (the C "
                          "learner has a fixed capacity)")
     scale = np.ascontiguousarray(config.input_scale or np.ones(n_inputs), dtype=np.float64)
-    c = NetConfig(
-        n_inputs=n_inputs, n_outputs=n_outputs, max_neurons=capacity,
-        rms_window=config.rms_window, prune_window=config.prune_window,
-        measurement_noise_window=config.measurement_noise_window,
-        process_noise_window=config.process_noise_window, winner_only=config.winner_only,
-        adaptive=config.adaptive, lms=config.update_rule == "lms", pruning=config.pruning,
-        schedule=config.distance_decay is not None,
-        error_threshold=config.error_threshold, rms_threshold=config.rms_threshold,
-        distance_threshold=config.distance_threshold, distance_max=config.distance_max,
-        distance_min=config.distance_min,
-        distance_decay=1.0 if config.distance_decay is None else config.distance_decay,
-        prune_threshold=config.prune_threshold, overlap=config.overlap, p0=config.p0,
-        measurement_noise0=config.measurement_noise0, process_noise0=config.process_noise0,
-        measurement_noise_floor=config.measurement_noise_floor,
-        process_noise_floor=config.process_noise_floor, width_floor=config.width_floor,
-        learning_rate=config.learning_rate, vb=config.noise_estimator == "vb",
-        gated=config.gate_probability is not None, gate_patience=config.gate_patience,
-        noise_forgetting=config.noise_forgetting, drift_gain=config.drift_gain,
-        drift_smoothing=config.drift_smoothing,
-        gate_threshold=gate_threshold(config, n_outputs), input_scale=_ptr(scale))
+    c = NetConfig(**c_settings(config, n_inputs, n_outputs, capacity), input_scale=_ptr(scale))
     return c, scale
 
 

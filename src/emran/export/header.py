@@ -20,42 +20,18 @@ from pathlib import Path
 import numpy as np
 
 from emran import __version__
-from emran.export.binding import gate_threshold
 from emran.export.build import C_FLAGS, HEADER, MAX_JOINTS, SOURCES, source_dir
 from emran.export.learner_file import read_learner
 from emran.export.settings import ControllerSettings
+from emran.network.backends import FLOAT_FIELDS, INT_FIELDS, c_settings, memory_bytes
 from emran.network.emran import MAX_STATE_BYTES
 
-__all__ = ["DEFAULT_MAX_NEURONS", "export", "library_header", "memory_bytes", "render_header"]
+__all__ = ["DEFAULT_MAX_NEURONS", "export", "library_header", "render_header"]
 
 DEFAULT_MAX_NEURONS = 32
 """The C learner's capacity when the saved config has ``max_neurons = None`` (the Python one
 grows up to the most neurons its memory limit allows; the C one has a fixed size) and no
 ``max_neurons`` is given."""
-
-_INT_KEYS = ("rms_window", "prune_window", "measurement_noise_window", "process_noise_window",
-             "gate_patience")
-_FLOAT_KEYS = ("error_threshold", "rms_threshold", "distance_threshold", "distance_max",
-               "distance_min", "prune_threshold", "overlap", "p0", "measurement_noise0",
-               "process_noise0", "measurement_noise_floor", "process_noise_floor", "width_floor",
-               "learning_rate", "noise_forgetting", "drift_gain", "drift_smoothing")
-
-
-def memory_bytes(n_inputs, n_outputs, capacity, rms_window, lv, leta, winner_only) -> int:
-    """What ``emran_net_memory`` returns: the learner's state and one step's scratch, in bytes.
-
-    >>> memory_bytes(6, 2, 12, 48, 50, 50, True)
-    13496
-    """
-    n, m, C = n_outputs, n_inputs, capacity
-    b = n + m + 1
-    NU = n + C * b
-    nu = n + b * (1 if winner_only else C)
-    state = (n + C * n + C * m + C + (n * n + C * b * b if winner_only else NU * NU)
-             + rms_window + lv * n + leta + 2 * n + 4 + m)
-    work = m + 2 * C + n + nu + 3 * nu * n + 8 * n + 1 + 5 * n * n + nu * nu
-    return 8 * (state + work) + 8 * (C + NU)
-
 
 _INT64 = (-(2**63) + 1, 2**63 - 1)  # int64_t literals C reads without a cast (not -2^63)
 _MAX_JOINTS_LINE = "#define EMRAN_MAX_JOINTS {}\n"
@@ -130,8 +106,7 @@ def render_header(settings: ControllerSettings, network=None, max_neurons=None,
         capacity = max_neurons or cfg.max_neurons or max(DEFAULT_MAX_NEURONS, L)
         if capacity < L:
             raise ValueError(f"max_neurons must be >= the network's {L} neurons, got {capacity}")
-        size = memory_bytes(m, n_out, capacity, cfg.rms_window, cfg.measurement_noise_window,
-                            cfg.process_noise_window, cfg.winner_only)
+        size = memory_bytes(cfg, m, n_out, capacity)
         if size > MAX_STATE_BYTES:  # the Python learner's own bound; a static buffer this
             raise ValueError(  # large would not link without a large code model
                 f"max_neurons = {capacity} needs {size} bytes of learner memory, above the "
@@ -148,21 +123,9 @@ def render_header(settings: ControllerSettings, network=None, max_neurons=None,
                            ("process_noise_window", "double"), ("vb_state", "double"),
                            ("low_counts", "int64_t")):
             lines.append(_c_array(ctype, f"emran_model_{key}", arrays[key]).rstrip())
-        decay = 1.0 if cfg.distance_decay is None else cfg.distance_decay
-        fields = [f"    cfg.n_inputs = {m};", f"    cfg.n_outputs = {n_out};",
-                  f"    cfg.max_neurons = {capacity};",
-                  *(f"    cfg.{k} = {int(getattr(cfg, k))};" for k in _INT_KEYS),
-                  f"    cfg.winner_only = {int(cfg.winner_only)};",
-                  f"    cfg.adaptive = {int(cfg.adaptive)};",
-                  f"    cfg.lms = {int(cfg.update_rule == 'lms')};",
-                  f"    cfg.pruning = {int(cfg.pruning)};",
-                  f"    cfg.schedule = {int(cfg.distance_decay is not None)};",
-                  f"    cfg.vb = {int(cfg.noise_estimator == 'vb')};",
-                  f"    cfg.gated = {int(cfg.gate_probability is not None)};",
-                  f"    cfg.gate_threshold = "
-                  f"{_c_double('gate_threshold', gate_threshold(cfg, n_out))};",
-                  *(f"    cfg.{k} = {_c_double(k, getattr(cfg, k))};" for k in _FLOAT_KEYS),
-                  f"    cfg.distance_decay = {_c_double('distance_decay', decay)};",
+        net_cfg = c_settings(cfg, m, n_out, capacity)  # the mapping the Python learner uses
+        fields = [*(f"    cfg.{k} = {net_cfg[k]};" for k in INT_FIELDS),
+                  *(f"    cfg.{k} = {_c_double(k, net_cfg[k])};" for k in FLOAT_FIELDS),
                   "    cfg.input_scale = emran_model_input_scale;"]
         body += ["    emran_net_config cfg;", *fields,
                  "    code = emran_net_init(net, &cfg, emran_model_memory, "

@@ -1,8 +1,9 @@
 """EMRAN: the online RBF learner of the paper's section II (growth, pruning, (A)EKF update).
 
 The class holds the state in two flat buffers (see ``_state``) and runs one observation
-through either the numba kernels of ``_kernels`` (default) or the pure numpy functions of
-``rbf``, ``growth``, ``pruning`` and ``kalman`` (the reference; ``backend="numpy"``).
+through a compiled backend (:mod:`emran.network.backends`: the C library that ``emran export``
+ships, or the numba kernels of ``_kernels``) or the pure numpy functions of ``rbf``,
+``growth``, ``pruning`` and ``kalman`` (the reference; ``backend="numpy"``).
 """
 
 import hashlib
@@ -16,9 +17,8 @@ from typing import NamedTuple
 
 import numpy as np
 from scipy.linalg import cho_factor, cho_solve
-from scipy.stats import chi2
 
-from emran.network import _kernels, _state, rbf
+from emran.network import _state, backends, rbf
 from emran.network import growth as gr
 from emran.network import kalman as kf
 from emran.network import pruning as pr
@@ -44,7 +44,6 @@ FIELDS_SINCE = {3: V3_FIELDS, 4: V4_FIELDS, 5: V5_FIELDS}
 """The config fields each format added, newest last: one table for save, load and export."""
 LATER_FIELDS = tuple(f for fields in FIELDS_SINCE.values() for f in fields)
 _V2 = 2
-_BACKENDS = ("numba", "numpy")
 _COUNTERS = (N_NEURONS, N_SEEN, N_ERRORS, N_R, N_Q, N_GATED, N_GATE_RUN)
 _COUNTERS_V1 = 5  # format 1 saved the first five (no gate, no "vb" state)
 _INITIAL_CAPACITY = 16
@@ -131,8 +130,10 @@ class EMRAN:
     seed : int, optional
         Stored and saved for reproducibility bookkeeping; the algorithm itself makes no random
         choice, so two learners fed the same data are identical whatever their seeds.
-    backend : {"numba", "numpy"}
-        Compiled hot path (default) or the pure numpy reference; both compute the same maths.
+    backend : {None, "c", "numba", "numpy"}
+        The compiled step (:mod:`emran.network.backends`: "c", the C library that ``emran
+        export`` ships, for the configs it implements, or "numba", for every config; None
+        chooses C where it can) or the pure numpy reference; all compute the same maths.
 
     Examples
     --------
@@ -148,7 +149,7 @@ class EMRAN:
     True
     """
 
-    def __init__(self, n_inputs, n_outputs, config=None, seed=None, backend="numba"):
+    def __init__(self, n_inputs, n_outputs, config=None, seed=None, backend=None):
         for name, v in (("n_inputs", n_inputs), ("n_outputs", n_outputs)):
             if isinstance(v, bool) or not isinstance(v, int | np.integer) or v < 1:
                 raise ValueError(f"{name} must be an integer >= 1, got {v!r}")
@@ -162,13 +163,15 @@ class EMRAN:
         if seed is not None and (isinstance(seed, bool) or not isinstance(seed, int | np.integer)
                                  or seed < 0):
             raise ValueError(f"seed must be None or an integer >= 0, got {seed!r}")
-        if backend not in _BACKENDS:
-            raise ValueError(f"backend must be one of {_BACKENDS}, got {backend!r}")
+        if backend is not None and backend not in backends.BACKENDS:
+            raise ValueError(f"backend must be None or one of {backends.BACKENDS}, "
+                             f"got {backend!r}")
+        backend = backends.default_backend(config) if backend is None else backend
         self._m, self._n = int(n_inputs), int(n_outputs)
         self._config = config
         self.seed = None if seed is None else int(seed)
         self._backend = backend
-        self._numba = backend == "numba"
+        self._kernel = backends.make(backend, config, n_inputs, n_outputs)  # None: numpy
         self._xshape, self._yshape = (self._m,), (self._n,)
         self._tail = config.linear_tail
         self._relative = config.relative_thresholds
@@ -312,8 +315,8 @@ class EMRAN:
                 or not x.flags.c_contiguous):
             x = as_vector(x, self._m, "x")
         out = np.empty(self._n)
-        if self._numba:
-            if not _kernels.predict(x, self._fs, self._is, out):
+        if self._kernel is not None:
+            if not self._kernel.predict(x, out):
                 raise LearnerRefusal("x must contain only finite values (no NaN or inf)")
             return out
         check_finite(x, "x")
@@ -334,10 +337,10 @@ class EMRAN:
                 or not y.flags.c_contiguous):
             y = as_vector(y, self._n, "y")
         out = np.empty((2, self._n))  # rows y_hat, e: a row costs less than a slice
-        if self._numba:
+        if self._kernel is not None:
             # int: the same Python types in the LearnStep whether the kernel ran compiled
             # (an int) or as Python under NUMBA_DISABLE_JIT (a numpy integer)
-            code = int(_kernels.learn(x, y, self._fs, self._is, out))
+            code = int(self._kernel.learn(x, y, out))
         else:
             check_finite(x, "x")
             check_finite(y, "y")
@@ -372,9 +375,8 @@ class EMRAN:
         codes = np.zeros(N, dtype=np.int64)
         k = 0
         while k < N:
-            if self._numba:  # returns after a row that fills buffers that can still grow
-                k = _kernels.learn_many(X, Y, self._fs, self._is, k, out, codes,
-                                        self.buffers_can_grow)
+            if self._kernel is not None:  # returns after a row that fills growable buffers
+                k = self._kernel.learn_many(X, Y, k, out, codes, self.buffers_can_grow)
             else:
                 codes[k] = self._learn_numpy(X[k] / self._scale, Y[k], out[k])
                 k += 1 if codes[k] >= 0 else 0
@@ -388,8 +390,8 @@ class EMRAN:
         """Predictions for the rows of X (N, m) in one compiled call, shape (N, n)."""
         X = as_matrix(X, self._m, "X")
         out = np.empty((X.shape[0], self._n))
-        if self._numba:
-            _kernels.predict_many(X, self._fs, self._is, out)
+        if self._kernel is not None:
+            self._kernel.predict_many(X, out)
         else:
             for k, x in enumerate(X):
                 out[k] = self._predict_numpy(x / self._scale)
@@ -743,17 +745,23 @@ class EMRAN:
     # ------------------------------------------------------------------ storage
     def _bind(self):
         self._v = _state.views(self._fs, self._is, self._n, self._m)
+        if self._kernel is not None:
+            self._kernel.bind(self._fs, self._is, self._v)
 
     def __getstate__(self):
         # The named views point into the two flat buffers; a copy (copy.deepcopy, or the
         # in-memory pickling that multiprocessing and river's clone use) must rebuild them
         # over its own buffers instead of keeping views into the original's.
+        # The compiled backend holds pointers into them too: it is made again.
         state = self.__dict__.copy()
-        del state["_v"]
+        del state["_v"], state["_kernel"]
         return state
 
     def __setstate__(self, state):
         self.__dict__.update(state)
+        # buffers unpickled read-only (a memory map) are copied, so that the learner learns
+        self._fs, self._is = (b if b.flags.writeable else b.copy() for b in (self._fs, self._is))
+        self._kernel = backends.make(self._backend, self._config, self._m, self._n)
         self._bind()
 
     def _reallocate(self, capacity):
@@ -828,7 +836,7 @@ class EMRAN:
         write_npz(path, arrays)
 
     @classmethod
-    def load(cls, path, backend="numba"):
+    def load(cls, path, backend=None):
         """Read a learner written by :meth:`save`; feeding it data continues bit-identically.
 
         The cost is bounded by the header before anything else is read: ``format_version``
@@ -1100,6 +1108,16 @@ def state_checksum(arrays) -> str:
     return h.hexdigest()
 
 
+def gate_bound(config, n_outputs) -> float:
+    """The innovation gate's bound on e^T S^-1 e: the chi-square quantile of
+    ``gate_probability`` with n degrees of freedom; inf without a gate."""
+    if config.gate_probability is None:
+        return math.inf
+    from scipy.stats import chi2  # a second of import, for the gated learners alone
+
+    return float(chi2.ppf(config.gate_probability, n_outputs))
+
+
 def _pack_config(cfg, m, n):
     """The configuration as the float and int vectors the kernels read (see ``_state``)."""
     f = np.zeros(_state.CFG_F + m)
@@ -1113,8 +1131,7 @@ def _pack_config(cfg, m, n):
     f[_state.W_FLOOR], f[_state.LR] = cfg.width_floor, cfg.learning_rate
     f[_state.RHO_V], f[_state.DRIFT_GAIN] = cfg.noise_forgetting, cfg.drift_gain
     f[_state.DRIFT_SMOOTH] = cfg.drift_smoothing
-    f[_state.GATE] = (np.inf if cfg.gate_probability is None
-                      else chi2.ppf(cfg.gate_probability, n))  # the gate's chi-square bound
+    f[_state.GATE] = gate_bound(cfg, n)
     f[_state.Q_MIN] = max(cfg.process_noise_floor, Q_MIN_RELATIVE * cfg.p0)
     f[_state.Q_MAX] = cfg.p0
     f[_state.Q_RATIO] = (np.inf if cfg.process_noise_ratio is None

@@ -74,9 +74,10 @@ def compilations() -> int:
 
 
 def _compiled_network(estimator) -> bool:
-    """Whether ``estimator`` is a 6-input, 2-output EMRAN on the numba backend (the learner
-    whose kernels the loop calls; the numpy backend rounds differently)."""
-    return (type(estimator) is EMRAN and estimator.backend == "numba"
+    """Whether ``estimator`` is a 6-input, 2-output EMRAN on a compiled backend: the loop
+    calls the numba kernels on its buffers, and the C backend steps them to the same bits
+    (tests/network/test_network_backends.py); the numpy backend rounds differently."""
+    return (type(estimator) is EMRAN and estimator.backend in ("c", "numba")
             and estimator.n_inputs == 6 and estimator.n_outputs == 2)
 
 

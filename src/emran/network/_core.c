@@ -1,0 +1,328 @@
+/*
+ * emran.network._core: the C learner of emran/export/c (emran_net.c, the library `emran export`
+ * ships to a robot) as a CPython extension, stepping an EMRAN's own state buffers
+ * (emran.network._state) so that the compiled learner the Python API runs is the deployed one
+ * (issue 23). emran.network.backends.CBackend is its only caller.
+ *
+ * The learner's struct lives in a numpy buffer the caller owns ("the handle": an emran_net
+ * followed by the int buffer's slots of the seven counters and of the capacity). bind() sets
+ * the struct's settings and scratch memory and points its state at the buffers' segments
+ * (same layout as the C library's own, emran.h); learn() copies the counters in from the int
+ * buffer, steps, and copies them back. Every array argument is checked (type, dtype,
+ * contiguity, size) before it is touched: a wrong one raises TypeError or ValueError.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
+#include <numpy/arrayobject.h>
+
+#include "emran.h"
+
+enum { N_COUNTERS = 7, N_SLOTS = 8, N_SEGMENTS = 11 };
+
+typedef struct {
+    emran_net net;
+    int64_t where[N_SLOTS]; /* the int buffer's slots: 7 counters, then the capacity */
+} handle;
+
+/* The array `o` as a C-contiguous float64 (or int64) ndarray with at least `size` entries
+ * (writeable if asked), else NULL with an exception naming `name`. */
+static void *array(PyObject *o, int type, npy_intp size, int writeable, const char *name)
+{
+    if (!PyArray_Check(o)) {
+        PyErr_Format(PyExc_TypeError, "%s must be a numpy array", name);
+        return NULL;
+    }
+    PyArrayObject *a = (PyArrayObject *)o;
+    if (PyArray_TYPE(a) != type || !PyArray_IS_C_CONTIGUOUS(a)
+        || (writeable && !PyArray_ISWRITEABLE(a))) {
+        PyErr_Format(PyExc_TypeError, "%s must be a C-contiguous%s %s array", name,
+                     writeable ? " writeable" : "", type == NPY_FLOAT64 ? "float64" : "int64");
+        return NULL;
+    }
+    if (PyArray_SIZE(a) < size) {
+        PyErr_Format(PyExc_ValueError, "%s must have at least %zd entries, got %zd", name,
+                     (Py_ssize_t)size, (Py_ssize_t)PyArray_SIZE(a));
+        return NULL;
+    }
+    return PyArray_DATA(a);
+}
+
+static handle *get_handle(PyObject *o)
+{
+    return (handle *)array(o, NPY_FLOAT64, (sizeof(handle) + 7) / 8, 1, "handle");
+}
+
+static int64_t *get_ist(PyObject *o, const handle *h)
+{
+    int64_t *ist = array(o, NPY_INT64, 1, 1, "ist");
+    if (!ist)
+        return NULL;
+    npy_intp size = PyArray_SIZE((PyArrayObject *)o);
+    for (int i = 0; i < N_SLOTS; i++)
+        if (h->where[i] < 0 || h->where[i] >= size) {
+            PyErr_SetString(PyExc_ValueError, "ist is shorter than the handle's slots");
+            return NULL;
+        }
+    return ist;
+}
+
+static void counters_in(emran_net *net, const int64_t *ist, const int64_t *w)
+{
+    net->n_neurons = ist[w[0]]; net->n_seen = ist[w[1]]; net->n_errors = ist[w[2]];
+    net->n_r = ist[w[3]]; net->n_q = ist[w[4]]; net->n_gated = ist[w[5]];
+    net->n_gate_run = ist[w[6]];
+}
+
+static void counters_out(const emran_net *net, int64_t *ist, const int64_t *w)
+{
+    ist[w[0]] = net->n_neurons; ist[w[1]] = net->n_seen; ist[w[2]] = net->n_errors;
+    ist[w[3]] = net->n_r; ist[w[4]] = net->n_q; ist[w[5]] = net->n_gated;
+    ist[w[6]] = net->n_gate_run;
+}
+
+/* The library's error codes as the numba kernels' (emran.network.emran._raise_for): -1 x,
+ * -2 y, -3 the update failed, -4 ||e||^2 overflows; an x beyond the input scale's range is a
+ * failed update there too (nothing of the state changed). A success: the library's
+ * grew + 2 gated + 4 pruned, plus 2^32 L. */
+static int64_t kernel_code(int code, const emran_net *net)
+{
+    if (code >= 0)
+        return (int64_t)code + (net->n_neurons << 32);
+    if (code == EMRAN_E_X || code == EMRAN_E_Y)
+        return code;
+    return code == EMRAN_E_OVERFLOW ? -4 : -3;
+}
+
+static int config_from(emran_net_config *c, PyObject *ints, PyObject *floats)
+{
+    const int64_t *i = array(ints, NPY_INT64, 15, 0, "ints");
+    const double *f = i ? array(floats, NPY_FLOAT64, 19, 0, "floats") : NULL;
+    if (!f)
+        return -1;
+    /* the order of emran.h's emran_net_config (emran.network.backends.INT_FIELDS, FLOAT_FIELDS) */
+    c->n_inputs = i[0]; c->n_outputs = i[1]; c->max_neurons = i[2]; c->rms_window = i[3];
+    c->prune_window = i[4]; c->measurement_noise_window = i[5]; c->process_noise_window = i[6];
+    c->winner_only = i[7]; c->adaptive = i[8]; c->lms = i[9]; c->pruning = i[10];
+    c->schedule = i[11]; c->vb = i[12]; c->gated = i[13]; c->gate_patience = i[14];
+    c->error_threshold = f[0]; c->rms_threshold = f[1]; c->distance_threshold = f[2];
+    c->distance_max = f[3]; c->distance_min = f[4]; c->distance_decay = f[5];
+    c->prune_threshold = f[6]; c->overlap = f[7]; c->p0 = f[8]; c->measurement_noise0 = f[9];
+    c->process_noise0 = f[10]; c->measurement_noise_floor = f[11];
+    c->process_noise_floor = f[12]; c->width_floor = f[13]; c->learning_rate = f[14];
+    c->noise_forgetting = f[15]; c->drift_gain = f[16]; c->drift_smoothing = f[17];
+    c->gate_threshold = f[18];
+    c->input_scale = NULL;
+    return 0;
+}
+
+/* memory(ints, floats) -> bytes of scratch and state emran_net_init needs (0: refused). */
+static PyObject *memory(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    emran_net_config c;
+    if (nargs != 2) {
+        PyErr_SetString(PyExc_TypeError, "memory(ints, floats)");
+        return NULL;
+    }
+    if (config_from(&c, args[0], args[1]))
+        return NULL;
+    return PyLong_FromSize_t(emran_net_memory(&c));
+}
+
+/* bind(handle, ints, floats, scale, mem, fs, segments, counts, where) -> None.
+ * segments (11 int64): the fs offsets of bias, weights, centers, widths, P0, Pb, Pf, err_ring,
+ * r_ring, q_ring, vb (-1: none); each segment's extent follows from the settings and is
+ * checked against fs. */
+static PyObject *bind(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    emran_net_config c;
+    const char *field = NULL;
+    if (nargs != 9) {
+        PyErr_SetString(PyExc_TypeError,
+                        "bind(handle, ints, floats, scale, mem, fs, segments, counts, where)");
+        return NULL;
+    }
+    handle *h = get_handle(args[0]);
+    if (!h || config_from(&c, args[1], args[2]))
+        return NULL;
+    int64_t n = c.n_outputs, m = c.n_inputs, C = c.max_neurons, b = n + m + 1;
+    const double *scale = array(args[3], NPY_FLOAT64, m, 0, "scale");
+    if (!scale)
+        return NULL;
+    c.input_scale = scale;
+    size_t need = emran_net_memory(&c);
+    if (need == 0) {
+        PyErr_SetString(PyExc_ValueError, "the C library refuses the settings");
+        return NULL;
+    }
+    void *mem = array(args[4], NPY_FLOAT64, (npy_intp)(need / 8 + 1), 1, "mem");
+    double *fs = mem ? array(args[5], NPY_FLOAT64, 1, 1, "fs") : NULL;
+    const int64_t *seg = fs ? array(args[6], NPY_INT64, N_SEGMENTS, 0, "segments") : NULL;
+    int64_t *counts = seg ? array(args[7], NPY_INT64, C, 1, "counts") : NULL;
+    const int64_t *where = counts ? array(args[8], NPY_INT64, N_SLOTS, 0, "where") : NULL;
+    if (!where)
+        return NULL;
+    int code = emran_net_init(&h->net, &c, mem, need, &field);
+    if (code != EMRAN_OK) {
+        PyErr_Format(PyExc_ValueError, "emran_net_init: %s (%s)", emran_strerror(code),
+                     field ? field : "memory");
+        return NULL;
+    }
+    int64_t NU = n + C * b;
+    int64_t extent[N_SEGMENTS] = {n, C * n, C * m, C, n * n, C * b * b, NU * NU, c.rms_window,
+                                  c.measurement_noise_window * n, c.process_noise_window,
+                                  2 * n + 4};
+    double **ptr[N_SEGMENTS] = {&h->net.bias, &h->net.weights, &h->net.centers,
+                                &h->net.widths, &h->net.P0, &h->net.Pb, &h->net.Pf,
+                                &h->net.err_ring, &h->net.r_ring, &h->net.q_ring, &h->net.vb};
+    npy_intp size = PyArray_SIZE((PyArrayObject *)args[5]);
+    for (int i = 0; i < N_SEGMENTS; i++) {
+        if (seg[i] < 0) {
+            if (*ptr[i] != NULL) { /* the C needs this segment for these settings */
+                PyErr_Format(PyExc_ValueError, "segment %d is needed", i);
+                return NULL;
+            }
+            continue;
+        }
+        if (seg[i] + extent[i] > size) {
+            PyErr_Format(PyExc_ValueError, "segment %d runs past fs", i);
+            return NULL;
+        }
+        *ptr[i] = fs + seg[i];
+    }
+    h->net.counts = counts;
+    for (int i = 0; i < N_SLOTS; i++)
+        h->where[i] = where[i];
+    Py_RETURN_NONE;
+}
+
+/* learn(handle, ist, x, y, out) -> the kernels' result code; out (2, n): y_hat, e. */
+static PyObject *learn(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 5) {
+        PyErr_SetString(PyExc_TypeError, "learn(handle, ist, x, y, out)");
+        return NULL;
+    }
+    handle *h = get_handle(args[0]);
+    int64_t *ist = h ? get_ist(args[1], h) : NULL;
+    if (!ist)
+        return NULL;
+    int64_t m = h->net.cfg.n_inputs, n = h->net.cfg.n_outputs;
+    const double *x = array(args[2], NPY_FLOAT64, m, 0, "x");
+    const double *y = x ? array(args[3], NPY_FLOAT64, n, 0, "y") : NULL;
+    double *out = y ? array(args[4], NPY_FLOAT64, 2 * n, 1, "out") : NULL;
+    if (!out)
+        return NULL;
+    counters_in(&h->net, ist, h->where);
+    int code = emran_net_learn(&h->net, x, y, out, out + n);
+    counters_out(&h->net, ist, h->where);
+    return PyLong_FromLongLong(kernel_code(code, &h->net));
+}
+
+/* learn_many(handle, ist, X, Y, start, out, codes, can_grow) -> the next row to learn.
+ * Rows start.. of X (N, m), Y (N, n); out (N, 2, n), codes (N). Stops after a row that fills
+ * the buffers when can_grow, or at a failed row (returned), as the kernels' learn_many. */
+static PyObject *learn_many(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 8) {
+        PyErr_SetString(PyExc_TypeError,
+                        "learn_many(handle, ist, X, Y, start, out, codes, can_grow)");
+        return NULL;
+    }
+    handle *h = get_handle(args[0]);
+    int64_t *ist = h ? get_ist(args[1], h) : NULL;
+    if (!ist)
+        return NULL;
+    int64_t m = h->net.cfg.n_inputs, n = h->net.cfg.n_outputs;
+    if (!PyArray_Check(args[2])) {
+        PyErr_SetString(PyExc_TypeError, "X must be a numpy array");
+        return NULL;
+    }
+    npy_intp rows = PyArray_SIZE((PyArrayObject *)args[2]) / m;
+    const double *X = array(args[2], NPY_FLOAT64, rows * m, 0, "X");
+    const double *Y = X ? array(args[3], NPY_FLOAT64, rows * n, 0, "Y") : NULL;
+    long long start = Y ? PyLong_AsLongLong(args[4]) : -1;
+    if (start == -1 && PyErr_Occurred())
+        return NULL;
+    double *out = array(args[5], NPY_FLOAT64, rows * 2 * n, 1, "out");
+    int64_t *codes = out ? array(args[6], NPY_INT64, rows, 1, "codes") : NULL;
+    int can_grow = codes ? PyObject_IsTrue(args[7]) : -1;
+    if (can_grow < 0)
+        return NULL;
+    if (start < 0 || start > rows) {
+        PyErr_SetString(PyExc_ValueError, "start must be a row of X");
+        return NULL;
+    }
+    int64_t next = rows;
+    counters_in(&h->net, ist, h->where);
+    for (int64_t k = start; k < rows; k++) {
+        int code = emran_net_learn(&h->net, X + k * m, Y + k * n, out + 2 * k * n,
+                                   out + 2 * k * n + n);
+        codes[k] = kernel_code(code, &h->net);
+        if (code < 0) {
+            next = k;
+            break;
+        }
+        if (can_grow && h->net.n_neurons == ist[h->where[7]]) {
+            next = k + 1;
+            break;
+        }
+    }
+    counters_out(&h->net, ist, h->where);
+    return PyLong_FromLongLong(next);
+}
+
+/* predict(handle, ist, X, out) -> True, or False at a row that is not finite; X (N, m)
+ * (or one pattern (m,)), out (N, n). */
+static PyObject *predict(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "predict(handle, ist, X, out)");
+        return NULL;
+    }
+    handle *h = get_handle(args[0]);
+    int64_t *ist = h ? get_ist(args[1], h) : NULL;
+    if (!ist)
+        return NULL;
+    int64_t m = h->net.cfg.n_inputs, n = h->net.cfg.n_outputs;
+    if (!PyArray_Check(args[2])) {
+        PyErr_SetString(PyExc_TypeError, "X must be a numpy array");
+        return NULL;
+    }
+    npy_intp rows = PyArray_SIZE((PyArrayObject *)args[2]) / m;
+    const double *X = array(args[2], NPY_FLOAT64, rows * m, 0, "X");
+    double *out = X ? array(args[3], NPY_FLOAT64, rows * n, 1, "out") : NULL;
+    if (!out)
+        return NULL;
+    h->net.n_neurons = ist[h->where[0]];
+    for (npy_intp k = 0; k < rows; k++)
+        if (emran_net_predict(&h->net, X + k * m, out + k * n) != EMRAN_OK)
+            Py_RETURN_FALSE;
+    Py_RETURN_TRUE;
+}
+
+static PyMethodDef methods[] = {
+    {"memory", (PyCFunction)(void (*)(void))memory, METH_FASTCALL, "memory(ints, floats)"},
+    {"bind", (PyCFunction)(void (*)(void))bind, METH_FASTCALL,
+     "bind(handle, ints, floats, scale, mem, fs, segments, counts, where)"},
+    {"learn", (PyCFunction)(void (*)(void))learn, METH_FASTCALL, "learn(handle, ist, x, y, out)"},
+    {"learn_many", (PyCFunction)(void (*)(void))learn_many, METH_FASTCALL,
+     "learn_many(handle, ist, X, Y, start, out, codes, can_grow)"},
+    {"predict", (PyCFunction)(void (*)(void))predict, METH_FASTCALL,
+     "predict(handle, ist, X, out)"},
+    {NULL, NULL, 0, NULL}};
+
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "emran.network._core",
+                                    "The C learner of emran/export/c on EMRAN's buffers.", -1,
+                                    methods};
+
+PyMODINIT_FUNC PyInit__core(void)
+{
+    import_array();
+    PyObject *mod = PyModule_Create(&module);
+    if (mod && PyModule_AddIntConstant(mod, "HANDLE_FLOATS", (sizeof(handle) + 7) / 8) < 0) {
+        Py_DECREF(mod);
+        return NULL;
+    }
+    return mod;
+}

@@ -1,0 +1,214 @@
+"""The compiled steps an :class:`~emran.network.EMRAN` runs on its state buffers.
+
+A backend is an object with ``bind(fs, ist, views)`` (called whenever the buffers are new),
+``learn(x, y, out)``, ``learn_many(X, Y, start, out, codes, can_grow)``, ``predict(x, out)`` and
+``predict_many(X, out)``, with the result codes of ``emran.network._kernels`` (the contract is
+in :mod:`emran.network.kernels`). Every backend reads and writes the same buffers
+(``emran.network._state``), so a learner's state is one thing whichever runs it.
+
+- :class:`CBackend` (``"c"``): the C library that ``emran export`` ships to a robot
+  (``emran/export/c``), compiled at install as ``emran.network._core``. It implements the
+  learners that are saved as format 2 (:func:`c_supports`), the paper's among them.
+- :class:`NumbaBackend` (``"numba"``): the numba kernels, for every config; the compiled
+  closed loop of ``emran.study.compiled`` calls them too.
+- ``"numpy"``: the per-equation reference (``rbf``, ``growth``, ``pruning``, ``kalman``),
+  run by ``EMRAN`` itself; no object here.
+
+``backend=None`` (the default) chooses :func:`default_backend`: C where it implements the
+config, numba otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from emran.network import _state
+
+__all__ = ["BACKENDS", "FLOAT_FIELDS", "INT_FIELDS", "CBackend", "NumbaBackend", "c_settings",
+           "c_supports", "default_backend", "make", "memory_bytes"]
+
+BACKENDS = ("c", "numba", "numpy")
+
+INT_FIELDS = ("n_inputs", "n_outputs", "max_neurons", "rms_window", "prune_window",
+              "measurement_noise_window", "process_noise_window", "winner_only", "adaptive",
+              "lms", "pruning", "schedule", "vb", "gated", "gate_patience")
+FLOAT_FIELDS = ("error_threshold", "rms_threshold", "distance_threshold", "distance_max",
+                "distance_min", "distance_decay", "prune_threshold", "overlap", "p0",
+                "measurement_noise0", "process_noise0", "measurement_noise_floor",
+                "process_noise_floor", "width_floor", "learning_rate", "noise_forgetting",
+                "drift_gain", "drift_smoothing", "gate_threshold")
+"""The fields of the C ``emran_net_config`` (``emran.h``) in its order, but ``input_scale``."""
+
+_WHERE = np.array([_state.N_NEURONS, _state.N_SEEN, _state.N_ERRORS, _state.N_R, _state.N_Q,
+                   _state.N_GATED, _state.N_GATE_RUN, _state.CAPACITY], dtype=np.int64)
+"""The int buffer's slots of the C learner's seven counters and of the buffers' capacity
+(``_core.c`` copies them in and out around a step)."""
+
+
+def c_supports(config) -> bool:
+    """Whether the C library implements ``config``: none of the fields that formats 3-5 added
+    (``emran.network.emran.LATER_FIELDS``) differs from its default."""
+    return not _later_fields(config)
+
+
+def c_settings(config, n_inputs: int, n_outputs: int, capacity: int) -> dict:
+    """The fields of the C ``emran_net_config`` for ``config`` (the one mapping, used here and
+    by the exporter's bindings), without ``input_scale``; ``capacity`` is C's max_neurons."""
+    from emran.network.emran import gate_bound
+
+    gate = gate_bound(config, n_outputs)
+    values = dict(
+        n_inputs=n_inputs, n_outputs=n_outputs, max_neurons=capacity,
+        rms_window=config.rms_window, prune_window=config.prune_window,
+        measurement_noise_window=config.measurement_noise_window,
+        process_noise_window=config.process_noise_window, winner_only=int(config.winner_only),
+        adaptive=int(config.adaptive), lms=int(config.update_rule == "lms"),
+        pruning=int(config.pruning), schedule=int(config.distance_decay is not None),
+        vb=int(config.noise_estimator == "vb"), gated=int(config.gate_probability is not None),
+        gate_patience=config.gate_patience, error_threshold=config.error_threshold,
+        rms_threshold=config.rms_threshold, distance_threshold=config.distance_threshold,
+        distance_max=config.distance_max, distance_min=config.distance_min,
+        distance_decay=1.0 if config.distance_decay is None else config.distance_decay,
+        prune_threshold=config.prune_threshold, overlap=config.overlap, p0=config.p0,
+        measurement_noise0=config.measurement_noise0, process_noise0=config.process_noise0,
+        measurement_noise_floor=config.measurement_noise_floor,
+        process_noise_floor=config.process_noise_floor, width_floor=config.width_floor,
+        learning_rate=config.learning_rate, noise_forgetting=config.noise_forgetting,
+        drift_gain=config.drift_gain, drift_smoothing=config.drift_smoothing,
+        # the C wants a positive bound even without the gate (unused there)
+        gate_threshold=gate if math.isfinite(gate) else 1.0)
+    return {**{k: int(values[k]) for k in INT_FIELDS},
+            **{k: float(values[k]) for k in FLOAT_FIELDS}}
+
+
+def memory_bytes(config, n_inputs: int, n_outputs: int, capacity: int) -> int:
+    """What ``emran_net_memory`` of the C library returns for ``config`` at ``capacity``
+    neurons: the learner's state and one step's scratch, in bytes (0: settings it refuses).
+
+    >>> from emran.network import EMRANConfig
+    >>> memory_bytes(EMRANConfig.paper(), 6, 2, 12)
+    13496
+    """
+    core = _core()
+    if core is None:
+        raise ValueError("memory_bytes needs the compiled extension emran.network._core")
+    return core.memory(*_vectors(c_settings(config, n_inputs, n_outputs, capacity)))
+
+
+def _vectors(settings):
+    """``settings`` (:func:`c_settings`) as the int and float vectors of ``_core``."""
+    return (np.array([settings[k] for k in INT_FIELDS], dtype=np.int64),
+            np.array([settings[k] for k in FLOAT_FIELDS]))
+
+
+def _core():
+    """The compiled extension, or None when this emran was not installed (a source tree on
+    PYTHONPATH, never built)."""
+    try:
+        from emran.network import _core
+    except ImportError:
+        return None
+    return _core
+
+
+def default_backend(config) -> str:
+    """``"c"`` if the C library implements ``config`` and is built, else ``"numba"``."""
+    return "c" if c_supports(config) and _core() is not None else "numba"
+
+
+class NumbaBackend:
+    """The numba kernels of ``emran.network._kernels`` (compiled on first use, cached)."""
+
+    name = "numba"
+
+    def __init__(self, config, n_inputs, n_outputs):
+        from emran.network import _kernels
+
+        self._k = _kernels
+
+    def bind(self, fs, ist, views):
+        self._fs, self._is = fs, ist
+
+    def learn(self, x, y, out):
+        return self._k.learn(x, y, self._fs, self._is, out)
+
+    def learn_many(self, X, Y, start, out, codes, can_grow):
+        return self._k.learn_many(X, Y, self._fs, self._is, start, out, codes, can_grow)
+
+    def predict(self, x, out):
+        return self._k.predict(x, self._fs, self._is, out)
+
+    def predict_many(self, X, out):
+        return self._k.predict_many(X, self._fs, self._is, out)
+
+
+class CBackend:
+    """The C learner ``emran_net`` of ``emran/export/c`` over the learner's own buffers
+    (``emran.network._core``): its pointers are bound to the buffers' segments (the same
+    layout, ``emran.h``), its counters copied from and to the int buffer around each call."""
+
+    name = "c"
+
+    def __init__(self, config, n_inputs, n_outputs):
+        core = _core()
+        if core is None:
+            raise ValueError("backend='c' needs the compiled extension emran.network._core: "
+                             "install emran with pip (it builds the C library)")
+        if not c_supports(config):
+            raise ValueError("backend='c': the C library does not implement "
+                             + ", ".join(_later_fields(config)) + " (use backend='numba')")
+        self._core, self._config, self._m, self._n = core, config, int(n_inputs), int(n_outputs)
+        self._handle = np.zeros(core.HANDLE_FLOATS)
+
+    def bind(self, fs, ist, views):
+        ints, floats = _vectors(c_settings(self._config, self._m, self._n,
+                                           int(ist[_state.CAPACITY])))
+        at = int(ist[_state.OFF_CFGF]) + _state.CFG_F  # the m input scales, PAPER-NOTES 14
+        segments = np.array([int(ist[o]) if views[v].size else -1 for o, v in _SEGMENTS],
+                            dtype=np.int64)
+        # the C lays out memory of its own at init; only its scratch (work, keep) is used, the
+        # state pointers are moved onto the buffers' segments
+        self._mem = np.zeros(self._core.memory(ints, floats) // 8 + 1)
+        self._core.bind(self._handle, ints, floats, fs[at : at + self._m], self._mem, fs,
+                        segments, views["counts"], _WHERE)
+        self._fs, self._is = fs, ist  # kept alive: the handle points into them
+
+    def learn(self, x, y, out):
+        return self._core.learn(self._handle, self._is, x, y, out)
+
+    def learn_many(self, X, Y, start, out, codes, can_grow):
+        return self._core.learn_many(self._handle, self._is, X, Y, start, out, codes, can_grow)
+
+    def predict(self, x, out):
+        return self._core.predict(self._handle, self._is, x, out)
+
+    def predict_many(self, X, out):
+        return self._core.predict(self._handle, self._is, X, out)
+
+
+_SEGMENTS = ((_state.OFF_BIAS, "bias"), (_state.OFF_WEIGHTS, "weights"),
+             (_state.OFF_CENTERS, "centers"), (_state.OFF_WIDTHS, "widths"),
+             (_state.OFF_P0, "P0"), (_state.OFF_PB, "Pb"), (_state.OFF_PF, "Pf"),
+             (_state.OFF_ERR, "err_ring"), (_state.OFF_R, "r_ring"), (_state.OFF_Q, "q_ring"),
+             (_state.OFF_VB, "vb"))
+"""The state segments the C learner points at, in ``_core.bind``'s order: the int buffer's
+offset slot and the view's name."""
+
+
+def _later_fields(config):
+    """The fields of ``config`` that only formats 3-5 hold, as ``name=value``."""
+    from emran.network.config import EMRANConfig
+    from emran.network.emran import LATER_FIELDS
+
+    defaults = EMRANConfig()
+    return [f"{f}={getattr(config, f)!r}" for f in LATER_FIELDS
+            if getattr(config, f) != getattr(defaults, f)]
+
+
+def make(name, config, n_inputs, n_outputs):
+    """The backend object of ``name`` ("c" or "numba"; "numpy" has none: None)."""
+    if name == "numpy":
+        return None
+    return (CBackend if name == "c" else NumbaBackend)(config, n_inputs, n_outputs)
