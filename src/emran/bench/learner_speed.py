@@ -28,7 +28,8 @@ __all__ = ["OUTPUT_SHAPES", "VARIANTS", "cold_start", "fixed_size_network", "onl
 N_INPUTS, N_OUTPUTS = 6, 2
 SIZES = (1, 5, 12, 25, 50, 100)
 QUICK_SIZES = (1, 12, 50)
-VARIANTS = (("numba", True, True), ("numba", True, False), ("numba", False, True),
+VARIANTS = (("c", True, True), ("c", True, False), ("c", False, True), ("c", False, False),
+            ("numba", True, True), ("numba", True, False), ("numba", False, True),
             ("numba", False, False), ("numpy", True, True), ("numpy", True, False),
             ("numpy", False, True), ("numpy", False, False))
 """(backend, winner_only, adaptive) of every timed learner."""
@@ -51,7 +52,7 @@ def smooth_stream(n_samples, seed=0):
     return X, Y
 
 
-def fixed_size_network(n_neurons, winner_only=True, adaptive=True, backend="numba", seed=0,
+def fixed_size_network(n_neurons, winner_only=True, adaptive=True, backend=None, seed=0,
                        noise_estimator="windowed"):
     """An EMRAN (6 inputs, 2 outputs) grown to ``n_neurons`` that can neither grow nor prune.
 
@@ -282,33 +283,35 @@ def run(quick=False, peers=True, progress=None):
         rows.append([label, *cells])
 
     t = data["timings"]
-    win, full = t[_label("numba", True, True)], t[_label("numba", False, True)]
+    win, full = t[_label("c", True, True)], t[_label("c", False, True)]  # the default backend
     mid = 12 if 12 in sizes else sizes[len(sizes) // 2]
     cmp_size = 50 if 50 in sizes else sizes[-1]
     at12 = win[mid]["median_us"]
     ratio = full[cmp_size]["median_us"] / win[cmp_size]["median_us"]
-    ratio_ekf = (t[_label("numba", False, False)][cmp_size]["median_us"]
-                 / t[_label("numba", True, False)][cmp_size]["median_us"])
+    ratio_ekf = (t[_label("c", False, False)][cmp_size]["median_us"]
+                 / t[_label("c", True, False)][cmp_size]["median_us"])
     big = sizes[-1]
     slope = (math.log(win[big]["median_us"] / win[mid]["median_us"]) / math.log(big / mid))
     numpy_ratio = t[_label("numpy", True, True)][mid]["median_us"] / at12
-    data["ratios"] = {f"winner_aekf_numba_us_at_{mid}": at12,
+    numba_ratio = t[_label("numba", True, True)][mid]["median_us"] / at12
+    data["ratios"] = {f"winner_aekf_c_us_at_{mid}": at12,
+                      f"numba_over_c_winner_aekf_at_{mid}": numba_ratio,
                       f"full_over_winner_aekf_at_{cmp_size}": ratio,
                       f"full_over_winner_ekf_at_{cmp_size}": ratio_ekf,
                       f"winner_loglog_slope_{mid}_to_{big}": slope,
-                      f"numpy_over_numba_winner_aekf_at_{mid}": numpy_ratio}
+                      f"numpy_over_c_winner_aekf_at_{mid}": numpy_ratio}
 
     verdict = [
-        f"- Winner AEKF (numba) at {mid} neurons: median **{at12:.2f} us** per step "
+        f"- Winner AEKF (C, the default backend) at {mid} neurons: median **{at12:.2f} us** per step "
         f"(target <= {TARGET_US:g} us): **{'met' if at12 <= TARGET_US else 'missed'}**.",
-        f"- Full over winner update at {cmp_size} neurons (numba): **{ratio:.1f}x** with the AEKF, "
+        f"- Full over winner update at {cmp_size} neurons (C): **{ratio:.1f}x** with the AEKF, "
         f"{ratio_ekf:.1f}x with the EKF (target >= {TARGET_RATIO:g}x): "
         f"**{'met' if min(ratio, ratio_ekf) >= TARGET_RATIO else 'missed'}**.",
         f"- Winner cost against size: log-log slope {slope:.2f} from {mid} to {big} neurons "
         f"(time x{win[big]['median_us'] / at12:.2f} for neurons x{big / mid:.3g}; target: at most "
         f"linear, slope <= 1): **{'met' if slope <= 1.0 else 'missed'}**.",
-        f"- The numba kernels are {numpy_ratio:.0f}x faster than the numpy reference "
-        f"(winner AEKF, {mid} neurons).",
+        f"- The C step is {numpy_ratio:.0f}x faster than the numpy reference and "
+        f"{numba_ratio:.2f}x as fast as the numba kernels (winner AEKF, {mid} neurons).",
     ]
     batch = batch_timing(sizes, repeats, X[:2000], Y[:2000])
     data["learn_many"] = batch
@@ -326,8 +329,8 @@ def run(quick=False, peers=True, progress=None):
         verdict.append(f"- Cold start in a fresh interpreter failed: {cold['error']}.")
     else:
         verdict.append(
-            f"- Cold start in a fresh interpreter (numba, kernels cached on disk after the first "
-            f"ever run): `import emran` {cold['import'] * 1e3:.0f} ms, first step "
+            f"- Cold start in a fresh interpreter (the default backend, C: nothing to compile): "
+            f"`import emran` {cold['import'] * 1e3:.0f} ms, first step "
             f"{cold['first_step'] * 1e3:.1f} ms, second step {cold['second_step'] * 1e6:.1f} us.")
 
     text = [
