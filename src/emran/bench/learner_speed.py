@@ -302,8 +302,8 @@ def run(quick=False, peers=True, progress=None):
                       f"numpy_over_c_winner_aekf_at_{mid}": numpy_ratio}
 
     verdict = [
-        f"- Winner AEKF (C, the default backend) at {mid} neurons: median **{at12:.2f} us** per step "
-        f"(target <= {TARGET_US:g} us): **{'met' if at12 <= TARGET_US else 'missed'}**.",
+        f"- Winner AEKF (C, the default backend) at {mid} neurons: median **{at12:.2f} us** "
+        f"per step (target <= {TARGET_US:g} us): **{'met' if at12 <= TARGET_US else 'missed'}**.",
         f"- Full over winner update at {cmp_size} neurons (C): **{ratio:.1f}x** with the AEKF, "
         f"{ratio_ekf:.1f}x with the EKF (target >= {TARGET_RATIO:g}x): "
         f"**{'met' if min(ratio, ratio_ekf) >= TARGET_RATIO else 'missed'}**.",
