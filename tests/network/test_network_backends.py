@@ -114,7 +114,7 @@ def _bound():
 ])
 def test_the_extension_checks_each_argument_before_it_steps(argument, bad, error):
     net, kernel = _bound()
-    args = {"handle": kernel._handle, "ist": net._is, "x": np.zeros(2), "y": np.zeros(2),
+    args = {"handle": kernel.handle, "ist": net._is, "x": np.zeros(2), "y": np.zeros(2),
             "out": np.zeros((2, 2))}
     args[argument] = bad
     before = net._is.copy()
@@ -129,5 +129,13 @@ def test_bind_refuses_segments_that_run_past_the_buffer():
     segments = np.full(11, -1, dtype=np.int64)
     segments[0] = net._fs.size - 1  # lambda_0's two floats would end past fs
     with pytest.raises(ValueError, match="segment 0 runs past fs"):
-        _core.bind(kernel._handle, *settings, np.ones(2), np.zeros(20000), net._fs, segments,
+        _core.bind(kernel.handle, *settings, np.ones(2), np.zeros(20000), net._fs, segments,
                    np.zeros(16, dtype=np.int64), backends._WHERE)
+
+
+def test_only_a_c_learner_hands_out_a_handle():
+    net = EMRAN(1, 1)
+    handle, ist = net.kernel_handle()
+    assert handle is net.kernel_handle()[0] and ist is net.kernel_buffers()[1]
+    with pytest.raises(ValueError, match="on the 'c' backend has one, this one runs on 'numba'"):
+        EMRAN(1, 1, backend="numba").kernel_handle()

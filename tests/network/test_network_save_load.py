@@ -420,9 +420,9 @@ def test_growing_past_the_initial_capacity_changes_nothing(tmp_path, mode, backe
 
 
 def test_a_compiled_caller_that_makes_room_leaves_the_learner_as_learn_one_does(tmp_path):
-    """The buffer contract of ``emran.network.kernels``: run ``learn`` on the buffers and,
-    when a step leaves the network at its capacity, call ``make_room`` (True then, and the
-    buffers are new); the learner is the one that learn_one gives."""
+    """The contract of ``emran.network.kernels``: run the C ``learn`` on the handle and
+    buffers and, when a step leaves the network at its capacity, call ``make_room`` (True then,
+    and the buffers are new); the learner is the one that learn_one gives."""
     X, Y = sweep(48)
     config = EMRANConfig.paper(**GROW)
     reference = EMRAN(1, 1, config, seed=7)
@@ -430,15 +430,17 @@ def test_a_compiled_caller_that_makes_room_leaves_the_learner_as_learn_one_does(
         reference.learn_one(x, y)
     net = EMRAN(1, 1, config, seed=7)
     out = np.empty((2, 1))
-    fs, ist = net.kernel_buffers()
+    handle, ist = net.kernel_handle()
     made = []
     for x, y in zip(X, Y, strict=True):
-        assert learn(x, y, fs, ist, out) >= 0
+        x, y = np.ascontiguousarray(x), np.ascontiguousarray(y)
+        assert learn(handle.ctypes.data, ist.ctypes.data, x.ctypes.data, y.ctypes.data,
+                     out.ctypes.data) >= 0
         full = ist[N_NEURONS] == ist[CAPACITY]
         assert net.make_room() == full
         if full:
             made.append(int(ist[N_NEURONS]))
-            fs, ist = net.kernel_buffers()
+            handle, ist = net.kernel_handle()
             assert ist[CAPACITY] == 2 * made[-1]
     assert made == [16, 32]
     assert not net.make_room()

@@ -301,6 +301,25 @@ static PyObject *predict(PyObject *self, PyObject *const *args, Py_ssize_t nargs
     Py_RETURN_TRUE;
 }
 
+/* The entry points for compiled callers (emran.network.kernels: numba calls them through
+ * ctypes, inside its own loop): no Python objects, the handle and buffers as bind() left
+ * them, every size the caller's promise (the learner's m, n). */
+static int64_t learn_raw(void *hp, int64_t *ist, const double *x, const double *y, double *out)
+{
+    handle *h = hp;
+    counters_in(&h->net, ist, h->where);
+    int code = emran_net_learn(&h->net, x, y, out, out + h->net.cfg.n_outputs);
+    counters_out(&h->net, ist, h->where);
+    return kernel_code(code, &h->net);
+}
+
+static int64_t predict_raw(void *hp, const int64_t *ist, const double *x, double *out)
+{
+    handle *h = hp;
+    h->net.n_neurons = ist[h->where[0]];
+    return emran_net_predict(&h->net, x, out) == EMRAN_OK;
+}
+
 static PyMethodDef methods[] = {
     {"memory", (PyCFunction)(void (*)(void))memory, METH_FASTCALL, "memory(ints, floats)"},
     {"bind", (PyCFunction)(void (*)(void))bind, METH_FASTCALL,
@@ -320,7 +339,11 @@ PyMODINIT_FUNC PyInit__core(void)
 {
     import_array();
     PyObject *mod = PyModule_Create(&module);
-    if (mod && PyModule_AddIntConstant(mod, "HANDLE_FLOATS", (sizeof(handle) + 7) / 8) < 0) {
+    if (mod && (PyModule_AddIntConstant(mod, "HANDLE_FLOATS", (sizeof(handle) + 7) / 8) < 0
+                || PyModule_AddObject(mod, "LEARN_ADDRESS",
+                                      PyLong_FromVoidPtr((void *)learn_raw)) < 0
+                || PyModule_AddObject(mod, "PREDICT_ADDRESS",
+                                      PyLong_FromVoidPtr((void *)predict_raw)) < 0)) {
         Py_DECREF(mod);
         return NULL;
     }

@@ -160,7 +160,7 @@ class CBackend:
             raise ValueError("backend='c': the C library does not implement "
                              + ", ".join(_later_fields(config)) + " (use backend='numba')")
         self._core, self._config, self._m, self._n = core, config, int(n_inputs), int(n_outputs)
-        self._handle = np.zeros(core.HANDLE_FLOATS)
+        self.handle = np.zeros(core.HANDLE_FLOATS)
 
     def bind(self, fs, ist, views):
         ints, floats = _vectors(c_settings(self._config, self._m, self._n,
@@ -171,21 +171,21 @@ class CBackend:
         # the C lays out memory of its own at init; only its scratch (work, keep) is used, the
         # state pointers are moved onto the buffers' segments
         self._mem = np.zeros(self._core.memory(ints, floats) // 8 + 1)
-        self._core.bind(self._handle, ints, floats, fs[at : at + self._m], self._mem, fs,
+        self._core.bind(self.handle, ints, floats, fs[at : at + self._m], self._mem, fs,
                         segments, views["counts"], _WHERE)
         self._fs, self._is = fs, ist  # kept alive: the handle points into them
 
     def learn(self, x, y, out):
-        return self._core.learn(self._handle, self._is, x, y, out)
+        return self._core.learn(self.handle, self._is, x, y, out)
 
     def learn_many(self, X, Y, start, out, codes, can_grow):
-        return self._core.learn_many(self._handle, self._is, X, Y, start, out, codes, can_grow)
+        return self._core.learn_many(self.handle, self._is, X, Y, start, out, codes, can_grow)
 
     def predict(self, x, out):
-        return self._core.predict(self._handle, self._is, x, out)
+        return self._core.predict(self.handle, self._is, x, out)
 
     def predict_many(self, X, out):
-        return self._core.predict(self._handle, self._is, X, out)
+        return self._core.predict(self.handle, self._is, X, out)
 
 
 _SEGMENTS = ((_state.OFF_BIAS, "bias"), (_state.OFF_WEIGHTS, "weights"),

@@ -688,12 +688,18 @@ class EMRAN:
 
     # ------------------------------------------------------------------ compiled callers
     def kernel_buffers(self):
-        """(fs, ist): the state as the two flat buffers that the kernels of
-        :mod:`emran.network.kernels` read and write in place (this learner's own memory, not
-        copies; the contract is in that module). A compiled caller that runs ``learn`` and
-        ``predict`` on them, calling :meth:`make_room` when a step fills the capacity, leaves
-        the learner as the same ``learn_one`` / ``predict_one`` calls would."""
+        """(fs, ist): the state as the two flat buffers every backend reads and writes in
+        place (this learner's own memory, not copies; ``emran.network._state``)."""
         return self._fs, self._is
+
+    def kernel_handle(self):
+        """(handle, ist): what the C entry points of :mod:`emran.network.kernels` take, the
+        C learner bound to this learner's buffers (its own memory; the contract is in that
+        module). Only a learner on the ``"c"`` backend has one (ValueError otherwise)."""
+        if self._backend != "c":
+            raise ValueError(f"kernel_handle: a learner on the 'c' backend has one, this one "
+                             f"runs on {self._backend!r}")
+        return self._kernel.handle, self._is
 
     @property
     def capacity(self):

@@ -12,11 +12,12 @@ its residual (``TDE+NN-SMC``): the same arithmetic, so the same samples
 noise is drawn beforehand from the plant's generator in the blocks the plant draws it in, so
 the stream is the same.
 
-The network's state stays in the buffers of its :class:`~emran.EMRAN`
-(:meth:`~emran.EMRAN.kernel_buffers`, the contract of :mod:`emran.network.kernels`): the loop
-learns in them in place, and returns to Python only when a step fills the network's capacity
-(:meth:`~emran.EMRAN.make_room`, then the loop resumes from the next sample), so the network
-after the run is the one :func:`simulate` leaves.
+The network's state stays in the buffers of its :class:`~emran.EMRAN`, which the loop steps
+through the C library's entry points (:meth:`~emran.EMRAN.kernel_handle`, the contract of
+:mod:`emran.network.kernels`: the same C as ``learn_one`` and as the exported controller's):
+the loop learns in them in place, and returns to Python only when a step fills the network's
+capacity (:meth:`~emran.EMRAN.make_room`, then the loop resumes from the next sample), so the
+network after the run is the one :func:`simulate` leaves.
 """
 
 from __future__ import annotations
@@ -43,8 +44,8 @@ from emran.control.kernels import (
     surface_into,
     switching_into,
 )
-from emran.network import EMRAN
-from emran.network.kernels import CAPACITY, N_NEURONS, learn, predict
+from emran.network import EMRAN, kernels
+from emran.network.kernels import CAPACITY, N_NEURONS
 from emran.robots import AnalyticPlant
 from emran.robots.analytic import integrate_into, stribeck_table
 from emran.robots.lumped import lumped_parameters
@@ -74,10 +75,10 @@ def compilations() -> int:
 
 
 def _compiled_network(estimator) -> bool:
-    """Whether ``estimator`` is a 6-input, 2-output EMRAN on a compiled backend: the loop
-    calls the numba kernels on its buffers, and the C backend steps them to the same bits
-    (tests/network/test_network_backends.py); the numpy backend rounds differently."""
-    return (type(estimator) is EMRAN and estimator.backend in ("c", "numba")
+    """Whether ``estimator`` is a 6-input, 2-output EMRAN on the C backend, whose step the
+    loop calls (the numba backend steps the same bits, but the loop calls one library; a
+    config the C does not implement runs in :func:`simulate`)."""
+    return (type(estimator) is EMRAN and estimator.backend == "c"
             and estimator.n_inputs == 6 and estimator.n_outputs == 2)
 
 
@@ -119,8 +120,8 @@ def compiled_supported(plant_kind: str, controller) -> bool:
 
 
 @njit(cache=True, error_model="numpy")
-def _estimate(kind, chi, chi_prev, has_pair, n_meas, fs, ist, target, learned, n_hat,
-              guarded, guard):
+def _estimate(kind, chi, chi_prev, has_pair, n_meas, c_learn, c_predict, handle, ist, target,
+              learned, n_hat, guarded, guard):
     """SlidingModeController._estimate in the loop: learn (chi(k-1), n(k-1)) of (33) if
     there is a pair, then n_hat(k) into ``n_hat``; False where the controller would fall back
     (the learner refused the pair or the estimate is not finite). With ``guarded``, the
@@ -137,7 +138,8 @@ def _estimate(kind, chi, chi_prev, has_pair, n_meas, fs, ist, target, learned, n
         # DelayResidualEstimator learns y - n(k-2), the residual of chi(k-1)'s delayed term
         target[j] = n_meas[j] - (chi_prev[4 + j] if kind == DELAY_NETWORK else 0.0)
     if has_pair:
-        code = learn(chi_prev, target, fs, ist, learned)
+        code = c_learn(handle.ctypes.data, ist.ctypes.data, chi_prev.ctypes.data,
+                     target.ctypes.data, learned.ctypes.data)
         if code < 0:
             return False
         if guarded:
@@ -152,7 +154,7 @@ def _estimate(kind, chi, chi_prev, has_pair, n_meas, fs, ist, target, learned, n
                 y2 += target[j] * target[j]
             guard[3] += (1.0 / GUARD_WINDOW) * (e2 - guard[3])
             guard[4] += (1.0 / GUARD_WINDOW) * (y2 - guard[4])
-    if not predict(chi, fs, ist, n_hat):
+    if not c_predict(handle.ctypes.data, ist.ctypes.data, chi.ctypes.data, n_hat.ctypes.data):
         return False
     if guarded:
         for j in range(2):
@@ -174,9 +176,9 @@ def _loop(k0, n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_s
           gain, n_sub, amp, omega, phase, coulomb, stribeck, smoothing, inductance, locked,
           plant_limit,
           noise_std, resolution, draws, offsets, theta_nominal, Lambda, alpha, g_norm, rho_s,
-          gains, outside_paper, limit, kind, guarded, guard, fs, ist, can_grow, x, meas,
-          history, g_prev, chi, flags, q_log, qd_log, qm_log, qdm_log, u_log, sigma_log,
-          inside_log, n_log, n_hat_log, neurons_log):
+          gains, outside_paper, limit, kind, guarded, guard, c_learn, c_predict, handle, ist,
+          can_grow, x, meas, history, g_prev, chi, flags, q_log, qd_log, qm_log, qdm_log,
+          u_log, sigma_log, inside_log, n_log, n_hat_log, neurons_log):
     """The loop of :func:`emran.sim.simulate` over the kernels from sample ``k0``, carrying
     its state in ``x`` (the plant's), ``meas`` (the readings of sample k0), ``history``,
     ``g_prev``, ``chi`` (chi(k-1)) and ``flags`` (started, a pair to learn). Returns (k, why):
@@ -207,8 +209,8 @@ def _loop(k0, n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_s
         for i in range(3):  # chi(k) of (33): the rows q_s(k), u_n(k-1), n(k-1)
             chi_now[2 * i], chi_now[2 * i + 1] = out[ROW_CHI + i, 0], out[ROW_CHI + i, 1]
         learns = kind >= NETWORK and flags[1] == 1
-        if not _estimate(kind, chi_now, chi, learns, out[ROW_N], fs, ist, target, learned,
-                         n_hat, guarded, guard):
+        if not _estimate(kind, chi_now, chi, learns, out[ROW_N], c_learn, c_predict, handle,
+                         ist, target, learned, n_hat, guarded, guard):
             return k, FALLBACK
         switching_code = switching_into(qdm, f, g, n_hat, inside, sigma_norm, rho_s, gains,
                                         outside_paper, dt, limit, out, history, g_prev)
@@ -319,12 +321,15 @@ def simulate_compiled(params, uncertainty, seed: int, controller, reference,
     guard = guard if guarded else np.zeros(5)
     def resume(k):
         if network is None:
-            fs, ist = np.zeros(1), np.zeros(max(N_NEURONS, CAPACITY) + 1, dtype=np.int64)
+            handle, ist = np.zeros(1), np.zeros(max(N_NEURONS, CAPACITY) + 1, dtype=np.int64)
         else:
-            fs, ist = network.kernel_buffers()
+            handle, ist = network.kernel_handle()
         # asked at every resume: after the last make_room the buffers hold the whole capacity
         can_grow = network is not None and network.buffers_can_grow
-        return _loop(k, *fixed, guarded, guard, fs, ist, can_grow, x, meas, history, g_prev,
+        # the C entry points are arguments, not globals: numba caches the loop then, and
+        # calls them through the pointers it is given
+        return _loop(k, *fixed, guarded, guard, kernels.learn, kernels.predict, handle, ist,
+                     can_grow, x, meas, history, g_prev,
                      chi, flags,
                      *logs[:5], sigma, inside, *logs[5:], neurons)
 
