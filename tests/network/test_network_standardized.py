@@ -1,5 +1,6 @@
 """Standardized: the learner behind online standardisation (issue 25, part 2)."""
 
+import copy
 import io
 import zipfile
 
@@ -187,3 +188,22 @@ def test_a_kept_sample_the_learner_refuses_is_skipped_not_the_rest(monkeypatch):
     assert net.ready and len(seen) == 6
     _, _, cy, sy = net.centers_and_scales
     np.testing.assert_allclose(np.array(seen) * sy[0] + cy[0], [k ** 2 for k in range(6)])
+
+
+def test_forget_widens_the_learners_output_weights_in_standardised_units():
+    rng = np.random.default_rng(2)
+    X = rng.uniform(-1, 1, (300, 2))
+    Y = 50.0 + 10.0 * np.sin(3 * X[:, :1])
+    net = Standardized(EMRAN(2, 1, EMRANConfig.paper()), x_range=[[-1, -1], [1, 1]],
+                       y_range=[[40.0], [60.0]])
+    net.learn_many(X[:200], Y[:200])
+    twin = copy.deepcopy(net)
+    before = net.learner.covariance[0, 0]  # lambda_0's variance, standardised units
+    net.forget(0.25)
+    twin.learner.forget(0.25)
+    assert net.learner.covariance[0, 0] == pytest.approx(before + 0.25, rel=1e-12)
+    net.learn_many(X[200:], Y[200:])
+    twin.learn_many(X[200:], Y[200:])
+    np.testing.assert_array_equal(net.predict_many(X), twin.predict_many(X))
+    with pytest.raises(ValueError, match="amount: expected a finite number >= 0"):
+        net.forget(-1.0)

@@ -212,6 +212,21 @@ class Standardized:
             parts.append(batch._replace(predictions=predictions, errors=Y[k:] - predictions))
         return LearnBatch(*(np.concatenate(column) for column in zip(*parts, strict=True)))
 
+    def forget(self, amount) -> None:
+        """The learner's :meth:`EMRAN.forget`: its output weights' posterior widened by
+        ``amount`` I, in the standardised units of the targets (their variance there is 1 at
+        the declared or the warm-up's scale; PAPER-NOTES 33). While warming up it widens the
+        prior that the buffered samples are replayed from.
+
+        >>> from emran import EMRAN, EMRANConfig
+        >>> net = Standardized(EMRAN(1, 1, EMRANConfig(p0=1.0)), y_range=[[0], [4]],
+        ...                    x_range=[[-1], [1]])
+        >>> net.forget(0.5)
+        >>> float(net.learner.covariance[0, 0])
+        1.5
+        """
+        self.learner.forget(amount)
+
     def _fix_and_replay(self) -> list:
         """Fix the maps and learn the kept samples in their order; a sample the learner
         refuses (its error overflows, its filter fails) is skipped, as the controller skips
@@ -256,7 +271,7 @@ class Standardized:
         write_npz(path, arrays)
 
     @classmethod
-    def load(cls, path, backend: str = "numba") -> Standardized:
+    def load(cls, path, backend: str | None = None) -> Standardized:
         """Read a file of :meth:`save`; feeding it data continues as the saved one would.
         Each member is read with a size limit the header implies; the learner's own file is
         read by :meth:`EMRAN.load`, with its limits."""
