@@ -94,6 +94,42 @@ static int64_t kernel_code(int code, const emran_net *net)
     return code == EMRAN_E_OVERFLOW ? -4 : -3;
 }
 
+/* One observation on the handle, its counters in the int buffer: the kernels' result code. */
+static int64_t step(handle *h, int64_t *ist, const double *x, const double *y, double *out)
+{
+    counters_in(&h->net, ist, h->where);
+    int code = emran_net_learn(&h->net, x, y, out, out + h->net.cfg.n_outputs);
+    counters_out(&h->net, ist, h->where);
+    return kernel_code(code, &h->net);
+}
+
+/* The first two arguments of a stepping call, checked: the handle (returned) and the int
+ * buffer (*ist); NULL with an exception if nargs is not `want` (the call's usage in the
+ * message) or either argument is wrong. */
+static handle *begin(PyObject *const *args, Py_ssize_t nargs, Py_ssize_t want,
+                     const char *usage, int64_t **ist)
+{
+    if (nargs != want) {
+        PyErr_SetString(PyExc_TypeError, usage);
+        return NULL;
+    }
+    handle *h = get_handle(args[0]);
+    *ist = h ? get_ist(args[1], h) : NULL;
+    return *ist ? h : NULL;
+}
+
+/* The rows of `o` (an ndarray of rows * width float64 values, (rows, width) or (width,)),
+ * into *rows; NULL with an exception if it is not one. */
+static const double *rows_of(PyObject *o, int64_t width, npy_intp *rows, const char *name)
+{
+    if (!PyArray_Check(o)) {
+        PyErr_Format(PyExc_TypeError, "%s must be a numpy array", name);
+        return NULL;
+    }
+    *rows = PyArray_SIZE((PyArrayObject *)o) / width;
+    return array(o, NPY_FLOAT64, *rows * width, 0, name);
+}
+
 static int config_from(emran_net_config *c, PyObject *ints, PyObject *floats)
 {
     const int64_t *i = array(ints, NPY_INT64, 15, 0, "ints");
@@ -199,13 +235,9 @@ static PyObject *bind(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 /* learn(handle, ist, x, y, out) -> the kernels' result code; out (2, n): y_hat, e. */
 static PyObject *learn(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    if (nargs != 5) {
-        PyErr_SetString(PyExc_TypeError, "learn(handle, ist, x, y, out)");
-        return NULL;
-    }
-    handle *h = get_handle(args[0]);
-    int64_t *ist = h ? get_ist(args[1], h) : NULL;
-    if (!ist)
+    int64_t *ist;
+    handle *h = begin(args, nargs, 5, "learn(handle, ist, x, y, out)", &ist);
+    if (!h)
         return NULL;
     int64_t m = h->net.cfg.n_inputs, n = h->net.cfg.n_outputs;
     const double *x = array(args[2], NPY_FLOAT64, m, 0, "x");
@@ -213,10 +245,7 @@ static PyObject *learn(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     double *out = y ? array(args[4], NPY_FLOAT64, 2 * n, 1, "out") : NULL;
     if (!out)
         return NULL;
-    counters_in(&h->net, ist, h->where);
-    int code = emran_net_learn(&h->net, x, y, out, out + n);
-    counters_out(&h->net, ist, h->where);
-    return PyLong_FromLongLong(kernel_code(code, &h->net));
+    return PyLong_FromLongLong(step(h, ist, x, y, out));
 }
 
 /* learn_many(handle, ist, X, Y, start, out, codes, can_grow) -> the next row to learn.
@@ -224,22 +253,14 @@ static PyObject *learn(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
  * the buffers when can_grow, or at a failed row (returned), as the kernels' learn_many. */
 static PyObject *learn_many(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    if (nargs != 8) {
-        PyErr_SetString(PyExc_TypeError,
-                        "learn_many(handle, ist, X, Y, start, out, codes, can_grow)");
-        return NULL;
-    }
-    handle *h = get_handle(args[0]);
-    int64_t *ist = h ? get_ist(args[1], h) : NULL;
-    if (!ist)
+    int64_t *ist;
+    npy_intp rows;
+    handle *h = begin(args, nargs, 8, "learn_many(handle, ist, X, Y, start, out, codes, "
+                      "can_grow)", &ist);
+    if (!h)
         return NULL;
     int64_t m = h->net.cfg.n_inputs, n = h->net.cfg.n_outputs;
-    if (!PyArray_Check(args[2])) {
-        PyErr_SetString(PyExc_TypeError, "X must be a numpy array");
-        return NULL;
-    }
-    npy_intp rows = PyArray_SIZE((PyArrayObject *)args[2]) / m;
-    const double *X = array(args[2], NPY_FLOAT64, rows * m, 0, "X");
+    const double *X = rows_of(args[2], m, &rows, "X");
     const double *Y = X ? array(args[3], NPY_FLOAT64, rows * n, 0, "Y") : NULL;
     long long start = Y ? PyLong_AsLongLong(args[4]) : -1;
     if (start == -1 && PyErr_Occurred())
@@ -253,44 +274,27 @@ static PyObject *learn_many(PyObject *self, PyObject *const *args, Py_ssize_t na
         PyErr_SetString(PyExc_ValueError, "start must be a row of X");
         return NULL;
     }
-    int64_t next = rows;
-    counters_in(&h->net, ist, h->where);
     for (int64_t k = start; k < rows; k++) {
-        int code = emran_net_learn(&h->net, X + k * m, Y + k * n, out + 2 * k * n,
-                                   out + 2 * k * n + n);
-        codes[k] = kernel_code(code, &h->net);
-        if (code < 0) {
-            next = k;
-            break;
-        }
-        if (can_grow && h->net.n_neurons == ist[h->where[7]]) {
-            next = k + 1;
-            break;
-        }
+        codes[k] = step(h, ist, X + k * m, Y + k * n, out + 2 * k * n);
+        if (codes[k] < 0)
+            return PyLong_FromLongLong(k);
+        if (can_grow && ist[h->where[0]] == ist[h->where[7]])
+            return PyLong_FromLongLong(k + 1);
     }
-    counters_out(&h->net, ist, h->where);
-    return PyLong_FromLongLong(next);
+    return PyLong_FromLongLong(rows);
 }
 
 /* predict(handle, ist, X, out) -> True, or False at a row that is not finite; X (N, m)
  * (or one pattern (m,)), out (N, n). */
 static PyObject *predict(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    if (nargs != 4) {
-        PyErr_SetString(PyExc_TypeError, "predict(handle, ist, X, out)");
-        return NULL;
-    }
-    handle *h = get_handle(args[0]);
-    int64_t *ist = h ? get_ist(args[1], h) : NULL;
-    if (!ist)
+    int64_t *ist;
+    npy_intp rows;
+    handle *h = begin(args, nargs, 4, "predict(handle, ist, X, out)", &ist);
+    if (!h)
         return NULL;
     int64_t m = h->net.cfg.n_inputs, n = h->net.cfg.n_outputs;
-    if (!PyArray_Check(args[2])) {
-        PyErr_SetString(PyExc_TypeError, "X must be a numpy array");
-        return NULL;
-    }
-    npy_intp rows = PyArray_SIZE((PyArrayObject *)args[2]) / m;
-    const double *X = array(args[2], NPY_FLOAT64, rows * m, 0, "X");
+    const double *X = rows_of(args[2], m, &rows, "X");
     double *out = X ? array(args[3], NPY_FLOAT64, rows * n, 1, "out") : NULL;
     if (!out)
         return NULL;
@@ -306,11 +310,7 @@ static PyObject *predict(PyObject *self, PyObject *const *args, Py_ssize_t nargs
  * them, every size the caller's promise (the learner's m, n). */
 static int64_t learn_raw(void *hp, int64_t *ist, const double *x, const double *y, double *out)
 {
-    handle *h = hp;
-    counters_in(&h->net, ist, h->where);
-    int code = emran_net_learn(&h->net, x, y, out, out + h->net.cfg.n_outputs);
-    counters_out(&h->net, ist, h->where);
-    return kernel_code(code, &h->net);
+    return step(hp, ist, x, y, out);
 }
 
 static int64_t predict_raw(void *hp, const int64_t *ist, const double *x, double *out)
