@@ -90,75 +90,61 @@ def work_size(n, m, capacity, winner_only, tail=False, joint=False):
     return 2 * m + 1 + 2 * capacity + nu + 3 * nu * n + 12 * n + 6 * n * n + nu * nu
 
 
-def _sizes(n, m, capacity, rms_window, lv, leta, winner_only, n_cfg_f, tail, relative, joint):
+SEGMENT_SLOTS = {"linear": OFF_BIAS, "weights": OFF_WEIGHTS, "centers": OFF_CENTERS,
+                 "widths": OFF_WIDTHS, "P0": OFF_P0, "Pb": OFF_PB, "Pf": OFF_PF,
+                 "err_ring": OFF_ERR, "r_ring": OFF_R, "q_ring": OFF_Q, "vb": OFF_VB,
+                 "stats": OFF_STATS, "cfg_f": OFF_CFGF, "work": OFF_WORK}
+"""The int buffer's header slot that holds each float segment's offset (the kernels read it)."""
+
+
+def layout(n, m, capacity, rms_window, lv, leta, winner_only, n_cfg_f, tail=False,
+           relative=False, joint=False):
+    """The float buffer as one table: ``(name, shape)`` of each segment, in memory order (see
+    the module docstring). Sizes, offsets, views and reallocation all read it."""
     b = n + m + 1
     nl = linear_size(n, m, tail)
     nu = nl + capacity * b
     no, bz = output_block_size(n, m, capacity, tail, joint), unit_block_size(n, m, joint)
-    return [nl, capacity * n, capacity * m, capacity,
-             no * no if winner_only else 0,
-             capacity * bz * bz if winner_only else 0,
-             0 if winner_only else nu * nu,
-             rms_window, lv * n, leta, vb_size(n), stats_size(m, relative), n_cfg_f,
-             work_size(n, m, capacity, winner_only, tail, joint)]
+    return (("linear", (nl,)), ("weights", (capacity, n)), ("centers", (capacity, m)),
+            ("widths", (capacity,)),
+            ("P0", (no, no) if winner_only else (0, 0)),
+            ("Pb", (capacity, bz, bz) if winner_only else (0, b, b)),
+            ("Pf", (0, 0) if winner_only else (nu, nu)),
+            ("err_ring", (rms_window,)), ("r_ring", (lv, n)), ("q_ring", (leta,)),
+            ("vb", (vb_size(n),)), ("stats", (stats_size(m, relative),)),
+            ("cfg_f", (n_cfg_f,)),
+            ("work", (work_size(n, m, capacity, winner_only, tail, joint),)))
 
 
-def state_floats(n, m, capacity, rms_window, lv, leta, winner_only, tail=False,
-                 relative=False, joint=False):
-    """Length of the float buffer :func:`allocate` would make (to refuse absurd sizes first)."""
-    return sum(_sizes(n, m, capacity, rms_window, lv, leta, winner_only, CFG_F + m, tail,
-                      relative, joint))
-
-
-def allocate(n, m, capacity, rms_window, lv, leta, winner_only, cfg_f, cfg_i, tail=False,
-             relative=False, joint=False):
-    """Zeroed state buffers for ``capacity`` neurons with their offsets and config filled in."""
-    sizes = _sizes(n, m, capacity, rms_window, lv, leta, winner_only, cfg_f.shape[0], tail,
-                   relative, joint)
+def allocate(segments, cfg_f, cfg_i):
+    """Zeroed state buffers laid out by ``segments`` (:func:`layout`), with their offsets and
+    config filled in."""
+    sizes = [math.prod(shape) for _, shape in segments]
     offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+    capacity = dict(segments)["widths"][0]
     fstate = np.zeros(int(offsets[-1]))
     istate = np.zeros(HEADER + capacity + cfg_i.shape[0], dtype=np.int64)
     istate[CAPACITY] = capacity
-    istate[OFF_BIAS:OFF_CFGF] = offsets[:10]
-    istate[OFF_VB], istate[OFF_STATS], istate[OFF_CFGF], istate[OFF_WORK] = offsets[10:14]
+    for (name, _), offset in zip(segments, offsets, strict=False):
+        istate[SEGMENT_SLOTS[name]] = offset
     istate[OFF_COUNTS] = HEADER
     istate[OFF_CFGI] = HEADER + capacity
-    fstate[offsets[12] : offsets[13]] = cfg_f
+    at = int(istate[OFF_CFGF])
+    fstate[at : at + cfg_f.shape[0]] = cfg_f
     istate[HEADER + capacity :] = cfg_i
     return fstate, istate
 
 
-def views(fstate, istate, n, m):
-    """Named numpy views into the buffers (shared memory, no copies)."""
+def views(fstate, istate, segments, n):
+    """Named numpy views into the buffers (shared memory, no copies), by ``segments``: each
+    segment, ``bias`` and ``tail`` (lambda_0 and A inside ``linear``) and ``counts``."""
+    v = {}
+    for name, shape in segments:
+        start = int(istate[SEGMENT_SLOTS[name]])
+        v[name] = fstate[start : start + math.prod(shape)].reshape(shape)
+    nl = v["linear"].shape[0]
+    v["bias"] = v["linear"][:n]
+    v["tail"] = v["linear"][n:].reshape((n, (nl - n) // n))
     C = int(istate[CAPACITY])
-    b = n + m + 1
-
-    def seg(i, shape):
-        start = int(istate[i])
-        return fstate[start : start + int(np.prod(shape))].reshape(shape)
-
-    nl = int(istate[OFF_WEIGHTS] - istate[OFF_BIAS])  # the linear part's size
-    nu = nl + C * b
-    no = math.isqrt(int(istate[OFF_PB] - istate[OFF_P0]))  # P_lambda0's side
-    bz = math.isqrt(int(istate[OFF_PF] - istate[OFF_PB]) // C) if C else b  # a unit block's
-    pf = int(istate[OFF_ERR] - istate[OFF_PF])
-    rms = int(istate[OFF_R] - istate[OFF_ERR])
-    lv = int(istate[OFF_Q] - istate[OFF_R]) // n
-    leta = int(istate[OFF_VB] - istate[OFF_Q])
-    return {
-        "linear": seg(OFF_BIAS, (nl,)),
-        "bias": seg(OFF_BIAS, (n,)),
-        "tail": seg(OFF_BIAS, (nl,))[n:].reshape((n, (nl - n) // n)),
-        "weights": seg(OFF_WEIGHTS, (C, n)),
-        "centers": seg(OFF_CENTERS, (C, m)),
-        "widths": seg(OFF_WIDTHS, (C,)),
-        "P0": seg(OFF_P0, (no, no)),
-        "Pb": seg(OFF_PB, (C, bz, bz) if pf == 0 else (0, b, b)),
-        "Pf": seg(OFF_PF, (nu, nu) if pf else (0, 0)),
-        "err_ring": seg(OFF_ERR, (rms,)),
-        "r_ring": seg(OFF_R, (lv, n)),
-        "q_ring": seg(OFF_Q, (leta,)),
-        "vb": seg(OFF_VB, (vb_size(n),)),
-        "stats": seg(OFF_STATS, (int(istate[OFF_CFGF] - istate[OFF_STATS]),)),
-        "counts": istate[HEADER : HEADER + C],
-    }
+    v["counts"] = istate[HEADER : HEADER + C]
+    return v

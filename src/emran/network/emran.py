@@ -193,10 +193,8 @@ class EMRAN:
         # the buffers start small and double up to the limit (make_room), so that a large
         # capacity costs memory only once the network has grown into it
         capacity = min(self._limit, _INITIAL_CAPACITY)
-        self._fs, self._is = _state.allocate(
-            self._n, self._m, capacity, config.rms_window, config.measurement_noise_window,
-            config.process_noise_window, config.winner_only, self._cfg_f, self._cfg_i,
-            self._tail, self._relative, self._joint)
+        self._segments = self._layout(capacity)
+        self._fs, self._is = _state.allocate(self._segments, self._cfg_f, self._cfg_i)
         self._capacity = capacity
         self._bind()
         self._v["r_ring"][:] = config.measurement_noise0  # window seeds, PAPER-NOTES 4
@@ -728,13 +726,17 @@ class EMRAN:
             return True
         return False
 
+    def _layout(self, capacity):
+        """This learner's float buffer for ``capacity`` neurons: ``_state.layout``'s table."""
+        cfg = self.config
+        return _state.layout(self._n, self._m, capacity, cfg.rms_window,
+                             cfg.measurement_noise_window, cfg.process_noise_window,
+                             cfg.winner_only, _state.CFG_F + self._m, self._tail, self._relative,
+                             self._joint)
+
     def _state_bytes(self, capacity):
         """Bytes of the state buffers for ``capacity`` neurons (this learner's sizes)."""
-        cfg = self.config
-        return 8 * _state.state_floats(self._n, self._m, capacity, cfg.rms_window,
-                                       cfg.measurement_noise_window, cfg.process_noise_window,
-                                       cfg.winner_only, self._tail, self._relative,
-                                       self._joint)
+        return 8 * sum(math.prod(shape) for _, shape in self._layout(capacity))
 
     def _largest_capacity(self):
         """The most neurons whose state fits in :data:`MAX_STATE_BYTES` (the size of the state
@@ -750,7 +752,7 @@ class EMRAN:
 
     # ------------------------------------------------------------------ storage
     def _bind(self):
-        self._v = _state.views(self._fs, self._is, self._n, self._m)
+        self._v = _state.views(self._fs, self._is, self._segments, self._n)
         if self._kernel is not None:
             self._kernel.bind(self._fs, self._is, self._v)
 
@@ -773,9 +775,8 @@ class EMRAN:
     def _reallocate(self, capacity):
         cfg, n, m = self.config, self._n, self._m
         old, L = self._v, self.n_neurons
-        fs, ist = _state.allocate(n, m, capacity, cfg.rms_window, cfg.measurement_noise_window,
-                                  cfg.process_noise_window, cfg.winner_only, self._cfg_f,
-                                  self._cfg_i, self._tail, self._relative, self._joint)
+        self._segments = self._layout(capacity)
+        fs, ist = _state.allocate(self._segments, self._cfg_f, self._cfg_i)
         ist[list(_COUNTERS)] = self._is[list(_COUNTERS)]
         self._fs, self._is = fs, ist
         self._bind()
