@@ -27,12 +27,12 @@ declare -A MUTATE=(
   [trajectory]='"src/emran/trajectory/*"'
   [dynamics]='"src/emran/robots/dynamics.py"'
   [network]='"src/emran/network/rbf.py", "src/emran/network/growth.py", "src/emran/network/pruning.py", "src/emran/network/kalman.py"'
-  [learner]='"src/emran/network/emran.py", "src/emran/network/config.py"'
+  [learner]='"src/emran/network/emran.py", "src/emran/network/config.py", "src/emran/network/backends.py"'
 )
 # kernel groups: the module, then the tests (fast ones first: a mutant stops at its first failure)
 declare -A KERNELS=(
   [kernels-fast]='src/emran/control/_fast.py tests/control/test_fast_kernel_codes.py tests/study/test_fast_paths.py tests/control/test_fast_kernel_edges.py tests/control/test_control_smc.py tests/control/test_control_pid.py'
-  [kernels-network]='src/emran/network/_kernels.py tests/network/test_network_kernel_branches.py tests/network/test_network_kernel_boundaries.py tests/network/test_network_gate_by_hand.py tests/network/test_growth_rms_criterion.py tests/network/test_network_emran.py::test_numba_and_numpy_backends_agree_step_by_step tests/network/test_network_robustness.py::test_a_huge_finite_target_is_refused_and_the_learner_carries_on[paper-numba] tests/network/test_network_robustness.py::test_a_huge_finite_target_is_refused_and_the_learner_carries_on[vb-numba] tests/network/test_network_robustness.py::test_gate_patience_follows_a_genuine_jump tests/network/test_network_robustness.py::test_a_failed_update_leaves_the_state_exactly_as_before'
+  [kernels-network]='src/emran/network/_kernels.py tests/network/test_network_backends.py tests/network/test_network_kernel_branches.py tests/network/test_network_kernel_boundaries.py tests/network/test_network_gate_by_hand.py tests/network/test_growth_rms_criterion.py tests/network/test_network_emran.py::test_numba_and_numpy_backends_agree_step_by_step tests/network/test_network_robustness.py::test_a_huge_finite_target_is_refused_and_the_learner_carries_on[paper-numba] tests/network/test_network_robustness.py::test_a_huge_finite_target_is_refused_and_the_learner_carries_on[vb-numba] tests/network/test_network_robustness.py::test_gate_patience_follows_a_genuine_jump tests/network/test_network_robustness.py::test_a_failed_update_leaves_the_state_exactly_as_before'
   [kernels-filter]='src/emran/trajectory/_filter.py tests/trajectory/test_trajectory_filter_by_hand.py tests/trajectory/test_trajectory.py tests/trajectory/test_trajectory_edges.py tests/trajectory/test_trajectory_joint_space.py tests/trajectory/test_trajectory_training.py --deselect tests/trajectory/test_trajectory.py::test_compiled_law_equals_interpreted_law'
 )
 declare -A TESTS=(
@@ -42,7 +42,7 @@ declare -A TESTS=(
   [trajectory]='"tests/trajectory/test_trajectory.py", "tests/trajectory/test_trajectory_joint_space.py", "tests/trajectory/test_trajectory_training.py", "tests/trajectory/test_trajectory_edges.py", "tests/test_sim_validation.py"'
   [dynamics]='"tests/robots/test_robots_dynamics.py"'
   [network]='"tests/network/test_network_rbf.py", "tests/network/test_network_growth.py", "tests/network/test_network_update.py", "tests/network/test_network_filter.py", "tests/network/test_network_churn.py", "tests/network/test_network_pruning.py", "tests/network/test_network_equations_by_hand.py", "tests/network/test_network_joint.py", "tests/network/test_network_kernel_boundaries.py"'
-  [learner]='"tests/network/test_network_config.py", "tests/network/test_network_save_load.py", "tests/network/test_network_kernel_boundaries.py", "tests/network/test_network_kernel_branches.py", "tests/network/test_network_gate_by_hand.py", "tests/network/test_growth_rms_criterion.py", "tests/network/test_network_robustness.py", "tests/network/test_network_emran.py", "--deselect", "tests/network/test_network_emran.py::test_long_winner_run_stays_positive_definite_and_converges", "--deselect", "tests/network/test_network_robustness.py::test_a_gated_learner_ignores_outliers_of_a_thousand_times_the_signal"'
+  [learner]='"tests/network/test_network_backends.py", "tests/network/test_network_config.py", "tests/network/test_network_save_load.py", "tests/network/test_network_kernel_boundaries.py", "tests/network/test_network_kernel_branches.py", "tests/network/test_network_gate_by_hand.py", "tests/network/test_growth_rms_criterion.py", "tests/network/test_network_robustness.py", "tests/network/test_network_emran.py", "--deselect", "tests/network/test_network_emran.py::test_long_winner_run_stays_positive_definite_and_converges", "--deselect", "tests/network/test_network_robustness.py::test_a_gated_learner_ignores_outliers_of_a_thousand_times_the_signal"'
 )
 groups=("$@")
 [ ${#groups[@]} -eq 0 ] && groups=(smc metrics control trajectory dynamics network learner
