@@ -2,15 +2,17 @@
 
 A backend is an object with ``bind(fs, ist, views)`` (called whenever the buffers are new),
 ``learn(x, y, out)``, ``learn_many(X, Y, start, out, codes, can_grow)``, ``predict(x, out)`` and
-``predict_many(X, out)``, with the result codes of ``emran.network._kernels`` (the contract is
-in :mod:`emran.network.kernels`). Every backend reads and writes the same buffers
-(``emran.network._state``), so a learner's state is one thing whichever runs it.
+``predict_many(X, out)``, with the result codes of :mod:`emran.network.kernels`. Every
+backend reads and writes the same buffers (``emran.network._state``), so a learner's state is
+one thing whichever runs it.
 
 - :class:`CBackend` (``"c"``): the C library that ``emran export`` ships to a robot
   (``emran/export/c``), compiled at install as ``emran.network._core``. It implements the
-  learners that are saved as format 2 (:func:`c_supports`), the paper's among them.
-- :class:`NumbaBackend` (``"numba"``): the numba kernels, for every config; the compiled
-  closed loop of ``emran.study.compiled`` calls them too.
+  learners that are saved as format 2 (:func:`c_supports`), the paper's among them; the
+  compiled closed loop of ``emran.study.compiled`` calls the same step
+  (:mod:`emran.network.kernels`).
+- :class:`NumbaBackend` (``"numba"``): the numba kernels, for every config (the fields of
+  formats 3-5 run on them alone, PAPER-NOTES 35).
 - ``"numpy"``: the per-equation reference (``rbf``, ``growth``, ``pruning``, ``kalman``),
   run by ``EMRAN`` itself; no object here.
 
