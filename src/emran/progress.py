@@ -21,9 +21,10 @@ HEARTBEAT = 5.0
 """s between redraws when nothing has finished (a terminal redraws its line in place)."""
 LOG_INTERVAL = 8.0
 """s between lines when the stream is not a terminal (a log file or a pipe)."""
-COMPILE_ESTIMATE = "about 2 min on 2 cores"
-"""How long the first run's compilation of the numba kernels took on a 2-core machine with an
-empty cache (``emran reproduce --quick``: 105 s until the first training run finished)."""
+COMPILE_ESTIMATE = "about 15 s on 2 cores"
+"""How long the first run's compilation of the numba kernels takes on a 2-core machine with an
+empty cache: ``emran reproduce --quick`` took 51 s cold and 40 s warm (the learner runs on the
+compiled C library, so only the control, plant and loop kernels compile; PAPER-NOTES 35)."""
 
 
 def kernels_cached() -> bool:
