@@ -12,4 +12,7 @@ setup(ext_modules=[Extension(
     sources=["src/emran/network/_core.c", f"{C_DIR}/emran_net.c"],
     include_dirs=[C_DIR, numpy.get_include()],
     # -ffp-contract=off: no fused multiply-add, emran.h's rule (the same rounding as the tests')
-    extra_compile_args=["-O2", "-ffp-contract=off"])])
+    extra_compile_args=["-O2", "-ffp-contract=off"],
+    # a machine without a C compiler still installs: the learner then runs on numba and the
+    # sweeps' loop in simulate() (emran.network.backends, emran.network.kernels)
+    optional=True)])

@@ -139,3 +139,12 @@ def test_only_a_c_learner_hands_out_a_handle():
     assert handle is net.kernel_handle()[0] and ist is net.kernel_buffers()[1]
     with pytest.raises(ValueError, match="on the 'c' backend has one, this one runs on 'numba'"):
         EMRAN(1, 1, backend="numba").kernel_handle()
+
+
+def test_without_the_extension_the_learner_runs_on_numba(monkeypatch):
+    # an install on a machine without a C compiler (setup.py builds the extension optionally)
+    monkeypatch.setattr(backends, "_core", lambda: None)
+    assert default_backend(EMRANConfig.paper()) == "numba"
+    assert EMRAN(1, 1).backend == "numba"
+    with pytest.raises(ValueError, match="backend='c' needs the compiled extension"):
+        EMRAN(1, 1, backend="c")

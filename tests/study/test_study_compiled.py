@@ -132,3 +132,13 @@ def test_a_run_that_leaves_the_finite_numbers_gives_a_row_not_an_error(monkeypat
     assert row["finite"] is False and row["diverged"] is True
     assert row["reason"] == "ValueError: q must be finite"
     assert np.isnan(row["iae"]) and np.isnan(row["iae_2"])  # no measure of a lost run
+
+
+def test_without_the_c_library_every_run_goes_through_simulate(monkeypatch):
+    # an install without a C compiler has no entry points for the loop to call
+    from emran.network import kernels
+
+    params, unc, ctrl, ref = prepare(RunSpec("SMC", scenario="no_payload", duration=1.0))
+    assert compiled_supported("analytic", ctrl)
+    monkeypatch.setattr(kernels, "learn", None)
+    assert not compiled_supported("analytic", ctrl)

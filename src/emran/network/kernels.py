@@ -29,15 +29,21 @@ copies). Every argument is a pointer, ``a.ctypes.data`` of a C-contiguous array:
   it: once they hold it (:attr:`EMRAN.buffers_can_grow` False) they never need room.
 - The sizes are not checked here (the Python API checks them): x, y and out must have the
   learner's m, n and 2 n entries.
+- Without the extension (an install on a machine with no C compiler, setup.py's optional
+  build) both are None, and no learner has a handle.
 """
 
 import ctypes
 
-from emran.network._core import LEARN_ADDRESS, PREDICT_ADDRESS
 from emran.network._state import CAPACITY, N_NEURONS
 
 __all__ = ["CAPACITY", "N_NEURONS", "learn", "predict"]
 
-_P = ctypes.c_void_p
-learn = ctypes.CFUNCTYPE(ctypes.c_int64, _P, _P, _P, _P, _P)(LEARN_ADDRESS)
-predict = ctypes.CFUNCTYPE(ctypes.c_int64, _P, _P, _P, _P)(PREDICT_ADDRESS)
+try:
+    from emran.network._core import LEARN_ADDRESS, PREDICT_ADDRESS
+except ImportError:
+    learn = predict = None
+else:
+    _P = ctypes.c_void_p
+    learn = ctypes.CFUNCTYPE(ctypes.c_int64, _P, _P, _P, _P, _P)(LEARN_ADDRESS)
+    predict = ctypes.CFUNCTYPE(ctypes.c_int64, _P, _P, _P, _P)(PREDICT_ADDRESS)

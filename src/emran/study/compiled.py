@@ -113,9 +113,11 @@ def _guard_state(estimator):
 
 
 def compiled_supported(plant_kind: str, controller) -> bool:
-    """Whether :func:`simulate_compiled` runs ``controller`` on the plant ``plant_kind``."""
-    return (plant_kind == "analytic" and type(controller) is SlidingModeController
-            and controller.n_joints == 2 and hasattr(controller.model, "theta")
+    """Whether :func:`simulate_compiled` runs ``controller`` on the plant ``plant_kind`` (the
+    loop calls the C library's step, so never without it: :mod:`emran.network.kernels`)."""
+    return (kernels.learn is not None and plant_kind == "analytic"
+            and type(controller) is SlidingModeController and controller.n_joints == 2
+            and hasattr(controller.model, "theta")
             and _estimator_kind(controller.estimator) is not None)
 
 
