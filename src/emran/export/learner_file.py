@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from emran.network import EMRAN, EMRANConfig, state_checksum
-from emran.network.emran import LATER_FIELDS
+from emran.network import EMRAN, state_checksum
+from emran.network.emran import later_fields
 
 __all__ = ["FORMAT_VERSION", "STATE_KEYS", "read_learner", "write_learner"]
 
@@ -42,9 +42,7 @@ def read_learner(path):
         with open(current, "rb") as fh, np.load(fh, allow_pickle=False) as f:
             arrays = {k: f[k] for k in f.files}
     if int(arrays["format_version"]) != FORMAT_VERSION:
-        defaults = EMRANConfig()
-        later = [f"{f}={getattr(net.config, f)!r}" for f in LATER_FIELDS
-                 if getattr(net.config, f) != getattr(defaults, f)]
+        later = later_fields(net.config)
         raise ValueError(f"this emran saves format_version {int(arrays['format_version'])}; "
                          f"the exporter reads version {FORMAT_VERSION}: the C learner does "
                          f"not implement {', '.join(later)}")

@@ -52,7 +52,9 @@ _WHERE = np.array([_state.N_NEURONS, _state.N_SEEN, _state.N_ERRORS, _state.N_R,
 def c_supports(config) -> bool:
     """Whether the C library implements ``config``: none of the fields that formats 3-5 added
     (``emran.network.emran.LATER_FIELDS``) differs from its default."""
-    return not _later_fields(config)
+    from emran.network.emran import later_fields
+
+    return not later_fields(config)
 
 
 def c_settings(config, n_inputs: int, n_outputs: int, capacity: int) -> dict:
@@ -158,9 +160,12 @@ class CBackend:
         if core is None:
             raise ValueError("backend='c' needs the compiled extension emran.network._core: "
                              "install emran with pip (it builds the C library)")
-        if not c_supports(config):
+        from emran.network.emran import later_fields
+
+        later = later_fields(config)
+        if later:  # not c_supports(config)
             raise ValueError("backend='c': the C library does not implement "
-                             + ", ".join(_later_fields(config)) + " (use backend='numba')")
+                             + ", ".join(later) + " (use backend='numba')")
         self._core, self._config, self._m, self._n = core, config, int(n_inputs), int(n_outputs)
         self.handle = np.zeros(core.HANDLE_FLOATS)
 
@@ -197,16 +202,6 @@ _SEGMENTS = ((_state.OFF_BIAS, "bias"), (_state.OFF_WEIGHTS, "weights"),
              (_state.OFF_VB, "vb"))
 """The state segments the C learner points at, in ``_core.bind``'s order: the int buffer's
 offset slot and the view's name."""
-
-
-def _later_fields(config):
-    """The fields of ``config`` that only formats 3-5 hold, as ``name=value``."""
-    from emran.network.config import EMRANConfig
-    from emran.network.emran import LATER_FIELDS
-
-    defaults = EMRANConfig()
-    return [f"{f}={getattr(config, f)!r}" for f in LATER_FIELDS
-            if getattr(config, f) != getattr(defaults, f)]
 
 
 def make(name, config, n_inputs, n_outputs):

@@ -43,6 +43,19 @@ V5_FIELDS = ("tail_per_output",)
 FIELDS_SINCE = {3: V3_FIELDS, 4: V4_FIELDS, 5: V5_FIELDS}
 """The config fields each format added, newest last: one table for save, load and export."""
 LATER_FIELDS = tuple(f for fields in FIELDS_SINCE.values() for f in fields)
+
+
+def _changed_later_fields(config):
+    """The fields of :data:`LATER_FIELDS` that ``config`` sets away from their defaults."""
+    defaults = EMRANConfig()
+    return [f for f in LATER_FIELDS if getattr(config, f) != getattr(defaults, f)]
+
+
+def later_fields(config) -> list[str]:
+    """``name=value`` of each field of ``config`` that only formats 3-5 hold: what a reader
+    of format 2 (the C library and its exporter among them) does not implement."""
+    return [f"{f}={getattr(config, f)!r}" for f in _changed_later_fields(config)]
+
 _V2 = 2
 _COUNTERS = (N_NEURONS, N_SEEN, N_ERRORS, N_R, N_Q, N_GATED, N_GATE_RUN)
 _COUNTERS_V1 = 5  # format 1 saved the first five (no gate, no "vb" state)
@@ -814,11 +827,9 @@ class EMRAN:
 
     def _format(self):
         """The format version :meth:`save` writes for this learner's config: 5, 4, 3 or 2."""
-        defaults = EMRANConfig()
-        for version, fields in sorted(FIELDS_SINCE.items(), reverse=True):
-            if any(getattr(self.config, f) != getattr(defaults, f) for f in fields):
-                return version
-        return _V2
+        changed = set(_changed_later_fields(self.config))
+        return max((version for version, fields in FIELDS_SINCE.items()
+                    if changed.intersection(fields)), default=_V2)
 
     def save(self, path):
         """Write the learner to ``path`` as an ``.npz`` archive (no pickle).
