@@ -9,7 +9,7 @@ import pytest
 
 from emran import EMRAN, EMRANConfig
 from emran.network import _core, backends
-from emran.network.backends import c_settings, c_supports, default_backend, memory_bytes
+from emran.network.backends import c_settings, default_backend, memory_bytes
 
 FORMAT_2 = {
     "paper": EMRANConfig.paper(),
@@ -22,6 +22,25 @@ FORMAT_2 = {
     "lms": EMRANConfig.paper(update_rule="lms", adaptive=False),
     "scaled-no-pruning": EMRANConfig.paper(input_scale=(2.0, 0.5), pruning=False),
 }
+LATER = {  # the fields of formats 3-5, alone and in the presets that use them
+    "online": EMRANConfig.online(),
+    "trajectory": EMRANConfig.trajectory(),
+    "tail-full": EMRANConfig.paper(linear_tail=True, winner_only=False, max_neurons=24),
+    "tail-lms": EMRANConfig.paper(linear_tail=True, update_rule="lms", adaptive=False),
+    "relative-windowed": EMRANConfig.paper(relative_thresholds=True, scale_window=50,
+                                           error_threshold=0.5, rms_threshold=0.3,
+                                           distance_threshold=0.4),
+    "joint-vb-gate": EMRANConfig.paper(joint_output_weights=True, noise_estimator="vb",
+                                       gate_probability=0.99, max_neurons=None,
+                                       error_threshold=0.01, distance_threshold=0.05),
+    "joint-tail-pruned": EMRANConfig.paper(joint_output_weights=True, linear_tail=True,
+                                           prune_window=20, prune_threshold=0.05),
+    "per-output-windowed": EMRANConfig.paper(linear_tail=True, tail_per_output=True),
+    "per-output-vb-ratio": EMRANConfig.paper(linear_tail=True, tail_per_output=True,
+                                             noise_estimator="vb", process_noise_ratio=1e-2,
+                                             gate_probability=0.99),
+}
+MODES = {**FORMAT_2, **LATER}
 
 
 def stream(seed, N):
@@ -32,10 +51,10 @@ def stream(seed, N):
     return X, Y
 
 
-@pytest.mark.parametrize("name", FORMAT_2)
+@pytest.mark.parametrize("name", MODES)
 def test_c_and_numba_hold_the_same_bits_after_every_step(name):
     X, Y = stream(3, 2000)
-    c, nb = (EMRAN(2, 2, FORMAT_2[name], backend=b) for b in ("c", "numba"))
+    c, nb = (EMRAN(2, 2, MODES[name], backend=b) for b in ("c", "numba"))
     for x, y in zip(X, Y, strict=True):
         a, b = c.learn_one(x, y), nb.learn_one(x, y)
         assert (a.grew, a.gated, a.pruned, a.n_neurons) == (b.grew, b.gated, b.pruned,

@@ -45,8 +45,8 @@ class NetConfig(ct.Structure):
 class Net(ct.Structure):
     _fields_ = [("cfg", NetConfig), *((f, _I) for f in ("n_neurons", "n_seen", "n_errors",
                                                           "n_r", "n_q", "n_gated", "n_gate_run")),
-                *((f, _PD) for f in ("bias", "weights", "centers", "widths", "P0", "Pb", "Pf",
-                                     "err_ring", "r_ring", "q_ring", "vb", "scale")),
+                *((f, _PD) for f in ("linear", "weights", "centers", "widths", "P0", "Pb", "Pf",
+                                     "err_ring", "r_ring", "q_ring", "vb", "stats", "scale")),
                 ("counts", _PI), ("work", _PD), ("keep", _PI)]
 
 

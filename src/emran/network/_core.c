@@ -18,7 +18,7 @@
 
 #include "emran.h"
 
-enum { N_COUNTERS = 7, N_SLOTS = 8, N_SEGMENTS = 11 };
+enum { N_COUNTERS = 7, N_SLOTS = 8, N_SEGMENTS = 12 };
 
 typedef struct {
     emran_net net;
@@ -132,8 +132,8 @@ static const double *rows_of(PyObject *o, int64_t width, npy_intp *rows, const c
 
 static int config_from(emran_net_config *c, PyObject *ints, PyObject *floats)
 {
-    const int64_t *i = array(ints, NPY_INT64, 15, 0, "ints");
-    const double *f = i ? array(floats, NPY_FLOAT64, 19, 0, "floats") : NULL;
+    const int64_t *i = array(ints, NPY_INT64, 20, 0, "ints");
+    const double *f = i ? array(floats, NPY_FLOAT64, 20, 0, "floats") : NULL;
     if (!f)
         return -1;
     /* the order of emran.h's emran_net_config (emran.network.backends.INT_FIELDS, FLOAT_FIELDS) */
@@ -141,13 +141,15 @@ static int config_from(emran_net_config *c, PyObject *ints, PyObject *floats)
     c->prune_window = i[4]; c->measurement_noise_window = i[5]; c->process_noise_window = i[6];
     c->winner_only = i[7]; c->adaptive = i[8]; c->lms = i[9]; c->pruning = i[10];
     c->schedule = i[11]; c->vb = i[12]; c->gated = i[13]; c->gate_patience = i[14];
+    c->linear_tail = i[15]; c->relative_thresholds = i[16]; c->scale_window = i[17];
+    c->joint_output_weights = i[18]; c->tail_per_output = i[19];
     c->error_threshold = f[0]; c->rms_threshold = f[1]; c->distance_threshold = f[2];
     c->distance_max = f[3]; c->distance_min = f[4]; c->distance_decay = f[5];
     c->prune_threshold = f[6]; c->overlap = f[7]; c->p0 = f[8]; c->measurement_noise0 = f[9];
     c->process_noise0 = f[10]; c->measurement_noise_floor = f[11];
     c->process_noise_floor = f[12]; c->width_floor = f[13]; c->learning_rate = f[14];
     c->noise_forgetting = f[15]; c->drift_gain = f[16]; c->drift_smoothing = f[17];
-    c->gate_threshold = f[18];
+    c->gate_threshold = f[18]; c->process_noise_ratio = f[19];
     c->input_scale = NULL;
     return 0;
 }
@@ -166,8 +168,8 @@ static PyObject *memory(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 }
 
 /* bind(handle, ints, floats, scale, mem, fs, segments, counts, where) -> None.
- * segments (11 int64): the fs offsets of bias, weights, centers, widths, P0, Pb, Pf, err_ring,
- * r_ring, q_ring, vb (-1: none); each segment's extent follows from the settings and is
+ * segments (12 int64): the fs offsets of linear, weights, centers, widths, P0, Pb, Pf, err_ring,
+ * r_ring, q_ring, vb, stats (-1: none); each segment's extent follows from the settings and is
  * checked against fs. */
 static PyObject *bind(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
@@ -182,6 +184,8 @@ static PyObject *bind(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     if (!h || config_from(&c, args[1], args[2]))
         return NULL;
     int64_t n = c.n_outputs, m = c.n_inputs, C = c.max_neurons, b = n + m + 1;
+    int64_t nl = c.linear_tail ? n * (1 + m) : n, bu = c.joint_output_weights ? m + 1 : b;
+    int64_t NO = nl + (c.joint_output_weights ? C * n : 0), NU = nl + C * b;
     const double *scale = array(args[3], NPY_FLOAT64, m, 0, "scale");
     if (!scale)
         return NULL;
@@ -204,13 +208,14 @@ static PyObject *bind(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
                      field ? field : "memory");
         return NULL;
     }
-    int64_t NU = n + C * b;
-    int64_t extent[N_SEGMENTS] = {n, C * n, C * m, C, n * n, C * b * b, NU * NU, c.rms_window,
-                                  c.measurement_noise_window * n, c.process_noise_window,
-                                  2 * n + 4};
-    double **ptr[N_SEGMENTS] = {&h->net.bias, &h->net.weights, &h->net.centers,
+    int64_t extent[N_SEGMENTS] = {nl, C * n, C * m, C, NO * NO, C * bu * bu, NU * NU,
+                                  c.rms_window, c.measurement_noise_window * n,
+                                  c.process_noise_window, 2 * n + 4,
+                                  c.relative_thresholds ? 1 + 2 * m : 0};
+    double **ptr[N_SEGMENTS] = {&h->net.linear, &h->net.weights, &h->net.centers,
                                 &h->net.widths, &h->net.P0, &h->net.Pb, &h->net.Pf,
-                                &h->net.err_ring, &h->net.r_ring, &h->net.q_ring, &h->net.vb};
+                                &h->net.err_ring, &h->net.r_ring, &h->net.q_ring, &h->net.vb,
+                                &h->net.stats};
     npy_intp size = PyArray_SIZE((PyArrayObject *)args[5]);
     for (int i = 0; i < N_SEGMENTS; i++) {
         if (seg[i] < 0) {

@@ -29,32 +29,25 @@ import numpy as np
 from emran.network import _state
 
 __all__ = ["BACKENDS", "FLOAT_FIELDS", "INT_FIELDS", "CBackend", "NumbaBackend", "c_settings",
-           "c_supports", "default_backend", "make", "memory_bytes"]
+           "default_backend", "make", "memory_bytes"]
 
 BACKENDS = ("c", "numba", "numpy")
 
 INT_FIELDS = ("n_inputs", "n_outputs", "max_neurons", "rms_window", "prune_window",
               "measurement_noise_window", "process_noise_window", "winner_only", "adaptive",
-              "lms", "pruning", "schedule", "vb", "gated", "gate_patience")
+              "lms", "pruning", "schedule", "vb", "gated", "gate_patience", "linear_tail",
+              "relative_thresholds", "scale_window", "joint_output_weights", "tail_per_output")
 FLOAT_FIELDS = ("error_threshold", "rms_threshold", "distance_threshold", "distance_max",
                 "distance_min", "distance_decay", "prune_threshold", "overlap", "p0",
                 "measurement_noise0", "process_noise0", "measurement_noise_floor",
                 "process_noise_floor", "width_floor", "learning_rate", "noise_forgetting",
-                "drift_gain", "drift_smoothing", "gate_threshold")
+                "drift_gain", "drift_smoothing", "gate_threshold", "process_noise_ratio")
 """The fields of the C ``emran_net_config`` (``emran.h``) in its order, but ``input_scale``."""
 
 _WHERE = np.array([_state.N_NEURONS, _state.N_SEEN, _state.N_ERRORS, _state.N_R, _state.N_Q,
                    _state.N_GATED, _state.N_GATE_RUN, _state.CAPACITY], dtype=np.int64)
 """The int buffer's slots of the C learner's seven counters and of the buffers' capacity
 (``_core.c`` copies them in and out around a step)."""
-
-
-def c_supports(config) -> bool:
-    """Whether the C library implements ``config``: none of the fields that formats 3-5 added
-    (``emran.network.emran.LATER_FIELDS``) differs from its default."""
-    from emran.network.emran import later_fields
-
-    return not later_fields(config)
 
 
 def c_settings(config, n_inputs: int, n_outputs: int, capacity: int) -> dict:
@@ -82,7 +75,13 @@ def c_settings(config, n_inputs: int, n_outputs: int, capacity: int) -> dict:
         learning_rate=config.learning_rate, noise_forgetting=config.noise_forgetting,
         drift_gain=config.drift_gain, drift_smoothing=config.drift_smoothing,
         # the C wants a positive bound even without the gate (unused there)
-        gate_threshold=gate if math.isfinite(gate) else 1.0)
+        gate_threshold=gate if math.isfinite(gate) else 1.0,
+        linear_tail=int(config.linear_tail), relative_thresholds=int(config.relative_thresholds),
+        scale_window=config.scale_window,
+        joint_output_weights=int(config.joint_output_weights),
+        tail_per_output=int(config.tail_per_output),
+        process_noise_ratio=(math.inf if config.process_noise_ratio is None
+                             else config.process_noise_ratio))
     return {**{k: int(values[k]) for k in INT_FIELDS},
             **{k: float(values[k]) for k in FLOAT_FIELDS}}
 
@@ -119,7 +118,7 @@ def _core():
 
 def default_backend(config) -> str:
     """``"c"`` if the C library implements ``config`` and is built, else ``"numba"``."""
-    return "c" if c_supports(config) and _core() is not None else "numba"
+    return "c" if _core() is not None else "numba"
 
 
 class NumbaBackend:
@@ -160,12 +159,6 @@ class CBackend:
         if core is None:
             raise ValueError("backend='c' needs the compiled extension emran.network._core: "
                              "install emran with pip (it builds the C library)")
-        from emran.network.emran import later_fields
-
-        later = later_fields(config)
-        if later:  # not c_supports(config)
-            raise ValueError("backend='c': the C library does not implement "
-                             + ", ".join(later) + " (use backend='numba')")
         self._core, self._config, self._m, self._n = core, config, int(n_inputs), int(n_outputs)
         self.handle = np.zeros(core.HANDLE_FLOATS)
 
@@ -195,11 +188,11 @@ class CBackend:
         return self._core.predict(self.handle, self._is, X, out)
 
 
-_SEGMENTS = ((_state.OFF_BIAS, "bias"), (_state.OFF_WEIGHTS, "weights"),
+_SEGMENTS = ((_state.OFF_BIAS, "linear"), (_state.OFF_WEIGHTS, "weights"),
              (_state.OFF_CENTERS, "centers"), (_state.OFF_WIDTHS, "widths"),
              (_state.OFF_P0, "P0"), (_state.OFF_PB, "Pb"), (_state.OFF_PF, "Pf"),
              (_state.OFF_ERR, "err_ring"), (_state.OFF_R, "r_ring"), (_state.OFF_Q, "q_ring"),
-             (_state.OFF_VB, "vb"))
+             (_state.OFF_VB, "vb"), (_state.OFF_STATS, "stats"))
 """The state segments the C learner points at, in ``_core.bind``'s order: the int buffer's
 offset slot and the view's name."""
 

@@ -5,9 +5,9 @@
  * Control of Robotic Manipulators" (IEEE TII). Equation numbers are the paper's; "PAPER-NOTES n"
  * refers to docs/PAPER-NOTES.md of the project, where the code departs from the printed paper.
  *
- * The C code is a port of the Python package (emran.network, emran.control): same maths, same
- * operation order, so that a C learner fed the same stream holds the same state as the Python one
- * to rounding (the project's tests compare them over 10^5 steps).
+ * The learner here is the one the Python package runs: emran.network.EMRAN steps its state
+ * through this file (the extension emran.network._core), so that what a user deploys is what
+ * the tests ran; the project's tests compare it with the per-equation numpy reference.
  *
  * Rules of the library:
  *  - dependency-free C99: <stddef.h>, <stdint.h> and, from libm, only exp() and sqrt() (the
@@ -30,7 +30,8 @@
 extern "C" {
 #endif
 
-#define EMRAN_VERSION 1
+#define EMRAN_VERSION 2 /* 2: the fields of the Python's formats 3-5 (tail, relative
+                           thresholds, joint output block, q ceiling, per-output tail) */
 
 /* Largest number of joints the controller handles (its buffers live in the struct). Every file
  * that includes this header must see the same value; `emran export` writes the exported joint
@@ -103,6 +104,16 @@ typedef struct {
     int64_t gated;             /* 1: the innovation gate (skip a sample whose e^T S^-1 e exceeds
                                   gate_threshold, at most gate_patience in a row) */
     int64_t gate_patience;     /* >= 1 */
+    int64_t linear_tail;       /* 1: the linear tail, y = lambda_0 + A chi + sum phi_z lambda_z
+                                  (PAPER-NOTES 19); 0: (1) as printed */
+    int64_t relative_thresholds; /* 1: E1, E2 as multiples of sqrt(sum of the R held) and E3 of
+                                  the inputs' running spread (PAPER-NOTES 20) */
+    int64_t scale_window;      /* >= 2: samples of the running input statistics (their weight
+                                  is at least 1 / scale_window) */
+    int64_t joint_output_weights; /* 1 (winner_only, EKF): every lambda_z in the filter's output
+                                  block with [lambda_0, A] (PAPER-NOTES 22) */
+    int64_t tail_per_output;   /* 1 (linear_tail, winner_only, EKF, not joint): the linear
+                                  part's covariance one block per output (PAPER-NOTES 31) */
     double error_threshold;    /* E1 of (4), >= 0 */
     double rms_threshold;      /* E2 of (5), >= 0 */
     double distance_threshold; /* E3 of (6), > 0 */
@@ -120,6 +131,8 @@ typedef struct {
     double drift_gain;         /* eta of "vb", >= 0 */
     double drift_smoothing;    /* lambda of "vb", in (0, 1] */
     double gate_threshold;     /* chi-square quantile of the gate (n degrees of freedom), > 0 */
+    double process_noise_ratio; /* "vb": q <= process_noise_ratio * mean(R) (PAPER-NOTES 23),
+                                  > 0; +inf (1.0 / 0.0) for no such ceiling */
     const double *input_scale; /* m positive divisors of chi (PAPER-NOTES 14) or NULL (ones);
                                   copied into the network's memory at init */
 } emran_net_config;
@@ -133,18 +146,25 @@ typedef struct {
     int64_t n_errors;          /* pushes into the (5) window */
     int64_t n_r, n_q;          /* pushes into the (21) and (20) windows */
     int64_t n_gated, n_gate_run; /* samples gated, and gated in a row */
-    double *bias;              /* lambda_0 (n) */
+    double *linear;            /* the linear part: lambda_0 (n), then with linear_tail A (n, m)
+                                  row by row; l = n (1 + m) doubles with it, n without */
     double *weights;           /* lambda_z (C, n) */
     double *centers;           /* c_z (C, m), scaled input space */
     double *widths;            /* beta_z (C) */
-    double *P0;                /* winner mode: P of lambda_0 (n, n) */
-    double *Pb;                /* winner mode: per-neuron blocks (C, b, b), b = n + m + 1 */
-    double *Pf;                /* full mode: P over w of (10), (n + C b)^2, row stride n + C b */
+    double *P0;                /* winner mode: P of the linear part (l, l), or with
+                                  joint_output_weights of the output block [lambda_0, A,
+                                  lambda_1 .. lambda_C] (l + C n, l + C n) */
+    double *Pb;                /* winner mode: per-neuron blocks (C, bu, bu): bu = n + m + 1
+                                  over [lambda_z, c_z, beta_z], or m + 1 over [c_z, beta_z]
+                                  with joint_output_weights */
+    double *Pf;                /* full mode: P over w of (10), (l + C b)^2, b = n + m + 1 */
     double *err_ring;          /* ||e||^2 window of (5) (M) */
     double *r_ring;            /* r_hat window of (21) (l_v, n) */
     double *q_ring;            /* q_hat window of (20) (l_eta) */
     double *vb;                /* "vb" state (2 n + 4): alpha, beta (n), last whitened
                                   innovation u (n), c0, c1, q */
+    double *stats;             /* relative_thresholds: samples counted, the inputs' running
+                                  mean (m) and variance (m); NULL without */
     double *scale;             /* input scale (m) */
     int64_t *counts;           /* consecutive-low counters of pruning (C) */
     double *work;              /* scratch of one step (not state) */
@@ -173,7 +193,8 @@ int emran_net_predict(const emran_net *net, const double *x, double *y_hat);
 
 /* Learn one observation (chi(k), y(k)) (section II, the summary's steps):
  *   (1) y_hat, e = y - y_hat; (5) e_rms over the last M errors; (6) nearest centre (also the
- *   winner); if (4), (5), (6) hold and L < C: grow by (7)-(9) and enlarge P by (14);
+ *   winner); if (4), (5), (6) hold and L < C: grow by (7)-(9) and enlarge P by (14) (with
+ *   relative_thresholds, E1, E2, E3 scaled by the noise held and the inputs' spread);
  *   else update: the winner's parameters and lambda_0 (16)-(19) or all of w (11)-(13), with the
  *   AEKF noise estimates (20)-(21) in predict/update form (PAPER-NOTES 4, 5, 13);
  *   then pruning (15) with absolute values (PAPER-NOTES 3).
@@ -186,16 +207,18 @@ int emran_net_predict(const emran_net *net, const double *x, double *y_hat);
  * step). A step that returns >= 0 leaves every value of the state finite. */
 int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_hat, double *e);
 
-/* Replace the state by a saved one (the arrays of EMRAN.save format 2, trimmed to L neurons):
- * counters = {L, n_seen, n_errors, n_r, n_q, n_gated, n_gate_run}; P0 (n, n) and Pb (L, b, b)
- * in winner mode, Pf (nu, nu) with nu = n + L b in full mode (the other may be NULL); vb
- * (2 n + 4). Checks first (L <= C, every value finite, widths > 0, counts >= 0):
+/* Replace the state by a saved one (the arrays of EMRAN.save, trimmed to L neurons):
+ * counters = {L, n_seen, n_errors, n_r, n_q, n_gated, n_gate_run}; linear (l): lambda_0, then
+ * A with linear_tail; in winner mode P0 (no, no), no = l (+ L n with joint_output_weights),
+ * and Pb (L, bu, bu); in full mode Pf (nu, nu) with nu = l + L b (the other may be NULL); vb
+ * (2 n + 4); stats (1 + 2 m) with relative_thresholds (else ignored). Checks first (L <= C,
+ * every value finite, widths > 0, counts >= 0, the statistics' count and variances >= 0):
  * EMRAN_E_STATE and nothing changed on failure. */
-int emran_net_load(emran_net *net, const int64_t counters[7], const double *bias,
+int emran_net_load(emran_net *net, const int64_t counters[7], const double *linear,
                    const double *weights, const double *centers, const double *widths,
                    const double *P0, const double *Pb, const double *Pf,
                    const double *err_ring, const double *r_ring, const double *q_ring,
-                   const double *vb, const int64_t *counts);
+                   const double *vb, const double *stats, const int64_t *counts);
 
 /* ------------------------------------------------------------------------------ the controller */
 

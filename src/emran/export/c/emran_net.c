@@ -1,8 +1,10 @@
 /*
  * emran_net.c - EMRAN: growth (4)-(9), (14), pruning (15), the (A)EKF update (11)-(21).
  *
- * A port of emran/network/_kernels.py: the loops, their order and their sums are those of the
- * Python kernels, so that the C state equals the Python's to rounding. See emran.h.
+ * The compiled step of the emran package: its Python learner runs this file (the extension
+ * emran.network._core) on its own state buffers, and `emran export` ships it to a robot. The
+ * per-equation reference it is tested against is the numpy of emran/network (rbf, growth,
+ * pruning, kalman). See emran.h.
  */
 #include "emran.h"
 
@@ -91,6 +93,12 @@ emran_net_config emran_net_config_paper(int64_t n_inputs, int64_t n_outputs, int
     c.drift_gain = 0.05;
     c.drift_smoothing = 0.02;
     c.gate_threshold = 1.0;
+    c.linear_tail = 0;
+    c.relative_thresholds = 0;
+    c.scale_window = 1000;
+    c.joint_output_weights = 0;
+    c.tail_per_output = 0;
+    c.process_noise_ratio = EMRAN_INF;
     c.input_scale = 0;
     return c;
 }
@@ -143,6 +151,15 @@ int emran_net_config_check(const emran_net_config *c, const char **field)
          && c->drift_smoothing <= 1.0, "drift_smoothing");
     NEED(!c->gated || (finite_value(c->gate_threshold) && c->gate_threshold > 0.0),
          "gate_probability");
+    NEED(c->linear_tail == 0 || c->linear_tail == 1, "linear_tail");
+    NEED(c->relative_thresholds == 0 || c->relative_thresholds == 1, "relative_thresholds");
+    NEED(c->scale_window >= 2, "scale_window");
+    NEED(c->joint_output_weights == 0
+         || (c->joint_output_weights == 1 && c->winner_only && !c->lms), "joint_output_weights");
+    NEED(c->tail_per_output == 0
+         || (c->tail_per_output == 1 && c->linear_tail && c->winner_only && !c->lms
+             && !c->joint_output_weights), "tail_per_output");
+    NEED(c->process_noise_ratio > 0.0, "process_noise_ratio"); /* +inf: no ceiling; NaN fails */
     if (!bad && c->input_scale) {
         for (int64_t j = 0; j < c->n_inputs; j++)
             NEED(finite_value(c->input_scale[j]) && c->input_scale[j] > 0.0, "input_scale");
@@ -154,19 +171,60 @@ done:
     return bad ? EMRAN_E_CONFIG : EMRAN_OK;
 }
 
-/* Parameters per neuron b = n + m + 1, the full size NU = n + C b and the scratch doubles of one
- * step (xs, phi, d2, peak, w, H, P, P- H, R, S, its factor, V, a): as _state.work_size. */
+
+/* ------------------------------------------------------------------------------ sizes */
+
+/* b = n + m + 1: a neuron's parameters [lambda_z, c_z, beta_z] (10). */
 static int64_t block(const emran_net_config *c) { return c->n_outputs + c->n_inputs + 1; }
 
+/* l: lambda_0's n doubles, and A's n m with the linear tail (PAPER-NOTES 19). */
+static int64_t linear_size(const emran_net_config *c)
+{
+    return c->linear_tail ? c->n_outputs * (1 + c->n_inputs) : c->n_outputs;
+}
+
+/* A neuron's own block in winner mode: b, or m + 1 ([c_z, beta_z]) with the joint output
+ * block (PAPER-NOTES 22). */
+static int64_t unit_block(const emran_net_config *c)
+{
+    return c->joint_output_weights ? c->n_inputs + 1 : block(c);
+}
+
+/* Side (and row stride) of the stored P0: l, or l + C n with the joint block. */
+static int64_t output_stride(const emran_net_config *c)
+{
+    return linear_size(c) + (c->joint_output_weights ? c->max_neurons * c->n_outputs : 0);
+}
+
+/* Side (and row stride) of the full mode's P: l + C b. */
+static int64_t full_stride(const emran_net_config *c)
+{
+    return linear_size(c) + c->max_neurons * block(c);
+}
+
+/* The largest subproblem of a step: nu parameters. */
+static int64_t step_size(const emran_net_config *c)
+{
+    return c->winner_only ? output_stride(c) + unit_block(c) : full_stride(c);
+}
+
+static int64_t stats_size(const emran_net_config *c)
+{
+    return c->relative_thresholds ? 1 + 2 * c->n_inputs : 0;
+}
+
+/* Doubles of the state and of one step's scratch (xs, phi, d2, peak, y_hat, e; then w, H, P
+ * and the filter's: P- H, R, the windows' undo, H_i^T H_i, beta, the "vb" temporaries, S, its
+ * factor, V, a, and the per-output tail's S^-1 e, a column and a block), and the int64s of
+ * the pruning counters and of pruning's kept indices. */
 static void sizes(const emran_net_config *c, int64_t *n_doubles, int64_t *n_ints)
 {
-    int64_t n = c->n_outputs, m = c->n_inputs, C = c->max_neurons, b = block(c);
-    int64_t NU = n + C * b;
-    int64_t nu = n + b * (c->winner_only ? 1 : C);
-    int64_t state = n + C * n + C * m + C + (c->winner_only ? n * n + C * b * b : NU * NU)
+    int64_t n = c->n_outputs, m = c->n_inputs, C = c->max_neurons, nl = linear_size(c);
+    int64_t NO = output_stride(c), bu = unit_block(c), NU = full_stride(c), nu = step_size(c);
+    int64_t state = nl + C * n + C * m + C + (c->winner_only ? NO * NO + C * bu * bu : NU * NU)
                     + c->rms_window + c->measurement_noise_window * n + c->process_noise_window
-                    + 2 * n + 4 + m;
-    int64_t work = m + 2 * C + n + nu + 3 * nu * n + 8 * n + 1 + 5 * n * n + nu * nu;
+                    + 2 * n + 4 + stats_size(c) + m;
+    int64_t work = m + 2 * C + 3 * n + nu + 3 * nu * n + nu * nu + 5 * n * n + 9 * n + 2 + m;
     *n_doubles = state + work;
     *n_ints = C + NU;
 }
@@ -191,19 +249,19 @@ int emran_net_init(emran_net *net, const emran_net_config *cfg, void *mem, size_
     if (!net || !mem || ((uintptr_t)mem % 8) != 0 || bytes < emran_net_memory(cfg))
         return EMRAN_E_MEMORY;
     sizes(cfg, &nd, &ni);
-    int64_t n = cfg->n_outputs, m = cfg->n_inputs, C = cfg->max_neurons, b = block(cfg);
-    int64_t NU = n + C * b;
+    int64_t n = cfg->n_outputs, m = cfg->n_inputs, C = cfg->max_neurons, nl = linear_size(cfg);
+    int64_t NO = output_stride(cfg), bu = unit_block(cfg), NU = full_stride(cfg);
     double *p = (double *)mem;
     for (int64_t i = 0; i < nd; i++)
         p[i] = 0.0;
     net->cfg = *cfg;
-    net->bias = p; p += n;
+    net->linear = p; p += nl;
     net->weights = p; p += C * n;
     net->centers = p; p += C * m;
     net->widths = p; p += C;
     if (cfg->winner_only) {
-        net->P0 = p; p += n * n;
-        net->Pb = p; p += C * b * b;
+        net->P0 = p; p += NO * NO;
+        net->Pb = p; p += C * bu * bu;
         net->Pf = 0;
     } else {
         net->P0 = 0;
@@ -214,6 +272,7 @@ int emran_net_init(emran_net *net, const emran_net_config *cfg, void *mem, size_
     net->r_ring = p; p += cfg->measurement_noise_window * n;
     net->q_ring = p; p += cfg->process_noise_window;
     net->vb = p; p += 2 * n + 4;
+    net->stats = cfg->relative_thresholds ? p : 0; p += stats_size(cfg);
     net->scale = p; p += m;
     net->work = p;
     net->counts = (int64_t *)((double *)mem + nd);
@@ -238,14 +297,16 @@ int emran_net_init(emran_net *net, const emran_net_config *cfg, void *mem, size_
         net->r_ring[i] = cfg->measurement_noise0; /* window seeds, PAPER-NOTES 4 */
     for (int64_t i = 0; i < cfg->process_noise_window; i++)
         net->q_ring[i] = cfg->process_noise0;
-    for (int64_t i = 0; i < n; i++) {
-        if (cfg->winner_only)
-            net->P0[i * n + i] = cfg->p0;
+    for (int64_t i = 0; i < nl; i++) { /* [lambda_0, A] start at 0 with covariance p0 I */
+        if (cfg->winner_only)          /* (PAPER-NOTES 7, 19) */
+            net->P0[i * NO + i] = cfg->p0;
         else
-            net->Pf[i * NU + i] = cfg->p0; /* lambda_0 starts with covariance p0 I (PAPER-NOTES 7) */
+            net->Pf[i * NU + i] = cfg->p0;
     }
     return EMRAN_OK;
 }
+
+/* ------------------------------------------------------------------------------ the forward pass */
 
 int emran_net_predict(const emran_net *net, const double *x, double *out)
 {
@@ -253,8 +314,13 @@ int emran_net_predict(const emran_net *net, const double *x, double *out)
     int64_t n = c->n_outputs, m = c->n_inputs, L = net->n_neurons;
     if (!all_finite(x, m))
         return EMRAN_E_X;
-    for (int64_t i = 0; i < n; i++)
-        out[i] = net->bias[i];
+    for (int64_t i = 0; i < n; i++) {
+        double t = net->linear[i];
+        if (c->linear_tail)
+            for (int64_t j = 0; j < m; j++)
+                t += net->linear[n + i * m + j] * (x[j] / net->scale[j]); /* (1) + A x */
+        out[i] = t;
+    }
     for (int64_t z = 0; z < L; z++) {
         double s = 0.0;
         for (int64_t j = 0; j < m; j++) {
@@ -282,13 +348,16 @@ static double activation(const double *xs, const double *center, double width, i
     return exp(-s / (width * width)); /* (3) */
 }
 
-static double ring_mean(const double *ring, int64_t size)
+/* sum_j a[j stride], j < count, in index order: a window's sum (the rings of (5), (20), (21)). */
+static double window_sum(const double *a, int64_t count, int64_t stride)
 {
     double s = 0.0;
-    for (int64_t i = 0; i < size; i++)
-        s += ring[i];
-    return s / (double)size;
+    for (int64_t j = 0; j < count; j++)
+        s += a[j * stride];
+    return s;
 }
+
+/* ------------------------------------------------------------------------------ linear algebra */
 
 /* S = Lc Lc^T with Lc lower triangular (n x n); 0 if S is not positive definite. */
 static int cholesky(const double *S, double *Lc, int64_t n)
@@ -310,7 +379,7 @@ static int cholesky(const double *S, double *Lc, int64_t n)
     return 1;
 }
 
-/* out = Lc^-1 v. */
+/* out = Lc^-1 v (out may be v: entry k is read before it is written). */
 static void forward_solve(const double *Lc, const double *v, double *out, int64_t n)
 {
     for (int64_t i = 0; i < n; i++) {
@@ -332,6 +401,8 @@ static void cho_solve(const double *Lc, const double *v, double *out, int64_t n)
         out[i] = t / Lc[i * n + i];
     }
 }
+
+/* ------------------------------------------------------------------------------ the noise */
 
 /* The "vb" estimate of R (variational Bayes, Sarkka and Nummenmaa; PAPER-NOTES 16) into R and
  * the new beta into beta, from A = H^T P- H; returns the new alpha, or -1 if S is not positive
@@ -370,15 +441,15 @@ static double vb_noise(const emran_net *net, const double *e, const double *A, d
 }
 
 /* Commit the "vb" state: alpha, beta, and q moved by the whiteness test of the whitened
- * innovations u (log q += eta rho_1, q kept in [max(q_floor, 1e-12 p0), p0]). Returns 0, with
- * nothing written, if a value of the new state is not finite (u so large that u^T u
- * overflows, say). */
+ * innovations u (log q += eta rho_1, q kept in [max(q_floor, 1e-12 p0), min(p0,
+ * process_noise_ratio mean(R))], PAPER-NOTES 23). Returns 0, with nothing written, if a value
+ * of the new state is not finite (u so large that u^T u overflows, say). */
 static int drift_test(emran_net *net, const double *u, double q, double alpha,
                       const double *beta)
 {
     const emran_net_config *c = &net->cfg;
     int64_t n = c->n_outputs;
-    double *vb = net->vb, uu = 0.0, cross = 0.0;
+    double *vb = net->vb, uu = 0.0, cross = 0.0, r = 0.0;
     for (int64_t i = 0; i < n; i++) {
         uu += u[i] * u[i];
         cross += u[i] * vb[1 + n + i];
@@ -387,7 +458,11 @@ static int drift_test(emran_net *net, const double *u, double q, double alpha,
     double c0 = (1.0 - lam) * vb[1 + 2 * n] + lam * uu / (double)n;    /* EW mean u_k^T u_k / n */
     double c1 = (1.0 - lam) * vb[2 + 2 * n] + lam * cross / (double)n; /* u_k^T u_k-1 / n */
     double corr = c0 > 0.0 ? c1 / c0 : 0.0;
-    double q_min = max2(c->process_noise_floor, 1e-12 * c->p0), q_max = c->p0;
+    for (int64_t i = 0; i < n; i++)
+        r += max2(beta[i] / alpha, c->measurement_noise_floor);
+    double q_min = max2(c->process_noise_floor, 1e-12 * c->p0);
+    double q_ratio = c->process_noise_ratio * r / (double)n;
+    double q_max = q_ratio < c->p0 ? q_ratio : c->p0;
     double qn = max2(q * exp(c->drift_gain * corr), q_min);
     qn = q_max < qn ? q_max : qn;
     if (!(finite_value(alpha) && finite_value(c0) && finite_value(c1) && finite_value(qn)
@@ -409,7 +484,19 @@ static double step_noise(const emran_net *net)
 {
     if (net->cfg.adaptive && net->cfg.vb)
         return net->vb[3 + 2 * net->cfg.n_outputs];
-    return ring_mean(net->q_ring, net->cfg.process_noise_window);
+    return window_sum(net->q_ring, net->cfg.process_noise_window, 1)
+           / (double)net->cfg.process_noise_window;
+}
+
+/* r_i of the R held before this sample: beta_i / alpha of the "vb" state (floored), else the
+ * mean of the measurement-noise window (21). */
+static double held_noise(const emran_net *net, int64_t i)
+{
+    const emran_net_config *c = &net->cfg;
+    if (c->adaptive && c->vb)
+        return max2(net->vb[1 + i] / net->vb[0], c->measurement_noise_floor);
+    int64_t lv = c->measurement_noise_window;
+    return window_sum(net->r_ring + i, lv, c->n_outputs) / (double)lv;
 }
 
 /* Restore the window slots and counters this step's pushes changed (the Python's undo). */
@@ -423,28 +510,91 @@ static void undo_windows(emran_net *net, const double *undo)
     net->q_ring[net->n_q % net->cfg.process_noise_window] = undo[n];
 }
 
-/* The filter in place: w += K e, P <- P+ from the posterior P of the last step, the AEKF noise
- * windows updated (PAPER-NOTES 5). w (nu), P (nu, nu), H (nu, n); scratch from `work`.
- * Returns EMRAN_OK, or EMRAN_E_NUMERIC with the windows restored when S is not positive
- * definite or a result is not finite (w and P are scratch copies). */
-static int filter(emran_net *net, double *w, double *P, const double *H, const double *e,
-                  int64_t nu, double *work)
+/* ------------------------------------------------------------------------------ the filter */
+
+/* Output i's block of the linear part with tail_per_output (PAPER-NOTES 31): lambda_0i (index
+ * i), then A_i (a0 .. a0 + m - 1, a0 = n + i m); r < m + 1 indexes it. */
+static int64_t tail_start(int64_t i, int64_t n, int64_t m) { return n + i * m; }
+static int64_t tail_index(int64_t i, int64_t r, int64_t n, int64_t m)
+{
+    return r == 0 ? i : tail_start(i, n, m) + r - 1;
+}
+
+/* U = P H + q H for P = blockdiag(P[:split, :split], P[split:, split:]) (PAPER-NOTES 13),
+ * summing over each row's diagonal block only; with tail_per_output the first block is itself
+ * n blocks, output i's over [lambda_0i, A_i], read from the stored Pt (stride nl), whose rows
+ * of H are zero but in column i (PAPER-NOTES 31). The other entries of P are never read. */
+static void covariance_gradient(const emran_net *net, const double *P, const double *H,
+                                int64_t nu, int64_t split, double q, double *U)
 {
     const emran_net_config *c = &net->cfg;
-    int64_t n = c->n_outputs, lv = c->measurement_noise_window, leta = c->process_noise_window;
-    double *r_ring = net->r_ring, *q_ring = net->q_ring;
+    int64_t n = c->n_outputs, m = c->n_inputs, nl = linear_size(c);
+    int64_t j0 = c->tail_per_output ? nl : 0; /* rows below j0: the per-output tail blocks' */
+    const double *Pt = net->P0;
+    for (int64_t j = 0; j < j0; j++) {
+        int64_t i = j < n ? j : (j - n) / m, a0 = tail_start(i, n, m);
+        for (int64_t col = 0; col < n; col++)
+            U[j * n + col] = 0.0; /* (P H)[j, col] = 0 and H[j, col] = 0 for col != i */
+        double t = q * H[j * n + i] + Pt[j * nl + i] * H[i * n + i];
+        for (int64_t k = a0; k < a0 + m; k++)
+            t += Pt[j * nl + k] * H[k * n + i];
+        U[j * n + i] = t;
+    }
+    for (int64_t j = j0; j < nu; j++) {
+        int64_t lo = j < split ? 0 : split, hi = j < split ? split : nu; /* j's diagonal block */
+        for (int64_t col = 0; col < n; col++) {
+            double t = q * H[j * n + col];
+            for (int64_t k = lo; k < hi; k++)
+                t += P[j * nu + k] * H[k * n + col];
+            U[j * n + col] = t;
+        }
+    }
+}
+
+/* t + (H^T U)[i, k] with U = P- H; with tail_per_output a tail row of output z is zero in H
+ * and in U but in column z, so the tail adds to the diagonal only, over output i's block
+ * (PAPER-NOTES 31). */
+static double gradient_product(const emran_net *net, const double *H, const double *U,
+                               int64_t nu, int64_t i, int64_t k, double t)
+{
+    const emran_net_config *c = &net->cfg;
+    int64_t n = c->n_outputs, m = c->n_inputs, lo = 0;
+    if (c->tail_per_output) {
+        lo = linear_size(c);
+        if (i == k) {
+            int64_t a0 = tail_start(i, n, m);
+            t += H[i * n + i] * U[i * n + i];
+            for (int64_t j = a0; j < a0 + m; j++)
+                t += H[j * n + i] * U[j * n + i];
+        }
+    }
+    for (int64_t j = lo; j < nu; j++)
+        t += H[j * n + i] * U[j * n + k];
+    return t;
+}
+
+/* The filter in place: w += K e, P <- P+ from the posterior P of the last step, the AEKF noise
+ * windows updated (PAPER-NOTES 5). w (nu), P (nu, nu), blockdiag(P[:split, :split],
+ * P[split:, split:]) (the winner mode's P*, PAPER-NOTES 13; split = nu in full mode), H
+ * (nu, n); scratch from `work`. Of P+ only the diagonal blocks are computed (the caller drops
+ * the cross blocks); with tail_per_output the tail's blocks are updated in the stored P0 once
+ * the whole step is finite. Returns EMRAN_OK, or EMRAN_E_NUMERIC with every piece of state as
+ * before the call when S is not positive definite or a result is not finite. */
+static int filter(emran_net *net, double *w, double *P, const double *H, const double *e,
+                  int64_t nu, int64_t split, double *work)
+{
+    const emran_net_config *c = &net->cfg;
+    int64_t n = c->n_outputs, m = c->n_inputs, nl = linear_size(c);
+    int64_t lv = c->measurement_noise_window, leta = c->process_noise_window;
+    int per_output = (int)c->tail_per_output;
+    double *r_ring = net->r_ring, *q_ring = net->q_ring, *Pt = net->P0;
     int vbmode = c->adaptive && c->vb, windowed = c->adaptive && !vbmode;
     double q = step_noise(net); /* this step's q: last step's estimate */
     double *U = work; work += nu * n;   /* P+ H, then P- H = P+ H + q H */
-    for (int64_t j = 0; j < nu; j++)
-        for (int64_t i = 0; i < n; i++) {
-            double t = 0.0;
-            for (int64_t k = 0; k < nu; k++)
-                t += P[j * nu + k] * H[k * n + i];
-            U[j * n + i] = t;
-        }
+    covariance_gradient(net, P, H, nu, split, 0.0, U);
     double *R = work; work += n;
     double *undo = work; work += n + 1; /* window slots the pushes overwrite */
+    double *hhs = work; work += n;      /* H_i^T H_i, for (21) and (20) */
     int finite = 1;
     if (windowed) {
         int64_t slot = net->n_r % lv;
@@ -455,6 +605,7 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
                 hh += H[j * n + i] * H[j * n + i];
             }
             R[i] = hph; /* H_i^T P+ H_i, kept for (20) */
+            hhs[i] = hh;
             undo[i] = r_ring[slot * n + i];
             /* (21) one-stage r_hat_i = max(e_i^2 - H_i^T P- H_i, floor) */
             r_ring[slot * n + i] = max2(e[i] * e[i] - (hph + q * hh), c->measurement_noise_floor);
@@ -463,16 +614,10 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
     }
     double qsum = 0.0;
     for (int64_t i = 0; !vbmode && i < n; i++) {
-        double hph = R[i], s = 0.0, hh = 0.0;
-        for (int64_t j = 0; j < lv; j++)
-            s += r_ring[j * n + i];
-        R[i] = s / (double)lv; /* (21) window mean */
-        if (windowed) {
-            for (int64_t j = 0; j < nu; j++)
-                hh += H[j * n + i] * H[j * n + i];
-            /* (20) one-stage q_hat_i = max((e_i^2 - H_i^T P+ H_i - r_i) / H_i^T H_i, floor) */
-            qsum += max2((e[i] * e[i] - hph - R[i]) / hh, c->process_noise_floor);
-        }
+        double hph = R[i];
+        R[i] = window_sum(r_ring + i, lv, n) / (double)lv; /* (21) window mean */
+        if (windowed) /* (20) q_hat_i = max((e_i^2 - H_i^T P+ H_i - r_i) / H_i^T H_i, floor) */
+            qsum += max2((e[i] * e[i] - hph - R[i]) / hhs[i], c->process_noise_floor);
     }
     if (windowed) {
         undo[n] = q_ring[net->n_q % leta];
@@ -489,24 +634,16 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
         double *A = work; /* H^T P- H */
         work += n * n;
         for (int64_t i = 0; i < n; i++)
-            for (int64_t k = 0; k < n; k++) {
-                double t = 0.0;
-                for (int64_t j = 0; j < nu; j++)
-                    t += H[j * n + i] * U[j * n + k];
-                A[i * n + k] = t;
-            }
+            for (int64_t k = 0; k < n; k++)
+                A[i * n + k] = gradient_product(net, H, U, nu, i, k, 0.0);
         alpha = vb_noise(net, e, A, R, beta, work);
         work += 2 * n * n + 2 * n;
     }
     double *S = work; work += n * n; /* (12) S = R + H^T P- H */
     for (int64_t i = 0; i < n; i++) {
         finite = finite && finite_value(R[i]);
-        for (int64_t k = 0; k < n; k++) {
-            double s = i == k ? R[i] : 0.0;
-            for (int64_t j = 0; j < nu; j++)
-                s += H[j * n + i] * U[j * n + k];
-            S[i * n + k] = s;
-        }
+        for (int64_t k = 0; k < n; k++)
+            S[i * n + k] = gradient_product(net, H, U, nu, i, k, i == k ? R[i] : 0.0);
     }
     double *Lc = work; work += n * n; /* S = Lc Lc^T */
     if (!(finite && alpha >= 0.0 && cholesky(S, Lc, n))) {
@@ -515,28 +652,29 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
         return EMRAN_E_NUMERIC;
     }
     double *V = work; work += n * nu; /* Lc^-1 (P- H)^T */
-    double *a = work;                 /* Lc^-1 e */
+    double *a = work; work += n;      /* Lc^-1 e, the whitened innovation */
+    int64_t j0 = per_output ? nl : 0; /* the per-output tail blocks take the shortcut below */
     for (int64_t i = 0; i < n; i++) {
         double t = e[i];
         for (int64_t k = 0; k < i; k++)
             t -= Lc[i * n + k] * a[k];
         a[i] = t / Lc[i * n + i];
-        for (int64_t j = 0; j < nu; j++) {
+        for (int64_t j = j0; j < nu; j++) {
             double u = U[j * n + i];
             for (int64_t k = 0; k < i; k++)
                 u -= Lc[i * n + k] * V[k * nu + j];
             V[i * nu + j] = u / Lc[i * n + i];
         }
     }
-    for (int64_t j = 0; j < nu; j++) {
+    for (int64_t j = j0; j < nu; j++) {
         double t = 0.0;
         for (int64_t i = 0; i < n; i++)
             t += V[i * nu + j] * a[i];
         w[j] += t; /* (11) w += K e with K = P- H S^-1 = V^T Lc^-1 */
         finite = finite && finite_value(w[j]);
     }
-    for (int64_t j = 0; j < nu; j++)
-        for (int64_t k = j; k < nu; k++) {
+    for (int64_t j = j0; j < nu; j++)
+        for (int64_t k = j; k < (j < split ? split : nu); k++) { /* the diagonal blocks only */
             double t = 0.0;
             for (int64_t i = 0; i < n; i++)
                 t += V[i * nu + j] * V[i * nu + k];
@@ -546,6 +684,41 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
             P[k * nu + j] = pjk;
             finite = finite && finite_value(pjk);
         }
+    if (per_output) {
+        /* Output i's block: its rows of P- H are zero but in column i, so K e and the
+         * correction of (13) reduce to (S^-1 e)_i and the rank one (S^-1)_ii u u^T, with
+         * u = P- H[:, i] on the block (PAPER-NOTES 31). The new blocks go to P's tail part
+         * (scratch, unused otherwise) and replace the stored ones once the step is finite. */
+        double *g = work, *col = g + n, *ub = col + n; /* S^-1 e; a column; u on the block */
+        double bad = 0.0; /* v - v is 0 for a finite v and NaN otherwise */
+        cho_solve(Lc, e, g, n);
+        for (int64_t i = 0; i < n; i++) {
+            for (int64_t k = 0; k < n; k++)
+                col[k] = k == i ? 1.0 : 0.0;
+            forward_solve(Lc, col, col, n);
+            double sii = 0.0;
+            for (int64_t k = 0; k < n; k++)
+                sii += col[k] * col[k]; /* (S^-1)_ii = ||Lc^-1 e_i||^2 */
+            int64_t a0 = tail_start(i, n, m);
+            for (int64_t r = 0; r <= m; r++)
+                ub[r] = U[tail_index(i, r, n, m) * n + i];
+            for (int64_t r = 0; r <= m; r++) {
+                int64_t j = tail_index(i, r, n, m);
+                w[j] += ub[r] * g[i]; /* (11) on the block */
+                double v = Pt[j * nl + i] - sii * (ub[r] * ub[0]); /* (13), symmetric */
+                P[j * nu + i] = v;
+                bad += v - v;
+                for (int64_t k = 0; k < m; k++) {
+                    v = Pt[j * nl + a0 + k] - sii * (ub[r] * ub[1 + k]);
+                    P[j * nu + a0 + k] = v;
+                    bad += v - v;
+                }
+                P[j * nu + j] += q; /* P- = P+ + q I */
+                bad += w[j] - w[j];
+            }
+        }
+        finite = finite && bad == 0.0;
+    }
     if (!finite) {
         if (windowed)
             undo_windows(net, undo);
@@ -553,8 +726,20 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
     }
     if (vbmode && !drift_test(net, a, q, alpha, beta))
         return EMRAN_E_NUMERIC; /* nothing committed: "vb" mode has no windows to restore */
+    if (per_output)
+        for (int64_t i = 0; i < n; i++) {
+            int64_t a0 = tail_start(i, n, m);
+            for (int64_t r = 0; r <= m; r++) {
+                int64_t j = tail_index(i, r, n, m);
+                Pt[j * nl + i] = P[j * nu + i];
+                for (int64_t k = 0; k < m; k++)
+                    Pt[j * nl + a0 + k] = P[j * nu + a0 + k];
+            }
+        }
     return EMRAN_OK;
 }
+
+/* ------------------------------------------------------------------------------ the update */
 
 /* Copy a (size, size) block between the state (row stride `stride`) and P (row stride nu, at
  * offset `at`), in either direction. */
@@ -570,87 +755,87 @@ static void copy_block(double *state, int64_t stride, int64_t size, double *P, i
         }
 }
 
-/* w and H of (12) for lambda_0 and neurons z0 .. z0+nz-1 into w (nu) and H (nu, n). */
-static void build(const emran_net *net, const double *xs, int64_t z0, int64_t nz,
+/* w and H of (12) into w (nu) and H (nu, n): the linear part [lambda_0, A], the output
+ * weights lambda_z of neurons 0 .. L_out-1 (the joint output block, PAPER-NOTES 22; L_out = 0
+ * without it) and the own blocks of neurons z0 .. z0+nz-1 ([lambda_z, c_z, beta_z], or
+ * [c_z, beta_z] with the joint block). */
+static void build(const emran_net *net, const double *xs, int64_t z0, int64_t nz, int64_t L_out,
                   const double *phi, const double *d2, double *w, double *H)
 {
     const emran_net_config *c = &net->cfg;
-    int64_t n = c->n_outputs, m = c->n_inputs, b = block(c);
-    int64_t nu = n + nz * b;
+    int64_t n = c->n_outputs, m = c->n_inputs, bu = unit_block(c), nl = linear_size(c);
+    int64_t own = bu - m - 1; /* output weights in a unit's own block: n, or 0 (joint) */
+    int64_t no = nl + L_out * n, nu = no + nz * bu;
     const double *W = net->weights, *Cn = net->centers, *S = net->widths;
     for (int64_t i = 0; i < nu * n; i++)
         H[i] = 0.0;
-    for (int64_t i = 0; i < n; i++) {
-        w[i] = net->bias[i];
+    for (int64_t k = 0; k < nl; k++)
+        w[k] = net->linear[k];
+    for (int64_t i = 0; i < n; i++)
         H[i * n + i] = 1.0; /* dy/dlambda_0 = I */
-    }
-    for (int64_t jz = 0; jz < nz; jz++) {
-        int64_t z = z0 + jz, row = n + jz * b;
-        double beta = S[z], p = phi[z];
+    if (c->linear_tail)
+        for (int64_t i = 0; i < n; i++)
+            for (int64_t j = 0; j < m; j++)
+                H[(n + i * m + j) * n + i] = xs[j]; /* dy_i/dA_ij = x_j (PAPER-NOTES 19) */
+    for (int64_t z = 0; z < L_out; z++)
         for (int64_t i = 0; i < n; i++) {
+            w[nl + z * n + i] = W[z * n + i];
+            H[(nl + z * n + i) * n + i] = phi[z]; /* dy/dlambda_z = phi_z I (PAPER-NOTES 22) */
+        }
+    for (int64_t jz = 0; jz < nz; jz++) {
+        int64_t z = z0 + jz, row = no + jz * bu, rc = row + own;
+        double beta = S[z], p = phi[z];
+        for (int64_t i = 0; i < own; i++) {
             w[row + i] = W[z * n + i];
             H[(row + i) * n + i] = p; /* dy/dlambda_z = phi_z I */
         }
         for (int64_t j = 0; j < m; j++) {
-            w[row + n + j] = Cn[z * m + j];
+            w[rc + j] = Cn[z * m + j];
             double coef = 2.0 * p / (beta * beta) * (xs[j] - Cn[z * m + j]);
             for (int64_t i = 0; i < n; i++)
-                H[(row + n + j) * n + i] = coef * W[z * n + i]; /* dy/dc_z */
+                H[(rc + j) * n + i] = coef * W[z * n + i]; /* dy/dc_z */
         }
-        w[row + n + m] = beta;
+        w[rc + m] = beta;
         double beta3 = beta * (beta * beta);
         for (int64_t i = 0; i < n; i++)
-            H[(row + n + m) * n + i] = W[z * n + i] * (2.0 * p * d2[z] / beta3); /* dy/dbeta_z */
+            H[(rc + m) * n + i] = W[z * n + i] * (2.0 * p * d2[z] / beta3); /* dy/dbeta_z */
     }
 }
 
-/* P+ of the subproblem into P (nu, nu): blockdiag(P_lambda0, P_r) in winner mode
- * (PAPER-NOTES 13), the leading block of the full P otherwise; into_P = 0 writes it back. */
-static void load_covariance(emran_net *net, int64_t z0, int64_t nz, double *P, int into_P)
+/* P+ of the subproblem into P (nu, nu): blockdiag(P0's leading no rows, P_r) in winner mode
+ * (PAPER-NOTES 13, 22), the leading block of the full P otherwise; into_P = 0 writes it back.
+ * Only the diagonal blocks are written: the cross blocks of P* are zero and no reader looks at
+ * them. The per-output tail blocks (PAPER-NOTES 31) are read and updated where they are stored. */
+static void load_covariance(emran_net *net, int64_t z0, int64_t nz, int64_t no, int64_t nu,
+                            double *P, int into_P)
 {
     const emran_net_config *c = &net->cfg;
-    int64_t n = c->n_outputs, b = block(c), nu = n + nz * b, NU = n + c->max_neurons * b;
     if (c->winner_only) {
-        if (into_P)
-            for (int64_t i = 0; i < nu * nu; i++)
-                P[i] = 0.0;
-        copy_block(net->P0, n, n, P, nu, 0, into_P);
+        int64_t bu = unit_block(c);
+        if (!c->tail_per_output)
+            copy_block(net->P0, output_stride(c), no, P, nu, 0, into_P);
         if (nz == 1)
-            copy_block(net->Pb + z0 * b * b, b, b, P, nu, n, into_P);
+            copy_block(net->Pb + z0 * bu * bu, bu, bu, P, nu, no, into_P);
     } else {
-        copy_block(net->Pf, NU, nu, P, nu, 0, into_P);
+        copy_block(net->Pf, full_stride(c), nu, P, nu, 0, into_P);
     }
 }
 
 /* The gate's normalised innovation e^T S^-1 e, S = R + H^T P- H of this step's subproblem with
  * the R and q held before the sample; +inf if S is not positive definite. */
 static double gate_statistic(emran_net *net, const double *xs, const double *e, int64_t z0,
-                             int64_t nz, const double *phi, const double *d2, double *work)
+                             int64_t nz, int64_t L_out, const double *phi, const double *d2,
+                             double *work)
 {
     const emran_net_config *c = &net->cfg;
-    int64_t n = c->n_outputs, nu = n + nz * block(c), lv = c->measurement_noise_window;
+    int64_t n = c->n_outputs, no = linear_size(c) + L_out * n, nu = no + nz * unit_block(c);
     double *w = work, *H = w + nu, *P = H + nu * n, *U = P + nu * nu;
     double *S = U + nu * n, *Lc = S + n * n, *a = Lc + n * n;
-    build(net, xs, z0, nz, phi, d2, w, H);
-    load_covariance(net, z0, nz, P, 1);
-    double q = step_noise(net);
-    for (int64_t j = 0; j < nu; j++)
-        for (int64_t i = 0; i < n; i++) {
-            double t = q * H[j * n + i];
-            for (int64_t k = 0; k < nu; k++)
-                t += P[j * nu + k] * H[k * n + i];
-            U[j * n + i] = t; /* P- H */
-        }
+    build(net, xs, z0, nz, L_out, phi, d2, w, H);
+    load_covariance(net, z0, nz, no, nu, P, 1);
+    covariance_gradient(net, P, H, nu, c->winner_only ? no : nu, step_noise(net), U); /* P- H */
     for (int64_t i = 0; i < n; i++) {
-        double r;
-        if (c->adaptive && c->vb) {
-            r = max2(net->vb[1 + i] / net->vb[0], c->measurement_noise_floor);
-        } else {
-            r = 0.0;
-            for (int64_t j = 0; j < lv; j++)
-                r += net->r_ring[j * n + i];
-            r /= (double)lv;
-        }
+        double r = held_noise(net, i);
         for (int64_t k = 0; k < n; k++) {
             double t = i == k ? r : 0.0;
             for (int64_t j = 0; j < nu; j++)
@@ -667,21 +852,22 @@ static double gate_statistic(emran_net *net, const double *xs, const double *e, 
     return nis;
 }
 
-/* (A)EKF (or LMS) step on neurons z0 .. z0+nz-1 and lambda_0: (11)-(13) or (16)-(19). */
+/* (A)EKF (or LMS) step on neurons z0 .. z0+nz-1 and the linear part (and the output weights of
+ * neurons 0 .. L_out-1, the joint block of PAPER-NOTES 22): (11)-(13) or (16)-(19). */
 static int update(emran_net *net, const double *xs, const double *e, int64_t z0, int64_t nz,
-                  const double *phi, const double *d2, double *work)
+                  int64_t L_out, const double *phi, const double *d2, double *work)
 {
     const emran_net_config *c = &net->cfg;
-    int64_t n = c->n_outputs, m = c->n_inputs, b = block(c);
-    int64_t nu = n + nz * b;
+    int64_t n = c->n_outputs, m = c->n_inputs, bu = unit_block(c), nl = linear_size(c);
+    int64_t own = bu - m - 1, no = nl + L_out * n, nu = no + nz * bu;
     double *W = net->weights, *Cn = net->centers, *S = net->widths;
     double *w = work; work += nu;
     double *H = work; work += nu * n;
-    build(net, xs, z0, nz, phi, d2, w, H);
+    build(net, xs, z0, nz, L_out, phi, d2, w, H);
     if (c->lms) {
         for (int64_t jz = 0; jz < nz; jz++)
             for (int64_t i = 0; i < n; i++)
-                H[(n + jz * b + n + m) * n + i] = 0.0; /* Platt's RAN keeps the widths fixed */
+                H[(nl + jz * bu + n + m) * n + i] = 0.0; /* Platt's RAN keeps the widths fixed */
         for (int64_t j = 0; j < nu; j++) {
             double t = 0.0;
             for (int64_t i = 0; i < n; i++)
@@ -692,23 +878,42 @@ static int update(emran_net *net, const double *xs, const double *e, int64_t z0,
             return EMRAN_E_NUMERIC;
     } else {
         double *P = work; work += nu * nu; /* contiguous copy of this step's P+ */
-        load_covariance(net, z0, nz, P, 1);
-        int code = filter(net, w, P, H, e, nu, work);
+        load_covariance(net, z0, nz, no, nu, P, 1);
+        int code = filter(net, w, P, H, e, nu, c->winner_only ? no : nu, work);
         if (code != EMRAN_OK)
             return code;
-        load_covariance(net, z0, nz, P, 0); /* cross terms dropped, PAPER-NOTES 13 */
+        load_covariance(net, z0, nz, no, nu, P, 0); /* cross terms dropped, PAPER-NOTES 13 */
     }
-    for (int64_t i = 0; i < n; i++)
-        net->bias[i] = w[i];
-    for (int64_t jz = 0; jz < nz; jz++) {
-        int64_t z = z0 + jz, row = n + jz * b;
+    for (int64_t k = 0; k < nl; k++)
+        net->linear[k] = w[k];
+    for (int64_t z = 0; z < L_out; z++)
         for (int64_t i = 0; i < n; i++)
+            W[z * n + i] = w[nl + z * n + i];
+    for (int64_t jz = 0; jz < nz; jz++) {
+        int64_t z = z0 + jz, row = no + jz * bu;
+        for (int64_t i = 0; i < own; i++)
             W[z * n + i] = w[row + i];
         for (int64_t j = 0; j < m; j++)
-            Cn[z * m + j] = w[row + n + j];
-        S[z] = max2(w[row + n + m], c->width_floor);
+            Cn[z * m + j] = w[row + own + j];
+        S[z] = max2(w[row + own + m], c->width_floor);
     }
     return EMRAN_OK;
+}
+
+/* ------------------------------------------------------------------------------ growth, pruning */
+
+/* Zero rows and columns at .. at + size - 1 of the leading (at + size) square of P (row stride
+ * `stride`) and set their diagonal to p0: (14), a new parameter block. */
+static void enlarge(double *P, int64_t stride, int64_t at, int64_t size, double p0)
+{
+    for (int64_t i = 0; i < at + size; i++)
+        for (int64_t k = at; k < at + size; k++)
+            P[i * stride + k] = 0.0;
+    for (int64_t i = at; i < at + size; i++)
+        for (int64_t k = 0; k < at + size; k++)
+            P[i * stride + k] = 0.0;
+    for (int64_t i = at; i < at + size; i++)
+        P[i * stride + i] = p0; /* (14) */
 }
 
 /* Allocate neuron L by (7)-(9) and enlarge P by (14). */
@@ -723,22 +928,16 @@ static void grow(emran_net *net, const double *xs, const double *e, double reach
     net->widths[L] = max2(c->overlap * reach, c->width_floor); /* (9) beta = gamma d */
     net->counts[L] = 0;
     if (c->winner_only) {
-        double *Pz = net->Pb + L * b * b;
-        for (int64_t i = 0; i < b * b; i++)
+        int64_t bu = unit_block(c);
+        double *Pz = net->Pb + L * bu * bu;
+        for (int64_t i = 0; i < bu * bu; i++)
             Pz[i] = 0.0;
-        for (int64_t i = 0; i < b; i++)
-            Pz[i * b + i] = c->p0; /* (14), the neuron's own block */
+        for (int64_t i = 0; i < bu; i++)
+            Pz[i * bu + i] = c->p0; /* (14), the neuron's own block */
+        if (c->joint_output_weights) /* (14) on the output block: lambda_L joins it */
+            enlarge(net->P0, output_stride(c), linear_size(c) + L * n, n, c->p0);
     } else {
-        int64_t NU = n + c->max_neurons * b, nu = n + L * b;
-        double *P = net->Pf;
-        for (int64_t i = 0; i < nu + b; i++)
-            for (int64_t k = nu; k < nu + b; k++)
-                P[i * NU + k] = 0.0;
-        for (int64_t i = nu; i < nu + b; i++)
-            for (int64_t k = 0; k < nu + b; k++)
-                P[i * NU + k] = 0.0;
-        for (int64_t i = nu; i < nu + b; i++)
-            P[i * NU + i] = c->p0; /* (14) */
+        enlarge(net->Pf, full_stride(c), linear_size(c) + L * b, b, c->p0);
     }
     net->n_neurons = L + 1;
 }
@@ -749,6 +948,7 @@ static int64_t prune(emran_net *net, const double *phi, double *peak)
 {
     const emran_net_config *c = &net->cfg;
     int64_t n = c->n_outputs, m = c->n_inputs, b = block(c), L = net->n_neurons;
+    int64_t nl = linear_size(c), bu = unit_block(c);
     double *W = net->weights, *Cn = net->centers, *S = net->widths;
     int64_t *counts = net->counts, *keep = net->keep;
     for (int64_t i = 0; i < n; i++) {
@@ -771,14 +971,18 @@ static int64_t prune(emran_net *net, const double *phi, double *peak)
     }
     if (gone == 0)
         return 0;
-    for (int64_t i = 0; i < n; i++)
+    /* P's kept rows: the positions in w of (10), or in the joint output block (its lambda_z,
+     * PAPER-NOTES 22); a winner-mode P without the joint block is per neuron and moves with it */
+    int compact = !c->winner_only || c->joint_output_weights;
+    int64_t bk = c->joint_output_weights ? n : b;
+    for (int64_t i = 0; compact && i < nl; i++)
         keep[i] = i;
     int64_t dst = 0;
     for (int64_t z = 0; z < L; z++) {
         if (counts[z] >= c->prune_window)
             continue;
-        for (int64_t i = 0; i < b; i++)
-            keep[n + dst * b + i] = n + z * b + i;
+        for (int64_t i = 0; compact && i < bk; i++)
+            keep[nl + dst * bk + i] = nl + z * bk + i;
         if (dst != z) {
             for (int64_t i = 0; i < n; i++)
                 W[dst * n + i] = W[z * n + i];
@@ -787,16 +991,18 @@ static int64_t prune(emran_net *net, const double *phi, double *peak)
             S[dst] = S[z];
             counts[dst] = counts[z];
             if (c->winner_only)
-                for (int64_t i = 0; i < b * b; i++)
-                    net->Pb[dst * b * b + i] = net->Pb[z * b * b + i];
+                for (int64_t i = 0; i < bu * bu; i++)
+                    net->Pb[dst * bu * bu + i] = net->Pb[z * bu * bu + i];
         }
         dst += 1;
     }
-    if (!c->winner_only) { /* in place: keep is increasing, no entry is read after it is written */
-        int64_t NU = n + c->max_neurons * b, nk = n + (L - gone) * b;
+    if (compact) { /* in place: keep is increasing, no entry is read after it is written */
+        double *P = c->winner_only ? net->P0 : net->Pf;
+        int64_t NU = c->winner_only ? output_stride(c) : full_stride(c);
+        int64_t nk = nl + (L - gone) * bk;
         for (int64_t i = 0; i < nk; i++)
             for (int64_t k = 0; k < nk; k++)
-                net->Pf[i * NU + k] = net->Pf[keep[i] * NU + keep[k]];
+                P[i * NU + k] = P[keep[i] * NU + keep[k]];
     }
     net->n_neurons = L - gone;
     return gone;
@@ -814,6 +1020,40 @@ static double power(double base, int64_t k)
     }
     return r;
 }
+
+/* (E1, E2, E3) as multiples of sigma = sqrt(sum_i r_i) of the R held and of the inputs'
+ * running spread, from the statistics before this sample (PAPER-NOTES 20). */
+static void relative_thresholds(const emran_net *net, double *E1, double *E2, double *E3)
+{
+    const emran_net_config *c = &net->cfg;
+    int64_t m = c->n_inputs;
+    double noise = 0.0, var = 0.0;
+    for (int64_t i = 0; i < c->n_outputs; i++)
+        noise += held_noise(net, i);
+    double sigma = sqrt(noise);
+    for (int64_t j = 0; j < m; j++)
+        var += net->stats[1 + m + j];
+    *E1 = c->error_threshold * sigma;
+    *E2 = c->rms_threshold * sigma;
+    *E3 = *E3 * sqrt(var);
+}
+
+/* The running count, mean and variance of the inputs (growth.update_input_statistics): the
+ * weight 1 / k, held at 1 / scale_window once k passes it. */
+static void update_input_statistics(emran_net *net, const double *xs)
+{
+    int64_t m = net->cfg.n_inputs;
+    double *st = net->stats, k = st[0] + 1.0;
+    double w = max2(1.0 / k, 1.0 / (double)net->cfg.scale_window);
+    for (int64_t j = 0; j < m; j++) {
+        double d = xs[j] - st[1 + j];
+        st[1 + j] += w * d;                                      /* mean += w d */
+        st[1 + m + j] = (1.0 - w) * (st[1 + m + j] + w * d * d); /* var */
+    }
+    st[0] = k;
+}
+
+/* ------------------------------------------------------------------------------ one step */
 
 int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_hat_out,
                     double *e_out)
@@ -833,7 +1073,10 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
     for (int64_t z = 0; z < L; z++)
         phi[z] = activation(xs, net->centers + z * m, net->widths[z], m, d2 + z);
     for (int64_t i = 0; i < n; i++) {
-        double t = net->bias[i];
+        double t = net->linear[i];
+        if (c->linear_tail)
+            for (int64_t j = 0; j < m; j++)
+                t += net->linear[n + i * m + j] * xs[j]; /* (1) with the tail: + A x */
         for (int64_t z = 0; z < L; z++)
             t += phi[z] * net->weights[z * n + i]; /* (1) */
         y_hat[i] = t;
@@ -850,7 +1093,7 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
     net->err_ring[slot] = e2;
     net->n_errors += 1;
     int64_t cnt = net->n_errors < M ? net->n_errors : M;
-    double e_rms = sqrt(ring_mean(net->err_ring, cnt)); /* (5) */
+    double e_rms = sqrt(window_sum(net->err_ring, cnt, 1) / (double)cnt); /* (5) */
     int64_t r = -1;
     double best = EMRAN_INF;
     for (int64_t z = 0; z < L; z++)
@@ -860,10 +1103,12 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
         }
     double d = r >= 0 ? sqrt(best) : EMRAN_INF; /* (6), r is also the winner */
     int64_t gate_run = net->n_gate_run;
+    /* the joint output block's neurons (PAPER-NOTES 22): every one, once there is a winner */
+    int64_t L_out = c->joint_output_weights && r >= 0 ? L : 0;
     if (c->gated) {
         int64_t zg = c->winner_only ? (r > 0 ? r : 0) : 0;
         int64_t nzg = c->winner_only ? (r >= 0 ? 1 : 0) : L;
-        double nis = gate_statistic(net, xs, e, zg, nzg, phi, d2, work);
+        double nis = gate_statistic(net, xs, e, zg, nzg, L_out, phi, d2, work);
         if (nis > c->gate_threshold && net->n_gate_run < c->gate_patience) {
             net->err_ring[slot] = undo_err; /* a gated sample leaves only the counters */
             net->n_errors -= 1;
@@ -883,8 +1128,12 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
     double E3k = c->schedule ? max2(c->distance_max * power(c->distance_decay, net->n_seen),
                                     c->distance_min)
                              : c->distance_threshold;
+    double E1k = c->error_threshold, E2k = c->rms_threshold;
+    if (c->relative_thresholds)
+        relative_thresholds(net, &E1k, &E2k, &E3k);
     net->n_seen += 1;
-    int grew = L < C && sqrt(e2) > c->error_threshold && e_rms > c->rms_threshold && d > E3k;
+    /* E3k > 0 always holds for absolute thresholds; relative ones need a spread first */
+    int grew = L < C && sqrt(e2) > E1k && e_rms > E2k && d > E3k && E3k > 0.0;
     int64_t z0, nz;
     int code = EMRAN_OK;
     if (grew) { /* (4)-(9), (14) */
@@ -899,11 +1148,11 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
     } else if (c->winner_only) { /* (16)-(19) */
         z0 = r > 0 ? r : 0;
         nz = r >= 0 ? 1 : 0;
-        code = update(net, xs, e, z0, nz, phi, d2, work);
+        code = update(net, xs, e, z0, nz, L_out, phi, d2, work);
     } else { /* (11)-(13) */
         z0 = 0;
         nz = L;
-        code = update(net, xs, e, z0, nz, phi, d2, work);
+        code = update(net, xs, e, z0, nz, 0, phi, d2, work);
     }
     if (y_hat_out)
         for (int64_t i = 0; i < n; i++)
@@ -924,35 +1173,54 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
             phi[z] = activation(xs, net->centers + z * m, net->widths[z], m, d2 + z);
         pruned = prune(net, phi, peak);
     }
+    if (c->relative_thresholds)
+        update_input_statistics(net, xs);
     return (grew ? 1 : 0) + 4 * (int)pruned;
 }
 
-int emran_net_load(emran_net *net, const int64_t counters[7], const double *bias,
+/* ------------------------------------------------------------------------------ a saved state */
+
+static void copy(double *to, const double *from, int64_t size)
+{
+    for (int64_t i = 0; i < size; i++)
+        to[i] = from[i];
+}
+
+int emran_net_load(emran_net *net, const int64_t counters[7], const double *linear,
                    const double *weights, const double *centers, const double *widths,
                    const double *P0, const double *Pb, const double *Pf,
                    const double *err_ring, const double *r_ring, const double *q_ring,
-                   const double *vb, const int64_t *counts)
+                   const double *vb, const double *stats, const int64_t *counts)
 {
     const emran_net_config *c = &net->cfg;
     int64_t n = c->n_outputs, m = c->n_inputs, b = block(c), L = counters[0];
-    int64_t NU = n + c->max_neurons * b, nu = n + L * b;
-    int64_t lv = c->measurement_noise_window, leta = c->process_noise_window;
+    int64_t nl = linear_size(c), bu = unit_block(c), NO = output_stride(c), NU = full_stride(c);
+    int64_t no = nl + (c->joint_output_weights ? L * n : 0), nu = nl + L * b;
+    int64_t lv = c->measurement_noise_window, leta = c->process_noise_window, ns = stats_size(c);
     if (L < 0 || L > c->max_neurons)
         return EMRAN_E_STATE;
     for (int i = 1; i < 7; i++)
         if (counters[i] < 0)
             return EMRAN_E_STATE;
-    if (!all_finite(bias, n) || !all_finite(weights, L * n) || !all_finite(centers, L * m)
-        || !all_finite(widths, L) || !all_finite(err_ring, c->rms_window)
-        || !all_finite(r_ring, lv * n) || !all_finite(q_ring, leta) || !vb
-        || !all_finite(vb, 2 * n + 4))
+    if (!linear || !all_finite(linear, nl) || !all_finite(weights, L * n)
+        || !all_finite(centers, L * m) || !all_finite(widths, L)
+        || !all_finite(err_ring, c->rms_window) || !all_finite(r_ring, lv * n)
+        || !all_finite(q_ring, leta) || !vb || !all_finite(vb, 2 * n + 4)
+        || (ns && (!stats || !all_finite(stats, ns))))
         return EMRAN_E_STATE;
-    if (c->winner_only ? (!P0 || !Pb || !all_finite(P0, n * n) || !all_finite(Pb, L * b * b))
+    if (c->winner_only ? (!P0 || !Pb || !all_finite(P0, no * no) || !all_finite(Pb, L * bu * bu))
                        : (!Pf || !all_finite(Pf, nu * nu)))
         return EMRAN_E_STATE;
     for (int64_t z = 0; z < L; z++)
         if (!(widths[z] > 0.0) || counts[z] < 0)
             return EMRAN_E_STATE;
+    if (ns) {
+        if (!(stats[0] >= 0.0))
+            return EMRAN_E_STATE;
+        for (int64_t j = 0; j < m; j++)
+            if (!(stats[1 + m + j] >= 0.0))
+                return EMRAN_E_STATE;
+    }
     net->n_neurons = L;
     net->n_seen = counters[1];
     net->n_errors = counters[2];
@@ -960,33 +1228,25 @@ int emran_net_load(emran_net *net, const int64_t counters[7], const double *bias
     net->n_q = counters[4];
     net->n_gated = counters[5];
     net->n_gate_run = counters[6];
-    for (int64_t i = 0; i < 2 * n + 4; i++)
-        net->vb[i] = vb[i];
-    for (int64_t i = 0; i < n; i++)
-        net->bias[i] = bias[i];
-    for (int64_t i = 0; i < L * n; i++)
-        net->weights[i] = weights[i];
-    for (int64_t i = 0; i < L * m; i++)
-        net->centers[i] = centers[i];
-    for (int64_t z = 0; z < L; z++) {
-        net->widths[z] = widths[z];
+    copy(net->vb, vb, 2 * n + 4);
+    copy(net->linear, linear, nl);
+    copy(net->weights, weights, L * n);
+    copy(net->centers, centers, L * m);
+    copy(net->widths, widths, L);
+    for (int64_t z = 0; z < L; z++)
         net->counts[z] = counts[z];
-    }
     if (c->winner_only) {
-        for (int64_t i = 0; i < n * n; i++)
-            net->P0[i] = P0[i];
-        for (int64_t i = 0; i < L * b * b; i++)
-            net->Pb[i] = Pb[i];
+        for (int64_t i = 0; i < no; i++)
+            copy(net->P0 + i * NO, P0 + i * no, no);
+        copy(net->Pb, Pb, L * bu * bu);
     } else {
         for (int64_t i = 0; i < nu; i++)
-            for (int64_t k = 0; k < nu; k++)
-                net->Pf[i * NU + k] = Pf[i * nu + k];
+            copy(net->Pf + i * NU, Pf + i * nu, nu);
     }
-    for (int64_t i = 0; i < c->rms_window; i++)
-        net->err_ring[i] = err_ring[i];
-    for (int64_t i = 0; i < lv * n; i++)
-        net->r_ring[i] = r_ring[i];
-    for (int64_t i = 0; i < leta; i++)
-        net->q_ring[i] = q_ring[i];
+    copy(net->err_ring, err_ring, c->rms_window);
+    copy(net->r_ring, r_ring, lv * n);
+    copy(net->q_ring, q_ring, leta);
+    if (ns)
+        copy(net->stats, stats, ns);
     return EMRAN_OK;
 }
