@@ -13,7 +13,7 @@ def test_quick_learner_cases_produce_sections(monkeypatch, tmp_path):
     monkeypatch.setenv("EMRAN_ABALONE", str(tmp_path / "missing.csv"))
     text = run_benchmarks(quick=True, peers=False, cases=("learner_speed", "accuracy"))
     assert "## Learner speed" in text and "## Accuracy, size and speed" in text
-    assert "| numba, winner, AEKF |" in text
+    assert "| c, winner, AEKF |" in text and "| numba, winner" not in text
     for m, n in learner_speed.OUTPUT_SHAPES:  # the many-output table and a verdict per shape
         assert f"| {m} | {n} | per output |" in text
         assert f"- {m} inputs, {n} outputs, per-output tail blocks:" in text

@@ -244,7 +244,7 @@ def _learned_state(net):
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")  # the numpy learner's overflow notes
-@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
 @pytest.mark.parametrize("delayed", [False, True], ids=["NN-SMC", "TDE+NN-SMC"])
 def test_a_huge_finite_measurement_the_learner_refuses_leaves_the_nn_smc_working(backend,
                                                                                  delayed):

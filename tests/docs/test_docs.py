@@ -193,7 +193,7 @@ def test_results_page_is_read_from_the_committed_results(site):
         assert html_module.escape(finding["claim"], quote=False) in html, finding["claim"]
     bench = (ROOT / "BENCHMARKS.md").read_text(encoding="utf-8")
     # a figure of the file's first table, as the file has it, is on the page
-    first_row = next(line for line in bench.splitlines() if line.startswith("| numba, winner"))
+    first_row = next(line for line in bench.splitlines() if line.startswith("| c, winner"))
     cell = first_row.split("|")[2].strip()
     assert cell in html
     for figure in re.findall(r"\]\(benchmarks/([^)]+)\)", bench):

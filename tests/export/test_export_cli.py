@@ -112,16 +112,3 @@ def test_bad_settings_are_refused(trained, tmp_path, capsys, change, message):
                  str(tmp_path / "bad.json"), "--out", str(tmp_path / "out")])
     assert code == 1 and message in capsys.readouterr().err
     assert not (tmp_path / "out" / "emran_model.h").exists()
-
-
-@pytest.mark.parametrize("changes", [dict(linear_tail=True), dict(linear_tail=True,
-                                                                  tail_per_output=True)])
-def test_a_learner_file_of_a_later_format_is_refused_naming_what_the_c_lacks(tmp_path, changes):
-    """The C learner reads format 2: a file of format 3 or 5 is refused by name, not misread."""
-    from emran import EMRAN, EMRANConfig
-
-    EMRAN(2, 2, EMRANConfig.paper(**changes)).save(tmp_path / "net.npz")
-    with pytest.raises(ValueError, match="the C learner does not implement") as err:
-        read_learner(tmp_path / "net.npz")
-    for name, value in changes.items():
-        assert f"{name}={value!r}" in str(err.value)

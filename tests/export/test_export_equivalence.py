@@ -76,6 +76,33 @@ def test_learner_state_matches_python(lib, tmp_path, winner, adaptive, steps):
     np.testing.assert_allclose(c.predict_one(x), py.predict_one(x), rtol=RTOL, atol=0)
 
 
+@pytest.mark.parametrize("config", [
+    EMRANConfig.online(), EMRANConfig.trajectory(),
+    EMRANConfig.paper(joint_output_weights=True, linear_tail=True, prune_window=50,
+                      prune_threshold=2e-2, distance_threshold=0.5),
+    EMRANConfig.paper(linear_tail=True, tail_per_output=True, noise_estimator="vb",
+                      process_noise_ratio=1e-2, gate_probability=0.99),
+], ids=["online", "trajectory", "joint-tail", "per-output-vb"])
+def test_a_learner_of_each_later_format_exports_and_continues_as_the_python(lib, tmp_path,
+                                                                              config):
+    """Formats 3-5 (the tail, the statistics, the joint block, the q ceiling, the per-output
+    tail): the file's state loads into the exported C, which then learns as the Python."""
+    X, Y = drifting_stream(6000, seed=12)
+    py = EMRAN(4, 2, config.replace(max_neurons=24)).partial_fit(X[:3000], Y[:3000])
+    py.save(tmp_path / "py.npz")
+    meta, cfg, arrays = read_learner(tmp_path / "py.npz")
+    assert int(np.load(tmp_path / "py.npz")["format_version"]) > 2 and "tail" in arrays
+    c = binding.CNetwork(lib, 4, 2, cfg)
+    c.load_arrays(arrays)
+    assert relative_difference(arrays, c.arrays()) == 0.0  # read back as it was written
+    for x, y in zip(X[3000:], Y[3000:], strict=True):
+        step = py.learn_one(x, y)
+        assert c.learn_one(x, y) == int(step.grew) + 2 * int(step.gated) + 4 * step.pruned
+    py.save(tmp_path / "after.npz")
+    assert py.n_neurons > 3
+    assert relative_difference(read_learner(tmp_path / "after.npz")[2], c.arrays()) <= RTOL
+
+
 def test_bad_input_changes_nothing(lib):
     cfg = EMRANConfig.paper(max_neurons=4)
     c = binding.CNetwork(lib, 2, 1, cfg)

@@ -13,7 +13,7 @@ from emran.network import EMRAN, EMRANConfig
 TARGET = np.array([0.6, 0.8])  # ||y|| = 1
 
 
-@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
 @pytest.mark.parametrize("rms_threshold, grows", [
     (1.5, False),   # e_rms = 1 <= E2: refused although ||e|| > E1 and d = inf > E3
     (1.0, False),   # e_rms = E2 exactly: (5) is strict
@@ -29,7 +29,7 @@ def test_growth_is_refused_when_the_rms_error_is_not_above_e2(backend, rms_thres
     assert net.n_neurons == (1 if grows else 0)
 
 
-@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
 def test_a_small_error_history_holds_growth_back_until_the_window_forgets_it(backend):
     """M = 4: three samples with zero error, then ||e|| = 1 gives e_rms = sqrt(1/4) = 0.5; with
     E2 = 0.6 it is refused although ||e|| = 1 > E1 = 0.1."""

@@ -1,6 +1,6 @@
-"""The compiled backends: the C library (the one `emran export` ships) and the numba kernels
-step the same buffers to the same bits, the C one is chosen where it implements the config, and
-its extension checks every argument before it touches memory."""
+"""The compiled step: the C library (the one `emran export` ships) against the numpy reference
+in every mode, chosen by default, and its extension checking every argument before it touches
+memory."""
 
 import copy
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from emran import EMRAN, EMRANConfig
-from emran.network import _core, backends
+from emran.network import _core, _state, backends
 from emran.network.backends import c_settings, default_backend, memory_bytes
 
 FORMAT_2 = {
@@ -52,39 +52,48 @@ def stream(seed, N):
 
 
 @pytest.mark.parametrize("name", MODES)
-def test_c_and_numba_hold_the_same_bits_after_every_step(name):
-    X, Y = stream(3, 2000)
-    c, nb = (EMRAN(2, 2, MODES[name], backend=b) for b in ("c", "numba"))
+def test_the_c_step_is_the_numpy_reference_after_every_step(name):
+    """Both start each step from the same state: the C's result and state agree with the
+    per-equation numpy to rounding in every mode, formats 2 to 5 (1e-10 relative on the
+    state: the outliers' covariance updates cancel a few digits)."""
+    X, Y = stream(3, 400)
+    c, ref = (EMRAN(2, 2, MODES[name], backend=b) for b in ("c", "numpy"))
+    events = 0
     for x, y in zip(X, Y, strict=True):
-        a, b = c.learn_one(x, y), nb.learn_one(x, y)
+        if c._fs.size != ref._fs.size:  # the reference's buffers grew: the C's follow
+            c._reallocate(ref._capacity)
+        end = int(ref._is[_state.OFF_WORK])  # the state, not the step's scratch
+        c._fs[:end] = ref._fs[:end]
+        c._is[:] = ref._is
+        a, b = c.learn_one(x, y), ref.learn_one(x, y)
         assert (a.grew, a.gated, a.pruned, a.n_neurons) == (b.grew, b.gated, b.pruned,
                                                               b.n_neurons)
-        np.testing.assert_array_equal(a.prediction, b.prediction)
-    A, B = c._arrays(), nb._arrays()
-    assert A.keys() == B.keys()
-    for key in A:
-        np.testing.assert_array_equal(A[key], B[key], err_msg=key)
-    assert c.n_neurons > 3
-    np.testing.assert_array_equal(c.predict_many(X[:50]), nb.predict_many(X[:50]))
+        events += a.grew + a.gated + a.pruned
+        np.testing.assert_allclose(a.prediction, b.prediction, rtol=1e-12, atol=1e-12)
+        np.testing.assert_array_equal(c._is, ref._is)
+        np.testing.assert_allclose(c._fs[:end], ref._fs[:end], rtol=1e-10, atol=1e-12)
+    assert events > 3
+    np.testing.assert_allclose(c.predict_many(X[:50]), ref.predict_many(X[:50]), rtol=1e-12,
+                               atol=1e-12)
 
 
-def test_learn_many_on_c_is_the_numba_learn_many_and_grows_its_buffers():
+def test_learn_many_is_learn_one_a_row_and_grows_the_buffers():
     X, Y = stream(4, 3000)
     config = FORMAT_2["paper-grows-past-16"]
-    c, nb = (EMRAN(2, 2, config, backend=b) for b in ("c", "numba"))
-    bc, bn = c.learn_many(X, Y), nb.learn_many(X, Y)
-    assert c.n_neurons > 16  # the buffers doubled on the way (make_room after a full row)
-    for field in bc._fields:
-        np.testing.assert_array_equal(getattr(bc, field), getattr(bn, field), err_msg=field)
+    many, one = EMRAN(2, 2, config), EMRAN(2, 2, config)
+    batch = many.learn_many(X, Y)
+    steps = [one.learn_one(x, y) for x, y in zip(X, Y, strict=True)]
+    assert many.n_neurons > 16  # the buffers doubled on the way (make_room after a full row)
+    np.testing.assert_array_equal(batch.predictions, [s.prediction for s in steps])
+    np.testing.assert_array_equal(batch.grew, [s.grew for s in steps])
+    for key, value in many._arrays().items():
+        np.testing.assert_array_equal(value, one._arrays()[key], err_msg=key)
 
 
-def test_the_default_is_c_where_it_implements_the_config():
-    assert default_backend(EMRANConfig.paper()) == "c"
-    assert default_backend(EMRANConfig.online()) == "numba"
-    assert c_supports(EMRANConfig.paper(noise_estimator="vb"))
-    assert not c_supports(EMRANConfig.paper(linear_tail=True))
-    with pytest.raises(ValueError, match=r"does not implement linear_tail=True"):
-        EMRAN(1, 1, EMRANConfig.paper(linear_tail=True), backend="c")
+def test_the_default_is_the_c_for_every_config():
+    for config in (EMRANConfig.paper(), *LATER.values()):
+        assert default_backend(config) == "c"
+        assert EMRAN(2, 2, config).backend == "c"
 
 
 def test_a_copy_of_a_c_learner_steps_its_own_buffers():
@@ -111,11 +120,19 @@ def test_a_refused_sample_leaves_the_c_learner_unchanged():
 
 def test_memory_bytes_is_the_libraries_own_count():
     # hand count for m = 6, n = 2, C = 12, winner mode (emran_net.c's sizes): b = 9, state
-    # 2 + 24 + 72 + 12 + 4 + 972 + 48 + 100 + 50 + 8 + 6, scratch 6 + 24 + 2 + 11 + 66 + 17
-    # + 20 + 121 (nu = 11), ints 12 + 110 (NU = 2 + 12 b)
+    # 2 + 24 + 72 + 12 + 4 + 972 + 48 + 100 + 50 + 8 + 6; scratch (nu = 11): xs 6, phi and d2
+    # 24, peak, y_hat, e 6, w 11, H, P- H, V 66, P 121, five n x n 20, nine n-vectors and the
+    # windows' undo 19, the per-output block 7; ints 12 + 110 (NU = 2 + 12 b)
     state = 2 + 24 + 72 + 12 + 4 + 972 + 48 + 100 + 50 + 8 + 6
-    work = 6 + 24 + 2 + 11 + 66 + 16 + 1 + 20 + 121
+    work = 6 + 24 + 6 + 11 + 66 + 121 + 20 + 19 + 7
     assert memory_bytes(EMRANConfig.paper(), 6, 2, 12) == 8 * (state + work + 12 + 110)
+    # with the tail (l = 14), the statistics (13) and the joint block (NO = 14 + 24, bu = 7)
+    config = EMRANConfig.paper(linear_tail=True, relative_thresholds=True,
+                               joint_output_weights=True)
+    nl, NO, bu, nu = 14, 38, 7, 45
+    state = nl + 24 + 72 + 12 + NO * NO + 12 * bu * bu + 48 + 100 + 50 + 8 + 13 + 6
+    work = 6 + 24 + 6 + nu + 3 * nu * 2 + nu * nu + 20 + 19 + 7
+    assert memory_bytes(config, 6, 2, 12) == 8 * (state + work + 12 + nl + 12 * 9)
 
 
 def _bound():
@@ -145,7 +162,7 @@ def test_the_extension_checks_each_argument_before_it_steps(argument, bad, error
 def test_bind_refuses_segments_that_run_past_the_buffer():
     net, kernel = _bound()
     settings = backends._vectors(c_settings(net.config, 2, 2, 16))
-    segments = np.full(11, -1, dtype=np.int64)
+    segments = np.full(12, -1, dtype=np.int64)
     segments[0] = net._fs.size - 1  # lambda_0's two floats would end past fs
     with pytest.raises(ValueError, match="segment 0 runs past fs"):
         _core.bind(kernel.handle, *settings, np.ones(2), np.zeros(20000), net._fs, segments,
@@ -156,14 +173,14 @@ def test_only_a_c_learner_hands_out_a_handle():
     net = EMRAN(1, 1)
     handle, ist = net.kernel_handle()
     assert handle is net.kernel_handle()[0] and ist is net.kernel_buffers()[1]
-    with pytest.raises(ValueError, match="on the 'c' backend has one, this one runs on 'numba'"):
-        EMRAN(1, 1, backend="numba").kernel_handle()
+    with pytest.raises(ValueError, match="on the 'c' backend has one, this one runs on 'numpy'"):
+        EMRAN(1, 1, backend="numpy").kernel_handle()
 
 
-def test_without_the_extension_the_learner_runs_on_numba(monkeypatch):
+def test_without_the_extension_the_learner_runs_on_the_reference(monkeypatch):
     # an install on a machine without a C compiler (setup.py builds the extension optionally)
     monkeypatch.setattr(backends, "_core", lambda: None)
-    assert default_backend(EMRANConfig.paper()) == "numba"
-    assert EMRAN(1, 1).backend == "numba"
+    assert default_backend(EMRANConfig.paper()) == "numpy"
+    assert EMRAN(1, 1).backend == "numpy"
     with pytest.raises(ValueError, match="backend='c' needs the compiled extension"):
         EMRAN(1, 1, backend="c")

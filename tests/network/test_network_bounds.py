@@ -56,7 +56,7 @@ def test_a_preset_at_its_default_capacity_fed_pure_noise_stops_growing_and_keeps
                               weights[: min(len(weights), net.n_neurons)])
 
 
-@pytest.mark.parametrize("backend, N", [("numba", 20_000), ("numpy", 150)])
+@pytest.mark.parametrize("backend, N", [("c", 20_000), ("numpy", 150)])
 @pytest.mark.parametrize("preset", PRESETS)
 def test_a_learner_of_every_preset_at_a_small_capacity_stays_there_and_keeps_answering(
         preset, backend, N):
@@ -79,7 +79,7 @@ def state_bytes(net):
     return sum(b.nbytes for b in net.kernel_buffers())
 
 
-@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
 def test_an_uncapped_learner_grows_its_buffers_only_up_to_the_memory_limit(limit,
                                                                            backend):
     """max_neurons=None: the buffers double while the network grows and stop at the most

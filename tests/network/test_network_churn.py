@@ -32,7 +32,7 @@ def test_online_preset_settles_on_a_stationary_stream(seed):
     assert Y.min() <= min(biases) and max(biases) <= Y.max()
 
 
-@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
 def test_running_input_statistics_are_the_plain_mean_and_variance(backend):
     X, Y = stationary(3, 300)
     cfg = EMRANConfig.online(scale_window=1000)
@@ -43,7 +43,7 @@ def test_running_input_statistics_are_the_plain_mean_and_variance(backend):
     np.testing.assert_allclose(stats[3:], X.var(axis=0), rtol=1e-10)
 
 
-@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
 def test_relative_thresholds_grow_nothing_before_the_inputs_spread(backend):
     """E3 is measured against the spread of the inputs seen *before* a sample: while they are
     all the same point (s = 0) nothing grows and the linear part learns; the first sample after

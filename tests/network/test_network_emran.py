@@ -5,7 +5,6 @@ import zipfile
 
 import numpy as np
 import pytest
-from backend_support import implemented
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
@@ -73,7 +72,7 @@ BAD_X = [np.array([np.nan, 0.0]), np.array([0.0, np.inf]), np.zeros((1, 2)), np.
          np.zeros(1), ["a", "b"], "ab", None, np.array([1j, 0])]
 
 
-@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
 @pytest.mark.parametrize("bad", BAD_X, ids=range(len(BAD_X)))
 def test_bad_input_raises_and_leaves_the_learner_unchanged(backend, bad):
     net = EMRAN(2, 1, EMRANConfig.paper(), backend=backend)
@@ -111,8 +110,7 @@ def test_the_constructor_arguments_are_read_back():
         2, 3, config, 5, "numpy")
     default = EMRAN(1, 1)
     assert (default.config, default.seed, default.backend) == (EMRANConfig.paper(), None, "c")
-    # the C library implements the configs saved as format 2; numba runs the others
-    assert EMRAN(1, 1, EMRANConfig.online()).backend == "numba"
+    assert EMRAN(1, 1, EMRANConfig.online()).backend == "c"  # the C implements every config
 
 
 @pytest.mark.parametrize("field,value", [
@@ -138,9 +136,8 @@ def test_config_presets_and_json_round_trip():
 # ---------------------------------------------------------------- save / load
 @pytest.mark.parametrize("name", ["paper", "mran", "ran", "paper-tail", "mran-aekf-tail",
                                   "mran-relative", "joint", "online-joint"])
-@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
 def test_save_load_continues_bit_identically(tmp_path, name, backend):
-    implemented(backend, CONFIGS[name])
     N = 120 if backend == "numpy" else 400
     X, Y = stream(1, 2 * N, 3, 2)
     a = EMRAN(3, 2, CONFIGS[name], seed=5, backend=backend)
@@ -201,12 +198,12 @@ def test_altered_corrupt_and_other_version_files_are_refused(tmp_path):
         assert "checksum.npy" in z.namelist()
 
 
-# ---------------------------------------------------------------- numba vs numpy
+# ---------------------------------------------------------------- the C vs numpy
 @pytest.mark.parametrize("name", list(CONFIGS))
-def test_numba_and_numpy_backends_agree_step_by_step(name):
+def test_c_and_numpy_backends_agree_step_by_step(name):
     """Each step starts both backends from the same state: results agree within 1e-12."""
     cfg = CONFIGS[name].replace(max_neurons=30)
-    fast, ref = EMRAN(3, 2, cfg, backend="numba"), EMRAN(3, 2, cfg, backend="numpy")
+    fast, ref = EMRAN(3, 2, cfg, backend="c"), EMRAN(3, 2, cfg, backend="numpy")
     X, Y = stream(3, 150, 3, 2)
     X[40:60] = X[40]  # a run of constant inputs
     events = 0
@@ -228,7 +225,7 @@ def test_numba_and_numpy_backends_agree_step_by_step(name):
 
 def test_backends_agree_over_a_short_free_run():
     X, Y = stream(4, 100, 2, 1)
-    a = EMRAN(2, 1, backend="numba").partial_fit(X, Y)
+    a = EMRAN(2, 1, backend="c").partial_fit(X, Y)
     b = EMRAN(2, 1, backend="numpy").partial_fit(X, Y)
     assert a.n_neurons == b.n_neurons
     np.testing.assert_allclose(a.predict(X), b.predict(X), rtol=1e-10, atol=1e-12)
@@ -298,7 +295,7 @@ def test_long_winner_run_stays_positive_definite_and_converges():
 
 
 # ---------------------------------------------------------------- options
-@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
 def test_input_scale_divides_the_inputs(backend):
     X, Y = stream(5, 80, 2, 1)
     scaled = EMRAN(2, 1, EMRANConfig.paper(input_scale=(2.0, 0.5)), backend=backend)
@@ -309,7 +306,7 @@ def test_input_scale_divides_the_inputs(backend):
     np.testing.assert_array_equal(scaled.centers, plain.centers)
 
 
-@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
 def test_lms_keeps_widths_and_moves_weights(backend):
     net = EMRAN(1, 1, EMRANConfig.ran(), backend=backend)
     net.learn_one(np.array([0.0]), np.array([1.0]))
@@ -326,7 +323,7 @@ def test_partial_fit_rejects_mismatched_rows():
     assert net.n_neurons == 0
 
 
-@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
 def test_widths_never_go_below_the_floor(backend):
     cfg = EMRANConfig.paper(width_floor=0.3, overlap=0.1, pruning=False)
     net = EMRAN(1, 1, cfg, backend=backend)
@@ -337,7 +334,7 @@ def test_widths_never_go_below_the_floor(backend):
     assert np.any(net.widths == 0.3)  # allocation hit the floor (gamma d < 0.3)
 
 
-@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
 def test_copies_continue_bit_identically(backend):
     """copy.deepcopy and in-memory pickling (multiprocessing, river's clone) give learners that
     continue exactly like the original, past a reallocation of the state buffers."""
@@ -360,7 +357,7 @@ def test_copies_continue_bit_identically(backend):
 
 # ---------------------------------------------------------------- linear tail (PAPER-NOTES 19)
 @pytest.mark.parametrize("winner_only", [True, False])
-@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
 def test_tail_alone_is_recursive_least_squares_on_a_linear_target(backend, winner_only):
     """Growth off, constant R, q = 0: the EKF on [lambda_0, A] is recursive least squares, so
     after N samples its estimate is the ridge solution with prior p0 I, computed here by

@@ -13,7 +13,7 @@ MODES = {
 }
 
 
-def trained(config, backend="numba", rows=300):
+def trained(config, backend="c", rows=300):
     rng = np.random.default_rng(0)
     X = rng.uniform(-1, 1, (rows, 2))
     Y = np.c_[np.sin(3 * X[:, 0]) * X[:, 1], np.cos(2 * X[:, 1])]
@@ -52,7 +52,7 @@ def test_after_forgetting_both_backends_learn_the_same(mode, tmp_path):
     """forget writes the shared state, so the compiled step and the numpy reference go on from
     the same numbers (one learner's file loaded by each)."""
     trained(MODES[mode], rows=150)[0].save(tmp_path / "net.npz")
-    nets = [EMRAN.load(tmp_path / "net.npz", backend=b) for b in ("numba", "numpy")]
+    nets = [EMRAN.load(tmp_path / "net.npz", backend=b) for b in ("c", "numpy")]
     rng = np.random.default_rng(1)
     X = rng.uniform(-1, 1, (50, 2))
     Y = np.c_[np.sin(3 * X[:, 0]) * X[:, 1] + 0.5, np.cos(2 * X[:, 1])]

@@ -15,7 +15,7 @@ from emran import EMRAN, EMRANConfig
 PROBABILITY = 0.99
 
 
-@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
 @pytest.mark.parametrize("settings", [dict(), dict(winner_only=False),
                                       dict(noise_estimator="vb"),
                                       dict(winner_only=False, adaptive=False)],

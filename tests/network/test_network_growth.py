@@ -6,7 +6,7 @@ import pytest
 from emran import EMRAN, EMRANConfig
 from emran.network import growth
 
-BACKENDS = ["c", "numba", "numpy"]
+BACKENDS = ["c", "numpy"]
 
 
 def test_rms_window_start_up_and_sliding():

@@ -18,7 +18,7 @@ JOINT = EMRANConfig.paper(joint_output_weights=True, linear_tail=True, prune_win
                           prune_threshold=0.05)
 
 
-@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
 def test_joint_block_is_recursive_least_squares_on_the_hidden_outputs(backend):
     """Growth off (at the cap), constant R, q = 0 and the centre-width blocks at 0 (so the
     centres and widths stay where they are): the joint block over [lambda_0, A, lambda_z]
@@ -100,7 +100,7 @@ def test_learn_many_is_bit_identical_to_the_learn_one_loop(cap):
     np.testing.assert_array_equal(a.predict_many(X[:50]), [b.predict_one(x) for x in X[:50]])
 
 
-@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
 def test_joint_files_are_version_4_and_continue_bit_identically(tmp_path, backend):
     X, Y = stream(4, 400, 2, 1)
     a = EMRAN(2, 1, JOINT, seed=2, backend=backend).partial_fit(X[:200], Y[:200])
@@ -127,15 +127,6 @@ def test_a_learner_without_the_new_fields_still_writes_format_3(tmp_path):
         assert "joint_output_weights" not in str(f["meta"])
 
 
-def test_the_c_exporter_refuses_a_joint_learner_by_its_format(tmp_path):
-    from emran.export.learner_file import read_learner
-
-    net = EMRAN(2, 1, JOINT).partial_fit(*stream(6, 50, 2, 1))
-    net.save(tmp_path / "net.npz")
-    with pytest.raises(ValueError, match="format_version 4.*joint_output_weights=True"):
-        read_learner(tmp_path / "net.npz")
-
-
 @pytest.mark.parametrize("changes", [dict(winner_only=False), dict(update_rule="lms",
                                                                     adaptive=False)])
 def test_joint_block_needs_the_winner_strategy_filter(changes):
@@ -153,7 +144,7 @@ def test_new_fields_reject_bad_values_naming_the_field(field, value):
         EMRANConfig.online(**{field: value})
 
 
-@pytest.mark.parametrize("backend", ["numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
 def test_q_stays_below_its_ratio_to_r_and_reaches_it(backend):
     """A drifting target with a fast drift test drives q up: it stops at kappa^2 times the
     mean R the filter holds after the step (and below p0), never above."""

@@ -11,11 +11,10 @@ kernels-network`` runs them.
 
 import numpy as np
 import pytest
-from backend_support import implemented
 
 from emran import EMRAN, EMRANConfig
 
-BACKENDS = ["c", "numba", "numpy"]
+BACKENDS = ["c", "numpy"]
 
 
 def arrays(net):
@@ -48,7 +47,6 @@ def test_relative_thresholds_grow_nothing_before_the_inputs_spread(backend):
     # the same input again and again: its running spread, hence E3 = k s, is 0 (PAPER-NOTES
     # 20), and no distance is "far enough" - not even the empty network's infinite one
     config = EMRANConfig.online()
-    implemented(backend, config)
     net = EMRAN(2, 1, config, backend=backend)
     for _ in range(4):
         assert not net.learn_one([0.3, -0.2], [5.0]).grew
@@ -259,7 +257,6 @@ def test_the_vb_process_noise_ratio_caps_q_at_kappa2_times_the_mean_r(backend, n
     takes it to kappa^2 mean(R) exactly, well below p0."""
     config = EMRANConfig.paper(noise_estimator="vb", drift_gain=0.5, max_neurons=1,
                                process_noise_ratio=1e-3)
-    implemented(backend, config)
     net = EMRAN(1, n, config, backend=backend)
     for k in range(400):
         net.learn_one([0.0], 0.05 * k * np.arange(1, n + 1))
@@ -275,7 +272,6 @@ def test_the_input_statistics_are_plain_then_weighted_by_one_over_scale_window(b
     their plain mean and population variance; from the fifth on, mean += d / 4 and
     var = (3 / 4) (var + d^2 / 4), d = x - mean."""
     config = EMRANConfig.paper(relative_thresholds=True, scale_window=4)
-    implemented(backend, config)
     net = EMRAN(2, 1, config, backend=backend)
     X = np.array([[0.5, -1.0], [1.5, 2.0], [-0.5, 0.0], [2.5, 1.0], [4.0, -3.0], [0.0, 0.5]])
 

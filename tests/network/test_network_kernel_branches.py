@@ -98,7 +98,7 @@ def assert_step_agrees(fast, ref, x, y):
 @pytest.mark.parametrize("name", list(CASES))
 def test_the_compiled_step_equals_the_reference_step_by_step(name):
     cfg, m, n = CASES[name]
-    fast, ref = EMRAN(m, n, cfg, backend="numba"), EMRAN(m, n, cfg, backend="numpy")
+    fast, ref = EMRAN(m, n, cfg, backend="c"), EMRAN(m, n, cfg, backend="numpy")
     X, Y = stream(sum(map(ord, name)), 70, m, n, outliers=cfg.gate_probability is not None)
     grew = pruned = gated = updates = 0
     for x, y in zip(X, Y, strict=True):
@@ -118,7 +118,7 @@ def test_the_compiled_step_equals_the_reference_step_by_step(name):
 def test_unbounded_growth_past_the_initial_capacity_agrees():
     """Inputs that never repeat grow a neuron every sample, past the 16 allocated at first."""
     cfg = EMRANConfig.paper(distance_threshold=0.05, pruning=False, **TIGHT)
-    fast, ref = EMRAN(1, 1, cfg, backend="numba"), EMRAN(1, 1, cfg, backend="numpy")
+    fast, ref = EMRAN(1, 1, cfg, backend="c"), EMRAN(1, 1, cfg, backend="numpy")
     X = np.linspace(-3, 3, 40)[:, None]
     Y = 5.0 * np.sin(3 * X)
     for x, y in zip(X, Y, strict=True):
@@ -174,7 +174,7 @@ def _poisoned(cfg, backend):
 def test_a_step_that_cannot_factor_S_changes_nothing_on_either_backend(name):
     cfg, _, _ = CASES[name]
     cfg = cfg.replace(input_scale=None, gate_probability=None)
-    for backend in ("numba", "numpy"):
+    for backend in ("c", "numpy"):
         net = _poisoned(cfg, backend)
         fs, ist = net.kernel_buffers()
         before = fs[: int(ist[_state.OFF_WORK])].copy(), ist.copy()
@@ -190,7 +190,7 @@ def test_a_step_that_cannot_factor_S_changes_nothing_on_either_backend(name):
         assert net.n_neurons == before[1][_state.N_NEURONS] + 1
 
 
-@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
 def test_an_error_whose_square_overflows_changes_nothing(backend):
     cfg, m, n = CASES["winner-floor-cap"]
     X, Y = stream(3, 30, m, n, outliers=False)
@@ -216,7 +216,7 @@ def test_inputs_far_from_every_centre_leave_every_neuron_low(winner_only):
     by (15) read as 0 / 0 := 0 every neuron is low, and at the cap (no growth) all of them are
     pruned after xi such samples."""
     cfg = EMRANConfig.paper(max_neurons=3, winner_only=winner_only, **TIGHT)
-    fast, ref = EMRAN(2, 1, cfg, backend="numba"), EMRAN(2, 1, cfg, backend="numpy")
+    fast, ref = EMRAN(2, 1, cfg, backend="c"), EMRAN(2, 1, cfg, backend="numpy")
     X, Y = stream(11, 30, 2, 1, outliers=False)
     X[20:] = 50.0
     for x, y in zip(X[:20], Y[:20], strict=True):

@@ -4,14 +4,13 @@ points with bad values (issue 12)."""
 
 import numpy as np
 import pytest
-from backend_support import implemented
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from emran import EMRAN, EMRANConfig
 from emran.network import LearnerRefusal, _state
 
-BACKENDS = ["c", "numba", "numpy"]
+BACKENDS = ["c", "numpy"]
 VB = EMRANConfig.paper(error_threshold=0.1, rms_threshold=0.06, distance_threshold=0.5,
                        measurement_noise0=1e-3, process_noise0=1e-4, noise_estimator="vb")
 
@@ -70,7 +69,7 @@ def test_a_gated_learner_ignores_outliers_of_a_thousand_times_the_signal(backend
     """1 % of the targets off by +-1000: every one is gated, and the gated learner's test
     error (pooled over seeds: single runs differ by which neurons grew) stays within 10 % of
     its error on the clean stream; the ungated learner's does not."""
-    seeds, N = (range(4), 6000) if backend == "numba" else (range(1), 200)
+    seeds, N = (range(4), 6000) if backend == "c" else (range(1), 200)
     Xt = np.linspace(-2, 2, 400)[:, None]
     truth = np.sin(2 * Xt[:, 0])
 
@@ -92,7 +91,7 @@ def test_a_gated_learner_ignores_outliers_of_a_thousand_times_the_signal(backend
         dirty.append(mse)
         assert batch.gated[outlier].all()
         ungated.append(test_error(VB, Yd, X)[0])
-    if backend == "numba":  # the numpy reference: a short run, the gating only
+    if backend == "c":  # the numpy reference: a short run, the gating only
         assert np.sqrt(np.mean(dirty)) <= 1.1 * np.sqrt(np.mean(clean))
         assert np.sqrt(np.mean(ungated)) > 2 * np.sqrt(np.mean(clean))
 
@@ -113,7 +112,6 @@ def test_gate_patience_follows_a_genuine_jump():
                                  EMRANConfig.mran(max_neurons=20, linear_tail=True)],
                          ids=["paper", "vb-gated", "mran", "ran", "online", "mran-tail"])
 def test_learn_many_is_bit_identical_to_the_learn_one_loop(backend, cfg):
-    implemented(backend, cfg)
     X, Y = stream(5, 1500 if backend != "numpy" else 150, m=2)
     one, many = EMRAN(2, 1, cfg, backend=backend), EMRAN(2, 1, cfg, backend=backend)
     steps = [one.learn_one(x, y) for x, y in zip(X, Y, strict=True)]
@@ -229,7 +227,7 @@ def test_config_fuzz_raises_naming_the_field_or_accepts(field, value):
 @given(arg=st.sampled_from(["n_inputs", "n_outputs", "config", "seed", "backend"]),
        value=BAD_VALUES)
 def test_constructor_fuzz_raises_naming_the_argument(arg, value):
-    kwargs = {"n_inputs": 1, "n_outputs": 1, "config": None, "seed": 0, "backend": "numba"}
+    kwargs = {"n_inputs": 1, "n_outputs": 1, "config": None, "seed": 0, "backend": "c"}
     kwargs[arg] = value
     try:
         EMRAN(**kwargs)

@@ -13,7 +13,6 @@ import re
 
 import numpy as np
 import pytest
-from backend_support import implemented
 
 from emran import EMRAN, EMRANConfig
 from emran.network import state_checksum
@@ -400,7 +399,7 @@ MODES = {
 }
 
 
-@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
 @pytest.mark.parametrize("mode", MODES)
 def test_growing_past_the_initial_capacity_changes_nothing(tmp_path, mode, backend):
     """A learner doubles its buffers when a step fills them (16 neurons, then 32), up to its
@@ -410,7 +409,6 @@ def test_growing_past_the_initial_capacity_changes_nothing(tmp_path, mode, backe
     X, Y = sweep(48)
     Y2 = np.c_[Y, np.cos(X[:, :1])]
     config = MODES[mode]
-    implemented(backend, config)
     grown = EMRAN(1, 2, config, seed=4, backend=backend)
     large = EMRAN(1, 2, config.replace(max_neurons=64), seed=4, backend=backend)
     assert_goes_on_alike(grown, large, X, Y2)
@@ -447,7 +445,7 @@ def test_a_compiled_caller_that_makes_room_leaves_the_learner_as_learn_one_does(
     assert_same_arrays(state_of(reference, tmp_path, "a"), state_of(net, tmp_path, "b"))
 
 
-@pytest.mark.parametrize("backend", ["c", "numba", "numpy"])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
 def test_predict_many_equals_predict_one_with_scaled_inputs(backend):
     config = EMRANConfig.paper(input_scale=(2.0, 0.5))
     net = EMRAN(2, 1, config, backend=backend).partial_fit(*stream(8, 100, m=2))

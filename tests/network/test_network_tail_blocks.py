@@ -6,7 +6,7 @@ import pytest
 from emran import EMRAN, EMRANConfig
 from emran.network import rbf
 
-BACKENDS = ["numba", "numpy"]  # the per-output tail blocks are format 5: no C
+BACKENDS = ["c", "numpy"]  # the per-output tail blocks are format 5: no C
 
 
 def stream(seed, N, m, n):
@@ -80,7 +80,7 @@ def test_the_gate_reads_the_same_blocks_as_the_update():
     X, Y = stream(4, 500, 2, 3)
     Y[250:260] += 30.0  # outliers the gate rejects
     cfg = EMRANConfig.online(tail_per_output=True, gate_probability=0.999)
-    a = EMRAN(2, 3, cfg, backend="numba").partial_fit(X, Y)
+    a = EMRAN(2, 3, cfg, backend="c").partial_fit(X, Y)
     b = EMRAN(2, 3, cfg, backend="numpy").partial_fit(X, Y)
     assert a.n_gated == b.n_gated > 0
     np.testing.assert_allclose(a.predict(X[:50]), b.predict(X[:50]), rtol=1e-8, atol=1e-10)

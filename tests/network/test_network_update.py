@@ -8,7 +8,7 @@ import pytest
 from emran import EMRAN, EMRANConfig
 from emran.network._state import N_Q, N_R
 
-BACKENDS = ["c", "numba", "numpy"]
+BACKENDS = ["c", "numpy"]
 
 
 def build(cfg, bias, W, C, S, backend):

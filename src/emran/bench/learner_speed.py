@@ -29,9 +29,8 @@ N_INPUTS, N_OUTPUTS = 6, 2
 SIZES = (1, 5, 12, 25, 50, 100)
 QUICK_SIZES = (1, 12, 50)
 VARIANTS = (("c", True, True), ("c", True, False), ("c", False, True), ("c", False, False),
-            ("numba", True, True), ("numba", True, False), ("numba", False, True),
-            ("numba", False, False), ("numpy", True, True), ("numpy", True, False),
-            ("numpy", False, True), ("numpy", False, False))
+            ("numpy", True, True), ("numpy", True, False), ("numpy", False, True),
+            ("numpy", False, False))
 """(backend, winner_only, adaptive) of every timed learner."""
 
 TARGET_US, TARGET_RATIO = 5.0, 10.0
@@ -293,9 +292,7 @@ def run(quick=False, peers=True, progress=None):
     big = sizes[-1]
     slope = (math.log(win[big]["median_us"] / win[mid]["median_us"]) / math.log(big / mid))
     numpy_ratio = t[_label("numpy", True, True)][mid]["median_us"] / at12
-    numba_ratio = t[_label("numba", True, True)][mid]["median_us"] / at12
     data["ratios"] = {f"winner_aekf_c_us_at_{mid}": at12,
-                      f"numba_over_c_winner_aekf_at_{mid}": numba_ratio,
                       f"full_over_winner_aekf_at_{cmp_size}": ratio,
                       f"full_over_winner_ekf_at_{cmp_size}": ratio_ekf,
                       f"winner_loglog_slope_{mid}_to_{big}": slope,
@@ -310,8 +307,8 @@ def run(quick=False, peers=True, progress=None):
         f"- Winner cost against size: log-log slope {slope:.2f} from {mid} to {big} neurons "
         f"(time x{win[big]['median_us'] / at12:.2f} for neurons x{big / mid:.3g}; target: at most "
         f"linear, slope <= 1): **{'met' if slope <= 1.0 else 'missed'}**.",
-        f"- The C step is {numpy_ratio:.0f}x faster than the numpy reference and "
-        f"{numba_ratio:.2f}x as fast as the numba kernels (winner AEKF, {mid} neurons).",
+        f"- The C step is {numpy_ratio:.0f}x faster than the numpy reference (winner AEKF, "
+        f"{mid} neurons).",
     ]
     batch = batch_timing(sizes, repeats, X[:2000], Y[:2000])
     data["learn_many"] = batch

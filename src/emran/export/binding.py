@@ -26,6 +26,7 @@ import ctypes as ct
 import numpy as np
 
 from emran.export.build import MAX_JOINTS
+from emran.export.learner_file import linear_part, state_keys
 from emran.network import EMRANConfig
 from emran.network.backends import FLOAT_FIELDS, INT_FIELDS, c_settings
 
@@ -86,8 +87,7 @@ class CLibrary:
                                           ct.c_size_t, err]),
             "emran_net_predict": (ct.c_int, [ct.POINTER(Net), _PD, _PD]),
             "emran_net_learn": (ct.c_int, [ct.POINTER(Net), _PD, _PD, _PD, _PD]),
-            "emran_net_load": (ct.c_int, [ct.POINTER(Net), _PI, _PD, _PD, _PD, _PD, _PD, _PD,
-                                          _PD, _PD, _PD, _PD, _PD, _PI]),
+            "emran_net_load": (ct.c_int, [ct.POINTER(Net), _PI, *[_PD] * 12, _PI]),
             "emran_smc_init": (ct.c_int, [ct.POINTER(SMC), ct.POINTER(SMCSettings),
                                           ct.POINTER(Net), err]),
             "emran_smc_step": (ct.c_int, [ct.POINTER(SMC), _PD, _PD, _PD, _PD, _PD, _PD]),
@@ -189,49 +189,60 @@ class CNetwork:
         return np.ctypeslib.as_array(p, shape=(size,)).reshape(shape).copy()
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """The state as the arrays of a learner file (``learner_file.STATE_KEYS``)."""
+        """The state as the arrays of a learner file of its config's format
+        (``learner_file.state_keys``)."""
         s, n, m, L = self.struct, self.n_outputs, self.n_inputs, self.n_neurons
-        b, C = n + m + 1, self.capacity
-        winner = bool(s.cfg.winner_only)
-        NU, nu = n + C * b, n + L * b
-        if winner:
-            Pf = np.zeros((0, 0))
-        else:
-            Pf = self._array("Pf", (NU, NU))[:nu, :nu].copy()
-        return {
+        cfg, C = s.cfg, self.capacity
+        b, tail, joint = n + m + 1, bool(cfg.linear_tail), bool(cfg.joint_output_weights)
+        nl = n * (1 + m) if tail else n
+        winner = bool(cfg.winner_only)
+        bu = m + 1 if joint else b
+        NO, no = nl + (C * n if joint else 0), nl + (L * n if joint else 0)
+        NU, nu = nl + C * b, nl + L * b
+        linear = self._array("linear", (nl,))
+        arrays = {
             "counters": np.array([s.n_neurons, s.n_seen, s.n_errors, s.n_r, s.n_q, s.n_gated,
                                   s.n_gate_run], dtype=np.int64),
-            "bias": self._array("bias", (n,)),
+            "bias": linear[:n].copy(),
             "weights": self._array("weights", (C, n))[:L].copy(),
             "centers": self._array("centers", (C, m))[:L].copy(),
             "widths": self._array("widths", (C,))[:L].copy(),
-            "P_lambda0": self._array("P0", (n, n)) if winner else np.zeros((0, 0)),
-            "P_blocks": self._array("Pb", (C, b, b))[:L].copy() if winner
+            "P_lambda0": self._array("P0", (NO, NO))[:no, :no].copy() if winner
+            else np.zeros((0, 0)),
+            "P_blocks": self._array("Pb", (C, bu, bu))[:L].copy() if winner
             else np.zeros((0, b, b)),
-            "P_full": Pf,
-            "error_window": self._array("err_ring", (int(s.cfg.rms_window),)),
+            "P_full": np.zeros((0, 0)) if winner
+            else self._array("Pf", (NU, NU))[:nu, :nu].copy(),
+            "error_window": self._array("err_ring", (int(cfg.rms_window),)),
             "measurement_noise_window": self._array(
-                "r_ring", (int(s.cfg.measurement_noise_window), n)),
-            "process_noise_window": self._array("q_ring", (int(s.cfg.process_noise_window),)),
+                "r_ring", (int(cfg.measurement_noise_window), n)),
+            "process_noise_window": self._array("q_ring", (int(cfg.process_noise_window),)),
             "vb_state": self._array("vb", (2 * n + 4,)),
             "low_counts": self._array("counts", (C,), np.int64)[:L].copy(),
         }
+        if "tail" in state_keys(self.config):
+            arrays["tail"] = linear[n:].reshape(n, m if tail else 0).copy()
+            arrays["input_stats"] = self._array(
+                "stats", (1 + 2 * m if cfg.relative_thresholds else 0,))
+        return arrays
 
     def load_arrays(self, arrays) -> None:
         """Replace the state by saved arrays (``emran_net_load``); ValueError if rejected."""
-        a = {k: np.ascontiguousarray(v) for k, v in arrays.items()}
-        floats = {k: np.ascontiguousarray(a[k], dtype=np.float64) for k in
-                  ("bias", "weights", "centers", "widths", "P_lambda0", "P_blocks", "P_full",
+        floats = {k: np.ascontiguousarray(arrays[k], dtype=np.float64) for k in
+                  ("weights", "centers", "widths", "P_lambda0", "P_blocks", "P_full",
                    "error_window", "measurement_noise_window", "process_noise_window",
                    "vb_state")}
-        ints = {k: np.ascontiguousarray(a[k], dtype=np.int64) for k in ("counters",
-                                                                        "low_counts")}
+        floats["linear"] = np.ascontiguousarray(linear_part(arrays))
+        floats["stats"] = np.ascontiguousarray(arrays.get("input_stats", np.zeros(0)),
+                                               dtype=np.float64)
+        ints = {k: np.ascontiguousarray(arrays[k], dtype=np.int64) for k in ("counters",
+                                                                             "low_counts")}
         f = self.lib.lib.emran_net_load
         code = f(ct.byref(self.struct), _ptr(ints["counters"], _PI),
-                 *(_ptr(floats[k]) for k in ("bias", "weights", "centers", "widths",
+                 *(_ptr(floats[k]) for k in ("linear", "weights", "centers", "widths",
                                              "P_lambda0", "P_blocks", "P_full", "error_window",
                                              "measurement_noise_window",
-                                             "process_noise_window", "vb_state")),
+                                             "process_noise_window", "vb_state", "stats")),
                  _ptr(ints["low_counts"], _PI))
         if code:
             raise ValueError(f"emran_net_load: {self.lib.error(code)}")

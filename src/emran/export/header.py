@@ -21,7 +21,7 @@ import numpy as np
 
 from emran import __version__
 from emran.export.build import C_FLAGS, HEADER, MAX_JOINTS, SOURCES, source_dir
-from emran.export.learner_file import read_learner
+from emran.export.learner_file import linear_part, read_learner
 from emran.export.settings import ControllerSettings
 from emran.network.backends import FLOAT_FIELDS, INT_FIELDS, c_settings, memory_bytes
 from emran.network.emran import MAX_STATE_BYTES
@@ -37,11 +37,17 @@ _INT64 = (-(2**63) + 1, 2**63 - 1)  # int64_t literals C reads without a cast (n
 _MAX_JOINTS_LINE = "#define EMRAN_MAX_JOINTS {}\n"
 
 
+UNBOUNDED = ("process_noise_ratio",)
+"""The C settings whose +inf means "no bound" (``emran.h``): written as ``(1.0 / 0.0)``."""
+
+
 def _c_double(name, value) -> str:
     """``value`` as a C double literal that reads back exactly (``repr``); ValueError naming
     ``name`` when it is not finite (C has no literal for inf or NaN: ``repr`` would write the
-    undeclared identifier ``inf``)."""
+    undeclared identifier ``inf``), but for +inf in a setting of :data:`UNBOUNDED`."""
     v = float(value)
+    if name in UNBOUNDED and v == math.inf:
+        return "(1.0 / 0.0)"
     if not math.isfinite(v):
         raise ValueError(f"{name} = {v!r} cannot be written into C (not a finite double)")
     return repr(v)
@@ -116,7 +122,10 @@ def render_header(settings: ControllerSettings, network=None, max_neurons=None,
                   "", "static double emran_model_memory[EMRAN_MODEL_NET_MEMORY / 8];"]
         scale = cfg.input_scale or (1.0,) * m
         lines.append(_c_array("double", "emran_model_input_scale", scale).rstrip())
-        for key, ctype in (("counters", "int64_t"), ("bias", "double"), ("weights", "double"),
+        lines.append(_c_array("double", "emran_model_linear", linear_part(arrays)).rstrip())
+        lines.append(_c_array("double", "emran_model_input_stats",
+                              arrays.get("input_stats", ())).rstrip())
+        for key, ctype in (("counters", "int64_t"), ("weights", "double"),
                            ("centers", "double"), ("widths", "double"), ("P_lambda0", "double"),
                            ("P_blocks", "double"), ("P_full", "double"),
                            ("error_window", "double"), ("measurement_noise_window", "double"),
@@ -131,14 +140,15 @@ def render_header(settings: ControllerSettings, network=None, max_neurons=None,
                  "    code = emran_net_init(net, &cfg, emran_model_memory, "
                  "sizeof emran_model_memory, field);",
                  "    if (code != EMRAN_OK)", "        return code;",
-                 "    code = emran_net_load(net, emran_model_counters, emran_model_bias,",
+                 "    code = emran_net_load(net, emran_model_counters, emran_model_linear,",
                  "                          emran_model_weights, emran_model_centers,",
                  "                          emran_model_widths, emran_model_P_lambda0,",
                  "                          emran_model_P_blocks, emran_model_P_full,",
                  "                          emran_model_error_window,",
                  "                          emran_model_measurement_noise_window,",
                  "                          emran_model_process_noise_window,",
-                 "                          emran_model_vb_state, emran_model_low_counts);",
+                 "                          emran_model_vb_state, emran_model_input_stats,",
+                 "                          emran_model_low_counts);",
                  "    if (code != EMRAN_OK)", "        return code;"]
     lam = [v for row in settings.Lambda for v in row]
     kinds = {"none": "EMRAN_EST_NONE", "tde": "EMRAN_EST_TDE", "nn": "EMRAN_EST_NN",

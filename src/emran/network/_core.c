@@ -81,7 +81,7 @@ static void counters_out(const emran_net *net, int64_t *ist, const int64_t *w)
     ist[w[6]] = net->n_gate_run;
 }
 
-/* The library's error codes as the numba kernels' (emran.network.emran._raise_for): -1 x,
+/* The library's error codes as EMRAN reads them (emran.network.emran._raise_for): -1 x,
  * -2 y, -3 the update failed, -4 ||e||^2 overflows; an x beyond the input scale's range is a
  * failed update there too (nothing of the state changed). A success: the library's
  * grew + 2 gated + 4 pruned, plus 2^32 L. */

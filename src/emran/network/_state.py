@@ -1,4 +1,5 @@
-"""Layout of the learner's state in two flat buffers shared by the numpy and numba paths.
+"""Layout of the learner's state in two flat buffers shared by the numpy reference
+and the C step.
 
 All floating-point state lives in one float64 buffer and all integer state in one int64
 buffer, so the compiled step takes a handful of arguments; the :class:`EMRAN` object holds

@@ -1,23 +1,20 @@
-"""The compiled steps an :class:`~emran.network.EMRAN` runs on its state buffers.
+"""The compiled step an :class:`~emran.network.EMRAN` runs on its state buffers.
 
 A backend is an object with ``bind(fs, ist, views)`` (called whenever the buffers are new),
 ``learn(x, y, out)``, ``learn_many(X, Y, start, out, codes, can_grow)``, ``predict(x, out)`` and
-``predict_many(X, out)``, with the result codes of :mod:`emran.network.kernels`. Every
-backend reads and writes the same buffers (``emran.network._state``), so a learner's state is
-one thing whichever runs it.
+``predict_many(X, out)``, with the result codes of :mod:`emran.network.kernels`. It reads and
+writes the learner's own buffers (``emran.network._state``), so a learner's state is one thing
+whichever runs it.
 
 - :class:`CBackend` (``"c"``): the C library that ``emran export`` ships to a robot
-  (``emran/export/c``), compiled at install as ``emran.network._core``. It implements the
-  learners that are saved as format 2 (:func:`c_supports`), the paper's among them; the
-  compiled closed loop of ``emran.study.compiled`` calls the same step
-  (:mod:`emran.network.kernels`).
-- :class:`NumbaBackend` (``"numba"``): the numba kernels, for every config (the fields of
-  formats 3-5 run on them alone, PAPER-NOTES 35).
+  (``emran/export/c``), compiled at install as ``emran.network._core``; the compiled closed
+  loop of ``emran.study.compiled`` calls the same step (:mod:`emran.network.kernels`). It is
+  the one compiled implementation of the learner (PAPER-NOTES 35).
 - ``"numpy"``: the per-equation reference (``rbf``, ``growth``, ``pruning``, ``kalman``),
-  run by ``EMRAN`` itself; no object here.
+  run by ``EMRAN`` itself; no object here. The tests compare the C against it.
 
-``backend=None`` (the default) chooses :func:`default_backend`: C where it implements the
-config, numba otherwise.
+``backend=None`` (the default) chooses :func:`default_backend`: the C, or the numpy reference
+on an install that could not build the extension (no C compiler).
 """
 
 from __future__ import annotations
@@ -28,10 +25,10 @@ import numpy as np
 
 from emran.network import _state
 
-__all__ = ["BACKENDS", "FLOAT_FIELDS", "INT_FIELDS", "CBackend", "NumbaBackend", "c_settings",
-           "default_backend", "make", "memory_bytes"]
+__all__ = ["BACKENDS", "FLOAT_FIELDS", "INT_FIELDS", "CBackend", "c_settings", "default_backend",
+           "make", "memory_bytes"]
 
-BACKENDS = ("c", "numba", "numpy")
+BACKENDS = ("c", "numpy")
 
 INT_FIELDS = ("n_inputs", "n_outputs", "max_neurons", "rms_window", "prune_window",
               "measurement_noise_window", "process_noise_window", "winner_only", "adaptive",
@@ -92,7 +89,7 @@ def memory_bytes(config, n_inputs: int, n_outputs: int, capacity: int) -> int:
 
     >>> from emran.network import EMRANConfig
     >>> memory_bytes(EMRANConfig.paper(), 6, 2, 12)
-    13496
+    13600
     """
     core = _core()
     if core is None:
@@ -117,34 +114,8 @@ def _core():
 
 
 def default_backend(config) -> str:
-    """``"c"`` if the C library implements ``config`` and is built, else ``"numba"``."""
-    return "c" if _core() is not None else "numba"
-
-
-class NumbaBackend:
-    """The numba kernels of ``emran.network._kernels`` (compiled on first use, cached)."""
-
-    name = "numba"
-
-    def __init__(self, config, n_inputs, n_outputs):
-        from emran.network import _kernels
-
-        self._k = _kernels
-
-    def bind(self, fs, ist, views):
-        self._fs, self._is = fs, ist
-
-    def learn(self, x, y, out):
-        return self._k.learn(x, y, self._fs, self._is, out)
-
-    def learn_many(self, X, Y, start, out, codes, can_grow):
-        return self._k.learn_many(X, Y, self._fs, self._is, start, out, codes, can_grow)
-
-    def predict(self, x, out):
-        return self._k.predict(x, self._fs, self._is, out)
-
-    def predict_many(self, X, out):
-        return self._k.predict_many(X, self._fs, self._is, out)
+    """``"c"`` if the extension is built, else the numpy reference ``"numpy"``."""
+    return "c" if _core() is not None else "numpy"
 
 
 class CBackend:
@@ -198,7 +169,5 @@ offset slot and the view's name."""
 
 
 def make(name, config, n_inputs, n_outputs):
-    """The backend object of ``name`` ("c" or "numba"; "numpy" has none: None)."""
-    if name == "numpy":
-        return None
-    return (CBackend if name == "c" else NumbaBackend)(config, n_inputs, n_outputs)
+    """The backend object of ``name`` ("c"; "numpy" has none: None)."""
+    return None if name == "numpy" else CBackend(config, n_inputs, n_outputs)

@@ -1,9 +1,9 @@
 """EMRAN: the online RBF learner of the paper's section II (growth, pruning, (A)EKF update).
 
 The class holds the state in two flat buffers (see ``_state``) and runs one observation
-through a compiled backend (:mod:`emran.network.backends`: the C library that ``emran export``
-ships, or the numba kernels of ``_kernels``) or the pure numpy functions of ``rbf``,
-``growth``, ``pruning`` and ``kalman`` (the reference; ``backend="numpy"``).
+through the compiled step (:mod:`emran.network.backends`: the C library that ``emran export``
+ships) or the pure numpy functions of ``rbf``, ``growth``, ``pruning`` and ``kalman`` (the
+reference; ``backend="numpy"``).
 """
 
 import hashlib
@@ -53,8 +53,16 @@ def _changed_later_fields(config):
 
 def later_fields(config) -> list[str]:
     """``name=value`` of each field of ``config`` that only formats 3-5 hold: what a reader
-    of format 2 (the C library and its exporter among them) does not implement."""
+    of format 2 does not implement."""
     return [f"{f}={getattr(config, f)!r}" for f in _changed_later_fields(config)]
+
+
+def format_version(config) -> int:
+    """The format version :meth:`EMRAN.save` writes for a learner of ``config``: the oldest
+    whose fields (:data:`FIELDS_SINCE`) hold it, 5, 4, 3 or 2."""
+    changed = set(_changed_later_fields(config))
+    return max((version for version, fields in FIELDS_SINCE.items()
+                if changed.intersection(fields)), default=_V2)
 
 _V2 = 2
 _COUNTERS = (N_NEURONS, N_SEEN, N_ERRORS, N_R, N_Q, N_GATED, N_GATE_RUN)
@@ -143,10 +151,10 @@ class EMRAN:
     seed : int, optional
         Stored and saved for reproducibility bookkeeping; the algorithm itself makes no random
         choice, so two learners fed the same data are identical whatever their seeds.
-    backend : {None, "c", "numba", "numpy"}
-        The compiled step (:mod:`emran.network.backends`: "c", the C library that ``emran
-        export`` ships, for the configs it implements, or "numba", for every config; None
-        chooses C where it can) or the pure numpy reference; all compute the same maths.
+    backend : {None, "c", "numpy"}
+        The compiled step ("c": the C library that ``emran export`` ships,
+        :mod:`emran.network.backends`) or the pure numpy reference; both compute the same
+        maths. None chooses the C, or the reference on an install without the extension.
 
     Examples
     --------
@@ -230,7 +238,7 @@ class EMRAN:
 
     @property
     def backend(self):
-        """"numba" (compiled hot path) or "numpy" (the reference)."""
+        """"c" (the compiled step) or "numpy" (the reference)."""
         return self._backend
 
     @property
@@ -827,9 +835,7 @@ class EMRAN:
 
     def _format(self):
         """The format version :meth:`save` writes for this learner's config: 5, 4, 3 or 2."""
-        changed = set(_changed_later_fields(self.config))
-        return max((version for version, fields in FIELDS_SINCE.items()
-                    if changed.intersection(fields)), default=_V2)
+        return format_version(self.config)
 
     def save(self, path):
         """Write the learner to ``path`` as an ``.npz`` archive (no pickle).

@@ -76,8 +76,7 @@ def compilations() -> int:
 
 def _compiled_network(estimator) -> bool:
     """Whether ``estimator`` is a 6-input, 2-output EMRAN on the C backend, whose step the
-    loop calls (the numba backend steps the same bits, but the loop calls one library; a
-    config the C does not implement runs in :func:`simulate`)."""
+    loop calls (one on the numpy reference runs in :func:`simulate`)."""
     return (type(estimator) is EMRAN and estimator.backend == "c"
             and estimator.n_inputs == 6 and estimator.n_outputs == 2)
 
@@ -274,7 +273,7 @@ def simulate_compiled(params, uncertainty, seed: int, controller, reference,
     if not compiled_supported("analytic", controller):
         raise ValueError("controller: the compiled loop runs the sliding mode law without an "
                          "estimator, with the time-delay estimate or with an EMRAN network "
-                         "(numba backend, alone or learning the time-delay residual)")
+                         "(C backend, alone or learning the time-delay residual)")
     if not np.isclose(dt, reference.dt):
         raise ValueError(f"reference: dt {reference.dt} differs from the plant's dt {dt}")
     plant = AnalyticPlant(params, uncertainty, dt=dt, seed=seed)
