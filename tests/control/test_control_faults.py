@@ -287,24 +287,24 @@ def test_a_plain_value_error_of_an_estimator_is_not_absorbed():
 
 
 def test_a_law_that_fails_even_without_its_estimate_holds_the_last_voltage(monkeypatch):
-    from emran.control import _fast
+    from emran.control import law
 
     controller = SlidingModeController(MODEL, T, estimator=Recorder((0.1, -0.1)), **SMC)
     for k in range(3):
         held = controller.step(*good_state(k), *reference(k))
-    real = _fast.switching_into
+    real = law.switching
     calls = []
 
     def failing(*args):  # as a failing (31) does: the history untouched, the row not to be used
         calls.append(args[3].copy())
         args[11][...] = np.nan
-        return 1, False
+        return law.E_UN, False
 
-    monkeypatch.setattr(_fast, "switching_into", failing)
+    monkeypatch.setattr(law, "switching", failing)
     u = controller.step(*good_state(3), *reference(3))
     np.testing.assert_array_equal(u, held)
     assert controller.last.fault == "law" and len(calls) == 2
     np.testing.assert_array_equal(calls[1], np.zeros(2))  # the retry was the law with n_hat = 0
-    monkeypatch.setattr(_fast, "switching_into", real)
+    monkeypatch.setattr(law, "switching", real)
     u = controller.step(*good_state(4), *reference(4))
     assert np.isfinite(u).all() and controller.last.fault == ""

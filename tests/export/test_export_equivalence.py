@@ -254,14 +254,14 @@ def test_controller_bad_input_changes_nothing(lib):
     c = binding.CController(lib, settings)
     q_ref, f, g = np.zeros((3, 2)), np.zeros(2), np.array([[10.0, 1.0], [1.0, 12.0]])
     c.step(np.array([0.1, 0.0]), np.zeros(2), q_ref, f, g)
-    before = bytes(c.struct)
+    before = c.state_bytes()  # the step's scratch is not state
     for args, message in (
             ((np.array([np.nan, 0.0]), np.zeros(2), q_ref, f, g), "q must be finite"),
             ((np.zeros(2), np.zeros(2), q_ref + np.inf, f, g), "q_ref must be finite"),
             ((np.zeros(2), np.zeros(2), q_ref, f, np.ones((2, 2))), "singular")):
         with pytest.raises(ValueError, match=message):
             c.step(*args)
-        assert bytes(c.struct) == before
+        assert c.state_bytes() == before
 
 
 class SixJointModel:

@@ -7,8 +7,8 @@ import copy
 import numpy as np
 import pytest
 
-from emran import EMRAN, EMRANConfig
-from emran.network import _core, _state, backends
+from emran import EMRAN, EMRANConfig, _clib, clib
+from emran.network import _state, backends
 from emran.network.backends import c_settings, default_backend, memory_bytes
 
 FORMAT_2 = {
@@ -155,7 +155,7 @@ def test_the_extension_checks_each_argument_before_it_steps(argument, bad, error
     args[argument] = bad
     before = net._is.copy()
     with pytest.raises((TypeError, ValueError), match=error):
-        _core.learn(*args.values())
+        _clib.learn(*args.values())
     np.testing.assert_array_equal(net._is, before)
 
 
@@ -165,7 +165,7 @@ def test_bind_refuses_segments_that_run_past_the_buffer():
     segments = np.full(12, -1, dtype=np.int64)
     segments[0] = net._fs.size - 1  # lambda_0's two floats would end past fs
     with pytest.raises(ValueError, match="segment 0 runs past fs"):
-        _core.bind(kernel.handle, *settings, np.ones(2), np.zeros(20000), net._fs, segments,
+        _clib.bind(kernel.handle, *settings, np.ones(2), np.zeros(20000), net._fs, segments,
                    np.zeros(16, dtype=np.int64), backends._WHERE)
 
 
@@ -179,7 +179,7 @@ def test_only_a_c_learner_hands_out_a_handle():
 
 def test_without_the_extension_the_learner_runs_on_the_reference(monkeypatch):
     # an install on a machine without a C compiler (setup.py builds the extension optionally)
-    monkeypatch.setattr(backends, "_core", lambda: None)
+    monkeypatch.setattr(clib, "extension", lambda: None)
     assert default_backend(EMRANConfig.paper()) == "numpy"
     assert EMRAN(1, 1).backend == "numpy"
     with pytest.raises(ValueError, match="backend='c' needs the compiled extension"):

@@ -9,8 +9,9 @@ with f, g from a model object (any object with ``f(q, qd) -> (n,)`` and ``g(q) -
 qddot = f + g u) and n(k) = T (Delta f + Delta g u) the uncertainty (26). Without an estimator this
 is the paper's standard DT-SMC; with one (an EMRAN network, TDE, ...) it is the NN-SMC.
 
-The functions below are the law, one per formula; :class:`SlidingModeController` runs their
-compiled forms (``emran.control._fast``, tested against them) so that a step takes microseconds.
+The law itself, one function per formula and its one compiled form (the C library's, which the
+exported controller runs too), is :mod:`emran.control.law`; this module is the controller: the
+order of a step, the estimator and the fallbacks. The formulas are importable from here too.
 """
 
 from __future__ import annotations
@@ -20,10 +21,20 @@ from typing import NamedTuple, Protocol
 
 import numpy as np
 
-from emran.control import _fast
+from emran.control import _fast, law
 from emran.control._checks import per_joint, positive, scalar
 from emran.control._fallback import fallback_step
 from emran.control.estimators import Estimator
+from emran.control.law import (  # noqa: F401 - the formulas, re-exported where they were
+    cancelling_term,
+    equivalent_control,
+    in_sector,
+    measured_uncertainty,
+    normalised_surface,
+    reaching_term,
+    sliding_surface,
+    sliding_variable,
+)
 from emran.network import LearnerRefusal
 
 #: Table II's sector width rho_s, sized for the ERICC arm of the paper (not for ours; see
@@ -96,61 +107,6 @@ class SMCStep(NamedTuple):
     n_hat: np.ndarray
     chi: np.ndarray
     fault: str = ""
-
-
-def in_sector(sigma_tilde_norm, rho_s):
-    """Whether sigma~(k) lies in the sector of (32), the only place the estimate is used."""
-    # (32) ||sigma~(k)|| <= rho_s
-    return sigma_tilde_norm <= rho_s
-
-
-def sliding_variable(q, qd, q_ref_now, q_ref_next, Lambda, dt):
-    """s(k) of (28), shape (n,)."""
-    # (28) s(k) = (I - Lambda) q_s(k) + T qdot_s(k) - q_d(k+1) + Lambda q_d(k)
-    return q - Lambda @ q + dt * qd - q_ref_next + Lambda @ q_ref_now
-
-
-def sliding_surface(s, s_prev, alpha):
-    """sigma(k) of (29), shape (n,)."""
-    # (29) sigma(k) = s(k) - alpha s(k-1)
-    return s - alpha * s_prev
-
-
-def normalised_surface(sigma, dt, g_norm):
-    """sigma~(k) of (32) with g_norm = g_M + rho_g, shape (n,)."""
-    # (32) sigma~(k) = sigma(k) / (T^2 (g_M + rho_g))
-    return sigma / (dt * dt * g_norm)
-
-
-def equivalent_control(q, qd, q_ref_next, q_ref_after, s, f, g, Lambda, alpha, dt):
-    """u_eq(k) of (30), solved with g (never inverted), shape (n,)."""
-    # (30) T^2 g u_eq = -(I - Lambda) q_s - T (2I - Lambda) qdot_s - T^2 f
-    #                   - Lambda q_d(k+1) + q_d(k+2) + alpha s(k)
-    rhs = (Lambda @ q - q - dt * (2.0 * qd - Lambda @ qd) - dt * dt * f
-           - Lambda @ q_ref_next + q_ref_after + alpha * s)
-    return np.linalg.solve(g, rhs / (dt * dt))
-
-
-def reaching_term(sigma_tilde_norm, rho_s, theta):
-    """u_n(k) of (31) outside the sector, per-joint Theta (PAPER-NOTES 2), shape (n,)."""
-    # (31) u_n = Theta (||sigma~|| - rho_s) [1/sqrt(n), ..., 1/sqrt(n)]^T
-    return theta * ((sigma_tilde_norm - rho_s) / np.sqrt(theta.size))
-
-
-def cancelling_term(n_hat, g, dt):
-    """u_n(k) of (31) inside the sector, corrected by a factor T (PAPER-NOTES 1), shape (n,).
-
-    The paper prints -(T^2 g)^-1 n_hat; from (34), sigma(k+1) = T^2 g u_n + T n, so
-    sigma(k+1) = 0 with n replaced by n_hat needs -(T g)^-1 n_hat.
-    """
-    # (31), corrected: u_n = -(T g)^-1 n_hat
-    return -np.linalg.solve(g, n_hat / dt)
-
-
-def measured_uncertainty(qd, qd_prev, f_prev, g_prev, u_prev, dt):
-    """n(k-1) from the Euler model (25) and measurements, shape (n,) (PAPER-NOTES 6)."""
-    # (25) n(k-1) = qdot_s(k) - qdot_s(k-1) - T f(k-1) - T g(k-1) u(k-1)
-    return qd - qd_prev - dt * (f_prev + g_prev @ u_prev)
 
 
 def _lambda_matrix(lambda_) -> np.ndarray:
@@ -314,8 +270,9 @@ class SlidingModeController:
         """
         n = self.n_joints
         self._started = False
-        # qd, f, u (applied), s, u_n at k-1 (rows as in emran.control._fast), g(k-1), chi(k-1)
-        self._history = np.zeros((_fast.N_HIST, n))
+        # qd, f, u (applied), s, u_n at k-1 (the rows law.HIST_*), g(k-1), chi(k-1)
+        self._history = np.zeros((law.HIST_ROWS, n))
+        self._scratch = law.scratch(n)
         self._g_prev = np.zeros((n, n))
         self._chi_prev: np.ndarray | None = None
         self._no_estimate = np.zeros(n)
@@ -349,17 +306,17 @@ class SlidingModeController:
             return self._hold("measurement")
         dt, history, g_prev = self.dt, self._history, self._g_prev
         f, g = self._model_terms(q, qd)
-        # every row of this step's diagnostics, rows as in emran.control._fast (views below)
-        out = np.empty((_fast.N_ROWS, n))
+        # every row of this step's diagnostics, the rows law.ROW_* (views below)
+        out = np.empty((law.LAW_ROWS, n))
         # (28), (29), (32), (25), (33), (30)
-        code, sigma_tilde_norm = _fast.surface_into(q, qd, q_ref, qd_ref, f, g, history, g_prev,
-                                                self._started, self.Lambda, self.alpha, dt,
-                                                self.g_norm, out)
+        code, sigma_tilde_norm = law.surface(q, qd, q_ref, f, g, history, g_prev, self._started,
+                                             self.Lambda, self.alpha, dt, self.g_norm, out,
+                                             self._scratch)
         if code:
-            # 5, 6, 7: f or g not finite or g singular at this state; 8: the law overflowed
-            return self._hold("model" if code in (5, 6, 7) else "measurement")
-        s, sigma, sigma_tilde, n_meas, n_hat, u_eq, u_n, u, u_out = out[: _fast.ROW_CHI]
-        chi = out[_fast.ROW_CHI :].reshape(-1)
+            # f or g not finite or g singular at this state, or the law overflowed
+            return self._hold("model" if code in law.MODEL_CODES else "measurement")
+        s, sigma, sigma_tilde, n_meas, n_hat, u_eq, u_n, u, u_out = out[: law.ROW_CHI]
+        chi = out[law.ROW_CHI :].reshape(-1)
         inside = in_sector(sigma_tilde_norm, self.rho_s)
 
         fault = ""
@@ -368,15 +325,16 @@ class SlidingModeController:
         else:
             estimate, fault = self._estimate(chi, n_meas)
         # (31) and the saturation; the history is written only here, after every check
-        code, saturated = _fast.switching_into(qd, f, g, estimate, inside, sigma_tilde_norm,
-                                           self.rho_s, self.theta, self.outside == "paper", dt,
-                                           self.voltage_limit, out, history, g_prev)
+        code, saturated = law.switching(qd, f, g, estimate, inside, sigma_tilde_norm,
+                                        self.rho_s, self.theta, self.outside == "paper", dt,
+                                        self.voltage_limit, out, history, g_prev, self._scratch)
         if code:
             # a non-finite estimate, or one so large that (31) overflows: the law with n_hat = 0
             estimate, fault = self._no_estimate, "estimate"
-            code, saturated = _fast.switching_into(qd, f, g, estimate, inside, sigma_tilde_norm,
-                                               self.rho_s, self.theta, self.outside == "paper",
-                                               dt, self.voltage_limit, out, history, g_prev)
+            code, saturated = law.switching(qd, f, g, estimate, inside, sigma_tilde_norm,
+                                            self.rho_s, self.theta, self.outside == "paper", dt,
+                                            self.voltage_limit, out, history, g_prev,
+                                            self._scratch)
             if code:  # not even the law without an estimate: hold, as for a bad sample
                 return self._hold("law")
 
@@ -417,7 +375,7 @@ class SlidingModeController:
         controller recovers by itself. ``last`` holds NaN diagnostics and the ``fault``.
         """
         n = self.n_joints
-        u = self._history[_fast.HIST_U].copy()
+        u = self._history[law.HIST_U].copy()
         self._started = False
         self._chi_prev = None
         self.last = fallback_step(SMCStep, u, fault, sigma_tilde_norm=math.nan, inside=False,

@@ -63,7 +63,7 @@ class SMCSettings(ct.Structure):
 class SMC(ct.Structure):
     _fields_ = [("set", SMCSettings), ("net", ct.POINTER(Net)), ("started", _I),
                 ("have_chi_prev", _I),
-                *((f, _D * _J) for f in ("hist_qd", "hist_f", "hist_u", "hist_s", "hist_u_n")),
+                ("history", _D * (5 * _J)),
                 ("g_prev", _D * (_J * _J)), ("chi_prev", _D * (3 * _J)),
                 ("guard", _D * (_J + 3)),
                 *((f, _D * _J) for f in ("s", "sigma", "sigma_tilde", "n_meas", "n_hat", "u_eq",

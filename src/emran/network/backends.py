@@ -7,7 +7,7 @@ writes the learner's own buffers (``emran.network._state``), so a learner's stat
 whichever runs it.
 
 - :class:`CBackend` (``"c"``): the C library that ``emran export`` ships to a robot
-  (``emran/export/c``), compiled at install as ``emran.network._core``; the compiled closed
+  (``emran/export/c``), compiled at install as ``emran._clib``; the compiled closed
   loop of ``emran.study.compiled`` calls the same step (:mod:`emran.network.kernels`). It is
   the one compiled implementation of the learner (PAPER-NOTES 35).
 - ``"numpy"``: the per-equation reference (``rbf``, ``growth``, ``pruning``, ``kalman``),
@@ -23,6 +23,7 @@ import math
 
 import numpy as np
 
+from emran import clib
 from emran.network import _state
 
 __all__ = ["BACKENDS", "FLOAT_FIELDS", "INT_FIELDS", "CBackend", "c_settings", "default_backend",
@@ -44,7 +45,7 @@ FLOAT_FIELDS = ("error_threshold", "rms_threshold", "distance_threshold", "dista
 _WHERE = np.array([_state.N_NEURONS, _state.N_SEEN, _state.N_ERRORS, _state.N_R, _state.N_Q,
                    _state.N_GATED, _state.N_GATE_RUN, _state.CAPACITY], dtype=np.int64)
 """The int buffer's slots of the C learner's seven counters and of the buffers' capacity
-(``_core.c`` copies them in and out around a step)."""
+(``_clib.c`` copies them in and out around a step)."""
 
 
 def c_settings(config, n_inputs: int, n_outputs: int, capacity: int) -> dict:
@@ -91,44 +92,34 @@ def memory_bytes(config, n_inputs: int, n_outputs: int, capacity: int) -> int:
     >>> memory_bytes(EMRANConfig.paper(), 6, 2, 12)
     13600
     """
-    core = _core()
+    core = clib.extension()
     if core is None:
-        raise ValueError("memory_bytes needs the compiled extension emran.network._core")
+        raise ValueError("memory_bytes needs the compiled extension emran._clib")
     return core.memory(*_vectors(c_settings(config, n_inputs, n_outputs, capacity)))
 
 
 def _vectors(settings):
-    """``settings`` (:func:`c_settings`) as the int and float vectors of ``_core``."""
+    """``settings`` (:func:`c_settings`) as the int and float vectors of the extension."""
     return (np.array([settings[k] for k in INT_FIELDS], dtype=np.int64),
             np.array([settings[k] for k in FLOAT_FIELDS]))
 
 
-def _core():
-    """The compiled extension, or None when this emran was not installed (a source tree on
-    PYTHONPATH, never built)."""
-    try:
-        from emran.network import _core
-    except ImportError:
-        return None
-    return _core
-
-
 def default_backend(config) -> str:
     """``"c"`` if the extension is built, else the numpy reference ``"numpy"``."""
-    return "c" if _core() is not None else "numpy"
+    return "c" if clib.extension() is not None else "numpy"
 
 
 class CBackend:
     """The C learner ``emran_net`` of ``emran/export/c`` over the learner's own buffers
-    (``emran.network._core``): its pointers are bound to the buffers' segments (the same
+    (``emran._clib``): its pointers are bound to the buffers' segments (the same
     layout, ``emran.h``), its counters copied from and to the int buffer around each call."""
 
     name = "c"
 
     def __init__(self, config, n_inputs, n_outputs):
-        core = _core()
+        core = clib.extension()
         if core is None:
-            raise ValueError("backend='c' needs the compiled extension emran.network._core: "
+            raise ValueError("backend='c' needs the compiled extension emran._clib: "
                              "install emran with pip (it builds the C library)")
         self._core, self._config, self._m, self._n = core, config, int(n_inputs), int(n_outputs)
         self.handle = np.zeros(core.HANDLE_FLOATS)
@@ -164,7 +155,7 @@ _SEGMENTS = ((_state.OFF_BIAS, "linear"), (_state.OFF_WEIGHTS, "weights"),
              (_state.OFF_P0, "P0"), (_state.OFF_PB, "Pb"), (_state.OFF_PF, "Pf"),
              (_state.OFF_ERR, "err_ring"), (_state.OFF_R, "r_ring"), (_state.OFF_Q, "q_ring"),
              (_state.OFF_VB, "vb"), (_state.OFF_STATS, "stats"))
-"""The state segments the C learner points at, in ``_core.bind``'s order: the int buffer's
+"""The state segments the C learner points at, in ``_clib.bind``'s order: the int buffer's
 offset slot and the view's name."""
 
 

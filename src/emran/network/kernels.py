@@ -40,7 +40,7 @@ from emran.network._state import CAPACITY, N_NEURONS
 __all__ = ["CAPACITY", "N_NEURONS", "learn", "predict"]
 
 try:
-    from emran.network._core import LEARN_ADDRESS, PREDICT_ADDRESS
+    from emran._clib import LEARN_ADDRESS, PREDICT_ADDRESS
 except ImportError:
     learn = predict = None
 else:

@@ -33,17 +33,9 @@ from emran.control import (
     GuardedEstimator,
     SlidingModeController,
     TimeDelayEstimator,
+    law,
 )
-from emran.control.kernels import (
-    N_HIST,
-    N_ROWS,
-    ROW_CHI,
-    ROW_N,
-    ROW_N_HAT,
-    ROW_U_OUT,
-    surface_into,
-    switching_into,
-)
+from emran.control.law import HIST_ROWS, LAW_ROWS, ROW_CHI, ROW_N, ROW_N_HAT, ROW_U_OUT
 from emran.network import EMRAN, kernels
 from emran.network.kernels import CAPACITY, N_NEURONS
 from emran.robots import AnalyticPlant
@@ -114,7 +106,7 @@ def _guard_state(estimator):
 def compiled_supported(plant_kind: str, controller) -> bool:
     """Whether :func:`simulate_compiled` runs ``controller`` on the plant ``plant_kind`` (the
     loop calls the C library's step, so never without it: :mod:`emran.network.kernels`)."""
-    return (kernels.learn is not None and plant_kind == "analytic"
+    return (kernels.learn is not None and law.surface_c is not None and plant_kind == "analytic"
             and type(controller) is SlidingModeController and controller.n_joints == 2
             and hasattr(controller.model, "theta")
             and _estimator_kind(controller.estimator) is not None)
@@ -177,9 +169,9 @@ def _loop(k0, n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_s
           gain, n_sub, amp, omega, phase, coulomb, stribeck, smoothing, inductance, locked,
           plant_limit,
           noise_std, resolution, draws, offsets, theta_nominal, Lambda, alpha, g_norm, rho_s,
-          gains, outside_paper, limit, kind, guarded, guard, c_learn, c_predict, handle, ist,
-          can_grow, x, meas, history, g_prev, chi, flags, q_log, qd_log, qm_log, qdm_log,
-          u_log, sigma_log, inside_log, n_log, n_hat_log, neurons_log):
+          gains, outside_paper, limit, kind, guarded, guard, c_surface, c_switching, c_learn,
+          c_predict, handle, ist, can_grow, x, meas, history, g_prev, chi, flags, q_log, qd_log,
+          qm_log, qdm_log, u_log, sigma_log, inside_log, n_log, n_hat_log, neurons_log):
     """The loop of :func:`emran.sim.simulate` over the kernels from sample ``k0``, carrying
     its state in ``x`` (the plant's), ``meas`` (the readings of sample k0), ``history``,
     ``g_prev``, ``chi`` (chi(k-1)) and ``flags`` (started, a pair to learn). Returns (k, why):
@@ -187,7 +179,10 @@ def _loop(k0, n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_s
     fall back (a fault, :data:`emran.control.smc.FAULTS`); (k + 1, FULL) after a sample k
     whose step filled the network (the caller makes room and resumes at k + 1).
     """
-    out = np.empty((N_ROWS, 2))
+    out = np.empty((LAW_ROWS, 2))
+    scratch = np.empty(2 * 2 + 3 * 2)  # the law's (emran.h's EMRAN_LAW_SCRATCH(2))
+    norm = np.empty(1)
+    saturated = np.empty(1, dtype=np.int64)
     f = np.empty(2)
     g = np.empty((2, 2))
     n_hat = np.zeros(2)
@@ -201,11 +196,13 @@ def _loop(k0, n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_s
         qm, qdm = meas[0], meas[1]
         if not drift_and_input_into(theta_nominal, qm, qdm, f, g):
             return k, FALLBACK
-        code, sigma_norm = surface_into(qm, qdm, q_rows[k:k + 3], qd_rows[k:k + 3], f, g,
-                                        history, g_prev, flags[0] == 1, Lambda, alpha, dt,
-                                        g_norm, out)
-        if code:
+        # the C law through its pointers (emran.control.law): q_rows[k:k + 3] is contiguous
+        if c_surface(2, qm.ctypes.data, qdm.ctypes.data, q_rows[k:k + 3].ctypes.data,
+                     f.ctypes.data, g.ctypes.data, history.ctypes.data, g_prev.ctypes.data,
+                     flags[0], Lambda.ctypes.data, alpha, dt, g_norm, out.ctypes.data,
+                     norm.ctypes.data, scratch.ctypes.data) != 0:
             return k, FALLBACK
+        sigma_norm = norm[0]
         inside = sigma_norm <= rho_s
         for i in range(3):  # chi(k) of (33): the rows q_s(k), u_n(k-1), n(k-1)
             chi_now[2 * i], chi_now[2 * i + 1] = out[ROW_CHI + i, 0], out[ROW_CHI + i, 1]
@@ -213,10 +210,11 @@ def _loop(k0, n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_s
         if not _estimate(kind, chi_now, chi, learns, out[ROW_N], c_learn, c_predict, handle,
                          ist, target, learned, n_hat, guarded, guard):
             return k, FALLBACK
-        switching_code = switching_into(qdm, f, g, n_hat, inside, sigma_norm, rho_s, gains,
-                                        outside_paper, dt, limit, out, history, g_prev)
-        code, _ = switching_code
-        if code:
+        if c_switching(2, qdm.ctypes.data, f.ctypes.data, g.ctypes.data, n_hat.ctypes.data,
+                       1 if inside else 0, sigma_norm, rho_s, gains.ctypes.data,
+                       1 if outside_paper else 0, dt,
+                       limit.ctypes.data, out.ctypes.data, history.ctypes.data,
+                       g_prev.ctypes.data, saturated.ctypes.data, scratch.ctypes.data) != 0:
             return k, FALLBACK
         flags[0], flags[1] = 1, 1
         chi[:] = chi_now
@@ -305,7 +303,7 @@ def simulate_compiled(params, uncertainty, seed: int, controller, reference,
     x[0], x[1] = reference.q[0, 0], reference.q[0, 1]
     meas = np.empty((2, 2))
     readings_into(x[:2], x[2:4], noise_std, resolution, draws, 0, offsets, meas)
-    history, g_prev = np.zeros((N_HIST, 2)), np.zeros((2, 2))
+    history, g_prev = np.zeros((HIST_ROWS, 2)), np.zeros((2, 2))
     chi, flags = np.zeros(6), np.zeros(2, dtype=np.int64)
     network = network_of(controller)
     fixed = (n_steps, q_rows, qd_rows, float(dt), lumped_parameters(motor),
@@ -329,10 +327,9 @@ def simulate_compiled(params, uncertainty, seed: int, controller, reference,
         can_grow = network is not None and network.buffers_can_grow
         # the C entry points are arguments, not globals: numba caches the loop then, and
         # calls them through the pointers it is given
-        return _loop(k, *fixed, guarded, guard, kernels.learn, kernels.predict, handle, ist,
-                     can_grow, x, meas, history, g_prev,
-                     chi, flags,
-                     *logs[:5], sigma, inside, *logs[5:], neurons)
+        return _loop(k, *fixed, guarded, guard, law.surface_c, law.switching_c, kernels.learn,
+                     kernels.predict, handle, ist, can_grow, x, meas, history, g_prev, chi,
+                     flags, *logs[:5], sigma, inside, *logs[5:], neurons)
 
     k, why = resume(0)
     while why == FULL:  # the step before k filled the network: learn_one's reallocation

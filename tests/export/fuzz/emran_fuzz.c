@@ -279,13 +279,13 @@ static void fuzz_learner(program *b)
 static int smc_sound(const emran_smc *c)
 {
     int64_t n = c->set.n_joints;
-    const double *rows[] = {c->hist_qd, c->hist_f, c->hist_u, c->hist_s, c->hist_u_n, c->s,
-                            c->sigma, c->sigma_tilde, c->n_meas, c->n_hat, c->u_eq, c->u_n,
-                            c->u};
+    const double *rows[] = {c->s, c->sigma, c->sigma_tilde, c->n_meas, c->n_hat, c->u_eq,
+                            c->u_n, c->u};
     for (size_t r = 0; r < sizeof rows / sizeof rows[0]; r++)
         if (!all_finite(rows[r], (size_t)n))
             return 0;
-    return all_finite(c->g_prev, (size_t)(n * n)) && all_finite(c->chi_prev, (size_t)(3 * n))
+    return all_finite(c->history, (size_t)(EMRAN_HIST_ROWS * n))
+           && all_finite(c->g_prev, (size_t)(n * n)) && all_finite(c->chi_prev, (size_t)(3 * n))
            && all_finite(c->chi, (size_t)(3 * n)) && isfinite(c->sigma_tilde_norm);
 }
 

@@ -6,7 +6,7 @@
  * refers to docs/PAPER-NOTES.md of the project, where the code departs from the printed paper.
  *
  * The learner here is the one the Python package runs: emran.network.EMRAN steps its state
- * through this file (the extension emran.network._core), so that what a user deploys is what
+ * through this file (the extension emran._clib), so that what a user deploys is what
  * the tests ran; the project's tests compare it with the per-equation numpy reference.
  *
  * Rules of the library:
@@ -60,11 +60,12 @@ enum {
     EMRAN_E_F = -15,       /* f(q, qd) is not finite */
     EMRAN_E_G = -16,       /* g(q) is not finite */
     EMRAN_E_SINGULAR = -17,/* g(q) is singular */
-    EMRAN_E_NHAT = -18,    /* (no longer returned: a non-finite estimate n_hat(k) is replaced
-                              by 0 and flagged EMRAN_FAULT_ESTIMATE; kept for the numbering) */
+    EMRAN_E_NHAT = -18,    /* the law: the estimate n_hat(k) is not finite (emran_smc_step
+                              replaces it by 0 and flags EMRAN_FAULT_ESTIMATE) */
     EMRAN_E_SURFACE = -19, /* s(k) of (28), sigma(k) of (29) or sigma~(k) of (32) overflows at
                               this sample: q, qd or q_ref too large for T^2 (g_M + rho_g) */
-    EMRAN_E_UEQ = -20      /* u_eq(k) of (30) overflows: q, qd, q_ref or f too large for T^2 g */
+    EMRAN_E_UEQ = -20,     /* u_eq(k) of (30) overflows: q, qd, q_ref or f too large for T^2 g */
+    EMRAN_E_UN = -21       /* the law: u_n(k) of (31) overflows (n_hat too large for T g) */
 };
 
 /* What a successful controller step fell back from (emran_smc.fault, bit flags; the Python's
@@ -225,6 +226,43 @@ int emran_net_load(emran_net *net, const int64_t counters[7], const double *line
 enum { EMRAN_EST_NONE = 0, EMRAN_EST_TDE = 1, EMRAN_EST_NN = 2, EMRAN_EST_TDE_NN = 3 };
 enum { EMRAN_OUTSIDE_PAPER = 0, EMRAN_OUTSIDE_ZERO = 1 };
 
+/* The law of one sample, in two parts that every caller shares: the Python controller
+ * (emran.control.SlidingModeController, through the extension emran._clib), the
+ * compiled closed loop of the sweeps (emran.study.compiled) and emran_smc_step below. Rows of a
+ * step's block `out` (n values each, row-major) and of the history block (the previous sample): */
+enum { EMRAN_ROW_S, EMRAN_ROW_SIGMA, EMRAN_ROW_SIGMA_TILDE, EMRAN_ROW_N, EMRAN_ROW_N_HAT,
+       EMRAN_ROW_U_EQ, EMRAN_ROW_U_N, EMRAN_ROW_U, EMRAN_ROW_U_OUT, EMRAN_ROW_CHI,
+       EMRAN_LAW_ROWS = EMRAN_ROW_CHI + 3 }; /* chi(k) is the last three rows: 3 n values */
+enum { EMRAN_HIST_QD, EMRAN_HIST_F, EMRAN_HIST_U, EMRAN_HIST_S, EMRAN_HIST_U_N,
+       EMRAN_HIST_ROWS };
+/* Scratch doubles the two functions need for n joints. */
+#define EMRAN_LAW_SCRATCH(n) ((n) * (n) + 3 * (n))
+
+/* (28), (30), (29), (32), (25), (33) of one sample into out's rows S, SIGMA, SIGMA_TILDE, N,
+ * U_EQ and CHI, and ||sigma~(k)|| into *norm (scaled so that squaring cannot overflow; +inf
+ * beyond the largest double). q, qd (n), q_ref (3, n) and the history are finite (the caller
+ * checks the measurement and the reference); f (n), g (n, n) come from the nominal model;
+ * started = 0 takes the sample as a first step (s(-1) := s(0), n(-1) := 0, u_n(-1) := 0).
+ * Returns EMRAN_OK, or, in this order, EMRAN_E_F / EMRAN_E_G (not finite), EMRAN_E_SURFACE (s
+ * not finite), EMRAN_E_SINGULAR, EMRAN_E_UEQ, EMRAN_E_SURFACE (sigma, sigma~ or n(k-1) not
+ * finite: the history's doing); reads the history only. */
+int emran_law_surface(int64_t n, const double *q, const double *qd, const double *q_ref,
+                      const double *f, const double *g, const double *history,
+                      const double *g_prev, int64_t started, const double *lambda, double alpha,
+                      double dt, double g_norm, double *out, double *norm, double *scratch);
+
+/* (31) with the estimate n_hat (n): inside the sector (inside = 1) u_n = -(T g)^-1 n_hat
+ * (corrected, PAPER-NOTES 1), outside Theta (||sigma~|| - rho_s) [1/sqrt(n), ...]^T
+ * (outside_paper = 1, PAPER-NOTES 2) or 0; u = sat(u_eq + u_n) at +-limit. Writes out's rows
+ * N_HAT, U_N, U, U_OUT, then the history and g_prev (the sample becomes the previous one), and
+ * *saturated. Returns EMRAN_OK, or EMRAN_E_NHAT (n_hat not finite) / EMRAN_E_UN (u_n
+ * overflows) with nothing written. g is the one emran_law_surface solved with. */
+int emran_law_switching(int64_t n, const double *qd, const double *f, const double *g,
+                        const double *n_hat, int64_t inside, double norm, double rho_s,
+                        const double *theta, int64_t outside_paper, double dt,
+                        const double *limit, double *out, double *history, double *g_prev,
+                        int64_t *saturated, double *scratch);
+
 /* Settings of the sliding mode law (emran.control.SlidingModeController). */
 typedef struct {
     int64_t n_joints;                 /* n, 1 .. EMRAN_MAX_JOINTS */
@@ -256,8 +294,8 @@ typedef struct {
     emran_net *net;                    /* the estimator h for NN and TDE+NN, else NULL */
     int64_t started;                   /* a previous sample exists */
     int64_t have_chi_prev;             /* (chi(k-1), n(k-1)) is still to be learned */
-    double hist_qd[EMRAN_MAX_JOINTS], hist_f[EMRAN_MAX_JOINTS], hist_u[EMRAN_MAX_JOINTS];
-    double hist_s[EMRAN_MAX_JOINTS], hist_u_n[EMRAN_MAX_JOINTS];
+    double history[EMRAN_HIST_ROWS * EMRAN_MAX_JOINTS]; /* the previous sample, the rows
+                                         EMRAN_HIST_* of n values each */
     double g_prev[EMRAN_MAX_JOINTS * EMRAN_MAX_JOINTS];
     double chi_prev[3 * EMRAN_MAX_JOINTS];
     double guard[EMRAN_MAX_JOINTS + 3]; /* with guarded: m_1 .. m_n (the largest |target|
@@ -271,7 +309,7 @@ typedef struct {
     double sigma_tilde_norm;
     int64_t inside, saturated;
     int64_t fault;                     /* EMRAN_FAULT_* bits of the last step */
-    double scratch[EMRAN_MAX_JOINTS * (EMRAN_MAX_JOINTS + 3)]; /* of one step (not state) */
+    double scratch[EMRAN_LAW_SCRATCH(EMRAN_MAX_JOINTS)]; /* of one step (not state) */
 } emran_smc;
 
 /* Check the settings (SlidingModeController's rules); EMRAN_E_CONFIG with *field naming the

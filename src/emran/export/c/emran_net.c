@@ -2,7 +2,7 @@
  * emran_net.c - EMRAN: growth (4)-(9), (14), pruning (15), the (A)EKF update (11)-(21).
  *
  * The compiled step of the emran package: its Python learner runs this file (the extension
- * emran.network._core) on its own state buffers, and `emran export` ships it to a robot. The
+ * emran._clib) on its own state buffers, and `emran export` ships it to a robot. The
  * per-equation reference it is tested against is the numpy of emran/network (rbf, growth,
  * pruning, kalman). See emran.h.
  */
@@ -52,6 +52,8 @@ const char *emran_strerror(int code)
                                  "or sigma~ (32) is not finite (q, qd or q_ref too large for T)";
     case EMRAN_E_UEQ: return "the equivalent control u_eq (30) overflows at this sample (q, qd, "
                              "q_ref or f too large for T^2 g)";
+    case EMRAN_E_UN: return "the term u_n (31) overflows at this sample (the estimate n_hat is "
+                            "too large for T g)";
     default: return "unknown error";
     }
 }

@@ -1,8 +1,11 @@
 /*
  * emran_smc.c - the discrete-time sliding mode law (25), (27)-(33) with an estimator hook.
  *
- * A port of emran/control/_fast.py (surface_into, switching_into) and of the step order of
- * SlidingModeController.step and the estimators of emran/control/estimators.py. See emran.h.
+ * The law of one sample (emran_law_surface, emran_law_switching) is the one the Python
+ * controller and the sweeps' compiled loop call (emran.control.law); emran_smc_step adds the
+ * step order of SlidingModeController.step and the estimators of emran/control/estimators.py.
+ * The per-formula reference the tests compare it with: the functions of emran/control/smc.py.
+ * See emran.h.
  */
 #include "emran.h"
 
@@ -147,8 +150,8 @@ void emran_smc_reset(emran_smc *c)
     int64_t n = c->set.n_joints;
     c->started = 0;
     c->have_chi_prev = 0;
-    for (int64_t i = 0; i < n; i++)
-        c->hist_qd[i] = c->hist_f[i] = c->hist_u[i] = c->hist_s[i] = c->hist_u_n[i] = 0.0;
+    for (int64_t i = 0; i < EMRAN_HIST_ROWS * n; i++)
+        c->history[i] = 0.0;
     for (int64_t i = 0; i < n * n; i++)
         c->g_prev[i] = 0.0;
 }
@@ -189,79 +192,125 @@ static double scaled_norm(const double *x, int64_t n)
     return largest * sqrt(square);
 }
 
-/* One step's values before they are committed: the step computes into this (on the stack),
- * checks it, and copies it into the controller only when the voltage is good. */
-typedef struct {
-    double s[EMRAN_MAX_JOINTS], sigma[EMRAN_MAX_JOINTS], st[EMRAN_MAX_JOINTS];
-    double nm[EMRAN_MAX_JOINTS], n_hat[EMRAN_MAX_JOINTS], u_eq[EMRAN_MAX_JOINTS];
-    double u_n[EMRAN_MAX_JOINTS], u[EMRAN_MAX_JOINTS], chi[3 * EMRAN_MAX_JOINTS];
-    double norm;
-    int inside, saturated;
-} step_values;
+/* ------------------------------------------------------------------------------ the law */
 
-/* (29), (32), (25), (33) and, outside the sector, (31)'s reaching term, with the history
- * (use_history) or as a first step (s(-1) := s(0), n(-1) := 0, u_n(-1) := 0). Returns EMRAN_OK,
- * or EMRAN_E_SURFACE (sigma, sigma~, ||sigma~||, n(k-1), chi or u_n not finite); writes only
- * *v. */
-static int surface(const emran_smc *c, int use_history, const double *q, const double *qd,
-                   step_values *v)
+int emran_law_surface(int64_t n, const double *q, const double *qd, const double *q_ref,
+                      const double *f, const double *g, const double *history,
+                      const double *g_prev, int64_t started, const double *lambda, double alpha,
+                      double dt, double g_norm, double *out, double *norm, double *scratch)
 {
-    const emran_smc_settings *set = &c->set;
-    int64_t n = set->n_joints;
-    double dt = set->dt, alpha = set->alpha;
+    double *rhs = scratch, *u_eq = rhs + n, *work = u_eq + n; /* n, n, then n^2 + n */
+    const double *hist_qd = history + EMRAN_HIST_QD * n, *hist_f = history + EMRAN_HIST_F * n;
+    const double *hist_u = history + EMRAN_HIST_U * n, *hist_s = history + EMRAN_HIST_S * n;
+    const double *hist_u_n = history + EMRAN_HIST_U_N * n;
+    double *s_row = out + EMRAN_ROW_S * n, *chi = out + EMRAN_ROW_CHI * n;
+    *norm = 0.0;
+    if (!all_finite(f, n))
+        return EMRAN_E_F;
+    if (!all_finite(g, n * n))
+        return EMRAN_E_G;
     for (int64_t i = 0; i < n; i++) {
-        double s = v->s[i];
+        double lq = 0.0, lqd = 0.0, lr0 = 0.0, lr1 = 0.0;
+        for (int64_t j = 0; j < n; j++) {
+            lq += lambda[i * n + j] * q[j];
+            lqd += lambda[i * n + j] * qd[j];
+            lr0 += lambda[i * n + j] * q_ref[j];
+            lr1 += lambda[i * n + j] * q_ref[n + j];
+        }
+        /* (28) s(k) = (I - Lambda) q_s(k) + T qdot_s(k) - q_d(k+1) + Lambda q_d(k) */
+        double s = q[i] - lq + dt * qd[i] - q_ref[n + i] + lr0;
+        s_row[i] = s;
+        /* (30) T^2 g u_eq = -(I - Lambda) q_s - T (2I - Lambda) qdot_s - T^2 f
+         *                   - Lambda q_d(k+1) + q_d(k+2) + alpha s(k) */
+        rhs[i] = (lq - q[i] - dt * (2.0 * qd[i] - lqd) - dt * dt * f[i] - lr1 + q_ref[2 * n + i]
+                  + alpha * s) / (dt * dt);
+    }
+    /* s and u_eq use this sample only, and are checked first: a history that overflows the rest
+     * is then the only cause of EMRAN_E_SURFACE (emran_smc_step drops it and retries) */
+    if (!all_finite(s_row, n))
+        return EMRAN_E_SURFACE;
+    if (!solve(g, rhs, u_eq, n, work))
+        return EMRAN_E_SINGULAR;
+    if (!all_finite(u_eq, n)) /* also rhs: a non-finite rhs gives a non-finite solution */
+        return EMRAN_E_UEQ;
+    for (int64_t i = 0; i < n; i++) {
+        double s = s_row[i], nm = 0.0;
+        out[EMRAN_ROW_U_EQ * n + i] = u_eq[i];
         /* (29) sigma(k) = s(k) - alpha s(k-1), with s(-1) := s(0) */
-        v->sigma[i] = s - alpha * (use_history ? c->hist_s[i] : s);
+        double sigma = s - alpha * (started ? hist_s[i] : s);
+        out[EMRAN_ROW_SIGMA * n + i] = sigma;
         /* (32) sigma~(k) = sigma(k) / (T^2 (g_M + rho_g)) */
-        v->st[i] = v->sigma[i] / (dt * dt * set->g_norm);
-        if (use_history) {
+        out[EMRAN_ROW_SIGMA_TILDE * n + i] = sigma / (dt * dt * g_norm);
+        if (started) {
             double gu = 0.0;
             for (int64_t j = 0; j < n; j++)
-                gu += c->g_prev[i * n + j] * c->hist_u[j];
+                gu += g_prev[i * n + j] * hist_u[j];
             /* (25) n(k-1) = qdot_s(k) - qdot_s(k-1) - T f(k-1) - T g(k-1) u(k-1) */
-            v->nm[i] = qd[i] - c->hist_qd[i] - dt * (c->hist_f[i] + gu);
-        } else {
-            v->nm[i] = 0.0;
+            nm = qd[i] - hist_qd[i] - dt * (hist_f[i] + gu);
         }
+        out[EMRAN_ROW_N * n + i] = nm;
         /* (33) chi(k) = [q_s(k), u_n(k-1), n(k-1)] */
-        v->chi[i] = q[i];
-        v->chi[n + i] = use_history ? c->hist_u_n[i] : 0.0;
-        v->chi[2 * n + i] = v->nm[i];
+        chi[i] = q[i];
+        chi[n + i] = started ? hist_u_n[i] : 0.0;
+        chi[2 * n + i] = nm;
     }
-    if (!all_finite(v->sigma, n) || !all_finite(v->st, n))
+    if (!all_finite(out + EMRAN_ROW_SIGMA * n, n) || !all_finite(out + EMRAN_ROW_SIGMA_TILDE * n, n)
+        || !all_finite(out + EMRAN_ROW_N * n, n))
         return EMRAN_E_SURFACE;
-    if (!all_finite(v->nm, n) || !all_finite(v->chi, 3 * n))
-        return EMRAN_E_SURFACE; /* only with the history: (25) overflowed */
-    v->norm = scaled_norm(v->st, n);
-    if (!finite_value(v->norm)) /* ||sigma~|| beyond the largest double */
-        return EMRAN_E_SURFACE;
-    v->inside = v->norm <= set->rho_s;
-    if (!v->inside) { /* the reaching term does not depend on the estimate: settle it here */
-        double root = sqrt((double)n);
-        for (int64_t i = 0; i < n; i++) /* (31) Theta (||sigma~|| - rho_s) [1/sqrt(n), ...]^T */
-            v->u_n[i] = set->outside == EMRAN_OUTSIDE_PAPER
-                        ? set->theta[i] * ((v->norm - set->rho_s) / root) : 0.0;
-        if (!all_finite(v->u_n, n)) /* cannot happen (theta < 1, ||sigma~|| finite): checked */
-            return EMRAN_E_SURFACE;  /* all the same, as it is kept for chi(k+1) */
-    }
+    *norm = scaled_norm(out + EMRAN_ROW_SIGMA_TILDE * n, n);
     return EMRAN_OK;
 }
 
-/* Inside the sector, (31) corrected (PAPER-NOTES 1): u_n = -(T g)^-1 n_hat; 0 if it is not
- * finite (n_hat too large for T g). */
-static int cancelling(const emran_smc *c, const double *g, const double *n_hat, double *u_n,
-                      double *scratch)
+int emran_law_switching(int64_t n, const double *qd, const double *f, const double *g,
+                        const double *n_hat, int64_t inside, double norm, double rho_s,
+                        const double *theta, int64_t outside_paper, double dt,
+                        const double *limit, double *out, double *history, double *g_prev,
+                        int64_t *saturated, double *scratch)
 {
-    int64_t n = c->set.n_joints;
-    double b[EMRAN_MAX_JOINTS] = {0};
+    double *u_n = scratch, *b = u_n + n, *work = b + n; /* n, n, then n^2 + n */
+    if (!all_finite(n_hat, n))
+        return EMRAN_E_NHAT;
     for (int64_t i = 0; i < n; i++)
-        b[i] = n_hat[i] / c->set.dt;
-    solve(g, b, u_n, n, scratch); /* g is not singular: the step's (30) solved with it */
-    for (int64_t i = 0; i < n; i++)
-        u_n[i] = -u_n[i];
-    return all_finite(u_n, n);
+        u_n[i] = 0.0;
+    if (inside) {
+        for (int64_t i = 0; i < n; i++)
+            b[i] = n_hat[i] / dt;
+        if (!all_finite(b, n)) /* a finite n_hat near the largest double overflows over T */
+            return EMRAN_E_UN;
+        solve(g, b, u_n, n, work); /* (31) corrected (PAPER-NOTES 1): u_n = -(T g)^-1 n_hat */
+        for (int64_t i = 0; i < n; i++)
+            u_n[i] = -u_n[i];
+    } else if (outside_paper) {
+        double root = sqrt((double)n);
+        for (int64_t i = 0; i < n; i++) /* (31) Theta (||sigma~|| - rho_s) [1/sqrt(n), ...]^T */
+            u_n[i] = theta[i] * ((norm - rho_s) / root);
+    }
+    if (!all_finite(u_n, n))
+        return EMRAN_E_UN;
+    int64_t clipped = 0;
+    for (int64_t i = 0; i < n; i++) {
+        /* u_eq and u_n are finite, their sum finite or +-inf: the clamp maps either into
+         * [-U_M, U_M] (and would map a NaN to -U_M, never through) */
+        double raw = out[EMRAN_ROW_U_EQ * n + i] + u_n[i], lim = limit[i];
+        double u = raw >= -lim ? (raw <= lim ? raw : lim) : -lim;
+        clipped = clipped || u != raw;
+        out[EMRAN_ROW_N_HAT * n + i] = n_hat[i];
+        out[EMRAN_ROW_U_N * n + i] = u_n[i];
+        out[EMRAN_ROW_U * n + i] = u;
+        out[EMRAN_ROW_U_OUT * n + i] = u;
+        history[EMRAN_HIST_QD * n + i] = qd[i];
+        history[EMRAN_HIST_F * n + i] = f[i];
+        history[EMRAN_HIST_U * n + i] = u;
+        history[EMRAN_HIST_S * n + i] = out[EMRAN_ROW_S * n + i];
+        history[EMRAN_HIST_U_N * n + i] = u_n[i];
+        for (int64_t j = 0; j < n; j++)
+            g_prev[i * n + j] = g[i * n + j];
+    }
+    *saturated = clipped;
+    return EMRAN_OK;
 }
+
+/* ------------------------------------------------------------------------------ the step */
 
 /* sum_i v_i^2 in index order (GuardedEstimator's _square_sum). */
 static double square_sum(const double *v, int64_t n)
@@ -305,8 +354,37 @@ static void guard_estimate(const emran_smc *c, double *h)
  * controller changed. */
 static int refuse(const emran_smc *c, double *u_out, int code)
 {
-    for (int64_t i = 0; i < c->set.n_joints; i++)
-        u_out[i] = c->hist_u[i];
+    int64_t n = c->set.n_joints;
+    for (int64_t i = 0; i < n; i++)
+        u_out[i] = c->history[EMRAN_HIST_U * n + i];
+    return code;
+}
+
+/* emran_law_surface with this controller's settings and history (started: use the history). */
+static int surface(emran_smc *c, int64_t started, const double *q, const double *qd,
+                   const double *q_ref, const double *f, const double *g, double *out,
+                   double *norm)
+{
+    const emran_smc_settings *set = &c->set;
+    int code = emran_law_surface(set->n_joints, q, qd, q_ref, f, g, c->history, c->g_prev,
+                                 started, set->lambda, set->alpha, set->dt, set->g_norm, out,
+                                 norm, c->scratch);
+    if (code == EMRAN_OK && !finite_value(*norm)) /* ||sigma~|| beyond the largest double */
+        return EMRAN_E_SURFACE;
+    return code;
+}
+
+/* emran_law_switching with this controller's settings: the commit of the step. */
+static int switching(emran_smc *c, const double *qd, const double *f, const double *g,
+                     const double *n_hat, double norm, double *out)
+{
+    const emran_smc_settings *set = &c->set;
+    int64_t saturated = 0;
+    int code = emran_law_switching(set->n_joints, qd, f, g, n_hat, norm <= set->rho_s, norm,
+                                   set->rho_s, set->theta, set->outside == EMRAN_OUTSIDE_PAPER,
+                                   set->dt, set->voltage_limit, out, c->history, c->g_prev,
+                                   &saturated, c->scratch);
+    c->saturated = saturated;
     return code;
 }
 
@@ -315,50 +393,22 @@ int emran_smc_step(emran_smc *c, const double *q, const double *qd, const double
 {
     const emran_smc_settings *set = &c->set;
     int64_t n = set->n_joints;
-    double dt = set->dt, alpha = set->alpha;
-    const double *Lambda = set->lambda;
-    double rhs[EMRAN_MAX_JOINTS] = {0};
-    step_values v;
+    double out[EMRAN_LAW_ROWS * EMRAN_MAX_JOINTS], n_hat[EMRAN_MAX_JOINTS], norm;
+    const double *nm = out + EMRAN_ROW_N * n, *chi = out + EMRAN_ROW_CHI * n;
     if (!all_finite(q, n))
         return refuse(c, u_out, EMRAN_E_Q);
     if (!all_finite(qd, n))
         return refuse(c, u_out, EMRAN_E_QD);
     if (!all_finite(q_ref, 3 * n))
         return refuse(c, u_out, EMRAN_E_QREF);
-    if (!all_finite(f, n))
-        return refuse(c, u_out, EMRAN_E_F);
-    if (!all_finite(g, n * n))
-        return refuse(c, u_out, EMRAN_E_G);
-    for (int64_t i = 0; i < n; i++) {
-        double lq = 0.0, lqd = 0.0, lr0 = 0.0, lr1 = 0.0;
-        for (int64_t j = 0; j < n; j++) {
-            lq += Lambda[i * n + j] * q[j];
-            lqd += Lambda[i * n + j] * qd[j];
-            lr0 += Lambda[i * n + j] * q_ref[j];
-            lr1 += Lambda[i * n + j] * q_ref[n + j];
-        }
-        /* (28) s(k) = (I - Lambda) q_s(k) + T qdot_s(k) - q_d(k+1) + Lambda q_d(k) */
-        double s = q[i] - lq + dt * qd[i] - q_ref[n + i] + lr0;
-        v.s[i] = s;
-        /* (30) T^2 g u_eq = -(I - Lambda) q_s - T (2I - Lambda) qdot_s - T^2 f
-         *                   - Lambda q_d(k+1) + q_d(k+2) + alpha s(k) */
-        rhs[i] = (lq - q[i] - dt * (2.0 * qd[i] - lqd) - dt * dt * f[i] - lr1 + q_ref[2 * n + i]
-                  + alpha * s) / (dt * dt);
-    }
-    if (!all_finite(v.s, n))
-        return refuse(c, u_out, EMRAN_E_SURFACE);
-    if (!solve(g, rhs, v.u_eq, n, c->scratch))
-        return refuse(c, u_out, EMRAN_E_SINGULAR);
-    if (!all_finite(v.u_eq, n)) /* also rhs: a non-finite rhs gives a non-finite solution */
-        return refuse(c, u_out, EMRAN_E_UEQ);
     /* s and u_eq use this sample only; (29), (25), (33) use the history too. A history that
      * overflows the law at this sample (left by an earlier sample that was huge but finite) is
      * dropped and the sample taken as a first step, so that no history can block every later
      * sample: a sample the law cannot take even so is refused. */
     int64_t fault = EMRAN_FAULT_NONE, restarted = 0;
-    int code = surface(c, (int)c->started, q, qd, &v);
-    if (code != EMRAN_OK && c->started) {
-        code = surface(c, 0, q, qd, &v);
+    int code = surface(c, c->started, q, qd, q_ref, f, g, out, &norm);
+    if (code == EMRAN_E_SURFACE && c->started) {
+        code = surface(c, 0, q, qd, q_ref, f, g, out, &norm);
         restarted = 1;
         fault |= EMRAN_FAULT_HISTORY;
     }
@@ -372,78 +422,61 @@ int emran_smc_step(emran_smc *c, const double *q, const double *qd, const double
     int estimate_ok = 1;
     if (est == EMRAN_EST_NONE) {
         for (int64_t i = 0; i < n; i++)
-            v.n_hat[i] = 0.0;
+            n_hat[i] = 0.0;
     } else if (est == EMRAN_EST_TDE) {
         for (int64_t i = 0; i < n; i++)
-            v.n_hat[i] = v.chi[2 * n + i]; /* TDE: n_hat(k) = n(k-1) */
+            n_hat[i] = chi[2 * n + i]; /* TDE: n_hat(k) = n(k-1) */
     } else {
         if (c->have_chi_prev && !restarted) {
             double target[EMRAN_MAX_JOINTS], error[EMRAN_MAX_JOINTS];
             for (int64_t i = 0; i < n; i++) /* TDE+NN learns the residual n - n(k-2) */
-                target[i] = est == EMRAN_EST_TDE_NN ? v.nm[i] - c->chi_prev[2 * n + i]
-                                                    : v.nm[i];
+                target[i] = est == EMRAN_EST_TDE_NN ? nm[i] - c->chi_prev[2 * n + i] : nm[i];
             int learned = emran_net_learn(c->net, c->chi_prev, target, 0, error);
             if (learned < 0)
                 fault |= EMRAN_FAULT_LEARNING; /* a refused pair leaves the guard as it was */
             else if (set->guarded)
                 guard_learned(c, target, error, learned & 2);
         }
-        if (emran_net_predict(c->net, v.chi, v.n_hat) != EMRAN_OK)
+        if (emran_net_predict(c->net, chi, n_hat) != EMRAN_OK)
             estimate_ok = 0;
-        else if (set->guarded && !all_finite(v.n_hat, n))
+        else if (set->guarded && !all_finite(n_hat, n))
             estimate_ok = 0; /* the guard refuses a non-finite h before it looks at its record */
         else {
             if (set->guarded)
-                guard_estimate(c, v.n_hat);
+                guard_estimate(c, n_hat);
             if (est == EMRAN_EST_TDE_NN)
                 for (int64_t i = 0; i < n; i++)
-                    v.n_hat[i] = v.chi[2 * n + i] + v.n_hat[i]; /* n_hat = n(k-1) + h(chi) */
+                    n_hat[i] = chi[2 * n + i] + n_hat[i]; /* n_hat = n(k-1) + h(chi) */
         }
     }
-    estimate_ok = estimate_ok && all_finite(v.n_hat, n);
-    if (estimate_ok && v.inside)
-        estimate_ok = cancelling(c, g, v.n_hat, v.u_n, c->scratch);
-    if (!estimate_ok) { /* the law with n_hat = 0 */
+    /* (31) and the saturation, which commit the sample as the previous one; an estimate that
+     * is not finite or overflows (31) gives the law with n_hat = 0, which cannot fail */
+    if (!estimate_ok || switching(c, qd, f, g, n_hat, norm, out) != EMRAN_OK) {
         fault |= EMRAN_FAULT_ESTIMATE;
         for (int64_t i = 0; i < n; i++)
-            v.n_hat[i] = 0.0;
-        if (v.inside)
-            cancelling(c, g, v.n_hat, v.u_n, c->scratch); /* -(T g)^-1 0: finite */
+            n_hat[i] = 0.0;
+        /* -(T g)^-1 0 inside, Theta (||sigma~|| - rho_s) / sqrt(n) of a finite norm outside:
+         * finite; refused all the same if not, with nothing committed */
+        if (switching(c, qd, f, g, n_hat, norm, out) != EMRAN_OK)
+            return refuse(c, u_out, EMRAN_E_SURFACE);
     }
-    v.saturated = 0;
-    for (int64_t i = 0; i < n; i++) {
-        /* u_eq and u_n are finite, their sum finite or +-inf: the clamp maps either into
-         * [-U_M, U_M] (and would map a NaN to -U_M, never through) */
-        double raw = v.u_eq[i] + v.u_n[i], lim = set->voltage_limit[i];
-        v.u[i] = raw >= -lim ? (raw <= lim ? raw : lim) : -lim;
-        v.saturated = v.saturated || v.u[i] != raw;
-    }
-    /* commit: the diagnostics, then the history of the next step */
-    for (int64_t i = 0; i < n; i++) {
-        u_out[i] = v.u[i];
-        c->s[i] = v.s[i];
-        c->sigma[i] = v.sigma[i];
-        c->sigma_tilde[i] = v.st[i];
-        c->n_meas[i] = v.nm[i];
-        c->n_hat[i] = v.n_hat[i];
-        c->u_eq[i] = v.u_eq[i];
-        c->u_n[i] = v.u_n[i];
-        c->u[i] = v.u[i];
-        c->hist_qd[i] = qd[i];
-        c->hist_f[i] = f[i];
-        c->hist_u[i] = v.u[i];
-        c->hist_s[i] = v.s[i];
-        c->hist_u_n[i] = v.u_n[i];
-        for (int64_t j = 0; j < n; j++)
-            c->g_prev[i * n + j] = g[i * n + j];
+    for (int64_t i = 0; i < n; i++) { /* the diagnostics */
+        u_out[i] = out[EMRAN_ROW_U * n + i];
+        c->s[i] = out[EMRAN_ROW_S * n + i];
+        c->sigma[i] = out[EMRAN_ROW_SIGMA * n + i];
+        c->sigma_tilde[i] = out[EMRAN_ROW_SIGMA_TILDE * n + i];
+        c->n_meas[i] = nm[i];
+        c->n_hat[i] = out[EMRAN_ROW_N_HAT * n + i];
+        c->u_eq[i] = out[EMRAN_ROW_U_EQ * n + i];
+        c->u_n[i] = out[EMRAN_ROW_U_N * n + i];
+        c->u[i] = out[EMRAN_ROW_U * n + i];
     }
     for (int64_t i = 0; i < 3 * n; i++) {
-        c->chi[i] = v.chi[i];
-        c->chi_prev[i] = v.chi[i];
+        c->chi[i] = chi[i];
+        c->chi_prev[i] = chi[i];
     }
-    c->sigma_tilde_norm = v.norm;
-    c->inside = v.inside;
-    c->saturated = v.saturated;
+    c->sigma_tilde_norm = norm;
+    c->inside = norm <= set->rho_s;
     c->fault = fault;
     c->started = 1;
     c->have_chi_prev = 1;

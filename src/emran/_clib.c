@@ -1,8 +1,10 @@
 /*
- * emran.network._core: the C learner of emran/export/c (emran_net.c, the library `emran export`
- * ships to a robot) as a CPython extension, stepping an EMRAN's own state buffers
- * (emran.network._state) so that the compiled learner the Python API runs is the deployed one
- * (issue 23). emran.network.backends.CBackend is its only caller.
+ * emran._clib: the C library of emran/export/c (the one `emran export` ships to a robot) as a
+ * CPython extension, so that what the Python API runs is what a robot runs (issue 23): the
+ * learner (emran_net.c), stepping an EMRAN's own state buffers (emran.network._state; its one
+ * caller is emran.network.backends.CBackend), and the sliding mode law of one sample
+ * (emran_smc.c's emran_law_surface and emran_law_switching; its one caller is
+ * emran.control.law).
  *
  * The learner's struct lives in a numpy buffer the caller owns ("the handle": an emran_net
  * followed by the int buffer's slots of the seven counters and of the capacity). bind() sets
@@ -310,6 +312,94 @@ static PyObject *predict(PyObject *self, PyObject *const *args, Py_ssize_t nargs
     Py_RETURN_TRUE;
 }
 
+/* A C double from a Python number, or -1 with an exception naming `name`. */
+static int number(PyObject *o, double *v, const char *name)
+{
+    *v = PyFloat_AsDouble(o);
+    if (*v == -1.0 && PyErr_Occurred()) {
+        PyErr_Format(PyExc_TypeError, "%s must be a number", name);
+        return -1;
+    }
+    return 0;
+}
+
+/* law_surface(q, qd, q_ref, f, g, history, g_prev, started, lambda, alpha, dt, g_norm, out,
+ * scratch) -> (code, ||sigma~||): emran_law_surface for n = q.size joints (emran.h); q_ref
+ * (3, n), history (5, n), out (12, n), scratch EMRAN_LAW_SCRATCH(n). */
+static PyObject *law_surface(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 14) {
+        PyErr_SetString(PyExc_TypeError, "law_surface(q, qd, q_ref, f, g, history, g_prev, "
+                        "started, lambda, alpha, dt, g_norm, out, scratch)");
+        return NULL;
+    }
+    const double *q = array(args[0], NPY_FLOAT64, 1, 0, "q");
+    if (!q)
+        return NULL;
+    npy_intp n = PyArray_SIZE((PyArrayObject *)args[0]);
+    const double *qd = array(args[1], NPY_FLOAT64, n, 0, "qd");
+    const double *q_ref = qd ? array(args[2], NPY_FLOAT64, 3 * n, 0, "q_ref") : NULL;
+    const double *f = q_ref ? array(args[3], NPY_FLOAT64, n, 0, "f") : NULL;
+    const double *g = f ? array(args[4], NPY_FLOAT64, n * n, 0, "g") : NULL;
+    const double *history = g ? array(args[5], NPY_FLOAT64, EMRAN_HIST_ROWS * n, 0, "history")
+                              : NULL;
+    const double *g_prev = history ? array(args[6], NPY_FLOAT64, n * n, 0, "g_prev") : NULL;
+    int started = g_prev ? PyObject_IsTrue(args[7]) : -1;
+    const double *lambda = started >= 0 ? array(args[8], NPY_FLOAT64, n * n, 0, "lambda")
+                                        : NULL;
+    double alpha, dt, g_norm, norm;
+    if (!lambda || number(args[9], &alpha, "alpha") || number(args[10], &dt, "dt")
+        || number(args[11], &g_norm, "g_norm"))
+        return NULL;
+    double *out = array(args[12], NPY_FLOAT64, EMRAN_LAW_ROWS * n, 1, "out");
+    double *scratch = out ? array(args[13], NPY_FLOAT64, EMRAN_LAW_SCRATCH(n), 1, "scratch")
+                          : NULL;
+    if (!scratch)
+        return NULL;
+    int code = emran_law_surface(n, q, qd, q_ref, f, g, history, g_prev, started, lambda, alpha,
+                                 dt, g_norm, out, &norm, scratch);
+    return Py_BuildValue("(id)", code, norm);
+}
+
+/* law_switching(qd, f, g, n_hat, inside, norm, rho_s, theta, outside_paper, dt, limit, out,
+ * history, g_prev, scratch) -> (code, saturated): emran_law_switching for n = qd.size joints. */
+static PyObject *law_switching(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 15) {
+        PyErr_SetString(PyExc_TypeError, "law_switching(qd, f, g, n_hat, inside, norm, rho_s, "
+                        "theta, outside_paper, dt, limit, out, history, g_prev, scratch)");
+        return NULL;
+    }
+    const double *qd = array(args[0], NPY_FLOAT64, 1, 0, "qd");
+    if (!qd)
+        return NULL;
+    npy_intp n = PyArray_SIZE((PyArrayObject *)args[0]);
+    const double *f = array(args[1], NPY_FLOAT64, n, 0, "f");
+    const double *g = f ? array(args[2], NPY_FLOAT64, n * n, 0, "g") : NULL;
+    const double *n_hat = g ? array(args[3], NPY_FLOAT64, n, 0, "n_hat") : NULL;
+    int inside = n_hat ? PyObject_IsTrue(args[4]) : -1;
+    double norm, rho_s, dt;
+    if (inside < 0 || number(args[5], &norm, "norm") || number(args[6], &rho_s, "rho_s"))
+        return NULL;
+    const double *theta = array(args[7], NPY_FLOAT64, n, 0, "theta");
+    int outside_paper = theta ? PyObject_IsTrue(args[8]) : -1;
+    if (outside_paper < 0 || number(args[9], &dt, "dt"))
+        return NULL;
+    const double *limit = array(args[10], NPY_FLOAT64, n, 0, "limit");
+    double *out = limit ? array(args[11], NPY_FLOAT64, EMRAN_LAW_ROWS * n, 1, "out") : NULL;
+    double *history = out ? array(args[12], NPY_FLOAT64, EMRAN_HIST_ROWS * n, 1, "history")
+                          : NULL;
+    double *g_prev = history ? array(args[13], NPY_FLOAT64, n * n, 1, "g_prev") : NULL;
+    double *scratch = g_prev ? array(args[14], NPY_FLOAT64, EMRAN_LAW_SCRATCH(n), 1, "scratch")
+                             : NULL;
+    if (!scratch)
+        return NULL;
+    int64_t saturated = 0;
+    int code = emran_law_switching(n, qd, f, g, n_hat, inside, norm, rho_s, theta, outside_paper,
+                                   dt, limit, out, history, g_prev, &saturated, scratch);
+    return Py_BuildValue("(iO)", code, saturated ? Py_True : Py_False);
+}
+
 /* The entry points for compiled callers (emran.network.kernels: numba calls them through
  * ctypes, inside its own loop): no Python objects, the handle and buffers as bind() left
  * them, every size the caller's promise (the learner's m, n). */
@@ -334,13 +424,19 @@ static PyMethodDef methods[] = {
      "learn_many(handle, ist, X, Y, start, out, codes, can_grow)"},
     {"predict", (PyCFunction)(void (*)(void))predict, METH_FASTCALL,
      "predict(handle, ist, X, out)"},
+    {"law_surface", (PyCFunction)(void (*)(void))law_surface, METH_FASTCALL,
+     "law_surface(q, qd, q_ref, f, g, history, g_prev, started, lambda, alpha, dt, g_norm, out, "
+     "scratch)"},
+    {"law_switching", (PyCFunction)(void (*)(void))law_switching, METH_FASTCALL,
+     "law_switching(qd, f, g, n_hat, inside, norm, rho_s, theta, outside_paper, dt, limit, out, "
+     "history, g_prev, scratch)"},
     {NULL, NULL, 0, NULL}};
 
-static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "emran.network._core",
-                                    "The C learner of emran/export/c on EMRAN's buffers.", -1,
-                                    methods};
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "emran._clib",
+                                    "The C library of emran/export/c: the learner's step on "
+                                    "EMRAN's buffers and the sliding mode law.", -1, methods};
 
-PyMODINIT_FUNC PyInit__core(void)
+PyMODINIT_FUNC PyInit__clib(void)
 {
     import_array();
     PyObject *mod = PyModule_Create(&module);
@@ -348,7 +444,13 @@ PyMODINIT_FUNC PyInit__core(void)
                 || PyModule_AddObject(mod, "LEARN_ADDRESS",
                                       PyLong_FromVoidPtr((void *)learn_raw)) < 0
                 || PyModule_AddObject(mod, "PREDICT_ADDRESS",
-                                      PyLong_FromVoidPtr((void *)predict_raw)) < 0)) {
+                                      PyLong_FromVoidPtr((void *)predict_raw)) < 0
+                || PyModule_AddObject(mod, "SURFACE_ADDRESS",
+                                      PyLong_FromVoidPtr((void *)emran_law_surface)) < 0
+                || PyModule_AddObject(mod, "SWITCHING_ADDRESS",
+                                      PyLong_FromVoidPtr((void *)emran_law_switching)) < 0
+                || PyModule_AddIntConstant(mod, "LAW_ROWS", EMRAN_LAW_ROWS) < 0
+                || PyModule_AddIntConstant(mod, "HIST_ROWS", EMRAN_HIST_ROWS) < 0)) {
         Py_DECREF(mod);
         return NULL;
     }
