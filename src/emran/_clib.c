@@ -4,7 +4,8 @@
  * learner (emran_net.c), stepping an EMRAN's own state buffers (emran.network._state; its one
  * caller is emran.network.backends.CBackend), and the sliding mode law of one sample
  * (emran_smc.c's emran_law_surface and emran_law_switching; its one caller is
- * emran.control.law).
+ * emran.control.law) and the whole controller emran_smc_step, as a robot runs it, for the
+ * sweeps' compiled loop (emran.control.deployed).
  *
  * The learner's struct lives in a numpy buffer the caller owns ("the handle": an emran_net
  * followed by the int buffer's slots of the seven counters and of the capacity). bind() sets
@@ -400,6 +401,111 @@ static PyObject *law_switching(PyObject *self, PyObject *const *args, Py_ssize_t
     return Py_BuildValue("(iO)", code, saturated ? Py_True : Py_False);
 }
 
+/* smc_init(smc, n, dt, lambda, alpha, theta, rho_s, g_norm, limit, outside, estimator, guarded,
+ * net) -> None: emran_smc_init on the buffer `smc` (SMC_FLOATS float64), for n joints; `net` a
+ * learner's handle (bound by bind()) or None; ValueError naming the setting it refuses. */
+static PyObject *smc_init(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    emran_smc_settings set = {0};
+    const char *field = NULL;
+    if (nargs != 13) {
+        PyErr_SetString(PyExc_TypeError, "smc_init(smc, n, dt, lambda, alpha, theta, rho_s, "
+                        "g_norm, limit, outside, estimator, guarded, net)");
+        return NULL;
+    }
+    emran_smc *c = array(args[0], NPY_FLOAT64, (sizeof(emran_smc) + 7) / 8, 1, "smc");
+    long long n = c ? PyLong_AsLongLong(args[1]) : -1;
+    if (!c || (n == -1 && PyErr_Occurred()))
+        return NULL;
+    if (n < 1 || n > EMRAN_MAX_JOINTS) {
+        PyErr_Format(PyExc_ValueError, "n must be 1 to %d joints", EMRAN_MAX_JOINTS);
+        return NULL;
+    }
+    set.n_joints = n;
+    const double *lambda = NULL, *theta = NULL, *limit = NULL;
+    if (number(args[2], &set.dt, "dt") || !(lambda = array(args[3], NPY_FLOAT64, n * n, 0,
+                                                            "lambda"))
+        || number(args[4], &set.alpha, "alpha")
+        || !(theta = array(args[5], NPY_FLOAT64, n, 0, "theta"))
+        || number(args[6], &set.rho_s, "rho_s") || number(args[7], &set.g_norm, "g_norm")
+        || !(limit = array(args[8], NPY_FLOAT64, n, 0, "limit")))
+        return NULL;
+    long long outside = PyLong_AsLongLong(args[9]), est = PyLong_AsLongLong(args[10]);
+    int guarded = PyObject_IsTrue(args[11]);
+    if (PyErr_Occurred() || guarded < 0)
+        return NULL;
+    for (long long i = 0; i < n * n; i++)
+        set.lambda[i] = lambda[i];
+    for (long long i = 0; i < n; i++) {
+        set.theta[i] = theta[i];
+        set.voltage_limit[i] = limit[i];
+    }
+    set.outside = outside;
+    set.estimator = est;
+    set.guarded = guarded;
+    handle *h = args[12] == Py_None ? NULL : get_handle(args[12]);
+    if (args[12] != Py_None && !h)
+        return NULL;
+    int code = emran_smc_init(c, &set, h ? &h->net : NULL, &field);
+    if (code != EMRAN_OK) {
+        PyErr_Format(PyExc_ValueError, "emran_smc_init: %s (%s)", emran_strerror(code),
+                     field ? field : "settings");
+        return NULL;
+    }
+    Py_RETURN_NONE;
+}
+
+/* smc_guard(smc, guard, into_smc) -> None: the guard's record (n + 3 values, the layout of
+ * GuardedEstimator.state) copied into the controller (into_smc true) or out of it. */
+static PyObject *smc_guard(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 3) {
+        PyErr_SetString(PyExc_TypeError, "smc_guard(smc, guard, into_smc)");
+        return NULL;
+    }
+    emran_smc *c = array(args[0], NPY_FLOAT64, (sizeof(emran_smc) + 7) / 8, 1, "smc");
+    int into = c ? PyObject_IsTrue(args[2]) : -1;
+    double *guard = into >= 0 ? array(args[1], NPY_FLOAT64, c->set.n_joints + 3, !into, "guard")
+                              : NULL;
+    if (!guard)
+        return NULL;
+    for (int64_t i = 0; i < c->set.n_joints + 3; i++) {
+        if (into)
+            c->guard[i] = guard[i];
+        else
+            guard[i] = c->guard[i];
+    }
+    Py_RETURN_NONE;
+}
+
+/* One emran_smc_step for a compiled caller (emran.control.deployed), the learner's counters
+ * copied in from its int buffer and back (net NULL: no learner). diag receives u (n), n(k-1)
+ * (n), n_hat(k) (n), ||sigma~(k)||, inside. Returns the step's error code (< 0, nothing
+ * changed) or its fault bits (EMRAN_FAULT_*, >= 0). */
+static int64_t smc_step_raw(void *sp, void *hp, int64_t *ist, const double *q, const double *qd,
+                            const double *q_ref, const double *f, const double *g, double *diag)
+{
+    emran_smc *c = sp;
+    handle *h = hp;
+    int64_t n = c->set.n_joints;
+    double u[EMRAN_MAX_JOINTS];
+    if (h)
+        counters_in(&h->net, ist, h->where);
+    int code = emran_smc_step(c, q, qd, q_ref, f, g, u);
+    if (h)
+        counters_out(&h->net, ist, h->where);
+    if (code != EMRAN_OK)
+        return code;
+    for (int64_t i = 0; i < n; i++) {
+        diag[i] = c->u[i];
+        diag[n + i] = c->n_meas[i];
+        diag[2 * n + i] = c->n_hat[i];
+    }
+    diag[3 * n] = c->sigma_tilde_norm;
+    diag[3 * n + 1] = (double)c->inside;
+    return c->fault;
+}
+
 /* The entry points for compiled callers (emran.network.kernels: numba calls them through
  * ctypes, inside its own loop): no Python objects, the handle and buffers as bind() left
  * them, every size the caller's promise (the learner's m, n). */
@@ -424,6 +530,11 @@ static PyMethodDef methods[] = {
      "learn_many(handle, ist, X, Y, start, out, codes, can_grow)"},
     {"predict", (PyCFunction)(void (*)(void))predict, METH_FASTCALL,
      "predict(handle, ist, X, out)"},
+    {"smc_init", (PyCFunction)(void (*)(void))smc_init, METH_FASTCALL,
+     "smc_init(smc, n, dt, lambda, alpha, theta, rho_s, g_norm, limit, outside, estimator, "
+     "guarded, net)"},
+    {"smc_guard", (PyCFunction)(void (*)(void))smc_guard, METH_FASTCALL,
+     "smc_guard(smc, guard, into_smc)"},
     {"law_surface", (PyCFunction)(void (*)(void))law_surface, METH_FASTCALL,
      "law_surface(q, qd, q_ref, f, g, history, g_prev, started, lambda, alpha, dt, g_norm, out, "
      "scratch)"},
@@ -449,6 +560,9 @@ PyMODINIT_FUNC PyInit__clib(void)
                                       PyLong_FromVoidPtr((void *)emran_law_surface)) < 0
                 || PyModule_AddObject(mod, "SWITCHING_ADDRESS",
                                       PyLong_FromVoidPtr((void *)emran_law_switching)) < 0
+                || PyModule_AddObject(mod, "SMC_STEP_ADDRESS",
+                                      PyLong_FromVoidPtr((void *)smc_step_raw)) < 0
+                || PyModule_AddIntConstant(mod, "SMC_FLOATS", (sizeof(emran_smc) + 7) / 8) < 0
                 || PyModule_AddIntConstant(mod, "LAW_ROWS", EMRAN_LAW_ROWS) < 0
                 || PyModule_AddIntConstant(mod, "HIST_ROWS", EMRAN_HIST_ROWS) < 0)) {
         Py_DECREF(mod);

@@ -184,3 +184,25 @@ def test_without_the_extension_the_learner_runs_on_the_reference(monkeypatch):
     assert EMRAN(1, 1).backend == "numpy"
     with pytest.raises(ValueError, match="backend='c' needs the compiled extension"):
         EMRAN(1, 1, backend="c")
+
+
+def test_the_public_entry_points_step_as_learn_one():
+    """emran.network.kernels: a compiled caller's learn and predict, through the handle."""
+    from emran.network import kernels
+
+    X, Y = stream(8, 300)
+    a, b = EMRAN(2, 2), EMRAN(2, 2)
+    out = np.empty((2, 2))
+    for x, y in zip(X, Y, strict=True):
+        step = a.learn_one(x, y)
+        handle, ist = b.kernel_handle()
+        code = kernels.learn(handle.ctypes.data, ist.ctypes.data, x.ctypes.data, y.ctypes.data,
+                             out.ctypes.data)
+        assert code >= 0 and (code >> 32) == step.n_neurons
+        np.testing.assert_array_equal(out[0], step.prediction)
+        b.make_room()  # after a step that filled the buffers, as the contract asks
+    prediction = np.empty(2)
+    handle, ist = b.kernel_handle()
+    assert kernels.predict(handle.ctypes.data, ist.ctypes.data, X[0].ctypes.data,
+                           prediction.ctypes.data)
+    np.testing.assert_array_equal(prediction, a.predict_one(X[0]))

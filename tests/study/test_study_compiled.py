@@ -135,10 +135,10 @@ def test_a_run_that_leaves_the_finite_numbers_gives_a_row_not_an_error(monkeypat
 
 
 def test_without_the_c_library_every_run_goes_through_simulate(monkeypatch):
-    # an install without a C compiler has no entry points for the loop to call
-    from emran.network import kernels
+    # an install without a C compiler has no C controller for the loop to call
+    from emran.study import compiled
 
     params, unc, ctrl, ref = prepare(RunSpec("SMC", scenario="no_payload", duration=1.0))
     assert compiled_supported("analytic", ctrl)
-    monkeypatch.setattr(kernels, "learn", None)
+    monkeypatch.setattr(compiled, "step_c", None)
     assert not compiled_supported("analytic", ctrl)

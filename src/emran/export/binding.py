@@ -25,18 +25,17 @@ import ctypes as ct
 
 import numpy as np
 
+from emran.control.deployed import ESTIMATOR_KINDS
+from emran.control.smc import OUTSIDE_RULES
 from emran.export.build import MAX_JOINTS
 from emran.export.learner_file import linear_part, state_keys
 from emran.network import EMRANConfig
 from emran.network.backends import FLOAT_FIELDS, INT_FIELDS, c_settings
 
-__all__ = ["CController", "CLibrary", "CNetwork", "ESTIMATORS", "net_config_struct"]
+__all__ = ["CController", "CLibrary", "CNetwork", "net_config_struct"]
 
 _D, _I = ct.c_double, ct.c_int64
 _PD, _PI = ct.POINTER(ct.c_double), ct.POINTER(ct.c_int64)
-ESTIMATORS = ("none", "tde", "nn", "tde+nn")
-"""Estimator kinds of the C controller, in the order of its EMRAN_EST_* codes."""
-OUTSIDE = ("paper", "zero")
 
 class NetConfig(ct.Structure):
     _fields_ = [*((f, _I) for f in INT_FIELDS), *((f, _D) for f in FLOAT_FIELDS),
@@ -259,12 +258,13 @@ def smc_settings_struct(n_joints, dt, lambda_, alpha, theta, rho_s, g_norm, volt
     lam = np.diag(lam) if lam.ndim == 1 else lam
     if lam.shape != (n, n):
         raise ValueError(f"lambda_ must be (n,) or (n, n) with n = {n}, got {lam.shape}")
-    if outside not in OUTSIDE:
-        raise ValueError(f"outside must be one of {OUTSIDE}, got {outside!r}")
-    if estimator not in ESTIMATORS:
-        raise ValueError(f"estimator must be one of {ESTIMATORS}, got {estimator!r}")
+    if outside not in OUTSIDE_RULES:
+        raise ValueError(f"outside must be one of {OUTSIDE_RULES}, got {outside!r}")
+    if estimator not in ESTIMATOR_KINDS:
+        raise ValueError(f"estimator must be one of {ESTIMATOR_KINDS}, got {estimator!r}")
     s = SMCSettings(n_joints=n, dt=dt, alpha=alpha, rho_s=rho_s, g_norm=g_norm,
-                    outside=OUTSIDE.index(outside), estimator=ESTIMATORS.index(estimator),
+                    outside=OUTSIDE_RULES.index(outside),
+                    estimator=ESTIMATOR_KINDS.index(estimator),
                     guarded=int(bool(guarded)))
     flat = lam.ravel()
     for i in range(n * n):

@@ -14,12 +14,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from emran.control import (
-    DelayResidualEstimator,
-    GuardedEstimator,
-    SlidingModeController,
-    TimeDelayEstimator,
-)
+from emran.control.deployed import c_estimator
 from emran.export.settings import ControllerSettings
 from emran.files import file_stem, write_json, write_text
 
@@ -29,38 +24,6 @@ FOLDER, MANIFEST = "controllers", "controllers.json"
 MANIFEST_VERSION = 1
 DESIGN_SCENARIO = "payload"
 """The scenario whose sector the exported controllers are designed for."""
-
-
-def c_estimator(controller) -> tuple[str, bool, object | None]:
-    """``(kind, guarded, network)``: the estimator of ``controller`` as the C library names it
-    (:data:`~emran.export.settings.ESTIMATOR_KINDS`), whether its network's output is guarded
-    (:class:`~emran.control.GuardedEstimator`, as ``emran_smc_settings.guarded``) and the
-    learner it carries (None for "none" and "tde"); ValueError with the reason when the C
-    library cannot run it.
-
-    A guard exports with no record (the C controller's starts empty, PAPER-NOTES 25): the
-    shipped controllers wrap each test run's freshly loaded network in a new guard, so the
-    deployed controller starts as they do."""
-    if not isinstance(controller, SlidingModeController):
-        raise ValueError(f"the C library implements the sliding mode law (27)-(33) only, not "
-                         f"{type(controller).__name__}")
-    estimator = controller.estimator
-    if estimator is None:
-        return "none", False, None
-    if isinstance(estimator, TimeDelayEstimator):
-        return "tde", False, None
-    kind = "nn"
-    if isinstance(estimator, DelayResidualEstimator):
-        kind, estimator = "tde+nn", estimator.estimator
-    guarded = isinstance(estimator, GuardedEstimator)
-    if guarded:
-        if estimator.state.any():
-            raise ValueError("its guard has a record already (GuardedEstimator.state); the C "
-                             "controller's guard starts empty: export before it runs")
-        estimator = estimator.estimator
-    if not hasattr(estimator, "save"):
-        raise ValueError(f"its estimator {type(estimator).__name__} is not an EMRAN")
-    return kind, guarded, estimator
 
 
 def write_deployable(folder: Path, controllers: dict) -> dict:

@@ -50,13 +50,14 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from emran.control.deployed import ESTIMATOR_KINDS
+from emran.control.smc import OUTSIDE_RULES
+
 __all__ = ["ESTIMATOR_KINDS", "FORMAT", "MAX_JOINTS", "ControllerSettings"]
 
 FORMAT, VERSION = "emran-smc-settings", 2
 READS = (1, 2)
 """Versions read: 1 had no ``guarded`` (every version-1 file is unguarded)."""
-ESTIMATOR_KINDS = ("none", "tde", "nn", "tde+nn")
-OUTSIDE_RULES = ("paper", "zero")
 _KEYS = ("T", "Lambda", "alpha", "theta", "rho_s", "g_M", "rho_g", "U_M", "estimator", "outside",
          "guarded")
 _OPTIONAL = ("outside", "guarded")

@@ -27,16 +27,9 @@ import math
 import numpy as np
 from numba import njit
 
-from emran.control import (
-    GUARD_WINDOW,
-    DelayResidualEstimator,
-    GuardedEstimator,
-    SlidingModeController,
-    TimeDelayEstimator,
-    law,
-)
-from emran.control.law import HIST_ROWS, LAW_ROWS, ROW_CHI, ROW_N, ROW_N_HAT, ROW_U_OUT
-from emran.network import EMRAN, kernels
+from emran.control import SlidingModeController
+from emran.control.deployed import DeployedController, c_estimator, step_c
+from emran.network import EMRAN
 from emran.network.kernels import CAPACITY, N_NEURONS
 from emran.robots import AnalyticPlant
 from emran.robots.analytic import integrate_into, stribeck_table
@@ -44,12 +37,10 @@ from emran.robots.lumped import lumped_parameters
 from emran.robots.nominal import drift_and_input_into
 from emran.robots.plant import saturate_into
 from emran.robots.sensors import NOISE_BLOCK, SensorModel, readings_into
-from emran.sim import SimulationResult, network_of
+from emran.sim import SimulationResult
 
 __all__ = ["CompiledFallback", "compilations", "compiled_supported", "simulate_compiled"]
 
-# how the loop estimates n_hat(k): none, n(k-1), h(chi(k)), n(k-1) + h(chi(k))
-NO_ESTIMATE, DELAY, NETWORK, DELAY_NETWORK = 0, 1, 2, 3
 # why the loop returned: the run is done, the law falls back, the network needs room
 DONE, FALLBACK, FULL = 0, 1, 2
 
@@ -66,129 +57,39 @@ def compilations() -> int:
     return int(sum(_loop.stats.cache_misses.values()))
 
 
-def _compiled_network(estimator) -> bool:
-    """Whether ``estimator`` is a 6-input, 2-output EMRAN on the C backend, whose step the
-    loop calls (one on the numpy reference runs in :func:`simulate`)."""
-    return (type(estimator) is EMRAN and estimator.backend == "c"
-            and estimator.n_inputs == 6 and estimator.n_outputs == 2)
-
-
-def _unguarded(estimator):
-    """(the estimator inside a :class:`~emran.control.GuardedEstimator`, the guard's state
-    array), or (``estimator``, None) when it is not one."""
-    if type(estimator) is GuardedEstimator and estimator.n_outputs == 2:
-        return estimator.estimator, estimator.state
-    return estimator, None
-
-
-def _estimator_kind(estimator) -> int | None:
-    """The loop's estimator code of ``estimator`` (None: the loop does not run it)."""
-    if estimator is None:
-        return NO_ESTIMATE
-    if type(estimator) is TimeDelayEstimator:
-        return DELAY
-    if _compiled_network(_unguarded(estimator)[0]):
-        return NETWORK
-    if (type(estimator) is DelayResidualEstimator
-            and _compiled_network(_unguarded(estimator.estimator)[0])):
-        return DELAY_NETWORK
-    return None
-
-
-def _guard_state(estimator):
-    """The state array of the estimator's :class:`~emran.control.GuardedEstimator` (shared:
-    the loop updates it in place), or None without one."""
-    if type(estimator) is DelayResidualEstimator:
-        estimator = estimator.estimator
-    return _unguarded(estimator)[1]
-
-
 def compiled_supported(plant_kind: str, controller) -> bool:
-    """Whether :func:`simulate_compiled` runs ``controller`` on the plant ``plant_kind`` (the
-    loop calls the C library's step, so never without it: :mod:`emran.network.kernels`)."""
-    return (kernels.learn is not None and law.surface_c is not None and plant_kind == "analytic"
+    """Whether :func:`simulate_compiled` runs ``controller`` on the plant ``plant_kind``: the
+    analytic 2-link plant, and a sliding mode controller the C library runs
+    (:func:`~emran.control.deployed.c_estimator`) whose network, if any, steps on the C (never
+    without the extension)."""
+    if not (step_c is not None and plant_kind == "analytic"
             and type(controller) is SlidingModeController and controller.n_joints == 2
-            and hasattr(controller.model, "theta")
-            and _estimator_kind(controller.estimator) is not None)
-
-
-@njit(cache=True, error_model="numpy")
-def _estimate(kind, chi, chi_prev, has_pair, n_meas, c_learn, c_predict, handle, ist, target,
-              learned, n_hat, guarded, guard):
-    """SlidingModeController._estimate in the loop: learn (chi(k-1), n(k-1)) of (33) if
-    there is a pair, then n_hat(k) into ``n_hat``; False where the controller would fall back
-    (the learner refused the pair or the estimate is not finite). With ``guarded``, the
-    GuardedEstimator's rules on its state ``guard`` = [m_1, m_2, gated, mean square error of
-    h, of 0]: the output clipped to +-m (m widened by each target learned), 0 after a gated
-    pair or while h's running mean square error is not below 0's."""
-    if kind == DELAY:
-        # TimeDelayEstimator: n_hat(k) = the last n entries of chi(k), n(k-1)
-        n_hat[0], n_hat[1] = chi[4], chi[5]
-        return True
-    if kind == NO_ESTIMATE:
-        return True
-    for j in range(2):
-        # DelayResidualEstimator learns y - n(k-2), the residual of chi(k-1)'s delayed term
-        target[j] = n_meas[j] - (chi_prev[4 + j] if kind == DELAY_NETWORK else 0.0)
-    if has_pair:
-        code = c_learn(handle.ctypes.data, ist.ctypes.data, chi_prev.ctypes.data,
-                     target.ctypes.data, learned.ctypes.data)
-        if code < 0:
-            return False
-        if guarded:
-            gated = (code & 2) != 0  # the LearnStep's gated bit
-            guard[2] = 1.0 if gated else 0.0
-            if not gated:
-                for j in range(2):
-                    guard[j] = max(guard[j], abs(target[j]))
-            e2, y2 = 0.0, 0.0
-            for j in range(2):  # learned[1] is the pair's error before the update
-                e2 += learned[1, j] * learned[1, j]
-                y2 += target[j] * target[j]
-            guard[3] += (1.0 / GUARD_WINDOW) * (e2 - guard[3])
-            guard[4] += (1.0 / GUARD_WINDOW) * (y2 - guard[4])
-    if not c_predict(handle.ctypes.data, ist.ctypes.data, chi.ctypes.data, n_hat.ctypes.data):
+            and hasattr(controller.model, "theta")):
         return False
-    if guarded:
-        for j in range(2):
-            if not math.isfinite(n_hat[j]):
-                return False  # the guard's check of h(chi) (a ValueError in simulate())
-        trusted = guard[2] == 0.0 and guard[3] < guard[4]
-        for j in range(2):
-            n_hat[j] = min(max(n_hat[j], -guard[j]), guard[j]) if trusted else 0.0
-    if kind == DELAY_NETWORK:
-        for j in range(2):
-            if not math.isfinite(n_hat[j]):
-                return False  # the wrapper's check of h(chi) (a ValueError in simulate())
-            n_hat[j] = chi[4 + j] + n_hat[j]
-    return True
+    try:
+        _, _, network = c_estimator(controller, fresh_guard=False)
+    except ValueError:
+        return False
+    return network is None or (type(network) is EMRAN and network.backend == "c")
 
 
 @njit(cache=True, error_model="numpy")
-def _loop(k0, n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_step, drop_step,
-          gain, n_sub, amp, omega, phase, coulomb, stribeck, smoothing, inductance, locked,
-          plant_limit,
-          noise_std, resolution, draws, offsets, theta_nominal, Lambda, alpha, g_norm, rho_s,
-          gains, outside_paper, limit, kind, guarded, guard, c_surface, c_switching, c_learn,
-          c_predict, handle, ist, can_grow, x, meas, history, g_prev, chi, flags, q_log, qd_log,
-          qm_log, qdm_log, u_log, sigma_log, inside_log, n_log, n_hat_log, neurons_log):
+def _loop(k0, n_steps, q_rows, dt, theta_free, theta_payload, payload_step, drop_step, gain,
+          n_sub, amp, omega, phase, coulomb, stribeck, smoothing, inductance, locked,
+          plant_limit, noise_std, resolution, draws, offsets, theta_nominal, networked, c_step,
+          smc, net, ist, can_grow, x, meas, q_log, qd_log, qm_log, qdm_log, u_log, sigma_log,
+          inside_log, n_log, n_hat_log, neurons_log):
     """The loop of :func:`emran.sim.simulate` over the kernels from sample ``k0``, carrying
-    its state in ``x`` (the plant's), ``meas`` (the readings of sample k0), ``history``,
-    ``g_prev``, ``chi`` (chi(k-1)) and ``flags`` (started, a pair to learn). Returns (k, why):
-    (n_steps, DONE); (k, FALLBACK) at the first sample k where the law or the learner would
-    fall back (a fault, :data:`emran.control.smc.FAULTS`); (k + 1, FULL) after a sample k
-    whose step filled the network (the caller makes room and resumes at k + 1).
+    the plant's state in ``x`` and the readings of sample k0 in ``meas``; the controller is the
+    C one (``c_step`` on ``smc``, its learner ``net`` on the int buffer ``ist``), which keeps
+    its own history. Returns (k, why): (n_steps, DONE); (k, FALLBACK) at the first sample k
+    where the law or the learner would fall back (a fault, :data:`emran.control.smc.FAULTS`);
+    (k + 1, FULL) after a sample k whose step filled the network (the caller makes room and
+    resumes at k + 1).
     """
-    out = np.empty((LAW_ROWS, 2))
-    scratch = np.empty(2 * 2 + 3 * 2)  # the law's (emran.h's EMRAN_LAW_SCRATCH(2))
-    norm = np.empty(1)
-    saturated = np.empty(1, dtype=np.int64)
     f = np.empty(2)
     g = np.empty((2, 2))
-    n_hat = np.zeros(2)
-    chi_now = np.empty(6)
-    target = np.empty(2)
-    learned = np.empty((2, 2))
+    diag = np.empty(3 * 2 + 2)  # u, n(k-1), n_hat(k), ||sigma~||, inside
     applied = np.empty(2)
     h = dt / n_sub
     for k in range(k0, n_steps):
@@ -196,41 +97,25 @@ def _loop(k0, n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_s
         qm, qdm = meas[0], meas[1]
         if not drift_and_input_into(theta_nominal, qm, qdm, f, g):
             return k, FALLBACK
-        # the C law through its pointers (emran.control.law): q_rows[k:k + 3] is contiguous
-        if c_surface(2, qm.ctypes.data, qdm.ctypes.data, q_rows[k:k + 3].ctypes.data,
-                     f.ctypes.data, g.ctypes.data, history.ctypes.data, g_prev.ctypes.data,
-                     flags[0], Lambda.ctypes.data, alpha, dt, g_norm, out.ctypes.data,
-                     norm.ctypes.data, scratch.ctypes.data) != 0:
+        # the C controller through its pointer (q_rows[k:k + 3] is contiguous); any fallback
+        # of the step is one simulate() takes in Python
+        if c_step(smc, net, ist.ctypes.data, qm.ctypes.data, qdm.ctypes.data,
+                  q_rows[k:k + 3].ctypes.data, f.ctypes.data, g.ctypes.data,
+                  diag.ctypes.data) != 0:
             return k, FALLBACK
-        sigma_norm = norm[0]
-        inside = sigma_norm <= rho_s
-        for i in range(3):  # chi(k) of (33): the rows q_s(k), u_n(k-1), n(k-1)
-            chi_now[2 * i], chi_now[2 * i + 1] = out[ROW_CHI + i, 0], out[ROW_CHI + i, 1]
-        learns = kind >= NETWORK and flags[1] == 1
-        if not _estimate(kind, chi_now, chi, learns, out[ROW_N], c_learn, c_predict, handle,
-                         ist, target, learned, n_hat, guarded, guard):
-            return k, FALLBACK
-        if c_switching(2, qdm.ctypes.data, f.ctypes.data, g.ctypes.data, n_hat.ctypes.data,
-                       1 if inside else 0, sigma_norm, rho_s, gains.ctypes.data,
-                       1 if outside_paper else 0, dt,
-                       limit.ctypes.data, out.ctypes.data, history.ctypes.data,
-                       g_prev.ctypes.data, saturated.ctypes.data, scratch.ctypes.data) != 0:
-            return k, FALLBACK
-        flags[0], flags[1] = 1, 1
-        chi[:] = chi_now
         for j in range(2):
             q_log[k, j] = x[j]
             qd_log[k, j] = x[2 + j]
             qm_log[k, j] = qm[j]
             qdm_log[k, j] = qdm[j]
-            u_log[k, j] = out[ROW_U_OUT, j]
-            n_log[k, j] = out[ROW_N, j]
-            n_hat_log[k, j] = out[ROW_N_HAT, j]
-        sigma_log[k] = sigma_norm
-        inside_log[k] = inside
-        if kind >= NETWORK:
+            u_log[k, j] = diag[j]
+            n_log[k, j] = diag[2 + j]
+            n_hat_log[k, j] = diag[4 + j]
+        sigma_log[k] = diag[6]
+        inside_log[k] = diag[7] != 0.0
+        if networked:
             neurons_log[k] = ist[N_NEURONS]
-        if not saturate_into(out[ROW_U_OUT], plant_limit, applied):
+        if not saturate_into(diag[:2], plant_limit, applied):
             return k, FALLBACK
         # the amplifier scales the held command (its gain is out of the motor's theta)
         for j in range(2):
@@ -239,7 +124,7 @@ def _loop(k0, n_steps, q_rows, qd_rows, dt, theta_free, theta_payload, payload_s
         integrate_into(theta, x, applied, k * dt, h, n_sub, amp, omega, phase, coulomb,
                        stribeck, smoothing, inductance, locked)
         readings_into(x[:2], x[2:4], noise_std, resolution, draws, k + 1, offsets, meas)
-        if learns and can_grow and ist[N_NEURONS] == ist[CAPACITY]:
+        if networked and can_grow and ist[N_NEURONS] == ist[CAPACITY]:
             return k + 1, FULL
     return n_steps, DONE
 
@@ -293,43 +178,33 @@ def simulate_compiled(params, uncertainty, seed: int, controller, reference,
     amp, omega, phase = unc.disturbance_arrays()
     noise_std, resolution, draws, offsets = _sensor_arrays(unc, seed, n_steps + 1)
     q_rows = np.concatenate((reference.q, reference.q_ahead))
-    qd_rows = np.concatenate((reference.qd, reference.qd_ahead))
     logs = [np.full((n_steps, 2), np.nan) for _ in range(7)]
     sigma = np.full(n_steps, np.nan)
     inside = np.zeros(n_steps, dtype=np.bool_)
     neurons = np.full(n_steps, -1, dtype=np.int64)
-    # the loop's carried state: as after plant.reset() and controller.reset()
+    # the loop's carried state: as after plant.reset(); the C controller starts as after
+    # controller.reset(), with the guard's record copied in
     x = np.zeros(6)
     x[0], x[1] = reference.q[0, 0], reference.q[0, 1]
     meas = np.empty((2, 2))
     readings_into(x[:2], x[2:4], noise_std, resolution, draws, 0, offsets, meas)
-    history, g_prev = np.zeros((HIST_ROWS, 2)), np.zeros((2, 2))
-    chi, flags = np.zeros(6), np.zeros(2, dtype=np.int64)
-    network = network_of(controller)
-    fixed = (n_steps, q_rows, qd_rows, float(dt), lumped_parameters(motor),
+    deployed = DeployedController(controller)
+    network = deployed.network
+    fixed = (n_steps, q_rows, float(dt), lumped_parameters(motor),
              lumped_parameters(motor, unc.payload_mass), payload_step, drop_step,
              float(gain), plant.substeps, gain * amp, omega, phase,
              np.array(unc.coulomb_friction), stribeck_table(unc), plant.smoothing,
              np.array(unc.armature_inductance), np.zeros(2), float(plant.voltage_limit),
-             noise_std, resolution, draws, offsets, controller.model.theta, controller.Lambda,
-             controller.alpha, controller.g_norm, controller.rho_s, controller.theta,
-             controller.outside == "paper", controller.voltage_limit,
-             _estimator_kind(controller.estimator))
-    guard = _guard_state(controller.estimator)
-    guarded = guard is not None
-    guard = guard if guarded else np.zeros(5)
+             noise_std, resolution, draws, offsets, controller.model.theta, network is not None)
+
     def resume(k):
-        if network is None:
-            handle, ist = np.zeros(1), np.zeros(max(N_NEURONS, CAPACITY) + 1, dtype=np.int64)
-        else:
-            handle, ist = network.kernel_handle()
+        smc, net, ist = deployed.pointers()
         # asked at every resume: after the last make_room the buffers hold the whole capacity
         can_grow = network is not None and network.buffers_can_grow
-        # the C entry points are arguments, not globals: numba caches the loop then, and
-        # calls them through the pointers it is given
-        return _loop(k, *fixed, guarded, guard, law.surface_c, law.switching_c, kernels.learn,
-                     kernels.predict, handle, ist, can_grow, x, meas, history, g_prev, chi,
-                     flags, *logs[:5], sigma, inside, *logs[5:], neurons)
+        # the C entry point is an argument, not a global: numba caches the loop then, and
+        # calls it through the pointer it is given
+        return _loop(k, *fixed, step_c, smc, net, ist, can_grow, x, meas, *logs[:5], sigma,
+                     inside, *logs[5:], neurons)
 
     k, why = resume(0)
     while why == FULL:  # the step before k filled the network: learn_one's reallocation
@@ -337,6 +212,7 @@ def simulate_compiled(params, uncertainty, seed: int, controller, reference,
         k, why = resume(k)
     if why == FALLBACK:
         raise CompiledFallback(f"the law falls back at sample {k}: simulate() runs it")
+    deployed.guard_back()
     q, qd, q_meas, qd_meas, u, n_meas, n_hat = logs
     return SimulationResult(
         time=reference.time.copy(), q=q, qd=qd, q_measured=q_meas, qd_measured=qd_meas,
