@@ -11,7 +11,7 @@ from emran.cli import main
 from emran.control import SlidingModeController
 from emran.export.learner_file import read_learner, write_learner
 from emran.export.settings import ControllerSettings
-from emran.network import EMRAN
+from emran.network import EMRAN, EMRANConfig
 from emran.robots import AnalyticPlant, ArmParameters, NominalModel, Uncertainty
 from emran.sim import simulate
 from emran.study.controllers import network_config
@@ -66,6 +66,36 @@ def test_header_state_round_trips_and_continues(trained, tmp_path):
     net.save(tmp_path / "after.npz")
     _, _, after = read_learner(tmp_path / "after.npz")
     for key, value in after.items():
+        assert np.array_equal(value, c_net.arrays()[key]), key
+
+
+@pytest.mark.parametrize("preset", ["online", "trajectory"])
+def test_a_later_format_learner_exports_whole_and_continues(trained, tmp_path, preset):
+    """Formats 3-5 through the header: the tail, the input statistics, the per-output tail
+    blocks and the q ceiling are written into C and read back exactly, then learn as the
+    Python."""
+    folder, net, *_ = trained
+    later = EMRAN(6, 2, getattr(EMRANConfig, preset)(max_neurons=24), seed=0)
+    rng = np.random.default_rng(3)
+    X = rng.normal(0.0, 0.3, (600, 6))
+    later.partial_fit(X, np.c_[np.sin(X[:, 0]) + X[:, 3], X[:, 1] * X[:, 2]])
+    assert later.n_neurons > 0 and later.config.linear_tail
+    (tmp_path / "src").mkdir()
+    later.save(tmp_path / "src" / "net.npz")
+    (tmp_path / "src" / "smc.json").write_text((folder / "smc.json").read_text())
+    out = _export(tmp_path / "src", tmp_path / "out")
+    _, c_net, _ = attach(out, tmp_path, later.config)
+    _, _, saved = read_learner(tmp_path / "src" / "net.npz")
+    assert "tail" in saved and "input_stats" in saved
+    back = c_net.arrays()
+    for key, value in saved.items():
+        assert np.array_equal(value, back[key]), key
+    for _ in range(300):
+        x, y = rng.normal(0.0, 0.3, 6), rng.normal(0.0, 0.1, 2)
+        step = later.learn_one(x, y)
+        assert c_net.learn_one(x, y) == int(step.grew) + 2 * int(step.gated) + 4 * step.pruned
+    later.save(tmp_path / "after.npz")
+    for key, value in read_learner(tmp_path / "after.npz")[2].items():
         assert np.array_equal(value, c_net.arrays()[key]), key
 
 

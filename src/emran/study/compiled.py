@@ -1,21 +1,23 @@
-"""The compiled closed loop for sweeps: plant, sensors, sliding mode law and learner in one
-numba loop.
+"""The compiled closed loop for sweeps: plant, sensors and the deployed controller in one numba
+loop.
 
 :func:`simulate` runs the arm sample by sample in Python, calling a compiled kernel for each
 part (the controller's law, the nominal model, the plant's RK4, the sensors, the learner's
 step); most of a run's time is the Python between them. :func:`simulate_compiled` runs the
-same kernels, in the same order, inside one compiled loop, for the analytic plant and the
+plant's and the sensors' kernels inside one compiled loop, and as the controller the C one an
+exported controller runs (``emran_smc_step``, :class:`~emran.control.deployed.DeployedController`:
+the law, the time-delay estimate, the network and its guard), for the analytic plant and the
 sliding mode law without an estimator (``SMC``), with the time-delay estimate (``TDE-SMC``),
 with an EMRAN network (``NN-SMC``) or with the time-delay estimate plus a network that learns
-its residual (``TDE+NN-SMC``): the same arithmetic, so the same samples
-(``tests/study/test_study_compiled.py`` checks every sample against :func:`simulate`). The sensor
+its residual (``TDE+NN-SMC``). The same arithmetic as :func:`simulate`'s, so the same samples
+(``tests/study/test_study_compiled.py`` checks every sample against :func:`simulate`, whose
+estimators and guard are the Python ones: the C's are checked against them there). The sensor
 noise is drawn beforehand from the plant's generator in the blocks the plant draws it in, so
 the stream is the same.
 
-The network's state stays in the buffers of its :class:`~emran.EMRAN`, which the loop steps
-through the C library's entry points (:meth:`~emran.EMRAN.kernel_handle`, the contract of
-:mod:`emran.network.kernels`: the same C as ``learn_one`` and as the exported controller's):
-the loop learns in them in place, and returns to Python only when a step fills the network's
+The network's state stays in the buffers of its :class:`~emran.EMRAN`, which the C controller
+steps (:meth:`~emran.EMRAN.kernel_handle`, the contract of :mod:`emran.network.kernels`): it
+learns in them in place, and the loop returns to Python only when a step fills the network's
 capacity (:meth:`~emran.EMRAN.make_room`, then the loop resumes from the next sample), so the
 network after the run is the one :func:`simulate` leaves.
 """
