@@ -324,20 +324,31 @@ static int number(PyObject *o, double *v, const char *name)
     return 0;
 }
 
+/* The first argument of a law call, with the argument count checked (`usage` the message): a
+ * float64 vector whose size is the joint count *n; NULL with an exception if either is wrong. */
+static const double *joints(PyObject *const *args, Py_ssize_t nargs, Py_ssize_t want,
+                            const char *usage, const char *name, npy_intp *n)
+{
+    if (nargs != want) {
+        PyErr_SetString(PyExc_TypeError, usage);
+        return NULL;
+    }
+    const double *v = array(args[0], NPY_FLOAT64, 1, 0, name);
+    if (v)
+        *n = PyArray_SIZE((PyArrayObject *)args[0]);
+    return v;
+}
+
 /* law_surface(q, qd, q_ref, f, g, history, g_prev, started, lambda, alpha, dt, g_norm, out,
  * scratch) -> (code, ||sigma~||): emran_law_surface for n = q.size joints (emran.h); q_ref
  * (3, n), history (5, n), out (12, n), scratch EMRAN_LAW_SCRATCH(n). */
 static PyObject *law_surface(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    if (nargs != 14) {
-        PyErr_SetString(PyExc_TypeError, "law_surface(q, qd, q_ref, f, g, history, g_prev, "
-                        "started, lambda, alpha, dt, g_norm, out, scratch)");
-        return NULL;
-    }
-    const double *q = array(args[0], NPY_FLOAT64, 1, 0, "q");
+    npy_intp n = 0;
+    const double *q = joints(args, nargs, 14, "law_surface(q, qd, q_ref, f, g, history, g_prev, "
+                             "started, lambda, alpha, dt, g_norm, out, scratch)", "q", &n);
     if (!q)
         return NULL;
-    npy_intp n = PyArray_SIZE((PyArrayObject *)args[0]);
     const double *qd = array(args[1], NPY_FLOAT64, n, 0, "qd");
     const double *q_ref = qd ? array(args[2], NPY_FLOAT64, 3 * n, 0, "q_ref") : NULL;
     const double *f = q_ref ? array(args[3], NPY_FLOAT64, n, 0, "f") : NULL;
@@ -366,15 +377,12 @@ static PyObject *law_surface(PyObject *self, PyObject *const *args, Py_ssize_t n
  * history, g_prev, scratch) -> (code, saturated): emran_law_switching for n = qd.size joints. */
 static PyObject *law_switching(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    if (nargs != 15) {
-        PyErr_SetString(PyExc_TypeError, "law_switching(qd, f, g, n_hat, inside, norm, rho_s, "
-                        "theta, outside_paper, dt, limit, out, history, g_prev, scratch)");
-        return NULL;
-    }
-    const double *qd = array(args[0], NPY_FLOAT64, 1, 0, "qd");
+    npy_intp n = 0;
+    const double *qd = joints(args, nargs, 15, "law_switching(qd, f, g, n_hat, inside, norm, "
+                              "rho_s, theta, outside_paper, dt, limit, out, history, g_prev, "
+                              "scratch)", "qd", &n);
     if (!qd)
         return NULL;
-    npy_intp n = PyArray_SIZE((PyArrayObject *)args[0]);
     const double *f = array(args[1], NPY_FLOAT64, n, 0, "f");
     const double *g = f ? array(args[2], NPY_FLOAT64, n * n, 0, "g") : NULL;
     const double *n_hat = g ? array(args[3], NPY_FLOAT64, n, 0, "n_hat") : NULL;

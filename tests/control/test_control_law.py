@@ -133,3 +133,23 @@ def test_without_the_extension_the_controller_runs_the_reference(monkeypatch):
     finally:
         monkeypatch.undo()
         importlib.reload(law)
+
+
+@pytest.mark.parametrize("position, bad, error", [
+    (1, np.zeros(1), r"qd must have at least 2 entries, got 1"),
+    (2, np.zeros((3, 2), dtype=np.float32), r"q_ref must be a C-contiguous float64 array"),
+    (5, [0.0] * 10, r"history must be a numpy array"),
+    (12, np.zeros((12, 2))[:, ::2], r"out must be a C-contiguous writeable float64"),
+    (13, np.zeros(3), r"scratch must have at least 10 entries, got 3"),
+])
+def test_the_extension_checks_each_argument_before_it_computes(position, bad, error):
+    out = np.full((law.LAW_ROWS, 2), 7.0)
+    args = [np.zeros(2), np.zeros(2), np.zeros((3, 2)), np.zeros(2), 10.0 * np.eye(2),
+            np.zeros((law.HIST_ROWS, 2)), np.eye(2), False, LAMBDA, 0.5, T, 12.0, out,
+            law.scratch(2)]
+    args[position] = bad
+    with pytest.raises((TypeError, ValueError), match=error):
+        law.surface(*args)
+    assert (out == 7.0).all()  # nothing written
+    with pytest.raises(TypeError, match=r"law_surface\(q, qd"):
+        law.surface(*args[:13])
