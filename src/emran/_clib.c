@@ -37,9 +37,9 @@ static void *array(PyObject *o, int type, npy_intp size, int writeable, const ch
         return NULL;
     }
     PyArrayObject *a = (PyArrayObject *)o;
-    if (PyArray_TYPE(a) != type || !PyArray_IS_C_CONTIGUOUS(a)
+    if (PyArray_TYPE(a) != type || !PyArray_IS_C_CONTIGUOUS(a) || !PyArray_ISALIGNED(a)
         || (writeable && !PyArray_ISWRITEABLE(a))) {
-        PyErr_Format(PyExc_TypeError, "%s must be a C-contiguous%s %s array", name,
+        PyErr_Format(PyExc_TypeError, "%s must be an aligned C-contiguous%s %s array", name,
                      writeable ? " writeable" : "", type == NPY_FLOAT64 ? "float64" : "int64");
         return NULL;
     }
@@ -67,6 +67,10 @@ static int64_t *get_ist(PyObject *o, const handle *h)
             PyErr_SetString(PyExc_ValueError, "ist is shorter than the handle's slots");
             return NULL;
         }
+    if (ist[h->where[0]] < 0 || ist[h->where[0]] > h->net.cfg.max_neurons) {
+        PyErr_SetString(PyExc_ValueError, "ist holds more neurons than the handle's capacity");
+        return NULL;
+    }
     return ist;
 }
 
@@ -472,6 +476,10 @@ static PyObject *smc_guard(PyObject *self, PyObject *const *args, Py_ssize_t nar
         return NULL;
     }
     emran_smc *c = array(args[0], NPY_FLOAT64, (sizeof(emran_smc) + 7) / 8, 1, "smc");
+    if (c && (c->set.n_joints < 1 || c->set.n_joints > EMRAN_MAX_JOINTS)) {
+        PyErr_SetString(PyExc_ValueError, "smc is not a controller set up by smc_init");
+        return NULL;
+    }
     int into = c ? PyObject_IsTrue(args[2]) : -1;
     double *guard = into >= 0 ? array(args[1], NPY_FLOAT64, c->set.n_joints + 3, !into, "guard")
                               : NULL;
@@ -564,10 +572,6 @@ PyMODINIT_FUNC PyInit__clib(void)
                                       PyLong_FromVoidPtr((void *)learn_raw)) < 0
                 || PyModule_AddObject(mod, "PREDICT_ADDRESS",
                                       PyLong_FromVoidPtr((void *)predict_raw)) < 0
-                || PyModule_AddObject(mod, "SURFACE_ADDRESS",
-                                      PyLong_FromVoidPtr((void *)emran_law_surface)) < 0
-                || PyModule_AddObject(mod, "SWITCHING_ADDRESS",
-                                      PyLong_FromVoidPtr((void *)emran_law_switching)) < 0
                 || PyModule_AddObject(mod, "SMC_STEP_ADDRESS",
                                       PyLong_FromVoidPtr((void *)smc_step_raw)) < 0
                 || PyModule_AddIntConstant(mod, "SMC_FLOATS", (sizeof(emran_smc) + 7) / 8) < 0

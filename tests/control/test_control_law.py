@@ -129,7 +129,8 @@ def test_without_the_extension_the_controller_runs_the_reference(monkeypatch):
     monkeypatch.setattr(clib, "extension", lambda: None)
     reference = importlib.reload(law)
     try:
-        assert reference.surface is reference.reference_surface and reference.surface_c is None
+        assert reference.surface is reference.reference_surface
+        assert reference.switching is reference.reference_switching
     finally:
         monkeypatch.undo()
         importlib.reload(law)
@@ -137,9 +138,9 @@ def test_without_the_extension_the_controller_runs_the_reference(monkeypatch):
 
 @pytest.mark.parametrize("position, bad, error", [
     (1, np.zeros(1), r"qd must have at least 2 entries, got 1"),
-    (2, np.zeros((3, 2), dtype=np.float32), r"q_ref must be a C-contiguous float64 array"),
+    (2, np.zeros((3, 2), dtype=np.float32), r"q_ref must be an aligned C-contiguous float64 array"),
     (5, [0.0] * 10, r"history must be a numpy array"),
-    (12, np.zeros((12, 2))[:, ::2], r"out must be a C-contiguous writeable float64"),
+    (12, np.zeros((12, 2))[:, ::2], r"out must be an aligned C-contiguous writeable float64"),
     (13, np.zeros(3), r"scratch must have at least 10 entries, got 3"),
 ])
 def test_the_extension_checks_each_argument_before_it_computes(position, bad, error):

@@ -157,7 +157,9 @@ def test_the_learner_refuses_a_step_that_would_keep_a_non_finite_value(lib, chan
         net.learn_one(np.array(x), np.array([50.0]))
     after = net.arrays()
     assert all(np.array_equal(before[k], after[k]) for k in before) and _finite_state(net)
-    assert net.learn_one(np.array([0.1, 0.1]), np.array([0.5])) >= 0  # and learns on
+    # and learns on (x within the scaled range: 0.1 / 1e-300 is 1e299 from the origin's neuron,
+    # whose squared distance overflows, which the learner refuses too)
+    assert net.learn_one(np.array([0.0, 0.1]), np.array([0.5])) >= 0
 
 
 def test_a_history_that_overflows_the_law_is_dropped_and_the_sample_taken_as_a_first_step(lib):

@@ -141,11 +141,11 @@ def _bound():
 
 
 @pytest.mark.parametrize("argument, bad, error", [
-    ("x", np.zeros(2, dtype=np.float32), r"x must be a C-contiguous float64 array"),
+    ("x", np.zeros(2, dtype=np.float32), r"x must be an aligned C-contiguous float64 array"),
     ("x", np.zeros(1), r"x must have at least 2 entries, got 1"),
     ("x", [0.0, 0.0], r"x must be a numpy array"),
     ("out", np.zeros(3), r"out must have at least 4 entries, got 3"),
-    ("out", np.zeros((2, 4))[:, ::2], r"out must be a C-contiguous writeable float64"),
+    ("out", np.zeros((2, 4))[:, ::2], r"out must be an aligned C-contiguous writeable float64"),
     ("ist", np.zeros(3, dtype=np.int64), r"ist is shorter than the handle's slots"),
 ])
 def test_the_extension_checks_each_argument_before_it_steps(argument, bad, error):
@@ -206,3 +206,26 @@ def test_the_public_entry_points_step_as_learn_one():
     assert kernels.predict(handle.ctypes.data, ist.ctypes.data, X[0].ctypes.data,
                            prediction.ctypes.data)
     np.testing.assert_array_equal(prediction, a.predict_one(X[0]))
+
+
+@pytest.mark.parametrize("backend", ["c", "numpy"])
+@pytest.mark.parametrize("relative, trained, x", [(False, True, 1e160), (True, True, 1e160),
+                                                  (True, False, 2e154)],
+                         ids=["distances", "distances-relative", "statistics"])
+def test_an_input_whose_distances_or_statistics_overflow_is_refused(backend, relative, trained,
+                                                                     x):
+    """Each squared distance of (6) overflows (x = 1e160 against trained neurons), or, with
+    relative thresholds, the running variance would (x = 2e154 into a learner with no neuron
+    yet: (2e154)^2 overflows): refused with nothing changed, and the learner grows on after."""
+    X, Y = stream(9, 200)
+    net = EMRAN(2, 2, EMRANConfig.paper(relative_thresholds=relative), backend=backend)
+    if trained:
+        net.partial_fit(X, Y)
+        assert net.n_neurons > 0
+    before = {k: v.copy() for k, v in net._arrays().items()}
+    with pytest.raises(ArithmeticError):
+        net.learn_one(np.array([x, 0.0]), np.array([0.1, 0.1]))
+    for key, value in net._arrays().items():
+        np.testing.assert_array_equal(value, before[key], err_msg=key)
+    grown = sum(net.learn_one(x, y + 3.0).grew for x, y in zip(*stream(10, 200), strict=True))
+    assert grown > 0 and all(np.isfinite(v).all() for v in net._arrays().values())

@@ -20,6 +20,7 @@ from emran.control.estimators import (
     TimeDelayEstimator,
 )
 from emran.control.smc import OUTSIDE_RULES, SlidingModeController
+from emran.network import EMRAN
 
 __all__ = ["ESTIMATOR_KINDS", "DeployedController", "c_estimator", "step_c"]
 
@@ -57,7 +58,7 @@ def c_estimator(controller, fresh_guard: bool = True) -> tuple[str, bool, object
             raise ValueError("its guard has a record already (GuardedEstimator.state); the C "
                              "controller's guard starts empty: export before it runs")
         estimator = estimator.estimator
-    if not hasattr(estimator, "save"):
+    if type(estimator) is not EMRAN:  # a wrapper (Standardized, say) changes what h is
         raise ValueError(f"its estimator {type(estimator).__name__} is not an EMRAN")
     return kind, guarded, estimator
 

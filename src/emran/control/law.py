@@ -1,8 +1,7 @@
 """The sliding mode law (25), (28)-(33) of one sample, written once: ``emran_law_surface`` and
 ``emran_law_switching`` of the C library (``emran/export/c/emran_smc.c``, the law ``emran
-export`` ships), which :class:`~emran.control.SlidingModeController` calls through the
-extension (:func:`surface`, :func:`switching`) and the sweeps' compiled loop as ctypes
-functions (:data:`surface_c`, :data:`switching_c`).
+export`` ships, inside ``emran_smc_step``), which :class:`~emran.control.SlidingModeController`
+calls through the extension (:func:`surface`, :func:`switching`).
 
 - :func:`surface`: (28), (30), (29), (32), (25), (33) of sample k into the rows of ``out``;
   returns (code, ||sigma~(k)||).
@@ -17,7 +16,6 @@ one per equation; an install without the extension (no C compiler) runs them, co
 :func:`reference_surface` and :func:`reference_switching`, which the tests compare the C with.
 """
 
-import ctypes
 import math
 
 import numpy as np
@@ -28,7 +26,7 @@ __all__ = ["E_F", "E_G", "E_NHAT", "E_SINGULAR", "E_SURFACE", "E_UEQ", "E_UN", "
            "LAW_ROWS", "MODEL_CODES", "cancelling_term", "equivalent_control", "in_sector",
            "measured_uncertainty", "normalised_surface", "reaching_term", "reference_surface",
            "reference_switching", "scratch", "sliding_surface", "sliding_variable", "surface",
-           "surface_c", "switching", "switching_c"]
+           "switching"]
 
 # rows of a step's block (emran.h's EMRAN_ROW_*), n values each; chi(k) is the last three
 ROW_S, ROW_SIGMA, ROW_SIGMA_TILDE, ROW_N, ROW_N_HAT = 0, 1, 2, 3, 4
@@ -160,14 +158,3 @@ def reference_switching(qd, f, g, n_hat, inside, norm, rho_s, theta, outside_pap
 _C = clib.extension()
 surface = _C.law_surface if _C is not None else reference_surface
 switching = _C.law_switching if _C is not None else reference_switching
-if _C is None:
-    surface_c = switching_c = None
-else:
-    _P, _I, _D = ctypes.c_void_p, ctypes.c_int64, ctypes.c_double
-    surface_c = ctypes.CFUNCTYPE(ctypes.c_int, _I, _P, _P, _P, _P, _P, _P, _P, _I, _P, _D, _D,
-                                 _D, _P, _P, _P)(_C.SURFACE_ADDRESS)
-    switching_c = ctypes.CFUNCTYPE(ctypes.c_int, _I, _P, _P, _P, _P, _I, _D, _D, _P, _I, _D,
-                                   _P, _P, _P, _P, _P, _P)(_C.SWITCHING_ADDRESS)
-"""The C functions for a compiled caller (numba calls them in nopython mode): every array
-argument a pointer (``a.ctypes.data`` of a C-contiguous array), ``norm`` and ``saturated``
-one-element float64 / int64 arrays the result is written to; None without the extension."""

@@ -7,9 +7,10 @@ writes the learner's own buffers (``emran.network._state``), so a learner's stat
 whichever runs it.
 
 - :class:`CBackend` (``"c"``): the C library that ``emran export`` ships to a robot
-  (``emran/export/c``), compiled at install as ``emran._clib``; the compiled closed
-  loop of ``emran.study.compiled`` calls the same step (:mod:`emran.network.kernels`). It is
-  the one compiled implementation of the learner (PAPER-NOTES 35).
+  (``emran/export/c``), compiled at install as ``emran._clib``; the compiled closed loop of
+  ``emran.study.compiled`` runs the same step inside the C controller, and
+  :mod:`emran.network.kernels` hands it to a user's compiled code. It is the one compiled
+  implementation of the learner (PAPER-NOTES 35).
 - ``"numpy"``: the per-equation reference (``rbf``, ``growth``, ``pruning``, ``kalman``),
   run by ``EMRAN`` itself; no object here. The tests compare the C against it.
 
@@ -161,4 +162,6 @@ offset slot and the view's name."""
 
 def make(name, config, n_inputs, n_outputs):
     """The backend object of ``name`` ("c"; "numpy" has none: None)."""
+    if name not in BACKENDS:
+        raise ValueError(f"backend must be one of {BACKENDS}, got {name!r}")
     return None if name == "numpy" else CBackend(config, n_inputs, n_outputs)

@@ -36,7 +36,7 @@ output-weight filter, PAPER-NOTES 22, or the q ceiling relative to R, PAPER-NOTE
 [lambda_0, A, lambda_1, ..., lambda_L]) and ``P_blocks`` (L, m + 1, m + 1) over each neuron's
 [c_z, beta_z]. Format 3 for a field of :data:`V3_FIELDS`: format 2 plus the ``tail`` and
 ``input_stats`` arrays (``P_lambda0`` then the covariance of the whole linear part). Any other
-learner is saved as format 2, unchanged, so older readers and the C exporter still read it."""
+learner is saved as format 2, unchanged, so older readers still read it."""
 V3_FIELDS = ("linear_tail", "relative_thresholds", "scale_window")
 V4_FIELDS = ("joint_output_weights", "process_noise_ratio")
 V5_FIELDS = ("tail_per_output",)
@@ -49,12 +49,6 @@ def _changed_later_fields(config):
     """The fields of :data:`LATER_FIELDS` that ``config`` sets away from their defaults."""
     defaults = EMRANConfig()
     return [f for f in LATER_FIELDS if getattr(config, f) != getattr(defaults, f)]
-
-
-def later_fields(config) -> list[str]:
-    """``name=value`` of each field of ``config`` that only formats 3-5 hold: what a reader
-    of format 2 does not implement."""
-    return [f"{f}={getattr(config, f)!r}" for f in _changed_later_fields(config)]
 
 
 def format_version(config) -> int:
@@ -357,9 +351,7 @@ class EMRAN:
             y = as_vector(y, self._n, "y")
         out = np.empty((2, self._n))  # rows y_hat, e: a row costs less than a slice
         if self._kernel is not None:
-            # int: the same Python types in the LearnStep whether the kernel ran compiled
-            # (an int) or as Python under NUMBA_DISABLE_JIT (a numpy integer)
-            code = int(self._kernel.learn(x, y, out))
+            code = self._kernel.learn(x, y, out)
         else:
             check_finite(x, "x")
             check_finite(y, "y")
@@ -480,7 +472,8 @@ class EMRAN:
         """The reference step; returns the kernel's result code (negative: state unchanged)."""
         cfg, v, ist = self.config, self._v, self._is
         L, bias, W, C, S = self._active()
-        y_hat = rbf.predict(xs, bias, W, C, S, self._tail_or_none())  # (1)
+        with np.errstate(over="ignore"):  # a d^2 that overflows gives phi = 0, as in the C
+            y_hat = rbf.predict(xs, bias, W, C, S, self._tail_or_none())  # (1)
         e = y - y_hat
         out[0] = y_hat
         out[1] = e
@@ -488,11 +481,20 @@ class EMRAN:
             e2 = e @ e
         if not np.isfinite(e2):
             return -4
+        with np.errstate(over="ignore", invalid="ignore"):
+            r, d = gr.nearest_center(xs, C)  # (6), also the winner
+        if L and not np.isfinite(d):  # x so far from every centre that each d^2 overflows
+            return -3
+        if self._relative:  # an input ~1e155 from the mean: the statistics would stop growth
+            trial = v["stats"].copy()
+            with np.errstate(over="ignore", invalid="ignore"):
+                gr.update_input_statistics(trial, xs, self._cfg_f[_state.STATS_WEIGHT])
+            if not np.isfinite(trial).all():
+                return -3
         saved = self._fs.copy(), self._is.copy()  # the reference path restores by copy
         ist[N_ERRORS] = kf.push(v["err_ring"], ist[N_ERRORS], e2)
         with np.errstate(over="ignore"):  # two errors near the overflow: inf, as compiled
             e_rms = gr.rms_error(v["err_ring"], int(ist[N_ERRORS]))  # (5)
-        r, d = gr.nearest_center(xs, C)  # (6), also the winner
         if cfg.gate_probability is not None:
             if (self._innovation_statistic(xs, e, r) > self._cfg_f[_state.GATE]
                     and ist[N_GATE_RUN] < cfg.gate_patience):
@@ -522,7 +524,7 @@ class EMRAN:
         else:
             self._lms_numpy(xs, e, r)
         pruned = self._prune_numpy(xs) if cfg.pruning else 0
-        if self._relative:
+        if self._relative:  # finite: checked before the step
             gr.update_input_statistics(v["stats"], xs, self._cfg_f[_state.STATS_WEIGHT])
         return int(grew) + 4 * pruned + (self.n_neurons << 32)  # the kernel's result code
 
@@ -533,7 +535,7 @@ class EMRAN:
         S = np.diag(self._current_noise()) + H.T @ P_prior @ H
         try:
             return float(e @ cho_solve(cho_factor(S, lower=True), e))
-        except np.linalg.LinAlgError:
+        except (np.linalg.LinAlgError, ValueError):  # ValueError: an S that is not finite
             return np.inf
 
     def _current_noise(self):

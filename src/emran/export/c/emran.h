@@ -256,7 +256,8 @@ int emran_law_surface(int64_t n, const double *q, const double *qd, const double
  * (outside_paper = 1, PAPER-NOTES 2) or 0; u = sat(u_eq + u_n) at +-limit. Writes out's rows
  * N_HAT, U_N, U, U_OUT, then the history and g_prev (the sample becomes the previous one), and
  * *saturated. Returns EMRAN_OK, or EMRAN_E_NHAT (n_hat not finite) / EMRAN_E_UN (u_n
- * overflows) with nothing written. g is the one emran_law_surface solved with. */
+ * overflows) / EMRAN_E_SINGULAR (g singular: not the g emran_law_surface solved with) with
+ * nothing written. */
 int emran_law_switching(int64_t n, const double *qd, const double *f, const double *g,
                         const double *n_hat, int64_t inside, double norm, double rho_s,
                         const double *theta, int64_t outside_paper, double dt,

@@ -1041,18 +1041,29 @@ static void relative_thresholds(const emran_net *net, double *E1, double *E2, do
 }
 
 /* The running count, mean and variance of the inputs (growth.update_input_statistics): the
- * weight 1 / k, held at 1 / scale_window once k passes it. */
-static void update_input_statistics(emran_net *net, const double *xs)
+ * weight 1 / k, held at 1 / scale_window once k passes it. With commit = 0 nothing is written:
+ * the return says whether every new value is finite (an input ~1e155 from the mean squares
+ * to +inf, which would stop all growth for good), which the step checks before it changes
+ * anything. */
+static int update_input_statistics(emran_net *net, const double *xs, int commit)
 {
     int64_t m = net->cfg.n_inputs;
     double *st = net->stats, k = st[0] + 1.0;
     double w = max2(1.0 / k, 1.0 / (double)net->cfg.scale_window);
     for (int64_t j = 0; j < m; j++) {
         double d = xs[j] - st[1 + j];
-        st[1 + j] += w * d;                                      /* mean += w d */
-        st[1 + m + j] = (1.0 - w) * (st[1 + m + j] + w * d * d); /* var */
+        double mean = st[1 + j] + w * d;                          /* mean += w d */
+        double var = (1.0 - w) * (st[1 + m + j] + w * d * d);     /* var */
+        if (!commit && !(finite_value(mean) && finite_value(var)))
+            return 0;
+        if (commit) {
+            st[1 + j] = mean;
+            st[1 + m + j] = var;
+        }
     }
-    st[0] = k;
+    if (commit)
+        st[0] = k;
+    return 1;
 }
 
 /* ------------------------------------------------------------------------------ one step */
@@ -1090,12 +1101,6 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
     }
     if (!finite_value(e2))
         return EMRAN_E_OVERFLOW;
-    int64_t M = c->rms_window, slot = net->n_errors % M, k = net->n_seen;
-    double undo_err = net->err_ring[slot];
-    net->err_ring[slot] = e2;
-    net->n_errors += 1;
-    int64_t cnt = net->n_errors < M ? net->n_errors : M;
-    double e_rms = sqrt(window_sum(net->err_ring, cnt, 1) / (double)cnt); /* (5) */
     int64_t r = -1;
     double best = EMRAN_INF;
     for (int64_t z = 0; z < L; z++)
@@ -1103,6 +1108,16 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
             r = z;
             best = d2[z];
         }
+    if (L > 0 && r < 0) /* x so far from every centre that each d^2 of (6) overflows */
+        return EMRAN_E_RANGE;
+    if (c->relative_thresholds && !update_input_statistics(net, xs, 0))
+        return EMRAN_E_RANGE; /* the statistics would not stay finite */
+    int64_t M = c->rms_window, slot = net->n_errors % M, k = net->n_seen;
+    double undo_err = net->err_ring[slot];
+    net->err_ring[slot] = e2;
+    net->n_errors += 1;
+    int64_t cnt = net->n_errors < M ? net->n_errors : M;
+    double e_rms = sqrt(window_sum(net->err_ring, cnt, 1) / (double)cnt); /* (5) */
     double d = r >= 0 ? sqrt(best) : EMRAN_INF; /* (6), r is also the winner */
     int64_t gate_run = net->n_gate_run;
     /* the joint output block's neurons (PAPER-NOTES 22): every one, once there is a winner */
@@ -1140,7 +1155,8 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
     int code = EMRAN_OK;
     if (grew) { /* (4)-(9), (14) */
         double reach = r >= 0 ? d : E3k;
-        /* (9)'s width gamma d overflows when x is ~1e154 from every centre: refused */
+        /* (9)'s width gamma d (gamma E3 for the first neuron) overflows only for an overlap or
+         * a threshold near the largest double: refused all the same */
         if (finite_value(max2(c->overlap * reach, c->width_floor)))
             grow(net, xs, e, reach);
         else
@@ -1176,7 +1192,7 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
         pruned = prune(net, phi, peak);
     }
     if (c->relative_thresholds)
-        update_input_statistics(net, xs);
+        update_input_statistics(net, xs, 1);
     return (grew ? 1 : 0) + 4 * (int)pruned;
 }
 
@@ -1204,6 +1220,10 @@ int emran_net_load(emran_net *net, const int64_t counters[7], const double *line
     for (int i = 1; i < 7; i++)
         if (counters[i] < 0)
             return EMRAN_E_STATE;
+    if (L > 0 && (!weights || !centers || !widths || !counts))
+        return EMRAN_E_STATE;
+    if (!err_ring || !r_ring || !q_ring)
+        return EMRAN_E_STATE;
     if (!linear || !all_finite(linear, nl) || !all_finite(weights, L * n)
         || !all_finite(centers, L * m) || !all_finite(widths, L)
         || !all_finite(err_ring, c->rms_window) || !all_finite(r_ring, lv * n)

@@ -2,8 +2,9 @@
  * emran_smc.c - the discrete-time sliding mode law (25), (27)-(33) with an estimator hook.
  *
  * The law of one sample (emran_law_surface, emran_law_switching) is the one the Python
- * controller and the sweeps' compiled loop call (emran.control.law); emran_smc_step adds the
- * step order of SlidingModeController.step and the estimators of emran/control/estimators.py.
+ * controller calls (emran.control.law); emran_smc_step adds the step order of
+ * SlidingModeController.step and the estimators of emran/control/estimators.py, and is what the
+ * sweeps' compiled loop runs (emran.control.deployed) and a robot runs.
  * The per-formula reference the tests compare it with: the functions of emran/control/smc.py.
  * See emran.h.
  */
@@ -168,6 +169,16 @@ int emran_smc_init(emran_smc *c, const emran_smc_settings *set, emran_net *net,
             *field = "estimator";
         return EMRAN_E_CONFIG;
     }
+    /* the diagnostics read as zeros until a step succeeds */
+    double *diagnostics[] = {c->s, c->sigma, c->sigma_tilde, c->n_meas, c->n_hat, c->u_eq,
+                             c->u_n, c->u};
+    for (size_t r = 0; r < sizeof diagnostics / sizeof diagnostics[0]; r++)
+        for (int64_t i = 0; i < EMRAN_MAX_JOINTS; i++)
+            diagnostics[r][i] = 0.0;
+    for (int64_t i = 0; i < 3 * EMRAN_MAX_JOINTS; i++)
+        c->chi[i] = c->chi_prev[i] = 0.0;
+    c->sigma_tilde_norm = 0.0;
+    c->inside = c->saturated = c->fault = 0;
     c->set = *set;
     c->net = needs_net ? net : 0;
     for (int64_t i = 0; i < set->n_joints + 3; i++)
@@ -176,8 +187,7 @@ int emran_smc_init(emran_smc *c, const emran_smc_settings *set, emran_net *net,
     return EMRAN_OK;
 }
 
-/* ||x|| scaled by max |x_i| first, so that squaring cannot overflow (x finite): the Python's
- * _fast.scaled_norm, in its order, so that the sector test (32) decides as the Python's. */
+/* ||x|| scaled by max |x_i| first, so that squaring cannot overflow (x finite). */
 static double scaled_norm(const double *x, int64_t n)
 {
     double largest = 0.0, square = 0.0;
@@ -277,7 +287,8 @@ int emran_law_switching(int64_t n, const double *qd, const double *f, const doub
             b[i] = n_hat[i] / dt;
         if (!all_finite(b, n)) /* a finite n_hat near the largest double overflows over T */
             return EMRAN_E_UN;
-        solve(g, b, u_n, n, work); /* (31) corrected (PAPER-NOTES 1): u_n = -(T g)^-1 n_hat */
+        if (!solve(g, b, u_n, n, work)) /* (31) corrected (PAPER-NOTES 1): -(T g)^-1 n_hat */
+            return EMRAN_E_SINGULAR; /* not after emran_law_surface solved with this g */
         for (int64_t i = 0; i < n; i++)
             u_n[i] = -u_n[i];
     } else if (outside_paper) {
@@ -456,7 +467,8 @@ int emran_smc_step(emran_smc *c, const double *q, const double *qd, const double
         for (int64_t i = 0; i < n; i++)
             n_hat[i] = 0.0;
         /* -(T g)^-1 0 inside, Theta (||sigma~|| - rho_s) / sqrt(n) of a finite norm outside:
-         * finite; refused all the same if not, with nothing committed */
+         * finite, so this cannot fail (the learner has learned by now; the law's history is
+         * left as it was if it did) */
         if (switching(c, qd, f, g, n_hat, norm, out) != EMRAN_OK)
             return refuse(c, u_out, EMRAN_E_SURFACE);
     }
