@@ -89,16 +89,18 @@ static void counters_out(const emran_net *net, int64_t *ist, const int64_t *w)
 }
 
 /* The library's error codes as EMRAN reads them (emran.network.emran._raise_for): -1 x,
- * -2 y, -3 the update failed, -4 ||e||^2 overflows; an x beyond the input scale's range is a
- * failed update there too (nothing of the state changed). A success: the library's
- * grew + 2 gated + 4 pruned, plus 2^32 L. */
+ * -2 y, -3 the update failed, -4 ||e||^2 overflows, -5 x beyond the learner's range (nothing
+ * of the state changed in each case). A success: the library's grew + 2 gated + 4 pruned,
+ * plus 2^32 L. */
 static int64_t kernel_code(int code, const emran_net *net)
 {
     if (code >= 0)
         return (int64_t)code + (net->n_neurons << 32);
     if (code == EMRAN_E_X || code == EMRAN_E_Y)
         return code;
-    return code == EMRAN_E_OVERFLOW ? -4 : -3;
+    if (code == EMRAN_E_OVERFLOW)
+        return -4;
+    return code == EMRAN_E_RANGE ? -5 : -3;
 }
 
 /* One observation on the handle, its counters in the int buffer: the kernels' result code. */

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from emran import EMRAN, EMRANConfig, _clib, clib
-from emran.network import _state, backends
+from emran.network import backends
 from emran.network.backends import c_settings, default_backend, memory_bytes
 
 FORMAT_2 = {
@@ -62,7 +62,7 @@ def test_the_c_step_is_the_numpy_reference_after_every_step(name):
     for x, y in zip(X, Y, strict=True):
         if c._fs.size != ref._fs.size:  # the reference's buffers grew: the C's follow
             c._reallocate(ref._capacity)
-        end = int(ref._is[_state.OFF_WORK])  # the state, not the step's scratch
+        end = ref._fs.size  # the state, not the step's scratch
         c._fs[:end] = ref._fs[:end]
         c._is[:] = ref._is
         a, b = c.learn_one(x, y), ref.learn_one(x, y)
@@ -223,7 +223,7 @@ def test_an_input_whose_distances_or_statistics_overflow_is_refused(backend, rel
         net.partial_fit(X, Y)
         assert net.n_neurons > 0
     before = {k: v.copy() for k, v in net._arrays().items()}
-    with pytest.raises(ArithmeticError):
+    with pytest.raises(ValueError, match="x is beyond the learner's range"):
         net.learn_one(np.array([x, 0.0]), np.array([0.1, 0.1]))
     for key, value in net._arrays().items():
         np.testing.assert_array_equal(value, before[key], err_msg=key)

@@ -9,7 +9,7 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from emran import EMRAN, EMRANConfig
-from emran.network import _state, state_checksum
+from emran.network import state_checksum
 
 CONFIGS = {
     "paper": EMRANConfig.paper(prune_window=5, prune_threshold=0.05),
@@ -207,7 +207,7 @@ def test_c_and_numpy_backends_agree_step_by_step(name):
     X, Y = stream(3, 150, 3, 2)
     X[40:60] = X[40]  # a run of constant inputs
     events = 0
-    end = int(ref._is[_state.OFF_WORK])
+    end = ref._fs.size
     for x, y in zip(X, Y, strict=True):
         fast._fs[:] = ref._fs
         fast._is[:] = ref._is

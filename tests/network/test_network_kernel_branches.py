@@ -87,7 +87,7 @@ def assert_step_agrees(fast, ref, x, y):
     fs, ist = fast.kernel_buffers()
     fs_ref, ist_ref = ref.kernel_buffers()
     np.testing.assert_array_equal(ist, ist_ref)
-    end = int(ist_ref[_state.OFF_WORK])  # the kernels' scratch area follows
+    end = fs_ref.size  # the whole state
     np.testing.assert_allclose(fs[:end], fs_ref[:end], rtol=1e-9, atol=1e-12)
     probe = x + 0.1
     np.testing.assert_allclose(fast.predict_one(probe), ref.predict_one(probe), rtol=1e-9,
@@ -177,11 +177,11 @@ def test_a_step_that_cannot_factor_S_changes_nothing_on_either_backend(name):
     for backend in ("c", "numpy"):
         net = _poisoned(cfg, backend)
         fs, ist = net.kernel_buffers()
-        before = fs[: int(ist[_state.OFF_WORK])].copy(), ist.copy()
+        before = fs[: fs.size].copy(), ist.copy()
         x = net.centers[0] * np.ones(2)  # on a centre: an update, not a growth
         with pytest.raises(ArithmeticError, match="state is unchanged"):
             net.learn_one(x, net.predict_one(x) + 1e-3)
-        np.testing.assert_array_equal(fs[: int(ist[_state.OFF_WORK])], before[0])
+        np.testing.assert_array_equal(fs[: fs.size], before[0])
         np.testing.assert_array_equal(ist, before[1])
         # learn_many stops at the row, names it, and keeps the rows before it
         X = np.stack([x + 5.0, x])  # the first row grows a neuron (far from every centre)
@@ -196,10 +196,10 @@ def test_an_error_whose_square_overflows_changes_nothing(backend):
     X, Y = stream(3, 30, m, n, outliers=False)
     net = EMRAN(m, n, cfg, backend=backend).partial_fit(X, Y)
     fs, ist = net.kernel_buffers()
-    before = fs[: int(ist[_state.OFF_WORK])].copy(), ist.copy()
+    before = fs[: fs.size].copy(), ist.copy()
     with pytest.raises(ValueError, match="overflows"):
         net.learn_one(X[0], np.array([1e160, 0.0]))
-    np.testing.assert_array_equal(fs[: int(ist[_state.OFF_WORK])], before[0])
+    np.testing.assert_array_equal(fs[: fs.size], before[0])
     np.testing.assert_array_equal(ist, before[1])
     with pytest.raises(ValueError, match="y must contain only finite"):
         net.learn_one(X[0], np.array([np.nan, 0.0]))
@@ -225,15 +225,3 @@ def test_inputs_far_from_every_centre_leave_every_neuron_low(winner_only):
     pruned = sum(assert_step_agrees(fast, ref, x, y).pruned for x, y in zip(X[20:], Y[20:],
                                                                             strict=True))
     assert pruned == 3
-
-
-@pytest.mark.parametrize("winner, joint", [(False, False), (True, True)])
-@pytest.mark.parametrize("tail", [False, True])
-@pytest.mark.parametrize("n, m, capacity", [(1, 1, 1), (2, 6, 12), (3, 2, 200), (1, 10, 25)])
-def test_the_work_area_holds_prunings_kept_indices(winner, joint, tail, n, m, capacity):
-    # _prune compacts P through nl + L bk kept indices written into the step's work area (the
-    # kernels allocate nothing): it must hold them at full capacity, in every mode that
-    # compacts P (full mode, and the joint output block); boundscheck is off in the kernels
-    work = _state.work_size(n, m, capacity, winner, tail, joint) - (m + 2 * capacity + n)
-    kept = _state.linear_size(n, m, tail) + capacity * (n if joint else n + m + 1)
-    assert work >= kept

@@ -18,8 +18,7 @@ the state of the "vb" noise estimator (VB_SIZE(n): alpha, beta (n), the last whi
 innovation u (n), the running moments c0, c1 and q; see ``kalman``); with relative
 thresholds, the running input statistics (STATS_SIZE(m): samples counted, mean (m),
 variance (m); see ``growth.update_input_statistics``); the float configuration
-vector; then a scratch area for the compiled step (no allocation
-per step; not part of the state).
+vector (the C step's scratch is its own).
 
 int buffer: the header below, the consecutive-low counters of pruning (C), then the int
 configuration vector. Keeping the configuration inside the buffers keeps the compiled
@@ -33,7 +32,8 @@ import numpy as np
 # header of the int buffer
 N_NEURONS, N_SEEN, N_ERRORS, N_R, N_Q, CAPACITY = 0, 1, 2, 3, 4, 5
 OFF_BIAS, OFF_WEIGHTS, OFF_CENTERS, OFF_WIDTHS, OFF_P0, OFF_PB, OFF_PF = 6, 7, 8, 9, 10, 11, 12
-OFF_ERR, OFF_R, OFF_Q, OFF_CFGF, OFF_WORK, OFF_COUNTS, OFF_CFGI = 13, 14, 15, 16, 17, 18, 19
+# slot 17 held the numba kernels' scratch offset: the C step has scratch of its own
+OFF_ERR, OFF_R, OFF_Q, OFF_CFGF, OFF_COUNTS, OFF_CFGI = 13, 14, 15, 16, 18, 19
 OFF_VB, N_GATED, N_GATE_RUN = 20, 21, 22  # the "vb" state; gated samples, consecutive ones
 OFF_STATS = 23  # the running input statistics of the relative thresholds (PAPER-NOTES 20)
 HEADER = 24
@@ -80,21 +80,10 @@ def unit_block_size(n, m, joint):
     return m + 1 if joint else n + m + 1
 
 
-def work_size(n, m, capacity, winner_only, tail=False, joint=False):
-    """Scratch floats of one step: xs, phi, d2, w, H, P- H, R, H_i^T H_i, S, its factor, V, a,
-    peak, P, the "vb" estimator's and the gate's n x n temporaries, and the per-output tail
-    blocks' two n-vectors and one (m + 1)-vector (PAPER-NOTES 31)."""
-    if winner_only:
-        nu = output_block_size(n, m, capacity, tail, joint) + unit_block_size(n, m, joint)
-    else:
-        nu = linear_size(n, m, tail) + (n + m + 1) * capacity
-    return 2 * m + 1 + 2 * capacity + nu + 3 * nu * n + 12 * n + 6 * n * n + nu * nu
-
-
 SEGMENT_SLOTS = {"linear": OFF_BIAS, "weights": OFF_WEIGHTS, "centers": OFF_CENTERS,
                  "widths": OFF_WIDTHS, "P0": OFF_P0, "Pb": OFF_PB, "Pf": OFF_PF,
                  "err_ring": OFF_ERR, "r_ring": OFF_R, "q_ring": OFF_Q, "vb": OFF_VB,
-                 "stats": OFF_STATS, "cfg_f": OFF_CFGF, "work": OFF_WORK}
+                 "stats": OFF_STATS, "cfg_f": OFF_CFGF}
 """The int buffer's header slot that holds each float segment's offset (the kernels read it)."""
 
 
@@ -113,8 +102,7 @@ def layout(n, m, capacity, rms_window, lv, leta, winner_only, n_cfg_f, tail=Fals
             ("Pf", (0, 0) if winner_only else (nu, nu)),
             ("err_ring", (rms_window,)), ("r_ring", (lv, n)), ("q_ring", (leta,)),
             ("vb", (vb_size(n),)), ("stats", (stats_size(m, relative),)),
-            ("cfg_f", (n_cfg_f,)),
-            ("work", (work_size(n, m, capacity, winner_only, tail, joint),)))
+            ("cfg_f", (n_cfg_f,)))
 
 
 def allocate(segments, cfg_f, cfg_i):

@@ -80,6 +80,9 @@ _FAILED = ("the update failed (innovation covariance S not positive definite, or
            "result); the learner's state is unchanged")
 _OVERFLOW = ("y is too far from the prediction (||y - y_hat||^2 overflows); the learner's state "
              "is unchanged")
+_RANGE = ("x is beyond the learner's range (x / input_scale, its squared distance to every "
+          "centre, the inputs' running variance or the new neuron's width overflows); the "
+          "learner's state is unchanged")
 
 
 class LearnStep(NamedTuple):
@@ -470,6 +473,8 @@ class EMRAN:
 
     def _learn_numpy(self, xs, y, out):
         """The reference step; returns the kernel's result code (negative: state unchanged)."""
+        if not np.isfinite(xs).all():  # x / input_scale overflows
+            return -5
         cfg, v, ist = self.config, self._v, self._is
         L, bias, W, C, S = self._active()
         with np.errstate(over="ignore"):  # a d^2 that overflows gives phi = 0, as in the C
@@ -484,13 +489,13 @@ class EMRAN:
         with np.errstate(over="ignore", invalid="ignore"):
             r, d = gr.nearest_center(xs, C)  # (6), also the winner
         if L and not np.isfinite(d):  # x so far from every centre that each d^2 overflows
-            return -3
+            return -5
         if self._relative:  # an input ~1e155 from the mean: the statistics would stop growth
             trial = v["stats"].copy()
             with np.errstate(over="ignore", invalid="ignore"):
                 gr.update_input_statistics(trial, xs, self._cfg_f[_state.STATS_WEIGHT])
             if not np.isfinite(trial).all():
-                return -3
+                return -5
         saved = self._fs.copy(), self._is.copy()  # the reference path restores by copy
         ist[N_ERRORS] = kf.push(v["err_ring"], ist[N_ERRORS], e2)
         with np.errstate(over="ignore"):  # two errors near the overflow: inf, as compiled
@@ -1112,13 +1117,15 @@ def _unreadable(path, reason):
 
 def _raise_for(code, where=""):
     """The documented exception of a negative kernel result code (both backends): the
-    refusals of a sample (-1, -2, -4) are LearnerRefusal, a failed update ArithmeticError."""
+    refusals of a sample (-1, -2, -4, -5) are LearnerRefusal, a failed update ArithmeticError."""
     if code == -1:
         raise LearnerRefusal(f"{where}x must contain only finite values (no NaN or inf)")
     if code == -2:
         raise LearnerRefusal(f"{where}y must contain only finite values (no NaN or inf)")
     if code == -4:
         raise LearnerRefusal(where + _OVERFLOW)
+    if code == -5:
+        raise LearnerRefusal(where + _RANGE)
     raise ArithmeticError(where + _FAILED)
 
 

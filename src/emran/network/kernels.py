@@ -18,9 +18,10 @@ copies). Every argument is a pointer, ``a.ctypes.data`` of a C-contiguous array:
 - ``learn(handle, ist, x, y, out) -> int``: one observation (x (m,), y (n,)) in place; ``out``
   (2, n) receives the rows y_hat, e. A code >= 0 is ``grew + 2 gated + 4 pruned + 2**32 L``
   (L the neuron count after the step, also ``ist[N_NEURONS]``); -1 / -2: x / y not finite,
-  -3: the step's filter failed, -4: ||e||^2 overflowed, and then nothing of the state changed.
-  :meth:`EMRAN.learn_one` raises :class:`~emran.network.LearnerRefusal` (a ValueError)
-  for -1, -2, -4 and ArithmeticError for -3.
+  -3: the step's filter failed, -4: ||e||^2 overflowed, -5: x beyond the learner's range, and
+  then nothing of the state changed. :meth:`EMRAN.learn_one` raises
+  :class:`~emran.network.LearnerRefusal` (a ValueError) for -1, -2, -4, -5 and ArithmeticError
+  for -3.
 - The buffers hold ``ist[CAPACITY]`` neurons. When a ``learn`` leaves ``ist[N_NEURONS] ==
   ist[CAPACITY]``, the caller returns to Python and calls :meth:`EMRAN.make_room` before the
   next ``learn`` (as ``learn_one`` does after such a step); the buffers are then new ones, so
