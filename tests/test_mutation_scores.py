@@ -65,6 +65,33 @@ def test_the_score_tools_fingerprint_the_source_the_table_compares(tmp_path):
         "emran.metrics": hashlib.sha256(path.read_bytes()).hexdigest()}
 
 
+def test_a_c_file_is_named_by_its_path_under_src(tmp_path):
+    """tools/mutate_c.py names the C learner ``emran/export/c/emran_net.c``: the table reads
+    its score line and compares the fingerprint with that file under ``src``."""
+    sys.path.insert(0, str(ROOT / "tools"))
+    try:
+        from mutation_score import module_path, source_line
+    finally:
+        sys.path.remove(str(ROOT / "tools"))
+    name = "emran/export/c/emran_net.c"
+    c_file = ROOT / "src" / "emran" / "export" / "c" / "emran_net.c"
+    assert module_path(ROOT / "src", name) == c_file
+    c_dir = tmp_path / "src" / "emran" / "export" / "c"
+    c_dir.mkdir(parents=True)
+    (c_dir / "emran_net.c").write_text("int x;\n")
+    scores = tmp_path / "scores"
+    scores.mkdir()
+    (scores / "c-learner.txt").write_text(
+        f"# mutation of the C learner\n{source_line(name, c_dir / 'emran_net.c')}\n"
+        f"{name}: 2 of 3 killed (66.7 %); killed 2, survived 1\n"
+        "    line 1: 0.0 -> 1.0: int x = 1.0;\n")
+    tool = _table_tool()
+    assert tool.table(scores, tmp_path / "src").splitlines()[2:] == [
+        f"| c-learner | `{name}` | - | 2 of 3 (66.7 %) | yes |"]
+    (c_dir / "emran_net.c").write_text("int y;\n")
+    assert tool.table(scores, tmp_path / "src").endswith("| **no: changed since** |")
+
+
 def test_every_latest_score_records_the_source_it_mutated():
     tool = _table_tool()
     for path in SCORES.glob("*.txt"):

@@ -3,7 +3,7 @@
 #
 #   tools/mutation.sh [GROUP ...]      mutmut groups: smc metrics control trajectory dynamics
 #                                      network learner; kernel groups: kernels-fast
-#                                      kernels-network kernels-filter (default: all)
+#                                      kernels-filter; the C learner: c-learner (default: all)
 #
 # Each mutmut group runs in a scratch copy of the repository (mutmut's own configuration is
 # written into the copy's pyproject.toml), mutating only the group's modules and running only the
@@ -11,13 +11,18 @@
 # the tests aim at the equations. The survivors and the score per module go to
 # docs/mutation/GROUP.txt; docs/mutation.md discusses them. Needs the `mutation` extra
 # (pip install -e ".[mutation]"). mutmut skips decorated functions, so the numba kernels
-# (control/_fast.py, network/_kernels.py, trajectory/_filter.py) are the kernel groups: their
-# module and tests go to tools/mutate_kernels.py, which runs in this checkout (the kernels as
-# Python, the mutants defined in memory) and writes docs/mutation/GROUP.txt too, trying the
-# mutants in MUTATION_JOBS processes (default: one per core); with MUTATION_RETRY=1 only the
-# mutants the group's last report lists as survivors run again (the module unchanged since).
+# (control/_fast.py, trajectory/_filter.py) are the kernel groups: their module and tests go to
+# tools/mutate_kernels.py, which runs in this checkout (the kernels as Python, the mutants
+# defined in memory) and writes docs/mutation/GROUP.txt too, trying the mutants in
+# MUTATION_JOBS processes (default: one per core); with MUTATION_RETRY=1 only the mutants the
+# group's last report lists as survivors run again (the module unchanged since).
 # For a mutmut group, MUTATION_RETRY=1 reruns what the group's last run (its newest scratch
 # copy) did not kill, or did not reach, against the current tests (tools/mutmut_retry.py).
+# The learner's step is C (export/c/emran_net.c, the extension the Python learner runs), out of
+# both tools' reach: c-learner goes to tools/mutate_c.py, which rebuilds the extension in a
+# scratch copy per mutant (seconds each) and so tries a seeded sample of its mutants,
+# MUTATION_SAMPLE of them (default 120) with seed MUTATION_SEED (default 1), in MUTATION_JOBS
+# copies (default 1), starting none after MUTATION_TIME_LIMIT seconds (0, the default: none).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 declare -A MUTATE=(
@@ -32,8 +37,11 @@ declare -A MUTATE=(
 # kernel groups: the module, then the tests (fast ones first: a mutant stops at its first failure)
 declare -A KERNELS=(
   [kernels-fast]='src/emran/control/_fast.py tests/control/test_fast_kernel_codes.py tests/study/test_fast_paths.py tests/control/test_fast_kernel_edges.py tests/control/test_control_smc.py tests/control/test_control_pid.py'
-  [kernels-network]='src/emran/network/_kernels.py tests/network/test_network_backends.py tests/network/test_network_kernel_branches.py tests/network/test_network_kernel_boundaries.py tests/network/test_network_gate_by_hand.py tests/network/test_growth_rms_criterion.py tests/network/test_network_emran.py::test_numba_and_numpy_backends_agree_step_by_step tests/network/test_network_robustness.py::test_a_huge_finite_target_is_refused_and_the_learner_carries_on[paper-numba] tests/network/test_network_robustness.py::test_a_huge_finite_target_is_refused_and_the_learner_carries_on[vb-numba] tests/network/test_network_robustness.py::test_gate_patience_follows_a_genuine_jump tests/network/test_network_robustness.py::test_a_failed_update_leaves_the_state_exactly_as_before'
   [kernels-filter]='src/emran/trajectory/_filter.py tests/trajectory/test_trajectory_filter_by_hand.py tests/trajectory/test_trajectory.py tests/trajectory/test_trajectory_edges.py tests/trajectory/test_trajectory_joint_space.py tests/trajectory/test_trajectory_training.py --deselect tests/trajectory/test_trajectory.py::test_compiled_law_equals_interpreted_law'
+)
+# the C learner: the file, then the tests (fast ones first)
+declare -A C_FILES=(
+  [c-learner]='src/emran/export/c/emran_net.c tests/network/test_network_backends.py tests/network/test_network_kernel_branches.py tests/network/test_network_kernel_boundaries.py tests/network/test_network_gate_by_hand.py tests/network/test_growth_rms_criterion.py tests/network/test_network_emran.py::test_c_and_numpy_backends_agree_step_by_step tests/network/test_network_robustness.py'
 )
 declare -A TESTS=(
   [smc]='"tests/control/test_control_smc.py", "tests/control/test_control_smc_arguments.py", "tests/control/test_control_faults.py", "tests/study/test_fast_paths.py"'
@@ -46,7 +54,7 @@ declare -A TESTS=(
 )
 groups=("$@")
 [ ${#groups[@]} -eq 0 ] && groups=(smc metrics control trajectory dynamics network learner
-                                   kernels-fast kernels-network kernels-filter)
+                                   kernels-fast kernels-filter c-learner)
 mkdir -p "$root/docs/mutation"
 for group in "${groups[@]}"; do
   if [ -n "${KERNELS[$group]:-}" ]; then
@@ -57,6 +65,17 @@ for group in "${groups[@]}"; do
     (cd "$root" && PYTHONPATH="$root/src" python3 tools/mutate_kernels.py \
       --jobs "${MUTATION_JOBS:-$(nproc)}" "${retry[@]}" --out "docs/mutation/$group.txt" \
       "${kernel_args[@]}")
+    continue
+  fi
+  if [ -n "${C_FILES[$group]:-}" ]; then
+    read -r -a c_args <<<"${C_FILES[$group]}"
+    echo "== $group (tools/mutate_c.py)"
+    limit=()
+    [ "${MUTATION_TIME_LIMIT:-0}" != 0 ] && limit=(--time-limit "$MUTATION_TIME_LIMIT")
+    (cd "$root" && python3 tools/mutate_c.py --file "${c_args[0]}" \
+      --sample "${MUTATION_SAMPLE:-120}" --seed "${MUTATION_SEED:-1}" \
+      --jobs "${MUTATION_JOBS:-1}" "${limit[@]}" --out "docs/mutation/$group.txt" \
+      "${c_args[@]:1}")
     continue
   fi
   [ -n "${MUTATE[$group]:-}" ] || { echo "unknown group $group" >&2; exit 2; }

@@ -28,7 +28,10 @@ def source_line(module: str, path: Path) -> str:
 
 
 def module_path(src: Path, module: str) -> Path:
-    """``src/emran/metrics.py`` for ``emran.metrics``."""
+    """``src/emran/metrics.py`` for ``emran.metrics``; a name with a slash is a file's path
+    under ``src``, as tools/mutate_c.py names a C file (``emran/export/c/emran_net.c``)."""
+    if "/" in module:
+        return src / module
     return src.joinpath(*module.split(".")).with_suffix(".py")
 
 

@@ -3,7 +3,8 @@
     python tools/mutation_table.py      # rewrites the table between the markers of docs/mutation.md
 
 ``docs/mutation/GROUP.txt`` holds the latest run of a group (tools/mutation.sh, or
-tools/mutate_kernels.py with ``--out``), ``docs/mutation/first/GROUP.txt`` its first run, kept
+tools/mutate_kernels.py or tools/mutate_c.py with ``--out``; a C file is named by its path
+under ``src``), ``docs/mutation/first/GROUP.txt`` its first run, kept
 as it was; the table gives both per module, so the note never quotes a score by hand
 (tests/test_mutation_scores.py checks that the committed table is this one). Its last column
 says whether the latest run mutated the module as it is now: the SHA-256 the report recorded
