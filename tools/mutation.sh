@@ -3,7 +3,7 @@
 #
 #   tools/mutation.sh [GROUP ...]      mutmut groups: smc metrics control trajectory dynamics
 #                                      network learner; kernel groups: kernels-fast
-#                                      kernels-filter; the C learner: c-learner (default: all)
+#                                      kernels-filter; the C library: c-learner c-law (default: all)
 #
 # Each mutmut group runs in a scratch copy of the repository (mutmut's own configuration is
 # written into the copy's pyproject.toml), mutating only the group's modules and running only the
@@ -26,7 +26,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 declare -A MUTATE=(
-  [smc]='"src/emran/control/smc.py"'
+  [smc]='"src/emran/control/smc.py", "src/emran/control/law.py"'
   [metrics]='"src/emran/metrics.py"'
   [control]='"src/emran/control/pid.py", "src/emran/control/computed_torque.py", "src/emran/control/boundary_layer.py", "src/emran/control/estimators.py", "src/emran/control/_fallback.py"'
   [trajectory]='"src/emran/trajectory/*"'
@@ -36,15 +36,17 @@ declare -A MUTATE=(
 )
 # kernel groups: the module, then the tests (fast ones first: a mutant stops at its first failure)
 declare -A KERNELS=(
-  [kernels-fast]='src/emran/control/_fast.py tests/control/test_fast_kernel_codes.py tests/study/test_fast_paths.py tests/control/test_fast_kernel_edges.py tests/control/test_control_smc.py tests/control/test_control_pid.py'
+  [kernels-fast]='src/emran/control/_fast.py tests/control/test_control_pid.py tests/control/test_fast_kernel_edges.py tests/study/test_fast_paths.py tests/control/test_control_smc.py'
   [kernels-filter]='src/emran/trajectory/_filter.py tests/trajectory/test_trajectory_filter_by_hand.py tests/trajectory/test_trajectory.py tests/trajectory/test_trajectory_edges.py tests/trajectory/test_trajectory_joint_space.py tests/trajectory/test_trajectory_training.py --deselect tests/trajectory/test_trajectory.py::test_compiled_law_equals_interpreted_law'
 )
-# the C learner: the file, then the tests (fast ones first)
+# the C library: the file, then the tests (fast ones first; tests/export runs emran_net_init
+# and emran_net_load, which the Python learner does not call)
 declare -A C_FILES=(
-  [c-learner]='src/emran/export/c/emran_net.c tests/network/test_network_backends.py tests/network/test_network_kernel_branches.py tests/network/test_network_kernel_boundaries.py tests/network/test_network_gate_by_hand.py tests/network/test_growth_rms_criterion.py tests/network/test_network_emran.py::test_c_and_numpy_backends_agree_step_by_step tests/network/test_network_robustness.py'
+  [c-learner]='src/emran/export/c/emran_net.c tests/network/test_network_backends.py tests/network/test_network_kernel_branches.py tests/network/test_network_kernel_boundaries.py tests/network/test_network_gate_by_hand.py tests/network/test_growth_rms_criterion.py tests/network/test_network_emran.py::test_c_and_numpy_backends_agree_step_by_step tests/network/test_network_robustness.py tests/export/test_export_equivalence.py'
+  [c-law]='src/emran/export/c/emran_smc.c tests/control/test_control_law.py tests/control/test_control_smc.py tests/control/test_control_faults.py tests/study/test_study_compiled.py tests/export/test_export_guard.py tests/export/test_export_equivalence.py'
 )
 declare -A TESTS=(
-  [smc]='"tests/control/test_control_smc.py", "tests/control/test_control_smc_arguments.py", "tests/control/test_control_faults.py", "tests/study/test_fast_paths.py"'
+  [smc]='"tests/control/test_control_law.py", "tests/control/test_control_smc.py", "tests/control/test_control_smc_arguments.py", "tests/control/test_control_faults.py", "tests/study/test_fast_paths.py"'
   [metrics]='"tests/test_metrics.py", "tests/test_metrics_edges.py"'
   [control]='"tests/control/test_control_pid.py", "tests/control/test_control_edges.py", "tests/control/test_control_arguments.py", "tests/control/test_control_alternatives.py", "tests/control/test_control_estimators.py", "tests/control/test_control_faults.py", "tests/study/test_fast_paths.py"'
   [trajectory]='"tests/trajectory/test_trajectory.py", "tests/trajectory/test_trajectory_joint_space.py", "tests/trajectory/test_trajectory_training.py", "tests/trajectory/test_trajectory_edges.py", "tests/test_sim_validation.py"'
@@ -54,7 +56,7 @@ declare -A TESTS=(
 )
 groups=("$@")
 [ ${#groups[@]} -eq 0 ] && groups=(smc metrics control trajectory dynamics network learner
-                                   kernels-fast kernels-filter c-learner)
+                                   kernels-fast kernels-filter c-learner c-law)
 mkdir -p "$root/docs/mutation"
 for group in "${groups[@]}"; do
   if [ -n "${KERNELS[$group]:-}" ]; then

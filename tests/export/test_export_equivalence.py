@@ -103,6 +103,38 @@ def test_a_learner_of_each_later_format_exports_and_continues_as_the_python(lib,
     assert relative_difference(read_learner(tmp_path / "after.npz")[2], c.arrays()) <= RTOL
 
 
+@pytest.mark.parametrize("winner", [True, False], ids=["winner", "full"])
+def test_a_saved_state_loads_into_the_c_whole_and_a_bad_one_not_at_all(lib, tmp_path, winner):
+    """emran_net_load: every array of a file, in either covariance layout, lands where the
+    state reads it (the C then continues as the Python), and a state with a non-finite entry
+    anywhere in a covariance, or a width that is not positive, is refused with nothing
+    changed."""
+    cfg = EMRANConfig.paper(winner_only=winner, max_neurons=12, distance_threshold=0.5)
+    X, Y = drifting_stream(1500, seed=13)
+    py = EMRAN(4, 2, cfg).partial_fit(X[:1000], Y[:1000])
+    assert py.n_neurons > 3
+    py.save(tmp_path / "py.npz")
+    arrays = read_learner(tmp_path / "py.npz")[2]
+    c = binding.CNetwork(lib, 4, 2, cfg)
+    c.load_arrays(arrays)
+    assert relative_difference(arrays, c.arrays()) == 0.0
+    key = "P_blocks" if winner else "P_full"
+    for bad in ({key: np.where(np.arange(arrays[key].size).reshape(arrays[key].shape)
+                               == arrays[key].size - 1, np.nan, arrays[key])},
+                {"P_lambda0" if winner else "P_full": np.full_like(
+                    arrays["P_lambda0" if winner else "P_full"], np.inf)},
+                {"widths": np.r_[arrays["widths"][:-1], 0.0]}):
+        before = c.arrays()
+        with pytest.raises(ValueError, match="inconsistent"):
+            c.load_arrays({**arrays, **bad})
+        assert relative_difference(before, c.arrays()) == 0.0
+    for x, y in zip(X[1000:], Y[1000:], strict=True):
+        step = py.learn_one(x, y)
+        assert c.learn_one(x, y) == int(step.grew) + 4 * step.pruned
+    py.save(tmp_path / "after.npz")
+    assert relative_difference(read_learner(tmp_path / "after.npz")[2], c.arrays()) <= RTOL
+
+
 def test_bad_input_changes_nothing(lib):
     cfg = EMRANConfig.paper(max_neurons=4)
     c = binding.CNetwork(lib, 2, 1, cfg)

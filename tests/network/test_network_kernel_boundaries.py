@@ -3,10 +3,10 @@
 Each case sits exactly on a boundary of the step: a strict inequality met with equality (the
 novelty tests (4)-(6), the pruning ratio (15)), a tie between two winners (6), a lone neuron
 whose output underflows to 0, a whitened innovation of 0 in the "vb" drift test, and a noise
-window that overflows. They were written for the mutants of
-``network/_kernels.py`` that survived the branch-by-branch comparison with the numpy reference
-(docs/mutation.md), whose streams never land on a boundary; ``tools/mutation.sh
-kernels-network`` runs them.
+window that overflows. They were written for the mutants of the compiled step (then numba, now
+the C of ``export/c/emran_net.c``) that survived the branch-by-branch comparison with the numpy
+reference (docs/mutation.md), whose streams never land on a boundary; ``tools/mutation.sh
+c-learner`` runs them.
 """
 
 import numpy as np

@@ -1,16 +1,16 @@
-"""The compiled EMRAN step (``network/_kernels.py``) against the numpy reference, branch by branch.
+"""The compiled EMRAN step (the C of ``export/c/emran_net.c``) against the numpy reference,
+branch by branch.
 
-Each case drives a numba-backend learner and a numpy-backend learner over a short seeded stream
+Each case drives a C-backend learner and a numpy-backend learner over a short seeded stream
 chosen to take some branches of the step, and starts every step of both from the same state, so
 that rounding cannot accumulate: the step's result and the whole state after it (every buffer
-entry outside the kernels' scratch area) must agree to a relative 1e-9. The streams revisit a
+entry) must agree to a relative 1e-9. The streams revisit a
 few places, so growth is decided by the error (4), the rms window (5) and the distance (6) in
 turn; with them: the first neuron's width gamma E3, the width floor, the cap, pruning by (15)
 and its xi counter, the AEKF windows (20)-(21) as they wrap, the "vb" estimator, the innovation
 gate, the linear tail, relative thresholds, the input scale, LMS; then learn_many /
-predict_many against the one-row calls, and the error paths (nothing changed). Fast under
-``NUMBA_DISABLE_JIT=1`` (the kernels as Python), so that tools/mutate_kernels.py can run it for
-every mutant of the kernels (``tools/mutation.sh kernels-network``).
+predict_many against the one-row calls, and the error paths (nothing changed).
+``tools/mutation.sh c-learner`` runs it for each mutant of the C it tries.
 """
 
 import numpy as np
