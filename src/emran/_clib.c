@@ -163,7 +163,9 @@ static int config_from(emran_net_config *c, PyObject *ints, PyObject *floats)
     return 0;
 }
 
-/* memory(ints, floats) -> bytes of scratch and state emran_net_init needs (0: refused). */
+/* memory(ints, floats) -> bytes of scratch and state emran_net_init needs (0: refused);
+ * scratch_memory(ints, floats) -> bytes of scratch alone (emran_net_scratch_memory), what
+ * bind() needs as `mem`. */
 static PyObject *memory(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     emran_net_config c;
@@ -174,6 +176,18 @@ static PyObject *memory(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     if (config_from(&c, args[0], args[1]))
         return NULL;
     return PyLong_FromSize_t(emran_net_memory(&c));
+}
+
+static PyObject *scratch_memory(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    emran_net_config c;
+    if (nargs != 2) {
+        PyErr_SetString(PyExc_TypeError, "scratch_memory(ints, floats)");
+        return NULL;
+    }
+    if (config_from(&c, args[0], args[1]))
+        return NULL;
+    return PyLong_FromSize_t(emran_net_scratch_memory(&c));
 }
 
 /* bind(handle, ints, floats, scale, mem, fs, segments, counts, where) -> None.
@@ -199,7 +213,7 @@ static PyObject *bind(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     if (!scale)
         return NULL;
     c.input_scale = scale;
-    size_t need = emran_net_memory(&c);
+    size_t need = emran_net_scratch_memory(&c);
     if (need == 0) {
         PyErr_SetString(PyExc_ValueError, "the C library refuses the settings");
         return NULL;
@@ -211,9 +225,9 @@ static PyObject *bind(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     const int64_t *where = counts ? array(args[8], NPY_INT64, N_SLOTS, 0, "where") : NULL;
     if (!where)
         return NULL;
-    int code = emran_net_init(&h->net, &c, mem, need, &field);
+    int code = emran_net_init_scratch(&h->net, &c, mem, need, &field);
     if (code != EMRAN_OK) {
-        PyErr_Format(PyExc_ValueError, "emran_net_init: %s (%s)", emran_strerror(code),
+        PyErr_Format(PyExc_ValueError, "emran_net_init_scratch: %s (%s)", emran_strerror(code),
                      field ? field : "memory");
         return NULL;
     }
@@ -225,10 +239,14 @@ static PyObject *bind(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
                                 &h->net.widths, &h->net.P0, &h->net.Pb, &h->net.Pf,
                                 &h->net.err_ring, &h->net.r_ring, &h->net.q_ring, &h->net.vb,
                                 &h->net.stats};
+    /* the segments these settings use: P0 and Pb in winner mode, Pf in full mode, the
+     * statistics with relative thresholds */
+    int used[N_SEGMENTS] = {1, 1, 1, 1, c.winner_only != 0, c.winner_only != 0,
+                            c.winner_only == 0, 1, 1, 1, 1, c.relative_thresholds != 0};
     npy_intp size = PyArray_SIZE((PyArrayObject *)args[5]);
     for (int i = 0; i < N_SEGMENTS; i++) {
         if (seg[i] < 0) {
-            if (*ptr[i] != NULL) { /* the C needs this segment for these settings */
+            if (used[i]) { /* the C needs this segment for these settings */
                 PyErr_Format(PyExc_ValueError, "segment %d is needed", i);
                 return NULL;
             }
@@ -241,6 +259,8 @@ static PyObject *bind(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
         *ptr[i] = fs + seg[i];
     }
     h->net.counts = counts;
+    h->net.scale = (double *)scale; /* the buffers' input scales: read, never written */
+    h->net.cfg.input_scale = h->net.scale;
     for (int i = 0; i < N_SLOTS; i++)
         h->where[i] = where[i];
     Py_RETURN_NONE;
@@ -541,6 +561,8 @@ static int64_t predict_raw(void *hp, const int64_t *ist, const double *x, double
 
 static PyMethodDef methods[] = {
     {"memory", (PyCFunction)(void (*)(void))memory, METH_FASTCALL, "memory(ints, floats)"},
+    {"scratch_memory", (PyCFunction)(void (*)(void))scratch_memory, METH_FASTCALL,
+     "scratch_memory(ints, floats)"},
     {"bind", (PyCFunction)(void (*)(void))bind, METH_FASTCALL,
      "bind(handle, ints, floats, scale, mem, fs, segments, counts, where)"},
     {"learn", (PyCFunction)(void (*)(void))learn, METH_FASTCALL, "learn(handle, ist, x, y, out)"},

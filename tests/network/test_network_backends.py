@@ -126,6 +126,11 @@ def test_memory_bytes_is_the_libraries_own_count():
     state = 2 + 24 + 72 + 12 + 4 + 972 + 48 + 100 + 50 + 8 + 6
     work = 6 + 24 + 6 + 11 + 66 + 121 + 20 + 19 + 7
     assert memory_bytes(EMRANConfig.paper(), 6, 2, 12) == 8 * (state + work + 12 + 110)
+    # the Python learner's C gets the scratch alone: its state lives in the learner's buffers
+    ints, floats = backends._vectors(c_settings(EMRANConfig.paper(), 6, 2, 12))
+    assert _clib.scratch_memory(ints, floats) == 8 * (work + 110)
+    net = EMRAN(6, 2, EMRANConfig.paper(max_neurons=12))
+    assert net._kernel._mem.nbytes < 8 * (work + 110) + 16  # not the library's whole layout
     # with the tail (l = 14), the statistics (13) and the joint block (NO = 14 + 24, bu = 7)
     config = EMRANConfig.paper(linear_tail=True, relative_thresholds=True,
                                joint_output_weights=True)

@@ -131,9 +131,8 @@ class CBackend:
         at = int(ist[_state.OFF_CFGF]) + _state.CFG_F  # the m input scales, PAPER-NOTES 14
         segments = np.array([int(ist[o]) if views[v].size else -1 for o, v in _SEGMENTS],
                             dtype=np.int64)
-        # the C lays out memory of its own at init; only its scratch (work, keep) is used, the
-        # state pointers are moved onto the buffers' segments
-        self._mem = np.zeros(self._core.memory(ints, floats) // 8 + 1)
+        # the C gets its scratch (work, keep) only; its state pointers are the buffers' segments
+        self._mem = np.zeros(self._core.scratch_memory(ints, floats) // 8 + 1)
         self._core.bind(self.handle, ints, floats, fs[at : at + self._m], self._mem, fs,
                         segments, views["counts"], _WHERE)
         self._fs, self._is = fs, ist  # kept alive: the handle points into them

@@ -189,6 +189,15 @@ size_t emran_net_memory(const emran_net_config *cfg);
 int emran_net_init(emran_net *net, const emran_net_config *cfg, void *mem, size_t bytes,
                    const char **field);
 
+/* For a caller that keeps the learner's state in memory of its own (the Python package does):
+ * emran_net_scratch_memory() bytes of scratch (one step's doubles and pruning's indices), and
+ * emran_net_init_scratch(), which sets the settings and the scratch and leaves every state
+ * pointer (linear .. stats, scale, counts) NULL for the caller to point at its state, laid out
+ * as emran_net_init() lays it out and initialised by the caller. Returns as emran_net_init. */
+size_t emran_net_scratch_memory(const emran_net_config *cfg);
+int emran_net_init_scratch(emran_net *net, const emran_net_config *cfg, void *mem, size_t bytes,
+                           const char **field);
+
 /* y_hat = h(chi) of (1)-(3) into y_hat (n). EMRAN_E_X (nothing written) if x is not finite. */
 int emran_net_predict(const emran_net *net, const double *x, double *y_hat);
 

@@ -215,20 +215,56 @@ static int64_t stats_size(const emran_net_config *c)
     return c->relative_thresholds ? 1 + 2 * c->n_inputs : 0;
 }
 
-/* Doubles of the state and of one step's scratch (xs, phi, d2, peak, y_hat, e; then w, H, P
- * and the filter's: P- H, R, the windows' undo, H_i^T H_i, beta, the "vb" temporaries, S, its
- * factor, V, a, and the per-output tail's S^-1 e, a column and a block), and the int64s of
- * the pruning counters and of pruning's kept indices. */
+/* Doubles of one step's scratch: xs, phi, d2, peak, y_hat, e; then w, H, P and the filter's:
+ * P- H, R, the windows' undo, H_i^T H_i, beta, the "vb" temporaries, S, its factor, V, a, and
+ * the per-output tail's S^-1 e, a column and a block. */
+static int64_t work_doubles(const emran_net_config *c)
+{
+    int64_t n = c->n_outputs, m = c->n_inputs, C = c->max_neurons, nu = step_size(c);
+    return m + 2 * C + 3 * n + nu + 3 * nu * n + nu * nu + 5 * n * n + 9 * n + 2 + m;
+}
+
+/* Doubles of the state and of one step's scratch, and the int64s of the pruning counters and
+ * of pruning's kept indices. */
 static void sizes(const emran_net_config *c, int64_t *n_doubles, int64_t *n_ints)
 {
     int64_t n = c->n_outputs, m = c->n_inputs, C = c->max_neurons, nl = linear_size(c);
-    int64_t NO = output_stride(c), bu = unit_block(c), NU = full_stride(c), nu = step_size(c);
+    int64_t NO = output_stride(c), bu = unit_block(c), NU = full_stride(c);
     int64_t state = nl + C * n + C * m + C + (c->winner_only ? NO * NO + C * bu * bu : NU * NU)
                     + c->rms_window + c->measurement_noise_window * n + c->process_noise_window
                     + 2 * n + 4 + stats_size(c) + m;
-    int64_t work = m + 2 * C + 3 * n + nu + 3 * nu * n + nu * nu + 5 * n * n + 9 * n + 2 + m;
-    *n_doubles = state + work;
+    *n_doubles = state + work_doubles(c);
     *n_ints = C + NU;
+}
+
+size_t emran_net_scratch_memory(const emran_net_config *cfg)
+{
+    if (emran_net_config_check(cfg, 0) != EMRAN_OK)
+        return 0;
+    return (size_t)(work_doubles(cfg) * (int64_t)sizeof(double)
+                    + full_stride(cfg) * (int64_t)sizeof(int64_t));
+}
+
+int emran_net_init_scratch(emran_net *net, const emran_net_config *cfg, void *mem, size_t bytes,
+                           const char **field)
+{
+    if (field)
+        *field = 0;
+    if (emran_net_config_check(cfg, field) != EMRAN_OK)
+        return EMRAN_E_CONFIG;
+    if (!net || !mem || ((uintptr_t)mem % 8) != 0 || bytes < emran_net_scratch_memory(cfg))
+        return EMRAN_E_MEMORY;
+    net->cfg = *cfg;
+    net->cfg.input_scale = 0;
+    net->linear = net->weights = net->centers = net->widths = 0;
+    net->P0 = net->Pb = net->Pf = net->err_ring = net->r_ring = net->q_ring = 0;
+    net->vb = net->stats = net->scale = 0;
+    net->counts = 0;
+    net->work = (double *)mem;
+    net->keep = (int64_t *)(net->work + work_doubles(cfg));
+    net->n_neurons = net->n_seen = net->n_errors = net->n_r = net->n_q = 0;
+    net->n_gated = net->n_gate_run = 0;
+    return EMRAN_OK;
 }
 
 size_t emran_net_memory(const emran_net_config *cfg)
