@@ -166,28 +166,28 @@ static int config_from(emran_net_config *c, PyObject *ints, PyObject *floats)
 /* memory(ints, floats) -> bytes of scratch and state emran_net_init needs (0: refused);
  * scratch_memory(ints, floats) -> bytes of scratch alone (emran_net_scratch_memory), what
  * bind() needs as `mem`. */
-static PyObject *memory(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+/* The bytes `size` returns for the settings (ints, floats); `usage` names the call. */
+static PyObject *bytes_for(PyObject *const *args, Py_ssize_t nargs, const char *usage,
+                           size_t (*size)(const emran_net_config *))
 {
     emran_net_config c;
     if (nargs != 2) {
-        PyErr_SetString(PyExc_TypeError, "memory(ints, floats)");
+        PyErr_SetString(PyExc_TypeError, usage);
         return NULL;
     }
     if (config_from(&c, args[0], args[1]))
         return NULL;
-    return PyLong_FromSize_t(emran_net_memory(&c));
+    return PyLong_FromSize_t(size(&c));
+}
+
+static PyObject *memory(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+{
+    return bytes_for(args, nargs, "memory(ints, floats)", emran_net_memory);
 }
 
 static PyObject *scratch_memory(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
-    emran_net_config c;
-    if (nargs != 2) {
-        PyErr_SetString(PyExc_TypeError, "scratch_memory(ints, floats)");
-        return NULL;
-    }
-    if (config_from(&c, args[0], args[1]))
-        return NULL;
-    return PyLong_FromSize_t(emran_net_scratch_memory(&c));
+    return bytes_for(args, nargs, "scratch_memory(ints, floats)", emran_net_scratch_memory);
 }
 
 /* bind(handle, ints, floats, scale, mem, fs, segments, counts, where) -> None.
