@@ -38,10 +38,11 @@ from emran.bench.controllers import (
 )
 from emran.study.closed_loop import DT
 from emran.study.controllers import network_in
+from emran.study.names import NN_SMC, SMC, TDE_SMC
 
 __all__ = ["run"]
 
-CONTROLLERS = ("SMC", "TDE-SMC", "NN-SMC")
+CONTROLLERS = (SMC, TDE_SMC, NN_SMC)
 TARGET_STEP_US = 20.0
 TARGET_RUN_S = {"analytic": 0.2, "mujoco": 0.5}
 PAPER_STEPS = 6000
@@ -139,7 +140,7 @@ def run(quick: bool = False, peers: bool = True, progress=None) -> Section:
             lambda name=name, q=q, qd=qd: (_controller(name, arm, bounds, network), q, qd,
                                            windows),
             replay_controller, repeats), steps)}
-        if name == "NN-SMC":
+        if name == NN_SMC:
             chi, n = _patterns(_controller(name, arm, bounds, network), q, qd, windows)
             parts["estimator"] = _us(measure_fresh(
                 lambda chi=chi, n=n: (copy.deepcopy(network), chi, n), _replay_estimator,
@@ -169,7 +170,7 @@ def run(quick: bool = False, peers: bool = True, progress=None) -> Section:
 
     figures["parts"]["nominal f + g"] = _us(measure(model_calls, repeats), steps)
     figures["parts"]["reference window"] = _us(measure(windows_calls, repeats), steps)
-    profile = _profile(arm, _controller("NN-SMC", arm, bounds, network), unc)
+    profile = _profile(arm, _controller(NN_SMC, arm, bounds, network), unc)
     figures["profile_nn_smc"] = profile
     figures["load_average"] = os.getloadavg()
     figures["elapsed_s"] = time.perf_counter() - started
@@ -239,9 +240,9 @@ def _text(fig, quick, repeats) -> str:
 def _where_the_time_goes(fig) -> str:
     """The NN-SMC's analytic step split into its parts, largest first."""
     parts = fig["parts"]
-    total = fig["loop"]["NN-SMC"]["analytic"]["us_per_step"][0]
-    controller = parts["NN-SMC"]["controller"][0]
-    estimator = parts["NN-SMC"]["estimator"][0]
+    total = fig["loop"][NN_SMC]["analytic"]["us_per_step"][0]
+    controller = parts[NN_SMC]["controller"][0]
+    estimator = parts[NN_SMC]["estimator"][0]
     shares = {"EMRAN (learn + predict)": estimator,
               "sliding mode law without the EMRAN (incl. nominal f, g)": controller - estimator,
               "  of which nominal f + g": parts["nominal f + g"][0],

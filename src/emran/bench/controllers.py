@@ -48,13 +48,23 @@ from pathlib import Path
 import numpy as np
 
 from emran.bench._timing import Section, Timing, markdown_table, measure
-from emran.control import ComputedTorqueController
 from emran.files import save_figure
 from emran.metrics import control_total_variation, iae
 from emran.robots import ArmParameters, NominalModel
 from emran.study import controllers as ctl
+from emran.study import registry
 from emran.study.closed_loop import DT, make_plant, run_closed_loop
 from emran.study.controllers import PID_TUNING_SEED, shared_controller
+from emran.study.names import (
+    BOUNDARY_LAYER_SMC,
+    COMPUTED_TORQUE,
+    NN_SMC,
+    PID,
+    PID_RETUNED,
+    SMC,
+    TDE_NN_SMC,
+    TDE_SMC,
+)
 from emran.study.scenarios import (
     ACCELERATION_MARGIN,
     SPEED_MARGIN,
@@ -87,9 +97,11 @@ QUICK_DURATION = 2.0
 """Seconds of the test reference in quick mode (the structure is tested, not the figures)."""
 REPLAY_STEPS = 2000
 """Samples of a recorded run fed to a fresh controller to time it alone (full mode)."""
-SWEPT = ("NN-SMC", "TDE-SMC", "TDE+NN-SMC")
-TABLE = ("NN-SMC", "TDE-SMC", "TDE+NN-SMC", "SMC", "computed torque", "boundary-layer SMC",
-         "PID", "PID (retuned)")
+SWEPT = (NN_SMC, TDE_SMC, TDE_NN_SMC)
+GRIDDED = (COMPUTED_TORQUE, BOUNDARY_LAYER_SMC)
+"""The controllers tuned here, on the grids above."""
+TABLE = (NN_SMC, TDE_SMC, TDE_NN_SMC, SMC, COMPUTED_TORQUE, BOUNDARY_LAYER_SMC,
+         PID, PID_RETUNED)
 
 
 @dataclass
@@ -174,20 +186,36 @@ def pretrained_estimator(arm: Arm, residual: bool = False, seed: int = 0, n_refe
     return estimator
 
 
+def tuned_settings(name: str, chosen) -> dict:
+    """The registered settings (:mod:`emran.study.registry`) of grid point ``chosen`` of
+    :func:`tune`: a bandwidth omega for the computed torque (critically damped, Kp = omega^2,
+    Kd = 2 omega), a (Lambda_c, K / phi) pair for the boundary-layer SMC.
+
+    >>> tuned_settings(COMPUTED_TORQUE, 5.0)
+    {'kp': 25.0, 'kd': 10.0}
+    """
+    if name == COMPUTED_TORQUE:
+        return {"kp": chosen * chosen, "kd": 2.0 * chosen}
+    slope, layer_gain = chosen
+    return {"lambda_c": slope, "layer_gain": layer_gain}
+
+
+def _tuned(name: str, arm: Arm, bounds, chosen):
+    """Controller ``name`` at grid point ``chosen``, built as the registry builds it."""
+    return registry.get(name).build(arm.model, bounds, DT, tuned_settings(name, chosen))
+
+
 def build(name: str, arm: Arm, bounds, trained: dict, tuned: dict):
-    """A fresh controller ``name`` for a scenario with sector ``bounds``: the benchmark's own
-    (computed torque, boundary-layer SMC) or :func:`emran.study.controllers.shared_controller`
-    with a copy of the ``trained`` network (``"NN"``, ``"residual"``)."""
-    if name == "computed torque":
-        return ComputedTorqueController.from_bandwidth(arm.model, DT, bounds.voltage_limit,
-                                                       tuned["computed torque"])
-    if name == "boundary-layer SMC":
-        slope, layer_gain = tuned["boundary-layer SMC"]
-        return ctl.boundary_layer(arm.model, bounds, DT, slope, layer_gain)
-    network = {"NN-SMC": "NN", "TDE+NN-SMC": "residual"}.get(name)
+    """A fresh controller ``name`` for a scenario with sector ``bounds``: the computed torque
+    and boundary-layer SMC at their ``tuned`` grid points, the others by
+    :func:`emran.study.controllers.shared_controller` with a copy of the ``trained`` network
+    (``"NN"``, ``"residual"``)."""
+    if name in GRIDDED:
+        return _tuned(name, arm, bounds, tuned[name])
+    network = {NN_SMC: "NN", TDE_NN_SMC: "residual"}.get(name)
     estimator = None if network is None else copy.deepcopy(trained[network])
     return shared_controller(name, arm.model, bounds, arm.params.voltage_limit, estimator,
-                             tuned.get("PID (retuned)"))
+                             tuned.get(PID_RETUNED))
 
 
 def _summed_iae(result) -> float:
@@ -207,17 +235,12 @@ def tune(arm: Arm, quick: bool, tick) -> tuple[dict, dict]:
     bandwidths = (5.0, 20.0) if quick else CT_BANDWIDTHS
     grid = ((5.0, 20.0), (10.0, 40.0)) if quick else [(a, b) for a in BL_SLOPES
                                                       for b in BL_LAYER_GAINS]
-    scores = {"computed torque": {}, "boundary-layer SMC": {}}
-    for omega in bandwidths:
-        controller = ComputedTorqueController.from_bandwidth(arm.model, DT,
-                                                             bounds.voltage_limit, omega)
-        scores["computed torque"][omega] = _summed_iae(arm.run(controller, unc, 0, ref))
-        tick()
-    for slope, layer_gain in grid:
-        controller = ctl.boundary_layer(arm.model, bounds, DT, slope, layer_gain)
-        scores["boundary-layer SMC"][(slope, layer_gain)] = _summed_iae(
-            arm.run(controller, unc, 0, ref))
-        tick()
+    scores = {COMPUTED_TORQUE: {}, BOUNDARY_LAYER_SMC: {}}
+    for name, points in ((COMPUTED_TORQUE, bandwidths), (BOUNDARY_LAYER_SMC, grid)):
+        for point in points:
+            scores[name][point] = _summed_iae(arm.run(_tuned(name, arm, bounds, point), unc, 0,
+                                                      ref))
+            tick()
     chosen = {name: min(tried, key=tried.get) for name, tried in scores.items()}
     if not quick:
         tried = {}
@@ -226,7 +249,7 @@ def tune(arm: Arm, quick: bool, tick) -> tuple[dict, dict]:
             tried[scale] = (iae(result.tracking_error, DT).tolist()
                             if math.isfinite(_summed_iae(result)) else None)
             tick()
-        chosen["PID (retuned)"], scores["PID (retuned)"] = ctl.best_pid_scale(tried), tried
+        chosen[PID_RETUNED], scores[PID_RETUNED] = ctl.best_pid_scale(tried), tried
     return chosen, scores
 
 
@@ -281,7 +304,7 @@ def main_table(arm, quick, trained, tuned, tick) -> dict:
     """IAE per joint, control total variation and loop time per step, per scenario."""
     seeds = (0,) if quick else (0, 1)
     replay_steps, repeats = (arm.reference.time.size, 1) if quick else (REPLAY_STEPS, 3)
-    names = [n for n in TABLE if n != "PID (retuned)" or n in tuned]
+    names = [n for n in TABLE if n != PID_RETUNED or n in tuned]
     out = {}
     for scenario, sc in arm.scenarios.items():
         bounds = arm.bounds(sc.uncertainty)
@@ -364,16 +387,16 @@ def _text(quick, tuned, scores, table, sweep, arm, elapsed, figure) -> str:
         "controller alone (its estimator included; a fresh controller fed the first seed's "
         "recorded measurements, median of repeats).", "",
         "**Tuning** (summed IAE on the training reference; chosen: computed torque omega = "
-        f"{tuned['computed torque']} rad/s; boundary layer Lambda_c = "
-        f"{tuned['boundary-layer SMC'][0]} 1/s, K/phi = {tuned['boundary-layer SMC'][1]} 1/s"
-        + (f"; PID retuned x{tuned['PID (retuned)']}" if "PID (retuned)" in tuned else "")
+        f"{tuned[COMPUTED_TORQUE]} rad/s; boundary layer Lambda_c = "
+        f"{tuned[BOUNDARY_LAYER_SMC][0]} 1/s, K/phi = {tuned[BOUNDARY_LAYER_SMC][1]} 1/s"
+        + (f"; PID retuned x{tuned[PID_RETUNED]}" if PID_RETUNED in tuned else "")
         + "):", "",
-        markdown_table(["computed torque omega", *scores["computed torque"]],
-                       [["summed IAE", *(_fmt(v) for v in scores["computed torque"].values())]]),
+        markdown_table(["computed torque omega", *scores[COMPUTED_TORQUE]],
+                       [["summed IAE", *(_fmt(v) for v in scores[COMPUTED_TORQUE].values())]]),
         "",
-        markdown_table(["boundary layer (Lambda_c, K/phi)", *scores["boundary-layer SMC"]],
+        markdown_table(["boundary layer (Lambda_c, K/phi)", *scores[BOUNDARY_LAYER_SMC]],
                        [["summed IAE",
-                         *(_fmt(v) for v in scores["boundary-layer SMC"].values())]]), ""]
+                         *(_fmt(v) for v in scores[BOUNDARY_LAYER_SMC].values())]]), ""]
     for scenario, sc in arm.scenarios.items():
         rows = []
         for name in TABLE:
@@ -425,12 +448,12 @@ def _findings(table, sweep, arm) -> str:
                                                               else "**no case**") + ".")
     parts.append("- Best of all controllers per scenario: " + ", ".join(
         f"{sc}: {name}" for sc, name in best_overall.items()) + ".")
-    for name in ("computed torque", "boundary-layer SMC", "PID (retuned)"):
+    for name in (COMPUTED_TORQUE, BOUNDARY_LAYER_SMC, PID_RETUNED):
         ratios = []
         for scenario in arm.scenarios:
             if (name, scenario) not in table:
                 continue
-            cell, tde = table[(name, scenario)], table[("TDE-SMC", scenario)]
+            cell, tde = table[(name, scenario)], table[(TDE_SMC, scenario)]
             ratios.append(f"{scenario}: IAE x{np.sum(cell['iae']) / np.sum(tde['iae']):.2f}, "
                           f"TV x{np.sum(cell['tv']) / np.sum(tde['tv']):.1f}")
         if ratios:

@@ -26,6 +26,7 @@ from emran.bench._timing import Section, markdown_table, measure
 from emran.network import EMRAN, EMRANConfig
 from emran.robots import PinocchioModel, load
 from emran.study.closed_loop import DT
+from emran.study.names import NN_SMC_COLD
 from emran.study.robot_setup import RobotSetup
 from emran.trajectory import joint_space_reference
 
@@ -93,7 +94,7 @@ def run(quick: bool = False, peers: bool = True, progress=None) -> Section:
     figures["neurons"] = NEURONS
 
     def whole_run():
-        controller = setup.controller("NN-SMC (cold start)", "no_payload", seed=0)
+        controller = setup.controller(NN_SMC_COLD, "no_payload", seed=0)
         setup.run(controller, "no_payload", 0, reference)
 
     loop = measure(whole_run, repeats)

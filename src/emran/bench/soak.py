@@ -28,13 +28,14 @@ from emran.study.controllers import (
     shared_controller,
     shipped_estimate,
 )
+from emran.study.names import NN_SMC, TDE_SMC
 
 __all__ = ["checks", "run", "section", "soak"]
 
 DT = 0.01
 SOAK_SAMPLES = 10**6
 QUICK_SAMPLES = 2 * 10**4
-ARMS = (("NN-SMC", None), ("NN-SMC", 20), ("TDE-SMC", None))
+ARMS = ((NN_SMC, None), (NN_SMC, 20), (TDE_SMC, None))
 """(controller, max_neurons) of each soak: the experiments' network as it is (None: its own
 cap), the same with a cap of 20 neurons (the size above which the tuning's objective penalises
 a network), and the time-delay estimate (no network) to tell the network's share from the
@@ -81,7 +82,7 @@ def _lap_uncertainty(base, rng, lap_s: float):
 
 
 def soak(n_samples: int = SOAK_SAMPLES, seed: int = 0, coarse_bounds: bool = False,
-         controller: str = "NN-SMC", max_neurons: int | None = None, network=None) -> dict:
+         controller: str = NN_SMC, max_neurons: int | None = None, network=None) -> dict:
     """Run the soak for ``n_samples``; returns per-tenth and whole-run figures (JSON-ready).
 
     ``controller`` is "NN-SMC" (its network :func:`~emran.study.controllers.
@@ -100,14 +101,14 @@ def soak(n_samples: int = SOAK_SAMPLES, seed: int = 0, coarse_bounds: bool = Fal
     """
     if isinstance(n_samples, bool) or not isinstance(n_samples, int) or n_samples < TENTHS:
         raise ValueError(f"n_samples must be an integer >= {TENTHS}, got {n_samples!r}")
-    if controller not in ("NN-SMC", "TDE-SMC"):
+    if controller not in (NN_SMC, TDE_SMC):
         raise ValueError(f"controller must be 'NN-SMC' or 'TDE-SMC', got {controller!r}")
-    if network is not None and (controller != "NN-SMC" or network_in(network) is None):
+    if network is not None and (controller != NN_SMC or network_in(network) is None):
         raise ValueError("network: an estimator with n_neurons, for the NN-SMC only")
     arm = Arm.paper(coarse_bounds=coarse_bounds)
     base = arm.scenarios["no_payload"].uncertainty
     bounds = arm.bounds(base.replace(payload_mass=max(PAYLOADS)))
-    if controller == "NN-SMC" and network is None:
+    if controller == NN_SMC and network is None:
         config = network_config()
         if max_neurons is not None:
             config = config.replace(max_neurons=max_neurons)
@@ -181,7 +182,7 @@ def section(outs: list[dict]) -> Section:
     """The soak's section from the outputs of :func:`soak` (one per arm, a TDE-SMC among them):
     the verdicts, the figures, the per-tenth table."""
     first = outs[0]
-    tde_worst = max(next(o for o in outs if o["controller"] == "TDE-SMC")["max_error_deg"])
+    tde_worst = max(next(o for o in outs if o["controller"] == TDE_SMC)["max_error_deg"])
     parts = [f"{first['samples']} samples per arm ({first['arm_time_h']:.2f} h of arm time, "
              f"{first['laps']} laps of the test reference, {first['payload_changes']} payload "
              f"pick-ups and drops at random times, the same for every arm, seed "
@@ -198,7 +199,7 @@ def section(outs: list[dict]) -> Section:
                                      "was still growing in the second half"))
         parts += [f"**{_label(out)}**: the error is {bounded} {ERROR_GROWTH:g} x the first "
                   f"tenth's in every tenth ({out['error_bound_deg']:.2f} deg){grows}; "
-                  + ("" if out["controller"] == "TDE-SMC" else
+                  + ("" if out["controller"] == TDE_SMC else
                      f"worst tenth {max(out['max_error_deg']) / tde_worst:.1f} x TDE-SMC's; ")
                   + f"non-finite values anywhere: {out['non_finite']}; "
                   f"max |e| {out['max_error_deg'][0]:.2f} deg in the first tenth, "

@@ -25,11 +25,12 @@ import numpy as np
 from emran.bench._timing import Section, markdown_table, measure
 from emran.study.closed_loop import run_closed_loop
 from emran.study.compiled import compilations
+from emran.study.names import NN_SMC, SMC, TDE_NN_SMC, TDE_SMC
 from emran.study.run import RunSpec, execute, prepare
 
 __all__ = ["run"]
 
-CONTROLLERS = ("SMC", "TDE-SMC", "NN-SMC", "TDE+NN-SMC")
+CONTROLLERS = (SMC, TDE_SMC, NN_SMC, TDE_NN_SMC)
 GOAL_RUNS_PER_S = 20.0
 """Runs per second per worker the 2-link 60 s NN-SMC run should reach (issue 10)."""
 QUICK_DURATION = 5.0
@@ -98,7 +99,7 @@ def run(quick: bool = False, peers: bool = True, progress=None) -> Section:
         per_run[name]["simulate_s"] = python.median
     n_batch = 8 if quick else 40
     batch = [_spec(name, duration, seed) for seed in range(n_batch // 2)
-             for name in ("TDE-SMC", "NN-SMC")]
+             for name in (TDE_SMC, NN_SMC)]
     scaling = {}
     for workers in (1, 2):
         if progress is not None:
@@ -109,7 +110,7 @@ def run(quick: bool = False, peers: bool = True, progress=None) -> Section:
              f"{1e3 * f['core_cpu_s']:.1f}", f"{1e3 * f['simulate_s']:.1f}",
              f"{f['simulate_s'] / f['core_s']:.1f}x"]
             for name, f in per_run.items()]
-    nn = per_run["NN-SMC"]
+    nn = per_run[NN_SMC]
     verdict = (f"The NN-SMC run {'misses' if nn['core_runs_per_s'] < GOAL_RUNS_PER_S else 'meets'}"
                f" the goal of {GOAL_RUNS_PER_S:g} runs/s per worker: "
                f"{nn['core_runs_per_s']:.1f} runs/s ({1e3 * nn['core_s']:.1f} ms a run; "

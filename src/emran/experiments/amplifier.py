@@ -27,6 +27,7 @@ from emran.metrics import iae
 from emran.robots import ArmParameters
 from emran.study import controllers as ctl
 from emran.study.closed_loop import DT, run_closed_loop
+from emran.study.names import PID
 from emran.study.scenarios import paper_scenarios
 from emran.trajectory import PAPER_MAX_ACCELERATION, PAPER_MAX_VELOCITY, training_references
 
@@ -62,7 +63,7 @@ def pid_iae_at_gain(gain: float, duration: float = DURATION) -> np.ndarray:
 
 def paper_pid_iae() -> float:
     """Table IV's PID without payload, summed over both joints (deg*s)."""
-    return float(sum(PAPER["table3"]["PID"]["no_payload"].values()))
+    return float(sum(PAPER["table3"][PID]["no_payload"].values()))
 
 
 def identify_amplifier_gain(duration: float = DURATION, xtol: float = 1e-3) -> float:

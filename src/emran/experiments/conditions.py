@@ -85,6 +85,7 @@ from emran.metrics import iae, ratio_interval
 from emran.study import controllers as ctl
 from emran.study.closed_loop import run_closed_loop
 from emran.study.conditions import CONDITIONS, PERIODIC_CYCLES, Condition, periodic, truth_of
+from emran.study.names import TDE_SMC
 from emran.study.settings import TABLE2
 from emran.study.spaces import SLIDING_SPACE, Choice, suggest_space
 
@@ -96,7 +97,7 @@ __all__ = ["BASELINE", "BUDGETS", "ESTIMATORS", "FORMAT", "N_JOINT_GRID", "SLOW_
 
 FORMAT = "emran-conditions"
 VERSION = 1
-BASELINE = "TDE-SMC"
+BASELINE = TDE_SMC
 MEASURE = "IAE (40) on the true positions, joints summed"
 SKIP = 10
 """Samples left out of the why-measures at the start of a run (the start-up of (25))."""
@@ -118,7 +119,7 @@ class EstimatorKind:
 
 ESTIMATORS = {e.name: e for e in (
     EstimatorKind("DT-SMC", "none, n_hat = 0 (the paper's DT-SMC)", False),
-    EstimatorKind("TDE-SMC", "time delay, n_hat = n(k-1)", False),
+    EstimatorKind(TDE_SMC, "time delay, n_hat = n(k-1)", False),
     EstimatorKind("TDE2-SMC", "second-order time delay, 2 n(k-1) - n(k-2)", False),
     EstimatorKind("DOB-SMC", "disturbance observer, first-order low-pass on n (pole a)",
                   False, {"pole": (0.0, 0.98, False)}, {"pole": 0.0}),
@@ -174,7 +175,7 @@ and output (BENCHMARKS.md, equal-size table), so its 16 trials under 14 conditio
 about 3 h on 2 cores, against about 10 min for opensmc's RBF-ELM."""
 N_JOINT_GRID = (("nominal", "payload", "disturbance", "fast_disturbance", "noise_x4",
                  "dt_0.02", "actuator_delay", "coulomb_x5", "periodic"),
-                ("DT-SMC", "TDE-SMC", "TDE2-SMC", "DOB-SMC", "EMRAN (online)", "TDE+EMRAN"))
+                ("DT-SMC", TDE_SMC, "TDE2-SMC", "DOB-SMC", "EMRAN (online)", "TDE+EMRAN"))
 """The smaller grid of the slower n-joint robots (the Puma 560 and the others: MuJoCo truth,
 no Stribeck term there): (conditions, estimators); the 2-link arms run every condition and
 estimator."""
@@ -322,7 +323,7 @@ def make_estimator(name: str, params: dict, s: Setting, bounds, dt: float, seed:
     n = s.n
     if name == "DT-SMC":
         return None
-    if name == "TDE-SMC":
+    if name == TDE_SMC:
         return TimeDelayEstimator(n)
     if name == "TDE2-SMC":
         return SecondOrderDelayEstimator(n)

@@ -24,6 +24,16 @@ from __future__ import annotations
 import numpy as np
 
 from emran.metrics import TIE_LEVEL, paired_comparison
+from emran.study.names import (
+    AEKF_EMRAN_SMC,
+    EKF_EMRAN_SMC,
+    NN_SMC,
+    NN_SMC_COLD,
+    PID,
+    SMC,
+    TDE_NN_SMC,
+    TDE_SMC,
+)
 
 __all__ = ["findings"]
 
@@ -170,13 +180,13 @@ TRUE = "IAE on the true positions"
 
 def _table3_order(results):
     t3 = results["iae_measured"]["table3"]
-    nn, smc, pid = (_means(t3[c]) for c in ("NN-SMC", "SMC", "PID"))
-    nn_s, smc_s, pid_s = (_seeds(t3[c]) for c in ("NN-SMC", "SMC", "PID"))
-    smc_text, smc_won = _versus("NN-SMC", nn, "SMC", smc, CELLS, nn_s, smc_s)
-    pid_text, pid_won = _versus("NN-SMC", nn, "PID", pid, CELLS, nn_s, pid_s)
+    nn, smc, pid = (_means(t3[c]) for c in (NN_SMC, SMC, PID))
+    nn_s, smc_s, pid_s = (_seeds(t3[c]) for c in (NN_SMC, SMC, PID))
+    smc_text, smc_won = _versus(NN_SMC, nn, SMC, smc, CELLS, nn_s, smc_s)
+    pid_text, pid_won = _versus(NN_SMC, nn, PID, pid, CELLS, nn_s, pid_s)
     holds = len(smc_won) == len(pid_won) == len(CELLS)
     return _finding("table3_order", f"Table III ({MEASURED}): {smc_text}; {pid_text}.", holds,
-                    {"NN-SMC": nn, "SMC": smc, "PID": pid, "cells": list(CELLS)},
+                    {NN_SMC: nn, SMC: smc, PID: pid, "cells": list(CELLS)},
                     "paper: the NN-SMC beats the standard SMC and the PID in every cell")
 
 
@@ -206,19 +216,19 @@ def _nn_over_smc_target(results):
 
 def _smc_against_pid(results):
     t3 = results["iae_measured"]["table3"]
-    finding = _comparison("smc_vs_pid", results, "SMC", _means(t3["SMC"]), "PID",
-                          _means(t3["PID"]), CELLS,
+    finding = _comparison("smc_vs_pid", results, SMC, _means(t3[SMC]), PID,
+                          _means(t3[PID]), CELLS,
                           "paper: the standard SMC beats Table IV's PID in every cell", MEASURED,
-                          a_seeds=_seeds(t3["SMC"]), b_seeds=_seeds(t3["PID"]))
+                          a_seeds=_seeds(t3[SMC]), b_seeds=_seeds(t3[PID]))
     return finding
 
 
 def _sweep_crossover(results):
     sweep = results["sweeps"]["uncertainty"]
     values = np.asarray(sweep["values"])
-    smc = np.asarray(sweep["iae"]["SMC"]).sum(axis=1)
-    parts, data = [], {"scales": values.tolist(), "SMC": smc.tolist()}
-    for name in [n for n in sweep["iae"] if n.startswith("PID")]:
+    smc = np.asarray(sweep["iae"][SMC]).sum(axis=1)
+    parts, data = [], {"scales": values.tolist(), SMC: smc.tolist()}
+    for name in [n for n in sweep["iae"] if n.startswith(PID)]:
         pid = np.asarray(sweep["iae"][name]).sum(axis=1)
         data[name] = pid.tolist()
         better = values[smc < pid]
@@ -250,16 +260,16 @@ def _all_cells(results, name, table5_name=None):
 
 
 def _tde_against_nn(results):
-    nn, nn_s = _all_cells(results, "NN-SMC", "AEKF-EMRAN SMC")
-    tde, tde_s = _all_cells(results, "TDE-SMC")
-    text, won = _versus("NN-SMC", nn, "TDE-SMC (n_hat = n(k-1))", tde, ALL_CELLS, nn_s, tde_s)
+    nn, nn_s = _all_cells(results, NN_SMC, AEKF_EMRAN_SMC)
+    tde, tde_s = _all_cells(results, TDE_SMC)
+    text, won = _versus(NN_SMC, nn, "TDE-SMC (n_hat = n(k-1))", tde, ALL_CELLS, nn_s, tde_s)
     worse = [i for i, v in enumerate(_verdicts(nn, tde, nn_s, tde_s)) if v > 0]
     verdict = ("no worse than TDE-SMC in every cell" if not worse else
                f"worse than TDE-SMC in {len(worse)} of {len(ALL_CELLS)} cells")
-    why = _why_worse(results, "NN-SMC", "TDE-SMC", worse) + _delay_share(results, "NN-SMC")
+    why = _why_worse(results, NN_SMC, TDE_SMC, worse) + _delay_share(results, NN_SMC)
     return _finding("nn_vs_tde", f"The NN-SMC is {verdict}: {text} ({TRUE}): IAE NN-SMC "
                     f"{_list(nn)} against TDE-SMC {_list(tde)} deg*s{why}.", not worse,
-                    {"NN-SMC": nn, "TDE-SMC": tde, "cells": list(ALL_CELLS), "NN-SMC wins": won,
+                    {NN_SMC: nn, TDE_SMC: tde, "cells": list(ALL_CELLS), "NN-SMC wins": won,
                      "NN-SMC worse": [ALL_CELLS[i] for i in worse]},
                     "the paper's controller is no worse than the simplest estimate of n(k), "
                     "the last measured one, in any cell")
@@ -296,7 +306,7 @@ def _why_worse(results, name, baseline, cells) -> str:
         b = [bias[f"{n}/{sc}"][j]["mean"] for n in (name, baseline)]
         figures = (f"mean square of n - n_hat {_num(m[0])} against {_num(m[1])} (rad/s)^2, "
                    f"bias {_num(b[0])} against {_num(b[1])} rad/s")
-        if baseline == "TDE-SMC" and results.get("delay_share", {}).get(f"{name}/{sc}") == 1.0:
+        if baseline == TDE_SMC and results.get("delay_share", {}).get(f"{name}/{sc}") == 1.0:
             # the same estimate rule as the baseline's at every sample: what differs is the
             # surface each was tuned with, and the loop it makes
             parts.append(f"{ALL_CELLS[i]}: its estimate was the time-delay one at every "
@@ -313,19 +323,19 @@ def _why_worse(results, name, baseline, cells) -> str:
 
 
 def _tde_nn_against_tde(results):
-    both, both_s = _all_cells(results, "TDE+NN-SMC")
-    tde, tde_s = _all_cells(results, "TDE-SMC")
-    return _comparison("tde_nn_vs_tde", results, "TDE+NN-SMC", both, "TDE-SMC", tde, ALL_CELLS,
+    both, both_s = _all_cells(results, TDE_NN_SMC)
+    tde, tde_s = _all_cells(results, TDE_SMC)
+    return _comparison("tde_nn_vs_tde", results, TDE_NN_SMC, both, TDE_SMC, tde, ALL_CELLS,
                        "the network learning the time-delay estimate's residual improves on it",
                        TRUE, a_seeds=both_s, b_seeds=tde_s)
 
 
 def _cold_start(results):
-    trained = _means(results["table3"]["NN-SMC"])
-    cold = _means(results["baselines"]["NN-SMC (cold start)"])
-    seeds = (_seeds(results["table3"]["NN-SMC"]),
-             _seeds(results["baselines"]["NN-SMC (cold start)"]))
-    text, won = _versus("NN-SMC (trained)", trained, "NN-SMC (cold start)", cold, CELLS, *seeds)
+    trained = _means(results["table3"][NN_SMC])
+    cold = _means(results["baselines"][NN_SMC_COLD])
+    seeds = (_seeds(results["table3"][NN_SMC]),
+             _seeds(results["baselines"][NN_SMC_COLD]))
+    text, won = _versus("NN-SMC (trained)", trained, NN_SMC_COLD, cold, CELLS, *seeds)
     no_worse = all(v <= 0 for v in _verdicts(trained, cold, *seeds))
     return _finding("warm_start", f"{text} ({TRUE}): IAE trained {_list(trained)} against cold "
                     f"start {_list(cold)} deg*s.", no_worse,
@@ -377,11 +387,11 @@ def _table5(results):
     aekf, ekf = net["aekf_noise_disturbance"], net["ekf_noise_disturbance"]
     cfg, ekf_cfg = net["config"], net["ekf_config"]
     held = all(o <= p for o, p in zip(t5["ours"], t5["paper"], strict=True))
-    a5, e5 = results["table5"]["AEKF-EMRAN SMC"], results["table5"]["EKF-EMRAN SMC"]
+    a5, e5 = results["table5"][AEKF_EMRAN_SMC], results["table5"][EKF_EMRAN_SMC]
     a, e = ([blk[j]["mean"] for j in ("q2", "q3")] for blk in (a5, e5))
     a_s, e_s = ([blk[j].get("values") for j in ("q2", "q3")] for blk in (a5, e5))
     paired = (None, None) if None in a_s + e_s else (a_s, e_s)
-    text, _ = _versus("AEKF-EMRAN SMC", a, "EKF-EMRAN SMC", e, ("q2", "q3"), *paired)
+    text, _ = _versus(AEKF_EMRAN_SMC, a, EKF_EMRAN_SMC, e, ("q2", "q3"), *paired)
     claim = (f"Table V: {text} ({TRUE}); IAE(AEKF)/IAE(EKF) = {_list(t5['ours'])} ({MEASURED}; "
              f"paper {_list(t5['paper'])}), so the AEKF's advantage is "
              f"{'at least' if held else 'less than'} the paper's. At the end of the disturbance "
@@ -437,7 +447,7 @@ def _whiteness(results):
 
 
 def _table2_sector(results):
-    ours, ours_s = _all_cells(results, "NN-SMC", "AEKF-EMRAN SMC")
+    ours, ours_s = _all_cells(results, NN_SMC, AEKF_EMRAN_SMC)
     fixed, fixed_s = _all_cells(results, TABLE2_NAMES[0])
     zero = _means(results["baselines"][TABLE2_NAMES[1]], SCENARIOS)
     share = [results["sector"]["fraction_inside"][f"{TABLE2_NAMES[0]}/{sc}"] for sc in SCENARIOS]
@@ -504,7 +514,7 @@ def _uncertainty_fraction(results):
 
 
 def _measured_against_true(results):
-    names = ("NN-SMC", "SMC", "PID")
+    names = (NN_SMC, SMC, PID)
     true = {n: _means(results["table3"][n]) for n in names}
     meas = {n: _means(results["iae_measured"]["table3"][n]) for n in names}
     change = {n: [m / t - 1 for m, t in zip(meas[n], true[n], strict=True)] for n in names}

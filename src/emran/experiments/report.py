@@ -34,6 +34,7 @@ from emran.files import (
     write_text,
 )
 from emran.metrics import sample_autocovariance
+from emran.study.names import AEKF_EMRAN_SMC, EKF_EMRAN_SMC, NN_SMC, PID, SMC, TDE_NN_SMC, TDE_SMC
 
 __all__ = ["document", "html_table", "markdown_report", "readme_section", "rebuild",
            "terminal_table", "update_readme", "write_outputs", "write_report"]
@@ -181,7 +182,7 @@ def _figures(results, runs, out: Path) -> list[tuple[str, str]]:
         return np.degrees(res.tracking_error)
 
     seed = results["seeds"][0]
-    nn, smc = "NN-SMC", "SMC"
+    nn, smc = NN_SMC, SMC
     test = runs[(nn, "no_payload", seed)]
 
     fig, ax = plt.subplots(figsize=(8, 3))
@@ -223,8 +224,8 @@ def _figures(results, runs, out: Path) -> list[tuple[str, str]]:
 
     for scenario, (fe, fu) in {"no_payload": (6, 7), "payload": (8, 9),
                                "disturbance": (12, 13)}.items():
-        ctrls = ([nn, "EKF-EMRAN SMC"] if scenario == "disturbance"
-                 else [nn, smc, "TDE-SMC", "TDE+NN-SMC", "PID"])
+        ctrls = ([nn, EKF_EMRAN_SMC] if scenario == "disturbance"
+                 else [nn, smc, TDE_SMC, TDE_NN_SMC, PID])
         sel = [(c, runs[(c, scenario, seed)]) for c in ctrls if (c, scenario, seed) in runs]
         title = SCENARIO_TITLES[scenario]
         save(_series_figure(sel, tracking, "error [deg]", f"Fig. {fe}: tracking errors, {title}"),
@@ -233,7 +234,7 @@ def _figures(results, runs, out: Path) -> list[tuple[str, str]]:
              f"fig{fu:02d}_voltages_{scenario}.png", f"Fig. {fu}: control voltages, {title}")
 
     for scenario, number, pair in (("no_payload", 10, (nn, smc)), ("payload", 11, (nn, smc)),
-                                   ("disturbance", 14, (nn, "EKF-EMRAN SMC"))):
+                                   ("disturbance", 14, (nn, EKF_EMRAN_SMC))):
         sel = [(c, runs[(c, scenario, seed)]) for c in pair if (c, scenario, seed) in runs]
         rho_s = results["sector"]["rho_s_per_scenario"][scenario]
         save(_sigma_figure(sel, rho_s, f"Fig. {number}: ||sigma~|| (32), "
@@ -283,9 +284,9 @@ def _controllers(tables) -> dict:
     """Every controller's cells, {name: {scenario: {joint: stats}}} (Table V's AEKF-EMRAN SMC
     is the NN-SMC's disturbance run, the EKF-EMRAN SMC's only scenario is the disturbance)."""
     out = {name: dict(cells) for name, cells in tables["table3"].items()}
-    out["NN-SMC"]["disturbance"] = tables["table5"]["AEKF-EMRAN SMC"]
+    out[NN_SMC]["disturbance"] = tables["table5"][AEKF_EMRAN_SMC]
     out.update({name: dict(cells) for name, cells in tables["baselines"].items()})
-    out["EKF-EMRAN SMC"] = {"disturbance": tables["table5"]["EKF-EMRAN SMC"]}
+    out[EKF_EMRAN_SMC] = {"disturbance": tables["table5"][EKF_EMRAN_SMC]}
     return out
 
 

@@ -15,6 +15,7 @@ import emran
 from emran.files import null_non_finite, write_json, write_text
 from emran.metrics import iae
 from emran.study.closed_loop import DT
+from emran.study.names import NN_SMC, SMC, TDE_NN_SMC, TDE_SMC
 from emran.study.robot_setup import CONTROLLERS, SCENARIOS, RobotSetup
 
 __all__ = ["reproduce_robot", "robot_findings", "robot_report", "write_robot_outputs"]
@@ -28,9 +29,9 @@ def robot_findings(results):
     mean = {sc: {name: float(np.mean(cell["mean"])) for name, cell in results["iae"][sc].items()}
             for sc in SCENARIOS}
     unfavourable, favourable = [], []
-    pairs = (("NN-SMC", "TDE-SMC", "the network against the one-sample delay estimate"),
-             ("TDE+NN-SMC", "TDE-SMC", "the network on the delay estimate's residual"),
-             ("NN-SMC", "SMC", "an estimate in the sector against none"))
+    pairs = ((NN_SMC, TDE_SMC, "the network against the one-sample delay estimate"),
+             (TDE_NN_SMC, TDE_SMC, "the network on the delay estimate's residual"),
+             (NN_SMC, SMC, "an estimate in the sector against none"))
     for ours, rival, what in pairs:
         if ours not in mean[SCENARIOS[0]]:
             continue
@@ -97,7 +98,7 @@ def reproduce_robot(robot, quick=False, n_seeds=None, controllers=CONTROLLERS, p
                 error = res.tracking_error
                 value = iae(error, DT) if np.all(np.isfinite(error)) else np.full(exp.n, np.nan)
                 cells[sc][name].append(np.atleast_1d(value))
-                if name == "NN-SMC":
+                if name == NN_SMC:
                     neurons[sc].append(int(res.n_neurons.max()))
                 tick(f"seed {seed}: {name}, {sc}")
     robot_ = exp.robot
@@ -114,7 +115,7 @@ def reproduce_robot(robot, quick=False, n_seeds=None, controllers=CONTROLLERS, p
                      "python": platform.python_version()},
         "elapsed_s": time.perf_counter() - started,
     }
-    if "NN-SMC" in controllers and "TDE-SMC" in controllers and "SMC" in controllers:
+    if NN_SMC in controllers and TDE_SMC in controllers and SMC in controllers:
         results["findings"] = robot_findings(results)
     return results
 

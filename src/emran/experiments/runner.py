@@ -48,6 +48,18 @@ from emran.provenance import provenance
 from emran.sim import network_of
 from emran.study import controllers as ctl
 from emran.study.closed_loop import DT
+from emran.study.names import (
+    AEKF_EMRAN_SMC,
+    BOUNDARY_LAYER_SMC,
+    COMPUTED_TORQUE,
+    EKF_EMRAN_SMC,
+    NN_SMC,
+    NN_SMC_COLD,
+    PID,
+    SMC,
+    TDE_NN_SMC,
+    TDE_SMC,
+)
 from emran.study.paper_setup import PaperSetup
 from emran.study.run import SETTLE_SAMPLES
 from emran.study.scenarios import SCENARIOS, Scenario, scaled_uncertainty, sector_bounds
@@ -62,12 +74,12 @@ WHITENESS_LEVEL = 0.005
 WHITENESS_LAGS = 20
 PAPER = {
     "table3": {
-        "NN-SMC": {"no_payload": {"q2": 6.57, "q3": 6.84}, "payload": {"q2": 7.30, "q3": 7.94}},
-        "SMC": {"no_payload": {"q2": 8.84, "q3": 9.46}, "payload": {"q2": 12.30, "q3": 13.92}},
-        "PID": {"no_payload": {"q2": 14.92, "q3": 15.99}, "payload": {"q2": 18.57, "q3": 21.45}},
+        NN_SMC: {"no_payload": {"q2": 6.57, "q3": 6.84}, "payload": {"q2": 7.30, "q3": 7.94}},
+        SMC: {"no_payload": {"q2": 8.84, "q3": 9.46}, "payload": {"q2": 12.30, "q3": 13.92}},
+        PID: {"no_payload": {"q2": 14.92, "q3": 15.99}, "payload": {"q2": 18.57, "q3": 21.45}},
     },
-    "table5": {"AEKF-EMRAN SMC": {"q2": 8.22, "q3": 8.95},
-               "EKF-EMRAN SMC": {"q2": 9.51, "q3": 10.27}},
+    "table5": {AEKF_EMRAN_SMC: {"q2": 8.22, "q3": 8.95},
+               EKF_EMRAN_SMC: {"q2": 9.51, "q3": 10.27}},
     "network": {"max_neurons": 12, "residual_mse": [1.27e-4, 1.52e-4], "whiteness_level": 0.005},
     "table2": {"rho_s": PAPER_RHO_S, "g_min": 10.3385, "lambda": [0.92, 0.91], "alpha": 0.95,
                "theta": [0.1624, 0.5019]},
@@ -77,26 +89,26 @@ TABLE2 = PAPER["table2"]
 RESULTS_VERSION = 2
 """results.json's format: 2 made the findings objects and added iae_measured, smc_mechanism."""
 
-TABLE3 = ("NN-SMC", "SMC", "PID")
-BASELINES = ("TDE-SMC", "TDE+NN-SMC", "NN-SMC (cold start)", "EKF-EMRAN SMC",
+TABLE3 = (NN_SMC, SMC, PID)
+BASELINES = (TDE_SMC, TDE_NN_SMC, NN_SMC_COLD, EKF_EMRAN_SMC,
              "NN-SMC, Table II rho_s", "NN-SMC, Table II rho_s, u_n = 0 outside")
 """Beyond the paper's tables, with the paper's settings: the strongest simple baseline (TDE),
 the network on its residual, a cold start, and the NN-SMC with Table II's sector instead of ours
 (with the paper's reaching term, or u_n = 0 outside the sector, PAPER-NOTES 2)."""
-TUNED_BASELINES = ("TDE-SMC", "TDE+NN-SMC", "NN-SMC (cold start)", "EKF-EMRAN SMC",
-                   "Boundary-layer SMC", "Computed torque")
+TUNED_BASELINES = (TDE_SMC, TDE_NN_SMC, NN_SMC_COLD, EKF_EMRAN_SMC,
+                   BOUNDARY_LAYER_SMC, COMPUTED_TORQUE)
 """The equal-budget table: every controller the tuner tunes, and the cold start."""
 PASSES = {"paper": BASELINES, "tuned": TUNED_BASELINES}
 """The two tables: the paper's settings (Tables I, II, IV as printed, our arm's computed
 sector) and every controller tuned with the same budget (:mod:`emran.experiments.tuning`)."""
-SETTINGS_OF = {"NN-SMC (cold start)": "NN-SMC", "NN-SMC, Table II rho_s": "NN-SMC",
-               "NN-SMC, Table II rho_s, u_n = 0 outside": "NN-SMC"}
+SETTINGS_OF = {NN_SMC_COLD: NN_SMC, "NN-SMC, Table II rho_s": NN_SMC,
+               "NN-SMC, Table II rho_s, u_n = 0 outside": NN_SMC}
 """The controllers that run with another controller's settings."""
-NETWORKS = {"AEKF": "NN-SMC", "EKF": "EKF-EMRAN SMC", "TDE+AEKF": "TDE+NN-SMC"}
+NETWORKS = {"AEKF": NN_SMC, "EKF": EKF_EMRAN_SMC, "TDE+AEKF": TDE_NN_SMC}
 """The networks trained per seed and the controller whose settings each takes: the NN-SMC's,
 the EKF-EMRAN's, and the TDE+NN-SMC's (the AEKF-EMRAN learning the residual n(k) - n(k-1) on
 top of the time-delay estimate)."""
-SWEEP_CONTROLLERS = ("NN-SMC", "TDE-SMC", "SMC", "PID")
+SWEEP_CONTROLLERS = (NN_SMC, TDE_SMC, SMC, PID)
 SWEEP_LABELS = {"uncertainty": "model-error scale", "noise": "sensor-noise level"}
 class _Reproduction(PaperSetup):
     """The paper setup with the reproduction's own controllers (the trained networks)."""
@@ -111,13 +123,13 @@ class _Reproduction(PaperSetup):
             options = {"rho_s": PAPER_RHO_S,
                        "outside": "zero" if name.endswith("u_n = 0 outside") else "paper"}
         estimators = {
-            "NN-SMC": lambda: EMRAN.load(networks["AEKF"]),
+            NN_SMC: lambda: EMRAN.load(networks["AEKF"]),
             "NN-SMC, Table II rho_s": lambda: EMRAN.load(networks["AEKF"]),
             "NN-SMC, Table II rho_s, u_n = 0 outside": lambda: EMRAN.load(networks["AEKF"]),
-            "EKF-EMRAN SMC": lambda: EMRAN.load(networks["EKF"]),
-            "NN-SMC (cold start)": lambda: ctl.new_network(
+            EKF_EMRAN_SMC: lambda: EMRAN.load(networks["EKF"]),
+            NN_SMC_COLD: lambda: ctl.new_network(
                 True, seed, network_config_of(settings, True)),
-            "TDE+NN-SMC": lambda: EMRAN.load(networks["TDE+AEKF"]),
+            TDE_NN_SMC: lambda: EMRAN.load(networks["TDE+AEKF"]),
         }
         estimator = None
         if name in estimators:
@@ -170,12 +182,12 @@ def _test_task(key: str, name: str, scenario: str, seed: int, networks: dict, ke
               "measurement": [float(v) for v in net.measurement_noise]}
              if isinstance(net, EMRAN) else None)
     mechanism = None
-    if name == "SMC":
+    if name == SMC:
         lambdas, alpha = np.diag(controller.Lambda), controller.alpha
         mechanism = {**steady_error(res, lambdas, alpha, DT, SETTLE_SAMPLES),
                      "lambdas": [float(v) for v in lambdas], "alpha": float(alpha)}
     network = None
-    if name == "NN-SMC":
+    if name == NN_SMC:
         network = {"max_neurons": int(res.n_neurons.max()),
                    "final_neurons": int(res.n_neurons[-1])}
         if scenario == "no_payload":
@@ -311,7 +323,7 @@ def reproduce(plant: str = "analytic", n_seeds: int | None = None, quick: bool =
         # steps 2 and 3: tests and sweeps
         tests = {(key, name, sc, s): pool.submit(
                      _test_task, key, name, sc, s, networks[(key, s)],
-                     key == "paper" and (s == seeds[0] or name == "NN-SMC"))
+                     key == "paper" and (s == seeds[0] or name == NN_SMC))
                  for key in exps for s in seeds for sc in SCENARIOS for name in names[key]}
         # the sweeps' unscaled point is the first seed's no-payload test run itself
         sweep_futures = {(sw, v): pool.submit(_sweep_task, "paper", sw, v, seeds[0],
@@ -368,10 +380,10 @@ def _summarise(exp, seeds, outcomes, baselines, quick) -> dict:
         return {
             "table3": {name: {sc: cells(name, sc) for sc in ("no_payload", "payload")}
                        for name in TABLE3},
-            "table5": {"AEKF-EMRAN SMC": cells("NN-SMC", "disturbance"),
-                       "EKF-EMRAN SMC": cells("EKF-EMRAN SMC", "disturbance")},
+            "table5": {AEKF_EMRAN_SMC: cells(NN_SMC, "disturbance"),
+                       EKF_EMRAN_SMC: cells(EKF_EMRAN_SMC, "disturbance")},
             "baselines": {name: {sc: cells(name, sc) for sc in SCENARIOS}
-                          for name in baselines if name != "EKF-EMRAN SMC"},
+                          for name in baselines if name != EKF_EMRAN_SMC},
         }
 
     true_tables, measured = tables("iae"), tables("iae_measured")
@@ -391,23 +403,23 @@ def _summarise(exp, seeds, outcomes, baselines, quick) -> dict:
                 for key in ("estimate_mse", "estimate_bias")}
     ratios, payload_growth, table5_ratio = _paper_ratios(measured)
     true_ratios, true_growth, true_t5 = _paper_ratios(true_tables)
-    mechanism = [outcomes[("SMC", "payload", s)]["mechanism"] for s in seeds]
+    mechanism = [outcomes[(SMC, "payload", s)]["mechanism"] for s in seeds]
     smc_mechanism = {key: (mechanism[0][key] if key in ("window_s", "lambdas", "alpha") else
                            [float(v) for v in np.mean([m[key] for m in mechanism], axis=0)])
                      for key in mechanism[0]}
     smc_mechanism.update(scenario="payload", dt=DT)
 
-    nn = [outcomes[("NN-SMC", sc, s)]["network"] for s in seeds for sc in SCENARIOS]
-    first = outcomes[("NN-SMC", "no_payload", seeds[0])]["network"]
+    nn = [outcomes[(NN_SMC, sc, s)]["network"] for s in seeds for sc in SCENARIOS]
+    first = outcomes[(NN_SMC, "no_payload", seeds[0])]["network"]
     network = {
         "max_neurons": max(n["max_neurons"] for n in nn),
         "final_neurons": first["final_neurons"],
         "residual_mse": first["residual_mse"],
         "whiteness": first["whiteness"],
-        "config": _config_json(exp.settings["NN-SMC"], True),
-        "ekf_config": _config_json(exp.settings["EKF-EMRAN SMC"], False),
-        "aekf_noise_disturbance": outcomes[("NN-SMC", "disturbance", seeds[0])]["noise"],
-        "ekf_noise_disturbance": outcomes[("EKF-EMRAN SMC", "disturbance", seeds[0])]["noise"],
+        "config": _config_json(exp.settings[NN_SMC], True),
+        "ekf_config": _config_json(exp.settings[EKF_EMRAN_SMC], False),
+        "aekf_noise_disturbance": outcomes[(NN_SMC, "disturbance", seeds[0])]["noise"],
+        "ekf_noise_disturbance": outcomes[(EKF_EMRAN_SMC, "disturbance", seeds[0])]["noise"],
     }
     sector = {
         "rho_s": float(exp.bounds["no_payload"].rho_s),
@@ -475,16 +487,16 @@ def _paper_ratios(tables: dict):
     def per_cell(a, b):
         return [x / y for x, y in zip(a, b, strict=True)]
 
-    ratios = {"NN-SMC / SMC": {"ours": per_cell(ours("NN-SMC"), ours("SMC")),
-                               "paper": per_cell(paper("NN-SMC"), paper("SMC"))},
-              "PID / NN-SMC": {"ours": per_cell(ours("PID"), ours("NN-SMC")),
-                               "paper": per_cell(paper("PID"), paper("NN-SMC"))}}
+    ratios = {"NN-SMC / SMC": {"ours": per_cell(ours(NN_SMC), ours(SMC)),
+                               "paper": per_cell(paper(NN_SMC), paper(SMC))},
+              "PID / NN-SMC": {"ours": per_cell(ours(PID), ours(NN_SMC)),
+                               "paper": per_cell(paper(PID), paper(NN_SMC))}}
     # growth of the NN-SMC's IAE from no payload to payload, per joint
     growth = {side: [x - 1 for x in per_cell(values[2:], values[:2])]
-              for side, values in (("ours", ours("NN-SMC")), ("paper", paper("NN-SMC")))}
-    table5 = {"ours": [t5["AEKF-EMRAN SMC"][j]["mean"] / t5["EKF-EMRAN SMC"][j]["mean"]
+              for side, values in (("ours", ours(NN_SMC)), ("paper", paper(NN_SMC)))}
+    table5 = {"ours": [t5[AEKF_EMRAN_SMC][j]["mean"] / t5[EKF_EMRAN_SMC][j]["mean"]
                        for j in ("q2", "q3")],
-              "paper": [PAPER["table5"]["AEKF-EMRAN SMC"][j] / PAPER["table5"]["EKF-EMRAN SMC"][j]
+              "paper": [PAPER["table5"][AEKF_EMRAN_SMC][j] / PAPER["table5"][EKF_EMRAN_SMC][j]
                         for j in ("q2", "q3")]}
     return ratios, growth, table5
 

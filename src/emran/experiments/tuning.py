@@ -69,6 +69,7 @@ from emran.study import controllers as ctl
 from emran.study import registry
 from emran.study import settings as st
 from emran.study.closed_loop import DT
+from emran.study.names import TDE_SMC
 from emran.study.paper_setup import PaperSetup
 from emran.study.scenarios import SCENARIOS
 from emran.study.spaces import nested_params, suggest_space
@@ -276,7 +277,7 @@ def tune(trials: int, seed: int = 0, controllers=None, duration: float = 30.0,
     exp = PaperSetup("analytic", quick=True) if exp is None else exp
     references = training_references(TRAINING_SEED, n=n_training, dt=DT, duration=duration)
     validation = validation_reference(duration)
-    reference_rows = evaluate_runs(exp, [Run("TDE-SMC", {"sliding": st.TABLE2}, sc, validation,
+    reference_rows = evaluate_runs(exp, [Run(TDE_SMC, {"sliding": st.TABLE2}, sc, validation,
                                              VALIDATION_SEED) for sc in SCENARIOS])
     # sent to the cluster once and held for every batch: scattered anew for each batch, a
     # tuner on 2 workers once died on Dask's "lost dependencies"

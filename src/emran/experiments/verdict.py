@@ -14,11 +14,12 @@ from pathlib import Path
 import numpy as np
 
 from emran.metrics import ratio_interval
+from emran.study.names import AEKF_EMRAN_SMC, EKF_EMRAN_SMC, NN_SMC, TDE_SMC
 
 __all__ = ["BASELINE", "FIGURE", "SCENARIO_NAMES", "relative_table", "verdict_figure",
            "verdict_markdown", "verdict_sentences", "verdict_table"]
 
-BASELINE = "TDE-SMC"
+BASELINE = TDE_SMC
 """The controller every other is measured against: the sliding mode law with n_hat = n(k-1)."""
 SCENARIO_NAMES = {"no_payload": "no payload", "payload": "2 kg payload",
                   "disturbance": "disturbance"}
@@ -34,8 +35,8 @@ def _cells(tables: dict) -> dict:
     for block in ("table3", "baselines"):
         for name, cells in tables[block].items():
             out.setdefault(name, {}).update(cells)
-    out["NN-SMC"]["disturbance"] = tables["table5"]["AEKF-EMRAN SMC"]
-    out.setdefault("EKF-EMRAN SMC", {})["disturbance"] = tables["table5"]["EKF-EMRAN SMC"]
+    out[NN_SMC]["disturbance"] = tables["table5"][AEKF_EMRAN_SMC]
+    out.setdefault(EKF_EMRAN_SMC, {})["disturbance"] = tables["table5"][EKF_EMRAN_SMC]
     return {name: {sc: np.column_stack([cells[sc][j]["values"] for j in ("q2", "q3")])
                    for sc in SCENARIO_NAMES if sc in cells}
             for name, cells in out.items()}
@@ -98,7 +99,7 @@ def verdict_sentences(results: dict) -> list[str]:
         used = []
         for sc in won:
             name = min(wins[sc], key=lambda w: w[1][0])[0]
-            if f"{name}/{sc}" in share and name != "NN-SMC":
+            if f"{name}/{sc}" in share and name != NN_SMC:
                 used.append(f"the {name}'s in {100 * (1 - share[f'{name}/{sc}']):.0f} % of the "
                             f"{SCENARIO_NAMES[sc]} samples")
         where = f"; where a network wins it was used: {', '.join(used)}" if used else ""
@@ -106,7 +107,7 @@ def verdict_sentences(results: dict) -> list[str]:
                          f"network not used, in {_share(share, 'NN-SMC')} % of the samples "
                          f"({', '.join(SCENARIO_NAMES.values())}){where}.")
     if "tuned" in results:
-        paper = relative_table(results)["NN-SMC"]
+        paper = relative_table(results)[NN_SMC]
         worse = [sc for sc, r in paper.items() if r[1] > 1.0]
         sentences.append(
             "With the paper's settings the NN-SMC's IAE is "

@@ -35,6 +35,7 @@ from emran.network import EMRAN
 from emran.provenance import provenance
 from emran.robots import TWO_LINK_ARMS, NominalModel
 from emran.sim import simulate
+from emran.study.names import PID_RETUNED
 from emran.study.scenarios import paper_scenarios
 from emran.trajectory import WORKSPACE, paper_reference
 
@@ -157,7 +158,7 @@ def run_faults(robot: str = "ericc_like", quick: bool = False, progress=None) ->
     n_train, train_s = (1, 2.0) if quick else (4, 60.0)
     trained = {"NN": pretrained_estimator(arm, False, 0, n_train, train_s),
                "residual": pretrained_estimator(arm, True, 0, n_train, train_s)}
-    names = [name for name in TABLE if name != "PID (retuned)" or name in tuned]
+    names = [name for name in TABLE if name != PID_RETUNED or name in tuned]
     faults = fault_windows(t0, window, duration)
     horizon = round(horizon_s / DT)
     voltage_limit = float(params.voltage_limit)

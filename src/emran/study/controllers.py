@@ -33,6 +33,18 @@ from emran.control import (
 from emran.control.boundary_layer import uncertainty_gain
 from emran.network import EMRAN, EMRANConfig
 from emran.study.closed_loop import DT
+from emran.study.names import (
+    BOUNDARY_LAYER_SMC,
+    COMPUTED_TORQUE,
+    EKF_EMRAN_SMC,
+    NN_SMC,
+    NN_SMC_COLD,
+    PID,
+    PID_RETUNED,
+    SMC,
+    TDE_NN_SMC,
+    TDE_SMC,
+)
 from emran.study.settings import network_config_of, shipped
 
 __all__ = ["PID_GAIN_SCALES", "PID_TUNING_SEED", "PRIORS", "SLIDING_MODE", "SLIDING_MODE_NAMES",
@@ -64,7 +76,7 @@ def network_config(adaptive: bool = True) -> EMRANConfig:
     >>> network_config().max_neurons == chosen.get("max_neurons")
     True
     """
-    name = "NN-SMC" if adaptive else "EKF-EMRAN SMC"
+    name = NN_SMC if adaptive else EKF_EMRAN_SMC
     return network_config_of(shipped()["controllers"][name]["settings"], adaptive)
 
 
@@ -99,7 +111,7 @@ def network_prior(settings: dict) -> str:
 def estimate_prior(name: str, settings: dict) -> str:
     """The prior of controller ``name``'s network: the TDE+NN-SMC's is the time-delay map by
     definition, the others' their settings' (:func:`network_prior`)."""
-    return "time_delay" if name == "TDE+NN-SMC" else network_prior(settings)
+    return "time_delay" if name == TDE_NN_SMC else network_prior(settings)
 
 
 def guarded(settings: dict) -> bool:
@@ -144,8 +156,8 @@ def shipped_estimate(network, adaptive: bool = True, residual: bool = False):
     SMC's settings, the companion of :func:`network_config`; with ``residual`` under the
     TDE+NN-SMC's time-delay prior (the benchmarks' and sweeps' TDE+NN-SMC, which take the
     NN-SMC's network)."""
-    own = "NN-SMC" if adaptive else "EKF-EMRAN SMC"
-    return estimate_of("TDE+NN-SMC" if residual else own,
+    own = NN_SMC if adaptive else EKF_EMRAN_SMC
+    return estimate_of(TDE_NN_SMC if residual else own,
                        shipped()["controllers"][own]["settings"], network)
 
 
@@ -208,7 +220,7 @@ def best_pid_scale(tried: dict) -> float:
     return min(usable, key=usable.get)
 
 
-SLIDING_MODE_NAMES = ("SMC", "NN-SMC", "EKF-EMRAN SMC", "NN-SMC (cold start)", "TDE+NN-SMC")
+SLIDING_MODE_NAMES = (SMC, NN_SMC, EKF_EMRAN_SMC, NN_SMC_COLD, TDE_NN_SMC)
 """The controllers that are the sliding mode law of (33) with a given estimator (none: SMC)."""
 
 
@@ -226,22 +238,22 @@ def shared_controller(name: str, model, bounds, voltage_limit: float, estimator=
     (2,)
     """
     if name in SLIDING_MODE_NAMES:
-        if (estimator is None) != (name == "SMC"):
-            raise ValueError(f"estimator: {name!r} needs " + ("none" if name == "SMC" else "one"))
+        if (estimator is None) != (name == SMC):
+            raise ValueError(f"estimator: {name!r} needs " + ("none" if name == SMC else "one"))
         return sliding_mode(model, bounds, DT, estimator=estimator)
-    if name == "TDE-SMC":
+    if name == TDE_SMC:
         return time_delay(model, bounds, DT)
-    if name == "PID":
+    if name == PID:
         return pid(DT, voltage_limit)
-    if name == "PID (retuned)":
+    if name == PID_RETUNED:
         if pid_scale is None:
             raise ValueError("pid_scale: required for 'PID (retuned)'")
         return pid(DT, voltage_limit, pid_scale)
     raise ValueError(f"name: unknown controller {name!r}")
 
 
-SLIDING_MODE = ("SMC", "TDE-SMC", "NN-SMC", "EKF-EMRAN SMC", "TDE+NN-SMC",
-                "NN-SMC (cold start)")
+SLIDING_MODE = (SMC, TDE_SMC, NN_SMC, EKF_EMRAN_SMC, TDE_NN_SMC,
+                NN_SMC_COLD)
 """The controllers that are the sliding mode law (27)-(32) with some estimate of n(k)."""
 
 
@@ -251,18 +263,18 @@ def build(name: str, settings: dict, model, bounds, dt: float, estimator=None, *
     NN-SMC family (TDE-SMC builds its own), ``options`` go to the sliding mode law (e.g.
     Table II's ``rho_s``)."""
     if name in SLIDING_MODE:
-        if name == "TDE-SMC":
+        if name == TDE_SMC:
             estimator = TimeDelayEstimator(N_OUTPUTS)
         sliding = settings["sliding"]
         return sliding_mode(model, bounds, dt, estimator=estimator,
                             lambda_=tuple(sliding["lambda_"]), alpha=float(sliding["alpha"]),
                             theta=tuple(sliding["theta"]), **options)
-    if name == "PID":
+    if name == PID:
         return PIDController(kp=settings["kp"], ki=settings["ki"], kd=settings["kd"], dt=dt,
                              voltage_limit=bounds.voltage_limit)
-    if name == "Computed torque":
+    if name == COMPUTED_TORQUE:
         return ComputedTorqueController(model, dt, bounds.voltage_limit, kp=settings["kp"],
                                         kd=settings["kd"])
-    if name == "Boundary-layer SMC":
+    if name == BOUNDARY_LAYER_SMC:
         return boundary_layer(model, bounds, dt, settings["lambda_c"], settings["layer_gain"])
     raise ValueError(f"name: unknown controller {name!r}")

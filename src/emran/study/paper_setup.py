@@ -7,6 +7,7 @@ from __future__ import annotations
 from emran.robots import ArmParameters, NominalModel
 from emran.study import controllers as ctl
 from emran.study.closed_loop import DT, run_closed_loop
+from emran.study.names import EKF_EMRAN_SMC
 from emran.study.scenarios import paper_scenarios, sector_bounds
 from emran.study.settings import network_config_of, paper_settings
 from emran.study.training import TRAINING_PAYLOADS, new_estimator, train_online
@@ -73,7 +74,7 @@ class PaperSetup:
         in the sector of the payload scenario. ``references``, ``payloads`` and a cap on the
         neurons as for :meth:`train`. Returns the network and its neuron counts."""
         settings = self.settings[name] if settings is None else settings
-        adaptive = name != "EKF-EMRAN SMC"
+        adaptive = name != EKF_EMRAN_SMC
         config = network_config_of(settings, adaptive)
         if max_neurons is not None:
             config = config.replace(max_neurons=max_neurons)

@@ -45,6 +45,17 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 from emran.study import controllers as ctl
+from emran.study.names import (
+    BOUNDARY_LAYER_SMC,
+    COMPUTED_TORQUE,
+    EKF_EMRAN_SMC,
+    NN_SMC,
+    OLD_SPELLINGS,
+    PID,
+    SMC,
+    TDE_NN_SMC,
+    TDE_SMC,
+)
 from emran.study.spaces import NESTS, NETWORKED, SPACES, Choice, settings_from
 
 __all__ = ["BUILT_IN", "PLUGINS_ENV", "ControllerKind", "get", "load_plugins", "names", "register",
@@ -195,15 +206,15 @@ _NETWORK_SWEEP = {"training_runs": (int, 4), "training_duration": (float, 60.0),
                   "training_seed": (int, 0)}
 """A networked controller's settings in a sweep: its network learns online on
 ``training_runs`` training references first (0: a cold start)."""
-_SWEEP = {"NN-SMC": _NETWORK_SWEEP, "TDE+NN-SMC": _NETWORK_SWEEP, "SMC": {}, "TDE-SMC": {},
+_SWEEP = {NN_SMC: _NETWORK_SWEEP, TDE_NN_SMC: _NETWORK_SWEEP, SMC: {}, TDE_SMC: {},
           # the benchmarks' tuning on the training reference (emran.bench.controllers)
-          "Boundary-layer SMC": {"slope": (float, 20.0), "layer_gain": (float, 160.0)},
-          "PID": {"scale": (float, 1.0)}}
+          BOUNDARY_LAYER_SMC: {"slope": (float, 20.0), "layer_gain": (float, 160.0)},
+          PID: {"scale": (float, 1.0)}}
 """The settings a sweep spec gives each built-in controller (a PID ``scale`` multiplies Table
 IV's gains)."""
 
-BUILT_IN = ("NN-SMC", "EKF-EMRAN SMC", "TDE+NN-SMC", "SMC", "TDE-SMC", "Boundary-layer SMC",
-            "PID", "Computed torque")
+BUILT_IN = (NN_SMC, EKF_EMRAN_SMC, TDE_NN_SMC, SMC, TDE_SMC, BOUNDARY_LAYER_SMC,
+            PID, COMPUTED_TORQUE)
 """The built-in controllers, in the order that seeds the tuner's samplers. The reproduction,
 the sweeps and the n-joint setups build these through their own paths (which train and copy
 their networks); ``build`` serves the tuner and every other registered kind."""
@@ -213,5 +224,5 @@ for _name in BUILT_IN:
         _name, build=functools.partial(_built_in, _name), space=SPACES[_name],
         settings_from=functools.partial(settings_from, _name), sweep_settings=_SWEEP.get(_name),
         network=NETWORKED.get(_name), nests=NESTS.get(_name),
-        aliases=("boundary-layer SMC",) if _name == "Boundary-layer SMC" else ()))
+        aliases=OLD_SPELLINGS.get(_name, ())))
 del _name

@@ -49,6 +49,16 @@ from emran.robots import RobotPlant, Uncertainty, load
 from emran.sim import simulate
 from emran.study.closed_loop import DT
 from emran.study.controllers import network_config, shipped_estimate
+from emran.study.names import (
+    BOUNDARY_LAYER_SMC,
+    COMPUTED_TORQUE,
+    NN_SMC,
+    NN_SMC_COLD,
+    PID,
+    SMC,
+    TDE_NN_SMC,
+    TDE_SMC,
+)
 from emran.study.scenarios import ACCELERATION_MARGIN, SCENARIOS, SPEED_MARGIN
 from emran.study.training import training_payloads
 from emran.trajectory import (
@@ -62,8 +72,8 @@ from emran.trajectory import (
 __all__ = ["CONTROLLERS", "RATED_PAYLOADS", "SCENARIOS", "RobotSetup", "acceleration_gains",
            "payload_for", "robot_scenarios"]
 
-CONTROLLERS = ("NN-SMC", "SMC", "PID", "TDE-SMC", "TDE+NN-SMC", "NN-SMC (cold start)",
-               "computed torque", "boundary-layer SMC")
+CONTROLLERS = (NN_SMC, SMC, PID, TDE_SMC, TDE_NN_SMC, NN_SMC_COLD,
+               COMPUTED_TORQUE, BOUNDARY_LAYER_SMC)
 
 RATED_PAYLOADS = {"ericc_like": 2.0, "siciliano": 2.0, "puma560": 2.5, "panda": 3.0, "ur5": 5.0}
 """kg at the flange: the paper's 2 kg for the 2-link arms; the makers' rated payloads of the
@@ -184,26 +194,26 @@ class RobotSetup:
         """A fresh controller ``name`` of :data:`CONTROLLERS`; ``networks`` maps "AEKF" and
         "TDE+AEKF" to trained networks (copied, so every run starts from the same state)."""
         networks = networks or {}
-        if name == "SMC":
+        if name == SMC:
             return self.sliding_mode(scenario)
-        if name == "TDE-SMC":
+        if name == TDE_SMC:
             return self.sliding_mode(scenario, TimeDelayEstimator(self.n))
-        if name == "NN-SMC":
+        if name == NN_SMC:
             return self.sliding_mode(scenario,
                                      shipped_estimate(copy.deepcopy(networks["AEKF"])))
-        if name == "NN-SMC (cold start)":
+        if name == NN_SMC_COLD:
             return self.sliding_mode(scenario, shipped_estimate(self.new_network(seed)))
-        if name == "TDE+NN-SMC":
+        if name == TDE_NN_SMC:
             return self.sliding_mode(scenario, shipped_estimate(
                 copy.deepcopy(networks["TDE+AEKF"]), residual=True))
         kp, ki, kd = self.gains["kp"], self.gains["ki"], self.gains["kd"]
-        if name == "PID":
+        if name == PID:
             return PIDController(kp=kp, ki=ki, kd=kd, dt=DT, voltage_limit=self.limit)
         g_home = np.diag(self.model.g(np.array(self.robot.home)))
-        if name == "computed torque":
+        if name == COMPUTED_TORQUE:
             return ComputedTorqueController(self.model, DT, self.limit, kp=kp * g_home,
                                             kd=kd * g_home)
-        if name == "boundary-layer SMC":
+        if name == BOUNDARY_LAYER_SMC:
             # s = edot + Lambda_c e with Lambda_c = Kp / Kd of the same gains; K from the sector's
             # bounds, and phi = K T so that the layer's linear gain K / phi is 1 / T, the largest
             # a loop sampled every T keeps stable (a larger one chatters or diverges)

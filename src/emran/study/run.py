@@ -40,6 +40,7 @@ from emran.study import controllers as ctl
 from emran.study import registry
 from emran.study.closed_loop import DT, PLANT_KINDS, run_closed_loop
 from emran.study.compiled import CompiledFallback, compiled_supported, simulate_compiled
+from emran.study.names import BOUNDARY_LAYER_SMC, NN_SMC, PID, PID_RETUNED, TDE_NN_SMC
 from emran.study.robot_setup import RobotSetup
 from emran.study.scenarios import paper_scenarios, sector_bounds
 from emran.study.training import TRAINING_PAYLOADS, new_estimator, train_online
@@ -64,7 +65,7 @@ N_JOINT_ROBOTS = tuple(name for name in BUILT_IN_ROBOTS if name not in TWO_LINK_
 reference, scenarios, sectors and controllers). The 2-link names (``ericc_like``,
 ``siciliano``) keep the paper's setup: the analytic plant (or its MuJoCo twin) and the paper's
 scenarios."""
-N_JOINT_FIXED_GAINS = ("PID", "boundary-layer SMC")
+N_JOINT_FIXED_GAINS = (PID, BOUNDARY_LAYER_SMC)
 """On the n-joint robots these take their gains from the robot (:mod:`~emran.study.
 robot_setup`), so a spec gives them no settings."""
 
@@ -184,7 +185,7 @@ class RunSpec:
             if self.plant != "mujoco":
                 raise ValueError(f"plant: the n-joint robot {self.robot!r} runs on its MuJoCo "
                                  f"truth, expected 'mujoco', got {self.plant!r}")
-            if self.controller in N_JOINT_FIXED_GAINS and self.settings:
+            if self.kind.name in N_JOINT_FIXED_GAINS and self.settings:
                 raise ValueError(f"settings: on the n-joint robot {self.robot!r} the "
                                  f"{self.controller} takes its gains from the robot "
                                  f"(emran.study.robot_setup), got {dict(self.settings)}")
@@ -202,6 +203,12 @@ class RunSpec:
             if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
                 raise ValueError(f"{name}: expected an integer >= 0, got {value!r}")
             object.__setattr__(self, name, int(value))
+
+    @property
+    def kind(self):
+        """The registered controller this spec names (under its current name, whichever
+        spelling the spec uses: :data:`~emran.study.names.OLD_SPELLINGS`)."""
+        return registry.get(self.controller)
 
     def setting(self, name: str):
         """The value of setting ``name`` (its default where the spec does not give it)."""
@@ -318,7 +325,7 @@ def _trained(robot: str, plant: str, residual: bool, runs: int, duration: float,
 
 def _network_setting(spec: RunSpec):
     """The cached trained network of an NN controller's ``spec``."""
-    return _trained(spec.robot, spec.plant, spec.controller == "TDE+NN-SMC",
+    return _trained(spec.robot, spec.plant, spec.kind.name == TDE_NN_SMC,
                     spec.setting("training_runs"), spec.setting("training_duration"),
                     spec.setting("training_seed"))
 
@@ -341,26 +348,26 @@ def build_controller(spec: RunSpec, model, bounds, voltage_limit):
     """A fresh controller for ``spec`` (a copy of the cached trained network, if any): a
     built-in one as the reproduction builds it, any other registered one by its ``build``
     with the spec's settings (its defaults where the spec gives none)."""
-    name = spec.controller
-    kind = registry.get(name)
-    if kind.name not in registry.BUILT_IN:
+    kind = spec.kind
+    name = kind.name
+    if name not in registry.BUILT_IN:
         settings = {key: spec.setting(key) for key in kind.sweep_settings}
         return kind.build(model, bounds, DT, settings)
     setup = arm(spec.robot).setup
     if setup is not None:
         networks = {}
-        if name in ("NN-SMC", "TDE+NN-SMC"):
-            networks = {"AEKF" if name == "NN-SMC" else "TDE+AEKF": _network_setting(spec)}
+        if name in (NN_SMC, TDE_NN_SMC):
+            networks = {"AEKF" if name == NN_SMC else "TDE+AEKF": _network_setting(spec)}
         return setup.controller(name, spec.scenario, networks, spec.seed)
-    if name == "boundary-layer SMC":
+    if name == BOUNDARY_LAYER_SMC:
         return ctl.boundary_layer(model, bounds, DT, spec.setting("slope"),
                                   spec.setting("layer_gain"))
-    if name == "PID":
+    if name == PID:
         scale = spec.setting("scale")
-        return ctl.shared_controller("PID" if scale == 1.0 else "PID (retuned)", model, bounds,
+        return ctl.shared_controller(PID if scale == 1.0 else PID_RETUNED, model, bounds,
                                      voltage_limit, pid_scale=scale)
     estimator = None
-    if name in ("NN-SMC", "TDE+NN-SMC"):
+    if name in (NN_SMC, TDE_NN_SMC):
         estimator = copy.deepcopy(_network_setting(spec))
     return ctl.shared_controller(name, model, bounds, voltage_limit, estimator)
 

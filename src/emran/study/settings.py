@@ -24,6 +24,7 @@ from importlib import resources
 from pathlib import Path
 
 from emran.network import EMRANConfig
+from emran.study.names import EKF_EMRAN_SMC, NN_SMC, PID, SMC, TDE_NN_SMC, TDE_SMC
 
 __all__ = ["FORMAT", "SETTINGS_VERSION", "SHIPPED", "TABLE2", "load", "paper_settings", "save",
            "shipped", "network_config_of"]
@@ -44,8 +45,8 @@ def paper_settings() -> dict:
     Table I's network (``EMRANConfig.paper()``), Table II's surface, Table IV's PID."""
     sliding = {"sliding": dict(TABLE2)}
     with_network = {"sliding": dict(TABLE2), "network": {}}
-    return {"NN-SMC": with_network, "EKF-EMRAN SMC": with_network, "TDE+NN-SMC": with_network,
-            "SMC": sliding, "TDE-SMC": sliding, "PID": dict(TABLE4)}
+    return {NN_SMC: with_network, EKF_EMRAN_SMC: with_network, TDE_NN_SMC: with_network,
+            SMC: sliding, TDE_SMC: sliding, PID: dict(TABLE4)}
 
 
 def network_config_of(settings: dict, adaptive: bool) -> EMRANConfig:

@@ -12,12 +12,22 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from emran.study import controllers as ctl
+from emran.study.names import (
+    BOUNDARY_LAYER_SMC,
+    COMPUTED_TORQUE,
+    EKF_EMRAN_SMC,
+    NN_SMC,
+    PID,
+    SMC,
+    TDE_NN_SMC,
+    TDE_SMC,
+)
 
 __all__ = ["ADAPTIVE_SPACE", "FILTER_SPACE", "GUARDED", "HELD_AT_PRIOR", "NESTS", "NETWORKED",
            "NETWORK_SPACE", "PRIOR_SPACE", "SLIDING_SPACE", "SPACES", "Choice", "nested_params",
            "settings_from", "suggest_space"]
 
-NETWORKED = {"NN-SMC": True, "EKF-EMRAN SMC": False, "TDE+NN-SMC": True}
+NETWORKED = {NN_SMC: True, EKF_EMRAN_SMC: False, TDE_NN_SMC: True}
 """The controllers with a network, and whether its filter is the AEKF (adaptive)."""
 
 SLIDING_SPACE = {"lambda_2": (0.5, 0.99, False), "lambda_3": (0.5, 0.99, False),
@@ -68,20 +78,20 @@ what it adds (PAPER-NOTES 24). Only the NN-SMC and the EKF-EMRAN SMC choose it: 
 TDE+NN-SMC's prior is the time-delay map by definition."""
 SPACES = {
     **{name: {**NETWORK_SPACE, **FILTER_SPACE, **(ADAPTIVE_SPACE if adaptive else {}),
-              **({} if name == "TDE+NN-SMC" else PRIOR_SPACE), **SLIDING_SPACE}
+              **({} if name == TDE_NN_SMC else PRIOR_SPACE), **SLIDING_SPACE}
        for name, adaptive in NETWORKED.items()},
-    "SMC": SLIDING_SPACE, "TDE-SMC": SLIDING_SPACE,
-    "Boundary-layer SMC": {"lambda_c_2": (1.0, 100.0, True), "lambda_c_3": (1.0, 100.0, True),
+    SMC: SLIDING_SPACE, TDE_SMC: SLIDING_SPACE,
+    BOUNDARY_LAYER_SMC: {"lambda_c_2": (1.0, 100.0, True), "lambda_c_3": (1.0, 100.0, True),
                            "layer_gain": (1.0, 1000.0, True)},
-    "PID": {"kp_2": (5.0, 2000.0, True), "kp_3": (5.0, 2000.0, True),
+    PID: {"kp_2": (5.0, 2000.0, True), "kp_3": (5.0, 2000.0, True),
             "ki_2": (0.1, 1000.0, True), "ki_3": (0.1, 1000.0, True),
             "kd_2": (0.01, 50.0, True), "kd_3": (0.01, 50.0, True)},
-    "Computed torque": {"kp_2": (1.0, 1e4, True), "kp_3": (1.0, 1e4, True),
+    COMPUTED_TORQUE: {"kp_2": (1.0, 1e4, True), "kp_3": (1.0, 1e4, True),
                         "kd_2": (0.1, 200.0, True), "kd_3": (0.1, 200.0, True)},
 }
 
 
-NESTS = {"NN-SMC": "TDE-SMC", "EKF-EMRAN SMC": "TDE-SMC", "TDE+NN-SMC": "TDE-SMC"}
+NESTS = {NN_SMC: TDE_SMC, EKF_EMRAN_SMC: TDE_SMC, TDE_NN_SMC: TDE_SMC}
 """Which controller's space holds which as a special case (PAPER-NOTES 26): a networked
 controller under the time-delay prior whose guarded network never beats that prior is TDE-SMC
 (PAPER-NOTES 24, 25 (c)); the surface (Lambda, alpha, theta) has the same names in both spaces.
@@ -126,7 +136,7 @@ def settings_from(name: str, params: dict) -> dict:
     parameters of a trial."""
     p = params
     out: dict = {}
-    if name in NETWORKED or name in ("SMC", "TDE-SMC"):
+    if name in NETWORKED or name in (SMC, TDE_SMC):
         out["sliding"] = {"lambda_": [p["lambda_2"], p["lambda_3"]], "alpha": p["alpha"],
                           "theta": [p["theta_2"], p["theta_3"]]}
     if name in NETWORKED:
@@ -147,11 +157,11 @@ def settings_from(name: str, params: dict) -> dict:
             if p["noise_estimator"] == "vb":
                 out["network"].update(noise_forgetting=p["noise_forgetting"],
                                       drift_gain=p["drift_gain"])
-    if name == "Boundary-layer SMC":
+    if name == BOUNDARY_LAYER_SMC:
         out = {"lambda_c": [p["lambda_c_2"], p["lambda_c_3"]], "layer_gain": p["layer_gain"]}
-    if name == "PID":
+    if name == PID:
         out = {g: [p[f"{g}_2"], p[f"{g}_3"]] for g in ("kp", "ki", "kd")}
-    if name == "Computed torque":
+    if name == COMPUTED_TORQUE:
         out = {g: [p[f"{g}_2"], p[f"{g}_3"]] for g in ("kp", "kd")}
     return out
 

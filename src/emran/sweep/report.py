@@ -25,13 +25,14 @@ from pathlib import Path
 import numpy as np
 
 from emran.files import write_text
+from emran.study.names import NN_SMC, PID
 from emran.sweep.store import ResultStore
 
 __all__ = ["README_END", "README_START", "diverged_runs", "findings", "overall",
            "readme_section", "summarise", "write_report"]
 
 METRIC = "iae"
-PAPER_CONTROLLER = "NN-SMC"
+PAPER_CONTROLLER = NN_SMC
 LISTED_DIVERGED = 100
 """At most this many diverged runs are listed in summary.json and the report (all are
 counted): a controller that diverges on every draw of a large sweep would fill the page."""
@@ -39,7 +40,7 @@ counted): a controller that diverges on every draw of a large sweep would fill t
 
 def _label(row) -> str:
     settings = json.loads(row["settings"])
-    return row["controller"] + (f" {settings}" if row["controller"] in ("PID",) and
+    return row["controller"] + (f" {settings}" if row["controller"] in (PID,) and
                                 settings else "")
 
 
