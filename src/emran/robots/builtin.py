@@ -10,6 +10,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import importlib.metadata
 import math
@@ -69,13 +70,15 @@ def two_link_actuation(params):
 
 
 def from_arm_parameters(params, name, source):
-    """A :class:`Robot` of a two-link :class:`ArmParameters` arm (``rotor_coupling`` off)."""
+    """A :class:`Robot` of a two-link :class:`ArmParameters` arm (``rotor_coupling`` off) that
+    carries ``params`` as its analytic implementation (``Robot.analytic``)."""
     if params.rotor_coupling:
         raise ValueError("params.rotor_coupling must be False: a URDF's joint armature cannot "
                          "express the rotor coupling k_r I_m in b12")
     limits = tuple(zip(ERICC_WORKSPACE.q_min, ERICC_WORKSPACE.q_max, strict=True))
-    return Robot.from_urdf(two_link_urdf(params), two_link_actuation(params), name=name,
-                           flange="tip", home=(0.0, 0.0), q_limits=limits, source=source)
+    robot = Robot.from_urdf(two_link_urdf(params), two_link_actuation(params), name=name,
+                            flange="tip", home=(0.0, 0.0), q_limits=limits, source=source)
+    return dataclasses.replace(robot, analytic=params)
 
 
 def example_robot_data_urdf(relative):

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from emran.robots.actuation import TorqueActuation, VoltageActuation
+from emran.robots.parameters import ArmParameters
 
 FORMATS = ("urdf", "mjcf")
 _MOVING = ("revolute", "continuous")
@@ -218,6 +219,10 @@ class Robot:
     home : (n,) rad, the posture the references start from and return to.
     q_limits : ((low, high), ...) rad per joint, where the references stay.
     source : str, where the description and the parameters come from.
+    analytic : ArmParameters or None, the same arm as closed-form 2-link parameters when it has
+        them (the 2-link built-ins): :mod:`emran.robots.implementation` then models and
+        simulates it with the analytic model and plant, which the tests check against
+        Pinocchio and MuJoCo on this description.
     """
 
     name: str
@@ -229,6 +234,7 @@ class Robot:
     home: tuple
     q_limits: tuple
     source: str = ""
+    analytic: ArmParameters | None = None
 
     def __post_init__(self):
         if self.format not in FORMATS:
@@ -253,6 +259,10 @@ class Robot:
                              f"{self.q_limits!r}")
         if np.any(home < limits[:, 0]) or np.any(home > limits[:, 1]):
             raise ValueError(f"home must lie inside q_limits, got {home}")
+        if self.analytic is not None and not (isinstance(self.analytic, ArmParameters)
+                                              and n == 2):
+            raise ValueError(f"analytic must be None or, for a 2-joint robot, its ArmParameters; "
+                             f"got {type(self.analytic).__name__} for {n} joints")
         object.__setattr__(self, "joints", joints)
         object.__setattr__(self, "home", tuple(float(v) for v in home))
         object.__setattr__(self, "q_limits", tuple((float(a), float(b)) for a, b in limits))

@@ -89,10 +89,11 @@ def _loop(k0, n_steps, q_rows, dt, theta_free, theta_payload, payload_step, drop
     (k + 1, FULL) after a sample k whose step filled the network (the caller makes room and
     resumes at k + 1).
     """
-    f = np.empty(2)
-    g = np.empty((2, 2))
-    diag = np.empty(3 * 2 + 2)  # u, n(k-1), n_hat(k), ||sigma~||, inside
-    applied = np.empty(2)
+    n = q_rows.shape[1]  # the joints: the plant's state x is (q, qd, ...)
+    f = np.empty(n)
+    g = np.empty((n, n))
+    diag = np.empty(3 * n + 2)  # u, n(k-1), n_hat(k), ||sigma~||, inside
+    applied = np.empty(n)
     h = dt / n_sub
     for k in range(k0, n_steps):
         # the readings of sample k (views: meas is rewritten only after the step's last use)
@@ -105,27 +106,27 @@ def _loop(k0, n_steps, q_rows, dt, theta_free, theta_payload, payload_step, drop
                   q_rows[k:k + 3].ctypes.data, f.ctypes.data, g.ctypes.data,
                   diag.ctypes.data) != 0:
             return k, FALLBACK
-        for j in range(2):
+        for j in range(n):
             q_log[k, j] = x[j]
-            qd_log[k, j] = x[2 + j]
+            qd_log[k, j] = x[n + j]
             qm_log[k, j] = qm[j]
             qdm_log[k, j] = qdm[j]
             u_log[k, j] = diag[j]
-            n_log[k, j] = diag[2 + j]
-            n_hat_log[k, j] = diag[4 + j]
-        sigma_log[k] = diag[6]
-        inside_log[k] = diag[7] != 0.0
+            n_log[k, j] = diag[n + j]
+            n_hat_log[k, j] = diag[2 * n + j]
+        sigma_log[k] = diag[3 * n]
+        inside_log[k] = diag[3 * n + 1] != 0.0
         if networked:
             neurons_log[k] = ist[N_NEURONS]
-        if not saturate_into(diag[:2], plant_limit, applied):
+        if not saturate_into(diag[:n], plant_limit, applied):
             return k, FALLBACK
         # the amplifier scales the held command (its gain is out of the motor's theta)
-        for j in range(2):
+        for j in range(n):
             applied[j] *= gain
         theta = theta_payload if payload_step <= k < drop_step else theta_free
         integrate_into(theta, x, applied, k * dt, h, n_sub, amp, omega, phase, coulomb,
                        stribeck, smoothing, inductance, locked)
-        readings_into(x[:2], x[2:4], noise_std, resolution, draws, k + 1, offsets, meas)
+        readings_into(x[:n], x[n:2 * n], noise_std, resolution, draws, k + 1, offsets, meas)
         if networked and can_grow and ist[N_NEURONS] == ist[CAPACITY]:
             return k + 1, FULL
     return n_steps, DONE
@@ -180,23 +181,24 @@ def simulate_compiled(params, uncertainty, seed: int, controller, reference,
     amp, omega, phase = unc.disturbance_arrays()
     noise_std, resolution, draws, offsets = _sensor_arrays(unc, seed, n_steps + 1)
     q_rows = np.concatenate((reference.q, reference.q_ahead))
-    logs = [np.full((n_steps, 2), np.nan) for _ in range(7)]
+    n = q_rows.shape[1]
+    logs = [np.full((n_steps, n), np.nan) for _ in range(7)]
     sigma = np.full(n_steps, np.nan)
     inside = np.zeros(n_steps, dtype=np.bool_)
     neurons = np.full(n_steps, -1, dtype=np.int64)
     # the loop's carried state: as after plant.reset(); the C controller starts as after
     # controller.reset(), with the guard's record copied in
-    x = np.zeros(6)
-    x[0], x[1] = reference.q[0, 0], reference.q[0, 1]
-    meas = np.empty((2, 2))
-    readings_into(x[:2], x[2:4], noise_std, resolution, draws, 0, offsets, meas)
+    x = np.zeros(3 * n)  # q, qd and the armature currents
+    x[:n] = reference.q[0]
+    meas = np.empty((2, n))
+    readings_into(x[:n], x[n:2 * n], noise_std, resolution, draws, 0, offsets, meas)
     deployed = DeployedController(controller)
     network = deployed.network
     fixed = (n_steps, q_rows, float(dt), lumped_parameters(motor),
              lumped_parameters(motor, unc.payload_mass), payload_step, drop_step,
              float(gain), plant.substeps, gain * amp, omega, phase,
              np.array(unc.coulomb_friction), stribeck_table(unc), plant.smoothing,
-             np.array(unc.armature_inductance), np.zeros(2), float(plant.voltage_limit),
+             np.array(unc.armature_inductance), np.zeros(n), float(plant.voltage_limit),
              noise_std, resolution, draws, offsets, controller.model.theta, network is not None)
 
     def resume(k):

@@ -3,8 +3,10 @@ reference, the three scenarios and their sectors, the controllers, the online tr
 
 Built from the robot by rules stated once, here, before any result was seen:
 
-- **nominal model**: :class:`~emran.robots.PinocchioModel`; **truth**: :class:`~emran.robots.
-  RobotPlant` (MuJoCo) changed by each scenario's :class:`~emran.robots.Uncertainty`;
+- **nominal model** and **truth**: the robot's implementation
+  (:mod:`emran.robots.implementation`: the analytic model and plant for a robot that has them,
+  the 2-link arms; else :class:`~emran.robots.PinocchioModel` and :class:`~emran.robots.
+  RobotPlant`, MuJoCo), the truth changed by each scenario's :class:`~emran.robots.Uncertainty`;
 - **reference**: :func:`~emran.trajectory.joint_space_reference` (the paper's bounds, 35 deg/s and
   10 deg/s^2, inside the joint limits around home); training references are random moves in the
   same box (:func:`~emran.trajectory.training_references`);
@@ -45,7 +47,8 @@ from emran.control import (
 )
 from emran.control.boundary_layer import uncertainty_gain
 from emran.network import EMRAN
-from emran.robots import RobotPlant, Uncertainty, load
+from emran.robots import Uncertainty, load
+from emran.robots.implementation import nominal_model, truth_plant
 from emran.sim import simulate
 from emran.study.closed_loop import DT
 from emran.study.controllers import network_config, shipped_estimate
@@ -149,10 +152,7 @@ class RobotSetup:
     def __init__(self, robot, quick=False):
         self.robot = load(robot) if isinstance(robot, str) else robot
         self.quick = quick
-        # Pinocchio is the robots extra: imported when an n-joint setup is first built
-        from emran.robots.pinocchio_model import PinocchioModel
-
-        self.model = PinocchioModel(self.robot)
+        self.model = nominal_model(self.robot)
         self.n = self.robot.n_joints
         duration = 20.0 if quick else 60.0
         self.reference = joint_space_reference(self.robot.home, self.robot.q_limits, DT,
@@ -174,11 +174,11 @@ class RobotSetup:
                                  uncertainty, dt=dt, qdd_max=qdd_max)
 
     def run(self, controller, scenario, seed, reference=None, payload=None):
-        """One closed-loop run on the MuJoCo truth of ``scenario``; a SimulationResult."""
+        """One closed-loop run on the truth of ``scenario``; a SimulationResult."""
         uncertainty = self.scenarios[scenario]
         if payload is not None:
             uncertainty = uncertainty.replace(payload_mass=payload)
-        plant = RobotPlant(self.robot, uncertainty, dt=DT, seed=seed)
+        plant = truth_plant(self.robot, uncertainty, dt=DT, seed=seed)
         return simulate(plant, controller, self.reference if reference is None else reference)
 
     def sliding_mode(self, scenario, estimator=None):
