@@ -84,3 +84,4 @@ def test_the_gate_reads_the_same_blocks_as_the_update():
     b = EMRAN(2, 3, cfg, backend="numpy").partial_fit(X, Y)
     assert a.n_gated == b.n_gated > 0
     np.testing.assert_allclose(a.predict(X[:50]), b.predict(X[:50]), rtol=1e-8, atol=1e-10)
+

@@ -558,6 +558,58 @@ static int64_t tail_index(int64_t i, int64_t r, int64_t n, int64_t m)
     return r == 0 ? i : tail_start(i, n, m) + r - 1;
 }
 
+/* out[col] += sum over r = lo .. hi-1 of a[r a_stride] M[r n + col], for col < n, each sum in
+ * the order of r: the sums of four columns (then of the last one to three) run side by side in
+ * registers, since a single sum waits on each addition before the next (the same numbers,
+ * sooner). */
+static inline void accumulate(const double *a, int64_t a_stride, const double *M, int64_t lo,
+                              int64_t hi, int64_t n, double *out)
+{
+    int64_t col = 0;
+    for (; col + 4 <= n; col += 4) {
+        double t0 = out[col], t1 = out[col + 1], t2 = out[col + 2], t3 = out[col + 3];
+        for (int64_t r = lo; r < hi; r++) {
+            double ar = a[r * a_stride];
+            const double *row = M + r * n + col;
+            t0 += ar * row[0];
+            t1 += ar * row[1];
+            t2 += ar * row[2];
+            t3 += ar * row[3];
+        }
+        out[col] = t0;
+        out[col + 1] = t1;
+        out[col + 2] = t2;
+        out[col + 3] = t3;
+    }
+    if (n - col == 3) {
+        double t0 = out[col], t1 = out[col + 1], t2 = out[col + 2];
+        for (int64_t r = lo; r < hi; r++) {
+            double ar = a[r * a_stride];
+            const double *row = M + r * n + col;
+            t0 += ar * row[0];
+            t1 += ar * row[1];
+            t2 += ar * row[2];
+        }
+        out[col] = t0;
+        out[col + 1] = t1;
+        out[col + 2] = t2;
+    } else if (n - col == 2) {
+        double t0 = out[col], t1 = out[col + 1];
+        for (int64_t r = lo; r < hi; r++) {
+            double ar = a[r * a_stride];
+            t0 += ar * M[r * n + col];
+            t1 += ar * M[r * n + col + 1];
+        }
+        out[col] = t0;
+        out[col + 1] = t1;
+    } else if (n - col == 1) {
+        double t = out[col];
+        for (int64_t r = lo; r < hi; r++)
+            t += a[r * a_stride] * M[r * n + col];
+        out[col] = t;
+    }
+}
+
 /* U = P H + q H for P = blockdiag(P[:split, :split], P[split:, split:]) (PAPER-NOTES 13),
  * summing over each row's diagonal block only; with tail_per_output the first block is itself
  * n blocks, output i's over [lambda_0i, A_i], read from the stored Pt (stride nl), whose rows
@@ -569,46 +621,66 @@ static void covariance_gradient(const emran_net *net, const double *P, const dou
     int64_t n = c->n_outputs, m = c->n_inputs, nl = linear_size(c);
     int64_t j0 = c->tail_per_output ? nl : 0; /* rows below j0: the per-output tail blocks' */
     const double *Pt = net->P0;
-    for (int64_t j = 0; j < j0; j++) {
-        int64_t i = j < n ? j : (j - n) / m, a0 = tail_start(i, n, m);
-        for (int64_t col = 0; col < n; col++)
-            U[j * n + col] = 0.0; /* (P H)[j, col] = 0 and H[j, col] = 0 for col != i */
-        double t = q * H[j * n + i] + Pt[j * nl + i] * H[i * n + i];
-        for (int64_t k = a0; k < a0 + m; k++)
-            t += Pt[j * nl + k] * H[k * n + i];
-        U[j * n + i] = t;
+    for (int64_t j = 0; j < j0 * n; j++)
+        U[j] = 0.0; /* (P H)[j, col] = 0 and H[j, col] = 0 for col != j's output */
+    for (int64_t i = 0; j0 > 0 && i < n; i++) { /* output i's block: rows tail_index(i, 0 .. m) */
+        int64_t a0 = tail_start(i, n, m), r = 0;
+        /* four rows at a time: four independent sums, each in the order of one row's */
+        for (; r + 3 <= m; r += 4) {
+            const double *p0 = Pt + tail_index(i, r, n, m) * nl, *p1 = Pt + (a0 + r) * nl;
+            const double *p2 = p1 + nl, *p3 = p2 + nl;
+            double h0 = H[i * n + i];
+            double t0 = q * H[tail_index(i, r, n, m) * n + i] + p0[i] * h0;
+            double t1 = q * H[(a0 + r) * n + i] + p1[i] * h0;
+            double t2 = q * H[(a0 + r + 1) * n + i] + p2[i] * h0;
+            double t3 = q * H[(a0 + r + 2) * n + i] + p3[i] * h0;
+            for (int64_t k = a0; k < a0 + m; k++) {
+                double h = H[k * n + i];
+                t0 += p0[k] * h;
+                t1 += p1[k] * h;
+                t2 += p2[k] * h;
+                t3 += p3[k] * h;
+            }
+            U[tail_index(i, r, n, m) * n + i] = t0;
+            U[(a0 + r) * n + i] = t1;
+            U[(a0 + r + 1) * n + i] = t2;
+            U[(a0 + r + 2) * n + i] = t3;
+        }
+        for (; r <= m; r++) {
+            int64_t j = tail_index(i, r, n, m);
+            double t = q * H[j * n + i] + Pt[j * nl + i] * H[i * n + i];
+            for (int64_t k = a0; k < a0 + m; k++)
+                t += Pt[j * nl + k] * H[k * n + i];
+            U[j * n + i] = t;
+        }
     }
     for (int64_t j = j0; j < nu; j++) {
         int64_t lo = j < split ? 0 : split, hi = j < split ? split : nu; /* j's diagonal block */
-        for (int64_t col = 0; col < n; col++) {
-            double t = q * H[j * n + col];
-            for (int64_t k = lo; k < hi; k++)
-                t += P[j * nu + k] * H[k * n + col];
-            U[j * n + col] = t;
-        }
+        for (int64_t col = 0; col < n; col++)
+            U[j * n + col] = q * H[j * n + col];
+        accumulate(P + j * nu, 1, H, lo, hi, n, U + j * n);
     }
 }
 
-/* t + (H^T U)[i, k] with U = P- H; with tail_per_output a tail row of output z is zero in H
- * and in U but in column z, so the tail adds to the diagonal only, over output i's block
- * (PAPER-NOTES 31). */
-static double gradient_product(const emran_net *net, const double *H, const double *U,
-                               int64_t nu, int64_t i, int64_t k, double t)
+/* Row i of t + H^T U into out (n), t = diag for k = i and 0 otherwise, with U = P- H; with
+ * tail_per_output a tail row of output z is zero in H and in U but in column z, so the tail
+ * adds to the diagonal only, over output i's block (PAPER-NOTES 31). Each entry is summed in
+ * the order of j. */
+static void gradient_products(const emran_net *net, const double *H, const double *U,
+                              int64_t nu, int64_t i, double diag, double *out)
 {
     const emran_net_config *c = &net->cfg;
     int64_t n = c->n_outputs, m = c->n_inputs, lo = 0;
+    for (int64_t k = 0; k < n; k++)
+        out[k] = k == i ? diag : 0.0;
     if (c->tail_per_output) {
+        int64_t a0 = tail_start(i, n, m);
         lo = linear_size(c);
-        if (i == k) {
-            int64_t a0 = tail_start(i, n, m);
-            t += H[i * n + i] * U[i * n + i];
-            for (int64_t j = a0; j < a0 + m; j++)
-                t += H[j * n + i] * U[j * n + i];
-        }
+        out[i] += H[i * n + i] * U[i * n + i];
+        for (int64_t j = a0; j < a0 + m; j++)
+            out[i] += H[j * n + i] * U[j * n + i];
     }
-    for (int64_t j = lo; j < nu; j++)
-        t += H[j * n + i] * U[j * n + k];
-    return t;
+    accumulate(H + i, n, U, lo, nu, n, out);
 }
 
 /* The filter in place: w += K e, P <- P+ from the posterior P of the last step, the AEKF noise
@@ -633,12 +705,19 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
     double *R = work; work += n;
     double *undo = work; work += n + 1; /* window slots the pushes overwrite */
     double *hhs = work; work += n;      /* H_i^T H_i, for (21) and (20) */
-    int finite = 1;
+    int finite = 1, bad = 0; /* bad: a result not finite (an OR waits on no addition) */
     if (windowed) {
         int64_t slot = net->n_r % lv;
         for (int64_t i = 0; i < n; i++) {
             double hph = 0.0, hh = 0.0;
-            for (int64_t j = 0; j < nu; j++) {
+            for (int64_t r = 0; per_output && r <= m; r++) {
+                /* a tail row of H is zero but in its own output's column (PAPER-NOTES 31):
+                 * the sum over output i's block is the sum over every tail row */
+                int64_t j = tail_index(i, r, n, m);
+                hph += H[j * n + i] * U[j * n + i];
+                hh += H[j * n + i] * H[j * n + i];
+            }
+            for (int64_t j = per_output ? nl : 0; j < nu; j++) {
                 hph += H[j * n + i] * U[j * n + i];
                 hh += H[j * n + i] * H[j * n + i];
             }
@@ -663,25 +742,28 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
         net->n_q += 1;
         finite = finite_value(qsum);
     }
-    for (int64_t j = 0; j < nu; j++)
+    /* P- H = P+ H + q H with P- = P+ + q I; a tail row's entries outside its own output's
+     * column are 0 in U and in H, and stay 0 */
+    for (int64_t i = 0; per_output && i < n; i++)
+        for (int64_t r = 0; r <= m; r++)
+            U[tail_index(i, r, n, m) * n + i] += q * H[tail_index(i, r, n, m) * n + i];
+    for (int64_t j = per_output ? nl : 0; j < nu; j++)
         for (int64_t i = 0; i < n; i++)
-            U[j * n + i] += q * H[j * n + i]; /* P- H with P- = P+ + q I */
+            U[j * n + i] += q * H[j * n + i];
     double alpha = 0.0, *beta = work;
     work += n;
     if (vbmode) {
         double *A = work; /* H^T P- H */
         work += n * n;
         for (int64_t i = 0; i < n; i++)
-            for (int64_t k = 0; k < n; k++)
-                A[i * n + k] = gradient_product(net, H, U, nu, i, k, 0.0);
+            gradient_products(net, H, U, nu, i, 0.0, A + i * n);
         alpha = vb_noise(net, e, A, R, beta, work);
         work += 2 * n * n + 2 * n;
     }
     double *S = work; work += n * n; /* (12) S = R + H^T P- H */
     for (int64_t i = 0; i < n; i++) {
         finite = finite && finite_value(R[i]);
-        for (int64_t k = 0; k < n; k++)
-            S[i * n + k] = gradient_product(net, H, U, nu, i, k, i == k ? R[i] : 0.0);
+        gradient_products(net, H, U, nu, i, R[i], S + i * n);
     }
     double *Lc = work; work += n * n; /* S = Lc Lc^T */
     if (!(finite && alpha >= 0.0 && cholesky(S, Lc, n))) {
@@ -709,7 +791,7 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
         for (int64_t i = 0; i < n; i++)
             t += V[i * nu + j] * a[i];
         w[j] += t; /* (11) w += K e with K = P- H S^-1 = V^T Lc^-1 */
-        finite = finite && finite_value(w[j]);
+        bad |= !finite_value(w[j]);
     }
     for (int64_t j = j0; j < nu; j++)
         for (int64_t k = j; k < (j < split ? split : nu); k++) { /* the diagonal blocks only */
@@ -720,15 +802,18 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
             double pjk = P[j * nu + k] + (j == k ? q : 0.0) - t;
             P[j * nu + k] = pjk;
             P[k * nu + j] = pjk;
-            finite = finite && finite_value(pjk);
+            bad |= !finite_value(pjk);
         }
+    int64_t nb = m + 1;       /* an output's tail block: [lambda_0i, A_i] */
+    double *blocks = P;       /* the new tail blocks, (n, nb, nb): P's first nl rows are
+                               * scratch with tail_per_output (the tail is read from Pt) */
     if (per_output) {
         /* Output i's block: its rows of P- H are zero but in column i, so K e and the
          * correction of (13) reduce to (S^-1 e)_i and the rank one (S^-1)_ii u u^T, with
-         * u = P- H[:, i] on the block (PAPER-NOTES 31). The new blocks go to P's tail part
-         * (scratch, unused otherwise) and replace the stored ones once the step is finite. */
+         * u = P- H[:, i] on the block (PAPER-NOTES 31). The new blocks go to `blocks`, packed,
+         * and replace the stored ones once the step is finite; each is symmetric, so only its
+         * upper triangle is computed, and mirrored as it is stored (Pt is symmetric). */
         double *g = work, *col = g + n, *ub = col + n; /* S^-1 e; a column; u on the block */
-        double bad = 0.0; /* v - v is 0 for a finite v and NaN otherwise */
         cho_solve(Lc, e, g, n);
         for (int64_t i = 0; i < n; i++) {
             for (int64_t k = 0; k < n; k++)
@@ -737,27 +822,26 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
             double sii = 0.0;
             for (int64_t k = 0; k < n; k++)
                 sii += col[k] * col[k]; /* (S^-1)_ii = ||Lc^-1 e_i||^2 */
-            int64_t a0 = tail_start(i, n, m);
-            for (int64_t r = 0; r <= m; r++)
+            double *block = blocks + i * nb * nb;
+            for (int64_t r = 0; r < nb; r++)
                 ub[r] = U[tail_index(i, r, n, m) * n + i];
-            for (int64_t r = 0; r <= m; r++) {
+            for (int64_t r = 0; r < nb; r++) {
                 int64_t j = tail_index(i, r, n, m);
+                const double *prow = Pt + j * nl;
+                double su = sii * ub[r]; /* before the product with ub[k]: u u^T may
+                                          * overflow where (S^-1)_ii u u^T does not */
                 w[j] += ub[r] * g[i]; /* (11) on the block */
-                double v = Pt[j * nl + i] - sii * (ub[r] * ub[0]); /* (13), symmetric */
-                P[j * nu + i] = v;
-                bad += v - v;
-                for (int64_t k = 0; k < m; k++) {
-                    v = Pt[j * nl + a0 + k] - sii * (ub[r] * ub[1 + k]);
-                    P[j * nu + a0 + k] = v;
-                    bad += v - v;
+                bad |= !finite_value(w[j]);
+                for (int64_t k = r; k < nb; k++) {
+                    double v = prow[tail_index(i, k, n, m)] - su * ub[k]; /* (13) */
+                    block[r * nb + k] = v;
+                    bad |= !finite_value(v);
                 }
-                P[j * nu + j] += q; /* P- = P+ + q I */
-                bad += w[j] - w[j];
+                block[r * nb + r] += q; /* P- = P+ + q I */
             }
         }
-        finite = finite && bad == 0.0;
     }
-    if (!finite) {
+    if (!finite || bad) {
         if (windowed)
             undo_windows(net, undo);
         return EMRAN_E_NUMERIC;
@@ -766,12 +850,14 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
         return EMRAN_E_NUMERIC; /* nothing committed: "vb" mode has no windows to restore */
     if (per_output)
         for (int64_t i = 0; i < n; i++) {
-            int64_t a0 = tail_start(i, n, m);
-            for (int64_t r = 0; r <= m; r++) {
-                int64_t j = tail_index(i, r, n, m);
-                Pt[j * nl + i] = P[j * nu + i];
-                for (int64_t k = 0; k < m; k++)
-                    Pt[j * nl + a0 + k] = P[j * nu + a0 + k];
+            const double *block = blocks + i * nb * nb;
+            for (int64_t r = 0; r < nb; r++) {
+                int64_t jr = tail_index(i, r, n, m);
+                for (int64_t k = r; k < nb; k++) { /* (r, k) and its mirror (k, r) */
+                    int64_t jk = tail_index(i, k, n, m);
+                    Pt[jr * nl + jk] = block[r * nb + k];
+                    Pt[jk * nl + jr] = block[r * nb + k];
+                }
             }
         }
     return EMRAN_OK;
