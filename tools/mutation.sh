@@ -43,7 +43,7 @@ declare -A KERNELS=(
 # and emran_net_load, which the Python learner does not call)
 declare -A C_FILES=(
   [c-learner]='src/emran/export/c/emran_net.c tests/network/test_network_backends.py tests/network/test_network_kernel_branches.py tests/network/test_network_kernel_boundaries.py tests/network/test_network_gate_by_hand.py tests/network/test_growth_rms_criterion.py tests/network/test_network_emran.py::test_c_and_numpy_backends_agree_step_by_step tests/network/test_network_robustness.py tests/export/test_export_equivalence.py'
-  [c-law]='src/emran/export/c/emran_smc.c tests/control/test_control_law.py tests/control/test_control_smc.py tests/control/test_control_faults.py tests/study/test_study_compiled.py tests/export/test_export_guard.py tests/export/test_export_equivalence.py'
+  [c-law]='src/emran/export/c/emran_smc.c tests/control/test_control_law.py tests/control/test_control_law_edges.py tests/export/test_export_controller_edges.py tests/control/test_control_smc.py tests/control/test_control_faults.py tests/study/test_study_compiled.py tests/export/test_export_guard.py tests/export/test_export_equivalence.py'
 )
 declare -A TESTS=(
   [smc]='"tests/control/test_control_law.py", "tests/control/test_control_smc.py", "tests/control/test_control_smc_arguments.py", "tests/control/test_control_faults.py", "tests/study/test_fast_paths.py"'
