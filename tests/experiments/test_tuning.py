@@ -86,8 +86,8 @@ def test_settings_file_round_trips_and_is_checked(tmp_path, document):
 def test_tuned_settings_build_every_controller(experiment, document):
     for name, entry in document["controllers"].items():
         estimator = None
-        controller = tu.ctl.build(name, entry["settings"], experiment.model,
-                                  experiment.bounds["payload"], DT, estimator)
+        controller = registry.get(name).build(experiment.model, experiment.bounds["payload"],
+                                              DT, entry["settings"], estimator)
         assert controller is not None
 
 
@@ -232,7 +232,8 @@ def test_nested_trial_runs_tde_smc_sample_for_sample_where_the_guard_holds_the_p
     for scenario in SCENARIOS:
         bounds = experiment.bounds[scenario]
         estimate = ctl.estimate_of("NN-SMC", nested, EMRAN.load(network))
-        runs = [experiment.run(ctl.build(name, settings, experiment.model, bounds, DT, est),
+        runs = [experiment.run(registry.get(name).build(experiment.model, bounds, DT, settings,
+                                                        est),
                                scenario, tu.VALIDATION_SEED, reference=validation)
                 for name, settings, est in (("NN-SMC", nested, estimate),
                                             ("TDE-SMC", plain, None))]

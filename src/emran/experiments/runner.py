@@ -47,6 +47,7 @@ from emran.network import EMRAN
 from emran.provenance import provenance
 from emran.sim import network_of
 from emran.study import controllers as ctl
+from emran.study import registry
 from emran.study.closed_loop import DT
 from emran.study.names import (
     AEKF_EMRAN_SMC,
@@ -135,8 +136,8 @@ class _Reproduction(PaperSetup):
         if name in estimators:
             estimator = ctl.estimate_of(SETTINGS_OF.get(name, name), settings,
                                         estimators[name]())
-        return ctl.build(SETTINGS_OF.get(name, name), settings, self.model,
-                         self.bounds[scenario], DT, estimator, **options)
+        return registry.get(SETTINGS_OF.get(name, name)).build(
+            self.model, self.bounds[scenario], DT, settings, estimator, **options)
 
 
 def _stats(values) -> dict:

@@ -13,8 +13,9 @@
 - ``Computed torque`` and ``Boundary-layer SMC``: the controllers a user would pick instead.
 
 Every sliding mode controller uses the same sector, computed from the nominal model and the
-scenario's uncertainty set (``sector_bounds``); :func:`build` makes any of them from its settings
-(:mod:`emran.study.settings`: the paper's, or the equal-budget tuner's).
+scenario's uncertainty set (``sector_bounds``); the builders at the end make each kind from its
+settings (:mod:`emran.study.settings`: the paper's, or the equal-budget tuner's), and the
+registry (:mod:`emran.study.registry`) holds which builds which.
 """
 
 from __future__ import annotations
@@ -34,8 +35,6 @@ from emran.control.boundary_layer import uncertainty_gain
 from emran.network import EMRAN, EMRANConfig
 from emran.study.closed_loop import DT
 from emran.study.names import (
-    BOUNDARY_LAYER_SMC,
-    COMPUTED_TORQUE,
     EKF_EMRAN_SMC,
     NN_SMC,
     NN_SMC_COLD,
@@ -48,9 +47,10 @@ from emran.study.names import (
 from emran.study.settings import network_config_of, shipped
 
 __all__ = ["PID_GAIN_SCALES", "PID_TUNING_SEED", "PRIORS", "SLIDING_MODE", "SLIDING_MODE_NAMES",
-           "best_pid_scale", "boundary_layer", "build", "estimate_of", "estimate_prior",
-           "guarded", "network_config", "network_in", "network_prior", "new_network", "pid",
-           "shared_controller", "shipped_estimate", "sliding_mode", "time_delay",
+           "best_pid_scale", "boundary_layer", "boundary_layer_of", "computed_torque_of",
+           "estimate_of", "estimate_prior", "guarded", "network_config", "network_in",
+           "network_prior", "new_network", "pid", "pid_of", "shared_controller",
+           "shipped_estimate", "sliding_mode", "sliding_mode_of", "time_delay", "time_delay_of",
            "with_prior"]
 
 N_INPUTS, N_OUTPUTS = 6, 2
@@ -252,29 +252,44 @@ def shared_controller(name: str, model, bounds, voltage_limit: float, estimator=
     raise ValueError(f"name: unknown controller {name!r}")
 
 
-SLIDING_MODE = (SMC, TDE_SMC, NN_SMC, EKF_EMRAN_SMC, TDE_NN_SMC,
-                NN_SMC_COLD)
+SLIDING_MODE = (SMC, TDE_SMC, NN_SMC, EKF_EMRAN_SMC, TDE_NN_SMC, NN_SMC_COLD)
 """The controllers that are the sliding mode law (27)-(32) with some estimate of n(k)."""
 
+# The builders of the registered kinds (:mod:`emran.study.registry`), one per kind of law, each
+# ``(model, bounds, dt, settings, estimator=None, **options)``: controller ``settings`` (the
+# schema of :mod:`emran.study.settings`) for a scenario of sector ``bounds``, ``estimator`` the
+# network-based estimate of n(k) of the NN-SMC family, ``options`` for the sliding mode law
+# (e.g. Table II's ``rho_s``).
 
-def build(name: str, settings: dict, model, bounds, dt: float, estimator=None, **options):
-    """Controller ``name`` with ``settings`` (the schema of :mod:`emran.study.settings`) for a
-    scenario of sector ``bounds``; ``estimator`` is the network-based estimate of n(k) for the
-    NN-SMC family (TDE-SMC builds its own), ``options`` go to the sliding mode law (e.g.
-    Table II's ``rho_s``)."""
-    if name in SLIDING_MODE:
-        if name == TDE_SMC:
-            estimator = TimeDelayEstimator(N_OUTPUTS)
-        sliding = settings["sliding"]
-        return sliding_mode(model, bounds, dt, estimator=estimator,
-                            lambda_=tuple(sliding["lambda_"]), alpha=float(sliding["alpha"]),
-                            theta=tuple(sliding["theta"]), **options)
-    if name == PID:
-        return PIDController(kp=settings["kp"], ki=settings["ki"], kd=settings["kd"], dt=dt,
-                             voltage_limit=bounds.voltage_limit)
-    if name == COMPUTED_TORQUE:
-        return ComputedTorqueController(model, dt, bounds.voltage_limit, kp=settings["kp"],
-                                        kd=settings["kd"])
-    if name == BOUNDARY_LAYER_SMC:
-        return boundary_layer(model, bounds, dt, settings["lambda_c"], settings["layer_gain"])
-    raise ValueError(f"name: unknown controller {name!r}")
+
+def sliding_mode_of(model, bounds, dt, settings, estimator=None, **options):
+    """The sliding mode law (27)-(32) with the surface of ``settings["sliding"]`` and
+    ``estimator`` (None: the paper's DT-SMC)."""
+    sliding = settings["sliding"]
+    return sliding_mode(model, bounds, dt, estimator=estimator,
+                        lambda_=tuple(sliding["lambda_"]), alpha=float(sliding["alpha"]),
+                        theta=tuple(sliding["theta"]), **options)
+
+
+def time_delay_of(model, bounds, dt, settings, estimator=None, **options):
+    """TDE-SMC: the sliding mode law with its own n_hat(k) = n(k-1) (``estimator`` unused)."""
+    return sliding_mode_of(model, bounds, dt, settings, TimeDelayEstimator(model.n_joints),
+                           **options)
+
+
+def pid_of(model, bounds, dt, settings, estimator=None):
+    """The PID with the gains of ``settings`` (kp, ki, kd) and the input limit of ``bounds``."""
+    return PIDController(kp=settings["kp"], ki=settings["ki"], kd=settings["kd"], dt=dt,
+                         voltage_limit=bounds.voltage_limit)
+
+
+def computed_torque_of(model, bounds, dt, settings, estimator=None):
+    """The computed-torque PD with the gains of ``settings`` (kp, kd)."""
+    return ComputedTorqueController(model, dt, bounds.voltage_limit, kp=settings["kp"],
+                                    kd=settings["kd"])
+
+
+def boundary_layer_of(model, bounds, dt, settings, estimator=None):
+    """The boundary-layer SMC of :func:`boundary_layer` with ``settings`` (lambda_c,
+    layer_gain)."""
+    return boundary_layer(model, bounds, dt, settings["lambda_c"], settings["layer_gain"])

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from emran.robots import ArmParameters, NominalModel
 from emran.study import controllers as ctl
+from emran.study import registry
 from emran.study.closed_loop import DT, run_closed_loop
 from emran.study.names import EKF_EMRAN_SMC
 from emran.study.scenarios import paper_scenarios, sector_bounds
@@ -87,8 +88,8 @@ class PaperSetup:
                                              duration=self.training_duration)
 
         def run(_table2_controller, ref, payload):
-            controller = ctl.build(name, settings, self.model, self.bounds["payload"], DT,
-                                   estimator)
+            controller = registry.get(name).build(self.model, self.bounds["payload"], DT,
+                                                  settings, estimator)
             return self.run(controller, "no_payload", seed, ref, payload)
 
         neurons = train_online(estimator, self.model, self.bounds["payload"], run, references,

@@ -78,7 +78,8 @@ class ControllerKind:
         ``build(model, bounds, dt, settings, estimator=None)``: a fresh controller for a robot
         with nominal ``model``, the sector ``bounds`` (a ModelBounds; ``bounds.voltage_limit``
         is the input limit), sampling time ``dt`` and ``settings`` (a dict); ``estimator`` is
-        the trained network's estimate for a kind with ``network``.
+        the trained network's estimate for a kind with ``network``. The sliding mode kinds
+        also take the law's keyword options (Table II's ``rho_s``, ...).
     space : mapping, optional
         The tuning space ``{parameter: (low, high, log) or Choice}``; empty: not tuned.
     settings_from : callable, optional
@@ -198,10 +199,6 @@ def names(tuned: bool | None = None, swept: bool | None = None) -> tuple:
 
 # ------------------------------------------------------------------------------ the built-ins
 
-def _built_in(name: str, model, bounds, dt, settings, estimator=None):
-    return ctl.build(name, settings, model, bounds, dt, estimator)
-
-
 _NETWORK_SWEEP = {"training_runs": (int, 4), "training_duration": (float, 60.0),
                   "training_seed": (int, 0)}
 """A networked controller's settings in a sweep: its network learns online on
@@ -213,15 +210,19 @@ _SWEEP = {NN_SMC: _NETWORK_SWEEP, TDE_NN_SMC: _NETWORK_SWEEP, SMC: {}, TDE_SMC: 
 """The settings a sweep spec gives each built-in controller (a PID ``scale`` multiplies Table
 IV's gains)."""
 
-BUILT_IN = (NN_SMC, EKF_EMRAN_SMC, TDE_NN_SMC, SMC, TDE_SMC, BOUNDARY_LAYER_SMC,
-            PID, COMPUTED_TORQUE)
-"""The built-in controllers, in the order that seeds the tuner's samplers. The reproduction,
-the sweeps and the n-joint setups build these through their own paths (which train and copy
-their networks); ``build`` serves the tuner and every other registered kind."""
+_BUILDS = {NN_SMC: ctl.sliding_mode_of, EKF_EMRAN_SMC: ctl.sliding_mode_of,
+           TDE_NN_SMC: ctl.sliding_mode_of, SMC: ctl.sliding_mode_of, TDE_SMC: ctl.time_delay_of,
+           BOUNDARY_LAYER_SMC: ctl.boundary_layer_of, PID: ctl.pid_of,
+           COMPUTED_TORQUE: ctl.computed_torque_of}
+"""How each built-in is built from its settings (:mod:`emran.study.controllers`)."""
+BUILT_IN = tuple(_BUILDS)
+"""The built-in controllers, in the order that seeds the tuner's samplers. Their ``build`` is
+what the tuner, the reproduction and the paper's setup call; the sweeps and the n-joint setups
+train and copy the networks their own way first."""
 
 for _name in BUILT_IN:
     register(ControllerKind(
-        _name, build=functools.partial(_built_in, _name), space=SPACES[_name],
+        _name, build=_BUILDS[_name], space=SPACES[_name],
         settings_from=functools.partial(settings_from, _name), sweep_settings=_SWEEP.get(_name),
         network=NETWORKED.get(_name), nests=NESTS.get(_name),
         aliases=OLD_SPELLINGS.get(_name, ())))
