@@ -581,32 +581,23 @@ static inline void accumulate(const double *a, int64_t a_stride, const double *M
         out[col + 2] = t2;
         out[col + 3] = t3;
     }
-    if (n - col == 3) {
-        double t0 = out[col], t1 = out[col + 1], t2 = out[col + 2];
+    if (col < n) { /* the last one to three columns (the tests are the same at every r) */
+        int64_t w = n - col;
+        double t0 = out[col], t1 = w > 1 ? out[col + 1] : 0.0, t2 = w > 2 ? out[col + 2] : 0.0;
         for (int64_t r = lo; r < hi; r++) {
             double ar = a[r * a_stride];
             const double *row = M + r * n + col;
             t0 += ar * row[0];
-            t1 += ar * row[1];
-            t2 += ar * row[2];
+            if (w > 1)
+                t1 += ar * row[1];
+            if (w > 2)
+                t2 += ar * row[2];
         }
         out[col] = t0;
-        out[col + 1] = t1;
-        out[col + 2] = t2;
-    } else if (n - col == 2) {
-        double t0 = out[col], t1 = out[col + 1];
-        for (int64_t r = lo; r < hi; r++) {
-            double ar = a[r * a_stride];
-            t0 += ar * M[r * n + col];
-            t1 += ar * M[r * n + col + 1];
-        }
-        out[col] = t0;
-        out[col + 1] = t1;
-    } else if (n - col == 1) {
-        double t = out[col];
-        for (int64_t r = lo; r < hi; r++)
-            t += a[r * a_stride] * M[r * n + col];
-        out[col] = t;
+        if (w > 1)
+            out[col + 1] = t1;
+        if (w > 2)
+            out[col + 2] = t2;
     }
 }
 
