@@ -179,13 +179,16 @@ def time_delay(model, bounds, dt) -> SlidingModeController:
     return sliding_mode(model, bounds, dt, estimator=TimeDelayEstimator(N_OUTPUTS))
 
 
-def boundary_layer(model, bounds, dt, slope: float, layer_gain: float) -> BoundaryLayerSMC:
-    """The boundary-layer SMC with surface slope Lambda_c = ``slope`` (1/s) and the gain K of
-    the uncertainty bound of (32), its layer phi = K / ``layer_gain`` (the linear gain on s
-    inside the layer, 1/s)."""
+def boundary_layer(model, bounds, dt, slope, layer_gain: float,
+                   voltage_limit=None) -> BoundaryLayerSMC:
+    """The boundary-layer SMC with surface slope Lambda_c = ``slope`` (1/s, per joint or one)
+    and the gain K of the uncertainty bound of (32), its layer phi = K / ``layer_gain`` (the
+    linear gain on s inside the layer, 1/s); ``voltage_limit`` per joint (default the
+    sector's)."""
     gain = uncertainty_gain(bounds, model.n_joints)
     return BoundaryLayerSMC.from_bounds(model, bounds, dt, lambda_c=slope,
-                                        boundary_layer=gain / layer_gain)
+                                        boundary_layer=gain / layer_gain,
+                                        voltage_limit=_limit(bounds, voltage_limit))
 
 
 PID_TUNING_SEED = 10_000
@@ -258,8 +261,9 @@ SLIDING_MODE = (SMC, TDE_SMC, NN_SMC, EKF_EMRAN_SMC, TDE_NN_SMC, NN_SMC_COLD)
 # The builders of the registered kinds (:mod:`emran.study.registry`), one per kind of law, each
 # ``(model, bounds, dt, settings, estimator=None, **options)``: controller ``settings`` (the
 # schema of :mod:`emran.study.settings`) for a scenario of sector ``bounds``, ``estimator`` the
-# network-based estimate of n(k) of the NN-SMC family, ``options`` for the sliding mode law
-# (e.g. Table II's ``rho_s``).
+# network-based estimate of n(k) of the NN-SMC family; every one takes ``voltage_limit`` (per
+# joint; default ``bounds.voltage_limit``, the largest), the sliding mode law's the law's other
+# options too (e.g. Table II's ``rho_s``).
 
 
 def sliding_mode_of(model, bounds, dt, settings, estimator=None, **options):
@@ -277,19 +281,24 @@ def time_delay_of(model, bounds, dt, settings, estimator=None, **options):
                            **options)
 
 
-def pid_of(model, bounds, dt, settings, estimator=None):
-    """The PID with the gains of ``settings`` (kp, ki, kd) and the input limit of ``bounds``."""
+def pid_of(model, bounds, dt, settings, estimator=None, voltage_limit=None):
+    """The PID with the gains of ``settings`` (kp, ki, kd)."""
     return PIDController(kp=settings["kp"], ki=settings["ki"], kd=settings["kd"], dt=dt,
-                         voltage_limit=bounds.voltage_limit)
+                         voltage_limit=_limit(bounds, voltage_limit))
 
 
-def computed_torque_of(model, bounds, dt, settings, estimator=None):
+def computed_torque_of(model, bounds, dt, settings, estimator=None, voltage_limit=None):
     """The computed-torque PD with the gains of ``settings`` (kp, kd)."""
-    return ComputedTorqueController(model, dt, bounds.voltage_limit, kp=settings["kp"],
+    return ComputedTorqueController(model, dt, _limit(bounds, voltage_limit), kp=settings["kp"],
                                     kd=settings["kd"])
 
 
-def boundary_layer_of(model, bounds, dt, settings, estimator=None):
+def boundary_layer_of(model, bounds, dt, settings, estimator=None, voltage_limit=None):
     """The boundary-layer SMC of :func:`boundary_layer` with ``settings`` (lambda_c,
     layer_gain)."""
-    return boundary_layer(model, bounds, dt, settings["lambda_c"], settings["layer_gain"])
+    return boundary_layer(model, bounds, dt, settings["lambda_c"], settings["layer_gain"],
+                          voltage_limit)
+
+
+def _limit(bounds, voltage_limit):
+    return bounds.voltage_limit if voltage_limit is None else voltage_limit

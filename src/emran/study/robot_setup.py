@@ -38,18 +38,12 @@ import math
 
 import numpy as np
 
-from emran.control import (
-    BoundaryLayerSMC,
-    ComputedTorqueController,
-    PIDController,
-    SlidingModeController,
-    TimeDelayEstimator,
-)
-from emran.control.boundary_layer import uncertainty_gain
 from emran.network import EMRAN
 from emran.robots import Uncertainty, load
 from emran.robots.implementation import nominal_model, truth_plant
 from emran.sim import simulate
+from emran.study import controllers as ctl
+from emran.study import registry
 from emran.study.closed_loop import DT
 from emran.study.controllers import network_config, shipped_estimate
 from emran.study.names import (
@@ -181,46 +175,46 @@ class RobotSetup:
         plant = truth_plant(self.robot, uncertainty, dt=DT, seed=seed)
         return simulate(plant, controller, self.reference if reference is None else reference)
 
+    def settings(self, name):
+        """The settings (the schema of :mod:`emran.study.settings`) controller ``name`` runs
+        with on this robot, by the rules of the module docstring."""
+        kind = registry.get(name).name
+        kp, ki, kd = self.gains["kp"], self.gains["ki"], self.gains["kd"]
+        if kind == PID:
+            return {"kp": kp, "ki": ki, "kd": kd}
+        # the computed torque and the boundary layer: Kp / Kd of the same gains per rad
+        g_home = np.diag(self.model.g(np.array(self.robot.home)))
+        if kind == COMPUTED_TORQUE:
+            return {"kp": kp * g_home, "kd": kd * g_home}
+        if kind == BOUNDARY_LAYER_SMC:
+            # K / phi = 1 / T, the largest linear gain inside the layer that a loop sampled
+            # every T keeps stable (a larger one chatters or diverges)
+            return {"lambda_c": kp / kd, "layer_gain": 1.0 / DT}
+        return {"sliding": {"lambda_": [SMC_LAMBDA] * self.n, "alpha": SMC_ALPHA,
+                            "theta": [SMC_THETA] * self.n}}
+
     def sliding_mode(self, scenario, estimator=None):
-        return SlidingModeController.from_bounds(
-            self.model, self.bounds[scenario], DT, voltage_limit=self.limit,
-            lambda_=np.full(self.n, SMC_LAMBDA), alpha=SMC_ALPHA,
-            theta=np.full(self.n, SMC_THETA), estimator=estimator)
+        """The sliding mode law of this robot's settings with ``estimator``."""
+        return ctl.sliding_mode_of(self.model, self.bounds[scenario], DT, self.settings(SMC),
+                                   estimator, voltage_limit=self.limit)
 
     def new_network(self, seed):
         return EMRAN(3 * self.n, self.n, config=network_config(True), seed=seed)
 
     def controller(self, name, scenario, networks=None, seed=0):
-        """A fresh controller ``name`` of :data:`CONTROLLERS`; ``networks`` maps "AEKF" and
+        """A fresh controller ``name`` of :data:`CONTROLLERS`, built by its registered kind
+        (:mod:`emran.study.registry`) with this robot's settings; ``networks`` maps "AEKF" and
         "TDE+AEKF" to trained networks (copied, so every run starts from the same state)."""
+        if name not in CONTROLLERS:
+            raise ValueError(f"name must be one of {CONTROLLERS}, got {name!r}")
         networks = networks or {}
-        if name == SMC:
-            return self.sliding_mode(scenario)
-        if name == TDE_SMC:
-            return self.sliding_mode(scenario, TimeDelayEstimator(self.n))
-        if name == NN_SMC:
-            return self.sliding_mode(scenario,
-                                     shipped_estimate(copy.deepcopy(networks["AEKF"])))
-        if name == NN_SMC_COLD:
-            return self.sliding_mode(scenario, shipped_estimate(self.new_network(seed)))
-        if name == TDE_NN_SMC:
-            return self.sliding_mode(scenario, shipped_estimate(
-                copy.deepcopy(networks["TDE+AEKF"]), residual=True))
-        kp, ki, kd = self.gains["kp"], self.gains["ki"], self.gains["kd"]
-        if name == PID:
-            return PIDController(kp=kp, ki=ki, kd=kd, dt=DT, voltage_limit=self.limit)
-        g_home = np.diag(self.model.g(np.array(self.robot.home)))
-        if name == COMPUTED_TORQUE:
-            return ComputedTorqueController(self.model, DT, self.limit, kp=kp * g_home,
-                                            kd=kd * g_home)
-        if name == BOUNDARY_LAYER_SMC:
-            # s = edot + Lambda_c e with Lambda_c = Kp / Kd of the same gains; K from the sector's
-            # bounds, and phi = K T so that the layer's linear gain K / phi is 1 / T, the largest
-            # a loop sampled every T keeps stable (a larger one chatters or diverges)
-            gain = uncertainty_gain(self.bounds[scenario], self.n)
-            return BoundaryLayerSMC(self.model, DT, self.limit, lambda_c=kp / kd, gain=gain,
-                                    boundary_layer=gain * DT)
-        raise ValueError(f"name must be one of {CONTROLLERS}, got {name!r}")
+        estimator = {NN_SMC: lambda: shipped_estimate(copy.deepcopy(networks["AEKF"])),
+                     NN_SMC_COLD: lambda: shipped_estimate(self.new_network(seed)),
+                     TDE_NN_SMC: lambda: shipped_estimate(copy.deepcopy(networks["TDE+AEKF"]),
+                                                          residual=True)}.get(name)
+        kind = registry.get(NN_SMC if name == NN_SMC_COLD else name)
+        return kind.build(self.model, self.bounds[scenario], DT, self.settings(kind.name),
+                          None if estimator is None else estimator(), voltage_limit=self.limit)
 
     def train(self, seed, residual=False, runs=None, duration=None):
         """A fresh AEKF-EMRAN learning online under the NN-SMC (payload scenario's sector) along
