@@ -20,12 +20,14 @@ from emran.control.estimators import (
     TimeDelayEstimator,
     ZeroEstimator,
 )
-from emran.control.pid import PIDController, PIDStep
-from emran.control.smc import PAPER_RHO_S, Model, SlidingModeController, SMCStep
+from emran.control.pid import PAPER_TABLE4, PIDController, PIDStep
+from emran.control.smc import PAPER_RHO_S, PAPER_TABLE2, Model, SlidingModeController, SMCStep
 
 __all__ = [
     "GUARD_WINDOW",
     "PAPER_RHO_S",
+    "PAPER_TABLE2",
+    "PAPER_TABLE4",
     "BoundaryLayerSMC",
     "BoundaryLayerStep",
     "ComputedTorqueController",

@@ -10,6 +10,9 @@ from emran.control import _fast
 from emran.control._checks import per_joint, positive, scalar
 from emran.control._fallback import fallback_step, held_voltage
 
+PAPER_TABLE4 = {"kp": (50.0, 30.0), "ki": (15.0, 10.0), "kd": (1.378, 1.425)}
+"""Table IV's PID gains for joints 2 and 3 (V/rad, V/(rad s), V s/rad; PAPER-NOTES 10)."""
+
 ANTI_WINDUP_RULES = ("conditional", "none")
 
 
@@ -129,8 +132,7 @@ class PIDController:
         >>> PIDController.paper(0.01, 10.0).kp
         array([50., 30.])
         """
-        return cls(kp=(50.0, 30.0), ki=(15.0, 10.0), kd=(1.378, 1.425), dt=dt,
-                   voltage_limit=voltage_limit, **kw)
+        return cls(**PAPER_TABLE4, dt=dt, voltage_limit=voltage_limit, **kw)
 
     def reset(self) -> None:
         """Clear the integral, the filter state and ``last``."""

@@ -40,6 +40,9 @@ from emran.network import LearnerRefusal
 #: Table II's sector width rho_s, sized for the ERICC arm of the paper (not for ours; see
 #: PAPER-NOTES 9 and :meth:`SlidingModeController.from_bounds`).
 PAPER_RHO_S = 0.0859
+PAPER_TABLE2 = {"lambda_": (0.92, 0.91), "alpha": 0.95, "theta": (0.1624, 0.5019)}
+"""Table II's Lambda (eigenvalues of a diagonal Lambda of (27)), alpha of (29) and Theta of
+(31) for joints 2 and 3: the law's defaults (its sector rho_s is :data:`PAPER_RHO_S`)."""
 
 OUTSIDE_RULES = ("paper", "zero")
 
@@ -201,7 +204,8 @@ class SlidingModeController:
     """
 
     def __init__(self, model: Model, dt: float, voltage_limit, rho_s: float, g_norm: float,
-                 lambda_=(0.92, 0.91), alpha: float = 0.95, theta=(0.1624, 0.5019),
+                 lambda_=PAPER_TABLE2["lambda_"], alpha: float = PAPER_TABLE2["alpha"],
+                 theta=PAPER_TABLE2["theta"],
                  estimator: Estimator | None = None, outside: str = "paper"):
         if not (callable(getattr(model, "f", None)) and callable(getattr(model, "g", None))):
             raise ValueError("model must have methods f(q, qd) -> (n,) and g(q) -> (n, n)")

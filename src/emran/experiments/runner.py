@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 
 import emran
-from emran.control import PAPER_RHO_S
+from emran.control import PAPER_RHO_S, PAPER_TABLE2
 from emran.experiments.findings import findings
 from emran.experiments.mechanism import steady_error
 from emran.export.deployable import DESIGN_SCENARIO
@@ -82,8 +82,8 @@ PAPER = {
     "table5": {AEKF_EMRAN_SMC: {"q2": 8.22, "q3": 8.95},
                EKF_EMRAN_SMC: {"q2": 9.51, "q3": 10.27}},
     "network": {"max_neurons": 12, "residual_mse": [1.27e-4, 1.52e-4], "whiteness_level": 0.005},
-    "table2": {"rho_s": PAPER_RHO_S, "g_min": 10.3385, "lambda": [0.92, 0.91], "alpha": 0.95,
-               "theta": [0.1624, 0.5019]},
+    "table2": {"rho_s": PAPER_RHO_S, "g_min": 10.3385, "lambda": list(PAPER_TABLE2["lambda_"]),
+               "alpha": PAPER_TABLE2["alpha"], "theta": list(PAPER_TABLE2["theta"])},
 }
 TABLE2 = PAPER["table2"]
 

@@ -44,7 +44,7 @@ from emran.study.names import (
     TDE_NN_SMC,
     TDE_SMC,
 )
-from emran.study.settings import network_config_of, shipped
+from emran.study.settings import TABLE2, TABLE4, network_config_of, shipped
 
 __all__ = ["PID_GAIN_SCALES", "PID_TUNING_SEED", "PRIORS", "SLIDING_MODE", "SLIDING_MODE_NAMES",
            "best_pid_scale", "boundary_layer", "boundary_layer_of", "computed_torque_of",
@@ -199,9 +199,8 @@ PID_GAIN_SCALES = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
 
 def pid(dt, voltage_limit, scale: float = 1.0) -> PIDController:
     """Table IV's PID with every gain multiplied by ``scale`` (1 = the paper's gains)."""
-    paper = PIDController.paper(dt, voltage_limit)
-    return PIDController(kp=scale * paper.kp, ki=scale * paper.ki, kd=scale * paper.kd, dt=dt,
-                         voltage_limit=voltage_limit)
+    gains = {key: [scale * g for g in gain] for key, gain in TABLE4.items()}
+    return pid_of(None, None, dt, gains, voltage_limit=voltage_limit)
 
 
 def best_pid_scale(tried: dict) -> float:
@@ -229,23 +228,25 @@ SLIDING_MODE_NAMES = (SMC, NN_SMC, EKF_EMRAN_SMC, NN_SMC_COLD, TDE_NN_SMC)
 
 def shared_controller(name: str, model, bounds, voltage_limit: float, estimator=None,
                       pid_scale: float | None = None):
-    """A fresh controller ``name`` of those ``reproduce``, the benchmarks and the sweeps run.
+    """A fresh controller ``name`` of those ``reproduce``, the benchmarks and the sweeps run
+    with the paper's settings, by the builders of the registered kinds (below).
 
     One of :data:`SLIDING_MODE_NAMES` (the sliding mode law in sector ``bounds`` with
-    ``estimator``), ``"TDE-SMC"``, ``"PID"`` (Table IV) or ``"PID (retuned)"`` (Table IV's
-    gains times ``pid_scale``).
+    Table II's surface and ``estimator``), ``"TDE-SMC"``, ``"PID"`` (Table IV) or
+    ``"PID (retuned)"`` (Table IV's gains times ``pid_scale``).
 
     >>> from emran.robots import ArmParameters, NominalModel
     >>> params = ArmParameters.ericc_like()
     >>> shared_controller("PID", NominalModel(params), None, params.voltage_limit).kp.shape
     (2,)
     """
+    table2 = {"sliding": TABLE2}
     if name in SLIDING_MODE_NAMES:
         if (estimator is None) != (name == SMC):
             raise ValueError(f"estimator: {name!r} needs " + ("none" if name == SMC else "one"))
-        return sliding_mode(model, bounds, DT, estimator=estimator)
+        return sliding_mode_of(model, bounds, DT, table2, estimator)
     if name == TDE_SMC:
-        return time_delay(model, bounds, DT)
+        return time_delay_of(model, bounds, DT, table2)
     if name == PID:
         return pid(DT, voltage_limit)
     if name == PID_RETUNED:

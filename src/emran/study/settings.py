@@ -23,6 +23,7 @@ import os
 from importlib import resources
 from pathlib import Path
 
+from emran.control import PAPER_TABLE2, PAPER_TABLE4
 from emran.network import EMRANConfig
 from emran.study.names import EKF_EMRAN_SMC, NN_SMC, PID, SMC, TDE_NN_SMC, TDE_SMC
 
@@ -34,10 +35,11 @@ SETTINGS_VERSION = 1
 SHIPPED = "tuned-settings.json"
 """The file in ``emran.study`` that ``emran reproduce`` uses by default."""
 
-TABLE2 = {"lambda_": [0.92, 0.91], "alpha": 0.95, "theta": [0.1624, 0.5019]}
-"""Table II's Lambda, alpha and theta (the sector rho_s is computed from our arm)."""
-TABLE4 = {"kp": [50.0, 30.0], "ki": [15.0, 10.0], "kd": [1.378, 1.425]}
-"""Table IV's PID gains (PAPER-NOTES 10)."""
+TABLE2 = {key: list(v) if isinstance(v, tuple) else v for key, v in PAPER_TABLE2.items()}
+"""Table II's Lambda, alpha and theta as settings (the sector rho_s is computed from our
+arm)."""
+TABLE4 = {key: list(v) for key, v in PAPER_TABLE4.items()}
+"""Table IV's PID gains as settings (PAPER-NOTES 10)."""
 
 
 def paper_settings() -> dict:
