@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from emran.bench._timing import Section, markdown_table
+from emran.control import PAPER_TABLE2
 from emran.export.build import C_FLAGS, SOURCES, find_compiler
 from emran.export.header import export
 from emran.export.settings import ControllerSettings
@@ -48,8 +49,9 @@ def _grown_network(n_joints, n_neurons, seed=0):
 
 
 def _settings(n_joints):
-    theta = [0.1624, 0.5019] if n_joints == 2 else [0.3] * n_joints
-    return ControllerSettings(dt=0.01, Lambda=np.diag([0.92] * n_joints).tolist(), alpha=0.95,
+    theta = list(PAPER_TABLE2["theta"]) if n_joints == 2 else [0.3] * n_joints
+    lambda_ = np.diag([PAPER_TABLE2["lambda_"][0]] * n_joints).tolist()
+    return ControllerSettings(dt=0.01, Lambda=lambda_, alpha=PAPER_TABLE2["alpha"],
                               theta=tuple(theta), rho_s=1.0, g_M=12.0, rho_g=1.0,
                               voltage_limit=(10.0,) * n_joints, estimator="nn")
 
