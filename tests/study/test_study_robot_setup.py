@@ -123,3 +123,20 @@ def test_cli_lists_the_robots_and_refuses_an_unknown_one(capsys, tmp_path):
     assert stop.value.code == 2
     err = capsys.readouterr().err
     assert "invalid choice: 'abb'" in err and "puma560" in err and err.count("\n") == 1
+
+
+def test_a_two_link_setup_runs_on_its_analytic_implementation():
+    """The 2-link robots are Robots like the others; their setup picks the analytic model and
+    plant (emran.robots.implementation) and builds every controller the same way."""
+    from emran.robots import AnalyticPlant, NominalModel
+    from emran.robots.implementation import truth_plant
+
+    two_link = RobotSetup("ericc_like", quick=True)
+    assert type(two_link.model) is NominalModel
+    assert type(truth_plant(two_link.robot)) is AnalyticPlant
+    reference = joint_space_reference(two_link.robot.home, two_link.robot.q_limits, 0.01, 2.0)
+    moved = np.abs(reference.q - reference.q[0]).max()
+    for name in ("TDE-SMC", "PID", "Boundary-layer SMC"):
+        result = two_link.run(two_link.controller(name, "no_payload"), "no_payload", 0,
+                              reference)
+        assert np.abs(result.tracking_error).max() < moved, name
