@@ -6,10 +6,10 @@ of its description: :class:`~emran.robots.PinocchioModel` as the nominal model a
 also carries closed-form parameters (``robot.analytic``, the 2-link built-ins ``ericc_like`` and
 ``siciliano``) gets the analytic ones instead, chosen here and nowhere else:
 :class:`~emran.robots.NominalModel` (the equations of section III-A) and
-:class:`~emran.robots.AnalyticPlant` (their compiled RK4), on the base install, about a hundred
-times faster. The two are the same arm: ``tests/robots/test_robots_pinocchio.py`` checks the
-model against Pinocchio on the robot's description and
-``tests/robots/test_robots_implementation.py`` the plant against MuJoCo.
+:class:`~emran.robots.AnalyticPlant` (their compiled RK4), on the base install and faster
+(BENCHMARKS.md times both plants). The two are the same arm:
+``tests/robots/test_robots_pinocchio.py`` checks the model against Pinocchio on the robot's
+description and ``tests/robots/test_robots_implementation.py`` the plant against MuJoCo.
 """
 
 from __future__ import annotations
