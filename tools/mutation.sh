@@ -39,10 +39,10 @@ declare -A KERNELS=(
   [kernels-fast]='src/emran/control/_fast.py tests/control/test_control_pid.py tests/control/test_fast_kernel_edges.py tests/study/test_fast_paths.py tests/control/test_control_smc.py'
   [kernels-filter]='src/emran/trajectory/_filter.py tests/trajectory/test_trajectory_filter_by_hand.py tests/trajectory/test_trajectory.py tests/trajectory/test_trajectory_edges.py tests/trajectory/test_trajectory_joint_space.py tests/trajectory/test_trajectory_training.py --deselect tests/trajectory/test_trajectory.py::test_compiled_law_equals_interpreted_law'
 )
-# the C library: the file, then the tests (fast ones first; tests/export runs emran_net_init
-# and emran_net_load, which the Python learner does not call)
+# the C library: the file, then the tests (fast ones first; tests/export runs emran_net_init,
+# emran_net_init_scratch's checks and emran_net_load, which the Python learner does not call)
 declare -A C_FILES=(
-  [c-learner]='src/emran/export/c/emran_net.c tests/network/test_network_backends.py tests/network/test_network_kernel_branches.py tests/network/test_network_kernel_boundaries.py tests/network/test_network_gate_by_hand.py tests/network/test_growth_rms_criterion.py tests/network/test_network_emran.py::test_c_and_numpy_backends_agree_step_by_step tests/network/test_network_robustness.py tests/export/test_export_equivalence.py'
+  [c-learner]='src/emran/export/c/emran_net.c tests/network/test_network_backends.py tests/network/test_network_kernel_branches.py tests/network/test_network_kernel_boundaries.py tests/network/test_network_gate_by_hand.py tests/network/test_growth_rms_criterion.py tests/network/test_network_refused_steps.py tests/network/test_network_emran.py::test_c_and_numpy_backends_agree_step_by_step tests/network/test_network_robustness.py tests/network/test_network_many_outputs.py tests/export/test_export_c_entry_points.py tests/export/test_export_equivalence.py'
   [c-law]='src/emran/export/c/emran_smc.c tests/control/test_control_law.py tests/control/test_control_law_edges.py tests/export/test_export_controller_edges.py tests/control/test_control_smc.py tests/control/test_control_faults.py tests/study/test_study_compiled.py tests/export/test_export_guard.py tests/export/test_export_equivalence.py'
 )
 declare -A TESTS=(
