@@ -10,6 +10,7 @@ from hypothesis import strategies as st
 
 from emran import EMRAN, EMRANConfig
 from emran.network import state_checksum
+from learner_states import assert_same, state
 
 CONFIGS = {
     "paper": EMRANConfig.paper(prune_window=5, prune_threshold=0.05),
@@ -56,15 +57,8 @@ def stream(seed, N, m, n):
     return X, Y
 
 
-def state(net):
-    return {k: v.copy() for k, v in net._arrays().items()}
-
-
 def assert_same_state(a, b):
-    sa, sb = state(a), state(b)
-    assert sa.keys() == sb.keys()
-    for k in sa:
-        np.testing.assert_array_equal(sa[k], sb[k], err_msg=k)
+    assert_same(state(a), state(b))
 
 
 # ---------------------------------------------------------------- bad input

@@ -8,18 +8,9 @@ import pytest
 
 from emran import EMRAN, EMRANConfig
 from emran.network import _state
+from learner_states import assert_same, state
 
 BACKENDS = ["c", "numpy"]
-
-
-def state(net):
-    return {k: v.copy() for k, v in net._arrays().items()}
-
-
-def assert_same(a, b):
-    assert a.keys() == b.keys()
-    for k in a:
-        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
 
 
 def stream(seed, N, m, n):

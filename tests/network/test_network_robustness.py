@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 from emran import EMRAN, EMRANConfig
 from emran.network import LearnerRefusal, _state
+from learner_states import assert_same, state
 
 BACKENDS = ["c", "numpy"]
 VB = EMRANConfig.paper(error_threshold=0.1, rms_threshold=0.06, distance_threshold=0.5,
@@ -19,16 +20,6 @@ def stream(seed, N, m=1):
     rng = np.random.default_rng(seed)
     X = rng.uniform(-2, 2, (N, m))
     return X, (np.sin(2 * X.sum(1)) + 0.1 * rng.normal(size=N))[:, None]
-
-
-def state(net):
-    return {k: v.copy() for k, v in net._arrays().items()}
-
-
-def assert_same(a, b):
-    assert a.keys() == b.keys()
-    for k in a:
-        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
