@@ -10,18 +10,9 @@ import ctypes as ct
 import numpy as np
 import pytest
 
-from emran.export import binding, build
+from emran.export import binding
 from emran.export.learner_file import linear_part, read_learner
 from emran.network import EMRAN, EMRANConfig
-
-
-@pytest.fixture(scope="module")
-def lib(tmp_path_factory):
-    try:
-        build.find_compiler()
-    except RuntimeError as err:
-        pytest.skip(str(err))
-    return binding.CLibrary(build.compile_shared(tmp_path_factory.mktemp("clib")))
 
 
 @pytest.fixture(scope="module")

@@ -8,14 +8,8 @@ import ctypes as ct
 import numpy as np
 import pytest
 
-from emran.export import binding, build
+from emran.export import binding
 from emran.network import EMRANConfig
-
-
-@pytest.fixture(scope="module")
-def lib(tmp_path_factory):
-    return binding.CLibrary(build.compile_shared(tmp_path_factory.mktemp("clib")))
-
 
 # T = 0.5 and g_M + rho_g = 4 make T^2 (g_M + rho_g) = 1 (sigma~ = sigma) and every number
 # below a short binary fraction, so that the hand-worked values are exact

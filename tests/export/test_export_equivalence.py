@@ -7,7 +7,7 @@ import pytest
 
 from emran.control import GuardedEstimator, SlidingModeController, TimeDelayEstimator
 from emran.control.estimators import DelayResidualEstimator
-from emran.export import binding, build
+from emran.export import binding
 from emran.export.learner_file import read_learner
 from emran.network import EMRAN, EMRANConfig
 from emran.robots import AnalyticPlant, ArmParameters, NominalModel, Uncertainty
@@ -19,14 +19,6 @@ from emran.trajectory import paper_reference
 RTOL = 1e-12
 DT = 0.01
 
-
-@pytest.fixture(scope="module")
-def lib(tmp_path_factory):
-    try:
-        build.find_compiler()
-    except RuntimeError as err:
-        pytest.skip(str(err))
-    return binding.CLibrary(build.compile_shared(tmp_path_factory.mktemp("clib")))
 
 
 def drifting_stream(n_samples, seed):

@@ -6,17 +6,13 @@ drives the same guarantees with hostile programs."""
 import numpy as np
 import pytest
 
-from emran.export import binding, build
+from emran.export import binding
 from emran.network import EMRANConfig
 
 DT = 0.01
 LIMIT = 10.0
 KINDS = ("none", "tde", "nn", "tde+nn")
 
-
-@pytest.fixture(scope="module")
-def lib(tmp_path_factory):
-    return binding.CLibrary(build.compile_shared(tmp_path_factory.mktemp("clib")))
 
 
 def controller(lib, kind, dt=DT, g_norm=12.0):

@@ -10,6 +10,7 @@ import pytest
 from emran import EMRAN, EMRANConfig, _clib, clib
 from emran.network import backends
 from emran.network.backends import c_settings, default_backend, memory_bytes
+from learner_states import step_both
 
 FORMAT_2 = {
     "paper": EMRANConfig.paper(),
@@ -60,18 +61,8 @@ def test_the_c_step_is_the_numpy_reference_after_every_step(name):
     c, ref = (EMRAN(2, 2, MODES[name], backend=b) for b in ("c", "numpy"))
     events = 0
     for x, y in zip(X, Y, strict=True):
-        if c._fs.size != ref._fs.size:  # the reference's buffers grew: the C's follow
-            c._reallocate(ref._capacity)
-        end = ref._fs.size  # the state, not the step's scratch
-        c._fs[:end] = ref._fs[:end]
-        c._is[:] = ref._is
-        a, b = c.learn_one(x, y), ref.learn_one(x, y)
-        assert (a.grew, a.gated, a.pruned, a.n_neurons) == (b.grew, b.gated, b.pruned,
-                                                              b.n_neurons)
+        a = step_both(c, ref, x, y, rtol_prediction=1e-12, rtol_state=1e-10)
         events += a.grew + a.gated + a.pruned
-        np.testing.assert_allclose(a.prediction, b.prediction, rtol=1e-12, atol=1e-12)
-        np.testing.assert_array_equal(c._is, ref._is)
-        np.testing.assert_allclose(c._fs[:end], ref._fs[:end], rtol=1e-10, atol=1e-12)
     assert events > 3
     np.testing.assert_allclose(c.predict_many(X[:50]), ref.predict_many(X[:50]), rtol=1e-12,
                                atol=1e-12)

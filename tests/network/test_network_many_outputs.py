@@ -10,6 +10,7 @@ import pytest
 
 from emran import EMRAN, EMRANConfig
 from emran.network import _state
+from learner_states import step_both
 
 PER_OUTPUT_VB = EMRANConfig.online(tail_per_output=True)
 PER_OUTPUT_WINDOWED = EMRANConfig.online(tail_per_output=True, noise_estimator="windowed")
@@ -52,21 +53,6 @@ def stream(seed, N, m, n):
     return X, Y
 
 
-def step_both(c, ref, x, y):
-    """One sample from the same state: the C's result and state are the reference's."""
-    if c._fs.size != ref._fs.size:  # the reference's buffers grew: the C's follow
-        c._reallocate(ref._capacity)
-    end = ref._fs.size  # the state, not the step's scratch
-    c._fs[:end] = ref._fs[:end]
-    c._is[:] = ref._is
-    a, b = c.learn_one(x, y), ref.learn_one(x, y)
-    assert (a.grew, a.gated, a.pruned, a.n_neurons) == (b.grew, b.gated, b.pruned, b.n_neurons)
-    np.testing.assert_allclose(a.prediction, b.prediction, rtol=1e-11, atol=1e-12)
-    np.testing.assert_array_equal(c._is, ref._is)
-    np.testing.assert_allclose(c._fs[:end], ref._fs[:end], rtol=1e-9, atol=1e-12)
-    return a
-
-
 @pytest.mark.parametrize("name", CASES)
 def test_the_c_step_with_many_outputs_is_the_numpy_reference(name):
     config, m, n = CASES[name]
@@ -74,7 +60,7 @@ def test_the_c_step_with_many_outputs_is_the_numpy_reference(name):
     c, ref = (EMRAN(m, n, config, backend=b) for b in ("c", "numpy"))
     grew = 0
     for x, y in zip(X, Y, strict=True):
-        grew += step_both(c, ref, x, y).grew
+        grew += step_both(c, ref, x, y, rtol_prediction=1e-11, rtol_state=1e-9).grew
     assert grew > 0 and c.n_neurons > 0
 
 

@@ -8,7 +8,7 @@ import pytest
 
 from emran import EMRAN, EMRANConfig
 from emran.network import _state
-from learner_states import assert_same, state
+from learner_states import assert_an_indefinite_covariance_changes_nothing, assert_same, state
 
 BACKENDS = ["c", "numpy"]
 
@@ -40,14 +40,7 @@ def test_a_failed_windowed_update_puts_back_every_outputs_window_slot(backend, c
     assert net._is[_state.N_R] % lv > 1 and net.n_neurons > 0
     ring, slot = net._v["r_ring"], net._is[_state.N_R] % lv
     assert not np.isin(ring[slot], ring[:slot]).any()  # the rows pushed before differ from it
-    for P in (net._v["P0"], net._v["Pb"], net._v["Pf"]):
-        P[...] = -100.0 * np.abs(P)  # indefinite: S = R + H^T P H < 0
-    before, ist = state(net), net._is.copy()
-    x = net.centers[0]  # on a centre: an update, not a growth
-    with pytest.raises(ArithmeticError, match="state is unchanged"):
-        net.learn_one(x, net.predict_one(x) + 1e-3)
-    assert_same(before, state(net))
-    np.testing.assert_array_equal(ist, net._is)
+    assert_an_indefinite_covariance_changes_nothing(net)
 
 
 @pytest.mark.parametrize("n", [1, 3])

@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from emran import EMRAN, EMRANConfig
 from emran.network import LearnerRefusal, _state
-from learner_states import assert_same, state
+from learner_states import assert_an_indefinite_covariance_changes_nothing, assert_same, state
 
 BACKENDS = ["c", "numpy"]
 VB = EMRANConfig.paper(error_threshold=0.1, rms_threshold=0.06, distance_threshold=0.5,
@@ -45,14 +45,7 @@ def test_a_failed_update_leaves_the_state_exactly_as_before(backend, cfg):
     nothing changed (windows, counters, parameters)."""
     X, Y = stream(1, 120)
     net = EMRAN(1, 1, cfg, backend=backend).partial_fit(X[:100], Y[:100])
-    for P in (net._v["P0"], net._v["Pb"], net._v["Pf"]):
-        P[...] = -100.0 * np.abs(P)  # indefinite: S = R + H^T P H < 0
-    before, ist = state(net), net._is.copy()
-    x = net.centers[0]  # on a centre: an update, not a growth
-    with pytest.raises(ArithmeticError, match="state is unchanged"):
-        net.learn_one(x, net.predict_one(x) + 1e-3)
-    assert_same(before, state(net))
-    np.testing.assert_array_equal(ist, net._is)
+    assert_an_indefinite_covariance_changes_nothing(net)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
