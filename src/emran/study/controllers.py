@@ -50,7 +50,7 @@ __all__ = ["PID_GAIN_SCALES", "PID_TUNING_SEED", "PRIORS", "SLIDING_MODE", "SLID
            "best_pid_scale", "boundary_layer", "boundary_layer_of", "computed_torque_of",
            "estimate_of", "estimate_prior", "guarded", "network_config", "network_in",
            "network_prior", "new_network", "pid", "pid_of", "shared_controller",
-           "shipped_estimate", "sliding_mode", "sliding_mode_of", "time_delay", "time_delay_of",
+           "shipped_estimate", "sliding_mode", "sliding_mode_of", "time_delay_of",
            "with_prior"]
 
 N_INPUTS, N_OUTPUTS = 6, 2
@@ -174,11 +174,6 @@ def sliding_mode(model, bounds, dt, estimator=None, **options) -> SlidingModeCon
     return SlidingModeController.from_bounds(model, bounds, dt, estimator=estimator, **options)
 
 
-def time_delay(model, bounds, dt) -> SlidingModeController:
-    """TDE-SMC: the sliding mode law with n_hat(k) = n(k-1)."""
-    return sliding_mode(model, bounds, dt, estimator=TimeDelayEstimator(N_OUTPUTS))
-
-
 def boundary_layer(model, bounds, dt, slope, layer_gain: float,
                    voltage_limit=None) -> BoundaryLayerSMC:
     """The boundary-layer SMC with surface slope Lambda_c = ``slope`` (1/s, per joint or one)
@@ -263,8 +258,8 @@ SLIDING_MODE = (SMC, TDE_SMC, NN_SMC, EKF_EMRAN_SMC, TDE_NN_SMC, NN_SMC_COLD)
 # ``(model, bounds, dt, settings, estimator=None, **options)``: controller ``settings`` (the
 # schema of :mod:`emran.study.settings`) for a scenario of sector ``bounds``, ``estimator`` the
 # network-based estimate of n(k) of the NN-SMC family; every one takes ``voltage_limit`` (per
-# joint; default ``bounds.voltage_limit``, the largest), the sliding mode law's the law's other
-# options too (e.g. Table II's ``rho_s``).
+# joint; default ``bounds.voltage_limit``, the largest), and the sliding mode law's builders its
+# other options too (e.g. Table II's ``rho_s``).
 
 
 def sliding_mode_of(model, bounds, dt, settings, estimator=None, **options):
