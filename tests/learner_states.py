@@ -6,7 +6,7 @@ import pytest
 
 def state(net):
     """{name: a copy of each array of ``net``'s state}."""
-    return {k: v.copy() for k, v in net._arrays().items()}
+    return {k: v.copy() for k, v in net.state_arrays().items()}
 
 
 def assert_same(a, b):

@@ -240,7 +240,7 @@ def test_a_non_finite_lambda_matrix_is_refused_naming_it():
 
 
 def _learned_state(net):
-    return {k: v.copy() for k, v in net._arrays().items()}
+    return {k: v.copy() for k, v in net.state_arrays().items()}
 
 
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")  # the numpy learner's overflow notes

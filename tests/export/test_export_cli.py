@@ -55,7 +55,7 @@ def test_header_state_round_trips_and_continues(trained, tmp_path):
     back = c_net.arrays()
     for key, value in saved.items():
         assert np.array_equal(value, back[key]), key  # decimal text in C reads back exactly
-    write_learner(tmp_path / "back.npz", meta, back)
+    write_learner(tmp_path / "back.npz", meta, net.config, back)
     loaded = EMRAN.load(tmp_path / "back.npz")
     rng = np.random.default_rng(5)
     for _ in range(300):  # all three keep learning the same way

@@ -77,8 +77,8 @@ def test_learn_many_is_learn_one_a_row_and_grows_the_buffers():
     assert many.n_neurons > 16  # the buffers doubled on the way (make_room after a full row)
     np.testing.assert_array_equal(batch.predictions, [s.prediction for s in steps])
     np.testing.assert_array_equal(batch.grew, [s.grew for s in steps])
-    for key, value in many._arrays().items():
-        np.testing.assert_array_equal(value, one._arrays()[key], err_msg=key)
+    for key, value in many.state_arrays().items():
+        np.testing.assert_array_equal(value, one.state_arrays()[key], err_msg=key)
 
 
 def test_the_default_is_the_c_for_every_config():
@@ -100,12 +100,12 @@ def test_a_copy_of_a_c_learner_steps_its_own_buffers():
 def test_a_refused_sample_leaves_the_c_learner_unchanged():
     X, Y = stream(6, 100)
     net = EMRAN(2, 2, backend="c").partial_fit(X, Y)
-    before = {k: v.copy() for k, v in net._arrays().items()}
+    before = {k: v.copy() for k, v in net.state_arrays().items()}
     with pytest.raises(ValueError, match="y must contain only finite"):
         net.learn_one(X[0], [np.nan, 0.0])
     with pytest.raises(ValueError, match="overflows"):
         net.learn_one(X[0], [1e200, 1e200])
-    for key, value in net._arrays().items():
+    for key, value in net.state_arrays().items():
         np.testing.assert_array_equal(value, before[key], err_msg=key)
 
 
@@ -218,10 +218,10 @@ def test_an_input_whose_distances_or_statistics_overflow_is_refused(backend, rel
     if trained:
         net.partial_fit(X, Y)
         assert net.n_neurons > 0
-    before = {k: v.copy() for k, v in net._arrays().items()}
+    before = {k: v.copy() for k, v in net.state_arrays().items()}
     with pytest.raises(ValueError, match="x is beyond the learner's range"):
         net.learn_one(np.array([x, 0.0]), np.array([0.1, 0.1]))
-    for key, value in net._arrays().items():
+    for key, value in net.state_arrays().items():
         np.testing.assert_array_equal(value, before[key], err_msg=key)
     grown = sum(net.learn_one(x, y + 3.0).grew for x, y in zip(*stream(10, 200), strict=True))
-    assert grown > 0 and all(np.isfinite(v).all() for v in net._arrays().values())
+    assert grown > 0 and all(np.isfinite(v).all() for v in net.state_arrays().values())

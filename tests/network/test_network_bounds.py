@@ -11,7 +11,7 @@ from emran.network import emran as emran_module
 from emran.network.config import DEFAULT_CAPACITY
 
 PRESETS = sorted(name for name, member in vars(EMRANConfig).items()
-                 if isinstance(member, classmethod) and name != "from_json")
+                 if isinstance(member, classmethod) and name not in ("from_json", "compose"))
 
 
 def noise(seed, N, m, n):

@@ -103,7 +103,7 @@ def test_the_optional_numbers_are_checked_only_when_set():
                       ("process_noise_ratio", 0.0), ("process_noise_ratio", -1.0)):
         with pytest.raises(ValueError, match=rf"^{name} must be > 0"):
             EMRANConfig(**{name: bad})
-    with pytest.raises(ValueError, match=r"^gate_probability must be < 1"):
+    with pytest.raises(ValueError, match=r"^gate_probability must be > 0 and < 1 \(or None\)"):
         EMRANConfig(gate_probability=1.0)
     assert EMRANConfig(gate_probability=math.nextafter(1.0, 0.0)).gate_probability < 1.0
     assert EMRANConfig(process_noise_ratio=1e9).process_noise_ratio == 1e9

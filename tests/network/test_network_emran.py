@@ -8,8 +8,10 @@ import pytest
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
+import legacy_learners
 from emran import EMRAN, EMRANConfig
 from emran.network import state_checksum
+from emran.network.emran import FORMAT_VERSION
 from learner_states import assert_same, state
 
 CONFIGS = {
@@ -378,17 +380,21 @@ def test_tail_off_is_the_paper_network():
     assert net.tail is None and net._v["P0"].shape == (1, 1)
 
 
-def test_tail_files_are_version_3_and_tail_off_files_stay_version_2(tmp_path):
+def test_a_tail_file_holds_the_tail_and_a_tail_off_file_does_not(tmp_path):
     X, Y = stream(6, 80, 2, 1)
-    for tail, version in ((False, 2), (True, 3)):
+    for tail in (False, True):
         net = EMRAN(2, 1, EMRANConfig.paper(linear_tail=tail)).partial_fit(X, Y)
         net.save(tmp_path / "net.npz")
         with np.load(tmp_path / "net.npz") as f:
-            assert int(f["format_version"]) == version
+            assert int(f["format_version"]) == FORMAT_VERSION
             assert ("tail" in f.files) == tail
-            assert ("linear_tail" in json.loads(str(f["meta"]))["config"]) == tail
+            recorded = json.loads(str(f["meta"]))["parts"]["tail"]
+            assert recorded == ({"kind": "linear", "per_output": False} if tail else None)
         assert_same_state(net, EMRAN.load(tmp_path / "net.npz"))
-    with np.load(tmp_path / "net.npz") as f:
+
+
+def test_an_older_file_whose_config_its_format_cannot_hold_is_refused(tmp_path):
+    with np.load(legacy_learners.FOLDER / "tail-relative.npz") as f:
         arrays = {k: f[k] for k in f.files if k != "checksum"}
     arrays["format_version"] = np.array(2)  # a tail learner declared as format 2
     arrays["checksum"] = np.array(state_checksum(arrays))

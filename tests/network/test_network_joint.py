@@ -101,30 +101,21 @@ def test_learn_many_is_bit_identical_to_the_learn_one_loop(cap):
 
 
 @pytest.mark.parametrize("backend", ["c", "numpy"])
-def test_joint_files_are_version_4_and_continue_bit_identically(tmp_path, backend):
+def test_joint_files_continue_bit_identically(tmp_path, backend):
     X, Y = stream(4, 400, 2, 1)
     a = EMRAN(2, 1, JOINT, seed=2, backend=backend).partial_fit(X[:200], Y[:200])
     a.save(tmp_path / "net.npz")
     with np.load(tmp_path / "net.npz") as f:
-        assert int(f["format_version"]) == 4
         L = a.n_neurons
         assert f["P_lambda0"].shape == (3 + L, 3 + L) and f["P_blocks"].shape == (L, 3, 3)
     b = EMRAN.load(tmp_path / "net.npz", backend=backend)
     assert b.config == a.config
     pa, pb = a.learn_many(X[200:], Y[200:]), b.learn_many(X[200:], Y[200:])
     np.testing.assert_array_equal(pa.predictions, pb.predictions)
-    sa, sb = a._arrays(), b._arrays()  # the state (capacity slots beyond L are not)
+    sa, sb = a.state_arrays(), b.state_arrays()  # the state (capacity slots beyond L are not)
     assert sa.keys() == sb.keys()
     for key in sa:
         np.testing.assert_array_equal(sa[key], sb[key], err_msg=key)
-
-
-def test_a_learner_without_the_new_fields_still_writes_format_3(tmp_path):
-    net = EMRAN(2, 1, EMRANConfig.paper(linear_tail=True)).partial_fit(*stream(5, 50, 2, 1))
-    net.save(tmp_path / "net.npz")
-    with np.load(tmp_path / "net.npz") as f:
-        assert int(f["format_version"]) == 3
-        assert "joint_output_weights" not in str(f["meta"])
 
 
 @pytest.mark.parametrize("changes", [dict(winner_only=False), dict(update_rule="lms",

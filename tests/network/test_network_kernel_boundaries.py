@@ -19,7 +19,7 @@ BACKENDS = ["c", "numpy"]
 
 def arrays(net):
     """The whole state as named copies (the saved format's arrays)."""
-    return {k: v.copy() for k, v in net._arrays().items()}
+    return {k: v.copy() for k, v in net.state_arrays().items()}
 
 
 @pytest.mark.parametrize("backend", BACKENDS)

@@ -244,7 +244,11 @@ def test_learn_one_fuzz_raises_naming_the_argument_and_changes_nothing(which, va
        value=st.sampled_from([np.nan, np.inf, -1.0, "shape", "dtype"]))
 def test_load_fuzz_raises_value_error(tmp_path_factory, key, value):
     tmp = tmp_path_factory.mktemp("load")
-    net = EMRAN(1, 1, VB).partial_fit(*stream(10, 100))
+    # the "vb" state is the vb estimator's, the windows the AEKF's (20)-(21): each is in the
+    # file of a learner that has that part
+    windowed = key in ("measurement_noise_window", "process_noise_window")
+    net = EMRAN(1, 1, VB.replace(noise_estimator="windowed") if windowed else VB)
+    net.partial_fit(*stream(10, 100))
     net.save(tmp / "good.npz")
     with np.load(tmp / "good.npz") as f:
         a = f[key].copy()

@@ -14,6 +14,7 @@ import re
 import numpy as np
 import pytest
 
+import legacy_learners
 from emran import EMRAN, EMRANConfig
 from emran.network import state_checksum
 from emran.network.emran import FIELDS_SINCE, FORMAT_VERSION
@@ -146,7 +147,7 @@ def test_a_file_with_more_neurons_than_max_neurons_is_refused_and_one_at_it_load
     assert loaded.n_neurons == 3
     arrays = read(tmp_path / "full.npz")
     meta = json.loads(str(arrays["meta"]))
-    meta["config"]["max_neurons"] = 2
+    meta["parts"]["network"]["max_neurons"] = 2
     arrays["meta"] = np.array(json.dumps(meta))
     bad = write(tmp_path / "bad.npz", arrays)
     with pytest.raises(ValueError, match=re.escape(f"{bad}: 3 neurons exceed the config's "
@@ -157,6 +158,10 @@ def test_a_file_with_more_neurons_than_max_neurons_is_refused_and_one_at_it_load
 # ------------------------------------------------------------------ each array's rules
 def _vb_learner(tmp_path):
     return EMRAN(1, 1, VB).partial_fit(*stream(1, 120))
+
+
+def _windowed_learner(tmp_path):  # the paper's AEKF: its state is the windows of (20)-(21)
+    return EMRAN(1, 1, EMRANConfig.paper()).partial_fit(*stream(1, 120))
 
 
 def _relative_learner(tmp_path):
@@ -188,9 +193,9 @@ RULES = [
     (_vb_learner, "low_counts", 0, 0, True),
     (_vb_learner, "error_window", 0, -1e-9, False),
     (_vb_learner, "error_window", 0, 0.0, True),
-    (_vb_learner, "measurement_noise_window", 0, 0.0, False),
-    (_vb_learner, "process_noise_window", 0, -1e-9, False),
-    (_vb_learner, "process_noise_window", 0, 0.0, True),
+    (_windowed_learner, "measurement_noise_window", 0, 0.0, False),
+    (_windowed_learner, "process_noise_window", 0, -1e-9, False),
+    (_windowed_learner, "process_noise_window", 0, 0.0, True),
     (_vb_learner, "vb_state", 0, 0.0, False),
     (_vb_learner, "vb_state", 1, 0.0, False),
     (_vb_learner, "vb_state", 2, -0.5, True),
@@ -302,38 +307,33 @@ def test_a_new_learner_starts_the_vb_estimator_at_its_prior(tmp_path, q0, q):
 
 
 def test_a_format_1_file_reads_with_fresh_gate_counters_and_vb_state(tmp_path):
-    """Format 1 saved five counters and no "vb" state: they read as a new learner's, and the
-    learner goes on as the one that was saved."""
-    X, Y = stream(5, 300)
-    net = EMRAN(1, 1, EMRANConfig.paper(), seed=2).partial_fit(X[:150], Y[:150])
-    net.save(tmp_path / "v2.npz")
-    arrays = read(tmp_path / "v2.npz")
+    """Format 1 saved five counters and no "vb" state (a format 2 file of before format 6,
+    cut back): they read as a new learner's, and the learner goes on as the one saved."""
+    arrays = read(legacy_learners.FOLDER / "paper.npz")
     assert int(arrays["format_version"]) == 2
     arrays["format_version"] = np.array(1)
     arrays["counters"] = arrays["counters"][:5]
-    fresh_vb = arrays.pop("vb_state")
+    arrays.pop("vb_state")
     v1 = write(tmp_path / "v1.npz", arrays)
-    loaded = EMRAN.load(v1)
-    again = state_of(loaded, tmp_path, "again")
+    loaded, v2 = EMRAN.load(v1), EMRAN.load(legacy_learners.FOLDER / "paper.npz")
+    again = loaded.state_arrays()
     assert again["counters"].dtype == np.int64
     np.testing.assert_array_equal(again["counters"][5:], [0, 0])
-    np.testing.assert_array_equal(again["vb_state"], fresh_vb)  # never used by this config
-    assert_same_arrays(state_of(net, tmp_path, "orig"), again)
-    assert_goes_on_alike(net, loaded, X[150:], Y[150:])
+    fresh = EMRAN(2, 1, EMRANConfig.paper()).state_arrays()["vb_state"]
+    np.testing.assert_array_equal(again["vb_state"], fresh)  # never used by this config
+    assert_same_arrays(v2.state_arrays(), again)
+    assert_goes_on_alike(v2, loaded, *stream(9, 100, m=2))
 
 
-@pytest.mark.parametrize("config, version", [
-    (EMRANConfig.paper(), 2), (EMRANConfig.paper(linear_tail=True), 3),
-    (EMRANConfig.online(), 4), (EMRANConfig.online(tail_per_output=True), 5)])
-def test_a_file_of_an_older_format_holds_only_that_formats_fields(tmp_path, config, version):
-    """An older emran reads a format it knows, whose config names no later field."""
-    EMRAN(1, 1, config).save(tmp_path / "net.npz")
-    arrays = read(tmp_path / "net.npz")
-    assert int(arrays["format_version"]) == version
-    fields = set(json.loads(str(arrays["meta"]))["config"])
-    for since, added in FIELDS_SINCE.items():
-        assert fields.isdisjoint(added) == (version < since), since
-    assert max(FIELDS_SINCE) == FORMAT_VERSION
+def test_a_file_of_an_older_format_holds_only_that_formats_fields():
+    """The files emran wrote before format 6: each format's config names no later field."""
+    for case, (version, *_) in legacy_learners.CASES.items():
+        arrays = read(legacy_learners.FOLDER / f"{case}.npz")
+        assert int(arrays["format_version"]) == version, case
+        fields = set(json.loads(str(arrays["meta"]))["config"])
+        for since, added in FIELDS_SINCE.items():
+            assert fields.isdisjoint(added) == (version < since), (case, since)
+    assert {v for v, *_ in legacy_learners.CASES.values()} == set(range(2, FORMAT_VERSION))
 
 
 def test_a_failed_save_leaves_the_old_file_and_no_partial_one(tmp_path, monkeypatch):

@@ -40,9 +40,9 @@ def three_neurons(rng, m=2, n=2):
 def test_winner_update_changes_only_lambda0_and_the_winner(backend):
     rng = np.random.default_rng(0)
     net = build(no_growth(), *three_neurons(rng), backend)
-    before = {k: v.copy() for k, v in net._arrays().items()}
+    before = {k: v.copy() for k, v in net.state_arrays().items()}
     net.learn_one(np.array([0.9, 1.2]), np.array([0.3, -0.2]))  # nearest: neuron 1
-    after = net._arrays()
+    after = net.state_arrays()
     assert not np.array_equal(after["bias"], before["bias"])
     for key in ("weights", "centers", "widths", "P_blocks"):
         for z in (0, 2):

@@ -28,9 +28,10 @@ import numpy as np
 from emran.control.deployed import ESTIMATOR_KINDS
 from emran.control.smc import OUTSIDE_RULES
 from emran.export.build import MAX_JOINTS
-from emran.export.learner_file import linear_part, state_keys
+from emran.export.learner_file import linear_part
 from emran.network import EMRANConfig
 from emran.network.backends import FLOAT_FIELDS, INT_FIELDS, c_settings
+from emran.network.emran import held_arrays
 
 __all__ = ["CController", "CLibrary", "CNetwork", "net_config_struct"]
 
@@ -188,8 +189,7 @@ class CNetwork:
         return np.ctypeslib.as_array(p, shape=(size,)).reshape(shape).copy()
 
     def arrays(self) -> dict[str, np.ndarray]:
-        """The state as the arrays of a learner file of its config's format
-        (``learner_file.state_keys``)."""
+        """The state as every array of a learner file (``EMRAN.state_arrays``)."""
         s, n, m, L = self.struct, self.n_outputs, self.n_inputs, self.n_neurons
         cfg, C = s.cfg, self.capacity
         b, tail, joint = n + m + 1, bool(cfg.linear_tail), bool(cfg.joint_output_weights)
@@ -199,31 +199,21 @@ class CNetwork:
         NO, no = nl + (C * n if joint else 0), nl + (L * n if joint else 0)
         NU, nu = nl + C * b, nl + L * b
         linear = self._array("linear", (nl,))
-        arrays = {
-            "counters": np.array([s.n_neurons, s.n_seen, s.n_errors, s.n_r, s.n_q, s.n_gated,
-                                  s.n_gate_run], dtype=np.int64),
-            "bias": linear[:n].copy(),
-            "weights": self._array("weights", (C, n))[:L].copy(),
-            "centers": self._array("centers", (C, m))[:L].copy(),
-            "widths": self._array("widths", (C,))[:L].copy(),
-            "P_lambda0": self._array("P0", (NO, NO))[:no, :no].copy() if winner
-            else np.zeros((0, 0)),
-            "P_blocks": self._array("Pb", (C, bu, bu))[:L].copy() if winner
-            else np.zeros((0, b, b)),
-            "P_full": np.zeros((0, 0)) if winner
-            else self._array("Pf", (NU, NU))[:nu, :nu].copy(),
-            "error_window": self._array("err_ring", (int(cfg.rms_window),)),
-            "measurement_noise_window": self._array(
-                "r_ring", (int(cfg.measurement_noise_window), n)),
-            "process_noise_window": self._array("q_ring", (int(cfg.process_noise_window),)),
-            "vb_state": self._array("vb", (2 * n + 4,)),
-            "low_counts": self._array("counts", (C,), np.int64)[:L].copy(),
-        }
-        if "tail" in state_keys(self.config):
-            arrays["tail"] = linear[n:].reshape(n, m if tail else 0).copy()
-            arrays["input_stats"] = self._array(
-                "stats", (1 + 2 * m if cfg.relative_thresholds else 0,))
-        return arrays
+        views = {"linear": linear, "bias": linear[:n], "tail": linear[n:].reshape(n, nl // n - 1),
+                 "weights": self._array("weights", (C, n)),
+                 "centers": self._array("centers", (C, m)), "widths": self._array("widths", (C,)),
+                 "P0": self._array("P0", (NO, NO) if winner else (0, 0)),
+                 "Pb": self._array("Pb", (C, bu, bu) if winner else (0, b, b)),
+                 "Pf": self._array("Pf", (0, 0) if winner else (NU, NU)),
+                 "err_ring": self._array("err_ring", (int(cfg.rms_window),)),
+                 "r_ring": self._array("r_ring", (int(cfg.measurement_noise_window), n)),
+                 "q_ring": self._array("q_ring", (int(cfg.process_noise_window),)),
+                 "vb": self._array("vb", (2 * n + 4,)),
+                 "counts": self._array("counts", (C,), np.int64),
+                 "stats": self._array("stats", (1 + 2 * m if cfg.relative_thresholds else 0,))}
+        counters = np.array([s.n_neurons, s.n_seen, s.n_errors, s.n_r, s.n_q, s.n_gated,
+                             s.n_gate_run], dtype=np.int64)
+        return {"counters": counters, **held_arrays(views, L, no, nu)}
 
     def load_arrays(self, arrays) -> None:
         """Replace the state by saved arrays (``emran_net_load``); ValueError if rejected."""

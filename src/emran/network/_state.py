@@ -124,6 +124,14 @@ def allocate(segments, cfg_f, cfg_i):
     return fstate, istate
 
 
+def view_shapes(segments, n):
+    """The shape of every named view of :func:`views`: each segment's, ``bias`` (n,) and
+    ``tail`` (n, m or 0) inside ``linear``, and ``counts`` (C,) in the int buffer."""
+    shapes = dict(segments)
+    nl = shapes["linear"][0]
+    return {**shapes, "bias": (n,), "tail": (n, (nl - n) // n), "counts": shapes["widths"]}
+
+
 def views(fstate, istate, segments, n):
     """Named numpy views into the buffers (shared memory, no copies), by ``segments``: each
     segment, ``bias`` and ``tail`` (lambda_0 and A inside ``linear``) and ``counts``."""
@@ -131,9 +139,42 @@ def views(fstate, istate, segments, n):
     for name, shape in segments:
         start = int(istate[SEGMENT_SLOTS[name]])
         v[name] = fstate[start : start + math.prod(shape)].reshape(shape)
-    nl = v["linear"].shape[0]
+    shapes = view_shapes(segments, n)
     v["bias"] = v["linear"][:n]
-    v["tail"] = v["linear"][n:].reshape((n, (nl - n) // n))
-    C = int(istate[CAPACITY])
-    v["counts"] = istate[HEADER : HEADER + C]
+    v["tail"] = v["linear"][n:].reshape(shapes["tail"])
+    v["counts"] = istate[HEADER : HEADER + shapes["counts"][0]]
     return v
+
+
+WHOLE, ROWS, OUTPUT_BLOCK, FULL_BLOCK = "whole", "rows", "output block", "full block"
+FILE_ARRAYS = (
+    ("bias", "bias", WHOLE), ("weights", "weights", ROWS), ("centers", "centers", ROWS),
+    ("widths", "widths", ROWS), ("tail", "tail", WHOLE), ("input_stats", "stats", WHOLE),
+    ("P_lambda0", "P0", OUTPUT_BLOCK), ("P_blocks", "Pb", ROWS), ("P_full", "Pf", FULL_BLOCK),
+    ("error_window", "err_ring", WHOLE), ("measurement_noise_window", "r_ring", WHOLE),
+    ("process_noise_window", "q_ring", WHOLE), ("low_counts", "counts", ROWS),
+    ("vb_state", "vb", WHOLE))
+"""Each float or per-neuron array of a learner's state as a learner file names it, the view
+(:func:`views`) that holds it and the part of that view which holds L neurons' state: the
+whole view, its first L rows, the leading (no, no) block of the output covariance, or the
+leading (nu, nu) block of the full covariance (an empty covariance of the other strategy
+stays empty). State arrays, file shapes, loading and reallocation all read this table."""
+
+
+def held_part(rule, L, no, nu):
+    """The index of the part of a view that holds L neurons' state (:data:`FILE_ARRAYS`), with
+    ``no`` the side of the output block and ``nu`` the side of the full covariance at L."""
+    return {WHOLE: (), ROWS: (slice(0, L),), OUTPUT_BLOCK: (slice(0, no),) * 2,
+            FULL_BLOCK: (slice(0, nu),) * 2}[rule]
+
+
+def held_shape(shape, rule, L, no, nu):
+    """The shape of the part :func:`held_part` takes of a view of ``shape`` once the buffers
+    hold L neurons (a view the strategy leaves empty, such as P_blocks in full mode, stays
+    empty)."""
+    if rule == WHOLE:
+        return tuple(shape)
+    if rule == ROWS:
+        return (L if shape[0] else 0, *shape[1:])
+    side = no if rule == OUTPUT_BLOCK else nu
+    return (side, side) if shape[0] else (0, 0)

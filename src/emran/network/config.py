@@ -2,21 +2,17 @@
 
 import dataclasses
 import json
-import math
 from dataclasses import dataclass
 
-DEFAULT_CAPACITY = 200
-"""The default ``max_neurons`` of :meth:`EMRANConfig.paper` (the dataclass default),
-:meth:`~EMRANConfig.mran` and :meth:`~EMRANConfig.ran` (PAPER-NOTES 27). The paper sets no cap;
-without one a learner fed pure noise grows a neuron every few samples (RAN: 4156 in 20 000,
-6.4 GB) until memory runs out. 200 is ten times what any shipped run holds (the paper's
-settings in the reproduction: at most 19 neurons, the paper about 12; the tuned controllers
-cap theirs at 5, ``online()`` at 25) and above the 87.6 neurons MRAN needs on Abalone in the
-GAP-RBF paper, so a preset reaches it only on data it cannot learn; there the learner keeps
-adapting its 200 neurons instead of failing."""
+from emran.network import parts as pt
+from emran.network.parts import DEFAULT_CAPACITY
 
-_RULES = ("ekf", "lms")
-_ESTIMATORS = ("windowed", "vb")
+__all__ = ["DEFAULT_CAPACITY", "EMRANConfig"]
+
+# the defaults of the settings are the paper's parts' (Table I); each is declared once there
+_NET, _WIN, _VB = pt.Network, pt.WindowedNoise, pt.VariationalNoise
+_ABS, _REL = pt.AbsoluteThresholds, pt.RelativeThresholds
+_PRUNE, _GATE = pt.Pruning, pt.InnovationGate
 
 
 @dataclass(frozen=True)
@@ -152,99 +148,53 @@ class EMRANConfig:
     ValueError: overlap must be > 0, got -1.0
     """
 
-    error_threshold: float = 4e-4
-    rms_threshold: float = 3e-4
-    distance_threshold: float = 0.3
-    distance_max: float = 0.3
-    distance_min: float = 0.3
+    error_threshold: float = _ABS.error
+    rms_threshold: float = _ABS.rms
+    distance_threshold: float = _ABS.distance
+    distance_max: float = _ABS.distance
+    distance_min: float = _ABS.distance
     distance_decay: float | None = None
-    rms_window: int = 48
-    prune_threshold: float = 3e-3
-    prune_window: int = 100
-    overlap: float = 0.4
-    p0: float = 0.2
-    measurement_noise0: float = 1e-3
-    process_noise0: float = 8e-3
+    rms_window: int = _ABS.rms_window
+    prune_threshold: float = _PRUNE.threshold
+    prune_window: int = _PRUNE.window
+    overlap: float = _NET.overlap
+    p0: float = _NET.p0
+    measurement_noise0: float = _WIN.measurement_noise0
+    process_noise0: float = _WIN.process_noise0
     adaptive: bool = True
-    measurement_noise_window: int = 50
-    process_noise_window: int = 50
+    measurement_noise_window: int = _WIN.measurement_window
+    process_noise_window: int = _WIN.process_window
     winner_only: bool = True
-    max_neurons: int | None = DEFAULT_CAPACITY
+    max_neurons: int | None = _NET.max_neurons
     update_rule: str = "ekf"
-    learning_rate: float = 0.05
+    learning_rate: float = pt.LMSUpdate.learning_rate
     pruning: bool = True
-    measurement_noise_floor: float = 1e-8
-    process_noise_floor: float = 0.0
-    width_floor: float = 1e-6
+    measurement_noise_floor: float = _WIN.measurement_floor
+    process_noise_floor: float = _WIN.process_floor
+    width_floor: float = _NET.width_floor
     input_scale: tuple[float, ...] | None = None
     noise_estimator: str = "windowed"
-    noise_forgetting: float = 0.99
-    drift_gain: float = 0.05
-    drift_smoothing: float = 0.02
+    noise_forgetting: float = _VB.forgetting
+    drift_gain: float = _VB.drift_gain
+    drift_smoothing: float = _VB.drift_smoothing
     gate_probability: float | None = None
-    gate_patience: int = 5
+    gate_patience: int = _GATE.patience
     linear_tail: bool = False
     relative_thresholds: bool = False
-    scale_window: int = 1000
+    scale_window: int = _REL.scale_window
     joint_output_weights: bool = False
-    process_noise_ratio: float | None = None
+    process_noise_ratio: float | None = _VB.ratio
     tail_per_output: bool = False
 
     def __post_init__(self):
-        def number(name, low, low_open, high=math.inf):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
-                raise ValueError(f"{name} must be a finite number, got {v!r}")
-            if (v <= low if low_open else v < low) or v > high:
-                op = ">" if low_open else ">="
-                upper = f" and <= {high:g}" if math.isfinite(high) else ""
-                raise ValueError(f"{name} must be {op} {low:g}{upper}, got {v!r}")
-
-        def integer(name, low):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < low:
-                raise ValueError(f"{name} must be an integer >= {low}, got {v!r}")
-
-        def flag(name):
-            if not isinstance(getattr(self, name), bool):
-                raise ValueError(f"{name} must be a bool, got {getattr(self, name)!r}")
-
-        for name in ("error_threshold", "rms_threshold", "process_noise0", "process_noise_floor"):
-            number(name, 0.0, False)
-        for name in ("distance_threshold", "distance_max", "distance_min", "overlap", "p0",
-                     "measurement_noise0", "learning_rate", "measurement_noise_floor",
-                     "width_floor"):
-            number(name, 0.0, True)
-        number("prune_threshold", 0.0, False, 1.0)
-        number("noise_forgetting", 0.0, True, 1.0)
-        number("drift_gain", 0.0, False)
-        number("drift_smoothing", 0.0, True, 1.0)
-        if self.process_noise_ratio is not None:
-            number("process_noise_ratio", 0.0, True)
-        if self.gate_probability is not None:
-            number("gate_probability", 0.0, True, 1.0)
-            if self.gate_probability == 1.0:
-                raise ValueError("gate_probability must be < 1 (or None for no gate), got 1.0")
-        if self.distance_decay is not None:
-            number("distance_decay", 0.0, True, 1.0)
-            if self.distance_min > self.distance_max:
-                raise ValueError(
-                    f"distance_min must be <= distance_max, got {self.distance_min!r} > "
-                    f"{self.distance_max!r}")
-        for name in ("rms_window", "prune_window", "measurement_noise_window",
-                     "process_noise_window", "gate_patience"):
-            integer(name, 1)
-        integer("scale_window", 2)
-        if self.max_neurons is not None:
-            integer("max_neurons", 1)
-        for name in ("adaptive", "winner_only", "pruning", "linear_tail", "relative_thresholds",
-                     "joint_output_weights", "tail_per_output"):
-            flag(name)
-        if self.update_rule not in _RULES:
-            raise ValueError(f"update_rule must be one of {_RULES}, got {self.update_rule!r}")
-        if self.noise_estimator not in _ESTIMATORS:
-            raise ValueError(f"noise_estimator must be one of {_ESTIMATORS}, "
-                             f"got {self.noise_estimator!r}")
+        # each setting against its one declared constraint (parts.SETTINGS), then the rules
+        # that join settings of different parts
+        for f in dataclasses.fields(self):
+            object.__setattr__(self, f.name, pt.check(f.name, getattr(self, f.name)))
+        if self.distance_decay is not None and self.distance_min > self.distance_max:
+            raise ValueError(
+                f"distance_min must be <= distance_max, got {self.distance_min!r} > "
+                f"{self.distance_max!r}")
         if self.adaptive and self.update_rule != "ekf":
             raise ValueError("adaptive must be False when update_rule is 'lms' (no filter)")
         if self.joint_output_weights and not (self.winner_only and self.update_rule == "ekf"):
@@ -256,18 +206,66 @@ class EMRANConfig:
             raise ValueError("tail_per_output needs linear_tail=True, winner_only=True, "
                              "update_rule='ekf' and joint_output_weights=False (it splits the "
                              "winner strategy's covariance block of the linear tail)")
-        if self.input_scale is not None:
-            try:
-                scale = tuple(self.input_scale)
-            except TypeError:
-                scale = ()
-            if isinstance(self.input_scale, str) or not scale or not all(
-                not isinstance(s, bool) and isinstance(s, int | float) and math.isfinite(s)
-                and s > 0 for s in scale):
-                raise ValueError(
-                    f"input_scale must be None or a non-empty tuple of finite numbers > 0, "
-                    f"got {self.input_scale!r}")
-            object.__setattr__(self, "input_scale", tuple(float(s) for s in scale))
+
+    @classmethod
+    def compose(cls, **parts):
+        """The configuration of a learner made of ``parts`` (:mod:`emran.network.parts`), by
+        slot: ``network``, ``noise``, ``update``, ``thresholds``, ``prune``, ``gate``,
+        ``tail``. A slot left out holds the paper's part (no gate and no tail); None switches
+        an optional part (``prune``, ``gate``, ``tail``) off.
+
+        >>> from emran.network.parts import FixedNoise, FullUpdate, DistanceSchedule
+        >>> from emran.network.parts import AbsoluteThresholds
+        >>> EMRANConfig.compose() == EMRANConfig.paper()
+        True
+        >>> mran = EMRANConfig.compose(noise=FixedNoise(), update=FullUpdate(),
+        ...     thresholds=AbsoluteThresholds(distance=DistanceSchedule(1.0, 0.1, 0.999)))
+        >>> mran == EMRANConfig.mran()
+        True
+        """
+        return cls(**pt.settings_of(parts))
+
+    @property
+    def parts(self) -> dict:
+        """The parts this configuration is composed of, by slot (None for an optional part
+        that is off); ``EMRANConfig.compose(**cfg.parts)`` gives every setting a part uses
+        back."""
+        return pt.parts_of(self)
+
+    @property
+    def network(self) -> pt.Network:
+        """The network's own settings (:class:`~emran.network.parts.Network`)."""
+        return self.parts["network"]
+
+    @property
+    def noise(self):
+        """The noise model: FixedNoise, WindowedNoise or VariationalNoise."""
+        return self.parts["noise"]
+
+    @property
+    def update(self):
+        """The parameter update: WinnerUpdate, JointOutputUpdate, FullUpdate or LMSUpdate."""
+        return self.parts["update"]
+
+    @property
+    def thresholds(self):
+        """The growth criteria: AbsoluteThresholds or RelativeThresholds."""
+        return self.parts["thresholds"]
+
+    @property
+    def prune(self):
+        """The pruning rule of (15), or None."""
+        return self.parts["prune"]
+
+    @property
+    def gate(self):
+        """The innovation gate, or None."""
+        return self.parts["gate"]
+
+    @property
+    def tail(self):
+        """The linear tail, or None."""
+        return self.parts["tail"]
 
     @classmethod
     def paper(cls, **changes):
@@ -321,11 +319,13 @@ class EMRANConfig:
         >>> tuple(EMRAN(2, 1, c).partial_fit(X, Y).n_neurons > 5 for c in (cfg, absolute))
         (True, False)
         """
-        base = dict(noise_estimator="vb", linear_tail=True, relative_thresholds=True,
-                    error_threshold=1.0, rms_threshold=0.6, distance_threshold=0.35,
-                    overlap=0.5, measurement_noise0=1e-2, process_noise0=1e-4, p0=0.02,
-                    prune_window=500, max_neurons=25, process_noise_ratio=1e-3)
-        return cls(**{**base, **changes})
+        base = cls.compose(
+            network=pt.Network(overlap=0.5, p0=0.02, max_neurons=25),
+            noise=pt.VariationalNoise(measurement_noise0=1e-2, process_noise0=1e-4,
+                                      ratio=1e-3),
+            thresholds=pt.RelativeThresholds(error=1.0, rms=0.6, distance=0.35),
+            prune=pt.Pruning(window=500), tail=pt.LinearTail())
+        return base.replace(**changes)
 
     @classmethod
     def trajectory(cls, **changes):
@@ -375,9 +375,10 @@ class EMRANConfig:
         >>> EMRANConfig.mran().max_neurons
         200
         """
-        base = dict(winner_only=False, adaptive=False, distance_decay=0.999,
-                    distance_max=1.0, distance_min=0.1)
-        return cls(**{**base, **changes})
+        base = cls.compose(noise=pt.FixedNoise(), update=pt.FullUpdate(),
+                           thresholds=pt.AbsoluteThresholds(
+                               distance=pt.DistanceSchedule(start=1.0, end=0.1, decay=0.999)))
+        return base.replace(**changes)
 
     @classmethod
     def ran(cls, **changes):
@@ -392,10 +393,13 @@ class EMRANConfig:
         >>> EMRANConfig.ran().max_neurons
         200
         """
-        base = dict(error_threshold=0.02, rms_threshold=0.0, distance_decay=0.999,
-                    distance_max=0.7, distance_min=0.07, overlap=0.87, update_rule="lms",
-                    learning_rate=0.02, adaptive=False, winner_only=False, pruning=False)
-        return cls(**{**base, **changes})
+        base = cls.compose(
+            network=pt.Network(overlap=0.87), noise=pt.FixedNoise(),
+            update=pt.LMSUpdate(learning_rate=0.02), prune=None,
+            thresholds=pt.AbsoluteThresholds(
+                error=0.02, rms=0.0,
+                distance=pt.DistanceSchedule(start=0.7, end=0.07, decay=0.999)))
+        return base.replace(**changes)
 
     def replace(self, **changes):
         """A copy with some fields changed (validated again)."""

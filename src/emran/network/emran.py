@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.linalg import cho_factor, cho_solve
 
-from emran.network import _state, backends, rbf
+from emran.network import _state, backends, parts, rbf
 from emran.network import growth as gr
 from emran.network import kalman as kf
 from emran.network import pruning as pr
@@ -26,37 +26,66 @@ from emran.network._state import N_ERRORS, N_GATE_RUN, N_GATED, N_NEURONS, N_Q, 
 from emran.network._validation import LearnerRefusal, as_matrix, as_vector, check_finite
 from emran.network.config import EMRANConfig
 
-FORMAT_VERSION = 5
-"""Version of the files :meth:`EMRAN.save` writes for a learner that uses a field of
-:data:`V5_FIELDS` (the linear tail's covariance per output, PAPER-NOTES 31): format 4's arrays,
-``P_lambda0`` zero between outputs. A learner is saved in the oldest format whose fields
-(:data:`FIELDS_SINCE`) hold its config: format 4 for a field of :data:`V4_FIELDS` (the joint
-output-weight filter, PAPER-NOTES 22, or the q ceiling relative to R, PAPER-NOTES 23): format
-3, and with the joint filter ``P_lambda0`` is the output block (l + L n square, over
-[lambda_0, A, lambda_1, ..., lambda_L]) and ``P_blocks`` (L, m + 1, m + 1) over each neuron's
-[c_z, beta_z]. Format 3 for a field of :data:`V3_FIELDS`: format 2 plus the ``tail`` and
-``input_stats`` arrays (``P_lambda0`` then the covariance of the whole linear part). Any other
-learner is saved as format 2, unchanged, so older readers still read it."""
+FORMAT_VERSION = 6
+"""Version of the files :meth:`EMRAN.save` writes: ``meta`` records the learner's parts (slot ->
+kind and parameters, :meth:`emran.network.parts.Part.to_dict`) and the file holds the state
+arrays those parts own (:func:`saved_arrays`); an array no part of the learner owns is not
+saved and starts as in a new learner when read. Files of formats 1 to 5 (``meta`` holds the
+flat config, each format the arrays of :data:`FIELDS_SINCE`) still load."""
 V3_FIELDS = ("linear_tail", "relative_thresholds", "scale_window")
 V4_FIELDS = ("joint_output_weights", "process_noise_ratio")
 V5_FIELDS = ("tail_per_output",)
 FIELDS_SINCE = {3: V3_FIELDS, 4: V4_FIELDS, 5: V5_FIELDS}
-"""The config fields each format added, newest last: one table for save, load and export."""
+"""The config fields formats 3 to 5 added: a file of an older format holds a config that sets
+none of a later one's fields away from its default (format 3 also added the ``tail`` and
+``input_stats`` arrays, format 2 the gate counters and ``vb_state``)."""
 LATER_FIELDS = tuple(f for fields in FIELDS_SINCE.values() for f in fields)
+_LATER_ARRAYS = {"tail": 3, "input_stats": 3, "vb_state": 2}  # the format that added each
 
 
-def _changed_later_fields(config):
-    """The fields of :data:`LATER_FIELDS` that ``config`` sets away from their defaults."""
+def _legacy_format(config) -> int:
+    """The format, 2 to 5, that emran before format 6 wrote for a learner of ``config``: the
+    oldest whose fields (:data:`FIELDS_SINCE`) hold it."""
     defaults = EMRANConfig()
-    return [f for f in LATER_FIELDS if getattr(config, f) != getattr(defaults, f)]
-
-
-def format_version(config) -> int:
-    """The format version :meth:`EMRAN.save` writes for a learner of ``config``: the oldest
-    whose fields (:data:`FIELDS_SINCE`) hold it, 5, 4, 3 or 2."""
-    changed = set(_changed_later_fields(config))
+    changed = {f for f in LATER_FIELDS if getattr(config, f) != getattr(defaults, f)}
     return max((version for version, fields in FIELDS_SINCE.items()
                 if changed.intersection(fields)), default=_V2)
+
+
+def saved_arrays(config) -> tuple[str, ...]:
+    """The state arrays a learner file of ``config`` holds: those its parts own
+    (:attr:`emran.network.parts.Part.STATE`), in slot order."""
+    return tuple(dict.fromkeys(key for part in config.parts.values() if part is not None
+                               for key in part.STATE))
+
+
+def held_arrays(views, L, no, nu) -> dict:
+    """The float and per-neuron arrays of a learner file (:data:`_state.FILE_ARRAYS`), copied
+    from ``views`` (a learner's named views, or the C learner's) at L neurons, ``no`` and
+    ``nu`` the sides of the output block and of the full covariance there."""
+    return {key: views[view][_state.held_part(rule, L, no, nu)].copy()
+            for key, view, rule in _state.FILE_ARRAYS}
+
+
+def learner_meta(config, n_inputs, n_outputs, seed) -> str:
+    """The ``meta`` JSON of a learner file: the parts by slot, the sizes and the seed."""
+    parts = {slot: None if part is None else part.to_dict()
+             for slot, part in config.parts.items()}
+    return json.dumps({"parts": parts, "n_inputs": n_inputs, "n_outputs": n_outputs,
+                       "seed": seed})
+
+
+def config_of_meta(meta: dict, version: int) -> EMRANConfig:
+    """The configuration a learner file's decoded ``meta`` describes: its parts (format 6) or
+    its flat config (formats 1 to 5); ValueError if it is not a valid one."""
+    if version < FORMAT_VERSION:
+        return EMRANConfig.from_json(json.dumps(meta["config"]))
+    recorded = meta["parts"]
+    if not isinstance(recorded, dict):
+        raise ValueError("parts must be an object")
+    return EMRANConfig.compose(**{slot: parts.part_from_dict(slot, data)
+                                  for slot, data in recorded.items()})
+
 
 _V2 = 2
 _COUNTERS = (N_NEURONS, N_SEEN, N_ERRORS, N_R, N_Q, N_GATED, N_GATE_RUN)
@@ -194,6 +223,7 @@ class EMRAN:
         self._tail = config.linear_tail
         self._relative = config.relative_thresholds
         self._joint = config.joint_output_weights
+        self._noise = config.noise  # its reference step (emran.network.parts)
         self._nl = _state.linear_size(self._n, self._m, self._tail)
         # the most neurons the buffers may ever hold: max_neurons, whose state is checked
         # against the memory limit now, or without one the most that fit in that limit
@@ -280,9 +310,7 @@ class EMRAN:
     def process_noise(self):
         """Current sigma_eta^2: the mean of the process-noise window (20), or the "vb"
         estimator's q."""
-        if self._cfg_i[_state.C_VB]:
-            return float(self._v["vb"][3 + 2 * self._n])
-        return float(kf.window_mean(self._v["q_ring"]))
+        return self._noise.held_process(self._v)
 
     @property
     def measurement_noise(self):
@@ -545,10 +573,7 @@ class EMRAN:
 
     def _current_noise(self):
         """Diagonal of R held now: beta / alpha of the "vb" state, else the window means."""
-        if self._cfg_i[_state.C_VB]:
-            vb = self._v["vb"]
-            return np.maximum(vb[1 : 1 + self._n] / vb[0], self.config.measurement_noise_floor)
-        return kf.window_mean(self._v["r_ring"])
+        return self._noise.held(self._v)
 
     def _grow_numpy(self, xs, e, d, E3):
         cfg, v, n = self.config, self._v, self._n
@@ -598,12 +623,6 @@ class EMRAN:
         P[:no, :no], P[no:, no:] = v["P0"][:no, :no], v["Pb"][r]
         return w, P, H
 
-    def _process_noise_ceiling(self, R):
-        """The "vb" estimator's ceiling of q: p0, or kappa^2 mean_i(R_i) if lower (the
-        ``process_noise_ratio``, PAPER-NOTES 23), with R this step's estimate."""
-        return min(self._cfg_f[_state.Q_MAX],
-                   self._cfg_f[_state.Q_RATIO] * float(np.sum(R)) / self._n)
-
     def _output_size(self, L):
         """Side of the output block of P at L neurons: the linear part's, plus L n with the
         joint output-weight filter (PAPER-NOTES 22)."""
@@ -634,40 +653,20 @@ class EMRAN:
 
     def _ekf_numpy(self, xs, e, r):
         """(A)EKF step; raises LinAlgError or FloatingPointError (the caller restores)."""
-        cfg, v, ist, n = self.config, self._v, self._is, self._n
+        v = self._v
         w, P_post, H = self._subproblem(xs, r)
         q = self.process_noise  # this step's q: last step's estimate
         P_prior = kf.prior_covariance(P_post, q)
-        vb = v["vb"]
-        if self._cfg_i[_state.C_VB]:  # docs/adaptive-filter.md, PAPER-NOTES 16
-            A = H.T @ P_prior @ H
-            alpha, beta, R = kf.vb_measurement_noise(e, A, vb[0], vb[1 : 1 + n],
-                                                     cfg.noise_forgetting,
-                                                     cfg.measurement_noise_floor)
-        elif cfg.adaptive:  # PAPER-NOTES 5, steps 1 and 2
-            r_hat = kf.measurement_noise_one_stage(e, H, P_prior, cfg.measurement_noise_floor)
-            ist[N_R] = kf.push(v["r_ring"], ist[N_R], r_hat)  # (21)
-            R = kf.window_mean(v["r_ring"])
-            q_hat = kf.process_noise_one_stage(e, H, P_post, R, cfg.process_noise_floor)
-            ist[N_Q] = kf.push(v["q_ring"], ist[N_Q], q_hat)  # (20), q of the next step
-        else:
-            R = kf.window_mean(v["r_ring"])
+        q_bounds = self._cfg_f[_state.Q_MIN], self._cfg_f[_state.Q_MAX]
+        R = self._noise.estimate(v, self._is, e, H, P_prior, P_post, q, q_bounds)  # its part's
         if not np.isfinite(R).all():  # an overflowed window: refused before S, as compiled
             raise FloatingPointError("non-finite measurement noise")
         w, P_post = kf.ekf_update(w, P_prior, H, e, R)  # (11)-(13) or (16)-(19)
         if not (np.isfinite(w).all() and np.isfinite(P_post).all()
                 and np.isfinite(v["q_ring"]).all()):
             raise FloatingPointError("non-finite update")
-        if self._cfg_i[_state.C_VB]:
-            u = kf.whitened_innovation(e, np.diag(R) + A)
-            c0, c1, q_next = kf.drift_test(u, vb[1 + n : 1 + 2 * n], vb[1 + 2 * n],
-                                           vb[2 + 2 * n], q, cfg.drift_gain,
-                                           cfg.drift_smoothing, self._cfg_f[_state.Q_MIN],
-                                           self._process_noise_ceiling(R))
-            vb[0], vb[1 : 1 + n], vb[1 + n : 1 + 2 * n] = alpha, beta, u
-            vb[1 + 2 * n], vb[2 + 2 * n], vb[3 + 2 * n] = c0, c1, q_next
         self._store(w, r)
-        if not cfg.winner_only:
+        if not self.config.winner_only:
             v["Pf"][: w.shape[0], : w.shape[0]] = P_post
         else:
             no = self._output_size(self.n_neurons)
@@ -801,7 +800,6 @@ class EMRAN:
         self._bind()
 
     def _reallocate(self, capacity):
-        cfg, n, m = self.config, self._n, self._m
         old, L = self._v, self.n_neurons
         self._segments = self._layout(capacity)
         fs, ist = _state.allocate(self._segments, self._cfg_f, self._cfg_i)
@@ -809,60 +807,37 @@ class EMRAN:
         self._fs, self._is = fs, ist
         self._bind()
         self._capacity = capacity
-        new = self._v
-        for name in ("linear", "err_ring", "r_ring", "q_ring", "vb", "stats"):
-            new[name][...] = old[name]
-        no = self._output_size(L) if cfg.winner_only else 0
-        new["P0"][:no, :no] = old["P0"][:no, :no]
-        for name in ("weights", "centers", "widths", "counts", "Pb"):
-            new[name][:L] = old[name][:L]
-        if not cfg.winner_only:
-            nu = self._nl + L * rbf.block_size(m, n)
-            new["Pf"][:nu, :nu] = old["Pf"][:nu, :nu]
+        no, nu = self._held_sides(L)
+        for _, view, rule in _state.FILE_ARRAYS:
+            index = _state.held_part(rule, L, no, nu)
+            self._v[view][index] = old[view][index]
 
-    def _arrays(self):
-        """Every piece of state, trimmed to the active neurons (the saved format; ``tail`` and
-        ``input_stats`` only in format 3)."""
-        L, v, n = self.n_neurons, self._v, self._n
-        nu = self._nl + L * rbf.block_size(self._m, n)
-        no = self._output_size(L) if self.config.winner_only else 0
-        later = ({"tail": v["tail"].copy(), "input_stats": v["stats"].copy()}
-                 if self._format() > _V2 else {})  # format 3's arrays
-        return {**later,
-            "counters": self._is[list(_COUNTERS)].copy(),
-            "bias": v["bias"].copy(), "weights": v["weights"][:L].copy(),
-            "centers": v["centers"][:L].copy(), "widths": v["widths"][:L].copy(),
-            "P_lambda0": v["P0"][:no, :no].copy(), "P_blocks": v["Pb"][:L].copy(),
-            "P_full": v["Pf"][:nu, :nu].copy() if not self.config.winner_only
-            else np.zeros((0, 0)),
-            "error_window": v["err_ring"].copy(), "measurement_noise_window": v["r_ring"].copy(),
-            "process_noise_window": v["q_ring"].copy(), "low_counts": v["counts"][:L].copy(),
-            "vb_state": v["vb"].copy(),
-        }
+    def state_arrays(self) -> dict:
+        """Every piece of state as named arrays, trimmed to the active neurons (copies): the
+        arrays of a learner file (:data:`emran.network._state.FILE_ARRAYS`), whether or not
+        this learner's parts use them (a file holds those of :func:`saved_arrays`; the
+        exporter's C learner takes them all)."""
+        L = self.n_neurons
+        return {"counters": self._is[list(_COUNTERS)].copy(),
+                **held_arrays(self._v, L, *self._held_sides(L))}
 
-    def _format(self):
-        """The format version :meth:`save` writes for this learner's config: 5, 4, 3 or 2."""
-        return format_version(self.config)
+    def _held_sides(self, L):
+        """(no, nu): the sides of the output block and of the full covariance at L neurons."""
+        return self._output_size(L), self._nl + L * rbf.block_size(self._m, self._n)
 
     def save(self, path):
-        """Write the learner to ``path`` as an ``.npz`` archive (no pickle).
+        """Write the learner to ``path`` as an ``.npz`` archive (no pickle), whole (a
+        temporary name, then a rename).
 
-        Contents: ``format_version`` (:data:`FORMAT_VERSION`, or 4, 3 or 2, see there),
-        ``meta`` (JSON: config, n_inputs, n_outputs, seed), every state array of
-        :meth:`_arrays` and ``checksum``, a SHA-256 over all of them; :meth:`load` refuses a
-        file whose version or checksum does not match.
+        Contents: ``format_version`` (:data:`FORMAT_VERSION`), ``meta`` (JSON: the parts by
+        slot, n_inputs, n_outputs, seed; :func:`learner_meta`), the state arrays its parts own
+        (:func:`saved_arrays`) and ``checksum``, a SHA-256 over all of them; :meth:`load`
+        refuses a file whose version or checksum does not match.
         """
-        config = json.loads(self.config.to_json())
-        version = self._format()
-        # each older format as before: its config has none of the later fields
-        for since, fields in FIELDS_SINCE.items():
-            if version < since:
-                for name in fields:
-                    del config[name]
-        meta = json.dumps({"config": config, "n_inputs": self._m,
-                           "n_outputs": self._n, "seed": self.seed})
-        arrays = {"format_version": np.array(version), "meta": np.array(meta),
-                  **self._arrays()}
+        state = self.state_arrays()
+        arrays = {"format_version": np.array(FORMAT_VERSION),
+                  "meta": np.array(learner_meta(self.config, self._m, self._n, self.seed)),
+                  **{key: state[key] for key in saved_arrays(self.config)}}
         arrays["checksum"] = np.array(state_checksum(arrays))
         write_npz(path, arrays)
 
@@ -914,15 +889,17 @@ class EMRAN:
         arrays["meta"] = member("meta", _META_BYTES)
         try:
             meta = json.loads(str(arrays["meta"]))
-            config = EMRANConfig.from_json(json.dumps(meta["config"]))
+            config = config_of_meta(meta, version)
             # the constructor checks the sizes against the memory limit before allocating
             net = cls(meta["n_inputs"], meta["n_outputs"], config, meta["seed"], backend)
         except (KeyError, TypeError, ValueError) as err:
             raise ValueError(f"{path!s} has an invalid header: {err}") from err
-        if net._format() != max(version, _V2):  # format 1 learners read as format 2 ones
-            raise ValueError(
+        if version < FORMAT_VERSION and _legacy_format(config) != max(version, _V2):
+            raise ValueError(  # format 1 learners read as format 2 ones
                 f"{path!s}: format_version {version} does not match its config "
                 f"({', '.join(f'{f}={getattr(config, f)!r}' for f in LATER_FIELDS)})")
+        held = (saved_arrays(config) if version == FORMAT_VERSION else
+                [k for k in net.state_arrays() if version >= _LATER_ARRAYS.get(k, 1)])
         n_counters = _COUNTERS_V1 if version == 1 else len(_COUNTERS)
         if "counters" in members:
             arrays["counters"] = member("counters", _NPY_OVERHEAD + 8 * n_counters)
@@ -931,7 +908,7 @@ class EMRAN:
         for key in members.keys() - arrays.keys():
             if key == "checksum":
                 arrays[key] = member(key, _NPY_OVERHEAD + 4 * _CHECKSUM_CHARS)
-            elif key in shapes and not (version == 1 and key == "vb_state"):
+            elif key in held:
                 arrays[key] = read_member(archive, members[key],
                                            _NPY_OVERHEAD + 8 * math.prod(shapes[key]), path,
                                            shapes[key])
@@ -941,10 +918,18 @@ class EMRAN:
         stored = str(arrays.pop("checksum"))
         if state_checksum(arrays) != stored:
             raise ValueError(f"{path!s} is corrupt or was altered (checksum mismatch)")
-        if version == 1:  # no gate counters, no "vb" state: those start as new
+        if version == 1:  # no gate counters: they start at 0
             arrays["counters"] = np.concatenate(
                 [arrays["counters"], np.zeros(len(_COUNTERS) - _COUNTERS_V1, dtype=np.int64)])
-            arrays["vb_state"] = net._v["vb"].copy()
+        missing = [key for key in held if key not in arrays]
+        if missing:
+            raise ValueError(f"{path!s} has no array {missing[0]!r}")
+        # an array the file does not hold (no part of the learner owns it, or its format
+        # predates it) starts as in a new learner: the pruning counters of a learner without
+        # pruning are zeros, one per neuron
+        fresh = net.state_arrays()
+        fresh["low_counts"] = np.zeros(L, dtype=np.int64)
+        arrays = {**fresh, **arrays}
         net._restore(arrays, L, shapes, path)
         return net
 
@@ -963,30 +948,16 @@ class EMRAN:
         return L
 
     def _shapes(self, L):
-        """The shape of every saved state array of this learner at L neurons (its format's)."""
-        cfg, n, m = self.config, self._n, self._m
-        winner, b = cfg.winner_only, rbf.block_size(m, n)
-        nu, no = self._nl + L * b, self._output_size(L) if winner else 0
-        bz = _state.unit_block_size(n, m, self._joint)
-        return {
-            "bias": (n,), "weights": (L, n), "centers": (L, m), "widths": (L,),
-            **({"tail": (n, m if self._tail else 0),
-                "input_stats": (_state.stats_size(m, self._relative),)}
-               if self._format() > _V2 else {}),
-            "P_lambda0": (no, no),
-            "P_blocks": (L, bz, bz) if winner else (0, b, b),
-            "P_full": (0, 0) if winner else (nu, nu),
-            "error_window": (cfg.rms_window,),
-            "measurement_noise_window": (cfg.measurement_noise_window, n),
-            "process_noise_window": (cfg.process_noise_window,),
-            "low_counts": (L,), "vb_state": (_state.vb_size(n),),
-        }
+        """The shape of every state array of this learner at L neurons (:meth:`state_arrays`),
+        whatever its buffers hold now."""
+        no, nu = self._held_sides(L)
+        shapes = _state.view_shapes(self._layout(max(L, 1)), self._n)
+        return {key: _state.held_shape(shapes[view], rule, L, no, nu)
+                for key, view, rule in _state.FILE_ARRAYS}
 
     def _restore(self, arrays, L, shapes, path):
         """Check every saved array against the header, then copy it in (load's last part)."""
         cfg, n, m = self.config, self._n, self._m
-        nu = self._nl + L * rbf.block_size(m, n)
-        no = self._output_size(L) if cfg.winner_only else 0
         for key in shapes:  # their shapes and dtypes were checked as they were read
             a = arrays.get(key)
             if a is None:
@@ -1027,21 +998,9 @@ class EMRAN:
         if L >= self._capacity and self.buffers_can_grow:  # room to grow, as in learn_one
             self._reallocate(min(1 << int(L).bit_length(), self._limit))
         self._is[list(_COUNTERS)] = arrays["counters"]
-        v = self._v
-        v["bias"][:] = arrays["bias"]
-        if self._format() > _V2:
-            v["tail"][:] = arrays["tail"]
-            v["stats"][:] = arrays["input_stats"]
-        for key, name in (("weights", "weights"), ("centers", "centers"), ("widths", "widths"),
-                          ("low_counts", "counts"), ("P_blocks", "Pb")):
-            v[name][:L] = arrays[key]
-        v["P0"][:no, :no] = arrays["P_lambda0"]
-        if not cfg.winner_only:
-            v["Pf"][:nu, :nu] = arrays["P_full"]
-        v["err_ring"][:] = arrays["error_window"]
-        v["r_ring"][:] = arrays["measurement_noise_window"]
-        v["q_ring"][:] = arrays["process_noise_window"]
-        v["vb"][:] = arrays["vb_state"]
+        no, nu = self._held_sides(L)
+        for key, view, rule in _state.FILE_ARRAYS:
+            self._v[view][_state.held_part(rule, L, no, nu)] = arrays[key]
 
 
 COVARIANCE_ROUNDING = 1e-9
