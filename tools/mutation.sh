@@ -2,7 +2,7 @@
 # Mutation testing (mutmut) of the modules that implement the paper's equations.
 #
 #   tools/mutation.sh [GROUP ...]      mutmut groups: smc metrics control trajectory dynamics
-#                                      network learner; kernel groups: kernels-fast
+#                                      network learner parts; kernel groups: kernels-fast
 #                                      kernels-filter; the C library: c-learner c-law (default: all)
 #
 # Each mutmut group runs in a scratch copy of the repository (mutmut's own configuration is
@@ -33,6 +33,7 @@ declare -A MUTATE=(
   [dynamics]='"src/emran/robots/dynamics.py"'
   [network]='"src/emran/network/rbf.py", "src/emran/network/growth.py", "src/emran/network/pruning.py", "src/emran/network/kalman.py"'
   [learner]='"src/emran/network/emran.py", "src/emran/network/config.py", "src/emran/network/backends.py"'
+  [parts]='"src/emran/network/parts.py"'
 )
 # kernel groups: the module, then the tests (fast ones first: a mutant stops at its first failure)
 declare -A KERNELS=(
@@ -52,10 +53,11 @@ declare -A TESTS=(
   [trajectory]='"tests/trajectory/test_trajectory.py", "tests/trajectory/test_trajectory_joint_space.py", "tests/trajectory/test_trajectory_training.py", "tests/trajectory/test_trajectory_edges.py", "tests/test_sim_validation.py"'
   [dynamics]='"tests/robots/test_robots_dynamics.py"'
   [network]='"tests/network/test_network_rbf.py", "tests/network/test_network_growth.py", "tests/network/test_network_update.py", "tests/network/test_network_filter.py", "tests/network/test_network_churn.py", "tests/network/test_network_pruning.py", "tests/network/test_network_equations_by_hand.py", "tests/network/test_network_joint.py", "tests/network/test_network_kernel_boundaries.py"'
+  [parts]='"tests/network/test_network_parts.py", "tests/network/test_network_config.py", "tests/network/test_network_save_load.py", "tests/network/test_network_backends.py", "tests/network/test_network_joint.py"'
   [learner]='"tests/network/test_network_backends.py", "tests/network/test_network_config.py", "tests/network/test_network_save_load.py", "tests/network/test_network_kernel_boundaries.py", "tests/network/test_network_kernel_branches.py", "tests/network/test_network_gate_by_hand.py", "tests/network/test_growth_rms_criterion.py", "tests/network/test_network_robustness.py", "tests/network/test_network_emran.py", "--deselect", "tests/network/test_network_emran.py::test_long_winner_run_stays_positive_definite_and_converges", "--deselect", "tests/network/test_network_robustness.py::test_a_gated_learner_ignores_outliers_of_a_thousand_times_the_signal"'
 )
 groups=("$@")
-[ ${#groups[@]} -eq 0 ] && groups=(smc metrics control trajectory dynamics network learner
+[ ${#groups[@]} -eq 0 ] && groups=(smc metrics control trajectory dynamics network learner parts
                                    kernels-fast kernels-filter c-learner c-law)
 mkdir -p "$root/docs/mutation"
 for group in "${groups[@]}"; do
