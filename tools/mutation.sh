@@ -33,7 +33,7 @@ declare -A MUTATE=(
   [dynamics]='"src/emran/robots/dynamics.py"'
   [network]='"src/emran/network/rbf.py", "src/emran/network/growth.py", "src/emran/network/pruning.py", "src/emran/network/kalman.py"'
   [learner]='"src/emran/network/emran.py", "src/emran/network/config.py", "src/emran/network/backends.py"'
-  [parts]='"src/emran/network/parts.py"'
+  [parts]='"src/emran/network/parts/*"'
 )
 # kernel groups: the module, then the tests (fast ones first: a mutant stops at its first failure)
 declare -A KERNELS=(
@@ -53,7 +53,7 @@ declare -A TESTS=(
   [trajectory]='"tests/trajectory/test_trajectory.py", "tests/trajectory/test_trajectory_joint_space.py", "tests/trajectory/test_trajectory_training.py", "tests/trajectory/test_trajectory_edges.py", "tests/test_sim_validation.py"'
   [dynamics]='"tests/robots/test_robots_dynamics.py"'
   [network]='"tests/network/test_network_rbf.py", "tests/network/test_network_growth.py", "tests/network/test_network_update.py", "tests/network/test_network_filter.py", "tests/network/test_network_churn.py", "tests/network/test_network_pruning.py", "tests/network/test_network_equations_by_hand.py", "tests/network/test_network_joint.py", "tests/network/test_network_kernel_boundaries.py"'
-  [parts]='"tests/network/test_network_parts.py", "tests/network/test_network_config.py", "tests/network/test_network_save_load.py", "tests/network/test_network_backends.py", "tests/network/test_network_joint.py"'
+  [parts]='"tests/network/test_network_parts.py", "tests/network/test_network_config.py", "tests/network/test_network_backends.py", "tests/network/test_network_update.py", "tests/network/test_network_pruning.py", "tests/network/test_network_growth.py", "tests/network/test_network_joint.py", "tests/network/test_network_tail_blocks.py", "tests/network/test_network_save_load.py"'
   [learner]='"tests/network/test_network_backends.py", "tests/network/test_network_config.py", "tests/network/test_network_save_load.py", "tests/network/test_network_kernel_boundaries.py", "tests/network/test_network_kernel_branches.py", "tests/network/test_network_gate_by_hand.py", "tests/network/test_growth_rms_criterion.py", "tests/network/test_network_robustness.py", "tests/network/test_network_emran.py", "--deselect", "tests/network/test_network_emran.py::test_long_winner_run_stays_positive_definite_and_converges", "--deselect", "tests/network/test_network_robustness.py::test_a_gated_learner_ignores_outliers_of_a_thousand_times_the_signal"'
 )
 groups=("$@")

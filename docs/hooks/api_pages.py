@@ -34,11 +34,17 @@ def subpackages():
 
 
 def modules_of(package):
-    """The dotted names of the public modules of a subpackage (or of the top level, None)."""
+    """The dotted names of the public modules of a subpackage (or of the top level, None), a
+    package inside it (``network/parts``) and its modules included."""
     folder = PACKAGE / package if package else PACKAGE
-    prefix = f"emran.{package}." if package else "emran."
-    return [prefix + p.stem for p in sorted(folder.glob("*.py"))
-            if _public(p) and p.stem != "__init__"]
+    prefix = f"emran.{package.replace('/', '.')}." if package else "emran."
+    names = [prefix + p.stem for p in sorted(folder.glob("*.py"))
+             if _public(p) and p.stem != "__init__"]
+    if package:
+        for inner in sorted(p for p in folder.iterdir()
+                            if p.is_dir() and (p / "__init__.py").is_file() and _public(p)):
+            names += [prefix + inner.name, *modules_of(f"{package}/{inner.name}")]
+    return names
 
 
 def api_modules():

@@ -151,7 +151,7 @@ def test_a_file_records_its_parts_and_holds_the_arrays_they_own(tmp_path, case):
     assert set(meta["parts"]) == set(pt.SLOTS) and "config" not in meta
     assert held == set(saved_arrays(net.config))
     owned = {key for part in net.config.parts.values() if part is not None
-             for key in part.STATE}
+             for key in part.state()}
     assert held == owned
     loaded = EMRAN.load(tmp_path / "net.npz", backend="numpy")
     assert loaded.config.parts == net.config.parts

@@ -21,10 +21,10 @@ from scipy.linalg import cho_factor, cho_solve
 from emran.network import _state, backends, parts, rbf
 from emran.network import growth as gr
 from emran.network import kalman as kf
-from emran.network import pruning as pr
 from emran.network._state import N_ERRORS, N_GATE_RUN, N_GATED, N_NEURONS, N_Q, N_R, N_SEEN
 from emran.network._validation import LearnerRefusal, as_matrix, as_vector, check_finite
 from emran.network.config import EMRANConfig
+from emran.network.parts.update import Dims
 
 FORMAT_VERSION = 6
 """Version of the files :meth:`EMRAN.save` writes: ``meta`` records the learner's parts (slot ->
@@ -56,7 +56,7 @@ def saved_arrays(config) -> tuple[str, ...]:
     """The state arrays a learner file of ``config`` holds: those its parts own
     (:attr:`emran.network.parts.Part.STATE`), in slot order."""
     return tuple(dict.fromkeys(key for part in config.parts.values() if part is not None
-                               for key in part.STATE))
+                               for key in part.state()))
 
 
 def held_arrays(views, L, no, nu) -> dict:
@@ -223,7 +223,11 @@ class EMRAN:
         self._tail = config.linear_tail
         self._relative = config.relative_thresholds
         self._joint = config.joint_output_weights
-        self._noise = config.noise  # its reference step (emran.network.parts)
+        self._noise = config.noise  # the parts whose reference steps the numpy path runs
+        self._update, self._thresholds, self._prune = (config.update, config.thresholds,
+                                                        config.prune)
+        self._dims = Dims(self._m, self._n, _state.linear_size(self._n, self._m, self._tail),
+                          self._tail)
         self._nl = _state.linear_size(self._n, self._m, self._tail)
         # the most neurons the buffers may ever hold: max_neurons, whose state is checked
         # against the memory limit now, or without one the most that fit in that limit
@@ -327,30 +331,7 @@ class EMRAN:
     def covariance(self):
         """The posterior P over w of (10) (the linear part first, PAPER-NOTES 19), shape
         (nu, nu); block-diagonal in winner mode."""
-        n, L, nl = self._n, self.n_neurons, self._nl
-        b = rbf.block_size(self._m, n)
-        nu = nl + L * b
-        if not self.config.winner_only:
-            return self._v["Pf"][:nu, :nu].copy()
-        P = np.zeros((nu, nu))
-        units = nl + b * np.arange(L)[:, None]  # where each neuron's block starts in w
-        if self._joint:  # the output block's rows are lambda_0, A and every lambda_z
-            out = self._output_rows(L)
-            P[np.ix_(out, out)] = self._v["P0"][: out.size, : out.size]
-            own = units + np.arange(n, b)  # each neuron's [c_z, beta_z]
-        else:
-            P[:nl, :nl] = self._v["P0"]
-            own = units + np.arange(b)
-        for z in range(L):
-            P[np.ix_(own[z], own[z])] = self._v["Pb"][z]
-        return P
-
-    def _output_rows(self, L):
-        """Where the output weights sit in w at L neurons: lambda_0 and A (the linear part),
-        then each neuron's lambda_z, the first n of its block [lambda_z, c_z, beta_z]."""
-        n, nl = self._n, self._nl
-        units = nl + rbf.block_size(self._m, n) * np.arange(L)[:, None]
-        return np.r_[np.arange(nl), (units + np.arange(n)).ravel()]
+        return self._update.covariance(self._v, self._dims, self.n_neurons)
 
     # ------------------------------------------------------------------ data entry points
     def predict_one(self, x):
@@ -458,16 +439,7 @@ class EMRAN:
             raise ValueError(f"amount: expected a finite number >= 0, got {amount!r}")
         if self.config.update_rule != "ekf":
             raise ValueError("forget: the 'lms' update rule keeps no covariance to widen")
-        n, L, v = self._n, self.n_neurons, self._v
-        if not self.config.winner_only:  # one P over [lambda_0, A, (lambda_z, c_z, beta_z)_z]
-            rows = self._output_rows(L)
-            v["Pf"][rows, rows] += amount
-            return
-        rows = np.arange(self._output_size(L))  # [lambda_0, A] (and each lambda_z if joint)
-        v["P0"][rows, rows] += amount
-        if not self._joint:  # each neuron's block starts with its lambda_z
-            outputs = np.arange(n)
-            v["Pb"][:L, outputs, outputs] += amount
+        self._update.forget(self._v, self._dims, self.n_neurons, amount)
 
     def partial_fit(self, X, Y):
         """Learn the rows of X (N, m) and Y (N, n) in order (:meth:`learn_many`); returns self."""
@@ -518,12 +490,8 @@ class EMRAN:
             r, d = gr.nearest_center(xs, C)  # (6), also the winner
         if L and not np.isfinite(d):  # x so far from every centre that each d^2 overflows
             return -5
-        if self._relative:  # an input ~1e155 from the mean: the statistics would stop growth
-            trial = v["stats"].copy()
-            with np.errstate(over="ignore", invalid="ignore"):
-                gr.update_input_statistics(trial, xs, self._cfg_f[_state.STATS_WEIGHT])
-            if not np.isfinite(trial).all():
-                return -5
+        if not self._thresholds.admits(v, xs):
+            return -5
         saved = self._fs.copy(), self._is.copy()  # the reference path restores by copy
         ist[N_ERRORS] = kf.push(v["err_ring"], ist[N_ERRORS], e2)
         with np.errstate(over="ignore"):  # two errors near the overflow: inf, as compiled
@@ -537,17 +505,13 @@ class EMRAN:
                 ist[N_GATED] += 1
                 return 2 + (L << 32)
             ist[N_GATE_RUN] = 0
-        E3 = gr.distance_threshold_at(int(ist[N_SEEN]), cfg.distance_threshold, cfg.distance_max,
-                                      cfg.distance_min, cfg.distance_decay)
-        E1, E2 = cfg.error_threshold, cfg.rms_threshold
-        if self._relative:  # PAPER-NOTES 20: from the statistics before this sample
-            E1, E2, E3 = gr.relative_thresholds(E1, E2, E3, self._current_noise(), v["stats"])
+        E1, E2, E3 = self._thresholds.at(int(ist[N_SEEN]), self._noise, v)  # before this sample
         ist[N_SEEN] += 1
         room = L < ist[_state.CAPACITY] and E3 > 0.0  # relative E3 needs a spread first
         grew = room and gr.is_novel(np.sqrt(e2), e_rms, d, E1, E2, E3)
         if grew:
             self._grow_numpy(xs, e, d, E3)
-        elif cfg.update_rule == "ekf":
+        elif self._update.FILTERED:
             try:
                 with np.errstate(over="ignore", invalid="ignore"):
                     self._ekf_numpy(xs, e, r)
@@ -555,15 +519,14 @@ class EMRAN:
                 self._fs[:], self._is[:] = saved
                 return -3
         else:
-            self._lms_numpy(xs, e, r)
-        pruned = self._prune_numpy(xs) if cfg.pruning else 0
-        if self._relative:  # finite: checked before the step
-            gr.update_input_statistics(v["stats"], xs, self._cfg_f[_state.STATS_WEIGHT])
+            self._update.step(self._v, self._dims, xs, e, r, L, cfg.width_floor)
+        pruned = 0 if self._prune is None else self._prune_numpy(xs)
+        self._thresholds.observe(v, xs)  # finite: checked before the step
         return int(grew) + 4 * pruned + (self.n_neurons << 32)  # the kernel's result code
 
     def _innovation_statistic(self, xs, e, r):
         """e^T S^-1 e of the gate, S = R + H^T P- H with R and q before this sample."""
-        w, P_post, H = self._subproblem(xs, r)
+        w, P_post, H = self._update.subproblem(self._v, self._dims, xs, r, self.n_neurons)
         P_prior = kf.prior_covariance(P_post, self.process_noise)
         S = np.diag(self._current_noise()) + H.T @ P_prior @ H
         try:
@@ -576,85 +539,22 @@ class EMRAN:
         return self._noise.held(self._v)
 
     def _grow_numpy(self, xs, e, d, E3):
-        cfg, v, n = self.config, self._v, self._n
+        cfg, v = self.config, self._v
         L = self.n_neurons
-        b = rbf.block_size(self._m, n)
         lam, c, beta = gr.allocate(xs, e, d, cfg.overlap, E3, cfg.width_floor)  # (7)-(9)
         v["weights"][L], v["centers"][L], v["widths"][L] = lam, c, beta
         v["counts"][L] = 0
-        if cfg.winner_only:
-            if self._joint:  # (14) on the output block: lambda_L joins it (PAPER-NOTES 22)
-                no = self._output_size(L)
-                v["P0"][: no + n, : no + n] = gr.enlarge_covariance(v["P0"][:no, :no], n,
-                                                                   cfg.p0)
-            bz = v["Pb"].shape[1]
-            v["Pb"][L] = gr.enlarge_covariance(np.zeros((0, 0)), bz, cfg.p0)  # (14), own block
-        else:
-            nu = self._nl + L * b
-            v["Pf"][: nu + b, : nu + b] = gr.enlarge_covariance(v["Pf"][:nu, :nu], b, cfg.p0)
+        self._update.enlarge(v, self._dims, L, cfg.p0)  # (14)
         self._is[N_NEURONS] = L + 1
 
-    def _subproblem(self, xs, r):
-        """(w, P+, H) of the parameters this step updates: (17) in winner mode, (10) else."""
-        v, n, nl, tail = self._v, self._n, self._nl, self._tail
-        L, bias, W, C, S = self._active()
-        A = self._tail_or_none()
-        if not self.config.winner_only:
-            nu = nl + L * rbf.block_size(self._m, n)
-            return (rbf.pack_parameters(bias, W, C, S, A), v["Pf"][:nu, :nu].copy(),
-                    rbf.parameter_gradient(xs, W, C, S, tail))  # (10), (12)
-        if r < 0:
-            return (v["linear"].copy(), v["P0"][:nl, :nl].copy(),
-                    rbf.linear_gradient(xs, n, tail))
-        if self._joint:  # PAPER-NOTES 22: w* = [lambda_0, A, lambda_1..L, c_r, beta_r]
-            G = rbf.neuron_gradient(xs, W[r], C[r], S[r])
-            phi = rbf.hidden_outputs(xs, C, S)
-            w = np.concatenate([v["linear"], W.ravel(), C[r], S[r : r + 1]])
-            H = np.vstack([rbf.linear_gradient(xs, n, tail),
-                           np.kron(phi[:, None], np.eye(n)),  # dy/dlambda_z = phi_z I, every z
-                           G[n:]])  # dy/dc_r, dy/dbeta_r
-        else:
-            w = rbf.pack_parameters(bias, W[r : r + 1], C[r : r + 1], S[r : r + 1], A)  # (17)
-            H = rbf.parameter_gradient(xs, W[r : r + 1], C[r : r + 1], S[r : r + 1], tail)
-        no = self._output_size(L)
-        P = np.zeros((w.shape[0], w.shape[0]))
-        # P* = blockdiag(P_lambda0, P_r), PAPER-NOTES 13 (P_lambda0 covers A too, PAPER-NOTES 19,
-        # and every lambda_z with the joint block, PAPER-NOTES 22)
-        P[:no, :no], P[no:, no:] = v["P0"][:no, :no], v["Pb"][r]
-        return w, P, H
-
     def _output_size(self, L):
-        """Side of the output block of P at L neurons: the linear part's, plus L n with the
-        joint output-weight filter (PAPER-NOTES 22)."""
-        return self._nl + (L * self._n if self._joint else 0)
-
-    def _store(self, w, r):
-        """Write an updated (sub)vector back, keeping widths above the floor."""
-        v, n, m = self._v, self._n, self._m
-        if self._joint and r >= 0:  # [lambda_0, A, lambda_1..L, c_r, beta_r], PAPER-NOTES 22
-            nl, L = self._nl, self.n_neurons
-            no = self._output_size(L)
-            v["linear"][:] = w[:nl]
-            v["weights"][:L] = w[nl:no].reshape(L, n)
-            v["centers"][r] = w[no : no + m]
-            v["widths"][r] = max(w[no + m], self.config.width_floor)
-            return
-        bias, W, C, S, A = rbf.unpack_parameters(w, m, n, self._tail)
-        S = np.maximum(S, self.config.width_floor)
-        v["bias"][:] = bias
-        if A is not None:
-            v["tail"][:] = A
-        if self.config.winner_only:
-            if r >= 0:
-                v["weights"][r], v["centers"][r], v["widths"][r] = W[0], C[0], S[0]
-        else:
-            L = self.n_neurons
-            v["weights"][:L], v["centers"][:L], v["widths"][:L] = W, C, S
+        """Side of the output block of P at L neurons (0 in full mode)."""
+        return self._update.output_size(self._dims, L)
 
     def _ekf_numpy(self, xs, e, r):
         """(A)EKF step; raises LinAlgError or FloatingPointError (the caller restores)."""
-        v = self._v
-        w, P_post, H = self._subproblem(xs, r)
+        v, d, L = self._v, self._dims, self.n_neurons
+        w, P_post, H = self._update.subproblem(v, d, xs, r, L)
         q = self.process_noise  # this step's q: last step's estimate
         P_prior = kf.prior_covariance(P_post, q)
         q_bounds = self._cfg_f[_state.Q_MIN], self._cfg_f[_state.Q_MAX]
@@ -665,51 +565,17 @@ class EMRAN:
         if not (np.isfinite(w).all() and np.isfinite(P_post).all()
                 and np.isfinite(v["q_ring"]).all()):
             raise FloatingPointError("non-finite update")
-        self._store(w, r)
-        if not self.config.winner_only:
-            v["Pf"][: w.shape[0], : w.shape[0]] = P_post
-        else:
-            no = self._output_size(self.n_neurons)
-            v["P0"][:no, :no] = P_post[:no, :no]  # cross terms dropped, PAPER-NOTES 13
-            if self.config.tail_per_output:  # and those between outputs, PAPER-NOTES 31
-                v["P0"][:no, :no] *= rbf.same_output(self._n, self._m)
-            if r >= 0:
-                v["Pb"][r] = P_post[no:, no:]
-
-    def _lms_numpy(self, xs, e, r):
-        w, _, H = self._subproblem(xs, r)
-        b = rbf.block_size(self._m, self._n)
-        H[self._nl + b - 1 :: b] = 0.0  # Platt's RAN keeps the widths fixed
-        self._store(w + self.config.learning_rate * (H @ e), r)  # LMS: w += alpha H e
+        self._update.store(v, d, w, r, L, self.config.width_floor)
+        self._update.commit(v, d, P_post, r, L, self.config.tail_per_output)
 
     def _prune_numpy(self, xs):
-        cfg, v, n = self.config, self._v, self._n
-        L, _, W, C, S = self._active()
+        """(15) by the pruning part; the neurons removed."""
+        L = self.n_neurons
         if L == 0:
             return 0
-        normalized = pr.normalized_outputs(rbf.unit_outputs(xs, W, C, S))  # (15)
-        v["counts"][:L] = pr.update_low_counts(v["counts"][:L], normalized, cfg.prune_threshold)
-        gone = pr.neurons_to_prune(v["counts"][:L], cfg.prune_window)
-        if gone.size == 0:
-            return 0
-        keep = np.setdiff1d(np.arange(L), gone)
-        k = keep.size
-        for name in ("weights", "centers", "widths", "counts"):
-            v[name][:k] = v[name][keep]
-        if cfg.winner_only:
-            v["Pb"][:k] = v["Pb"][keep]
-            if self._joint:  # the gone lambda_z's rows and columns of the output block
-                no = self._output_size(L)
-                P = pr.remove_parameters(v["P0"][:no, :no],
-                                         pr.parameter_indices(gone, n, self._nl))
-                v["P0"][: P.shape[0], : P.shape[0]] = P
-        else:
-            nu = self._nl + L * rbf.block_size(self._m, n)
-            P = pr.remove_parameters(v["Pf"][:nu, :nu], pr.parameter_indices(
-                gone, rbf.block_size(self._m, n), self._nl))
-            v["Pf"][: P.shape[0], : P.shape[0]] = P
-        self._is[N_NEURONS] = k
-        return int(gone.size)
+        kept = self._prune.step(self._v, self._dims, xs, L, self._update)
+        self._is[N_NEURONS] = kept
+        return L - kept
 
     # ------------------------------------------------------------------ compiled callers
     def kernel_buffers(self):
