@@ -221,3 +221,14 @@ def test_a_file_of_formats_2_to_5_loads_as_the_learner_it_was_and_goes_on_alike(
     X, Y = legacy_learners.stream(8, 100, m, n)
     np.testing.assert_allclose(loaded.learn_many(X, Y).predictions,
                                now.learn_many(X, Y).predictions, rtol=1e-10, atol=1e-12)
+
+
+@pytest.mark.parametrize("p", [0.5, 0.9, 0.999])
+def test_the_gates_bound_is_the_chi_square_quantile_and_patience_ends_a_run(p):
+    gate = pt.InnovationGate(probability=p, patience=3)
+    assert gate.bound(2) == pytest.approx(-2.0 * np.log1p(-p), rel=1e-12)  # 2 dof, by hand
+    assert gate.bound(1) < gate.bound(2) < gate.bound(6)
+    bound = gate.bound(2)
+    assert gate.rejects(np.nextafter(bound, np.inf), bound, 2)
+    assert not gate.rejects(bound, bound, 0)  # on the bound: learned
+    assert not gate.rejects(10 * bound, bound, 3)  # the patience-th: learned anyway

@@ -223,9 +223,10 @@ class EMRAN:
         self._tail = config.linear_tail
         self._relative = config.relative_thresholds
         self._joint = config.joint_output_weights
-        self._noise = config.noise  # the parts whose reference steps the numpy path runs
-        self._update, self._thresholds, self._prune = (config.update, config.thresholds,
-                                                        config.prune)
+        parts = config.parts  # the parts whose reference steps the numpy path runs
+        self._noise, self._update = parts["noise"], parts["update"]
+        self._thresholds = parts["thresholds"]
+        self._prune, self._gate = parts["prune"], parts["gate"]
         self._dims = Dims(self._m, self._n, _state.linear_size(self._n, self._m, self._tail),
                           self._tail)
         self._nl = _state.linear_size(self._n, self._m, self._tail)
@@ -496,9 +497,9 @@ class EMRAN:
         ist[N_ERRORS] = kf.push(v["err_ring"], ist[N_ERRORS], e2)
         with np.errstate(over="ignore"):  # two errors near the overflow: inf, as compiled
             e_rms = gr.rms_error(v["err_ring"], int(ist[N_ERRORS]))  # (5)
-        if cfg.gate_probability is not None:
-            if (self._innovation_statistic(xs, e, r) > self._cfg_f[_state.GATE]
-                    and ist[N_GATE_RUN] < cfg.gate_patience):
+        if self._gate is not None:
+            if self._gate.rejects(self._innovation_statistic(xs, e, r), self._cfg_f[_state.GATE],
+                                  ist[N_GATE_RUN]):
                 self._fs[:], self._is[:] = saved
                 ist[N_SEEN] += 1
                 ist[N_GATE_RUN] += 1
@@ -969,11 +970,8 @@ def state_checksum(arrays) -> str:
 def gate_bound(config, n_outputs) -> float:
     """The innovation gate's bound on e^T S^-1 e: the chi-square quantile of
     ``gate_probability`` with n degrees of freedom; inf without a gate."""
-    if config.gate_probability is None:
-        return math.inf
-    from scipy.stats import chi2  # a second of import, for the gated learners alone
-
-    return float(chi2.ppf(config.gate_probability, n_outputs))
+    gate = config.gate
+    return math.inf if gate is None else gate.bound(n_outputs)
 
 
 def _pack_config(cfg, m, n):

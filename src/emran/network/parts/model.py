@@ -27,6 +27,18 @@ class InnovationGate(Part):
         if self.probability is None:
             raise ValueError("InnovationGate: probability must be a number in (0, 1), got None")
 
+    def bound(self, n_outputs):
+        """The bound on e^T S^-1 e: the chi-square quantile of ``probability`` with n degrees
+        of freedom."""
+        from scipy.stats import chi2  # a second of import, for the gated learners alone
+
+        return float(chi2.ppf(self.probability, n_outputs))
+
+    def rejects(self, statistic, bound, run):
+        """Whether the reference step gates a sample of normalised innovation ``statistic``
+        after ``run`` consecutive gated ones (``bound`` is :meth:`bound`)."""
+        return statistic > bound and run < self.patience
+
 
 @dataclass(frozen=True)
 class LinearTail(Part):
