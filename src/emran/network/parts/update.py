@@ -87,7 +87,7 @@ class WinnerUpdate(Part):
     def enlarge(self, v, d, L, p0):
         """(14): the new neuron L gets its own block p0 I."""
         bz = v["Pb"].shape[1]
-        v["Pb"][L] = gr.enlarge_covariance(np.zeros((0, 0)), bz, p0)
+        v["Pb"][L] = gr.enlarge_covariance(np.zeros((0, 0)), bz, p0)  # (14), its own block
 
     def subproblem(self, v, d, xs, r, L):
         """(w*, P*, H*) of (17): lambda_0 (and A) and the winner r's parameters; the linear part
@@ -224,14 +224,14 @@ class FullUpdate(Part):
     def enlarge(self, v, d, L, p0):
         """(14): P grows by p0 I for the new neuron's parameters."""
         nu, b = d.nl + L * d.block, d.block
-        v["Pf"][: nu + b, : nu + b] = gr.enlarge_covariance(v["Pf"][:nu, :nu], b, p0)
+        v["Pf"][: nu + b, : nu + b] = gr.enlarge_covariance(v["Pf"][:nu, :nu], b, p0)  # (14)
 
     def subproblem(self, v, d, xs, r, L):
         """(w, P, H) of (10), (12): every parameter."""
         bias, W, C, S = _active(v, L)
         nu = d.nl + L * d.block
         return (rbf.pack_parameters(bias, W, C, S, _tail_of(v, d)), v["Pf"][:nu, :nu].copy(),
-                rbf.parameter_gradient(xs, W, C, S, d.tail))
+                rbf.parameter_gradient(xs, W, C, S, d.tail))  # (10), (12)
 
     def store(self, v, d, w, r, L, width_floor):
         """Write every updated parameter back, keeping widths above the floor."""
