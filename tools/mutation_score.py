@@ -28,11 +28,13 @@ def source_line(module: str, path: Path) -> str:
 
 
 def module_path(src: Path, module: str) -> Path:
-    """``src/emran/metrics.py`` for ``emran.metrics``; a name with a slash is a file's path
-    under ``src``, as tools/mutate_c.py names a C file (``emran/export/c/emran_net.c``)."""
+    """``src/emran/metrics.py`` for ``emran.metrics`` (a package's ``__init__.py``); a name
+    with a slash is a file's path under ``src``, as tools/mutate_c.py names a C file
+    (``emran/export/c/emran_net.c``)."""
     if "/" in module:
         return src / module
-    return src.joinpath(*module.split(".")).with_suffix(".py")
+    path = src.joinpath(*module.split("."))
+    return path / "__init__.py" if path.is_dir() else path.with_suffix(".py")
 
 
 def statuses(path: str) -> dict[str, str]:

@@ -8,7 +8,7 @@ import pytest
 from emran.cli import main
 from emran.experiments import tuning as tu
 from emran.metrics import iae
-from emran.study import paper_setup, registry
+from emran.study import paper_arm, paper_setup, registry
 from emran.study import settings as st
 from emran.study import spaces as sp
 from emran.study.closed_loop import DT
@@ -29,7 +29,7 @@ def experiment():
                             n_grid=3, n_speed_grid=2)
 
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(paper_setup, "sector_bounds", coarse_bounds)
+        mp.setattr(paper_arm, "sector_bounds", coarse_bounds)  # its sectors, computed now
         return paper_setup.PaperSetup("analytic", quick=True)
 
 

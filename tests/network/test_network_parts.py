@@ -232,3 +232,49 @@ def test_the_gates_bound_is_the_chi_square_quantile_and_patience_ends_a_run(p):
     assert gate.rejects(np.nextafter(bound, np.inf), bound, 2)
     assert not gate.rejects(bound, bound, 0)  # on the bound: learned
     assert not gate.rejects(10 * bound, bound, 3)  # the patience-th: learned anyway
+
+
+def test_an_optional_slot_says_it_may_be_none():
+    with pytest.raises(ValueError, match=r"^prune must be None or one of Pruning, got Network"):
+        EMRANConfig.compose(prune=pt.Network())
+    with pytest.raises(ValueError, match=r"^thresholds must be one of AbsoluteThresholds, "
+                                         r"RelativeThresholds, got Network"):
+        EMRANConfig.compose(thresholds=pt.Network())
+
+
+@pytest.mark.parametrize("thresholds", [
+    pt.RelativeThresholds(distance=pt.DistanceSchedule(start=2.0, end=0.2, decay=0.99)),
+    pt.AbsoluteThresholds(error=0.05, rms=0.03,
+                          distance=pt.DistanceSchedule(start=1.0, end=0.1, decay=0.99))])
+def test_a_scheduled_e3_decays_alike_in_the_reference_and_the_c_step(thresholds):
+    """E3(k) = max(start decay^k, end) with either thresholds: the numpy reference (the part's
+    own step) and the C grow the same neurons at the same samples."""
+    cfg = EMRANConfig.compose(thresholds=thresholds, tail=pt.LinearTail())
+    X, Y = legacy_learners.stream(4, 300, 2, 1)
+    a, b = EMRAN(2, 1, cfg, backend="numpy"), EMRAN(2, 1, cfg, backend="c")
+    ga, gb = a.learn_many(X, Y).grew, b.learn_many(X, Y).grew
+    np.testing.assert_array_equal(ga, gb)
+    assert 3 < ga.sum() < 100
+    np.testing.assert_allclose(a.predict(X[:20]), b.predict(X[:20]), rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("case", ["ran", "mran", "joint-fixed", "paper"])
+def test_the_covariance_is_the_updates_blocks_placed_in_w(case):
+    """``EMRAN.covariance`` by the update part: the full P as held (MRAN, and RAN's LMS,
+    which keeps it unread), or the blocks placed at their parameters' rows of w (10)."""
+    net = legacy_learners.learner(case)
+    P, state, L = net.covariance, net.state_arrays(), net.n_neurons
+    b = net.n_inputs + net.n_outputs + 1
+    nl = state["bias"].size + state["tail"].size
+    assert P.shape == (nl + L * b,) * 2
+    if net.config.winner_only:
+        no = state["P_lambda0"].shape[0]
+        out = np.r_[np.arange(nl), (nl + b * np.arange(L)[:, None]
+                                    + np.arange(net.n_outputs)).ravel()][:no]
+        np.testing.assert_array_equal(P[np.ix_(out, out)], state["P_lambda0"])
+        own = b - state["P_blocks"].shape[1]  # the rows of each block start after lambda_z
+        for z in range(L):
+            rows = nl + b * z + np.arange(own, b)
+            np.testing.assert_array_equal(P[np.ix_(rows, rows)], state["P_blocks"][z])
+    else:
+        np.testing.assert_array_equal(P, state["P_full"])

@@ -81,7 +81,7 @@ def test_store_keeps_every_column_of_a_chunk_that_mixes_robots(rows, tmp_path):
 
 
 @pytest.mark.parametrize("change, message", [
-    ({"plant": "analytic"}, "plant: the n-joint robot 'puma560' runs on its MuJoCo truth"),
+    ({"plant": "analytic"}, "plant: 'puma560' runs on mujoco, got 'analytic'"),
     ({"controller": "PID", "settings": {"scale": 2.0}}, "takes its gains from the robot"),
     ({"truth": {"mass_error": (0.1, 0.1)}}, "mass_error"),
     ({"robot": "puma561"}, "robot: expected one of"),
@@ -93,7 +93,7 @@ def test_bad_n_joint_specs_are_refused_before_any_run(change, message):
 
 
 def test_a_sweep_spec_with_an_n_joint_robot_on_the_analytic_plant_is_refused():
-    with pytest.raises(ValueError, match=r"robots\[0\]: plant: the n-joint robot"):
+    with pytest.raises(ValueError, match=r"robots\[0\]: plant: 'puma560' runs on mujoco"):
         load_spec({**TINY, "plant": "analytic"})
 
 

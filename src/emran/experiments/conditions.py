@@ -206,34 +206,58 @@ def available(kind: EstimatorKind) -> str | None:
 
 @dataclass(frozen=True)
 class Setting:
-    """What the study builds once per robot: the arm and how its references and sectors are
-    made (the 2-link arms as ``emran reproduce``, the n-joint robots as ``reproduce --robot``).
-    """
+    """What the study builds once per robot: its setup (:mod:`emran.study.setups`, the 2-link
+    arms as ``emran reproduce`` runs them, the n-joint robots as ``reproduce --robot``) and
+    the plant it simulates by default."""
 
     robot: str
-    plant_kind: str
-    plant_params: object
-    model: object
-    scenarios: dict
-    u_max: np.ndarray
-    voltage_limit: np.ndarray
-    workspace: np.ndarray
     setup: object
+
+    @property
+    def plant_kind(self) -> str:
+        return self.setup.DEFAULT_PLANT
+
+    @property
+    def plant_params(self):
+        return self.setup.plant_params
+
+    @property
+    def model(self):
+        return self.setup.model
+
+    @property
+    def scenarios(self) -> dict:
+        return self.setup.scenarios
+
+    @property
+    def u_max(self) -> np.ndarray:
+        """The limit of the plant's input per joint (the amplifier's command on the 2-link
+        arms)."""
+        return self.setup.input_limit
+
+    @property
+    def voltage_limit(self) -> np.ndarray:
+        return self.setup.voltage_limit
+
+    @property
+    def workspace(self) -> np.ndarray:
+        return self.setup.workspace
 
     @property
     def n(self) -> int:
         return int(self.voltage_limit.shape[0])
 
+    @property
+    def per_joint_surface(self) -> bool:
+        """Whether the law's surface is tuned joint by joint (Table II's lambda_2, lambda_3,
+        theta_2, theta_3 on the 2-link arms) or as one lambda and theta for every joint."""
+        return self.setup.PER_JOINT_SURFACE
+
     def bounds(self, truth, dt: float):
         return _bounds(self.robot, truth, dt)
 
     def test_reference(self, dt: float, duration: float):
-        from emran.trajectory import joint_space_reference, paper_reference
-
-        if self.setup is None:
-            return paper_reference(dt, duration)
-        return joint_space_reference(self.setup.robot.home, self.setup.robot.q_limits, dt,
-                                     duration)
+        return self.setup.test_reference(duration, dt)
 
     def training_references(self, seed: int, n: int, dt: float, duration: float):
         from emran.trajectory import training_references
@@ -246,26 +270,13 @@ class Setting:
 def setting(robot: str) -> Setting:
     """The :class:`Setting` of ``robot`` (built once per process)."""
     from emran.study.run import arm
-    from emran.trajectory import WORKSPACE
 
-    a = arm(robot)
-    if a.setup is None:
-        p = a.plant_params
-        return Setting(robot, "analytic", p, a.model, a.scenarios,
-                       np.full(2, p.voltage_limit / p.amplifier_gain), a.voltage_limit,
-                       WORKSPACE, None)
-    return Setting(robot, "mujoco", a.plant_params, a.model, a.scenarios, a.setup.limit,
-                   a.voltage_limit, a.setup.workspace, a.setup)
+    return Setting(robot, arm(robot))
 
 
 @functools.lru_cache(maxsize=64)
 def _bounds(robot: str, truth, dt: float):
-    from emran.study.scenarios import sector_bounds
-
-    s = setting(robot)
-    if s.setup is None:
-        return sector_bounds(s.model, truth, dt)
-    return s.setup.bounds_for(truth, dt)
+    return setting(robot).setup.sector_for(truth, dt)
 
 
 def truth(robot: str, cond: Condition):
@@ -354,7 +365,7 @@ def make_estimator(name: str, params: dict, s: Setting, bounds, dt: float, seed:
 
 def space(name: str, robot: str) -> dict:
     """The tuned parameters of estimator ``name`` on ``robot``: the surface, then its own."""
-    surface = SLIDING_SPACE if setting(robot).setup is None else N_JOINT_SURFACE
+    surface = SLIDING_SPACE if setting(robot).per_joint_surface else N_JOINT_SURFACE
     return {**surface, **ESTIMATORS[name].space}
 
 
@@ -370,7 +381,7 @@ def surface(params: dict, n: int) -> dict:
 def table2(robot: str) -> dict:
     """The flat surface the objective's reference TDE-SMC runs with: Table II on the 2-link
     arm, :mod:`emran.study.robot_setup`'s on an n-joint robot."""
-    if setting(robot).setup is None:
+    if setting(robot).per_joint_surface:
         return {"lambda_2": TABLE2["lambda_"][0], "lambda_3": TABLE2["lambda_"][1],
                 "alpha": TABLE2["alpha"], "theta_2": TABLE2["theta"][0],
                 "theta_3": TABLE2["theta"][1]}
@@ -616,7 +627,7 @@ def conditions_study(robot: str = "ericc_like", quick: bool = False, conditions=
     for c in conditions:
         if c not in CONDITIONS:
             raise ValueError(f"conditions: unknown {c!r}, expected some of {list(CONDITIONS)}")
-        if CONDITIONS[c].analytic_only and setting(robot).setup is not None:
+        if CONDITIONS[c].analytic_only and "analytic" not in setting(robot).setup.PLANTS:
             raise ValueError(f"conditions: {c!r} needs the analytic 2-link plant, not {robot}")
     for e in estimators:
         if e not in ESTIMATORS:

@@ -4,17 +4,20 @@ reference, the three scenarios and their sectors, and the controllers' settings;
 
 from __future__ import annotations
 
-from emran.robots import ArmParameters, NominalModel
 from emran.study import controllers as ctl
 from emran.study import registry
 from emran.study.closed_loop import DT, run_closed_loop
 from emran.study.names import EKF_EMRAN_SMC
-from emran.study.scenarios import paper_scenarios, sector_bounds
+from emran.study.paper_arm import PaperArmSetup
+from emran.study.scenarios import paper_scenarios
 from emran.study.settings import network_config_of, paper_settings
 from emran.study.training import TRAINING_PAYLOADS, new_estimator, train_online
 from emran.trajectory import paper_reference, training_references
 
-__all__ = ["PaperSetup"]
+__all__ = ["PAPER_ARM", "PaperSetup"]
+
+PAPER_ARM = "ericc_like"
+"""The arm the paper's tables are reproduced on."""
 
 
 class PaperSetup:
@@ -24,12 +27,11 @@ class PaperSetup:
 
     def __init__(self, plant_kind: str, quick: bool, settings: dict | None = None):
         self.plant_kind = plant_kind
-        self.params = ArmParameters.ericc_like()
-        self.model = NominalModel(self.params)
+        arm = PaperArmSetup(PAPER_ARM)  # the paper's definitions on the ERICC-like arm
+        self.params, self.model = arm.plant_params, arm.model
         self.reference = paper_reference(DT)
         self.scenarios = paper_scenarios(self.params)
-        self.bounds = {name: sector_bounds(self.model, sc.uncertainty, DT)
-                       for name, sc in self.scenarios.items()}
+        self.bounds = {name: arm.sector(name) for name in self.scenarios}
         self.n_training = 2 if quick else 4
         self.training_duration = 30.0 if quick else 60.0
         self.settings = paper_settings() if settings is None else settings

@@ -143,6 +143,15 @@ class RobotSetup:
     quick : bool, a 20 s reference and one short training reference instead of 60 s and four.
     """
 
+    PLANTS = ("mujoco",)
+    """The plants a run may simulate: the robot's MuJoCo truth (or its analytic twin, for a
+    robot that has one, chosen by :mod:`emran.robots.implementation`)."""
+    DEFAULT_PLANT = "mujoco"
+    PER_JOINT_SURFACE = False
+    """The law's surface is one lambda and theta on every joint (:data:`SMC_LAMBDA`, ...)."""
+    FIXED_GAINS = (PID, BOUNDARY_LAYER_SMC)
+    """The controllers whose gains come from the robot (:meth:`settings`), not from a spec."""
+
     def __init__(self, robot, quick=False):
         self.robot = load(robot) if isinstance(robot, str) else robot
         self.quick = quick
@@ -158,6 +167,52 @@ class RobotSetup:
         self.gains = acceleration_gains(self.model, self.robot.home)
         self.n_training = 1 if quick else 4
         self.training_duration = 20.0 if quick else 60.0
+
+    @property
+    def plant_params(self):
+        """What the plants are built from: the robot."""
+        return self.robot
+
+    @property
+    def n_joints(self) -> int:
+        return self.n
+
+    @property
+    def voltage_limit(self):
+        """The input limit per joint, in command units."""
+        return np.array(self.limit, dtype=float)
+
+    @property
+    def input_limit(self):
+        return self.voltage_limit
+
+    def sector(self, scenario):
+        """The sector the controllers designed for ``scenario`` use."""
+        return self.bounds[scenario]
+
+    def sector_for(self, uncertainty, dt=DT):
+        """:meth:`bounds_for` (the name the run core asks every setup by)."""
+        return self.bounds_for(uncertainty, dt)
+
+    def test_reference(self, duration, dt=DT):
+        """The test reference of the module docstring, ``duration`` s."""
+        return joint_space_reference(self.robot.home, self.robot.q_limits, dt, duration)
+
+    def training_reference(self, seed, duration, dt=DT):
+        """One training reference of seed ``seed`` in the reference box."""
+        return training_references(seed, n=1, dt=dt, duration=duration,
+                                   workspace=self.workspace)[0]
+
+    def online_network(self, seed, residual, runs, duration, plant):
+        """:meth:`train` (``plant``, always the MuJoCo truth here, unread)."""
+        return self.train(seed, residual, runs=runs, duration=duration)
+
+    def spec_controller(self, name, scenario, setting, network=None, seed=0):
+        """:meth:`controller` for a spec (``setting`` unread: the gains are the robot's)."""
+        networks = {}
+        if name in (NN_SMC, TDE_NN_SMC):
+            networks = {"AEKF" if name == NN_SMC else "TDE+AEKF": network}
+        return self.controller(name, scenario, networks, seed)
 
     def bounds_for(self, uncertainty, dt=DT):
         """The sector bounds of ``uncertainty`` over the reference box at the sampling time

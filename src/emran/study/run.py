@@ -14,7 +14,6 @@ process would compute.
 
 from __future__ import annotations
 
-import copy
 import functools
 import hashlib
 import json
@@ -28,26 +27,15 @@ import numpy as np
 
 import emran
 from emran.metrics import control_total_variation, fraction_inside, iae, ise, max_error
-from emran.robots import (
-    BUILT_IN_ROBOTS,
-    TWO_LINK_ARMS,
-    ArmParameters,
-    NominalModel,
-    Uncertainty,
-    load,
-)
-from emran.study import controllers as ctl
+from emran.robots import Uncertainty, load
 from emran.study import registry
 from emran.study.closed_loop import DT, PLANT_KINDS, run_closed_loop
 from emran.study.compiled import CompiledFallback, compiled_supported, simulate_compiled
-from emran.study.names import BOUNDARY_LAYER_SMC, NN_SMC, PID, PID_RETUNED, TDE_NN_SMC
-from emran.study.robot_setup import RobotSetup
-from emran.study.scenarios import paper_scenarios, sector_bounds
-from emran.study.training import TRAINING_PAYLOADS, new_estimator, train_online
-from emran.trajectory import joint_space_reference, paper_reference, training_references
+from emran.study.names import NN_SMC, TDE_NN_SMC
+from emran.study.setups import setup_class, setup_for
 
-__all__ = ["CELL_NAME", "DIVERGED_ERRORS", "N_JOINT_ROBOTS", "RunSpec", "SETTLE_SAMPLES",
-           "TIMING_COLUMNS", "arm", "execute", "joint_count", "load_robot", "row_columns"]
+__all__ = ["CELL_NAME", "DIVERGED_ERRORS", "RunSpec", "SETTLE_SAMPLES", "TIMING_COLUMNS", "arm",
+           "execute", "joint_count", "row_columns"]
 
 SETTLE_SAMPLES = 200
 """The sector statistics skip the first 2 s (the start-up transient)."""
@@ -59,41 +47,15 @@ CELL_NAME = re.compile(r"[A-Za-z0-9_.-]*")
 """What a sweep's scenario-table name may hold (it names files and report sections)."""
 TIMING_COLUMNS = ("wall_s", "setup_s")
 """Columns that measure the machine, not the run: they differ between equal specs."""
-N_JOINT_ROBOTS = tuple(name for name in BUILT_IN_ROBOTS if name not in TWO_LINK_ARMS)
-"""The robots of :func:`emran.robots.load` the run core runs through their n-joint setup
-(:class:`~emran.study.robot_setup.RobotSetup`: Pinocchio nominal model, MuJoCo truth, its
-reference, scenarios, sectors and controllers). The 2-link names (``ericc_like``,
-``siciliano``) keep the paper's setup: the analytic plant (or its MuJoCo twin) and the paper's
-scenarios."""
-N_JOINT_FIXED_GAINS = (PID, BOUNDARY_LAYER_SMC)
-"""On the n-joint robots these take their gains from the robot (:mod:`~emran.study.
-robot_setup`), so a spec gives them no settings."""
-
-
-def load_robot(name: str) -> ArmParameters:
-    """The parameters of the 2-link arm ``name`` (``ericc_like``, ``siciliano``), the arms the
-    run core simulates with the analytic plant and the paper's scenarios; the robots of
-    :data:`N_JOINT_ROBOTS` have no such parameters (:func:`arm` builds them)."""
-    if name in TWO_LINK_ARMS:
-        return TWO_LINK_ARMS[name]()
-    if name in N_JOINT_ROBOTS:
-        raise ValueError(f"robot: {name!r} is an n-joint robot: its run core setup is arm(name), "
-                         f"not 2-link arm parameters")
-    raise ValueError(f"robot: expected one of {list(BUILT_IN_ROBOTS)}, got {name!r}")
-
-
 def joint_count(robot: str) -> int:
     """The joints of ``robot`` (a name of :data:`emran.robots.BUILT_IN_ROBOTS`), without
-    building its model; ValueError naming ``robot`` for any other name.
+    building its setup; ValueError naming ``robot`` for any other name.
 
     >>> joint_count("ericc_like"), joint_count("puma560")
     (2, 6)
     """
-    if robot in TWO_LINK_ARMS:
-        return 2
-    if robot in N_JOINT_ROBOTS:
-        return load(robot).n_joints
-    raise ValueError(f"robot: expected one of {list(BUILT_IN_ROBOTS)}, got {robot!r}")
+    setup_class(robot)  # the name checked
+    return load(robot).n_joints
 
 
 def _frozen(value):
@@ -119,8 +81,8 @@ class RunSpec:
     settings : the controller's settings, a mapping or (name, value) pairs; missing ones take
         the defaults of its registered ``sweep_settings``.
     robot : a name of :data:`emran.robots.BUILT_IN_ROBOTS`.
-    plant : ``"analytic"`` or ``"mujoco"`` for the 2-link arms; ``"mujoco"`` (their MuJoCo
-        truth) for the robots of :data:`N_JOINT_ROBOTS`.
+    plant : one of the robot's setup's ``PLANTS`` (:mod:`emran.study.setups`): ``"analytic"``
+        or ``"mujoco"`` on the 2-link arms, ``"mujoco"`` (the MuJoCo truth) on the others.
     scenario : the paper scenario (:func:`~emran.study.scenarios.paper_scenarios`) the
         controller is designed for and whose uncertainty set the truth starts from.
     truth : changes to that set the plant simulates (the draw), :class:`Uncertainty` fields.
@@ -181,14 +143,14 @@ class RunSpec:
             raise ValueError(f"cell: expected letters, digits, '_', '-' or '.' (or ''), got "
                              f"{self.cell!r}")
         n_joints = joint_count(self.robot)
-        if self.robot in N_JOINT_ROBOTS:
-            if self.plant != "mujoco":
-                raise ValueError(f"plant: the n-joint robot {self.robot!r} runs on its MuJoCo "
-                                 f"truth, expected 'mujoco', got {self.plant!r}")
-            if self.kind.name in N_JOINT_FIXED_GAINS and self.settings:
-                raise ValueError(f"settings: on the n-joint robot {self.robot!r} the "
-                                 f"{self.controller} takes its gains from the robot "
-                                 f"(emran.study.robot_setup), got {dict(self.settings)}")
+        setup = setup_class(self.robot)
+        if self.plant not in setup.PLANTS:
+            raise ValueError(f"plant: {self.robot!r} runs on {' or '.join(setup.PLANTS)}, "
+                             f"got {self.plant!r}")
+        if self.kind.name in setup.FIXED_GAINS and self.settings:
+            raise ValueError(f"settings: on {self.robot!r} the {self.controller} takes its "
+                             f"gains from the robot ({setup.__module__}), got "
+                             f"{dict(self.settings)}")
         truth = _pairs(self.truth)
         # names and values checked here, before any run
         Uncertainty(n_joints=n_joints).replace(**dict(truth))
@@ -240,87 +202,26 @@ class RunSpec:
 
 # ------------------------------------------------------------------- per-process caches
 
-@dataclass(frozen=True)
-class Arm:
-    """What the run core builds once per robot (:func:`arm`)."""
-
-    plant_params: object
-    """What :func:`~emran.study.closed_loop.make_plant` builds the truth from: the 2-link
-    arm's :class:`~emran.robots.ArmParameters`, or the n-joint :class:`~emran.robots.Robot`."""
-    model: object
-    """The nominal model the controllers use."""
-    scenarios: dict
-    """Scenario name -> the :class:`~emran.robots.Uncertainty` a controller is designed for
-    and a draw changes."""
-    voltage_limit: np.ndarray
-    """U_M per joint (the input limit), in command units."""
-    setup: RobotSetup | None
-    """The n-joint setup (None for the 2-link arms)."""
-
-    @property
-    def n_joints(self) -> int:
-        return int(self.voltage_limit.shape[0])
-
-
-@functools.lru_cache(maxsize=8)
-def arm(robot: str) -> Arm:
-    """The :class:`Arm` of ``robot`` (built once per process)."""
-    if robot in N_JOINT_ROBOTS:
-        setup = RobotSetup(robot)
-        return Arm(setup.robot, setup.model, dict(setup.scenarios),
-                   np.array(setup.limit, dtype=float), setup)
-    params = load_robot(robot)
-    scenarios = {name: sc.uncertainty for name, sc in paper_scenarios(params).items()}
-    return Arm(params, NominalModel(params), scenarios,
-               np.full(2, float(params.voltage_limit)), None)
-
-
-@functools.lru_cache(maxsize=32)
-def _bounds(robot: str, uncertainty: Uncertainty):
-    return sector_bounds(arm(robot).model, uncertainty, DT)
-
-
-def _sector(robot: str, scenario: str):
-    """The sector bounds of the controllers designed for ``scenario``."""
-    setup = arm(robot).setup
-    if setup is not None:
-        return setup.bounds[scenario]
-    return _bounds(robot, arm(robot).scenarios[scenario])
+def arm(robot: str):
+    """The setup of ``robot`` (:func:`emran.study.setups.setup_for`, built once per
+    process): everything the run core asks of a robot."""
+    return setup_for(robot)
 
 
 @functools.lru_cache(maxsize=16)
 def _reference(robot: str, kind: str, seed: int, duration: float):
-    setup = arm(robot).setup
-    if setup is None:
-        if kind == "paper":
-            return paper_reference(DT, duration=duration)
-        return training_references(seed, n=1, dt=DT, duration=duration)[0]
+    setup = arm(robot)
     if kind == "paper":
-        return joint_space_reference(setup.robot.home, setup.robot.q_limits, DT, duration)
-    return training_references(seed, n=1, dt=DT, duration=duration,
-                               workspace=setup.workspace)[0]
+        return setup.test_reference(duration)
+    return setup.training_reference(seed, duration)
 
 
 @functools.lru_cache(maxsize=8)
 def _trained(robot: str, plant: str, residual: bool, runs: int, duration: float, seed: int):
-    """A network trained online as ``reproduce`` does (:class:`~emran.study.paper_setup.
-    PaperSetup.train`): the NN-SMC drives the no-payload arm along ``runs`` training
-    references with the protocol's payloads, in the sector of the heaviest. On an n-joint
-    robot, :meth:`RobotSetup.train <emran.study.robot_setup.RobotSetup.train>` (its payload
-    protocol); the network itself, not wrapped for the time-delay residual."""
-    setup = arm(robot).setup
-    if setup is not None:
-        return setup.train(seed, residual, runs=runs, duration=duration)
-    params, base = arm(robot).plant_params, arm(robot).scenarios["no_payload"]
-    estimator = new_estimator(True, seed, residual=residual)
-    if runs > 0:
-        bounds = _bounds(robot, base.replace(payload_mass=max(TRAINING_PAYLOADS)))
-        refs = training_references(seed, n=runs, dt=DT, duration=duration)
-        train_online(estimator, arm(robot).model, bounds,
-                     lambda controller, ref, payload: run_closed_loop(
-                         controller, plant, params, base.replace(payload_mass=payload), seed,
-                         ref), refs)
-    return estimator
+    """The network the setup trains online for the NN controllers (``online_network``), once
+    per process and training: the NN-SMC drives the no-payload arm along ``runs`` training
+    references; the network itself, not wrapped for the time-delay residual."""
+    return arm(robot).online_network(seed, residual, runs, duration, plant)
 
 
 def _network_setting(spec: RunSpec):
@@ -344,32 +245,16 @@ def _sweep_settings(name: str) -> dict:
     return dict(kind.sweep_settings)
 
 
-def build_controller(spec: RunSpec, model, bounds, voltage_limit):
+def build_controller(spec: RunSpec):
     """A fresh controller for ``spec`` (a copy of the cached trained network, if any): a
-    built-in one as the reproduction builds it, any other registered one by its ``build``
+    built-in one as its robot's setup builds it, any other registered one by its ``build``
     with the spec's settings (its defaults where the spec gives none)."""
-    kind = spec.kind
-    name = kind.name
-    if name not in registry.BUILT_IN:
+    kind, setup = spec.kind, arm(spec.robot)
+    if kind.name not in registry.BUILT_IN:
         settings = {key: spec.setting(key) for key in kind.sweep_settings}
-        return kind.build(model, bounds, DT, settings)
-    setup = arm(spec.robot).setup
-    if setup is not None:
-        networks = {}
-        if name in (NN_SMC, TDE_NN_SMC):
-            networks = {"AEKF" if name == NN_SMC else "TDE+AEKF": _network_setting(spec)}
-        return setup.controller(name, spec.scenario, networks, spec.seed)
-    if name == BOUNDARY_LAYER_SMC:
-        return ctl.boundary_layer(model, bounds, DT, spec.setting("slope"),
-                                  spec.setting("layer_gain"))
-    if name == PID:
-        scale = spec.setting("scale")
-        return ctl.shared_controller(PID if scale == 1.0 else PID_RETUNED, model, bounds,
-                                     voltage_limit, pid_scale=scale)
-    estimator = None
-    if name in (NN_SMC, TDE_NN_SMC):
-        estimator = copy.deepcopy(_network_setting(spec))
-    return ctl.shared_controller(name, model, bounds, voltage_limit, estimator)
+        return kind.build(setup.model, setup.sector(spec.scenario), DT, settings)
+    network = _network_setting(spec) if kind.name in (NN_SMC, TDE_NN_SMC) else None
+    return setup.spec_controller(kind.name, spec.scenario, spec.setting, network, spec.seed)
 
 
 def truth_of(spec: RunSpec) -> Uncertainty:
@@ -379,12 +264,8 @@ def truth_of(spec: RunSpec) -> Uncertainty:
 
 def prepare(spec: RunSpec):
     """(plant parameters, truth, controller, reference) of ``spec``, ready to run."""
-    robot = arm(spec.robot)
-    controller = build_controller(spec, robot.model, _sector(spec.robot, spec.scenario),
-                                  robot.plant_params.voltage_limit
-                                  if robot.setup is None else robot.voltage_limit)
     reference = _reference(spec.robot, spec.reference, spec.reference_seed, spec.duration)
-    return robot.plant_params, truth_of(spec), controller, reference
+    return arm(spec.robot).plant_params, truth_of(spec), build_controller(spec), reference
 
 
 def simulate_spec(spec: RunSpec):

@@ -1,0 +1,114 @@
+"""The paper's definitions on a 2-link arm (``ericc_like``, ``siciliano``): what the run core,
+the sweeps and the conditions study run such an arm with.
+
+The arm's :class:`~emran.robots.ArmParameters` (the analytic plant, or its MuJoCo twin), its
+:class:`~emran.robots.NominalModel`, the paper's three scenarios
+(:func:`~emran.study.scenarios.paper_scenarios`) and sectors
+(:func:`~emran.study.scenarios.sector_bounds`), the paper's test reference and the training
+references of :func:`~emran.trajectory.training_references`, and the controllers of the
+reproduction (:func:`~emran.study.controllers.shared_controller`) with the settings a sweep
+spec gives them. It answers the same questions as the n-joint robots' :class:`~emran.study.
+robot_setup.RobotSetup` (:mod:`emran.study.setups` chooses between them), so the run core asks
+a setup and never which kind of robot it has.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+
+from emran.robots import TWO_LINK_ARMS, NominalModel, load
+from emran.study import controllers as ctl
+from emran.study.closed_loop import DT, PLANT_KINDS, run_closed_loop
+from emran.study.names import BOUNDARY_LAYER_SMC, NN_SMC, PID, PID_RETUNED, TDE_NN_SMC
+from emran.study.scenarios import paper_scenarios, sector_bounds
+from emran.study.training import TRAINING_PAYLOADS, new_estimator, train_online
+from emran.trajectory import WORKSPACE, paper_reference, training_references
+
+__all__ = ["PaperArmSetup"]
+
+
+class PaperArmSetup:
+    """The paper's definitions on the 2-link arm ``name`` (a key of ``TWO_LINK_ARMS``)."""
+
+    PLANTS = PLANT_KINDS
+    """The plants a run may simulate: the analytic model or its MuJoCo twin."""
+    DEFAULT_PLANT = "analytic"
+    PER_JOINT_SURFACE = True
+    """The law's surface is Table II's, joint by joint (the tuners' lambda_2, lambda_3, ...)."""
+    FIXED_GAINS = ()
+    """The controllers whose gains come from the setup, not from a spec: none here."""
+
+    def __init__(self, name: str):
+        if name not in TWO_LINK_ARMS:
+            raise ValueError(f"name: expected one of {sorted(TWO_LINK_ARMS)}, got {name!r}")
+        self.robot = load(name)
+        self.plant_params = TWO_LINK_ARMS[name]()
+        """What the plants are built from (:func:`~emran.study.closed_loop.make_plant`)."""
+        self.model = NominalModel(self.plant_params)
+        self.scenarios = {scenario: sc.uncertainty
+                          for scenario, sc in paper_scenarios(self.plant_params).items()}
+        self.voltage_limit = np.full(self.robot.n_joints, float(self.plant_params.voltage_limit))
+        """U_M per joint, in volts."""
+        self.input_limit = self.voltage_limit / self.plant_params.amplifier_gain
+        """The limit of the amplifier's command, per joint."""
+        self.workspace = WORKSPACE
+        self._sectors = {}
+
+    @property
+    def n_joints(self) -> int:
+        return self.robot.n_joints
+
+    def sector_for(self, uncertainty, dt=DT):
+        """The sector of (32) for ``uncertainty`` at the sampling time ``dt`` (computed once
+        per pair)."""
+        key = (uncertainty, dt)
+        if key not in self._sectors:
+            self._sectors[key] = sector_bounds(self.model, uncertainty, dt)
+        return self._sectors[key]
+
+    def sector(self, scenario):
+        """The sector the controllers designed for ``scenario`` use."""
+        return self.sector_for(self.scenarios[scenario])
+
+    def test_reference(self, duration, dt=DT):
+        """The paper's test reference, ``duration`` s."""
+        return paper_reference(dt, duration=duration)
+
+    def training_reference(self, seed, duration, dt=DT):
+        """One training reference of seed ``seed``."""
+        return training_references(seed, n=1, dt=dt, duration=duration)[0]
+
+    def online_network(self, seed, residual, runs, duration, plant):
+        """The AEKF-EMRAN the reproduction trains online (:func:`~emran.study.training.
+        train_online`): the NN-SMC drives the no-payload arm on ``plant`` along ``runs``
+        training references of ``duration`` s with the protocol's payloads, in the sector of
+        the heaviest; ``residual``: it learns what the time-delay estimate leaves. Returns the
+        estimator (runs = 0: an empty one, a cold start)."""
+        base = self.scenarios["no_payload"]
+        estimator = new_estimator(True, seed, residual=residual)
+        if runs > 0:
+            bounds = self.sector_for(base.replace(payload_mass=max(TRAINING_PAYLOADS)))
+            refs = training_references(seed, n=runs, dt=DT, duration=duration)
+            train_online(estimator, self.model, bounds,
+                         lambda controller, ref, payload: run_closed_loop(
+                             controller, plant, self.plant_params,
+                             base.replace(payload_mass=payload), seed, ref), refs)
+        return estimator
+
+    def spec_controller(self, name, scenario, setting, network=None, seed=0):
+        """A fresh built-in controller ``name`` designed for ``scenario``, with a spec's
+        settings (``setting(key)``, the registered sweep settings) and a copy of ``network``
+        (the NN controllers' trained estimator; ``seed`` unused)."""
+        bounds = self.sector(scenario)
+        if name == BOUNDARY_LAYER_SMC:
+            return ctl.boundary_layer(self.model, bounds, DT, setting("slope"),
+                                      setting("layer_gain"))
+        if name == PID:
+            scale = setting("scale")
+            return ctl.shared_controller(PID if scale == 1.0 else PID_RETUNED, self.model, bounds,
+                                         self.plant_params.voltage_limit, pid_scale=scale)
+        estimator = copy.deepcopy(network) if name in (NN_SMC, TDE_NN_SMC) else None
+        return ctl.shared_controller(name, self.model, bounds, self.plant_params.voltage_limit,
+                                     estimator)
