@@ -88,6 +88,10 @@ class PaperArmSetup:
         estimator (runs = 0: an empty one, a cold start)."""
         base = self.scenarios["no_payload"]
         estimator = new_estimator(True, seed, residual=residual)
+        # the sector of the heaviest training payload: with TRAINING_PAYLOADS = (0,) the
+        # no-payload one, where the reproduction's PaperSetup.train drives the same runs in the
+        # payload scenario's sector; the committed sweeps' networks were trained this way, so
+        # the two stay apart until those sweeps run again
         if runs > 0:
             bounds = self.sector_for(base.replace(payload_mass=max(TRAINING_PAYLOADS)))
             refs = training_references(seed, n=runs, dt=DT, duration=duration)
