@@ -92,7 +92,6 @@ class WinnerUpdate(Part):
     def subproblem(self, v, d, xs, r, L):
         """(w*, P*, H*) of (17): lambda_0 (and A) and the winner r's parameters; the linear part
         alone before any neuron (r < 0)."""
-        bias, W, C, S = _active(v, L)
         if r < 0:
             return (v["linear"].copy(), v["P0"][: d.nl, : d.nl].copy(),
                     rbf.linear_gradient(xs, d.n, d.tail))
