@@ -47,6 +47,8 @@ def test_each_parts_defaults_are_valid_and_a_bad_parameter_is_refused_naming_the
      "InnovationGate: probability must be > 0 and < 1 (or None), got 1.0"),
     (lambda: pt.InnovationGate(probability=None), "InnovationGate: probability must be a"),
     (lambda: pt.DistanceSchedule(start=0.1, end=0.2), "DistanceSchedule: end must be <= start"),
+    (lambda: pt.DistanceSchedule(decay=None),
+     "DistanceSchedule: decay must be a number in (0, 1], got None"),
     (lambda: pt.AbsoluteThresholds(distance=0.0),
      "AbsoluteThresholds: distance must be > 0, got 0.0"),
     (lambda: pt.Network(input_scale=(1.0, -1.0)), "Network: input_scale must be None or"),
@@ -187,6 +189,7 @@ def test_a_file_with_an_array_its_parts_do_not_own_or_without_one_they_do_is_ref
     ({"kind": "kalman"}, "part 'noise' has unknown kind 'kalman'"),
     ({"kind": "vb", "window": 3}, r"part 'noise' \(VariationalNoise\) has unknown parameters"),
     ("vb", "part 'noise' must be an object with a 'kind'"),
+    ({"forgetting": 0.9}, "part 'noise' must be an object with a 'kind'"),
     ({"kind": "vb", "forgetting": 2.0}, "VariationalNoise: forgetting must be"),
 ])
 def test_a_file_whose_parts_are_not_valid_is_refused_as_an_invalid_header(tmp_path, kind,
@@ -278,3 +281,29 @@ def test_the_covariance_is_the_updates_blocks_placed_in_w(case):
             np.testing.assert_array_equal(P[np.ix_(rows, rows)], state["P_blocks"][z])
     else:
         np.testing.assert_array_equal(P, state["P_full"])
+
+
+def test_a_learner_with_input_scales_records_them_and_goes_on_alike(tmp_path):
+    cfg = EMRANConfig.compose(network=pt.Network(input_scale=(2.0, 0.5)), tail=pt.LinearTail())
+    X, Y = legacy_learners.stream(5, 200, 2, 1)
+    net = EMRAN(2, 1, cfg, backend="numpy").partial_fit(X[:100], Y[:100])
+    net.save(tmp_path / "net.npz")
+    loaded = EMRAN.load(tmp_path / "net.npz", backend="numpy")
+    assert loaded.config.input_scale == (2.0, 0.5) and loaded.config.parts == cfg.parts
+    np.testing.assert_array_equal(net.learn_many(X[100:], Y[100:]).predictions,
+                                  loaded.learn_many(X[100:], Y[100:]).predictions)
+
+
+@pytest.mark.parametrize("winner_only", [False, True])
+def test_an_lms_learner_prunes_alike_in_the_reference_and_the_c_step(winner_only):
+    """Platt's LMS with the pruning of (15) on (RAN has none): the LMS part hands the gone
+    neurons' covariance to the update it keeps, in the reference as in the C."""
+    cfg = EMRANConfig.ran(pruning=True, prune_window=5, prune_threshold=0.2,
+                          winner_only=winner_only)
+    X, Y = legacy_learners.stream(6, 400, 2, 1)
+    a, b = EMRAN(2, 1, cfg, backend="numpy"), EMRAN(2, 1, cfg, backend="c")
+    sa, sb = a.learn_many(X, Y), b.learn_many(X, Y)
+    assert sa.pruned.sum() > 0
+    np.testing.assert_array_equal(sa.n_neurons, sb.n_neurons)
+    np.testing.assert_allclose(sa.predictions, sb.predictions, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(a.covariance, b.covariance, rtol=1e-9, atol=1e-12)
