@@ -35,6 +35,17 @@ class Dims(NamedTuple):
         return rbf.block_size(self.m, self.n)
 
 
+def _unit_starts(d, L):
+    """Where each neuron's block [lambda_z, c_z, beta_z] starts in w of (10), (L, 1)."""
+    return d.nl + d.block * np.arange(L)[:, None]
+
+
+def _output_weight_rows(d, L):
+    """Where the output weights sit in w of (10): lambda_0 and A (the linear part), then each
+    neuron's lambda_z, the first n of its block."""
+    return np.r_[np.arange(d.nl), (_unit_starts(d, L) + np.arange(d.n)).ravel()]
+
+
 def _active(v, L):
     return v["bias"], v["weights"][:L], v["centers"][:L], v["widths"][:L]
 
@@ -65,7 +76,7 @@ class WinnerUpdate(Part):
 
     def own_rows(self, d, L):
         """Where each neuron's own block sits in w of (10), (L, block side)."""
-        return d.nl + d.block * np.arange(L)[:, None] + np.arange(d.block)
+        return _unit_starts(d, L) + np.arange(d.block)
 
     def covariance(self, v, d, L):
         """P over w of (10), block-diagonal: the output block, then each neuron's own."""
@@ -149,11 +160,10 @@ class JointOutputUpdate(WinnerUpdate):
         return d.nl + L * d.n
 
     def output_rows(self, d, L):
-        units = d.nl + d.block * np.arange(L)[:, None]
-        return np.r_[np.arange(d.nl), (units + np.arange(d.n)).ravel()]
+        return _output_weight_rows(d, L)
 
     def own_rows(self, d, L):
-        return d.nl + d.block * np.arange(L)[:, None] + np.arange(d.n, d.block)
+        return _unit_starts(d, L) + np.arange(d.n, d.block)
 
     def forget(self, v, d, L, amount):
         rows = np.arange(self.output_size(d, L))
@@ -216,8 +226,7 @@ class FullUpdate(Part):
 
     def forget(self, v, d, L, amount):
         """Widen the variances of every output weight, lambda_0, A and each lambda_z."""
-        units = d.nl + d.block * np.arange(L)[:, None]
-        rows = np.r_[np.arange(d.nl), (units + np.arange(d.n)).ravel()]
+        rows = _output_weight_rows(d, L)
         v["Pf"][rows, rows] += amount
 
     def enlarge(self, v, d, L, p0):
