@@ -229,7 +229,7 @@ class EMRAN:
         self._prune, self._gate = parts["prune"], parts["gate"]
         self._dims = Dims(self._m, self._n, _state.linear_size(self._n, self._m, self._tail),
                           self._tail)
-        self._nl = _state.linear_size(self._n, self._m, self._tail)
+        self._nl = self._dims.nl
         # the most neurons the buffers may ever hold: max_neurons, whose state is checked
         # against the memory limit now, or without one the most that fit in that limit
         need = self._state_bytes(config.max_neurons or _INITIAL_CAPACITY)

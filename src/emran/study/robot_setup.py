@@ -158,8 +158,7 @@ class RobotSetup:
         self.model = nominal_model(self.robot)
         self.n = self.robot.n_joints
         duration = 20.0 if quick else 60.0
-        self.reference = joint_space_reference(self.robot.home, self.robot.q_limits, DT,
-                                               duration)
+        self.reference = self.test_reference(duration)
         self.workspace = reference_workspace(self.robot.home, self.robot.q_limits)
         self.scenarios = robot_scenarios(self.robot, self.model)
         self.bounds = {name: self.bounds_for(unc) for name, unc in self.scenarios.items()}
