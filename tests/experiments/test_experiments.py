@@ -12,6 +12,7 @@ from emran.experiments.runner import SETTLE_SAMPLES
 from emran.metrics import fraction_inside, iae
 from emran.study import controllers as ctl
 from emran.study.closed_loop import DT
+from emran.study.paper_arm import paper_controller
 from emran.study.paper_setup import PaperSetup
 from emran.study.scenarios import SCENARIOS
 from emran.trajectory import paper_reference
@@ -29,7 +30,7 @@ def experiment():
 
 def _controller(exp, name, scenario):
     estimator = ctl.new_network(True, 0) if name == "NN-SMC (cold start)" else None
-    return ctl.shared_controller(name, exp.model, exp.bounds[scenario], exp.params.voltage_limit,
+    return paper_controller(name, exp.model, exp.bounds[scenario], exp.params.voltage_limit,
                                  estimator)
 
 

@@ -12,6 +12,7 @@ import pytest
 from emran.cli import main
 from emran.control import PIDController
 from emran.study import registry
+from emran.study.run import RunSpec
 from emran.study.spaces import Choice
 
 TESTS = Path(__file__).resolve().parent
@@ -100,6 +101,11 @@ def test_an_unknown_controller_is_refused_in_one_line(capsys, tmp_path):
     ({"space": {"kp": [1.0, 2.0, False]}}, "'kp' must be (low, high, log)"),
     ({"sweep_settings": {"kp": (str, "a")}}, "'kp' must be (int or float, default)"),
     ({"network": "AEKF"}, "network: expected None, True or False"),
+    ({"from_sweep": 3}, "from_sweep: expected a callable"),
+    ({"sweep_settings": {"kp": (float, 1.0)}, "sweep_aliases": {"gain": "kd"}},
+     "sweep_aliases: 'gain' -> 'kd' must name a sweep setting"),
+    ({"sweep_settings": {"kp": (float, 1.0), "kd": (float, 1.0)},
+      "sweep_aliases": {"kd": "kp"}}, "sweep_aliases: 'kd' -> 'kp' must name a sweep setting"),
 ])
 def test_a_bad_declaration_is_refused(change, message):
     fields = {"name": "bad", "build": build_pd, **change}
@@ -122,3 +128,26 @@ def test_a_bad_plugin_entry_names_the_variable(monkeypatch):
     monkeypatch.setenv(registry.PLUGINS_ENV, "no_function_here")
     with pytest.raises(ValueError, match="EMRAN_PLUGINS: expected module:function"):
         registry.names()
+
+
+def test_a_sweep_changes_the_settings_its_setup_gives_as_the_kind_declares():
+    pid = registry.get("PID")
+    gains = {"kp": [50.0, 30.0], "ki": [15.0, 10.0], "kd": [1.0, 2.0]}
+    assert pid.swept(gains, {"scale": 2.0}) == {"kp": [100.0, 60.0], "ki": [30.0, 20.0],
+                                                "kd": [2.0, 4.0]}
+    assert pid.swept(gains, {}) == gains  # a setup that fixes the gains gives no values
+    layer = registry.get("Boundary-layer SMC")
+    assert layer.swept({}, {"lambda_c": 5.0, "layer_gain": 9.0}) == {"lambda_c": 5.0,
+                                                                     "layer_gain": 9.0}
+    network = registry.get("NN-SMC")  # its values decide its training, not its law
+    law = {"sliding": {"alpha": 0.9}}
+    assert network.swept(law, {"training_runs": 2}) == law
+    assert TOY.swept({"kp": 1.0, "kd": 2.0}, {"kp": 3.0}) == {"kp": 3.0, "kd": 2.0}
+
+
+def test_a_sweep_setting_under_its_older_name_is_the_same_setting():
+    old = RunSpec("boundary-layer SMC", {"slope": 10.0, "layer_gain": 100.0})
+    assert old == RunSpec("boundary-layer SMC", {"lambda_c": 10.0, "layer_gain": 100.0})
+    assert old.setting("lambda_c") == 10.0
+    with pytest.raises(ValueError, match="a setting under two names"):
+        RunSpec("Boundary-layer SMC", {"slope": 10.0, "lambda_c": 10.0})

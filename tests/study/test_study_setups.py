@@ -8,7 +8,7 @@ import pytest
 from emran.robots import BUILT_IN_ROBOTS, TWO_LINK_ARMS, NominalModel
 from emran.study import setups
 from emran.study.closed_loop import DT
-from emran.study.paper_arm import PaperArmSetup
+from emran.study.paper_arm import PaperArmSetup, paper_controller
 from emran.study.robot_setup import RobotSetup
 from emran.study.run import RunSpec, joint_count
 from emran.study.scenarios import paper_scenarios, sector_bounds
@@ -16,7 +16,7 @@ from emran.trajectory import paper_reference
 
 QUESTIONS = ("plant_params", "model", "scenarios", "voltage_limit", "input_limit", "workspace",
              "n_joints", "sector", "sector_for", "test_reference", "training_reference",
-             "online_network", "spec_controller", "PLANTS", "DEFAULT_PLANT", "FIXED_GAINS",
+             "online_network", "spec_controller", "settings", "PLANTS", "DEFAULT_PLANT", "FIXED_GAINS",
              "PER_JOINT_SURFACE")
 
 
@@ -68,3 +68,20 @@ def test_a_spec_is_checked_against_the_setup_the_registry_gives(monkeypatch):
     with pytest.raises(ValueError, match="the PID takes its gains from the robot"):
         RunSpec("PID", {"scale": 2.0}, robot="siciliano", plant="analytic")
     RunSpec("PID", robot="siciliano", plant="analytic")  # its own gains: accepted
+
+
+def test_the_paper_controllers_are_their_kinds_with_the_papers_settings():
+    arm = setups.setup_for("ericc_like")
+    bounds, limit = arm.sector("payload"), arm.voltage_limit
+    retuned = paper_controller("PID (retuned)", arm.model, bounds, limit, pid_scale=3.0)
+    paper = paper_controller("PID", arm.model, bounds, limit)
+    np.testing.assert_allclose(retuned.kp, 3.0 * paper.kp)
+    np.testing.assert_allclose(paper.kp, [50.0, 30.0])  # Table IV
+    law = paper_controller("SMC", arm.model, bounds, limit)
+    assert law.alpha == 0.95 and law.estimator is None  # Table II
+    with pytest.raises(ValueError, match="pid_scale: required"):
+        paper_controller("PID (retuned)", arm.model, bounds, limit)
+    with pytest.raises(ValueError, match="estimator: 'NN-SMC \\(cold start\\)' needs one"):
+        paper_controller("NN-SMC (cold start)", arm.model, bounds, limit)
+    with pytest.raises(ValueError, match="estimator: 'TDE-SMC' needs none"):
+        paper_controller("TDE-SMC", arm.model, bounds, limit, estimator=object())

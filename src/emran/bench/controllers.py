@@ -54,7 +54,7 @@ from emran.robots import ArmParameters, NominalModel
 from emran.study import controllers as ctl
 from emran.study import registry
 from emran.study.closed_loop import DT, make_plant, run_closed_loop
-from emran.study.controllers import PID_TUNING_SEED, shared_controller
+from emran.study.controllers import PID_TUNING_SEED
 from emran.study.names import (
     BOUNDARY_LAYER_SMC,
     COMPUTED_TORQUE,
@@ -65,6 +65,7 @@ from emran.study.names import (
     TDE_NN_SMC,
     TDE_SMC,
 )
+from emran.study.paper_arm import paper_controller
 from emran.study.scenarios import (
     ACCELERATION_MARGIN,
     SPEED_MARGIN,
@@ -214,7 +215,7 @@ def build(name: str, arm: Arm, bounds, trained: dict, tuned: dict):
         return _tuned(name, arm, bounds, tuned[name])
     network = {NN_SMC: "NN", TDE_NN_SMC: "residual"}.get(name)
     estimator = None if network is None else copy.deepcopy(trained[network])
-    return shared_controller(name, arm.model, bounds, arm.params.voltage_limit, estimator,
+    return paper_controller(name, arm.model, bounds, arm.params.voltage_limit, estimator,
                              tuned.get(PID_RETUNED))
 
 

@@ -25,10 +25,10 @@ from emran.study.controllers import (
     network_config,
     network_in,
     new_network,
-    shared_controller,
     shipped_estimate,
 )
 from emran.study.names import NN_SMC, TDE_SMC
+from emran.study.paper_arm import paper_controller
 
 __all__ = ["checks", "run", "section", "soak"]
 
@@ -115,7 +115,7 @@ def soak(n_samples: int = SOAK_SAMPLES, seed: int = 0, coarse_bounds: bool = Fal
         max_neurons = config.max_neurons
         network = shipped_estimate(new_network(seed=seed, config=config))
     name = controller
-    controller = shared_controller(name, arm.model, bounds, arm.params.voltage_limit, network)
+    controller = paper_controller(name, arm.model, bounds, arm.params.voltage_limit, network)
     controller.reset()
     rng = np.random.default_rng(seed)
     lap = arm.reference.n_samples

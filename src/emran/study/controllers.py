@@ -33,23 +33,20 @@ from emran.control import (
 )
 from emran.control.boundary_layer import uncertainty_gain
 from emran.network import EMRAN, EMRANConfig
-from emran.study.closed_loop import DT
 from emran.study.names import (
     EKF_EMRAN_SMC,
     NN_SMC,
     NN_SMC_COLD,
-    PID,
-    PID_RETUNED,
     SMC,
     TDE_NN_SMC,
     TDE_SMC,
 )
-from emran.study.settings import TABLE2, TABLE4, network_config_of, shipped
+from emran.study.settings import TABLE4, network_config_of, shipped
 
-__all__ = ["PID_GAIN_SCALES", "PID_TUNING_SEED", "PRIORS", "SLIDING_MODE", "SLIDING_MODE_NAMES",
+__all__ = ["PID_GAIN_SCALES", "PID_TUNING_SEED", "PRIORS", "SLIDING_MODE",
            "best_pid_scale", "boundary_layer", "boundary_layer_of", "computed_torque_of",
            "estimate_of", "estimate_prior", "guarded", "network_config", "network_in",
-           "network_prior", "new_network", "pid", "pid_of", "shared_controller",
+           "network_prior", "new_network", "pid", "pid_of", "scaled_gains",
            "shipped_estimate", "sliding_mode", "sliding_mode_of", "time_delay_of",
            "with_prior"]
 
@@ -194,8 +191,19 @@ PID_GAIN_SCALES = (0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
 
 def pid(dt, voltage_limit, scale: float = 1.0) -> PIDController:
     """Table IV's PID with every gain multiplied by ``scale`` (1 = the paper's gains)."""
-    gains = {key: [scale * g for g in gain] for key, gain in TABLE4.items()}
-    return pid_of(None, None, dt, gains, voltage_limit=voltage_limit)
+    return pid_of(None, None, dt, scaled_gains(TABLE4, {"scale": scale}),
+                  voltage_limit=voltage_limit)
+
+
+def scaled_gains(settings: dict, values: dict) -> dict:
+    """A PID's ``settings`` (kp, ki, kd) with every gain multiplied by ``values["scale"]``:
+    the retuning rule's one factor (:func:`best_pid_scale`), a sweep's ``scale``.
+
+    >>> scaled_gains({"kp": [1.0, 2.0], "ki": [0.5], "kd": [3.0]}, {"scale": 2.0})["kp"]
+    [2.0, 4.0]
+    """
+    scale = values["scale"]
+    return {key: [scale * g for g in settings[key]] for key in ("kp", "ki", "kd")}
 
 
 def best_pid_scale(tried: dict) -> float:
@@ -215,40 +223,6 @@ def best_pid_scale(tried: dict) -> float:
     if not usable:
         raise ValueError("tried: no gain factor gave a stable loop")
     return min(usable, key=usable.get)
-
-
-SLIDING_MODE_NAMES = (SMC, NN_SMC, EKF_EMRAN_SMC, NN_SMC_COLD, TDE_NN_SMC)
-"""The controllers that are the sliding mode law of (33) with a given estimator (none: SMC)."""
-
-
-def shared_controller(name: str, model, bounds, voltage_limit: float, estimator=None,
-                      pid_scale: float | None = None):
-    """A fresh controller ``name`` of those ``reproduce``, the benchmarks and the sweeps run
-    with the paper's settings, by the builders of the registered kinds (below).
-
-    One of :data:`SLIDING_MODE_NAMES` (the sliding mode law in sector ``bounds`` with
-    Table II's surface and ``estimator``), ``"TDE-SMC"``, ``"PID"`` (Table IV) or
-    ``"PID (retuned)"`` (Table IV's gains times ``pid_scale``).
-
-    >>> from emran.robots import ArmParameters, NominalModel
-    >>> params = ArmParameters.ericc_like()
-    >>> shared_controller("PID", NominalModel(params), None, params.voltage_limit).kp.shape
-    (2,)
-    """
-    table2 = {"sliding": TABLE2}
-    if name in SLIDING_MODE_NAMES:
-        if (estimator is None) != (name == SMC):
-            raise ValueError(f"estimator: {name!r} needs " + ("none" if name == SMC else "one"))
-        return sliding_mode_of(model, bounds, DT, table2, estimator)
-    if name == TDE_SMC:
-        return time_delay_of(model, bounds, DT, table2)
-    if name == PID:
-        return pid(DT, voltage_limit)
-    if name == PID_RETUNED:
-        if pid_scale is None:
-            raise ValueError("pid_scale: required for 'PID (retuned)'")
-        return pid(DT, voltage_limit, pid_scale)
-    raise ValueError(f"name: unknown controller {name!r}")
 
 
 SLIDING_MODE = (SMC, TDE_SMC, NN_SMC, EKF_EMRAN_SMC, TDE_NN_SMC, NN_SMC_COLD)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 __all__ = ["AEKF_EMRAN_SMC", "BOUNDARY_LAYER_SMC", "COMPUTED_TORQUE", "EKF_EMRAN_SMC", "NN_SMC",
            "NN_SMC_COLD", "OLD_SPELLINGS", "PID", "PID_RETUNED", "SMC", "TDE_NN_SMC",
-           "TDE_SMC"]
+           "TDE_SMC", "VARIANT_OF"]
 
 NN_SMC = "NN-SMC"
 """The paper's controller: the sliding mode law with an AEKF-EMRAN estimate of n(k)."""
@@ -33,6 +33,10 @@ PID_RETUNED = "PID (retuned)"
 """Table IV's gains times the factor chosen on a training reference."""
 AEKF_EMRAN_SMC = "AEKF-EMRAN SMC"
 """Table V's name of the NN-SMC."""
+
+VARIANT_OF = {NN_SMC_COLD: NN_SMC, PID_RETUNED: PID}
+"""The run variants and the registered kind each one is (with other settings or another
+start: an empty network, Table IV's gains times one factor)."""
 
 OLD_SPELLINGS = {BOUNDARY_LAYER_SMC: ("boundary-layer SMC",), COMPUTED_TORQUE: ("computed torque",)}
 """Earlier spellings, which still find their controller (committed sweep specs and results

@@ -6,10 +6,10 @@ The arm's :class:`~emran.robots.ArmParameters` (the analytic plant, or its MuJoC
 (:func:`~emran.study.scenarios.paper_scenarios`) and sectors
 (:func:`~emran.study.scenarios.sector_bounds`), the paper's test reference and the training
 references of :func:`~emran.trajectory.training_references`, and the controllers of the
-reproduction (:func:`~emran.study.controllers.shared_controller`) with the settings a sweep
-spec gives them. It answers the same questions as the n-joint robots' :class:`~emran.study.
-robot_setup.RobotSetup` (:mod:`emran.study.setups` chooses between them), so the run core asks
-a setup and never which kind of robot it has.
+reproduction (:func:`paper_controller`) with the settings a sweep spec gives them. It answers
+the same questions as the n-joint robots' :class:`~emran.study.robot_setup.RobotSetup`
+(:mod:`emran.study.setups` chooses between them), so the run core asks a setup and never which
+kind of robot it has.
 """
 
 from __future__ import annotations
@@ -20,13 +20,15 @@ import numpy as np
 
 from emran.robots import TWO_LINK_ARMS, NominalModel, load
 from emran.study import controllers as ctl
+from emran.study import registry
 from emran.study.closed_loop import DT, PLANT_KINDS, run_closed_loop
-from emran.study.names import BOUNDARY_LAYER_SMC, NN_SMC, PID, PID_RETUNED, TDE_NN_SMC
+from emran.study.names import PID_RETUNED, VARIANT_OF
 from emran.study.scenarios import paper_scenarios, sector_bounds
+from emran.study.settings import paper_settings
 from emran.study.training import TRAINING_PAYLOADS, new_estimator, train_online
 from emran.trajectory import WORKSPACE, paper_reference, training_references
 
-__all__ = ["PaperArmSetup"]
+__all__ = ["PaperArmSetup", "paper_controller"]
 
 
 class PaperArmSetup:
@@ -101,18 +103,42 @@ class PaperArmSetup:
                              base.replace(payload_mass=payload), seed, ref), refs)
         return estimator
 
-    def spec_controller(self, name, scenario, setting, network=None, seed=0):
-        """A fresh built-in controller ``name`` designed for ``scenario``, with a spec's
-        settings (``setting(key)``, the registered sweep settings) and a copy of ``network``
-        (the NN controllers' trained estimator; ``seed`` unused)."""
-        bounds = self.sector(scenario)
-        if name == BOUNDARY_LAYER_SMC:
-            return ctl.boundary_layer(self.model, bounds, DT, setting("slope"),
-                                      setting("layer_gain"))
-        if name == PID:
-            scale = setting("scale")
-            return ctl.shared_controller(PID if scale == 1.0 else PID_RETUNED, self.model, bounds,
-                                         self.plant_params.voltage_limit, pid_scale=scale)
-        estimator = copy.deepcopy(network) if name in (NN_SMC, TDE_NN_SMC) else None
-        return ctl.shared_controller(name, self.model, bounds, self.plant_params.voltage_limit,
-                                     estimator)
+    def settings(self, name):
+        """The settings (the schema of :mod:`emran.study.settings`) controller ``name`` runs
+        with here: the paper's (Tables II and IV), none for a kind the paper has not (a sweep
+        gives them)."""
+        return paper_settings().get(registry.get(name).name, {})
+
+    def spec_controller(self, kind, scenario, values, network=None, seed=0):
+        """A fresh controller of registered ``kind`` designed for ``scenario``, with a sweep's
+        ``values`` (:meth:`~emran.study.registry.ControllerKind.swept`) and a copy of
+        ``network`` (the trained estimate of a kind with a network; ``seed`` unused)."""
+        settings = kind.swept(self.settings(kind.name), values)
+        return kind.build(self.model, self.sector(scenario), DT, settings,
+                          copy.deepcopy(network))
+
+
+def paper_controller(name: str, model, bounds, voltage_limit, estimator=None,
+                     pid_scale: float | None = None):
+    """A fresh controller ``name`` with the paper's settings (:func:`~emran.study.settings.
+    paper_settings`), as ``reproduce`` and the benchmarks run it, built by its registered kind
+    in sector ``bounds`` with input limit ``voltage_limit``: a kind with a network takes
+    ``estimator``, the others none; a run variant (:data:`~emran.study.names.VARIANT_OF`) is
+    its kind (``"PID (retuned)"``: Table IV's gains times ``pid_scale``).
+
+    >>> from emran.study.setups import setup_for
+    >>> arm = setup_for("ericc_like")
+    >>> paper_controller("PID (retuned)", arm.model, arm.sector("payload"), arm.voltage_limit,
+    ...                  pid_scale=2.0).kp.tolist()
+    [100.0, 60.0]
+    """
+    kind = registry.get(VARIANT_OF.get(name, name))
+    if (estimator is None) != (kind.network is None):
+        raise ValueError(f"estimator: {name!r} needs " + ("none" if kind.network is None
+                                                          else "one"))
+    settings = paper_settings()[kind.name]
+    if name == PID_RETUNED:
+        if pid_scale is None:
+            raise ValueError("pid_scale: required for 'PID (retuned)'")
+        settings = ctl.scaled_gains(settings, {"scale": pid_scale})
+    return kind.build(model, bounds, DT, settings, estimator, voltage_limit=voltage_limit)

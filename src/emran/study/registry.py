@@ -86,6 +86,13 @@ class ControllerKind:
         A trial's flat parameters -> the settings ``build`` takes (default: the parameters).
     sweep_settings : mapping or None
         ``{setting: (int or float, default)}`` a sweep spec may give; None: not in sweeps.
+    from_sweep : callable, optional
+        ``from_sweep(settings, values) -> settings``: the settings ``build`` takes when a
+        sweep spec gives ``values`` (every sweep setting, defaults filled in) to a kind whose
+        robot's setup runs it with ``settings``; default: ``values`` replace those keys.
+    sweep_aliases : mapping
+        ``{older name: setting}``: earlier names of sweep settings, which a spec may still use
+        (a committed sweep's spelling).
     network : bool or None
         None without a network; True for an AEKF-EMRAN, False for an EKF-EMRAN (the tuner
         trains it before each trial).
@@ -100,6 +107,8 @@ class ControllerKind:
     space: Mapping = field(default_factory=dict)
     settings_from: Callable | None = None
     sweep_settings: Mapping | None = None
+    from_sweep: Callable | None = None
+    sweep_aliases: Mapping = field(default_factory=dict)
     network: bool | None = None
     nests: str | None = None
     aliases: tuple = ()
@@ -107,7 +116,7 @@ class ControllerKind:
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name.strip():
             raise ValueError(f"name: expected a non-empty string, got {self.name!r}")
-        for what in ("build", "settings_from"):
+        for what in ("build", "settings_from", "from_sweep"):
             value = getattr(self, what)
             if value is not None and not callable(value):
                 raise ValueError(f"{what}: expected a callable, got {value!r}")
@@ -121,6 +130,10 @@ class ControllerKind:
             if not (isinstance(entry, tuple) and len(entry) == 2 and entry[0] in (int, float)):
                 raise ValueError(f"sweep_settings: {key!r} must be (int or float, default), "
                                  f"got {entry!r}")
+        for old, new in dict(self.sweep_aliases).items():
+            if new not in dict(self.sweep_settings or {}) or old in dict(self.sweep_settings):
+                raise ValueError(f"sweep_aliases: {old!r} -> {new!r} must name a sweep setting "
+                                 "under a name that is not one")
         if self.network not in (None, True, False):
             raise ValueError(f"network: expected None, True or False, got {self.network!r}")
 
@@ -131,6 +144,15 @@ class ControllerKind:
     def settings(self, params: dict) -> dict:
         """The settings of a trial's flat ``params``."""
         return dict(params) if self.settings_from is None else self.settings_from(params)
+
+    def swept(self, settings: dict, values: dict) -> dict:
+        """The settings ``build`` takes when a sweep gives ``values`` to this kind, which its
+        setup runs with ``settings`` (see ``from_sweep``); no ``values``: ``settings``."""
+        if not values:
+            return dict(settings)
+        if self.from_sweep is None:
+            return {**settings, **values}
+        return self.from_sweep(settings, values)
 
 
 def _range(entry) -> bool:
@@ -205,10 +227,21 @@ _NETWORK_SWEEP = {"training_runs": (int, 4), "training_duration": (float, 60.0),
 ``training_runs`` training references first (0: a cold start)."""
 _SWEEP = {NN_SMC: _NETWORK_SWEEP, TDE_NN_SMC: _NETWORK_SWEEP, SMC: {}, TDE_SMC: {},
           # the benchmarks' tuning on the training reference (emran.bench.controllers)
-          BOUNDARY_LAYER_SMC: {"slope": (float, 20.0), "layer_gain": (float, 160.0)},
+          BOUNDARY_LAYER_SMC: {"lambda_c": (float, 20.0), "layer_gain": (float, 160.0)},
           PID: {"scale": (float, 1.0)}}
-"""The settings a sweep spec gives each built-in controller (a PID ``scale`` multiplies Table
-IV's gains)."""
+"""The settings a sweep spec gives each built-in controller (a PID ``scale`` multiplies the
+gains its setup runs it with)."""
+_SWEEP_ALIASES = {BOUNDARY_LAYER_SMC: {"slope": "lambda_c"}}
+"""The committed 2-link sweep (``docs/results/sweep-2link``) spells Lambda_c ``slope``."""
+
+
+def _trained_only(settings: dict, values: dict) -> dict:
+    """A networked controller's sweep values say how its network is trained first (the run
+    core reads them); its law runs with its setup's settings."""
+    return settings
+
+
+_FROM_SWEEP = {NN_SMC: _trained_only, TDE_NN_SMC: _trained_only, PID: ctl.scaled_gains}
 
 _BUILDS = {NN_SMC: ctl.sliding_mode_of, EKF_EMRAN_SMC: ctl.sliding_mode_of,
            TDE_NN_SMC: ctl.sliding_mode_of, SMC: ctl.sliding_mode_of, TDE_SMC: ctl.time_delay_of,
@@ -224,6 +257,7 @@ for _name in BUILT_IN:
     register(ControllerKind(
         _name, build=_BUILDS[_name], space=SPACES[_name],
         settings_from=functools.partial(settings_from, _name), sweep_settings=_SWEEP.get(_name),
+        from_sweep=_FROM_SWEEP.get(_name), sweep_aliases=_SWEEP_ALIASES.get(_name, {}),
         network=NETWORKED.get(_name), nests=NESTS.get(_name),
         aliases=OLD_SPELLINGS.get(_name, ())))
 del _name

@@ -55,6 +55,7 @@ from emran.study.names import (
     SMC,
     TDE_NN_SMC,
     TDE_SMC,
+    VARIANT_OF,
 )
 from emran.study.scenarios import ACCELERATION_MARGIN, SCENARIOS, SPEED_MARGIN
 from emran.study.training import training_payloads
@@ -71,6 +72,10 @@ __all__ = ["CONTROLLERS", "RATED_PAYLOADS", "SCENARIOS", "RobotSetup", "accelera
 
 CONTROLLERS = (NN_SMC, SMC, PID, TDE_SMC, TDE_NN_SMC, NN_SMC_COLD,
                COMPUTED_TORQUE, BOUNDARY_LAYER_SMC)
+
+NETWORK_KEYS = {NN_SMC: "AEKF", TDE_NN_SMC: "TDE+AEKF"}
+"""The key of each networked controller's trained network in :meth:`RobotSetup.controller`'s
+``networks``."""
 
 RATED_PAYLOADS = {"ericc_like": 2.0, "siciliano": 2.0, "puma560": 2.5, "panda": 3.0, "ur5": 5.0}
 """kg at the flange: the paper's 2 kg for the 2-link arms; the makers' rated payloads of the
@@ -206,12 +211,13 @@ class RobotSetup:
         """:meth:`train` (``plant``, always the MuJoCo truth here, unread)."""
         return self.train(seed, residual, runs=runs, duration=duration)
 
-    def spec_controller(self, name, scenario, setting, network=None, seed=0):
-        """:meth:`controller` for a spec (``setting`` unread: the gains are the robot's)."""
-        networks = {}
-        if name in (NN_SMC, TDE_NN_SMC):
-            networks = {"AEKF" if name == NN_SMC else "TDE+AEKF": network}
-        return self.controller(name, scenario, networks, seed)
+    def spec_controller(self, kind, scenario, values, network=None, seed=0):
+        """:meth:`controller` for a spec: registered ``kind`` with a sweep's ``values``
+        (:meth:`~emran.study.registry.ControllerKind.swept`; none for the kinds whose gains
+        are the robot's) and a copy of ``network``."""
+        settings = kind.swept(self.settings(kind.name), values)
+        return self._build(kind, scenario, settings,
+                           None if network is None else copy.deepcopy(network))
 
     def bounds_for(self, uncertainty, dt=DT):
         """The sector bounds of ``uncertainty`` over the reference box at the sampling time
@@ -261,14 +267,20 @@ class RobotSetup:
         "TDE+AEKF" to trained networks (copied, so every run starts from the same state)."""
         if name not in CONTROLLERS:
             raise ValueError(f"name must be one of {CONTROLLERS}, got {name!r}")
-        networks = networks or {}
-        estimator = {NN_SMC: lambda: shipped_estimate(copy.deepcopy(networks["AEKF"])),
-                     NN_SMC_COLD: lambda: shipped_estimate(self.new_network(seed)),
-                     TDE_NN_SMC: lambda: shipped_estimate(copy.deepcopy(networks["TDE+AEKF"]),
-                                                          residual=True)}.get(name)
-        kind = registry.get(NN_SMC if name == NN_SMC_COLD else name)
-        return kind.build(self.model, self.bounds[scenario], DT, self.settings(kind.name),
-                          None if estimator is None else estimator(), voltage_limit=self.limit)
+        kind = registry.get(VARIANT_OF.get(name, name))
+        network = None
+        if kind.network is not None:
+            network = (self.new_network(seed) if name == NN_SMC_COLD
+                       else copy.deepcopy((networks or {})[NETWORK_KEYS[kind.name]]))
+        return self._build(kind, scenario, self.settings(kind.name), network)
+
+    def _build(self, kind, scenario, settings, network):
+        """``kind`` for ``scenario`` with ``settings``; ``network`` served as the shipped
+        estimate (its prior and guard; under the time-delay prior for the TDE+NN-SMC)."""
+        estimator = None if network is None else shipped_estimate(
+            network, residual=ctl.estimate_prior(kind.name, {}) == "time_delay")
+        return kind.build(self.model, self.bounds[scenario], DT, settings, estimator,
+                          voltage_limit=self.limit)
 
     def train(self, seed, residual=False, runs=None, duration=None):
         """A fresh AEKF-EMRAN learning online under the NN-SMC (payload scenario's sector) along

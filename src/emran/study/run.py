@@ -28,10 +28,10 @@ import numpy as np
 import emran
 from emran.metrics import control_total_variation, fraction_inside, iae, ise, max_error
 from emran.robots import Uncertainty, load
+from emran.study import controllers as ctl
 from emran.study import registry
 from emran.study.closed_loop import DT, PLANT_KINDS, run_closed_loop
 from emran.study.compiled import CompiledFallback, compiled_supported, simulate_compiled
-from emran.study.names import NN_SMC, TDE_NN_SMC
 from emran.study.setups import setup_class, setup_for
 
 __all__ = ["CELL_NAME", "DIVERGED_ERRORS", "RunSpec", "SETTLE_SAMPLES", "TIMING_COLUMNS", "arm",
@@ -122,7 +122,11 @@ class RunSpec:
 
     def __post_init__(self):
         allowed = _sweep_settings(self.controller)
-        settings = dict(self.settings)
+        aliases = self.kind.sweep_aliases
+        settings = {aliases.get(key, key): value for key, value in dict(self.settings).items()}
+        if len(settings) < len(dict(self.settings)):
+            raise ValueError(f"settings: {self.controller!r} got a setting under two names "
+                             f"({aliases}), got {dict(self.settings)}")
         for key, value in settings.items():
             if key not in allowed:
                 raise ValueError(f"settings: {self.controller!r} takes {sorted(allowed)}, got "
@@ -225,10 +229,11 @@ def _trained(robot: str, plant: str, residual: bool, runs: int, duration: float,
 
 
 def _network_setting(spec: RunSpec):
-    """The cached trained network of an NN controller's ``spec``."""
-    return _trained(spec.robot, spec.plant, spec.kind.name == TDE_NN_SMC,
-                    spec.setting("training_runs"), spec.setting("training_duration"),
-                    spec.setting("training_seed"))
+    """The cached trained network of an NN controller's ``spec`` (under the time-delay prior:
+    learning what the time-delay estimate leaves)."""
+    residual = ctl.estimate_prior(spec.kind.name, {}) == "time_delay"
+    return _trained(spec.robot, spec.plant, residual, spec.setting("training_runs"),
+                    spec.setting("training_duration"), spec.setting("training_seed"))
 
 
 def _sweep_settings(name: str) -> dict:
@@ -246,15 +251,14 @@ def _sweep_settings(name: str) -> dict:
 
 
 def build_controller(spec: RunSpec):
-    """A fresh controller for ``spec`` (a copy of the cached trained network, if any): a
-    built-in one as its robot's setup builds it, any other registered one by its ``build``
-    with the spec's settings (its defaults where the spec gives none)."""
+    """A fresh controller for ``spec``: its registered kind as its robot's setup builds it,
+    with the spec's settings (their defaults where the spec gives none; none for a kind whose
+    gains the setup fixes) and a copy of the cached trained network of a kind with one."""
     kind, setup = spec.kind, arm(spec.robot)
-    if kind.name not in registry.BUILT_IN:
-        settings = {key: spec.setting(key) for key in kind.sweep_settings}
-        return kind.build(setup.model, setup.sector(spec.scenario), DT, settings)
-    network = _network_setting(spec) if kind.name in (NN_SMC, TDE_NN_SMC) else None
-    return setup.spec_controller(kind.name, spec.scenario, spec.setting, network, spec.seed)
+    values = ({} if kind.name in setup.FIXED_GAINS
+              else {key: spec.setting(key) for key in kind.sweep_settings})
+    network = None if kind.network is None else _network_setting(spec)
+    return setup.spec_controller(kind, spec.scenario, values, network, spec.seed)
 
 
 def truth_of(spec: RunSpec) -> Uncertainty:

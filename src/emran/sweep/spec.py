@@ -10,7 +10,7 @@ A spec (``examples/sweep_2link.toml`` is one)::
 
     [[controllers]]
     name = "boundary-layer SMC"
-    settings = { slope = 20.0, layer_gain = 160.0 }   # or settings_file = "tuned.json"
+    settings = { lambda_c = 20.0, layer_gain = 160.0 }   # or settings_file = "tuned.json"
 
     [uncertainty]          # distributions shared by every scenario
     mass_error = { uniform = [-0.1, 0.1] }
