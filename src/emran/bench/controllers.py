@@ -73,7 +73,7 @@ from emran.study.scenarios import (
     scaled_uncertainty,
     sector_bounds,
 )
-from emran.study.training import TRAINING_PAYLOADS, new_estimator, train_online
+from emran.study.training import TRAINING_PAYLOADS, trained_estimator
 from emran.trajectory import (
     PAPER_MAX_ACCELERATION,
     PAPER_MAX_VELOCITY,
@@ -178,13 +178,10 @@ def pretrained_estimator(arm: Arm, residual: bool = False, seed: int = 0, n_refe
     ``training_references(seed)``, the truth ``uncertainty`` (default: no payload) with the
     protocol's payloads, in the sector of the heaviest (from :meth:`Arm.bounds`)."""
     base = arm.scenarios["no_payload"].uncertainty if uncertainty is None else uncertainty
-    estimator = new_estimator(True, seed, residual=residual)
     bounds = arm.bounds(base.replace(payload_mass=max(TRAINING_PAYLOADS)))
-    refs = training_references(seed, n=n_references, dt=DT, duration=duration)
-    train_online(estimator, arm.model, bounds,
-                 lambda controller, ref, payload: arm.run(
-                     controller, base.replace(payload_mass=payload), seed, ref), refs)
-    return estimator
+    return trained_estimator(arm.model, bounds, lambda controller, ref, payload: arm.run(
+        controller, base.replace(payload_mass=payload), seed, ref), seed, residual,
+        n_references, duration)
 
 
 def tuned_settings(name: str, chosen) -> dict:

@@ -25,7 +25,7 @@ from emran.study.closed_loop import DT, PLANT_KINDS, run_closed_loop
 from emran.study.names import PID_RETUNED, VARIANT_OF
 from emran.study.scenarios import paper_scenarios, sector_bounds
 from emran.study.settings import paper_settings
-from emran.study.training import TRAINING_PAYLOADS, new_estimator, train_online
+from emran.study.training import TRAINING_PAYLOADS, trained_estimator
 from emran.trajectory import WORKSPACE, paper_reference, training_references
 
 __all__ = ["PaperArmSetup", "paper_controller"]
@@ -89,19 +89,15 @@ class PaperArmSetup:
         the heaviest; ``residual``: it learns what the time-delay estimate leaves. Returns the
         estimator (runs = 0: an empty one, a cold start)."""
         base = self.scenarios["no_payload"]
-        estimator = new_estimator(True, seed, residual=residual)
         # the sector of the heaviest training payload: with TRAINING_PAYLOADS = (0,) the
         # no-payload one, where the reproduction's PaperSetup.train drives the same runs in the
         # payload scenario's sector; the committed sweeps' networks were trained this way, so
         # the two stay apart until those sweeps run again
-        if runs > 0:
-            bounds = self.sector_for(base.replace(payload_mass=max(TRAINING_PAYLOADS)))
-            refs = training_references(seed, n=runs, dt=DT, duration=duration)
-            train_online(estimator, self.model, bounds,
-                         lambda controller, ref, payload: run_closed_loop(
-                             controller, plant, self.plant_params,
-                             base.replace(payload_mass=payload), seed, ref), refs)
-        return estimator
+        bounds = self.sector_for(base.replace(payload_mass=max(TRAINING_PAYLOADS)))
+        return trained_estimator(
+            self.model, bounds, lambda controller, ref, payload: run_closed_loop(
+                controller, plant, self.plant_params, base.replace(payload_mass=payload), seed,
+                ref), seed, residual, runs, duration)
 
     def settings(self, name):
         """The settings (the schema of :mod:`emran.study.settings`) controller ``name`` runs

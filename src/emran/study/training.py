@@ -11,8 +11,10 @@ import numpy as np
 
 from emran.study import controllers as ctl
 from emran.study.closed_loop import DT
+from emran.trajectory import training_references
 
-__all__ = ["TRAINING_PAYLOADS", "new_estimator", "train_online", "training_payloads"]
+__all__ = ["TRAINING_PAYLOADS", "new_estimator", "train_online", "trained_estimator",
+           "training_payloads"]
 
 TRAINING_PAYLOADS = (0.0,)
 """kg per training reference: every training reference without payload (issue 8 item 7).
@@ -69,3 +71,17 @@ def train_online(estimator, model, bounds, run, references,
         controller = ctl.sliding_mode(model, bounds, DT, estimator=estimator)
         neurons.append(run(controller, ref, payload).n_neurons)
     return np.concatenate(neurons)
+
+
+def trained_estimator(model, bounds, run, seed: int, residual: bool, runs: int,
+                      duration: float):
+    """The shipped AEKF-EMRAN (:func:`new_estimator`, ``residual``: learning what the
+    time-delay estimate leaves) after :func:`train_online` along ``runs`` training references
+    of seed ``seed`` and ``duration`` s, in sector ``bounds`` (the 2-link arm's reference box;
+    ``run`` as there). The protocol of ``emran reproduce``'s sweeps and of the benchmarks.
+    Returns the estimator (runs = 0: an empty one, a cold start)."""
+    estimator = new_estimator(True, seed, residual=residual)
+    if runs > 0:
+        train_online(estimator, model, bounds, run,
+                     training_references(seed, n=runs, dt=DT, duration=duration))
+    return estimator
