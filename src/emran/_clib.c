@@ -103,11 +103,13 @@ static int64_t kernel_code(int code, const emran_net *net)
     return code == EMRAN_E_RANGE ? -5 : -3;
 }
 
-/* One observation on the handle, its counters in the int buffer: the kernels' result code. */
-static int64_t step(handle *h, int64_t *ist, const double *x, const double *y, double *out)
+/* One observation on the handle, its counters in the int buffer, y_hat and e into their (n)
+ * arrays: the kernels' result code. */
+static int64_t step(handle *h, int64_t *ist, const double *x, const double *y, double *y_hat,
+                    double *e)
 {
     counters_in(&h->net, ist, h->where);
-    int code = emran_net_learn(&h->net, x, y, out, out + h->net.cfg.n_outputs);
+    int code = emran_net_learn(&h->net, x, y, y_hat, e);
     counters_out(&h->net, ist, h->where);
     return kernel_code(code, &h->net);
 }
@@ -266,20 +268,68 @@ static PyObject *bind(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
     Py_RETURN_NONE;
 }
 
-/* learn(handle, ist, x, y, out) -> the kernels' result code; out (2, n): y_hat, e. */
-static PyObject *learn(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
+/* The data of `o` if it is exactly the vector a step takes: an ndarray (not a subclass) of
+ * shape (size,), float64, aligned and C-contiguous; NULL, with no exception, otherwise. */
+static const double *exact_vector(PyObject *o, npy_intp size)
+{
+    if (!PyArray_CheckExact(o))
+        return NULL;
+    PyArrayObject *a = (PyArrayObject *)o;
+    if (PyArray_NDIM(a) != 1 || PyArray_DIM(a, 0) != size || PyArray_TYPE(a) != NPY_FLOAT64
+        || !PyArray_IS_C_CONTIGUOUS(a) || !PyArray_ISALIGNED(a))
+        return NULL;
+    return PyArray_DATA(a);
+}
+
+/* learn_one(handle, ist, x, y) -> the fields of a LearnStep (y_hat and e fresh (n,) arrays,
+ * grew, pruned, L, gated), from the result code's layout (grew + 2 gated + 4 pruned + 2^32 L);
+ * the code itself (an int < 0) where the step refused the sample or failed, with the state
+ * unchanged; None where x or y is not exactly an (m,) or (n,) vector of exact_vector, before
+ * anything is learned (the caller converts them and calls again). EMRAN.learn_one's path:
+ * the checks, the result's arrays and the code's decoding done here. */
+static PyObject *learn_one(PyObject *self, PyObject *const *args, Py_ssize_t nargs)
 {
     int64_t *ist;
-    handle *h = begin(args, nargs, 5, "learn(handle, ist, x, y, out)", &ist);
+    handle *h = begin(args, nargs, 4, "learn_one(handle, ist, x, y)", &ist);
     if (!h)
         return NULL;
-    int64_t m = h->net.cfg.n_inputs, n = h->net.cfg.n_outputs;
-    const double *x = array(args[2], NPY_FLOAT64, m, 0, "x");
-    const double *y = x ? array(args[3], NPY_FLOAT64, n, 0, "y") : NULL;
-    double *out = y ? array(args[4], NPY_FLOAT64, 2 * n, 1, "out") : NULL;
-    if (!out)
+    npy_intp n = h->net.cfg.n_outputs;
+    const double *x = exact_vector(args[2], h->net.cfg.n_inputs);
+    const double *y = x ? exact_vector(args[3], n) : NULL;
+    if (!y)
+        Py_RETURN_NONE;
+    PyObject *y_hat = PyArray_SimpleNew(1, &n, NPY_FLOAT64);
+    PyObject *e = y_hat ? PyArray_SimpleNew(1, &n, NPY_FLOAT64) : NULL;
+    PyObject *fields = e ? PyTuple_New(6) : NULL;
+    if (!fields) {
+        Py_XDECREF(y_hat);
+        Py_XDECREF(e);
         return NULL;
-    return PyLong_FromLongLong(step(h, ist, x, y, out));
+    }
+    int64_t code = step(h, ist, x, y, PyArray_DATA((PyArrayObject *)y_hat),
+                        PyArray_DATA((PyArrayObject *)e));
+    if (code < 0) {
+        Py_DECREF(fields);
+        Py_DECREF(y_hat);
+        Py_DECREF(e);
+        return PyLong_FromLongLong(code);
+    }
+    PyObject *pruned = PyLong_FromLongLong((code >> 2) & 0x3FFFFFFF);
+    PyObject *L = pruned ? PyLong_FromLongLong(code >> 32) : NULL;
+    if (!L) {
+        Py_XDECREF(pruned);
+        Py_DECREF(fields);
+        Py_DECREF(y_hat);
+        Py_DECREF(e);
+        return NULL;
+    }
+    PyTuple_SET_ITEM(fields, 0, y_hat);
+    PyTuple_SET_ITEM(fields, 1, e);
+    PyTuple_SET_ITEM(fields, 2, PyBool_FromLong(code & 1));
+    PyTuple_SET_ITEM(fields, 3, pruned);
+    PyTuple_SET_ITEM(fields, 4, L);
+    PyTuple_SET_ITEM(fields, 5, PyBool_FromLong(code & 2));
+    return fields;
 }
 
 /* learn_many(handle, ist, X, Y, start, out, codes, can_grow) -> the next row to learn.
@@ -309,7 +359,7 @@ static PyObject *learn_many(PyObject *self, PyObject *const *args, Py_ssize_t na
         return NULL;
     }
     for (int64_t k = start; k < rows; k++) {
-        codes[k] = step(h, ist, X + k * m, Y + k * n, out + 2 * k * n);
+        codes[k] = step(h, ist, X + k * m, Y + k * n, out + 2 * k * n, out + (2 * k + 1) * n);
         if (codes[k] < 0)
             return PyLong_FromLongLong(k);
         if (can_grow && ist[h->where[0]] == ist[h->where[7]])
@@ -549,7 +599,7 @@ static int64_t smc_step_raw(void *sp, void *hp, int64_t *ist, const double *q, c
  * them, every size the caller's promise (the learner's m, n). */
 static int64_t learn_raw(void *hp, int64_t *ist, const double *x, const double *y, double *out)
 {
-    return step(hp, ist, x, y, out);
+    return step(hp, ist, x, y, out, out + ((handle *)hp)->net.cfg.n_outputs);
 }
 
 static int64_t predict_raw(void *hp, const int64_t *ist, const double *x, double *out)
@@ -565,7 +615,8 @@ static PyMethodDef methods[] = {
      "scratch_memory(ints, floats)"},
     {"bind", (PyCFunction)(void (*)(void))bind, METH_FASTCALL,
      "bind(handle, ints, floats, scale, mem, fs, segments, counts, where)"},
-    {"learn", (PyCFunction)(void (*)(void))learn, METH_FASTCALL, "learn(handle, ist, x, y, out)"},
+    {"learn_one", (PyCFunction)(void (*)(void))learn_one, METH_FASTCALL,
+     "learn_one(handle, ist, x, y)"},
     {"learn_many", (PyCFunction)(void (*)(void))learn_many, METH_FASTCALL,
      "learn_many(handle, ist, X, Y, start, out, codes, can_grow)"},
     {"predict", (PyCFunction)(void (*)(void))predict, METH_FASTCALL,

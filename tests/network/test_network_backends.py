@@ -136,23 +136,61 @@ def _bound():
     return net, net._kernel
 
 
-@pytest.mark.parametrize("argument, bad, error", [
-    ("x", np.zeros(2, dtype=np.float32), r"x must be an aligned C-contiguous float64 array"),
-    ("x", np.zeros(1), r"x must have at least 2 entries, got 1"),
-    ("x", [0.0, 0.0], r"x must be a numpy array"),
-    ("out", np.zeros(3), r"out must have at least 4 entries, got 3"),
-    ("out", np.zeros((2, 4))[:, ::2], r"out must be an aligned C-contiguous writeable float64"),
-    ("ist", np.zeros(3, dtype=np.int64), r"ist is shorter than the handle's slots"),
+def _misaligned(size):
+    raw = np.zeros(8 * size + 1, dtype=np.uint8)
+    return raw[1:].view(np.float64)
+
+
+@pytest.mark.parametrize("argument, bad", [
+    ("x", np.zeros(2, dtype=np.float32)), ("x", np.zeros(1)), ("x", np.zeros(3)),
+    ("x", [0.0, 0.0]), ("x", np.zeros((1, 2))), ("x", np.zeros(4)[::2]),
+    ("x", np.ma.zeros(2)), ("x", _misaligned(2)), ("y", np.zeros(1)), ("y", (0.0, 0.0)),
 ])
-def test_the_extension_checks_each_argument_before_it_steps(argument, bad, error):
+def test_the_extension_steps_only_on_the_exact_vectors_and_leaves_the_rest_to_python(argument,
+                                                                                     bad):
     net, kernel = _bound()
-    args = {"handle": kernel.handle, "ist": net._is, "x": np.zeros(2), "y": np.zeros(2),
-            "out": np.zeros((2, 2))}
-    args[argument] = bad
+    assert not _misaligned(2).flags.aligned
+    args = {"x": np.zeros(2), "y": np.zeros(2), argument: bad}
+    before, state = net._is.copy(), net._fs.copy()
+    assert _clib.learn_one(kernel.handle, net._is, args["x"], args["y"]) is None
+    np.testing.assert_array_equal(net._is, before)
+    np.testing.assert_array_equal(net._fs, state)
+    fields = _clib.learn_one(kernel.handle, net._is, np.zeros(2), np.ones(2))
+    assert len(fields) == 6 and fields[4] == net._is[0] == 1  # grew its first neuron
+    assert fields[2] is True and fields[5] is False and fields[3] == 0
+    np.testing.assert_array_equal(fields[0] + fields[1], np.ones(2))  # y_hat + e = y
+
+
+@pytest.mark.parametrize("args, error", [
+    ((np.zeros(3, dtype=np.int64),), r"ist is shorter than the handle's slots"),
+    ((), r"learn_one\(handle, ist, x, y\)"),
+])
+def test_the_extension_checks_the_handle_and_buffers_before_it_steps(args, error):
+    net, kernel = _bound()
     before = net._is.copy()
     with pytest.raises((TypeError, ValueError), match=error):
-        _clib.learn(*args.values())
+        _clib.learn_one(kernel.handle, *args, *((np.zeros(2), np.zeros(2)) if args else ()))
     np.testing.assert_array_equal(net._is, before)
+
+
+def test_learn_one_converts_what_the_extension_leaves_and_learns_the_same():
+    data = np.random.default_rng(3).normal(size=(40, 4))
+    exact, converted = EMRAN(2, 2, backend="c"), EMRAN(2, 2, backend="c")
+    for row in data:
+        a = exact.learn_one(row[:2].copy(), row[2:].copy())
+        b = converted.learn_one(list(row[:2]), _misaligned_copy(row[2:]))
+        np.testing.assert_array_equal(a.prediction, b.prediction)
+        assert a[2:] == b[2:]
+    np.testing.assert_array_equal(exact.state_arrays()["weights"],
+                                  converted.state_arrays()["weights"])
+    with pytest.raises(ValueError, match=r"x must have shape \(2,\), got \(3,\)"):
+        exact.learn_one(np.zeros(3), np.zeros(2))
+
+
+def _misaligned_copy(values):
+    out = _misaligned(values.size)
+    out[:] = values
+    return out
 
 
 def test_bind_refuses_segments_that_run_past_the_buffer():

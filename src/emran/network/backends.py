@@ -137,8 +137,10 @@ class CBackend:
                         segments, views["counts"], _WHERE)
         self._fs, self._is = fs, ist  # kept alive: the handle points into them
 
-    def learn(self, x, y, out):
-        return self._core.learn(self.handle, self._is, x, y, out)
+    def learn_one(self, x, y):
+        """The fields of a LearnStep, the result code where the step failed, or None where x
+        or y is not exactly the vector the step takes (``_clib.learn_one``)."""
+        return self._core.learn_one(self.handle, self._is, x, y)
 
     def learn_many(self, X, Y, start, out, codes, can_grow):
         return self._core.learn_many(self.handle, self._is, X, Y, start, out, codes, can_grow)

@@ -219,7 +219,7 @@ class EMRAN:
         self.seed = None if seed is None else int(seed)
         self._backend = backend
         self._kernel = backends.make(backend, config, n_inputs, n_outputs)  # None: numpy
-        self._xshape, self._yshape = (self._m,), (self._n,)
+        self._xshape = (self._m,)
         self._tail = config.linear_tail
         self._relative = config.relative_thresholds
         self._joint = config.joint_output_weights
@@ -356,25 +356,27 @@ class EMRAN:
         raises :class:`~emran.network.LearnerRefusal` (a ValueError), a failed filter update
         ArithmeticError; either way the state is unchanged.
         """
-        if (type(x) is not np.ndarray or x.dtype is not _F64 or x.shape != self._xshape
-                or not x.flags.c_contiguous):
-            x = as_vector(x, self._m, "x")
-        if (type(y) is not np.ndarray or y.dtype is not _F64 or y.shape != self._yshape
-                or not y.flags.c_contiguous):
-            y = as_vector(y, self._n, "y")
-        out = np.empty((2, self._n))  # rows y_hat, e: a row costs less than a slice
         if self._kernel is not None:
-            code = self._kernel.learn(x, y, out)
-        else:
-            check_finite(x, "x")
-            check_finite(y, "y")
-            code = self._learn_numpy(x / self._scale, y, out)
+            fields = self._kernel.learn_one(x, y)
+            if fields is None:  # not exactly float64 vectors of the sizes: converted (copies)
+                fields = self._kernel.learn_one(np.array(as_vector(x, self._m, "x")),
+                                                np.array(as_vector(y, self._n, "y")))
+            if type(fields) is int:
+                _raise_for(fields)
+            if fields[4] == self._capacity:
+                self._room_after(fields[4])  # so that the next step has room to grow
+            # tuple.__new__ builds the same LearnStep at about half the cost of its __new__
+            return _new_tuple(LearnStep, fields)
+        x, y = as_vector(x, self._m, "x"), as_vector(y, self._n, "y")
+        check_finite(x, "x")
+        check_finite(y, "y")
+        out = np.empty((2, self._n))  # rows y_hat, e
+        code = self._learn_numpy(x / self._scale, y, out)
         if code < 0:
             _raise_for(code)
         L = code >> 32  # the result code: grew + 2 gated + 4 pruned + 2^32 L
         if L == self._capacity:
-            self._room_after(L)  # so that the next step has room to grow
-        # tuple.__new__ builds the same LearnStep at about half the cost of its __new__
+            self._room_after(L)
         return _new_tuple(LearnStep, (out[0], out[1], code & 1 == 1,
                                       (code >> 2) & 0x3FFFFFFF, L, code & 2 == 2))
 
