@@ -14,7 +14,11 @@ held-out rows, and a stage keeps the candidate with the smallest mean over the t
 2. The growth thresholds (stop 30, PAPER-NOTES 33): with stage 1's filter, E1 in
    {0.25, 0.5, 1} (relative to the noise level, E2 = 0.6 E1 as in ``online()``) and E3 in
    {0.2, 0.35, 0.5, 0.75} (relative to the inputs' spread).
-3. The forgetting at a known change (PAPER-NOTES 33): with the preset, on the payload stream
+3. Pruning (PAPER-NOTES 37): with stages 1 and 2, the pruning of (15) as
+   ``online()`` has it (a unit low for 500 consecutive samples goes), with a window of 5000,
+   or none. Along a trajectory a unit far from the current stretch contributes nothing there,
+   so (15) counts it low while the trajectory is elsewhere.
+4. The forgetting at a known change (PAPER-NOTES 33): with the preset, on the payload stream
    alone, :meth:`EMRAN.forget` of each net at the row where the payload is attached, with an
    amount in {1e-3, 1e-2, 0.1, 1}.
 
@@ -33,6 +37,8 @@ FILTERS = [dict(joint_output_weights=joint, measurement_noise0=r)
            for joint, r in itertools.product((False, True), (0.01, 0.1, 1.0))]
 THRESHOLDS = [dict(error_threshold=e1, rms_threshold=0.6 * e1, distance_threshold=e3)
               for e1, e3 in itertools.product((0.25, 0.5, 1.0), (0.2, 0.35, 0.5, 0.75))]
+PRUNING = [dict(pruning=True, prune_window=500), dict(pruning=True, prune_window=5000),
+           dict(pruning=False)]
 FORGETTING = (1e-3, 1e-2, 0.1, 1.0)
 
 
@@ -60,6 +66,7 @@ def main():
 
     chosen = best(FILTERS, mean_nmse, "filter")
     chosen = {**chosen, **best([{**chosen, **t} for t in THRESHOLDS], mean_nmse, "thresholds")}
+    chosen = {**chosen, **best([{**chosen, **p} for p in PRUNING], mean_nmse, "pruning")}
     preset = EMRANConfig.online(adaptive=False, process_noise0=1e-14,
                                 max_neurons=robot_data.SIZE, **chosen)
     payload = data[2]

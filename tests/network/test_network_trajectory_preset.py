@@ -72,7 +72,7 @@ def test_on_a_robots_trajectory_the_preset_keeps_the_map_the_online_one_forgets(
     assert scores["trajectory"] < 0.3 * scores["online"]
 
 
-@pytest.mark.slow  # the whole procedure, 19 candidates on 3 streams
+@pytest.mark.slow  # the whole procedure, 22 candidates on 3 streams
 @pytest.mark.skipif(not importlib.util.find_spec("pinocchio"), reason="needs the robots extra")
 def test_the_preset_is_the_choice_of_its_written_procedure(capsys):
     """tools/choose_trajectory_preset.py, run on its training streams, chooses the preset's
@@ -86,6 +86,7 @@ def test_the_preset_is_the_choice_of_its_written_procedure(capsys):
                       f"'measurement_noise0': {p.measurement_noise0}, "
                       f"'error_threshold': {p.error_threshold}, "
                       f"'rms_threshold': {p.rms_threshold}, "
-                      f"'distance_threshold': {p.distance_threshold}}} "
+                      f"'distance_threshold': {p.distance_threshold}, "
+                      f"'pruning': {p.pruning}, 'prune_window': {p.prune_window}}} "
                       f"forgetting: {robot_data.FORGETTING}")
     assert (p.adaptive, p.process_noise0) == (False, 1e-14)
