@@ -174,8 +174,10 @@ def _conditions(args) -> int:
     if not (_readme_or_error("conditions", args.readme, *markers)
             and _out_dir_or_error("conditions", out)):
         return 1
-    if args.robot not in TWO_LINK_ARMS:
-        require("pinocchio", "emran conditions --robot")
+    from emran.study.setups import setup_class
+
+    for library in setup_class(args.robot).LIBRARIES:
+        require(library, "emran conditions --robot")
     from emran.experiments.conditions import BASELINE, BUDGETS, grid
 
     budget = BUDGETS["quick" if args.quick else "full"]

@@ -17,7 +17,7 @@ from emran.trajectory import paper_reference
 QUESTIONS = ("plant_params", "model", "scenarios", "voltage_limit", "input_limit", "workspace",
              "n_joints", "sector", "sector_for", "test_reference", "training_reference",
              "online_network", "spec_controller", "settings", "PLANTS", "DEFAULT_PLANT",
-             "FIXED_GAINS", "PER_JOINT_SURFACE")
+             "FIXED_GAINS", "PER_JOINT_SURFACE", "LIBRARIES")
 
 
 def test_each_built_in_robot_has_the_setup_of_its_kind_and_an_unknown_one_is_named():

@@ -187,9 +187,9 @@ def grid(robot: str) -> tuple[tuple, tuple]:
     >>> len(grid("ericc_like")[0]) > len(grid("puma560")[0])
     True
     """
-    from emran.robots.parameters import TWO_LINK_ARMS
+    from emran.study.setups import setup_class
 
-    if robot in TWO_LINK_ARMS:
+    if setup_class(robot).DEFAULT_PLANT == "analytic":  # fast, and with the Stribeck term
         return tuple(CONDITIONS), tuple(e for e in ESTIMATORS if e not in SLOW_ESTIMATORS)
     return N_JOINT_GRID
 

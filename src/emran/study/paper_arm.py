@@ -41,6 +41,8 @@ class PaperArmSetup:
     """The law's surface is Table II's, joint by joint (the tuners' lambda_2, lambda_3, ...)."""
     FIXED_GAINS = ()
     """The controllers whose gains come from the setup, not from a spec: none here."""
+    LIBRARIES = ()
+    """The optional libraries its models need: none (the analytic model is numpy)."""
 
     def __init__(self, name: str):
         if name not in TWO_LINK_ARMS:

@@ -156,6 +156,8 @@ class RobotSetup:
     """The law's surface is one lambda and theta on every joint (:data:`SMC_LAMBDA`, ...)."""
     FIXED_GAINS = (PID, BOUNDARY_LAYER_SMC)
     """The controllers whose gains come from the robot (:meth:`settings`), not from a spec."""
+    LIBRARIES = ("pinocchio",)
+    """The optional libraries its models need (the ``robots`` extra)."""
 
     def __init__(self, robot, quick=False):
         self.robot = load(robot) if isinstance(robot, str) else robot
