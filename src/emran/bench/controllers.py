@@ -206,7 +206,7 @@ def _tuned(name: str, arm: Arm, bounds, chosen):
 def build(name: str, arm: Arm, bounds, trained: dict, tuned: dict):
     """A fresh controller ``name`` for a scenario with sector ``bounds``: the computed torque
     and boundary-layer SMC at their ``tuned`` grid points, the others by
-    :func:`emran.study.controllers.shared_controller` with a copy of the ``trained`` network
+    :func:`emran.study.paper_arm.paper_controller` with a copy of the ``trained`` network
     (``"NN"``, ``"residual"``)."""
     if name in GRIDDED:
         return _tuned(name, arm, bounds, tuned[name])
