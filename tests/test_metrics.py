@@ -158,3 +158,21 @@ def test_paired_comparison_cancels_the_seeds_luck():
 def test_paired_comparison_refuses_unpaired_figures(a, b, name):
     with pytest.raises(ValueError, match=name):
         metrics.paired_comparison(a, b)
+
+
+def test_ratio_interval_by_hand():
+    """The geometric mean of the paired ratios and its t interval on the log scale; b = 0 or
+    a = 0 refused (a ratio of IAE-like figures)."""
+    ratio, low, high = metrics.ratio_interval([2.0, 8.0], [1.0, 2.0])  # ratios 2 and 4
+    assert ratio == pytest.approx(np.sqrt(8.0))  # their geometric mean
+    half = 12.706204736174707 * np.std(np.log([2.0, 4.0]), ddof=1) / np.sqrt(2)  # t_0.975(1)
+    assert (low, high) == pytest.approx((np.sqrt(8) * np.exp(-half), np.sqrt(8) * np.exp(half)))
+    with pytest.raises(ValueError, match="positive"):
+        metrics.ratio_interval([1.0, 0.0], [1.0, 1.0])
+
+
+    with pytest.raises(ValueError, match="positive"):
+        metrics.ratio_interval([1.0, 1.0], [1.0, -1.0])
+    ratio, low, high = metrics.ratio_interval([2.0, 8.0], [1.0, 2.0], level=0.5)
+    half = stats.t.ppf(0.75, 1) * np.std(np.log([2.0, 4.0]), ddof=1) / np.sqrt(2)
+    assert (low, high) == pytest.approx((np.sqrt(8) * np.exp(-half), np.sqrt(8) * np.exp(half)))

@@ -55,11 +55,12 @@ def test_switching_codes_name_the_fault_and_write_nothing(kind, inside):
 
     def run(n_hat, theta=(1.0, 1.0)):
         history, g_prev = np.zeros((law.HIST_ROWS, 2)), np.eye(2)
-        code, _ = LAWS[kind][1](np.ones(2), np.ones(2), g, np.array(n_hat), inside, norm, 0.0,
-                                np.array(theta), True, T, np.full(2, 10.0), out.copy(),
-                                history, g_prev, law.scratch(2))
-        if code:  # a refusal writes neither the history nor g(k-1)
+        code, saturated = LAWS[kind][1](np.ones(2), np.ones(2), g, np.array(n_hat), inside,
+                                        norm, 0.0, np.array(theta), True, T, np.full(2, 10.0),
+                                        out.copy(), history, g_prev, law.scratch(2))
+        if code:  # a refusal writes neither the history nor g(k-1), and clipped nothing
             assert not history.any() and np.array_equal(g_prev, np.eye(2))
+            assert saturated is False
         return code
 
     assert run((0.0, 0.0)) == 0

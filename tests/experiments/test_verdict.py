@@ -49,15 +49,6 @@ def test_the_table_is_the_paired_ratio_of_summed_iae(committed):
     assert worst == sorted(worst, reverse=True)  # the unfavourable first
 
 
-def test_ratio_interval_by_hand():
-    ratio, low, high = ratio_interval([2.0, 8.0], [1.0, 2.0])  # ratios 2 and 4
-    assert ratio == pytest.approx(np.sqrt(8.0))  # their geometric mean
-    half = 12.706204736174707 * np.std(np.log([2.0, 4.0]), ddof=1) / np.sqrt(2)  # t_0.975(1)
-    assert (low, high) == pytest.approx((np.sqrt(8) * np.exp(-half), np.sqrt(8) * np.exp(half)))
-    with pytest.raises(ValueError, match="positive"):
-        ratio_interval([1.0, 0.0], [1.0, 1.0])
-
-
 def test_no_winner_says_the_fixed_estimate_does_as_well(committed):
     results = copy.deepcopy(committed)
     for block in ("table3", "baselines", "table5"):
