@@ -176,3 +176,13 @@ def test_ratio_interval_by_hand():
     ratio, low, high = metrics.ratio_interval([2.0, 8.0], [1.0, 2.0], level=0.5)
     half = stats.t.ppf(0.75, 1) * np.std(np.log([2.0, 4.0]), ddof=1) / np.sqrt(2)
     assert (low, high) == pytest.approx((np.sqrt(8) * np.exp(-half), np.sqrt(8) * np.exp(half)))
+
+
+def test_ratio_interval_takes_any_positive_figures_and_names_a_bad_one():
+    ratio, low, high = metrics.ratio_interval([0.5, 0.25], [1.0, 0.5])  # ratios 1/2, 1/2
+    assert (ratio, low, high) == pytest.approx((0.5, 0.5, 0.5))
+    with pytest.raises(ValueError, match="positive"):
+        metrics.ratio_interval([1.0, 1.0], [1.0, 0.0])
+    for name, args in (("a", ([1.0, np.nan], [1.0, 1.0])), ("b", ([1.0, 1.0], [np.inf, 1.0]))):
+        with pytest.raises(ValueError, match=f"^{name} "):
+            metrics.ratio_interval(*args)

@@ -125,3 +125,23 @@ def test_dob_at_pole_zero_is_exactly_tde():
         previous = n
     with pytest.raises(ValueError, match="pole"):
         DisturbanceObserver.from_pole(2, 1.0, 0.01)
+
+
+def test_the_observer_of_a_pole_records_its_cut_off_and_refuses_a_bad_pole():
+    """from_pole(a) is the observer of f_c = -ln(a) / (2 pi T) (the constructor's inverse);
+    a pole outside [0, 1), or not a number, is refused naming it."""
+    dob = DisturbanceObserver.from_pole(2, 0.5, 0.01)
+    assert dob.cutoff == pytest.approx(math.log(2.0) / (2 * math.pi * 0.01), rel=1e-15)
+    assert DisturbanceObserver(2, dob.cutoff, 0.01).pole == pytest.approx(0.5, rel=1e-15)
+    assert DisturbanceObserver.from_pole(2, 0.0, 0.01).cutoff == math.inf
+    for bad in (True, "0.5", -0.1, 1.0, math.nan):
+        with pytest.raises(ValueError, match="pole must be a number in"):
+            DisturbanceObserver.from_pole(2, bad, 0.01)
+
+
+@pytest.mark.parametrize("estimator", [SecondOrderDelayEstimator(2),
+                                       DisturbanceObserver(2, 1.0, 0.01)],
+                         ids=["second-order TDE", "observer"])
+def test_a_non_finite_measurement_is_refused_naming_y(estimator):
+    with pytest.raises(ValueError, match="^y "):
+        estimator.learn_one(np.zeros(6), [np.nan, 0.0])
