@@ -199,8 +199,9 @@ def scaled_gains(settings: dict, values: dict) -> dict:
     """A PID's ``settings`` (kp, ki, kd) with every gain multiplied by ``values["scale"]``:
     the retuning rule's one factor (:func:`best_pid_scale`), a sweep's ``scale``.
 
-    >>> scaled_gains({"kp": [1.0, 2.0], "ki": [0.5], "kd": [3.0]}, {"scale": 2.0})["kp"]
-    [2.0, 4.0]
+    >>> gains = scaled_gains({"kp": [1.0, 2.0], "ki": [0.5], "kd": [3.0]}, {"scale": 2.0})
+    >>> gains["kp"] == [2.0, 4.0] and gains["kd"] == [6.0]
+    True
     """
     scale = values["scale"]
     return {key: [scale * g for g in settings[key]] for key in ("kp", "ki", "kd")}

@@ -126,9 +126,10 @@ def paper_controller(name: str, model, bounds, voltage_limit, estimator=None,
 
     >>> from emran.study.setups import setup_for
     >>> arm = setup_for("ericc_like")
-    >>> paper_controller("PID (retuned)", arm.model, arm.sector("payload"), arm.voltage_limit,
-    ...                  pid_scale=2.0).kp.tolist()
-    [100.0, 60.0]
+    >>> pid = paper_controller("PID (retuned)", arm.model, arm.sector("payload"),
+    ...                        arm.voltage_limit, pid_scale=2.0)
+    >>> pid.kp.tolist() == [100.0, 60.0]  # Table IV's Kp times 2
+    True
     """
     kind = registry.get(VARIANT_OF.get(name, name))
     if (estimator is None) != (kind.network is None):
