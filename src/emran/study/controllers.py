@@ -45,8 +45,8 @@ from emran.study.settings import TABLE4, network_config_of, shipped
 
 __all__ = ["PID_GAIN_SCALES", "PID_TUNING_SEED", "PRIORS", "SLIDING_MODE",
            "best_pid_scale", "boundary_layer", "boundary_layer_of", "computed_torque_of",
-           "estimate_of", "estimate_prior", "guarded", "network_config", "network_in",
-           "network_prior", "new_network", "pid", "pid_of", "scaled_gains",
+           "estimate_of", "estimate_prior", "guarded", "learns_residual", "network_config",
+           "network_in", "network_prior", "new_network", "pid", "pid_of", "scaled_gains",
            "shipped_estimate", "sliding_mode", "sliding_mode_of", "time_delay_of",
            "with_prior"]
 
@@ -105,10 +105,20 @@ def network_prior(settings: dict) -> str:
     return prior
 
 
+def learns_residual(name: str) -> bool:
+    """Whether controller ``name``'s network learns what the time-delay estimate leaves by
+    definition, whatever its settings: the TDE+NN-SMC's (its prior the time-delay map).
+
+    >>> learns_residual("TDE+NN-SMC"), learns_residual("NN-SMC")
+    (True, False)
+    """
+    return name == TDE_NN_SMC
+
+
 def estimate_prior(name: str, settings: dict) -> str:
-    """The prior of controller ``name``'s network: the TDE+NN-SMC's is the time-delay map by
-    definition, the others' their settings' (:func:`network_prior`)."""
-    return "time_delay" if name == TDE_NN_SMC else network_prior(settings)
+    """The prior of controller ``name``'s network: the time-delay map for a controller that
+    :func:`learns_residual` by definition, the others' their settings' (:func:`network_prior`)."""
+    return "time_delay" if learns_residual(name) else network_prior(settings)
 
 
 def guarded(settings: dict) -> bool:

@@ -280,7 +280,7 @@ class RobotSetup:
         """``kind`` for ``scenario`` with ``settings``; ``network`` served as the shipped
         estimate (its prior and guard; under the time-delay prior for the TDE+NN-SMC)."""
         estimator = None if network is None else shipped_estimate(
-            network, residual=ctl.estimate_prior(kind.name, {}) == "time_delay")
+            network, residual=ctl.learns_residual(kind.name))
         return kind.build(self.model, self.bounds[scenario], DT, settings, estimator,
                           voltage_limit=self.limit)
 

@@ -231,7 +231,7 @@ def _trained(robot: str, plant: str, residual: bool, runs: int, duration: float,
 def _network_setting(spec: RunSpec):
     """The cached trained network of an NN controller's ``spec`` (under the time-delay prior:
     learning what the time-delay estimate leaves)."""
-    residual = ctl.estimate_prior(spec.kind.name, {}) == "time_delay"
+    residual = ctl.learns_residual(spec.kind.name)
     return _trained(spec.robot, spec.plant, residual, spec.setting("training_runs"),
                     spec.setting("training_duration"), spec.setting("training_seed"))
 
