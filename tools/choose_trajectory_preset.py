@@ -18,7 +18,11 @@ held-out rows, and a stage keeps the candidate with the smallest mean over the t
    ``online()`` has it (a unit low for 500 consecutive samples goes), with a window of 5000,
    or none. Along a trajectory a unit far from the current stretch contributes nothing there,
    so (15) counts it low while the trajectory is elsewhere.
-4. The forgetting at a known change (PAPER-NOTES 33): with the preset, on the payload stream
+4. The tail's degree (PAPER-NOTES 38): with stages 1 to 3, the tail's inputs chi (degree 1)
+   or chi and its products chi_j chi_k (degree 2). A robot's inverse dynamics has such
+   products (the Coriolis terms qd_j qd_k, the inertia's q_j qdd_k near a posture), and the
+   batch quadratic ridge of the benchmark is far below its linear one.
+5. The forgetting at a known change (PAPER-NOTES 33): with the preset, on the payload stream
    alone, :meth:`EMRAN.forget` of each net at the row where the payload is attached, with an
    amount in {1e-3, 1e-2, 0.1, 1}.
 
@@ -39,6 +43,7 @@ THRESHOLDS = [dict(error_threshold=e1, rms_threshold=0.6 * e1, distance_threshol
               for e1, e3 in itertools.product((0.25, 0.5, 1.0), (0.2, 0.35, 0.5, 0.75))]
 PRUNING = [dict(pruning=True, prune_window=500), dict(pruning=True, prune_window=5000),
            dict(pruning=False)]
+TAILS = [dict(tail_degree=1), dict(tail_degree=2)]
 FORGETTING = (1e-3, 1e-2, 0.1, 1.0)
 
 
@@ -67,6 +72,7 @@ def main():
     chosen = best(FILTERS, mean_nmse, "filter")
     chosen = {**chosen, **best([{**chosen, **t} for t in THRESHOLDS], mean_nmse, "thresholds")}
     chosen = {**chosen, **best([{**chosen, **p} for p in PRUNING], mean_nmse, "pruning")}
+    chosen = {**chosen, **best([{**chosen, **t} for t in TAILS], mean_nmse, "tail")}
     preset = EMRANConfig.online(adaptive=False, process_noise0=1e-14,
                                 max_neurons=robot_data.SIZE, **chosen)
     payload = data[2]

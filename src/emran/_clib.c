@@ -143,7 +143,7 @@ static const double *rows_of(PyObject *o, int64_t width, npy_intp *rows, const c
 
 static int config_from(emran_net_config *c, PyObject *ints, PyObject *floats)
 {
-    const int64_t *i = array(ints, NPY_INT64, 20, 0, "ints");
+    const int64_t *i = array(ints, NPY_INT64, 21, 0, "ints");
     const double *f = i ? array(floats, NPY_FLOAT64, 20, 0, "floats") : NULL;
     if (!f)
         return -1;
@@ -153,7 +153,7 @@ static int config_from(emran_net_config *c, PyObject *ints, PyObject *floats)
     c->winner_only = i[7]; c->adaptive = i[8]; c->lms = i[9]; c->pruning = i[10];
     c->schedule = i[11]; c->vb = i[12]; c->gated = i[13]; c->gate_patience = i[14];
     c->linear_tail = i[15]; c->relative_thresholds = i[16]; c->scale_window = i[17];
-    c->joint_output_weights = i[18]; c->tail_per_output = i[19];
+    c->joint_output_weights = i[18]; c->tail_per_output = i[19]; c->tail_degree = i[20];
     c->error_threshold = f[0]; c->rms_threshold = f[1]; c->distance_threshold = f[2];
     c->distance_max = f[3]; c->distance_min = f[4]; c->distance_decay = f[5];
     c->prune_threshold = f[6]; c->overlap = f[7]; c->p0 = f[8]; c->measurement_noise0 = f[9];

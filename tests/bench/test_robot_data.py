@@ -165,6 +165,56 @@ def test_a_row_told_the_change_has_a_verdict_of_its_own_and_stays_out_of_the_str
     assert "no worse: met" in told and "below it: met" in told
 
 
+@pytest.mark.parametrize("simpler, says", [(0.02, "**the simpler method is as good**"),
+                                            (0.05, "**the simpler method is as good**"),
+                                            (0.2, "the units add to it")])
+def test_the_verdict_sets_the_best_row_beside_the_simpler_method_and_says_which_wins(simpler,
+                                                                                    says):
+    """The quadratic tail alone (PAPER-NOTES 38): never the best EMRAN row, always named beside
+    it; a tie goes to the simpler method."""
+    rows = {**_rows(0.05, 0.08, 0.1), "tail alone": {"kind": "simpler", "test_nmse": simpler}}
+    text = verdict("S", "recorded", rows)
+    assert "**EMRAN** test nMSE 0.05" in text
+    assert text.endswith(f"tail alone {simpler:.3g} ({says}).")
+
+
+def test_the_verdicts_open_with_how_often_the_simpler_method_is_as_good():
+    def rows(ours, simpler, us):
+        return {"EMRAN": {"kind": "ours", "test_nmse": ours, "us_per_sample": us},
+                "tail alone": {"kind": "simpler", "test_nmse": simpler, "us_per_sample": 10.0}}
+    results = {"A": {"recorded": rows(0.03, 0.02, 40.0), "shuffled": rows(0.03, 0.04, 20.0)},
+               "B": {"recorded": rows(0.05, 0.05, 30.0)}}
+    (line,) = robot_data.simpler_summary(results)
+    assert line.startswith("- **A simpler method is as good on 2 of 3 streams:**")
+    assert "costs 3x its time a sample (median)" in line
+    assert robot_data.simpler_summary({"A": {"recorded": _rows(0.05, 0.08, 0.1)}}) == []
+
+
+def test_a_told_row_is_not_set_beside_the_simpler_method():
+    rows = {**_rows(0.4, 0.08, 0.1), "EMRAN told": {"kind": "told", "test_nmse": 0.05},
+            "tail alone": {"kind": "simpler", "test_nmse": 0.06}}
+    assert "tail alone" not in verdict("S", "recorded", rows, kind="told")
+    assert "tail alone 0.06" in verdict("S", "recorded", rows)
+
+
+def test_the_tail_alone_row_grows_no_unit_and_is_the_trajectory_presets_quadratic_tail():
+    rng = np.random.default_rng(3)
+    X = rng.uniform(-1, 1, (300, 2))
+    Y = np.c_[X[:, 0] * X[:, 1], np.sin(3 * X[:, 0])]
+    stream = held_out("s", X, Y)
+    rows = {name: make() for name, kind, make in robot_data.roster(stream, None, peers=False)
+            if kind == "simpler"}
+    assert list(rows) == ["the quadratic tail alone (no units), one per joint"]
+    model = rows["the quadratic tail alone (no units), one per joint"]
+    model.learn_many(X, Y)
+    assert [net.n_neurons for net in model.nets] == [0, 0]
+    assert [net.config.tail_degree for net in model.nets] == [2, 2]
+    # the product x0 x1 is one of its features (a linear map of x explains none of it): in
+    # one pass, all but the prior's shrinkage of it
+    residual = model.nets[0].predict_many(X)[:, 0] - Y[:, 0]
+    assert np.mean(residual**2) < 0.1 * np.var(Y[:, 0])
+
+
 def test_only_a_stream_that_changes_has_the_told_row():
     X = np.zeros((50, 2))
     kinds = [[kind for _, kind, _ in robot_data.roster(stream, None, peers=False)]

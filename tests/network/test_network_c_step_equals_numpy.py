@@ -56,6 +56,20 @@ CASES = {
     "vb-gated-three": (EMRANConfig.paper(noise_estimator="vb", gate_probability=0.6,
                                          gate_patience=2, **TIGHT), 2, 3),
     "full-aekf-three": (EMRANConfig.mran(adaptive=True, max_neurons=4, **TIGHT), 2, 3),
+    # the quadratic tail (PAPER-NOTES 38): its products in H, in the prediction and in every
+    # covariance layout of the tail (one block, the joint output block, one block per output,
+    # the full P), with three inputs so that f has products of distinct inputs on the scale
+    "quadratic-winner-vb": (EMRANConfig.paper(noise_estimator="vb", linear_tail=True,
+                                              tail_degree=2, **TIGHT), 3, 2),
+    "quadratic-trajectory": (EMRANConfig.trajectory(tail_degree=2, max_neurons=6,
+                                                    input_scale=(2.0, 0.5, 1.5), **TIGHT), 3, 1),
+    "quadratic-per-output": (EMRANConfig.online(tail_per_output=True, tail_degree=2,
+                                                **TIGHT), 3, 3),
+    "quadratic-full-gated": (EMRANConfig.mran(adaptive=True, linear_tail=True, tail_degree=2,
+                                              gate_probability=0.6, gate_patience=2,
+                                              max_neurons=4, **TIGHT), 3, 2),
+    "quadratic-lms": (EMRANConfig.ran(linear_tail=True, tail_degree=2, max_neurons=4,
+                                      learning_rate=0.01, **TIGHT), 3, 1),
 }
 
 

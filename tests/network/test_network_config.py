@@ -12,6 +12,7 @@ import pytest
 
 from emran import EMRANConfig
 from emran.network.config import DEFAULT_CAPACITY
+from emran.network.parts import LinearTail
 
 # Table I of the paper (section IV), read off the paper's text, and the settings the
 # docstring gives the paper's configuration (AEKF-EMRAN, winner strategy, constant E3).
@@ -164,6 +165,18 @@ def test_the_named_choices_and_their_combinations():
                     dict(joint_output_weights=True)):
         with pytest.raises(ValueError, match="tail_per_output needs linear_tail=True"):
             EMRANConfig(**{"linear_tail": True, "tail_per_output": True, **changes})
+
+
+def test_the_tail_degree_is_one_or_two_and_needs_the_tail():
+    assert EMRANConfig(linear_tail=True, tail_degree=2).tail_degree == 2
+    assert EMRANConfig().tail_degree == 1  # without the tail the degree reads nothing
+    for bad in (0, 3, 2.0, True, "2"):
+        with pytest.raises(ValueError, match=r"^tail_degree must be an integer in \[1, 2\], "):
+            EMRANConfig(linear_tail=True, tail_degree=bad)
+    with pytest.raises(ValueError, match="tail_degree=2 needs linear_tail=True"):
+        EMRANConfig(tail_degree=2)
+    part = EMRANConfig.compose(tail=LinearTail(degree=2)).tail
+    assert part == LinearTail(degree=2) and part.settings()["tail_degree"] == 2
 
 
 def test_the_decaying_schedule_needs_its_minimum_below_its_maximum():

@@ -47,6 +47,7 @@ CONFIGS = {
                                              process_noise_ratio=1e-2),
     "online-joint": EMRANConfig.online(joint_output_weights=True, prune_window=5,
                                        prune_threshold=0.05),
+    "trajectory": EMRANConfig.trajectory(prune_window=5, prune_threshold=0.05),
     "online-tail-per-output": EMRANConfig.online(tail_per_output=True, prune_window=5,
                                                  prune_threshold=0.05),
 }
@@ -131,7 +132,7 @@ def test_config_presets_and_json_round_trip():
 
 # ---------------------------------------------------------------- save / load
 @pytest.mark.parametrize("name", ["paper", "mran", "ran", "paper-tail", "mran-aekf-tail",
-                                  "mran-relative", "joint", "online-joint"])
+                                  "mran-relative", "joint", "online-joint", "trajectory"])
 @pytest.mark.parametrize("backend", ["c", "numpy"])
 def test_save_load_continues_bit_identically(tmp_path, name, backend):
     N = 120 if backend == "numpy" else 400
@@ -389,7 +390,8 @@ def test_a_tail_file_holds_the_tail_and_a_tail_off_file_does_not(tmp_path):
             assert int(f["format_version"]) == FORMAT_VERSION
             assert ("tail" in f.files) == tail
             recorded = json.loads(str(f["meta"]))["parts"]["tail"]
-            assert recorded == ({"kind": "linear", "per_output": False} if tail else None)
+            assert recorded == ({"kind": "linear", "per_output": False, "degree": 1} if tail
+                                else None)
         assert_same_state(net, EMRAN.load(tmp_path / "net.npz"))
 
 

@@ -22,10 +22,11 @@ def trained(config, backend="c", rows=300):
 
 def output_rows(net):
     """Where lambda_0, A and each lambda_z sit in w (the linear part first), by hand: the
-    linear part is n (1 + m) long with the tail, then each neuron's block
-    [lambda_z (n), c_z (m), beta_z]."""
+    linear part is n (1 + mt) long with the tail (mt = m, or m + m (m + 1) / 2 with the
+    quadratic tail), then each neuron's block [lambda_z (n), c_z (m), beta_z]."""
     n, m = net.n_outputs, net.n_inputs
-    nl = n * (1 + m) if net.config.linear_tail else n
+    mt = m if net.config.tail_degree == 1 else m + m * (m + 1) // 2
+    nl = n * (1 + mt) if net.config.linear_tail else n
     b = n + m + 1
     return np.r_[np.arange(nl), [nl + z * b + i for z in range(net.n_neurons)
                                  for i in range(n)]]

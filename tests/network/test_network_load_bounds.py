@@ -139,8 +139,8 @@ def test_an_uncapped_file_with_more_neurons_than_memory_allows_is_refused(tmp_pa
 @pytest.mark.parametrize("config", [
     EMRANConfig.paper(), EMRANConfig.online(), EMRANConfig.mran(), EMRANConfig.ran(),
     EMRANConfig.paper(joint_output_weights=True, linear_tail=True),
-    EMRANConfig.paper(max_neurons=None, distance_threshold=0.05),
-], ids=["paper", "online", "mran", "ran", "joint-tail", "uncapped"])
+    EMRANConfig.paper(max_neurons=None, distance_threshold=0.05), EMRANConfig.trajectory(),
+], ids=["paper", "online", "mran", "ran", "joint-tail", "uncapped", "trajectory"])
 def test_every_presets_saved_learner_loads_and_goes_on_alike(tmp_path, config):
     X, Y = stream(2, 400, 3, 2)
     net = EMRAN(3, 2, config, seed=1).partial_fit(X[:300], Y[:300])

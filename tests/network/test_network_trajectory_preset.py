@@ -25,20 +25,31 @@ def tail_alone(config):
     return config.replace(error_threshold=1e12)
 
 
-def test_with_r_and_q_held_the_linear_part_is_the_ridge_solution_in_any_order():
+def quadratic_features(X):
+    """[1, x, and the products x_j x_k for j <= k, row by row], for three inputs, written out
+    (PAPER-NOTES 38)."""
+    x0, x1, x2 = X.T
+    return np.c_[np.ones(len(X)), X, x0 * x0, x0 * x1, x0 * x2, x1 * x1, x1 * x2, x2 * x2]
+
+
+@pytest.mark.parametrize("degree", [1, 2])
+@pytest.mark.parametrize("backend", ["c", "numpy"])
+def test_with_r_and_q_held_the_linear_part_is_the_ridge_solution_in_any_order(degree, backend):
     """Recursive least squares with prior P(0) = p0 I and noise R gives the ridge solution
-    w = (A^T A / R + I / p0)^-1 A^T y / R, A = [1, x], whatever the order of the rows."""
+    w = (A^T A / R + I / p0)^-1 A^T y / R, A = [1, f(x)], whatever the order of the rows: f(x)
+    = x, or with the preset's quadratic tail x and its products."""
     X, Y = trajectory_stream()
-    cfg = tail_alone(EMRANConfig.trajectory())
-    A = np.c_[np.ones(len(X)), X]
+    cfg = tail_alone(EMRANConfig.trajectory(tail_degree=degree))
+    A = quadratic_features(X)[:, : 4 if degree == 1 else 10]
     R, p0 = cfg.measurement_noise0, cfg.p0
-    ridge = np.linalg.solve(A.T @ A / R + np.eye(4) / p0, A.T @ Y[:, 0] / R)
+    ridge = np.linalg.solve(A.T @ A / R + np.eye(A.shape[1]) / p0, A.T @ Y[:, 0] / R)
     order = np.random.default_rng(1).permutation(len(X))
     for rows in (np.arange(len(X)), order):
-        net = EMRAN(3, 1, cfg).partial_fit(X[rows], Y[rows])
+        net = EMRAN(3, 1, cfg, backend=backend).partial_fit(X[rows], Y[rows])
         assert net.n_neurons == 0
         np.testing.assert_allclose(np.r_[net.bias, net.tail.ravel()], ridge, rtol=1e-6,
                                    atol=1e-9)
+        np.testing.assert_allclose(net.predict(X)[:, 0], A @ ridge, rtol=1e-6, atol=1e-9)
 
 
 def test_an_r_estimated_online_makes_the_one_pass_fit_depend_on_the_order():
@@ -72,7 +83,7 @@ def test_on_a_robots_trajectory_the_preset_keeps_the_map_the_online_one_forgets(
     assert scores["trajectory"] < 0.3 * scores["online"]
 
 
-@pytest.mark.slow  # the whole procedure, 22 candidates on 3 streams
+@pytest.mark.slow  # the whole procedure, 24 candidates on 3 streams
 @pytest.mark.skipif(not importlib.util.find_spec("pinocchio"), reason="needs the robots extra")
 def test_the_preset_is_the_choice_of_its_written_procedure(capsys):
     """tools/choose_trajectory_preset.py, run on its training streams, chooses the preset's
@@ -87,6 +98,7 @@ def test_the_preset_is_the_choice_of_its_written_procedure(capsys):
                       f"'error_threshold': {p.error_threshold}, "
                       f"'rms_threshold': {p.rms_threshold}, "
                       f"'distance_threshold': {p.distance_threshold}, "
-                      f"'pruning': {p.pruning}, 'prune_window': {p.prune_window}}} "
+                      f"'pruning': {p.pruning}, 'prune_window': {p.prune_window}, "
+                      f"'tail_degree': {p.tail_degree}}} "
                       f"forgetting: {robot_data.FORGETTING}")
     assert (p.adaptive, p.process_noise0) == (False, 1e-14)

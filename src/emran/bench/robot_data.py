@@ -51,6 +51,13 @@ Protocol, fixed before any figure was looked at:
   when it grasps would. No peer is told, so that row has a verdict of its own and the
   stream's verdict leaves it out. A drift test that finds the change unaided is not built:
   the two tried failed on stationary streams (PAPER-NOTES 33).
+- Stop 36 gave the tail the inputs' products (``tail_degree=2``, PAPER-NOTES 38), chosen for
+  the trajectory preset by a fourth stage of the same procedure on the seed-1 streams. The
+  preset before it stays as the row "linear tail". The quadratic tail is a feature no peer
+  has, so beside it stands a simpler method made of it: "the tail alone", recursive least
+  squares on the same quadratic features with no unit ever grown (the batch quadratic
+  floor's model, learned in one pass). Each verdict says whether EMRAN's units beat it; where
+  they do not, the simpler method is as good and the verdict says so.
 """
 
 from __future__ import annotations
@@ -86,10 +93,13 @@ torque along the stream."""
 STEADY = {"drift_gain": 0.0, "process_noise0": 1e-8}
 """The preset's changes in the "without drift model" row: q held at a negligible 1e-8 instead of
 driven by the whiteness test of the innovations (PAPER-NOTES 30)."""
-FORGETTING = 0.1
+NEVER_GROWS = 1e12
+"""E1 of the "tail alone" row: no error is that large, so no unit grows (the tail learns
+alone)."""
+FORGETTING = 1.0
 """What each net forgets (:meth:`EMRAN.forget`) at a change it is told of, in the "told the
 change" rows; chosen by ``tools/choose_trajectory_preset.py`` on a training stream
-(PAPER-NOTES 33)."""
+(PAPER-NOTES 33; 1.0 since the quadratic tail, PAPER-NOTES 38)."""
 PEER_GRID = {"opensmc RBF-ELM": {"n_hidden": SIZE},
              "river KNNRegressor": {"n_neighbors": 5, "window_size": 200},
              "river HoeffdingAdaptiveTree": {"grace_period": 200}}
@@ -272,18 +282,26 @@ def _raw_range(unit, scale):
 
 def roster(stream, scale, peers=True):
     """(name, kind, make) of every learner set beside each other on ``stream``; kind is
-    "ours", "diagnosis" (a row added after the first results, left out of the verdicts),
+    "ours", "simpler" (the trajectory preset's quadratic tail with no unit: a simpler method,
+    to which the verdicts compare EMRAN's best row), "diagnosis" (a row added after the first
+    results, left out of the verdicts),
     "told" (on a stream that changes: told when, which no peer is; a verdict of its own),
     "peer" (with ``peers``) or "batch"."""
     m, n = stream.X.shape[1], stream.Y.shape[1]
     preset = EMRANConfig.online(max_neurons=SIZE)
     steady = preset.replace(**STEADY)
     trajectory = EMRANConfig.trajectory(max_neurons=SIZE)
+    linear = trajectory.replace(tail_degree=1)
+    tail_alone = trajectory.replace(error_threshold=NEVER_GROWS)
     out = [("EMRAN online, one net", "ours", lambda: _emran(preset, m, n, False)),
            ("EMRAN online, one net, tail per output", "ours", lambda: _emran(
                preset.replace(tail_per_output=True), m, n, False)),
            ("EMRAN online, one net per joint", "ours", lambda: _emran(preset, m, n, True)),
            ("EMRAN trajectory, one net per joint", "ours", lambda: _emran(trajectory, m, n, True)),
+           ("EMRAN trajectory, linear tail, one net per joint", "ours",
+            lambda: _emran(linear, m, n, True)),
+           ("the quadratic tail alone (no units), one per joint", "simpler",
+            lambda: _emran(tail_alone, m, n, True)),
            ("EMRAN online, one net, raw units", "ours",
             lambda: _Raw(EMRAN(m, n, preset, seed=0), scale)),
            ("Standardized(EMRAN online), raw units", "ours",
@@ -385,7 +403,37 @@ def verdict(stream_name, order, rows, kind="ours") -> str:
         ok = ours[best]["test_nmse"] < floor["test_nmse"]
         parts.append(f"batch linear floor {floor['test_nmse']:.3g} (below it: "
                      f"{'met' if ok else '**missed**'})")
+    for name, row in rows.items():
+        if row["kind"] == "simpler" and kind == "ours":  # the told rows know more than it
+            wins = ours[best]["test_nmse"] < row["test_nmse"]
+            parts.append(f"{name} {row['test_nmse']:.3g} (" + (
+                "the units add to it" if wins else "**the simpler method is as good**") + ")")
     return "; ".join(parts) + "."
+
+
+def simpler_summary(results) -> list[str]:
+    """The verdicts' first line, the unfavourable one: on how many streams the simpler method
+    (the quadratic tail alone) is as good as the best EMRAN row, and at what share of its
+    cost; ``results`` is :func:`run`'s {stream: {order: rows}}. Empty without the row."""
+    pairs = []
+    for orders in results.values():
+        for rows in orders.values():
+            simpler = [row for row in rows.values() if row["kind"] == "simpler"]
+            ours = [row for row in rows.values() if row["kind"] == "ours"]
+            if simpler and ours:
+                pairs.append((min(ours, key=lambda row: row["test_nmse"]), simpler[0]))
+    if not pairs:
+        return []
+    as_good = sum(simpler["test_nmse"] <= best["test_nmse"] for best, simpler in pairs)
+    cost = float(np.median([best["us_per_sample"] / simpler["us_per_sample"]
+                            for best, simpler in pairs]))
+    return [f"- **A simpler method is as good on {as_good} of {len(pairs)} streams:** the "
+            "quadratic tail alone (recursive least squares on the tail's features, no unit "
+            "grown) scores no worse than EMRAN's best row there, and EMRAN's best row costs "
+            f"{cost:.2g}x its time a sample (median). On these arms' inverse dynamics the "
+            "quadratic map carries the fit and 50 units a joint in 18-21 inputs add little to "
+            "it; EMRAN's lead over the equal-size peers below is its quadratic tail's, which "
+            "no peer has (PAPER-NOTES 38)."]
 
 
 def _cell(value, digits=3):
@@ -457,5 +505,5 @@ def run(quick=False, peers=True, progress=None, sarcos_path=None):
         verdicts.append(verdict(stream.name, stream.order, rows))
         if any(row["kind"] == "told" for row in rows.values()):
             verdicts.append(verdict(stream.name, stream.order, rows, kind="told"))
-    text = ["### Verdicts", "", *verdicts, "", *text]
+    text = ["### Verdicts", "", *simpler_summary(data), *verdicts, "", *text]
     return Section("Robot data: inverse dynamics as a robot streams it", "\n".join(text), data)

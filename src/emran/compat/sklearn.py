@@ -32,7 +32,7 @@ process_noise_window, winner_only, max_neurons, update_rule, learning_rate, prun
 measurement_noise_floor, process_noise_floor, width_floor, input_scale, noise_estimator, \
 noise_forgetting, drift_gain, drift_smoothing, gate_probability, gate_patience, \
 linear_tail, relative_thresholds, scale_window, joint_output_weights, \
-process_noise_ratio, tail_per_output : optional
+process_noise_ratio, tail_per_output, tail_degree : optional
         The :class:`~emran.network.EMRANConfig` field of that name (symbol, equation and range
         are documented there). None, the default, keeps the base's value; to set a field
         to None where the base has a value (``distance_decay``, ``max_neurons``,
@@ -86,7 +86,8 @@ process_noise_ratio, tail_per_output : optional
                  noise_forgetting=None, drift_gain=None, drift_smoothing=None,
                  gate_probability=None, gate_patience=None, linear_tail=None,
                  relative_thresholds=None, scale_window=None, joint_output_weights=None,
-                 process_noise_ratio=None, tail_per_output=None, n_passes=1, seed=None):
+                 process_noise_ratio=None, tail_per_output=None, tail_degree=None, n_passes=1,
+                 seed=None):
         self.config = config
         self.error_threshold = error_threshold
         self.rms_threshold = rms_threshold
@@ -125,6 +126,7 @@ process_noise_ratio, tail_per_output : optional
         self.joint_output_weights = joint_output_weights
         self.process_noise_ratio = process_noise_ratio
         self.tail_per_output = tail_per_output
+        self.tail_degree = tail_degree
         self.n_passes = n_passes
         self.seed = seed
 

@@ -64,8 +64,10 @@ CFG_I = 17
 
 
 def linear_size(n, m, tail):
-    """Floats of the linear part: lambda_0 (n), and A (n, m) with the linear tail."""
-    return n * (1 + m) if tail else n
+    """Floats of the linear part: lambda_0 (n), and A (n, mt) with a tail of width ``tail``
+    (0: none; True: the linear tail, mt = m)."""
+    mt = m if tail is True else int(tail)
+    return n * (1 + mt)
 
 
 def output_block_size(n, m, capacity, tail, joint):

@@ -35,7 +35,8 @@ BACKENDS = ("c", "numpy")
 INT_FIELDS = ("n_inputs", "n_outputs", "max_neurons", "rms_window", "prune_window",
               "measurement_noise_window", "process_noise_window", "winner_only", "adaptive",
               "lms", "pruning", "schedule", "vb", "gated", "gate_patience", "linear_tail",
-              "relative_thresholds", "scale_window", "joint_output_weights", "tail_per_output")
+              "relative_thresholds", "scale_window", "joint_output_weights", "tail_per_output",
+              "tail_degree")
 FLOAT_FIELDS = ("error_threshold", "rms_threshold", "distance_threshold", "distance_max",
                 "distance_min", "distance_decay", "prune_threshold", "overlap", "p0",
                 "measurement_noise0", "process_noise0", "measurement_noise_floor",
@@ -78,7 +79,7 @@ def c_settings(config, n_inputs: int, n_outputs: int, capacity: int) -> dict:
         linear_tail=int(config.linear_tail), relative_thresholds=int(config.relative_thresholds),
         scale_window=config.scale_window,
         joint_output_weights=int(config.joint_output_weights),
-        tail_per_output=int(config.tail_per_output),
+        tail_per_output=int(config.tail_per_output), tail_degree=int(config.tail_degree),
         process_noise_ratio=(math.inf if config.process_noise_ratio is None
                              else config.process_noise_ratio))
     return {**{k: int(values[k]) for k in INT_FIELDS},
@@ -91,7 +92,7 @@ def memory_bytes(config, n_inputs: int, n_outputs: int, capacity: int) -> int:
 
     >>> from emran.network import EMRANConfig
     >>> memory_bytes(EMRANConfig.paper(), 6, 2, 12)
-    13600
+    13624
     """
     core = clib.extension()
     if core is None:

@@ -125,6 +125,13 @@ class EMRANConfig:
         terms between outputs that the winner's shared centre and width bring, as
         PAPER-NOTES 13 drops those between units. A departure, off in every preset
         (PAPER-NOTES 31).
+    tail_degree : int
+        1 or 2, with the linear tail: the degree of the tail's inputs f(chi). 1 is chi (A of
+        shape (n, m)); 2 adds the products chi_j chi_k, j <= k (A of shape (n, m + m (m + 1)
+        / 2)), a quadratic map learned by the same filter, still linear in A: the
+        Coriolis products of the joint velocities, the inertia's products of positions and
+        accelerations are such terms of a robot's inverse dynamics. A departure
+        (PAPER-NOTES 38).
     process_noise_ratio : float or None
         kappa^2 > 0 of the "vb" estimator: q is kept <= kappa^2 times the mean of the R it
         holds (and <= p0), so the filter's steady gain on a random walk, about
@@ -185,6 +192,7 @@ class EMRANConfig:
     joint_output_weights: bool = False
     process_noise_ratio: float | None = _VB.ratio
     tail_per_output: bool = False
+    tail_degree: int = 1
 
     def __post_init__(self):
         # each setting against its one declared constraint (parts.SETTINGS), then the rules
@@ -206,6 +214,9 @@ class EMRANConfig:
             raise ValueError("tail_per_output needs linear_tail=True, winner_only=True, "
                              "update_rule='ekf' and joint_output_weights=False (it splits the "
                              "winner strategy's covariance block of the linear tail)")
+        if self.tail_degree != 1 and not self.linear_tail:
+            raise ValueError(f"tail_degree={self.tail_degree!r} needs linear_tail=True (it is "
+                             "the degree of the tail's inputs)")
 
     @classmethod
     def compose(cls, **parts):
@@ -332,11 +343,15 @@ class EMRANConfig:
         """The preset for streams whose inputs follow a trajectory, such as a robot's joint
         states -> torques: a global map learned in one pass, whatever order the regions come
         in (PAPER-NOTES 32). :meth:`online` with a fixed EKF (R = 0.1 and q = 1e-14 held: no
-        noise estimator, no drift model), the output weights and the linear tail in one
-        block (``joint_output_weights``, PAPER-NOTES 22), at most 50 neurons, and growth at
-        half the error (E1 = 0.5 sigma, E2 = 0.3 sigma) and a wider distance (E3 = 0.5 s):
-        a trajectory stays long where the fit is good enough for ``online()``'s E1 and
-        leaves 40 % of the units ungrown (PAPER-NOTES 33).
+        noise estimator, no drift model), the output weights and the tail in one block
+        (``joint_output_weights``, PAPER-NOTES 22), at most 50 neurons, growth at half the
+        error (E1 = 0.5 sigma, E2 = 0.3 sigma) and a wider distance (E3 = 0.5 s): a
+        trajectory stays long where the fit is good enough for ``online()``'s E1 and leaves
+        40 % of the units ungrown (PAPER-NOTES 33); and a quadratic tail (``tail_degree=2``,
+        PAPER-NOTES 38): a robot's torques hold products of its joint states (the Coriolis
+        terms, the inertia near a posture), which a few local units in 18-21 inputs cannot
+        cover. Its price is the tail's block: m + m (m + 1) / 2 inputs (252 for 21), whose
+        covariance each step updates whole, some 1-2 ms a sample for seven joints.
 
         Why: along a trajectory consecutive innovations are correlated because the inputs
         move slowly, not because the function drifts. The "vb" drift model reads that as
@@ -353,13 +368,15 @@ class EMRANConfig:
         >>> cfg = EMRANConfig.trajectory()
         >>> cfg.adaptive, cfg.joint_output_weights, cfg.measurement_noise0, cfg.max_neurons
         (False, True, 0.1, 50)
-        >>> cfg.error_threshold, cfg.rms_threshold, cfg.distance_threshold
-        (0.5, 0.3, 0.5)
+        >>> cfg.error_threshold, cfg.rms_threshold, cfg.distance_threshold, cfg.tail_degree
+        (0.5, 0.3, 0.5, 2)
         """
         base = dict(adaptive=False, process_noise0=1e-14, measurement_noise0=0.1,
                     joint_output_weights=True, max_neurons=50, error_threshold=0.5,
-                    rms_threshold=0.3, distance_threshold=0.5)
-        return cls.online(**{**base, **changes})
+                    rms_threshold=0.3, distance_threshold=0.5, tail_degree=2)
+        # composed from its parts, so that the settings no part reads (the "vb" estimator's,
+        # with the noise held) hold their defaults, as a learner file read back has them
+        return cls.compose(**cls.online(**{**base, **changes}).parts)
 
     @classmethod
     def mran(cls, **changes):

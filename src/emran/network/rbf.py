@@ -5,10 +5,13 @@ Parameters are laid out as the vector w of (10)::
     w = [lambda_0, lambda_1, c_1, beta_1, ..., lambda_L, c_L, beta_L]
 
 so each neuron owns a block of ``n + m + 1`` entries (n outputs, m inputs). With the linear
-tail (PAPER-NOTES 19) y = lambda_0 + A x + sum of units, and A (n, m) follows lambda_0 row by
-row: w = [lambda_0, A_1., ..., A_n., lambda_1, c_1, beta_1, ...].
+tail (PAPER-NOTES 19) y = lambda_0 + A f(x) + sum of units, and A (n, mt) follows lambda_0 row by
+row: w = [lambda_0, A_1., ..., A_n., lambda_1, c_1, beta_1, ...]. The tail's inputs f(x) are x
+(mt = m) or, with the quadratic tail, x and its products x_j x_k, j <= k (mt = m + m (m + 1) / 2,
+PAPER-NOTES 38): :func:`tail_features`.
 Shapes: ``x`` (m,), ``centers`` (L, m), ``widths`` (L,), ``weights`` (L, n), ``bias`` (n,),
-``tail`` (n, m) or None (no tail).
+``tail`` (n, mt) or None (no tail). A ``tail`` argument that is not an array is the tail's
+width mt (0 or False: no tail; True: the linear tail, mt = m).
 """
 
 import numpy as np
@@ -17,6 +20,34 @@ import numpy as np
 def block_size(n_inputs, n_outputs):
     """Number of parameters of one neuron, ``n + m + 1`` (lambda_z, c_z, beta_z)."""
     return n_outputs + n_inputs + 1
+
+
+def tail_inputs(n_inputs, degree):
+    """mt, the width of the tail's inputs f(chi): m for degree 1, m + m (m + 1) / 2 for 2.
+
+    >>> tail_inputs(3, 1), tail_inputs(3, 2)
+    (3, 9)
+    """
+    return n_inputs if degree == 1 else n_inputs + n_inputs * (n_inputs + 1) // 2
+
+
+def tail_features(x, width):
+    """f(chi), the tail's inputs of a tail ``width`` wide: chi (width m), or chi then its
+    products chi_j chi_k for j <= k, row by row of the upper triangle (PAPER-NOTES 38).
+
+    >>> tail_features(np.array([2.0, 3.0]), 5)
+    array([2., 3., 4., 6., 9.])
+    """
+    m = x.shape[0]
+    if width == m:
+        return x
+    j, k = np.triu_indices(m)
+    return np.concatenate([x, x[j] * x[k]])
+
+
+def _width(tail, m):
+    """The tail's width mt from a ``tail`` argument that is not an array (see the module)."""
+    return m if tail is True else int(tail)
 
 
 def hidden_outputs(x, centers, widths):
@@ -39,7 +70,7 @@ def predict(x, bias, weights, centers, widths, tail=None):
     ...         np.zeros(0), tail=np.array([[0.5]]))
     array([2.])
     """
-    linear = bias if tail is None else bias + tail @ x  # PAPER-NOTES 19: + A x
+    linear = bias if tail is None else bias + tail @ tail_features(x, tail.shape[1])  # + A f(x)
     return linear + hidden_outputs(x, centers, widths) @ weights  # (1)
 
 
@@ -71,7 +102,7 @@ def neuron_gradient(x, weight, center, width):
 
 def linear_gradient(x, n, tail):
     """Block of H for the linear part [lambda_0, A], shape (l, n): I for lambda_0 and, with the
-    ``tail``, dy_i/dA_ij = x_j (PAPER-NOTES 19).
+    ``tail`` (its width), dy_i/dA_ij = f_j(x) (PAPER-NOTES 19, 38).
 
     >>> linear_gradient(np.array([2.0, 3.0]), 1, True)
     array([[1.],
@@ -80,13 +111,14 @@ def linear_gradient(x, n, tail):
     """
     blocks = [np.eye(n)]  # dy/dlambda_0 = I
     if tail:
-        blocks.append(np.kron(np.eye(n), x[:, None]))  # row i m + j, column i: x_j
+        f = tail_features(x, _width(tail, x.shape[0]))
+        blocks.append(np.kron(np.eye(n), f[:, None]))  # row i mt + j, column i: f_j(x)
     return np.vstack(blocks)
 
 
 def parameter_gradient(x, weights, centers, widths, tail=False):
     """Gradient H of (12) for the full vector w of (10), shape (l + L (n + m + 1), n), with
-    l = n, or n (1 + m) with the ``tail``.
+    l = n, or n (1 + mt) with the ``tail`` (its width).
 
     >>> parameter_gradient(np.zeros(1), np.zeros((0, 2)), np.zeros((0, 1)), np.zeros(0))
     array([[1., 0.],
@@ -100,8 +132,8 @@ def parameter_gradient(x, weights, centers, widths, tail=False):
 
 def same_output(n_outputs, n_inputs):
     """Mask of the linear part's covariance entries between parameters of one output (the
-    per-output blocks of PAPER-NOTES 31), shape (l, l) for [lambda_0, A] with the tail:
-    lambda_0i and A_i (row i of A) belong to output i.
+    per-output blocks of PAPER-NOTES 31), shape (l, l) for [lambda_0, A] with the tail
+    (``n_inputs``: its width mt): lambda_0i and A_i (row i of A) belong to output i.
 
     >>> same_output(2, 1).astype(int)
     array([[1, 0, 1, 0],
@@ -122,15 +154,16 @@ def pack_parameters(bias, weights, centers, widths, tail=None):
 
 def unpack_parameters(w, n_inputs, n_outputs, tail=False):
     """Inverse of :func:`pack_parameters`: ``(bias, weights, centers, widths, A)``, A of shape
-    (n, m), or None without the ``tail``.
+    (n, mt), or None without the ``tail`` (its width).
 
     >>> b, W, C, s, A = unpack_parameters(np.arange(5.0), 2, 1)
     >>> b, W, C, s, A
     (array([0.]), array([[1.]]), array([[2., 3.]]), array([4.]), None)
     """
     n, m = n_outputs, n_inputs
-    nl = n * (1 + m) if tail else n
-    A = w[n:nl].reshape(n, m).copy() if tail else None
+    mt = _width(tail, m)
+    nl = n * (1 + mt)
+    A = w[n:nl].reshape(n, mt).copy() if tail else None
     blocks = w[nl:].reshape(-1, block_size(m, n))
     return (w[:n].copy(), blocks[:, :n].copy(), blocks[:, n : n + m].copy(),
             blocks[:, n + m].copy(), A)

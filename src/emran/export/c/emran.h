@@ -115,6 +115,8 @@ typedef struct {
                                   block with [lambda_0, A] (PAPER-NOTES 22) */
     int64_t tail_per_output;   /* 1 (linear_tail, winner_only, EKF, not joint): the linear
                                   part's covariance one block per output (PAPER-NOTES 31) */
+    int64_t tail_degree;       /* 1, or 2 (linear_tail): the tail's inputs are chi, or chi and
+                                  its products chi_j chi_k, j <= k (PAPER-NOTES 38) */
     double error_threshold;    /* E1 of (4), >= 0 */
     double rms_threshold;      /* E2 of (5), >= 0 */
     double distance_threshold; /* E3 of (6), > 0 */

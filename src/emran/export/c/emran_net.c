@@ -100,6 +100,7 @@ emran_net_config emran_net_config_paper(int64_t n_inputs, int64_t n_outputs, int
     c.scale_window = 1000;
     c.joint_output_weights = 0;
     c.tail_per_output = 0;
+    c.tail_degree = 1;
     c.process_noise_ratio = EMRAN_INF;
     c.input_scale = 0;
     return c;
@@ -161,6 +162,7 @@ int emran_net_config_check(const emran_net_config *c, const char **field)
     NEED(c->tail_per_output == 0
          || (c->tail_per_output == 1 && c->linear_tail && c->winner_only && !c->lms
              && !c->joint_output_weights), "tail_per_output");
+    NEED(c->tail_degree == 1 || (c->tail_degree == 2 && c->linear_tail), "tail_degree");
     NEED(c->process_noise_ratio > 0.0, "process_noise_ratio"); /* +inf: no ceiling; NaN fails */
     if (!bad && c->input_scale) {
         for (int64_t j = 0; j < c->n_inputs; j++)
@@ -179,10 +181,36 @@ done:
 /* b = n + m + 1: a neuron's parameters [lambda_z, c_z, beta_z] (10). */
 static int64_t block(const emran_net_config *c) { return c->n_outputs + c->n_inputs + 1; }
 
-/* l: lambda_0's n doubles, and A's n m with the linear tail (PAPER-NOTES 19). */
+/* mt: the tail's inputs f(chi), m of them, or m + m (m + 1) / 2 with degree 2 (PAPER-NOTES 38);
+ * 0 without the tail. */
+static int64_t tail_width(const emran_net_config *c)
+{
+    int64_t m = c->n_inputs;
+    return !c->linear_tail ? 0 : c->tail_degree == 2 ? m + m * (m + 1) / 2 : m;
+}
+
+/* l: lambda_0's n doubles, and A's n mt with the tail (PAPER-NOTES 19). */
 static int64_t linear_size(const emran_net_config *c)
 {
-    return c->linear_tail ? c->n_outputs * (1 + c->n_inputs) : c->n_outputs;
+    return c->n_outputs * (1 + tail_width(c));
+}
+
+/* t + A_i f(chi) for output i's row A_i (mt) of the tail, chi_j = x_j / scale_j (scale NULL:
+ * x is chi): f(chi) = chi, then with degree 2 the products chi_j chi_k for j <= k, row by row
+ * of the upper triangle (emran.network.rbf.tail_features; PAPER-NOTES 19, 38), summed in
+ * that order. */
+static double add_tail(const emran_net_config *c, const double *A, const double *x,
+                       const double *scale, double t)
+{
+    int64_t m = c->n_inputs, a = m;
+    for (int64_t j = 0; j < m; j++)
+        t += A[j] * (scale ? x[j] / scale[j] : x[j]); /* (1) + A chi */
+    for (int64_t j = 0; c->tail_degree == 2 && j < m; j++) {
+        double xj = scale ? x[j] / scale[j] : x[j];
+        for (int64_t k = j; k < m; k++)
+            t += A[a++] * (xj * (scale ? x[k] / scale[k] : x[k])); /* + A_jk chi_j chi_k */
+    }
+    return t;
 }
 
 /* A neuron's own block in winner mode: b, or m + 1 ([c_z, beta_z]) with the joint output
@@ -222,7 +250,8 @@ static int64_t stats_size(const emran_net_config *c)
 static int64_t work_doubles(const emran_net_config *c)
 {
     int64_t n = c->n_outputs, m = c->n_inputs, C = c->max_neurons, nu = step_size(c);
-    return m + 2 * C + 3 * n + nu + 3 * nu * n + nu * nu + 5 * n * n + 10 * n + 3 + 2 * m;
+    return m + 2 * C + 3 * n + nu + 3 * nu * n + nu * nu + 5 * n * n + 10 * n + 3 + m
+           + tail_width(c);
 }
 
 /* Doubles of the state and of one step's scratch, and the int64s of the pruning counters and
@@ -356,8 +385,7 @@ int emran_net_predict(const emran_net *net, const double *x, double *out)
     for (int64_t i = 0; i < n; i++) {
         double t = net->linear[i];
         if (c->linear_tail)
-            for (int64_t j = 0; j < m; j++)
-                t += net->linear[n + i * m + j] * (x[j] / net->scale[j]); /* (1) + A x */
+            t = add_tail(c, net->linear + n + i * tail_width(c), x, net->scale, t);
         out[i] = t;
     }
     for (int64_t z = 0; z < L; z++) {
@@ -622,38 +650,38 @@ static void covariance_gradient(const emran_net *net, const double *P, const dou
                                 double *U)
 {
     const emran_net_config *c = &net->cfg;
-    int64_t n = c->n_outputs, m = c->n_inputs, nl = linear_size(c);
+    int64_t n = c->n_outputs, m = c->n_inputs, mt = tail_width(c), nl = linear_size(c);
     int64_t j0 = c->tail_per_output ? nl : 0; /* rows below j0: the per-output tail blocks' */
     const double *Pt = net->P0;
     for (int64_t j = 0; j < j0 * n; j++)
         U[j] = 0.0; /* (P H)[j, col] = 0 and H[j, col] = 0 for col != j's output */
-    for (int64_t i = 0; j0 > 0 && i < n; i++) { /* output i's block: rows tail_index(i, 0 .. m) */
-        int64_t a0 = tail_start(i, n, m), r = 0;
+    for (int64_t i = 0; j0 > 0 && i < n; i++) { /* output i's block: rows tail_index(i, 0 .. mt) */
+        int64_t a0 = tail_start(i, n, mt), r = 0;
         /* four rows at a time: four independent sums, each in the order of one row's */
-        for (; r + 3 <= m; r += 4) {
-            const double *p0 = Pt + tail_index(i, r, n, m) * nl, *p1 = Pt + (a0 + r) * nl;
+        for (; r + 3 <= mt; r += 4) {
+            const double *p0 = Pt + tail_index(i, r, n, mt) * nl, *p1 = Pt + (a0 + r) * nl;
             const double *p2 = p1 + nl, *p3 = p2 + nl;
             double h0 = H[i * n + i];
-            double t0 = q * H[tail_index(i, r, n, m) * n + i] + p0[i] * h0;
+            double t0 = q * H[tail_index(i, r, n, mt) * n + i] + p0[i] * h0;
             double t1 = q * H[(a0 + r) * n + i] + p1[i] * h0;
             double t2 = q * H[(a0 + r + 1) * n + i] + p2[i] * h0;
             double t3 = q * H[(a0 + r + 2) * n + i] + p3[i] * h0;
-            for (int64_t k = a0; k < a0 + m; k++) {
+            for (int64_t k = a0; k < a0 + mt; k++) {
                 double h = H[k * n + i];
                 t0 += p0[k] * h;
                 t1 += p1[k] * h;
                 t2 += p2[k] * h;
                 t3 += p3[k] * h;
             }
-            U[tail_index(i, r, n, m) * n + i] = t0;
+            U[tail_index(i, r, n, mt) * n + i] = t0;
             U[(a0 + r) * n + i] = t1;
             U[(a0 + r + 1) * n + i] = t2;
             U[(a0 + r + 2) * n + i] = t3;
         }
-        for (; r <= m; r++) {
-            int64_t j = tail_index(i, r, n, m);
+        for (; r <= mt; r++) {
+            int64_t j = tail_index(i, r, n, mt);
             double t = q * H[j * n + i] + Pt[j * nl + i] * H[i * n + i];
-            for (int64_t k = a0; k < a0 + m; k++)
+            for (int64_t k = a0; k < a0 + mt; k++)
                 t += Pt[j * nl + k] * H[k * n + i];
             U[j * n + i] = t;
         }
@@ -684,14 +712,14 @@ static void gradient_products(const emran_net *net, const double *H, const doubl
                               const double *gu, double *out)
 {
     const emran_net_config *c = &net->cfg;
-    int64_t n = c->n_outputs, m = c->n_inputs, lo = 0;
+    int64_t n = c->n_outputs, mt = tail_width(c), lo = 0;
     for (int64_t k = 0; k < n; k++)
         out[k] = k == i ? diag : 0.0;
     if (c->tail_per_output) {
-        int64_t a0 = tail_start(i, n, m);
+        int64_t a0 = tail_start(i, n, mt);
         lo = linear_size(c);
         out[i] += H[i * n + i] * U[i * n + i];
-        for (int64_t j = a0; j < a0 + m; j++)
+        for (int64_t j = a0; j < a0 + mt; j++)
             out[i] += H[j * n + i] * U[j * n + i];
     }
     if (!u) {
@@ -716,7 +744,7 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
                   int64_t nu, int64_t split, const unit_rows *u, double *work)
 {
     const emran_net_config *c = &net->cfg;
-    int64_t n = c->n_outputs, m = c->n_inputs, nl = linear_size(c);
+    int64_t n = c->n_outputs, m = c->n_inputs, mt = tail_width(c), nl = linear_size(c);
     int64_t lv = c->measurement_noise_window, leta = c->process_noise_window;
     int per_output = (int)c->tail_per_output;
     double *r_ring = net->r_ring, *q_ring = net->q_ring, *Pt = net->P0;
@@ -732,10 +760,10 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
         int64_t slot = net->n_r % lv;
         for (int64_t i = 0; i < n; i++) {
             double hph = 0.0, hh = 0.0;
-            for (int64_t r = 0; per_output && r <= m; r++) {
+            for (int64_t r = 0; per_output && r <= mt; r++) {
                 /* a tail row of H is zero but in its own output's column (PAPER-NOTES 31):
                  * the sum over output i's block is the sum over every tail row */
-                int64_t j = tail_index(i, r, n, m);
+                int64_t j = tail_index(i, r, n, mt);
                 hph += H[j * n + i] * U[j * n + i];
                 hh += H[j * n + i] * H[j * n + i];
             }
@@ -767,8 +795,8 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
     /* P- H = P+ H + q H with P- = P+ + q I; a tail row's entries outside its own output's
      * column are 0 in U and in H, and stay 0 */
     for (int64_t i = 0; per_output && i < n; i++)
-        for (int64_t r = 0; r <= m; r++)
-            U[tail_index(i, r, n, m) * n + i] += q * H[tail_index(i, r, n, m) * n + i];
+        for (int64_t r = 0; r <= mt; r++)
+            U[tail_index(i, r, n, mt) * n + i] += q * H[tail_index(i, r, n, mt) * n + i];
     for (int64_t j = per_output ? nl : 0; j < nu; j++)
         for (int64_t i = 0; i < n; i++)
             U[j * n + i] += q * H[j * n + i];
@@ -833,7 +861,7 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
             P[k * nu + j] = pjk;
             bad |= !finite_value(pjk);
         }
-    int64_t nb = m + 1;       /* an output's tail block: [lambda_0i, A_i] */
+    int64_t nb = mt + 1;       /* an output's tail block: [lambda_0i, A_i] */
     double *blocks = P;       /* the new tail blocks, (n, nb, nb): P's first nl rows are
                                * scratch with tail_per_output (the tail is read from Pt) */
     if (per_output) {
@@ -852,11 +880,11 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
             for (int64_t k = 0; k < n; k++)
                 sii += col[k] * col[k]; /* (S^-1)_ii = ||Lc^-1 e_i||^2 */
             double *block = blocks + i * nb * nb;
-            int64_t a0 = tail_start(i, n, m); /* A_i's entry k >= 1 is at a0 + k - 1 */
+            int64_t a0 = tail_start(i, n, mt); /* A_i's entry k >= 1 is at a0 + k - 1 */
             for (int64_t r = 0; r < nb; r++)
-                ub[r] = U[tail_index(i, r, n, m) * n + i];
+                ub[r] = U[tail_index(i, r, n, mt) * n + i];
             for (int64_t r = 0; r < nb; r++) {
-                int64_t j = tail_index(i, r, n, m);
+                int64_t j = tail_index(i, r, n, mt);
                 const double *prow = Pt + j * nl, *pa = prow + a0 - 1;
                 double su = sii * ub[r]; /* before the product with ub[k]: u u^T may
                                           * overflow where (S^-1)_ii u u^T does not */
@@ -886,9 +914,9 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
     if (per_output)
         for (int64_t i = 0; i < n; i++) {
             const double *block = blocks + i * nb * nb;
-            int64_t a0 = tail_start(i, n, m); /* A_i's entry k >= 1 is at a0 + k - 1 */
+            int64_t a0 = tail_start(i, n, mt); /* A_i's entry k >= 1 is at a0 + k - 1 */
             for (int64_t r = 0; r < nb; r++) {
-                int64_t jr = tail_index(i, r, n, m);
+                int64_t jr = tail_index(i, r, n, mt);
                 double *pa = Pt + jr * nl + a0 - 1;
                 const double *brow = block + r * nb;
                 if (r == 0)
@@ -938,10 +966,17 @@ static void build(const emran_net *net, const double *xs, int64_t z0, int64_t nz
         w[k] = net->linear[k];
     for (int64_t i = 0; i < n; i++)
         H[i * n + i] = 1.0; /* dy/dlambda_0 = I */
-    if (c->linear_tail)
-        for (int64_t i = 0; i < n; i++)
+    if (c->linear_tail) {
+        int64_t mt = tail_width(c);
+        for (int64_t i = 0; i < n; i++) { /* dy_i/dA_ij = f_j(chi) (PAPER-NOTES 19, 38) */
+            double *h = H + (n + i * mt) * n + i; /* row n + i mt + j of H at h[j n] */
             for (int64_t j = 0; j < m; j++)
-                H[(n + i * m + j) * n + i] = xs[j]; /* dy_i/dA_ij = x_j (PAPER-NOTES 19) */
+                h[j * n] = xs[j];
+            for (int64_t j = 0, a = m; c->tail_degree == 2 && j < m; j++)
+                for (int64_t k = j; k < m; k++, a++)
+                    h[a * n] = xs[j] * xs[k];
+        }
+    }
     for (int64_t z = 0; z < L_out; z++)
         for (int64_t i = 0; i < n; i++) {
             w[nl + z * n + i] = W[z * n + i];
@@ -1272,9 +1307,8 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
         phi[z] = activation(xs, net->centers + z * m, net->widths[z], m, d2 + z);
     for (int64_t i = 0; i < n; i++) {
         double t = net->linear[i];
-        if (c->linear_tail)
-            for (int64_t j = 0; j < m; j++)
-                t += net->linear[n + i * m + j] * xs[j]; /* (1) with the tail: + A x */
+        if (c->linear_tail) /* (1) with the tail: + A f(chi) */
+            t = add_tail(c, net->linear + n + i * tail_width(c), xs, NULL, t);
         for (int64_t z = 0; z < L; z++)
             t += phi[z] * net->weights[z * n + i]; /* (1) */
         y_hat[i] = t;

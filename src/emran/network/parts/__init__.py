@@ -103,7 +103,7 @@ SLOTS = {
                  lambda c: None if c.gate_probability is None else InnovationGate,
                  {"gate_probability": None}),
     "tail": Slot((LinearTail,), None, lambda c: LinearTail if c.linear_tail else None,
-                 {"linear_tail": False, "tail_per_output": False}),
+                 {"linear_tail": False, "tail_per_output": False, "tail_degree": 1}),
 }
 """The slots of a learner, in the order a learner file records them."""
 

@@ -42,13 +42,17 @@ class InnovationGate(Part):
 
 @dataclass(frozen=True)
 class LinearTail(Part):
-    """y = lambda_0 + A chi + the units, A learned with lambda_0 (PAPER-NOTES 19); with
-    ``per_output`` its covariance is one block per output (PAPER-NOTES 31)."""
+    """y = lambda_0 + A f(chi) + the units, A learned with lambda_0 (PAPER-NOTES 19): linear in
+    its parameters, on the tail's inputs f(chi) = chi (``degree`` 1), or chi and the products
+    chi_j chi_k, j <= k (``degree`` 2, PAPER-NOTES 38); with ``per_output`` its covariance is
+    one block per output (PAPER-NOTES 31)."""
 
     per_output: bool = False
+    degree: int = 1
     slot: ClassVar[str] = "tail"
     kind: ClassVar[str] = "linear"
-    SETTING: ClassVar[dict[str, str]] = {"per_output": "tail_per_output"}
+    SETTING: ClassVar[dict[str, str]] = {"per_output": "tail_per_output",
+                                         "degree": "tail_degree"}
     MODE: ClassVar[dict[str, object]] = {"linear_tail": True}
     STATE: ClassVar[tuple[str, ...]] = ("tail",)
 

@@ -47,16 +47,19 @@ class Real:
 
 @dataclass(frozen=True)
 class Integer:
-    """An integer >= ``low``; None allowed with ``optional``."""
+    """An integer >= ``low`` (and <= ``high``); None allowed with ``optional``."""
 
     low: int
     optional: bool = False
+    high: int | None = None
 
     def check(self, label, v):
         if v is None and self.optional:
             return v
-        if isinstance(v, bool) or not isinstance(v, int) or v < self.low:
-            raise ValueError(f"{label} must be an integer >= {self.low}, got {v!r}")
+        if (isinstance(v, bool) or not isinstance(v, int) or v < self.low
+                or (self.high is not None and v > self.high)):
+            bounds = f">= {self.low}" if self.high is None else f"in [{self.low}, {self.high}]"
+            raise ValueError(f"{label} must be an integer {bounds}, got {v!r}")
         return v
 
 
@@ -120,6 +123,7 @@ SETTINGS = {
     "gate_patience": Integer(1), "linear_tail": Flag(), "relative_thresholds": Flag(),
     "scale_window": Integer(2), "joint_output_weights": Flag(),
     "process_noise_ratio": Real(0.0, True, optional=True), "tail_per_output": Flag(),
+    "tail_degree": Integer(1, high=2),
 }
 """Every setting of the learner by its :class:`~emran.network.EMRANConfig` name, with its
 constraint: declared once, checked by the configuration and by the part that owns it."""

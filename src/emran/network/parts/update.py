@@ -21,13 +21,14 @@ from emran.network.parts.settings import Part
 
 
 class Dims(NamedTuple):
-    """A learner's sizes: m inputs, n outputs, nl floats of the linear part (n, or n (1 + m)
-    with the linear tail, PAPER-NOTES 19) and whether it has the tail."""
+    """A learner's sizes: m inputs, n outputs, nl floats of the linear part (n, or n (1 + mt)
+    with the tail, PAPER-NOTES 19) and the tail's width mt (0: no tail; m, or
+    m + m (m + 1) / 2 for the quadratic tail of PAPER-NOTES 38)."""
 
     m: int
     n: int
     nl: int
-    tail: bool
+    tail: int
 
     @property
     def block(self):
@@ -137,7 +138,7 @@ class WinnerUpdate(Part):
         no = self.output_size(d, L)
         v["P0"][:no, :no] = P_post[:no, :no]
         if per_output:
-            v["P0"][:no, :no] *= rbf.same_output(d.n, d.m)
+            v["P0"][:no, :no] *= rbf.same_output(d.n, d.tail)
         if r >= 0:
             v["Pb"][r] = P_post[no:, no:]
 
