@@ -140,6 +140,34 @@ def test_unknown_names_are_refused():
                          budget=TINY, workers=1)
 
 
+def test_the_hashed_settings_follow_each_networks_preset_and_build_it(monkeypatch):
+    """A preset that changes changes the study's settings (so a committed study run on the
+    old one fails tests/test_committed_artefacts.py); the estimator built is that preset's."""
+    from dataclasses import replace
+
+    from emran import EMRANConfig
+    from emran.experiments.conditions import BUDGETS, study_settings
+
+    def settings():
+        return study_settings("ericc_like", BUDGETS["full"], ["nominal"],
+                              ["TDE-SMC", "EMRAN (trajectory)"], 0)
+
+    before = settings()
+    recorded = before["estimators"]["EMRAN (trajectory)"]["network"]
+    assert (recorded["tail_degree"], recorded["joint_output_weights"]) == (1, True)
+    assert before["estimators"]["TDE-SMC"]["network"] is None
+    kind = study.ESTIMATORS["EMRAN (trajectory)"]
+    changed = replace(kind, network=lambda: EMRANConfig.trajectory(tail_degree=2))
+    monkeypatch.setitem(study.ESTIMATORS, "EMRAN (trajectory)", changed)
+    assert settings()["estimators"]["EMRAN (trajectory)"]["network"]["tail_degree"] == 2
+    monkeypatch.setitem(study.ESTIMATORS, "EMRAN (online)",
+                        replace(study.ESTIMATORS["EMRAN (online)"],
+                                network=lambda: EMRANConfig.online(max_neurons=7)))
+    s = study.setting("ericc_like")
+    built = study.make_estimator("EMRAN (online)", {}, s, None, 0.005, 0)
+    assert built.config == EMRANConfig.online(max_neurons=7)
+
+
 def test_unavailable_peer_is_a_row_not_an_error(monkeypatch):
     kind = study.EstimatorKind("X", "a missing peer", True, library="no_such_module_here")
     monkeypatch.setitem(study.ESTIMATORS, "X", kind)

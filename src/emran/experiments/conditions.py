@@ -12,9 +12,9 @@ n(k) through the controller's protocol: none (DT-SMC), n(k-1) (TDE-SMC), 2 n(k-1
 (``EMRANConfig.paper()``) and with the recommended preset (``EMRANConfig.online()``), TDE +
 EMRAN (the preset learning the time-delay residual, guarded), the preset behind
 :class:`~emran.network.Standardized` (n(k) is of order 1e-3 rad/s, PAPER-NOTES 29), the
-trajectory preset (``EMRANConfig.trajectory()``, PAPER-NOTES 32: chi(k) follows the
-reference) behind it with the declared box of chi(k) and n (added for issue 25 after the
-study's first results), and the
+trajectory preset (``EMRANConfig.trajectory()`` with its linear tail, PAPER-NOTES 32, 38:
+chi(k) follows the reference) behind it with the declared box of chi(k) and n (added for
+issue 25 after the study's first results), and the
 RBF-ELM and OS-ELM peers of :mod:`emran.bench.accuracy` (where their libraries import), one per
 output of n.
 
@@ -59,6 +59,7 @@ import hashlib
 import json
 import math
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -115,6 +116,18 @@ class EstimatorKind:
     nests: dict | None = None
     library: str | None = None
     """A module it needs (an optional peer library), or None."""
+    network: Callable[[], object] | None = None
+    """The settings (an ``EMRANConfig``) of its network, for the kinds that hold an EMRAN:
+    what :func:`make_estimator` builds and what the study's hashed settings record."""
+
+
+def _preset(name, **changes):
+    """``EMRANConfig.<name>(**changes)``, built when asked (the network of an EMRAN kind)."""
+    def build():
+        from emran.network import EMRANConfig
+
+        return getattr(EMRANConfig, name)(**changes)
+    return build
 
 
 ESTIMATORS = {e.name: e for e in (
@@ -123,20 +136,25 @@ ESTIMATORS = {e.name: e for e in (
     EstimatorKind("TDE2-SMC", "second-order time delay, 2 n(k-1) - n(k-2)", False),
     EstimatorKind("DOB-SMC", "disturbance observer, first-order low-pass on n (pole a)",
                   False, {"pole": (0.0, 0.98, False)}, {"pole": 0.0}),
-    EstimatorKind("EMRAN (paper)", "EMRAN, EMRANConfig.paper() (Table I)", True),
-    EstimatorKind("EMRAN (online)", "EMRAN, EMRANConfig.online() (recommended preset)", True),
+    EstimatorKind("EMRAN (paper)", "EMRAN, EMRANConfig.paper() (Table I)", True,
+                  network=_preset("paper")),
+    EstimatorKind("EMRAN (online)", "EMRAN, EMRANConfig.online() (recommended preset)", True,
+                  network=_preset("online")),
     EstimatorKind("TDE+EMRAN", "n(k-1) + guarded EMRAN (online preset) on the residual", True,
-                  nests={}),
+                  nests={}, network=_preset("online")),
     EstimatorKind("RBF-ELM", "opensmc RBF-ELM, one per output (online)", True,
                   {"n_hidden": Choice((25, 50, 100))}, library="opensmc.estimators.rbf_elm"),
     EstimatorKind("OS-ELM", "pyoselm OS-ELM, one per output (online)", True,
                   {"n_hidden": Choice((25, 50, 100))}, library="pyoselm"),
     # last, so that the tuning seeds of the others (seed + index) stay as they were
     EstimatorKind("EMRAN (standardised)", "EMRAN, EMRANConfig.online() behind Standardized "
-                  "(PAPER-NOTES 29: n(k) and chi(k) in their own units)", True),
-    # issue 25 part 5, after the others for the same reason
-    EstimatorKind("EMRAN (trajectory)", "EMRAN, EMRANConfig.trajectory() behind Standardized "
-                  "with the declared box of chi(k) and of n (PAPER-NOTES 32)", True),
+                  "(PAPER-NOTES 29: n(k) and chi(k) in their own units)", True,
+                  network=_preset("online")),
+    # issue 25 part 5, after the others for the same reason; with the linear tail, the
+    # preset as the committed study ran it (the quadratic one of PAPER-NOTES 38 came after)
+    EstimatorKind("EMRAN (trajectory)", "EMRAN, EMRANConfig.trajectory() with its linear tail "
+                  "(tail_degree=1) behind Standardized with the declared box of chi(k) and of "
+                  "n (PAPER-NOTES 32, 38)", True, network=_preset("trajectory", tail_degree=1)),
 )}
 """Every estimator of the study, by name (the module docstring)."""
 N_JOINT_SURFACE = {"lambda": (0.5, 0.99, False), "alpha": (0.5, 0.99, False),
@@ -329,7 +347,7 @@ def _chi_domain(s: Setting, bounds, dt: float) -> np.ndarray:
 def make_estimator(name: str, params: dict, s: Setting, bounds, dt: float, seed: int):
     """A fresh estimator ``name`` of :data:`ESTIMATORS` with its trial ``params`` (None for
     DT-SMC)."""
-    from emran.network import EMRAN, EMRANConfig, Standardized
+    from emran.network import EMRAN, Standardized
 
     n = s.n
     if name == "DT-SMC":
@@ -340,21 +358,19 @@ def make_estimator(name: str, params: dict, s: Setting, bounds, dt: float, seed:
         return SecondOrderDelayEstimator(n)
     if name == "DOB-SMC":
         return DisturbanceObserver.from_pole(n, float(params["pole"]), dt)
-    if name == "EMRAN (paper)":
-        return EMRAN(3 * n, n, config=EMRANConfig.paper(), seed=seed)
-    if name == "EMRAN (online)":
-        return EMRAN(3 * n, n, config=EMRANConfig.online(), seed=seed)
+    kind = ESTIMATORS.get(name)
+    net = None if kind is None or kind.network is None else EMRAN(3 * n, n, kind.network(),
+                                                                  seed=seed)
+    if name in ("EMRAN (paper)", "EMRAN (online)"):
+        return net
     if name == "TDE+EMRAN":
-        net = EMRAN(3 * n, n, config=EMRANConfig.online(), seed=seed)
         return DelayResidualEstimator(GuardedEstimator(net, n), n)
     if name == "EMRAN (standardised)":
-        return Standardized(EMRAN(3 * n, n, config=EMRANConfig.online(), seed=seed),
-                            warmup=STANDARDISED_WARMUP)
+        return Standardized(net, warmup=STANDARDISED_WARMUP)
     if name == "EMRAN (trajectory)":
         box = _chi_domain(s, bounds, dt)
         n_box = box[:, 2 * n :]  # the sector's +-T rho_f, which also bounds n(k)
-        return Standardized(EMRAN(3 * n, n, config=EMRANConfig.trajectory(), seed=seed),
-                            x_range=box, y_range=n_box)
+        return Standardized(net, x_range=box, y_range=n_box)
     if name in ("RBF-ELM", "OS-ELM"):
         from emran.bench.accuracy import PerOutput
 
@@ -598,6 +614,16 @@ def _map(jobs, workers, done):
     return out
 
 
+def _network_settings(kind):
+    """The settings of ``kind``'s network as its parts give them (a setting no part reads is
+    left at its default), or None."""
+    if kind.network is None:
+        return None
+    from emran.network import EMRANConfig
+
+    return json.loads(EMRANConfig.compose(**kind.network().parts).to_json())
+
+
 def study_settings(robot: str, budget: Budget, conditions, estimators, seed: int) -> dict:
     """What decides the study's numbers (its hash is the document's ``study_sha256``)."""
     return {"robot": robot, "budget": asdict(budget), "seed": seed,
@@ -606,7 +632,8 @@ def study_settings(robot: str, budget: Budget, conditions, estimators, seed: int
                                "space": {k: (list(v.options) if isinstance(v, Choice)
                                              else list(v))
                                          for k, v in space(e, robot).items()},
-                               "nests": ESTIMATORS[e].nests}
+                               "nests": ESTIMATORS[e].nests,
+                               "network": _network_settings(ESTIMATORS[e])}
                            for e in estimators},
             "training_seed": TRAINING_SEED, "validation_seed": VALIDATION_SEED,
             "test_seeds": list(range(budget.seeds)), "objective": (
