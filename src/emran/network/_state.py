@@ -6,19 +6,18 @@ buffer, so the compiled step takes a handful of arguments; the :class:`EMRAN` ob
 numpy views into the same memory. ``C`` is the neuron capacity, ``b = n + m + 1`` the
 parameters per neuron.
 
-float buffer, in order: the linear part, lambda_0 (n) followed, with the linear tail
-(PAPER-NOTES 19), by A (n, m) row by row, ``l = n (1 + m)`` floats in all (``l = n``
-without it); weights (C, n), centers (C, m), widths (C), P_lambda0 (l, l), the linear part's
-covariance, and per-neuron blocks (C, b, b) in winner mode, or the full P (l + C b, l + C b)
-in full mode; with the joint output-weight filter (PAPER-NOTES 22) P_lambda0 is the output
-block (l + C n, l + C n) over [lambda_0, A, lambda_1, ..., lambda_C] and the per-neuron
-blocks hold [c_z, beta_z] only, (C, m + 1, m + 1); the ring buffers of (5) (M), of R
-(l_v, n), of q (l_eta);
-the state of the "vb" noise estimator (VB_SIZE(n): alpha, beta (n), the last whitened
-innovation u (n), the running moments c0, c1 and q; see ``kalman``); with relative
-thresholds, the running input statistics (STATS_SIZE(m): samples counted, mean (m),
-variance (m); see ``growth.update_input_statistics``); the float configuration
-vector (the C step's scratch is its own).
+float buffer, in order: the linear part, lambda_0 (n) followed, with the tail (PAPER-NOTES 19),
+by A (n, mt) row by row, ``l = n (1 + mt)`` floats in all (``l = n`` without it; mt = m, or m +
+m (m + 1) / 2 with the quadratic tail, PAPER-NOTES 38); weights (C, n), centers (C, m), widths
+(C), P_lambda0 (l, l), the linear part's covariance, and per-neuron blocks (C, b, b) in winner
+mode, or the full P (l + C b, l + C b) in full mode; with the joint output-weight filter
+(PAPER-NOTES 22) P_lambda0 is the output block (l + C n, l + C n) over [lambda_0, A, lambda_1,
+..., lambda_C] and the per-neuron blocks hold [c_z, beta_z] only, (C, m + 1, m + 1); the ring
+buffers of (5) (M), of R (l_v, n), of q (l_eta); the state of the "vb" noise estimator
+(VB_SIZE(n): alpha, beta (n), the last whitened innovation u (n), the running moments c0, c1 and
+q; see ``kalman``); with relative thresholds, the running input statistics (STATS_SIZE(m):
+samples counted, mean (m), variance (m); see ``growth.update_input_statistics``); the float
+configuration vector (the C step's scratch is its own).
 
 int buffer: the header below, the consecutive-low counters of pruning (C), then the int
 configuration vector. Keeping the configuration inside the buffers keeps the compiled
@@ -63,17 +62,16 @@ CFG_F = 23  # followed by the m input scales
 CFG_I = 17
 
 
-def linear_size(n, m, tail):
-    """Floats of the linear part: lambda_0 (n), and A (n, mt) with a tail of width ``tail``
-    (0: none; True: the linear tail, mt = m)."""
-    mt = m if tail is True else int(tail)
-    return n * (1 + mt)
+def linear_size(n, tail):
+    """Floats of the linear part: lambda_0 (n), and A (n, mt) with a tail of width ``tail`` = mt
+    (0: none)."""
+    return n * (1 + int(tail))
 
 
 def output_block_size(n, m, capacity, tail, joint):
     """Side of the stored P_lambda0: the linear part's l, or l + C n with the joint
     output-weight filter (PAPER-NOTES 22)."""
-    return linear_size(n, m, tail) + (capacity * n if joint else 0)
+    return linear_size(n, tail) + (capacity * n if joint else 0)
 
 
 def unit_block_size(n, m, joint):
@@ -89,12 +87,12 @@ SEGMENT_SLOTS = {"linear": OFF_BIAS, "weights": OFF_WEIGHTS, "centers": OFF_CENT
 """The int buffer's header slot that holds each float segment's offset (the kernels read it)."""
 
 
-def layout(n, m, capacity, rms_window, lv, leta, winner_only, n_cfg_f, tail=False,
+def layout(n, m, capacity, rms_window, lv, leta, winner_only, n_cfg_f, tail=0,
            relative=False, joint=False):
     """The float buffer as one table: ``(name, shape)`` of each segment, in memory order (see
     the module docstring). Sizes, offsets, views and reallocation all read it."""
     b = n + m + 1
-    nl = linear_size(n, m, tail)
+    nl = linear_size(n, tail)
     nu = nl + capacity * b
     no, bz = output_block_size(n, m, capacity, tail, joint), unit_block_size(n, m, joint)
     return (("linear", (nl,)), ("weights", (capacity, n)), ("centers", (capacity, m)),
@@ -128,7 +126,7 @@ def allocate(segments, cfg_f, cfg_i):
 
 def view_shapes(segments, n):
     """The shape of every named view of :func:`views`: each segment's, ``bias`` (n,) and
-    ``tail`` (n, m or 0) inside ``linear``, and ``counts`` (C,) in the int buffer."""
+    ``tail`` (n, mt or 0) inside ``linear``, and ``counts`` (C,) in the int buffer."""
     shapes = dict(segments)
     nl = shapes["linear"][0]
     return {**shapes, "bias": (n,), "tail": (n, (nl - n) // n), "counts": shapes["widths"]}

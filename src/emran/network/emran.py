@@ -228,7 +228,7 @@ class EMRAN:
         self._noise, self._update = parts["noise"], parts["update"]
         self._thresholds = parts["thresholds"]
         self._prune, self._gate = parts["prune"], parts["gate"]
-        self._dims = Dims(self._m, self._n, _state.linear_size(self._n, self._m, self._tail),
+        self._dims = Dims(self._m, self._n, _state.linear_size(self._n, self._tail),
                           self._tail)
         self._nl = self._dims.nl
         # the most neurons the buffers may ever hold: max_neurons, whose state is checked
