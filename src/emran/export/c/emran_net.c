@@ -244,13 +244,12 @@ static int64_t stats_size(const emran_net_config *c)
 }
 
 /* Doubles of one step's scratch: xs, phi, d2, peak, y_hat, e; then w, H, P and the filter's:
- * the winner's g (unit_rows), P- H, R, the windows' undo, H_i^T H_i, beta, the "vb"
- * temporaries, g^T P- H, S, its factor, V, a, and the per-output tail's S^-1 e, a column and
- * a block. */
+ * P- H, R, the windows' undo, H_i^T H_i, beta, the "vb" temporaries, S, its factor, V, a, and
+ * the per-output tail's S^-1 e, a column and a block. */
 static int64_t work_doubles(const emran_net_config *c)
 {
     int64_t n = c->n_outputs, m = c->n_inputs, C = c->max_neurons, nu = step_size(c);
-    return m + 2 * C + 3 * n + nu + 3 * nu * n + nu * nu + 5 * n * n + 10 * n + 3 + m
+    return m + 2 * C + 3 * n + nu + 3 * nu * n + nu * nu + 5 * n * n + 9 * n + 2
            + tail_width(c);
 }
 
@@ -630,27 +629,15 @@ static inline void accumulate(const double *a, int64_t a_stride, const double *M
     }
 }
 
-/* A winner's rows of H (build) as they are made, so that P H and H^T U skip their zeros: the
- * rows of its own output weights are phi_z I (dy/dlambda_z; none with the joint block), those
- * of its centre and width the outer product g W_z^T (dy/dc_z, dy/dbeta_z). The numbers are
- * those of the full sums over H's rows, summed in another order. */
-typedef struct {
-    int64_t row, own; /* the unit's first row of H; its output-weight rows (n, or 0) */
-    double p;         /* phi_z */
-    const double *g;  /* (m + 1) */
-    const double *w;  /* (n): W_z */
-} unit_rows;
-
 /* U = P H + q H for P = blockdiag(P[:split, :split], P[split:, split:]) (PAPER-NOTES 13),
  * summing over each row's diagonal block only; with tail_per_output the first block is itself
  * n blocks, output i's over [lambda_0i, A_i], read from the stored Pt (stride nl), whose rows
  * of H are zero but in column i (PAPER-NOTES 31). The other entries of P are never read. */
 static void covariance_gradient(const emran_net *net, const double *P, const double *H,
-                                int64_t nu, int64_t split, double q, const unit_rows *u,
-                                double *U)
+                                int64_t nu, int64_t split, double q, double *U)
 {
     const emran_net_config *c = &net->cfg;
-    int64_t n = c->n_outputs, m = c->n_inputs, mt = tail_width(c), nl = linear_size(c);
+    int64_t n = c->n_outputs, mt = tail_width(c), nl = linear_size(c);
     int64_t j0 = c->tail_per_output ? nl : 0; /* rows below j0: the per-output tail blocks' */
     const double *Pt = net->P0;
     for (int64_t j = 0; j < j0 * n; j++)
@@ -690,16 +677,7 @@ static void covariance_gradient(const emran_net *net, const double *P, const dou
         int64_t lo = j < split ? 0 : split, hi = j < split ? split : nu; /* j's diagonal block */
         for (int64_t col = 0; col < n; col++)
             U[j * n + col] = q * H[j * n + col];
-        if (u && j >= u->row) { /* the winner's block: sum P[j, rows] H[rows] by its shape */
-            const double *pj = P + j * nu + u->row;
-            double s = 0.0;
-            for (int64_t r = 0; r <= m; r++)
-                s += pj[u->own + r] * u->g[r];
-            for (int64_t col = 0; col < n; col++)
-                U[j * n + col] += (u->own ? u->p * pj[col] : 0.0) + s * u->w[col];
-        } else {
-            accumulate(P + j * nu, 1, H, lo, hi, n, U + j * n);
-        }
+        accumulate(P + j * nu, 1, H, lo, hi, n, U + j * n);
     }
 }
 
@@ -708,8 +686,7 @@ static void covariance_gradient(const emran_net *net, const double *P, const dou
  * adds to the diagonal only, over output i's block (PAPER-NOTES 31). Each entry is summed in
  * the order of j. */
 static void gradient_products(const emran_net *net, const double *H, const double *U,
-                              int64_t nu, int64_t i, double diag, const unit_rows *u,
-                              const double *gu, double *out)
+                              int64_t nu, int64_t i, double diag, double *out)
 {
     const emran_net_config *c = &net->cfg;
     int64_t n = c->n_outputs, mt = tail_width(c), lo = 0;
@@ -722,15 +699,7 @@ static void gradient_products(const emran_net *net, const double *H, const doubl
         for (int64_t j = a0; j < a0 + mt; j++)
             out[i] += H[j * n + i] * U[j * n + i];
     }
-    if (!u) {
-        accumulate(H + i, n, U, lo, nu, n, out);
-        return;
-    }
-    accumulate(H + i, n, U, lo, u->row, n, out);
-    for (int64_t k = 0; u->own && k < n; k++) /* the winner's rows by its shape (unit_rows); */
-        out[k] += u->p * U[(u->row + i) * n + k];
-    for (int64_t k = 0; k < n; k++) /* gu = g^T U on its centre and width rows */
-        out[k] += u->w[i] * gu[k];
+    accumulate(H + i, n, U, lo, nu, n, out);
 }
 
 /* The filter in place: w += K e, P <- P+ from the posterior P of the last step, the AEKF noise
@@ -741,17 +710,17 @@ static void gradient_products(const emran_net *net, const double *H, const doubl
  * the whole step is finite. Returns EMRAN_OK, or EMRAN_E_NUMERIC with every piece of state as
  * before the call when S is not positive definite or a result is not finite. */
 static int filter(emran_net *net, double *w, double *P, const double *H, const double *e,
-                  int64_t nu, int64_t split, const unit_rows *u, double *work)
+                  int64_t nu, int64_t split, double *work)
 {
     const emran_net_config *c = &net->cfg;
-    int64_t n = c->n_outputs, m = c->n_inputs, mt = tail_width(c), nl = linear_size(c);
+    int64_t n = c->n_outputs, mt = tail_width(c), nl = linear_size(c);
     int64_t lv = c->measurement_noise_window, leta = c->process_noise_window;
     int per_output = (int)c->tail_per_output;
     double *r_ring = net->r_ring, *q_ring = net->q_ring, *Pt = net->P0;
     int vbmode = c->adaptive && c->vb, windowed = c->adaptive && !vbmode;
     double q = step_noise(net); /* this step's q: last step's estimate */
     double *U = work; work += nu * n;   /* P+ H, then P- H = P+ H + q H */
-    covariance_gradient(net, P, H, nu, split, 0.0, u, U);
+    covariance_gradient(net, P, H, nu, split, 0.0, U);
     double *R = work; work += n;
     double *undo = work; work += n + 1; /* window slots the pushes overwrite */
     double *hhs = work; work += n;      /* H_i^T H_i, for (21) and (20) */
@@ -800,27 +769,20 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
     for (int64_t j = per_output ? nl : 0; j < nu; j++)
         for (int64_t i = 0; i < n; i++)
             U[j * n + i] += q * H[j * n + i];
-    double *gu = work; work += n; /* g^T (P- H) on the winner's centre and width rows */
-    for (int64_t k = 0; u && k < n; k++) {
-        double t = 0.0;
-        for (int64_t r = 0; r <= m; r++)
-            t += u->g[r] * U[(u->row + u->own + r) * n + k];
-        gu[k] = t;
-    }
     double alpha = 0.0, *beta = work;
     work += n;
     if (vbmode) {
         double *A = work; /* H^T P- H */
         work += n * n;
         for (int64_t i = 0; i < n; i++)
-            gradient_products(net, H, U, nu, i, 0.0, u, gu, A + i * n);
+            gradient_products(net, H, U, nu, i, 0.0, A + i * n);
         alpha = vb_noise(net, e, A, R, beta, work);
         work += 2 * n * n + 2 * n;
     }
     double *S = work; work += n * n; /* (12) S = R + H^T P- H */
     for (int64_t i = 0; i < n; i++) {
         finite = finite && finite_value(R[i]);
-        gradient_products(net, H, U, nu, i, R[i], u, gu, S + i * n);
+        gradient_products(net, H, U, nu, i, R[i], S + i * n);
     }
     double *Lc = work; work += n * n; /* S = Lc Lc^T */
     if (!(finite && alpha >= 0.0 && cholesky(S, Lc, n))) {
@@ -953,7 +915,7 @@ static void copy_block(double *state, int64_t stride, int64_t size, double *P, i
  * without it) and the own blocks of neurons z0 .. z0+nz-1 ([lambda_z, c_z, beta_z], or
  * [c_z, beta_z] with the joint block). */
 static void build(const emran_net *net, const double *xs, int64_t z0, int64_t nz, int64_t L_out,
-                  const double *phi, const double *d2, double *w, double *H, double *g)
+                  const double *phi, const double *d2, double *w, double *H)
 {
     const emran_net_config *c = &net->cfg;
     int64_t n = c->n_outputs, m = c->n_inputs, bu = unit_block(c), nl = linear_size(c);
@@ -991,31 +953,15 @@ static void build(const emran_net *net, const double *xs, int64_t z0, int64_t nz
         }
         for (int64_t j = 0; j < m; j++) {
             w[rc + j] = Cn[z * m + j];
-            g[j] = 2.0 * p / (beta * beta) * (xs[j] - Cn[z * m + j]); /* dy/dc_z = g_j W_z */
+            double coef = 2.0 * p / (beta * beta) * (xs[j] - Cn[z * m + j]);
+            for (int64_t i = 0; i < n; i++)
+                H[(rc + j) * n + i] = coef * W[z * n + i]; /* dy/dc_z */
         }
         w[rc + m] = beta;
         double beta3 = beta * (beta * beta);
-        g[m] = 2.0 * p * d2[z] / beta3; /* dy/dbeta_z = g_m W_z */
-        for (int64_t j = 0; j <= m; j++)
-            for (int64_t i = 0; i < n; i++)
-                H[(rc + j) * n + i] = g[j] * W[z * n + i];
+        for (int64_t i = 0; i < n; i++)
+            H[(rc + m) * n + i] = W[z * n + i] * (2.0 * p * d2[z] / beta3); /* dy/dbeta_z */
     }
-}
-
-/* The winner's unit_rows after build (its g in `g`), or NULL: no winner, or the full mode,
- * whose P couples every unit's rows. */
-static const unit_rows *winner_rows(const emran_net *net, const double *phi, int64_t z0,
-                                    int64_t nz, int64_t no, const double *g, unit_rows *u)
-{
-    const emran_net_config *c = &net->cfg;
-    if (!c->winner_only || nz != 1)
-        return NULL;
-    u->row = no;
-    u->own = unit_block(c) - c->n_inputs - 1;
-    u->p = phi[z0];
-    u->g = g;
-    u->w = net->weights + z0 * c->n_outputs;
-    return u;
 }
 
 /* P+ of the subproblem into P (nu, nu): blockdiag(P0's leading no rows, P_r) in winner mode
@@ -1046,13 +992,10 @@ static double gate_statistic(emran_net *net, const double *xs, const double *e, 
     const emran_net_config *c = &net->cfg;
     int64_t n = c->n_outputs, no = linear_size(c) + L_out * n, nu = no + nz * unit_block(c);
     double *w = work, *H = w + nu, *P = H + nu * n, *U = P + nu * nu;
-    double *S = U + nu * n, *Lc = S + n * n, *a = Lc + n * n, *g = a + n;
-    unit_rows rows;
-    build(net, xs, z0, nz, L_out, phi, d2, w, H, g);
-    const unit_rows *u = winner_rows(net, phi, z0, nz, no, g, &rows);
+    double *S = U + nu * n, *Lc = S + n * n, *a = Lc + n * n;
+    build(net, xs, z0, nz, L_out, phi, d2, w, H);
     load_covariance(net, z0, nz, no, nu, P, 1);
-    covariance_gradient(net, P, H, nu, c->winner_only ? no : nu, step_noise(net), u,
-                        U); /* P- H */
+    covariance_gradient(net, P, H, nu, c->winner_only ? no : nu, step_noise(net), U); /* P- H */
     for (int64_t i = 0; i < n; i++) {
         double r = held_noise(net, i);
         for (int64_t k = 0; k < n; k++) {
@@ -1082,8 +1025,7 @@ static int update(emran_net *net, const double *xs, const double *e, int64_t z0,
     double *W = net->weights, *Cn = net->centers, *S = net->widths;
     double *w = work; work += nu;
     double *H = work; work += nu * n;
-    double *g = work; work += m + 1;
-    build(net, xs, z0, nz, L_out, phi, d2, w, H, g);
+    build(net, xs, z0, nz, L_out, phi, d2, w, H);
     if (c->lms) {
         for (int64_t jz = 0; jz < nz; jz++)
             for (int64_t i = 0; i < n; i++)
@@ -1099,9 +1041,7 @@ static int update(emran_net *net, const double *xs, const double *e, int64_t z0,
     } else {
         double *P = work; work += nu * nu; /* contiguous copy of this step's P+ */
         load_covariance(net, z0, nz, no, nu, P, 1);
-        unit_rows rows;
-        const unit_rows *u = winner_rows(net, phi, z0, nz, no, g, &rows);
-        int code = filter(net, w, P, H, e, nu, c->winner_only ? no : nu, u, work);
+        int code = filter(net, w, P, H, e, nu, c->winner_only ? no : nu, work);
         if (code != EMRAN_OK)
             return code;
         load_covariance(net, z0, nz, no, nu, P, 0); /* cross terms dropped, PAPER-NOTES 13 */
