@@ -823,7 +823,7 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
             P[k * nu + j] = pjk;
             bad |= !finite_value(pjk);
         }
-    int64_t nb = mt + 1;       /* an output's tail block: [lambda_0i, A_i] */
+    int64_t nb = mt + 1;      /* an output's tail block: [lambda_0i, A_i] */
     double *blocks = P;       /* the new tail blocks, (n, nb, nb): P's first nl rows are
                                * scratch with tail_per_output (the tail is read from Pt) */
     if (per_output) {
