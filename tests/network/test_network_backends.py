@@ -112,11 +112,11 @@ def test_a_refused_sample_leaves_the_c_learner_unchanged():
 def test_memory_bytes_is_the_libraries_own_count():
     # hand count for m = 6, n = 2, C = 12, winner mode (emran_net.c's sizes): b = 9, state
     # 2 + 24 + 72 + 12 + 4 + 972 + 48 + 100 + 50 + 8 + 6; scratch (nu = 11): xs 6, phi and d2
-    # 24, peak, y_hat, e 6, w 11, H, P- H, V 66, P 121, five n x n 20, nine n-vectors and the
-    # windows' undo 19, the per-output block's u 1 (mt + 1, no tail); ints 12 + 110
+    # 24, peak, y_hat, e 6, w 11, H, P- H, V 66, P 121, five n x n 20, seven n-vectors and the
+    # windows' undo 15, the per-output block's u 1 (mt + 1, no tail); ints 12 + 110
     # (NU = 2 + 12 b)
     state = 2 + 24 + 72 + 12 + 4 + 972 + 48 + 100 + 50 + 8 + 6
-    work = 6 + 24 + 6 + 11 + 66 + 121 + 20 + 19 + 1
+    work = 6 + 24 + 6 + 11 + 66 + 121 + 20 + 15 + 1
     assert memory_bytes(EMRANConfig.paper(), 6, 2, 12) == 8 * (state + work + 12 + 110)
     # the Python learner's C gets the scratch alone: its state lives in the learner's buffers
     ints, floats = backends._vectors(c_settings(EMRANConfig.paper(), 6, 2, 12))
@@ -128,13 +128,13 @@ def test_memory_bytes_is_the_libraries_own_count():
                                joint_output_weights=True)
     nl, NO, bu, nu = 14, 38, 7, 45
     state = nl + 24 + 72 + 12 + NO * NO + 12 * bu * bu + 48 + 100 + 50 + 8 + 13 + 6
-    work = 6 + 24 + 6 + nu + 3 * nu * 2 + nu * nu + 20 + 19 + 7
+    work = 6 + 24 + 6 + nu + 3 * nu * 2 + nu * nu + 20 + 15 + 7
     assert memory_bytes(config, 6, 2, 12) == 8 * (state + work + 12 + nl + 12 * 9)
     # the quadratic tail (PAPER-NOTES 38): mt = 6 + 21, l = 2 (1 + 27) = 56, its u 28
     config = config.replace(tail_degree=2)
     nl, NO, nu = 56, 80, 87
     state = nl + 24 + 72 + 12 + NO * NO + 12 * bu * bu + 48 + 100 + 50 + 8 + 13 + 6
-    work = 6 + 24 + 6 + nu + 3 * nu * 2 + nu * nu + 20 + 19 + 28
+    work = 6 + 24 + 6 + nu + 3 * nu * 2 + nu * nu + 20 + 15 + 28
     assert memory_bytes(config, 6, 2, 12) == 8 * (state + work + 12 + nl + 12 * 9)
 
 

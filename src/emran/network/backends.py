@@ -92,7 +92,7 @@ def memory_bytes(config, n_inputs: int, n_outputs: int, capacity: int) -> int:
 
     >>> from emran.network import EMRANConfig
     >>> memory_bytes(EMRANConfig.paper(), 6, 2, 12)
-    13552
+    13520
     """
     core = clib.extension()
     if core is None:

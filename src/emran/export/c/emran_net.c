@@ -245,11 +245,11 @@ static int64_t stats_size(const emran_net_config *c)
 
 /* Doubles of one step's scratch: xs, phi, d2, peak, y_hat, e; then w, H, P and the filter's:
  * P- H, R, the windows' undo, H_i^T H_i, beta, the "vb" temporaries, S, its factor, V, a, and
- * the per-output tail's S^-1 e, a column and a block. */
+ * the per-output tail's S^-1 e and a block's u. */
 static int64_t work_doubles(const emran_net_config *c)
 {
     int64_t n = c->n_outputs, m = c->n_inputs, C = c->max_neurons, nu = step_size(c);
-    return m + 2 * C + 3 * n + nu + 3 * nu * n + nu * nu + 5 * n * n + 9 * n + 2
+    return m + 2 * C + 3 * n + nu + 3 * nu * n + nu * nu + 5 * n * n + 7 * n + 2
            + tail_width(c);
 }
 
@@ -445,34 +445,36 @@ static int cholesky(const double *S, double *Lc, int64_t n)
     return 1;
 }
 
-/* out = Lc^-1 v (out may be v: entry k is read before it is written). */
-static void forward_solve(const double *Lc, const double *v, double *out, int64_t n)
+/* X[c] = Lc^-1 B[c] for each of the `count` rows c of B (count, n), then, when `back`,
+ * X[c] = Lc^-T X[c], so that X[c] = (Lc Lc^T)^-1 B[c]. The rows are solved side by side, one
+ * entry of each at a time: every row's sums are in the same order as alone, and the divisions
+ * of different rows do not wait on each other. X may be B (an entry is read before it is
+ * written). */
+static void solve_rows(const double *Lc, const double *B, double *X, int64_t n, int64_t count,
+                       int back)
 {
-    for (int64_t i = 0; i < n; i++) {
-        double t = v[i];
-        for (int64_t k = 0; k < i; k++)
-            t -= Lc[i * n + k] * out[k];
-        out[i] = t / Lc[i * n + i];
-    }
-}
-
-/* out = (Lc Lc^T)^-1 v. */
-static void cho_solve(const double *Lc, const double *v, double *out, int64_t n)
-{
-    forward_solve(Lc, v, out, n);
-    for (int64_t i = n - 1; i >= 0; i--) {
-        double t = out[i];
-        for (int64_t k = i + 1; k < n; k++)
-            t -= Lc[k * n + i] * out[k];
-        out[i] = t / Lc[i * n + i];
-    }
+    for (int64_t i = 0; i < n; i++)
+        for (int64_t c = 0; c < count; c++) {
+            const double *b = B + c * n;
+            double *x = X + c * n, t = b[i];
+            for (int64_t k = 0; k < i; k++)
+                t -= Lc[i * n + k] * x[k];
+            x[i] = t / Lc[i * n + i];
+        }
+    for (int64_t i = n - 1; back && i >= 0; i--)
+        for (int64_t c = 0; c < count; c++) {
+            double *x = X + c * n, t = x[i];
+            for (int64_t k = i + 1; k < n; k++)
+                t -= Lc[k * n + i] * x[k];
+            x[i] = t / Lc[i * n + i];
+        }
 }
 
 /* ------------------------------------------------------------------------------ the noise */
 
 /* The "vb" estimate of R (variational Bayes, Sarkka and Nummenmaa; PAPER-NOTES 16) into R and
  * the new beta into beta, from A = H^T P- H; returns the new alpha, or -1 if S is not positive
- * definite. scratch: 2 n^2 + 2 n. */
+ * definite. scratch: 2 n^2 + n. */
 static double vb_noise(const emran_net *net, const double *e, const double *A, double *R,
                        double *beta, double *scratch)
 {
@@ -480,7 +482,7 @@ static double vb_noise(const emran_net *net, const double *e, const double *A, d
     int64_t n = c->n_outputs;
     const double *vb = net->vb;
     double rho = c->noise_forgetting, floor = c->measurement_noise_floor;
-    double *S = scratch, *Lc = S + n * n, *x = Lc + n * n, *y = x + n;
+    double *S = scratch, *Lc = S + n * n, *x = Lc + n * n, *Y = S; /* Y: S once factored */
     double alpha_prior = rho * (vb[0] - 1.0) + 1.0; /* alpha- = rho (alpha - 1) + 1 */
     double alpha = alpha_prior + 0.5;               /* alpha = alpha- + 1/2 */
     for (int64_t i = 0; i < n; i++)
@@ -491,12 +493,12 @@ static double vb_noise(const emran_net *net, const double *e, const double *A, d
                 S[i * n + k] = A[i * n + k] + (i == k ? R[i] : 0.0); /* S = R + H^T P- H */
         if (!cholesky(S, Lc, n))
             return -1.0;
-        cho_solve(Lc, e, x, n); /* S^-1 e */
+        solve_rows(Lc, e, x, n, 1, 1);    /* S^-1 e */
+        solve_rows(Lc, A, Y, n, n, 1);    /* row i: S^-1 A_i (A is symmetric) */
         for (int64_t i = 0; i < n; i++) {
-            cho_solve(Lc, A + i * n, y, n); /* S^-1 A_i (A is symmetric) */
             double a_post = A[i * n + i];
             for (int64_t k = 0; k < n; k++)
-                a_post -= A[i * n + k] * y[k]; /* (H^T P+ H)_ii */
+                a_post -= A[i * n + k] * Y[i * n + k]; /* (H^T P+ H)_ii */
             double e_post = R[i] * x[i];         /* y - h(w+) = R S^-1 e */
             beta[i] = rho * vb[1 + i] + 0.5 * (e_post * e_post + a_post);
         }
@@ -609,30 +611,49 @@ static inline void accumulate(const double *a, int64_t a_stride, const double *M
         out[col + 2] = t2;
         out[col + 3] = t3;
     }
-    if (col < n) { /* the last one to three columns (the tests are the same at every r) */
-        int64_t w = n - col;
-        double t0 = out[col], t1 = w > 1 ? out[col + 1] : 0.0, t2 = w > 2 ? out[col + 2] : 0.0;
+    switch (n - col) { /* the last one to three columns, each width its own loop */
+    case 3: {
+        double t0 = out[col], t1 = out[col + 1], t2 = out[col + 2];
         for (int64_t r = lo; r < hi; r++) {
             double ar = a[r * a_stride];
             const double *row = M + r * n + col;
             t0 += ar * row[0];
-            if (w > 1)
-                t1 += ar * row[1];
-            if (w > 2)
-                t2 += ar * row[2];
+            t1 += ar * row[1];
+            t2 += ar * row[2];
         }
         out[col] = t0;
-        if (w > 1)
-            out[col + 1] = t1;
-        if (w > 2)
-            out[col + 2] = t2;
+        out[col + 1] = t1;
+        out[col + 2] = t2;
+        break;
+    }
+    case 2: {
+        double t0 = out[col], t1 = out[col + 1];
+        for (int64_t r = lo; r < hi; r++) {
+            double ar = a[r * a_stride];
+            t0 += ar * M[r * n + col];
+            t1 += ar * M[r * n + col + 1];
+        }
+        out[col] = t0;
+        out[col + 1] = t1;
+        break;
+    }
+    case 1: {
+        double t0 = out[col];
+        for (int64_t r = lo; r < hi; r++)
+            t0 += a[r * a_stride] * M[r * n + col];
+        out[col] = t0;
+        break;
+    }
+    default:
+        break;
     }
 }
 
 /* U = P H + q H for P = blockdiag(P[:split, :split], P[split:, split:]) (PAPER-NOTES 13),
  * summing over each row's diagonal block only; with tail_per_output the first block is itself
  * n blocks, output i's over [lambda_0i, A_i], read from the stored Pt (stride nl), whose rows
- * of H are zero but in column i (PAPER-NOTES 31). The other entries of P are never read. */
+ * of H are zero but in column i (PAPER-NOTES 31): only column i of those rows of H and U is
+ * stored, and read. The other entries of P are never read. */
 static void covariance_gradient(const emran_net *net, const double *P, const double *H,
                                 int64_t nu, int64_t split, double q, double *U)
 {
@@ -640,8 +661,8 @@ static void covariance_gradient(const emran_net *net, const double *P, const dou
     int64_t n = c->n_outputs, mt = tail_width(c), nl = linear_size(c);
     int64_t j0 = c->tail_per_output ? nl : 0; /* rows below j0: the per-output tail blocks' */
     const double *Pt = net->P0;
-    for (int64_t j = 0; j < j0 * n; j++)
-        U[j] = 0.0; /* (P H)[j, col] = 0 and H[j, col] = 0 for col != j's output */
+    /* (P H)[j, col] = 0 and H[j, col] = 0 for col != j's output: those entries of U are
+     * neither written nor read */
     for (int64_t i = 0; j0 > 0 && i < n; i++) { /* output i's block: rows tail_index(i, 0 .. mt) */
         int64_t a0 = tail_start(i, n, mt), r = 0;
         /* four rows at a time: four independent sums, each in the order of one row's */
@@ -682,9 +703,9 @@ static void covariance_gradient(const emran_net *net, const double *P, const dou
 }
 
 /* Row i of t + H^T U into out (n), t = diag for k = i and 0 otherwise, with U = P- H; with
- * tail_per_output a tail row of output z is zero in H and in U but in column z, so the tail
- * adds to the diagonal only, over output i's block (PAPER-NOTES 31). Each entry is summed in
- * the order of j. */
+ * tail_per_output a tail row of output z is zero in H and in U but in column z (the only one
+ * stored), so the tail adds to the diagonal only, over output i's block (PAPER-NOTES 31). Each
+ * entry is summed in the order of j. */
 static void gradient_products(const emran_net *net, const double *H, const double *U,
                               int64_t nu, int64_t i, double diag, double *out)
 {
@@ -777,7 +798,7 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
         for (int64_t i = 0; i < n; i++)
             gradient_products(net, H, U, nu, i, 0.0, A + i * n);
         alpha = vb_noise(net, e, A, R, beta, work);
-        work += 2 * n * n + 2 * n;
+        work += 2 * n * n + n;
     }
     double *S = work; work += n * n; /* (12) S = R + H^T P- H */
     for (int64_t i = 0; i < n; i++) {
@@ -790,39 +811,45 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
             undo_windows(net, undo);
         return EMRAN_E_NUMERIC;
     }
-    double *V = work; work += n * nu; /* Lc^-1 (P- H)^T */
+    double *V = work; work += nu * n; /* (P- H) Lc^-T: row j is Lc^-1 (P- H)[j]^T */
     double *a = work; work += n;      /* Lc^-1 e, the whitened innovation */
     int64_t j0 = per_output ? nl : 0; /* the per-output tail blocks take the shortcut below */
-    for (int64_t i = 0; i < n; i++) {
-        double t = e[i];
-        for (int64_t k = 0; k < i; k++)
-            t -= Lc[i * n + k] * a[k];
-        a[i] = t / Lc[i * n + i];
-        for (int64_t j = j0; j < nu; j++) {
-            double u = U[j * n + i];
-            for (int64_t k = 0; k < i; k++)
-                u -= Lc[i * n + k] * V[k * nu + j];
-            V[i * nu + j] = u / Lc[i * n + i];
-        }
-    }
+    solve_rows(Lc, e, a, n, 1, 0);
+    solve_rows(Lc, U + j0 * n, V + j0 * n, n, nu - j0, 0);
     for (int64_t j = j0; j < nu; j++) {
         double t = 0.0;
         for (int64_t i = 0; i < n; i++)
-            t += V[i * nu + j] * a[i];
-        w[j] += t; /* (11) w += K e with K = P- H S^-1 = V^T Lc^-1 */
+            t += V[j * n + i] * a[i];
+        w[j] += t; /* (11) w += K e with K = P- H S^-1 = V Lc^-1 */
         bad |= !finite_value(w[j]);
     }
-    for (int64_t j = j0; j < nu; j++)
-        for (int64_t k = j; k < (j < split ? split : nu); k++) { /* the diagonal blocks only */
-            double t = 0.0;
-            for (int64_t i = 0; i < n; i++)
-                t += V[i * nu + j] * V[i * nu + k];
-            /* (13) P+ = P- - P- H S^-1 H^T P-, symmetric by construction */
-            double pjk = P[j * nu + k] + (j == k ? q : 0.0) - t;
-            P[j * nu + k] = pjk;
-            P[k * nu + j] = pjk;
-            bad |= !finite_value(pjk);
+    for (int64_t j = j0; j < nu; j++) {
+        int64_t end = j < split ? split : nu; /* the diagonal blocks only */
+        const double *vj = V + j * n;
+        for (int64_t k = j; k < end; k += 4) {
+            /* (V V^T)_jk of four k side by side, each summed in the order of i (past the
+             * block's end, its last row again, whose sum is not used) */
+            const double *v0 = V + k * n, *v1 = V + (k + 1 < end ? k + 1 : end - 1) * n;
+            const double *v2 = V + (k + 2 < end ? k + 2 : end - 1) * n;
+            const double *v3 = V + (k + 3 < end ? k + 3 : end - 1) * n;
+            double t[4] = {0.0, 0.0, 0.0, 0.0};
+            for (int64_t i = 0; i < n; i++) {
+                double vji = vj[i];
+                t[0] += vji * v0[i];
+                t[1] += vji * v1[i];
+                t[2] += vji * v2[i];
+                t[3] += vji * v3[i];
+            }
+            for (int64_t r = 0; r < 4 && k + r < end; r++) {
+                /* (13) P+ = P- - P- H S^-1 H^T P-, symmetric by construction */
+                int64_t kr = k + r;
+                double pjk = P[j * nu + kr] + (j == kr ? q : 0.0) - t[r];
+                P[j * nu + kr] = pjk;
+                P[kr * nu + j] = pjk;
+                bad |= !finite_value(pjk);
+            }
         }
+    }
     int64_t nb = mt + 1;      /* an output's tail block: [lambda_0i, A_i] */
     double *blocks = P;       /* the new tail blocks, (n, nb, nb): P's first nl rows are
                                * scratch with tail_per_output (the tail is read from Pt) */
@@ -830,17 +857,18 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
         /* Output i's block: its rows of P- H are zero but in column i, so K e and the
          * correction of (13) reduce to (S^-1 e)_i and the rank one (S^-1)_ii u u^T, with
          * u = P- H[:, i] on the block (PAPER-NOTES 31). The new blocks go to `blocks`, packed,
-         * and replace the stored ones once the step is finite; each is symmetric, so only its
-         * upper triangle is computed, and mirrored as it is stored (Pt is symmetric). */
-        double *g = work, *col = g + n, *ub = col + n; /* S^-1 e; a column; u on the block */
-        cho_solve(Lc, e, g, n);
+         * and replace the stored ones, row by row, once the step is finite; each is
+         * symmetric, so only its upper triangle is computed, and mirrored in `blocks`. */
+        double *g = work, *ub = g + n; /* S^-1 e; u on the block */
+        double *Li = V; /* Lc^-1, whose row i is Lc^-1 e_i (V is read no more) */
+        solve_rows(Lc, e, g, n, 1, 1);
+        for (int64_t k = 0; k < n * n; k++)
+            Li[k] = k % (n + 1) == 0 ? 1.0 : 0.0;
+        solve_rows(Lc, Li, Li, n, n, 0);
         for (int64_t i = 0; i < n; i++) {
-            for (int64_t k = 0; k < n; k++)
-                col[k] = k == i ? 1.0 : 0.0;
-            forward_solve(Lc, col, col, n);
             double sii = 0.0;
             for (int64_t k = 0; k < n; k++)
-                sii += col[k] * col[k]; /* (S^-1)_ii = ||Lc^-1 e_i||^2 */
+                sii += Li[i * n + k] * Li[i * n + k]; /* (S^-1)_ii = ||Lc^-1 e_i||^2 */
             double *block = blocks + i * nb * nb;
             int64_t a0 = tail_start(i, n, mt); /* A_i's entry k >= 1 is at a0 + k - 1 */
             for (int64_t r = 0; r < nb; r++)
@@ -860,6 +888,7 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
                 for (int64_t k = r > 0 ? r : 1; k < nb; k++) {
                     double v = pa[k] - su * ub[k]; /* (13) */
                     brow[k] = v;
+                    block[k * nb + r] = v; /* and its mirror (k, r) */
                     bad |= !finite_value(v);
                 }
                 brow[r] += q; /* P- = P+ + q I */
@@ -881,12 +910,9 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
                 int64_t jr = tail_index(i, r, n, mt);
                 double *pa = Pt + jr * nl + a0 - 1;
                 const double *brow = block + r * nb;
-                if (r == 0)
-                    Pt[jr * nl + i] = brow[0];
-                for (int64_t k = r > 0 ? r : 1; k < nb; k++) /* (r, k), along Pt's row */
+                Pt[jr * nl + i] = brow[0];
+                for (int64_t k = 1; k < nb; k++) /* row r of the block, along Pt's row */
                     pa[k] = brow[k];
-                for (int64_t k = r + 1; k < nb; k++) /* and its mirror (k, r) */
-                    Pt[(a0 + k - 1) * nl + jr] = brow[k];
             }
         }
     return EMRAN_OK;
@@ -922,7 +948,9 @@ static void build(const emran_net *net, const double *xs, int64_t z0, int64_t nz
     int64_t own = bu - m - 1; /* output weights in a unit's own block: n, or 0 (joint) */
     int64_t no = nl + L_out * n, nu = no + nz * bu;
     const double *W = net->weights, *Cn = net->centers, *S = net->widths;
-    for (int64_t i = 0; i < nu * n; i++)
+    /* with tail_per_output, a row of the linear part is read in its own output's column only
+     * (PAPER-NOTES 31): the others are left as they are */
+    for (int64_t i = c->tail_per_output ? nl * n : 0; i < nu * n; i++)
         H[i] = 0.0;
     for (int64_t k = 0; k < nl; k++)
         w[k] = net->linear[k];
@@ -996,18 +1024,11 @@ static double gate_statistic(emran_net *net, const double *xs, const double *e, 
     build(net, xs, z0, nz, L_out, phi, d2, w, H);
     load_covariance(net, z0, nz, no, nu, P, 1);
     covariance_gradient(net, P, H, nu, c->winner_only ? no : nu, step_noise(net), U); /* P- H */
-    for (int64_t i = 0; i < n; i++) {
-        double r = held_noise(net, i);
-        for (int64_t k = 0; k < n; k++) {
-            double t = i == k ? r : 0.0;
-            for (int64_t j = 0; j < nu; j++)
-                t += H[j * n + i] * U[j * n + k];
-            S[i * n + k] = t;
-        }
-    }
+    for (int64_t i = 0; i < n; i++)
+        gradient_products(net, H, U, nu, i, held_noise(net, i), S + i * n);
     if (!cholesky(S, Lc, n))
         return EMRAN_INF;
-    forward_solve(Lc, e, a, n);
+    solve_rows(Lc, e, a, n, 1, 0);
     double nis = 0.0;
     for (int64_t i = 0; i < n; i++)
         nis += a[i] * a[i]; /* e^T S^-1 e = ||Lc^-1 e||^2 */
