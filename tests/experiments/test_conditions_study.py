@@ -13,6 +13,7 @@ from emran.experiments.conditions import (
     Budget,
     conditions_study,
     network_against_fixed,
+    preset_sentence,
     relative_table,
     verdict_sentences,
     write_outputs,
@@ -115,6 +116,42 @@ def test_a_beaten_tde_is_named_with_its_ratio(document):
             in verdict_sentences(doc)[1])
 
 
+def with_copy(document, name, factors):
+    """``document`` with ``name``: EMRAN (online)'s cells, the test IAE times factors[c]."""
+    doc = copy.deepcopy(document)
+    for c, entry in doc["conditions"].items():
+        cell = copy.deepcopy(entry["estimators"]["EMRAN (online)"])
+        cell["test"]["iae"] = [[factors[c] * v for v in seed] for seed in cell["test"]["iae"]]
+        entry["estimators"][name] = cell
+    doc["settings"]["estimators"][name] = {**doc["settings"]["estimators"]["EMRAN (online)"],
+                                           "title": "a copy"}
+    return doc
+
+
+def test_the_preset_sentence_reports_worse_first_and_what_it_changes(document):
+    pair = ("copy", "EMRAN (online)")
+    assert preset_sentence(document, pair) is None  # the study did not run it
+    worse = with_copy(document, "copy", {"nominal": 2.0, "actuator_delay": 0.5})
+    text = preset_sentence(worse, pair)
+    assert text.startswith("copy is a copy. Against EMRAN (online)")
+    assert ("worse beyond the 95 % interval in 1 of 2 conditions (nominal 2.00x), better in 1 "
+            "(actuator_delay 0.50x)") in text
+    both = preset_sentence(with_copy(document, "copy", {"nominal": 3.0, "actuator_delay": 2.0}),
+                           pair)
+    assert "in 2 of 2 conditions (nominal 3.00x, actuator_delay 2.00x), better in 0." in both
+    assert both.endswith("It is the best network in 0; without it, the best network against the "
+                         "best fixed estimator (better, tied or worse beyond the interval) is as "
+                         "it is in every condition.")
+    # a million times better under one condition: the best network there, which beats the
+    # fixed estimators only with it (the tiny study's networks do not, or by less)
+    doc = with_copy(document, "copy", {"nominal": 1.0, "actuator_delay": 1e-6})
+    before = network_against_fixed(document)["actuator_delay"][2]
+    wins = preset_sentence(doc, pair)
+    assert "It is the best network in 1;" in wins
+    assert wins.endswith("as it is in every condition." if before[2] < 1.0
+                         else "otherwise in 1: actuator_delay.")
+
+
 def test_report_opens_with_the_verdict(document, tmp_path):
     write_outputs(document, tmp_path)
     text = (tmp_path / "report.md").read_text()
@@ -154,12 +191,13 @@ def test_the_hashed_settings_follow_each_networks_preset_and_build_it(monkeypatc
 
     before = settings()
     recorded = before["estimators"]["EMRAN (trajectory)"]["network"]
-    assert (recorded["tail_degree"], recorded["joint_output_weights"]) == (1, True)
+    assert (recorded["tail_degree"], recorded["joint_output_weights"]) == (2, True)
+    assert recorded == json.loads(EMRANConfig.trajectory().to_json())  # the preset as shipped
     assert before["estimators"]["TDE-SMC"]["network"] is None
     kind = study.ESTIMATORS["EMRAN (trajectory)"]
-    changed = replace(kind, network=lambda: EMRANConfig.trajectory(tail_degree=2))
+    changed = replace(kind, network=lambda: EMRANConfig.trajectory(tail_degree=1))
     monkeypatch.setitem(study.ESTIMATORS, "EMRAN (trajectory)", changed)
-    assert settings()["estimators"]["EMRAN (trajectory)"]["network"]["tail_degree"] == 2
+    assert settings()["estimators"]["EMRAN (trajectory)"]["network"]["tail_degree"] == 1
     monkeypatch.setitem(study.ESTIMATORS, "EMRAN (online)",
                         replace(study.ESTIMATORS["EMRAN (online)"],
                                 network=lambda: EMRANConfig.online(max_neurons=7)))

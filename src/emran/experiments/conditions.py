@@ -93,8 +93,8 @@ from emran.study.spaces import SLIDING_SPACE, Choice, suggest_space
 __all__ = ["BASELINE", "BUDGETS", "ESTIMATORS", "FORMAT", "N_JOINT_GRID", "SLOW_ESTIMATORS",
            "VERSION", "Budget", "EstimatorKind", "NoReference", "README_END", "README_ROBOT",
            "README_ROBOTS", "README_START",
-           "conditions_study", "readme_markers", "readme_section", "relative_table",
-           "verdict_sentences", "write_outputs"]
+           "conditions_study", "preset_sentence", "readme_markers", "readme_section",
+           "relative_table", "verdict_sentences", "write_outputs"]
 
 FORMAT = "emran-conditions"
 VERSION = 1
@@ -150,11 +150,11 @@ ESTIMATORS = {e.name: e for e in (
     EstimatorKind("EMRAN (standardised)", "EMRAN, EMRANConfig.online() behind Standardized "
                   "(PAPER-NOTES 29: n(k) and chi(k) in their own units)", True,
                   network=_preset("online")),
-    # issue 25 part 5, after the others for the same reason; with the linear tail, the
-    # preset as the committed study ran it (the quadratic one of PAPER-NOTES 38 came after)
-    EstimatorKind("EMRAN (trajectory)", "EMRAN, EMRANConfig.trajectory() with its linear tail "
-                  "(tail_degree=1) behind Standardized with the declared box of chi(k) and of "
-                  "n (PAPER-NOTES 32, 38)", True, network=_preset("trajectory", tail_degree=1)),
+    # issue 25 part 5, after the others for the same reason: the preset as shipped, its
+    # quadratic tail included (PAPER-NOTES 38)
+    EstimatorKind("EMRAN (trajectory)", "EMRAN, EMRANConfig.trajectory() (its quadratic tail) "
+                  "behind Standardized with the declared box of chi(k) and of n "
+                  "(PAPER-NOTES 32, 38)", True, network=_preset("trajectory")),
 )}
 """Every estimator of the study, by name (the module docstring)."""
 N_JOINT_SURFACE = {"lambda": (0.5, 0.99, False), "alpha": (0.5, 0.99, False),
@@ -832,6 +832,65 @@ def verdict_sentences(document: dict) -> list[str]:
     return sentences[:3]
 
 
+PRESET_IN_LOOP = ("EMRAN (trajectory)", "EMRAN (online)")
+"""(estimator, against): the preset chosen on robot data (issue 25), put in the loop and set
+beside the recommended one by :func:`preset_sentence`."""
+
+
+def _without(document: dict, name: str) -> dict:
+    """``document`` as if ``name`` had not run (for what its presence changes)."""
+    conditions = {c: {**entry, "estimators": {e: cell for e, cell in entry["estimators"].items()
+                                              if e != name}}
+                  for c, entry in document["conditions"].items()}
+    return {**document, "conditions": conditions}
+
+
+def _outcomes(against_fixed: dict) -> dict:
+    """{condition: "better", "tied" or "worse" (the best network against the best fixed
+    estimator, beyond the 95 % interval) or None} from :func:`network_against_fixed`."""
+    return {c: None if v is None else "better" if v[2][2] < 1.0 else "worse" if v[2][1] > 1.0
+            else "tied" for c, v in against_fixed.items()}
+
+
+def preset_sentence(document: dict, pair=PRESET_IN_LOOP) -> str | None:
+    """Where the robot-data preset, in the loop, is worse and where better than the recommended
+    one beyond the 95 % interval paired over the seeds (worse first), in how many conditions it
+    is the best network, and in which the networks' verdict against the fixed estimators would
+    differ without it; None when the study did not run both."""
+    name, against = pair
+    first = next(iter(document["conditions"].values()))["estimators"]
+    if name not in first or against not in first:
+        return None
+    worse, better = [], []
+    for c, entry in document["conditions"].items():
+        ours, theirs = _sums(entry["estimators"][name]), _sums(entry["estimators"][against])
+        if ours is None or theirs is None:
+            continue
+        r, lo, hi = ratio_interval(ours, theirs)
+        if lo > 1.0:
+            worse.append((r, c))
+        elif hi < 1.0:
+            better.append((r, c))
+    against_fixed = network_against_fixed(document)
+    best = sum(1 for v in against_fixed.values() if v is not None and v[0] == name)
+    with_it, without = _outcomes(against_fixed), _outcomes(network_against_fixed(
+        _without(document, name)))
+    changed = [c for c in with_it if with_it[c] != without[c]]
+
+    def listed(items):
+        return ", ".join(f"{c} {r:.2f}x" for r, c in sorted(items, reverse=True))
+
+    return (f"{name} is {document['settings']['estimators'][name]['title']}. Against "
+            f"{against}, IAE ratio paired over the seeds: worse beyond the 95 % interval in "
+            f"{len(worse)} of {len(document['conditions'])} conditions"
+            + (f" ({listed(worse)})" if worse else "")
+            + f", better in {len(better)}" + (f" ({listed(better)})" if better else "")
+            + f". It is the best network in {best}; without it, the best network against the "
+            f"best fixed estimator (better, tied or worse beyond the interval) is "
+            + ("as it is in every condition." if not changed
+               else f"otherwise in {len(changed)}: {', '.join(changed)}."))
+
+
 # ------------------------------------------------------------------------ report
 
 
@@ -926,6 +985,10 @@ def blocks(document: dict) -> list:
     out += [("p", s) for s in verdict_sentences(document)]
     out.append(("figure", *FIGURE))
     out.append(("table", *verdict_table(document)))
+    preset = preset_sentence(document)
+    if preset is not None:
+        out.append(("h", 2, "The robot-data preset in the loop"))
+        out.append(("p", preset))
     out.append(("h", 2, "Per condition (the most unfavourable to TDE-SMC first)"))
     table = relative_table(document)
     for c in condition_order(document):
