@@ -21,6 +21,19 @@ def test_quick_learner_cases_produce_sections(monkeypatch, tmp_path):
     assert not re.search(r"\bnan\b", text.split("## Raw figures")[0].lower())  # a figure
 
 
+def test_side_by_side_timing_goes_round_the_functions_in_turn():
+    from emran.bench._timing import measure_together
+
+    calls = []
+    timings = measure_together({"a": lambda: calls.append("a"), "b": lambda: calls.append("b")},
+                               repeats=3, warmup=2)
+    # each cold once, then the warm-up and the timed repeats one call of each in turn
+    assert calls == ["a", "b"] + ["a", "b"] * 2 + ["a", "b"] * 3
+    assert set(timings) == {"a", "b"}
+    for t in timings.values():
+        assert t.repeats == 3 and 0.0 <= t.min <= t.median <= t.max and t.cold >= 0.0
+
+
 def test_learner_speed_sizes_are_held_fixed():
     for winner in (True, False):
         net = learner_speed.fixed_size_network(5, winner_only=winner, backend="numpy")

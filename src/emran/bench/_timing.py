@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-__all__ = ["Section", "Timing", "machine_facts", "markdown_table", "measure"]
+__all__ = ["Section", "Timing", "machine_facts", "markdown_table", "measure", "measure_together"]
 
 
 @dataclass(frozen=True)
@@ -41,6 +41,29 @@ def measure(fn, repeats: int = 7, warmup: int = 1) -> Timing:
         fn()
         times.append(time.perf_counter() - start)
     return Timing(float(np.median(times)), float(min(times)), float(max(times)), cold, repeats)
+
+
+def measure_together(fns: dict, repeats: int = 7, warmup: int = 1) -> dict:
+    """:func:`measure` of every function of ``fns`` ({name: fn}) side by side: each is timed
+    once cold and warmed up, then the repeats go round, one call of each in turn, so that a
+    slower spell of a shared machine falls on all of them and not on one (their ratios are
+    what a table compares). Returns {name: Timing}."""
+    cold = {}
+    for name, fn in fns.items():
+        start = time.perf_counter()
+        fn()
+        cold[name] = time.perf_counter() - start
+    for _ in range(warmup):
+        for fn in fns.values():
+            fn()
+    times = {name: [] for name in fns}
+    for _ in range(repeats):
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - start)
+    return {name: Timing(float(np.median(t)), float(min(t)), float(max(t)), cold[name],
+                         repeats) for name, t in times.items()}
 
 
 @dataclass

@@ -19,11 +19,12 @@ import time
 
 import numpy as np
 
-from emran.bench._timing import Section, markdown_table, measure
+from emran.bench._timing import Section, markdown_table, measure, measure_together
 from emran.network import EMRAN, EMRANConfig
 
-__all__ = ["OUTPUT_SHAPES", "VARIANTS", "cold_start", "fixed_size_network", "online_network",
-           "output_cost", "output_stream", "run", "smooth_stream", "step_timing"]
+__all__ = ["OUTPUT_SHAPES", "VARIANTS", "block_steps", "cold_start", "fixed_size_network",
+           "online_network", "output_cost", "output_stream", "run", "smooth_stream",
+           "step_timing"]
 
 N_INPUTS, N_OUTPUTS = 6, 2
 SIZES = (1, 5, 12, 25, 50, 100)
@@ -79,12 +80,18 @@ def _stepper(net, X, Y):
     return steps
 
 
-def step_timing(net, X, Y, repeats, block_seconds):
-    """Timing of one predict_one + learn_one step, blocks of steps sized to ``block_seconds``."""
+def block_steps(net, X, Y, block_seconds):
+    """Steps of a block of ``predict_one`` + ``learn_one`` calls lasting about
+    ``block_seconds`` (from one step's time; at least 3, at most the rows of X)."""
     start = time.perf_counter()
     _stepper(net, X[:1], Y[:1])()
     one = max(time.perf_counter() - start, 1e-7)
-    n = int(min(max(block_seconds / one, 3), X.shape[0]))
+    return int(min(max(block_seconds / one, 3), X.shape[0]))
+
+
+def step_timing(net, X, Y, repeats, block_seconds):
+    """Timing of one predict_one + learn_one step, blocks of steps sized to ``block_seconds``."""
+    n = block_steps(net, X, Y, block_seconds)
     timing = measure(_stepper(net, X[:n], Y[:n]), repeats=repeats, warmup=1)
     return timing, n
 
@@ -200,22 +207,31 @@ def online_network(n_inputs, n_outputs, per_output, n_neurons=OUTPUT_NEURONS, se
 
 def output_cost(repeats, block_seconds):
     """Per-step and ``learn_many`` microseconds of the online preset at 1 and at n outputs,
-    the tail's covariance joint and per output, for each shape of :data:`OUTPUT_SHAPES`."""
+    the tail's covariance joint and per output, for each shape of :data:`OUTPUT_SHAPES`: the
+    four learners of a shape timed side by side (:func:`measure_together`), since the table's
+    figures are their ratios."""
     out = {}
     for m, n in OUTPUT_SHAPES:
         X, Y = output_stream(4000, m, n, seed=98)
+        Xb = X[:2000]
+        fns, nets = {}, {}
         for outputs in (1, n):
             for per_output in (False, True):
-                net = online_network(m, outputs, per_output)
-                timing, steps = step_timing(net, X, Y[:, :outputs], repeats, block_seconds)
-                Xb, Yb = X[:2000], Y[:2000, :outputs]
-                batch = measure(lambda net=net, Xb=Xb, Yb=Yb: net.learn_many(Xb, Yb),
-                                repeats=repeats, warmup=1)
-                if net.n_neurons != OUTPUT_NEURONS:
-                    raise RuntimeError(f"{m} inputs, {outputs} outputs: the size changed")
-                out[f"{m}x{outputs}, {'per output' if per_output else 'joint'}"] = {
-                    "inputs": m, "outputs": outputs, "per_output": per_output,
-                    "step_us": timing.per(steps)[0], "learn_many_us": batch.per(2000)[0]}
+                key = (outputs, per_output)
+                net, Yo = online_network(m, outputs, per_output), Y[:, :outputs]
+                k = block_steps(net, X, Yo, block_seconds)
+                nets[key] = net, k
+                fns[key, "step"] = _stepper(net, X[:k], Yo[:k])
+                fns[key, "learn_many"] = (lambda net=net, Xb=Xb, Yb=Yo[:2000]:
+                                          net.learn_many(Xb, Yb))
+        timings = measure_together(fns, repeats=repeats, warmup=1)
+        for (outputs, per_output), (net, k) in nets.items():
+            name = f"{m}x{outputs}, {'per output' if per_output else 'joint'}"
+            if net.n_neurons != OUTPUT_NEURONS:
+                raise RuntimeError(f"{name}: the size changed")
+            out[name] = {"inputs": m, "outputs": outputs, "per_output": per_output,
+                         "step_us": timings[(outputs, per_output), "step"].per(k)[0],
+                         "learn_many_us": timings[(outputs, per_output), "learn_many"].per(2000)[0]}
     return out
 
 
@@ -244,7 +260,9 @@ def _output_section(cost):
         f"Many outputs: `EMRANConfig.online()` at its cap of {OUTPUT_NEURONS} neurons, the linear "
         "tail's covariance one block over [lambda_0, A] (`joint`, the preset) or one block per "
         "output (`tail_per_output=True`, PAPER-NOTES 31); ratios against one output with the "
-        "same inputs and per-output blocks (one output is one block either way).", "",
+        "same inputs and per-output blocks (one output is one block either way). The four "
+        "learners of a shape are timed side by side, one run of each in turn, so that a "
+        "slower spell of the machine falls on all four.", "",
         markdown_table(["inputs", "outputs", "tail covariance", "step us", "x one output",
                         "learn_many us", "x one output"], rows), "", *verdict]
 

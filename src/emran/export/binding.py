@@ -32,7 +32,7 @@ from emran.export.learner_file import linear_part
 from emran.network import EMRANConfig
 from emran.network.backends import FLOAT_FIELDS, INT_FIELDS, c_settings
 from emran.network.emran import held_arrays
-from emran.network.rbf import tail_inputs
+from emran.network.rbf import tail_width
 
 __all__ = ["CController", "CLibrary", "CNetwork", "net_config_struct"]
 
@@ -194,7 +194,7 @@ class CNetwork:
         s, n, m, L = self.struct, self.n_outputs, self.n_inputs, self.n_neurons
         cfg, C = s.cfg, self.capacity
         b, joint = n + m + 1, bool(cfg.joint_output_weights)
-        nl = n * (1 + (tail_inputs(m, int(cfg.tail_degree)) if cfg.linear_tail else 0))
+        nl = n * (1 + tail_width(cfg, m))
         winner = bool(cfg.winner_only)
         bu = m + 1 if joint else b
         NO, no = nl + (C * n if joint else 0), nl + (L * n if joint else 0)

@@ -221,7 +221,7 @@ class EMRAN:
         self._kernel = backends.make(backend, config, n_inputs, n_outputs)  # None: numpy
         self._xshape = (self._m,)
         # the tail's width mt (0: no tail), PAPER-NOTES 19, 38
-        self._tail = rbf.tail_inputs(self._m, config.tail_degree) if config.linear_tail else 0
+        self._tail = rbf.tail_width(config, self._m)
         self._relative = config.relative_thresholds
         self._joint = config.joint_output_weights
         parts = config.parts  # the parts whose reference steps the numpy path runs

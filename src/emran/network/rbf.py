@@ -31,6 +31,18 @@ def tail_inputs(n_inputs, degree):
     return n_inputs if degree == 1 else n_inputs + n_inputs * (n_inputs + 1) // 2
 
 
+def tail_width(config, n_inputs):
+    """mt of ``config``'s tail, 0 without one: an ``EMRANConfig`` or the C library's
+    ``emran_net_config`` (both have ``linear_tail`` and ``tail_degree``).
+
+    >>> from emran.network import EMRANConfig
+    >>> [tail_width(EMRANConfig.paper(**k), 3) for k in ({}, {"linear_tail": True},
+    ...                                                    {"linear_tail": True, "tail_degree": 2})]
+    [0, 3, 9]
+    """
+    return tail_inputs(n_inputs, int(config.tail_degree)) if config.linear_tail else 0
+
+
 def tail_features(x, width):
     """f(chi), the tail's inputs of a tail ``width`` wide: chi (width m), or chi then its
     products chi_j chi_k for j <= k, row by row of the upper triangle (PAPER-NOTES 38).
