@@ -450,8 +450,8 @@ static int cholesky(const double *S, double *Lc, int64_t n)
  * entry of each at a time: every row's sums are in the same order as alone, and the divisions
  * of different rows do not wait on each other. X may be B (an entry is read before it is
  * written). */
-static void solve_rows(const double *Lc, const double *B, double *X, int64_t n, int64_t count,
-                       int back)
+static inline void solve_rows(const double *Lc, const double *B, double *X, int64_t n,
+                              int64_t count, int back)
 {
     for (int64_t i = 0; i < n; i++)
         for (int64_t c = 0; c < count; c++) {
@@ -823,33 +823,17 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
         w[j] += t; /* (11) w += K e with K = P- H S^-1 = V Lc^-1 */
         bad |= !finite_value(w[j]);
     }
-    for (int64_t j = j0; j < nu; j++) {
-        int64_t end = j < split ? split : nu; /* the diagonal blocks only */
-        const double *vj = V + j * n;
-        for (int64_t k = j; k < end; k += 4) {
-            /* (V V^T)_jk of four k side by side, each summed in the order of i (past the
-             * block's end, its last row again, whose sum is not used) */
-            const double *v0 = V + k * n, *v1 = V + (k + 1 < end ? k + 1 : end - 1) * n;
-            const double *v2 = V + (k + 2 < end ? k + 2 : end - 1) * n;
-            const double *v3 = V + (k + 3 < end ? k + 3 : end - 1) * n;
-            double t[4] = {0.0, 0.0, 0.0, 0.0};
-            for (int64_t i = 0; i < n; i++) {
-                double vji = vj[i];
-                t[0] += vji * v0[i];
-                t[1] += vji * v1[i];
-                t[2] += vji * v2[i];
-                t[3] += vji * v3[i];
-            }
-            for (int64_t r = 0; r < 4 && k + r < end; r++) {
-                /* (13) P+ = P- - P- H S^-1 H^T P-, symmetric by construction */
-                int64_t kr = k + r;
-                double pjk = P[j * nu + kr] + (j == kr ? q : 0.0) - t[r];
-                P[j * nu + kr] = pjk;
-                P[kr * nu + j] = pjk;
-                bad |= !finite_value(pjk);
-            }
+    for (int64_t j = j0; j < nu; j++)
+        for (int64_t k = j; k < (j < split ? split : nu); k++) { /* the diagonal blocks only */
+            double t = 0.0;
+            for (int64_t i = 0; i < n; i++)
+                t += V[j * n + i] * V[k * n + i];
+            /* (13) P+ = P- - P- H S^-1 H^T P-, symmetric by construction */
+            double pjk = P[j * nu + k] + (j == k ? q : 0.0) - t;
+            P[j * nu + k] = pjk;
+            P[k * nu + j] = pjk;
+            bad |= !finite_value(pjk);
         }
-    }
     int64_t nb = mt + 1;      /* an output's tail block: [lambda_0i, A_i] */
     double *blocks = P;       /* the new tail blocks, (n, nb, nb): P's first nl rows are
                                * scratch with tail_per_output (the tail is read from Pt) */
