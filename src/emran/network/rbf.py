@@ -36,9 +36,9 @@ def tail_width(config, n_inputs):
     ``emran_net_config`` (both have ``linear_tail`` and ``tail_degree``).
 
     >>> from emran.network import EMRANConfig
-    >>> [tail_width(EMRANConfig.paper(**k), 3) for k in ({}, {"linear_tail": True},
-    ...                                                    {"linear_tail": True, "tail_degree": 2})]
-    [0, 3, 9]
+    >>> none, linear = EMRANConfig.paper(), EMRANConfig.paper(linear_tail=True)
+    >>> tail_width(none, 3), tail_width(linear, 3), tail_width(linear.replace(tail_degree=2), 3)
+    (0, 3, 9)
     """
     return tail_inputs(n_inputs, int(config.tail_degree)) if config.linear_tail else 0
 
