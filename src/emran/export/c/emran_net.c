@@ -844,7 +844,7 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
          * and replace the stored ones, row by row, once the step is finite; each is
          * symmetric, so only its upper triangle is computed, and mirrored in `blocks`. */
         double *g = work, *ub = g + n; /* S^-1 e; u on the block */
-        double *Li = V; /* Lc^-1, whose row i is Lc^-1 e_i (V is read no more) */
+        double *Li = V; /* Lc^-T, whose row i is Lc^-1 e_i (V is read no more) */
         solve_rows(Lc, e, g, n, 1, 1);
         for (int64_t k = 0; k < n * n; k++)
             Li[k] = k % (n + 1) == 0 ? 1.0 : 0.0;
