@@ -87,3 +87,17 @@ def test_the_committed_conditions_study_is_the_shipped_study(folder):
     assert json.loads(json.dumps(now)) == settings, f"regenerate: {ARTEFACTS[folder][1]}"
     assert hashlib.sha256(json.dumps(settings, sort_keys=True).encode()).hexdigest() \
         == document["study_sha256"]
+
+
+@pytest.mark.parametrize("folder", sorted(p.name for p in RESULTS.glob("conditions*")))
+def test_the_committed_conditions_report_is_what_its_document_gives(folder):
+    """Every verdict, table and sentence of report.md comes from conditions.json by today's
+    code (a sentence reworded without rewriting the report fails here). The settings section
+    is left out: the run wrote it from tuples that its JSON file reads back as lists."""
+    from emran.experiments.conditions import markdown
+
+    document = json.loads((RESULTS / folder / "conditions.json").read_text())
+    written = (RESULTS / folder / "report.md").read_text()
+    assert markdown(document).split("## Settings")[0] == written.split("## Settings")[0], (
+        f"rewrite it: emran.experiments.conditions.write_outputs of docs/results/{folder}/"
+        "conditions.json")
