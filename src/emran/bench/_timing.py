@@ -30,17 +30,7 @@ class Timing:
 
 def measure(fn, repeats: int = 7, warmup: int = 1) -> Timing:
     """Time ``fn()`` once cold, ``warmup`` times more unrecorded, then ``repeats`` times."""
-    start = time.perf_counter()
-    fn()
-    cold = time.perf_counter() - start
-    for _ in range(warmup):
-        fn()
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return Timing(float(np.median(times)), float(min(times)), float(max(times)), cold, repeats)
+    return measure_together({"fn": fn}, repeats, warmup)["fn"]
 
 
 def measure_together(fns: dict, repeats: int = 7, warmup: int = 1) -> dict:

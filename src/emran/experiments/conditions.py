@@ -739,6 +739,12 @@ def _best(row: dict, names) -> str | None:
         if usable_ else None
 
 
+def _side(interval) -> str:
+    """"better" when a ratio's 95 % interval (ratio, low, high) lies below 1, "worse" above,
+    else "tied": the rule every verdict of the study reads."""
+    return "better" if interval[2] < 1.0 else "worse" if interval[1] > 1.0 else "tied"
+
+
 def network_against_fixed(document: dict) -> dict:
     """{condition: (best network, best fixed estimator, (ratio, low, high) of the network's
     IAE over the fixed one's, paired over the seeds)}; None where either has no result."""
@@ -774,8 +780,8 @@ def verdict_sentences(document: dict) -> list[str]:
     against = {c: v for c, v in network_against_fixed(document).items() if v is not None}
     table = relative_table(document)
     n = len(table)
-    wins = {c: v for c, v in against.items() if v[2][2] < 1.0}
-    losses = {c: v for c, v in against.items() if v[2][1] > 1.0}
+    wins = {c: v for c, v in against.items() if _side(v[2]) == "better"}
+    losses = {c: v for c, v in against.items() if _side(v[2]) == "worse"}
     ties = len(against) - len(wins) - len(losses)
     if not wins:
         first = (f"A fixed estimate does as well as the online networks under every condition: "
@@ -793,7 +799,7 @@ def verdict_sentences(document: dict) -> list[str]:
     beaten = {}
     for c, row in table.items():
         best = _best({e: r for e, r in row.items() if e != BASELINE}, row)
-        if best is not None and row[best][2] < 1.0:
+        if best is not None and _side(row[best]) == "better":
             beaten[c] = (best, row[best])
     if beaten:
         c, (e, (r, lo, hi)) = min(beaten.items(), key=lambda kv: kv[1][1][0])
@@ -847,9 +853,8 @@ def _without(document: dict, name: str) -> dict:
 
 def _outcomes(against_fixed: dict) -> dict:
     """{condition: "better", "tied" or "worse" (the best network against the best fixed
-    estimator, beyond the 95 % interval) or None} from :func:`network_against_fixed`."""
-    return {c: None if v is None else "better" if v[2][2] < 1.0 else "worse" if v[2][1] > 1.0
-            else "tied" for c, v in against_fixed.items()}
+    estimator, :func:`_side`) or None} from :func:`network_against_fixed`."""
+    return {c: None if v is None else _side(v[2]) for c, v in against_fixed.items()}
 
 
 def preset_sentence(document: dict, pair=PRESET_IN_LOOP) -> str | None:
@@ -866,11 +871,10 @@ def preset_sentence(document: dict, pair=PRESET_IN_LOOP) -> str | None:
         ours, theirs = _sums(entry["estimators"][name]), _sums(entry["estimators"][against])
         if ours is None or theirs is None:
             continue
-        r, lo, hi = ratio_interval(ours, theirs)
-        if lo > 1.0:
-            worse.append((r, c))
-        elif hi < 1.0:
-            better.append((r, c))
+        interval = ratio_interval(ours, theirs)
+        side = _side(interval)
+        if side != "tied":
+            (worse if side == "worse" else better).append((interval[0], c))
     against_fixed = network_against_fixed(document)
     best = sum(1 for v in against_fixed.values() if v is not None and v[0] == name)
     with_it, without = _outcomes(against_fixed), _outcomes(network_against_fixed(
