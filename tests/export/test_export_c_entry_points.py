@@ -138,3 +138,28 @@ def test_with_no_neuron_the_neuron_arrays_may_be_null(lib):
                                   None, None)
     assert code == 0
     np.testing.assert_array_equal(c.predict_one(np.zeros(2)), [0.25, -0.5])
+
+
+def test_a_per_output_tail_block_not_exactly_symmetric_is_refused(lib):
+    """With tail_per_output a failed step restores each tail block from its upper triangle
+    (export/c/emran_net.c), so emran_net_load refuses a block whose two triangles differ by
+    one entry, by as little as one rounding, with nothing changed; the entries between two
+    outputs' blocks are never read and are not checked."""
+    cfg = EMRANConfig.paper(max_neurons=4, linear_tail=True, tail_per_output=True)
+    rng = np.random.default_rng(5)
+    X = rng.uniform(-2, 2, (200, 2))
+    net = EMRAN(2, 2, cfg).partial_fit(X, np.c_[np.sin(X[:, 0]), X[:, 1] * X[:, 0]])
+    arrays = net.state_arrays()
+    c = binding.CNetwork(lib, 2, 2, cfg)
+    c.load_arrays(arrays)
+    before = c.arrays()
+    P = arrays["P_lambda0"]  # lambda_0 (0, 1), then A_0 (2, 3) and A_1 (4, 5)
+    assert P[1, 4] == P[4, 1] != 0.0  # output 1's block: lambda_01 and A_1's first entry
+    skewed = P.copy()
+    skewed[1, 4] = np.nextafter(P[1, 4], np.inf)
+    with pytest.raises(ValueError, match="inconsistent"):
+        c.load_arrays({**arrays, "P_lambda0": skewed})
+    assert same(before, c.arrays())
+    between = P.copy()
+    between[0, 4] = 1.0  # lambda_00 against A_1: two outputs' blocks, never read
+    c.load_arrays({**arrays, "P_lambda0": between})

@@ -337,3 +337,38 @@ def test_one_lms_step_of_ran_by_hand(backend):
     assert net.centers[0, 0] == pytest.approx(
         c + 0.1 * 2 * lam * phi * (x - c) / beta**2 * e, rel=1e-12, abs=0)
     assert net.widths[0] == beta
+
+
+def _per_output_tails(backend, **changes):
+    """One neuron at x = 0 with two outputs and a tail block per output (PAPER-NOTES 31):
+    l = [lambda_00, lambda_01, A_0, A_1] for one input, output 1's block over (1, 3)."""
+    config = EMRANConfig.paper(max_neurons=1, pruning=False, linear_tail=True,
+                               tail_per_output=True, **changes)
+    net = EMRAN(1, 2, config, backend=backend)
+    assert net.learn_one([0.0], [0.5, 0.5]).grew
+    return net
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("estimator", ["vb", "windowed"])
+def test_a_tail_block_entry_that_overflows_in_13_is_refused_whole(backend, estimator):
+    """Output 1's block at chi = 1, h = (1, 1), made indefinite: P h = (1e300, -1e300)
+    while h^T P h = 0, so S_11 is about R and (S^-1)_11 u u^T overflows. Output 0's block is
+    updated before output 1's is reached (the C updates each block where it is stored): the
+    refusal puts it back, and the state is as before, on both backends."""
+    net = _per_output_tails(backend, noise_estimator=estimator)
+    P0 = net._v["P0"]
+    P0[1, 1], P0[1, 3], P0[3, 1], P0[3, 3] = 2e300, -1e300, -1e300, 0.0
+    x = np.array([1.0])
+    _assert_refused_whole(net, x, net.predict_one(x) + 0.1)
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_a_tail_variance_that_q_overflows_is_refused_whole(backend):
+    """P- = P+ + q I on a tail block: at x = 0 output 1's A entry has no gradient, so (13)
+    leaves its variance, the largest double, as it is, and q = 1e300 makes it inf. Refused,
+    nothing changed (the C once committed that inf)."""
+    net = _per_output_tails(backend, adaptive=False, process_noise0=1e300)
+    net._v["P0"][3, 3] = np.finfo(float).max
+    x = np.array([0.0])
+    _assert_refused_whole(net, x, net.predict_one(x) + 0.1)

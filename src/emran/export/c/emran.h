@@ -224,8 +224,9 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
  * A with linear_tail; in winner mode P0 (no, no), no = l (+ L n with joint_output_weights),
  * and Pb (L, bu, bu); in full mode Pf (nu, nu) with nu = l + L b (the other may be NULL); vb
  * (2 n + 4); stats (1 + 2 m) with relative_thresholds (else ignored). Checks first (L <= C,
- * every value finite, widths > 0, counts >= 0, the statistics' count and variances >= 0):
- * EMRAN_E_STATE and nothing changed on failure. */
+ * every value finite, widths > 0, counts >= 0, the statistics' count and variances >= 0, with
+ * tail_per_output each output's block of P0 exactly symmetric): EMRAN_E_STATE and nothing
+ * changed on failure. */
 int emran_net_load(emran_net *net, const int64_t counters[7], const double *linear,
                    const double *weights, const double *centers, const double *widths,
                    const double *P0, const double *Pb, const double *Pf,

@@ -8,7 +8,7 @@
  */
 #include "emran.h"
 
-#include <math.h> /* exp, sqrt only */
+#include <math.h> /* exp, sqrt, fabs only */
 
 #define EMRAN_INF (1.0 / 0.0)
 
@@ -25,6 +25,12 @@ static int all_finite(const double *a, int64_t size)
 /* Python's max(a, b) / min(a, b) on floats: a unless b is strictly larger (smaller). */
 static double max2(double a, double b) { return b > a ? b : a; }
 static double absv(double a) { return a < 0.0 ? -a : a; }
+
+static void copy(double *to, const double *from, int64_t size)
+{
+    for (int64_t i = 0; i < size; i++)
+        to[i] = from[i];
+}
 
 const char *emran_strerror(int code)
 {
@@ -195,22 +201,31 @@ static int64_t linear_size(const emran_net_config *c)
     return c->n_outputs * (1 + tail_width(c));
 }
 
-/* t + A_i f(chi) for output i's row A_i (mt) of the tail, chi_j = x_j / scale_j (scale NULL:
- * x is chi): f(chi) = chi, then with degree 2 the products chi_j chi_k for j <= k, row by row
- * of the upper triangle (emran.network.rbf.tail_features; PAPER-NOTES 19, 38), summed in
- * that order. */
-static double add_tail(const emran_net_config *c, const double *A, const double *x,
-                       const double *scale, double t)
+/* out[i] = lambda_0i + A_i f(chi) for every output i, A_i the tail's row i (mt entries after
+ * lambda_0 in l), chi_j = x_j / scale_j (scale NULL: x is chi): f(chi) = chi, then with degree
+ * 2 the products chi_j chi_k for j <= k, row by row of the upper triangle
+ * (emran.network.rbf.tail_features; PAPER-NOTES 19, 38). Each output's sum runs in that
+ * order; the outputs run side by side, so that each chi_j and chi_j chi_k is formed once. */
+static void add_tails(const emran_net_config *c, const double *l, const double *x,
+                      const double *scale, double *out)
 {
-    int64_t m = c->n_inputs, a = m;
-    for (int64_t j = 0; j < m; j++)
-        t += A[j] * (scale ? x[j] / scale[j] : x[j]); /* (1) + A chi */
-    for (int64_t j = 0; c->tail_degree == 2 && j < m; j++) {
+    int64_t n = c->n_outputs, m = c->n_inputs, mt = tail_width(c);
+    const double *A = l + n;
+    for (int64_t i = 0; i < n; i++)
+        out[i] = l[i];
+    for (int64_t j = 0; c->linear_tail && j < m; j++) {
         double xj = scale ? x[j] / scale[j] : x[j];
-        for (int64_t k = j; k < m; k++)
-            t += A[a++] * (xj * (scale ? x[k] / scale[k] : x[k])); /* + A_jk chi_j chi_k */
+        for (int64_t i = 0; i < n; i++)
+            out[i] += A[i * mt + j] * xj; /* (1) + A chi */
     }
-    return t;
+    for (int64_t j = 0, a = m; c->linear_tail && c->tail_degree == 2 && j < m; j++) {
+        double xj = scale ? x[j] / scale[j] : x[j];
+        for (int64_t k = j; k < m; k++, a++) {
+            double f = xj * (scale ? x[k] / scale[k] : x[k]);
+            for (int64_t i = 0; i < n; i++)
+                out[i] += A[i * mt + a] * f; /* + A_jk chi_j chi_k */
+        }
+    }
 }
 
 /* A neuron's own block in winner mode: b, or m + 1 ([c_z, beta_z]) with the joint output
@@ -381,12 +396,7 @@ int emran_net_predict(const emran_net *net, const double *x, double *out)
     int64_t n = c->n_outputs, m = c->n_inputs, L = net->n_neurons;
     if (!all_finite(x, m))
         return EMRAN_E_X;
-    for (int64_t i = 0; i < n; i++) {
-        double t = net->linear[i];
-        if (c->linear_tail)
-            t = add_tail(c, net->linear + n + i * tail_width(c), x, net->scale, t);
-        out[i] = t;
-    }
+    add_tails(c, net->linear, x, net->scale, out);
     for (int64_t z = 0; z < L; z++) {
         double s = 0.0;
         for (int64_t j = 0; j < m; j++) {
@@ -588,19 +598,35 @@ static int64_t tail_index(int64_t i, int64_t r, int64_t n, int64_t m)
     return r == 0 ? i : tail_start(i, n, m) + r - 1;
 }
 
-/* out[col] += sum over r = lo .. hi-1 of a[r a_stride] M[r n + col], for col < n, each sum in
+/* Output i's tail block, (nb, nb) with nb = mt + 1, back into Pt from `upper`, which holds its
+ * upper triangle (row r's entries k >= r, at r nb + k), and so the whole block, which is
+ * symmetric. */
+static void restore_tail_block(emran_net *net, int64_t i, const double *upper)
+{
+    const emran_net_config *c = &net->cfg;
+    int64_t n = c->n_outputs, mt = tail_width(c), nl = linear_size(c), nb = mt + 1;
+    for (int64_t r = 0; r < nb; r++)
+        for (int64_t k = r; k < nb; k++) {
+            double v = upper[r * nb + k];
+            int64_t jr = tail_index(i, r, n, mt), jk = tail_index(i, k, n, mt);
+            net->P0[jr * nl + jk] = v; /* a block's row and column indices are alike */
+            net->P0[jk * nl + jr] = v;
+        }
+}
+
+/* out[col] += sum over r = lo .. hi-1 of a[r a_stride] M[r m_stride + col], for col < n, each sum in
  * the order of r: the sums of four columns (then of the last one to three) run side by side in
  * registers, since a single sum waits on each addition before the next (the same numbers,
  * sooner). */
-static inline void accumulate(const double *a, int64_t a_stride, const double *M, int64_t lo,
-                              int64_t hi, int64_t n, double *out)
+static inline void accumulate(const double *a, int64_t a_stride, const double *M,
+                              int64_t m_stride, int64_t lo, int64_t hi, int64_t n, double *out)
 {
     int64_t col = 0;
     for (; col + 4 <= n; col += 4) {
         double t0 = out[col], t1 = out[col + 1], t2 = out[col + 2], t3 = out[col + 3];
         for (int64_t r = lo; r < hi; r++) {
             double ar = a[r * a_stride];
-            const double *row = M + r * n + col;
+            const double *row = M + r * m_stride + col;
             t0 += ar * row[0];
             t1 += ar * row[1];
             t2 += ar * row[2];
@@ -616,7 +642,7 @@ static inline void accumulate(const double *a, int64_t a_stride, const double *M
         double t0 = out[col], t1 = out[col + 1], t2 = out[col + 2];
         for (int64_t r = lo; r < hi; r++) {
             double ar = a[r * a_stride];
-            const double *row = M + r * n + col;
+            const double *row = M + r * m_stride + col;
             t0 += ar * row[0];
             t1 += ar * row[1];
             t2 += ar * row[2];
@@ -630,8 +656,8 @@ static inline void accumulate(const double *a, int64_t a_stride, const double *M
         double t0 = out[col], t1 = out[col + 1];
         for (int64_t r = lo; r < hi; r++) {
             double ar = a[r * a_stride];
-            t0 += ar * M[r * n + col];
-            t1 += ar * M[r * n + col + 1];
+            t0 += ar * M[r * m_stride + col];
+            t1 += ar * M[r * m_stride + col + 1];
         }
         out[col] = t0;
         out[col + 1] = t1;
@@ -640,7 +666,7 @@ static inline void accumulate(const double *a, int64_t a_stride, const double *M
     case 1: {
         double t0 = out[col];
         for (int64_t r = lo; r < hi; r++)
-            t0 += a[r * a_stride] * M[r * n + col];
+            t0 += a[r * a_stride] * M[r * m_stride + col];
         out[col] = t0;
         break;
     }
@@ -698,20 +724,21 @@ static void covariance_gradient(const emran_net *net, const double *P, const dou
         int64_t lo = j < split ? 0 : split, hi = j < split ? split : nu; /* j's diagonal block */
         for (int64_t col = 0; col < n; col++)
             U[j * n + col] = q * H[j * n + col];
-        accumulate(P + j * nu, 1, H, lo, hi, n, U + j * n);
+        accumulate(P + j * nu, 1, H, n, lo, hi, n, U + j * n);
     }
 }
 
 /* Row i of t + H^T U into out (n), t = diag for k = i and 0 otherwise, with U = P- H; with
  * tail_per_output a tail row of output z is zero in H and in U but in column z (the only one
  * stored), so the tail adds to the diagonal only, over output i's block (PAPER-NOTES 31). Each
- * entry is summed in the order of j. */
+ * entry is summed in the order of j. With diagonal_only, out[i] alone is written. */
 static void gradient_products(const emran_net *net, const double *H, const double *U,
-                              int64_t nu, int64_t i, double diag, double *out)
+                              int64_t nu, int64_t i, double diag, int diagonal_only,
+                              double *out)
 {
     const emran_net_config *c = &net->cfg;
     int64_t n = c->n_outputs, mt = tail_width(c), lo = 0;
-    for (int64_t k = 0; k < n; k++)
+    for (int64_t k = diagonal_only ? i : 0; k < (diagonal_only ? i + 1 : n); k++)
         out[k] = k == i ? diag : 0.0;
     if (c->tail_per_output) {
         int64_t a0 = tail_start(i, n, mt);
@@ -720,7 +747,10 @@ static void gradient_products(const emran_net *net, const double *H, const doubl
         for (int64_t j = a0; j < a0 + mt; j++)
             out[i] += H[j * n + i] * U[j * n + i];
     }
-    accumulate(H + i, n, U, lo, nu, n, out);
+    if (diagonal_only)
+        accumulate(H + i, n, U + i, n, lo, nu, 1, out + i);
+    else
+        accumulate(H + i, n, U, n, lo, nu, n, out);
 }
 
 /* The filter in place: w += K e, P <- P+ from the posterior P of the last step, the AEKF noise
@@ -790,20 +820,24 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
     for (int64_t j = per_output ? nl : 0; j < nu; j++)
         for (int64_t i = 0; i < n; i++)
             U[j * n + i] += q * H[j * n + i];
-    double alpha = 0.0, *beta = work;
+    double alpha = 0.0, *beta = work, *A = NULL; /* A = H^T P- H, for "vb" mode */
     work += n;
     if (vbmode) {
-        double *A = work; /* H^T P- H */
+        A = work;
         work += n * n;
         for (int64_t i = 0; i < n; i++)
-            gradient_products(net, H, U, nu, i, 0.0, A + i * n);
+            gradient_products(net, H, U, nu, i, 0.0, 0, A + i * n);
         alpha = vb_noise(net, e, A, R, beta, work);
         work += 2 * n * n + n;
     }
     double *S = work; work += n * n; /* (12) S = R + H^T P- H */
     for (int64_t i = 0; i < n; i++) {
         finite = finite && finite_value(R[i]);
-        gradient_products(net, H, U, nu, i, R[i], S + i * n);
+        /* off its diagonal S is A (0 plus the same sums, in the same order): only the
+         * diagonal, summed from R_i, is summed again */
+        if (A)
+            copy(S + i * n, A + i * n, n);
+        gradient_products(net, H, U, nu, i, R[i], A != NULL, S + i * n);
     }
     double *Lc = work; work += n * n; /* S = Lc Lc^T */
     if (!(finite && alpha >= 0.0 && cholesky(S, Lc, n))) {
@@ -834,17 +868,20 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
             P[k * nu + j] = pjk;
             bad |= !finite_value(pjk);
         }
-    int64_t nb = mt + 1;      /* an output's tail block: [lambda_0i, A_i] */
-    double *blocks = P;       /* the new tail blocks, (n, nb, nb): P's first nl rows are
-                               * scratch with tail_per_output (the tail is read from Pt) */
+    int64_t nb = mt + 1; /* an output's tail block: [lambda_0i, A_i] */
+    double *kept = P;    /* the upper triangles of the stored tail blocks as they were,
+                          * (n, nb, nb): P's first nl rows are scratch with tail_per_output
+                          * (the tail is read from Pt) */
     if (per_output) {
         /* Output i's block: its rows of P- H are zero but in column i, so K e and the
          * correction of (13) reduce to (S^-1 e)_i and the rank one (S^-1)_ii u u^T, with
-         * u = P- H[:, i] on the block (PAPER-NOTES 31). The new blocks go to `blocks`, packed,
-         * and replace the stored ones, row by row, once the step is finite; each is
-         * symmetric, so only its upper triangle is computed, and mirrored in `blocks`. */
+         * u = P- H[:, i] on the block (PAPER-NOTES 31). The block is updated where it is
+         * stored, its upper triangle computed, then mirrored: it is exactly symmetric before
+         * (emran_net_load refuses one that is not) and after. Each old entry of the upper
+         * triangle goes to `kept`, from which the block is restored if the step fails. */
         double *g = work, *ub = g + n; /* S^-1 e; u on the block */
         double *Li = V; /* Lc^-T, whose row i is Lc^-1 e_i (V is read no more) */
+        double top = 0.0; /* the largest |entry| of the new blocks (see below) */
         solve_rows(Lc, e, g, n, 1, 1);
         for (int64_t k = 0; k < n * n; k++)
             Li[k] = k % (n + 1) == 0 ? 1.0 : 0.0;
@@ -853,52 +890,54 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
             double sii = 0.0;
             for (int64_t k = 0; k < n; k++)
                 sii += Li[i * n + k] * Li[i * n + k]; /* (S^-1)_ii = ||Lc^-1 e_i||^2 */
-            double *block = blocks + i * nb * nb;
+            double *block = kept + i * nb * nb;
             int64_t a0 = tail_start(i, n, mt); /* A_i's entry k >= 1 is at a0 + k - 1 */
-            for (int64_t r = 0; r < nb; r++)
+            for (int64_t r = 0; r < nb; r++) {
                 ub[r] = U[tail_index(i, r, n, mt) * n + i];
+                bad |= !finite_value(ub[r]);
+            }
             for (int64_t r = 0; r < nb; r++) {
                 int64_t j = tail_index(i, r, n, mt);
-                const double *prow = Pt + j * nl, *pa = prow + a0 - 1;
+                double *pa = Pt + j * nl + a0 - 1; /* row r of the block: pa[k] for k >= 1 */
+                double *mirror = Pt + (a0 - 1) * nl + j; /* (k, r) at mirror[k nl], k >= 1 */
+                double *old = block + r * nb;
                 double su = sii * ub[r]; /* before the product with ub[k]: u u^T may
                                           * overflow where (S^-1)_ii u u^T does not */
-                double *brow = block + r * nb;
+                bad |= !finite_value(su);
                 w[j] += ub[r] * g[i]; /* (11) on the block */
                 bad |= !finite_value(w[j]);
                 if (r == 0) {
-                    brow[0] = prow[i] - su * ub[0]; /* (13), lambda_0i's entry */
-                    bad |= !finite_value(brow[0]);
+                    old[0] = Pt[j * nl + i];
+                    Pt[j * nl + i] = old[0] - su * ub[0]; /* (13), lambda_0i's entry */
+                    top = max2(top, fabs(Pt[j * nl + i]));
                 }
+                /* (13) on entry (r, k) and its mirror (k, r): the old entry, su and ub[k]
+                 * are finite, so the new one is finite or, where su ub[k] overflows,
+                 * +-inf, never NaN: the largest |entry| tells (two operations, where a
+                 * test of each entry took four) */
                 for (int64_t k = r > 0 ? r : 1; k < nb; k++) {
-                    double v = pa[k] - su * ub[k]; /* (13) */
-                    brow[k] = v;
-                    block[k * nb + r] = v; /* and its mirror (k, r) */
-                    bad |= !finite_value(v);
+                    old[k] = pa[k];
+                    double v = old[k] - su * ub[k];
+                    pa[k] = v;
+                    mirror[k * nl] = v;
+                    top = max2(top, fabs(v));
                 }
-                brow[r] += q; /* P- = P+ + q I */
+                double *diag = r == 0 ? Pt + j * nl + i : pa + r;
+                *diag += q; /* P- = P+ + q I, which may overflow too */
+                top = max2(top, fabs(*diag));
             }
         }
+        bad |= !finite_value(top);
     }
-    if (!finite || bad) {
+    if (!finite || bad || (vbmode && !drift_test(net, a, q, alpha, beta))) {
+        /* nothing committed: the windows and the tail blocks are restored ("vb" mode has no
+         * windows, and its drift test writes nothing when it fails) */
         if (windowed)
             undo_windows(net, undo);
+        for (int64_t i = 0; per_output && i < n; i++)
+            restore_tail_block(net, i, kept + i * nb * nb);
         return EMRAN_E_NUMERIC;
     }
-    if (vbmode && !drift_test(net, a, q, alpha, beta))
-        return EMRAN_E_NUMERIC; /* nothing committed: "vb" mode has no windows to restore */
-    if (per_output)
-        for (int64_t i = 0; i < n; i++) {
-            const double *block = blocks + i * nb * nb;
-            int64_t a0 = tail_start(i, n, mt); /* A_i's entry k >= 1 is at a0 + k - 1 */
-            for (int64_t r = 0; r < nb; r++) {
-                int64_t jr = tail_index(i, r, n, mt);
-                double *pa = Pt + jr * nl + a0 - 1;
-                const double *brow = block + r * nb;
-                Pt[jr * nl + i] = brow[0];
-                for (int64_t k = 1; k < nb; k++) /* row r of the block, along Pt's row */
-                    pa[k] = brow[k];
-            }
-        }
     return EMRAN_OK;
 }
 
@@ -1009,7 +1048,7 @@ static double gate_statistic(emran_net *net, const double *xs, const double *e, 
     load_covariance(net, z0, nz, no, nu, P, 1);
     covariance_gradient(net, P, H, nu, c->winner_only ? no : nu, step_noise(net), U); /* P- H */
     for (int64_t i = 0; i < n; i++)
-        gradient_products(net, H, U, nu, i, held_noise(net, i), S + i * n);
+        gradient_products(net, H, U, nu, i, held_noise(net, i), 0, S + i * n);
     if (!cholesky(S, Lc, n))
         return EMRAN_INF;
     solve_rows(Lc, e, a, n, 1, 0);
@@ -1250,10 +1289,9 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
         return EMRAN_E_RANGE;
     for (int64_t z = 0; z < L; z++)
         phi[z] = activation(xs, net->centers + z * m, net->widths[z], m, d2 + z);
+    add_tails(c, net->linear, xs, NULL, y_hat); /* (1) with the tail: + A f(chi) */
     for (int64_t i = 0; i < n; i++) {
-        double t = net->linear[i];
-        if (c->linear_tail) /* (1) with the tail: + A f(chi) */
-            t = add_tail(c, net->linear + n + i * tail_width(c), xs, NULL, t);
+        double t = y_hat[i];
         for (int64_t z = 0; z < L; z++)
             t += phi[z] * net->weights[z * n + i]; /* (1) */
         y_hat[i] = t;
@@ -1362,10 +1400,20 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
 
 /* ------------------------------------------------------------------------------ a saved state */
 
-static void copy(double *to, const double *from, int64_t size)
+
+/* Whether each per-output tail block of P0 (row stride nl, PAPER-NOTES 31) is exactly
+ * symmetric, as the learner keeps it. */
+static int tail_blocks_symmetric(const emran_net_config *c, const double *P0)
 {
-    for (int64_t i = 0; i < size; i++)
-        to[i] = from[i];
+    int64_t n = c->n_outputs, mt = tail_width(c), nl = linear_size(c);
+    for (int64_t i = 0; i < n; i++)
+        for (int64_t r = 0; r <= mt; r++)
+            for (int64_t k = r + 1; k <= mt; k++) {
+                int64_t jr = tail_index(i, r, n, mt), jk = tail_index(i, k, n, mt);
+                if (P0[jr * nl + jk] != P0[jk * nl + jr])
+                    return 0;
+            }
+    return 1;
 }
 
 int emran_net_load(emran_net *net, const int64_t counters[7], const double *linear,
@@ -1397,6 +1445,8 @@ int emran_net_load(emran_net *net, const int64_t counters[7], const double *line
     if (c->winner_only ? (!P0 || !Pb || !all_finite(P0, no * no) || !all_finite(Pb, L * bu * bu))
                        : (!Pf || !all_finite(Pf, nu * nu)))
         return EMRAN_E_STATE;
+    if (c->tail_per_output && !tail_blocks_symmetric(c, P0))
+        return EMRAN_E_STATE; /* the step restores a block from its upper triangle */
     for (int64_t z = 0; z < L; z++)
         if (!(widths[z] > 0.0) || counts[z] < 0)
             return EMRAN_E_STATE;
