@@ -390,6 +390,71 @@ int emran_net_init(emran_net *net, const emran_net_config *cfg, void *mem, size_
 
 /* ------------------------------------------------------------------------------ the forward pass */
 
+/* d2[k] += sum over j = j0 .. j1-1 of (chi[j - j0] - C[k m + j])^2 for k < nz, each sum in
+ * the order of j: four neurons' sums side by side in registers (a single sum waits on each
+ * addition before the next). */
+static inline void add_distances(const double *chi, const double *C, int64_t m, int64_t j0,
+                                 int64_t j1, int64_t nz, double *d2)
+{
+    int64_t k = 0;
+    for (; k + 4 <= nz; k += 4) {
+        const double *c0 = C + k * m, *c1 = c0 + m, *c2 = c1 + m, *c3 = c2 + m;
+        double s0 = d2[k], s1 = d2[k + 1], s2 = d2[k + 2], s3 = d2[k + 3];
+        for (int64_t j = j0; j < j1; j++) {
+            double xj = chi[j - j0];
+            double t0 = xj - c0[j], t1 = xj - c1[j], t2 = xj - c2[j], t3 = xj - c3[j];
+            s0 += t0 * t0;
+            s1 += t1 * t1;
+            s2 += t2 * t2;
+            s3 += t3 * t3;
+        }
+        d2[k] = s0;
+        d2[k + 1] = s1;
+        d2[k + 2] = s2;
+        d2[k + 3] = s3;
+    }
+    for (; k < nz; k++) {
+        double s = d2[k];
+        for (int64_t j = j0; j < j1; j++) {
+            double t = chi[j - j0] - C[k * m + j];
+            s += t * t;
+        }
+        d2[k] = s;
+    }
+}
+
+/* Inputs a prediction scales at once, on the stack (emran_net_predict has no scratch). */
+#define CHI_CHUNK 32
+
+/* d2[k] = ||chi - c_z||^2 and phi[k] = phi_z of (3) for the neurons z = z0 + k, k < nz,
+ * chi_j = x_j / scale_j (scale NULL: x is chi, and the learner's step passes it so), each
+ * distance summed in the order of j. */
+static void activations(const emran_net *net, const double *x, const double *scale,
+                        int64_t z0, int64_t nz, double *phi, double *d2)
+{
+    int64_t m = net->cfg.n_inputs;
+    const double *C = net->centers + z0 * m;
+    for (int64_t k = 0; k < nz; k++)
+        d2[k] = 0.0;
+    if (!scale)
+        add_distances(x, C, m, 0, m, nz, d2);
+    for (int64_t j0 = 0; scale && j0 < m; j0 += CHI_CHUNK) {
+        double chi[CHI_CHUNK];
+        int64_t j1 = m - j0 < CHI_CHUNK ? m : j0 + CHI_CHUNK;
+        for (int64_t j = j0; j < j1; j++)
+            chi[j - j0] = x[j] / scale[j];
+        add_distances(chi, C, m, j0, j1, nz, d2);
+    }
+    for (int64_t k = 0; k < nz; k++) {
+        double beta = net->widths[z0 + k];
+        phi[k] = exp(-d2[k] / (beta * beta)); /* (3) */
+    }
+}
+
+/* Neurons a prediction forms the activations of at once, on the stack: its inputs are scaled
+ * once a group. */
+#define PREDICT_GROUP 32
+
 int emran_net_predict(const emran_net *net, const double *x, double *out)
 {
     const emran_net_config *c = &net->cfg;
@@ -397,32 +462,17 @@ int emran_net_predict(const emran_net *net, const double *x, double *out)
     if (!all_finite(x, m))
         return EMRAN_E_X;
     add_tails(c, net->linear, x, net->scale, out);
-    for (int64_t z = 0; z < L; z++) {
-        double s = 0.0;
-        for (int64_t j = 0; j < m; j++) {
-            double t = x[j] / net->scale[j] - net->centers[z * m + j];
-            s += t * t;
-        }
-        double beta = net->widths[z];
-        double p = exp(-s / (beta * beta)); /* (3) */
-        for (int64_t i = 0; i < n; i++)
-            out[i] += p * net->weights[z * n + i]; /* (1) */
+    for (int64_t z0 = 0; z0 < L; z0 += PREDICT_GROUP) {
+        double phi[PREDICT_GROUP], d2[PREDICT_GROUP];
+        int64_t nz = L - z0 < PREDICT_GROUP ? L - z0 : PREDICT_GROUP;
+        activations(net, x, net->scale, z0, nz, phi, d2);
+        for (int64_t k = 0; k < nz; k++)
+            for (int64_t i = 0; i < n; i++)
+                out[i] += phi[k] * net->weights[(z0 + k) * n + i]; /* (1) */
     }
     return EMRAN_OK;
 }
 
-/* (phi_z, d_z^2) of (3). */
-static double activation(const double *xs, const double *center, double width, int64_t m,
-                         double *d2)
-{
-    double s = 0.0;
-    for (int64_t j = 0; j < m; j++) {
-        double t = xs[j] - center[j];
-        s += t * t;
-    }
-    *d2 = s;
-    return exp(-s / (width * width)); /* (3) */
-}
 
 /* sum_j a[j stride], j < count, in index order: a window's sum (the rings of (5), (20), (21)). */
 static double window_sum(const double *a, int64_t count, int64_t stride)
@@ -857,6 +907,8 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
         w[j] += t; /* (11) w += K e with K = P- H S^-1 = V Lc^-1 */
         bad |= !finite_value(w[j]);
     }
+    double zeros = 0.0; /* the sum of pjk - pjk: 0, or NaN once an entry is not finite (one
+                         * addition an entry, where a test of each took four operations) */
     for (int64_t j = j0; j < nu; j++)
         for (int64_t k = j; k < (j < split ? split : nu); k++) { /* the diagonal blocks only */
             double t = 0.0;
@@ -866,8 +918,9 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
             double pjk = P[j * nu + k] + (j == k ? q : 0.0) - t;
             P[j * nu + k] = pjk;
             P[k * nu + j] = pjk;
-            bad |= !finite_value(pjk);
+            zeros += pjk - pjk;
         }
+    bad |= zeros != 0.0; /* NaN != 0 */
     int64_t nb = mt + 1; /* an output's tail block: [lambda_0i, A_i] */
     double *kept = P;    /* the upper triangles of the stored tail blocks as they were,
                           * (n, nb, nb): P's first nl rows are scratch with tail_per_output
@@ -1287,8 +1340,7 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
         xs[j] = x[j] / net->scale[j];
     if (!all_finite(xs, m)) /* a centre of (8) or a term of H (12) would not be finite */
         return EMRAN_E_RANGE;
-    for (int64_t z = 0; z < L; z++)
-        phi[z] = activation(xs, net->centers + z * m, net->widths[z], m, d2 + z);
+    activations(net, xs, NULL, 0, L, phi, d2);
     add_tails(c, net->linear, xs, NULL, y_hat); /* (1) with the tail: + A f(chi) */
     for (int64_t i = 0; i < n; i++) {
         double t = y_hat[i];
@@ -1389,8 +1441,8 @@ int emran_net_learn(emran_net *net, const double *x, const double *y, double *y_
     }
     int64_t pruned = 0;
     if (c->pruning && net->n_neurons > 0) {
-        for (int64_t z = z0; z < z0 + nz; z++) /* the others' parameters did not change */
-            phi[z] = activation(xs, net->centers + z * m, net->widths[z], m, d2 + z);
+        /* the others' parameters did not change */
+        activations(net, xs, NULL, z0, nz, phi + z0, d2 + z0);
         pruned = prune(net, phi, peak);
     }
     if (c->relative_thresholds)
