@@ -200,7 +200,9 @@ size_t emran_net_scratch_memory(const emran_net_config *cfg);
 int emran_net_init_scratch(emran_net *net, const emran_net_config *cfg, void *mem, size_t bytes,
                            const char **field);
 
-/* y_hat = h(chi) of (1)-(3) into y_hat (n). EMRAN_E_X (nothing written) if x is not finite. */
+/* y_hat = h(chi) of (1)-(3) into y_hat (n). EMRAN_E_X (nothing written) if x is not finite.
+ * Its only memory besides the net's is 96 doubles of stack: the activations of 32 neurons at a
+ * time and the inputs they are formed from, scaled once a group. */
 int emran_net_predict(const emran_net *net, const double *x, double *y_hat);
 
 /* Learn one observation (chi(k), y(k)) (section II, the summary's steps):

@@ -8,7 +8,7 @@
  */
 #include "emran.h"
 
-#include <math.h> /* exp, sqrt, fabs only */
+#include <math.h> /* exp, sqrt only */
 
 #define EMRAN_INF (1.0 / 0.0)
 
@@ -24,6 +24,7 @@ static int all_finite(const double *a, int64_t size)
 
 /* Python's max(a, b) / min(a, b) on floats: a unless b is strictly larger (smaller). */
 static double max2(double a, double b) { return b > a ? b : a; }
+static double min2(double a, double b) { return b < a ? b : a; }
 static double absv(double a) { return a < 0.0 ? -a : a; }
 
 static void copy(double *to, const double *from, int64_t size)
@@ -934,7 +935,7 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
          * triangle goes to `kept`, from which the block is restored if the step fails. */
         double *g = work, *ub = g + n; /* S^-1 e; u on the block */
         double *Li = V; /* Lc^-T, whose row i is Lc^-1 e_i (V is read no more) */
-        double top = 0.0; /* the largest |entry| of the new blocks (see below) */
+        double top = 0.0, low = 0.0; /* the largest and the smallest new entry (see below) */
         solve_rows(Lc, e, g, n, 1, 1);
         for (int64_t k = 0; k < n * n; k++)
             Li[k] = k % (n + 1) == 0 ? 1.0 : 0.0;
@@ -961,26 +962,29 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
                 bad |= !finite_value(w[j]);
                 if (r == 0) {
                     old[0] = Pt[j * nl + i];
-                    Pt[j * nl + i] = old[0] - su * ub[0]; /* (13), lambda_0i's entry */
-                    top = max2(top, fabs(Pt[j * nl + i]));
+                    double v = old[0] - su * ub[0]; /* (13), lambda_0i's entry */
+                    Pt[j * nl + i] = v;
+                    top = max2(top, v);
+                    low = min2(low, v);
                 }
                 /* (13) on entry (r, k) and its mirror (k, r): the old entry, su and ub[k]
                  * are finite, so the new one is finite or, where su ub[k] overflows,
-                 * +-inf, never NaN: the largest |entry| tells (two operations, where a
-                 * test of each entry took four) */
+                 * +-inf, never NaN: the largest and the smallest tell (two operations, where
+                 * a test of each entry took four) */
                 for (int64_t k = r > 0 ? r : 1; k < nb; k++) {
                     old[k] = pa[k];
                     double v = old[k] - su * ub[k];
                     pa[k] = v;
                     mirror[k * nl] = v;
-                    top = max2(top, fabs(v));
+                    top = max2(top, v);
+                    low = min2(low, v);
                 }
                 double *diag = r == 0 ? Pt + j * nl + i : pa + r;
                 *diag += q; /* P- = P+ + q I, which may overflow too */
-                top = max2(top, fabs(*diag));
+                top = max2(top, *diag);
             }
         }
-        bad |= !finite_value(top);
+        bad |= !finite_value(top) || !finite_value(low);
     }
     if (!finite || bad || (vbmode && !drift_test(net, a, q, alpha, beta))) {
         /* nothing committed: the windows and the tail blocks are restored ("vb" mode has no
