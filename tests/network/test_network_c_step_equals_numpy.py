@@ -239,3 +239,19 @@ def test_inputs_far_from_every_centre_leave_every_neuron_low(winner_only):
     pruned = sum(assert_step_agrees(fast, ref, x, y).pruned for x, y in zip(X[20:], Y[20:],
                                                                             strict=True))
     assert pruned == 3
+
+
+def test_many_neurons_and_inputs_cross_the_groups_the_c_forms_activations_in():
+    """The C forms the activations of (3) four neurons at a time, and a prediction's in groups
+    of 32 neurons from its inputs scaled 32 at a time (export/c/emran_net.c): 37 inputs, on
+    scales of their own, and a cap of 39 neurons, grown one a sample, cross every group's
+    edge and leave a remainder of three. Each step and each prediction is the reference's."""
+    rng = np.random.default_rng(11)
+    m, n = 37, 2
+    X = rng.uniform(-1, 1, (45, m))
+    Y = 3 * np.c_[np.sin(X.sum(axis=1)), np.cos(X[:, :5].sum(axis=1))]
+    config = EMRANConfig.paper(max_neurons=39, input_scale=tuple(np.linspace(0.5, 2.0, m)))
+    fast, ref = EMRAN(m, n, config, backend="c"), EMRAN(m, n, config, backend="numpy")
+    for x, y in zip(X, Y, strict=True):
+        assert_step_agrees(fast, ref, x, y)
+    assert ref.n_neurons == 39
