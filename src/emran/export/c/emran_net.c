@@ -506,23 +506,26 @@ static int cholesky(const double *S, double *Lc, int64_t n)
     return 1;
 }
 
-/* X[c] = Lc^-1 B[c] for each of the `count` rows c of B (count, n), then, when `back`,
- * X[c] = Lc^-T X[c], so that X[c] = (Lc Lc^T)^-1 B[c]. The rows are solved side by side, one
- * entry of each at a time: every row's sums are in the same order as alone, and the divisions
- * of different rows do not wait on each other. X may be B (an entry is read before it is
- * written). */
+/* The halves of a solve with S = Lc Lc^T, for solve_rows. */
+enum { FORWARD = 1, BACK = 2 };
+
+/* For each of the `count` rows c of B (count, n): X[c] = Lc^-1 B[c] (FORWARD), X[c] =
+ * Lc^-T B[c] (BACK), or X[c] = (Lc Lc^T)^-1 B[c] (FORWARD | BACK: the first, then the second
+ * on its result). The rows are solved side by side, one entry of each at a time: every row's
+ * sums are in the same order as alone, and the divisions of different rows do not wait on
+ * each other. X may be B (an entry is read before it is written). */
 static inline void solve_rows(const double *Lc, const double *B, double *X, int64_t n,
-                              int64_t count, int back)
+                              int64_t count, int halves)
 {
     for (int64_t i = 0; i < n; i++)
         for (int64_t c = 0; c < count; c++) {
             const double *b = B + c * n;
             double *x = X + c * n, t = b[i];
-            for (int64_t k = 0; k < i; k++)
+            for (int64_t k = 0; (halves & FORWARD) && k < i; k++)
                 t -= Lc[i * n + k] * x[k];
-            x[i] = t / Lc[i * n + i];
+            x[i] = halves & FORWARD ? t / Lc[i * n + i] : t;
         }
-    for (int64_t i = n - 1; back && i >= 0; i--)
+    for (int64_t i = n - 1; (halves & BACK) && i >= 0; i--)
         for (int64_t c = 0; c < count; c++) {
             double *x = X + c * n, t = x[i];
             for (int64_t k = i + 1; k < n; k++)
@@ -554,8 +557,8 @@ static double vb_noise(const emran_net *net, const double *e, const double *A, d
                 S[i * n + k] = A[i * n + k] + (i == k ? R[i] : 0.0); /* S = R + H^T P- H */
         if (!cholesky(S, Lc, n))
             return -1.0;
-        solve_rows(Lc, e, x, n, 1, 1);    /* S^-1 e */
-        solve_rows(Lc, A, Y, n, n, 1);    /* row i: S^-1 A_i (A is symmetric) */
+        solve_rows(Lc, e, x, n, 1, FORWARD | BACK);    /* S^-1 e */
+        solve_rows(Lc, A, Y, n, n, FORWARD | BACK);    /* row i: S^-1 A_i (A is symmetric) */
         for (int64_t i = 0; i < n; i++) {
             double a_post = A[i * n + i];
             for (int64_t k = 0; k < n; k++)
@@ -899,8 +902,8 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
     double *V = work; work += nu * n; /* (P- H) Lc^-T: row j is Lc^-1 (P- H)[j]^T */
     double *a = work; work += n;      /* Lc^-1 e, the whitened innovation */
     int64_t j0 = per_output ? nl : 0; /* the per-output tail blocks take the shortcut below */
-    solve_rows(Lc, e, a, n, 1, 0);
-    solve_rows(Lc, U + j0 * n, V + j0 * n, n, nu - j0, 0);
+    solve_rows(Lc, e, a, n, 1, FORWARD);
+    solve_rows(Lc, U + j0 * n, V + j0 * n, n, nu - j0, FORWARD);
     for (int64_t j = j0; j < nu; j++) {
         double t = 0.0;
         for (int64_t i = 0; i < n; i++)
@@ -936,10 +939,10 @@ static int filter(emran_net *net, double *w, double *P, const double *H, const d
         double *g = work, *ub = g + n; /* S^-1 e; u on the block */
         double *Li = V; /* Lc^-T, whose row i is Lc^-1 e_i (V is read no more) */
         double top = 0.0, low = 0.0; /* the largest and the smallest new entry (see below) */
-        solve_rows(Lc, e, g, n, 1, 1);
+        solve_rows(Lc, a, g, n, 1, BACK); /* S^-1 e = Lc^-T a */
         for (int64_t k = 0; k < n * n; k++)
             Li[k] = k % (n + 1) == 0 ? 1.0 : 0.0;
-        solve_rows(Lc, Li, Li, n, n, 0);
+        solve_rows(Lc, Li, Li, n, n, FORWARD);
         for (int64_t i = 0; i < n; i++) {
             double sii = 0.0;
             for (int64_t k = 0; k < n; k++)
@@ -1108,7 +1111,7 @@ static double gate_statistic(emran_net *net, const double *xs, const double *e, 
         gradient_products(net, H, U, nu, i, held_noise(net, i), 0, S + i * n);
     if (!cholesky(S, Lc, n))
         return EMRAN_INF;
-    solve_rows(Lc, e, a, n, 1, 0);
+    solve_rows(Lc, e, a, n, 1, FORWARD);
     double nis = 0.0;
     for (int64_t i = 0; i < n; i++)
         nis += a[i] * a[i]; /* e^T S^-1 e = ||Lc^-1 e||^2 */
