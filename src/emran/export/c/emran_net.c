@@ -474,7 +474,6 @@ int emran_net_predict(const emran_net *net, const double *x, double *out)
     return EMRAN_OK;
 }
 
-
 /* sum_j a[j stride], j < count, in index order: a window's sum (the rings of (5), (20), (21)). */
 static double window_sum(const double *a, int64_t count, int64_t stride)
 {
@@ -668,10 +667,10 @@ static void restore_tail_block(emran_net *net, int64_t i, const double *upper)
         }
 }
 
-/* out[col] += sum over r = lo .. hi-1 of a[r a_stride] M[r m_stride + col], for col < n, each sum in
- * the order of r: the sums of four columns (then of the last one to three) run side by side in
- * registers, since a single sum waits on each addition before the next (the same numbers,
- * sooner). */
+/* out[col] += sum over r = lo .. hi-1 of a[r a_stride] M[r m_stride + col], for col < n, each
+ * sum in the order of r: the sums of four columns (then of the last one to three) run side by
+ * side in registers, since a single sum waits on each addition before the next (the same
+ * numbers, sooner). */
 static inline void accumulate(const double *a, int64_t a_stride, const double *M,
                               int64_t m_stride, int64_t lo, int64_t hi, int64_t n, double *out)
 {
